@@ -1,0 +1,93 @@
+cmake_minimum_required(VERSION 3.16)
+project(shct VERSION 0.1.0 LANGUAGES CXX)
+
+# SHCT — Software Helmet Calibration and Testing. See README.md and ../shared/SPEC.md.
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(SHCT_BUILD_TESTS "Build the unit tests" ON)
+option(SHCT_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(SHCT_BUILD_FUZZERS "Build libFuzzer targets (needs clang)" OFF)
+
+add_compile_options(-Wall -Wextra -Wpedantic)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Ceres REQUIRED)
+find_package(gflags REQUIRED)
+find_package(glog REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
+
+configure_file(core/version.h.in ${CMAKE_BINARY_DIR}/generated/core/version.h @ONLY)
+
+# One static library per room (ARCHITECTURE.md); the link dependencies below are the
+# allowed import directions, so a wrong-way include fails to link.
+#   core       <- io, models, estimators
+#   models     <- sim, calib
+#   io         <- sim, calib
+#   estimators <- calib
+#   calib      <- apps
+function(shct_room name)
+  cmake_parse_arguments(ARG "" "" "DEPS" ${ARGN})
+  file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/${name}/*.cc)
+  add_library(shct_${name} STATIC ${srcs})
+  target_include_directories(shct_${name} PUBLIC ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated)
+  target_link_libraries(shct_${name} PUBLIC ${ARG_DEPS})
+endfunction()
+
+shct_room(core DEPS Eigen3::Eigen nlohmann_json::nlohmann_json glog::glog)
+shct_room(io DEPS shct_core yaml-cpp PkgConfig::MATIO)
+shct_room(models DEPS shct_core Ceres::ceres)
+shct_room(estimators DEPS shct_core Ceres::ceres)
+shct_room(sim DEPS shct_models shct_io)
+shct_room(calib DEPS shct_models shct_io shct_estimators)
+shct_room(apps DEPS shct_calib shct_sim gflags glog::glog)
+
+add_executable(shct apps/main.cpp)
+target_link_libraries(shct PRIVATE shct_apps)
+
+if(SHCT_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  # One test program per room: tests/<room>/*_test.cc, all linked to the built library.
+  foreach(room core io models estimators sim calib apps)
+    file(GLOB test_srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/${room}/*_test.cc)
+    if(test_srcs)
+      add_executable(test_${room} ${test_srcs})
+      target_link_libraries(test_${room} PRIVATE shct_${room} shct_apps GTest::gtest GTest::gtest_main)
+      target_compile_definitions(test_${room} PRIVATE
+        SHCT_BINARY="$<TARGET_FILE:shct>" SHCT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+      add_dependencies(test_${room} shct)
+      gtest_discover_tests(test_${room} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+    endif()
+  endforeach()
+endif()
+
+if(SHCT_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+  file(GLOB bench_srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/benchmarks/*_benchmark.cc)
+  foreach(src ${bench_srcs})
+    get_filename_component(name ${src} NAME_WE)
+    add_executable(${name} ${src})
+    target_link_libraries(${name} PRIVATE shct_apps benchmark::benchmark)
+  endforeach()
+endif()
+
+if(SHCT_BUILD_FUZZERS)
+  file(GLOB fuzz_srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/fuzz/*_fuzzer.cc)
+  foreach(src ${fuzz_srcs})
+    get_filename_component(name ${src} NAME_WE)
+    add_executable(${name} ${src})
+    target_compile_options(${name} PRIVATE -fsanitize=fuzzer,address)
+    target_link_options(${name} PRIVATE -fsanitize=fuzzer,address)
+    target_link_libraries(${name} PRIVATE shct_io)
+  endforeach()
+endif()

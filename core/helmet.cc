@@ -1,0 +1,21 @@
+#include "core/helmet.h"
+
+#include <algorithm>
+
+namespace shct {
+
+int HelmetDescription::SiteOfChannel(const std::string& channel) const {
+  for (size_t i = 0; i < sites.size(); ++i) {
+    const auto& c = sites[i].channels;
+    if (std::find(c.begin(), c.end(), channel) != c.end()) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+const Site* HelmetDescription::FindSite(const std::string& name) const {
+  for (const Site& s : sites)
+    if (s.name == name) return &s;
+  return nullptr;
+}
+
+}  // namespace shct

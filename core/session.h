@@ -1,0 +1,62 @@
+#pragma once
+// Session manifest (SPEC §5.7): one calibration session (one day, one mounting of the
+// sensors) and its trials. Paths are resolved relative to the manifest when read.
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/helmet.h"
+#include "core/rig.h"
+
+namespace shct {
+
+enum class TrialKind {
+  kSoReference,  // helmet on the cross: CROSS_* and helmet markers
+  kSoWand,       // one site: WAND_1, WAND_2, helmet markers; site, tip_mm
+  kSoMotion,     // quasi-static: helmet markers + accelerometers
+  kMp,           // single pendulum: encoder + sensors; rig
+  kDpStatic,     // double pendulum, held attitudes
+  kDpDynamic,    // double pendulum, dynamic
+  kDpVerify,     // double pendulum, verification (never used to calibrate)
+  kRest,         // helmet still in a known attitude
+};
+
+// "so_reference", ... as written in manifests; ParseTrialKind returns false if unknown.
+const char* TrialKindName(TrialKind kind);
+bool ParseTrialKind(const std::string& name, TrialKind* kind);
+// Whether trials of this kind need a `rig`.
+bool TrialKindNeedsRig(TrialKind kind);
+
+struct TrialEntry {
+  TrialKind kind = TrialKind::kRest;
+  std::string file;       // as written in the manifest
+  std::string file_path;  // resolved against the manifest's folder
+  int manifest_line = 0;  // 1-based line of this entry in the manifest (for messages)
+  // so_wand
+  std::string site;
+  double tip_mm = 0.0;  // distance from WAND_2 to the tip, mm
+  // mp, dp_*
+  std::string rig;       // as written
+  std::string rig_path;  // resolved
+  std::optional<RigDescription> rig_description;
+  // rest: unit direction of g in {H}; default upright (0, 0, −1)
+  Eigen::Vector3d gravity_in_helmet = Eigen::Vector3d(0, 0, -1);
+};
+
+struct SessionManifest {
+  std::string path;     // the manifest file
+  std::string session;  // e.g. "2026-12-01"
+  std::string helmet;   // as written
+  std::string helmet_path;
+  HelmetDescription helmet_description;
+  double gravity_mm_s2 = kDefaultGravityMmS2;
+  std::vector<TrialEntry> trials;
+
+  // All trials of one kind, in manifest order.
+  std::vector<const TrialEntry*> TrialsOfKind(TrialKind kind) const;
+};
+
+}  // namespace shct

@@ -1,0 +1,22 @@
+#include "core/status.h"
+
+namespace shct {
+
+std::string FormatLocation(const std::string& file, int line, int col) {
+  std::string s = file;
+  if (line > 0) {
+    s += ":" + std::to_string(line);
+    if (col > 0) s += ":" + std::to_string(col);
+  }
+  return s;
+}
+
+Status InputError(const std::string& file, int line, int col, const std::string& what) {
+  return Status::Error(FormatLocation(file, line, col) + ": " + what);
+}
+
+Status InputError(const std::string& file, const std::string& what) {
+  return Status::Error(file + ": " + what);
+}
+
+}  // namespace shct
