@@ -1,10 +1,124 @@
-#include <cstdio>
+// `shct` entry point: picks the subcommand, parses and checks its flags, runs it.
 
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include <gflags/gflags.h>
+#include <glog/logging.h>
+
+#include "apps/command.h"
 #include "apps/commands.h"
+#include "apps/flags.h"
+#include "core/version.h"
 
 namespace shct::apps {
-int Main(int, char**) {
-  std::fprintf(stderr, "shct: not yet\n");
-  return 1;
+namespace {
+
+void PrintToolHelp(std::ostream& os) {
+  os << "shct " << SHCT_VERSION
+     << " — Software Helmet Calibration and Testing\n\n"
+        "usage: shct <command> [--flag=value ...]\n"
+        "       shct <command> --help     flags of one command, with units and "
+        "defaults\n\ncommands:\n";
+  for (const Command& c : Commands()) {
+    os << "  " << c.name << std::string(16 - std::min<size_t>(15, strlen(c.name)), ' ')
+       << c.summary << "\n";
+  }
+  os << "\nUnits everywhere: mm, s, rad (encoders in degrees in trial files), V.\n";
 }
+
+void PrintCommandHelp(const Command& c, std::ostream& os) {
+  os << "usage: " << c.usage << "\n\nflags:\n";
+  for (const std::string& name : c.flags) {
+    gflags::CommandLineFlagInfo info;
+    if (!gflags::GetCommandLineFlagInfo(name.c_str(), &info)) continue;
+    std::string def = info.default_value;
+    if (info.type == "string") def = "\"" + def + "\"";
+    os << "  --" << info.name << " (" << info.description << ")\n"
+       << "      type: " << info.type << "  default: " << def << "\n";
+  }
+}
+
+const Command* FindCommand(const std::string& name) {
+  for (const Command& c : Commands())
+    if (name == c.name) return &c;
+  return nullptr;
+}
+
+}  // namespace
+
+int Fail(const std::string& command, const std::string& message) {
+  std::cerr << "shct " << command << ": " << message << std::endl;
+  return EXIT_FAILURE;
+}
+
+bool ShowProgress() { return !FLAGS_quiet && ::isatty(STDERR_FILENO) == 1; }
+
+int Main(int argc, char** argv) {
+  if (argc < 2 || !strcmp(argv[1], "help") || !strcmp(argv[1], "--help") ||
+      !strcmp(argv[1], "-h")) {
+    if (argc >= 3 && FindCommand(argv[2])) {
+      PrintCommandHelp(*FindCommand(argv[2]), std::cout);
+      return EXIT_SUCCESS;
+    }
+    PrintToolHelp(argc < 2 ? std::cerr : std::cout);
+    return argc < 2 ? EXIT_FAILURE : EXIT_SUCCESS;
+  }
+  if (!strcmp(argv[1], "--version") || !strcmp(argv[1], "version")) {
+    std::cout << "shct " << SHCT_VERSION << "\n";
+    return EXIT_SUCCESS;
+  }
+  const Command* command = FindCommand(argv[1]);
+  if (!command) {
+    std::cerr << "shct: unknown command '" << argv[1] << "' (see 'shct help')\n";
+    return EXIT_FAILURE;
+  }
+
+  // argv without the subcommand, as gflags expects.
+  std::vector<char*> args;
+  args.push_back(argv[0]);
+  for (int i = 2; i < argc; ++i) args.push_back(argv[i]);
+  int n = static_cast<int>(args.size());
+  char** a = args.data();
+  for (int i = 1; i < n; ++i) {
+    if (!strcmp(a[i], "--help") || !strcmp(a[i], "-help") || !strcmp(a[i], "-h")) {
+      PrintCommandHelp(*command, std::cout);
+      return EXIT_SUCCESS;
+    }
+  }
+  gflags::SetUsageMessage(command->usage);
+  gflags::SetVersionString(SHCT_VERSION);
+  // Unknown flags make gflags print "ERROR: unknown command line flag 'x'" and exit 1.
+  gflags::ParseCommandLineNonHelpFlags(&n, &a, /*remove_flags=*/true);
+  if (n > 1) {
+    return Fail(command->name, std::string("unexpected argument '") + a[1] +
+                                   "' (flags are --name=value; see --help)");
+  }
+  std::vector<gflags::CommandLineFlagInfo> all;
+  gflags::GetAllFlags(&all);
+  for (const auto& info : all) {
+    if (info.is_default) continue;
+    if (info.filename.find("apps/flags.cc") == std::string::npos) continue;  // glog's
+    if (std::find(command->flags.begin(), command->flags.end(), info.name) ==
+        command->flags.end()) {
+      return Fail(command->name,
+                  "--" + info.name + " is not a flag of this command (see --help)");
+    }
+  }
+
+  FLAGS_logtostderr = true;
+  if (FLAGS_quiet) FLAGS_minloglevel = google::GLOG_WARNING;
+  google::InitGoogleLogging("shct");
+  const int rc = command->run();
+  google::ShutdownGoogleLogging();
+  return rc;
+}
+
 }  // namespace shct::apps

@@ -1,0 +1,31 @@
+#pragma once
+// The subcommand table of `shct` and the flag plumbing shared by every subcommand.
+//
+// Every gflags flag of the tool is defined once, in apps/flags.cc (gflags forbids two
+// definitions of one name, and `--out` means the same thing everywhere). Each command
+// lists the flags it accepts; `shct <cmd> --help` shows exactly those, and a flag that
+// belongs to another command is refused with a one-line error.
+
+#include <string>
+#include <vector>
+
+namespace shct::apps {
+
+struct Command {
+  const char* name;
+  const char* summary;  // one line for `shct help`
+  const char* usage;    // synopsis and a paragraph for `shct <cmd> --help`
+  std::vector<std::string> flags;  // names of the flags it accepts
+  int (*run)();                    // after flags are parsed and checked
+};
+
+const std::vector<Command>& Commands();
+
+// Prints "shct <cmd>: <message>" on stderr and returns EXIT_FAILURE, for the commands'
+// one-line failures.
+int Fail(const std::string& command, const std::string& message);
+
+// Whether stderr is a terminal and --quiet is off (progress display, SPEC-free nicety).
+bool ShowProgress();
+
+}  // namespace shct::apps

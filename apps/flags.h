@@ -1,0 +1,27 @@
+#pragma once
+// Declarations of every flag of `shct` (definitions, help texts, units and defaults
+// live in apps/flags.cc).
+
+#include <gflags/gflags.h>
+
+// Common
+DECLARE_string(session);
+DECLARE_string(out);
+DECLARE_bool(quiet);
+// inspect
+DECLARE_string(trial);
+DECLARE_string(helmet);
+DECLARE_string(rig);
+// simulate / demo
+DECLARE_uint64(seed);
+DECLARE_int32(sessions);
+DECLARE_double(duration_scale);
+DECLARE_bool(mp_free_swing);
+DECLARE_double(acc_noise_mv);
+DECLARE_double(gyro_noise_mv);
+DECLARE_double(marker_noise_mm);
+DECLARE_double(encoder_resolution_deg);
+DECLARE_int32(adc_bits);
+DECLARE_double(marker_outlier_fraction);
+DECLARE_double(acc_spike_fraction);
+DECLARE_double(offset_drift_v);

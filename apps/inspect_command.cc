@@ -1,0 +1,56 @@
+// shct inspect --session=S.yaml | --trial=T.csv [--helmet=H.yaml] [--rig=R.yaml]
+
+#include <iostream>
+
+#include "apps/command.h"
+#include "apps/flags.h"
+#include "calib/inspect.h"
+#include "io/helmet_yaml.h"
+#include "io/rig_yaml.h"
+#include "io/session_yaml.h"
+
+namespace shct::apps {
+
+int RunInspect() {
+  const char* kName = "inspect";
+  if (FLAGS_session.empty() == FLAGS_trial.empty())
+    return Fail(kName, "give exactly one of --session=S.yaml or --trial=T.csv");
+  SessionInspection inspection;
+  if (!FLAGS_session.empty()) {
+    StatusOr<SessionManifest> session = ReadSessionYaml(FLAGS_session);
+    if (!session.ok()) return Fail(kName, session.status().message());
+    std::cout << "session " << session->session << "  (" << session->path << ")\n"
+              << "helmet " << session->helmet_path << ": "
+              << session->helmet_description.accelerometers.size()
+              << " accelerometers, " << session->helmet_description.gyroscopes.size()
+              << " gyroscopes, " << session->helmet_description.sites.size()
+              << " sites, " << session->helmet_description.markers.size()
+              << " markers\n\n";
+    inspection = InspectSession(*session);
+  } else {
+    std::vector<std::string> required = {"t"};
+    if (!FLAGS_helmet.empty()) {
+      StatusOr<HelmetDescription> helmet = ReadHelmetYaml(FLAGS_helmet);
+      if (!helmet.ok()) return Fail(kName, helmet.status().message());
+      required.insert(required.end(), helmet->accelerometers.begin(),
+                      helmet->accelerometers.end());
+    }
+    if (!FLAGS_rig.empty()) {
+      StatusOr<RigDescription> rig = ReadRigYaml(FLAGS_rig);
+      if (!rig.ok()) return Fail(kName, rig.status().message());
+      for (const auto& j : rig->joints) required.push_back(j.encoder);
+    }
+    TrialInspection t = InspectTrial(FLAGS_trial, required);
+    if (!t.ok) inspection.problems.push_back(t.error);
+    inspection.trials.push_back(std::move(t));
+  }
+  std::cout << FormatInspection(inspection);
+  if (!inspection.ok()) {
+    std::cerr << "shct inspect: " << inspection.problems.size()
+              << " invalid trial(s); first: " << inspection.problems.front() << "\n";
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace shct::apps

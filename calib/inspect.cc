@@ -1,0 +1,224 @@
+#include "calib/inspect.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <set>
+#include <sstream>
+
+#include "core/trial.h"
+
+namespace shct {
+namespace {
+
+void AddMarker(const std::string& m, std::vector<std::string>* cols) {
+  for (const char* s : {"_x", "_y", "_z"}) cols->push_back(m + s);
+}
+
+std::vector<std::string> Encoders(const TrialEntry& entry) {
+  std::vector<std::string> out;
+  if (entry.rig_description)
+    for (const auto& j : entry.rig_description->joints) out.push_back(j.encoder);
+  return out;
+}
+
+std::string CanCalibrate(const TrialEntry& e, const SessionManifest& s) {
+  switch (e.kind) {
+    case TrialKind::kSoReference:
+      return "helmet frame {H} from the cross; helmet markers' {H} coordinates";
+    case TrialKind::kSoWand:
+      return "position of site " + e.site + " (wand tip, SO)";
+    case TrialKind::kSoMotion:
+      return "accelerometer sensitivity, axis, offset (SO, quasi-static gravity)";
+    case TrialKind::kMp:
+      return s.TrialsOfKind(TrialKind::kMp).size() >= 2
+                 ? "accelerometer sensitivity, axis, offset (MP, with the other mounting)"
+                 : "accelerometer sensitivity, axis, offset (MP) — needs a second "
+                   "mounting rotated 90°";
+    case TrialKind::kDpStatic:
+      return "accelerometer sensitivity, axis, offset (DP static attitudes)";
+    case TrialKind::kDpDynamic:
+      return "accelerometer positions and offsets (DP, eq. 15); gyro sensitivity, "
+             "axis, offset";
+    case TrialKind::kDpVerify:
+      return "nothing: verification of kinematics against the DP reference";
+    case TrialKind::kRest:
+      return "offsets of the day (kinematics)";
+  }
+  return "";
+}
+
+void Describe(const Trial& trial, const TrialReadOptions& options,
+              TrialInspection* out) {
+  out->frames = trial.frames();
+  out->rate_hz = trial.sample_rate_hz;
+  const std::vector<double>& t = trial.Column("t");
+  out->duration_s = t.empty() ? 0.0 : t.back() - t.front();
+  size_t marker_samples = 0, gaps = 0;
+  for (size_t k = 0; k < trial.names.size(); ++k) {
+    const std::string& name = trial.names[k];
+    const std::vector<double>& col = trial.columns[k];
+    switch (ClassifyColumn(name)) {
+      case ColumnClass::kAccelerometer:
+      case ColumnClass::kGyroscope: {
+        if (ClassifyColumn(name) == ColumnClass::kAccelerometer)
+          ++out->accelerometers;
+        else
+          ++out->gyroscopes;
+        for (double v : col) {
+          if (v <= options.rail_low_v + options.rail_margin_v ||
+              v >= options.rail_high_v - options.rail_margin_v)
+            ++out->saturated_samples;
+        }
+        break;
+      }
+      case ColumnClass::kEncoder: {
+        ++out->encoders;
+        auto [lo, hi] = std::minmax_element(col.begin(), col.end());
+        out->encoder_ranges_deg.push_back({name, {*lo, *hi}});
+        break;
+      }
+      case ColumnClass::kMarker:
+        marker_samples += col.size();
+        for (double v : col) gaps += std::isnan(v) ? 1 : 0;
+        break;
+      default:
+        break;
+    }
+  }
+  out->markers = static_cast<int>(trial.MarkerNames().size());
+  out->marker_gap_percent =
+      marker_samples ? 100.0 * static_cast<double>(gaps) / marker_samples : 0.0;
+}
+
+}  // namespace
+
+std::vector<std::string> RequiredColumns(const SessionManifest& s, const TrialEntry& e) {
+  const HelmetDescription& h = s.helmet_description;
+  std::vector<std::string> cols = {"t"};
+  auto add_all = [&cols](const std::vector<std::string>& v) {
+    cols.insert(cols.end(), v.begin(), v.end());
+  };
+  switch (e.kind) {
+    case TrialKind::kSoReference:
+      for (const char* m : {"CROSS_O", "CROSS_X", "CROSS_Y"}) AddMarker(m, &cols);
+      for (const auto& m : h.markers) AddMarker(m, &cols);
+      break;
+    case TrialKind::kSoWand:
+      AddMarker("WAND_1", &cols);
+      AddMarker("WAND_2", &cols);
+      for (const auto& m : h.markers) AddMarker(m, &cols);
+      break;
+    case TrialKind::kSoMotion:
+      for (const auto& m : h.markers) AddMarker(m, &cols);
+      add_all(h.accelerometers);
+      break;
+    case TrialKind::kMp:
+    case TrialKind::kDpStatic:
+      add_all(Encoders(e));
+      add_all(h.accelerometers);
+      break;
+    case TrialKind::kDpDynamic:
+    case TrialKind::kDpVerify:
+      add_all(Encoders(e));
+      add_all(h.accelerometers);
+      add_all(h.gyroscopes);
+      break;
+    case TrialKind::kRest:
+      add_all(h.accelerometers);
+      add_all(h.gyroscopes);
+      break;
+  }
+  return cols;
+}
+
+TrialReadOptions TrialOptionsFor(const SessionManifest& s, const TrialEntry& e) {
+  TrialReadOptions o;
+  o.required_columns = RequiredColumns(s, e);
+  std::vector<std::string> wanted = o.required_columns;
+  const HelmetDescription& h = s.helmet_description;
+  wanted.insert(wanted.end(), h.accelerometers.begin(), h.accelerometers.end());
+  wanted.insert(wanted.end(), h.gyroscopes.begin(), h.gyroscopes.end());
+  for (const auto& m : h.markers) AddMarker(m, &wanted);
+  const std::vector<std::string> enc = Encoders(e);
+  wanted.insert(wanted.end(), enc.begin(), enc.end());
+  std::set<std::string> seen;
+  for (const auto& w : wanted)
+    if (seen.insert(w).second) o.wanted_columns.push_back(w);
+  return o;
+}
+
+TrialInspection InspectTrial(const std::string& path,
+                             const std::vector<std::string>& required) {
+  TrialInspection out;
+  out.file = path;
+  out.kind = "trial";
+  out.can_calibrate = "(kind unknown without a manifest)";
+  TrialReadOptions options;
+  options.required_columns = required;
+  StatusOr<Trial> trial = ReadTrial(path, options, &out.warnings);
+  if (!trial.ok()) {
+    out.error = trial.status().message();
+    return out;
+  }
+  out.ok = true;
+  Describe(*trial, options, &out);
+  return out;
+}
+
+SessionInspection InspectSession(const SessionManifest& session) {
+  SessionInspection out;
+  for (const TrialEntry& e : session.trials) {
+    TrialInspection ti;
+    ti.file = e.file_path;
+    ti.kind = TrialKindName(e.kind);
+    ti.can_calibrate = CanCalibrate(e, session);
+    const TrialReadOptions options = TrialOptionsFor(session, e);
+    StatusOr<Trial> trial = ReadTrial(e.file_path, options, &ti.warnings);
+    if (!trial.ok()) {
+      ti.error = trial.status().message();
+      out.problems.push_back(ti.error);
+    } else {
+      ti.ok = true;
+      Describe(*trial, options, &ti);
+    }
+    out.trials.push_back(std::move(ti));
+  }
+  return out;
+}
+
+std::string FormatInspection(const SessionInspection& in) {
+  std::ostringstream os;
+  char buf[256];
+  for (const TrialInspection& t : in.trials) {
+    os << t.kind << "  " << t.file << "\n";
+    if (!t.ok) {
+      os << "  INVALID: " << t.error << "\n\n";
+      continue;
+    }
+    std::snprintf(buf, sizeof buf,
+                  "  frames %zu   rate %.6g Hz   duration %.3f s\n"
+                  "  channels: %d acc, %d gyro, %d enc, %d markers\n"
+                  "  marker gaps %.2f %%   saturated samples %zu\n",
+                  t.frames, t.rate_hz, t.duration_s, t.accelerometers, t.gyroscopes,
+                  t.encoders, t.markers, t.marker_gap_percent, t.saturated_samples);
+    os << buf;
+    for (const auto& [enc, range] : t.encoder_ranges_deg) {
+      std::snprintf(buf, sizeof buf, "  %s range %.3f° … %.3f°\n", enc.c_str(),
+                    range.first, range.second);
+      os << buf;
+    }
+    os << "  calibrates: " << t.can_calibrate << "\n";
+    for (const Warning& w : t.warnings) os << "  warning: " << w.message << "\n";
+    os << "\n";
+  }
+  if (in.ok()) {
+    os << "all " << in.trials.size() << " trials valid\n";
+  } else {
+    os << in.problems.size() << " problem(s):\n";
+    for (const auto& p : in.problems) os << "  " << p << "\n";
+  }
+  return os.str();
+}
+
+}  // namespace shct

@@ -1,0 +1,55 @@
+#pragma once
+// `shct inspect`: validates a session manifest and every trial it names, without
+// calibrating anything, and describes each trial (frames, rate, channels, marker gaps,
+// saturation, encoder ranges, and what the trial can calibrate).
+
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "core/session.h"
+#include "core/status.h"
+#include "io/trial_csv.h"
+
+namespace shct {
+
+struct TrialInspection {
+  std::string file;        // path as resolved
+  std::string kind;        // trial kind name, or "trial" for a lone --trial
+  bool ok = false;         // read and validated
+  std::string error;       // when !ok: the reader's one-line message
+  size_t frames = 0;
+  double rate_hz = 0.0;
+  double duration_s = 0.0;
+  int accelerometers = 0, gyroscopes = 0, encoders = 0, markers = 0;
+  double marker_gap_percent = 0.0;  // over every marker coordinate sample
+  size_t saturated_samples = 0;     // acc_/gyro_ samples within the rail margin
+  std::vector<std::pair<std::string, std::pair<double, double>>> encoder_ranges_deg;
+  std::string can_calibrate;  // what this trial is used for
+  Warnings warnings;
+};
+
+struct SessionInspection {
+  std::vector<TrialInspection> trials;
+  std::vector<std::string> problems;  // every error found, one line each
+  bool ok() const { return problems.empty(); }
+};
+
+// The columns a trial of `kind` must hold for `session`'s helmet and the entry's rig.
+std::vector<std::string> RequiredColumns(const SessionManifest& session,
+                                         const TrialEntry& entry);
+// The reader options for a session trial: required columns, and every column the
+// helmet/rig knows of as wanted (the rest is reported as ignored).
+TrialReadOptions TrialOptionsFor(const SessionManifest& session, const TrialEntry& entry);
+
+// Reads and validates every trial of the manifest (keeps going after a failure so that
+// every problem is listed).
+SessionInspection InspectSession(const SessionManifest& session);
+// A lone trial file; `required` columns may be empty.
+TrialInspection InspectTrial(const std::string& path,
+                             const std::vector<std::string>& required);
+
+// The human-readable table (one block per trial), for stdout.
+std::string FormatInspection(const SessionInspection& inspection);
+
+}  // namespace shct

@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# Installs the Debian packages SHCT needs when they are missing, then configures and
+# builds it (Release) in build/. Run as root, or as a user with sudo.
+#   bash scripts/setup.sh            # library, shct, tests, benchmarks
+#   bash scripts/setup.sh --test     # also the tools the test suite uses (clang for the fuzz smoke)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+pkgs=(build-essential cmake pkg-config libceres-dev libeigen3-dev libgflags-dev
+      libgoogle-glog-dev libyaml-cpp-dev nlohmann-json3-dev libmatio-dev
+      libgtest-dev libbenchmark-dev)
+if [[ "${1:-}" == "--test" ]]; then
+  pkgs+=(clang libclang-rt-14-dev)
+fi
+
+missing=()
+for p in "${pkgs[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if ((${#missing[@]})); then
+  echo "setup: installing ${missing[*]}" >&2
+  sudo=""; [[ "$(id -u)" -eq 0 ]] || sudo=sudo
+  $sudo apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release >/dev/null
+cmake --build build -j"$(nproc)"
