@@ -62,10 +62,15 @@ if(SHCT_BUILD_TESTS)
     file(GLOB test_srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/${room}/*_test.cc)
     if(test_srcs)
       add_executable(test_${room} ${test_srcs})
-      target_link_libraries(test_${room} PRIVATE shct_${room} shct_apps GTest::gtest GTest::gtest_main)
-      target_compile_definitions(test_${room} PRIVATE
-        SHCT_BINARY="$<TARGET_FILE:shct>" SHCT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-      add_dependencies(test_${room} shct)
+      # Each room's tests link that room only (and what it depends on), so one room's
+      # tests build while another room is half-written.
+      target_link_libraries(test_${room} PRIVATE shct_${room} GTest::gtest GTest::gtest_main)
+      target_compile_definitions(test_${room} PRIVATE SHCT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+      if(room STREQUAL "apps")
+        # The command-line tests run the real binary.
+        target_compile_definitions(test_${room} PRIVATE SHCT_BINARY="$<TARGET_FILE:shct>")
+        add_dependencies(test_${room} shct)
+      endif()
       gtest_discover_tests(test_${room} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
     endif()
   endforeach()
