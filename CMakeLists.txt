@@ -82,7 +82,7 @@ if(SHCT_BUILD_BENCHMARKS)
   foreach(src ${bench_srcs})
     get_filename_component(name ${src} NAME_WE)
     add_executable(${name} ${src})
-    target_link_libraries(${name} PRIVATE shct_apps benchmark::benchmark)
+    target_link_libraries(${name} PRIVATE shct_calib shct_sim benchmark::benchmark)
   endforeach()
 endif()
 
