@@ -48,7 +48,12 @@ class StatusOr {
   StatusOr(Status status) : v_(std::move(status)) {}           // NOLINT: implicit by design
 
   bool ok() const { return std::holds_alternative<T>(v_); }
-  Status status() const { return ok() ? Status::Ok() : std::get<Status>(v_); }
+  // A reference (not a copy), so that `const std::string& m = x.status().message();`
+  // does not dangle.
+  const Status& status() const {
+    static const Status kOk;
+    return ok() ? kOk : std::get<Status>(v_);
+  }
   const T& value() const& { return std::get<T>(v_); }
   T& value() & { return std::get<T>(v_); }
   T&& value() && { return std::get<T>(std::move(v_)); }
