@@ -1,0 +1,35 @@
+#pragma once
+// From a linear regression of one channel to its calibration parameters, with the
+// regression's predicted uncertainties propagated (SPEC §4, §5.4).
+//
+// The standard methods estimate the row p = S nᵀ (3) and the offset O of a channel from
+// V = pᵀ x + O. Then S = |p|, n = p / S, and to first order
+//     σ²_S = nᵀ Σ_p n,
+//     Σ_n = J Σ_p Jᵀ,  J = (I − n nᵀ) / S   (tangent to the sphere at n),
+//     std.axis_deg = sqrt(trace Σ_n) in degrees (SPEC §5.4),
+// with Σ_p the 3×3 block of the regression covariance.
+
+#include <string>
+
+#include <Eigen/Core>
+
+#include "core/calibration.h"
+
+namespace shct {
+
+// `x` = (p_x, p_y, p_z, O) and `covariance` its 4×4 covariance, in V/(unit) and V.
+// Sensitivity units follow x's (V/(mm/s²) for accelerometers, V/(rad/s) for gyros).
+struct AxisFit {
+  double sensitivity = 0.0;
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitX();
+  double offset = 0.0;
+  double sensitivity_std = 0.0;
+  double axis_std_deg = 0.0;
+  double offset_std = 0.0;
+};
+AxisFit AxisFitFromRegression(const Eigen::Vector4d& x, const Eigen::Matrix4d& covariance);
+
+// Angle between two axes, degrees (for comparisons with truth and nominal axes).
+double AngleBetweenDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b);
+
+}  // namespace shct

@@ -1,0 +1,34 @@
+#include "calib/provenance.h"
+
+#include "core/version.h"
+
+namespace shct {
+
+Provenance::Provenance(std::string method, const SessionManifest* session)
+    : method_(std::move(method)), session_(session ? session->session : "") {}
+
+void Provenance::AddTrial(const TrialEntry& entry, size_t frames_used) {
+  trials_.push_back({{"kind", TrialKindName(entry.kind)},
+                     {"file", entry.file},
+                     {"frames_used", frames_used}});
+}
+
+void Provenance::AddResidualRms(const std::string& channel, double rms_v) {
+  residuals_[channel] = rms_v;
+}
+
+void Provenance::AddWarning(const std::string& warning) { warnings_.push_back(warning); }
+
+nlohmann::ordered_json Provenance::ToJson() const {
+  nlohmann::ordered_json j;
+  j["method"] = method_;
+  j["tool_version"] = SHCT_VERSION;
+  if (!session_.empty()) j["session"] = session_;
+  j["trials"] = trials_;
+  j["residual_rms_v"] = residuals_;
+  j["warnings"] = warnings_;
+  for (auto it = extra_.begin(); it != extra_.end(); ++it) j[it.key()] = it.value();
+  return j;
+}
+
+}  // namespace shct

@@ -1,0 +1,44 @@
+#pragma once
+// Provenance of a calibration output (SPEC §5.4 "provenance"): method, trials and
+// frames used, residual RMS per channel, warnings, tool version. One shape for every
+// procedure so that users' scripts can read it the same way.
+//
+//   "provenance": {
+//     "method": "SO (wand positions + quasi-static gravity)",
+//     "tool_version": "0.1.0",
+//     "session": "2026-12-01",
+//     "trials": [{"kind": "so_motion", "file": "so_motion.csv", "frames_used": 8000}],
+//     "residual_rms_v": {"acc_1": 4.1e-4, ...},
+//     "warnings": ["..."]
+//   }
+
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "core/session.h"
+
+namespace shct {
+
+class Provenance {
+ public:
+  Provenance(std::string method, const SessionManifest* session);
+  void AddTrial(const TrialEntry& entry, size_t frames_used);
+  void AddResidualRms(const std::string& channel, double rms_v);
+  void AddWarning(const std::string& warning);
+  // Extra, procedure-specific entries (extend, never break).
+  nlohmann::ordered_json& extra() { return extra_; }
+  const std::vector<std::string>& warnings() const { return warnings_; }
+  nlohmann::ordered_json ToJson() const;
+
+ private:
+  std::string method_;
+  std::string session_;
+  nlohmann::ordered_json trials_ = nlohmann::ordered_json::array();
+  nlohmann::ordered_json residuals_ = nlohmann::ordered_json::object();
+  std::vector<std::string> warnings_;
+  nlohmann::ordered_json extra_ = nlohmann::ordered_json::object();
+};
+
+}  // namespace shct

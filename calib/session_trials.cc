@@ -1,0 +1,24 @@
+#include "calib/session_trials.h"
+
+#include "calib/inspect.h"
+#include "io/trial_csv.h"
+
+namespace shct {
+
+StatusOr<Trial> LoadSessionTrial(const SessionManifest& session, const TrialEntry& entry,
+                                 Warnings* warnings) {
+  return ReadTrial(entry.file_path, TrialOptionsFor(session, entry), warnings);
+}
+
+StatusOr<std::vector<const TrialEntry*>> RequireTrials(const SessionManifest& session,
+                                                       TrialKind kind,
+                                                       const std::string& needed_by) {
+  std::vector<const TrialEntry*> out = session.TrialsOfKind(kind);
+  if (out.empty()) {
+    return Status::Error(session.path + ": no '" + TrialKindName(kind) +
+                         "' trial (needed by " + needed_by + ")");
+  }
+  return out;
+}
+
+}  // namespace shct

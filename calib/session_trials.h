@@ -1,0 +1,23 @@
+#pragma once
+// Reading the trials of a session for a calibration procedure: the reader options come
+// from the helmet and the entry's rig (calib/inspect.h TrialOptionsFor), and errors
+// keep the reader's file:line:col message.
+
+#include <vector>
+
+#include "core/session.h"
+#include "core/status.h"
+#include "core/trial.h"
+
+namespace shct {
+
+StatusOr<Trial> LoadSessionTrial(const SessionManifest& session, const TrialEntry& entry,
+                                 Warnings* warnings);
+
+// The entries of `kind`; an error naming the manifest and the missing kind if there
+// are none ("session.yaml: no 'dp_static' trial (needed by calibrate-dp)").
+StatusOr<std::vector<const TrialEntry*>> RequireTrials(const SessionManifest& session,
+                                                       TrialKind kind,
+                                                       const std::string& needed_by);
+
+}  // namespace shct
