@@ -1,0 +1,206 @@
+// Helmet description YAML (SPEC §5.2).
+
+#include "io/helmet_yaml.h"
+
+#include <map>
+#include <set>
+
+#include "core/trial.h"
+#include "io/atomic_file.h"
+#include "io/yaml_util.h"
+
+namespace shct {
+namespace {
+
+using yaml_io::Field;
+using yaml_io::FieldError;
+using yaml_io::MapFields;
+
+// A rigid fit (SPEC §4, SO positions) needs at least three non-collinear markers.
+constexpr size_t kMinMarkers = 3;
+
+std::string LineOf(const Field& f) { return std::to_string(f.mark.line + 1); }
+
+Status ReadChannels(const std::string& file,
+                    const Field& field,
+                    ColumnClass expected_class,
+                    const char* expected_form,
+                    std::map<std::string, Field>* seen,
+                    std::vector<std::string>* out) {
+  std::vector<Field> elements;
+  SHCT_RETURN_IF_ERROR(yaml_io::ToStringList(file, field, out, &elements));
+  for (size_t i = 0; i < out->size(); ++i) {
+    const std::string& name = (*out)[i];
+    if (ClassifyColumn(name) != expected_class) {
+      return FieldError(file, elements[i],
+                        std::string("expected a channel name ") + expected_form +
+                            " (a trial column), got '" + name + "'");
+    }
+    auto [it, inserted] = seen->emplace(name, elements[i]);
+    if (!inserted) {
+      return FieldError(
+          file, elements[i],
+          "duplicate channel '" + name + "' (first at line " + LineOf(it->second) + ")");
+    }
+  }
+  return Status::Ok();
+}
+
+bool IsUsableMarkerName(const std::string& name) {
+  for (char c : name) {
+    const unsigned char u = static_cast<unsigned char>(c);
+    if (u <= 0x20 || u == 0x7f || c == ',' || c == '"' || c == '\'') return false;
+  }
+  return !name.empty();
+}
+
+StatusOr<HelmetDescription> ParseImpl(std::string_view text, const std::string& file) {
+  StatusOr<Field> doc = yaml_io::LoadDocument(text, file);
+  if (!doc.ok()) return doc.status();
+  StatusOr<MapFields> top = MapFields::Of(file, *doc);
+  if (!top.ok()) return top.status();
+
+  HelmetDescription helmet;
+  helmet.path = file;
+  std::map<std::string, Field> channels;  // every channel name → where it was listed
+
+  StatusOr<Field> acc = top->Require("accelerometers");
+  if (!acc.ok()) return acc.status();
+  SHCT_RETURN_IF_ERROR(ReadChannels(file, *acc, ColumnClass::kAccelerometer, "acc_<N>",
+                                    &channels, &helmet.accelerometers));
+  if (helmet.accelerometers.empty()) {
+    return FieldError(file, *acc, "expected at least one accelerometer channel");
+  }
+  const std::set<std::string> accelerometers(helmet.accelerometers.begin(),
+                                             helmet.accelerometers.end());
+
+  if (std::optional<Field> gyro = top->Get("gyroscopes")) {
+    SHCT_RETURN_IF_ERROR(ReadChannels(file, *gyro, ColumnClass::kGyroscope, "gyro_<N>",
+                                      &channels, &helmet.gyroscopes));
+  }
+
+  if (std::optional<Field> sites = top->Get("sites")) {
+    std::vector<Field> entries;
+    SHCT_RETURN_IF_ERROR(yaml_io::ToSequence(file, *sites, &entries));
+    std::map<std::string, Field> site_names;
+    std::map<std::string, std::string> site_of_channel;
+    for (const Field& entry : entries) {
+      StatusOr<MapFields> m = MapFields::Of(file, entry);
+      if (!m.ok()) return m.status();
+      Site site;
+      StatusOr<Field> name = m->Require("name");
+      if (!name.ok()) return name.status();
+      SHCT_RETURN_IF_ERROR(yaml_io::ToString(file, *name, &site.name));
+      auto [it, inserted] = site_names.emplace(site.name, *name);
+      if (!inserted) {
+        return FieldError(file, *name,
+                          "duplicate site '" + site.name + "' (first at line " +
+                              LineOf(it->second) + ")");
+      }
+      StatusOr<Field> list = m->Require("channels");
+      if (!list.ok()) return list.status();
+      std::vector<Field> elements;
+      SHCT_RETURN_IF_ERROR(yaml_io::ToStringList(file, *list, &site.channels, &elements));
+      if (site.channels.empty()) {
+        return FieldError(file, *list, "expected at least one accelerometer channel");
+      }
+      for (size_t i = 0; i < site.channels.size(); ++i) {
+        const std::string& ch = site.channels[i];
+        if (accelerometers.count(ch) == 0) {
+          return FieldError(file, elements[i],
+                            "channel '" + ch + "' is not one of the accelerometers");
+        }
+        auto [other, fresh] = site_of_channel.emplace(ch, site.name);
+        if (!fresh) {
+          return FieldError(file, elements[i],
+                            "channel '" + ch + "' is already in site '" + other->second +
+                                "' (a channel has one location)");
+        }
+      }
+      helmet.sites.push_back(std::move(site));
+    }
+  }
+
+  if (std::optional<Field> markers = top->Get("markers")) {
+    std::vector<Field> elements;
+    SHCT_RETURN_IF_ERROR(
+        yaml_io::ToStringList(file, *markers, &helmet.markers, &elements));
+    std::map<std::string, Field> seen;
+    for (size_t i = 0; i < helmet.markers.size(); ++i) {
+      const std::string& name = helmet.markers[i];
+      if (!IsUsableMarkerName(name)) {
+        return FieldError(file, elements[i],
+                          "expected a marker name without spaces, commas or quotes "
+                          "(its trial columns are <name>_x, _y, _z), got '" +
+                              name + "'");
+      }
+      auto [it, inserted] = seen.emplace(name, elements[i]);
+      if (!inserted) {
+        return FieldError(
+            file, elements[i],
+            "duplicate marker '" + name + "' (first at line " + LineOf(it->second) + ")");
+      }
+    }
+    if (!helmet.markers.empty() && helmet.markers.size() < kMinMarkers) {
+      return FieldError(file, *markers,
+                        "expected at least 3 helmet markers (the rigid fit of SO trials "
+                        "needs 3), got " +
+                            std::to_string(helmet.markers.size()));
+    }
+  }
+  return helmet;
+}
+
+}  // namespace
+
+StatusOr<HelmetDescription> ParseHelmetYaml(std::string_view text,
+                                            const std::string& name) {
+  try {
+    return ParseImpl(text, name);
+  } catch (const YAML::Exception& e) {
+    return InputError(name, e.mark.line + 1, e.mark.column + 1,
+                      yaml_io::OneLine("malformed YAML: " + e.msg));
+  } catch (const std::exception& e) {
+    return InputError(name, std::string("cannot read helmet description: ") + e.what());
+  }
+}
+
+StatusOr<HelmetDescription> ReadHelmetYaml(const std::string& path) {
+  StatusOr<std::string> text = ReadWholeFile(path);
+  if (!text.ok()) return text.status();
+  return ParseHelmetYaml(*text, path);
+}
+
+Status WriteHelmetYaml(const std::string& path, const HelmetDescription& helmet) {
+  YAML::Emitter out;
+  out << YAML::BeginMap;
+  out << YAML::Key << "accelerometers" << YAML::Value;
+  yaml_io::EmitStringList(out, helmet.accelerometers);
+  out << YAML::Key << "gyroscopes" << YAML::Value;
+  yaml_io::EmitStringList(out, helmet.gyroscopes);
+  out << YAML::Key << "sites" << YAML::Value;
+  if (helmet.sites.empty()) out << YAML::Flow;
+  out << YAML::BeginSeq;
+  for (const Site& site : helmet.sites) {
+    out << YAML::Flow << YAML::BeginMap;
+    out << YAML::Key << "name" << YAML::Value << site.name;
+    out << YAML::Key << "channels" << YAML::Value;
+    yaml_io::EmitStringList(out, site.channels);
+    out << YAML::EndMap;
+  }
+  out << YAML::EndSeq;
+  out << YAML::Key << "markers" << YAML::Value;
+  yaml_io::EmitStringList(out, helmet.markers);
+  out << YAML::EndMap;
+
+  StatusOr<std::string> text = yaml_io::EmittedText(path, out);
+  if (!text.ok()) return text.status();
+  StatusOr<HelmetDescription> check = ParseHelmetYaml(*text, path);
+  if (!check.ok()) {
+    return Status::Error(path + ": refusing to write an invalid helmet description (" +
+                         check.status().message() + ")");
+  }
+  return WriteFileAtomically(path, *text);
+}
+
+}  // namespace shct

@@ -1,0 +1,264 @@
+// Session manifest YAML (SPEC §5.7).
+
+#include "io/session_yaml.h"
+
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <system_error>
+
+#include "io/atomic_file.h"
+#include "io/helmet_yaml.h"
+#include "io/rig_yaml.h"
+#include "io/yaml_util.h"
+
+namespace shct {
+namespace {
+
+namespace fs = std::filesystem;
+using yaml_io::Field;
+using yaml_io::FieldError;
+using yaml_io::MapFields;
+
+constexpr TrialKind kAllKinds[] = {
+    TrialKind::kSoReference, TrialKind::kSoWand,   TrialKind::kSoMotion,
+    TrialKind::kMp,          TrialKind::kDpStatic, TrialKind::kDpDynamic,
+    TrialKind::kDpVerify,    TrialKind::kRest,
+};
+
+std::string KindList() {
+  std::string s;
+  for (TrialKind k : kAllKinds)
+    s += std::string(s.empty() ? "" : ", ") + TrialKindName(k);
+  return s;
+}
+
+// The manifest as parsed, with where each path was written (for later messages).
+struct ParsedTrial {
+  TrialEntry entry;
+  Field file, rig, site;
+};
+struct ParsedManifest {
+  SessionManifest manifest;
+  Field helmet;
+  std::vector<ParsedTrial> trials;
+};
+
+Status ReadTrial(const std::string& file, const Field& field, ParsedTrial* out) {
+  StatusOr<MapFields> m = MapFields::Of(file, field);
+  if (!m.ok()) return m.status();
+  TrialEntry& t = out->entry;
+  t.manifest_line = field.mark.line + 1;
+
+  StatusOr<Field> kind = m->Require("kind");
+  if (!kind.ok()) return kind.status();
+  std::string kind_name;
+  SHCT_RETURN_IF_ERROR(yaml_io::ToString(file, *kind, &kind_name));
+  if (!ParseTrialKind(kind_name, &t.kind)) {
+    return FieldError(
+        file, *kind,
+        "unknown trial kind '" + kind_name + "'; expected one of " + KindList());
+  }
+
+  StatusOr<Field> trial_file = m->Require("file");
+  if (!trial_file.ok()) return trial_file.status();
+  SHCT_RETURN_IF_ERROR(yaml_io::ToString(file, *trial_file, &t.file));
+  out->file = *trial_file;
+
+  if (t.kind == TrialKind::kSoWand) {
+    StatusOr<Field> site = m->Require("site");
+    if (!site.ok()) return site.status();
+    SHCT_RETURN_IF_ERROR(yaml_io::ToString(file, *site, &t.site));
+    out->site = *site;
+    StatusOr<Field> tip = m->Require("tip_mm");
+    if (!tip.ok()) return tip.status();
+    SHCT_RETURN_IF_ERROR(yaml_io::ToNumber(file, *tip, &t.tip_mm));
+    if (!(t.tip_mm > 0.0)) {
+      return FieldError(file, *tip,
+                        "expected a positive distance from WAND_2 to the tip (mm), got " +
+                            yaml_io::FormatNumber(t.tip_mm));
+    }
+  }
+  if (TrialKindNeedsRig(t.kind)) {
+    StatusOr<Field> rig = m->Require("rig");
+    if (!rig.ok()) return rig.status();
+    SHCT_RETURN_IF_ERROR(yaml_io::ToString(file, *rig, &t.rig));
+    out->rig = *rig;
+  }
+  if (t.kind == TrialKind::kRest) {
+    if (std::optional<Field> g = m->Get("gravity_in_helmet")) {
+      Eigen::Vector3d v;
+      SHCT_RETURN_IF_ERROR(yaml_io::ToVector3(file, *g, &v));
+      const double norm = v.stableNorm();
+      if (!(norm > 0.0) || !std::isfinite(norm)) {
+        return FieldError(file, *g, "expected a non-zero direction of gravity in {H}");
+      }
+      t.gravity_in_helmet = v / norm;
+    }
+  }
+  return Status::Ok();
+}
+
+StatusOr<ParsedManifest> ParseStructure(const std::string& text,
+                                        const std::string& file) {
+  StatusOr<Field> doc = yaml_io::LoadDocument(text, file);
+  if (!doc.ok()) return doc.status();
+  StatusOr<MapFields> top = MapFields::Of(file, *doc);
+  if (!top.ok()) return top.status();
+
+  ParsedManifest parsed;
+  SessionManifest& s = parsed.manifest;
+  s.path = file;
+  StatusOr<Field> session = top->Require("session");
+  if (!session.ok()) return session.status();
+  SHCT_RETURN_IF_ERROR(yaml_io::ToString(file, *session, &s.session));
+
+  StatusOr<Field> helmet = top->Require("helmet");
+  if (!helmet.ok()) return helmet.status();
+  SHCT_RETURN_IF_ERROR(yaml_io::ToString(file, *helmet, &s.helmet));
+  parsed.helmet = *helmet;
+
+  if (std::optional<Field> g = top->Get("gravity_mm_s2")) {
+    SHCT_RETURN_IF_ERROR(yaml_io::ToNumber(file, *g, &s.gravity_mm_s2));
+    if (!(s.gravity_mm_s2 > 0.0)) {
+      return FieldError(file, *g,
+                        "expected a positive magnitude of gravity (mm/s^2), got " +
+                            yaml_io::FormatNumber(s.gravity_mm_s2));
+    }
+  }
+
+  StatusOr<Field> trials = top->Require("trials");
+  if (!trials.ok()) return trials.status();
+  std::vector<Field> entries;
+  SHCT_RETURN_IF_ERROR(yaml_io::ToSequence(file, *trials, &entries));
+  for (const Field& entry : entries) {
+    ParsedTrial t;
+    SHCT_RETURN_IF_ERROR(ReadTrial(file, entry, &t));
+    parsed.trials.push_back(std::move(t));
+  }
+  return parsed;
+}
+
+StatusOr<ParsedManifest> ParseGuarded(const std::string& text, const std::string& file) {
+  try {
+    return ParseStructure(text, file);
+  } catch (const YAML::Exception& e) {
+    return InputError(file, e.mark.line + 1, e.mark.column + 1,
+                      yaml_io::OneLine("malformed YAML: " + e.msg));
+  } catch (const std::exception& e) {
+    return InputError(file, std::string("cannot read session manifest: ") + e.what());
+  }
+}
+
+std::string Resolve(const std::string& manifest, const std::string& relative) {
+  const fs::path p(relative);
+  if (p.is_absolute()) return relative;
+  return (fs::path(manifest).parent_path() / p).string();
+}
+
+// The file `resolved` (written at `field` of the manifest) must exist.
+Status CheckExists(const std::string& manifest,
+                   const Field& field,
+                   const std::string& what,
+                   const std::string& resolved) {
+  std::error_code ec;
+  const fs::file_status st = fs::status(resolved, ec);
+  if (!fs::exists(st)) {
+    return FieldError(manifest, field, what + " '" + resolved + "' not found");
+  }
+  if (fs::is_directory(st)) {
+    return FieldError(manifest, field,
+                      what + " '" + resolved + "' is a folder, expected a file");
+  }
+  return Status::Ok();
+}
+
+std::string SiteList(const HelmetDescription& helmet) {
+  if (helmet.sites.empty()) return "it has no sites";
+  std::string s = "its sites: ";
+  for (size_t i = 0; i < helmet.sites.size(); ++i)
+    s += (i ? ", " : "") + helmet.sites[i].name;
+  return s;
+}
+
+}  // namespace
+
+StatusOr<SessionManifest> ReadSessionYaml(const std::string& path) {
+  StatusOr<std::string> text = ReadWholeFile(path);
+  if (!text.ok()) return text.status();
+  StatusOr<ParsedManifest> parsed = ParseGuarded(*text, path);
+  if (!parsed.ok()) return parsed.status();
+  SessionManifest& s = parsed->manifest;
+
+  s.helmet_path = Resolve(path, s.helmet);
+  SHCT_RETURN_IF_ERROR(CheckExists(path, parsed->helmet, "helmet file", s.helmet_path));
+  StatusOr<HelmetDescription> helmet = ReadHelmetYaml(s.helmet_path);
+  if (!helmet.ok()) return helmet.status();
+  s.helmet_description = *helmet;
+
+  std::map<std::string, RigDescription> rigs;  // resolved path → rig, each read once
+  for (ParsedTrial& p : parsed->trials) {
+    TrialEntry& t = p.entry;
+    t.file_path = Resolve(path, t.file);
+    SHCT_RETURN_IF_ERROR(CheckExists(path, p.file, "trial file", t.file_path));
+    if (t.kind == TrialKind::kSoWand &&
+        s.helmet_description.FindSite(t.site) == nullptr) {
+      return FieldError(path, p.site,
+                        "site '" + t.site + "' is not in the helmet " + s.helmet_path +
+                            " (" + SiteList(s.helmet_description) + ")");
+    }
+    if (TrialKindNeedsRig(t.kind)) {
+      t.rig_path = Resolve(path, t.rig);
+      auto it = rigs.find(t.rig_path);
+      if (it == rigs.end()) {
+        SHCT_RETURN_IF_ERROR(CheckExists(path, p.rig, "rig file", t.rig_path));
+        StatusOr<RigDescription> rig = ReadRigYaml(t.rig_path);
+        if (!rig.ok()) return rig.status();
+        it = rigs.emplace(t.rig_path, *rig).first;
+      }
+      t.rig_description = it->second;
+    }
+    s.trials.push_back(t);
+  }
+  return std::move(parsed->manifest);
+}
+
+Status WriteSessionYaml(const std::string& path, const SessionManifest& session) {
+  YAML::Emitter out;
+  out << YAML::BeginMap;
+  out << YAML::Key << "session" << YAML::Value << session.session;
+  out << YAML::Key << "helmet" << YAML::Value << session.helmet;
+  out << YAML::Key << "gravity_mm_s2" << YAML::Value
+      << yaml_io::FormatNumber(session.gravity_mm_s2);
+  out << YAML::Key << "trials" << YAML::Value;
+  if (session.trials.empty()) out << YAML::Flow;
+  out << YAML::BeginSeq;
+  for (const TrialEntry& t : session.trials) {
+    out << YAML::Flow << YAML::BeginMap;
+    out << YAML::Key << "kind" << YAML::Value << TrialKindName(t.kind);
+    out << YAML::Key << "file" << YAML::Value << t.file;
+    if (t.kind == TrialKind::kSoWand) {
+      out << YAML::Key << "site" << YAML::Value << t.site;
+      out << YAML::Key << "tip_mm" << YAML::Value << yaml_io::FormatNumber(t.tip_mm);
+    }
+    if (TrialKindNeedsRig(t.kind)) out << YAML::Key << "rig" << YAML::Value << t.rig;
+    if (t.kind == TrialKind::kRest) {
+      out << YAML::Key << "gravity_in_helmet" << YAML::Value;
+      yaml_io::EmitVector3(out, t.gravity_in_helmet);
+    }
+    out << YAML::EndMap;
+  }
+  out << YAML::EndSeq;
+  out << YAML::EndMap;
+
+  StatusOr<std::string> text = yaml_io::EmittedText(path, out);
+  if (!text.ok()) return text.status();
+  StatusOr<ParsedManifest> check = ParseGuarded(*text, path);
+  if (!check.ok()) {
+    return Status::Error(path + ": refusing to write an invalid session manifest (" +
+                         check.status().message() + ")");
+  }
+  return WriteFileAtomically(path, *text);
+}
+
+}  // namespace shct

@@ -1,0 +1,41 @@
+#pragma once
+// Session manifest YAML (SPEC §5.7): one calibration session and its trials.
+//
+//   session: 2026-12-01          # required; kept as the text written (not a date)
+//   helmet: helmet.yaml          # required; path relative to the manifest's folder
+//   gravity_mm_s2: 9810          # optional, default 9810, > 0
+//   trials:                      # required (may be empty)
+//     - {kind: so_wand, file: wand_s1.csv, site: s1, tip_mm: 100}
+//     - {kind: mp, file: mp_x.csv, rig: mp_x.yaml}
+//     - {kind: rest, file: rest.csv, gravity_in_helmet: [0, 0, -1]}
+//
+// Every trial needs `kind` (one of so_reference, so_wand, so_motion, mp, dp_static,
+// dp_dynamic, dp_verify, rest) and `file`. so_wand needs `site` (a site of the helmet)
+// and `tip_mm` (> 0); mp and dp_* need `rig`. rest takes `gravity_in_helmet`, the
+// direction of g in {H}: any non-zero 3-vector, normalised on reading (so [0, 0, -9.81]
+// is accepted and means upright); default [0, 0, -1]. Keys a kind does not use, and
+// unknown keys, are ignored (extend, never break).
+//
+// Relative paths (trial files, helmet, rigs) are resolved against the manifest's
+// folder; absolute ones are kept. A referenced file that does not exist is reported at
+// the manifest's line:col with the resolved path. The helmet and every rig are read and
+// validated (their own errors name their own file); a rig shared by several trials is
+// read once.
+
+#include <string>
+
+#include "core/session.h"
+#include "core/status.h"
+
+namespace shct {
+
+// Reads the manifest, resolves trial/helmet/rig paths relative to the manifest's
+// folder, reads the helmet and every rig, and validates. Records each entry's
+// manifest_line (1-based).
+StatusOr<SessionManifest> ReadSessionYaml(const std::string& path);
+// Writes manifest fields as written (TrialEntry::file, ::rig, SessionManifest::helmet —
+// relative paths), not the resolved ones; atomically, and only if the result would
+// parse (the referenced files are not checked).
+Status WriteSessionYaml(const std::string& path, const SessionManifest& session);
+
+}  // namespace shct
