@@ -1,0 +1,156 @@
+#pragma once
+// A complete simulated calibration campaign in the data contract (SPEC §5): the
+// simulator is the independent witness of the physics (ARCHITECTURE.md) — it uses the
+// geometry basics and the io/ writers, never estimators/, calib/ or
+// models/rig_kinematics.
+//
+// SimulateCampaign(options, DIR) writes
+//   DIR/helmet.yaml                       SPEC §5.2 (sites, channels, H1..H4)
+//   DIR/mp_x.yaml, DIR/mp_y.yaml          MP, one horizontal joint (x of {0}) at
+//                                         rig_axis_height_mm, {H} origin mp_length_mm
+//                                         below it; mp_y: helmet remounted rotated 90°
+//                                         about the vertical (R_mount = Rz(90°))
+//   DIR/dp.yaml                           DP: joint 1 about x of {0}; joint 2 about z of
+//                                         link 1, dp_arm_mm below; {H} origin
+//                                         dp_slider_mm off the second axis (x) and
+//                                         dp_drop_mm lower; non-zero encoder zeros
+//   DIR/session.yaml                      SPEC §5.7, trial files:
+//     so_reference.csv   CROSS_O, CROSS_X, CROSS_Y (at (0,0,0), (150,0,0), (20,160,0)
+//                        in {H}) and H1..H4; still helmet; markers only
+//     wand_<site>.csv    WAND_1, WAND_2 and H1..H4: helmet held by hand (1 mm, 0.5°
+//                        sway), the wand pivoting about its tip at the site centre
+//                        (entries carry site and tip_mm)
+//     so_motion.csv      H1..H4 + acc_* + gyro_*: quasi-static tumbling (motions.h)
+//     mp_x.csv, mp_y.csv enc_1 + sensors: driven θ = A sin(2π f t) (faded in/out), or
+//                        with mp_free_swing the exact free pendulum
+//     dp_static.csv      enc_1, enc_2 + sensors: the attitudes held, smooth moves
+//     dp_dynamic.csv     enc_1, enc_2 + sensors: multi-sine on both axes
+//     rest.csv           sensors: helmet upright and still (gravity_in_helmet [0,0,−1])
+//     dp_verify.csv      enc_1, enc_2 + sensors: another multi-sine
+//   DIR/dp_verify_truth.csv               true ω̇, a₀ − g, ω in {H} (SPEC §5.5)
+//   DIR/truth.json                        the true calibration (SPEC §5.4)
+// With sessions = N > 1, session k ≥ 2 lives in DIR/session_k/ (session.yaml, trial
+// files, dp_verify_truth.csv) and refers to ../helmet.yaml and the shared rigs
+// ../mp_x.yaml, ...; sessions are named "session_1" … "session_N"; offsets drift by a
+// random walk of offset_drift_v rms per session, everything else is the helmet's own.
+//
+// Durations are TruthOptions' times duration_scale, floored at: so_reference, so_wand,
+// rest 1 s; mp 3 s; dp_dynamic 4 s; dp_verify 3 s; so_motion 12 s (a shorter tumble
+// would not be quasi-static); dp_static holds 0.3 s (moves are not scaled: a faster
+// move would be violent). Fades of the driven motions are at most a quarter of the
+// trial.
+//
+// Example usage:
+//   CampaignOptions options;
+//   CampaignSummary summary;
+//   SHCT_RETURN_IF_ERROR(SimulateCampaign(options, "/tmp/campaign", &summary));
+//
+//   // In memory (tests of estimators that do not want files):
+//   StatusOr<Campaign> campaign = Campaign::Create(options);
+//   SimulatedTrial dp = campaign->Simulate(campaign->FindTrial(0, "dp_dynamic.csv"));
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/calibration.h"
+#include "core/rig.h"
+#include "core/session.h"
+#include "core/status.h"
+#include "sim/helmet_truth.h"
+#include "sim/options.h"
+#include "sim/trial_simulation.h"
+
+namespace shct::sim {
+
+// The rigs of the campaign (plain descriptions, as written to the rig YAMLs).
+enum class MpMounting { kX, kY };  // kY: helmet rotated 90° about the vertical
+RigDescription MakeMpRig(const TruthOptions& truth, MpMounting mounting);
+RigDescription MakeDpRig(const TruthOptions& truth);
+
+// Plans of single trials (truth only; noise is applied by SimulateTrial).
+// A rig driven by one angle function per joint, sensors on, one encoder per joint.
+TrialPlan RigTrialPlan(const RigDescription& rig,
+                       std::vector<AngleFunction> angles,
+                       double rate_hz,
+                       double duration_s);
+// A DP motion (SVVP presets or the campaign's multi-sines, options.h) on `rig`.
+TrialPlan DpMotionPlan(const RigDescription& rig,
+                       const std::pair<MultiSine, MultiSine>& motion,
+                       double rate_hz,
+                       double duration_s);
+// The helmet still in `pose`, sensors only (rest trials).
+TrialPlan StillPlan(const RigidTransform& pose, double rate_hz, double duration_s);
+
+// One trial of a session: its manifest entry and its plan.
+struct PlannedTrial {
+  int session = 0;   // 0-based
+  int index = 0;     // position in the manifest
+  TrialEntry entry;  // kind, file, site/tip_mm, rig (relative), gravity_in_helmet
+  TrialPlan plan;
+};
+
+struct TrialSummary {
+  std::string file;  // path written
+  std::string kind;  // so_reference, ...
+  size_t frames = 0;
+  double rate_hz = 0.0;
+  size_t columns = 0;  // including t
+};
+
+struct CampaignSummary {
+  std::vector<std::string> files_written;  // every file, in writing order
+  std::vector<TrialSummary> trials;
+  size_t values = 0;  // Σ frames × columns over all trial files
+};
+
+// The truth of a campaign, built once from the options: helmet, rigs, session offsets,
+// and the plan of every trial. Cheap to build; simulating a trial is the work.
+class Campaign {
+ public:
+  // Fails (with the message of CampaignOptions::Check) on invalid options.
+  static StatusOr<Campaign> Create(const CampaignOptions& options);
+
+  const CampaignOptions& options() const { return options_; }
+  const HelmetTruth& helmet() const { return helmet_; }
+  const RigDescription& mp_x_rig() const { return mp_x_; }
+  const RigDescription& mp_y_rig() const { return mp_y_; }
+  const RigDescription& dp_rig() const { return dp_; }
+  const std::vector<SessionOffsetsTruth>& session_offsets() const { return offsets_; }
+  const std::vector<std::string>& session_names() const { return session_names_; }
+  // Folder of session s (0-based) relative to DIR: "" for the first, "session_k/" else.
+  std::string SessionFolder(int session) const;
+
+  // The manifest of session s (relative paths; rig descriptions attached).
+  SessionManifest Manifest(int session) const;
+  // Every trial of session s, in manifest order.
+  std::vector<PlannedTrial> Plan(int session) const;
+  // The trial of session s whose file is `file` (e.g. "dp_dynamic.csv"); CHECK-fails if
+  // there is none.
+  PlannedTrial FindTrial(int session, const std::string& file) const;
+  // Simulates one planned trial with the campaign's noise (or `noise` if given).
+  SimulatedTrial Simulate(const PlannedTrial& planned,
+                          const std::optional<NoiseOptions>& noise = std::nullopt) const;
+  // What truth.json holds (SPEC §5.4).
+  Calibration TrueCalibration() const;
+
+ private:
+  Campaign() = default;
+  CampaignOptions options_;
+  HelmetTruth helmet_;
+  RigDescription mp_x_, mp_y_, dp_;
+  std::vector<SessionOffsetsTruth> offsets_;
+  std::vector<std::string> session_names_;
+};
+
+// Writes the whole campaign into out_dir (created if missing, with the session_k/
+// subfolders), file by file, each atomically. summary may be null.
+Status SimulateCampaign(const CampaignOptions& options,
+                        const std::string& out_dir,
+                        CampaignSummary* summary);
+
+// What truth.json holds; CHECK-fails on invalid options (check them first).
+Calibration TrueCalibration(const CampaignOptions& options);
+
+}  // namespace shct::sim

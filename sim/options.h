@@ -1,0 +1,188 @@
+#pragma once
+// Options of the simulator, split as in COLMAP's synthetic data: what is TRUE (helmet,
+// rigs, motions, durations, rates: TruthOptions) and how it is MEASURED (noise,
+// quantisation, gaps, outliers: NoiseOptions), plus the campaign (seed, sessions).
+//
+// Units are in the field names or comments: mm, s, deg (angles of motion specs and
+// misalignments; the physics itself runs in rad), V, Hz. Every default is inline.
+//
+// Example usage:
+//   CampaignOptions options;                   // the default campaign
+//   options.duration_scale = 0.1;              // short trials for a test
+//   options.noise = NoiseOptions::NoiseFree();
+//   SHCT_RETURN_IF_ERROR(options.Check());
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "core/status.h"
+#include "core/units.h"
+
+namespace shct::sim {
+
+// One accelerometer site of the helmet: a location on the shell holding one
+// (single-axis site) or three (triaxial site) elements. The wand of an so_wand trial
+// touches `centre_mm`; each element sits a few mm from it (TruthOptions::
+// element_offset_mm), a real, small SO position error.
+struct SiteSpec {
+  std::string name;                           // "s1", ...
+  Eigen::Vector3d centre_mm;                  // {H}
+  std::vector<Eigen::Vector3d> nominal_axes;  // one per element (normalised when used)
+};
+
+struct MarkerSpec {
+  std::string name;             // "H1", ...
+  Eigen::Vector3d position_mm;  // {H}
+};
+
+// θ(t) = offset + Σ amplitude·sin(2π f t + phase), with the sinusoidal part faded in and
+// out smoothly (C³ septic smoothstep over fade_s at each end) so that a trial starts and
+// ends at rest.
+struct Sinusoid {
+  double amplitude_deg = 0.0;
+  double frequency_hz = 1.0;
+  double phase_rad = 0.0;
+};
+struct MultiSine {
+  double offset_deg = 0.0;
+  std::vector<Sinusoid> components;
+  double fade_s = 1.0;  // smooth fade-in/out duration at each end, s (0 = none)
+};
+
+// A held DP attitude (joint angles, deg, before the encoder zero offsets).
+struct DpAttitude {
+  double theta1_deg = 0.0;
+  double theta2_deg = 0.0;
+};
+
+// The SVVP (seed's verification plan) motions of the DP, and the two of the campaign.
+enum class DpMotionPreset {
+  kSvvpSingleAxis,  // axis 1: 30° sin(2π·0.8 t), axis 2 still at 0
+  kSvvpSame,        // both axes 30° sin(2π·0.8 t)
+  kSvvpDifferent,   // axis 1: 30° at 0.8 Hz, axis 2: 45° at 0.5 Hz
+  kCalibration,     // dp_dynamic default: multi-sine on both axes
+  kVerification,    // dp_verify default: another multi-sine on both axes
+};
+// The pair (axis 1, axis 2) of a preset. SVVP presets have no fade (start in motion).
+std::pair<MultiSine, MultiSine> DpMotion(DpMotionPreset preset);
+
+std::vector<SiteSpec> DefaultHelmetSites();      // 4 triaxial + 8 single-axis sites
+std::vector<MarkerSpec> DefaultHelmetMarkers();  // H1..H4, non-coplanar
+std::vector<DpAttitude> DefaultDpAttitudes();    // 14, spread over the sphere
+
+struct TruthOptions {
+  // Seed of the helmet's manufacturing spread (sensitivities, offsets, misalignments,
+  // element positions); 0 = use CampaignOptions::seed.
+  uint64_t seed = 0;
+  double gravity_mm_s2 = kDefaultGravityMmS2;  // g₀, mm/s²; g = (0, 0, −g₀) in {0}
+
+  // ---- Helmet (SPEC §3).
+  std::vector<SiteSpec> sites = DefaultHelmetSites();
+  std::vector<MarkerSpec> markers = DefaultHelmetMarkers();
+  double acc_sensitivity = 2.04e-6;       // V/(mm/s²), nominal
+  double acc_sensitivity_spread = 0.02;   // relative, uniform ±
+  double acc_offset_v = 2.5;              // V, nominal
+  double acc_offset_spread_v = 0.05;      // V, uniform ±
+  double acc_misalignment_min_deg = 1.0;  // angle of n from its nominal axis, uniform
+  double acc_misalignment_max_deg = 2.0;  //   in [min, max], random direction
+  double element_offset_mm = 2.0;  // element position − site centre, rms per axis
+  // Gyros: nominal axes x, y, z of {H}.
+  int gyroscopes = 3;
+  double gyro_sensitivity = 0.076;        // V/(rad/s), nominal
+  double gyro_sensitivity_spread = 0.02;  // relative, uniform ±
+  double gyro_offset_v = 2.5;             // V
+  double gyro_offset_spread_v = 0.05;     // V, uniform ±
+  double gyro_misalignment_min_deg = 0.3;
+  double gyro_misalignment_max_deg = 1.0;
+
+  // ---- Rigs (SPEC §4.2, §5.3). {0}: z up; the first axis of MP and DP is the x axis
+  // of {0} at height rig_axis_height_mm.
+  double rig_axis_height_mm = 1500.0;  // height of the MP / DP first axis, mm
+  double mp_length_mm = 700.0;         // MP axis → {H} origin (straight below), mm
+  double mp_zero_deg = -2.0;           // MP encoder zero offset, deg
+  double dp_arm_mm = 600.0;            // DP first axis → point of the second axis, mm
+  double dp_drop_mm = 100.0;           // second-axis point → level of {H} origin, mm
+  double dp_slider_mm = 80.0;          // {H} origin off the second axis (along x), mm
+  double dp_zero1_deg = 3.2;           // DP encoder zero offsets, deg (non-zero on
+  double dp_zero2_deg = -1.7;          //   purpose: the rig YAML must carry them)
+
+  // ---- Sample rates, Hz.
+  double so_rate_hz = 200.0;    // so_reference, so_wand, so_motion
+  double rig_rate_hz = 1000.0;  // mp, dp_*, rest
+
+  // ---- Durations, s (multiplied by CampaignOptions::duration_scale, then floored at
+  // the minimum stated in campaign.h so that every trial stays usable).
+  double so_reference_s = 5.0;
+  double so_wand_s = 4.0;
+  double so_motion_s = 30.0;
+  double mp_s = 10.0;
+  double dp_dynamic_s = 16.0;
+  double dp_verify_s = 10.0;
+  double rest_s = 4.0;
+  double dp_static_hold_s = 1.0;  // each attitude held this long (scaled)
+  double dp_static_move_s = 0.8;  // smooth move between attitudes (NOT scaled)
+
+  // ---- Motions.
+  double tip_mm = 100.0;            // WAND_2 → tip distance, mm
+  double wand_length_mm = 250.0;    // WAND_1 → WAND_2, mm
+  double wand_cone_deg = 25.0;      // half-angle of the wand's pivoting cone about the
+                                    //   site's outward normal, deg
+  double wand_precession_hz = 0.4;  // turns of the wand about the normal per second
+  double so_motion_yaw_rate_deg_s = 27.0;  // so_motion: spin about {H} z, deg/s
+  double so_motion_sway_mm = 2.0;          // so_motion: hand sway of the origin, mm
+  double mp_amplitude_deg = 35.0;          // driven MP: θ = A sin(2π f t), faded in/out
+  double mp_frequency_hz = 0.9;            //   (≠ sqrt(g₀/L)/2π ≈ 0.60 Hz)
+  double mp_free_swing_amplitude_deg = 30.0;  // free swing (CampaignOptions::
+                                              //   mp_free_swing), released from rest
+  std::vector<DpAttitude> dp_static_attitudes = DefaultDpAttitudes();
+  std::pair<MultiSine, MultiSine> dp_dynamic = DpMotion(DpMotionPreset::kCalibration);
+  std::pair<MultiSine, MultiSine> dp_verify = DpMotion(DpMotionPreset::kVerification);
+
+  // Step h of the central-difference stencils that differentiate the true trajectories
+  // (see sim/differentiation.h for the error bound), s.
+  double diff_step_s = 1e-3;
+};
+
+struct NoiseOptions {
+  double acc_noise_v = 0.4e-3;   // accelerometer white noise, V rms
+  double gyro_noise_v = 0.3e-3;  // gyro white noise, V rms
+  int adc_bits = 16;             // ADC resolution, bits; 0 = no quantisation
+  double adc_min_v = 0.0;        // ADC range, V: outputs clip at the rails
+  double adc_max_v = 5.0;
+  double marker_noise_mm = 0.4;          // per coordinate, mm rms
+  int marker_gaps_per_trial = 2;         // occlusions per marker per SO trial
+  int marker_gap_min_frames = 2;         // length of an occlusion, frames, uniform
+  int marker_gap_max_frames = 15;        //   in [min, max]
+  double encoder_resolution_deg = 0.01;  // encoder quantisation, deg; 0 = none
+  // Outliers (default off).
+  double marker_outlier_fraction = 0.0;  // fraction of SO frames with one marker jumped
+  double marker_outlier_mm = 30.0;       //   by this distance (random direction), mm
+  double acc_spike_fraction = 0.0;       // fraction of accelerometer samples spiked
+  double acc_spike_v = 0.5;              //   by ± this, V
+
+  // Everything off: no noise, gaps, outliers or quantisation (clipping stays: it only
+  // acts beyond the rails).
+  static NoiseOptions NoiseFree();
+  // ADC quantisation step, V (0 when adc_bits == 0).
+  double AdcStepV() const;
+};
+
+struct CampaignOptions {
+  TruthOptions truth;
+  NoiseOptions noise;
+  uint64_t seed = 1;             // seed of every random draw of the campaign
+  int sessions = 1;              // sessions (days); 1 at DIR/, k ≥ 2 at DIR/session_k/
+  double offset_drift_v = 0.02;  // rms random-walk step of every offset per session, V
+  bool mp_free_swing = false;    // MP trials swing freely at sqrt(g₀/L)/2π (the
+                                 //   ill-conditioned case) instead of being driven
+  double duration_scale = 1.0;   // multiplies every trial duration (tests: ≪ 1)
+
+  Status Check() const;
+  // The options as JSON (provenance of truth.json).
+  nlohmann::ordered_json ToJson() const;
+};
+
+}  // namespace shct::sim
