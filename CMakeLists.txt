@@ -16,6 +16,19 @@ option(SHCT_BUILD_FUZZERS "Build libFuzzer targets (needs clang)" OFF)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 
+if(SHCT_BUILD_FUZZERS)
+  # libFuzzer (scripts/fuzz.sh): clang only. Every target is instrumented — coverage
+  # for the fuzzer, AddressSanitizer, UndefinedBehaviorSanitizer (fatal) — so the
+  # fuzzers see into the io/ and core/ libraries they call, not just their own file.
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "SHCT_BUILD_FUZZERS needs clang: "
+                        "CC=clang CXX=clang++ cmake -DSHCT_BUILD_FUZZERS=ON ...")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined
+                      -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Ceres REQUIRED)
 find_package(gflags REQUIRED)
@@ -57,9 +70,9 @@ if(SHCT_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   include(GoogleTest)
-  # One test program per room: tests/<room>/*_test.cc, all linked to the built library.
+  # One test program per room: tests/<room>/*.cc (tests are *_test.cc, helpers beside).
   foreach(room core io models estimators sim calib apps)
-    file(GLOB test_srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/${room}/*_test.cc)
+    file(GLOB test_srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/${room}/*.cc)
     if(test_srcs)
       add_executable(test_${room} ${test_srcs})
       # Each room's tests link that room only (and what it depends on), so one room's
@@ -70,6 +83,11 @@ if(SHCT_BUILD_TESTS)
         # The command-line tests run the real binary.
         target_compile_definitions(test_${room} PRIVATE SHCT_BINARY="$<TARGET_FILE:shct>")
         add_dependencies(test_${room} shct)
+      endif()
+      if(room STREQUAL "calib")
+        # calib/ tests run simulated campaigns end to end (ARCHITECTURE.md): the
+        # simulator is their independent witness of the physics.
+        target_link_libraries(test_${room} PRIVATE shct_sim)
       endif()
       gtest_discover_tests(test_${room} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
     endif()
@@ -91,8 +109,9 @@ if(SHCT_BUILD_FUZZERS)
   foreach(src ${fuzz_srcs})
     get_filename_component(name ${src} NAME_WE)
     add_executable(${name} ${src})
-    target_compile_options(${name} PRIVATE -fsanitize=fuzzer,address)
-    target_link_options(${name} PRIVATE -fsanitize=fuzzer,address)
+    # The sanitizers come from the global options above; this adds libFuzzer's main.
+    target_compile_options(${name} PRIVATE -fsanitize=fuzzer)
+    target_link_options(${name} PRIVATE -fsanitize=fuzzer)
     target_link_libraries(${name} PRIVATE shct_io)
   endforeach()
 endif()

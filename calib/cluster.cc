@@ -1,0 +1,114 @@
+// Merging clusters A and G; see calib/cluster.h.
+#include "calib/cluster.h"
+
+#include <algorithm>
+#include <utility>
+
+#include "core/version.h"
+#include "io/calibration_json.h"
+#include "io/calibration_mat.h"
+
+namespace shct {
+namespace {
+
+// Entries of `offsets` whose channel is one of `is_kept`.
+template <typename Pred>
+std::vector<std::pair<std::string, ChannelOffset>> Keep(const SessionOffsets& offsets,
+                                                        Pred is_kept) {
+  std::vector<std::pair<std::string, ChannelOffset>> kept;
+  for (const auto& entry : offsets.channels) {
+    if (is_kept(entry.first)) kept.push_back(entry);
+  }
+  return kept;
+}
+
+}  // namespace
+
+StatusOr<Calibration> MergeClusters(const Calibration& accel, const Calibration& gyro) {
+  if (accel.accelerometers.empty()) {
+    return Status::Error(
+        "save-cluster: the accelerometer cluster (A) has no "
+        "accelerometers");
+  }
+  if (gyro.gyroscopes.empty()) {
+    return Status::Error("save-cluster: the gyro cluster (G) has no gyroscopes");
+  }
+  Calibration c;
+  c.gravity_mm_s2 = accel.gravity_mm_s2;
+  c.accelerometers = accel.accelerometers;
+  c.gyroscopes = gyro.gyroscopes;
+
+  const auto is_acc = [&](const std::string& ch) { return accel.FindAccelerometer(ch); };
+  const auto is_gyro = [&](const std::string& ch) { return gyro.FindGyroscope(ch); };
+  for (const SessionOffsets& s : accel.session_offsets) {
+    SessionOffsets merged;
+    merged.session = s.session;
+    merged.channels =
+        Keep(s, [&](const std::string& ch) { return is_acc(ch) != nullptr; });
+    for (const SessionOffsets& g : gyro.session_offsets) {
+      if (g.session != s.session) continue;
+      for (auto& entry :
+           Keep(g, [&](const std::string& ch) { return is_gyro(ch) != nullptr; })) {
+        merged.channels.push_back(std::move(entry));
+      }
+    }
+    if (!merged.channels.empty()) c.session_offsets.push_back(std::move(merged));
+  }
+  for (const SessionOffsets& g : gyro.session_offsets) {
+    const bool in_accel =
+        std::any_of(accel.session_offsets.begin(), accel.session_offsets.end(),
+                    [&](const SessionOffsets& s) { return s.session == g.session; });
+    if (in_accel) continue;
+    SessionOffsets merged;
+    merged.session = g.session;
+    merged.channels =
+        Keep(g, [&](const std::string& ch) { return is_gyro(ch) != nullptr; });
+    if (!merged.channels.empty()) c.session_offsets.push_back(std::move(merged));
+  }
+
+  if (!accel.covariance.is_null() || !gyro.covariance.is_null()) {
+    c.covariance = nlohmann::ordered_json::object();
+    if (!accel.covariance.is_null())
+      c.covariance["accelerometer_cluster"] = accel.covariance;
+    if (!gyro.covariance.is_null()) c.covariance["gyroscope_cluster"] = gyro.covariance;
+  }
+
+  nlohmann::ordered_json p;
+  p["method"] = "merge of clusters A (accelerometers) and G (gyroscopes), seed script V";
+  p["tool_version"] = SHCT_VERSION;
+  p["accelerometer_cluster"] = accel.provenance;
+  p["gyroscope_cluster"] = gyro.provenance;
+  nlohmann::ordered_json ignored = nlohmann::ordered_json::array();
+  for (const GyroscopeCalibration& g : accel.gyroscopes)
+    ignored.push_back(g.channel + " (in A)");
+  for (const AccelerometerCalibration& a : gyro.accelerometers) {
+    ignored.push_back(a.channel + " (in G)");
+  }
+  if (!ignored.empty()) p["ignored_channels"] = ignored;
+  if (accel.gravity_mm_s2 != gyro.gravity_mm_s2) {
+    p["gyroscope_cluster_gravity_mm_s2"] = gyro.gravity_mm_s2;
+  }
+  c.provenance = std::move(p);
+  return c;
+}
+
+Status SaveClusterFiles(const std::string& accel_path,
+                        const std::string& gyro_path,
+                        const std::string& out_path,
+                        const std::string& mat_path) {
+  StatusOr<Calibration> accel = ReadCalibrationJson(accel_path);
+  if (!accel.ok()) return accel.status();
+  StatusOr<Calibration> gyro = ReadCalibrationJson(gyro_path);
+  if (!gyro.ok()) return gyro.status();
+  StatusOr<Calibration> merged = MergeClusters(*accel, *gyro);
+  if (!merged.ok()) {
+    return Status::Error(merged.status().message() + " (" + accel_path + ", " +
+                         gyro_path + ")");
+  }
+  merged->provenance["accelerometer_cluster_file"] = accel_path;
+  merged->provenance["gyroscope_cluster_file"] = gyro_path;
+  if (!mat_path.empty()) SHCT_RETURN_IF_ERROR(WriteCalibrationMat(mat_path, *merged));
+  return WriteCalibrationJson(out_path, *merged);
+}
+
+}  // namespace shct

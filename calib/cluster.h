@@ -1,0 +1,39 @@
+#pragma once
+// Seed script V "Salvataggio matrice sensibilità casco": the accelerometer cluster A
+// (from calibrate-so/-mp/-dp) and the gyro cluster G (from calibrate-gyro) merged into
+// one helmet calibration, the seed's 'cluster casco' (SPEC §4 "Cluster A/G", §5.4).
+//
+// What is taken from where:
+//   accelerometers, their std, gravity_mm_s2          ← accel (A);
+//   gyroscopes, their std                             ← gyro (G);
+//   session_offsets: A's sessions in A's order, each with A's accelerometer entries and
+//     G's gyro entries for the same session; then G's other sessions in G's order (so
+//     every channel's last listed session is still that of its own cluster, whose
+//     offset is the channel's top-level one, SPEC §5.4);
+//   covariance: {"accelerometer_cluster": A's, "gyroscope_cluster": G's} (those present;
+//     the clusters were estimated from different data, so no cross terms);
+//   provenance: {"method": ..., "tool_version", "accelerometer_cluster": A's,
+//     "gyroscope_cluster": G's}, plus the source files when merged from files.
+// Gyros found in A or accelerometers found in G are not carried (each cluster's own
+// sensors come from its own procedure); the provenance lists them as ignored.
+
+#include <string>
+
+#include "core/calibration.h"
+#include "core/status.h"
+
+namespace shct {
+
+// Errors: A has no accelerometers, G has no gyroscopes.
+StatusOr<Calibration> MergeClusters(const Calibration& accel, const Calibration& gyro);
+
+// On files: reads both calibration JSONs (SPEC §5.4), merges, writes `out_path` (JSON)
+// and, when `mat_path` is not empty, the MATLAB export (io/calibration_mat.h). Each
+// output is atomic; the .mat is written first, so if it cannot be written no JSON is
+// written either.
+Status SaveClusterFiles(const std::string& accel_path,
+                        const std::string& gyro_path,
+                        const std::string& out_path,
+                        const std::string& mat_path);
+
+}  // namespace shct

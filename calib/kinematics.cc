@@ -1,0 +1,272 @@
+// Head kinematics from the calibrated helmet; see calib/kinematics.h.
+#include "calib/kinematics.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <memory>
+#include <sstream>
+
+#include "estimators/linear_least_squares.h"
+#include "io/kinematics_csv.h"
+#include "io/trial_csv.h"
+#include "io/trial_reader.h"
+#include "models/geometry.h"
+
+namespace shct {
+namespace {
+
+std::string Num(double v) {
+  std::ostringstream s;
+  s.precision(4);
+  s << v;
+  return s.str();
+}
+
+bool EndsWithMat(const std::string& path) {
+  if (path.size() < 4) return false;
+  std::string ext = path.substr(path.size() - 4);
+  for (char& ch : ext)
+    ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  return ext == ".mat";
+}
+
+// Every channel of the calibration, accelerometers first.
+std::vector<std::string> CalibrationChannels(const Calibration& c) {
+  std::vector<std::string> names;
+  for (const AccelerometerCalibration& a : c.accelerometers) names.push_back(a.channel);
+  for (const GyroscopeCalibration& g : c.gyroscopes) names.push_back(g.channel);
+  return names;
+}
+
+// Column indices of `channels` in `names` (all present: required columns).
+std::vector<int> Indices(const std::vector<std::string>& names,
+                         const std::vector<std::string>& channels) {
+  std::vector<int> index;
+  index.reserve(channels.size());
+  for (const std::string& ch : channels) {
+    index.push_back(
+        static_cast<int>(std::find(names.begin(), names.end(), ch) - names.begin()));
+  }
+  return index;
+}
+
+}  // namespace
+
+StatusOr<HelmetKinematics> HelmetKinematics::Create(
+    const Calibration& c,
+    const Trial& rest,
+    const Eigen::Vector3d& gravity_direction_in_helmet) {
+  const std::string rest_name = rest.path.empty() ? "rest trial" : rest.path;
+  const int n = static_cast<int>(c.accelerometers.size());
+  const int ng = static_cast<int>(c.gyroscopes.size());
+  if (n == 0) {
+    return Status::Error("kinematics: the calibration has no accelerometers");
+  }
+  if (n < kKinematicsUnknowns) {
+    return Status::Error(
+        "kinematics: the calibration has " + std::to_string(n) +
+        " accelerometers; at least 12 well-spread channels are needed (rank of "
+        "M = [K Nᵀ] must be 12: 9 entries of W and 3 of a₀ − g, SPEC §4)");
+  }
+  if (ng == 0) {
+    return Status::Error(
+        "kinematics: the calibration has no gyroscopes (ω needs 3 non-coplanar gyro "
+        "axes)");
+  }
+  if (!gravity_direction_in_helmet.allFinite() ||
+      std::abs(gravity_direction_in_helmet.norm() - 1.0) > kGravityDirectionTolerance) {
+    return Status::Error(rest_name +
+                         ": the direction of gravity in {H} must be a unit "
+                         "vector, got norm " +
+                         Num(gravity_direction_in_helmet.norm()));
+  }
+  const Eigen::Vector3d minus_g =
+      -c.gravity_mm_s2 * gravity_direction_in_helmet.normalized();  // −g in {H}, mm/s²
+
+  HelmetKinematics k;
+  // ---- M = [K Nᵀ] (eq. 21–24), P = M⁺ S⁻¹ (eq. 25).
+  Eigen::MatrixXd M(n, kKinematicsUnknowns);
+  for (int i = 0; i < n; ++i) {
+    const AccelerometerCalibration& a = c.accelerometers[i];
+    if (!(a.sensitivity > 0.0) || !std::isfinite(a.sensitivity)) {
+      return Status::Error("kinematics: " + a.channel + " has sensitivity " +
+                           Num(a.sensitivity) + " V/(mm/s²); expected > 0");
+    }
+    const Eigen::Vector3d axis = a.axis.normalized();
+    const Eigen::Matrix3d kmat = axis * a.position_mm.transpose();  // k = n rᵀ (eq. 21)
+    for (int l = 0; l < 3; ++l) {
+      for (int m = 0; m < 3; ++m) M(i, 3 * l + m) = kmat(l, m);  // row-major k*
+    }
+    M.block<1, 3>(i, 9) = axis.transpose();
+    k.acc_channels_.push_back(a.channel);
+  }
+  static const std::vector<std::string> kUnknowns = {
+      "W11", "W12", "W13", "W21",      "W22",      "W23",
+      "W31", "W32", "W33", "(a0-g)_x", "(a0-g)_y", "(a0-g)_z"};
+  StatusOr<LinearLeastSquares> m_ls = LinearLeastSquares::Factor(M, kUnknowns);
+  if (!m_ls.ok()) {
+    return Status::Error(
+        "kinematics: the accelerometer positions and axes do not determine ω̇ and "
+        "a₀ − g (M = [K Nᵀ] of SPEC §4 needs rank 12; the channels must not lie on one "
+        "line or share too few directions): " +
+        m_ls.status().message());
+  }
+  k.acc_condition_ = m_ls->condition_number();
+  k.p_ = m_ls->PseudoInverse();
+  for (int i = 0; i < n; ++i) k.p_.col(i) /= c.accelerometers[i].sensitivity;
+
+  // ---- Gyros: G = (S_g N_gᵀ)⁺ (eq. 28).
+  Eigen::MatrixXd SN(ng, 3);
+  for (int j = 0; j < ng; ++j) {
+    const GyroscopeCalibration& g = c.gyroscopes[j];
+    if (!(g.sensitivity > 0.0) || !std::isfinite(g.sensitivity)) {
+      return Status::Error("kinematics: " + g.channel + " has sensitivity " +
+                           Num(g.sensitivity) + " V/(rad/s); expected > 0");
+    }
+    SN.row(j) = g.sensitivity * g.axis.normalized().transpose();
+    k.gyro_channels_.push_back(g.channel);
+  }
+  StatusOr<LinearLeastSquares> g_ls =
+      LinearLeastSquares::Factor(SN, {"w_x", "w_y", "w_z"});
+  if (!g_ls.ok()) {
+    return Status::Error(
+        "kinematics: the gyroscope axes do not determine ω (S Nᵀ of "
+        "the gyros needs rank 3): " +
+        g_ls.status().message());
+  }
+  k.gyro_condition_ = g_ls->condition_number();
+  k.g_ = g_ls->PseudoInverse();
+  k.ill_conditioned_ = m_ls->ill_conditioned() || g_ls->ill_conditioned();
+
+  // ---- Offsets from the rest trial (eq. 27, 29).
+  if (rest.frames() == 0)
+    return Status::Error(rest_name + ": the rest trial has no frames");
+  k.acc_offsets_.resize(n);
+  k.gyro_offsets_.resize(ng);
+  const auto mean_of = [&](const std::string& channel, double* mean) -> Status {
+    if (!rest.Has(channel)) {
+      return Status::Error(
+          rest_name + ": no column '" + channel +
+          "' (the rest trial must hold every channel of the calibration)");
+    }
+    const std::vector<double>& v = rest.Column(channel);
+    double sum = 0.0;
+    for (double x : v) sum += x;
+    *mean = sum / static_cast<double>(v.size());
+    if (!std::isfinite(*mean)) {
+      return Status::Error(rest_name + ": column '" + channel + "' is not finite");
+    }
+    return Status::Ok();
+  };
+  for (int i = 0; i < n; ++i) {
+    const AccelerometerCalibration& a = c.accelerometers[i];
+    double mean = 0.0;
+    SHCT_RETURN_IF_ERROR(mean_of(a.channel, &mean));
+    k.acc_offsets_[i] = mean - a.sensitivity * a.axis.normalized().dot(minus_g);
+  }
+  for (int j = 0; j < ng; ++j) {
+    double mean = 0.0;
+    SHCT_RETURN_IF_ERROR(mean_of(c.gyroscopes[j].channel, &mean));
+    k.gyro_offsets_[j] = mean;
+  }
+  k.p_offsets_ = k.p_ * k.acc_offsets_;
+  k.g_offsets_ = k.g_ * k.gyro_offsets_;
+  return k;
+}
+
+KinematicsSample HelmetKinematics::ApplyWithW(double t,
+                                              const double* acc_v,
+                                              const double* gyro_v,
+                                              Eigen::Matrix3d* W) const {
+  const Eigen::Map<const Eigen::VectorXd> v(acc_v, acc_offsets_.size());
+  const Eigen::Map<const Eigen::VectorXd> vg(gyro_v, gyro_offsets_.size());
+  // P (V − O) as P V − (P O): no per-frame temporary of dynamic size (no allocation).
+  // The cancellation costs ~1e-16·|V|/|V − O| relative, < 1e-12 even at rest.
+  const Eigen::Matrix<double, kKinematicsUnknowns, 1> x = p_ * v - p_offsets_;
+  KinematicsSample s;
+  s.t = t;
+  // axial(W) = ½ (W₃₂ − W₂₃, W₁₃ − W₃₁, W₂₁ − W₁₂) with W_lm = x[3(l−1) + (m−1)].
+  s.wdot = 0.5 * Eigen::Vector3d(x[7] - x[5], x[2] - x[6], x[3] - x[1]);
+  s.a = x.segment<3>(9);
+  s.w = g_ * vg - g_offsets_;
+  if (W != nullptr) {
+    for (int l = 0; l < 3; ++l) {
+      for (int m = 0; m < 3; ++m) (*W)(l, m) = x[3 * l + m];
+    }
+  }
+  return s;
+}
+
+KinematicsSample HelmetKinematics::Apply(double t,
+                                         const double* acc_v,
+                                         const double* gyro_v) const {
+  return ApplyWithW(t, acc_v, gyro_v, nullptr);
+}
+
+Status ComputeKinematicsFile(const Calibration& c,
+                             const std::string& rest_path,
+                             const Eigen::Vector3d& rest_gravity_in_helmet,
+                             const std::string& trial_path,
+                             const std::string& out_path,
+                             Warnings* warnings) {
+  Warnings local;
+  Warnings* w = warnings != nullptr ? warnings : &local;
+  TrialReadOptions options;
+  options.required_columns = CalibrationChannels(c);
+  options.wanted_columns = options.required_columns;
+
+  StatusOr<Trial> rest = ReadTrial(rest_path, options, w);
+  if (!rest.ok()) return rest.status();
+  StatusOr<HelmetKinematics> kin =
+      HelmetKinematics::Create(c, *rest, rest_gravity_in_helmet);
+  if (!kin.ok()) return kin.status();
+  if (kin->ill_conditioned()) {
+    w->push_back({"kinematics: ill-conditioned sensor layout (condition number of M " +
+                  Num(kin->accelerometer_condition_number()) + ", of the gyros " +
+                  Num(kin->gyroscope_condition_number()) +
+                  "): noise is strongly amplified in some direction"});
+  }
+
+  const size_t n = kin->accelerometer_channels().size();
+  const size_t ng = kin->gyroscope_channels().size();
+  std::vector<double> acc(n), gyro(ng);
+  KinematicsCsvWriter writer;
+  SHCT_RETURN_IF_ERROR(writer.Open(out_path));
+  // Frames [0, frames) of a chunk (or of a whole trial) → rows.
+  const auto process = [&](const Trial& chunk, size_t frames) {
+    const std::vector<int> acc_index =
+        Indices(chunk.names, kin->accelerometer_channels());
+    const std::vector<int> gyro_index = Indices(chunk.names, kin->gyroscope_channels());
+    const std::vector<double>& t = chunk.Column("t");
+    std::vector<const double*> acc_col(n), gyro_col(ng);
+    for (size_t i = 0; i < n; ++i) acc_col[i] = chunk.columns[acc_index[i]].data();
+    for (size_t j = 0; j < ng; ++j) gyro_col[j] = chunk.columns[gyro_index[j]].data();
+    for (size_t f = 0; f < frames; ++f) {
+      for (size_t i = 0; i < n; ++i) acc[i] = acc_col[i][f];
+      for (size_t j = 0; j < ng; ++j) gyro[j] = gyro_col[j][f];
+      writer.Append(kin->Apply(t[f], acc.data(), gyro.data()));
+    }
+  };
+
+  if (EndsWithMat(trial_path)) {
+    StatusOr<Trial> trial = ReadTrial(trial_path, options, w);
+    if (!trial.ok()) return trial.status();
+    process(*trial, trial->frames());
+  } else {
+    StatusOr<std::unique_ptr<TrialCsvStream>> stream =
+        TrialCsvStream::Open(trial_path, options);
+    if (!stream.ok()) return stream.status();
+    Trial chunk;
+    for (;;) {
+      StatusOr<size_t> frames = (*stream)->Next(kKinematicsChunkFrames, &chunk);
+      if (!frames.ok()) return frames.status();
+      if (*frames == 0) break;
+      process(chunk, *frames);
+    }
+    for (Warning& warning : (*stream)->TakeWarnings()) w->push_back(std::move(warning));
+  }
+  return writer.Commit();
+}
+
+}  // namespace shct

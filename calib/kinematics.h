@@ -1,0 +1,123 @@
+#pragma once
+// Head kinematics from the calibrated helmet (seed script VI "Cinematica Casco";
+// SPEC §3, §4 "Kinematics", seed eq. 19–29).
+//
+// Model (SPEC §3), every vector in the helmet frame {H}, mm, s, rad, V:
+//   accelerometer i:  Vᵢ = Sᵢ nᵢᵀ (a₀ − g) + Sᵢ nᵢᵀ W rᵢ + Oᵢ,   W = F(ω̇) + F(ω)²
+//   gyroscope j:      Vⱼ = Sⱼ nⱼᵀ ω + Oⱼ.
+// Linear in the 12 unknowns of a frame (seed eq. 20–24): nᵢᵀ W rᵢ = k*ᵢ · w*, with
+// k*ᵢ = row-major vec(nᵢ rᵢᵀ) (1×9) and w* the row-major entries of W, so that
+//   S⁻¹ (V − O) = M [w*; a₀ − g],   M = [K Nᵀ] (N×12), K the stacked k*ᵢ   (eq. 23–24),
+//   [w*; a₀ − g] = M⁺ S⁻¹ (V − O) = P (V − O)                              (eq. 25),
+//   ω̇ = axial(W)                                                           (eq. 26),
+//   ω = (S_g N_gᵀ)⁺ (V_g − O_g) = G (V_g − O_g)                            (eq. 28).
+// P (12×N) and G (3×N_g) are computed once per calibration: M⁺ by the column-scaled
+// QR + SVD of estimators/linear_least_squares.h (never normal equations), which also
+// refuses rank(M) < 12 — fewer than 12 accelerometers, or positions/axes that do not
+// separate the 12 unknowns (e.g. all positions on one line) — naming the weak
+// combination. Per frame, Apply is then one 12×N and one 3×N_g product.
+//
+// Offsets (eq. 27, 29) are re-measured from a rest trial, because they drift between
+// days (SPEC §4): the helmet is still (a₀ = 0, W = 0) in a known attitude, g = g₀ d in
+// {H} with d the unit direction of gravity (default upright, d = (0, 0, −1), so
+// −g = (0, 0, g₀)):
+//   Oᵢ = mean_t Vᵢ(t) − Sᵢ nᵢᵀ (−g),       Oⱼ = mean_t Vⱼ(t).
+// The calibration's own offsets are not used.
+//
+// Consistency check (not needed for the outputs): only W's antisymmetric part is F(ω̇);
+// its symmetric part is F(ω)² = ω ωᵀ − |ω|² I, so the accelerometers alone also give ω
+// up to sign. ApplyWithW returns W for such checks (tests/calib/kinematics_test.cc).
+//
+// Example usage:
+//   StatusOr<HelmetKinematics> kin = HelmetKinematics::Create(calibration, rest, {0, 0,
+//   -1}); if (!kin.ok()) return kin.status(); KinematicsSample s = kin->Apply(t,
+//   acc_volts, gyro_volts);   // channel order of
+//                                                                // the calibration
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "core/calibration.h"
+#include "core/kinematics.h"
+#include "core/status.h"
+#include "core/trial.h"
+
+namespace shct {
+
+// The rank of M the kinematics needs: 9 entries of W and 3 of a₀ − g.
+constexpr int kKinematicsUnknowns = 12;
+// Largest accepted | |d| − 1 | of the rest trial's gravity direction (it is then
+// normalised); the session reader checks the same direction to this tolerance.
+constexpr double kGravityDirectionTolerance = 1e-3;
+
+class HelmetKinematics {
+ public:
+  // Builds P and G from `c` (accelerometer sensitivities, axes, positions; gyro
+  // sensitivities, axes) and the offsets from `rest` (a trial holding every channel of
+  // `c`; `gravity_direction_in_helmet` the unit direction of g in {H} during it).
+  // Errors (messages name the rest trial's file where it concerns it): no
+  // accelerometers, fewer than 12 of them, rank(M) < 12, no gyroscopes or rank(S_g N_gᵀ)
+  // < 3, a channel missing from the rest trial, a gravity direction not of unit norm.
+  static StatusOr<HelmetKinematics> Create(
+      const Calibration& c,
+      const Trial& rest,
+      const Eigen::Vector3d& gravity_direction_in_helmet = Eigen::Vector3d(0, 0, -1));
+
+  // One frame: acc_v[i] the voltage of accelerometer i, gyro_v[j] of gyro j, in the
+  // order of the calibration (accelerometer_channels(), gyroscope_channels()).
+  KinematicsSample Apply(double t, const double* acc_v, const double* gyro_v) const;
+  // Same, and W (row-major w*) for consistency checks.
+  KinematicsSample ApplyWithW(double t,
+                              const double* acc_v,
+                              const double* gyro_v,
+                              Eigen::Matrix3d* W) const;
+
+  const std::vector<std::string>& accelerometer_channels() const { return acc_channels_; }
+  const std::vector<std::string>& gyroscope_channels() const { return gyro_channels_; }
+  // The offsets measured on the rest trial, V, calibration order.
+  const Eigen::VectorXd& accelerometer_offsets() const { return acc_offsets_; }
+  const Eigen::VectorXd& gyroscope_offsets() const { return gyro_offsets_; }
+  // P = M⁺ S⁻¹ (12×N: rows w*₁..w*₉ in s⁻²/V, then a₀ − g in (mm/s²)/V) and
+  // G = (S_g N_gᵀ)⁺ (3×N_g, (rad/s)/V).
+  const Eigen::Matrix<double, kKinematicsUnknowns, Eigen::Dynamic>& P() const {
+    return p_;
+  }
+  const Eigen::Matrix<double, 3, Eigen::Dynamic>& G() const { return g_; }
+  // Condition numbers of the column-scaled M and S_g N_gᵀ (estimators/
+  // linear_least_squares.h); large values amplify the sensors' noise.
+  double accelerometer_condition_number() const { return acc_condition_; }
+  double gyroscope_condition_number() const { return gyro_condition_; }
+  bool ill_conditioned() const { return ill_conditioned_; }
+
+ private:
+  HelmetKinematics() = default;
+
+  std::vector<std::string> acc_channels_, gyro_channels_;
+  Eigen::Matrix<double, kKinematicsUnknowns, Eigen::Dynamic> p_;
+  Eigen::Matrix<double, 3, Eigen::Dynamic> g_;
+  Eigen::VectorXd acc_offsets_, gyro_offsets_;
+  Eigen::Matrix<double, kKinematicsUnknowns, 1> p_offsets_;  // P O
+  Eigen::Vector3d g_offsets_;                                // G O_g
+  double acc_condition_ = 0.0, gyro_condition_ = 0.0;
+  bool ill_conditioned_ = false;
+};
+
+// Frames per chunk of ComputeKinematicsFile (a few MB of columns at most).
+constexpr size_t kKinematicsChunkFrames = size_t{1} << 15;
+
+// Seed script VI on files: the rest trial (read whole; `rest_gravity_in_helmet` as in
+// Create), then the test trial streamed chunk by chunk (CSV through TrialCsvStream; a
+// .mat trial is read whole, as .mat files are) and every frame written to `out_path`
+// (SPEC §5.5) through the atomic KinematicsCsvWriter: memory does not depend on the
+// trial's length for CSV, and nothing is written on any error. `warnings` (may be
+// null) receives the readers' warnings (saturation, ...) and an ill-conditioning
+// warning for M.
+Status ComputeKinematicsFile(const Calibration& c,
+                             const std::string& rest_path,
+                             const Eigen::Vector3d& rest_gravity_in_helmet,
+                             const std::string& trial_path,
+                             const std::string& out_path,
+                             Warnings* warnings);
+
+}  // namespace shct

@@ -1,0 +1,86 @@
+#pragma once
+// Verification of the helmet against a reference (seed script VIII "Verifica Casco";
+// SPEC §4 "Verify", §5.6).
+//
+// RMSE of the magnitudes (seed eq. 30–32) and per axis, over the N_f compared frames:
+//   E_|ω̇| = sqrt(Σ_t (|ω̇_c| − |ω̇_e|)² / N_f),  likewise |a₀ − g| and |ω|,
+//   E_ω̇,x = sqrt(Σ_t (ω̇_c,x − ω̇_e,x)² / N_f),  likewise every axis of every quantity,
+// c the measured (helmet) series, e the reference (encoders), all in {H}.
+//
+// Like with like. The helmet's ω̇ and a₀ − g are per-frame estimates carrying the
+// accelerometers' white noise (≈ 200 mm/s² per channel becomes 0.85–1.65 rad/s² of ω̇
+// per axis per frame on the simulator's 20-channel helmet), while the encoder
+// reference is smooth: its rates went through the derivative low-pass
+// (models/filters.h). Comparing raw frames would measure the helmet's noise
+// bandwidth, not its calibration. So BOTH series are passed through the SAME zero-phase
+// Butterworth low-pass (forward–backward, `filter_order` per pass, −6 dB at
+// `cutoff_hz`; 0 disables it) before the comparison, component by component, over
+// exactly the frames they share.
+//
+// Default cut-off, 5 Hz. The DP motions (SVVP and the campaign's dp_verify) have their
+// energy below 2.5 Hz and, through the chain's products of angles, harmonics up to
+// ≈ 5 Hz; order 4 passes them with |H|² ≥ 0.5 at 5 Hz — but the error metric does not
+// depend on that gain (both series see it); what matters is that the helmet's white noise
+// is cut to a noise-equivalent bandwidth of ≈ 5 Hz out of the 500 Hz Nyquist band (a
+// factor ≈ 0.1 in rms) while the reference's own 20 Hz derivative filter is left
+// without effect (its gain differs from 1 by < 1e-5 below 5 Hz). Raise it for faster
+// motions (impacts), to keep above the motion's bandwidth.
+//
+// Trimming. After filtering, `trim_s` at each end of the shared span is dropped: the
+// zero-phase filter's edge region (≈ f_s/f_c samples, 0.2 s at 5 Hz) and the
+// reference's derivative edges (≈ 50 ms at 20 Hz, models/filters.h) are both inside the
+// default 0.5 s.
+//
+// Matching frames. Frames are paired by t: the two series must be sampled alike (mean
+// intervals within 0.1 %), and, from the first pair of frames whose times agree within
+// half a sample, every following pair must too (else an error naming both frames); the
+// comparison covers the span both series share.
+
+#include <string>
+
+#include "core/kinematics.h"
+#include "core/status.h"
+
+namespace shct {
+
+struct VerifyOptions {
+  // −3 dB frequency of one pass of the low-pass applied to BOTH series, Hz; 0 = none.
+  double cutoff_hz = 5.0;
+  // Butterworth order per pass (the zero-phase filter has twice this order); 0 = none.
+  int filter_order = 4;
+  // Dropped at each end of the shared span after filtering, s.
+  double trim_s = 0.5;
+  // Largest relative difference of the two series' mean sampling intervals.
+  double max_rate_mismatch = 1e-3;
+
+  Status Check() const;
+};
+
+// RMSEs (SPEC §5.6; `frames` = frames compared after trimming). `reference_rms`, if
+// not null, receives in the same shape the rms of the reference over those frames:
+// sqrt(mean |x_e|²) in the *_norm fields and sqrt(mean x_e,k²) per axis, the scale the
+// errors are judged against (FormatVerification prints the ratio in %).
+// Errors: fewer than 2 frames, t not strictly increasing, non-finite values, different
+// sampling, frames that do not match in t, invalid options, nothing left after
+// trimming.
+StatusOr<VerificationResult> Verify(const KinematicsSeries& measured,
+                                    const KinematicsSeries& reference,
+                                    const VerifyOptions& options,
+                                    VerificationResult* reference_rms = nullptr);
+
+// A table, one row per quantity (ω̇ rad/s², a₀ − g mm/s², ω rad/s): RMSE of the
+// magnitude, per axis, and — when `reference_rms` is given — the reference rms and the
+// magnitude RMSE as % of it.
+std::string FormatVerification(const VerificationResult& rmse,
+                               const VerificationResult* reference_rms = nullptr);
+
+// Seed script VIII on files: both kinematics CSVs (SPEC §5.5), Verify, the result JSON
+// (SPEC §5.6) written atomically. `table` (may be null) receives FormatVerification
+// with the reference rms.
+Status ComputeVerificationFile(const std::string& measured_path,
+                               const std::string& reference_path,
+                               const std::string& out_path,
+                               const VerifyOptions& options,
+                               std::string* table = nullptr);
+
+}  // namespace shct

@@ -1,0 +1,120 @@
+#include "calib/cluster.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <string>
+
+#include "io/calibration_json.h"
+#include "io/calibration_mat.h"
+
+namespace shct {
+namespace {
+
+Calibration ClusterA() {
+  Calibration c;
+  for (int i = 0; i < 3; ++i) {
+    AccelerometerCalibration a;
+    a.channel = "acc_" + std::to_string(i + 1);
+    a.sensitivity = 2e-6 + 1e-8 * i;
+    a.axis = Eigen::Vector3d::Unit(i);
+    a.offset = 2.5 + 0.01 * i;
+    a.position_mm = Eigen::Vector3d(100, 10.0 * i, 40);
+    a.std = AccelerometerStd{1e-9, 0.1, 1e-4, Eigen::Vector3d(0.5, 0.5, 0.5)};
+    c.accelerometers.push_back(a);
+  }
+  c.session_offsets = {{"day1", {{"acc_1", {2.49, 1e-4}}, {"acc_2", {2.50, 1e-4}}}},
+                       {"day2", {{"acc_1", {2.50, 1e-4}}}}};
+  c.accelerometers[0].offset = 2.50;  // that of the last session listing acc_1
+  c.covariance = {{"order", {"acc_1.S"}}, {"matrix", {{1e-18}}}};
+  c.provenance = {{"method", "DP"}};
+  return c;
+}
+
+Calibration ClusterG() {
+  Calibration c;
+  for (int j = 0; j < 3; ++j) {
+    GyroscopeCalibration g;
+    g.channel = "gyro_" + std::to_string(j + 1);
+    g.sensitivity = 0.076;
+    g.axis = Eigen::Vector3d::Unit(j);
+    g.offset = 2.45;
+    c.gyroscopes.push_back(g);
+  }
+  c.session_offsets = {{"day2", {{"gyro_1", {2.45, std::nullopt}}}},
+                       {"day3", {{"gyro_2", {2.45, std::nullopt}}}}};
+  c.provenance = {{"method", "gyro"}};
+  return c;
+}
+
+TEST(ClusterTest, MergesAccelerometersFromAAndGyrosFromG) {
+  Calibration a = ClusterA();
+  Calibration g = ClusterG();
+  // Stray sensors in the wrong cluster are not carried.
+  GyroscopeCalibration stray;
+  stray.channel = "gyro_9";
+  stray.sensitivity = 0.07;
+  a.gyroscopes.push_back(stray);
+  a.gravity_mm_s2 = 9806.65;
+  StatusOr<Calibration> c = MergeClusters(a, g);
+  ASSERT_TRUE(c.ok()) << c.status().message();
+  EXPECT_EQ(c->gravity_mm_s2, 9806.65);
+  ASSERT_EQ(c->accelerometers.size(), 3u);
+  ASSERT_EQ(c->gyroscopes.size(), 3u);
+  EXPECT_EQ(c->accelerometers[2].position_mm, a.accelerometers[2].position_mm);
+  EXPECT_TRUE(c->accelerometers[1].std.has_value());
+  EXPECT_EQ(c->gyroscopes[1].sensitivity, 0.076);
+  EXPECT_EQ(c->FindGyroscope("gyro_9"), nullptr);
+  // Sessions: A's order, G's entries joined on day2, then G's own day3.
+  ASSERT_EQ(c->session_offsets.size(), 3u);
+  EXPECT_EQ(c->session_offsets[0].session, "day1");
+  EXPECT_EQ(c->session_offsets[1].session, "day2");
+  ASSERT_EQ(c->session_offsets[1].channels.size(), 2u);
+  EXPECT_EQ(c->session_offsets[1].channels[1].first, "gyro_1");
+  EXPECT_EQ(c->session_offsets[2].session, "day3");
+  EXPECT_EQ(c->covariance["accelerometer_cluster"], a.covariance);
+  EXPECT_FALSE(c->covariance.contains("gyroscope_cluster"));
+  EXPECT_EQ(c->provenance["accelerometer_cluster"]["method"], "DP");
+  EXPECT_EQ(c->provenance["gyroscope_cluster"]["method"], "gyro");
+  EXPECT_EQ(c->provenance["ignored_channels"][0], "gyro_9 (in A)");
+  // The merged calibration is a valid calibration file.
+  StatusOr<Calibration> back = CalibrationFromJson(CalibrationToJson(*c), "merged");
+  EXPECT_TRUE(back.ok()) << back.status().message();
+}
+
+TEST(ClusterTest, RefusesEmptyClusters) {
+  StatusOr<Calibration> c = MergeClusters(ClusterG(), ClusterG());
+  ASSERT_FALSE(c.ok());
+  EXPECT_NE(c.status().message().find("no accelerometers"), std::string::npos);
+  c = MergeClusters(ClusterA(), ClusterA());
+  ASSERT_FALSE(c.ok());
+  EXPECT_NE(c.status().message().find("no gyroscopes"), std::string::npos);
+}
+
+TEST(ClusterTest, SavesJsonAndMat) {
+  const std::string dir = ::testing::TempDir();
+  ASSERT_TRUE(WriteCalibrationJson(dir + "/cluster_A.json", ClusterA()).ok());
+  ASSERT_TRUE(WriteCalibrationJson(dir + "/cluster_G.json", ClusterG()).ok());
+  const Status st =
+      SaveClusterFiles(dir + "/cluster_A.json", dir + "/cluster_G.json",
+                       dir + "/cluster_helmet.json", dir + "/cluster_helmet.mat");
+  ASSERT_TRUE(st.ok()) << st.message();
+  StatusOr<Calibration> json = ReadCalibrationJson(dir + "/cluster_helmet.json");
+  ASSERT_TRUE(json.ok()) << json.status().message();
+  EXPECT_EQ(json->provenance["accelerometer_cluster_file"], dir + "/cluster_A.json");
+  StatusOr<Calibration> mat = ReadCalibrationMat(dir + "/cluster_helmet.mat");
+  ASSERT_TRUE(mat.ok()) << mat.status().message();
+  EXPECT_EQ(mat->accelerometers.size(), 3u);
+  EXPECT_EQ(mat->gyroscopes.size(), 3u);
+  // G as A: refused, nothing written.
+  const std::string out = dir + "/cluster_never.json";
+  std::remove(out.c_str());
+  const Status bad =
+      SaveClusterFiles(dir + "/cluster_G.json", dir + "/cluster_G.json", out, "");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.message().find("cluster_G.json"), std::string::npos) << bad.message();
+  EXPECT_EQ(std::fopen(out.c_str(), "r"), nullptr);
+}
+
+}  // namespace
+}  // namespace shct
