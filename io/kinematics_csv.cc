@@ -1,0 +1,138 @@
+// Kinematics CSV (SPEC §5.5); see io/kinematics_csv.h.
+#include "io/kinematics_csv.h"
+
+#include <glog/logging.h>
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <limits>
+#include <memory>
+
+#include "io/trial_checks.h"
+#include "io/trial_csv.h"
+
+namespace shct {
+namespace {
+
+constexpr size_t kFlushBytes = size_t{1} << 20;
+constexpr size_t kChunkFrames = size_t{1} << 16;
+
+}  // namespace
+
+const std::array<const char*, 10> kKinematicsColumns = {
+    "t", "wdot_x", "wdot_y", "wdot_z", "a_x", "a_y", "a_z", "w_x", "w_y", "w_z"};
+
+Status KinematicsCsvWriter::Open(const std::string& path) {
+  path_ = path;
+  buffer_.clear();
+  problem_.clear();
+  rows_ = 0;
+  open_ = false;
+  SHCT_RETURN_IF_ERROR(out_.Open(path));
+  open_ = true;
+  buffer_.reserve(kFlushBytes + 1024);
+  for (size_t i = 0; i < kKinematicsColumns.size(); ++i) {
+    if (i > 0) buffer_ += ',';
+    buffer_ += kKinematicsColumns[i];
+  }
+  buffer_ += '\n';
+  return Status::Ok();
+}
+
+void KinematicsCsvWriter::Append(const KinematicsSample& s) {
+  CHECK(open_) << "KinematicsCsvWriter::Append before a successful Open";
+  const double v[10] = {s.t,     s.wdot.x(), s.wdot.y(), s.wdot.z(), s.a.x(),
+                        s.a.y(), s.a.z(),    s.w.x(),    s.w.y(),    s.w.z()};
+  if (problem_.empty()) {
+    for (int i = 0; i < 10; ++i) {
+      if (!std::isfinite(v[i])) {
+        problem_ = "frame " + std::to_string(rows_) + " has " + kKinematicsColumns[i] +
+                   " = " + internal::FormatNumber(v[i]);
+        break;
+      }
+    }
+    if (problem_.empty() && rows_ > 0 && !(s.t > last_t_)) {
+      problem_ = "frame " + std::to_string(rows_) +
+                 " has t = " + internal::FormatNumber(s.t) + " s, not after " +
+                 internal::FormatNumber(last_t_) + " s";
+    }
+  }
+  last_t_ = s.t;
+  char number[32];
+  for (int i = 0; i < 10; ++i) {
+    if (i > 0) buffer_ += ',';
+    const std::to_chars_result r = std::to_chars(number, number + sizeof(number), v[i]);
+    buffer_.append(number, r.ptr);
+  }
+  buffer_ += '\n';
+  ++rows_;
+  if (buffer_.size() >= kFlushBytes) Flush();
+}
+
+void KinematicsCsvWriter::Flush() {
+  out_.stream().write(buffer_.data(), static_cast<std::streamsize>(buffer_.size()));
+  buffer_.clear();
+}
+
+Status KinematicsCsvWriter::Commit() {
+  if (!open_) return Status::Error(path_ + ": kinematics output was not opened");
+  open_ = false;
+  if (!problem_.empty()) {
+    out_.Abandon();
+    return Status::Error(path_ + ": not written: " + problem_);
+  }
+  if (rows_ < 2) {
+    out_.Abandon();
+    return Status::Error(path_ + ": not written: " + std::to_string(rows_) +
+                         " frame(s), a kinematics file needs at least 2");
+  }
+  Flush();
+  return out_.Commit();
+}
+
+Status WriteKinematicsCsv(const std::string& path, const KinematicsSeries& series) {
+  KinematicsCsvWriter writer;
+  SHCT_RETURN_IF_ERROR(writer.Open(path));
+  for (const KinematicsSample& s : series) writer.Append(s);
+  return writer.Commit();
+}
+
+StatusOr<KinematicsSeries> ReadKinematicsCsv(const std::string& path) {
+  TrialReadOptions options;
+  options.required_columns.assign(kKinematicsColumns.begin(), kKinematicsColumns.end());
+  options.wanted_columns = options.required_columns;
+  // wdot_x, a_x, ... look like marker coordinates to ClassifyColumn: no gaps here.
+  options.finite_columns = options.required_columns;
+  options.max_jitter_fraction = std::numeric_limits<double>::infinity();
+  StatusOr<std::unique_ptr<TrialCsvStream>> stream = TrialCsvStream::Open(path, options);
+  if (!stream.ok()) return stream.status();
+  int index[10];
+  for (int i = 0; i < 10; ++i) {
+    const auto& names = (*stream)->names();
+    index[i] = static_cast<int>(
+        std::find(names.begin(), names.end(), kKinematicsColumns[i]) - names.begin());
+    CHECK_LT(index[i], static_cast<int>(names.size()));  // required, so present
+  }
+  KinematicsSeries series;
+  Trial chunk;
+  for (;;) {
+    StatusOr<size_t> n = (*stream)->Next(kChunkFrames, &chunk);
+    if (!n.ok()) return n.status();
+    if (*n == 0) break;
+    const auto col = [&](int i) -> const std::vector<double>& {
+      return chunk.columns[index[i]];
+    };
+    for (size_t f = 0; f < *n; ++f) {
+      KinematicsSample s;
+      s.t = col(0)[f];
+      s.wdot = Eigen::Vector3d(col(1)[f], col(2)[f], col(3)[f]);
+      s.a = Eigen::Vector3d(col(4)[f], col(5)[f], col(6)[f]);
+      s.w = Eigen::Vector3d(col(7)[f], col(8)[f], col(9)[f]);
+      series.push_back(s);
+    }
+  }
+  return series;
+}
+
+}  // namespace shct

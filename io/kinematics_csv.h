@@ -1,0 +1,65 @@
+#pragma once
+// Kinematics files (SPEC §5.5): CSV with the columns, in this order,
+//   t, wdot_x, wdot_y, wdot_z, a_x, a_y, a_z, w_x, w_y, w_z
+// — t (s), ω̇ (rad/s²), (a₀ − g) (mm/s²), ω (rad/s), all in {H}. Written by
+// `kinematics` and `dp-reference`, read by `verify`.
+//
+// Reading goes through the trial CSV parser (io/trial_csv.h): the same comments, line
+// endings, error locations ("file:line:col: what was expected"). Checked: the ten
+// columns present (in any order; extra columns are ignored, SPEC §5 "extend, never
+// break"), every value finite, t strictly increasing, at least 2 frames. Uniform
+// sampling is not required.
+//
+// Writing is atomic (temporary file, renamed by Commit), numbers in shortest
+// round-trip form, so reading back gives the same doubles.
+//
+// Example usage (streaming writer):
+//   KinematicsCsvWriter writer;
+//   SHCT_RETURN_IF_ERROR(writer.Open("K.csv"));
+//   for (...) writer.Append(sample);
+//   SHCT_RETURN_IF_ERROR(writer.Commit());   // nothing at K.csv unless this succeeds
+
+#include <array>
+#include <string>
+
+#include "core/kinematics.h"
+#include "core/status.h"
+#include "io/atomic_file.h"
+
+namespace shct {
+
+// The SPEC §5.5 header, in order.
+extern const std::array<const char*, 10> kKinematicsColumns;
+
+Status WriteKinematicsCsv(const std::string& path, const KinematicsSeries& series);
+StatusOr<KinematicsSeries> ReadKinematicsCsv(const std::string& path);
+
+// Streaming, atomic: rows go to a temporary file, Commit() renames it onto the path.
+// Destroying the writer without a successful Commit leaves nothing behind.
+class KinematicsCsvWriter {
+ public:
+  KinematicsCsvWriter() = default;
+  KinematicsCsvWriter(const KinematicsCsvWriter&) = delete;
+  KinematicsCsvWriter& operator=(const KinematicsCsvWriter&) = delete;
+
+  // Creates the temporary file and writes the header.
+  Status Open(const std::string& path);
+  // One row. A non-finite value or a t not after the previous one makes Commit fail
+  // (the file would not be readable), naming the first such sample.
+  void Append(const KinematicsSample& s);
+  // Writes what is buffered and renames; fails (and writes nothing) after a bad sample.
+  Status Commit();
+  size_t rows() const { return rows_; }
+
+ private:
+  void Flush();
+  AtomicOutputFile out_;
+  std::string path_;
+  std::string buffer_;
+  std::string problem_;  // the first bad sample, empty if none
+  size_t rows_ = 0;
+  double last_t_ = 0.0;
+  bool open_ = false;
+};
+
+}  // namespace shct

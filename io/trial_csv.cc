@@ -1,0 +1,641 @@
+// Trial CSV reader, stream and writer (SPEC §5.1); see io/trial_csv.h.
+//
+// The parser works on lines handed out by a LineSource, which is either text in memory
+// (no copy) or a file read in 1 MiB blocks (a line longer than the block grows the
+// buffer). A row is parsed in a single pass: std::from_chars reads each kept field
+// straight from the line and stops at the ',' that ends it; skipped fields are jumped
+// over with memchr. No std::string is made per field; the slow paths (errors, gaps)
+// are out of line.
+
+#include "io/trial_csv.h"
+
+#include <glog/logging.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <limits>
+#include <utility>
+
+#include "io/atomic_file.h"
+#include "io/trial_checks.h"
+
+namespace shct {
+namespace internal {
+namespace {
+
+constexpr size_t kBlockBytes = size_t{1} << 20;
+
+bool IsBlank(std::string_view line) {
+  for (char c : line)
+    if (c != ' ' && c != '\t') return false;
+  return true;
+}
+
+std::string_view Trim(std::string_view s) {
+  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t')) s.remove_suffix(1);
+  return s;
+}
+
+// The text of a field for a message: up to the next ',' and at most 32 characters.
+std::string Quote(const char* field, const char* end) {
+  const char* stop = static_cast<const char*>(std::memchr(field, ',', end - field));
+  if (stop == nullptr) stop = end;
+  std::string s = Printable(std::string_view(field, std::min<size_t>(stop - field, 32)));
+  if (static_cast<size_t>(stop - field) > 32) s += "...";
+  return s;
+}
+
+// Asks for transparent huge pages on a large, freshly reserved column buffer: filling
+// the columns of a big trial otherwise costs a page fault per 4 KiB (measured: reading
+// a 234 MB trial takes ~1.8x less CPU with the hint). A hint only: the memory used is
+// the same, and where THP is off or refused nothing changes but speed.
+void AdviseHugePages(const std::vector<double>& v) {
+  constexpr uintptr_t kHuge = uintptr_t{2} << 20;
+  const uintptr_t begin = reinterpret_cast<uintptr_t>(v.data());
+  const uintptr_t end = begin + v.capacity() * sizeof(double);
+  const uintptr_t first = (begin + kHuge - 1) & ~(kHuge - 1);
+  const uintptr_t last = end & ~(kHuge - 1);
+  if (last > first)
+    ::madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);
+}
+
+}  // namespace
+
+// Lines of text in memory or of a file, without their terminator ("\n" or "\r\n").
+class LineSource {
+ public:
+  explicit LineSource(std::string_view text)
+      : pos_(text.data()), end_(text.data() + text.size()) {}
+  explicit LineSource(FILE* file) : file_(file), buffer_(kBlockBytes) {
+    pos_ = end_ = buffer_.data();
+  }
+  ~LineSource() {
+    if (file_ != nullptr) std::fclose(file_);
+  }
+  LineSource(const LineSource&) = delete;
+  LineSource& operator=(const LineSource&) = delete;
+
+  // False at the end of the text, or on a read error (then error() is set).
+  bool Next(std::string_view* line) {
+    for (;;) {
+      const char* nl = static_cast<const char*>(std::memchr(pos_, '\n', end_ - pos_));
+      if (nl != nullptr) {
+        Emit(nl, nl + 1, line);
+        return true;
+      }
+      if (file_ != nullptr && !file_done_) {
+        if (!Refill()) return false;
+        continue;
+      }
+      if (pos_ == end_) return false;
+      Emit(end_, end_, line);
+      return true;
+    }
+  }
+  const std::string& error() const { return error_; }
+  // Bytes handed out so far (terminators included).
+  size_t consumed() const { return consumed_; }
+
+ private:
+  void Emit(const char* stop, const char* next, std::string_view* line) {
+    size_t n = stop - pos_;
+    if (n > 0 && pos_[n - 1] == '\r') --n;
+    *line = std::string_view(pos_, n);
+    consumed_ += next - pos_;
+    pos_ = next;
+  }
+  bool Refill() {
+    const size_t keep = end_ - pos_;
+    if (keep > 0 && pos_ != buffer_.data()) std::memmove(buffer_.data(), pos_, keep);
+    if (keep == buffer_.size()) buffer_.resize(buffer_.size() * 2);  // a long line
+    const size_t got = std::fread(buffer_.data() + keep, 1, buffer_.size() - keep, file_);
+    pos_ = buffer_.data();
+    end_ = pos_ + keep + got;
+    if (got == 0) {
+      file_done_ = true;
+      if (std::ferror(file_)) {
+        error_ = std::string("read failed (") + std::strerror(errno) + ")";
+        return false;
+      }
+    }
+    return true;
+  }
+
+  FILE* file_ = nullptr;
+  bool file_done_ = false;
+  std::vector<char> buffer_;
+  const char* pos_ = nullptr;
+  const char* end_ = nullptr;
+  size_t consumed_ = 0;
+  std::string error_;
+};
+
+class TrialCsvParser {
+ public:
+  TrialCsvParser(std::string name,
+                 const TrialReadOptions& options,
+                 std::unique_ptr<LineSource> source)
+      : name_(std::move(name)),
+        options_(options),
+        source_(std::move(source)),
+        time_(options.max_jitter_fraction) {}
+
+  Status ReadHeader();
+  // Appends up to max_frames rows to `columns` (one vector per kept column); returns
+  // the number appended, 0 once the end is reached (the final checks then run).
+  StatusOr<size_t> ParseRows(size_t max_frames,
+                             std::vector<std::vector<double>>* columns);
+  // Everything: header, rows, final checks. size_hint (bytes) sizes the columns.
+  StatusOr<Trial> ReadAll(size_t size_hint, Warnings* warnings);
+
+  const ColumnPlan& plan() const { return plan_; }
+  const std::string& name() const { return name_; }
+  const TimeChecker& time() const { return time_; }
+  bool finished() const { return finished_; }
+  void TakeWarnings(Warnings* warnings) {
+    if (!ignored_reported_) {
+      AppendIgnoredWarning(name_, plan_, warnings);
+      ignored_reported_ = true;
+    }
+    trackers_->TakeWarnings(name_, plan_, options_, warnings);
+  }
+
+ private:
+  struct Field {
+    int kept = -1;    // index among kept columns, -1 = skipped
+    int rail = -1;    // saturation tracker
+    int marker = -1;  // gap tracker
+    bool may_gap = false;
+    bool is_time = false;
+  };
+
+  bool ParseRow(std::string_view line, std::vector<std::vector<double>>* columns);
+  Status Finish();
+  std::string Where(int line, int col) const { return FormatLocation(name_, line, col); }
+  bool Fail(int line, int col, const std::string& what) {
+    status_ = InputError(name_, line, col, what);
+    return false;
+  }
+  // Slow paths of ParseRow.
+  __attribute__((noinline)) bool BadField(std::string_view line,
+                                          const char* field,
+                                          size_t f,
+                                          const char* why);
+  __attribute__((noinline)) bool TooFew(std::string_view line, size_t found);
+  __attribute__((noinline)) bool TooMany(std::string_view line, const char* comma);
+  __attribute__((noinline)) bool NotFinite(std::string_view line,
+                                           const char* field,
+                                           size_t f,
+                                           bool empty);
+  __attribute__((noinline)) bool TimeFailed(const TimeIssue& issue, int line, int col);
+
+  std::string name_;
+  TrialReadOptions options_;
+  std::unique_ptr<LineSource> source_;
+  ColumnPlan plan_;
+  std::vector<Field> fields_;
+  std::unique_ptr<Trackers> trackers_;
+  std::vector<char> row_gap_;  // per marker: a coordinate is missing in this row
+  TimeChecker time_;
+  std::vector<std::pair<int, int>> head_where_;  // line, col of `t` until nominal known
+  int line_ = 0;  // lines handed out so far = number of the current line
+  double last_t_ = 0.0;
+  bool finished_ = false;
+  bool ignored_reported_ = false;
+  Status status_;
+};
+
+Status TrialCsvParser::ReadHeader() {
+  SHCT_RETURN_IF_ERROR(ValidateTrialReadOptions(options_));
+  std::string_view line;
+  for (;;) {
+    if (!source_->Next(&line)) {
+      if (!source_->error().empty()) return InputError(name_, source_->error());
+      return InputError(name_, line_ + 1, 1,
+                        "expected a header row of column names, found the end of the "
+                        "file");
+    }
+    ++line_;
+    if (line_ == 1 && line.substr(0, 3) == "\xEF\xBB\xBF") line.remove_prefix(3);
+    const std::string_view trimmed = Trim(line);
+    if (trimmed.empty() || trimmed.front() == '#') continue;
+    break;
+  }
+  std::vector<std::string> names, where;
+  size_t start = 0;
+  for (;;) {
+    const size_t comma = line.find(',', start);
+    const size_t stop = comma == std::string_view::npos ? line.size() : comma;
+    std::string_view name = Trim(line.substr(start, stop - start));
+    if (name.size() >= 2 && name.front() == '"' && name.back() == '"')
+      name = name.substr(1, name.size() - 2);
+    names.emplace_back(name);
+    where.push_back(Where(line_, static_cast<int>(start) + 1));
+    if (comma == std::string_view::npos) break;
+    start = comma + 1;
+  }
+  SHCT_RETURN_IF_ERROR(PlanColumns(names, options_, where, Where(line_, 1), &plan_));
+  fields_.resize(names.size());
+  for (size_t i = 0; i < names.size(); ++i) {
+    Field& f = fields_[i];
+    f.kept = plan_.kept_of_source[i];
+    if (f.kept < 0) continue;
+    f.rail = plan_.rail[f.kept];
+    f.marker = plan_.marker[f.kept];
+    f.may_gap = plan_.may_gap[f.kept] != 0;
+    f.is_time = f.kept == plan_.time;
+  }
+  trackers_ = std::make_unique<Trackers>(plan_, options_);
+  row_gap_.assign(plan_.marker_names.size(), 0);
+  return Status::Ok();
+}
+
+bool TrialCsvParser::BadField(std::string_view line,
+                              const char* field,
+                              size_t f,
+                              const char* why) {
+  const int kept = fields_[f].kept;
+  return Fail(line_, static_cast<int>(field - line.data()) + 1,
+              std::string(why) + " in column '" + Printable(plan_.names[kept]) +
+                  "' (field " + std::to_string(f + 1) + "), found '" +
+                  Quote(field, line.data() + line.size()) + "'");
+}
+
+bool TrialCsvParser::TooFew(std::string_view line, size_t found) {
+  return Fail(line_, static_cast<int>(line.size()) + 1,
+              "expected " + std::to_string(fields_.size()) +
+                  " fields as in the header, found " + std::to_string(found));
+}
+
+bool TrialCsvParser::TooMany(std::string_view line, const char* comma) {
+  const size_t found = 1 + std::count(line.begin(), line.end(), ',');
+  return Fail(line_, static_cast<int>(comma - line.data()) + 1,
+              "expected " + std::to_string(fields_.size()) +
+                  " fields as in the header, found " + std::to_string(found));
+}
+
+bool TrialCsvParser::NotFinite(std::string_view line,
+                               const char* field,
+                               size_t f,
+                               bool empty) {
+  const Field& spec = fields_[f];
+  const std::string col = Printable(plan_.names[spec.kept]);
+  const int c = static_cast<int>(field - line.data()) + 1;
+  const std::string where_from =
+      " in column '" + col + "' (field " + std::to_string(f + 1) + ")";
+  if (spec.may_gap)  // a marker coordinate: only ±inf gets here
+    return Fail(line_, c,
+                "expected a finite number or a gap (empty or NaN)" + where_from +
+                    ", found '" + Quote(field, line.data() + line.size()) + "'");
+  return Fail(line_, c,
+              "expected a finite number" + where_from + ", found " +
+                  (empty ? std::string("an empty field")
+                         : "'" + Quote(field, line.data() + line.size()) + "'") +
+                  " (only marker coordinates may have gaps)");
+}
+
+bool TrialCsvParser::TimeFailed(const TimeIssue& issue, int line, int col) {
+  if (issue.frame < head_where_.size()) {  // a head frame (possibly checked late)
+    line = head_where_[issue.frame].first;
+    col = head_where_[issue.frame].second;
+  }
+  return Fail(line, col, issue.what);
+}
+
+bool TrialCsvParser::ParseRow(std::string_view line,
+                              std::vector<std::vector<double>>* columns) {
+  const char* p = line.data();
+  const char* const end = p + line.size();
+  const size_t nf = fields_.size();
+  const size_t frame = time_.frames();
+  double t = 0.0;
+  const char* t_at = p;
+  std::vector<SaturationTracker>& saturation = trackers_->saturation;
+  for (size_t f = 0; f < nf; ++f) {
+    const Field& spec = fields_[f];
+    const char* const field = p;
+    if (spec.kept < 0) {
+      const void* comma = std::memchr(p, ',', end - p);
+      p = comma != nullptr ? static_cast<const char*>(comma) : end;
+    } else {
+      while (p != end && (*p == ' ' || *p == '\t')) ++p;
+      const char* num = p;
+      if (num != end && *num == '+' && num + 1 != end && num[1] != '-') ++num;
+      double v;
+      const std::from_chars_result r = std::from_chars(num, end, v);
+      if (__builtin_expect(r.ec != std::errc(), 0)) {
+        if (r.ec == std::errc::result_out_of_range)
+          return BadField(line, field, f, "expected a number within the range of double");
+        if (p != end && *p != ',') return BadField(line, field, f, "expected a number");
+        if (!spec.may_gap) return NotFinite(line, field, f, /*empty=*/true);
+        v = std::numeric_limits<double>::quiet_NaN();
+      } else {
+        p = r.ptr;
+        while (p != end && (*p == ' ' || *p == '\t')) ++p;
+      }
+      if (__builtin_expect(!std::isfinite(v), 0)) {
+        if (!spec.may_gap || !std::isnan(v)) return NotFinite(line, field, f, false);
+        row_gap_[spec.marker] = 1;
+      }
+      if (spec.rail >= 0) saturation[spec.rail].Add(frame, v);
+      if (spec.is_time) {
+        t = v;
+        t_at = field;
+      }
+      (*columns)[spec.kept].push_back(v);
+    }
+    if (f + 1 < nf) {
+      if (__builtin_expect(p == end, 0)) return TooFew(line, f + 1);
+      if (__builtin_expect(*p != ',', 0)) {
+        return spec.kept < 0 ? TooFew(line, f + 1)  // unreachable: memchr stops at ','
+                             : BadField(line, field, f, "expected a number");
+      }
+      ++p;
+    } else if (__builtin_expect(p != end, 0)) {
+      if (*p == ',') return TooMany(line, p);
+      return BadField(line, field, f, "expected a number");
+    }
+  }
+  const int t_col = static_cast<int>(t_at - line.data()) + 1;
+  if (!time_.has_nominal()) head_where_.emplace_back(line_, t_col);
+  TimeIssue issue;
+  if (__builtin_expect(!time_.Add(t, &issue), 0)) return TimeFailed(issue, line_, t_col);
+  if (time_.has_nominal() && !head_where_.empty()) {
+    head_where_.clear();
+    head_where_.shrink_to_fit();
+  }
+  last_t_ = t;
+  if (!row_gap_.empty()) {
+    std::vector<GapTracker>& gaps = trackers_->gaps;
+    for (size_t g = 0; g < row_gap_.size(); ++g) {
+      gaps[g].Add(frame, t, row_gap_[g] != 0);
+      row_gap_[g] = 0;
+    }
+  }
+  return true;
+}
+
+Status TrialCsvParser::Finish() {
+  finished_ = true;
+  if (!source_->error().empty()) return status_ = InputError(name_, source_->error());
+  if (time_.frames() < 2) {
+    return status_ = InputError(
+               name_, line_ + 1, 1,
+               "expected at least 2 frames (rows after the header) to derive the "
+               "sample rate from t, found " +
+                   std::to_string(time_.frames()));
+  }
+  TimeIssue issue;
+  if (!time_.Finish(&issue)) {
+    TimeFailed(issue, 0, 0);
+    return status_;
+  }
+  trackers_->Finish(time_.frames(), last_t_);
+  return Status::Ok();
+}
+
+StatusOr<size_t> TrialCsvParser::ParseRows(size_t max_frames,
+                                           std::vector<std::vector<double>>* columns) {
+  if (!status_.ok()) return status_;
+  if (finished_) return size_t{0};
+  size_t n = 0;
+  std::string_view line;
+  while (n < max_frames) {
+    if (!source_->Next(&line)) {
+      SHCT_RETURN_IF_ERROR(Finish());
+      break;
+    }
+    ++line_;
+    if (line.empty() || ((line.front() == ' ' || line.front() == '\t') && IsBlank(line)))
+      continue;
+    if (!ParseRow(line, columns)) {
+      finished_ = true;
+      return status_;
+    }
+    ++n;
+  }
+  return n;
+}
+
+StatusOr<Trial> TrialCsvParser::ReadAll(size_t size_hint, Warnings* warnings) {
+  SHCT_RETURN_IF_ERROR(ReadHeader());
+  const size_t header_bytes = source_->consumed();
+  Trial trial;
+  trial.path = name_;
+  trial.names = plan_.names;
+  trial.columns.resize(plan_.names.size());
+  // A first stretch of rows tells the bytes per row, hence how many rows to reserve.
+  StatusOr<size_t> n = ParseRows(TimeChecker::kHeadIntervals + 1, &trial.columns);
+  if (!n.ok()) return n.status();
+  if (*n > 0 && size_hint > source_->consumed()) {
+    const double bytes_per_row =
+        static_cast<double>(source_->consumed() - header_bytes) / static_cast<double>(*n);
+    const size_t rows = static_cast<size_t>(
+        static_cast<double>(size_hint - header_bytes) / bytes_per_row * 1.02 + 16.0);
+    for (std::vector<double>& c : trial.columns) {
+      c.reserve(rows);
+      AdviseHugePages(c);
+    }
+  }
+  n = ParseRows(std::numeric_limits<size_t>::max(), &trial.columns);
+  if (!n.ok()) return n.status();
+  for (std::vector<double>& c : trial.columns)
+    if (c.capacity() > c.size() + c.size() / 4) c.shrink_to_fit();
+  trial.sample_rate_hz = 1.0 / time_.mean_dt();
+  TakeWarnings(warnings);
+  return trial;
+}
+
+}  // namespace internal
+
+namespace {
+
+// Opens `path` for the parser; the error names the file.
+StatusOr<FILE*> OpenForReading(const std::string& path, size_t* size) {
+  FILE* file = std::fopen(path.c_str(), "rb");
+  if (file == nullptr)
+    return Status::Error(path + ": cannot open (" + std::strerror(errno) + ")");
+  struct stat st;
+  *size = (::fstat(::fileno(file), &st) == 0 && S_ISREG(st.st_mode))
+              ? static_cast<size_t>(st.st_size)
+              : 0;
+  return file;
+}
+
+}  // namespace
+
+StatusOr<Trial> ReadTrialCsv(const std::string& path,
+                             const TrialReadOptions& options,
+                             Warnings* warnings) {
+  size_t size = 0;
+  StatusOr<FILE*> file = OpenForReading(path, &size);
+  if (!file.ok()) return file.status();
+  internal::TrialCsvParser parser(path, options,
+                                  std::make_unique<internal::LineSource>(*file));
+  return parser.ReadAll(size, warnings);
+}
+
+StatusOr<Trial> ParseTrialCsv(std::string_view text,
+                              const std::string& name,
+                              const TrialReadOptions& options,
+                              Warnings* warnings) {
+  internal::TrialCsvParser parser(name, options,
+                                  std::make_unique<internal::LineSource>(text));
+  return parser.ReadAll(text.size(), warnings);
+}
+
+// ---------------------------------------------------------------------------------
+// TrialCsvStream
+
+TrialCsvStream::TrialCsvStream() = default;
+TrialCsvStream::~TrialCsvStream() = default;
+
+StatusOr<std::unique_ptr<TrialCsvStream>> TrialCsvStream::Open(
+    const std::string& path, const TrialReadOptions& options) {
+  size_t size = 0;
+  StatusOr<FILE*> file = OpenForReading(path, &size);
+  if (!file.ok()) return file.status();
+  std::unique_ptr<TrialCsvStream> stream(new TrialCsvStream());
+  stream->parser_ = std::make_unique<internal::TrialCsvParser>(
+      path, options, std::make_unique<internal::LineSource>(*file));
+  SHCT_RETURN_IF_ERROR(stream->parser_->ReadHeader());
+  Trial& pending = stream->pending_;
+  pending.path = path;
+  pending.names = stream->parser_->plan().names;
+  pending.columns.resize(pending.names.size());
+  // Enough frames to fix the nominal interval (or the whole of a short trial).
+  StatusOr<size_t> n = stream->parser_->ParseRows(
+      internal::TimeChecker::kHeadIntervals + 1, &pending.columns);
+  if (!n.ok()) return n.status();
+  // Either the head is complete or the end of file was reached (and checked).
+  CHECK(stream->parser_->time().has_nominal());
+  pending.sample_rate_hz = stream->sample_rate_hz();
+  return stream;
+}
+
+const std::vector<std::string>& TrialCsvStream::names() const {
+  return parser_->plan().names;
+}
+
+double TrialCsvStream::sample_rate_hz() const {
+  return 1.0 / parser_->time().nominal_dt();
+}
+
+StatusOr<size_t> TrialCsvStream::Next(size_t max_frames, Trial* chunk) {
+  CHECK_GT(max_frames, 0u);
+  chunk->path = parser_->name();
+  chunk->names = names();
+  chunk->sample_rate_hz = sample_rate_hz();
+  chunk->columns.resize(chunk->names.size());
+  const size_t reserve = std::min<size_t>(max_frames, size_t{1} << 16);
+  for (std::vector<double>& c : chunk->columns) {
+    c.clear();
+    c.reserve(reserve);
+  }
+  size_t n = 0;
+  const size_t available = pending_.frames() - pending_pos_;
+  if (available > 0) {
+    n = std::min(available, max_frames);
+    for (size_t k = 0; k < chunk->columns.size(); ++k) {
+      const std::vector<double>& from = pending_.columns[k];
+      chunk->columns[k].assign(from.begin() + pending_pos_,
+                               from.begin() + pending_pos_ + n);
+    }
+    pending_pos_ += n;
+    if (pending_pos_ == pending_.frames()) {
+      pending_.columns.clear();
+      pending_.columns.shrink_to_fit();
+      pending_pos_ = 0;
+    }
+  }
+  if (n < max_frames) {
+    StatusOr<size_t> more = parser_->ParseRows(max_frames - n, &chunk->columns);
+    if (!more.ok()) return more.status();
+    n += *more;
+  }
+  return n;
+}
+
+Warnings TrialCsvStream::TakeWarnings() {
+  Warnings w;
+  parser_->TakeWarnings(&w);
+  return w;
+}
+
+// ---------------------------------------------------------------------------------
+// Writer
+
+Status WriteTrialCsv(const std::string& path,
+                     const Trial& trial,
+                     const std::vector<std::string>& comments) {
+  CHECK_EQ(trial.names.size(), trial.columns.size()) << path;
+  const size_t frames = trial.frames();
+  std::vector<char> may_gap(trial.names.size());
+  for (size_t k = 0; k < trial.names.size(); ++k) {
+    CHECK_EQ(trial.columns[k].size(), frames) << path << " column " << trial.names[k];
+    const std::string& name = trial.names[k];
+    if (name.empty() || name.find_first_of(",\r\n\"") != std::string::npos ||
+        name.front() == '#') {
+      return Status::Error(path + ": column name '" + name +
+                           "' cannot be written in a CSV header");
+    }
+    may_gap[k] = ColumnMayHaveGaps(ClassifyColumn(name)) ? 1 : 0;
+    for (size_t i = 0; i < frames; ++i) {
+      const double v = trial.columns[k][i];
+      if (!std::isfinite(v) && !(may_gap[k] && std::isnan(v))) {
+        return Status::Error(path + ": not written: column '" + name + "' frame " +
+                             std::to_string(i) + " holds " + internal::FormatNumber(v) +
+                             " (only marker coordinates may have gaps)");
+      }
+    }
+  }
+  AtomicOutputFile out;
+  SHCT_RETURN_IF_ERROR(out.Open(path));
+  std::string buf;
+  for (const std::string& comment : comments) {
+    size_t start = 0;
+    for (;;) {
+      const size_t nl = comment.find('\n', start);
+      buf += "# ";
+      buf.append(comment, start,
+                 nl == std::string::npos ? std::string::npos : nl - start);
+      buf += '\n';
+      if (nl == std::string::npos) break;
+      start = nl + 1;
+    }
+  }
+  for (size_t k = 0; k < trial.names.size(); ++k) {
+    if (k > 0) buf += ',';
+    buf += trial.names[k];
+  }
+  buf += '\n';
+  constexpr size_t kFlushBytes = size_t{1} << 20;
+  buf.reserve(kFlushBytes + 4096);
+  char number[32];
+  for (size_t i = 0; i < frames; ++i) {
+    for (size_t k = 0; k < trial.columns.size(); ++k) {
+      if (k > 0) buf += ',';
+      const double v = trial.columns[k][i];
+      if (std::isnan(v)) continue;  // a marker gap: empty field
+      const std::to_chars_result r = std::to_chars(number, number + sizeof(number), v);
+      buf.append(number, r.ptr);
+    }
+    buf += '\n';
+    if (buf.size() >= kFlushBytes) {
+      out.stream().write(buf.data(), static_cast<std::streamsize>(buf.size()));
+      buf.clear();
+    }
+  }
+  out.stream().write(buf.data(), static_cast<std::streamsize>(buf.size()));
+  return out.Commit();
+}
+
+}  // namespace shct

@@ -1,0 +1,245 @@
+// Trial .mat reader (SPEC §5.1); see io/trial_mat.h.
+#include "io/trial_mat.h"
+
+#include <matio.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <memory>
+#include <unordered_set>
+
+#include "io/trial_checks.h"
+
+namespace shct {
+namespace {
+
+struct MatCloser {
+  void operator()(mat_t* m) const { Mat_Close(m); }
+};
+struct VarFreer {
+  void operator()(matvar_t* v) const { Mat_VarFree(v); }
+};
+using MatPtr = std::unique_ptr<mat_t, MatCloser>;
+using VarPtr = std::unique_ptr<matvar_t, VarFreer>;
+
+bool IsRealNumeric(const matvar_t& v) {
+  if (v.isComplex || v.isLogical) return false;
+  switch (v.class_type) {
+    case MAT_C_DOUBLE:
+    case MAT_C_SINGLE:
+    case MAT_C_INT8:
+    case MAT_C_UINT8:
+    case MAT_C_INT16:
+    case MAT_C_UINT16:
+    case MAT_C_INT32:
+    case MAT_C_UINT32:
+    case MAT_C_INT64:
+    case MAT_C_UINT64:
+      return true;
+    default:
+      return false;
+  }
+}
+
+size_t Elements(const matvar_t& v) {
+  if (v.rank <= 0 || v.dims == nullptr) return 0;
+  size_t n = 1;
+  for (int i = 0; i < v.rank; ++i) n *= v.dims[i];
+  return n;
+}
+
+// A row or column vector (every dimension but one is 1).
+bool IsVector(const matvar_t& v) {
+  if (v.rank <= 0 || v.dims == nullptr) return false;
+  int long_dims = 0;
+  for (int i = 0; i < v.rank; ++i) long_dims += v.dims[i] != 1 ? 1 : 0;
+  return long_dims <= 1;
+}
+
+std::string Shape(const matvar_t& v) {
+  std::string s;
+  for (int i = 0; i < v.rank && v.dims != nullptr; ++i) {
+    if (i > 0) s += "\u00d7";
+    s += std::to_string(v.dims[i]);
+  }
+  return s.empty() ? "empty" : s;
+}
+
+template <typename T>
+void Convert(const void* data, size_t n, std::vector<double>* out) {
+  const T* p = static_cast<const T*>(data);
+  out->resize(n);
+  for (size_t i = 0; i < n; ++i) (*out)[i] = static_cast<double>(p[i]);
+}
+
+// The data of a real numeric variable as doubles; false if its storage is unexpected.
+bool ToDoubles(const matvar_t& v, std::vector<double>* out) {
+  const size_t n = Elements(v);
+  if (v.data == nullptr) return n == 0;
+  switch (v.data_type) {
+    case MAT_T_DOUBLE:
+      Convert<double>(v.data, n, out);
+      return true;
+    case MAT_T_SINGLE:
+      Convert<float>(v.data, n, out);
+      return true;
+    case MAT_T_INT8:
+      Convert<int8_t>(v.data, n, out);
+      return true;
+    case MAT_T_UINT8:
+      Convert<uint8_t>(v.data, n, out);
+      return true;
+    case MAT_T_INT16:
+      Convert<int16_t>(v.data, n, out);
+      return true;
+    case MAT_T_UINT16:
+      Convert<uint16_t>(v.data, n, out);
+      return true;
+    case MAT_T_INT32:
+      Convert<int32_t>(v.data, n, out);
+      return true;
+    case MAT_T_UINT32:
+      Convert<uint32_t>(v.data, n, out);
+      return true;
+    case MAT_T_INT64:
+      Convert<int64_t>(v.data, n, out);
+      return true;
+    case MAT_T_UINT64:
+      Convert<uint64_t>(v.data, n, out);
+      return true;
+    default:
+      return false;
+  }
+}
+
+std::string At(const std::string& path, const std::string& name, size_t frame) {
+  return path + ": variable '" + name + "' element " + std::to_string(frame + 1) +
+         " (frame " + std::to_string(frame) + ")";
+}
+
+}  // namespace
+
+StatusOr<Trial> ReadTrialMat(const std::string& path,
+                             const TrialReadOptions& options,
+                             Warnings* warnings) {
+  SHCT_RETURN_IF_ERROR(ValidateTrialReadOptions(options));
+  {
+    FILE* f = std::fopen(path.c_str(), "rb");
+    if (f == nullptr)
+      return Status::Error(path + ": cannot open (" + std::strerror(errno) + ")");
+    std::fclose(f);
+  }
+  MatPtr mat(Mat_Open(path.c_str(), MAT_ACC_RDONLY));
+  if (mat == nullptr)
+    return InputError(path,
+                      "expected a MATLAB .mat file (v5, v7 or v7.3), cannot read it");
+
+  std::unordered_set<std::string> named(options.required_columns.begin(),
+                                        options.required_columns.end());
+  named.insert(options.wanted_columns.begin(), options.wanted_columns.end());
+  named.insert("t");
+
+  // Which variables are columns.
+  std::vector<std::string> names, where, not_columns;
+  for (;;) {
+    VarPtr info(Mat_VarReadNextInfo(mat.get()));
+    if (info == nullptr) break;
+    const std::string name = internal::Printable(info->name != nullptr ? info->name : "");
+    const size_t n = Elements(*info);
+    const bool column = IsRealNumeric(*info) && IsVector(*info) && n > 1;
+    if (!column) {
+      if (named.count(name) != 0) {
+        return InputError(
+            path, "variable '" + name + "': expected a real numeric vector, found a " +
+                      Shape(*info) + " " +
+                      (IsRealNumeric(*info) ? "array" : "non-numeric value"));
+      }
+      not_columns.push_back(name);
+      continue;
+    }
+    names.push_back(name);
+    where.push_back(path + ": variable '" + name + "'");
+  }
+  if (!not_columns.empty() && warnings != nullptr) {
+    std::string list;
+    for (const std::string& n : not_columns) list += (list.empty() ? "" : ", ") + n;
+    warnings->push_back(
+        {path + ": ignoring variable(s) that are not numeric vectors: " + list});
+  }
+
+  internal::ColumnPlan plan;
+  SHCT_RETURN_IF_ERROR(internal::PlanColumns(names, options, where, path, &plan));
+
+  Trial trial;
+  trial.path = path;
+  trial.names = plan.names;
+  trial.columns.resize(plan.names.size());
+  size_t frames = 0;
+  std::string first_name;
+  for (size_t i = 0; i < names.size(); ++i) {
+    const int k = plan.kept_of_source[i];
+    if (k < 0) continue;
+    VarPtr var(Mat_VarRead(mat.get(), names[i].c_str()));
+    if (var == nullptr || !ToDoubles(*var, &trial.columns[k]))
+      return InputError(path, "variable '" + names[i] + "': cannot read its data");
+    const size_t n = trial.columns[k].size();
+    if (first_name.empty()) {
+      frames = n;
+      first_name = names[i];
+    } else if (n != frames) {
+      return InputError(path, "variable '" + names[i] + "' has " + std::to_string(n) +
+                                  " elements, expected " + std::to_string(frames) +
+                                  " as '" + first_name + "'");
+    }
+  }
+
+  // Values: finite, or NaN in marker coordinates.
+  for (size_t k = 0; k < plan.names.size(); ++k) {
+    const std::vector<double>& c = trial.columns[k];
+    for (size_t i = 0; i < c.size(); ++i) {
+      if (std::isfinite(c[i]) || (plan.may_gap[k] && std::isnan(c[i]))) continue;
+      return Status::Error(
+          At(path, plan.names[k], i) + ": expected a finite number" +
+          (plan.may_gap[k] ? " or a gap (NaN)" : "") + ", found " +
+          internal::FormatNumber(c[i]) +
+          (plan.may_gap[k] ? "" : " (only marker coordinates may have gaps)"));
+    }
+  }
+  // Time axis.
+  const std::vector<double>& t = trial.columns[plan.time];
+  internal::TimeChecker time(options.max_jitter_fraction);
+  internal::TimeIssue issue;
+  bool ok = true;
+  for (size_t i = 0; i < t.size() && ok; ++i) ok = time.Add(t[i], &issue);
+  if (ok) ok = time.Finish(&issue);
+  if (!ok) return Status::Error(At(path, "t", issue.frame) + ": " + issue.what);
+  // Warnings: saturation, marker gaps.
+  internal::Trackers trackers(plan, options);
+  for (size_t k = 0; k < plan.names.size(); ++k) {
+    if (plan.rail[k] < 0) continue;
+    internal::SaturationTracker& s = trackers.saturation[plan.rail[k]];
+    const std::vector<double>& c = trial.columns[k];
+    for (size_t i = 0; i < c.size(); ++i) s.Add(i, c[i]);
+  }
+  if (!plan.marker_names.empty()) {
+    std::vector<char> gap(plan.marker_names.size());
+    for (size_t i = 0; i < frames; ++i) {
+      std::fill(gap.begin(), gap.end(), 0);
+      for (size_t k = 0; k < plan.names.size(); ++k)
+        if (plan.marker[k] >= 0 && std::isnan(trial.columns[k][i]))
+          gap[plan.marker[k]] = 1;
+      for (size_t g = 0; g < gap.size(); ++g) trackers.gaps[g].Add(i, t[i], gap[g] != 0);
+    }
+  }
+  trackers.Finish(frames, t.back());
+  internal::AppendIgnoredWarning(path, plan, warnings);
+  trackers.TakeWarnings(path, plan, options, warnings);
+  trial.sample_rate_hz = 1.0 / time.mean_dt();
+  return trial;
+}
+
+}  // namespace shct

@@ -1,0 +1,299 @@
+// Tests of the .mat trial reader (SPEC §5.1, io/trial_mat.h): files are written here
+// with libmatio itself (v5, v7 compressed, v7.3 when the library has HDF5) and read
+// back; the checks must match those of the CSV reader.
+
+#include "io/trial_mat.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <matio.h>
+
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <fstream>
+#include <limits>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "io/trial_reader.h"
+
+namespace shct {
+namespace {
+
+using ::testing::ElementsAre;
+using ::testing::HasSubstr;
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+std::string TestPath(const std::string& suffix) {
+  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  return ::testing::TempDir() + "shct_" + info->test_suite_name() + "_" + info->name() +
+         suffix;
+}
+
+struct Var {
+  std::string name;
+  std::vector<double> values;
+  bool row = false;  // 1×n instead of n×1
+};
+
+// Writes doubles with libmatio; false if this version cannot be created (no HDF5).
+bool WriteMat(const std::string& path,
+              mat_ft version,
+              const std::vector<Var>& vars,
+              matio_compression compression = MAT_COMPRESSION_NONE) {
+  std::remove(path.c_str());
+  mat_t* mat = Mat_CreateVer(path.c_str(), nullptr, version);
+  if (mat == nullptr) return false;
+  for (const Var& v : vars) {
+    size_t dims[2] = {v.values.size(), 1};
+    if (v.row) std::swap(dims[0], dims[1]);
+    matvar_t* var = Mat_VarCreate(v.name.c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims,
+                                  const_cast<double*>(v.values.data()), 0);
+    EXPECT_NE(var, nullptr);
+    EXPECT_EQ(Mat_VarWrite(mat, var, compression), 0);
+    Mat_VarFree(var);
+  }
+  Mat_Close(mat);
+  return true;
+}
+
+// Adds a variable of another kind to an existing v5 file.
+void AppendVar(const std::string& path, matvar_t* var) {
+  mat_t* mat = Mat_Open(path.c_str(), MAT_ACC_RDWR);
+  ASSERT_NE(mat, nullptr);
+  EXPECT_EQ(Mat_VarWrite(mat, var, MAT_COMPRESSION_NONE), 0);
+  Mat_VarFree(var);
+  Mat_Close(mat);
+}
+
+std::vector<std::string> Messages(const Warnings& w) {
+  std::vector<std::string> m;
+  for (const Warning& x : w) m.push_back(x.message);
+  return m;
+}
+
+// 1000 frames at 1024 Hz (dt exact in binary), a random accelerometer, a marker with
+// gaps (short ones, not warned about), a gyro stored as a row vector.
+std::vector<Var> TypicalTrial() {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> volts(0.5, 4.5);
+  Var t{"t", {}}, acc{"acc_1", {}}, marker{"H1_x", {}}, gyro{"gyro_1", {}, true};
+  for (int k = 0; k < 1000; ++k) {
+    t.values.push_back(k / 1024.0);
+    acc.values.push_back(volts(rng));
+    marker.values.push_back(k % 100 == 3 ? kNaN : 100.0 + k);
+    gyro.values.push_back(volts(rng));
+  }
+  return {t, acc, marker, gyro};
+}
+
+void ExpectMatches(const Trial& trial, const std::vector<Var>& vars) {
+  ASSERT_EQ(trial.names.size(), vars.size());
+  for (size_t k = 0; k < vars.size(); ++k) {
+    ASSERT_TRUE(trial.Has(vars[k].name)) << vars[k].name;
+    const std::vector<double>& got = trial.Column(vars[k].name);
+    ASSERT_EQ(got.size(), vars[k].values.size()) << vars[k].name;
+    for (size_t i = 0; i < got.size(); ++i) {
+      const double want = vars[k].values[i];
+      ASSERT_TRUE(std::isnan(want) ? std::isnan(got[i]) : got[i] == want)
+          << vars[k].name << "[" << i << "]";
+    }
+  }
+}
+
+// Column order is the file's order: the order of writing in v5/v7, the order of names
+// in v7.3 (HDF5 lists a group's members by name).
+void ReadBack(mat_ft version, matio_compression compression, const char* suffix) {
+  const std::string path = TestPath(suffix);
+  const std::vector<Var> vars = TypicalTrial();
+  if (!WriteMat(path, version, vars, compression))
+    GTEST_SKIP() << "libmatio cannot create this .mat version here";
+  Warnings w;
+  StatusOr<Trial> trial = ReadTrialMat(path, {}, &w);
+  ASSERT_TRUE(trial.ok()) << trial.status().message();
+  ExpectMatches(*trial, vars);
+  if (version == MAT_FT_MAT73) {
+    EXPECT_THAT(trial->names, ElementsAre("H1_x", "acc_1", "gyro_1", "t"));
+  } else {
+    EXPECT_THAT(trial->names, ElementsAre("t", "acc_1", "H1_x", "gyro_1"));
+  }
+  EXPECT_EQ(trial->sample_rate_hz, 1024.0);  // 999 intervals of exactly 1/1024 s
+  EXPECT_EQ(trial->path, path);
+  EXPECT_TRUE(w.empty()) << w.front().message;
+}
+
+TEST(TrialMatTest, ReadsVersion5) { ReadBack(MAT_FT_MAT5, MAT_COMPRESSION_NONE, ".mat"); }
+TEST(TrialMatTest, ReadsVersion7Compressed) {
+  ReadBack(MAT_FT_MAT5, MAT_COMPRESSION_ZLIB, ".mat");
+}
+TEST(TrialMatTest, ReadsVersion73) {
+  ReadBack(MAT_FT_MAT73, MAT_COMPRESSION_NONE, ".mat");
+}
+
+TEST(TrialMatTest, ReadTrialDispatchesOnExtension) {
+  const std::string path = TestPath(".MAT");
+  ASSERT_TRUE(WriteMat(path, MAT_FT_MAT5, {{"t", {0, 1, 2}}, {"enc_1", {5, 6, 7}}}));
+  Warnings w;
+  StatusOr<Trial> trial = ReadTrial(path, {}, &w);
+  ASSERT_TRUE(trial.ok()) << trial.status().message();
+  EXPECT_THAT(trial->Column("enc_1"), ElementsAre(5.0, 6.0, 7.0));
+}
+
+TEST(TrialMatTest, OtherNumericClassesAreConverted) {
+  const std::string path = TestPath(".mat");
+  ASSERT_TRUE(WriteMat(path, MAT_FT_MAT5, {{"t", {0, 0.5, 1}}}));
+  size_t dims[2] = {3, 1};
+  float f[3] = {1.5f, 2.25f, 3.0f};
+  int16_t i[3] = {-2, 0, 7};
+  AppendVar(path, Mat_VarCreate("acc_1", MAT_C_SINGLE, MAT_T_SINGLE, 2, dims, f, 0));
+  AppendVar(path, Mat_VarCreate("enc_1", MAT_C_INT16, MAT_T_INT16, 2, dims, i, 0));
+  Warnings w;
+  StatusOr<Trial> trial = ReadTrialMat(path, {}, &w);
+  ASSERT_TRUE(trial.ok()) << trial.status().message();
+  // float and int16 values are exact in double.
+  EXPECT_THAT(trial->Column("acc_1"), ElementsAre(1.5, 2.25, 3.0));
+  EXPECT_THAT(trial->Column("enc_1"), ElementsAre(-2.0, 0.0, 7.0));
+}
+
+TEST(TrialMatTest, NonVectorVariablesAreSkippedWithAWarning) {
+  const std::string path = TestPath(".mat");
+  ASSERT_TRUE(WriteMat(path, MAT_FT_MAT5, {{"t", {0, 1, 2}}, {"acc_1", {1, 2, 3}}}));
+  size_t one[2] = {1, 1};
+  double fs = 1.0;
+  AppendVar(path, Mat_VarCreate("fs", MAT_C_DOUBLE, MAT_T_DOUBLE, 2, one, &fs, 0));
+  size_t square[2] = {2, 2};
+  double m[4] = {1, 2, 3, 4};
+  AppendVar(path, Mat_VarCreate("calib", MAT_C_DOUBLE, MAT_T_DOUBLE, 2, square, m, 0));
+  Warnings w;
+  StatusOr<Trial> trial = ReadTrialMat(path, {}, &w);
+  ASSERT_TRUE(trial.ok()) << trial.status().message();
+  EXPECT_THAT(trial->names, ElementsAre("t", "acc_1"));
+  EXPECT_THAT(
+      Messages(w),
+      ElementsAre(path + ": ignoring variable(s) that are not numeric vectors: fs, "
+                         "calib"));
+  // Named, such a variable is an error.
+  TrialReadOptions options;
+  options.required_columns = {"calib"};
+  EXPECT_EQ(
+      ReadTrialMat(path, options, &w).status().message(),
+      path +
+          ": variable 'calib': expected a real numeric vector, found a 2\u00d72 array");
+}
+
+TEST(TrialMatTest, WantedColumnsAndWarningsAsInCsv) {
+  const std::string path = TestPath(".mat");
+  // acc_2 at the 5 V rail in frames 2–3; H1 missing in frames 1–8 at 10 Hz (0.9 s).
+  std::vector<double> t, acc2, h1;
+  for (int k = 0; k < 10; ++k) {
+    t.push_back(k * 0.125);  // exact
+    acc2.push_back(k == 2 || k == 3 ? 5.0 : 2.0);
+    h1.push_back(k >= 1 && k <= 8 ? kNaN : 1.0);
+  }
+  ASSERT_TRUE(WriteMat(path, MAT_FT_MAT5,
+                       {{"t", t}, {"acc_1", t}, {"acc_2", acc2}, {"H1_x", h1}}));
+  TrialReadOptions options;
+  options.wanted_columns = {"acc_2", "H1_x"};
+  Warnings w;
+  StatusOr<Trial> trial = ReadTrialMat(path, options, &w);
+  ASSERT_TRUE(trial.ok()) << trial.status().message();
+  EXPECT_THAT(trial->names, ElementsAre("t", "acc_2", "H1_x"));
+  EXPECT_THAT(Messages(w),
+              ElementsAre(path + ": ignoring unknown column(s) acc_1",
+                          path + ": acc_2 saturated at 5 V in frames 2\u20133",
+                          path + ": marker H1 missing for longer than 0.1 s in frames "
+                                 "1\u20138"));
+}
+
+// ---------------------------------------------------------------------------------
+// Rejected input
+
+TEST(TrialMatTest, MissingFile) {
+  const std::string path = TestPath(".mat");
+  std::remove(path.c_str());
+  Warnings w;
+  EXPECT_EQ(ReadTrialMat(path, {}, &w).status().message(),
+            path + ": cannot open (No such file or directory)");
+}
+
+TEST(TrialMatTest, NotAMatFile) {
+  const std::string path = TestPath(".mat");
+  std::ofstream(path) << "t,acc_1\n0,1\n1,2\n";
+  Warnings w;
+  EXPECT_EQ(ReadTrialMat(path, {}, &w).status().message(),
+            path + ": expected a MATLAB .mat file (v5, v7 or v7.3), cannot read it");
+}
+
+TEST(TrialMatTest, VectorsOfDifferentLengths) {
+  const std::string path = TestPath(".mat");
+  ASSERT_TRUE(WriteMat(path, MAT_FT_MAT5, {{"t", {0, 1, 2, 3}}, {"acc_1", {1, 2, 3}}}));
+  Warnings w;
+  EXPECT_EQ(ReadTrialMat(path, {}, &w).status().message(),
+            path + ": variable 'acc_1' has 3 elements, expected 4 as 't'");
+}
+
+TEST(TrialMatTest, TimeNotIncreasing) {
+  const std::string path = TestPath(".mat");
+  ASSERT_TRUE(
+      WriteMat(path, MAT_FT_MAT5, {{"t", {0, 1, 0.5, 3}}, {"acc_1", {1, 2, 3, 4}}}));
+  Warnings w;
+  EXPECT_EQ(ReadTrialMat(path, {}, &w).status().message(),
+            path +
+                ": variable 't' element 3 (frame 2): expected t strictly increasing, "
+                "found t = 0.5 s at frame 2 after t = 1 s");
+}
+
+TEST(TrialMatTest, JitterBeyondTolerance) {
+  const std::string path = TestPath(".mat");
+  // Intervals 0.25 s, then 0.375 s before frame 3: 50% off the median 0.25 s.
+  ASSERT_TRUE(
+      WriteMat(path, MAT_FT_MAT5,
+               {{"t", {0, 0.25, 0.5, 0.875, 1.125}}, {"acc_1", {1, 2, 3, 4, 1}}}));
+  Warnings w;
+  EXPECT_EQ(ReadTrialMat(path, {}, &w).status().message(),
+            path +
+                ": variable 't' element 4 (frame 3): expected uniform sampling: the "
+                "interval before frame 3 is 0.375 s, off the nominal 0.25 s by 50%, "
+                "more than the tolerance of 1% (max_jitter_fraction = 0.01)");
+}
+
+TEST(TrialMatTest, NaNOutsideMarkers) {
+  const std::string path = TestPath(".mat");
+  ASSERT_TRUE(WriteMat(path, MAT_FT_MAT5,
+                       {{"t", {0, 1, 2, 3, 4}}, {"acc_1", {1, 2, 3, 4, kNaN}}}));
+  Warnings w;
+  EXPECT_EQ(ReadTrialMat(path, {}, &w).status().message(),
+            path +
+                ": variable 'acc_1' element 5 (frame 4): expected a finite number, found "
+                "nan (only marker coordinates may have gaps)");
+}
+
+TEST(TrialMatTest, InfinityInMarker) {
+  const std::string path = TestPath(".mat");
+  const double inf = std::numeric_limits<double>::infinity();
+  ASSERT_TRUE(WriteMat(path, MAT_FT_MAT5, {{"t", {0, 1, 2}}, {"M_z", {1, inf, 3}}}));
+  Warnings w;
+  EXPECT_EQ(ReadTrialMat(path, {}, &w).status().message(),
+            path +
+                ": variable 'M_z' element 2 (frame 1): expected a finite number or a gap "
+                "(NaN), found inf");
+}
+
+TEST(TrialMatTest, MissingTimeAndRequiredColumns) {
+  const std::string path = TestPath(".mat");
+  ASSERT_TRUE(WriteMat(path, MAT_FT_MAT5, {{"time", {0, 1, 2}}, {"acc_1", {1, 2, 3}}}));
+  Warnings w;
+  EXPECT_EQ(ReadTrialMat(path, {}, &w).status().message(),
+            path + ": missing column 't' (time, s)");
+  ASSERT_TRUE(WriteMat(path, MAT_FT_MAT5, {{"t", {0, 1, 2}}, {"acc_1", {1, 2, 3}}}));
+  TrialReadOptions options;
+  options.required_columns = {"enc_1", "enc_2"};
+  EXPECT_EQ(ReadTrialMat(path, options, &w).status().message(),
+            path + ": missing required column(s) enc_1, enc_2");
+}
+
+}  // namespace
+}  // namespace shct
