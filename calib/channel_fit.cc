@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <Eigen/Geometry>  // cross()
+
 #include "core/units.h"
 
 namespace shct {

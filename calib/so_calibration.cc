@@ -1,0 +1,675 @@
+#include "calib/so_calibration.h"
+
+#include <glog/logging.h>
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <optional>
+#include <sstream>
+
+#include "calib/channel_fit.h"
+#include "calib/provenance.h"
+#include "calib/session_trials.h"
+#include "core/trial.h"
+#include "core/units.h"
+#include "models/geometry.h"
+
+namespace shct {
+
+Status SoOptions::Check() const {
+  auto bad = [](const std::string& what) { return Status::Error("SO options: " + what); };
+  if (!(max_fit_rms_mm > 0.0)) return bad("max_fit_rms_mm must be > 0 mm");
+  if (!(max_point_deviation_mm > 0.0))
+    return bad("max_point_deviation_mm must be > 0 mm");
+  if (min_frames < 4) return bad("min_frames must be ≥ 4 (4 parameters per channel)");
+  if (!(max_inertial_acceleration_mm_s2 > 0.0))
+    return bad("max_inertial_acceleration_mm_s2 must be > 0 mm/s²");
+  if (!(min_gravity_spread >= 0.0) || min_gravity_spread >= 1.0)
+    return bad("min_gravity_spread must be in [0, 1)");
+  if (differentiation.order < 0 || differentiation.cutoff_hz < 0.0)
+    return bad("differentiation order and cutoff_hz must be ≥ 0");
+  if (!(least_squares.min_reciprocal_condition > 0.0) ||
+      !(least_squares.warn_condition_number > 1.0))
+    return bad(
+        "least_squares: min_reciprocal_condition > 0 and warn_condition_number > 1");
+  return Status::Ok();
+}
+
+namespace internal {
+
+double EffectiveSampleSize(const std::vector<double>& x) {
+  const size_t n = x.size();
+  if (n < 3) return static_cast<double>(n);
+  double mean = 0.0;
+  for (double v : x) mean += v;
+  mean /= n;
+  auto autocov = [&](size_t k) {
+    double c = 0.0;
+    for (size_t t = 0; t + k < n; ++t) c += (x[t] - mean) * (x[t + k] - mean);
+    return c / n;
+  };
+  const double c0 = autocov(0);
+  if (!(c0 > 0.0)) return static_cast<double>(n);
+  // Geyer's initial positive sequence: Γ_m = ρ_{2m} + ρ_{2m+1} summed while positive,
+  // τ = −1 + 2 Σ Γ_m (τ = 1 for white noise).
+  double tau = -1.0;
+  for (size_t m = 0; 2 * m + 1 < n / 2; ++m) {
+    const double gamma = autocov(2 * m) / c0 + autocov(2 * m + 1) / c0;
+    if (!(gamma > 0.0)) break;
+    tau += 2.0 * gamma;
+  }
+  tau = std::max(tau, 1.0);
+  return std::clamp(n / tau, 1.0, static_cast<double>(n));
+}
+
+}  // namespace internal
+
+namespace {
+
+constexpr const char* kCrossO = "CROSS_O";
+constexpr const char* kCrossX = "CROSS_X";
+constexpr const char* kCrossY = "CROSS_Y";
+constexpr const char* kWand1 = "WAND_1";
+constexpr const char* kWand2 = "WAND_2";
+
+std::string FileOf(const TrialEntry& e) {
+  return e.file_path.empty() ? e.file : e.file_path;
+}
+
+std::string Vec(const Eigen::Vector3d& v, int precision = 3) {
+  std::ostringstream s;
+  s.precision(precision);
+  s << "(" << v.x() << ", " << v.y() << ", " << v.z() << ")";
+  return s.str();
+}
+
+double Median(std::vector<double> v) {
+  CHECK(!v.empty());
+  const size_t mid = v.size() / 2;
+  std::nth_element(v.begin(), v.begin() + mid, v.end());
+  double m = v[mid];
+  if (v.size() % 2 == 0) m = 0.5 * (m + *std::max_element(v.begin(), v.begin() + mid));
+  return m;
+}
+
+// Points farther than max_dev from the coordinate-wise median are dropped.
+std::vector<Eigen::Vector3d> DropFarFromMedian(const std::vector<Eigen::Vector3d>& p,
+                                               double max_dev,
+                                               size_t* dropped) {
+  if (p.empty()) return p;
+  Eigen::Vector3d median;
+  for (int c = 0; c < 3; ++c) {
+    std::vector<double> v(p.size());
+    for (size_t k = 0; k < p.size(); ++k) v[k] = p[k][c];
+    median[c] = Median(std::move(v));
+  }
+  std::vector<Eigen::Vector3d> kept;
+  kept.reserve(p.size());
+  for (const Eigen::Vector3d& x : p) {
+    if ((x - median).norm() <= max_dev) kept.push_back(x);
+  }
+  *dropped += p.size() - kept.size();
+  return kept;
+}
+
+Eigen::Vector3d Mean(const std::vector<Eigen::Vector3d>& p) {
+  Eigen::Vector3d m = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3d& x : p) m += x;
+  return m / static_cast<double>(p.size());
+}
+
+// Standard error of the mean of correlated frames, per coordinate (header, step 2).
+Eigen::Vector3d MeanStd(const std::vector<Eigen::Vector3d>& p) {
+  Eigen::Vector3d out = Eigen::Vector3d::Zero();
+  if (p.size() < 2) return out;
+  const Eigen::Vector3d m = Mean(p);
+  for (int c = 0; c < 3; ++c) {
+    std::vector<double> x(p.size());
+    double ss = 0.0;
+    for (size_t k = 0; k < p.size(); ++k) {
+      x[k] = p[k][c];
+      ss += (x[k] - m[c]) * (x[k] - m[c]);
+    }
+    const double spread = std::sqrt(ss / (p.size() - 1));
+    out[c] = spread / std::sqrt(internal::EffectiveSampleSize(x));
+  }
+  return out;
+}
+
+Status RequireMarkers(const Trial& trial,
+                      const TrialEntry& entry,
+                      const std::vector<std::string>& names,
+                      const std::string& why) {
+  for (const std::string& m : names) {
+    if (!trial.HasMarker(m)) {
+      return InputError(FileOf(entry), "no marker " + m + " (columns " + m + "_x, " + m +
+                                           "_y, " + m + "_z; needed " + why + ")");
+    }
+  }
+  return Status::Ok();
+}
+
+// Why frames were not used, per trial (provenance).
+struct FrameCounts {
+  size_t frames = 0;
+  size_t used = 0;
+  size_t no_fit = 0;     // < 3 visible markers, or collinear
+  size_t fit_rms = 0;    // fit rms > max_fit_rms_mm
+  size_t point_gap = 0;  // the measured point (cross/wand marker) is a gap
+  size_t outliers = 0;   // point far from the median
+  size_t edges = 0;      // filter edge frames (so_motion)
+  size_t inertial = 0;   // |p̈| too large (so_motion)
+
+  nlohmann::ordered_json ToJson(const std::string& file) const {
+    nlohmann::ordered_json j;
+    j["file"] = file;
+    j["frames"] = frames;
+    j["used"] = used;
+    j["dropped"] = {{"no_rigid_fit", no_fit},  {"fit_rms", fit_rms},
+                    {"marker_gap", point_gap}, {"point_outlier", outliers},
+                    {"filter_edges", edges},   {"inertial_acceleration", inertial}};
+    return j;
+  }
+};
+
+// Observed helmet markers of one frame, columns in model order, NaN = gap.
+Eigen::Matrix3Xd ObservedMarkers(const Trial& trial,
+                                 const std::vector<std::string>& names,
+                                 size_t frame) {
+  Eigen::Matrix3Xd obs(3, names.size());
+  for (size_t k = 0; k < names.size(); ++k) obs.col(k) = trial.Marker(names[k], frame);
+  return obs;
+}
+
+// world_from_helmet per frame from the helmet markers (nullopt: dropped, counted).
+std::vector<std::optional<RigidTransform>> FitPoses(const Trial& trial,
+                                                    const std::vector<std::string>& names,
+                                                    const Eigen::Matrix3Xd& model,
+                                                    double max_rms_mm,
+                                                    FrameCounts* counts) {
+  std::vector<std::optional<RigidTransform>> poses(trial.frames());
+  for (size_t f = 0; f < trial.frames(); ++f) {
+    double rms = 0.0;
+    std::optional<RigidTransform> T =
+        FitRigidTransform(model, ObservedMarkers(trial, names, f), &rms);
+    if (!T) {
+      ++counts->no_fit;
+    } else if (!(rms <= max_rms_mm)) {
+      ++counts->fit_rms;
+    } else {
+      poses[f] = T;
+    }
+  }
+  return poses;
+}
+
+// Fills the invalid samples of x linearly between the nearest valid ones (held
+// constant before the first and after the last). At least one sample must be valid.
+void BridgeGaps(const std::vector<bool>& valid, std::vector<double>* x) {
+  const size_t n = x->size();
+  size_t last = n;  // last valid index seen
+  for (size_t k = 0; k < n; ++k) {
+    if (!valid[k]) continue;
+    if (last == n) {
+      for (size_t j = 0; j < k; ++j) (*x)[j] = (*x)[k];
+    } else if (k > last + 1) {
+      for (size_t j = last + 1; j < k; ++j) {
+        const double a = static_cast<double>(j - last) / (k - last);
+        (*x)[j] = (1.0 - a) * (*x)[last] + a * (*x)[k];
+      }
+    }
+    last = k;
+  }
+  for (size_t j = last + 1; j < n; ++j) (*x)[j] = (*x)[last];
+}
+
+std::string DroppedSummary(const FrameCounts& c) {
+  std::ostringstream s;
+  s << (c.frames - c.used) << " of " << c.frames << " frames not used (";
+  const char* sep = "";
+  auto add = [&](size_t n, const char* what) {
+    if (n == 0) return;
+    s << sep << n << " " << what;
+    sep = ", ";
+  };
+  add(c.no_fit, "without a rigid fit");
+  add(c.fit_rms, "fit rms too large");
+  add(c.point_gap, "marker gaps");
+  add(c.outliers, "point outliers");
+  add(c.edges, "filter edges");
+  add(c.inertial, "inertial acceleration too large");
+  s << ")";
+  return s.str();
+}
+
+struct Context {
+  const SessionManifest& session;
+  const SoOptions& options;
+  Provenance* provenance;
+  Warnings* warnings;  // the caller's (may be null)
+  nlohmann::ordered_json frame_report = nlohmann::ordered_json::array();
+
+  void Warn(const std::string& message) {
+    provenance->AddWarning(message);
+    if (warnings) warnings->push_back({message});
+  }
+  StatusOr<Trial> Load(const TrialEntry& entry) {
+    Warnings local;
+    StatusOr<Trial> trial = LoadSessionTrial(session, entry, &local);
+    for (const Warning& w : local) Warn(w.message);
+    return trial;
+  }
+  void Report(const TrialEntry& entry, const FrameCounts& counts) {
+    provenance->AddTrial(entry, counts.used);
+    frame_report.push_back(counts.ToJson(entry.file));
+    // Marker gaps are normal (and the readers warn about long ones); outliers, bad
+    // frames and bumps are worth telling when they are more than 5 % of the frames, and
+    // so is a trial of which less than half could be used.
+    const size_t bad = counts.fit_rms + counts.outliers + counts.inertial;
+    if (bad > counts.frames / 20 || counts.used < counts.frames / 2) {
+      Warn(FileOf(entry) + ": " + DroppedSummary(counts));
+    }
+  }
+};
+
+// Step 1: helmet markers in {H} from the so_reference trial(s).
+StatusOr<Eigen::Matrix3Xd> ReferenceMarkers(Context* ctx) {
+  StatusOr<std::vector<const TrialEntry*>> entries =
+      RequireTrials(ctx->session, TrialKind::kSoReference, "calibrate-so");
+  if (!entries.ok()) return entries.status();
+  const std::vector<std::string>& names = ctx->session.helmet_description.markers;
+  if (names.size() < 3) {
+    return InputError(ctx->session.helmet_description.path,
+                      "the helmet needs at least 3 markers for SO (has " +
+                          std::to_string(names.size()) + ")");
+  }
+  std::vector<std::vector<Eigen::Vector3d>> samples(names.size());
+  std::vector<size_t> dropped(names.size(), 0);
+  for (const TrialEntry* entry : *entries) {
+    StatusOr<Trial> trial = ctx->Load(*entry);
+    if (!trial.ok()) return trial.status();
+    SHCT_RETURN_IF_ERROR(
+        RequireMarkers(*trial, *entry, {kCrossO, kCrossX, kCrossY}, "to define {H}"));
+    SHCT_RETURN_IF_ERROR(RequireMarkers(*trial, *entry, names, "(helmet markers)"));
+    FrameCounts counts;
+    counts.frames = trial->frames();
+    std::vector<std::vector<Eigen::Vector3d>> trial_samples(names.size());
+    for (size_t f = 0; f < trial->frames(); ++f) {
+      std::optional<RigidTransform> world_from_helmet =
+          FrameFromCross(trial->Marker(kCrossO, f), trial->Marker(kCrossX, f),
+                         trial->Marker(kCrossY, f));
+      if (!world_from_helmet) {
+        ++counts.point_gap;
+        continue;
+      }
+      const RigidTransform helmet_from_world = world_from_helmet->Inverse();
+      for (size_t k = 0; k < names.size(); ++k) {
+        const Eigen::Vector3d m = trial->Marker(names[k], f);
+        if (m.allFinite()) trial_samples[k].push_back(helmet_from_world * m);
+      }
+      ++counts.used;
+    }
+    size_t outliers = 0;
+    for (size_t k = 0; k < names.size(); ++k) {
+      std::vector<Eigen::Vector3d> kept = DropFarFromMedian(
+          trial_samples[k], ctx->options.max_point_deviation_mm, &outliers);
+      samples[k].insert(samples[k].end(), kept.begin(), kept.end());
+    }
+    counts.outliers = outliers;  // marker samples, not frames
+    if (counts.used < static_cast<size_t>(ctx->options.min_frames)) {
+      return InputError(FileOf(*entry),
+                        "only " + std::to_string(counts.used) +
+                            " frames with all three cross markers visible (need ≥ " +
+                            std::to_string(ctx->options.min_frames) + ")");
+    }
+    ctx->Report(*entry, counts);
+  }
+  Eigen::Matrix3Xd model(3, names.size());
+  for (size_t k = 0; k < names.size(); ++k) {
+    if (samples[k].size() < static_cast<size_t>(ctx->options.min_frames)) {
+      return InputError(FileOf(*entries->front()),
+                        "helmet marker " + names[k] + " seen in only " +
+                            std::to_string(samples[k].size()) +
+                            " good frames of the reference trial(s) (need ≥ " +
+                            std::to_string(ctx->options.min_frames) + ")");
+    }
+    model.col(k) = Mean(samples[k]);
+  }
+  return model;
+}
+
+struct SitePosition {
+  Eigen::Vector3d position_mm;
+  Eigen::Vector3d std_mm;
+};
+
+// Step 2: the position of every site from its so_wand trial(s).
+StatusOr<std::vector<SitePosition>> SitePositions(Context* ctx,
+                                                  const Eigen::Matrix3Xd& model) {
+  const HelmetDescription& helmet = ctx->session.helmet_description;
+  std::vector<const TrialEntry*> wands = ctx->session.TrialsOfKind(TrialKind::kSoWand);
+  std::vector<SitePosition> out;
+  for (const Site& site : helmet.sites) {
+    std::vector<Eigen::Vector3d> tips;
+    const TrialEntry* first = nullptr;
+    for (const TrialEntry* entry : wands) {
+      if (entry->site != site.name) continue;
+      if (!first) first = entry;
+      if (!(entry->tip_mm > 0.0)) {
+        return InputError(FileOf(*entry), "tip_mm must be > 0 mm");
+      }
+      StatusOr<Trial> trial = ctx->Load(*entry);
+      if (!trial.ok()) return trial.status();
+      SHCT_RETURN_IF_ERROR(
+          RequireMarkers(*trial, *entry, {kWand1, kWand2}, "for the wand tip"));
+      SHCT_RETURN_IF_ERROR(RequireMarkers(*trial, *entry, helmet.markers,
+                                          "(helmet markers, for the helmet pose)"));
+      FrameCounts counts;
+      counts.frames = trial->frames();
+      std::vector<std::optional<RigidTransform>> poses =
+          FitPoses(*trial, helmet.markers, model, ctx->options.max_fit_rms_mm, &counts);
+      std::vector<Eigen::Vector3d> trial_tips;
+      for (size_t f = 0; f < trial->frames(); ++f) {
+        if (!poses[f]) continue;
+        const Eigen::Vector3d tip =
+            WandTip(trial->Marker(kWand1, f), trial->Marker(kWand2, f), entry->tip_mm);
+        if (!tip.allFinite()) {
+          ++counts.point_gap;
+          continue;
+        }
+        trial_tips.push_back(poses[f]->Inverse() * tip);
+      }
+      std::vector<Eigen::Vector3d> kept = DropFarFromMedian(
+          trial_tips, ctx->options.max_point_deviation_mm, &counts.outliers);
+      counts.used = kept.size();
+      if (counts.used < static_cast<size_t>(ctx->options.min_frames)) {
+        return InputError(FileOf(*entry),
+                          "only " + std::to_string(counts.used) + " of " +
+                              std::to_string(counts.frames) +
+                              " frames give a usable wand tip in {H} (need ≥ " +
+                              std::to_string(ctx->options.min_frames) + "; " +
+                              DroppedSummary(counts) + ")");
+      }
+      ctx->Report(*entry, counts);
+      tips.insert(tips.end(), kept.begin(), kept.end());
+    }
+    if (!first) {
+      return InputError(ctx->session.path, "site " + site.name +
+                                               " has no so_wand trial (its position is "
+                                               "needed by calibrate-so)");
+    }
+    out.push_back({Mean(tips), MeanStd(tips)});
+  }
+  return out;
+}
+
+// Rows of the so_motion regression, pooled over trials.
+struct MotionData {
+  std::vector<Eigen::Matrix3d> helmet_from_world;         // R₀ₕᵀ per used frame
+  std::vector<std::vector<Eigen::Vector3d>> accel_mm_s2;  // [site][frame] p̈ in {0}
+  std::vector<std::vector<double>> volts;                 // [channel][frame]
+  std::string files;                                      // "a.csv, b.csv"
+};
+
+// Step 3 (data): per so_motion trial, the poses, the site accelerations and voltages
+// of the frames kept.
+Status CollectMotion(Context* ctx,
+                     const Eigen::Matrix3Xd& model,
+                     const std::vector<SitePosition>& sites,
+                     MotionData* data) {
+  StatusOr<std::vector<const TrialEntry*>> entries =
+      RequireTrials(ctx->session, TrialKind::kSoMotion, "calibrate-so");
+  if (!entries.ok()) return entries.status();
+  const HelmetDescription& helmet = ctx->session.helmet_description;
+  const SoOptions& opt = ctx->options;
+  data->accel_mm_s2.assign(sites.size(), {});
+  data->volts.assign(helmet.accelerometers.size(), {});
+  for (const TrialEntry* entry : *entries) {
+    if (!data->files.empty()) data->files += ", ";
+    data->files += FileOf(*entry);
+    StatusOr<Trial> trial = ctx->Load(*entry);
+    if (!trial.ok()) return trial.status();
+    SHCT_RETURN_IF_ERROR(RequireMarkers(*trial, *entry, helmet.markers,
+                                        "(helmet markers, for the helmet attitude)"));
+    std::vector<const std::vector<double>*> volts;
+    for (const std::string& ch : helmet.accelerometers) {
+      if (!trial->Has(ch)) return InputError(FileOf(*entry), "no column " + ch);
+      volts.push_back(&trial->Column(ch));
+    }
+    const size_t n = trial->frames();
+    const double rate_hz = trial->sample_rate_hz;
+    const Status filter_ok = opt.differentiation.Check(rate_hz);
+    if (!filter_ok.ok()) {
+      return InputError(FileOf(*entry), "differentiation filter at " +
+                                            std::to_string(rate_hz) +
+                                            " Hz: " + filter_ok.message());
+    }
+    FrameCounts counts;
+    counts.frames = n;
+    std::vector<std::optional<RigidTransform>> poses =
+        FitPoses(*trial, helmet.markers, model, opt.max_fit_rms_mm, &counts);
+    std::vector<bool> valid(n);
+    size_t n_valid = 0;
+    for (size_t f = 0; f < n; ++f) n_valid += (valid[f] = poses[f].has_value());
+    if (n_valid < static_cast<size_t>(opt.min_frames)) {
+      return InputError(FileOf(*entry), "only " + std::to_string(n_valid) + " of " +
+                                            std::to_string(n) +
+                                            " frames have a good helmet pose (need ≥ " +
+                                            std::to_string(opt.min_frames) + ")");
+    }
+    // Site trajectories in {0}, bridged over dropped frames, differentiated twice.
+    std::vector<std::vector<Eigen::Vector3d>> accel(sites.size(),
+                                                    std::vector<Eigen::Vector3d>(n));
+    for (size_t s = 0; s < sites.size(); ++s) {
+      for (int c = 0; c < 3; ++c) {
+        std::vector<double> p(n, 0.0);
+        for (size_t f = 0; f < n; ++f) {
+          if (valid[f]) p[f] = ((*poses[f]) * sites[s].position_mm)[c];
+        }
+        BridgeGaps(valid, &p);
+        const std::vector<double> pdd = SecondDerivative(p, rate_hz, opt.differentiation);
+        for (size_t f = 0; f < n; ++f) accel[s][f][c] = pdd[f];
+      }
+    }
+    // Frames where the filter's edge handling biases p̈ (header, step 3).
+    // Only the compensated model uses p̈ itself; the bump check is not fooled by the
+    // edges (the odd extension takes p̈ towards 0 there).
+    const size_t edge =
+        opt.inertial_compensation && opt.differentiation.Enabled()
+            ? static_cast<size_t>(std::ceil(rate_hz / opt.differentiation.cutoff_hz))
+            : 0;
+    for (size_t f = 0; f < n; ++f) {
+      if (!valid[f]) continue;
+      if (f < edge || f + edge >= n) {
+        ++counts.edges;
+        continue;
+      }
+      bool bump = false;
+      for (size_t s = 0; s < sites.size(); ++s) {
+        bump = bump || !(accel[s][f].norm() <= opt.max_inertial_acceleration_mm_s2);
+      }
+      if (bump) {
+        ++counts.inertial;
+        continue;
+      }
+      data->helmet_from_world.push_back(poses[f]->R.transpose());
+      for (size_t s = 0; s < sites.size(); ++s)
+        data->accel_mm_s2[s].push_back(accel[s][f]);
+      for (size_t i = 0; i < helmet.accelerometers.size(); ++i) {
+        data->volts[i].push_back((*volts[i])[f]);
+      }
+      ++counts.used;
+    }
+    if (counts.used < static_cast<size_t>(opt.min_frames)) {
+      return InputError(FileOf(*entry), "only " + std::to_string(counts.used) +
+                                            " usable frames (need ≥ " +
+                                            std::to_string(opt.min_frames) + "; " +
+                                            DroppedSummary(counts) + ")");
+    }
+    ctx->Report(*entry, counts);
+  }
+  return Status::Ok();
+}
+
+// Refuses attitudes that leave a direction of {H} unexcited (header, step 3).
+Status CheckExcitation(Context* ctx, const MotionData& data, double* spread) {
+  const size_t n = data.helmet_from_world.size();
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const Eigen::Matrix3d& Rt : data.helmet_from_world) mean += Rt.col(2);
+  mean /= n;
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (const Eigen::Matrix3d& Rt : data.helmet_from_world) {
+    const Eigen::Vector3d d = Rt.col(2) - mean;  // R₀ₕᵀ e_z: the "up" direction in {H}
+    cov += d * d.transpose();
+  }
+  cov /= n;
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+  *spread = std::sqrt(std::max(0.0, eig.eigenvalues()[0]));
+  if (*spread < ctx->options.min_gravity_spread) {
+    std::ostringstream s;
+    s.precision(3);
+    s << data.files << ": sensitive axes not excited: the direction of gravity in {H} "
+      << "spreads only " << *spread << " rms along " << Vec(eig.eigenvectors().col(0), 2)
+      << " (need ≥ " << ctx->options.min_gravity_spread
+      << "); tumble the helmet slowly through attitudes covering the sphere";
+    return Status::Error(s.str());
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
+StatusOr<SoResult> CalibrateSo(const SessionManifest& session,
+                               const SoOptions& options,
+                               Warnings* warnings) {
+  SHCT_RETURN_IF_ERROR(options.Check());
+  const HelmetDescription& helmet = session.helmet_description;
+  const double g0 = session.gravity_mm_s2;
+  if (!(g0 > 0.0)) return InputError(session.path, "gravity_mm_s2 must be > 0");
+  if (helmet.accelerometers.empty()) {
+    return InputError(helmet.path, "no accelerometers to calibrate");
+  }
+  for (const std::string& ch : helmet.accelerometers) {
+    if (helmet.SiteOfChannel(ch) < 0) {
+      return InputError(helmet.path, "accelerometer " + ch +
+                                         " is in no site (SO positions come from the "
+                                         "site's so_wand trial)");
+    }
+  }
+
+  Provenance provenance(options.inertial_compensation
+                            ? "SO (wand positions + gravity, inertial acceleration "
+                              "from the markers)"
+                            : "SO (wand positions + quasi-static gravity)",
+                        &session);
+  Context ctx{session, options, &provenance, warnings};
+
+  StatusOr<Eigen::Matrix3Xd> model = ReferenceMarkers(&ctx);
+  if (!model.ok()) return model.status();
+  StatusOr<std::vector<SitePosition>> sites = SitePositions(&ctx, *model);
+  if (!sites.ok()) return sites.status();
+  MotionData data;
+  SHCT_RETURN_IF_ERROR(CollectMotion(&ctx, *model, *sites, &data));
+  double spread = 0.0;
+  SHCT_RETURN_IF_ERROR(CheckExcitation(&ctx, data, &spread));
+
+  // Design per site: rows [f_iᵀ, 1], f_i = R₀ₕᵀ (p̈_i − g), g = (0, 0, −g₀) in {0}.
+  const size_t n = data.helmet_from_world.size();
+  const Eigen::Vector3d minus_g(0.0, 0.0, g0);
+  const std::vector<std::string> columns = {"S·n_x", "S·n_y", "S·n_z", "O"};
+  std::map<size_t, LinearLeastSquares> factored;  // by site (one key if quasi-static)
+  double worst_condition = 0.0;
+  auto factor_for = [&](size_t site) -> StatusOr<const LinearLeastSquares*> {
+    const size_t key = options.inertial_compensation ? site : 0;
+    auto it = factored.find(key);
+    if (it != factored.end()) return &it->second;
+    Eigen::MatrixXd A(n, 4);
+    for (size_t f = 0; f < n; ++f) {
+      const Eigen::Vector3d world =
+          options.inertial_compensation
+              ? Eigen::Vector3d(data.accel_mm_s2[site][f] + minus_g)
+              : minus_g;
+      A.block<1, 3>(f, 0) = (data.helmet_from_world[f] * world).transpose();
+      A(f, 3) = 1.0;
+    }
+    StatusOr<LinearLeastSquares> ls =
+        LinearLeastSquares::Factor(A, columns, options.least_squares);
+    if (!ls.ok()) {
+      return Status::Error(data.files +
+                           ": sensitive axes not excited: " + ls.status().message());
+    }
+    worst_condition = std::max(worst_condition, ls->condition_number());
+    if (ls->ill_conditioned()) {
+      std::ostringstream s;
+      s.precision(3);
+      s << data.files << ": ill-conditioned regression"
+        << (options.inertial_compensation ? " for site " + helmet.sites[site].name : "")
+        << " (condition number " << ls->condition_number() << ", weakest "
+        << ls->WeakestDirection() << "); tumble through more attitudes";
+      ctx.Warn(s.str());
+    }
+    return &factored.emplace(key, std::move(*ls)).first->second;
+  };
+
+  SoResult result;
+  result.calibration.gravity_mm_s2 = g0;
+  for (size_t k = 0; k < helmet.markers.size(); ++k) {
+    result.markers_in_helmet_mm.emplace_back(helmet.markers[k], model->col(k));
+  }
+  for (size_t s = 0; s < helmet.sites.size(); ++s) {
+    result.site_positions_mm.emplace_back(helmet.sites[s].name, (*sites)[s].position_mm);
+    result.site_position_std_mm.emplace_back(helmet.sites[s].name, (*sites)[s].std_mm);
+  }
+  for (size_t i = 0; i < helmet.accelerometers.size(); ++i) {
+    const std::string& channel = helmet.accelerometers[i];
+    const size_t site = static_cast<size_t>(helmet.SiteOfChannel(channel));
+    StatusOr<const LinearLeastSquares*> ls = factor_for(site);
+    if (!ls.ok()) return ls.status();
+    const LinearFit fit =
+        (*ls)->Solve(Eigen::Map<const Eigen::VectorXd>(data.volts[i].data(), n));
+    const AxisFit axis =
+        AxisFitFromRegression(fit.x.head<4>(), fit.covariance.topLeftCorner<4, 4>());
+    if (!(axis.sensitivity > 0.0) || !axis.axis.allFinite()) {
+      return Status::Error(data.files + ": channel " + channel +
+                           " does not respond to gravity (zero sensitivity)");
+    }
+    AccelerometerCalibration a;
+    a.channel = channel;
+    a.sensitivity = axis.sensitivity;
+    a.axis = axis.axis;
+    a.offset = axis.offset;
+    a.position_mm = (*sites)[site].position_mm;
+    AccelerometerStd std;
+    std.sensitivity = axis.sensitivity_std;
+    std.axis_deg = axis.axis_std_deg;
+    std.offset = axis.offset_std;
+    std.position_mm = (*sites)[site].std_mm;
+    a.std = std;
+    result.calibration.accelerometers.push_back(std::move(a));
+    provenance.AddResidualRms(channel, fit.residual_rms);
+  }
+
+  nlohmann::ordered_json& extra = provenance.extra();
+  extra["frames"] = ctx.frame_report;
+  extra["gravity_spread"] = spread;
+  extra["condition_number"] = worst_condition;
+  extra["options"] = {
+      {"max_fit_rms_mm", options.max_fit_rms_mm},
+      {"max_point_deviation_mm", options.max_point_deviation_mm},
+      {"inertial_compensation", options.inertial_compensation},
+      {"differentiation",
+       {{"order", options.differentiation.order},
+        {"cutoff_hz", options.differentiation.cutoff_hz}}},
+      {"max_inertial_acceleration_mm_s2", options.max_inertial_acceleration_mm_s2},
+      {"min_gravity_spread", options.min_gravity_spread}};
+  nlohmann::ordered_json markers = nlohmann::ordered_json::object();
+  for (const auto& [name, p] : result.markers_in_helmet_mm)
+    markers[name] = {p.x(), p.y(), p.z()};
+  extra["markers_in_helmet_mm"] = markers;
+  result.calibration.provenance = provenance.ToJson();
+  return result;
+}
+
+}  // namespace shct
