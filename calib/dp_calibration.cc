@@ -1,0 +1,342 @@
+#include "calib/dp_calibration.h"
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+
+#include "calib/channel_fit.h"
+#include "calib/provenance.h"
+#include "calib/rig_regression.h"
+#include "calib/session_trials.h"
+#include "core/units.h"
+#include "estimators/linear_least_squares.h"
+#include "models/geometry.h"
+
+namespace shct {
+namespace {
+
+Status Bad(const std::string& what) { return Status::Error("DP options: " + what); }
+
+bool NonNegative(double v) { return std::isfinite(v) && v >= 0.0; }
+bool Positive(double v) { return std::isfinite(v) && v > 0.0; }
+
+const std::vector<std::string> kStaticNames = {"Sn_x", "Sn_y", "Sn_z", "O"};
+const std::vector<std::string> kPositionNames = {"r_x", "r_y", "r_z", "O"};
+
+// sqrt(λ_min) of the covariance of unit vectors (rows), and its eigenvector.
+std::pair<double, Eigen::Vector3d> DirectionSpread(
+    const std::vector<Eigen::Vector3d>& u) {
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const auto& x : u) mean += x;
+  mean /= static_cast<double>(u.size());
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (const auto& x : u) cov += (x - mean) * (x - mean).transpose();
+  cov /= static_cast<double>(u.size());
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+  return {std::sqrt(std::max(0.0, eig.eigenvalues()[0])), eig.eigenvectors().col(0)};
+}
+
+struct StaticFit {
+  std::vector<AxisFit> axes;                  // helmet channel order
+  std::vector<Eigen::Matrix3d> p_covariance;  // of p = S n, (V/(mm/s²))²
+  std::vector<double> residual_rms;
+};
+
+}  // namespace
+
+Status DpOptions::Check() const {
+  if (lowpass.order < 0 || !NonNegative(lowpass.cutoff_hz))
+    return Bad("lowpass order and cutoff_hz must be >= 0");
+  if (!Positive(rest_rate_deg_s)) return Bad("rest_rate_deg_s must be > 0");
+  if (!Positive(rest_accel_deg_s2)) return Bad("rest_accel_deg_s2 must be > 0");
+  if (!Positive(min_hold_s)) return Bad("min_hold_s must be > 0");
+  if (!NonNegative(hold_margin_s) || 2 * hold_margin_s >= min_hold_s)
+    return Bad(
+        "hold_margin_s must be >= 0 and leave frames of the shortest hold "
+        "(2·hold_margin_s < min_hold_s)");
+  if (!NonNegative(same_attitude_deg)) return Bad("same_attitude_deg must be >= 0");
+  if (min_attitudes < 4)
+    return Bad("min_attitudes must be >= 4 (four parameters per channel)");
+  if (!Positive(min_gravity_spread)) return Bad("min_gravity_spread must be > 0");
+  if (!NonNegative(edge_trim_s)) return Bad("edge_trim_s must be >= 0");
+  if (!Positive(min_position_excitation_s2))
+    return Bad("min_position_excitation_s2 must be > 0");
+  if (!Positive(warn_position_std_mm)) return Bad("warn_position_std_mm must be > 0");
+  if (min_frames < 4) return Bad("min_frames must be >= 4 (four parameters per channel)");
+  return Status::Ok();
+}
+
+std::vector<RestHold> DetectRestHolds(const std::vector<RigState>& states,
+                                      double sample_rate_hz,
+                                      const DpOptions& options) {
+  const double max_rate = options.rest_rate_deg_s * kDegToRad;
+  const double max_accel = options.rest_accel_deg_s2 * kDegToRad;
+  const size_t min_run =
+      static_cast<size_t>(std::ceil(options.min_hold_s * sample_rate_hz));
+  const size_t margin =
+      static_cast<size_t>(std::lround(options.hold_margin_s * sample_rate_hz));
+  std::vector<RestHold> holds;
+  const size_t n = states.size();
+  size_t t = 0;
+  while (t < n) {
+    auto at_rest = [&](size_t k) {
+      return states[k].omega_in_helmet.norm() <= max_rate &&
+             states[k].omegadot_in_helmet.norm() <= max_accel;
+    };
+    if (!at_rest(t)) {
+      ++t;
+      continue;
+    }
+    size_t end = t;
+    while (end < n && at_rest(end)) ++end;
+    if (end - t >= min_run && end - t > 2 * margin)
+      holds.push_back({t + margin, end - margin});
+    t = end;
+  }
+  return holds;
+}
+
+StatusOr<DpResult> CalibrateDp(const SessionManifest& session,
+                               const DpOptions& options,
+                               Warnings* warnings) {
+  SHCT_RETURN_IF_ERROR(options.Check());
+  StatusOr<std::vector<const TrialEntry*>> static_entries =
+      RequireTrials(session, TrialKind::kDpStatic, "calibrate-dp");
+  if (!static_entries.ok()) return static_entries.status();
+  StatusOr<std::vector<const TrialEntry*>> dynamic_entries =
+      RequireTrials(session, TrialKind::kDpDynamic, "calibrate-dp");
+  if (!dynamic_entries.ok()) return dynamic_entries.status();
+  const std::vector<std::string>& channels = session.helmet_description.accelerometers;
+  if (channels.empty())
+    return InputError(session.helmet_path, "the helmet has no accelerometers");
+  const size_t nc = channels.size();
+  const std::string static_files = TrialFiles(*static_entries);
+  const std::string dynamic_files = TrialFiles(*dynamic_entries);
+
+  DpResult result;
+  Calibration& cal = result.calibration;
+  Provenance provenance(
+      "DP (static attitudes: sensitivity and axis; dynamic trial: "
+      "positions and offset, seed eq. 15)",
+      &session);
+
+  // ---- Steps 1 and 2: static attitudes.
+  std::vector<Eigen::Vector3d> minus_g;  // −g_H per kept frame, mm/s²
+  std::vector<std::vector<double>> v_static(nc);
+  nlohmann::ordered_json attitudes_json = nlohmann::ordered_json::array();
+  for (const TrialEntry* e : *static_entries) {
+    StatusOr<RigTrial> t = LoadRigTrial(session, *e, channels, options.lowpass, warnings);
+    if (!t.ok()) return t.status();
+    const RigDescription& rig = *e->rig_description;
+    cal.gravity_mm_s2 = rig.gravity_mm_s2;
+    const std::vector<RestHold> holds =
+        DetectRestHolds(t->states, t->trial.sample_rate_hz, options);
+    size_t used = 0;
+    for (const RestHold& h : holds) {
+      Eigen::Vector3d mean_dir = Eigen::Vector3d::Zero();
+      for (size_t f = h.first; f < h.last; ++f) {
+        // R₀ₕ from the raw encoder angles (RigStatesFromTrial does not filter θ).
+        const Eigen::Matrix3d& R = t->states[f].world_from_helmet.R;
+        const Eigen::Vector3d mg =
+            R.transpose() * Eigen::Vector3d(0, 0, rig.gravity_mm_s2);
+        minus_g.push_back(mg);
+        mean_dir -= mg.normalized();
+        for (size_t i = 0; i < nc; ++i)
+          v_static[i].push_back(t->trial.Column(channels[i])[f]);
+      }
+      mean_dir.normalize();
+      result.frames_kept_per_attitude.push_back(h.frames());
+      result.gravity_direction_per_attitude.push_back(mean_dir);
+      const double t0 = static_cast<double>(h.first) / t->trial.sample_rate_hz;
+      attitudes_json.push_back(
+          {{"trial", e->file},
+           {"start_s", t0},
+           {"frames_kept", h.frames()},
+           {"gravity_in_helmet", {mean_dir.x(), mean_dir.y(), mean_dir.z()}}});
+      used += h.frames();
+    }
+    provenance.AddTrial(*e, used);
+  }
+  // Distinct attitudes (greedy clustering of the hold directions).
+  std::vector<Eigen::Vector3d> distinct;
+  for (const Eigen::Vector3d& d : result.gravity_direction_per_attitude) {
+    bool seen = false;
+    for (const Eigen::Vector3d& c : distinct)
+      seen = seen || AngleBetweenDeg(c, d) <= options.same_attitude_deg;
+    if (!seen) distinct.push_back(d);
+  }
+  result.distinct_attitudes = static_cast<int>(distinct.size());
+  const std::string rest_rule = "(rest: |ω| ≤ " + Number(options.rest_rate_deg_s) +
+                                " deg/s and |ω̇| ≤ " + Number(options.rest_accel_deg_s2) +
+                                " deg/s² for ≥ " + Number(options.min_hold_s) + " s)";
+  if (result.distinct_attitudes < options.min_attitudes) {
+    return Status::Error(static_files + ": only " +
+                         std::to_string(result.distinct_attitudes) +
+                         " distinct attitude(s) held at rest " + rest_rule + "; need " +
+                         std::to_string(options.min_attitudes));
+  }
+  if (minus_g.size() < options.min_frames) {
+    return Status::Error(static_files + ": only " + std::to_string(minus_g.size()) +
+                         " frames at rest " + rest_rule + "; need " +
+                         std::to_string(options.min_frames));
+  }
+  {
+    std::vector<Eigen::Vector3d> u(minus_g.size());
+    for (size_t f = 0; f < u.size(); ++f) u[f] = -minus_g[f].normalized();
+    const auto [spread, weak] = DirectionSpread(u);
+    result.gravity_spread = spread;
+    if (spread < options.min_gravity_spread) {
+      return Status::Error(
+          static_files + ": the gravity directions of the " +
+          std::to_string(result.distinct_attitudes) + " attitudes are coplanar (spread " +
+          Number(spread) + " < " + Number(options.min_gravity_spread) + " along {H} " +
+          VectorText(weak) + "): the axis component " +
+          DirectionText(weak, kStaticNames) +
+          " is not excited (confounded with the offset); hold attitudes that also "
+          "rotate about the other axis");
+    }
+  }
+  StaticFit st;
+  {
+    const size_t m = minus_g.size();
+    Eigen::MatrixXd A(m, 4);
+    for (size_t f = 0; f < m; ++f) A.row(f) << minus_g[f].transpose(), 1.0;
+    StatusOr<LinearLeastSquares> ls = LinearLeastSquares::Factor(A, kStaticNames);
+    if (!ls.ok()) return Status::Error(static_files + ": " + ls.status().message());
+    for (size_t i = 0; i < nc; ++i) {
+      const LinearFit fit = ls->Solve(Eigen::Map<const Eigen::VectorXd>(
+          v_static[i].data(), static_cast<Eigen::Index>(m)));
+      st.axes.push_back(
+          AxisFitFromRegression(fit.x.head<4>(), fit.covariance.topLeftCorner<4, 4>()));
+      st.p_covariance.push_back(fit.covariance.topLeftCorner<3, 3>());
+      st.residual_rms.push_back(fit.residual_rms);
+    }
+  }
+
+  // ---- Step 3: positions and offsets from the dynamic trials (seed eq. 15).
+  std::vector<RigTrial> dyn;
+  std::vector<std::pair<size_t, size_t>> ranges;
+  size_t total = 0;
+  for (const TrialEntry* e : *dynamic_entries) {
+    StatusOr<RigTrial> t = LoadRigTrial(session, *e, channels, options.lowpass, warnings);
+    if (!t.ok()) return t.status();
+    StatusOr<std::pair<size_t, size_t>> range =
+        TrimmedRange(t->trial, options.edge_trim_s, 1);
+    if (!range.ok()) return range.status();
+    total += range->second - range->first;
+    provenance.AddTrial(*e, range->second - range->first);
+    ranges.push_back(*range);
+    dyn.push_back(std::move(t).value());
+  }
+  if (total < options.min_frames) {
+    return Status::Error(dynamic_files + ": only " + std::to_string(total) +
+                         " frames after trimming the filter edges; need " +
+                         std::to_string(options.min_frames));
+  }
+  std::vector<Eigen::Vector3d> a0g;
+  std::vector<Eigen::Matrix3d> W;
+  a0g.reserve(total);
+  W.reserve(total);
+  for (size_t k = 0; k < dyn.size(); ++k) {
+    for (size_t t = ranges[k].first; t < ranges[k].second; ++t) {
+      const RigState& s = dyn[k].states[t];
+      const Eigen::Matrix3d Fw = Skew(s.omega_in_helmet);
+      a0g.push_back(s.a0_minus_g_in_helmet);
+      W.push_back(Skew(s.omegadot_in_helmet) + Fw * Fw);
+    }
+  }
+  Eigen::MatrixXd A(total, 4);
+  A.col(3).setOnes();
+  Eigen::MatrixXd C(total, 3);
+  Eigen::VectorXd y(total);
+  nlohmann::ordered_json excitation_json = nlohmann::ordered_json::object();
+  nlohmann::ordered_json static_rms_json = nlohmann::ordered_json::object();
+  std::vector<std::string> imprecise;
+  for (size_t i = 0; i < nc; ++i) {
+    const AxisFit& ax = st.axes[i];
+    const Eigen::Vector3d p = ax.sensitivity * ax.axis;  // S nᵀ, V/(mm/s²)
+    for (size_t t = 0; t < total; ++t) C.row(t) = ax.axis.transpose() * W[t];  // s⁻²
+    const Excitation ex = CentredExcitation(C);
+    result.position_excitation_s2.push_back(ex.min());
+    excitation_json[channels[i]] = ex.min();
+    if (ex.min() < options.min_position_excitation_s2) {
+      return Status::Error(
+          dynamic_files + ": too gentle to locate the position of " + channels[i] +
+          ": a position error along {H} " + VectorText(ex.directions.col(2)) +
+          " changes its specific force by only " + Number(ex.min()) +
+          " mm/s² rms per mm (< " + Number(options.min_position_excitation_s2) +
+          "), so " + DirectionText(ex.directions.col(2), kPositionNames) +
+          " is not excited (amplitudes too small, or a motion about one axis only); "
+          "move both axes, with larger and faster swings");
+    }
+    A.leftCols<3>() = ax.sensitivity * C;
+    StatusOr<LinearLeastSquares> ls = LinearLeastSquares::Factor(A, kPositionNames);
+    if (!ls.ok())
+      return Status::Error(dynamic_files + ": " + channels[i] + ": " +
+                           ls.status().message());
+    size_t row = 0;
+    for (size_t k = 0; k < dyn.size(); ++k) {
+      const std::vector<double>& col = dyn[k].trial.Column(channels[i]);
+      for (size_t t = ranges[k].first; t < ranges[k].second; ++t, ++row)
+        y[row] = col[t] - p.dot(a0g[row]);
+    }
+    const LinearFit fit = ls->Solve(y);
+    // Propagate the static uncertainty of p (see the header): x = A(p)⁺ (V − F₀ p) with
+    // F₀ the rows (a₀ − g)ᵀ and A(p) = [pᵀW, 1] gives, to first order,
+    // dx = −A⁺ F dp, F the rows fᵢ(t)ᵀ = ((a₀ − g) + W rᵢ)ᵀ at the fitted rᵢ.
+    Eigen::Matrix<double, 4, 3> J;
+    {
+      const Eigen::Vector3d r = fit.x.head<3>();
+      Eigen::MatrixXd F(total, 3);
+      for (size_t t = 0; t < total; ++t) F.row(t) = (a0g[t] + W[t] * r).transpose();
+      for (int k = 0; k < 3; ++k) J.col(k) = -ls->Solve(F.col(k)).x;
+    }
+    const Eigen::Matrix4d cov = fit.covariance + J * st.p_covariance[i] * J.transpose();
+    const Eigen::Vector4d std4 = cov.diagonal().cwiseMax(0.0).cwiseSqrt();
+    AccelerometerCalibration a;
+    a.channel = channels[i];
+    a.sensitivity = ax.sensitivity;
+    a.axis = ax.axis;
+    a.position_mm = fit.x.head<3>();
+    a.offset = fit.x[3];
+    AccelerometerStd s = StdFromAxisFit(ax);
+    s.offset = std4[3];
+    s.position_mm = std4.head<3>();
+    a.std = s;
+    if (s.position_mm->maxCoeff() > options.warn_position_std_mm)
+      imprecise.push_back(channels[i]);
+    cal.accelerometers.push_back(a);
+    provenance.AddResidualRms(channels[i], fit.residual_rms);
+    static_rms_json[channels[i]] = st.residual_rms[i];
+  }
+  if (!imprecise.empty()) {
+    std::string list;
+    for (const std::string& c : imprecise) list += (list.empty() ? "" : ", ") + c;
+    const std::string w = dynamic_files +
+                          ": ill-conditioned positions: a coordinate std "
+                          "exceeds " +
+                          Number(options.warn_position_std_mm) + " mm for " + list +
+                          " (r_x, r_y, r_z; see std.position_mm); "
+                          "a longer or livelier dynamic trial would locate them better";
+    provenance.AddWarning(w);
+    if (warnings) warnings->push_back({w});
+  }
+
+  provenance.extra()["static_residual_rms_v"] = static_rms_json;
+  provenance.extra()["attitudes"] = attitudes_json;
+  provenance.extra()["distinct_attitudes"] = result.distinct_attitudes;
+  provenance.extra()["frames_kept_per_attitude"] = result.frames_kept_per_attitude;
+  provenance.extra()["gravity_spread"] = result.gravity_spread;
+  provenance.extra()["rest_detection"] = {{"rate_deg_s", options.rest_rate_deg_s},
+                                          {"accel_deg_s2", options.rest_accel_deg_s2},
+                                          {"min_hold_s", options.min_hold_s},
+                                          {"hold_margin_s", options.hold_margin_s}};
+  provenance.extra()["position_excitation_s2"] = excitation_json;
+  provenance.extra()["filter"] = {{"order", options.lowpass.order},
+                                  {"cutoff_hz", options.lowpass.cutoff_hz},
+                                  {"edge_trim_s", options.edge_trim_s}};
+  cal.provenance = provenance.ToJson();
+  return result;
+}
+
+}  // namespace shct

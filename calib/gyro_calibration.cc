@@ -1,0 +1,145 @@
+#include "calib/gyro_calibration.h"
+
+#include <cmath>
+
+#include "calib/channel_fit.h"
+#include "calib/provenance.h"
+#include "calib/rig_regression.h"
+#include "calib/session_trials.h"
+#include "core/units.h"
+#include "estimators/linear_least_squares.h"
+
+namespace shct {
+namespace {
+
+Status Bad(const std::string& what) { return Status::Error("gyro options: " + what); }
+
+const std::vector<std::string> kNames = {"Sn_x", "Sn_y", "Sn_z", "O"};
+
+}  // namespace
+
+Status GyroOptions::Check() const {
+  if (lowpass.order < 0 || !std::isfinite(lowpass.cutoff_hz) || lowpass.cutoff_hz < 0)
+    return Bad("lowpass order and cutoff_hz must be >= 0");
+  if (!std::isfinite(edge_trim_s) || edge_trim_s < 0)
+    return Bad("edge_trim_s must be >= 0");
+  if (!std::isfinite(min_rate_excitation_deg_s) || !(min_rate_excitation_deg_s > 0))
+    return Bad("min_rate_excitation_deg_s must be > 0");
+  if (!std::isfinite(warn_rate_excitation_deg_s) ||
+      warn_rate_excitation_deg_s < min_rate_excitation_deg_s)
+    return Bad("warn_rate_excitation_deg_s must be >= min_rate_excitation_deg_s");
+  if (min_frames < 4) return Bad("min_frames must be >= 4 (four parameters per channel)");
+  return Status::Ok();
+}
+
+StatusOr<GyroResult> CalibrateGyro(const SessionManifest& session,
+                                   const GyroOptions& options,
+                                   Warnings* warnings) {
+  SHCT_RETURN_IF_ERROR(options.Check());
+  StatusOr<std::vector<const TrialEntry*>> entries =
+      RequireTrials(session, TrialKind::kDpDynamic, "calibrate-gyro");
+  if (!entries.ok()) return entries.status();
+  const std::vector<std::string>& gyros = session.helmet_description.gyroscopes;
+  if (gyros.empty())
+    return InputError(session.helmet_path, "the helmet has no gyroscopes");
+  const std::string files = TrialFiles(*entries);
+
+  GyroResult result;
+  Calibration& cal = result.calibration;
+  Provenance provenance(
+      "DP gyro (regression of the gyro outputs on the encoder-derived "
+      "angular velocity)",
+      &session);
+  std::vector<RigTrial> trials;
+  std::vector<std::pair<size_t, size_t>> ranges;
+  size_t total = 0;
+  for (const TrialEntry* e : *entries) {
+    StatusOr<RigTrial> t = LoadRigTrial(session, *e, gyros, options.lowpass, warnings);
+    if (!t.ok()) return t.status();
+    StatusOr<std::pair<size_t, size_t>> range =
+        TrimmedRange(t->trial, options.edge_trim_s, 1);
+    if (!range.ok()) return range.status();
+    const size_t used = range->second - range->first;
+    total += used;
+    result.frames_used_per_trial.push_back(used);
+    provenance.AddTrial(*e, used);
+    cal.gravity_mm_s2 = e->rig_description->gravity_mm_s2;
+    ranges.push_back(*range);
+    trials.push_back(std::move(t).value());
+  }
+  if (total < options.min_frames) {
+    return Status::Error(files + ": only " + std::to_string(total) +
+                         " frames after trimming the filter edges; need " +
+                         std::to_string(options.min_frames));
+  }
+
+  Eigen::MatrixXd A(total, 4);
+  A.col(3).setOnes();
+  size_t row = 0;
+  for (size_t k = 0; k < trials.size(); ++k)
+    for (size_t t = ranges[k].first; t < ranges[k].second; ++t, ++row)
+      A.row(row).head<3>() = trials[k].states[t].omega_in_helmet.transpose();
+
+  const Excitation ex = CentredExcitation(A.leftCols<3>());
+  for (int j = 0; j < 3; ++j)
+    result.rate_excitation_deg_s.push_back(ex.rms[j] * kRadToDeg);
+  const double weakest_deg_s = ex.min() * kRadToDeg;
+  if (weakest_deg_s < options.min_rate_excitation_deg_s) {
+    std::string lost;
+    for (int j = 0; j < 3; ++j) {
+      if (ex.rms[j] * kRadToDeg >= options.min_rate_excitation_deg_s) continue;
+      lost += (lost.empty() ? "" : "; ") + DirectionText(ex.directions.col(j), kNames);
+    }
+    return Status::Error(files +
+                         ": the angular velocity does not excite every direction of {H}"
+                         " (rms variation " +
+                         Number(weakest_deg_s) + " deg/s < " +
+                         Number(options.min_rate_excitation_deg_s) + " along " +
+                         VectorText(ex.directions.col(2)) + "): " + lost +
+                         " not excited; move both DP axes");
+  }
+  if (weakest_deg_s < options.warn_rate_excitation_deg_s) {
+    std::string weak;
+    for (int j = 0; j < 3; ++j) {
+      if (ex.rms[j] * kRadToDeg >= options.warn_rate_excitation_deg_s) continue;
+      weak += (weak.empty() ? "" : "; ") + DirectionText(ex.directions.col(j), kNames) +
+              " (" + Number(ex.rms[j] * kRadToDeg) + " deg/s)";
+    }
+    const std::string w = files +
+                          ": ill-conditioned: the angular velocity varies by less than " +
+                          Number(options.warn_rate_excitation_deg_s) +
+                          " deg/s rms along some direction; poorly determined: " + weak;
+    provenance.AddWarning(w);
+    if (warnings) warnings->push_back({w});
+  }
+
+  StatusOr<LinearLeastSquares> ls = LinearLeastSquares::Factor(A, kNames);
+  if (!ls.ok()) return Status::Error(files + ": " + ls.status().message());
+  Eigen::VectorXd v(total);
+  for (const std::string& g : gyros) {
+    row = 0;
+    for (size_t k = 0; k < trials.size(); ++k) {
+      const std::vector<double>& col = trials[k].trial.Column(g);
+      for (size_t t = ranges[k].first; t < ranges[k].second; ++t) v[row++] = col[t];
+    }
+    const LinearFit fit = ls->Solve(v);
+    const AxisFit axis =
+        AxisFitFromRegression(fit.x.head<4>(), fit.covariance.topLeftCorner<4, 4>());
+    GyroscopeCalibration c;
+    c.channel = g;
+    c.sensitivity = axis.sensitivity;
+    c.axis = axis.axis;
+    c.offset = axis.offset;
+    c.std = GyroscopeStd{axis.sensitivity_std, axis.axis_std_deg, axis.offset_std};
+    cal.gyroscopes.push_back(c);
+    provenance.AddResidualRms(g, fit.residual_rms);
+  }
+  provenance.extra()["rate_excitation_deg_s"] = result.rate_excitation_deg_s;
+  provenance.extra()["filter"] = {{"order", options.lowpass.order},
+                                  {"cutoff_hz", options.lowpass.cutoff_hz},
+                                  {"edge_trim_s", options.edge_trim_s}};
+  cal.provenance = provenance.ToJson();
+  return result;
+}
+
+}  // namespace shct

@@ -1,0 +1,73 @@
+#pragma once
+// `shct calibrate-gyro` (seed script IV, "Taratura Giro"; SPEC §4 "Gyro"): sensitivity,
+// axis and offset of every gyroscope from a dynamic trial on the double pendulum.
+//
+// Frames and units (SPEC §2, §3): {H} fixed by the rig mount; rad, s, V.
+//
+// Method. For every dp_dynamic trial, θ = rad(enc − zero), θ̇ by the zero-phase
+// Butterworth low-pass and central differences (SPEC §4.1), and the absolute angular
+// velocity in {H}, ω_H = R₀ₕᵀ Σₖ aₖ θ̇ₖ (models/rig_kinematics.h). The first and last
+// edge_trim_s of each trial are dropped (filter edges). Then per gyro j, over the frames
+// of every trial stacked,
+//     [Sⱼ nⱼᵀ, Oⱼ] = argmin Σ_t (Vⱼ(t) − [Sⱼ nⱼᵀ, Oⱼ]·[ω_H(t); 1])²,
+//     Sⱼ = |Sⱼ nⱼᵀ|, nⱼ = Sⱼ nⱼᵀ / Sⱼ,
+// one factorisation for all gyros (the design is shared; estimators/
+// linear_least_squares.h), with the regression's predicted std propagated
+// (calib/channel_fit.h).
+//
+// Excitation (calib/rig_regression.h): the centred ω_H(t) must vary by at least
+// min_rate_excitation_deg_s rms along every direction of {H}, else the trial is refused
+// naming the direction not excited (e.g. a motion about one DP axis only keeps ω along
+// that axis); below warn_rate_excitation_deg_s a warning names the weak parameters.
+//
+// Example usage:
+//   Warnings warnings;
+//   StatusOr<GyroResult> gyro = CalibrateGyro(*session, GyroOptions(), &warnings);
+//   if (!gyro.ok()) return gyro.status();
+//   WriteCalibrationJson("G.json", gyro->calibration);
+
+#include <cstddef>
+#include <vector>
+
+#include "core/calibration.h"
+#include "core/session.h"
+#include "core/status.h"
+#include "models/filters.h"
+
+namespace shct {
+
+struct GyroOptions {
+  // Encoder differentiation (SPEC §4.1): as DpOptions (the DP moves below ~3 Hz; a
+  // 4th-order 10 Hz cut-off passes it to within 3e-5 in amplitude).
+  LowPassOptions lowpass{/*order=*/4, /*cutoff_hz=*/10.0};
+  // Dropped at each end of every trial, s (filter edges: three times 1/f_c).
+  double edge_trim_s = 0.3;
+  // Refusal: smallest rms variation of ω_H along any direction, deg/s.
+  double min_rate_excitation_deg_s = 0.5;
+  // Warning: below this rms variation along some direction, deg/s. At the default
+  // 0.3 mV of noise on ~76 mV per rad/s, 10 deg/s over 10⁴ frames gives an axis std of
+  // ≈ 0.02° along that direction.
+  double warn_rate_excitation_deg_s = 10.0;
+  // Frames needed after trimming, over all trials.
+  size_t min_frames = 100;
+
+  Status Check() const;
+};
+
+struct GyroResult {
+  // calibration.gyroscopes: per gyro (helmet order) S, n, O with std; no
+  // accelerometers. Provenance: method, trials, frames, residual RMS, excitation.
+  Calibration calibration;
+  std::vector<size_t> frames_used_per_trial;  // manifest order of the dp_dynamic trials
+  // Rms variation of ω_H along its principal directions, deg/s, descending.
+  std::vector<double> rate_excitation_deg_s;
+};
+
+// Errors (one line, naming the file): no dp_dynamic trial, no gyroscope in the helmet,
+// a trial without rig or channel, too short, a direction not excited, a rank-deficient
+// design. `warnings` (may be null) receives the readers' warnings and the procedure's.
+StatusOr<GyroResult> CalibrateGyro(const SessionManifest& session,
+                                   const GyroOptions& options,
+                                   Warnings* warnings);
+
+}  // namespace shct

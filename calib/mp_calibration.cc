@@ -1,0 +1,191 @@
+#include "calib/mp_calibration.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "calib/channel_fit.h"
+#include "calib/provenance.h"
+#include "calib/rig_regression.h"
+#include "calib/session_trials.h"
+#include "estimators/linear_least_squares.h"
+#include "models/geometry.h"
+
+namespace shct {
+namespace {
+
+Status Bad(const std::string& what) { return Status::Error("MP options: " + what); }
+
+const std::vector<std::string> kNames = {"Sn_x", "Sn_y", "Sn_z", "O"};
+
+}  // namespace
+
+Status MpOptions::Check() const {
+  if (lowpass.order < 0 || !std::isfinite(lowpass.cutoff_hz) || lowpass.cutoff_hz < 0)
+    return Bad("lowpass order and cutoff_hz must be >= 0");
+  if (!std::isfinite(edge_trim_s) || edge_trim_s < 0)
+    return Bad("edge_trim_s must be >= 0");
+  if (!std::isfinite(min_excitation_mm_s2) || !(min_excitation_mm_s2 > 0))
+    return Bad("min_excitation_mm_s2 must be > 0");
+  if (!std::isfinite(warn_excitation_mm_s2) ||
+      warn_excitation_mm_s2 < min_excitation_mm_s2)
+    return Bad("warn_excitation_mm_s2 must be >= min_excitation_mm_s2");
+  if (min_frames < 4) return Bad("min_frames must be >= 4 (four parameters per channel)");
+  return Status::Ok();
+}
+
+StatusOr<MpResult> CalibrateMp(const SessionManifest& session,
+                               const Calibration& positions,
+                               const MpOptions& options,
+                               Warnings* warnings) {
+  SHCT_RETURN_IF_ERROR(options.Check());
+  StatusOr<std::vector<const TrialEntry*>> entries =
+      RequireTrials(session, TrialKind::kMp, "calibrate-mp");
+  if (!entries.ok()) return entries.status();
+  const std::vector<std::string>& channels = session.helmet_description.accelerometers;
+  if (channels.empty())
+    return InputError(session.helmet_path, "the helmet has no accelerometers");
+  const std::string files = TrialFiles(*entries);
+
+  // Positions r_i of every channel, from the previous calibration.
+  std::vector<Eigen::Vector3d> r(channels.size());
+  for (size_t i = 0; i < channels.size(); ++i) {
+    const AccelerometerCalibration* a = positions.FindAccelerometer(channels[i]);
+    if (a == nullptr || !a->position_mm.allFinite()) {
+      return Status::Error("positions calibration: no position for accelerometer `" +
+                           channels[i] + "` (needed by calibrate-mp for " + files + ")");
+    }
+    r[i] = a->position_mm;
+  }
+
+  // Rig states and voltages of the kept frames of every trial.
+  std::vector<RigTrial> trials;
+  std::vector<std::pair<size_t, size_t>> ranges;
+  size_t total = 0;
+  for (const TrialEntry* e : *entries) {
+    StatusOr<RigTrial> t = LoadRigTrial(session, *e, channels, options.lowpass, warnings);
+    if (!t.ok()) return t.status();
+    StatusOr<std::pair<size_t, size_t>> range =
+        TrimmedRange(t->trial, options.edge_trim_s, 1);
+    if (!range.ok()) return range.status();
+    total += range->second - range->first;
+    ranges.push_back(*range);
+    trials.push_back(std::move(t).value());
+  }
+  if (total < options.min_frames) {
+    return Status::Error(files + ": only " + std::to_string(total) +
+                         " frames after trimming the filter edges; need " +
+                         std::to_string(options.min_frames));
+  }
+
+  // Per frame: (a₀ − g)_H and W (SPEC §3), shared by every channel.
+  std::vector<Eigen::Vector3d> a0g;
+  std::vector<Eigen::Matrix3d> W;
+  a0g.reserve(total);
+  W.reserve(total);
+  for (size_t k = 0; k < trials.size(); ++k) {
+    for (size_t t = ranges[k].first; t < ranges[k].second; ++t) {
+      const RigState& s = trials[k].states[t];
+      const Eigen::Matrix3d Fw = Skew(s.omega_in_helmet);
+      a0g.push_back(s.a0_minus_g_in_helmet);
+      W.push_back(Skew(s.omegadot_in_helmet) + Fw * Fw);
+    }
+  }
+
+  MpResult result;
+  Calibration& cal = result.calibration;
+  cal.gravity_mm_s2 = trials.front().entry->rig_description->gravity_mm_s2;
+  Provenance provenance("MP (single pendulum, positions from a previous calibration)",
+                        &session);
+  for (size_t k = 0; k < trials.size(); ++k) {
+    const size_t used = ranges[k].second - ranges[k].first;
+    result.frames_used_per_trial.push_back(used);
+    provenance.AddTrial(*trials[k].entry, used);
+  }
+
+  std::vector<std::string> weak_channels;
+  std::string worst_text;
+  double worst = INFINITY;
+  nlohmann::ordered_json excitation_json = nlohmann::ordered_json::object();
+  Eigen::MatrixXd A(total, 4);
+  A.col(3).setOnes();
+  Eigen::VectorXd v(total);
+  for (size_t i = 0; i < channels.size(); ++i) {
+    for (size_t t = 0; t < total; ++t)
+      A.row(t).head<3>() = (a0g[t] + W[t] * r[i]).transpose();
+    const Excitation ex = CentredExcitation(A.leftCols<3>());
+    result.min_excitation_mm_s2.push_back(ex.min());
+    excitation_json[channels[i]] = ex.min();
+    const Eigen::Vector3d weak = ex.directions.col(2);
+    if (ex.min() < options.min_excitation_mm_s2) {
+      return Status::Error(
+          files + ": the specific force of " + channels[i] + " along {H} " +
+          VectorText(weak) + " is not excited (rms variation " + Number(ex.min()) +
+          " mm/s² < " + Number(options.min_excitation_mm_s2) + "), so " +
+          DirectionText(weak, kNames) + " cannot be estimated: " +
+          (trials.size() == 1
+               ? "a single MP mounting swings about one axis only; add the second "
+                 "mounting (helmet remounted rotated 90°)"
+               : "the MP mountings swing about the same axis in {H}"));
+    }
+    if (ex.min() < options.warn_excitation_mm_s2) {
+      weak_channels.push_back(channels[i]);
+      if (ex.min() < worst) {
+        worst = ex.min();
+        // Every direction below the warning level, e.g. "Sn_x, 0.98·Sn_y + 0.2·Sn_z".
+        worst_text.clear();
+        for (int j = 0; j < 3; ++j) {
+          if (ex.rms[j] >= options.warn_excitation_mm_s2) continue;
+          worst_text += (worst_text.empty() ? "" : "; ") +
+                        DirectionText(ex.directions.col(j), kNames) + " (" +
+                        Number(ex.rms[j]) + " mm/s²)";
+        }
+      }
+    }
+    StatusOr<LinearLeastSquares> ls = LinearLeastSquares::Factor(A, kNames);
+    if (!ls.ok())
+      return Status::Error(files + ": " + channels[i] + ": " + ls.status().message());
+    size_t row = 0;
+    for (size_t k = 0; k < trials.size(); ++k) {
+      const std::vector<double>& col = trials[k].trial.Column(channels[i]);
+      for (size_t t = ranges[k].first; t < ranges[k].second; ++t) v[row++] = col[t];
+    }
+    const LinearFit fit = ls->Solve(v);
+    const AxisFit axis =
+        AxisFitFromRegression(fit.x.head<4>(), fit.covariance.topLeftCorner<4, 4>());
+    AccelerometerCalibration a;
+    a.channel = channels[i];
+    a.sensitivity = axis.sensitivity;
+    a.axis = axis.axis;
+    a.offset = axis.offset;
+    a.position_mm = r[i];
+    AccelerometerStd s = StdFromAxisFit(axis);
+    const AccelerometerCalibration* from = positions.FindAccelerometer(channels[i]);
+    if (from->std.has_value()) s.position_mm = from->std->position_mm;
+    a.std = s;
+    cal.accelerometers.push_back(a);
+    provenance.AddResidualRms(channels[i], fit.residual_rms);
+  }
+
+  if (!weak_channels.empty()) {
+    std::string list;
+    for (const std::string& c : weak_channels) list += (list.empty() ? "" : ", ") + c;
+    const std::string w =
+        files + ": ill-conditioned: the specific force varies by less than " +
+        Number(options.warn_excitation_mm_s2) +
+        " mm/s² rms along some direction of {H} for " +
+        std::to_string(weak_channels.size()) + " channel(s) (" + list +
+        "); poorly determined parameters (worst channel): " + worst_text +
+        ". Sensitivities and axes along these directions have large errors (see std); "
+        "drive the pendulum off its natural frequency instead of letting it swing freely";
+    provenance.AddWarning(w);
+    if (warnings) warnings->push_back({w});
+  }
+  provenance.extra()["min_excitation_mm_s2"] = excitation_json;
+  provenance.extra()["filter"] = {{"order", options.lowpass.order},
+                                  {"cutoff_hz", options.lowpass.cutoff_hz},
+                                  {"edge_trim_s", options.edge_trim_s}};
+  cal.provenance = provenance.ToJson();
+  return result;
+}
+
+}  // namespace shct

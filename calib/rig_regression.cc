@@ -1,0 +1,124 @@
+#include "calib/rig_regression.h"
+
+#include <Eigen/QR>
+#include <Eigen/SVD>
+#include <cmath>
+#include <cstdio>
+
+#include "calib/session_trials.h"
+
+namespace shct {
+
+StatusOr<RigTrial> LoadRigTrial(const SessionManifest& session,
+                                const TrialEntry& entry,
+                                const std::vector<std::string>& channels,
+                                const LowPassOptions& lowpass,
+                                Warnings* warnings) {
+  if (!entry.rig_description.has_value()) {
+    return InputError(session.path, entry.manifest_line, 0,
+                      std::string("trial ") + entry.file + " (" +
+                          TrialKindName(entry.kind) + ") has no rig description");
+  }
+  StatusOr<Trial> trial = LoadSessionTrial(session, entry, warnings);
+  if (!trial.ok()) return trial.status();
+  for (const std::string& c : channels) {
+    if (!trial->Has(c)) {
+      return InputError(entry.file_path, "missing channel column `" + c + "`");
+    }
+  }
+  StatusOr<std::vector<RigState>> states =
+      RigStatesFromTrial(*entry.rig_description, *trial, lowpass);
+  if (!states.ok()) return states.status();
+  RigTrial out;
+  out.entry = &entry;
+  out.trial = std::move(trial).value();
+  out.states = std::move(states).value();
+  return out;
+}
+
+StatusOr<std::pair<size_t, size_t>> TrimmedRange(const Trial& trial,
+                                                 double trim_s,
+                                                 size_t min_frames) {
+  const size_t n = trial.frames();
+  const size_t trim = static_cast<size_t>(std::lround(trim_s * trial.sample_rate_hz));
+  if (2 * trim + min_frames > n) {
+    return InputError(trial.path,
+                      "too short: " + std::to_string(n) + " frames, of which " +
+                          std::to_string(trim) +
+                          " are dropped at each end (filter edges), and at least " +
+                          std::to_string(min_frames) + " must remain");
+  }
+  return std::make_pair(trim, n - trim);
+}
+
+Excitation CentredExcitation(const Eigen::MatrixXd& X) {
+  const Eigen::Index m = X.rows(), k = X.cols();
+  Excitation e;
+  e.rms = Eigen::VectorXd::Zero(k);
+  e.directions = Eigen::MatrixXd::Identity(k, k);
+  if (m == 0 || k == 0) return e;
+  const Eigen::RowVectorXd mean = X.colwise().mean();
+  const Eigen::MatrixXd centred = X.rowwise() - mean;
+  // QR first (m × k → k × k), then the SVD of R: same singular values and right
+  // vectors as the SVD of the tall matrix, at O(m k²) cost.
+  Eigen::HouseholderQR<Eigen::MatrixXd> qr(centred);
+  const Eigen::Index r = std::min(m, k);
+  Eigen::MatrixXd R = Eigen::MatrixXd::Zero(k, k);
+  R.topRows(r) = qr.matrixQR().topRows(r).triangularView<Eigen::Upper>();
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(R, Eigen::ComputeFullV);
+  e.rms = svd.singularValues() / std::sqrt(static_cast<double>(m));
+  e.directions = svd.matrixV();
+  return e;
+}
+
+std::string DirectionText(const Eigen::VectorXd& v,
+                          const std::vector<std::string>& names) {
+  std::string s;
+  Eigen::Index imax = 0;
+  const double vmax = v.cwiseAbs().maxCoeff(&imax);
+  const double sign = v[imax] < 0 ? -1.0 : 1.0;
+  for (Eigen::Index j = 0; j < v.size(); ++j) {
+    const double w = sign * v[j];
+    if (std::abs(w) < 0.1 * vmax) continue;
+    char buf[96];
+    std::snprintf(buf, sizeof buf, "%s%.2f·%s",
+                  s.empty() ? (w < 0 ? "−" : "") : (w < 0 ? " − " : " + "), std::abs(w),
+                  names[static_cast<size_t>(j)].c_str());
+    s += buf;
+  }
+  return s;
+}
+
+std::string VectorText(const Eigen::Vector3d& v, int decimals) {
+  // Components that round to zero print as 0.00, not −0.00.
+  const double zero = 0.5 * std::pow(10.0, -decimals);
+  Eigen::Vector3d w = v;
+  for (int k = 0; k < 3; ++k)
+    if (std::abs(w[k]) < zero) w[k] = 0.0;
+  char buf[128];
+  std::snprintf(buf, sizeof buf, "(%.*f, %.*f, %.*f)", decimals, w.x(), decimals, w.y(),
+                decimals, w.z());
+  return buf;
+}
+
+std::string Number(double v) {
+  char buf[48];
+  std::snprintf(buf, sizeof buf, "%.3g", v);
+  return buf;
+}
+
+std::string TrialFiles(const std::vector<const TrialEntry*>& entries) {
+  std::string s;
+  for (const TrialEntry* e : entries) s += (s.empty() ? "" : ", ") + e->file;
+  return s;
+}
+
+AccelerometerStd StdFromAxisFit(const AxisFit& fit) {
+  AccelerometerStd s;
+  s.sensitivity = fit.sensitivity_std;
+  s.axis_deg = fit.axis_std_deg;
+  s.offset = fit.offset_std;
+  return s;
+}
+
+}  // namespace shct

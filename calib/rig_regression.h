@@ -1,0 +1,84 @@
+#pragma once
+// Pieces shared by the rig calibrations (seed scripts II–IV: MP, DP, gyro; SPEC §4):
+// a session's rig trial with its encoder kinematics, the trimming of the filter edges,
+// and the excitation of a regression design measured in physical units.
+//
+// Why an excitation measure of our own. estimators/linear_least_squares.h scales every
+// column of a design to unit norm before judging its rank. That makes the verdict
+// independent of units, but it also blows a column that is zero up to rounding (e.g.
+// the specific force along the axis of a single pendulum, 1e-13 mm/s² from the
+// trigonometry of a 90° mount) into a unit column of noise, and it hides a design that
+// is merely weak in absolute terms (a free pendulum swing). So the rig procedures first
+// look at the regressors themselves, in their physical unit:
+//     X (m × k), one row per frame,   X̄ = its column means,
+//     excitation σⱼ = j-th singular value of (X − 1 X̄ᵀ) / √m,
+// i.e. the rms variation of the regressors along their j-th principal direction
+// (centred, because a constant part is absorbed by the channel offset). A parameter
+// combination along a direction with σ = 0 is not excited at all (refused); a small σ
+// makes its estimate noisy: for white output noise of σ_V volts and regressor rows
+// multiplied by the fitted row p, the predicted std along that direction is ≈
+// σ_V / (σ √m) (the regression's own std is reported too).
+
+#include <Eigen/Core>
+#include <cstddef>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "calib/channel_fit.h"
+#include "core/calibration.h"
+#include "core/session.h"
+#include "core/status.h"
+#include "core/trial.h"
+#include "models/filters.h"
+#include "models/rig_kinematics.h"
+
+namespace shct {
+
+// One mp / dp_* trial of a session with the encoder kinematics of every frame.
+struct RigTrial {
+  const TrialEntry* entry = nullptr;
+  Trial trial;
+  std::vector<RigState> states;  // one per frame (models/rig_kinematics.h)
+};
+
+// Reads `entry` (calib/session_trials.h LoadSessionTrial), checks that it names a rig
+// and holds the session's channels `channels`, and computes RigStatesFromTrial with
+// `lowpass`. Errors name the trial file.
+StatusOr<RigTrial> LoadRigTrial(const SessionManifest& session,
+                                const TrialEntry& entry,
+                                const std::vector<std::string>& channels,
+                                const LowPassOptions& lowpass,
+                                Warnings* warnings);
+
+// Frames [first, last) left after dropping round(trim_s · f_s) frames at each end of
+// `trial`. Error naming the trial when fewer than `min_frames` remain.
+StatusOr<std::pair<size_t, size_t>> TrimmedRange(const Trial& trial,
+                                                 double trim_s,
+                                                 size_t min_frames);
+
+// The excitation of X described above: `rms` descending (the unit of X), `directions`
+// the matching unit right singular vectors (columns, k × k).
+struct Excitation {
+  Eigen::VectorXd rms;
+  Eigen::MatrixXd directions;
+  double min() const { return rms[rms.size() - 1]; }
+};
+Excitation CentredExcitation(const Eigen::MatrixXd& X);
+
+// "0.99·Sn_x + 0.12·Sn_y": the terms of v with |weight| ≥ 0.1·max|v|, the largest
+// reading positive.
+std::string DirectionText(const Eigen::VectorXd& v,
+                          const std::vector<std::string>& names);
+// "(0.99, 0.12, 0.00)".
+std::string VectorText(const Eigen::Vector3d& v, int decimals = 2);
+// printf-style "%.3g".
+std::string Number(double v);
+
+// Comma-separated files of the trials, for messages: "mp_x.csv, mp_y.csv".
+std::string TrialFiles(const std::vector<const TrialEntry*>& entries);
+
+// The std block of a channel from an axis fit (no position).
+AccelerometerStd StdFromAxisFit(const AxisFit& fit);
+
+}  // namespace shct
