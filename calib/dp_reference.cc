@@ -44,6 +44,7 @@ Status ComputeDpReferenceFile(const std::string& rig_path,
   TrialReadOptions read;
   for (const RevoluteJoint& j : rig->joints) read.required_columns.push_back(j.encoder);
   read.wanted_columns = read.required_columns;
+  read.warn_ignored_columns = false;
   StatusOr<Trial> trial = ReadTrial(trial_path, read, warnings);
   if (!trial.ok()) return trial.status();
   StatusOr<KinematicsSeries> series = DpReference(*rig, *trial, options);

@@ -215,6 +215,7 @@ Status ComputeKinematicsFile(const Calibration& c,
   TrialReadOptions options;
   options.required_columns = CalibrationChannels(c);
   options.wanted_columns = options.required_columns;
+  options.warn_ignored_columns = false;
 
   StatusOr<Trial> rest = ReadTrial(rest_path, options, w);
   if (!rest.ok()) return rest.status();
@@ -232,7 +233,7 @@ Status ComputeKinematicsFile(const Calibration& c,
   const size_t ng = kin->gyroscope_channels().size();
   std::vector<double> acc(n), gyro(ng);
   KinematicsCsvWriter writer;
-  SHCT_RETURN_IF_ERROR(writer.Open(out_path));
+  SHCT_RETURN_IF_ERROR(writer.Open(out_path, KinematicsNumberFormat::kFixed));
   // Frames [0, frames) of a chunk (or of a whole trial) → rows.
   const auto process = [&](const Trial& chunk, size_t frames) {
     const std::vector<int> acc_index =

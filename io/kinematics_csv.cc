@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <memory>
 
@@ -18,13 +19,50 @@ namespace {
 constexpr size_t kFlushBytes = size_t{1} << 20;
 constexpr size_t kChunkFrames = size_t{1} << 16;
 
+// Fraction digits of each column in KinematicsNumberFormat::kFixed: t 1 ns, ω̇ 1e-6
+// rad/s², a₀ − g 1e-6 mm/s², ω 1e-9 rad/s — each far below what any helmet resolves
+// (accelerometer noise alone is ~10² mm/s² per channel).
+constexpr int kFixedDecimals[10] = {9, 6, 6, 6, 6, 6, 6, 9, 9, 9};
+constexpr double kPow10[10] = {1, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9};
+
+// Hand-written (no library formats a double to fixed decimals this fast): the value
+// rounded to `decimals` fraction digits as a scaled integer, printed with std::to_chars
+// on integers, trailing zeros of the fraction dropped. Values too large for the scaled
+// integer fall back to the shortest round-trip form.
+char* WriteFixed(char* p, char* end, double v, int decimals) {
+  const double scaled = v * kPow10[decimals];
+  if (!(std::abs(scaled) < 9.0e18)) return std::to_chars(p, end, v).ptr;
+  int64_t n = std::llround(scaled);
+  if (n < 0) {
+    *p++ = '-';
+    n = -n;
+  }
+  const uint64_t unit = static_cast<uint64_t>(kPow10[decimals]);
+  const uint64_t whole = static_cast<uint64_t>(n) / unit;
+  uint64_t frac = static_cast<uint64_t>(n) % unit;
+  p = std::to_chars(p, end, whole).ptr;
+  if (frac == 0) return p;
+  int digits = decimals;
+  while (frac % 10 == 0) {
+    frac /= 10;
+    --digits;
+  }
+  *p++ = '.';
+  for (int i = digits - 1; i >= 0; --i) {
+    p[i] = static_cast<char>('0' + frac % 10);
+    frac /= 10;
+  }
+  return p + digits;
+}
+
 }  // namespace
 
 const std::array<const char*, 10> kKinematicsColumns = {
     "t", "wdot_x", "wdot_y", "wdot_z", "a_x", "a_y", "a_z", "w_x", "w_y", "w_z"};
 
-Status KinematicsCsvWriter::Open(const std::string& path) {
+Status KinematicsCsvWriter::Open(const std::string& path, KinematicsNumberFormat format) {
   path_ = path;
+  format_ = format;
   buffer_.clear();
   problem_.clear();
   rows_ = 0;
@@ -59,13 +97,16 @@ void KinematicsCsvWriter::Append(const KinematicsSample& s) {
     }
   }
   last_t_ = s.t;
-  char number[32];
+  char row[10 * 32 + 1];
+  char* p = row;
   for (int i = 0; i < 10; ++i) {
-    if (i > 0) buffer_ += ',';
-    const std::to_chars_result r = std::to_chars(number, number + sizeof(number), v[i]);
-    buffer_.append(number, r.ptr);
+    if (i > 0) *p++ = ',';
+    p = format_ == KinematicsNumberFormat::kFixed
+            ? WriteFixed(p, p + 32, v[i], kFixedDecimals[i])
+            : std::to_chars(p, p + 32, v[i]).ptr;
   }
-  buffer_ += '\n';
+  *p++ = '\n';
+  buffer_.append(row, p);
   ++rows_;
   if (buffer_.size() >= kFlushBytes) Flush();
 }

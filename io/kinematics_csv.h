@@ -10,8 +10,10 @@
 // break"), every value finite, t strictly increasing, at least 2 frames. Uniform
 // sampling is not required.
 //
-// Writing is atomic (temporary file, renamed by Commit), numbers in shortest
-// round-trip form, so reading back gives the same doubles.
+// Writing is atomic (temporary file, renamed by Commit). Numbers are written in
+// shortest round-trip form (reading back gives the same doubles) or, for long streamed
+// outputs, in fixed decimals (KinematicsNumberFormat::kFixed: t to 1 ns, ω̇ to 1e-6
+// rad/s², a₀ − g to 1e-6 mm/s², ω to 1e-9 rad/s), about twice as fast to write.
 //
 // Example usage (streaming writer):
 //   KinematicsCsvWriter writer;
@@ -28,6 +30,8 @@
 
 namespace shct {
 
+enum class KinematicsNumberFormat { kRoundTrip, kFixed };
+
 // The SPEC §5.5 header, in order.
 extern const std::array<const char*, 10> kKinematicsColumns;
 
@@ -43,7 +47,8 @@ class KinematicsCsvWriter {
   KinematicsCsvWriter& operator=(const KinematicsCsvWriter&) = delete;
 
   // Creates the temporary file and writes the header.
-  Status Open(const std::string& path);
+  Status Open(const std::string& path,
+              KinematicsNumberFormat format = KinematicsNumberFormat::kRoundTrip);
   // One row. A non-finite value or a t not after the previous one makes Commit fail
   // (the file would not be readable), naming the first such sample.
   void Append(const KinematicsSample& s);
@@ -59,6 +64,7 @@ class KinematicsCsvWriter {
   std::string problem_;  // the first bad sample, empty if none
   size_t rows_ = 0;
   double last_t_ = 0.0;
+  KinematicsNumberFormat format_ = KinematicsNumberFormat::kRoundTrip;
   bool open_ = false;
 };
 

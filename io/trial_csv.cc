@@ -162,7 +162,7 @@ class TrialCsvParser {
   bool finished() const { return finished_; }
   void TakeWarnings(Warnings* warnings) {
     if (!ignored_reported_) {
-      AppendIgnoredWarning(name_, plan_, warnings);
+      if (options_.warn_ignored_columns) AppendIgnoredWarning(name_, plan_, warnings);
       ignored_reported_ = true;
     }
     trackers_->TakeWarnings(name_, plan_, options_, warnings);

@@ -236,7 +236,7 @@ StatusOr<Trial> ReadTrialMat(const std::string& path,
     }
   }
   trackers.Finish(frames, t.back());
-  internal::AppendIgnoredWarning(path, plan, warnings);
+  if (options.warn_ignored_columns) internal::AppendIgnoredWarning(path, plan, warnings);
   trackers.TakeWarnings(path, plan, options, warnings);
   trial.sample_rate_hz = 1.0 / time.mean_dt();
   return trial;

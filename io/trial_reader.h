@@ -43,6 +43,9 @@ struct TrialReadOptions {
   // fields not parsed) and reported once as a Warning "file: ignoring unknown column(s)
   // a, b". `t` is always kept.
   std::vector<std::string> wanted_columns;
+  // Whether skipped columns are reported. Off for readers that want a few columns of a
+  // richer trial (dp-reference reads only t and the encoders of a dp_verify trial).
+  bool warn_ignored_columns = true;
   // Columns that must be finite even though their names look like marker coordinates
   // (e.g. the kinematics columns `wdot_x`, `a_x`, ... of SPEC §5.5).
   std::vector<std::string> finite_columns;

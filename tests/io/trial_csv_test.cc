@@ -195,6 +195,20 @@ TEST(TrialCsvTest, LineNumbersCountCommentsAndCrlf) {
   EXPECT_EQ(r.message(), r.path + ":6:4: expected 2 fields as in the header, found 3");
 }
 
+TEST(TrialCsvTest, IgnoredColumnsCanBeSkippedSilently) {
+  TrialReadOptions options;
+  options.wanted_columns = {"enc_1"};
+  options.warn_ignored_columns = false;
+  const Result r = ReadAllWays(
+      "t,acc_1,enc_1\n"
+      "0,1,3\n"
+      "1,2,7\n",
+      options);
+  ASSERT_TRUE(r.trial.ok()) << r.message();
+  EXPECT_THAT(r.trial->names, ElementsAre("t", "enc_1"));
+  EXPECT_TRUE(r.warnings.empty());
+}
+
 TEST(TrialCsvTest, WantedColumnsKeepTimeAndRequiredAndWarnOnceAboutTheRest) {
   TrialReadOptions options;
   options.wanted_columns = {"acc_1", "absent"};
