@@ -29,3 +29,10 @@ int Fail(const std::string& command, const std::string& message);
 bool ShowProgress();
 
 }  // namespace shct::apps
+
+// Options structs have `Status Check() const`; refuse bad flag values with its message.
+#define SHCT_CHECK_OPTIONS(name, options)                                      \
+  do {                                                                         \
+    const ::shct::Status shct_check_ = (options).Check();                      \
+    if (!shct_check_.ok()) return ::shct::apps::Fail(name, shct_check_.message()); \
+  } while (0)

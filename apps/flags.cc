@@ -30,3 +30,28 @@ DEFINE_double(marker_outlier_fraction, 0.0,
               "fraction of SO marker frames with one marker jumped by tens of mm");
 DEFINE_double(acc_spike_fraction, 0.0, "fraction of accelerometer samples spiked");
 DEFINE_double(offset_drift_v, 0.02, "rms drift of the offsets between sessions, V");
+
+// calibrate-* / save-cluster / kinematics / dp-reference / verify
+DEFINE_string(positions, "",
+              "calibration JSON whose accelerometer positions are used (e.g. A_so.json)");
+DEFINE_string(accel, "", "accelerometer cluster A (calibration JSON)");
+DEFINE_string(gyro, "", "gyroscope cluster G (calibration JSON)");
+DEFINE_string(mat, "", "also write a MATLAB file with structs A and G (optional)");
+DEFINE_string(calibration, "", "helmet calibration (JSON, SPEC §5.4)");
+DEFINE_string(rest, "", "rest trial: helmet still in a known attitude (offsets of the day)");
+DEFINE_string(rest_gravity_in_helmet, "0,0,-1",
+              "unit direction of gravity in {H} during the rest trial (upright: 0,0,-1)");
+DEFINE_string(measured, "", "kinematics CSV of the helmet (from `kinematics`)");
+DEFINE_string(reference, "", "reference kinematics CSV (from `dp-reference`)");
+// These mirror the defaults of the calibration options structs (calib/*.h).
+DEFINE_double(encoder_cutoff_hz, 10.0,
+              "cut-off of the zero-phase Butterworth low-pass applied before "
+              "differentiating the encoder angles, Hz (0 = no filter)");
+DEFINE_int32(encoder_filter_order, 4, "order of that Butterworth filter (per pass)");
+DEFINE_double(max_fit_rms_mm, 3.0,
+              "SO: frames whose helmet-marker rigid fit has a larger rms are dropped, mm");
+DEFINE_double(verify_cutoff_hz, 5.0,
+              "cut-off of the zero-phase low-pass applied to BOTH series before the RMSE, "
+              "Hz (0 = compare unfiltered)");
+DEFINE_int32(verify_filter_order, 4, "order of that Butterworth filter (per pass)");
+DEFINE_double(trim_s, 0.5, "dropped at each end before the RMSE (filter edges), s");

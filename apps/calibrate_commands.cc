@@ -1,0 +1,131 @@
+// shct calibrate-so | calibrate-mp | calibrate-dp | calibrate-gyro | save-cluster
+// (seed scripts I–V). Each reads a session manifest, runs the procedure in calib/,
+// writes the calibration JSON atomically and prints a per-channel table.
+
+#include <cstdio>
+#include <iostream>
+
+#include "apps/command.h"
+#include "apps/flags.h"
+#include "calib/cluster.h"
+#include "calib/dp_calibration.h"
+#include "calib/gyro_calibration.h"
+#include "calib/mp_calibration.h"
+#include "calib/so_calibration.h"
+#include "calib/summary.h"
+#include "io/calibration_json.h"
+#include "io/session_yaml.h"
+
+namespace shct::apps {
+namespace {
+
+LowPassOptions EncoderFilterFromFlags() {
+  LowPassOptions o;
+  o.order = FLAGS_encoder_filter_order;
+  o.cutoff_hz = FLAGS_encoder_cutoff_hz;
+  return o;
+}
+
+void PrintWarnings(const char* name, const Warnings& warnings) {
+  if (FLAGS_quiet) return;
+  for (const Warning& w : warnings)
+    std::cerr << "shct " << name << ": warning: " << w.message << "\n";
+}
+
+// Common tail: write, print the table and the warnings.
+int Finish(const char* name, const Calibration& c, const Warnings& warnings) {
+  const Status s = WriteCalibrationJson(FLAGS_out, c);
+  if (!s.ok()) return Fail(name, s.message());
+  PrintWarnings(name, warnings);
+  if (!FLAGS_quiet) {
+    std::cout << FormatCalibrationTable(c);
+    std::cout << "written " << FLAGS_out << "\n";
+  }
+  return 0;
+}
+
+StatusOr<SessionManifest> SessionFromFlags() {
+  if (FLAGS_session.empty()) return Status::Error("--session=S.yaml is required");
+  if (FLAGS_out.empty()) return Status::Error("--out=FILE.json is required");
+  return ReadSessionYaml(FLAGS_session);
+}
+
+}  // namespace
+
+int RunCalibrateSo() {
+  const char* kName = "calibrate-so";
+  StatusOr<SessionManifest> session = SessionFromFlags();
+  if (!session.ok()) return Fail(kName, session.status().message());
+  SoOptions options;
+  options.max_fit_rms_mm = FLAGS_max_fit_rms_mm;
+  SHCT_CHECK_OPTIONS(kName, options);
+  Warnings warnings;
+  StatusOr<SoResult> r = CalibrateSo(*session, options, &warnings);
+  if (!r.ok()) return Fail(kName, r.status().message());
+  return Finish(kName, r->calibration, warnings);
+}
+
+int RunCalibrateMp() {
+  const char* kName = "calibrate-mp";
+  StatusOr<SessionManifest> session = SessionFromFlags();
+  if (!session.ok()) return Fail(kName, session.status().message());
+  if (FLAGS_positions.empty())
+    return Fail(kName, "--positions=A_so.json is required (accelerometer positions)");
+  StatusOr<Calibration> positions = ReadCalibrationJson(FLAGS_positions);
+  if (!positions.ok()) return Fail(kName, positions.status().message());
+  MpOptions options;
+  options.lowpass = EncoderFilterFromFlags();
+  SHCT_CHECK_OPTIONS(kName, options);
+  Warnings warnings;
+  StatusOr<MpResult> r = CalibrateMp(*session, *positions, options, &warnings);
+  if (!r.ok()) return Fail(kName, r.status().message());
+  return Finish(kName, r->calibration, warnings);
+}
+
+int RunCalibrateDp() {
+  const char* kName = "calibrate-dp";
+  StatusOr<SessionManifest> session = SessionFromFlags();
+  if (!session.ok()) return Fail(kName, session.status().message());
+  DpOptions options;
+  options.lowpass = EncoderFilterFromFlags();
+  SHCT_CHECK_OPTIONS(kName, options);
+  Warnings warnings;
+  StatusOr<DpResult> r = CalibrateDp(*session, options, &warnings);
+  if (!r.ok()) return Fail(kName, r.status().message());
+  if (!FLAGS_quiet) {
+    std::printf("static attitudes: %d distinct, %zu holds; frames kept per hold:",
+                r->distinct_attitudes, r->frames_kept_per_attitude.size());
+    for (size_t n : r->frames_kept_per_attitude) std::printf(" %zu", n);
+    std::printf("\n");
+  }
+  return Finish(kName, r->calibration, warnings);
+}
+
+int RunCalibrateGyro() {
+  const char* kName = "calibrate-gyro";
+  StatusOr<SessionManifest> session = SessionFromFlags();
+  if (!session.ok()) return Fail(kName, session.status().message());
+  GyroOptions options;
+  options.lowpass = EncoderFilterFromFlags();
+  SHCT_CHECK_OPTIONS(kName, options);
+  Warnings warnings;
+  StatusOr<GyroResult> r = CalibrateGyro(*session, options, &warnings);
+  if (!r.ok()) return Fail(kName, r.status().message());
+  return Finish(kName, r->calibration, warnings);
+}
+
+int RunSaveCluster() {
+  const char* kName = "save-cluster";
+  if (FLAGS_accel.empty() || FLAGS_gyro.empty() || FLAGS_out.empty())
+    return Fail(kName, "--accel=A.json, --gyro=G.json and --out=helmet.json are required");
+  const Status s = SaveClusterFiles(FLAGS_accel, FLAGS_gyro, FLAGS_out, FLAGS_mat);
+  if (!s.ok()) return Fail(kName, s.message());
+  if (!FLAGS_quiet) {
+    std::cout << "written " << FLAGS_out;
+    if (!FLAGS_mat.empty()) std::cout << " and " << FLAGS_mat;
+    std::cout << "\n";
+  }
+  return 0;
+}
+
+}  // namespace shct::apps

@@ -1,0 +1,93 @@
+// The subcommands of `shct` (SPEC §6) and the flags each accepts.
+
+#include "apps/command.h"
+
+namespace shct::apps {
+
+int RunInspect();
+int RunSimulate();
+int RunCalibrateSo();
+int RunCalibrateMp();
+int RunCalibrateDp();
+int RunCalibrateGyro();
+int RunSaveCluster();
+int RunKinematics();
+int RunDpReference();
+int RunVerify();
+int RunDemo();
+
+const std::vector<Command>& Commands() {
+  static const std::vector<Command> kCommands = {
+      {"calibrate-so", "I: positions (wand) + sensitivity, axis, offset from SO",
+       "shct calibrate-so --session=S.yaml --out=A_so.json\n\n"
+       "Site positions from the so_wand trials (helmet pose from the markers by an "
+       "optimal rigid fit, wand tip mapped into {H}, averaged) and per-channel "
+       "sensitivity, axis and offset from the quasi-static so_motion trial.",
+       {"session", "out", "max_fit_rms_mm", "quiet"}, RunCalibrateSo},
+      {"calibrate-mp", "II: sensitivity, axis, offset from the single pendulum",
+       "shct calibrate-mp --session=S.yaml --positions=A_so.json --out=A_mp.json\n\n"
+       "Regresses each accelerometer on the specific force at its position (positions "
+       "from --positions) over both mp trials (the two mountings).",
+       {"session", "positions", "out", "encoder_cutoff_hz", "encoder_filter_order",
+        "quiet"},
+       RunCalibrateMp},
+      {"calibrate-dp", "III: sensitivity, axis (static) + positions, offset (dynamic) on DP",
+       "shct calibrate-dp --session=S.yaml --out=A_dp.json\n\n"
+       "Sensitivity and axis from the frames at rest of the dp_static trial, then "
+       "positions and offsets from the dp_dynamic trial (seed eq. 15).",
+       {"session", "out", "encoder_cutoff_hz", "encoder_filter_order", "quiet"},
+       RunCalibrateDp},
+      {"calibrate-gyro", "IV: gyro sensitivity, axis, offset from the DP dynamic trial",
+       "shct calibrate-gyro --session=S.yaml --out=G.json",
+       {"session", "out", "encoder_cutoff_hz", "encoder_filter_order", "quiet"},
+       RunCalibrateGyro},
+      {"save-cluster", "V: merge accelerometer cluster A and gyro cluster G",
+       "shct save-cluster --accel=A_dp.json --gyro=G.json --out=helmet.json "
+       "[--mat=helmet.mat]\n\n"
+       "--mat also writes structs A (S, Svers, Smod, pacc1, O) and G (S, Svers, Smod, "
+       "O) for the original MATLAB scripts.",
+       {"accel", "gyro", "out", "mat", "quiet"}, RunSaveCluster},
+      {"kinematics", "VI: calibration + rest + trial → ω̇, a₀ − g, ω in {H}",
+       "shct kinematics --calibration=helmet.json --rest=REST.csv --trial=T.csv "
+       "--out=K.csv\n\n"
+       "Offsets are re-measured from the rest trial; the trial is streamed (memory "
+       "does not grow with its length). Output columns t, wdot_* (rad/s²), a_* "
+       "(mm/s²), w_* (rad/s).",
+       {"calibration", "rest", "rest_gravity_in_helmet", "trial", "out", "quiet"},
+       RunKinematics},
+      {"dp-reference", "VII: encoder-only reference kinematics of the helmet on the DP",
+       "shct dp-reference --rig=dp.yaml --trial=T.csv --out=K.csv",
+       {"rig", "trial", "out", "encoder_cutoff_hz", "encoder_filter_order", "quiet"},
+       RunDpReference},
+      {"verify", "VIII: RMSE between helmet and reference kinematics",
+       "shct verify --measured=K1.csv --reference=K2.csv --out=rmse.json\n\n"
+       "Both series are low-passed by the same zero-phase filter, the edges trimmed, "
+       "then the RMSE of the magnitudes (seed eq. 30–32) and per axis.",
+       {"measured", "reference", "out", "verify_cutoff_hz", "verify_filter_order",
+        "trim_s", "quiet"},
+       RunVerify},
+      {"simulate", "a complete synthetic calibration campaign in the data contract",
+       "shct simulate --out=DIR [--seed=N] [options]\n\n"
+       "Writes helmet.yaml, the rigs, session.yaml, every trial, truth.json and "
+       "dp_verify_truth.csv. Physically exact: sensor outputs come from "
+       "differentiating each sensor's own world trajectory.",
+       {"out", "seed", "sessions", "duration_scale", "mp_free_swing", "acc_noise_mv",
+        "gyro_noise_mv", "marker_noise_mm", "encoder_resolution_deg", "adc_bits",
+        "marker_outlier_fraction", "acc_spike_fraction", "offset_drift_v", "quiet"},
+       RunSimulate},
+      {"inspect", "validate a session (or one trial) and describe its trials",
+       "shct inspect --session=S.yaml | --trial=T.csv [--helmet=H.yaml] [--rig=R.yaml]\n\n"
+       "Reads every trial without calibrating anything; exits non-zero listing every "
+       "problem if anything is invalid.",
+       {"session", "trial", "helmet", "rig", "quiet"}, RunInspect},
+      {"demo", "simulate + the whole pipeline, prints a comparison with the truth",
+       "shct demo [--out=DIR] [--seed=N]\n\n"
+       "Simulates the default campaign (into a temporary folder unless --out), runs "
+       "SO, MP, DP, gyro, save-cluster, kinematics, dp-reference and verify, and "
+       "prints each method's errors against the simulator's truth and the RMSE table.",
+       {"out", "seed", "duration_scale", "quiet"}, RunDemo},
+  };
+  return kCommands;
+}
+
+}  // namespace shct::apps

@@ -1,0 +1,87 @@
+// shct demo: simulate the default campaign, run the whole linear pipeline on it and
+// compare every estimate with the simulator's truth.
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+
+#include "apps/command.h"
+#include "apps/flags.h"
+#include "apps/simulate_flags.h"
+#include "calib/inspect.h"
+#include "calib/pipeline.h"
+#include "calib/summary.h"
+#include "io/session_yaml.h"
+#include "sim/campaign.h"
+
+namespace shct::apps {
+
+int RunDemo() {
+  const char* kName = "demo";
+  std::string dir = FLAGS_out;
+  if (dir.empty()) {
+    char tmpl[] = "/tmp/shct-demo-XXXXXX";
+    if (!::mkdtemp(tmpl)) return Fail(kName, "cannot create a temporary folder");
+    dir = tmpl;
+  }
+  const std::string campaign_dir = dir + "/campaign";
+  const std::string out_dir = dir + "/out";
+  std::error_code ec;
+  std::filesystem::create_directories(out_dir, ec);
+  if (ec) return Fail(kName, out_dir + ": cannot create (" + ec.message() + ")");
+
+  sim::CampaignOptions options = CampaignOptionsFromFlags();
+  SHCT_CHECK_OPTIONS(kName, options);
+  std::printf("1. simulating the default campaign (seed %llu) into %s\n",
+              static_cast<unsigned long long>(options.seed), campaign_dir.c_str());
+  sim::CampaignSummary summary;
+  Status s = sim::SimulateCampaign(options, campaign_dir, &summary);
+  if (!s.ok()) return Fail(kName, s.message());
+  std::printf("   %zu trials, %zu values\n\n", summary.trials.size(), summary.values);
+
+  const std::string session_path = campaign_dir + "/session.yaml";
+  StatusOr<SessionManifest> session = ReadSessionYaml(session_path);
+  if (!session.ok()) return Fail(kName, session.status().message());
+  const SessionInspection inspection = InspectSession(*session);
+  std::printf("2. inspect: %s\n\n",
+              inspection.ok() ? "every trial valid" : "INVALID trials");
+  if (!inspection.ok()) {
+    std::cout << FormatInspection(inspection);
+    return Fail(kName, "the simulated campaign does not validate");
+  }
+
+  std::printf("3. linear pipeline (SO, MP, DP, gyro, save-cluster, kinematics, "
+              "dp-reference, verify) into %s\n",
+              out_dir.c_str());
+  StatusOr<PipelineResult> r = RunLinearPipeline(session_path, out_dir);
+  if (!r.ok()) return Fail(kName, r.status().message());
+  for (const auto& [step, seconds] : r->step_seconds)
+    std::printf("   %-16s %7.3f s\n", step.c_str(), seconds);
+  if (!FLAGS_quiet) {
+    for (const Warning& w : r->warnings) std::printf("   warning: %s\n", w.message.c_str());
+  }
+
+  const Calibration truth = sim::TrueCalibration(options);
+  std::printf("\n4. errors against the simulator's truth (rms over channels; σ: mean "
+              "reported 1-σ)\n");
+  std::printf("   %s\n", FormatErrorSummary("SO accelerometers",
+                                            CompareAccelerometers(r->so, truth), true)
+                             .c_str());
+  std::printf("   %s\n", FormatErrorSummary("MP accelerometers",
+                                            CompareAccelerometers(r->mp, truth), false)
+                             .c_str());
+  std::printf("   %s\n", FormatErrorSummary("DP accelerometers",
+                                            CompareAccelerometers(r->dp, truth), true)
+                             .c_str());
+  std::printf("   %s\n",
+              FormatErrorSummary("DP gyroscopes", CompareGyroscopes(r->gyro, truth),
+                                 false)
+                  .c_str());
+  std::printf("\n5. verification on dp_verify (helmet vs encoder reference)\n%s\n",
+              r->verification_table.c_str());
+  std::printf("outputs: %s\n", out_dir.c_str());
+  return 0;
+}
+
+}  // namespace shct::apps

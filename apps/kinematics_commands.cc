@@ -1,0 +1,96 @@
+// shct kinematics | dp-reference | verify (seed scripts VI–VIII).
+
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <sstream>
+
+#include "apps/command.h"
+#include "apps/flags.h"
+#include "calib/dp_reference.h"
+#include "calib/kinematics.h"
+#include "calib/verify.h"
+#include "io/calibration_json.h"
+
+namespace shct::apps {
+namespace {
+
+// "x,y,z" → a non-zero vector, normalised.
+StatusOr<Eigen::Vector3d> ParseDirection(const std::string& flag, const std::string& s) {
+  Eigen::Vector3d v;
+  std::istringstream in(s);
+  char c1 = 0, c2 = 0;
+  if (!(in >> v.x() >> c1 >> v.y() >> c2 >> v.z()) || c1 != ',' || c2 != ',' ||
+      !(in >> std::ws).eof() || !v.allFinite() || v.norm() == 0.0) {
+    return Status::Error("--" + flag + "=" + s +
+                         ": expected three numbers x,y,z of a non-zero direction");
+  }
+  return Eigen::Vector3d(v.normalized());
+}
+
+void PrintWarnings(const char* name, const Warnings& warnings) {
+  if (FLAGS_quiet) return;
+  for (const Warning& w : warnings)
+    std::cerr << "shct " << name << ": warning: " << w.message << "\n";
+}
+
+}  // namespace
+
+int RunKinematics() {
+  const char* kName = "kinematics";
+  if (FLAGS_calibration.empty() || FLAGS_rest.empty() || FLAGS_trial.empty() ||
+      FLAGS_out.empty()) {
+    return Fail(kName,
+                "--calibration=helmet.json, --rest=REST.csv, --trial=T.csv and "
+                "--out=K.csv are required");
+  }
+  StatusOr<Eigen::Vector3d> g =
+      ParseDirection("rest_gravity_in_helmet", FLAGS_rest_gravity_in_helmet);
+  if (!g.ok()) return Fail(kName, g.status().message());
+  StatusOr<Calibration> c = ReadCalibrationJson(FLAGS_calibration);
+  if (!c.ok()) return Fail(kName, c.status().message());
+  Warnings warnings;
+  const Status s =
+      ComputeKinematicsFile(*c, FLAGS_rest, *g, FLAGS_trial, FLAGS_out, &warnings);
+  if (!s.ok()) return Fail(kName, s.message());
+  PrintWarnings(kName, warnings);
+  if (!FLAGS_quiet) std::cout << "written " << FLAGS_out << "\n";
+  return 0;
+}
+
+int RunDpReference() {
+  const char* kName = "dp-reference";
+  if (FLAGS_rig.empty() || FLAGS_trial.empty() || FLAGS_out.empty())
+    return Fail(kName, "--rig=dp.yaml, --trial=T.csv and --out=K.csv are required");
+  LowPassOptions options;
+  options.order = FLAGS_encoder_filter_order;
+  options.cutoff_hz = FLAGS_encoder_cutoff_hz;
+  Warnings warnings;
+  const Status s =
+      ComputeDpReferenceFile(FLAGS_rig, FLAGS_trial, FLAGS_out, options, &warnings);
+  if (!s.ok()) return Fail(kName, s.message());
+  PrintWarnings(kName, warnings);
+  if (!FLAGS_quiet) std::cout << "written " << FLAGS_out << "\n";
+  return 0;
+}
+
+int RunVerify() {
+  const char* kName = "verify";
+  if (FLAGS_measured.empty() || FLAGS_reference.empty() || FLAGS_out.empty()) {
+    return Fail(kName,
+                "--measured=K1.csv, --reference=K2.csv and --out=rmse.json are required");
+  }
+  VerifyOptions options;
+  options.cutoff_hz = FLAGS_verify_cutoff_hz;
+  options.filter_order = FLAGS_verify_filter_order;
+  options.trim_s = FLAGS_trim_s;
+  SHCT_CHECK_OPTIONS(kName, options);
+  std::string table;
+  const Status s = ComputeVerificationFile(FLAGS_measured, FLAGS_reference, FLAGS_out,
+                                           options, &table);
+  if (!s.ok()) return Fail(kName, s.message());
+  if (!FLAGS_quiet) std::cout << table << "written " << FLAGS_out << "\n";
+  return 0;
+}
+
+}  // namespace shct::apps

@@ -1,0 +1,24 @@
+#pragma once
+// Runs the real `shct` binary for the command-line tests (exit codes, messages, files).
+
+#include <string>
+
+namespace shct::testing_util {
+
+struct CommandResult {
+  int exit_code = -1;
+  std::string out, err;
+};
+
+// Runs `shct <args>` (a shell-quoted argument string) with stdin closed.
+CommandResult RunShct(const std::string& args);
+
+// A fresh empty folder under the test temp dir.
+std::string FreshDir(const std::string& name);
+
+bool FileExists(const std::string& path);
+std::string ReadFile(const std::string& path);
+// Entries of a folder (names only), sorted.
+std::string ListDir(const std::string& dir);
+
+}  // namespace shct::testing_util
