@@ -119,6 +119,66 @@ TEST_F(CommandLine, InspectListsEveryProblemAndFails) {
   EXPECT_NE(r.out.find("dp_static.csv:"), std::string::npos);
 }
 
+// The seed's scripts I–VIII as commands, chained as a user runs them (SPEC §6).
+TEST_F(CommandLine, PipelineCommandsChain) {
+  const std::string out = FreshDir("cli_pipeline");
+  const std::string s = " --quiet --session=" + *dir_ + "/session.yaml";
+  auto run = [](const std::string& args) {
+    const auto r = RunShct(args);
+    EXPECT_EQ(r.exit_code, 0) << args << "\n" << r.err;
+    return r;
+  };
+  run("calibrate-so" + s + " --out=" + out + "/A_so.json");
+  run("calibrate-mp" + s + " --positions=" + out + "/A_so.json --out=" + out + "/A_mp.json");
+  run("calibrate-dp" + s + " --out=" + out + "/A_dp.json");
+  run("calibrate-gyro" + s + " --out=" + out + "/G.json");
+  run("save-cluster --quiet --accel=" + out + "/A_dp.json --gyro=" + out +
+      "/G.json --out=" + out + "/helmet.json --mat=" + out + "/helmet.mat");
+  run("kinematics --quiet --calibration=" + out + "/helmet.json --rest=" + *dir_ +
+      "/rest.csv --trial=" + *dir_ + "/dp_verify.csv --out=" + out + "/K.csv");
+  run("dp-reference --quiet --rig=" + *dir_ + "/dp.yaml --trial=" + *dir_ +
+      "/dp_verify.csv --out=" + out + "/R.csv");
+  const auto v = run("verify --measured=" + out + "/K.csv --reference=" + out +
+                     "/R.csv --out=" + out + "/rmse.json");
+  EXPECT_NE(v.out.find("angular velocity"), std::string::npos) << v.out;
+  for (const char* f : {"A_so.json", "A_mp.json", "A_dp.json", "G.json", "helmet.json",
+                        "helmet.mat", "K.csv", "R.csv", "rmse.json"}) {
+    EXPECT_TRUE(FileExists(out + "/" + f)) << f;
+  }
+  EXPECT_NE(ReadFile(out + "/helmet.json").find("\"format\": \"shct-calibration/1\""),
+            std::string::npos);
+  EXPECT_EQ(ReadFile(out + "/K.csv").rfind("t,wdot_x,wdot_y,wdot_z,a_x,a_y,a_z,w_x,w_y,w_z\n", 0),
+            0u);
+  EXPECT_NE(ReadFile(out + "/rmse.json").find("\"wdot_norm\""), std::string::npos);
+}
+
+TEST_F(CommandLine, FailingCommandsWriteNothing) {
+  const std::string out = FreshDir("cli_fail");
+  // MP needs positions.
+  auto r = RunShct("calibrate-mp --session=" + *dir_ + "/session.yaml --out=" + out + "/A.json");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("--positions"), std::string::npos) << r.err;
+  // A calibration that does not exist.
+  r = RunShct("kinematics --calibration=" + out + "/none.json --rest=" + *dir_ +
+              "/rest.csv --trial=" + *dir_ + "/dp_verify.csv --out=" + out + "/K.csv");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("none.json"), std::string::npos) << r.err;
+  EXPECT_EQ(Lines(r.err), 1) << r.err;
+  // A malformed direction flag.
+  r = RunShct("kinematics --calibration=" + *dir_ + "/truth.json --rest=" + *dir_ +
+              "/rest.csv --rest_gravity_in_helmet=0,0 --trial=" + *dir_ +
+              "/dp_verify.csv --out=" + out + "/K.csv");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("rest_gravity_in_helmet"), std::string::npos) << r.err;
+  // A trial whose sensor channels do not match the calibration (rest used as trial is
+  // fine; an SO reference trial has no accelerometers).
+  r = RunShct("kinematics --calibration=" + *dir_ + "/truth.json --rest=" + *dir_ +
+              "/rest.csv --trial=" + *dir_ + "/so_reference.csv --out=" + out + "/K.csv");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("so_reference.csv"), std::string::npos) << r.err;
+  EXPECT_EQ(ListDir(out), "") << "a failed command left files behind";
+}
+
 TEST(Cli, InspectOfMissingManifestNamesIt) {
   const auto r = RunShct("inspect --session=/nonexistent/s.yaml");
   EXPECT_NE(r.exit_code, 0);
