@@ -1,0 +1,919 @@
+#include "calib/refine.h"
+
+#include <ceres/ceres.h>
+#include <glog/logging.h>
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <memory>
+#include <sstream>
+
+#include "calib/channel_fit.h"
+#include "calib/gyro_calibration.h"
+#include "calib/provenance.h"
+#include "calib/rig_regression.h"
+#include "calib/session_trials.h"
+#include "core/units.h"
+#include "models/geometry.h"
+
+namespace shct {
+namespace {
+
+// Sensitivity blocks: accelerometers in µV/(mm/s²) (conditioning, cost_functions.h),
+// gyros in V/(rad/s).
+constexpr double kAccUnit = 1e-6;
+constexpr double kGyroUnit = 1.0;
+
+Status Bad(const std::string& what) { return Status::Error("refine options: " + what); }
+
+double Median(std::vector<double> v) {
+  CHECK(!v.empty());
+  const size_t mid = v.size() / 2;
+  std::nth_element(v.begin(), v.begin() + mid, v.end());
+  double m = v[mid];
+  if (v.size() % 2 == 0) m = 0.5 * (m + *std::max_element(v.begin(), v.begin() + mid));
+  return m;
+}
+
+// Linear interpolation of invalid samples between valid neighbours (held at the ends).
+void BridgeGaps(const std::vector<bool>& valid, std::vector<double>* x) {
+  const size_t n = x->size();
+  size_t last = n;
+  for (size_t k = 0; k < n; ++k) {
+    if (!valid[k]) continue;
+    if (last == n) {
+      for (size_t j = 0; j < k; ++j) (*x)[j] = (*x)[k];
+    } else {
+      for (size_t j = last + 1; j < k; ++j) {
+        const double a = static_cast<double>(j - last) / static_cast<double>(k - last);
+        (*x)[j] = (1.0 - a) * (*x)[last] + a * (*x)[k];
+      }
+    }
+    last = k;
+  }
+  if (last == n) return;
+  for (size_t j = last + 1; j < n; ++j) (*x)[j] = (*x)[last];
+}
+
+void Warn(Warnings* warnings, Provenance* p, const std::string& w) {
+  if (p) p->AddWarning(w);
+  if (warnings) warnings->push_back({w});
+}
+
+// Appends the frames [first, last) of a rig trial.
+void AppendRigFrames(const RigTrial& t,
+                     size_t first,
+                     size_t last,
+                     const RefineData& data,
+                     bool gyros,
+                     RefineTrial* out) {
+  for (size_t f = first; f < last; ++f) {
+    const RigState& s = t.states[f];
+    AccelerometerFrame fr;
+    fr.a0_minus_g = s.a0_minus_g_in_helmet;
+    fr.W = AngularAccelerationMatrix(s.omega_in_helmet, s.omegadot_in_helmet);
+    out->frames.push_back(fr);
+    if (gyros) out->omega_rad_s.push_back(s.omega_in_helmet);
+    for (size_t i = 0; i < data.accelerometers.size(); ++i)
+      out->acc_v[i].push_back(t.trial.Column(data.accelerometers[i])[f]);
+    if (gyros)
+      for (size_t j = 0; j < data.gyroscopes.size(); ++j)
+        out->gyro_v[j].push_back(t.trial.Column(data.gyroscopes[j])[f]);
+  }
+}
+
+RefineTrial NewTrial(int session, const TrialEntry& e, const RefineData& data) {
+  RefineTrial t;
+  t.session = session;
+  t.entry = &e;
+  t.file = e.file;
+  t.kind = e.kind;
+  t.acc_v.assign(data.accelerometers.size(), {});
+  t.gyro_v.assign(data.gyroscopes.size(), {});
+  return t;
+}
+
+// so_motion kinematics (header): pose per frame from the marker model, then
+// (a₀ − g) = Rᵀ(ö − g), W = Rᵀ R̈.
+Status AppendSoMotion(const SessionManifest& session,
+                      const TrialEntry& e,
+                      const Eigen::Matrix3Xd& model,
+                      const RefineOptions& options,
+                      RefineData* data,
+                      Warnings* warnings,
+                      RefineTrial* out) {
+  StatusOr<Trial> trial = LoadSessionTrial(session, e, warnings);
+  if (!trial.ok()) return trial.status();
+  const std::vector<std::string>& markers = session.helmet_description.markers;
+  for (const std::string& m : markers)
+    if (!trial->HasMarker(m)) return InputError(e.file_path, "no helmet marker " + m);
+  for (const std::string& c : data->accelerometers)
+    if (!trial->Has(c))
+      return InputError(e.file_path, "missing channel column `" + c + "`");
+  const size_t n = trial->frames();
+  const double rate = trial->sample_rate_hz;
+  const LowPassOptions& diff = options.so.differentiation;
+  const Status filter_ok = diff.Check(rate);
+  if (!filter_ok.ok())
+    return InputError(e.file_path, "differentiation filter: " + filter_ok.message());
+  std::vector<RigidTransform> pose(n);
+  std::vector<bool> valid(n, false);
+  size_t n_valid = 0;
+  for (size_t f = 0; f < n; ++f) {
+    Eigen::Matrix3Xd obs(3, markers.size());
+    for (size_t k = 0; k < markers.size(); ++k) obs.col(k) = trial->Marker(markers[k], f);
+    double rms = 0.0;
+    std::optional<RigidTransform> T = FitRigidTransform(model, obs, &rms);
+    if (T && rms <= options.so.max_fit_rms_mm) {
+      pose[f] = *T;
+      valid[f] = true;
+      ++n_valid;
+    }
+  }
+  if (n_valid < static_cast<size_t>(options.so.min_frames))
+    return InputError(e.file_path, "only " + std::to_string(n_valid) +
+                                       " frames have a good helmet pose");
+  // Twelve pose signals (o, R row-major), bridged and differentiated twice.
+  std::vector<std::vector<double>> dd(12);
+  for (int c = 0; c < 12; ++c) {
+    std::vector<double> x(n, 0.0);
+    for (size_t f = 0; f < n; ++f)
+      if (valid[f]) x[f] = c < 3 ? pose[f].t[c] : pose[f].R((c - 3) / 3, (c - 3) % 3);
+    BridgeGaps(valid, &x);
+    dd[c] = SecondDerivative(x, rate, diff);
+  }
+  const size_t edge =
+      diff.Enabled() ? static_cast<size_t>(std::ceil(rate / diff.cutoff_hz)) : 0;
+  const Eigen::Vector3d g(0, 0, -session.gravity_mm_s2);
+  size_t bumps = 0;
+  for (size_t f = edge; f + edge < n; ++f) {
+    if (!valid[f]) continue;
+    const Eigen::Vector3d odd(dd[0][f], dd[1][f], dd[2][f]);
+    Eigen::Matrix3d Rdd;
+    for (int c = 0; c < 9; ++c) Rdd(c / 3, c % 3) = dd[3 + c][f];
+    if (odd.norm() + Rdd.norm() * options.so_inertial_radius_mm >
+        options.so.max_inertial_acceleration_mm_s2) {
+      ++bumps;
+      continue;
+    }
+    const Eigen::Matrix3d Rt = pose[f].R.transpose();
+    AccelerometerFrame fr;
+    fr.a0_minus_g = Rt * (odd - g);
+    fr.W = Rt * Rdd;
+    out->frames.push_back(fr);
+    for (size_t i = 0; i < data->accelerometers.size(); ++i)
+      out->acc_v[i].push_back(trial->Column(data->accelerometers[i])[f]);
+  }
+  if (bumps > n / 20)
+    Warn(warnings, nullptr,
+         e.file_path + ": " + std::to_string(bumps) +
+             " frames dropped as bumps (inertial acceleration too large)");
+  if (out->frames.size() < static_cast<size_t>(options.so.min_frames))
+    return InputError(e.file_path,
+                      "only " + std::to_string(out->frames.size()) + " usable frames");
+  return Status::Ok();
+}
+
+}  // namespace
+
+const char* RobustLossName(RobustLoss loss) {
+  switch (loss) {
+    case RobustLoss::kHuber:
+      return "huber";
+    case RobustLoss::kCauchy:
+      return "cauchy";
+    case RobustLoss::kNone:
+      return "none";
+  }
+  return "?";
+}
+
+bool ParseRobustLoss(const std::string& name, RobustLoss* loss) {
+  for (RobustLoss l : {RobustLoss::kHuber, RobustLoss::kCauchy, RobustLoss::kNone}) {
+    if (name == RobustLossName(l)) {
+      *loss = l;
+      return true;
+    }
+  }
+  return false;
+}
+
+Status RefineOptions::Check() const {
+  if (!(loss_scale_sigma > 0.0) || !std::isfinite(loss_scale_sigma))
+    return Bad("loss_scale_sigma must be > 0 (units of σ)");
+  if (!use_rest && !use_dp_static && !use_dp_dynamic && !use_mp && !use_so_motion)
+    return Bad("no trial kind selected");
+  if (lowpass.order < 0 || !(lowpass.cutoff_hz >= 0.0))
+    return Bad("lowpass order and cutoff_hz must be >= 0");
+  if (!(edge_trim_s >= 0.0)) return Bad("edge_trim_s must be >= 0 s");
+  SHCT_RETURN_IF_ERROR(dp.Check());
+  SHCT_RETURN_IF_ERROR(so.Check());
+  if (!(so_inertial_radius_mm >= 0.0)) return Bad("so_inertial_radius_mm must be >= 0");
+  if (!(min_sigma_v > 0.0)) return Bad("min_sigma_v must be > 0 V");
+  if (max_iterations < 1) return Bad("max_iterations must be >= 1");
+  if (num_threads < 1) return Bad("num_threads must be >= 1");
+  if (!(function_tolerance > 0.0) || !(parameter_tolerance > 0.0))
+    return Bad("function_tolerance and parameter_tolerance must be > 0");
+  if (!(min_reciprocal_condition > 0.0 && min_reciprocal_condition < 1.0))
+    return Bad("min_reciprocal_condition must be in (0, 1)");
+  return Status::Ok();
+}
+
+StatusOr<RefineData> CollectRefineData(const std::vector<SessionManifest>& sessions,
+                                       const RefineOptions& options,
+                                       Warnings* warnings) {
+  SHCT_RETURN_IF_ERROR(options.Check());
+  if (sessions.empty()) return Status::Error("refine: no session given");
+  RefineData data;
+  data.accelerometers = sessions.front().helmet_description.accelerometers;
+  data.gyroscopes = sessions.front().helmet_description.gyroscopes;
+  data.gravity_mm_s2 = sessions.front().gravity_mm_s2;
+  if (data.accelerometers.empty() && data.gyroscopes.empty())
+    return InputError(sessions.front().helmet_path, "the helmet has no channel");
+  std::map<std::string, int> names;
+  for (const SessionManifest& s : sessions) {
+    if (s.helmet_description.accelerometers != data.accelerometers ||
+        s.helmet_description.gyroscopes != data.gyroscopes)
+      return InputError(s.path, "its helmet's channels differ from those of " +
+                                    sessions.front().path +
+                                    " (one helmet per refinement)");
+    if (++names[s.session] > 1)
+      return InputError(s.path, "session \"" + s.session + "\" given twice");
+    data.sessions.push_back(s.session);
+  }
+  std::vector<std::string> channels = data.accelerometers;
+  channels.insert(channels.end(), data.gyroscopes.begin(), data.gyroscopes.end());
+  const bool gyros = !data.gyroscopes.empty();
+  // Rest deviations about each trial's median, per channel (whitening σ).
+  std::vector<std::vector<double>> rest_dev(channels.size());
+
+  for (size_t si = 0; si < sessions.size(); ++si) {
+    const SessionManifest& session = sessions[si];
+    const int sk = static_cast<int>(si);
+    const std::vector<const TrialEntry*> rests = session.TrialsOfKind(TrialKind::kRest);
+    if (rests.empty())
+      return InputError(session.path,
+                        "no 'rest' trial (refine estimates each channel's noise σ from "
+                        "it and needs it for the offsets)");
+    for (const TrialEntry* e : rests) {
+      StatusOr<Trial> trial = LoadSessionTrial(session, *e, warnings);
+      if (!trial.ok()) return trial.status();
+      for (size_t c = 0; c < channels.size(); ++c) {
+        if (!trial->Has(channels[c]))
+          return InputError(e->file_path, "missing channel column `" + channels[c] + "`");
+        const std::vector<double>& v = trial->Column(channels[c]);
+        const double m = Median(v);
+        for (double x : v) rest_dev[c].push_back(x - m);
+      }
+      if (!options.use_rest) continue;
+      RefineTrial t = NewTrial(sk, *e, data);
+      AccelerometerFrame fr;
+      fr.a0_minus_g = -session.gravity_mm_s2 * e->gravity_in_helmet.normalized();
+      t.frames.assign(trial->frames(), fr);
+      if (gyros) t.omega_rad_s.assign(trial->frames(), Eigen::Vector3d::Zero());
+      for (size_t i = 0; i < data.accelerometers.size(); ++i)
+        t.acc_v[i] = trial->Column(data.accelerometers[i]);
+      if (gyros)
+        for (size_t j = 0; j < data.gyroscopes.size(); ++j)
+          t.gyro_v[j] = trial->Column(data.gyroscopes[j]);
+      data.trials.push_back(std::move(t));
+    }
+    // Rig trials.
+    for (const TrialEntry& e : session.trials) {
+      const bool dyn = (e.kind == TrialKind::kDpDynamic && options.use_dp_dynamic) ||
+                       (e.kind == TrialKind::kMp && options.use_mp);
+      const bool stat = e.kind == TrialKind::kDpStatic && options.use_dp_static;
+      if (!dyn && !stat) continue;
+      StatusOr<RigTrial> rt =
+          LoadRigTrial(session, e, channels, options.lowpass, warnings);
+      if (!rt.ok()) return rt.status();
+      RefineTrial t = NewTrial(sk, e, data);
+      if (dyn) {
+        StatusOr<std::pair<size_t, size_t>> range =
+            TrimmedRange(rt->trial, options.edge_trim_s, 1);
+        if (!range.ok()) return range.status();
+        AppendRigFrames(*rt, range->first, range->second, data, gyros, &t);
+      } else {
+        const std::vector<RestHold> holds =
+            DetectRestHolds(rt->states, rt->trial.sample_rate_hz, options.dp);
+        for (const RestHold& h : holds)
+          AppendRigFrames(*rt, h.first, h.last, data, gyros, &t);
+        if (t.frames.empty())
+          return InputError(e.file_path, "no attitude held at rest (DP rest detection)");
+      }
+      data.trials.push_back(std::move(t));
+    }
+    // SO motion.
+    const std::vector<const TrialEntry*> so = session.TrialsOfKind(TrialKind::kSoMotion);
+    if (options.use_so_motion && !so.empty() && !data.accelerometers.empty()) {
+      Warnings so_warnings;  // the SO procedure's own are not the refinement's
+      StatusOr<SoResult> so_result = CalibrateSo(session, options.so, &so_warnings);
+      if (!so_result.ok())
+        return Status::Error(
+            "refine: so_motion needs the SO marker model (so_reference): " +
+            so_result.status().message());
+      const auto& mk = so_result->markers_in_helmet_mm;
+      Eigen::Matrix3Xd model(3, mk.size());
+      for (size_t k = 0; k < mk.size(); ++k) model.col(k) = mk[k].second;
+      for (const TrialEntry* e : so) {
+        RefineTrial t = NewTrial(sk, *e, data);
+        SHCT_RETURN_IF_ERROR(
+            AppendSoMotion(session, *e, model, options, &data, warnings, &t));
+        data.trials.push_back(std::move(t));
+      }
+    }
+  }
+  // σ₀ = 1.4826 · MAD (the std of Gaussian noise, blind to spikes), then the plain std
+  // of the deviations within 5 σ₀ (MAD alone is coarse on ADC-quantised data: it takes
+  // the values of the quantisation steps; a 5σ cut removes 6e-7 of a Gaussian).
+  for (size_t c = 0; c < channels.size(); ++c) {
+    std::vector<double> a(rest_dev[c].size());
+    for (size_t k = 0; k < a.size(); ++k) a[k] = std::abs(rest_dev[c][k]);
+    const double sigma0 = 1.4826 * Median(a);
+    double sum = 0.0, sum2 = 0.0;
+    size_t kept = 0;
+    for (double d : rest_dev[c]) {
+      if (std::abs(d) > 5.0 * sigma0) continue;
+      sum += d;
+      sum2 += d * d;
+      ++kept;
+    }
+    const double mean = kept ? sum / kept : 0.0;
+    const double var = kept > 1 ? (sum2 - kept * mean * mean) / (kept - 1) : 0.0;
+    const double sigma = std::max(options.min_sigma_v, std::sqrt(std::max(0.0, var)));
+    (c < data.accelerometers.size() ? data.acc_sigma_v : data.gyro_sigma_v)
+        .push_back(sigma);
+  }
+  return data;
+}
+
+namespace {
+
+struct AccParams {
+  double s = 0.0;  // S / kAccUnit
+  Eigen::Vector3d n = Eigen::Vector3d::UnitX();
+  Eigen::Vector3d r = Eigen::Vector3d::Zero();
+  std::vector<double> offset;  // per session
+};
+struct GyroParams {
+  double s = 0.0;
+  Eigen::Vector3d n = Eigen::Vector3d::UnitX();
+  std::vector<double> offset;
+};
+
+// Offset of a channel from the rest trials of one session: median(V) − S nᵀ f_rest.
+double RestOffset(const RefineData& data,
+                  int session,
+                  bool gyro,
+                  size_t c,
+                  double S,
+                  const Eigen::Vector3d& n) {
+  std::vector<double> o;
+  for (const RefineTrial& t : data.trials) {
+    if (t.session != session || t.kind != TrialKind::kRest) continue;
+    if (gyro) {
+      for (double v : t.gyro_v[c]) o.push_back(v);
+    } else {
+      for (size_t f = 0; f < t.frames.size(); ++f)
+        o.push_back(t.acc_v[c][f] - S * n.dot(t.frames[f].a0_minus_g));
+    }
+  }
+  return o.empty() ? 0.0 : Median(o);
+}
+
+// Rest trials are not in `data` when use_rest is false; then the offset starts from
+// the first trial of the session (a rough start is enough: O enters linearly).
+double FallbackOffset(const RefineData& data,
+                      int session,
+                      bool gyro,
+                      size_t c,
+                      double S,
+                      const Eigen::Vector3d& n,
+                      const Eigen::Vector3d& r) {
+  std::vector<double> o;
+  for (const RefineTrial& t : data.trials) {
+    if (t.session != session) continue;
+    for (size_t f = 0; f < t.frames.size(); ++f) {
+      if (gyro) {
+        if (!t.omega_rad_s.empty())
+          o.push_back(t.gyro_v[c][f] - S * n.dot(t.omega_rad_s[f]));
+      } else {
+        o.push_back(t.acc_v[c][f] - S * n.dot(SpecificForceAt(t.frames[f], r)));
+      }
+    }
+  }
+  return o.empty() ? 0.0 : Median(o);
+}
+
+std::string Num(double v) {
+  char b[48];
+  std::snprintf(b, sizeof b, "%.3g", v);
+  return b;
+}
+
+}  // namespace
+
+StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
+                              const std::optional<Calibration>& init,
+                              const RefineOptions& options,
+                              Warnings* warnings) {
+  StatusOr<RefineData> collected = CollectRefineData(sessions, options, warnings);
+  if (!collected.ok()) return collected.status();
+  const RefineData& data = *collected;
+  const size_t na = data.accelerometers.size(), ng = data.gyroscopes.size();
+  const size_t ns = data.sessions.size();
+  Provenance provenance("refine (joint nonlinear least squares, Ceres; SO, MP, DP, rest)",
+                        ns == 1 ? &sessions.front() : nullptr);
+
+  // ---- Initial values.
+  std::vector<AccParams> acc(na);
+  std::vector<GyroParams> gyr(ng);
+  std::optional<Calibration> dp_init, gyro_init;
+  if (!init && na > 0) {
+    StatusOr<DpResult> dp = CalibrateDp(sessions.front(), options.dp, warnings);
+    if (!dp.ok())
+      return Status::Error("refine: initial values (linear DP calibration): " +
+                           dp.status().message());
+    dp_init = dp->calibration;
+  }
+  const bool init_has_gyros = init && !init->gyroscopes.empty();
+  if (!init_has_gyros && ng > 0) {
+    GyroOptions go;
+    go.lowpass = options.lowpass;
+    go.edge_trim_s = options.edge_trim_s;
+    StatusOr<GyroResult> gr = CalibrateGyro(sessions.front(), go, warnings);
+    if (!gr.ok())
+      return Status::Error("refine: initial values (linear gyro calibration): " +
+                           gr.status().message());
+    gyro_init = gr->calibration;
+  }
+  const Calibration& acc_source = init ? *init : *dp_init;
+  auto session_offset = [&](const Calibration& c, int k,
+                            const std::string& ch) -> std::optional<double> {
+    for (const SessionOffsets& so : c.session_offsets) {
+      if (so.session != data.sessions[k]) continue;
+      for (const auto& [name, off] : so.channels)
+        if (name == ch) return off.offset;
+    }
+    return std::nullopt;
+  };
+  for (size_t i = 0; i < na; ++i) {
+    const AccelerometerCalibration* a =
+        acc_source.FindAccelerometer(data.accelerometers[i]);
+    if (!a)
+      return Status::Error("refine: the initial calibration has no accelerometer " +
+                           data.accelerometers[i]);
+    if (!(a->sensitivity > 0.0) || !a->position_mm.allFinite())
+      return Status::Error("refine: the initial calibration of " + a->channel +
+                           " has no usable sensitivity or position");
+    acc[i].s = a->sensitivity / kAccUnit;
+    acc[i].n = a->axis.normalized();
+    acc[i].r = a->position_mm;
+    acc[i].offset.resize(ns);
+    for (size_t k = 0; k < ns; ++k) {
+      std::optional<double> o =
+          init ? session_offset(*init, static_cast<int>(k), a->channel) : std::nullopt;
+      acc[i].offset[k] =
+          o ? *o
+          : options.use_rest
+              ? RestOffset(data, static_cast<int>(k), false, i, a->sensitivity, acc[i].n)
+              : FallbackOffset(data, static_cast<int>(k), false, i, a->sensitivity,
+                               acc[i].n, acc[i].r);
+    }
+  }
+  const Calibration* gyro_source = init_has_gyros ? &*init
+                                   : gyro_init    ? &*gyro_init
+                                                  : nullptr;
+  for (size_t j = 0; j < ng; ++j) {
+    const GyroscopeCalibration* g = gyro_source->FindGyroscope(data.gyroscopes[j]);
+    if (!g)
+      return Status::Error("refine: the initial calibration has no gyroscope " +
+                           data.gyroscopes[j]);
+    gyr[j].s = g->sensitivity / kGyroUnit;
+    gyr[j].n = g->axis.normalized();
+    gyr[j].offset.resize(ns);
+    for (size_t k = 0; k < ns; ++k) {
+      std::optional<double> o =
+          init ? session_offset(*init, static_cast<int>(k), g->channel) : std::nullopt;
+      gyr[j].offset[k] =
+          o ? *o
+          : options.use_rest
+              ? RestOffset(data, static_cast<int>(k), true, j, g->sensitivity, gyr[j].n)
+              : FallbackOffset(data, static_cast<int>(k), true, j, g->sensitivity,
+                               gyr[j].n, Eigen::Vector3d::Zero());
+    }
+  }
+
+  auto to_calibration = [&](bool last_session_top) {
+    Calibration c;
+    c.gravity_mm_s2 = data.gravity_mm_s2;
+    for (size_t i = 0; i < na; ++i) {
+      AccelerometerCalibration a;
+      a.channel = data.accelerometers[i];
+      a.sensitivity = acc[i].s * kAccUnit;
+      a.axis = acc[i].n.normalized();
+      a.position_mm = acc[i].r;
+      a.offset = acc[i].offset[last_session_top ? ns - 1 : 0];
+      c.accelerometers.push_back(a);
+    }
+    for (size_t j = 0; j < ng; ++j) {
+      GyroscopeCalibration g;
+      g.channel = data.gyroscopes[j];
+      g.sensitivity = gyr[j].s * kGyroUnit;
+      g.axis = gyr[j].n.normalized();
+      g.offset = gyr[j].offset[ns - 1];
+      c.gyroscopes.push_back(g);
+    }
+    if (ns > 1) {
+      for (size_t k = 0; k < ns; ++k) {
+        SessionOffsets so;
+        so.session = data.sessions[k];
+        for (size_t i = 0; i < na; ++i)
+          so.channels.push_back(
+              {data.accelerometers[i], {acc[i].offset[k], std::nullopt}});
+        for (size_t j = 0; j < ng; ++j)
+          so.channels.push_back({data.gyroscopes[j], {gyr[j].offset[k], std::nullopt}});
+        c.session_offsets.push_back(so);
+      }
+    }
+    return c;
+  };
+  RefineResult result;
+  result.initial = to_calibration(true);
+  result.acc_sigma_v = data.acc_sigma_v;
+  result.gyro_sigma_v = data.gyro_sigma_v;
+
+  // ---- The problem (header "Structure and solver").
+  ceres::Problem::Options po;
+  po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  // Residual blocks are only added: skip the per-block bookkeeping that fast removal
+  // needs.
+  po.enable_fast_removal = false;
+  ceres::Problem problem(po);
+  std::unique_ptr<ceres::LossFunction> loss;
+  switch (options.loss) {
+    case RobustLoss::kHuber:
+      loss = std::make_unique<ceres::HuberLoss>(options.loss_scale_sigma);
+      break;
+    case RobustLoss::kCauchy:
+      loss = std::make_unique<ceres::CauchyLoss>(options.loss_scale_sigma);
+      break;
+    case RobustLoss::kNone:
+      break;
+  }
+  std::vector<std::vector<ceres::ResidualBlockId>> acc_blocks(na), gyro_blocks(ng);
+  for (const RefineTrial& t : data.trials) {
+    const int k = t.session;
+    for (size_t i = 0; i < na; ++i)
+      for (size_t f = 0; f < t.frames.size(); ++f)
+        acc_blocks[i].push_back(problem.AddResidualBlock(
+            NewAccelerometerCost(&t.frames[f], t.acc_v[i][f], data.acc_sigma_v[i],
+                                 kAccUnit),
+            loss.get(), &acc[i].s, acc[i].n.data(), &acc[i].offset[k], acc[i].r.data()));
+    if (t.omega_rad_s.empty()) continue;
+    for (size_t j = 0; j < ng; ++j)
+      for (size_t f = 0; f < t.omega_rad_s.size(); ++f)
+        gyro_blocks[j].push_back(problem.AddResidualBlock(
+            NewGyroscopeCost(&t.omega_rad_s[f], t.gyro_v[j][f], data.gyro_sigma_v[j],
+                             kGyroUnit),
+            loss.get(), &gyr[j].s, gyr[j].n.data(), &gyr[j].offset[k]));
+  }
+  for (size_t i = 0; i < na; ++i) {
+    if (acc_blocks[i].empty())
+      return Status::Error("refine: no frame for " + data.accelerometers[i]);
+    problem.SetManifold(acc[i].n.data(), NewAxisManifold());
+  }
+  for (size_t j = 0; j < ng; ++j) {
+    if (gyro_blocks[j].empty())
+      return Status::Error("refine: no rig or rest frame for " + data.gyroscopes[j]);
+    problem.SetManifold(gyr[j].n.data(), NewAxisManifold());
+  }
+  // Session offsets without a single residual (e.g. a session with only SO trials for a
+  // gyro) would make the problem singular.
+  for (size_t k = 0; k < ns; ++k) {
+    for (size_t i = 0; i < na; ++i)
+      if (!problem.HasParameterBlock(&acc[i].offset[k]))
+        return Status::Error("refine: session " + data.sessions[k] +
+                             " has no frame for " + data.accelerometers[i]);
+    for (size_t j = 0; j < ng; ++j)
+      if (!problem.HasParameterBlock(&gyr[j].offset[k]))
+        return Status::Error("refine: session " + data.sessions[k] +
+                             " has no rig or rest frame for " + data.gyroscopes[j]);
+  }
+
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+  so.num_threads = options.num_threads;
+  so.max_num_iterations = options.max_iterations;
+  so.function_tolerance = options.function_tolerance;
+  so.parameter_tolerance = options.parameter_tolerance;
+  so.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  const auto t0 = std::chrono::steady_clock::now();
+  ceres::Solve(so, &problem, &summary);
+  result.solve_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  result.solver_report = summary.BriefReport();
+  result.iterations = static_cast<int>(summary.iterations.size()) - 1;
+  result.initial_cost = summary.initial_cost;
+  result.final_cost = summary.final_cost;
+  result.residual_count = static_cast<size_t>(summary.num_residuals);
+  if (!summary.IsSolutionUsable())
+    return Status::Error("refine: the solver found no usable solution: " +
+                         summary.BriefReport());
+  for (AccParams& a : acc) a.n.normalize();  // on the sphere already; rounding only
+  for (GyroParams& g : gyr) g.n.normalize();
+
+  // ---- Residual statistics per trial and channel.
+  const double a_scale = loss ? options.loss_scale_sigma : HUGE_VAL;
+  std::vector<double> acc_ss(na, 0.0), gyro_ss(ng, 0.0);
+  std::vector<size_t> acc_cnt(na, 0), gyro_cnt(ng, 0);
+  for (const RefineTrial& t : data.trials) {
+    const int k = t.session;
+    for (size_t i = 0; i < na; ++i) {
+      ResidualStats st{t.file, k, data.accelerometers[i], t.frames.size(), 0, 0, 0};
+      double ss = 0.0;
+      for (size_t f = 0; f < t.frames.size(); ++f) {
+        const double e = AccelerometerModel(acc[i].s * kAccUnit, acc[i].n,
+                                            acc[i].offset[k], acc[i].r, t.frames[f]) -
+                         t.acc_v[i][f];
+        ss += e * e;
+        if (std::abs(e) > a_scale * data.acc_sigma_v[i]) ++st.downweighted;
+      }
+      acc_ss[i] += ss;
+      acc_cnt[i] += t.frames.size();
+      st.rms_v = std::sqrt(ss / std::max<size_t>(1, t.frames.size()));
+      st.rms_sigma = st.rms_v / data.acc_sigma_v[i];
+      result.residuals.push_back(st);
+    }
+    for (size_t j = 0; j < ng && !t.omega_rad_s.empty(); ++j) {
+      ResidualStats st{t.file, k, data.gyroscopes[j], t.omega_rad_s.size(), 0, 0, 0};
+      double ss = 0.0;
+      for (size_t f = 0; f < t.omega_rad_s.size(); ++f) {
+        const double e = GyroscopeModel(gyr[j].s * kGyroUnit, gyr[j].n, gyr[j].offset[k],
+                                        t.omega_rad_s[f]) -
+                         t.gyro_v[j][f];
+        ss += e * e;
+        if (std::abs(e) > a_scale * data.gyro_sigma_v[j]) ++st.downweighted;
+      }
+      gyro_ss[j] += ss;
+      gyro_cnt[j] += t.omega_rad_s.size();
+      st.rms_v = std::sqrt(ss / std::max<size_t>(1, t.omega_rad_s.size()));
+      st.rms_sigma = st.rms_v / data.gyro_sigma_v[j];
+      result.residuals.push_back(st);
+    }
+  }
+
+  Calibration cal = to_calibration(true);
+
+  // ---- Covariance (header).
+  // Per channel: its blocks in the order of the header, and their ambient sizes.
+  struct ChannelBlocks {
+    std::string channel;
+    bool gyro = false;
+    size_t index = 0;
+    std::vector<double*> blocks;
+    std::vector<int> sizes;
+    std::vector<std::string> names;
+    bool constant = false;
+  };
+  std::vector<ChannelBlocks> channel_blocks;
+  for (size_t i = 0; i < na; ++i) {
+    ChannelBlocks cb{data.accelerometers[i],
+                     false,
+                     i,
+                     {&acc[i].s, acc[i].n.data(), acc[i].r.data()},
+                     {1, 3, 3},
+                     {"S", "n_x", "n_y", "n_z", "r_x", "r_y", "r_z"},
+                     false};
+    for (size_t k = 0; k < ns; ++k) {
+      cb.blocks.push_back(&acc[i].offset[k]);
+      cb.sizes.push_back(1);
+      cb.names.push_back("O." + data.sessions[k]);
+    }
+    channel_blocks.push_back(cb);
+  }
+  for (size_t j = 0; j < ng; ++j) {
+    ChannelBlocks cb{
+        data.gyroscopes[j],         true, j, {&gyr[j].s, gyr[j].n.data()}, {1, 3},
+        {"S", "n_x", "n_y", "n_z"}, false};
+    for (size_t k = 0; k < ns; ++k) {
+      cb.blocks.push_back(&gyr[j].offset[k]);
+      cb.sizes.push_back(1);
+      cb.names.push_back("O." + data.sessions[k]);
+    }
+    channel_blocks.push_back(cb);
+  }
+  std::unique_ptr<ceres::Covariance> covariance;
+  auto compute_covariance = [&]() {
+    ceres::Covariance::Options co;
+    co.algorithm_type = ceres::SPARSE_QR;
+    co.num_threads = options.num_threads;
+    co.apply_loss_function = true;
+    covariance = std::make_unique<ceres::Covariance>(co);
+    std::vector<std::pair<const double*, const double*>> pairs;
+    for (const ChannelBlocks& cb : channel_blocks) {
+      if (cb.constant) continue;
+      for (size_t a = 0; a < cb.blocks.size(); ++a)
+        for (size_t b = a; b < cb.blocks.size(); ++b)
+          pairs.push_back({cb.blocks[a], cb.blocks[b]});
+    }
+    return !pairs.empty() && covariance->Compute(pairs, &problem);
+  };
+  if (options.compute_covariance) {
+    result.covariance_computed = compute_covariance();
+    if (!result.covariance_computed) {
+      // Rank check per channel: column-scaled whitened normal matrix in tangent space.
+      for (ChannelBlocks& cb : channel_blocks) {
+        ceres::Problem::EvaluateOptions eo;
+        eo.parameter_blocks = cb.blocks;
+        eo.residual_blocks = cb.gyro ? gyro_blocks[cb.index] : acc_blocks[cb.index];
+        eo.apply_loss_function = true;
+        eo.num_threads = options.num_threads;
+        ceres::CRSMatrix J;
+        if (!problem.Evaluate(eo, nullptr, nullptr, nullptr, &J)) continue;
+        Eigen::MatrixXd JtJ = Eigen::MatrixXd::Zero(J.num_cols, J.num_cols);
+        for (int row = 0; row < J.num_rows; ++row) {
+          for (int p = J.rows[row]; p < J.rows[row + 1]; ++p)
+            for (int q = J.rows[row]; q < J.rows[row + 1]; ++q)
+              JtJ(J.cols[p], J.cols[q]) += J.values[p] * J.values[q];
+        }
+        const Eigen::VectorXd d =
+            JtJ.diagonal().cwiseMax(1e-300).cwiseSqrt().cwiseInverse();
+        const Eigen::MatrixXd scaled = d.asDiagonal() * JtJ * d.asDiagonal();
+        Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(scaled);
+        const double lmax = eig.eigenvalues().maxCoeff();
+        const double rcond = lmax > 0 ? eig.eigenvalues()[0] / lmax : 0.0;
+        if (rcond >= options.min_reciprocal_condition) continue;
+        // Tangent names: S, n_t1, n_t2, (r_x, r_y, r_z), O.*
+        std::vector<std::string> tnames = {"S", "n_t1", "n_t2"};
+        if (!cb.gyro) tnames.insert(tnames.end(), {"r_x", "r_y", "r_z"});
+        for (size_t k = 0; k < ns; ++k) tnames.push_back("O." + data.sessions[k]);
+        const std::string msg = cb.channel + ": not observable by these trials (rcond " +
+                                Num(rcond) + "; weakest " +
+                                DirectionText(eig.eigenvectors().col(0), tnames) +
+                                "); held at its initial value, no std reported";
+        result.unobservable.push_back(msg);
+        Warn(warnings, &provenance, "refine: " + msg);
+        cb.constant = true;
+        for (double* b : cb.blocks) problem.SetParameterBlockConstant(b);
+      }
+      if (!result.unobservable.empty()) result.covariance_computed = compute_covariance();
+      if (!result.covariance_computed)
+        Warn(warnings, &provenance,
+             "refine: ceres::Covariance failed; no std or covariance reported");
+    }
+  }
+  if (result.covariance_computed) {
+    nlohmann::ordered_json cov_json;
+    cov_json["format"] = "shct-covariance/1";
+    cov_json["ordering"] =
+        "per channel: accelerometers [S (V/(mm/s^2)), n_x, n_y, n_z, r_x, r_y, r_z "
+        "(mm), O.<session> (V) ...], gyroscopes [S (V/(rad/s)), n_x, n_y, n_z, "
+        "O.<session> (V) ...]; n in ambient coordinates (tangent covariance lifted by "
+        "the sphere's Plus Jacobian, rank 2)";
+    cov_json["cross_channel"] = "zero (channels share no parameter)";
+    cov_json["sessions"] = data.sessions;
+    nlohmann::ordered_json per_channel = nlohmann::ordered_json::object();
+    for (const ChannelBlocks& cb : channel_blocks) {
+      if (cb.constant) continue;
+      int dim = 0;
+      for (int s : cb.sizes) dim += s;
+      std::vector<const double*> cblocks(cb.blocks.begin(), cb.blocks.end());
+      Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> C(dim, dim);
+      if (!covariance->GetCovarianceMatrix(cblocks, C.data())) continue;
+      const double unit = cb.gyro ? kGyroUnit : kAccUnit;
+      C.row(0) *= unit;
+      C.col(0) *= unit;
+      // std.axis_deg (SPEC §5.4) is the rms angle. Ceres' SphereManifold<3> tangent
+      // coordinate δ turns the axis by |δ|/2 (x ⊞ δ = [sin(|δ|/2) δ/|δ|, cos(|δ|/2)]
+      // reflected onto x), so its tangent covariance is 4× that of the angle; the
+      // ambient block of the unit axis is the angle's own (a small turn by α moves n by
+      // α), and its trace equals that of the 2×2 covariance in an orthonormal tangent
+      // basis of angles.
+      const double axis_deg =
+          std::sqrt(std::max(0.0, C.block<3, 3>(1, 1).trace())) * kRadToDeg;
+      const int o0 = cb.gyro ? 4 : 7;
+      nlohmann::ordered_json m = nlohmann::ordered_json::array();
+      for (int a = 0; a < dim; ++a) {
+        nlohmann::ordered_json row = nlohmann::ordered_json::array();
+        for (int b = 0; b < dim; ++b) row.push_back(C(a, b));
+        m.push_back(row);
+      }
+      per_channel[cb.channel] = {{"parameters", cb.names}, {"matrix", m}};
+      auto sd = [&](int k) { return std::sqrt(std::max(0.0, C(k, k))); };
+      if (!cb.gyro) {
+        AccelerometerStd s;
+        s.sensitivity = sd(0);
+        s.axis_deg = axis_deg;
+        s.position_mm = Eigen::Vector3d(sd(4), sd(5), sd(6));
+        s.offset = sd(o0 + static_cast<int>(ns) - 1);
+        cal.accelerometers[cb.index].std = s;
+      } else {
+        GyroscopeStd s;
+        s.sensitivity = sd(0);
+        s.axis_deg = axis_deg;
+        s.offset = sd(o0 + static_cast<int>(ns) - 1);
+        cal.gyroscopes[cb.index].std = s;
+      }
+      if (ns > 1) {
+        const size_t ch = cb.gyro ? na + cb.index : cb.index;
+        for (size_t k = 0; k < ns; ++k)
+          cal.session_offsets[k].channels[ch].second.std = sd(o0 + static_cast<int>(k));
+      }
+    }
+    cov_json["channels"] = per_channel;
+    cal.covariance = cov_json;
+  }
+
+  // ---- Provenance.
+  for (const RefineTrial& t : data.trials) provenance.AddTrial(*t.entry, t.frames.size());
+  for (size_t i = 0; i < na; ++i)
+    provenance.AddResidualRms(data.accelerometers[i],
+                              std::sqrt(acc_ss[i] / std::max<size_t>(1, acc_cnt[i])));
+  for (size_t j = 0; j < ng; ++j)
+    provenance.AddResidualRms(data.gyroscopes[j],
+                              std::sqrt(gyro_ss[j] / std::max<size_t>(1, gyro_cnt[j])));
+  nlohmann::ordered_json& x = provenance.extra();
+  x["sessions"] = data.sessions;
+  nlohmann::ordered_json sigma = nlohmann::ordered_json::object();
+  for (size_t i = 0; i < na; ++i) sigma[data.accelerometers[i]] = data.acc_sigma_v[i];
+  for (size_t j = 0; j < ng; ++j) sigma[data.gyroscopes[j]] = data.gyro_sigma_v[j];
+  x["noise_sigma_v"] = sigma;
+  x["noise_sigma_method"] =
+      "1.4826 * median absolute deviation of the rest trials' voltages";
+  x["loss"] = {{"type", RobustLossName(options.loss)},
+               {"scale_sigma", options.loss_scale_sigma}};
+  nlohmann::ordered_json per_trial = nlohmann::ordered_json::array();
+  for (const ResidualStats& st : result.residuals)
+    per_trial.push_back({{"file", st.file},
+                         {"session", data.sessions[st.session]},
+                         {"channel", st.channel},
+                         {"residuals", st.residuals},
+                         {"rms_v", st.rms_v},
+                         {"rms_sigma", st.rms_sigma},
+                         {"downweighted", st.downweighted}});
+  x["residuals_per_trial"] = per_trial;
+  x["solver"] = {{"linear_solver", "SPARSE_NORMAL_CHOLESKY"},
+                 {"num_threads", options.num_threads},
+                 {"iterations", result.iterations},
+                 {"initial_cost", result.initial_cost},
+                 {"final_cost", result.final_cost},
+                 {"residuals", result.residual_count},
+                 {"termination", summary.message},
+                 {"seconds", result.solve_seconds}};
+  x["initialisation"] = init ? "given calibration"
+                             : "linear DP + gyro (first session), "
+                               "offsets from the rest trials";
+  x["covariance"] = result.covariance_computed
+                        ? "ceres::Covariance SPARSE_QR, loss applied"
+                        : "not computed";
+  x["unobservable"] = result.unobservable;
+  x["filter"] = {{"order", options.lowpass.order},
+                 {"cutoff_hz", options.lowpass.cutoff_hz},
+                 {"edge_trim_s", options.edge_trim_s}};
+  cal.provenance = provenance.ToJson();
+  result.calibration = std::move(cal);
+  return result;
+}
+
+std::string FormatRefineReport(const RefineResult& r) {
+  std::ostringstream s;
+  s << "refine: " << r.solver_report << "\n";
+  s << "  " << r.residual_count << " residuals, " << r.iterations << " iterations, "
+    << Num(r.solve_seconds) << " s; cost " << Num(r.initial_cost) << " -> "
+    << Num(r.final_cost) << "\n";
+  s << "  noise σ from the rest trials (mV):";
+  const Calibration& c = r.calibration;
+  for (size_t i = 0; i < r.acc_sigma_v.size(); ++i)
+    s << " " << c.accelerometers[i].channel << " " << Num(1e3 * r.acc_sigma_v[i]);
+  for (size_t j = 0; j < r.gyro_sigma_v.size(); ++j)
+    s << " " << c.gyroscopes[j].channel << " " << Num(1e3 * r.gyro_sigma_v[j]);
+  s << "\n  residuals per trial (rms over channels, σ units; down-weighted):\n";
+  std::map<std::pair<int, std::string>, std::tuple<double, size_t, size_t>> per_trial;
+  std::vector<std::pair<int, std::string>> order;
+  for (const ResidualStats& st : r.residuals) {
+    auto key = std::make_pair(st.session, st.file);
+    if (!per_trial.count(key)) order.push_back(key);
+    auto& [ss, n, dw] = per_trial[key];
+    ss += st.rms_sigma * st.rms_sigma;
+    ++n;
+    dw += st.downweighted;
+  }
+  for (const auto& key : order) {
+    const auto& [ss, n, dw] = per_trial[key];
+    char line[256];
+    std::snprintf(line, sizeof line, "    session %d %-20s %.3f σ  %zu down-weighted\n",
+                  key.first + 1, key.second.c_str(), std::sqrt(ss / n), dw);
+    s << line;
+  }
+  for (const std::string& u : r.unobservable) s << "  UNOBSERVABLE " << u << "\n";
+  if (!r.covariance_computed) s << "  no covariance\n";
+  return s.str();
+}
+
+}  // namespace shct

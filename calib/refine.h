@@ -1,0 +1,231 @@
+#pragma once
+// `shct refine` (SPEC §1 "Beyond the seed"; issue #4): joint nonlinear refinement of
+// every accelerometer and gyro across the SO, MP, DP and rest trials of one or more
+// sessions, with a robust loss and the covariance of every parameter.
+//
+// Models (SPEC §3; models/cost_functions.h), all vectors in {H}:
+//     accelerometer i:  Vᵢ = Sᵢ nᵢᵀ ((a₀ − g) + W rᵢ) + Oᵢₖ,   W = F(ω̇) + F(ω)²,
+//     gyroscope j:      Vⱼ = Sⱼ nⱼᵀ ω + Oⱼₖ,
+// k the session. Sᵢ, nᵢ, rᵢ, Sⱼ, nⱼ are the helmet's own and shared by all sessions;
+// the offsets Oᵢₖ, Oⱼₖ are per session (SPEC §5.7: offsets drift between days).
+//
+// Kinematic input per frame, by trial kind (computed once, before the solve):
+//   rest        known attitude: (a₀ − g) = −g₀ u (u = gravity_in_helmet), W = 0, ω = 0;
+//               every frame.
+//   dp_static   encoder kinematics (models/rig_kinematics.h) on the frames of the holds
+//               found by the DP rest detection (calib/dp_calibration.h DetectRestHolds
+//               with RefineOptions::dp): the static attitudes of the linear method.
+//   dp_dynamic, mp
+//               encoder kinematics, (a₀ − g), W, ω from θ, θ̇, θ̈ (filtered
+//               differentiation, SPEC §4.1), edge_trim_s dropped at each end
+//               (calib/rig_regression.h TrimmedRange).
+//   so_motion   (accelerometers only) the helmet pose R₀ₕ(t), o₀ₕ(t) from the rigid fit
+//               of the so_reference marker model (calib/so_calibration.h, step 1) to the
+//               helmet markers; frames without a fit or with fit rms > so.max_fit_rms_mm
+//               are dropped (marker outliers), the pose bridged over them linearly, and
+//                   (a₀ − g) = R₀ₕᵀ (ö₀ₕ − g),   W = R₀ₕᵀ R̈₀ₕ
+//               with ö, R̈ by the filtered second derivative (so.differentiation; the
+//               first/last ceil(f_s/f_c) frames dropped). (W = RᵀR̈ is exact: Ṙ = R F(ω),
+//               R̈ = R(F(ω̇) + F(ω)²).) This is the quasi-static gravity of the linear SO
+//               method plus its inertial compensation, in the form of the rig model.
+//               Frames with |ö| + ‖R̈‖_F · so_inertial_radius_mm above
+//               so.max_inertial_acceleration_mm_s2 are dropped (bumps). Gyros are not
+//               fitted on SO trials (ω from marker poses is far noisier than the gyro).
+//   so_reference, so_wand, dp_verify: not used (no sensor model; dp_verify is kept for
+//               verification). Wand positions are not a prior on rᵢ: the wand touches
+//               the site, not the element (calib/so_calibration.h step 2).
+//
+// Whitening. Every residual is divided by its channel's white-noise σ (V): the std of
+// the channel's voltages over the rest trials of all sessions (each trial about its own
+// median), over the samples within 5 σ₀ of it, σ₀ = 1.4826 · median absolute deviation
+// (so spikes do not inflate it), floored at min_sigma_v. It is reported per channel
+// (RefineResult, provenance "noise_sigma_v"). A rest trial is therefore required.
+//
+// Robust loss (loss, loss_scale_sigma): ρ applied to each whitened residual (one per
+// frame and channel): Huber (default), Cauchy or none, with scale a in units of σ. A
+// residual is counted as down-weighted when |e| > a (Huber turns linear there; the
+// Cauchy weight is below ½).
+//
+// Gauge. {H} is fixed by the rigs' mounts and the cross (the rig descriptions and the
+// marker model are inputs, not parameters), so nothing is held constant: every S, n, r,
+// O is a free parameter. The only symmetry, (S, n) → (−S, −n), is discrete; the solve
+// starts from S > 0 and stays there. A direction the trials do not excite is a rank
+// problem and is reported (RefineResult::unobservable), never hidden.
+//
+// Structure and solver. Channels share no parameter (the kinematics are inputs), so the
+// problem is block-diagonal: one block per channel of 1 + 2 (tangent of n) + 3 (r,
+// accelerometers only) + sessions parameters, ~20 × 8 in all, against 10⁵–10⁶
+// residuals. It is solved as ONE ceres::Problem (so that rig parameters can be shared
+// later) with SPARSE_NORMAL_CHOLESKY: the Jacobian is stored block-sparse (8 non-zeros
+// per row, memory O(rows)), and JᵀJ is block-diagonal, so its Cholesky factor has no
+// fill-in. DENSE_QR / DENSE_NORMAL_CHOLESKY would store the Jacobian densely (rows ×
+// 160 doubles: ~1 GB for a full campaign); DENSE_SCHUR needs an elimination structure
+// this problem does not have. num_threads Jacobian evaluation threads.
+//
+// Covariance (ceres::Covariance, SPARSE_QR, loss applied) on a usable solution only
+// (Summary::IsSolutionUsable()): per channel the full covariance of its parameters, in
+// this order (ambient coordinates, physical units):
+//     accelerometer: [S (V/(mm/s²)), n_x, n_y, n_z, r_x, r_y, r_z (mm), O_1 … O_K (V)]
+//     gyroscope:     [S (V/(rad/s)), n_x, n_y, n_z, O_1 … O_K (V)]
+// (the 3×3 block of n is the tangent covariance lifted by the sphere's Plus Jacobian:
+// rank 2, zero along n; sessions in the order given). Different channels are
+// uncorrelated exactly (no shared parameter), so these blocks ARE the full covariance.
+// Written to Calibration::covariance as
+//     {"format": "shct-covariance/1", "ordering": "per channel: ...",
+//      "cross_channel": "zero (channels share no parameter)", "sessions": [...],
+//      "channels": {"acc_1": {"parameters": ["S", "n_x", ...], "matrix": [[...]]}, ...}}
+// and per parameter as std (SPEC §5.4): std.sensitivity, std.axis_deg = the rms angle,
+// sqrt(trace of the 2×2 tangent covariance of n in angle units) in degrees (computed
+// from the ambient 3×3 block: Ceres' SphereManifold<3> tangent coordinate turns the
+// axis by HALF its norm, so its raw tangent covariance is 4× the angle's),
+// std.position_mm, and std.offset / session_offsets[k].std. The top-level offset is the
+// last session's. If ceres::Covariance fails (rank deficiency), each channel's whitened
+// normal matrix is examined (column-scaled eigen-decomposition); channels whose
+// reciprocal condition is below min_reciprocal_condition are reported with their weakest
+// parameter combination, held constant, and the covariance of the others recomputed.
+//
+// Initial values (`init` absent): the linear DP calibration (calib/dp_calibration.h) of
+// the first session for S, n, r, the linear gyro calibration (calib/gyro_calibration.h)
+// for the gyros, and each session's offsets from its rest trials,
+// O = median(V) − S nᵀ(−g₀u) (SPEC §4 "Kinematics"). With `init`: its S, n, r (every
+// accelerometer must have a position); its session_offsets for sessions of the same name,
+// else the rest trials; its gyros if present, else the linear gyro calibration.
+//
+// Example usage:
+//   std::vector<SessionManifest> sessions = {*ReadSessionYaml("S1.yaml"), ...};
+//   Warnings warnings;
+//   StatusOr<RefineResult> r = Refine(sessions, std::nullopt, RefineOptions(),
+//   &warnings); if (!r.ok()) return r.status(); WriteCalibrationJson("helmet.json",
+//   r->calibration); std::cout << FormatRefineReport(*r);
+
+#include <Eigen/Core>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "calib/dp_calibration.h"
+#include "calib/so_calibration.h"
+#include "core/calibration.h"
+#include "core/session.h"
+#include "core/status.h"
+#include "models/cost_functions.h"
+#include "models/filters.h"
+
+namespace shct {
+
+enum class RobustLoss { kHuber, kCauchy, kNone };
+const char* RobustLossName(RobustLoss loss);  // "huber", "cauchy", "none"
+bool ParseRobustLoss(const std::string& name, RobustLoss* loss);
+
+struct RefineOptions {
+  RobustLoss loss = RobustLoss::kHuber;
+  // Scale a of the loss, in units of the channel's σ. Huber at 3σ costs ~1 % of
+  // efficiency on Gaussian noise and caps the pull of a spike (0.5 V ≈ 1000 σ).
+  double loss_scale_sigma = 3.0;
+
+  // Trial kinds used (header).
+  bool use_rest = true;
+  bool use_dp_static = true;
+  bool use_dp_dynamic = true;
+  bool use_mp = true;
+  bool use_so_motion = true;
+
+  // Rig encoder differentiation (SPEC §4.1) and the trim of the filter edges of mp and
+  // dp_dynamic trials, s; as the linear MP/DP/gyro procedures.
+  LowPassOptions lowpass{/*order=*/4, /*cutoff_hz=*/10.0};
+  double edge_trim_s = 0.3;
+  // dp_static rest detection and the linear DP initialisation.
+  DpOptions dp;
+  // so_motion: marker model, pose fit, differentiation and bump thresholds.
+  SoOptions so;
+  // Radius (mm) at which ‖R̈‖ is turned into an acceleration for the bump check.
+  double so_inertial_radius_mm = 200.0;
+
+  // Floor of the whitening σ, V (noise-free simulations; ~ a 16-bit ADC step over 5 V
+  // is 76 µV, its quantisation noise 22 µV).
+  double min_sigma_v = 1e-6;
+  // Solver.
+  int max_iterations = 50;
+  int num_threads = 2;
+  double function_tolerance = 1e-10;
+  double parameter_tolerance = 1e-10;
+  // Rank check of a channel (only run when ceres::Covariance fails): reciprocal
+  // condition number of its column-scaled whitened normal matrix.
+  double min_reciprocal_condition = 1e-10;
+  bool compute_covariance = true;
+
+  Status Check() const;
+};
+
+// One trial's kinematic input and voltages (the data of the problem).
+struct RefineTrial {
+  int session = 0;                    // index into the sessions given
+  const TrialEntry* entry = nullptr;  // into the caller's SessionManifest
+  std::string file;
+  TrialKind kind = TrialKind::kRest;
+  std::vector<AccelerometerFrame> frames;    // accelerometer input per kept frame
+  std::vector<Eigen::Vector3d> omega_rad_s;  // per kept frame; empty: no gyro rows
+  std::vector<std::vector<double>> acc_v;    // [accelerometer][frame]
+  std::vector<std::vector<double>> gyro_v;   // [gyro][frame]; empty with omega
+};
+
+struct RefineData {
+  std::vector<std::string> sessions;        // names, in the order given
+  std::vector<std::string> accelerometers;  // helmet order (same for all sessions)
+  std::vector<std::string> gyroscopes;
+  double gravity_mm_s2 = kDefaultGravityMmS2;
+  std::vector<RefineTrial> trials;
+  std::vector<double> acc_sigma_v, gyro_sigma_v;  // whitening σ per channel, V
+};
+
+// The data of the problem (header "Kinematic input" and "Whitening"): trials read and
+// turned into kinematic inputs. Errors: no session, channel lists differing between
+// sessions, no rest trial, a trial that cannot be read or lacks a channel, an so_motion
+// trial without the SO reference needed for the marker model.
+StatusOr<RefineData> CollectRefineData(const std::vector<SessionManifest>& sessions,
+                                       const RefineOptions& options,
+                                       Warnings* warnings);
+
+// Per trial and channel: how the refined model fits.
+struct ResidualStats {
+  std::string file;
+  int session = 0;
+  std::string channel;
+  size_t residuals = 0;
+  double rms_v = 0.0;       // rms of model − V, V
+  double rms_sigma = 0.0;   // same, in units of the channel's σ
+  size_t downweighted = 0;  // |e| > loss_scale_sigma (0 with loss none)
+};
+
+struct RefineResult {
+  // S, n, r, O (last session's) with std, session_offsets with std per session,
+  // covariance (header), provenance: method, trials and frames, options, noise σ per
+  // channel, residual RMS (V) per channel over all trials, per trial and channel
+  // statistics, solver summary, unobservable parameters, warnings.
+  Calibration calibration;
+  Calibration initial;  // the starting point, same layout (no std)
+  std::vector<ResidualStats> residuals;
+  std::vector<double> acc_sigma_v, gyro_sigma_v;
+  // "acc_7: r_z (weakest: 0.98·r_z + 0.12·O) rcond 3e-14" for every rank problem.
+  std::vector<std::string> unobservable;
+  bool covariance_computed = false;
+  std::string solver_report;  // ceres::Solver::Summary::BriefReport()
+  int iterations = 0;
+  double initial_cost = 0.0, final_cost = 0.0;  // ½ Σ ρ(e²)
+  size_t residual_count = 0;
+  double solve_seconds = 0.0;
+};
+
+// The refinement of the header. Errors (one line): invalid options, the errors of
+// CollectRefineData, an init without some channel or position, a failed linear
+// initialisation, a solver failure (no usable solution).
+StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
+                              const std::optional<Calibration>& init,
+                              const RefineOptions& options,
+                              Warnings* warnings);
+
+// Human-readable summary: solver line, σ per channel, per-trial residual table (rms in
+// mV and σ, down-weighted count), unobservable parameters.
+std::string FormatRefineReport(const RefineResult& result);
+
+}  // namespace shct

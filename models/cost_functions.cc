@@ -1,0 +1,125 @@
+#include "models/cost_functions.h"
+
+#include <ceres/autodiff_cost_function.h>
+#include <ceres/sphere_manifold.h>
+#include <glog/logging.h>
+
+#include "models/geometry.h"
+
+namespace shct {
+namespace {
+
+// e = (S nᵀ((a₀ − g) + W r) + O − V) / σ   (header; SPEC §3).
+class AccelerometerResidual {
+ public:
+  AccelerometerResidual(const AccelerometerFrame* frame,
+                        double volts,
+                        double sigma_v,
+                        double unit)
+      : frame_(frame), volts_(volts), inv_sigma_(1.0 / sigma_v), unit_(unit) {}
+
+  template <typename T>
+  bool operator()(const T* sensitivity,
+                  const T* axis,
+                  const T* offset,
+                  const T* r,
+                  T* residual) const {
+    const Eigen::Map<const Eigen::Matrix<T, 3, 1>> n(axis);
+    const Eigen::Map<const Eigen::Matrix<T, 3, 1>> rv(r);
+    const Eigen::Matrix<T, 3, 1> f =
+        frame_->a0_minus_g.cast<T>() + frame_->W.cast<T>() * rv;  // mm/s²
+    residual[0] =
+        (T(unit_) * sensitivity[0] * n.dot(f) + offset[0] - T(volts_)) * T(inv_sigma_);
+    return true;
+  }
+
+ private:
+  const AccelerometerFrame* frame_;
+  double volts_;
+  double inv_sigma_;
+  double unit_;  // V/(unit) per unit of the sensitivity block
+};
+
+// e = (S nᵀ ω + O − V) / σ.
+class GyroscopeResidual {
+ public:
+  GyroscopeResidual(const Eigen::Vector3d* omega,
+                    double volts,
+                    double sigma_v,
+                    double unit)
+      : omega_(omega), volts_(volts), inv_sigma_(1.0 / sigma_v), unit_(unit) {}
+
+  template <typename T>
+  bool operator()(const T* sensitivity,
+                  const T* axis,
+                  const T* offset,
+                  T* residual) const {
+    const Eigen::Map<const Eigen::Matrix<T, 3, 1>> n(axis);
+    residual[0] =
+        (T(unit_) * sensitivity[0] * n.dot(omega_->cast<T>()) + offset[0] - T(volts_)) *
+        T(inv_sigma_);
+    return true;
+  }
+
+ private:
+  const Eigen::Vector3d* omega_;
+  double volts_;
+  double inv_sigma_;
+  double unit_;  // V/(unit) per unit of the sensitivity block
+};
+
+}  // namespace
+
+Eigen::Vector3d SpecificForceAt(const AccelerometerFrame& frame,
+                                const Eigen::Vector3d& r_in_helmet_mm) {
+  return frame.a0_minus_g + frame.W * r_in_helmet_mm;
+}
+
+Eigen::Matrix3d AngularAccelerationMatrix(const Eigen::Vector3d& omega_rad_s,
+                                          const Eigen::Vector3d& omegadot_rad_s2) {
+  const Eigen::Matrix3d Fw = Skew(omega_rad_s);
+  return Skew(omegadot_rad_s2) + Fw * Fw;
+}
+
+double AccelerometerModel(double sensitivity,
+                          const Eigen::Vector3d& axis,
+                          double offset_v,
+                          const Eigen::Vector3d& r_in_helmet_mm,
+                          const AccelerometerFrame& frame) {
+  return sensitivity * axis.dot(SpecificForceAt(frame, r_in_helmet_mm)) + offset_v;
+}
+
+double GyroscopeModel(double sensitivity,
+                      const Eigen::Vector3d& axis,
+                      double offset_v,
+                      const Eigen::Vector3d& omega_rad_s) {
+  return sensitivity * axis.dot(omega_rad_s) + offset_v;
+}
+
+ceres::CostFunction* NewAccelerometerCost(const AccelerometerFrame* frame,
+                                          double volts,
+                                          double sigma_v,
+                                          double sensitivity_unit) {
+  CHECK(frame != nullptr);
+  CHECK_GT(sigma_v, 0.0);
+  CHECK_GT(sensitivity_unit, 0.0);
+  return new ceres::AutoDiffCostFunction<AccelerometerResidual, 1 /* residual */,
+                                         1 /* S */, 3 /* n */, 1 /* O */, 3 /* r */>(
+      new AccelerometerResidual(frame, volts, sigma_v, sensitivity_unit));
+}
+
+ceres::CostFunction* NewGyroscopeCost(const Eigen::Vector3d* omega_rad_s,
+                                      double volts,
+                                      double sigma_v,
+                                      double sensitivity_unit) {
+  CHECK(omega_rad_s != nullptr);
+  CHECK_GT(sigma_v, 0.0);
+  CHECK_GT(sensitivity_unit, 0.0);
+  return new ceres::AutoDiffCostFunction<GyroscopeResidual, 1 /* residual */, 1 /* S */,
+                                         3 /* n */, 1 /* O */>(
+      new GyroscopeResidual(omega_rad_s, volts, sigma_v, sensitivity_unit));
+}
+
+ceres::Manifold* NewAxisManifold() { return new ceres::SphereManifold<3>(); }
+
+}  // namespace shct

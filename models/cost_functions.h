@@ -1,0 +1,93 @@
+#pragma once
+// The sensor models of SPEC §3 as plain functions and as Ceres cost functions (the
+// joint refinement of calib/refine.h; SPEC §1 "every sensor model is also a Ceres cost
+// function").
+//
+// Accelerometer channel i (SPEC §3), every vector in {H}:
+//     Vᵢ = Sᵢ nᵢᵀ (aᵢ − g) + Oᵢ,   aᵢ − g = (a₀ − g) + W rᵢ,   W = F(ω̇) + F(ω)²,
+// with Sᵢ > 0 in V/(mm/s²), nᵢ the unit sensitive axis, Oᵢ the offset (V), rᵢ the
+// element position (mm), (a₀ − g) the specific force of the helmet origin (mm/s²) and
+// ω, ω̇ the absolute angular velocity/acceleration (rad/s, rad/s²). The kinematic input
+// of one frame, (a₀ − g) and W, is precomputed per trial kind by calib/refine.h (rig
+// encoders, marker-fitted pose, or a known attitude at rest: W = 0).
+// Gyroscope channel j: Vⱼ = Sⱼ nⱼᵀ ω + Oⱼ (Sⱼ in V/(rad/s)).
+//
+// Residual (one per frame and channel, 1-D, dimensionless): the model minus the
+// measured voltage, whitened by the channel's white-noise σ (V),
+//     e = (S nᵀ f + O − V) / σ,
+// so that Σ e² is a χ² and ceres::Covariance returns covariances in physical units.
+//
+// Parameter blocks, in this order:
+//   accelerometer: s (1), n (3, on ceres::SphereManifold<3>: 2 tangent dimensions),
+//                  O (1, V), r (3, mm);
+//   gyroscope:     s (1), n (3, SphereManifold<3>), O (1, V);
+// with the sensitivity S = s · sensitivity_unit (V/(mm/s²) or V/(rad/s)). The unit is
+// there for conditioning, not physics: with S in V/(mm/s²) (≈ 2e-6) the Jacobian
+// column of S is ~10⁹ times that of r, beyond the rank tolerance of a sparse QR
+// (ceres::Covariance) and squared in the normal equations; with sensitivity_unit = 1e-6
+// (s in µV per mm/s², ≈ 2) the columns of s, n, O, r stay within ~10⁴ of each other.
+// (S, n) and (−S, −n) give the same model: the refinement starts from a linear estimate
+// with S > 0 and the solution stays in that branch (a sign flip would need S to cross 0,
+// where the residual is blind to n).
+//
+// The autodiff templates live in cost_functions.cc only (one slow-to-compile
+// translation unit); this header is template-free.
+//
+// Example usage:
+//   AccelerometerFrame frame{a0_minus_g, W};         // must outlive the cost function
+//   problem.AddResidualBlock(NewAccelerometerCost(&frame, volts, sigma_v, 1e-6),
+//                            loss, &s, n.data(), &O, r.data());
+//   problem.SetManifold(n.data(), NewAxisManifold());
+
+#include <Eigen/Core>
+
+namespace ceres {
+class CostFunction;
+class Manifold;
+}  // namespace ceres
+
+namespace shct {
+
+// The kinematic input of one accelerometer frame, in {H}.
+struct AccelerometerFrame {
+  Eigen::Vector3d a0_minus_g = Eigen::Vector3d::Zero();  // (a₀ − g), mm/s²
+  Eigen::Matrix3d W = Eigen::Matrix3d::Zero();           // F(ω̇) + F(ω)², s⁻²
+};
+
+// Specific force at the element: (a₀ − g) + W r, mm/s².
+Eigen::Vector3d SpecificForceAt(const AccelerometerFrame& frame,
+                                const Eigen::Vector3d& r_in_helmet_mm);
+// W = F(ω̇) + F(ω)² (SPEC §3), s⁻².
+Eigen::Matrix3d AngularAccelerationMatrix(const Eigen::Vector3d& omega_rad_s,
+                                          const Eigen::Vector3d& omegadot_rad_s2);
+
+// The models (volts).
+double AccelerometerModel(double sensitivity,
+                          const Eigen::Vector3d& axis,
+                          double offset_v,
+                          const Eigen::Vector3d& r_in_helmet_mm,
+                          const AccelerometerFrame& frame);
+double GyroscopeModel(double sensitivity,
+                      const Eigen::Vector3d& axis,
+                      double offset_v,
+                      const Eigen::Vector3d& omega_rad_s);
+
+// Cost functions (owned by the caller, or by the ceres::Problem they are added to).
+// `frame` / `omega_rad_s` (3 doubles) are referenced, not copied: they must outlive the
+// cost function (the refinement keeps one table per trial, shared by all channels).
+// sigma_v > 0 (CHECK).
+// sensitivity_unit > 0 (CHECK).
+ceres::CostFunction* NewAccelerometerCost(const AccelerometerFrame* frame,
+                                          double volts,
+                                          double sigma_v,
+                                          double sensitivity_unit = 1.0);
+ceres::CostFunction* NewGyroscopeCost(const Eigen::Vector3d* omega_rad_s,
+                                      double volts,
+                                      double sigma_v,
+                                      double sensitivity_unit = 1.0);
+
+// The manifold of a sensitive axis: ceres::SphereManifold<3> (new object, caller or
+// Problem owns it).
+ceres::Manifold* NewAxisManifold();
+
+}  // namespace shct

@@ -1,0 +1,108 @@
+#include "models/cost_functions.h"
+
+#include <ceres/cost_function.h>
+#include <ceres/gradient_checker.h>
+#include <ceres/manifold.h>
+#include <ceres/numeric_diff_options.h>
+#include <gtest/gtest.h>
+
+#include <memory>
+#include <random>
+#include <vector>
+
+namespace shct {
+namespace {
+
+// Central differences on whitened residuals of order 1–10³ with step 1e-6 relative:
+// the truncation error is ~1e-10 relative; 1e-6 leaves room for rounding of the
+// larger terms (|f| ≈ 10⁴ mm/s² times S ≈ 2e-6).
+constexpr double kRelativePrecision = 1e-6;
+constexpr int kTrials = 200;
+
+Eigen::Vector3d RandomUnit(std::mt19937& rng) {
+  std::normal_distribution<double> g(0.0, 1.0);
+  return Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized();
+}
+
+TEST(AccelerometerCost, MatchesTheModelAndPassesTheGradientChecker) {
+  std::mt19937 rng(7);
+  std::normal_distribution<double> g(0.0, 1.0);
+  std::unique_ptr<ceres::Manifold> sphere(NewAxisManifold());
+  const std::vector<const ceres::Manifold*> manifolds = {nullptr, sphere.get(), nullptr,
+                                                         nullptr};
+  for (int k = 0; k < kTrials; ++k) {
+    AccelerometerFrame frame;
+    frame.a0_minus_g = 5000.0 * Eigen::Vector3d(g(rng), g(rng), g(rng));
+    frame.W = AngularAccelerationMatrix(3.0 * Eigen::Vector3d(g(rng), g(rng), g(rng)),
+                                        20.0 * Eigen::Vector3d(g(rng), g(rng), g(rng)));
+    // s in µV/(mm/s²) with sensitivity_unit 1e-6, as the refinement uses it.
+    double s = 2.0 * (1.0 + 0.1 * g(rng));
+    const double S = 1e-6 * s;
+    Eigen::Vector3d n = RandomUnit(rng);
+    double O = 2.5 + 0.05 * g(rng);
+    Eigen::Vector3d r = 100.0 * Eigen::Vector3d(g(rng), g(rng), g(rng));
+    const double sigma = 4e-4;
+    const double v = AccelerometerModel(S, n, O, r, frame) + sigma * g(rng);
+    std::unique_ptr<ceres::CostFunction> cost(
+        NewAccelerometerCost(&frame, v, sigma, 1e-6));
+    const double* params[] = {&s, n.data(), &O, r.data()};
+    double e = 0.0;
+    ASSERT_TRUE(cost->Evaluate(params, &e, nullptr));
+    EXPECT_NEAR(e, (AccelerometerModel(S, n, O, r, frame) - v) / sigma, 1e-9);
+    // Sign (STYLE.md: test signs): a larger measured voltage gives a smaller residual.
+    std::unique_ptr<ceres::CostFunction> higher(
+        NewAccelerometerCost(&frame, v + sigma, sigma, 1e-6));
+    double e2 = 0.0;
+    ASSERT_TRUE(higher->Evaluate(params, &e2, nullptr));
+    EXPECT_NEAR(e2, e - 1.0, 1e-9);
+
+    ceres::GradientChecker checker(cost.get(), &manifolds, ceres::NumericDiffOptions());
+    ceres::GradientChecker::ProbeResults results;
+    EXPECT_TRUE(checker.Probe(params, kRelativePrecision, &results)) << results.error_log;
+  }
+}
+
+TEST(GyroscopeCost, MatchesTheModelAndPassesTheGradientChecker) {
+  std::mt19937 rng(8);
+  std::normal_distribution<double> g(0.0, 1.0);
+  std::unique_ptr<ceres::Manifold> sphere(NewAxisManifold());
+  const std::vector<const ceres::Manifold*> manifolds = {nullptr, sphere.get(), nullptr};
+  for (int k = 0; k < kTrials; ++k) {
+    const Eigen::Vector3d omega = 3.0 * Eigen::Vector3d(g(rng), g(rng), g(rng));
+    double S = 0.076 * (1.0 + 0.1 * g(rng));
+    Eigen::Vector3d n = RandomUnit(rng);
+    double O = 2.5 + 0.05 * g(rng);
+    const double sigma = 3e-4;
+    const double v = GyroscopeModel(S, n, O, omega) + sigma * g(rng);
+    std::unique_ptr<ceres::CostFunction> cost(NewGyroscopeCost(&omega, v, sigma));
+    const double* params[] = {&S, n.data(), &O};
+    double e = 0.0;
+    ASSERT_TRUE(cost->Evaluate(params, &e, nullptr));
+    EXPECT_NEAR(e, (GyroscopeModel(S, n, O, omega) - v) / sigma, 1e-9);
+    ceres::GradientChecker checker(cost.get(), &manifolds, ceres::NumericDiffOptions());
+    ceres::GradientChecker::ProbeResults results;
+    EXPECT_TRUE(checker.Probe(params, kRelativePrecision, &results)) << results.error_log;
+  }
+}
+
+TEST(AccelerometerModel, RotatingElementSeesCentripetalAcceleration) {
+  // Spin about z at ω = 2 rad/s, element at r = (100, 0, 0) mm, origin at rest in free
+  // fall-free lab: a = ω × (ω × r) = (−400, 0, 0) mm/s²; with g = (0, 0, −g₀) in {H}
+  // a − g = (−400, 0, g₀).
+  AccelerometerFrame frame;
+  frame.a0_minus_g = Eigen::Vector3d(0, 0, 9810);
+  frame.W = AngularAccelerationMatrix(Eigen::Vector3d(0, 0, 2), Eigen::Vector3d::Zero());
+  const Eigen::Vector3d f = SpecificForceAt(frame, Eigen::Vector3d(100, 0, 0));
+  EXPECT_NEAR(f.x(), -400.0, 1e-9);
+  EXPECT_NEAR(f.y(), 0.0, 1e-9);
+  EXPECT_NEAR(f.z(), 9810.0, 1e-9);
+  // Tangential: ω̇ = (0, 0, 3) → ω̇ × r = (0, 300, 0).
+  frame.W = AngularAccelerationMatrix(Eigen::Vector3d::Zero(), Eigen::Vector3d(0, 0, 3));
+  EXPECT_NEAR(SpecificForceAt(frame, Eigen::Vector3d(100, 0, 0)).y(), 300.0, 1e-9);
+  EXPECT_NEAR(AccelerometerModel(2e-6, Eigen::Vector3d::UnitY(), 2.5,
+                                 Eigen::Vector3d(100, 0, 0), frame),
+              2.5 + 2e-6 * 300.0, 1e-15);
+}
+
+}  // namespace
+}  // namespace shct
