@@ -14,6 +14,7 @@ int RunSaveCluster();
 int RunKinematics();
 int RunDpReference();
 int RunVerify();
+int RunRefine();
 int RunDemo();
 
 const std::vector<Command>& Commands() {
@@ -66,6 +67,14 @@ const std::vector<Command>& Commands() {
        {"measured", "reference", "out", "verify_cutoff_hz", "verify_filter_order",
         "trim_s", "quiet"},
        RunVerify},
+      {"refine", "joint robust refinement (Ceres) over sessions, with covariance",
+       "shct refine --session=S1.yaml[,S2.yaml ...] [--init=helmet.json] "
+       "--out=helmet.json\n\n"
+       "One maximum-likelihood problem over every rest, SO, MP and DP trial of the "
+       "sessions: positions, axes and sensitivities shared, offsets per session, "
+       "residuals whitened by each channel's noise (from the rest trial), robust loss, "
+       "every parameter's standard deviation from the covariance.",
+       {"session", "init", "out", "loss", "loss_scale_sigma", "quiet"}, RunRefine},
       {"simulate", "a complete synthetic calibration campaign in the data contract",
        "shct simulate --out=DIR [--seed=N] [options]\n\n"
        "Writes helmet.yaml, the rigs, session.yaml, every trial, truth.json and "
@@ -84,7 +93,7 @@ const std::vector<Command>& Commands() {
        "shct demo [--out=DIR] [--seed=N]\n\n"
        "Simulates the default campaign (into a temporary folder unless --out), runs "
        "SO, MP, DP, gyro, save-cluster, kinematics, dp-reference and verify, and "
-       "prints each method's errors against the simulator's truth and the RMSE table.",
+       "prints each method's errors against the simulator's truth and the RMSE table, then the joint refinement: linear vs refined errors with their σ.",
        {"out", "seed", "duration_scale", "quiet"}, RunDemo},
   };
   return kCommands;

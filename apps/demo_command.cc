@@ -11,7 +11,9 @@
 #include "apps/simulate_flags.h"
 #include "calib/inspect.h"
 #include "calib/pipeline.h"
+#include "calib/refine.h"
 #include "calib/summary.h"
+#include "io/calibration_json.h"
 #include "io/session_yaml.h"
 #include "sim/campaign.h"
 
@@ -80,6 +82,32 @@ int RunDemo() {
                   .c_str());
   std::printf("\n5. verification on dp_verify (helmet vs encoder reference)\n%s\n",
               r->verification_table.c_str());
+
+  std::printf("6. joint refinement (Ceres, Huber loss) over every trial\n");
+  RefineOptions refine_options;
+  refine_options.progress = !FLAGS_quiet;
+  std::vector<SessionManifest> sessions = {*session};
+  StatusOr<RefineResult> refined =
+      Refine(sessions, std::nullopt, refine_options, nullptr);
+  if (!refined.ok()) return Fail(kName, refined.status().message());
+  s = WriteCalibrationJson(out_dir + "/helmet_refined.json", refined->calibration);
+  if (!s.ok()) return Fail(kName, s.message());
+  std::printf("   solved in %.2f s (%d iterations); errors against truth, σ reported:\n",
+              refined->solve_seconds, refined->iterations);
+  std::printf("   %s\n", FormatErrorSummary("DP accelerometers (lin)",
+                                            CompareAccelerometers(r->dp, truth), true)
+                             .c_str());
+  std::printf("   %s\n",
+              FormatErrorSummary("refined accelerometers",
+                                 CompareAccelerometers(refined->calibration, truth), true)
+                  .c_str());
+  std::printf("   %s\n", FormatErrorSummary("DP gyroscopes (lin)",
+                                            CompareGyroscopes(r->gyro, truth), false)
+                             .c_str());
+  std::printf("   %s\n",
+              FormatErrorSummary("refined gyroscopes",
+                                 CompareGyroscopes(refined->calibration, truth), false)
+                  .c_str());
   std::printf("outputs: %s\n", out_dir.c_str());
   return 0;
 }

@@ -55,3 +55,10 @@ DEFINE_double(verify_cutoff_hz, 5.0,
               "Hz (0 = compare unfiltered)");
 DEFINE_int32(verify_filter_order, 4, "order of that Butterworth filter (per pass)");
 DEFINE_double(trim_s, 0.5, "dropped at each end before the RMSE (filter edges), s");
+
+// refine
+DEFINE_string(init, "",
+              "initial calibration (JSON); default: the linear DP + gyro calibration of "
+              "the first session");
+DEFINE_string(loss, "huber", "robust loss of the refinement: huber, cauchy or none");
+DEFINE_double(loss_scale_sigma, 3.0, "scale of the robust loss, in units of each channel's σ");

@@ -41,3 +41,7 @@ DECLARE_double(max_fit_rms_mm);
 DECLARE_double(verify_cutoff_hz);
 DECLARE_int32(verify_filter_order);
 DECLARE_double(trim_s);
+// refine
+DECLARE_string(init);
+DECLARE_string(loss);
+DECLARE_double(loss_scale_sigma);

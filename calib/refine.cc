@@ -23,6 +23,17 @@
 namespace shct {
 namespace {
 
+// Solver progress on stderr (shct refine without --quiet).
+class ProgressCallback : public ceres::IterationCallback {
+ public:
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary& it) override {
+    std::fprintf(stderr, "refine: iteration %2d  cost %.6e  |gradient| %.3e  %.2f s\n",
+                 it.iteration, it.cost, it.gradient_max_norm, it.cumulative_time_in_seconds);
+    return ceres::SOLVER_CONTINUE;
+  }
+};
+
+
 // Sensitivity blocks: accelerometers in µV/(mm/s²) (conditioning, cost_functions.h),
 // gyros in V/(rad/s).
 constexpr double kAccUnit = 1e-6;
@@ -612,6 +623,11 @@ StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
   so.function_tolerance = options.function_tolerance;
   so.parameter_tolerance = options.parameter_tolerance;
   so.logging_type = ceres::SILENT;
+  ProgressCallback progress;
+  if (options.progress) {
+    so.callbacks.push_back(&progress);
+    so.update_state_every_iteration = false;
+  }
   ceres::Solver::Summary summary;
   const auto t0 = std::chrono::steady_clock::now();
   ceres::Solve(so, &problem, &summary);

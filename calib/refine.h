@@ -153,6 +153,8 @@ struct RefineOptions {
   // condition number of its column-scaled whitened normal matrix.
   double min_reciprocal_condition = 1e-10;
   bool compute_covariance = true;
+  // Print "iteration k  cost c  |gradient| g" on stderr after each solver iteration.
+  bool progress = false;
 
   Status Check() const;
 };

@@ -179,6 +179,22 @@ TEST_F(CommandLine, FailingCommandsWriteNothing) {
   EXPECT_EQ(ListDir(out), "") << "a failed command left files behind";
 }
 
+TEST_F(CommandLine, RefineWritesUncertaintiesAndRefusesAnUnknownLoss) {
+  const std::string out = FreshDir("cli_refine");
+  auto r = RunShct("refine --quiet --session=" + *dir_ + "/session.yaml --out=" + out +
+                   "/helmet.json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string json = ReadFile(out + "/helmet.json");
+  EXPECT_NE(json.find("\"axis_deg\""), std::string::npos);
+  EXPECT_NE(json.find("\"position_mm\""), std::string::npos);
+  EXPECT_NE(json.find("\"covariance\""), std::string::npos);
+  r = RunShct("refine --loss=tukey --session=" + *dir_ + "/session.yaml --out=" + out +
+              "/other.json");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("--loss=tukey"), std::string::npos) << r.err;
+  EXPECT_FALSE(FileExists(out + "/other.json"));
+}
+
 TEST(Cli, InspectOfMissingManifestNamesIt) {
   const auto r = RunShct("inspect --session=/nonexistent/s.yaml");
   EXPECT_NE(r.exit_code, 0);

@@ -1,0 +1,51 @@
+// shct refine --session=S1.yaml[,S2.yaml ...] [--init=helmet.json] --out=helmet.json
+
+#include <iostream>
+#include <optional>
+#include <sstream>
+
+#include "apps/command.h"
+#include "apps/flags.h"
+#include "calib/refine.h"
+#include "io/calibration_json.h"
+#include "io/session_yaml.h"
+
+namespace shct::apps {
+
+int RunRefine() {
+  const char* kName = "refine";
+  if (FLAGS_session.empty() || FLAGS_out.empty())
+    return Fail(kName, "--session=S1.yaml[,S2.yaml ...] and --out=helmet.json are required");
+  std::vector<SessionManifest> sessions;
+  std::stringstream list(FLAGS_session);
+  for (std::string path; std::getline(list, path, ',');) {
+    if (path.empty()) return Fail(kName, "--session: empty path in the list");
+    StatusOr<SessionManifest> s = ReadSessionYaml(path);
+    if (!s.ok()) return Fail(kName, s.status().message());
+    sessions.push_back(std::move(*s));
+  }
+  std::optional<Calibration> init;
+  if (!FLAGS_init.empty()) {
+    StatusOr<Calibration> c = ReadCalibrationJson(FLAGS_init);
+    if (!c.ok()) return Fail(kName, c.status().message());
+    init = std::move(*c);
+  }
+  RefineOptions options;
+  if (!ParseRobustLoss(FLAGS_loss, &options.loss))
+    return Fail(kName, "--loss=" + FLAGS_loss + ": expected huber, cauchy or none");
+  options.loss_scale_sigma = FLAGS_loss_scale_sigma;
+  options.progress = !FLAGS_quiet;
+  SHCT_CHECK_OPTIONS(kName, options);
+  Warnings warnings;
+  StatusOr<RefineResult> r = Refine(sessions, init, options, &warnings);
+  if (!r.ok()) return Fail(kName, r.status().message());
+  const Status s = WriteCalibrationJson(FLAGS_out, r->calibration);
+  if (!s.ok()) return Fail(kName, s.message());
+  if (!FLAGS_quiet) {
+    for (const Warning& w : warnings) std::cerr << "shct refine: warning: " << w.message << "\n";
+    std::cout << FormatRefineReport(*r) << "written " << FLAGS_out << "\n";
+  }
+  return 0;
+}
+
+}  // namespace shct::apps
