@@ -19,10 +19,10 @@ namespace {
 constexpr size_t kFlushBytes = size_t{1} << 20;
 constexpr size_t kChunkFrames = size_t{1} << 16;
 
-// Fraction digits of each column in KinematicsNumberFormat::kFixed: t 1 ns, ω̇ 1e-6
-// rad/s², a₀ − g 1e-6 mm/s², ω 1e-9 rad/s — each far below what any helmet resolves
-// (accelerometer noise alone is ~10² mm/s² per channel).
-constexpr int kFixedDecimals[10] = {9, 6, 6, 6, 6, 6, 6, 9, 9, 9};
+// Fraction digits of each column in KinematicsNumberFormat::kFixed: t 0.1 µs, ω̇ 1e-4
+// rad/s², a₀ − g 1e-3 mm/s², ω 1e-7 rad/s — each at least 10⁴ below what a helmet
+// resolves (the simulated default helmet: ~0.1 rad/s², ~20 mm/s², ~4e-4 rad/s rms).
+constexpr int kFixedDecimals[10] = {7, 4, 4, 4, 3, 3, 3, 7, 7, 7};
 constexpr double kPow10[10] = {1, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9};
 
 // Hand-written (no library formats a double to fixed decimals this fast): the value

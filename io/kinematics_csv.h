@@ -12,8 +12,9 @@
 //
 // Writing is atomic (temporary file, renamed by Commit). Numbers are written in
 // shortest round-trip form (reading back gives the same doubles) or, for long streamed
-// outputs, in fixed decimals (KinematicsNumberFormat::kFixed: t to 1 ns, ω̇ to 1e-6
-// rad/s², a₀ − g to 1e-6 mm/s², ω to 1e-9 rad/s), about twice as fast to write.
+// outputs, in fixed decimals (KinematicsNumberFormat::kFixed: t to 0.1 µs, ω̇ to 1e-4
+// rad/s², a₀ − g to 1e-3 mm/s², ω to 1e-7 rad/s, far below any helmet's noise),
+// several times faster to write and about half the size.
 //
 // Example usage (streaming writer):
 //   KinematicsCsvWriter writer;

@@ -90,9 +90,9 @@ TEST(KinematicsCsvTest, RoundTripIsBitExact) {
 TEST(KinematicsCsvTest, FixedFormatWritesTheStatedDecimals) {
   KinematicsSeries s(2);
   s[0].t = 0.001;
-  s[0].wdot = {-1.2345678, 0.0000004, 30};         // 1e-6 rad/s²: rounds to −1.234568, 0
-  s[0].a = {-12345.6789012, 9810, 0.5};            // 1e-6 mm/s²
-  s[0].w = {1.25e-7, -3.0000000004, 2.5};          // 1e-9 rad/s
+  s[0].wdot = {-1.2345678, 0.00004, 30};           // 1e-4 rad/s²: rounds to −1.2346, 0
+  s[0].a = {-12345.6789012, 9810, 0.5};            // 1e-3 mm/s²
+  s[0].w = {1.25e-5, -3.00000000004, 2.5};         // 1e-7 rad/s
   s[1].t = 0.002;
   const std::string path = TestPath();
   KinematicsCsvWriter writer;
@@ -101,7 +101,7 @@ TEST(KinematicsCsvTest, FixedFormatWritesTheStatedDecimals) {
   ASSERT_TRUE(writer.Commit().ok());
   EXPECT_EQ(Slurp(path),
             "t,wdot_x,wdot_y,wdot_z,a_x,a_y,a_z,w_x,w_y,w_z\n"
-            "0.001,-1.234568,0,30,-12345.678901,9810,0.5,0.000000125,-3,2.5\n"
+            "0.001,-1.2346,0,30,-12345.679,9810,0.5,0.0000125,-3,2.5\n"
             "0.002,0,0,0,0,0,0,0,0,0\n");
 }
 
@@ -117,10 +117,10 @@ TEST(KinematicsCsvTest, FixedFormatReadsBackWithinHalfTheLastDecimal) {
   ASSERT_EQ(back->size(), s.size());
   for (size_t k = 0; k < s.size(); ++k) {
     // Half a unit of the last decimal, plus the double's own rounding of the scaled value.
-    EXPECT_NEAR((*back)[k].t, s[k].t, 0.5e-9 + 1e-15);
-    EXPECT_LE(((*back)[k].wdot - s[k].wdot).cwiseAbs().maxCoeff(), 0.5e-6 + 1e-10);
-    EXPECT_LE(((*back)[k].a - s[k].a).cwiseAbs().maxCoeff(), 0.5e-6 + 1e-9);
-    EXPECT_LE(((*back)[k].w - s[k].w).cwiseAbs().maxCoeff(), 0.5e-9 + 1e-14);
+    EXPECT_NEAR((*back)[k].t, s[k].t, 0.5e-7 + 1e-15);
+    EXPECT_LE(((*back)[k].wdot - s[k].wdot).cwiseAbs().maxCoeff(), 0.5e-4 + 1e-10);
+    EXPECT_LE(((*back)[k].a - s[k].a).cwiseAbs().maxCoeff(), 0.5e-3 + 1e-9);
+    EXPECT_LE(((*back)[k].w - s[k].w).cwiseAbs().maxCoeff(), 0.5e-7 + 1e-14);
   }
 }
 
