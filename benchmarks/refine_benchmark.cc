@@ -1,0 +1,123 @@
+// `shct refine` (calib/refine.h) on the default simulated campaign: how long does the
+// joint Ceres refinement take, and how does it grow with the length of the trials?
+//
+//   BM_Refine/<scale>   Refine(session, no init, default RefineOptions: Huber 3σ,
+//                       num_threads = 2, covariance on) on the default one-session
+//                       campaign (sim::CampaignOptions, seed 1) simulated with
+//                       duration_scale = scale (1, 2, 4), i.e. ~scale × the frames.
+// The simulation and the manifest read are done once per scale, outside the timed loop,
+// into a temporary folder removed at exit; the timed region is the whole Refine call
+// (data collection from the CSVs + kinematics + solve + covariance). Counters:
+//   residuals      RefineResult::residual_count
+//   iterations     solver iterations
+//   solve_seconds  RefineResult::solve_seconds (the Ceres solve alone)
+//   maxrss_MB      peak resident memory of the process so far (ru_maxrss)
+//   ratio          time / time at scale 1 (run in order 1, 2, 4)
+// Target: ≤ 10 s for the default campaign (scale 1), and growth close to linear in the
+// scale (ratio ≈ 2 at scale 2, ≈ 4 at scale 4).
+#include <benchmark/benchmark.h>
+#include <glog/logging.h>
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "calib/refine.h"
+#include "core/session.h"
+#include "io/session_yaml.h"
+#include "sim/campaign.h"
+#include "sim/options.h"
+
+namespace shct {
+namespace {
+
+const std::string& Dir() {
+  static const std::string dir = [] {
+    const std::string d = "/tmp/shct_refine_benchmark_" + std::to_string(::getpid());
+    std::filesystem::create_directories(d);
+    return d;
+  }();
+  return dir;
+}
+
+// The simulated session for `scale` (duration_scale = scale / 1), simulated once.
+const SessionManifest& Session(int scale) {
+  static std::map<int, SessionManifest> sessions;
+  auto it = sessions.find(scale);
+  if (it == sessions.end()) {
+    sim::CampaignOptions options;
+    options.seed = 1;
+    options.duration_scale = static_cast<double>(scale);
+    const std::string dir = Dir() + "/scale_" + std::to_string(scale);
+    sim::CampaignSummary summary;
+    const Status st = sim::SimulateCampaign(options, dir, &summary);
+    CHECK(st.ok()) << st.message();
+    StatusOr<SessionManifest> m = ReadSessionYaml(dir + "/session.yaml");
+    CHECK(m.ok()) << m.status().message();
+    it = sessions.emplace(scale, *m).first;
+  }
+  return it->second;
+}
+
+double MaxRssMb() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_maxrss) / 1024.0;  // KiB on Linux
+}
+
+std::map<int, double>& Seconds() {
+  static std::map<int, double> s;
+  return s;
+}
+
+void BM_Refine(benchmark::State& state) {
+  const int scale = static_cast<int>(state.range(0));
+  const std::vector<SessionManifest> sessions = {Session(scale)};
+  RefineOptions options;  // Huber, num_threads = 2
+  double seconds = 0.0;
+  RefineResult last;
+  for (auto _ : state) {
+    const auto start = std::chrono::steady_clock::now();
+    Warnings warnings;
+    StatusOr<RefineResult> r = Refine(sessions, std::nullopt, options, &warnings);
+    seconds +=
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    CHECK(r.ok()) << r.status().message();
+    last = std::move(*r);
+  }
+  seconds /= static_cast<double>(state.iterations());
+  Seconds()[scale] = seconds;
+  state.counters["residuals"] = static_cast<double>(last.residual_count);
+  state.counters["iterations"] = last.iterations;
+  state.counters["solve_seconds"] = last.solve_seconds;
+  state.counters["maxrss_MB"] = MaxRssMb();
+  const auto base = Seconds().find(1);
+  if (base != Seconds().end()) state.counters["ratio"] = seconds / base->second;
+}
+
+BENCHMARK(BM_Refine)
+    ->Arg(1)
+    ->Arg(2)
+    ->Arg(4)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1)
+    ->UseRealTime();
+
+}  // namespace
+}  // namespace shct
+
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  std::error_code ec;
+  std::filesystem::remove_all(shct::Dir(), ec);
+  return 0;
+}
