@@ -282,11 +282,13 @@ TEST_F(KinematicsFileTest, StreamsTrialToKinematicsCsv) {
   ASSERT_EQ(k->size(), frames);
   for (size_t f = 0; f < frames; f += 997) {
     EXPECT_DOUBLE_EQ((*k)[f].t, t[f]);
-    // Round-off only (see RecoversKnownRigidMotionExactly), and the CSV round-trips
-    // every double exactly.
-    EXPECT_LT(((*k)[f].wdot - motion[f].wdot).norm(), 1e-6) << f;
-    EXPECT_LT(((*k)[f].a - motion[f].a).norm(), 1e-5) << f;
-    EXPECT_LT(((*k)[f].w - motion[f].w).norm(), 1e-9) << f;
+    // Round-off (see RecoversKnownRigidMotionExactly: < 1e-6, 1e-5, 1e-9) plus the
+    // streamed output's fixed decimals (io/kinematics_csv.h: half a unit of 1e-4 rad/s²,
+    // 1e-3 mm/s², 1e-7 rad/s per component, √3 of it for the norm).
+    const double r3 = std::sqrt(3.0);
+    EXPECT_LT(((*k)[f].wdot - motion[f].wdot).norm(), r3 * 0.5e-4 + 1e-6) << f;
+    EXPECT_LT(((*k)[f].a - motion[f].a).norm(), r3 * 0.5e-3 + 1e-5) << f;
+    EXPECT_LT(((*k)[f].w - motion[f].w).norm(), r3 * 0.5e-7 + 1e-9) << f;
   }
 }
 
