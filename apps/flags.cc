@@ -9,7 +9,9 @@ DEFINE_string(out, "", "output file or folder (written atomically)");
 DEFINE_bool(quiet, false, "no progress or chatter on stderr (errors are still printed)");
 
 // inspect
-DEFINE_string(trial, "", "a single trial file (.csv or .mat) to validate and describe");
+DEFINE_string(trial, "",
+              "trial file (.csv or .mat): the test trial (kinematics, dp-reference) or "
+              "a lone trial to validate (inspect)");
 DEFINE_string(helmet, "", "helmet description (YAML, SPEC §5.2), optional with --trial");
 DEFINE_string(rig, "", "rig description (YAML, SPEC §5.3), optional with --trial");
 
