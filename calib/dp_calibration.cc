@@ -233,18 +233,9 @@ StatusOr<DpResult> CalibrateDp(const SessionManifest& session,
                          " frames after trimming the filter edges; need " +
                          std::to_string(options.min_frames));
   }
-  std::vector<Eigen::Vector3d> a0g;
-  std::vector<Eigen::Matrix3d> W;
-  a0g.reserve(total);
-  W.reserve(total);
-  for (size_t k = 0; k < dyn.size(); ++k) {
-    for (size_t t = ranges[k].first; t < ranges[k].second; ++t) {
-      const RigState& s = dyn[k].states[t];
-      const Eigen::Matrix3d Fw = Skew(s.omega_in_helmet);
-      a0g.push_back(s.a0_minus_g_in_helmet);
-      W.push_back(Skew(s.omegadot_in_helmet) + Fw * Fw);
-    }
-  }
+  StackedKinematics stacked = StackKinematics(dyn, ranges);
+  const std::vector<Eigen::Vector3d>& a0g = stacked.a0_minus_g;
+  const std::vector<Eigen::Matrix3d>& W = stacked.W;
   Eigen::MatrixXd A(total, 4);
   A.col(3).setOnes();
   Eigen::MatrixXd C(total, 3);

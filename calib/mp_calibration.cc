@@ -78,18 +78,9 @@ StatusOr<MpResult> CalibrateMp(const SessionManifest& session,
   }
 
   // Per frame: (a₀ − g)_H and W (SPEC §3), shared by every channel.
-  std::vector<Eigen::Vector3d> a0g;
-  std::vector<Eigen::Matrix3d> W;
-  a0g.reserve(total);
-  W.reserve(total);
-  for (size_t k = 0; k < trials.size(); ++k) {
-    for (size_t t = ranges[k].first; t < ranges[k].second; ++t) {
-      const RigState& s = trials[k].states[t];
-      const Eigen::Matrix3d Fw = Skew(s.omega_in_helmet);
-      a0g.push_back(s.a0_minus_g_in_helmet);
-      W.push_back(Skew(s.omegadot_in_helmet) + Fw * Fw);
-    }
-  }
+  StackedKinematics stacked = StackKinematics(trials, ranges);
+  const std::vector<Eigen::Vector3d>& a0g = stacked.a0_minus_g;
+  const std::vector<Eigen::Matrix3d>& W = stacked.W;
 
   MpResult result;
   Calibration& cal = result.calibration;

@@ -1,5 +1,7 @@
 #include "calib/rig_regression.h"
 
+#include "models/cost_functions.h"
+
 #include <Eigen/QR>
 #include <Eigen/SVD>
 #include <cmath>
@@ -119,6 +121,23 @@ AccelerometerStd StdFromAxisFit(const AxisFit& fit) {
   s.axis_deg = fit.axis_std_deg;
   s.offset = fit.offset_std;
   return s;
+}
+
+StackedKinematics StackKinematics(const std::vector<RigTrial>& trials,
+                                  const std::vector<std::pair<size_t, size_t>>& ranges) {
+  StackedKinematics out;
+  size_t total = 0;
+  for (const auto& r : ranges) total += r.second - r.first;
+  out.a0_minus_g.reserve(total);
+  out.W.reserve(total);
+  for (size_t k = 0; k < trials.size(); ++k) {
+    for (size_t t = ranges[k].first; t < ranges[k].second; ++t) {
+      const RigState& s = trials[k].states[t];
+      out.a0_minus_g.push_back(s.a0_minus_g_in_helmet);
+      out.W.push_back(AngularAccelerationMatrix(s.omega_in_helmet, s.omegadot_in_helmet));
+    }
+  }
+  return out;
 }
 
 }  // namespace shct

@@ -57,6 +57,16 @@ StatusOr<std::pair<size_t, size_t>> TrimmedRange(const Trial& trial,
                                                  double trim_s,
                                                  size_t min_frames);
 
+// Per kept frame of `trials` (frames [ranges[k].first, ranges[k].second) of trial k, in
+// order): (a₀ − g) in {H} and W = F(ω̇) + F(ω)² (SPEC §3), the kinematics every
+// accelerometer channel of MP and DP shares.
+struct StackedKinematics {
+  std::vector<Eigen::Vector3d> a0_minus_g;  // mm/s²
+  std::vector<Eigen::Matrix3d> W;           // s⁻²
+};
+StackedKinematics StackKinematics(const std::vector<RigTrial>& trials,
+                                  const std::vector<std::pair<size_t, size_t>>& ranges);
+
 // The excitation of X described above: `rms` descending (the unit of X), `directions`
 // the matching unit right singular vectors (columns, k × k).
 struct Excitation {
