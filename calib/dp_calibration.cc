@@ -45,8 +45,8 @@ struct StaticFit {
 }  // namespace
 
 Status DpOptions::Check() const {
-  if (lowpass.order < 0 || !NonNegative(lowpass.cutoff_hz))
-    return Bad("lowpass order and cutoff_hz must be >= 0");
+  const std::string shared = RigTrialOptionsProblem(lowpass, edge_trim_s, min_frames);
+  if (!shared.empty()) return Bad(shared);
   if (!Positive(rest_rate_deg_s)) return Bad("rest_rate_deg_s must be > 0");
   if (!Positive(rest_accel_deg_s2)) return Bad("rest_accel_deg_s2 must be > 0");
   if (!Positive(min_hold_s)) return Bad("min_hold_s must be > 0");
@@ -58,11 +58,9 @@ Status DpOptions::Check() const {
   if (min_attitudes < 4)
     return Bad("min_attitudes must be >= 4 (four parameters per channel)");
   if (!Positive(min_gravity_spread)) return Bad("min_gravity_spread must be > 0");
-  if (!NonNegative(edge_trim_s)) return Bad("edge_trim_s must be >= 0");
   if (!Positive(min_position_excitation_s2))
     return Bad("min_position_excitation_s2 must be > 0");
   if (!Positive(warn_position_std_mm)) return Bad("warn_position_std_mm must be > 0");
-  if (min_frames < 4) return Bad("min_frames must be >= 4 (four parameters per channel)");
   return Status::Ok();
 }
 

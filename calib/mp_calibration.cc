@@ -20,16 +20,13 @@ const std::vector<std::string> kNames = {"Sn_x", "Sn_y", "Sn_z", "O"};
 }  // namespace
 
 Status MpOptions::Check() const {
-  if (lowpass.order < 0 || !std::isfinite(lowpass.cutoff_hz) || lowpass.cutoff_hz < 0)
-    return Bad("lowpass order and cutoff_hz must be >= 0");
-  if (!std::isfinite(edge_trim_s) || edge_trim_s < 0)
-    return Bad("edge_trim_s must be >= 0");
+  const std::string shared = RigTrialOptionsProblem(lowpass, edge_trim_s, min_frames);
+  if (!shared.empty()) return Bad(shared);
   if (!std::isfinite(min_excitation_mm_s2) || !(min_excitation_mm_s2 > 0))
     return Bad("min_excitation_mm_s2 must be > 0");
   if (!std::isfinite(warn_excitation_mm_s2) ||
       warn_excitation_mm_s2 < min_excitation_mm_s2)
     return Bad("warn_excitation_mm_s2 must be >= min_excitation_mm_s2");
-  if (min_frames < 4) return Bad("min_frames must be >= 4 (four parameters per channel)");
   return Status::Ok();
 }
 

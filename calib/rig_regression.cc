@@ -140,4 +140,14 @@ StackedKinematics StackKinematics(const std::vector<RigTrial>& trials,
   return out;
 }
 
+std::string RigTrialOptionsProblem(const LowPassOptions& lowpass,
+                                   double edge_trim_s,
+                                   size_t min_frames) {
+  if (lowpass.order < 0 || !std::isfinite(lowpass.cutoff_hz) || lowpass.cutoff_hz < 0)
+    return "lowpass order and cutoff_hz must be >= 0";
+  if (!std::isfinite(edge_trim_s) || edge_trim_s < 0) return "edge_trim_s must be >= 0";
+  if (min_frames < 4) return "min_frames must be >= 4 (four parameters per channel)";
+  return "";
+}
+
 }  // namespace shct

@@ -57,6 +57,13 @@ StatusOr<std::pair<size_t, size_t>> TrimmedRange(const Trial& trial,
                                                  double trim_s,
                                                  size_t min_frames);
 
+// The options every rig-trial procedure (MP, DP, gyro) shares: the encoder filter, the
+// edge trim (s) and the frames needed for four parameters per channel. Returns what is
+// wrong, or an empty string.
+std::string RigTrialOptionsProblem(const LowPassOptions& lowpass,
+                                   double edge_trim_s,
+                                   size_t min_frames);
+
 // Per kept frame of `trials` (frames [ranges[k].first, ranges[k].second) of trial k, in
 // order): (a₀ − g) in {H} and W = F(ω̇) + F(ω)² (SPEC §3), the kinematics every
 // accelerometer channel of MP and DP shares.
