@@ -73,8 +73,19 @@ const std::vector<Command>& Commands() {
        "One maximum-likelihood problem over every rest, SO, MP and DP trial of the "
        "sessions: positions, axes and sensitivities shared, offsets per session, "
        "residuals whitened by each channel's noise (from the rest trial), robust loss, "
-       "every parameter's standard deviation from the covariance.",
-       {"session", "init", "out", "loss", "loss_scale_sigma", "quiet"}, RunRefine},
+       "every parameter's standard deviation from the covariance.\n\n"
+       "Optionally (--refine_encoder_zeros, --refine_mount_rotation, "
+       "--refine_mount_origin, --refine_dp_slider; off by default) the rig "
+       "descriptions' encoder zeros and mounts are refined too, one block per rig file "
+       "shared by all sessions, by re-linearising the encoder kinematics in 2-4 passes; "
+       "their corrections and σ are in the provenance (\"rig_parameters\"). The "
+       "helmet frame is fixed by the mounts, the cross and the rest attitude: a "
+       "combination the trials cannot see (e.g. every mount rotated together with "
+       "every axis, without SO trials) is reported UNOBSERVABLE and held.",
+       {"session", "init", "out", "loss", "loss_scale_sigma", "refine_encoder_zeros",
+        "refine_mount_rotation", "refine_mount_origin", "refine_dp_slider",
+        "rig_max_passes", "quiet"},
+       RunRefine},
       {"simulate", "a complete synthetic calibration campaign in the data contract",
        "shct simulate --out=DIR [--seed=N] [options]\n\n"
        "Writes helmet.yaml, the rigs, session.yaml, every trial, truth.json and "

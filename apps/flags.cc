@@ -64,3 +64,26 @@ DEFINE_string(init, "",
               "the first session");
 DEFINE_string(loss, "huber", "robust loss of the refinement: huber, cauchy or none");
 DEFINE_double(loss_scale_sigma, 3.0, "scale of the robust loss, in units of each channel's σ");
+// refine: optional rig parameters (calib/rig_parameters.h), one block per rig file
+// shared by all sessions; unobservable combinations are reported and held, never hidden.
+DEFINE_bool(refine_encoder_zeros, false,
+            "also refine every rig's encoder zero offsets zero_deg, deg (one per joint). "
+            "Gauge: the last joint's zero (an MP's only one) is a rotation of the mount "
+            "about that axis; with --refine_mount_rotation and --refine_mount_origin "
+            "too it is unobservable (reported, held)");
+DEFINE_bool(refine_mount_rotation, false,
+            "also refine a small rotation of every rig's mount R_mount, deg (rotation "
+            "vector about the last link's axes). Gauge: a common rotation of every mount "
+            "and every sensor axis is fixed only by so_motion trials (and, in tilt, by "
+            "the rest trials' gravity_in_helmet)");
+DEFINE_bool(refine_mount_origin, false,
+            "also refine every rig's mount origin o_mount, mm (last link). Gauge: a "
+            "common translation of every mount origin and every accelerometer position "
+            "is fixed only by so_motion trials");
+DEFINE_bool(refine_dp_slider, false,
+            "also refine the DP slider: the distance of the mount origin from the "
+            "second axis, mm (along the perpendicular from that axis to the nominal "
+            "origin); one component of --refine_mount_origin, so not with it");
+DEFINE_int32(rig_max_passes, 4,
+             "with a --refine_* rig flag: re-linearisation passes at most (each stops "
+             "early once every rig update is below 1e-4 deg and 1e-3 mm)");

@@ -45,3 +45,8 @@ DECLARE_double(trim_s);
 DECLARE_string(init);
 DECLARE_string(loss);
 DECLARE_double(loss_scale_sigma);
+DECLARE_bool(refine_encoder_zeros);
+DECLARE_bool(refine_mount_rotation);
+DECLARE_bool(refine_mount_origin);
+DECLARE_bool(refine_dp_slider);
+DECLARE_int32(rig_max_passes);

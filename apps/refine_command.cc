@@ -35,6 +35,11 @@ int RunRefine() {
     return Fail(kName, "--loss=" + FLAGS_loss + ": expected huber, cauchy or none");
   options.loss_scale_sigma = FLAGS_loss_scale_sigma;
   options.progress = !FLAGS_quiet;
+  options.rig.encoder_zeros = FLAGS_refine_encoder_zeros;
+  options.rig.mount_rotation = FLAGS_refine_mount_rotation;
+  options.rig.mount_origin = FLAGS_refine_mount_origin;
+  options.rig.dp_slider = FLAGS_refine_dp_slider;
+  options.rig.max_passes = FLAGS_rig_max_passes;
   SHCT_CHECK_OPTIONS(kName, options);
   Warnings warnings;
   StatusOr<RefineResult> r = Refine(sessions, init, options, &warnings);

@@ -81,8 +81,13 @@ void AppendRigFrames(const RigTrial& t,
                      size_t last,
                      const RefineData& data,
                      bool gyros,
+                     const RigTrialJacobians* jacobians,
                      RefineTrial* out) {
   for (size_t f = first; f < last; ++f) {
+    if (jacobians) {
+      out->frame_jacobians.push_back(jacobians->acc[f]);
+      if (gyros) out->omega_jacobians.push_back(jacobians->omega[f]);
+    }
     const RigState& s = t.states[f];
     AccelerometerFrame fr;
     fr.a0_minus_g = s.a0_minus_g_in_helmet;
@@ -223,6 +228,7 @@ Status RefineOptions::Check() const {
   if (!(edge_trim_s >= 0.0)) return Bad("edge_trim_s must be >= 0 s");
   SHCT_RETURN_IF_ERROR(dp.Check());
   SHCT_RETURN_IF_ERROR(so.Check());
+  SHCT_RETURN_IF_ERROR(rig.Check());
   if (!(so_inertial_radius_mm >= 0.0)) return Bad("so_inertial_radius_mm must be >= 0");
   if (!(min_sigma_v > 0.0)) return Bad("min_sigma_v must be > 0 V");
   if (max_iterations < 1) return Bad("max_iterations must be >= 1");
@@ -236,6 +242,13 @@ Status RefineOptions::Check() const {
 
 StatusOr<RefineData> CollectRefineData(const std::vector<SessionManifest>& sessions,
                                        const RefineOptions& options,
+                                       Warnings* warnings) {
+  return CollectRefineData(sessions, options, nullptr, warnings);
+}
+
+StatusOr<RefineData> CollectRefineData(const std::vector<SessionManifest>& sessions,
+                                       const RefineOptions& options,
+                                       const std::vector<RigParameters>* rigs,
                                        Warnings* warnings) {
   SHCT_RETURN_IF_ERROR(options.Check());
   if (sessions.empty()) return Status::Error("refine: no session given");
@@ -299,20 +312,38 @@ StatusOr<RefineData> CollectRefineData(const std::vector<SessionManifest>& sessi
                        (e.kind == TrialKind::kMp && options.use_mp);
       const bool stat = e.kind == TrialKind::kDpStatic && options.use_dp_static;
       if (!dyn && !stat) continue;
-      StatusOr<RigTrial> rt =
-          LoadRigTrial(session, e, channels, options.lowpass, warnings);
+      // Rig parameters (header): the kinematics at the rig's current p and their
+      // Jacobians.
+      const int rig = rigs ? FindRig(*rigs, e) : -1;
+      const bool linearised = rig >= 0 && (*rigs)[rig].AnyFree();
+      TrialEntry at_p;
+      if (linearised) {
+        at_p = e;
+        at_p.rig_description = ApplyRigParameters((*rigs)[rig], (*rigs)[rig].p);
+      }
+      StatusOr<RigTrial> rt = LoadRigTrial(session, linearised ? at_p : e, channels,
+                                           options.lowpass, warnings);
       if (!rt.ok()) return rt.status();
+      std::optional<RigTrialJacobians> jac;
+      if (linearised) {
+        StatusOr<RigTrialJacobians> j =
+            RigKinematicJacobians((*rigs)[rig], rt->trial, options.lowpass);
+        if (!j.ok()) return j.status();
+        jac = std::move(j).value();
+      }
       RefineTrial t = NewTrial(sk, e, data);
+      if (linearised) t.rig = rig;
+      const RigTrialJacobians* jp = jac ? &*jac : nullptr;
       if (dyn) {
         StatusOr<std::pair<size_t, size_t>> range =
             TrimmedRange(rt->trial, options.edge_trim_s, 1);
         if (!range.ok()) return range.status();
-        AppendRigFrames(*rt, range->first, range->second, data, gyros, &t);
+        AppendRigFrames(*rt, range->first, range->second, data, gyros, jp, &t);
       } else {
         const std::vector<RestHold> holds =
             DetectRestHolds(rt->states, rt->trial.sample_rate_hz, options.dp);
         for (const RestHold& h : holds)
-          AppendRigFrames(*rt, h.first, h.last, data, gyros, &t);
+          AppendRigFrames(*rt, h.first, h.last, data, gyros, jp, &t);
         if (t.frames.empty())
           return InputError(e.file_path, "no attitude held at rest (DP rest detection)");
       }
@@ -428,11 +459,16 @@ std::string Num(double v) {
 
 }  // namespace
 
-StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
-                              const std::optional<Calibration>& init,
-                              const RefineOptions& options,
-                              Warnings* warnings) {
-  StatusOr<RefineData> collected = CollectRefineData(sessions, options, warnings);
+// One solve of the refinement (the whole of it without rig parameters). With `rigs`:
+// one pass of the outer loop of calib/rig_parameters.h (rigs[k].delta is the solver's
+// δp, reset here; the observability check runs on the first pass).
+static StatusOr<RefineResult> RefinePass(const std::vector<SessionManifest>& sessions,
+                                  const std::optional<Calibration>& init,
+                                  const RefineOptions& options,
+                                  std::vector<RigParameters>* rigs,
+                                  bool first_pass,
+                                  Warnings* warnings) {
+  StatusOr<RefineData> collected = CollectRefineData(sessions, options, rigs, warnings);
   if (!collected.ok()) return collected.status();
   const RefineData& data = *collected;
   const size_t na = data.accelerometers.size(), ng = data.gyroscopes.size();
@@ -577,21 +613,37 @@ StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
       break;
   }
   std::vector<std::vector<ceres::ResidualBlockId>> acc_blocks(na), gyro_blocks(ng);
+  if (rigs)
+    for (RigParameters& r : *rigs) r.delta.fill(0.0);
   for (const RefineTrial& t : data.trials) {
     const int k = t.session;
+    // Rig frames with rig parameters (header "Rig parameters"): the linearised costs.
+    double* dp = t.rig >= 0 ? (*rigs)[t.rig].delta.data() : nullptr;
     for (size_t i = 0; i < na; ++i)
       for (size_t f = 0; f < t.frames.size(); ++f)
-        acc_blocks[i].push_back(problem.AddResidualBlock(
-            NewAccelerometerCost(&t.frames[f], t.acc_v[i][f], data.acc_sigma_v[i],
-                                 kAccUnit),
-            loss.get(), &acc[i].s, acc[i].n.data(), &acc[i].offset[k], acc[i].r.data()));
+        acc_blocks[i].push_back(
+            dp ? problem.AddResidualBlock(
+                     NewAccelerometerRigCost(&t.frames[f], &t.frame_jacobians[f],
+                                             t.acc_v[i][f], data.acc_sigma_v[i], kAccUnit),
+                     loss.get(), &acc[i].s, acc[i].n.data(), &acc[i].offset[k],
+                     acc[i].r.data(), dp)
+               : problem.AddResidualBlock(
+                     NewAccelerometerCost(&t.frames[f], t.acc_v[i][f],
+                                          data.acc_sigma_v[i], kAccUnit),
+                     loss.get(), &acc[i].s, acc[i].n.data(), &acc[i].offset[k],
+                     acc[i].r.data()));
     if (t.omega_rad_s.empty()) continue;
     for (size_t j = 0; j < ng; ++j)
       for (size_t f = 0; f < t.omega_rad_s.size(); ++f)
-        gyro_blocks[j].push_back(problem.AddResidualBlock(
-            NewGyroscopeCost(&t.omega_rad_s[f], t.gyro_v[j][f], data.gyro_sigma_v[j],
-                             kGyroUnit),
-            loss.get(), &gyr[j].s, gyr[j].n.data(), &gyr[j].offset[k]));
+        gyro_blocks[j].push_back(
+            dp ? problem.AddResidualBlock(
+                     NewGyroscopeRigCost(&t.omega_rad_s[f], &t.omega_jacobians[f],
+                                         t.gyro_v[j][f], data.gyro_sigma_v[j], kGyroUnit),
+                     loss.get(), &gyr[j].s, gyr[j].n.data(), &gyr[j].offset[k], dp)
+               : problem.AddResidualBlock(
+                     NewGyroscopeCost(&t.omega_rad_s[f], t.gyro_v[j][f],
+                                      data.gyro_sigma_v[j], kGyroUnit),
+                     loss.get(), &gyr[j].s, gyr[j].n.data(), &gyr[j].offset[k]));
   }
   for (size_t i = 0; i < na; ++i) {
     if (acc_blocks[i].empty())
@@ -614,6 +666,31 @@ StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
       if (!problem.HasParameterBlock(&gyr[j].offset[k]))
         return Status::Error("refine: session " + data.sessions[k] +
                              " has no rig or rest frame for " + data.gyroscopes[j]);
+  }
+
+  // Rig parameters: unobservable slots held (first pass), the rest free.
+  if (rigs) {
+    if (first_pass) {
+      std::vector<ChannelResidualBlocks> channels;
+      for (size_t i = 0; i < na; ++i) {
+        ChannelResidualBlocks c{{&acc[i].s, acc[i].n.data(), acc[i].r.data()},
+                                acc_blocks[i]};
+        for (size_t k = 0; k < ns; ++k) c.blocks.push_back(&acc[i].offset[k]);
+        channels.push_back(std::move(c));
+      }
+      for (size_t j = 0; j < ng; ++j) {
+        ChannelResidualBlocks c{{&gyr[j].s, gyr[j].n.data()}, gyro_blocks[j]};
+        for (size_t k = 0; k < ns; ++k) c.blocks.push_back(&gyr[j].offset[k]);
+        channels.push_back(std::move(c));
+      }
+      for (const std::string& m : HoldUnobservableRigParameters(
+               &problem, channels, options.rig.min_information_fraction,
+               options.num_threads, rigs)) {
+        result.unobservable.push_back(m);
+        Warn(warnings, &provenance, "refine: " + m);
+      }
+    }  // later passes: the slots held on the first (Refine reports them)
+    SetRigManifolds(&problem, rigs);
   }
 
   ceres::Solver::Options so;
@@ -724,6 +801,13 @@ StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
     }
     channel_blocks.push_back(cb);
   }
+  // Rig blocks with a free slot (header "Rig parameters"): channels are correlated
+  // through them, so then every pair of blocks is computed (the "joint" covariance).
+  std::vector<int> rig_cov;
+  if (rigs)
+    for (size_t k = 0; k < rigs->size(); ++k)
+      if (problem.HasParameterBlock((*rigs)[k].delta.data()) && (*rigs)[k].AnyFree())
+        rig_cov.push_back(static_cast<int>(k));
   std::unique_ptr<ceres::Covariance> covariance;
   auto compute_covariance = [&]() {
     ceres::Covariance::Options co;
@@ -732,8 +816,16 @@ StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
     co.apply_loss_function = true;
     covariance = std::make_unique<ceres::Covariance>(co);
     std::vector<std::pair<const double*, const double*>> pairs;
+    if (!rig_cov.empty()) {
+      std::vector<const double*> all;
+      for (const ChannelBlocks& cb : channel_blocks)
+        if (!cb.constant) all.insert(all.end(), cb.blocks.begin(), cb.blocks.end());
+      for (int k : rig_cov) all.push_back((*rigs)[k].delta.data());
+      for (size_t a = 0; a < all.size(); ++a)
+        for (size_t b = a; b < all.size(); ++b) pairs.push_back({all[a], all[b]});
+    }
     for (const ChannelBlocks& cb : channel_blocks) {
-      if (cb.constant) continue;
+      if (cb.constant || !rig_cov.empty()) continue;
       for (size_t a = 0; a < cb.blocks.size(); ++a)
         for (size_t b = a; b < cb.blocks.size(); ++b)
           pairs.push_back({cb.blocks[a], cb.blocks[b]});
@@ -792,7 +884,12 @@ StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
         "(mm), O.<session> (V) ...], gyroscopes [S (V/(rad/s)), n_x, n_y, n_z, "
         "O.<session> (V) ...]; n in ambient coordinates (tangent covariance lifted by "
         "the sphere's Plus Jacobian, rank 2)";
-    cov_json["cross_channel"] = "zero (channels share no parameter)";
+    cov_json["cross_channel"] =
+        rig_cov.empty()
+            ? "zero (channels share no parameter)"
+            : "non-zero: channels are correlated through the shared rig parameters; the "
+              "full covariance of every free parameter is \"joint\" (ordering in "
+              "joint.parameters), the per-channel blocks are its marginals";
     cov_json["sessions"] = data.sessions;
     nlohmann::ordered_json per_channel = nlohmann::ordered_json::object();
     for (const ChannelBlocks& cb : channel_blocks) {
@@ -843,6 +940,73 @@ StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
       }
     }
     cov_json["channels"] = per_channel;
+    if (!rig_cov.empty()) {
+      // The joint covariance (header "Rig parameters"): channels, then rigs.
+      std::vector<const double*> jb;
+      std::vector<std::string> jnames;
+      std::vector<bool> keep;
+      std::vector<int> s_index;  // coordinate of each channel's S
+      std::vector<double> s_unit;
+      for (const ChannelBlocks& cb : channel_blocks) {
+        if (cb.constant) continue;
+        s_index.push_back(static_cast<int>(jnames.size()));
+        s_unit.push_back(cb.gyro ? kGyroUnit : kAccUnit);
+        jb.insert(jb.end(), cb.blocks.begin(), cb.blocks.end());
+        for (const std::string& n : cb.names) {
+          jnames.push_back(cb.channel + "." + n);
+          keep.push_back(true);
+        }
+      }
+      const int rig0 = static_cast<int>(jnames.size());
+      for (int k : rig_cov) {
+        jb.push_back((*rigs)[k].delta.data());
+        for (int q = 0; q < kMaxRigParameters; ++q) {
+          jnames.push_back((*rigs)[k].name + "." + RigSlotName(q));
+          keep.push_back((*rigs)[k].Free(q));
+        }
+      }
+      const int dim = static_cast<int>(jnames.size());
+      Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> C(dim, dim);
+      if (covariance->GetCovarianceMatrix(jb, C.data())) {
+        for (size_t c = 0; c < s_index.size(); ++c) {
+          C.row(s_index[c]) *= s_unit[c];
+          C.col(s_index[c]) *= s_unit[c];
+        }
+        auto matrix_json = [&](const std::vector<int>& idx) {
+          nlohmann::ordered_json m = nlohmann::ordered_json::array();
+          for (int a : idx) {
+            nlohmann::ordered_json row = nlohmann::ordered_json::array();
+            for (int b : idx) row.push_back(C(a, b));
+            m.push_back(row);
+          }
+          return m;
+        };
+        std::vector<int> idx;
+        std::vector<std::string> names;
+        for (int a = 0; a < dim; ++a)
+          if (keep[a]) {
+            idx.push_back(a);
+            names.push_back(jnames[a]);
+          }
+        nlohmann::ordered_json rig_json = nlohmann::ordered_json::object();
+        for (size_t q = 0; q < rig_cov.size(); ++q) {
+          RigParameters& r = (*rigs)[rig_cov[q]];
+          const int o = rig0 + static_cast<int>(q) * kMaxRigParameters;
+          r.covariance = C.block<kMaxRigParameters, kMaxRigParameters>(o, o);
+          r.has_covariance = true;
+          std::vector<int> ridx;
+          std::vector<std::string> rnames;
+          for (int a = 0; a < kMaxRigParameters; ++a)
+            if (r.Free(a)) {
+              ridx.push_back(o + a);
+              rnames.push_back(RigSlotName(a));
+            }
+          rig_json[r.name] = {{"parameters", rnames}, {"matrix", matrix_json(ridx)}};
+        }
+        cov_json["rig_parameters"] = rig_json;
+        cov_json["joint"] = {{"parameters", names}, {"matrix", matrix_json(idx)}};
+      }
+    }
     cal.covariance = cov_json;
   }
 
@@ -897,6 +1061,132 @@ StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
   return result;
 }
 
+StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
+                              const std::optional<Calibration>& init,
+                              const RefineOptions& options,
+                              Warnings* warnings) {
+  if (!options.rig.Any()) return RefinePass(sessions, init, options, nullptr, true, warnings);
+  // The outer loop of calib/rig_parameters.h.
+  SHCT_RETURN_IF_ERROR(options.Check());
+  StatusOr<std::vector<RigParameters>> collected =
+      CollectRigParameters(sessions, options.use_mp, options.use_dp_static,
+                           options.use_dp_dynamic, options.rig);
+  if (!collected.ok()) return collected.status();
+  std::vector<RigParameters> rigs = std::move(collected).value();
+  std::optional<Calibration> start = init;
+  std::vector<std::string> warning_texts, rig_messages;
+  std::optional<RefineResult> result;
+  std::optional<Calibration> first_initial;
+  nlohmann::ordered_json first_initialisation, first_warnings;
+  bool converged = false;
+  int passes = 0;
+  while (passes < options.rig.max_passes && !converged) {
+    Warnings w;
+    StatusOr<RefineResult> r = RefinePass(sessions, start, options, &rigs, passes == 0, &w);
+    if (!r.ok()) return r.status();
+    for (const Warning& x : w)  // each pass re-reads the trials: keep one of each
+      if (std::find(warning_texts.begin(), warning_texts.end(), x.message) ==
+          warning_texts.end())
+        warning_texts.push_back(x.message);
+    if (passes == 0) {
+      rig_messages = r->unobservable;
+      first_initial = r->initial;
+      first_initialisation = r->calibration.provenance["initialisation"];
+      first_warnings = r->calibration.provenance["warnings"];
+    }
+    converged = true;
+    for (RigParameters& rig : rigs) {
+      for (int k = 0; k < kMaxRigParameters; ++k) {
+        const double tol = RigSlotIsAngle(k) ? options.rig.angle_tolerance_deg
+                                             : options.rig.length_tolerance_mm;
+        if (std::abs(rig.delta[k]) >= tol) converged = false;
+        rig.p[k] += rig.delta[k];
+        rig.delta[k] = 0.0;
+      }
+    }
+    ++passes;
+    start = r->calibration;
+    result = std::move(r).value();
+  }
+  RefineResult& out = *result;
+  out.initial = *first_initial;
+  if (passes > 1) {  // the rig slots held on the first pass, then this pass's own
+    std::vector<std::string> u = rig_messages;
+    for (const std::string& m : out.unobservable)
+      if (std::find(u.begin(), u.end(), m) == u.end()) u.push_back(m);
+    out.unobservable = u;
+  }
+  nlohmann::ordered_json& prov = out.calibration.provenance;
+  if (!converged) {
+    const std::string w = "refine: rig parameters not converged after " +
+                          std::to_string(passes) +
+                          " passes (the last update exceeds the tolerance)";
+    warning_texts.push_back(w);
+    prov["warnings"].push_back(w);
+  }
+  if (passes > 1)  // the first pass's (initialisation, held slots) and the last's
+    for (const auto& w : first_warnings)
+      if (std::find(prov["warnings"].begin(), prov["warnings"].end(), w) ==
+          prov["warnings"].end())
+        prov["warnings"].push_back(w);
+  prov["unobservable"] = out.unobservable;
+  prov["initialisation"] = first_initialisation;
+  nlohmann::ordered_json sel = nlohmann::ordered_json::array();
+  if (options.rig.encoder_zeros) sel.push_back("encoder_zeros");
+  if (options.rig.mount_rotation) sel.push_back("mount_rotation");
+  if (options.rig.mount_origin) sel.push_back("mount_origin");
+  if (options.rig.dp_slider) sel.push_back("dp_slider");
+  nlohmann::ordered_json rj = nlohmann::ordered_json::array();
+  for (const RigParameters& rig : rigs) {
+    const RigDescription refined = ApplyRigParameters(rig, rig.p);
+    nlohmann::ordered_json params = nlohmann::ordered_json::object();
+    nlohmann::ordered_json held = nlohmann::ordered_json::array();
+    for (int k = 0; k < kMaxRigParameters; ++k) {
+      if (!rig.selected[k]) continue;
+      double nominal = 0.0;
+      if (k == kRigZero1) nominal = rig.nominal.joints[0].zero_deg;
+      if (k == kRigZero2) nominal = rig.nominal.joints[1].zero_deg;
+      if (k >= kRigOriginX && k <= kRigOriginZ)
+        nominal = rig.nominal.mount.origin_mm[k - kRigOriginX];
+      if (k == kRigSlider) {
+        const RevoluteJoint& last = rig.nominal.joints.back();
+        const Eigen::Vector3d u = last.axis.normalized();
+        const Eigen::Vector3d v = rig.nominal.mount.origin_mm - last.point_mm;
+        nominal = (v - u * u.dot(v)).norm();
+      }
+      nlohmann::ordered_json e = {{"nominal", nominal},
+                                  {"refined", nominal + rig.p[k]},
+                                  {"correction", rig.p[k]}};
+      if (rig.Free(k) && rig.has_covariance)
+        e["std"] = std::sqrt(std::max(0.0, rig.covariance(k, k)));
+      else
+        e["std"] = nullptr;
+      if (rig.held[k]) held.push_back(RigSlotName(k));
+      params[RigSlotName(k)] = e;
+    }
+    nlohmann::ordered_json one = {{"rig", rig.name}, {"path", rig.path}, {"parameters", params}};
+    if (options.rig.mount_rotation) {
+      nlohmann::ordered_json m = nlohmann::ordered_json::array();
+      for (int a = 0; a < 3; ++a)
+        m.push_back({refined.mount.rotation(a, 0), refined.mount.rotation(a, 1),
+                     refined.mount.rotation(a, 2)});
+      one["mount_rotation"] = m;
+    }
+    one["held"] = held;
+    rj.push_back(one);
+  }
+  prov["rig_parameters"] = {{"selected", sel},
+                            {"passes", passes},
+                            {"converged", converged},
+                            {"rigs", rj}};
+  out.rigs = rigs;
+  out.rig_passes = passes;
+  out.rig_converged = converged;
+  if (warnings)
+    for (const std::string& m : warning_texts) warnings->push_back({m});
+  return std::move(out);
+}
+
 std::string FormatRefineReport(const RefineResult& r) {
   std::ostringstream s;
   s << "refine: " << r.solver_report << "\n";
@@ -926,6 +1216,22 @@ std::string FormatRefineReport(const RefineResult& r) {
     std::snprintf(line, sizeof line, "    session %d %-20s %.3f σ  %zu down-weighted\n",
                   key.first + 1, key.second.c_str(), std::sqrt(ss / n), dw);
     s << line;
+  }
+  if (!r.rigs.empty()) {
+    s << "  rig parameters (" << r.rig_passes << " passes"
+      << (r.rig_converged ? "" : ", NOT converged") << "): correction ± σ\n";
+    for (const RigParameters& rig : r.rigs) {
+      s << "    " << rig.name << ":";
+      for (int k = 0; k < kMaxRigParameters; ++k) {
+        if (!rig.selected[k]) continue;
+        s << " " << RigSlotName(k) << " " << Num(rig.p[k]);
+        if (rig.Free(k) && rig.has_covariance)
+          s << " ± " << Num(std::sqrt(std::max(0.0, rig.covariance(k, k))));
+        else if (rig.held[k])
+          s << " (held)";
+      }
+      s << "\n";
+    }
   }
   for (const std::string& u : r.unobservable) s << "  UNOBSERVABLE " << u << "\n";
   if (!r.covariance_computed) s << "  no covariance\n";

@@ -84,6 +84,21 @@
 // reciprocal condition is below min_reciprocal_condition are reported with their weakest
 // parameter combination, held constant, and the covariance of the others recomputed.
 //
+// Rig parameters (RefineOptions::rig; off by default; calib/rig_parameters.h documents
+// the parameters, the linearisation, the outer re-linearisation loop and the gauge).
+// With any selected, each rig file used by an mp / dp_static / dp_dynamic trial gets a
+// block δp shared by all sessions; the rig frames' inputs become f(p₀) + J_f δp (J_f per
+// frame in RefineTrial::frame_jacobians / omega_jacobians), and the channels share δp:
+// they are then correlated, and the covariance JSON says so and holds, besides the
+// per-channel blocks (the marginals, ordering as above),
+//     "rig_parameters": {"<rig>": {"parameters": ["zero_1_deg", ...], "matrix": ...}},
+//     "joint": {"parameters": ["acc_1.S", "acc_1.n_x", ..., "<rig>.zero_1_deg", ...],
+//               "matrix": [[...]]}
+// "joint" being the full covariance of every free parameter: the channels in helmet
+// order (accelerometers, then gyros) with their blocks in the per-channel order, then
+// the rigs in order of first use with their free slots. Unobservable rig slots are held
+// and reported (RefineResult::unobservable). With no flag, the output is unchanged.
+//
 // Initial values (`init` absent): the linear DP calibration (calib/dp_calibration.h) of
 // the first session for S, n, r, the linear gyro calibration (calib/gyro_calibration.h)
 // for the gyros, and each session's offsets from its rest trials,
@@ -104,6 +119,7 @@
 #include <vector>
 
 #include "calib/dp_calibration.h"
+#include "calib/rig_parameters.h"
 #include "calib/so_calibration.h"
 #include "core/calibration.h"
 #include "core/session.h"
@@ -153,6 +169,8 @@ struct RefineOptions {
   // condition number of its column-scaled whitened normal matrix.
   double min_reciprocal_condition = 1e-10;
   bool compute_covariance = true;
+  // Optional rig parameters (header "Rig parameters"; all off by default).
+  RigParameterOptions rig;
   // Print "iteration k  cost c  |gradient| g" on stderr after each solver iteration.
   bool progress = false;
 
@@ -169,6 +187,12 @@ struct RefineTrial {
   std::vector<Eigen::Vector3d> omega_rad_s;  // per kept frame; empty: no gyro rows
   std::vector<std::vector<double>> acc_v;    // [accelerometer][frame]
   std::vector<std::vector<double>> gyro_v;   // [gyro][frame]; empty with omega
+  // Rig parameters (header): the index of the trial's rig in the RigParameters given to
+  // CollectRefineData, or -1; with rig >= 0, ∂(a₀ − g, W)/∂δp per kept frame and, with
+  // gyros, ∂ω/∂δp per kept frame (parallel to frames / omega_rad_s).
+  int rig = -1;
+  std::vector<AccelerometerFrameJacobian> frame_jacobians;
+  std::vector<GyroFrameJacobian> omega_jacobians;
 };
 
 struct RefineData {
@@ -186,6 +210,12 @@ struct RefineData {
 // trial without the SO reference needed for the marker model.
 StatusOr<RefineData> CollectRefineData(const std::vector<SessionManifest>& sessions,
                                        const RefineOptions& options,
+                                       Warnings* warnings);
+// The same with the rig trials' kinematics at the rigs' current parameters (rigs[k].p)
+// and the Jacobians of their free slots (rigs null: the overload above).
+StatusOr<RefineData> CollectRefineData(const std::vector<SessionManifest>& sessions,
+                                       const RefineOptions& options,
+                                       const std::vector<RigParameters>* rigs,
                                        Warnings* warnings);
 
 // Per trial and channel: how the refined model fits.
@@ -216,6 +246,11 @@ struct RefineResult {
   double initial_cost = 0.0, final_cost = 0.0;  // ½ Σ ρ(e²)
   size_t residual_count = 0;
   double solve_seconds = 0.0;
+  // Rig parameters (empty without RefineOptions::rig): p = the refined offsets from the
+  // nominal descriptions, covariance of the last pass; passes of the outer loop.
+  std::vector<RigParameters> rigs;
+  int rig_passes = 0;
+  bool rig_converged = true;
 };
 
 // The refinement of the header. Errors (one line): invalid options, the errors of

@@ -68,6 +68,87 @@ class GyroscopeResidual {
   double unit_;  // V/(unit) per unit of the sensitivity block
 };
 
+// The accelerometer residual with the kinematic input linearised in the rig
+// parameters δp (header): f = (a₀ − g) + J_a δp + (W + unvec(J_W δp)) r.
+class AccelerometerRigResidual {
+ public:
+  AccelerometerRigResidual(const AccelerometerFrame* frame,
+                           const AccelerometerFrameJacobian* jacobian,
+                           double volts,
+                           double sigma_v,
+                           double unit)
+      : frame_(frame),
+        jacobian_(jacobian),
+        volts_(volts),
+        inv_sigma_(1.0 / sigma_v),
+        unit_(unit) {}
+
+  template <typename T>
+  bool operator()(const T* sensitivity,
+                  const T* axis,
+                  const T* offset,
+                  const T* r,
+                  const T* rig,
+                  T* residual) const {
+    const Eigen::Map<const Eigen::Matrix<T, 3, 1>> n(axis);
+    const Eigen::Map<const Eigen::Matrix<T, 3, 1>> rv(r);
+    const Eigen::Map<const Eigen::Matrix<T, kMaxRigParameters, 1>> dp(rig);
+    const Eigen::Matrix<T, 3, 1> a0g =
+        frame_->a0_minus_g.cast<T>() + jacobian_->a0_minus_g.cast<T>() * dp;
+    const Eigen::Matrix<T, 9, 1> dw = jacobian_->W.cast<T>() * dp;
+    Eigen::Matrix<T, 3, 3> W = frame_->W.cast<T>();
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b) W(a, b) += dw[3 * a + b];  // row-major vec
+    const Eigen::Matrix<T, 3, 1> f = a0g + W * rv;  // mm/s²
+    residual[0] =
+        (T(unit_) * sensitivity[0] * n.dot(f) + offset[0] - T(volts_)) * T(inv_sigma_);
+    return true;
+  }
+
+ private:
+  const AccelerometerFrame* frame_;
+  const AccelerometerFrameJacobian* jacobian_;
+  double volts_;
+  double inv_sigma_;
+  double unit_;
+};
+
+// The gyro residual with ω + J_ω δp.
+class GyroscopeRigResidual {
+ public:
+  GyroscopeRigResidual(const Eigen::Vector3d* omega,
+                       const GyroFrameJacobian* jacobian,
+                       double volts,
+                       double sigma_v,
+                       double unit)
+      : omega_(omega),
+        jacobian_(jacobian),
+        volts_(volts),
+        inv_sigma_(1.0 / sigma_v),
+        unit_(unit) {}
+
+  template <typename T>
+  bool operator()(const T* sensitivity,
+                  const T* axis,
+                  const T* offset,
+                  const T* rig,
+                  T* residual) const {
+    const Eigen::Map<const Eigen::Matrix<T, 3, 1>> n(axis);
+    const Eigen::Map<const Eigen::Matrix<T, kMaxRigParameters, 1>> dp(rig);
+    const Eigen::Matrix<T, 3, 1> w = omega_->cast<T>() + jacobian_->cast<T>() * dp;
+    residual[0] = (T(unit_) * sensitivity[0] * n.dot(w) + offset[0] - T(volts_)) *
+                  T(inv_sigma_);
+    return true;
+  }
+
+ private:
+  const Eigen::Vector3d* omega_;
+  const GyroFrameJacobian* jacobian_;
+  double volts_;
+  double inv_sigma_;
+  double unit_;
+};
+
 }  // namespace
 
 Eigen::Vector3d SpecificForceAt(const AccelerometerFrame& frame,
@@ -118,6 +199,36 @@ ceres::CostFunction* NewGyroscopeCost(const Eigen::Vector3d* omega_rad_s,
   return new ceres::AutoDiffCostFunction<GyroscopeResidual, 1 /* residual */, 1 /* S */,
                                          3 /* n */, 1 /* O */>(
       new GyroscopeResidual(omega_rad_s, volts, sigma_v, sensitivity_unit));
+}
+
+ceres::CostFunction* NewAccelerometerRigCost(const AccelerometerFrame* frame,
+                                             const AccelerometerFrameJacobian* jacobian,
+                                             double volts,
+                                             double sigma_v,
+                                             double sensitivity_unit) {
+  CHECK(frame != nullptr);
+  CHECK(jacobian != nullptr);
+  CHECK_GT(sigma_v, 0.0);
+  CHECK_GT(sensitivity_unit, 0.0);
+  return new ceres::AutoDiffCostFunction<AccelerometerRigResidual, 1 /* residual */,
+                                         1 /* S */, 3 /* n */, 1 /* O */, 3 /* r */,
+                                         kMaxRigParameters /* δp */>(
+      new AccelerometerRigResidual(frame, jacobian, volts, sigma_v, sensitivity_unit));
+}
+
+ceres::CostFunction* NewGyroscopeRigCost(const Eigen::Vector3d* omega_rad_s,
+                                         const GyroFrameJacobian* jacobian,
+                                         double volts,
+                                         double sigma_v,
+                                         double sensitivity_unit) {
+  CHECK(omega_rad_s != nullptr);
+  CHECK(jacobian != nullptr);
+  CHECK_GT(sigma_v, 0.0);
+  CHECK_GT(sensitivity_unit, 0.0);
+  return new ceres::AutoDiffCostFunction<GyroscopeRigResidual, 1 /* residual */,
+                                         1 /* S */, 3 /* n */, 1 /* O */,
+                                         kMaxRigParameters /* δp */>(
+      new GyroscopeRigResidual(omega_rad_s, jacobian, volts, sigma_v, sensitivity_unit));
 }
 
 ceres::Manifold* NewAxisManifold() { return new ceres::SphereManifold<3>(); }

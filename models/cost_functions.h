@@ -30,6 +30,18 @@
 // with S > 0 and the solution stays in that branch (a sign flip would need S to cross 0,
 // where the residual is blind to n).
 //
+// Rig-parameter variants (calib/rig_parameters.h, the --refine_encoder_zeros/…
+// flags of `shct refine`). The kinematic input of a rig frame depends on the rig
+// description p (encoder zeros, mount); the refinement linearises it about the current
+// p₀ and adds the correction δp as one more parameter block (kMaxRigParameters values,
+// the slot layout of calib/rig_parameters.h):
+//     (a₀ − g)(p₀ + δp) ≈ (a₀ − g)(p₀) + J_a δp,   vec(W)(p₀ + δp) ≈ vec(W)(p₀) + J_W δp,
+//     ω(p₀ + δp) ≈ ω(p₀) + J_ω δp,
+// with J per frame (AccelerometerFrameJacobian, GyroFrameJacobian; vec row-major). The
+// residual is then the one above with these inputs (exact at δp = 0; the refinement
+// re-linearises until δp is negligible). Parameter blocks: those of the plain cost
+// function, then δp.
+//
 // The autodiff templates live in cost_functions.cc only (one slow-to-compile
 // translation unit); this header is template-free.
 //
@@ -53,6 +65,20 @@ struct AccelerometerFrame {
   Eigen::Vector3d a0_minus_g = Eigen::Vector3d::Zero();  // (a₀ − g), mm/s²
   Eigen::Matrix3d W = Eigen::Matrix3d::Zero();           // F(ω̇) + F(ω)², s⁻²
 };
+
+// Slots of the rig-parameter block δp (calib/rig_parameters.h RigSlot).
+constexpr int kMaxRigParameters = 9;
+
+// ∂(kinematic input)/∂δp of one frame: (a₀ − g) (mm/s² per unit of the slot) and
+// row-major vec(W) (s⁻² per unit). Unused slots have zero columns.
+struct AccelerometerFrameJacobian {
+  Eigen::Matrix<double, 3, kMaxRigParameters> a0_minus_g =
+      Eigen::Matrix<double, 3, kMaxRigParameters>::Zero();
+  Eigen::Matrix<double, 9, kMaxRigParameters> W =
+      Eigen::Matrix<double, 9, kMaxRigParameters>::Zero();
+};
+// ∂ω/∂δp of one frame (rad/s per unit of the slot).
+using GyroFrameJacobian = Eigen::Matrix<double, 3, kMaxRigParameters>;
 
 // Specific force at the element: (a₀ − g) + W r, mm/s².
 Eigen::Vector3d SpecificForceAt(const AccelerometerFrame& frame,
@@ -85,6 +111,20 @@ ceres::CostFunction* NewGyroscopeCost(const Eigen::Vector3d* omega_rad_s,
                                       double volts,
                                       double sigma_v,
                                       double sensitivity_unit = 1.0);
+
+// The rig-parameter variants (header): blocks s, n, O, r, δp (accelerometer) and
+// s, n, O, δp (gyroscope). `jacobian` is referenced like `frame` and must outlive the
+// cost function. At δp = 0 they equal NewAccelerometerCost / NewGyroscopeCost.
+ceres::CostFunction* NewAccelerometerRigCost(const AccelerometerFrame* frame,
+                                             const AccelerometerFrameJacobian* jacobian,
+                                             double volts,
+                                             double sigma_v,
+                                             double sensitivity_unit = 1.0);
+ceres::CostFunction* NewGyroscopeRigCost(const Eigen::Vector3d* omega_rad_s,
+                                         const GyroFrameJacobian* jacobian,
+                                         double volts,
+                                         double sigma_v,
+                                         double sensitivity_unit = 1.0);
 
 // The manifold of a sensitive axis: ceres::SphereManifold<3> (new object, caller or
 // Problem owns it).
