@@ -85,5 +85,5 @@ DEFINE_bool(refine_dp_slider, false,
             "second axis, mm (along the perpendicular from that axis to the nominal "
             "origin); one component of --refine_mount_origin, so not with it");
 DEFINE_int32(rig_max_passes, 4,
-             "with a --refine_* rig flag: re-linearisation passes at most (each stops "
-             "early once every rig update is below 1e-4 deg and 1e-3 mm)");
+             "with a --refine_* rig flag: re-linearisation passes at most (stops early "
+             "once every rig update is below 1e-4 deg / 1e-3 mm or 1 % of its σ)");

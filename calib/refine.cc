@@ -467,6 +467,7 @@ static StatusOr<RefineResult> RefinePass(const std::vector<SessionManifest>& ses
                                   const RefineOptions& options,
                                   std::vector<RigParameters>* rigs,
                                   bool first_pass,
+                                  bool last_pass,
                                   Warnings* warnings) {
   StatusOr<RefineData> collected = CollectRefineData(sessions, options, rigs, warnings);
   if (!collected.ok()) return collected.status();
@@ -832,7 +833,10 @@ static StatusOr<RefineResult> RefinePass(const std::vector<SessionManifest>& ses
     }
     return !pairs.empty() && covariance->Compute(pairs, &problem);
   };
-  if (options.compute_covariance) {
+  // A pass whose rig update is far from converged is followed by another: its
+  // covariance would be thrown away (calib/rig_parameters.h).
+  if (options.compute_covariance &&
+      !(rigs && !last_pass && RigUpdateIsLarge(*rigs, options.rig))) {
     result.covariance_computed = compute_covariance();
     if (!result.covariance_computed) {
       // Rank check per channel: column-scaled whitened normal matrix in tangent space.
@@ -1065,7 +1069,7 @@ StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
                               const std::optional<Calibration>& init,
                               const RefineOptions& options,
                               Warnings* warnings) {
-  if (!options.rig.Any()) return RefinePass(sessions, init, options, nullptr, true, warnings);
+  if (!options.rig.Any()) return RefinePass(sessions, init, options, nullptr, true, true, warnings);
   // The outer loop of calib/rig_parameters.h.
   SHCT_RETURN_IF_ERROR(options.Check());
   StatusOr<std::vector<RigParameters>> collected =
@@ -1082,7 +1086,8 @@ StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
   int passes = 0;
   while (passes < options.rig.max_passes && !converged) {
     Warnings w;
-    StatusOr<RefineResult> r = RefinePass(sessions, start, options, &rigs, passes == 0, &w);
+    StatusOr<RefineResult> r = RefinePass(sessions, start, options, &rigs, passes == 0,
+                                          passes + 1 == options.rig.max_passes, &w);
     if (!r.ok()) return r.status();
     for (const Warning& x : w)  // each pass re-reads the trials: keep one of each
       if (std::find(warning_texts.begin(), warning_texts.end(), x.message) ==
@@ -1099,7 +1104,11 @@ StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
       for (int k = 0; k < kMaxRigParameters; ++k) {
         const double tol = RigSlotIsAngle(k) ? options.rig.angle_tolerance_deg
                                              : options.rig.length_tolerance_mm;
-        if (std::abs(rig.delta[k]) >= tol) converged = false;
+        const double sd = rig.Free(k) && rig.has_covariance
+                              ? std::sqrt(std::max(0.0, rig.covariance(k, k)))
+                              : 0.0;
+        if (std::abs(rig.delta[k]) >= std::max(tol, options.rig.relative_tolerance * sd))
+          converged = false;
         rig.p[k] += rig.delta[k];
         rig.delta[k] = 0.0;
       }

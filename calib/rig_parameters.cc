@@ -24,7 +24,11 @@ std::string CanonicalPath(const std::string& path) {
 }
 
 // Central-difference steps (header): deg for angles, mm for lengths.
-double Step(int slot) { return RigSlotIsAngle(slot) ? 1e-3 : 1e-2; }
+// Angles: truncation ~ (h·π/180)²/6 · |f| ≈ 1.5e-4 · h² mm/s² per deg (h in deg), and
+// rounding of θ̈ (second differences at 1 kHz through the IIR low-pass, ~1e-9 rad/s²)
+// times the lever arm, over 2h: ~1e-6/h mm/s² per deg. h = 0.01 deg balances them at
+// ~1e-4 mm/s² per deg, 1e-6 of the Jacobian (171 mm/s² per deg of gravity turned).
+double Step(int slot) { return RigSlotIsAngle(slot) ? 1e-2 : 1e-2; }
 
 // f = ((a₀ − g), vec W row-major, ω) of one state.
 Eigen::Matrix<double, 15, 1> Input(const RigState& s) {
@@ -47,6 +51,8 @@ Status RigParameterOptions::Check() const {
   if (max_passes < 1) return Status::Error("refine options: rig max_passes must be >= 1");
   if (!(angle_tolerance_deg > 0.0) || !(length_tolerance_mm > 0.0))
     return Status::Error("refine options: rig tolerances must be > 0 (deg, mm)");
+  if (!(relative_tolerance >= 0.0 && relative_tolerance < 1.0))
+    return Status::Error("refine options: rig relative_tolerance must be in [0, 1)");
   if (!(min_information_fraction > 0.0 && min_information_fraction < 1.0))
     return Status::Error("refine options: min_information_fraction must be in (0, 1)");
   return Status::Ok();
@@ -277,6 +283,17 @@ std::vector<std::string> HoldUnobservableRigParameters(
         "); held at its current value, no std reported");
   }
   return messages;
+}
+
+bool RigUpdateIsLarge(const std::vector<RigParameters>& rigs,
+                      const RigParameterOptions& options) {
+  for (const RigParameters& r : rigs)
+    for (int k = 0; k < kMaxRigParameters; ++k) {
+      const double tol =
+          RigSlotIsAngle(k) ? options.angle_tolerance_deg : options.length_tolerance_mm;
+      if (r.Free(k) && std::abs(r.delta[k]) > 100.0 * tol) return true;
+    }
+  return false;
 }
 
 void SetRigManifolds(ceres::Problem* problem, std::vector<RigParameters>* rigs) {

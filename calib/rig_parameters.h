@@ -30,17 +30,22 @@
 // W, ω) in {H}, is linearised about the current p₀: f(p₀ + δp) ≈ f(p₀) + J_f δp, J_f per
 // frame by central differences through models/rig_kinematics (ApplyRigParameters then
 // RigStatesFromTrial at p₀ ± h eⱼ: the chain kinematics are computed in one place only;
-// h = 1e-3 deg for angles, 1e-2 mm for lengths: f is linear in the origin, and for the
-// angles the truncation error ~ h² f''' ≈ 3e-9 of f is far below the noise). The rig cost
+// h = 1e-2 deg for angles, 1e-2 mm for lengths: f is linear in the origin; for the
+// angles truncation (~h²) and the rounding of the filtered θ̈ (~1/h) balance at ~1e-6 of
+// J, far below the noise). The rig cost
 // functions (models/cost_functions.h NewAccelerometerRigCost / NewGyroscopeRigCost) take
 // δp as an extra parameter block. The refinement then re-linearises in an outer loop:
 //     pass: collect the trials at p₀ (kinematics and J), solve for the helmet's
 //           parameters and δp (warm start: the previous pass's calibration),
 //           p₀ ← p₀ + δp, δp ← 0,
-// until every |δp| < angle_tolerance_deg (angle slots) / length_tolerance_mm (length
-// slots), at most max_passes passes (then a warning). Two passes are typical (a 0.3°
+// until every |δp| is below angle_tolerance_deg (angle slots) / length_tolerance_mm
+// (length slots) or below relative_tolerance × its σ (a weak parameter, e.g. a mount
+// origin of σ ≈ 5 mm, converges only linearly when the inner solve stops on its function
+// tolerance; an update of 1 % of σ changes nothing that can be seen), at most max_passes
+// passes (then a warning). Two passes are typical (a 0.3°
 // zero error leaves a second-order error of ~1e-5 g in f, far below the noise). Every
-// pass re-reads the rig trials. At convergence the residual is exact to first order; the
+// pass re-reads the rig trials; a pass whose update exceeds 100× the absolute tolerance
+// skips the covariance (another pass follows anyway). At convergence the residual is exact to first order; the
 // covariance is that of the last pass (of δp at fixed p₀, i.e. of p).
 //
 // Gauge (with every Sᵢ, nᵢ, rᵢ, O free; what makes a selected parameter unobservable):
@@ -101,6 +106,8 @@ struct RigParameterOptions {
   int max_passes = 4;           // outer re-linearisation passes (≥ 1)
   double angle_tolerance_deg = 1e-4;  // stop when every angle |δp| is below, deg
   double length_tolerance_mm = 1e-3;  // ... and every length |δp|, mm
+  // ... or below this fraction of its σ (of the pass's covariance).
+  double relative_tolerance = 0.01;
   // Selected slots whose unexplained information fraction (header) is below this are
   // held and reported. Exact gauges give ~1e-12 (rounding of the Schur complement);
   // the weakest real rig parameter of a campaign is ≳ 1e-4.
@@ -190,6 +197,12 @@ std::vector<std::string> HoldUnobservableRigParameters(
     double min_information_fraction,
     int num_threads,
     std::vector<RigParameters>* rigs);
+
+// Whether some free slot's δp exceeds 100× its absolute tolerance (0.01 deg, 0.1 mm by
+// default): the pass cannot be the last one (short of a σ above 100× the relative
+// tolerance's reach), so the refinement skips its covariance.
+bool RigUpdateIsLarge(const std::vector<RigParameters>& rigs,
+                      const RigParameterOptions& options);
 
 // Sets the manifold of every rig block in `problem` (non-free slots constant; a block
 // with no free slot constant). Blocks not in the problem are skipped.

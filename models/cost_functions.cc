@@ -1,6 +1,7 @@
 #include "models/cost_functions.h"
 
 #include <ceres/autodiff_cost_function.h>
+#include <ceres/sized_cost_function.h>
 #include <ceres/sphere_manifold.h>
 #include <glog/logging.h>
 
@@ -69,39 +70,54 @@ class GyroscopeResidual {
 };
 
 // The accelerometer residual with the kinematic input linearised in the rig
-// parameters δp (header): f = (a₀ − g) + J_a δp + (W + unvec(J_W δp)) r.
-class AccelerometerRigResidual {
+// parameters δp (header): f = (a₀ − g) + J_a δp + (W + unvec(J_W δp)) r. Analytic
+// Jacobians (the model is bilinear; an autodiff Jet of 18 dimensions per residual made
+// the rig solve 2.5× slower): with e = (u s nᵀ f + O − V)/σ,
+//     ∂e/∂s = u nᵀf/σ,  ∂e/∂n = u s fᵀ/σ,  ∂e/∂O = 1/σ,  ∂e/∂r = u s nᵀW'/σ,
+//     ∂e/∂δp = u s (J_aᵀ n + J_Wᵀ vec(n rᵀ))ᵀ/σ   (vec row-major, as J_W).
+// Checked against numeric differences by ceres::GradientChecker (tests/models).
+class AccelerometerRigCost
+    : public ceres::SizedCostFunction<1 /* residual */, 1 /* S */, 3 /* n */, 1 /* O */,
+                                      3 /* r */, kMaxRigParameters /* δp */> {
  public:
-  AccelerometerRigResidual(const AccelerometerFrame* frame,
-                           const AccelerometerFrameJacobian* jacobian,
-                           double volts,
-                           double sigma_v,
-                           double unit)
+  AccelerometerRigCost(const AccelerometerFrame* frame,
+                       const AccelerometerFrameJacobian* jacobian,
+                       double volts,
+                       double sigma_v,
+                       double unit)
       : frame_(frame),
         jacobian_(jacobian),
         volts_(volts),
         inv_sigma_(1.0 / sigma_v),
         unit_(unit) {}
 
-  template <typename T>
-  bool operator()(const T* sensitivity,
-                  const T* axis,
-                  const T* offset,
-                  const T* r,
-                  const T* rig,
-                  T* residual) const {
-    const Eigen::Map<const Eigen::Matrix<T, 3, 1>> n(axis);
-    const Eigen::Map<const Eigen::Matrix<T, 3, 1>> rv(r);
-    const Eigen::Map<const Eigen::Matrix<T, kMaxRigParameters, 1>> dp(rig);
-    const Eigen::Matrix<T, 3, 1> a0g =
-        frame_->a0_minus_g.cast<T>() + jacobian_->a0_minus_g.cast<T>() * dp;
-    const Eigen::Matrix<T, 9, 1> dw = jacobian_->W.cast<T>() * dp;
-    Eigen::Matrix<T, 3, 3> W = frame_->W.cast<T>();
+  bool Evaluate(double const* const* parameters,
+                double* residuals,
+                double** jacobians) const override {
+    const double s = parameters[0][0];
+    const Eigen::Map<const Eigen::Vector3d> n(parameters[1]);
+    const double offset = parameters[2][0];
+    const Eigen::Map<const Eigen::Vector3d> r(parameters[3]);
+    const Eigen::Map<const Eigen::Matrix<double, kMaxRigParameters, 1>> dp(parameters[4]);
+    const Eigen::Matrix<double, 9, 1> dw = jacobian_->W * dp;
+    Eigen::Matrix3d W = frame_->W;
     for (int a = 0; a < 3; ++a)
       for (int b = 0; b < 3; ++b) W(a, b) += dw[3 * a + b];  // row-major vec
-    const Eigen::Matrix<T, 3, 1> f = a0g + W * rv;  // mm/s²
-    residual[0] =
-        (T(unit_) * sensitivity[0] * n.dot(f) + offset[0] - T(volts_)) * T(inv_sigma_);
+    const Eigen::Vector3d f = frame_->a0_minus_g + jacobian_->a0_minus_g * dp + W * r;
+    const double us = unit_ * s * inv_sigma_;
+    residuals[0] = (unit_ * s * n.dot(f) + offset - volts_) * inv_sigma_;
+    if (jacobians == nullptr) return true;
+    if (jacobians[0]) jacobians[0][0] = unit_ * n.dot(f) * inv_sigma_;
+    if (jacobians[1]) Eigen::Map<Eigen::Vector3d>{jacobians[1]} = us * f;
+    if (jacobians[2]) jacobians[2][0] = inv_sigma_;
+    if (jacobians[3]) Eigen::Map<Eigen::Vector3d>{jacobians[3]} = us * (W.transpose() * n);
+    if (jacobians[4]) {
+      Eigen::Matrix<double, 9, 1> nr;
+      for (int a = 0; a < 3; ++a)
+        for (int b = 0; b < 3; ++b) nr[3 * a + b] = n[a] * r[b];
+      Eigen::Map<Eigen::Matrix<double, kMaxRigParameters, 1>>{jacobians[4]} =
+          us * (jacobian_->a0_minus_g.transpose() * n + jacobian_->W.transpose() * nr);
+    }
     return true;
   }
 
@@ -113,31 +129,40 @@ class AccelerometerRigResidual {
   double unit_;
 };
 
-// The gyro residual with ω + J_ω δp.
-class GyroscopeRigResidual {
+// The gyro residual with ω' = ω + J_ω δp, analytic as above:
+//     ∂e/∂s = u nᵀω'/σ,  ∂e/∂n = u s ω'ᵀ/σ,  ∂e/∂O = 1/σ,  ∂e/∂δp = u s (J_ωᵀ n)ᵀ/σ.
+class GyroscopeRigCost
+    : public ceres::SizedCostFunction<1 /* residual */, 1 /* S */, 3 /* n */, 1 /* O */,
+                                      kMaxRigParameters /* δp */> {
  public:
-  GyroscopeRigResidual(const Eigen::Vector3d* omega,
-                       const GyroFrameJacobian* jacobian,
-                       double volts,
-                       double sigma_v,
-                       double unit)
+  GyroscopeRigCost(const Eigen::Vector3d* omega,
+                   const GyroFrameJacobian* jacobian,
+                   double volts,
+                   double sigma_v,
+                   double unit)
       : omega_(omega),
         jacobian_(jacobian),
         volts_(volts),
         inv_sigma_(1.0 / sigma_v),
         unit_(unit) {}
 
-  template <typename T>
-  bool operator()(const T* sensitivity,
-                  const T* axis,
-                  const T* offset,
-                  const T* rig,
-                  T* residual) const {
-    const Eigen::Map<const Eigen::Matrix<T, 3, 1>> n(axis);
-    const Eigen::Map<const Eigen::Matrix<T, kMaxRigParameters, 1>> dp(rig);
-    const Eigen::Matrix<T, 3, 1> w = omega_->cast<T>() + jacobian_->cast<T>() * dp;
-    residual[0] = (T(unit_) * sensitivity[0] * n.dot(w) + offset[0] - T(volts_)) *
-                  T(inv_sigma_);
+  bool Evaluate(double const* const* parameters,
+                double* residuals,
+                double** jacobians) const override {
+    const double s = parameters[0][0];
+    const Eigen::Map<const Eigen::Vector3d> n(parameters[1]);
+    const double offset = parameters[2][0];
+    const Eigen::Map<const Eigen::Matrix<double, kMaxRigParameters, 1>> dp(parameters[3]);
+    const Eigen::Vector3d w = *omega_ + *jacobian_ * dp;
+    const double us = unit_ * s * inv_sigma_;
+    residuals[0] = (unit_ * s * n.dot(w) + offset - volts_) * inv_sigma_;
+    if (jacobians == nullptr) return true;
+    if (jacobians[0]) jacobians[0][0] = unit_ * n.dot(w) * inv_sigma_;
+    if (jacobians[1]) Eigen::Map<Eigen::Vector3d>{jacobians[1]} = us * w;
+    if (jacobians[2]) jacobians[2][0] = inv_sigma_;
+    if (jacobians[3])
+      Eigen::Map<Eigen::Matrix<double, kMaxRigParameters, 1>>{jacobians[3]} =
+          us * (jacobian_->transpose() * n);
     return true;
   }
 
@@ -210,10 +235,7 @@ ceres::CostFunction* NewAccelerometerRigCost(const AccelerometerFrame* frame,
   CHECK(jacobian != nullptr);
   CHECK_GT(sigma_v, 0.0);
   CHECK_GT(sensitivity_unit, 0.0);
-  return new ceres::AutoDiffCostFunction<AccelerometerRigResidual, 1 /* residual */,
-                                         1 /* S */, 3 /* n */, 1 /* O */, 3 /* r */,
-                                         kMaxRigParameters /* δp */>(
-      new AccelerometerRigResidual(frame, jacobian, volts, sigma_v, sensitivity_unit));
+  return new AccelerometerRigCost(frame, jacobian, volts, sigma_v, sensitivity_unit);
 }
 
 ceres::CostFunction* NewGyroscopeRigCost(const Eigen::Vector3d* omega_rad_s,
@@ -225,10 +247,7 @@ ceres::CostFunction* NewGyroscopeRigCost(const Eigen::Vector3d* omega_rad_s,
   CHECK(jacobian != nullptr);
   CHECK_GT(sigma_v, 0.0);
   CHECK_GT(sensitivity_unit, 0.0);
-  return new ceres::AutoDiffCostFunction<GyroscopeRigResidual, 1 /* residual */,
-                                         1 /* S */, 3 /* n */, 1 /* O */,
-                                         kMaxRigParameters /* δp */>(
-      new GyroscopeRigResidual(omega_rad_s, jacobian, volts, sigma_v, sensitivity_unit));
+  return new GyroscopeRigCost(omega_rad_s, jacobian, volts, sigma_v, sensitivity_unit);
 }
 
 ceres::Manifold* NewAxisManifold() { return new ceres::SphereManifold<3>(); }

@@ -40,10 +40,11 @@
 // with J per frame (AccelerometerFrameJacobian, GyroFrameJacobian; vec row-major). The
 // residual is then the one above with these inputs (exact at δp = 0; the refinement
 // re-linearises until δp is negligible). Parameter blocks: those of the plain cost
-// function, then δp.
+// function, then δp. These two have analytic Jacobians (the model is bilinear in the
+// blocks; autodiff over 18 dimensions per residual slowed the rig solve 2.5×).
 //
-// The autodiff templates live in cost_functions.cc only (one slow-to-compile
-// translation unit); this header is template-free.
+// The autodiff templates (and the analytic rig variants) live in cost_functions.cc
+// only (one slow-to-compile translation unit); this header is template-free.
 //
 // Example usage:
 //   AccelerometerFrame frame{a0_minus_g, W};         // must outlive the cost function

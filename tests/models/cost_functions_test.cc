@@ -85,6 +85,103 @@ TEST(GyroscopeCost, MatchesTheModelAndPassesTheGradientChecker) {
   }
 }
 
+// The frame the linearised rig input stands for, f(p₀) + J δp, built entry by entry
+// (vec W row-major), independently of the cost function's own arithmetic.
+AccelerometerFrame LinearisedFrame(const AccelerometerFrame& f,
+                                   const AccelerometerFrameJacobian& J,
+                                   const double* dp) {
+  AccelerometerFrame out = f;
+  for (int q = 0; q < kMaxRigParameters; ++q) {
+    for (int a = 0; a < 3; ++a) out.a0_minus_g[a] += J.a0_minus_g(a, q) * dp[q];
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b) out.W(a, b) += J.W(3 * a + b, q) * dp[q];
+  }
+  return out;
+}
+
+TEST(AccelerometerRigCost, IsTheModelAtTheLinearisedInputAndPassesTheGradientChecker) {
+  std::mt19937 rng(9);
+  std::normal_distribution<double> g(0.0, 1.0);
+  std::unique_ptr<ceres::Manifold> sphere(NewAxisManifold());
+  const std::vector<const ceres::Manifold*> manifolds = {nullptr, sphere.get(), nullptr,
+                                                         nullptr, nullptr};
+  for (int k = 0; k < kTrials; ++k) {
+    AccelerometerFrame frame;
+    frame.a0_minus_g = 5000.0 * Eigen::Vector3d(g(rng), g(rng), g(rng));
+    frame.W = AngularAccelerationMatrix(3.0 * Eigen::Vector3d(g(rng), g(rng), g(rng)),
+                                        20.0 * Eigen::Vector3d(g(rng), g(rng), g(rng)));
+    // J of the size a rig gives: ~171 mm/s² per degree of gravity turned, ~W per mm.
+    AccelerometerFrameJacobian J;
+    for (int q = 0; q < kMaxRigParameters; ++q) {
+      for (int a = 0; a < 3; ++a) J.a0_minus_g(a, q) = 171.0 * g(rng);
+      for (int a = 0; a < 9; ++a) J.W(a, q) = 0.3 * g(rng);
+    }
+    double dp[kMaxRigParameters];
+    for (double& x : dp) x = 0.2 * g(rng);
+    double s = 2.0 * (1.0 + 0.1 * g(rng));
+    const double S = 1e-6 * s;
+    Eigen::Vector3d n = RandomUnit(rng);
+    double O = 2.5 + 0.05 * g(rng);
+    Eigen::Vector3d r = 100.0 * Eigen::Vector3d(g(rng), g(rng), g(rng));
+    const double sigma = 4e-4;
+    const AccelerometerFrame moved = LinearisedFrame(frame, J, dp);
+    // Noise-free voltage at the linearised input: the residual is zero.
+    const double v = AccelerometerModel(S, n, O, r, moved);
+    std::unique_ptr<ceres::CostFunction> cost(
+        NewAccelerometerRigCost(&frame, &J, v, sigma, 1e-6));
+    const double* params[] = {&s, n.data(), &O, r.data(), dp};
+    double e = 1.0;
+    ASSERT_TRUE(cost->Evaluate(params, &e, nullptr));
+    EXPECT_NEAR(e, 0.0, 1e-9);
+    // At δp = 0 it is the plain cost function.
+    const double zero[kMaxRigParameters] = {};
+    const double* params0[] = {&s, n.data(), &O, r.data(), zero};
+    std::unique_ptr<ceres::CostFunction> plain(
+        NewAccelerometerCost(&frame, v, sigma, 1e-6));
+    const double* plain_params[] = {&s, n.data(), &O, r.data()};
+    double e0 = 0.0, ep = 1.0;
+    ASSERT_TRUE(cost->Evaluate(params0, &e0, nullptr));
+    ASSERT_TRUE(plain->Evaluate(plain_params, &ep, nullptr));
+    EXPECT_NEAR(e0, ep, 1e-9);
+
+    ceres::GradientChecker checker(cost.get(), &manifolds, ceres::NumericDiffOptions());
+    ceres::GradientChecker::ProbeResults results;
+    EXPECT_TRUE(checker.Probe(params, kRelativePrecision, &results)) << results.error_log;
+  }
+}
+
+TEST(GyroscopeRigCost, IsTheModelAtTheLinearisedInputAndPassesTheGradientChecker) {
+  std::mt19937 rng(10);
+  std::normal_distribution<double> g(0.0, 1.0);
+  std::unique_ptr<ceres::Manifold> sphere(NewAxisManifold());
+  const std::vector<const ceres::Manifold*> manifolds = {nullptr, sphere.get(), nullptr,
+                                                         nullptr};
+  for (int k = 0; k < kTrials; ++k) {
+    const Eigen::Vector3d omega = 3.0 * Eigen::Vector3d(g(rng), g(rng), g(rng));
+    GyroFrameJacobian J;
+    for (int a = 0; a < 3; ++a)
+      for (int q = 0; q < kMaxRigParameters; ++q) J(a, q) = 0.05 * g(rng);
+    double dp[kMaxRigParameters];
+    for (double& x : dp) x = 0.2 * g(rng);
+    Eigen::Vector3d moved = omega;
+    for (int q = 0; q < kMaxRigParameters; ++q)
+      for (int a = 0; a < 3; ++a) moved[a] += J(a, q) * dp[q];
+    double S = 0.076 * (1.0 + 0.1 * g(rng));
+    Eigen::Vector3d n = RandomUnit(rng);
+    double O = 2.5 + 0.05 * g(rng);
+    const double sigma = 3e-4;
+    const double v = GyroscopeModel(S, n, O, moved);
+    std::unique_ptr<ceres::CostFunction> cost(NewGyroscopeRigCost(&omega, &J, v, sigma));
+    const double* params[] = {&S, n.data(), &O, dp};
+    double e = 1.0;
+    ASSERT_TRUE(cost->Evaluate(params, &e, nullptr));
+    EXPECT_NEAR(e, 0.0, 1e-9);
+    ceres::GradientChecker checker(cost.get(), &manifolds, ceres::NumericDiffOptions());
+    ceres::GradientChecker::ProbeResults results;
+    EXPECT_TRUE(checker.Probe(params, kRelativePrecision, &results)) << results.error_log;
+  }
+}
+
 TEST(AccelerometerModel, RotatingElementSeesCentripetalAcceleration) {
   // Spin about z at ω = 2 rad/s, element at r = (100, 0, 0) mm, origin at rest in free
   // fall-free lab: a = ω × (ω × r) = (−400, 0, 0) mm/s²; with g = (0, 0, −g₀) in {H}
