@@ -165,12 +165,14 @@ TEST(RigParameterOptions, RefusesTheSliderWithTheOrigin) {
   EXPECT_FALSE(o.Check().ok());
 }
 
-// The lab's dp.yaml is wrong by +0.3° in the first joint's zero (the helmet was
-// simulated on the true rig). Without the flag the axes are biased by it; with
-// --refine_encoder_zeros the zero is recovered within 3σ and the axes improve; with the
-// flags off the output carries nothing new.
-TEST(RefineRigParameters, RecoversAWrongEncoderZero) {
-  const double kZeroError = 0.3;  // deg
+// The lab's dp.yaml is wrong by +0.3° in the first joint's zero and by +2 mm in the
+// slider (the helmet was simulated on the true rig). Without the flags the axes are
+// biased by it; with --refine_encoder_zeros --refine_dp_slider the zero and the slider
+// are recovered within 3σ and the axes improve; with the flags off the output carries
+// nothing new.
+TEST(RefineRigParameters, RecoversAWrongEncoderZeroAndSlider) {
+  const double kZeroError = 0.3;    // deg
+  const double kSliderError = 2.0;  // mm, along +x (the slider direction of dp.yaml)
   sim::CampaignOptions options = ShortCampaign(0.25, 5);
   StatusOr<SimulatedSession> s = SimulateSession(options, "refine_rig_zero");
   ASSERT_TRUE(s.ok()) << s.status().message();
@@ -178,13 +180,17 @@ TEST(RefineRigParameters, RecoversAWrongEncoderZero) {
   const double true_zero = options.truth.dp_zero1_deg;
   for (TrialEntry& e : session.trials)
     if (e.rig == "dp.yaml" && e.rig_description)
+    {
       e.rig_description->joints[0].zero_deg += kZeroError;
+      e.rig_description->mount.origin_mm.x() += kSliderError;
+    }
 
   RefineOptions off;
   StatusOr<RefineResult> r_off = Refine({session}, std::nullopt, off, nullptr);
   ASSERT_TRUE(r_off.ok()) << r_off.status().message();
   RefineOptions on;
   on.rig.encoder_zeros = true;
+  on.rig.dp_slider = true;
   StatusOr<RefineResult> r_on = Refine({session}, std::nullopt, on, nullptr);
   ASSERT_TRUE(r_on.ok()) << r_on.status().message();
 
@@ -219,6 +225,15 @@ TEST(RefineRigParameters, RecoversAWrongEncoderZero) {
       EXPECT_LT(sd, 0.05);  // degrees: a zero is located, not merely bounded
     }
   }
+  const RigParameters& dp = r_on->rigs[2];
+  ASSERT_EQ(dp.name, "dp.yaml");
+  ASSERT_TRUE(dp.Free(kRigSlider));
+  const double slider = (dp.nominal.mount.origin_mm.x() + dp.p[kRigSlider]);
+  const double slider_sd = std::sqrt(dp.covariance(kRigSlider, kRigSlider));
+  std::printf("dp.yaml slider: refined %.3f mm true %.3f σ %.3f\n", slider,
+              options.truth.dp_slider_mm, slider_sd);
+  EXPECT_LT(std::abs(slider - options.truth.dp_slider_mm), 3.0 * slider_sd);
+  EXPECT_LT(slider_sd, 0.5);  // mm: the dynamic DP trial locates it
   const ChannelErrors e_off = AccelerometerErrors(c_off, s->truth);
   const ChannelErrors e_on = AccelerometerErrors(r_on->calibration, s->truth);
   std::printf("axis error rms: flag off %.4f°, on %.4f° (reported σ %.4f°)\n",
@@ -234,8 +249,8 @@ TEST(RefineRigParameters, RecoversAWrongEncoderZero) {
   const nlohmann::ordered_json& cov = r_on->calibration.covariance;
   ASSERT_TRUE(cov.contains("joint"));
   EXPECT_NE(cov["cross_channel"], "zero (channels share no parameter)");
-  // 20 × (7 + 1) + 3 × (4 + 1) channel coordinates + 1 + 1 + 2 zeros.
-  EXPECT_EQ(cov["joint"]["parameters"].size(), 20u * 8 + 3 * 5 + 4);
+  // 20 × (7 + 1) + 3 × (4 + 1) channel coordinates + 1 + 1 + 2 zeros + the slider.
+  EXPECT_EQ(cov["joint"]["parameters"].size(), 20u * 8 + 3 * 5 + 5);
 }
 
 // Exact gauges are reported and held, never hidden (calib/rig_parameters.h "Gauge"):
