@@ -65,6 +65,10 @@
 //    Δ ({H}) turns a₀ into a₀ + W Δ, absorbed exactly by rᵢ → rᵢ − Δ. With every rig's
 //    origin (or slider) refined, the common Δ is fixed only by so_motion trials (W = RᵀR̈
 //    from the markers; weak).
+// Caution (measured): the common rotation of all mounts, fixed only by so_motion (yaw)
+// and rest (tilt), scattered by 0.03–0.06° against a reported σ of 0.01–0.017° on the
+// true rigs of two short simulated campaigns (seeds 5, 6, also with 8× less marker
+// noise), i.e. its σ is optimistic by ~3×; the zeros and the slider were within 2σ.
 // These are found numerically, not assumed: before the first solve, the whitened normal
 // matrix H (no loss) is reduced to the selected rig slots by the Schur complement over
 // each channel's own parameters, S = Σ_c (H_rr − H_rc H_cc⁺ H_cr), and column-scaled by

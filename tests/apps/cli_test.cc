@@ -195,6 +195,23 @@ TEST_F(CommandLine, RefineWritesUncertaintiesAndRefusesAnUnknownLoss) {
   EXPECT_FALSE(FileExists(out + "/other.json"));
 }
 
+TEST_F(CommandLine, RefineRigFlagsReachTheOutputAndExcludeEachOther) {
+  const std::string out = FreshDir("cli_refine_rig");
+  auto r = RunShct("refine --quiet --refine_mount_origin --refine_dp_slider --session=" +
+                   *dir_ + "/session.yaml --out=" + out + "/helmet.json");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("--refine_dp_slider"), std::string::npos) << r.err;
+  EXPECT_EQ(Lines(r.err), 1) << r.err;
+  EXPECT_EQ(ListDir(out), "") << "a failed command left files behind";
+  r = RunShct("refine --quiet --refine_dp_slider --rig_max_passes=1 --session=" + *dir_ +
+              "/session.yaml --out=" + out + "/helmet.json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string json = ReadFile(out + "/helmet.json");
+  EXPECT_NE(json.find("\"rig_parameters\""), std::string::npos);
+  EXPECT_NE(json.find("\"slider_mm\""), std::string::npos);
+  EXPECT_NE(json.find("\"joint\""), std::string::npos);
+}
+
 TEST(Cli, InspectOfMissingManifestNamesIt) {
   const auto r = RunShct("inspect --session=/nonexistent/s.yaml");
   EXPECT_NE(r.exit_code, 0);
