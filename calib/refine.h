@@ -189,7 +189,9 @@ struct RefineTrial {
   std::vector<std::vector<double>> gyro_v;   // [gyro][frame]; empty with omega
   // Rig parameters (header): the index of the trial's rig in the RigParameters given to
   // CollectRefineData, or -1; with rig >= 0, ∂(a₀ − g, W)/∂δp per kept frame and, with
-  // gyros, ∂ω/∂δp per kept frame (parallel to frames / omega_rad_s).
+  // gyros, ∂ω/∂δp per kept frame (parallel to frames / omega_rad_s). Averaging frames
+  // (e.g. over bins) extends to them exactly: the mean of f(p₀) + J δp is
+  // mean f(p₀) + (mean J) δp.
   int rig = -1;
   std::vector<AccelerometerFrameJacobian> frame_jacobians;
   std::vector<GyroFrameJacobian> omega_jacobians;

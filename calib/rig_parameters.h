@@ -113,8 +113,9 @@ struct RigParameterOptions {
   // ... or below this fraction of its σ (of the pass's covariance).
   double relative_tolerance = 0.01;
   // Selected slots whose unexplained information fraction (header) is below this are
-  // held and reported. Exact gauges give ~1e-12 (rounding of the Schur complement);
-  // the weakest real rig parameter of a campaign is ≳ 1e-4.
+  // held and reported. Exact gauges give ≲ 1e-14 (rounding of the Schur complement);
+  // the weakest real combination of a short simulated campaign with every flag (the
+  // common translation of the origins, fixed by so_motion only) gave 3e-5.
   double min_information_fraction = 1e-7;
 
   bool Any() const { return encoder_zeros || mount_rotation || mount_origin || dp_slider; }

@@ -255,7 +255,10 @@ TEST(RefineRigParameters, RecoversAWrongEncoderZeroAndSlider) {
 
 // Exact gauges are reported and held, never hidden (calib/rig_parameters.h "Gauge"):
 // with zeros, mount rotation and origin refined, the DP's last joint zero is a mount
-// rotation about that axis, and the MP mount origin along its only axis moves nothing.
+// rotation about that axis, the MP mount origin along its only axis moves nothing, and
+// each MP's zero is a mount rotation about its axis line (rotation + origin): 5 exact
+// gauges. Without so_motion trials, the common rotation about gravity_in_helmet and the
+// common translation of the origins are free too: 4 more.
 TEST(RefineRigParameters, ReportsTheGaugeOfTheLastJointZeroAndTheMount) {
   sim::CampaignOptions options = ShortCampaign(0.25, 6);
   StatusOr<SimulatedSession> s = SimulateSession(options, "refine_rig_gauge");
@@ -285,6 +288,23 @@ TEST(RefineRigParameters, ReportsTheGaugeOfTheLastJointZeroAndTheMount) {
     for (int k = 0; k < kMaxRigParameters; ++k)
       if (rig.held[k]) EXPECT_EQ(rig.p[k], 0.0) << rig.name << " " << RigSlotName(k);
   EXPECT_EQ(r->calibration.provenance["unobservable"].size(), r->unobservable.size());
+  auto held = [](const RefineResult& res, int first, int last) {
+    int n = 0;
+    for (const RigParameters& rig : res.rigs)
+      for (int k = first; k <= last; ++k) n += rig.held[k] ? 1 : 0;
+    return n;
+  };
+  EXPECT_EQ(held(*r, 0, kMaxRigParameters - 1), 5);
+
+  o.use_so_motion = false;
+  StatusOr<RefineResult> no_so = Refine({s->session}, std::nullopt, o, nullptr);
+  ASSERT_TRUE(no_so.ok()) << no_so.status().message();
+  for (const std::string& u : no_so->unobservable) std::printf("no SO: %s\n", u.c_str());
+  EXPECT_EQ(held(*no_so, 0, kMaxRigParameters - 1), 9);
+  // The 3 of the common translation among the origins (2 were held with SO) ...
+  EXPECT_EQ(held(*no_so, kRigOriginX, kRigOriginZ), held(*r, kRigOriginX, kRigOriginZ) + 3);
+  // ... and the yaw among the rotations and last-joint zeros.
+  EXPECT_EQ(held(*no_so, kRigZero1, kRigRotZ), held(*r, kRigZero1, kRigRotZ) + 1);
 }
 
 }  // namespace
