@@ -643,6 +643,21 @@ StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
                          summary.BriefReport());
   for (AccParams& a : acc) a.n.normalize();  // on the sphere already; rounding only
   for (GyroParams& g : gyr) g.n.normalize();
+  // (S, n) and (−S, −n) are the same model (header "Gauge"). A well-excited channel
+  // stays at S > 0 from its start; one the trials barely excite can wander across
+  // S = 0 (a gyro seeing only the residual rates of the DP holds). Report it with
+  // S > 0, as the data contract requires (SPEC §5.4), before the covariance is taken.
+  auto flip = [&](const std::string& channel, double* S, Eigen::Vector3d* n) {
+    if (!(*S < 0.0)) return;
+    *S = -*S;
+    *n = -*n;
+    Warn(warnings, &provenance,
+         "refine: " + channel +
+             ": the solve crossed S = 0 (barely excited by these trials); reported as "
+             "(−S, −n), the same model");
+  };
+  for (size_t i = 0; i < na; ++i) flip(data.accelerometers[i], &acc[i].s, &acc[i].n);
+  for (size_t j = 0; j < ng; ++j) flip(data.gyroscopes[j], &gyr[j].s, &gyr[j].n);
 
   // ---- Residual statistics per trial and channel.
   const double a_scale = loss ? options.loss_scale_sigma : HUGE_VAL;
@@ -740,24 +755,64 @@ StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
     }
     return !pairs.empty() && covariance->Compute(pairs, &problem);
   };
+  // Whitened normal matrix JᵀJ of one channel in its tangent coordinates (loss applied,
+  // as ceres::Covariance uses it); false if the evaluation fails.
+  auto normal_matrix = [&](const ChannelBlocks& cb, Eigen::MatrixXd* JtJ) {
+    ceres::Problem::EvaluateOptions eo;
+    eo.parameter_blocks = cb.blocks;
+    eo.residual_blocks = cb.gyro ? gyro_blocks[cb.index] : acc_blocks[cb.index];
+    eo.apply_loss_function = true;
+    eo.num_threads = options.num_threads;
+    ceres::CRSMatrix J;
+    if (!problem.Evaluate(eo, nullptr, nullptr, nullptr, &J)) return false;
+    *JtJ = Eigen::MatrixXd::Zero(J.num_cols, J.num_cols);
+    for (int row = 0; row < J.num_rows; ++row) {
+      for (int p = J.rows[row]; p < J.rows[row + 1]; ++p)
+        for (int q = J.rows[row]; q < J.rows[row + 1]; ++q)
+          (*JtJ)(J.cols[p], J.cols[q]) += J.values[p] * J.values[q];
+    }
+    return true;
+  };
+  // Tangent names: S, n_t1, n_t2, (r_x, r_y, r_z), O.*
+  auto tangent_names = [&](const ChannelBlocks& cb) {
+    std::vector<std::string> tnames = {"S", "n_t1", "n_t2"};
+    if (!cb.gyro) tnames.insert(tnames.end(), {"r_x", "r_y", "r_z"});
+    for (size_t k = 0; k < ns; ++k) tnames.push_back("O." + data.sessions[k]);
+    return tnames;
+  };
+  // The weak directions of a normal matrix, for the message: the weakest, and every
+  // other below min_reciprocal_condition or 10⁻⁶ of the largest eigenvalue (10⁻³ in
+  // singular value: known 1000× worse than a well-posed parameter is as good as not
+  // known), so that a channel with several (r_x, r_y, r_z) has them all named.
+  auto weak_directions = [&](const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>& eig,
+                             const std::vector<std::string>& tnames) {
+    const double lmax = eig.eigenvalues().maxCoeff();
+    const double below = std::max(options.min_reciprocal_condition, 1e-6) * lmax;
+    std::string weak;
+    for (Eigen::Index k = 0; k < eig.eigenvalues().size(); ++k) {
+      if (k > 0 && !(eig.eigenvalues()[k] < below)) break;
+      weak += (weak.empty() ? "" : "; ") + DirectionText(eig.eigenvectors().col(k), tnames);
+    }
+    return weak;
+  };
+  auto hold = [&](ChannelBlocks* cb, const std::string& why) {
+    const std::string msg =
+        cb->channel + ": not observable by these trials (" + why +
+        "); held constant for the covariance, no std reported";
+    result.unobservable.push_back(msg);
+    Warn(warnings, &provenance, "refine: " + msg);
+    cb->constant = true;
+    for (double* b : cb->blocks) problem.SetParameterBlockConstant(b);
+  };
   if (options.compute_covariance) {
     result.covariance_computed = compute_covariance();
     if (!result.covariance_computed) {
       // Rank check per channel: column-scaled whitened normal matrix in tangent space.
+      // A channel may have several weak directions (a gyro that never turns: S, n_t1
+      // and n_t2); all are named.
       for (ChannelBlocks& cb : channel_blocks) {
-        ceres::Problem::EvaluateOptions eo;
-        eo.parameter_blocks = cb.blocks;
-        eo.residual_blocks = cb.gyro ? gyro_blocks[cb.index] : acc_blocks[cb.index];
-        eo.apply_loss_function = true;
-        eo.num_threads = options.num_threads;
-        ceres::CRSMatrix J;
-        if (!problem.Evaluate(eo, nullptr, nullptr, nullptr, &J)) continue;
-        Eigen::MatrixXd JtJ = Eigen::MatrixXd::Zero(J.num_cols, J.num_cols);
-        for (int row = 0; row < J.num_rows; ++row) {
-          for (int p = J.rows[row]; p < J.rows[row + 1]; ++p)
-            for (int q = J.rows[row]; q < J.rows[row + 1]; ++q)
-              JtJ(J.cols[p], J.cols[q]) += J.values[p] * J.values[q];
-        }
+        Eigen::MatrixXd JtJ;
+        if (!normal_matrix(cb, &JtJ)) continue;
         const Eigen::VectorXd d =
             JtJ.diagonal().cwiseMax(1e-300).cwiseSqrt().cwiseInverse();
         const Eigen::MatrixXd scaled = d.asDiagonal() * JtJ * d.asDiagonal();
@@ -765,20 +820,57 @@ StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
         const double lmax = eig.eigenvalues().maxCoeff();
         const double rcond = lmax > 0 ? eig.eigenvalues()[0] / lmax : 0.0;
         if (rcond >= options.min_reciprocal_condition) continue;
-        // Tangent names: S, n_t1, n_t2, (r_x, r_y, r_z), O.*
-        std::vector<std::string> tnames = {"S", "n_t1", "n_t2"};
-        if (!cb.gyro) tnames.insert(tnames.end(), {"r_x", "r_y", "r_z"});
-        for (size_t k = 0; k < ns; ++k) tnames.push_back("O." + data.sessions[k]);
-        const std::string msg = cb.channel + ": not observable by these trials (rcond " +
-                                Num(rcond) + "; weakest " +
-                                DirectionText(eig.eigenvectors().col(0), tnames) +
-                                "); held at its initial value, no std reported";
-        result.unobservable.push_back(msg);
-        Warn(warnings, &provenance, "refine: " + msg);
-        cb.constant = true;
-        for (double* b : cb.blocks) problem.SetParameterBlockConstant(b);
+        hold(&cb, "rcond " + Num(rcond) + "; weakest " +
+                      weak_directions(eig, tangent_names(cb)));
       }
       if (!result.unobservable.empty()) result.covariance_computed = compute_covariance();
+      if (!result.covariance_computed) {
+        // ceres::Covariance (SuiteSparseQR) drops a column whose remaining norm is
+        // below 20 (m + n) ε times the LARGEST column norm of the whole Jacobian: a
+        // test that is not column-scaled, so a channel whose Jacobian is small next to
+        // other channels' (a gyro's S and n when ω ≈ 0) fails it while passing the
+        // scaled check above, and makes the joint computation fail for every channel.
+        // Find those channels one at a time (each alone free, the others constant;
+        // channels share no parameter, so this is the same test on that channel's
+        // columns), hold them, and recompute for the rest.
+        std::vector<double*> made_constant;
+        for (ChannelBlocks& cb : channel_blocks)
+          for (double* b : cb.blocks)
+            if (!problem.IsParameterBlockConstant(b)) {
+              problem.SetParameterBlockConstant(b);
+              made_constant.push_back(b);
+            }
+        std::vector<ChannelBlocks*> failed;
+        for (ChannelBlocks& cb : channel_blocks) {
+          if (cb.constant) continue;
+          for (double* b : cb.blocks) problem.SetParameterBlockVariable(b);
+          ceres::Covariance::Options co;
+          co.algorithm_type = ceres::SPARSE_QR;
+          co.num_threads = options.num_threads;
+          co.apply_loss_function = true;
+          ceres::Covariance alone(co);
+          std::vector<std::pair<const double*, const double*>> pairs;
+          for (size_t a = 0; a < cb.blocks.size(); ++a)
+            for (size_t b = a; b < cb.blocks.size(); ++b)
+              pairs.push_back({cb.blocks[a], cb.blocks[b]});
+          if (!alone.Compute(pairs, &problem)) failed.push_back(&cb);
+          for (double* b : cb.blocks) problem.SetParameterBlockConstant(b);
+        }
+        for (double* b : made_constant) problem.SetParameterBlockVariable(b);
+        for (ChannelBlocks* cb : failed) {
+          // Name its weak directions in the solve's own units (what the QR sees).
+          std::string why = "ceres::Covariance rank-deficient on this channel's columns";
+          Eigen::MatrixXd JtJ;
+          if (normal_matrix(*cb, &JtJ)) {
+            Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(JtJ);
+            const double lmax = eig.eigenvalues().maxCoeff();
+            why += "; unscaled rcond " + Num(lmax > 0 ? eig.eigenvalues()[0] / lmax : 0.0) +
+                   "; weakest " + weak_directions(eig, tangent_names(*cb));
+          }
+          hold(cb, why);
+        }
+        if (!failed.empty()) result.covariance_computed = compute_covariance();
+      }
       if (!result.covariance_computed)
         Warn(warnings, &provenance,
              "refine: ceres::Covariance failed; no std or covariance reported");

@@ -49,8 +49,10 @@
 // Gauge. {H} is fixed by the rigs' mounts and the cross (the rig descriptions and the
 // marker model are inputs, not parameters), so nothing is held constant: every S, n, r,
 // O is a free parameter. The only symmetry, (S, n) → (−S, −n), is discrete; the solve
-// starts from S > 0 and stays there. A direction the trials do not excite is a rank
-// problem and is reported (RefineResult::unobservable), never hidden.
+// starts from S > 0 and stays there when the channel is excited (a barely excited one
+// that crosses S = 0 is reported as (−S, −n), with a warning). A direction the trials
+// do not excite is a rank problem and is reported (RefineResult::unobservable), never
+// hidden.
 //
 // Structure and solver. Channels share no parameter (the kinematics are inputs), so the
 // problem is block-diagonal: one block per channel of 1 + 2 (tangent of n) + 3 (r,
@@ -81,8 +83,15 @@
 // std.position_mm, and std.offset / session_offsets[k].std. The top-level offset is the
 // last session's. If ceres::Covariance fails (rank deficiency), each channel's whitened
 // normal matrix is examined (column-scaled eigen-decomposition); channels whose
-// reciprocal condition is below min_reciprocal_condition are reported with their weakest
-// parameter combination, held constant, and the covariance of the others recomputed.
+// reciprocal condition is below min_reciprocal_condition are reported with every
+// parameter combination below it, held constant, and the covariance of the others
+// recomputed. If that still fails (SuiteSparseQR's rank test is not column-scaled: its
+// tolerance is relative to the largest column of the whole Jacobian, so a channel with
+// a tiny but independent Jacobian, e.g. a gyro's S and n with ω ≈ 0, fails it), each
+// remaining channel is tested alone (ceres::Covariance with the other channels held
+// constant); those that fail are reported with their weakest combinations in the
+// solve's units and held too, and the covariance of the rest is recomputed. A held
+// channel keeps its solved values but gets no std and no covariance block.
 //
 // Initial values (`init` absent): the linear DP calibration (calib/dp_calibration.h) of
 // the first session for S, n, r, the linear gyro calibration (calib/gyro_calibration.h)
@@ -208,7 +217,10 @@ struct RefineResult {
   Calibration initial;  // the starting point, same layout (no std)
   std::vector<ResidualStats> residuals;
   std::vector<double> acc_sigma_v, gyro_sigma_v;
-  // "acc_7: r_z (weakest: 0.98·r_z + 0.12·O) rcond 3e-14" for every rank problem.
+  // One per channel held for a rank problem, e.g. "gyro_1: not observable by these
+  // trials (rcond 0; weakest 1.00·S; 1.00·n_t1; 1.00·n_t2); held constant for the
+  // covariance, no std reported" (tangent names S, n_t1, n_t2, r_x, r_y, r_z,
+  // O.<session>).
   std::vector<std::string> unobservable;
   bool covariance_computed = false;
   std::string solver_report;  // ceres::Solver::Summary::BriefReport()
