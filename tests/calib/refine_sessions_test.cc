@@ -2,6 +2,8 @@
 // with drifted offsets, the unobservable-parameter fallback of the covariance, and the
 // cost functions on the simulator's exact kinematics.
 
+#include <ceres/cost_function.h>
+#include <ceres/manifold.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -436,6 +438,75 @@ TEST(RefineUnobservable, StaticHoldsAloneLeaveEveryPositionUnobservable) {
   EXPECT_EQ(warned, r->unobservable.size());
   StatusOr<Calibration> back = WrittenAndRead(c, "refine_unobservable_dp");
   ASSERT_TRUE(back.ok()) << back.status().message();
+}
+
+// ---------------------------------------------------------------------------------
+// The models on the simulator's exact kinematics.
+
+TEST(RefineModels, CostFunctionsVanishOnNoiseFreeTrialsWithTheirExactKinematics) {
+  // Noise-free trials of every kind the refinement fits, with the simulator's own true
+  // ω̇, (a₀ − g), ω per frame (sim/trial_simulation.h) instead of the filtered ones of
+  // CollectRefineData (refine_test.cc covers those): each cost function at the true
+  // S, n, r, O must then vanish to the simulator's differentiation error.
+  //   Accelerometer: the simulator differentiates each ELEMENT's world position (p̈ by
+  //   the 5-point stencil), the model takes (a₀ − g) + W r from the origin's p̈ and
+  //   the ω, ω̇ stencils; sim/differentiation.h bounds p̈ by ~8e-3 mm/s² and ω̇ by
+  //   2e-5 rad/s² (× |r| ≤ 200 mm: 4e-3 mm/s²), so |model − V| ≲ 2e-6 V/(mm/s²) ×
+  //   1.2e-2 mm/s² ≈ 2.5e-8 V; bound 1e-7 V.
+  //   Gyro: the simulator's ω IS the kinematics' ω: only the rounding of S nᵀω + O
+  //   (~1e-15 V) is left; bound 1e-12 V.
+  // Either is ≥ 4000× below the 0.4 mV noise; a sign, frame or unit error would leave
+  // ~S g₀ ≈ 2e-2 V (accelerometer) or ~S |ω| ≈ 0.1 V (gyro).
+  sim::CampaignOptions options = Short(44);
+  options.noise = sim::NoiseOptions::NoiseFree();
+  StatusOr<sim::Campaign> campaign = sim::Campaign::Create(options);
+  ASSERT_TRUE(campaign.ok()) << campaign.status().message();
+  const sim::HelmetTruth& helmet = campaign->helmet();
+  const sim::SessionOffsetsTruth& offsets = campaign->session_offsets()[0];
+  constexpr double kSigma = 4e-4;     // whitening σ, V (any positive value)
+  constexpr double kAccUnit = 1e-6;   // the refinement's sensitivity unit (refine.cc)
+  std::unique_ptr<ceres::Manifold> sphere(NewAxisManifold());
+  for (const char* file : {"rest.csv", "mp_x.csv", "mp_y.csv", "dp_static.csv",
+                           "dp_dynamic.csv", "so_motion.csv"}) {
+    const sim::SimulatedTrial t = campaign->Simulate(campaign->FindTrial(0, file));
+    ASSERT_FALSE(t.truth_kinematics.empty()) << file;
+    double max_acc = 0.0, max_gyro = 0.0, max_f = 0.0;
+    for (size_t f = 0; f < t.truth_kinematics.size(); ++f) {
+      const KinematicsSample& k = t.truth_kinematics[f];
+      AccelerometerFrame frame;
+      frame.a0_minus_g = k.a;
+      frame.W = AngularAccelerationMatrix(k.w, k.wdot);
+      max_f = std::max(max_f, k.a.norm());
+      for (size_t i = 0; i < helmet.accelerometers.size(); ++i) {
+        const sim::AccelerometerTruth& a = helmet.accelerometers[i];
+        const double v = t.trial.Column(a.channel)[f];
+        std::unique_ptr<ceres::CostFunction> cost(
+            NewAccelerometerCost(&frame, v, kSigma, kAccUnit));
+        double s = a.sensitivity / kAccUnit, o = offsets.acc_v[i];
+        Eigen::Vector3d n = a.axis, r = a.position_mm;
+        const double* params[] = {&s, n.data(), &o, r.data()};
+        double e = 0.0;
+        ASSERT_TRUE(cost->Evaluate(params, &e, nullptr));
+        max_acc = std::max(max_acc, std::abs(e) * kSigma);
+      }
+      for (size_t j = 0; j < helmet.gyroscopes.size(); ++j) {
+        const sim::GyroscopeTruth& g = helmet.gyroscopes[j];
+        const double v = t.trial.Column(g.channel)[f];
+        std::unique_ptr<ceres::CostFunction> cost(NewGyroscopeCost(&k.w, v, kSigma));
+        double s = g.sensitivity, o = offsets.gyro_v[j];
+        Eigen::Vector3d n = g.axis;
+        const double* params[] = {&s, n.data(), &o};
+        double e = 0.0;
+        ASSERT_TRUE(cost->Evaluate(params, &e, nullptr));
+        max_gyro = std::max(max_gyro, std::abs(e) * kSigma);
+      }
+    }
+    std::printf("%-15s %6zu frames: max |model − V| acc %.2g V, gyro %.2g V (|a₀ − g| ≤ %.0f)\n",
+                file, t.truth_kinematics.size(), max_acc, max_gyro, max_f);
+    EXPECT_LT(max_acc, 1e-7) << file;
+    EXPECT_LT(max_gyro, 1e-12) << file;
+    EXPECT_GT(max_f, 0.5 * options.truth.gravity_mm_s2) << file;  // the data is not empty
+  }
 }
 
 }  // namespace

@@ -79,6 +79,17 @@ TEST(GyroscopeCost, MatchesTheModelAndPassesTheGradientChecker) {
     double e = 0.0;
     ASSERT_TRUE(cost->Evaluate(params, &e, nullptr));
     EXPECT_NEAR(e, (GyroscopeModel(S, n, O, omega) - v) / sigma, 1e-9);
+    // Sign: a larger measured voltage gives a smaller residual; the residual grows with
+    // the rate along the axis by S/σ per rad/s.
+    std::unique_ptr<ceres::CostFunction> higher(NewGyroscopeCost(&omega, v + sigma, sigma));
+    double e2 = 0.0;
+    ASSERT_TRUE(higher->Evaluate(params, &e2, nullptr));
+    EXPECT_NEAR(e2, e - 1.0, 1e-9);
+    const Eigen::Vector3d faster = omega + 1e-3 * n;
+    std::unique_ptr<ceres::CostFunction> turning(NewGyroscopeCost(&faster, v, sigma));
+    double e3 = 0.0;
+    ASSERT_TRUE(turning->Evaluate(params, &e3, nullptr));
+    EXPECT_NEAR(e3 - e, 1e-3 * S / sigma, 1e-6);
     ceres::GradientChecker checker(cost.get(), &manifolds, ceres::NumericDiffOptions());
     ceres::GradientChecker::ProbeResults results;
     EXPECT_TRUE(checker.Probe(params, kRelativePrecision, &results)) << results.error_log;
