@@ -3,9 +3,13 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <sstream>
 
 #include <gtest/gtest.h>
 
+#include "core/calibration.h"
+#include "io/calibration_json.h"
 #include "tests/apps/cli_util.h"
 
 namespace shct {
@@ -193,6 +197,85 @@ TEST_F(CommandLine, RefineWritesUncertaintiesAndRefusesAnUnknownLoss) {
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.err.find("--loss=tukey"), std::string::npos) << r.err;
   EXPECT_FALSE(FileExists(out + "/other.json"));
+}
+
+// Several sessions from the command line (comma-separated --session): one offset per
+// session and channel, each with its std and near the simulator's truth.
+TEST(Cli, RefineOfTwoSessionsWritesEverySessionsOffsets) {
+  const std::string dir = FreshDir("cli_refine_sessions");
+  auto r = RunShct("simulate --quiet --seed=6 --duration_scale=0.1 --sessions=2 --out=" + dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = RunShct("refine --quiet --session=" + dir + "/session.yaml," + dir +
+              "/session_2/session.yaml --out=" + dir + "/refined.json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  StatusOr<Calibration> c = ReadCalibrationJson(dir + "/refined.json");
+  ASSERT_TRUE(c.ok()) << c.status().message();
+  StatusOr<Calibration> truth = ReadCalibrationJson(dir + "/truth.json");
+  ASSERT_TRUE(truth.ok()) << truth.status().message();
+  ASSERT_EQ(c->session_offsets.size(), 2u);
+  ASSERT_EQ(truth->session_offsets.size(), 2u);
+  const size_t channels = c->accelerometers.size() + c->gyroscopes.size();
+  EXPECT_EQ(channels, 23u);
+  for (size_t k = 0; k < 2; ++k) {
+    const SessionOffsets& est = c->session_offsets[k];
+    EXPECT_EQ(est.session, "session_" + std::to_string(k + 1));
+    EXPECT_EQ(est.session, truth->session_offsets[k].session);
+    ASSERT_EQ(est.channels.size(), channels) << est.session;
+    std::map<std::string, double> true_offset;
+    for (const auto& [ch, o] : truth->session_offsets[k].channels) true_offset[ch] = o.offset;
+    for (const auto& [ch, o] : est.channels) {
+      ASSERT_TRUE(o.std.has_value()) << est.session << " " << ch;
+      ASSERT_TRUE(true_offset.count(ch)) << ch;
+      // 46 offsets: P(any beyond 4.5σ) ≈ 46 × 6.8e-6 ≈ 3e-4 for honest σ (the 3σ
+      // statistics of the sessions are tests/calib/refine_sessions_test.cc's).
+      EXPECT_LT(std::abs(o.offset - true_offset[ch]), 4.5 * *o.std) << est.session << " " << ch;
+    }
+  }
+  // The top level carries the last session's offsets (SPEC §5.4).
+  EXPECT_EQ(c->accelerometers[0].offset, c->session_offsets[1].channels[0].second.offset);
+  EXPECT_NE(ReadFile(dir + "/refined.json").find("\"session_2\""), std::string::npos);
+  std::filesystem::remove_all(dir);  // ~30 MB of trials
+}
+
+// Trials that leave parameters unobservable: the command reports them, still exits 0
+// and writes a valid calibration with std where it is known. The manifest keeps only
+// the SO trials and rest (the rig trials are dropped), the initial values come from
+// --init: the gyros then have rows on rest only, where ω = 0, so their S and n are not
+// observable; the accelerometers are, by the SO tumble.
+TEST_F(CommandLine, RefineReportsUnobservableGyrosAndStillWritesTheCalibration) {
+  const std::string out = FreshDir("cli_refine_unobservable");
+  std::string manifest;
+  {
+    std::stringstream in(ReadFile(*dir_ + "/session.yaml"));
+    for (std::string line; std::getline(in, line);) {
+      if (line.find("kind: mp") != std::string::npos ||
+          line.find("kind: dp_") != std::string::npos)
+        continue;
+      manifest += line + "\n";
+    }
+  }
+  ASSERT_NE(manifest.find("kind: so_motion"), std::string::npos);
+  ASSERT_NE(manifest.find("kind: rest"), std::string::npos);
+  const std::string so_only = *dir_ + "/so_and_rest_only.yaml";  // beside the trials
+  std::ofstream(so_only) << manifest;
+  const auto r = RunShct("refine --init=" + *dir_ + "/truth.json --session=" + so_only +
+                         " --out=" + out + "/helmet.json");
+  std::filesystem::remove(so_only);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* g : {"gyro_1", "gyro_2", "gyro_3"}) {
+    EXPECT_NE(r.out.find(std::string("UNOBSERVABLE ") + g + ": not observable"),
+              std::string::npos) << r.out;
+    EXPECT_NE(r.err.find(std::string("warning: refine: ") + g + ": not observable"),
+              std::string::npos) << r.err;
+  }
+  EXPECT_EQ(r.out.find("UNOBSERVABLE acc_"), std::string::npos) << r.out;
+  StatusOr<Calibration> c = ReadCalibrationJson(out + "/helmet.json");
+  ASSERT_TRUE(c.ok()) << c.status().message();
+  for (const GyroscopeCalibration& g : c->gyroscopes) EXPECT_FALSE(g.std) << g.channel;
+  for (const AccelerometerCalibration& a : c->accelerometers)
+    EXPECT_TRUE(a.std && a.std->position_mm) << a.channel;
+  ASSERT_TRUE(c->provenance.contains("unobservable"));
+  EXPECT_EQ(c->provenance["unobservable"].size(), 3u);
 }
 
 TEST(Cli, InspectOfMissingManifestNamesIt) {
