@@ -791,14 +791,14 @@ StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
     std::string weak;
     for (Eigen::Index k = 0; k < eig.eigenvalues().size(); ++k) {
       if (k > 0 && !(eig.eigenvalues()[k] < below)) break;
-      weak += (weak.empty() ? "" : "; ") + DirectionText(eig.eigenvectors().col(k), tnames);
+      weak +=
+          (weak.empty() ? "" : "; ") + DirectionText(eig.eigenvectors().col(k), tnames);
     }
     return weak;
   };
   auto hold = [&](ChannelBlocks* cb, const std::string& why) {
-    const std::string msg =
-        cb->channel + ": not observable by these trials (" + why +
-        "); held constant for the covariance, no std reported";
+    const std::string msg = cb->channel + ": not observable by these trials (" + why +
+                            "); held constant for the covariance, no std reported";
     result.unobservable.push_back(msg);
     Warn(warnings, &provenance, "refine: " + msg);
     cb->constant = true;
@@ -864,8 +864,9 @@ StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
           if (normal_matrix(*cb, &JtJ)) {
             Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(JtJ);
             const double lmax = eig.eigenvalues().maxCoeff();
-            why += "; unscaled rcond " + Num(lmax > 0 ? eig.eigenvalues()[0] / lmax : 0.0) +
-                   "; weakest " + weak_directions(eig, tangent_names(*cb));
+            why += "; unscaled rcond " +
+                   Num(lmax > 0 ? eig.eigenvalues()[0] / lmax : 0.0) + "; weakest " +
+                   weak_directions(eig, tangent_names(*cb));
           }
           hold(cb, why);
         }

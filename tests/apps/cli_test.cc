@@ -203,7 +203,8 @@ TEST_F(CommandLine, RefineWritesUncertaintiesAndRefusesAnUnknownLoss) {
 // session and channel, each with its std and near the simulator's truth.
 TEST(Cli, RefineOfTwoSessionsWritesEverySessionsOffsets) {
   const std::string dir = FreshDir("cli_refine_sessions");
-  auto r = RunShct("simulate --quiet --seed=6 --duration_scale=0.1 --sessions=2 --out=" + dir);
+  auto r =
+      RunShct("simulate --quiet --seed=6 --duration_scale=0.1 --sessions=2 --out=" + dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   r = RunShct("refine --quiet --session=" + dir + "/session.yaml," + dir +
               "/session_2/session.yaml --out=" + dir + "/refined.json");
@@ -222,13 +223,15 @@ TEST(Cli, RefineOfTwoSessionsWritesEverySessionsOffsets) {
     EXPECT_EQ(est.session, truth->session_offsets[k].session);
     ASSERT_EQ(est.channels.size(), channels) << est.session;
     std::map<std::string, double> true_offset;
-    for (const auto& [ch, o] : truth->session_offsets[k].channels) true_offset[ch] = o.offset;
+    for (const auto& [ch, o] : truth->session_offsets[k].channels)
+      true_offset[ch] = o.offset;
     for (const auto& [ch, o] : est.channels) {
       ASSERT_TRUE(o.std.has_value()) << est.session << " " << ch;
       ASSERT_TRUE(true_offset.count(ch)) << ch;
       // 46 offsets: P(any beyond 4.5σ) ≈ 46 × 6.8e-6 ≈ 3e-4 for honest σ (the 3σ
       // statistics of the sessions are tests/calib/refine_sessions_test.cc's).
-      EXPECT_LT(std::abs(o.offset - true_offset[ch]), 4.5 * *o.std) << est.session << " " << ch;
+      EXPECT_LT(std::abs(o.offset - true_offset[ch]), 4.5 * *o.std)
+          << est.session << " " << ch;
     }
   }
   // The top level carries the last session's offsets (SPEC §5.4).
@@ -264,9 +267,11 @@ TEST_F(CommandLine, RefineReportsUnobservableGyrosAndStillWritesTheCalibration) 
   ASSERT_EQ(r.exit_code, 0) << r.err;
   for (const char* g : {"gyro_1", "gyro_2", "gyro_3"}) {
     EXPECT_NE(r.out.find(std::string("UNOBSERVABLE ") + g + ": not observable"),
-              std::string::npos) << r.out;
+              std::string::npos)
+        << r.out;
     EXPECT_NE(r.err.find(std::string("warning: refine: ") + g + ": not observable"),
-              std::string::npos) << r.err;
+              std::string::npos)
+        << r.err;
   }
   EXPECT_EQ(r.out.find("UNOBSERVABLE acc_"), std::string::npos) << r.out;
   StatusOr<Calibration> c = ReadCalibrationJson(out + "/helmet.json");

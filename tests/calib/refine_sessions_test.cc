@@ -64,8 +64,8 @@ const SessionRuns& Sessions() {
     r->campaign = *s;
     std::vector<SessionManifest> all = {s->session};
     for (int k = 2; k <= 3; ++k) {
-      StatusOr<SessionManifest> m = ReadSessionYaml(
-          s->dir + "/session_" + std::to_string(k) + "/session.yaml");
+      StatusOr<SessionManifest> m =
+          ReadSessionYaml(s->dir + "/session_" + std::to_string(k) + "/session.yaml");
       EXPECT_TRUE(m.ok()) << m.status().message();
       if (!m.ok()) return r;
       all.push_back(*m);
@@ -113,7 +113,8 @@ struct Yardstick {
     return ss / static_cast<double>(s.size() + axis.size() + r.size());
   }
 };
-Yardstick Normalised(const Calibration& est, const Calibration& one_session,
+Yardstick Normalised(const Calibration& est,
+                     const Calibration& one_session,
                      const Calibration& truth) {
   Yardstick y;
   for (const AccelerometerCalibration& a : est.accelerometers) {
@@ -169,7 +170,8 @@ TEST(RefineSessions, ErrorsOfTheSharedParametersShrinkWithMoreSessions) {
   const Calibration& truth = r.campaign.truth;
   const Calibration& one = r.runs[0].calibration;
   std::vector<Yardstick> y;
-  for (const RefineResult& run : r.runs) y.push_back(Normalised(run.calibration, one, truth));
+  for (const RefineResult& run : r.runs)
+    y.push_back(Normalised(run.calibration, one, truth));
   for (size_t k = 0; k < 3; ++k)
     std::printf("%zu sessions: rms error / σ_1: S %.3f  axis %.3f  r %.3f  pooled %.3f\n",
                 k + 1, Rms(y[k].s), Rms(y[k].axis), Rms(y[k].r), std::sqrt(y[k].Ms()));
@@ -240,11 +242,13 @@ TEST(RefineSessions, EverySessionsOffsetsAreRecoveredWithinTheirStd) {
     // session, ~1000× the offsets' std (~5 µV), and the estimates follow it.
     double drift = 0.0;
     for (size_t i = 0; i < c.session_offsets[0].channels.size(); ++i)
-      drift = std::max(drift, std::abs(c.session_offsets[ns - 1].channels[i].second.offset -
-                                       c.session_offsets[0].channels[i].second.offset));
+      drift =
+          std::max(drift, std::abs(c.session_offsets[ns - 1].channels[i].second.offset -
+                                   c.session_offsets[0].channels[i].second.offset));
     EXPECT_GT(drift, 5e-3);
     // The top-level offset is the last session's (SPEC §5.4).
-    EXPECT_EQ(c.accelerometers[0].offset, c.session_offsets[ns - 1].channels[0].second.offset);
+    EXPECT_EQ(c.accelerometers[0].offset,
+              c.session_offsets[ns - 1].channels[0].second.offset);
     // The covariance lists one offset per session for every channel.
     EXPECT_EQ(c.covariance["channels"]["acc_1"]["parameters"].size(), 7u + ns);
     EXPECT_EQ(c.covariance["channels"]["gyro_1"]["parameters"].size(), 4u + ns);
@@ -354,7 +358,8 @@ TEST(RefineUnobservable, GyrosThatNeverTurnAreHeldAndTheAccelerometersKeepTheirS
           a.channel + " r");
   }
   const double rms = std::sqrt(ss / n);
-  std::printf("accelerometers (rest + so_motion): rms error/σ %.2f over %d values\n", rms, n);
+  std::printf("accelerometers (rest + so_motion): rms error/σ %.2f over %d values\n", rms,
+              n);
   EXPECT_GT(rms, 0.6);
   EXPECT_LT(rms, 1.5);
   // Provenance names them too, and the JSON is valid: written and read back with the
@@ -391,9 +396,11 @@ TEST(RefineUnobservable, StaticHoldsAloneLeaveEveryPositionUnobservable) {
     ASSERT_FALSE(m.empty()) << a.channel;
     const std::string weak = m.substr(m.find("weakest"));
     EXPECT_TRUE(Contains(weak, "·r_")) << m;
-    for (const char* other : {"·S", "n_t", "O."}) EXPECT_FALSE(Contains(weak, other)) << m;
+    for (const char* other : {"·S", "n_t", "O."})
+      EXPECT_FALSE(Contains(weak, other)) << m;
     EXPECT_FALSE(a.std.has_value()) << a.channel;
-    EXPECT_FALSE(c.covariance.contains("channels") && c.covariance["channels"].contains(a.channel));
+    EXPECT_FALSE(c.covariance.contains("channels") &&
+                 c.covariance["channels"].contains(a.channel));
   }
   // The gyros see ω ≈ 0 only: ω is not exactly 0 on the holds, so S and n are either
   // reported (and held), or — if the rank tests pass them — their std must say how
@@ -406,9 +413,11 @@ TEST(RefineUnobservable, StaticHoldsAloneLeaveEveryPositionUnobservable) {
   const sim::CampaignOptions options = Short(43);
   StatusOr<sim::Campaign> campaign = sim::Campaign::Create(options);
   ASSERT_TRUE(campaign.ok()) << campaign.status().message();
-  const double n_rows = static_cast<double>(campaign->FindTrial(0, "dp_static.csv").plan.frames);
+  const double n_rows =
+      static_cast<double>(campaign->FindTrial(0, "dp_static.csv").plan.frames);
   const double omega_max = DpOptions().rest_rate_deg_s * kDegToRad;
-  const double min_std_s = 0.9 * options.noise.gyro_noise_v / (std::sqrt(n_rows) * omega_max);
+  const double min_std_s =
+      0.9 * options.noise.gyro_noise_v / (std::sqrt(n_rows) * omega_max);
   int gyros_with_std = 0;
   for (const GyroscopeCalibration& g : c.gyroscopes) {
     const std::string m = MessageOf(*r, g.channel);
@@ -463,8 +472,8 @@ TEST(RefineModels, CostFunctionsVanishOnNoiseFreeTrialsWithTheirExactKinematics)
   ASSERT_TRUE(campaign.ok()) << campaign.status().message();
   const sim::HelmetTruth& helmet = campaign->helmet();
   const sim::SessionOffsetsTruth& offsets = campaign->session_offsets()[0];
-  constexpr double kSigma = 4e-4;     // whitening σ, V (any positive value)
-  constexpr double kAccUnit = 1e-6;   // the refinement's sensitivity unit (refine.cc)
+  constexpr double kSigma = 4e-4;    // whitening σ, V (any positive value)
+  constexpr double kAccUnit = 1e-6;  // the refinement's sensitivity unit (refine.cc)
   std::unique_ptr<ceres::Manifold> sphere(NewAxisManifold());
   for (const char* file : {"rest.csv", "mp_x.csv", "mp_y.csv", "dp_static.csv",
                            "dp_dynamic.csv", "so_motion.csv"}) {
@@ -501,8 +510,9 @@ TEST(RefineModels, CostFunctionsVanishOnNoiseFreeTrialsWithTheirExactKinematics)
         max_gyro = std::max(max_gyro, std::abs(e) * kSigma);
       }
     }
-    std::printf("%-15s %6zu frames: max |model − V| acc %.2g V, gyro %.2g V (|a₀ − g| ≤ %.0f)\n",
-                file, t.truth_kinematics.size(), max_acc, max_gyro, max_f);
+    std::printf(
+        "%-15s %6zu frames: max |model − V| acc %.2g V, gyro %.2g V (|a₀ − g| ≤ %.0f)\n",
+        file, t.truth_kinematics.size(), max_acc, max_gyro, max_f);
     EXPECT_LT(max_acc, 1e-7) << file;
     EXPECT_LT(max_gyro, 1e-12) << file;
     EXPECT_GT(max_f, 0.5 * options.truth.gravity_mm_s2) << file;  // the data is not empty

@@ -81,7 +81,8 @@ TEST(GyroscopeCost, MatchesTheModelAndPassesTheGradientChecker) {
     EXPECT_NEAR(e, (GyroscopeModel(S, n, O, omega) - v) / sigma, 1e-9);
     // Sign: a larger measured voltage gives a smaller residual; the residual grows with
     // the rate along the axis by S/σ per rad/s.
-    std::unique_ptr<ceres::CostFunction> higher(NewGyroscopeCost(&omega, v + sigma, sigma));
+    std::unique_ptr<ceres::CostFunction> higher(
+        NewGyroscopeCost(&omega, v + sigma, sigma));
     double e2 = 0.0;
     ASSERT_TRUE(higher->Evaluate(params, &e2, nullptr));
     EXPECT_NEAR(e2, e - 1.0, 1e-9);
