@@ -46,7 +46,8 @@ configure_file(core/version.h.in ${CMAKE_BINARY_DIR}/generated/core/version.h @O
 #   models     <- sim, calib
 #   io         <- sim, calib
 #   estimators <- calib
-#   calib      <- apps
+#   calib      <- report, apps
+#   report     <- apps
 function(shct_room name)
   cmake_parse_arguments(ARG "" "" "DEPS" ${ARGN})
   file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/${name}/*.cc)
@@ -61,7 +62,34 @@ shct_room(models DEPS shct_core Ceres::ceres)
 shct_room(estimators DEPS shct_core Ceres::ceres)
 shct_room(sim DEPS shct_models shct_io)
 shct_room(calib DEPS shct_models shct_io shct_estimators)
-shct_room(apps DEPS shct_calib shct_sim gflags glog::glog)
+# report/: `shct report`, an offline HTML page. Its browser side (uPlot from the npm
+# registry, the page's own script and style) lives in report/web/ and is embedded into
+# the library at build time (report/embed_assets.cmake); `npm ci` there (run by
+# scripts/setup.sh) installs uPlot at the version pinned in package-lock.json.
+set(SHCT_WEB ${CMAKE_SOURCE_DIR}/report/web)
+set(SHCT_REPORT_ASSETS
+  ${SHCT_WEB}/node_modules/uplot/dist/uPlot.iife.min.js
+  ${SHCT_WEB}/node_modules/uplot/dist/uPlot.min.css
+  ${SHCT_WEB}/report.js
+  ${SHCT_WEB}/report.css)
+foreach(asset ${SHCT_REPORT_ASSETS})
+  if(NOT EXISTS ${asset})
+    message(FATAL_ERROR "${asset} is missing: run scripts/setup.sh (it runs `npm ci` in report/web)")
+  endif()
+endforeach()
+set(SHCT_REPORT_ASSETS_CC ${CMAKE_BINARY_DIR}/generated/report/assets.cc)
+add_custom_command(
+  OUTPUT ${SHCT_REPORT_ASSETS_CC}
+  COMMAND ${CMAKE_COMMAND} -DOUT=${SHCT_REPORT_ASSETS_CC}
+          -DUPLOT_JS=${SHCT_WEB}/node_modules/uplot/dist/uPlot.iife.min.js
+          -DUPLOT_CSS=${SHCT_WEB}/node_modules/uplot/dist/uPlot.min.css
+          -DREPORT_JS=${SHCT_WEB}/report.js -DREPORT_CSS=${SHCT_WEB}/report.css
+          -P ${CMAKE_SOURCE_DIR}/report/embed_assets.cmake
+  DEPENDS ${SHCT_REPORT_ASSETS} ${CMAKE_SOURCE_DIR}/report/embed_assets.cmake
+  COMMENT "Embedding the report's web assets (uPlot, report.js, report.css)")
+shct_room(report DEPS shct_calib)
+target_sources(shct_report PRIVATE ${SHCT_REPORT_ASSETS_CC})
+shct_room(apps DEPS shct_report shct_calib shct_sim gflags glog::glog)
 
 add_executable(shct apps/main.cpp)
 target_link_libraries(shct PRIVATE shct_apps)
@@ -71,7 +99,7 @@ if(SHCT_BUILD_TESTS)
   find_package(GTest REQUIRED)
   include(GoogleTest)
   # One test program per room: tests/<room>/*.cc (tests are *_test.cc, helpers beside).
-  foreach(room core io models estimators sim calib apps)
+  foreach(room core io models estimators sim calib report apps)
     file(GLOB test_srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/${room}/*.cc)
     if(test_srcs)
       add_executable(test_${room} ${test_srcs})
@@ -81,6 +109,11 @@ if(SHCT_BUILD_TESTS)
       target_compile_definitions(test_${room} PRIVATE SHCT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
       if(room STREQUAL "apps")
         # The command-line tests run the real binary.
+        target_compile_definitions(test_${room} PRIVATE SHCT_BINARY="$<TARGET_FILE:shct>")
+        add_dependencies(test_${room} shct)
+      endif()
+      if(room STREQUAL "report")
+        # The page is checked in headless Chromium on the demo campaign's report.
         target_compile_definitions(test_${room} PRIVATE SHCT_BINARY="$<TARGET_FILE:shct>")
         add_dependencies(test_${room} shct)
       endif()

@@ -15,6 +15,7 @@ int RunKinematics();
 int RunDpReference();
 int RunVerify();
 int RunRefine();
+int RunReport();
 int RunDemo();
 
 const std::vector<Command>& Commands() {
@@ -75,6 +76,20 @@ const std::vector<Command>& Commands() {
        "residuals whitened by each channel's noise (from the rest trial), robust loss, "
        "every parameter's standard deviation from the covariance.",
        {"session", "init", "out", "loss", "loss_scale_sigma", "quiet"}, RunRefine},
+      {"report", "a self-contained offline HTML report of a calibration and its verification",
+       "shct report --session=S.yaml[,S2.yaml ...] --calibration=helmet.json "
+       "[--measured=K_helmet.csv --reference=K_reference.csv] [--nominal=N.json] "
+       "--out=report.html\n\n"
+       "One HTML file that opens offline in any browser (uPlot and the data inlined, no "
+       "network request): summary (helmet, sessions, trials, method, residual RMS, "
+       "verification RMSE, warnings), every channel's S, axis, offset and position with "
+       "their σ, per-trial residuals over time (min/max envelopes, zoomable) and their "
+       "histograms, and — with --measured and --reference (as `shct verify`) — helmet "
+       "vs reference kinematics and their error. Axis angles are from --nominal's axes, "
+       "else from the nearest axis of {H}.",
+       {"session", "calibration", "measured", "reference", "nominal", "out", "verify_cutoff_hz",
+        "verify_filter_order", "trim_s", "report_buckets", "quiet"},
+       RunReport},
       {"simulate", "a complete synthetic calibration campaign in the data contract",
        "shct simulate --out=DIR [--seed=N] [options]\n\n"
        "Writes helmet.yaml, the rigs, session.yaml, every trial, truth.json and "
@@ -93,7 +108,7 @@ const std::vector<Command>& Commands() {
        "shct demo [--out=DIR] [--seed=N]\n\n"
        "Simulates the default campaign (into a temporary folder unless --out), runs "
        "SO, MP, DP, gyro, save-cluster, kinematics, dp-reference and verify, and "
-       "prints each method's errors against the simulator's truth and the RMSE table, then the joint refinement: linear vs refined errors with their σ.",
+       "prints each method's errors against the simulator's truth and the RMSE table, then the joint refinement: linear vs refined errors with their σ; writes out/report.html (`shct report` of the refined calibration, verified on dp_verify) and prints its path.",
        {"out", "seed", "duration_scale", "quiet"}, RunDemo},
   };
   return kCommands;

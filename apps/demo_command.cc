@@ -10,11 +10,13 @@
 #include "apps/flags.h"
 #include "apps/simulate_flags.h"
 #include "calib/inspect.h"
+#include "calib/kinematics.h"
 #include "calib/pipeline.h"
 #include "calib/refine.h"
 #include "calib/summary.h"
 #include "io/calibration_json.h"
 #include "io/session_yaml.h"
+#include "report/report.h"
 #include "sim/campaign.h"
 
 namespace shct::apps {
@@ -108,7 +110,35 @@ int RunDemo() {
               FormatErrorSummary("refined gyroscopes",
                                  CompareGyroscopes(refined->calibration, truth), false)
                   .c_str());
+
+  // The report of the refined calibration, verified on dp_verify like the linear one.
+  std::printf("\n7. report of the refined calibration\n");
+  const std::vector<const TrialEntry*> rest = session->TrialsOfKind(TrialKind::kRest);
+  const std::vector<const TrialEntry*> verify = session->TrialsOfKind(TrialKind::kDpVerify);
+  if (rest.empty() || verify.empty())
+    return Fail(kName, session_path + ": the report needs a 'rest' and a 'dp_verify' trial");
+  Warnings report_warnings;
+  s = ComputeKinematicsFile(refined->calibration, rest.front()->file_path,
+                            rest.front()->gravity_in_helmet, verify.front()->file_path,
+                            out_dir + "/K_helmet_refined.csv", &report_warnings);
+  if (!s.ok()) return Fail(kName, s.message());
+  ReportInputs report_inputs;
+  report_inputs.session_paths = {session_path};
+  report_inputs.calibration_path = out_dir + "/helmet_refined.json";
+  report_inputs.measured_path = out_dir + "/K_helmet_refined.csv";
+  report_inputs.reference_path = out_dir + "/K_reference.csv";
+  // The simulator's design axes are not in any file; its truth.json is the helmet's
+  // real axes, so the angles shown are the refined axes' errors (compare their σ).
+  report_inputs.nominal_path = campaign_dir + "/truth.json";
+  ReportStats report_stats;
+  const std::string report_path = out_dir + "/report.html";
+  s = WriteReport(report_inputs, ReportOptions(), report_path, &report_stats,
+                  &report_warnings);
+  if (!s.ok()) return Fail(kName, s.message());
+  std::printf("   %zu plots, %.1f MB, built in %.2f s\n", report_stats.plots,
+              report_stats.html_bytes / 1e6, report_stats.seconds);
   std::printf("outputs: %s\n", out_dir.c_str());
+  std::printf("report: %s\n", report_path.c_str());
   return 0;
 }
 

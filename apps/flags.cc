@@ -64,3 +64,11 @@ DEFINE_string(init, "",
               "the first session");
 DEFINE_string(loss, "huber", "robust loss of the refinement: huber, cauchy or none");
 DEFINE_double(loss_scale_sigma, 3.0, "scale of the robust loss, in units of each channel's σ");
+
+// report
+DEFINE_string(nominal, "",
+              "report: calibration JSON whose axes are the nominal ones (the design, a "
+              "previous calibration); default: the nearest axis ±x, ±y, ±z of {H}");
+DEFINE_int32(report_buckets, 2000,
+             "report: min/max buckets per plotted series (2 points each); longer series "
+             "are decimated keeping every bucket's extremes, shorter ones drawn raw");

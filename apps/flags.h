@@ -45,3 +45,6 @@ DECLARE_double(trim_s);
 DECLARE_string(init);
 DECLARE_string(loss);
 DECLARE_double(loss_scale_sigma);
+// report
+DECLARE_int32(report_buckets);
+DECLARE_string(nominal);

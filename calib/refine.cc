@@ -88,6 +88,7 @@ void AppendRigFrames(const RigTrial& t,
     fr.a0_minus_g = s.a0_minus_g_in_helmet;
     fr.W = AngularAccelerationMatrix(s.omega_in_helmet, s.omegadot_in_helmet);
     out->frames.push_back(fr);
+    out->t_s.push_back(t.trial.Column("t")[f]);
     if (gyros) out->omega_rad_s.push_back(s.omega_in_helmet);
     for (size_t i = 0; i < data.accelerometers.size(); ++i)
       out->acc_v[i].push_back(t.trial.Column(data.accelerometers[i])[f]);
@@ -176,6 +177,7 @@ Status AppendSoMotion(const SessionManifest& session,
     fr.a0_minus_g = Rt * (odd - g);
     fr.W = Rt * Rdd;
     out->frames.push_back(fr);
+    out->t_s.push_back(trial->Column("t")[f]);
     for (size_t i = 0; i < data->accelerometers.size(); ++i)
       out->acc_v[i].push_back(trial->Column(data->accelerometers[i])[f]);
   }
@@ -285,6 +287,7 @@ StatusOr<RefineData> CollectRefineData(const std::vector<SessionManifest>& sessi
       AccelerometerFrame fr;
       fr.a0_minus_g = -session.gravity_mm_s2 * e->gravity_in_helmet.normalized();
       t.frames.assign(trial->frames(), fr);
+      t.t_s = trial->Column("t");
       if (gyros) t.omega_rad_s.assign(trial->frames(), Eigen::Vector3d::Zero());
       for (size_t i = 0; i < data.accelerometers.size(); ++i)
         t.acc_v[i] = trial->Column(data.accelerometers[i]);

@@ -166,6 +166,7 @@ struct RefineTrial {
   std::string file;
   TrialKind kind = TrialKind::kRest;
   std::vector<AccelerometerFrame> frames;    // accelerometer input per kept frame
+  std::vector<double> t_s;                   // per kept frame: the trial's t, s
   std::vector<Eigen::Vector3d> omega_rad_s;  // per kept frame; empty: no gyro rows
   std::vector<std::vector<double>> acc_v;    // [accelerometer][frame]
   std::vector<std::vector<double>> gyro_v;   // [gyro][frame]; empty with omega

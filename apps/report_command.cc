@@ -1,0 +1,54 @@
+// shct report --session=S.yaml[,S2.yaml ...] --calibration=helmet.json
+//             [--measured=K_helmet.csv --reference=K_reference.csv] [--nominal=N.json]
+//             --out=report.html
+
+#include <cstdio>
+#include <iostream>
+#include <sstream>
+
+#include "apps/command.h"
+#include "apps/flags.h"
+#include "report/report.h"
+
+namespace shct::apps {
+
+int RunReport() {
+  const char* kName = "report";
+  if (FLAGS_session.empty() || FLAGS_calibration.empty() || FLAGS_out.empty())
+    return Fail(kName,
+                "--session=S.yaml[,S2.yaml ...], --calibration=helmet.json and "
+                "--out=report.html are required");
+  ReportInputs in;
+  std::stringstream list(FLAGS_session);
+  for (std::string path; std::getline(list, path, ',');) {
+    if (path.empty()) return Fail(kName, "--session: empty path in the list");
+    in.session_paths.push_back(path);
+  }
+  in.calibration_path = FLAGS_calibration;
+  in.measured_path = FLAGS_measured;
+  in.reference_path = FLAGS_reference;
+  in.nominal_path = FLAGS_nominal;
+  if (in.measured_path.empty() != in.reference_path.empty())
+    return Fail(kName, "--measured and --reference go together (the verification compares them)");
+  ReportOptions options;
+  if (FLAGS_report_buckets < 10)
+    return Fail(kName, "--report_buckets must be ≥ 10, got " +
+                           std::to_string(FLAGS_report_buckets));
+  options.max_buckets = static_cast<size_t>(FLAGS_report_buckets);
+  options.verify.cutoff_hz = FLAGS_verify_cutoff_hz;
+  options.verify.filter_order = FLAGS_verify_filter_order;
+  options.verify.trim_s = FLAGS_trim_s;
+  SHCT_CHECK_OPTIONS(kName, options);
+  Warnings warnings;
+  ReportStats stats;
+  const Status s = WriteReport(in, options, FLAGS_out, &stats, &warnings);
+  if (!s.ok()) return Fail(kName, s.message());
+  if (!FLAGS_quiet) {
+    for (const Warning& w : warnings) std::cerr << "shct report: warning: " << w.message << "\n";
+    std::printf("written %s (%.1f MB, %zu plots, %zu trials, %.2f s)\n", FLAGS_out.c_str(),
+                stats.html_bytes / 1e6, stats.plots, stats.trials, stats.seconds);
+  }
+  return 0;
+}
+
+}  // namespace shct::apps

@@ -1,0 +1,654 @@
+#include "report/report.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <limits>
+#include <map>
+#include <optional>
+
+#include <Eigen/Geometry>
+
+#include "calib/refine.h"
+#include "core/version.h"
+#include "io/atomic_file.h"
+#include "io/calibration_json.h"
+#include "io/kinematics_csv.h"
+#include "io/session_yaml.h"
+#include "models/cost_functions.h"
+#include "models/filters.h"
+#include "report/assets.h"
+#include "report/decimate.h"
+
+namespace shct {
+namespace {
+
+using Json = nlohmann::ordered_json;
+
+// x rounded to a multiple of 10^e (e may be negative). Dividing by an exact power of
+// ten gives the double nearest the decimal, which JSON prints in its shortest form.
+double RoundToPow10(double x, int e) {
+  if (!std::isfinite(x)) return x;
+  if (e < 0) {
+    const double inv = std::pow(10.0, -e);  // exact for |e| ≤ 22
+    return std::round(x * inv) / inv;
+  }
+  const double q = std::pow(10.0, e);
+  return std::round(x / q) * q;
+}
+
+// 5 significant digits of the series' largest magnitude (header "Numbers").
+Json RoundedArray(const std::vector<double>& v, double scale = 1.0) {
+  double m = 0.0;
+  for (double x : v)
+    if (std::isfinite(x)) m = std::max(m, std::abs(x * scale));
+  const int e = m > 0.0 ? static_cast<int>(std::floor(std::log10(m))) - 4 : 0;
+  Json a = Json::array();
+  for (double x : v) {
+    if (std::isfinite(x)) {
+      a.push_back(RoundToPow10(x * scale, std::max(e, -22)));
+    } else {
+      a.push_back(nullptr);
+    }
+  }
+  return a;
+}
+
+Json TimeArray(const std::vector<double>& t) {
+  Json a = Json::array();
+  for (double x : t) a.push_back(RoundToPow10(x, -6));
+  return a;
+}
+
+Json Vec3(const Eigen::Vector3d& v) { return Json::array({v.x(), v.y(), v.z()}); }
+
+// Null (shown as "–") when there is nothing to divide by.
+Json Ratio(double num, double den, double scale = 1.0) {
+  return den > 0 ? Json(scale * num / den) : Json(nullptr);
+}
+
+// The nearest of ±x, ±y, ±z of {H} to a unit axis.
+Eigen::Vector3d NearestFrameAxis(const Eigen::Vector3d& n) {
+  Eigen::Index k = 0;
+  n.cwiseAbs().maxCoeff(&k);
+  Eigen::Vector3d e = Eigen::Vector3d::Zero();
+  e[k] = n[k] < 0 ? -1.0 : 1.0;
+  return e;
+}
+
+double AngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return std::atan2(a.cross(b).norm(), a.dot(b)) * 180.0 / M_PI;
+}
+
+std::string BaseName(const std::string& path) {
+  return std::filesystem::path(path).filename().string();
+}
+
+Json HistogramJson(const std::vector<double>& v, size_t bins, double scale) {
+  std::vector<double> scaled(v.size());
+  for (size_t k = 0; k < v.size(); ++k) scaled[k] = v[k] * scale;
+  const Histogram h = MakeHistogram(scaled, bins);
+  Json counts = Json::array();
+  for (size_t c : h.counts) counts.push_back(c);
+  return Json{{"lo", h.lo}, {"hi", h.hi}, {"counts", counts}};
+}
+
+// Frames paired by t as calib/verify.cc pairs them (that succeeded before this runs):
+// from the first pair within half a sample, then one to one.
+void PairFrames(const KinematicsSeries& m,
+                const KinematicsSeries& r,
+                size_t* i0,
+                size_t* j0,
+                size_t* n) {
+  const double dt = (r.back().t - r.front().t) / static_cast<double>(r.size() - 1);
+  size_t i = 0, j = 0;
+  while (i < m.size() && j < r.size() && std::abs(m[i].t - r[j].t) > 0.5 * dt) {
+    if (m[i].t < r[j].t) {
+      ++i;
+    } else {
+      ++j;
+    }
+  }
+  *i0 = i;
+  *j0 = j;
+  *n = (i < m.size() && j < r.size()) ? std::min(m.size() - i, r.size() - j) : 0;
+}
+
+double Component(const KinematicsSample& s, int k) {
+  return k < 3 ? s.wdot[k] : (k < 6 ? s.a[k - 3] : s.w[k - 6]);
+}
+
+struct QuantityInfo {
+  const char* key;
+  const char* label;
+  const char* unit;
+};
+constexpr QuantityInfo kQuantities[3] = {{"wdot", "angular acceleration ω̇", "rad/s²"},
+                                         {"a", "linear acceleration a₀ − g", "mm/s²"},
+                                         {"w", "angular velocity ω", "rad/s"}};
+
+StatusOr<Json> VerificationData(const ReportInputs& in,
+                                const ReportOptions& options,
+                                Json* summary,
+                                size_t* points) {
+  StatusOr<KinematicsSeries> measured = ReadKinematicsCsv(in.measured_path);
+  if (!measured.ok()) return measured.status();
+  StatusOr<KinematicsSeries> reference = ReadKinematicsCsv(in.reference_path);
+  if (!reference.ok()) return reference.status();
+  VerificationResult ref_rms;
+  StatusOr<VerificationResult> rmse =
+      Verify(*measured, *reference, options.verify, &ref_rms);
+  if (!rmse.ok())
+    return Status::Error(in.measured_path + " vs " + in.reference_path + ": " +
+                         rmse.status().message());
+  // The RMSE table.
+  Json rows = Json::array();
+  const double norms[3] = {rmse->wdot_norm, rmse->a_norm, rmse->w_norm};
+  const double ref_norms[3] = {ref_rms.wdot_norm, ref_rms.a_norm, ref_rms.w_norm};
+  const Eigen::Vector3d xyz[3] = {rmse->wdot_xyz, rmse->a_xyz, rmse->w_xyz};
+  for (int q = 0; q < 3; ++q)
+    rows.push_back({{"quantity", kQuantities[q].label},
+                    {"unit", kQuantities[q].unit},
+                    {"norm", norms[q]},
+                    {"xyz", Vec3(xyz[q])},
+                    {"reference_rms", ref_norms[q]},
+                    {"percent", Ratio(norms[q], ref_norms[q], 100.0)}});
+  const bool filtered = options.verify.filter_order != 0 && options.verify.cutoff_hz != 0;
+  *summary = {{"measured", in.measured_path},
+              {"reference", in.reference_path},
+              {"frames", rmse->frames},
+              {"filter", filtered ? "both series low-passed (zero-phase Butterworth, order " +
+                                        std::to_string(options.verify.filter_order) +
+                                        " per pass, " +
+                                        Json(options.verify.cutoff_hz).dump() + " Hz)"
+                                  : std::string("no low-pass")},
+              {"trim_s", options.verify.trim_s},
+              {"rows", rows}};
+
+  // Time series over the paired frames.
+  size_t i0 = 0, j0 = 0, n = 0;
+  PairFrames(*measured, *reference, &i0, &j0, &n);
+  std::vector<double> t(n);
+  std::array<std::vector<double>, 9> c, e;
+  for (size_t f = 0; f < n; ++f) t[f] = (*measured)[i0 + f].t;
+  for (int k = 0; k < 9; ++k) {
+    c[k].resize(n);
+    e[k].resize(n);
+    for (size_t f = 0; f < n; ++f) {
+      c[k][f] = Component((*measured)[i0 + f], k);
+      e[k][f] = Component((*reference)[j0 + f], k);
+    }
+  }
+  Json quantities = Json::array();
+  for (int q = 0; q < 3; ++q) {
+    std::vector<const std::vector<double>*> s;
+    for (int k = 0; k < 3; ++k) s.push_back(&c[3 * q + k]);
+    for (int k = 0; k < 3; ++k) s.push_back(&e[3 * q + k]);
+    const Envelope env = MinMaxEnvelope(t, s, options.max_buckets);
+    Json helmet = Json::array(), ref = Json::array();
+    for (int k = 0; k < 3; ++k) helmet.push_back(RoundedArray(env.y[k]));
+    for (int k = 0; k < 3; ++k) ref.push_back(RoundedArray(env.y[3 + k]));
+    *points += env.x.size() * 7;
+    quantities.push_back({{"key", kQuantities[q].key},
+                          {"label", kQuantities[q].label},
+                          {"unit", kQuantities[q].unit},
+                          {"t", TimeArray(env.x)},
+                          {"decimated", env.decimated},
+                          {"helmet", helmet},
+                          {"reference", ref}});
+  }
+  // The error as the RMSE sees it: both filtered alike, the trimmed span.
+  const double rate_hz = (n > 1) ? (n - 1) / (t.back() - t.front()) : 1.0;
+  LowPassOptions filter;
+  filter.order = options.verify.filter_order;
+  filter.cutoff_hz = options.verify.cutoff_hz;
+  const size_t trim = static_cast<size_t>(std::llround(options.verify.trim_s * rate_hz));
+  Json errors = Json::array();
+  if (n > 2 * trim + 1) {
+    std::vector<double> te(t.begin() + trim, t.end() - trim);
+    for (int q = 0; q < 3; ++q) {
+      std::array<std::vector<double>, 3> d;
+      std::vector<const std::vector<double>*> s;
+      for (int k = 0; k < 3; ++k) {
+        std::vector<double> cf = c[3 * q + k], ef = e[3 * q + k];
+        if (filter.Enabled() && filter.Check(rate_hz).ok()) {
+          cf = LowPassZeroPhase(cf, rate_hz, filter);
+          ef = LowPassZeroPhase(ef, rate_hz, filter);
+        }
+        d[k].resize(te.size());
+        for (size_t f = 0; f < te.size(); ++f) d[k][f] = cf[trim + f] - ef[trim + f];
+        s.push_back(&d[k]);
+      }
+      const Envelope env = MinMaxEnvelope(te, s, options.max_buckets);
+      Json series = Json::array();
+      for (int k = 0; k < 3; ++k) series.push_back(RoundedArray(env.y[k]));
+      *points += env.x.size() * 4;
+      errors.push_back({{"key", kQuantities[q].key},
+                        {"label", kQuantities[q].label},
+                        {"unit", kQuantities[q].unit},
+                        {"t", TimeArray(env.x)},
+                        {"decimated", env.decimated},
+                        {"series", series}});
+    }
+  }
+  return Json{{"quantities", quantities}, {"errors", errors}};
+}
+
+}  // namespace
+
+Status ReportOptions::Check() const {
+  if (max_buckets < 10)
+    return Status::Error("report: max_buckets must be ≥ 10, got " +
+                         std::to_string(max_buckets));
+  if (histogram_bins < 1) return Status::Error("report: histogram_bins must be ≥ 1");
+  if (!(warn_residual_sigma > 0.0))
+    return Status::Error("report: warn_residual_sigma must be > 0");
+  return verify.Check();
+}
+
+Status CheckSameHelmet(const SessionManifest& session,
+                       const Calibration& calibration,
+                       const std::string& calibration_path) {
+  const HelmetDescription& h = session.helmet_description;
+  const std::string what = " (the session and the calibration are for different helmets)";
+  for (const std::string& c : h.accelerometers)
+    if (!calibration.FindAccelerometer(c))
+      return InputError(session.path, "its helmet " + session.helmet +
+                                          " has accelerometer " + c + ", which " +
+                                          calibration_path + " lacks" + what);
+  for (const std::string& c : h.gyroscopes)
+    if (!calibration.FindGyroscope(c))
+      return InputError(session.path, "its helmet " + session.helmet + " has gyroscope " +
+                                          c + ", which " + calibration_path + " lacks" +
+                                          what);
+  for (const AccelerometerCalibration& a : calibration.accelerometers)
+    if (std::find(h.accelerometers.begin(), h.accelerometers.end(), a.channel) ==
+        h.accelerometers.end())
+      return InputError(calibration_path, "has accelerometer " + a.channel +
+                                              ", which the helmet " + session.helmet +
+                                              " of " + session.path + " lacks" + what);
+  for (const GyroscopeCalibration& g : calibration.gyroscopes)
+    if (std::find(h.gyroscopes.begin(), h.gyroscopes.end(), g.channel) ==
+        h.gyroscopes.end())
+      return InputError(calibration_path, "has gyroscope " + g.channel +
+                                              ", which the helmet " + session.helmet +
+                                              " of " + session.path + " lacks" + what);
+  return Status::Ok();
+}
+
+StatusOr<Json> BuildReportData(const ReportInputs& in,
+                               const ReportOptions& options,
+                               Warnings* warnings) {
+  SHCT_RETURN_IF_ERROR(options.Check());
+  if (in.session_paths.empty()) return Status::Error("report: no session given");
+  if (in.measured_path.empty() != in.reference_path.empty())
+    return Status::Error(
+        "report: the verification needs both the measured and the reference kinematics");
+  StatusOr<Calibration> cal = ReadCalibrationJson(in.calibration_path);
+  if (!cal.ok()) return cal.status();
+  std::vector<SessionManifest> sessions;
+  for (const std::string& p : in.session_paths) {
+    StatusOr<SessionManifest> s = ReadSessionYaml(p);
+    if (!s.ok()) return s.status();
+    SHCT_RETURN_IF_ERROR(CheckSameHelmet(*s, *cal, in.calibration_path));
+    sessions.push_back(std::move(*s));
+  }
+
+  std::optional<Calibration> nominal;
+  if (!in.nominal_path.empty()) {
+    StatusOr<Calibration> n = ReadCalibrationJson(in.nominal_path);
+    if (!n.ok()) return n.status();
+    for (const AccelerometerCalibration& a : cal->accelerometers)
+      if (!n->FindAccelerometer(a.channel))
+        return InputError(in.nominal_path, "no accelerometer " + a.channel +
+                                               " (the nominal axes must cover every channel)");
+    for (const GyroscopeCalibration& g : cal->gyroscopes)
+      if (!n->FindGyroscope(g.channel))
+        return InputError(in.nominal_path, "no gyroscope " + g.channel +
+                                               " (the nominal axes must cover every channel)");
+    nominal = std::move(*n);
+  }
+
+  Warnings collect_warnings;
+  StatusOr<RefineData> data = CollectRefineData(sessions, RefineOptions(), &collect_warnings);
+  if (!data.ok()) return data.status();
+  const HelmetDescription& helmet = sessions.front().helmet_description;
+  const size_t na = data->accelerometers.size(), ng = data->gyroscopes.size();
+
+  // Offsets per session: its session_offsets in the calibration, else the top level.
+  std::vector<std::vector<double>> acc_offset(sessions.size()), gyro_offset(sessions.size());
+  Json sessions_json = Json::array();
+  for (size_t k = 0; k < sessions.size(); ++k) {
+    const SessionOffsets* so = nullptr;
+    for (const SessionOffsets& x : cal->session_offsets)
+      if (x.session == sessions[k].session) so = &x;
+    std::map<std::string, double> by_channel;
+    if (so)
+      for (const auto& [ch, o] : so->channels) by_channel[ch] = o.offset;
+    bool all = so != nullptr;
+    for (size_t i = 0; i < na; ++i) {
+      const std::string& ch = data->accelerometers[i];
+      auto it = by_channel.find(ch);
+      if (it == by_channel.end()) all = false;
+      acc_offset[k].push_back(it != by_channel.end() ? it->second
+                                                     : cal->FindAccelerometer(ch)->offset);
+    }
+    for (size_t j = 0; j < ng; ++j) {
+      const std::string& ch = data->gyroscopes[j];
+      auto it = by_channel.find(ch);
+      if (it == by_channel.end()) all = false;
+      gyro_offset[k].push_back(it != by_channel.end() ? it->second
+                                                      : cal->FindGyroscope(ch)->offset);
+    }
+    sessions_json.push_back(
+        {{"name", sessions[k].session},
+         {"file", sessions[k].path},
+         {"offsets", so ? (all ? "the calibration's session_offsets of this session"
+                               : "the calibration's session_offsets of this session "
+                                 "(top-level offsets for the channels it lacks)")
+                        : "the calibration's top-level offsets (no session_offsets "
+                          "for this session)"}});
+  }
+
+  Json report_warnings = Json::array();
+  if (cal->provenance.is_object()) {
+    for (const char* key : {"warnings", "unobservable"}) {
+      auto it = cal->provenance.find(key);
+      if (it != cal->provenance.end() && it->is_array())
+        for (const Json& w : *it)
+          if (w.is_string())
+            report_warnings.push_back(std::string("calibration: ") + w.get<std::string>());
+    }
+  }
+  for (const Warning& w : collect_warnings) report_warnings.push_back(w.message);
+
+  // Residuals per trial and channel.
+  size_t points = 0;
+  Json trials_json = Json::array(), trials_summary = Json::array();
+  double acc_ss = 0, acc_ss_sigma = 0, gyro_ss = 0, gyro_ss_sigma = 0;
+  size_t acc_n = 0, gyro_n = 0;
+  for (size_t ti = 0; ti < data->trials.size(); ++ti) {
+    const RefineTrial& t = data->trials[ti];
+    const size_t nf = t.frames.size();
+    std::vector<std::vector<double>> res;
+    std::vector<std::string> names;
+    std::vector<double> sigmas;
+    for (size_t i = 0; i < na; ++i) {
+      const AccelerometerCalibration& a = *cal->FindAccelerometer(data->accelerometers[i]);
+      std::vector<double> r(nf);
+      for (size_t f = 0; f < nf; ++f)
+        r[f] = AccelerometerModel(a.sensitivity, a.axis, acc_offset[t.session][i],
+                                  a.position_mm, t.frames[f]) -
+               t.acc_v[i][f];
+      res.push_back(std::move(r));
+      names.push_back(a.channel);
+      sigmas.push_back(data->acc_sigma_v[i]);
+    }
+    const bool gyros = !t.omega_rad_s.empty() && ng > 0;
+    if (gyros) {
+      for (size_t j = 0; j < ng; ++j) {
+        const GyroscopeCalibration& g = *cal->FindGyroscope(data->gyroscopes[j]);
+        std::vector<double> r(nf);
+        for (size_t f = 0; f < nf; ++f)
+          r[f] = GyroscopeModel(g.sensitivity, g.axis, gyro_offset[t.session][j],
+                                t.omega_rad_s[f]) -
+                 t.gyro_v[j][f];
+        res.push_back(std::move(r));
+        names.push_back(g.channel);
+        sigmas.push_back(data->gyro_sigma_v[j]);
+      }
+    }
+    std::vector<const std::vector<double>*> ptrs;
+    for (const auto& r : res) ptrs.push_back(&r);
+    const Envelope env = MinMaxEnvelope(t.t_s, ptrs, options.max_buckets);
+    Json channels = Json::array();
+    for (size_t c = 0; c < res.size(); ++c) {
+      double ss = 0.0;
+      for (double x : res[c]) ss += x * x;
+      const double rms = nf ? std::sqrt(ss / nf) : 0.0;
+      const double rms_sigma = rms / sigmas[c];
+      const bool is_acc = c < na;
+      (is_acc ? acc_ss : gyro_ss) += ss;
+      (is_acc ? acc_ss_sigma : gyro_ss_sigma) += ss / (sigmas[c] * sigmas[c]);
+      (is_acc ? acc_n : gyro_n) += nf;
+      if (rms_sigma > options.warn_residual_sigma) {
+        char buf[160];
+        std::snprintf(buf, sizeof buf, ": residual rms %.3g mV = %.1f σ (> %.3g σ)",
+                      rms * 1e3, rms_sigma, options.warn_residual_sigma);
+        report_warnings.push_back(t.file + " " + names[c] + buf);
+      }
+      channels.push_back({{"name", names[c]},
+                          {"rms_mv", rms * 1e3},
+                          {"rms_sigma", rms_sigma},
+                          {"sigma_mv", sigmas[c] * 1e3},
+                          {"residual_mv", RoundedArray(env.y[c], 1e3)},
+                          {"histogram", HistogramJson(res[c], options.histogram_bins, 1e3)}});
+      points += env.y[c].size() + options.histogram_bins;
+    }
+    points += env.x.size();
+    const std::string id = "trial-" + std::to_string(ti + 1);
+    trials_summary.push_back({{"id", id},
+                              {"session", data->sessions[t.session]},
+                              {"kind", TrialKindName(t.kind)},
+                              {"file", t.file},
+                              {"frames", nf}});
+    trials_json.push_back({{"id", id},
+                           {"session", data->sessions[t.session]},
+                           {"kind", TrialKindName(t.kind)},
+                           {"file", t.file},
+                           {"frames", nf},
+                           {"decimated", env.decimated},
+                           {"t", TimeArray(env.x)},
+                           {"channels", channels}});
+  }
+
+  // Channels.
+  Json acc_json = Json::array(), gyro_json = Json::array();
+  for (size_t i = 0; i < na; ++i) {
+    const AccelerometerCalibration& a = *cal->FindAccelerometer(data->accelerometers[i]);
+    const Eigen::Vector3d nominal_axis =
+        nominal ? nominal->FindAccelerometer(a.channel)->axis.normalized()
+                : NearestFrameAxis(a.axis);
+    const int site = helmet.SiteOfChannel(a.channel);
+    Json sd = nullptr;
+    if (a.std)
+      sd = {{"sensitivity", a.std->sensitivity},
+            {"axis_deg", a.std->axis_deg},
+            {"offset", a.std->offset},
+            {"position_mm", a.std->position_mm ? Vec3(*a.std->position_mm) : Json(nullptr)}};
+    acc_json.push_back({{"channel", a.channel},
+                        {"site", site >= 0 ? Json(helmet.sites[site].name) : Json(nullptr)},
+                        {"sensitivity", a.sensitivity},
+                        {"axis", Vec3(a.axis)},
+                        {"nominal", Vec3(nominal_axis)},
+                        {"angle_deg", AngleDeg(a.axis, nominal_axis)},
+                        {"offset", a.offset},
+                        {"position_mm", Vec3(a.position_mm)},
+                        {"std", sd},
+                        {"noise_sigma_v", data->acc_sigma_v[i]}});
+  }
+  for (size_t j = 0; j < ng; ++j) {
+    const GyroscopeCalibration& g = *cal->FindGyroscope(data->gyroscopes[j]);
+    const Eigen::Vector3d nominal_axis =
+        nominal ? nominal->FindGyroscope(g.channel)->axis.normalized()
+                : NearestFrameAxis(g.axis);
+    Json sd = nullptr;
+    if (g.std)
+      sd = {{"sensitivity", g.std->sensitivity},
+            {"axis_deg", g.std->axis_deg},
+            {"offset", g.std->offset}};
+    gyro_json.push_back({{"channel", g.channel},
+                         {"sensitivity", g.sensitivity},
+                         {"axis", Vec3(g.axis)},
+                         {"nominal", Vec3(nominal_axis)},
+                         {"angle_deg", AngleDeg(g.axis, nominal_axis)},
+                         {"offset", g.offset},
+                         {"std", sd},
+                         {"noise_sigma_v", data->gyro_sigma_v[j]}});
+  }
+
+  // Verification.
+  Json verification_summary = nullptr, verification = nullptr;
+  if (!in.measured_path.empty()) {
+    StatusOr<Json> v = VerificationData(in, options, &verification_summary, &points);
+    if (!v.ok()) return v.status();
+    verification = std::move(*v);
+  }
+
+  std::string method = "unknown (the calibration has no provenance)";
+  std::string tool_version;
+  if (cal->provenance.is_object()) {
+    method = cal->provenance.value("method", method);
+    tool_version = cal->provenance.value("tool_version", "");
+  }
+  Json residual_rms = {
+      {"accelerometers_mv", acc_n ? Json(std::sqrt(acc_ss / acc_n) * 1e3) : Json(nullptr)},
+      {"accelerometers_sigma", acc_n ? Json(std::sqrt(acc_ss_sigma / acc_n)) : Json(nullptr)},
+      {"accelerometer_values", acc_n},
+      {"gyroscopes_mv", gyro_n ? Json(std::sqrt(gyro_ss / gyro_n) * 1e3) : Json(nullptr)},
+      {"gyroscopes_sigma", gyro_n ? Json(std::sqrt(gyro_ss_sigma / gyro_n)) : Json(nullptr)},
+      {"gyroscope_values", gyro_n}};
+  for (const Json& w : report_warnings)
+    if (warnings) warnings->push_back({w.get<std::string>()});
+
+  Json summary = {{"helmet",
+                   {{"file", sessions.front().helmet_path},
+                    {"accelerometers", na},
+                    {"gyroscopes", ng},
+                    {"sites", helmet.sites.size()}}},
+                  {"calibration",
+                   {{"file", in.calibration_path},
+                    {"method", method},
+                    {"tool_version", tool_version},
+                    {"gravity_mm_s2", cal->gravity_mm_s2},
+                    {"has_std", std::any_of(cal->accelerometers.begin(),
+                                            cal->accelerometers.end(),
+                                            [](const auto& a) { return a.std.has_value(); })}}},
+                  {"sessions", sessions_json},
+                  {"trials", trials_summary},
+                  {"residual_rms", residual_rms},
+                  {"verification", verification_summary},
+                  {"warnings", report_warnings}};
+  return Json{{"format", "shct-report/1"},
+              {"tool_version", SHCT_VERSION},
+              {"title", "SHCT calibration report: " + BaseName(in.calibration_path)},
+              {"max_buckets", options.max_buckets},
+              {"nominal", nominal ? "the axes of " + in.nominal_path
+                                  : std::string("the nearest axis ±x, ±y, ±z of {H}; the "
+                                                "helmet description has no nominal axes")},
+              {"points", points},
+              {"summary", summary},
+              {"channels", {{"accelerometers", acc_json}, {"gyroscopes", gyro_json}}},
+              {"trials", trials_json},
+              {"verification", verification}};
+}
+
+std::string JsonForScript(const Json& data) {
+  const std::string text = data.dump(-1, ' ', false, Json::error_handler_t::replace);
+  std::string out;
+  out.reserve(text.size() + text.size() / 64);
+  for (char c : text) {
+    switch (c) {
+      case '<':
+        out += "\\u003c";
+        break;
+      case '>':
+        out += "\\u003e";
+        break;
+      case '&':
+        out += "\\u0026";
+        break;
+      default:
+        out += c;
+    }
+  }
+  return out;
+}
+
+std::string EscapeHtml(const std::string& text) {
+  std::string out;
+  out.reserve(text.size());
+  for (char c : text) {
+    switch (c) {
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '&':
+        out += "&amp;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      case '\'':
+        out += "&#39;";
+        break;
+      default:
+        out += c;
+    }
+  }
+  return out;
+}
+
+std::string RenderReportHtml(const Json& data, const std::string& title) {
+  std::string html;
+  html +=
+      "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
+      "<meta http-equiv=\"Content-Security-Policy\" content=\"default-src 'none'; "
+      "script-src 'unsafe-inline'; style-src 'unsafe-inline'; img-src data:\">\n"
+      "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n"
+      "<meta name=\"generator\" content=\"shct " SHCT_VERSION "\">\n<title>";
+  html += EscapeHtml(title);
+  html += "</title>\n<style>\n";
+  html += report_assets::UplotCss();
+  html += "\n</style>\n<style>\n";
+  html += report_assets::ReportCss();
+  html +=
+      "\n</style>\n</head>\n<body>\n<main id=\"report\">\n<h1 id=\"title\">";
+  html += EscapeHtml(title);
+  html +=
+      "</h1>\n<noscript><p>This report draws its tables and plots with JavaScript; "
+      "enable it to see them.</p></noscript>\n</main>\n"
+      "<script type=\"application/json\" id=\"report-data\">";
+  html += JsonForScript(data);
+  html += "</script>\n<script>\n";
+  html += report_assets::UplotJs();
+  html += "\n</script>\n<script>\n";
+  html += report_assets::ReportJs();
+  html += "\n</script>\n</body>\n</html>\n";
+  return html;
+}
+
+Status WriteReport(const ReportInputs& inputs,
+                   const ReportOptions& options,
+                   const std::string& out_path,
+                   ReportStats* stats,
+                   Warnings* warnings) {
+  const auto start = std::chrono::steady_clock::now();
+  StatusOr<Json> data = BuildReportData(inputs, options, warnings);
+  if (!data.ok()) return data.status();
+  const std::string html = RenderReportHtml(*data, (*data)["title"].get<std::string>());
+  SHCT_RETURN_IF_ERROR(WriteFileAtomically(out_path, html));
+  if (stats) {
+    stats->html_bytes = html.size();
+    stats->points = (*data)["points"].get<size_t>();
+    stats->trials = (*data)["trials"].size();
+    const size_t q = (*data)["verification"].is_null()
+                         ? 0
+                         : (*data)["verification"]["quantities"].size() +
+                               (*data)["verification"]["errors"].size();
+    // Per trial: residuals and histogram; channels: S, angle, offset per group
+    // present, and the three position views of the accelerometers.
+    stats->plots = 2 * stats->trials + q +
+                   ((*data)["channels"]["accelerometers"].empty() ? 0 : 6) +
+                   ((*data)["channels"]["gyroscopes"].empty() ? 0 : 3);
+    stats->seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  }
+  return Status::Ok();
+}
+
+}  // namespace shct

@@ -1,0 +1,430 @@
+// Draws the data of `shct report` (report/report.h; JSON in #report-data) with uPlot.
+// Every string from the data goes into the page through textContent, never as markup.
+// Charts: per channel group S, axis angle and offset with ±1σ whiskers; positions in
+// three views of {H}; per trial the residual of a chosen channel over time (zoom: drag
+// across, double-click resets) and its histogram; verification helmet vs reference and
+// the error. window.shctReport tells a test what was drawn.
+(function () {
+  'use strict';
+  var data = JSON.parse(document.getElementById('report-data').textContent);
+  var root = document.getElementById('report');
+  var charts = [];
+  var XYZ = ['#d62728', '#2ca02c', '#1f77b4'];
+  var XYZ_LIGHT = ['rgba(214,39,40,0.45)', 'rgba(44,160,44,0.45)', 'rgba(31,119,180,0.45)'];
+
+  function el(tag, attrs, children) {
+    var e = document.createElement(tag);
+    if (attrs) {
+      for (var k in attrs) {
+        if (k === 'text') e.textContent = attrs[k];
+        else if (k === 'cls') e.className = attrs[k];
+        else e.setAttribute(k, attrs[k]);
+      }
+    }
+    (children || []).forEach(function (c) {
+      e.appendChild(typeof c === 'string' ? document.createTextNode(c) : c);
+    });
+    return e;
+  }
+  function fmt(v, digits) {
+    if (v === null || v === undefined || !isFinite(v)) return '–';
+    var a = Math.abs(v);
+    if (a !== 0 && (a < 1e-3 || a >= 1e5)) return v.toExponential((digits || 4) - 1);
+    return v.toPrecision(digits || 4).replace(/(\.\d*?)0+$/, '$1').replace(/\.$/, '');
+  }
+  function pm(v, sd, digits) {
+    return sd === null || sd === undefined ? fmt(v, digits) : fmt(v, digits) + ' ± ' + fmt(sd, 2);
+  }
+  function table(headers, rows, cls) {
+    var thead = el('thead', null, [el('tr', null, headers.map(function (h) {
+      return el('th', { text: h });
+    }))]);
+    var tbody = el('tbody', null, rows.map(function (r) {
+      return el('tr', null, r.map(function (c) {
+        return c instanceof Node ? el('td', null, [c]) : el('td', { text: String(c) });
+      }));
+    }));
+    return el('table', { cls: cls || 'grid' }, [thead, tbody]);
+  }
+  function section(id, title, intro) {
+    var s = el('section', { id: id }, [el('h2', { text: title })]);
+    if (intro) s.appendChild(el('p', { cls: 'note', text: intro }));
+    root.appendChild(s);
+    return s;
+  }
+  function plotWidth(box) {
+    return Math.max(320, Math.floor((box.clientWidth || root.clientWidth || 900) - 4));
+  }
+  // A chart in a new box of `parent`; `make(width)` returns [opts, data].
+  function chart(parent, name, opts, rows) {
+    var box = el('div', { cls: 'plot', 'data-plot': name });
+    parent.appendChild(box);
+    opts.width = plotWidth(box);
+    opts.height = opts.height || 260;
+    var u = new uPlot(opts, rows, box);
+    u.shctBox = box;
+    charts.push(u);
+    return u;
+  }
+  window.addEventListener('resize', function () {
+    charts.forEach(function (u) { u.setSize({ width: plotWidth(u.shctBox), height: u.height }); });
+  });
+  // x-zoom of a group of charts follows the one zoomed.
+  function zoomGroup() {
+    var members = [], busy = false;
+    return {
+      add: function (u) { members.push(u); },
+      hook: function (u, key) {
+        if (key !== 'x' || busy) return;
+        busy = true;
+        members.forEach(function (o) {
+          if (o !== u) o.setScale('x', { min: u.scales.x.min, max: u.scales.x.max });
+        });
+        busy = false;
+      }
+    };
+  }
+  // ±1σ whiskers (vertical from lo[i] to hi[i] at x[i]; with xlo/xhi also horizontal).
+  function whiskerHook(sidx, lo, hi, xlo, xhi, color) {
+    return function (u) {
+      var ctx = u.ctx, x = u.data[0], sc = u.series[sidx].scale, dpr = devicePixelRatio || 1;
+      ctx.save();
+      ctx.beginPath();
+      ctx.rect(u.bbox.left, u.bbox.top, u.bbox.width, u.bbox.height);
+      ctx.clip();
+      ctx.strokeStyle = color;
+      ctx.lineWidth = 1.2 * dpr;
+      var cap = 4 * dpr;
+      for (var i = 0; i < x.length; i++) {
+        var y = u.data[sidx][i];
+        if (y === null) continue;
+        var px = u.valToPos(x[i], 'x', true), py = u.valToPos(y, sc, true);
+        ctx.beginPath();
+        if (lo && lo[i] !== null) {
+          var a = u.valToPos(lo[i], sc, true), b = u.valToPos(hi[i], sc, true);
+          ctx.moveTo(px, a); ctx.lineTo(px, b);
+          ctx.moveTo(px - cap, a); ctx.lineTo(px + cap, a);
+          ctx.moveTo(px - cap, b); ctx.lineTo(px + cap, b);
+        }
+        if (xlo && xlo[i] !== null) {
+          var c = u.valToPos(xlo[i], 'x', true), d = u.valToPos(xhi[i], 'x', true);
+          ctx.moveTo(c, py); ctx.lineTo(d, py);
+          ctx.moveTo(c, py - cap); ctx.lineTo(c, py + cap);
+          ctx.moveTo(d, py - cap); ctx.lineTo(d, py + cap);
+        }
+        ctx.stroke();
+      }
+      ctx.restore();
+    };
+  }
+  function paddedRange(values) {
+    var lo = Infinity, hi = -Infinity;
+    values.forEach(function (v) {
+      if (v !== null && isFinite(v)) { lo = Math.min(lo, v); hi = Math.max(hi, v); }
+    });
+    if (!isFinite(lo)) return [0, 1];
+    var pad = (hi - lo) * 0.08 || Math.abs(hi) * 0.05 || 1;
+    return [lo - pad, hi + pad];
+  }
+  function pointSeries(label, color) {
+    return { label: label, stroke: color, fill: color, width: 0, paths: function () { return null; },
+             points: { show: true, size: 7, stroke: color, fill: color } };
+  }
+
+  // ---- Header and summary.
+  var S = data.summary;
+  var head = el('p', { cls: 'subtitle' }, [
+    'Calibration ', el('code', { text: S.calibration.file }), ' (' + S.calibration.method + ') on ',
+    String(S.sessions.length) + ' session' + (S.sessions.length === 1 ? '' : 's') +
+    ', helmet ', el('code', { text: S.helmet.file }), '. Generated by shct ' + data.tool_version + '.'
+  ]);
+  root.appendChild(head);
+  var nav = el('nav', null, [['summary', 'Summary'], ['channels', 'Channels'], ['positions', 'Positions'],
+    ['trials', 'Residuals per trial'], ['verification', 'Verification']].map(function (p) {
+    return el('a', { href: '#' + p[0], text: p[1] });
+  }));
+  root.appendChild(nav);
+
+  var sum = section('summary', 'Summary');
+  var rr = S.residual_rms;
+  var cards = el('div', { cls: 'cards' });
+  function card(label, value, detail, cls) {
+    cards.appendChild(el('div', { cls: 'card' + (cls ? ' ' + cls : '') }, [
+      el('div', { cls: 'card-label', text: label }), el('div', { cls: 'card-value', text: value }),
+      el('div', { cls: 'card-detail', text: detail || '' })]));
+  }
+  card('accelerometer residual rms', fmt(rr.accelerometers_mv, 3) + ' mV',
+       fmt(rr.accelerometers_sigma, 3) + ' σ of the noise, ' + rr.accelerometer_values + ' values');
+  if (rr.gyroscope_values > 0)
+    card('gyroscope residual rms', fmt(rr.gyroscopes_mv, 3) + ' mV',
+         fmt(rr.gyroscopes_sigma, 3) + ' σ of the noise, ' + rr.gyroscope_values + ' values');
+  if (S.verification) {
+    S.verification.rows.forEach(function (r) {
+      card('verification ' + r.quantity, fmt(r.percent, 3) + ' %',
+           'RMSE |.| ' + fmt(r.norm, 4) + ' ' + r.unit + ' of ' + fmt(r.reference_rms, 4) + ' rms');
+    });
+  }
+  card('warnings', String(S.warnings.length), S.warnings.length ? 'listed below' : 'none',
+       S.warnings.length ? 'warn' : 'ok');
+  sum.appendChild(cards);
+
+  sum.appendChild(table(['', ''], [
+    ['helmet', S.helmet.file + ': ' + S.helmet.accelerometers + ' accelerometers, ' +
+      S.helmet.gyroscopes + ' gyroscopes, ' + S.helmet.sites + ' sites'],
+    ['calibration', S.calibration.file + (S.calibration.tool_version ? ' (shct ' + S.calibration.tool_version + ')' : '')],
+    ['method', S.calibration.method],
+    ['gravity', fmt(S.calibration.gravity_mm_s2, 5) + ' mm/s²'],
+    ['uncertainties', S.calibration.has_std ? '1-σ from the calibration (SPEC §5.4 std)' : 'none in the calibration']
+  ], 'kv'));
+  sum.appendChild(el('h3', { text: 'Sessions' }));
+  sum.appendChild(table(['session', 'manifest', 'offsets used for the residuals'],
+    S.sessions.map(function (s) { return [s.name, s.file, s.offsets]; })));
+  sum.appendChild(el('h3', { text: 'Trials used' }));
+  sum.appendChild(table(['trial', 'session', 'kind', 'file', 'frames'], S.trials.map(function (t) {
+    var a = el('a', { href: '#' + t.id, text: t.id });
+    return [a, t.session, t.kind, t.file, t.frames];
+  })));
+  sum.appendChild(el('h3', { text: 'Verification' }));
+  if (S.verification) {
+    var V = S.verification;
+    sum.appendChild(el('p', { cls: 'note', text: 'Helmet ' + V.measured + ' vs reference ' + V.reference +
+      ': RMSE over ' + V.frames + ' frames, ' + V.filter + ', ' + fmt(V.trim_s, 3) + ' s trimmed at each end.' }));
+    sum.appendChild(table(['quantity', 'unit', 'RMSE |.|', 'x', 'y', 'z', 'reference rms |.|', '% of reference'],
+      V.rows.map(function (r) {
+        return [r.quantity, r.unit, fmt(r.norm, 5), fmt(r.xyz[0], 5), fmt(r.xyz[1], 5), fmt(r.xyz[2], 5),
+                fmt(r.reference_rms, 5), fmt(r.percent, 3) + ' %'];
+      }), 'grid rmse'));
+  } else {
+    sum.appendChild(el('p', { cls: 'note', text: 'No verification given (--measured and --reference).' }));
+  }
+  sum.appendChild(el('h3', { text: 'Warnings' }));
+  if (S.warnings.length) {
+    sum.appendChild(el('ul', { cls: 'warnings' }, S.warnings.map(function (w) { return el('li', { text: w }); })));
+  } else {
+    sum.appendChild(el('p', { cls: 'note', text: 'None: no warning from the calibration, the readers or the residuals.' }));
+  }
+
+  // ---- Channels.
+  var ch = section('channels', 'Channels',
+    'Per channel: sensitivity S, sensitive axis n and its angle from the nominal axis (' + data.nominal + '), ' +
+    'offset O, position r; ± the 1-σ of the calibration when it has one. ' +
+    'The plots draw ±1σ whiskers.');
+  var A = data.channels.accelerometers, G = data.channels.gyroscopes;
+  function sd(c, key) { return c.std ? c.std[key] : null; }
+  function axisText(c) {
+    return '(' + c.axis.map(function (v) { return v.toFixed(4); }).join(', ') + ')';
+  }
+  function nominalText(c) {
+    var names = ['x', 'y', 'z'];
+    for (var k = 0; k < 3; k++) {
+      if (c.nominal[k] === 1 || c.nominal[k] === -1) return (c.nominal[k] > 0 ? '+' : '−') + names[k] + ': ';
+    }
+    return '';
+  }
+  if (A.length) {
+    ch.appendChild(el('h3', { text: 'Accelerometers' }));
+    ch.appendChild(table(['channel', 'site', 'S (mV/(m/s²))', 'axis n', 'angle from nominal (°)', 'O (V)', 'r (mm)', 'noise σ (mV)'],
+      A.map(function (c) {
+        var ps = c.std && c.std.position_mm;
+        return [c.channel, c.site || '–', pm(c.sensitivity * 1e6, sd(c, 'sensitivity') === null ? null : sd(c, 'sensitivity') * 1e6, 6),
+          axisText(c), nominalText(c) + pm(c.angle_deg, sd(c, 'axis_deg'), 3), pm(c.offset, sd(c, 'offset'), 6),
+          c.position_mm.map(function (v, k) { return pm(v, ps ? ps[k] : null, 5); }).join(', '),
+          fmt(c.noise_sigma_v * 1e3, 3)];
+      })));
+  }
+  if (G.length) {
+    ch.appendChild(el('h3', { text: 'Gyroscopes' }));
+    ch.appendChild(table(['channel', 'S (mV/(rad/s))', 'axis n', 'angle from nominal (°)', 'O (V)', 'noise σ (mV)'],
+      G.map(function (c) {
+        return [c.channel, pm(c.sensitivity * 1e3, sd(c, 'sensitivity') === null ? null : sd(c, 'sensitivity') * 1e3, 6),
+          axisText(c), nominalText(c) + pm(c.angle_deg, sd(c, 'axis_deg'), 3), pm(c.offset, sd(c, 'offset'), 6),
+          fmt(c.noise_sigma_v * 1e3, 3)];
+      })));
+  }
+  // One chart per parameter: value per channel with ±1σ whiskers.
+  function channelChart(parent, name, title, unit, list, value, sigma) {
+    var xs = list.map(function (_, i) { return i + 1; });
+    var ys = list.map(value), ss = list.map(sigma);
+    var lo = ys.map(function (y, i) { return ss[i] === null ? null : y - ss[i]; });
+    var hi = ys.map(function (y, i) { return ss[i] === null ? null : y + ss[i]; });
+    var labels = list.map(function (c) { return c.channel; });
+    chart(parent, name, {
+      title: title, height: 240,
+      scales: { x: { time: false, range: [0.5, list.length + 0.5] },
+                y: { range: function () { return paddedRange(ys.concat(lo, hi)); } } },
+      series: [{ label: 'channel', value: function (u, v) { return v === null ? '–' : labels[Math.round(v) - 1] || ''; } },
+               pointSeries(unit, '#1f4e79')],
+      axes: [{ splits: function () { return xs; }, values: function (u, sp) {
+                 return sp.map(function (v) { return labels[v - 1] || ''; }); }, rotate: -45, size: 60 },
+             { label: unit, size: 70 }],
+      hooks: { draw: [whiskerHook(1, lo, hi, null, null, '#1f4e79')] },
+      legend: { show: true }
+    }, [xs, ys]);
+  }
+  var chPlots = el('div', { cls: 'plot-grid' });
+  ch.appendChild(chPlots);
+  if (A.length) {
+    channelChart(chPlots, 'acc-sensitivity', 'Accelerometer sensitivity', 'mV/(m/s²)', A,
+      function (c) { return c.sensitivity * 1e6; }, function (c) { return c.std ? c.std.sensitivity * 1e6 : null; });
+    channelChart(chPlots, 'acc-axis', 'Accelerometer axis: angle from nominal', '°', A,
+      function (c) { return c.angle_deg; }, function (c) { return c.std ? c.std.axis_deg : null; });
+    channelChart(chPlots, 'acc-offset', 'Accelerometer offset', 'V', A,
+      function (c) { return c.offset; }, function (c) { return c.std ? c.std.offset : null; });
+  }
+  if (G.length) {
+    channelChart(chPlots, 'gyro-sensitivity', 'Gyroscope sensitivity', 'mV/(rad/s)', G,
+      function (c) { return c.sensitivity * 1e3; }, function (c) { return c.std ? c.std.sensitivity * 1e3 : null; });
+    channelChart(chPlots, 'gyro-axis', 'Gyroscope axis: angle from nominal', '°', G,
+      function (c) { return c.angle_deg; }, function (c) { return c.std ? c.std.axis_deg : null; });
+    channelChart(chPlots, 'gyro-offset', 'Gyroscope offset', 'V', G,
+      function (c) { return c.offset; }, function (c) { return c.std ? c.std.offset : null; });
+  }
+
+  // ---- Positions: three views of {H}.
+  var pos = section('positions', 'Accelerometer positions',
+    'Positions r in {H} (mm) seen along each axis of the helmet frame, with ±1σ whiskers in both coordinates.');
+  var posGrid = el('div', { cls: 'plot-grid three' });
+  pos.appendChild(posGrid);
+  [[0, 1, 'x–y (from +z, top)'], [0, 2, 'x–z (from −y, side)'], [1, 2, 'y–z (from +x, front)']].forEach(function (v) {
+    if (!A.length) return;
+    var a = v[0], b = v[1], names = ['x', 'y', 'z'];
+    var order = A.map(function (_, i) { return i; }).sort(function (i, j) { return A[i].position_mm[a] - A[j].position_mm[a]; });
+    var xs = order.map(function (i) { return A[i].position_mm[a]; });
+    var ys = order.map(function (i) { return A[i].position_mm[b]; });
+    var sa = order.map(function (i) { var p = A[i].std && A[i].std.position_mm; return p ? p[a] : null; });
+    var sb = order.map(function (i) { var p = A[i].std && A[i].std.position_mm; return p ? p[b] : null; });
+    var lab = order.map(function (i) { return A[i].channel; });
+    var site = order.map(function (i) { return A[i].site; });
+    var ylo = ys.map(function (y, i) { return sb[i] === null ? null : y - sb[i]; });
+    var yhi = ys.map(function (y, i) { return sb[i] === null ? null : y + sb[i]; });
+    var xlo = xs.map(function (x, i) { return sa[i] === null ? null : x - sa[i]; });
+    var xhi = xs.map(function (x, i) { return sa[i] === null ? null : x + sa[i]; });
+    var xr = paddedRange(xs), yr = paddedRange(ys);
+    var span = Math.max(xr[1] - xr[0], yr[1] - yr[0]);  // same mm per unit on both axes
+    var xc = (xr[0] + xr[1]) / 2, yc = (yr[0] + yr[1]) / 2;
+    chart(posGrid, 'positions-' + names[a] + names[b], {
+      title: 'Positions, ' + v[2], height: 300,
+      scales: { x: { time: false, range: [xc - span / 2, xc + span / 2] }, y: { range: [yc - span / 2, yc + span / 2] } },
+      series: [{ label: names[a] + ' (mm)' },
+               Object.assign(pointSeries(names[b] + ' (mm)', '#8c564b'), { value: function (u, val, s, i) {
+                 return i === null || i === undefined ? fmt(val) : fmt(val) + ' (' + lab[i] + ')'; } })],
+      axes: [{ label: names[a] + ' (mm)' }, { label: names[b] + ' (mm)', size: 60 }],
+      hooks: { draw: [whiskerHook(1, ylo, yhi, xlo, xhi, '#8c564b'), function (u) {
+        var ctx = u.ctx, dpr = devicePixelRatio || 1;
+        ctx.save();
+        ctx.fillStyle = '#444';
+        ctx.font = (10 * dpr) + 'px sans-serif';
+        var done = {};
+        for (var i = 0; i < xs.length; i++) {
+          // One label per site (its channels share a location; the legend names the
+          // channel under the cursor), else the channel's.
+          var key = site[i] !== null ? site[i] : lab[i];
+          if (done[key]) continue;
+          done[key] = true;
+          var px = u.valToPos(xs[i], 'x', true), py = u.valToPos(ys[i], 'y', true);
+          ctx.fillText(key, px + 6 * dpr, py - 4 * dpr);
+        }
+        ctx.restore();
+      }] }
+    }, [xs, ys]);
+  });
+
+  // ---- Trials.
+  var tr = section('trials', 'Residuals per trial',
+    'Residual model − V of each channel (mV), with the calibration\'s parameters and the SPEC §3 models, over the frames ' +
+    'the refinement model uses. Long trials are drawn as min/max envelopes (every bucket\'s extremes kept: no peak is lost); ' +
+    'drag across a plot to zoom, double-click to reset. Histograms compare with N(0, σ²) of the channel\'s rest-trial noise.');
+  data.trials.forEach(function (t) {
+    var box = el('div', { cls: 'trial', id: t.id });
+    tr.appendChild(box);
+    box.appendChild(el('h3', { text: t.id + ': ' + t.kind + ' ' + t.file + ' (session ' + t.session + ')' }));
+    box.appendChild(el('p', { cls: 'note', text: t.frames + ' frames' + (t.decimated
+      ? ', drawn as ' + (t.t.length / 2) + ' min/max buckets' : ', drawn raw') }));
+    var worst = 0;
+    t.channels.forEach(function (c, i) { if (c.rms_sigma > t.channels[worst].rms_sigma) worst = i; });
+    var select = el('select', { 'aria-label': 'channel' }, t.channels.map(function (c, i) {
+      var o = el('option', { value: String(i), text: c.name + ' — rms ' + fmt(c.rms_mv, 3) + ' mV (' + fmt(c.rms_sigma, 3) + ' σ)' });
+      return o;
+    }));
+    select.value = String(worst);
+    box.appendChild(el('label', { cls: 'picker' }, ['channel ', select]));
+    var grid = el('div', { cls: 'plot-grid trial-grid' });
+    box.appendChild(grid);
+    function histRows(c) {
+      var h = c.histogram, n = h.counts.length, w = n ? (h.hi - h.lo) / n : 0, total = 0;
+      h.counts.forEach(function (k) { total += k; });
+      var xs = [], ys = [], gs = [];
+      for (var k = 0; k < n; k++) {
+        var x = h.lo + (k + 0.5) * w;
+        xs.push(x); ys.push(h.counts[k]);
+        var s = c.sigma_mv;
+        gs.push(w > 0 && s > 0 ? total * w * Math.exp(-0.5 * x * x / (s * s)) / (s * Math.sqrt(2 * Math.PI)) : null);
+      }
+      if (n === 1) { xs = [h.lo]; }
+      return [xs, ys, gs];
+    }
+    var c0 = t.channels[worst];
+    var ut = chart(grid, t.id + '-residuals', {
+      title: 'Residual ' + c0.name, height: 260,
+      scales: { x: { time: false } },
+      series: [{ label: 't (s)' }, { label: 'model − V (mV)', stroke: '#1f4e79', width: 1 }],
+      axes: [{ label: 't (s)' }, { label: 'mV', size: 60 }],
+      cursor: { drag: { x: true, y: false } }
+    }, [t.t, c0.residual_mv]);
+    var uh = chart(grid, t.id + '-histogram', {
+      title: 'Histogram ' + c0.name, height: 260,
+      scales: { x: { time: false } },
+      series: [{ label: 'mV' },
+               { label: 'count', stroke: '#1f4e79', fill: 'rgba(31,78,121,0.35)', width: 1,
+                 paths: uPlot.paths.bars({ size: [1, Infinity], gap: 0 }), points: { show: false } },
+               { label: 'N(0, σ²)', stroke: '#ff7f0e', width: 2, points: { show: false } }],
+      axes: [{ label: 'model − V (mV)' }, { label: 'count', size: 60 }]
+    }, histRows(c0));
+    select.addEventListener('change', function () {
+      var c = t.channels[Number(select.value)];
+      ut.setData([t.t, c.residual_mv]);
+      ut.root.querySelector('.u-title').textContent = 'Residual ' + c.name;
+      uh.setData(histRows(c));
+      uh.root.querySelector('.u-title').textContent = 'Histogram ' + c.name;
+    });
+    var details = el('details', null, [el('summary', { text: 'rms of every channel' }),
+      table(['channel', 'rms (mV)', 'rms (σ)', 'noise σ (mV)'], t.channels.map(function (c) {
+        return [c.name, fmt(c.rms_mv, 4), fmt(c.rms_sigma, 3), fmt(c.sigma_mv, 3)];
+      }))]);
+    box.appendChild(details);
+  });
+
+  // ---- Verification.
+  var ver = section('verification', 'Verification',
+    data.verification ? 'Helmet (light) and reference (dark, dashed) kinematics in {H}; then the error helmet − reference ' +
+    'after the verification\'s low-pass over the compared frames (what the RMSE table measures). Zooming one plot zooms them all.'
+      : 'No verification given: run with --measured=K_helmet.csv --reference=K_reference.csv.');
+  if (data.verification) {
+    var group = zoomGroup();
+    var vgrid = el('div', { cls: 'plot-grid' });
+    ver.appendChild(vgrid);
+    function addToGroup(u) { group.add(u); return u; }
+    data.verification.quantities.forEach(function (q) {
+      var series = [{ label: 't (s)' }];
+      ['x', 'y', 'z'].forEach(function (ax, k) { series.push({ label: 'helmet ' + ax, stroke: XYZ_LIGHT[k], width: 1 }); });
+      ['x', 'y', 'z'].forEach(function (ax, k) { series.push({ label: 'reference ' + ax, stroke: XYZ[k], width: 1.5, dash: [6, 3] }); });
+      addToGroup(chart(vgrid, 'verify-' + q.key, {
+        title: q.label + ' (' + q.unit + ')', height: 280, scales: { x: { time: false } }, series: series,
+        axes: [{ label: 't (s)' }, { label: q.unit, size: 70 }],
+        cursor: { drag: { x: true, y: false } }, hooks: { setScale: [group.hook] }
+      }, [q.t].concat(q.helmet, q.reference)));
+    });
+    data.verification.errors.forEach(function (q) {
+      var series = [{ label: 't (s)' }];
+      ['x', 'y', 'z'].forEach(function (ax, k) { series.push({ label: 'error ' + ax, stroke: XYZ[k], width: 1 }); });
+      addToGroup(chart(vgrid, 'verify-error-' + q.key, {
+        title: 'Error of ' + q.label + ', helmet − reference, low-passed (' + q.unit + ')', height: 240,
+        scales: { x: { time: false } }, series: series,
+        axes: [{ label: 't (s)' }, { label: q.unit, size: 70 }],
+        cursor: { drag: { x: true, y: false } }, hooks: { setScale: [group.hook] }
+      }, [q.t].concat(q.series)));
+    });
+  }
+
+  window.shctReport = { ready: true, charts: charts.length };
+})();
