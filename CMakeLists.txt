@@ -113,9 +113,8 @@ if(SHCT_BUILD_TESTS)
         add_dependencies(test_${room} shct)
       endif()
       if(room STREQUAL "report")
-        # The page is checked in headless Chromium on the demo campaign's report.
-        target_compile_definitions(test_${room} PRIVATE SHCT_BINARY="$<TARGET_FILE:shct>")
-        add_dependencies(test_${room} shct)
+        # Its tests simulate a campaign (the simulator is the independent witness).
+        target_link_libraries(test_${room} PRIVATE shct_sim)
       endif()
       if(room STREQUAL "calib")
         # calib/ tests run simulated campaigns end to end (ARCHITECTURE.md): the
@@ -125,6 +124,18 @@ if(SHCT_BUILD_TESTS)
       gtest_discover_tests(test_${room} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
     endif()
   endforeach()
+  # The report of `shct demo` in headless Chromium (tests/report/chromium_test.js):
+  # no console error, no request, every section and plot drawn, a screenshot that is
+  # not blank. Needs node, report/web/node_modules and /usr/bin/chromium
+  # (scripts/setup.sh --test); without them it FAILS, saying so.
+  find_program(SHCT_NODE node)
+  if(NOT SHCT_NODE)
+    set(SHCT_NODE node)  # ctest then reports it missing: a failure, not a skip
+  endif()
+  add_test(NAME report_chromium
+           COMMAND ${SHCT_NODE} ${CMAKE_SOURCE_DIR}/tests/report/chromium_test.js
+                   --shct=$<TARGET_FILE:shct> --work=${CMAKE_BINARY_DIR}/report_chromium)
+  set_tests_properties(report_chromium PROPERTIES TIMEOUT 300)
 endif()
 
 if(SHCT_BUILD_BENCHMARKS)

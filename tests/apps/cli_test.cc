@@ -37,7 +37,7 @@ TEST(Cli, HelpListsEveryCommandOfTheSpec) {
   EXPECT_EQ(r.exit_code, 0);
   for (const char* c : {"calibrate-so", "calibrate-mp", "calibrate-dp", "calibrate-gyro",
                         "save-cluster", "kinematics", "dp-reference", "verify", "simulate",
-                        "demo", "inspect"}) {
+                        "report", "demo", "inspect"}) {
     EXPECT_NE(r.out.find(c), std::string::npos) << c;
   }
 }
@@ -193,6 +193,48 @@ TEST_F(CommandLine, RefineWritesUncertaintiesAndRefusesAnUnknownLoss) {
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.err.find("--loss=tukey"), std::string::npos) << r.err;
   EXPECT_FALSE(FileExists(out + "/other.json"));
+}
+
+TEST_F(CommandLine, ReportIsOneSelfContainedPageAndRefusesBadInputs) {
+  const std::string out = FreshDir("cli_report");
+  const std::string s = " --session=" + *dir_ + "/session.yaml";
+  auto r = RunShct("report --quiet" + s + " --calibration=" + *dir_ +
+                   "/truth.json --out=" + out + "/report.html");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string html = ReadFile(out + "/report.html");
+  EXPECT_EQ(html.rfind("<!DOCTYPE html>", 0), 0u);
+  EXPECT_NE(html.find("Content-Security-Policy"), std::string::npos);
+  EXPECT_NE(html.find("var uPlot="), std::string::npos) << "uPlot is not inlined";
+  // Nothing is loaded from elsewhere: no external script, style or link.
+  EXPECT_EQ(html.find("<script src"), std::string::npos);
+  EXPECT_EQ(html.find("<link"), std::string::npos);
+
+  // A calibration that does not exist: one line naming it, nothing written.
+  const std::string bad = FreshDir("cli_report_bad");
+  r = RunShct("report" + s + " --calibration=" + bad + "/none.json --out=" + bad + "/r.html");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("none.json"), std::string::npos) << r.err;
+  EXPECT_EQ(Lines(r.err), 1) << r.err;
+  // A calibration of another helmet (acc_20 renamed): names the missing channel.
+  std::string truth = ReadFile(*dir_ + "/truth.json");
+  for (size_t p = truth.find("\"acc_20\""); p != std::string::npos; p = truth.find("\"acc_20\"", p))
+    truth.replace(p, 8, "\"acc_99\"");
+  std::ofstream(bad + "/other.json") << truth;
+  r = RunShct("report" + s + " --calibration=" + bad + "/other.json --out=" + bad + "/r.html");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("acc_20"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("different helmets"), std::string::npos) << r.err;
+  EXPECT_EQ(Lines(r.err), 1) << r.err;
+  // The verification needs both series; --out is required.
+  r = RunShct("report" + s + " --calibration=" + *dir_ + "/truth.json --measured=" + *dir_ +
+              "/dp_verify_truth.csv --out=" + bad + "/r.html");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("--reference"), std::string::npos) << r.err;
+  r = RunShct("report" + s + " --calibration=" + *dir_ + "/truth.json");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("--out"), std::string::npos) << r.err;
+  std::filesystem::remove(bad + "/other.json");
+  EXPECT_EQ(ListDir(bad), "") << "a failed report left files behind";
 }
 
 TEST(Cli, InspectOfMissingManifestNamesIt) {

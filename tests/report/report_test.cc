@@ -1,0 +1,230 @@
+// `shct report`'s data and page (report/report.h) on a simulated campaign: residuals
+// against the simulator's truth, escaping, the verification, refusals.
+
+#include "report/report.h"
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "io/calibration_json.h"
+#include "io/kinematics_csv.h"
+#include "sim/campaign.h"
+
+namespace shct {
+namespace {
+
+using Json = nlohmann::ordered_json;
+
+class ReportOnCampaign : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new std::string(::testing::TempDir() + "/shct_report_campaign_" +
+                           std::to_string(::getpid()));
+    std::filesystem::remove_all(*dir_);
+    sim::CampaignOptions o;
+    o.seed = 11;
+    o.duration_scale = 0.5;
+    noise_ = o.noise;
+    const Status s = sim::SimulateCampaign(o, *dir_, nullptr);
+    ASSERT_TRUE(s.ok()) << s.message();
+  }
+  static void TearDownTestSuite() {
+    std::filesystem::remove_all(*dir_);
+    delete dir_;
+  }
+  static ReportInputs Inputs(const std::string& calibration) {
+    ReportInputs in;
+    in.session_paths = {*dir_ + "/session.yaml"};
+    in.calibration_path = calibration;
+    return in;
+  }
+  static const Json* Trial(const Json& data, const std::string& kind) {
+    for (const Json& t : data["trials"])
+      if (t["kind"] == kind) return &t;
+    return nullptr;
+  }
+  static std::string* dir_;
+  static sim::NoiseOptions noise_;
+};
+std::string* ReportOnCampaign::dir_ = nullptr;
+sim::NoiseOptions ReportOnCampaign::noise_;
+
+// The white noise plus the ADC's quantisation noise (step q, q/√12 rms), mV.
+double NoiseMv(double white_v, int adc_bits) {
+  const double q = adc_bits > 0 ? 5.0 / std::pow(2.0, adc_bits) : 0.0;
+  return 1e3 * std::sqrt(white_v * white_v + q * q / 12.0);
+}
+
+TEST_F(ReportOnCampaign, TheTrueCalibrationLeavesOnlyTheSensorNoise) {
+  Warnings warnings;
+  StatusOr<Json> data = BuildReportData(Inputs(*dir_ + "/truth.json"), ReportOptions(), &warnings);
+  ASSERT_TRUE(data.ok()) << data.status().message();
+  // On the rest trial the kinematic input is exact (g in a known attitude), so the
+  // residual of the truth is the simulated noise: 0.4 mV (acc), 0.3 mV (gyro), with the
+  // 16-bit ADC's 22 µV in quadrature. The rms of N ≈ 2000 Gaussian samples has a
+  // relative std of 1/√(2N) ≈ 1.6 %; 6 % is ~4 of them.
+  const Json* rest = Trial(*data, "rest");
+  ASSERT_NE(rest, nullptr);
+  const double acc = NoiseMv(noise_.acc_noise_v, noise_.adc_bits);
+  const double gyro = NoiseMv(noise_.gyro_noise_v, noise_.adc_bits);
+  ASSERT_EQ((*rest)["channels"].size(), 23u);
+  for (const Json& c : (*rest)["channels"]) {
+    const std::string name = c["name"];
+    const double want = name.rfind("acc_", 0) == 0 ? acc : gyro;
+    EXPECT_NEAR(c["rms_mv"].get<double>(), want, 0.06 * want) << name;
+  }
+  // Every trial kind the refinement uses is there, with its frames' times.
+  for (const char* kind : {"rest", "mp", "dp_static", "dp_dynamic", "so_motion"})
+    EXPECT_NE(Trial(*data, kind), nullptr) << kind;
+  for (const Json& t : (*data)["trials"]) {
+    EXPECT_LE(t["t"].size(), 2 * ReportOptions().max_buckets) << t["file"];
+    EXPECT_EQ(t["t"].size(), t["channels"][0]["residual_mv"].size());
+  }
+  // Angles from the nominal: the truth against itself is 0.
+  ReportInputs in = Inputs(*dir_ + "/truth.json");
+  in.nominal_path = *dir_ + "/truth.json";
+  StatusOr<Json> same = BuildReportData(in, ReportOptions(), nullptr);
+  ASSERT_TRUE(same.ok()) << same.status().message();
+  for (const Json& c : (*same)["channels"]["accelerometers"])
+    EXPECT_LT(c["angle_deg"].get<double>(), 1e-6) << c["channel"];
+}
+
+TEST_F(ReportOnCampaign, AnOffsetErrorIsTheResidualMeanAndIsWarnedAbout) {
+  StatusOr<Calibration> truth = ReadCalibrationJson(*dir_ + "/truth.json");
+  ASSERT_TRUE(truth.ok());
+  Calibration wrong = *truth;
+  const double delta_v = 0.005;  // 5 mV ≈ 12 σ of the noise
+  for (AccelerometerCalibration& a : wrong.accelerometers)
+    if (a.channel == "acc_3") a.offset += delta_v;
+  wrong.session_offsets.clear();
+  const std::string path = *dir_ + "/wrong_offset.json";
+  ASSERT_TRUE(WriteCalibrationJson(path, wrong).ok());
+  Warnings warnings;
+  StatusOr<Json> data = BuildReportData(Inputs(path), ReportOptions(), &warnings);
+  ASSERT_TRUE(data.ok()) << data.status().message();
+  const Json* rest = Trial(*data, "rest");
+  ASSERT_NE(rest, nullptr);
+  for (const Json& c : (*rest)["channels"]) {
+    if (c["name"] != "acc_3") continue;
+    // model − V = δ + noise: rms √(δ² + σ²), histogram centred on +δ (the sign).
+    const double sigma = NoiseMv(noise_.acc_noise_v, noise_.adc_bits);
+    EXPECT_NEAR(c["rms_mv"].get<double>(), std::hypot(5.0, sigma), 0.05);
+    const Json& h = c["histogram"];
+    const double lo = h["lo"], hi = h["hi"];
+    const size_t bins = h["counts"].size();
+    double sum = 0, n = 0;
+    for (size_t k = 0; k < bins; ++k) {
+      const double x = lo + (k + 0.5) * (hi - lo) / bins;
+      sum += x * h["counts"][k].get<double>();
+      n += h["counts"][k].get<double>();
+    }
+    // Mean of ~2000 samples of σ 0.4 mV: ±0.01 mV; the bin centres add ≤ w/2 ≈ 0.04.
+    EXPECT_NEAR(sum / n, 5.0, 0.06);
+  }
+  // The warnings name acc_3 on the rest trial, and only acc_3 among the residuals.
+  bool rest_warned = false;
+  for (const Warning& w : warnings) {
+    if (w.message.find("residual rms") == std::string::npos) continue;
+    EXPECT_NE(w.message.find("acc_3:"), std::string::npos) << w.message;
+    if (w.message.find("rest.csv acc_3") != std::string::npos) rest_warned = true;
+  }
+  EXPECT_TRUE(rest_warned);
+  // The summary says which offsets were used.
+  EXPECT_NE((*data)["summary"]["sessions"][0]["offsets"].get<std::string>().find("top-level"),
+            std::string::npos);
+}
+
+TEST_F(ReportOnCampaign, TheVerificationShowsAKnownBias) {
+  // Measured = the exact kinematics + 100 mm/s² on a_x: the error is +100 on x (the
+  // low-pass has unit gain at DC), 0 elsewhere, and the RMSE of a_x is 100.
+  StatusOr<KinematicsSeries> exact = ReadKinematicsCsv(*dir_ + "/dp_verify_truth.csv");
+  ASSERT_TRUE(exact.ok()) << exact.status().message();
+  KinematicsSeries biased = *exact;
+  for (KinematicsSample& s : biased) s.a.x() += 100.0;
+  ASSERT_TRUE(WriteKinematicsCsv(*dir_ + "/K_biased.csv", biased).ok());
+  ReportInputs in = Inputs(*dir_ + "/truth.json");
+  in.measured_path = *dir_ + "/K_biased.csv";
+  in.reference_path = *dir_ + "/dp_verify_truth.csv";
+  StatusOr<Json> data = BuildReportData(in, ReportOptions(), nullptr);
+  ASSERT_TRUE(data.ok()) << data.status().message();
+  const Json& rows = (*data)["summary"]["verification"]["rows"];
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_NEAR(rows[1]["xyz"][0].get<double>(), 100.0, 1e-6);
+  EXPECT_NEAR(rows[1]["xyz"][1].get<double>(), 0.0, 1e-6);
+  EXPECT_NEAR(rows[0]["norm"].get<double>(), 0.0, 1e-9);
+  const Json& errors = (*data)["verification"]["errors"];
+  ASSERT_EQ(errors.size(), 3u);
+  for (const Json& v : errors[1]["series"][0]) EXPECT_NEAR(v.get<double>(), 100.0, 1e-3);
+  for (const Json& v : errors[1]["series"][2]) EXPECT_NEAR(v.get<double>(), 0.0, 1e-3);
+  EXPECT_EQ((*data)["verification"]["quantities"].size(), 3u);
+}
+
+TEST_F(ReportOnCampaign, StringsFromTheInputsCannotBreakThePage) {
+  // A session name with markup: it must come back intact from the JSON and never
+  // appear raw in the page.
+  const std::string evil = "</script><b onclick=x>&amp; day";
+  std::ifstream src(*dir_ + "/session.yaml");
+  std::stringstream manifest;
+  for (std::string line; std::getline(src, line);)
+    manifest << (line.rfind("session:", 0) == 0 ? "session: \"" + evil + "\"" : line) << "\n";
+  std::ofstream(*dir_ + "/evil.yaml") << manifest.str();
+  ReportInputs in = Inputs(*dir_ + "/truth.json");
+  in.session_paths = {*dir_ + "/evil.yaml"};
+  StatusOr<Json> data = BuildReportData(in, ReportOptions(), nullptr);
+  ASSERT_TRUE(data.ok()) << data.status().message();
+  const std::string html = RenderReportHtml(*data, "title <i>&");
+  EXPECT_EQ(html.find(evil), std::string::npos);
+  EXPECT_NE(html.find("<title>title &lt;i&gt;&amp;</title>"), std::string::npos);
+  // Three scripts (data, uPlot, the page), so exactly three "</script>".
+  size_t closes = 0;
+  for (size_t p = html.find("</script>"); p != std::string::npos; p = html.find("</script>", p + 1))
+    ++closes;
+  EXPECT_EQ(closes, 3u);
+  const std::string open = "<script type=\"application/json\" id=\"report-data\">";
+  const size_t a = html.find(open) + open.size(), b = html.find("</script>", a);
+  const Json back = Json::parse(html.substr(a, b - a));
+  EXPECT_EQ(back["summary"]["sessions"][0]["name"], evil);
+  // No network: the CSP forbids every fetch but inline script and style.
+  EXPECT_NE(html.find("content=\"default-src 'none'; script-src 'unsafe-inline'; "
+                      "style-src 'unsafe-inline'; img-src data:\""),
+            std::string::npos);
+}
+
+TEST_F(ReportOnCampaign, ACalibrationOfAnotherHelmetIsRefusedAndNothingWritten) {
+  StatusOr<Calibration> truth = ReadCalibrationJson(*dir_ + "/truth.json");
+  ASSERT_TRUE(truth.ok());
+  Calibration other = *truth;
+  other.accelerometers.back().channel = "acc_99";  // acc_20 missing, acc_99 extra
+  other.session_offsets.clear();
+  const std::string path = *dir_ + "/other_helmet.json";
+  ASSERT_TRUE(WriteCalibrationJson(path, other).ok());
+  const std::string out = *dir_ + "/refused.html";
+  const Status s = WriteReport(Inputs(path), ReportOptions(), out, nullptr, nullptr);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("acc_20"), std::string::npos) << s.message();
+  EXPECT_NE(s.message().find("different helmets"), std::string::npos) << s.message();
+  EXPECT_EQ(s.message().find('\n'), std::string::npos);
+  EXPECT_FALSE(std::filesystem::exists(out));
+
+  Calibration extra = *truth;
+  GyroscopeCalibration g = extra.gyroscopes.front();
+  g.channel = "gyro_4";
+  extra.gyroscopes.push_back(g);
+  extra.session_offsets.clear();
+  ASSERT_TRUE(WriteCalibrationJson(path, extra).ok());
+  const Status e = WriteReport(Inputs(path), ReportOptions(), out, nullptr, nullptr);
+  ASSERT_FALSE(e.ok());
+  EXPECT_NE(e.message().find("gyro_4"), std::string::npos) << e.message();
+  EXPECT_FALSE(std::filesystem::exists(out));
+
+  ReportInputs half = Inputs(*dir_ + "/truth.json");
+  half.measured_path = *dir_ + "/dp_verify_truth.csv";
+  EXPECT_FALSE(WriteReport(half, ReportOptions(), out, nullptr, nullptr).ok());
+  EXPECT_FALSE(std::filesystem::exists(out));
+}
+
+}  // namespace
+}  // namespace shct
