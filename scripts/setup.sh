@@ -2,7 +2,11 @@
 # Installs the Debian packages SHCT needs when they are missing, then configures and
 # builds it (Release) in build/. Run as root, or as a user with sudo.
 #   bash scripts/setup.sh            # library, shct, tests, benchmarks
-#   bash scripts/setup.sh --test     # also the tools the test suite uses (clang for the fuzz smoke)
+#   bash scripts/setup.sh --test     # also the tools the test suite uses (clang for the
+#                                    # fuzz smoke, Chromium for the report's browser test)
+# The report's browser side (report/web: uPlot, and for the tests playwright-core and
+# pngjs) comes from the npm registry at the exact versions of report/web/package-lock.json
+# (`npm ci`), installed when report/web/node_modules is missing or older than the lock.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -10,8 +14,12 @@ pkgs=(build-essential cmake pkg-config libceres-dev libeigen3-dev libgflags-dev
       libgoogle-glog-dev libyaml-cpp-dev nlohmann-json3-dev libmatio-dev
       libgtest-dev libbenchmark-dev)
 if [[ "${1:-}" == "--test" ]]; then
-  pkgs+=(clang libclang-rt-14-dev)
+  pkgs+=(clang libclang-rt-14-dev chromium)
 fi
+# node and npm: Debian's, unless some node is already there (a NodeSource nodejs
+# bundles npm and conflicts with Debian's npm package).
+command -v node >/dev/null 2>&1 || pkgs+=(nodejs)
+command -v npm >/dev/null 2>&1 || pkgs+=(npm)
 
 missing=()
 for p in "${pkgs[@]}"; do
@@ -22,6 +30,12 @@ if ((${#missing[@]})); then
   sudo=""; [[ "$(id -u)" -eq 0 ]] || sudo=sudo
   $sudo apt-get update -qq
   DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+web=report/web
+if [[ ! -f $web/node_modules/.package-lock.json || $web/package-lock.json -nt $web/node_modules/.package-lock.json ]]; then
+  echo "setup: npm ci in $web" >&2
+  (cd "$web" && npm ci --no-audit --no-fund)
 fi
 
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release >/dev/null

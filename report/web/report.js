@@ -426,5 +426,6 @@
     });
   }
 
-  window.shctReport = { ready: true, charts: charts.length };
+  // performance.now(): ms since navigation start, when every chart is drawn.
+  window.shctReport = { ready: true, charts: charts.length, ms: performance.now() };
 })();

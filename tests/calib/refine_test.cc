@@ -62,6 +62,13 @@ TEST(Refine, ModelsFitNoiseFreeDataAtTheTruth) {
   ASSERT_TRUE(data.ok()) << data.status().message();
   std::map<std::string, double> max_acc, max_gyro;  // per trial kind, V
   for (const RefineTrial& t : data->trials) {
+    // Each kept frame carries its trial time: increasing, and the filter edges
+    // (edge_trim_s) dropped on the encoder-differentiated trials.
+    ASSERT_EQ(t.t_s.size(), t.frames.size()) << t.file;
+    for (size_t f = 1; f < t.t_s.size(); ++f) ASSERT_GT(t.t_s[f], t.t_s[f - 1]) << t.file;
+    if (t.kind == TrialKind::kMp || t.kind == TrialKind::kDpDynamic)
+      EXPECT_GE(t.t_s.front(), RefineOptions().edge_trim_s - 1e-3) << t.file;
+    if (t.kind == TrialKind::kRest) EXPECT_EQ(t.t_s.front(), 0.0) << t.file;
     for (size_t i = 0; i < data->accelerometers.size(); ++i) {
       const AccelerometerCalibration* a =
           s->truth.FindAccelerometer(data->accelerometers[i]);

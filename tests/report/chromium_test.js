@@ -98,6 +98,7 @@ try {
         return { name: box.dataset.plot, canvas: true, fraction: drawn / (px.length / 4), blue };
       });
       return { sections, expected, plots, verification: data.verification !== null,
+               drawnMs: window.shctReport ? window.shctReport.ms : NaN,
                trials: data.trials.length, rmseRows: document.querySelectorAll('table.rmse tbody tr').length };
     });
     const want = ['summary', 'channels', 'positions', 'trials', 'verification'];
@@ -125,7 +126,8 @@ try {
     if (!(sd > 10)) failures.push(`screenshot ${png} looks blank (pixel std ${sd.toFixed(2)})`);
     const kb = fs.statSync(html).size / 1e6;
     console.log(`chromium_test: ${html} (${kb.toFixed(1)} MB): ${info.plots.length} plots, ` +
-      `${info.trials} trials; demo ${demoSeconds.toFixed(1)} s, page load + draw ${loadSeconds.toFixed(2)} s; ` +
+      `${info.trials} trials; demo ${demoSeconds.toFixed(1)} s, page load + draw ${loadSeconds.toFixed(2)} s ` +
+      `(every chart drawn ${(info.drawnMs / 1000).toFixed(2)} s after navigation start); ` +
       `screenshot ${png} (${img.width}×${img.height}, std ${sd.toFixed(1)})`);
   } finally {
     await browser.close();
