@@ -92,6 +92,42 @@ TEST_F(ReportOnCampaign, TheTrueCalibrationLeavesOnlyTheSensorNoise) {
     EXPECT_LT(c["angle_deg"].get<double>(), 1e-6) << c["channel"];
 }
 
+TEST(Report, EachSessionIsModelledWithItsOwnOffsets) {
+  // Two sessions whose offsets drift by 20 mV rms (≈ 50 σ): with the truth's
+  // session_offsets the rest residuals of BOTH sessions are the noise; with the
+  // top-level offsets only (those of the last session) session 1 would be off by the
+  // drift.
+  const std::string dir = ::testing::TempDir() + "/shct_report_sessions_" +
+                          std::to_string(::getpid());
+  std::filesystem::remove_all(dir);
+  sim::CampaignOptions o;
+  o.seed = 12;
+  o.duration_scale = 0.3;
+  o.sessions = 2;
+  ASSERT_GT(o.offset_drift_v, 0.01);
+  ASSERT_TRUE(sim::SimulateCampaign(o, dir, nullptr).ok());
+  ReportInputs in;
+  in.session_paths = {dir + "/session.yaml", dir + "/session_2/session.yaml"};
+  in.calibration_path = dir + "/truth.json";
+  StatusOr<Json> data = BuildReportData(in, ReportOptions(), nullptr);
+  ASSERT_TRUE(data.ok()) << data.status().message();
+  size_t rests = 0;
+  for (const Json& t : (*data)["trials"]) {
+    if (t["kind"] != "rest") continue;
+    ++rests;
+    for (const Json& c : t["channels"]) {
+      // White + quantisation noise (≤ 0.4006 mV); ~1200 samples: rms ±2 %, 8 % bound.
+      EXPECT_LT(c["rms_mv"].get<double>(), 0.44) << t["session"] << " " << c["name"];
+    }
+  }
+  EXPECT_EQ(rests, 2u);
+  for (const Json& s : (*data)["summary"]["sessions"])
+    EXPECT_NE(s["offsets"].get<std::string>().find("session_offsets of this session"),
+              std::string::npos)
+        << s["offsets"];
+  std::filesystem::remove_all(dir);
+}
+
 TEST_F(ReportOnCampaign, AnOffsetErrorIsTheResidualMeanAndIsWarnedAbout) {
   StatusOr<Calibration> truth = ReadCalibrationJson(*dir_ + "/truth.json");
   ASSERT_TRUE(truth.ok());
