@@ -87,8 +87,8 @@ const std::vector<Command>& Commands() {
        "histograms, and — with --measured and --reference (as `shct verify`) — helmet "
        "vs reference kinematics and their error. Axis angles are from --nominal's axes, "
        "else from the nearest axis of {H}.",
-       {"session", "calibration", "measured", "reference", "nominal", "out", "verify_cutoff_hz",
-        "verify_filter_order", "trim_s", "report_buckets", "quiet"},
+       {"session", "calibration", "measured", "reference", "nominal", "out",
+        "verify_cutoff_hz", "verify_filter_order", "trim_s", "report_buckets", "quiet"},
        RunReport},
       {"simulate", "a complete synthetic calibration campaign in the data contract",
        "shct simulate --out=DIR [--seed=N] [options]\n\n"
@@ -108,7 +108,10 @@ const std::vector<Command>& Commands() {
        "shct demo [--out=DIR] [--seed=N]\n\n"
        "Simulates the default campaign (into a temporary folder unless --out), runs "
        "SO, MP, DP, gyro, save-cluster, kinematics, dp-reference and verify, and "
-       "prints each method's errors against the simulator's truth and the RMSE table, then the joint refinement: linear vs refined errors with their σ; writes out/report.html (`shct report` of the refined calibration, verified on dp_verify) and prints its path.",
+       "prints each method's errors against the simulator's truth and the RMSE table, "
+       "then the joint refinement: linear vs refined errors with their σ; writes "
+       "out/report.html (`shct report` of the refined calibration, verified on "
+       "dp_verify) and prints its path.",
        {"out", "seed", "duration_scale", "quiet"}, RunDemo},
   };
   return kCommands;

@@ -29,7 +29,8 @@ int RunReport() {
   in.reference_path = FLAGS_reference;
   in.nominal_path = FLAGS_nominal;
   if (in.measured_path.empty() != in.reference_path.empty())
-    return Fail(kName, "--measured and --reference go together (the verification compares them)");
+    return Fail(
+        kName, "--measured and --reference go together (the verification compares them)");
   ReportOptions options;
   if (FLAGS_report_buckets < 10)
     return Fail(kName, "--report_buckets must be ≥ 10, got " +
@@ -44,9 +45,11 @@ int RunReport() {
   const Status s = WriteReport(in, options, FLAGS_out, &stats, &warnings);
   if (!s.ok()) return Fail(kName, s.message());
   if (!FLAGS_quiet) {
-    for (const Warning& w : warnings) std::cerr << "shct report: warning: " << w.message << "\n";
-    std::printf("written %s (%.1f MB, %zu plots, %zu trials, %.2f s)\n", FLAGS_out.c_str(),
-                stats.html_bytes / 1e6, stats.plots, stats.trials, stats.seconds);
+    for (const Warning& w : warnings)
+      std::cerr << "shct report: warning: " << w.message << "\n";
+    std::printf("written %s (%.1f MB, %zu plots, %zu trials, %.2f s)\n",
+                FLAGS_out.c_str(), stats.html_bytes / 1e6, stats.plots, stats.trials,
+                stats.seconds);
   }
   return 0;
 }

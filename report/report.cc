@@ -1,5 +1,6 @@
 #include "report/report.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -7,8 +8,6 @@
 #include <limits>
 #include <map>
 #include <optional>
-
-#include <Eigen/Geometry>
 
 #include "calib/refine.h"
 #include "core/version.h"
@@ -155,16 +154,17 @@ StatusOr<Json> VerificationData(const ReportInputs& in,
                     {"reference_rms", ref_norms[q]},
                     {"percent", Ratio(norms[q], ref_norms[q], 100.0)}});
   const bool filtered = options.verify.filter_order != 0 && options.verify.cutoff_hz != 0;
-  *summary = {{"measured", in.measured_path},
-              {"reference", in.reference_path},
-              {"frames", rmse->frames},
-              {"filter", filtered ? "both series low-passed (zero-phase Butterworth, order " +
-                                        std::to_string(options.verify.filter_order) +
-                                        " per pass, " +
-                                        Json(options.verify.cutoff_hz).dump() + " Hz)"
-                                  : std::string("no low-pass")},
-              {"trim_s", options.verify.trim_s},
-              {"rows", rows}};
+  *summary = {
+      {"measured", in.measured_path},
+      {"reference", in.reference_path},
+      {"frames", rmse->frames},
+      {"filter", filtered
+                     ? "both series low-passed (zero-phase Butterworth, order " +
+                           std::to_string(options.verify.filter_order) + " per pass, " +
+                           Json(options.verify.cutoff_hz).dump() + " Hz)"
+                     : std::string("no low-pass")},
+      {"trim_s", options.verify.trim_s},
+      {"rows", rows}};
 
   // Time series over the paired frames.
   size_t i0 = 0, j0 = 0, n = 0;
@@ -301,23 +301,27 @@ StatusOr<Json> BuildReportData(const ReportInputs& in,
     if (!n.ok()) return n.status();
     for (const AccelerometerCalibration& a : cal->accelerometers)
       if (!n->FindAccelerometer(a.channel))
-        return InputError(in.nominal_path, "no accelerometer " + a.channel +
-                                               " (the nominal axes must cover every channel)");
+        return InputError(in.nominal_path,
+                          "no accelerometer " + a.channel +
+                              " (the nominal axes must cover every channel)");
     for (const GyroscopeCalibration& g : cal->gyroscopes)
       if (!n->FindGyroscope(g.channel))
-        return InputError(in.nominal_path, "no gyroscope " + g.channel +
-                                               " (the nominal axes must cover every channel)");
+        return InputError(
+            in.nominal_path,
+            "no gyroscope " + g.channel + " (the nominal axes must cover every channel)");
     nominal = std::move(*n);
   }
 
   Warnings collect_warnings;
-  StatusOr<RefineData> data = CollectRefineData(sessions, RefineOptions(), &collect_warnings);
+  StatusOr<RefineData> data =
+      CollectRefineData(sessions, RefineOptions(), &collect_warnings);
   if (!data.ok()) return data.status();
   const HelmetDescription& helmet = sessions.front().helmet_description;
   const size_t na = data->accelerometers.size(), ng = data->gyroscopes.size();
 
   // Offsets per session: its session_offsets in the calibration, else the top level.
-  std::vector<std::vector<double>> acc_offset(sessions.size()), gyro_offset(sessions.size());
+  std::vector<std::vector<double>> acc_offset(sessions.size()),
+      gyro_offset(sessions.size());
   Json sessions_json = Json::array();
   for (size_t k = 0; k < sessions.size(); ++k) {
     const SessionOffsets* so = nullptr;
@@ -331,8 +335,8 @@ StatusOr<Json> BuildReportData(const ReportInputs& in,
       const std::string& ch = data->accelerometers[i];
       auto it = by_channel.find(ch);
       if (it == by_channel.end()) all = false;
-      acc_offset[k].push_back(it != by_channel.end() ? it->second
-                                                     : cal->FindAccelerometer(ch)->offset);
+      acc_offset[k].push_back(
+          it != by_channel.end() ? it->second : cal->FindAccelerometer(ch)->offset);
     }
     for (size_t j = 0; j < ng; ++j) {
       const std::string& ch = data->gyroscopes[j];
@@ -358,7 +362,8 @@ StatusOr<Json> BuildReportData(const ReportInputs& in,
       if (it != cal->provenance.end() && it->is_array())
         for (const Json& w : *it)
           if (w.is_string())
-            report_warnings.push_back(std::string("calibration: ") + w.get<std::string>());
+            report_warnings.push_back(std::string("calibration: ") +
+                                      w.get<std::string>());
     }
   }
   for (const Warning& w : collect_warnings) report_warnings.push_back(w.message);
@@ -375,7 +380,8 @@ StatusOr<Json> BuildReportData(const ReportInputs& in,
     std::vector<std::string> names;
     std::vector<double> sigmas;
     for (size_t i = 0; i < na; ++i) {
-      const AccelerometerCalibration& a = *cal->FindAccelerometer(data->accelerometers[i]);
+      const AccelerometerCalibration& a =
+          *cal->FindAccelerometer(data->accelerometers[i]);
       std::vector<double> r(nf);
       for (size_t f = 0; f < nf; ++f)
         r[f] = AccelerometerModel(a.sensitivity, a.axis, acc_offset[t.session][i],
@@ -418,12 +424,13 @@ StatusOr<Json> BuildReportData(const ReportInputs& in,
                       rms * 1e3, rms_sigma, options.warn_residual_sigma);
         report_warnings.push_back(t.file + " " + names[c] + buf);
       }
-      channels.push_back({{"name", names[c]},
-                          {"rms_mv", rms * 1e3},
-                          {"rms_sigma", rms_sigma},
-                          {"sigma_mv", sigmas[c] * 1e3},
-                          {"residual_mv", RoundedArray(env.y[c], 1e3)},
-                          {"histogram", HistogramJson(res[c], options.histogram_bins, 1e3)}});
+      channels.push_back(
+          {{"name", names[c]},
+           {"rms_mv", rms * 1e3},
+           {"rms_sigma", rms_sigma},
+           {"sigma_mv", sigmas[c] * 1e3},
+           {"residual_mv", RoundedArray(env.y[c], 1e3)},
+           {"histogram", HistogramJson(res[c], options.histogram_bins, 1e3)}});
       points += env.y[c].size() + options.histogram_bins;
     }
     points += env.x.size();
@@ -456,17 +463,19 @@ StatusOr<Json> BuildReportData(const ReportInputs& in,
       sd = {{"sensitivity", a.std->sensitivity},
             {"axis_deg", a.std->axis_deg},
             {"offset", a.std->offset},
-            {"position_mm", a.std->position_mm ? Vec3(*a.std->position_mm) : Json(nullptr)}};
-    acc_json.push_back({{"channel", a.channel},
-                        {"site", site >= 0 ? Json(helmet.sites[site].name) : Json(nullptr)},
-                        {"sensitivity", a.sensitivity},
-                        {"axis", Vec3(a.axis)},
-                        {"nominal", Vec3(nominal_axis)},
-                        {"angle_deg", AngleDeg(a.axis, nominal_axis)},
-                        {"offset", a.offset},
-                        {"position_mm", Vec3(a.position_mm)},
-                        {"std", sd},
-                        {"noise_sigma_v", data->acc_sigma_v[i]}});
+            {"position_mm",
+             a.std->position_mm ? Vec3(*a.std->position_mm) : Json(nullptr)}};
+    acc_json.push_back(
+        {{"channel", a.channel},
+         {"site", site >= 0 ? Json(helmet.sites[site].name) : Json(nullptr)},
+         {"sensitivity", a.sensitivity},
+         {"axis", Vec3(a.axis)},
+         {"nominal", Vec3(nominal_axis)},
+         {"angle_deg", AngleDeg(a.axis, nominal_axis)},
+         {"offset", a.offset},
+         {"position_mm", Vec3(a.position_mm)},
+         {"std", sd},
+         {"noise_sigma_v", data->acc_sigma_v[i]}});
   }
   for (size_t j = 0; j < ng; ++j) {
     const GyroscopeCalibration& g = *cal->FindGyroscope(data->gyroscopes[j]);
@@ -503,45 +512,49 @@ StatusOr<Json> BuildReportData(const ReportInputs& in,
     tool_version = cal->provenance.value("tool_version", "");
   }
   Json residual_rms = {
-      {"accelerometers_mv", acc_n ? Json(std::sqrt(acc_ss / acc_n) * 1e3) : Json(nullptr)},
-      {"accelerometers_sigma", acc_n ? Json(std::sqrt(acc_ss_sigma / acc_n)) : Json(nullptr)},
+      {"accelerometers_mv",
+       acc_n ? Json(std::sqrt(acc_ss / acc_n) * 1e3) : Json(nullptr)},
+      {"accelerometers_sigma",
+       acc_n ? Json(std::sqrt(acc_ss_sigma / acc_n)) : Json(nullptr)},
       {"accelerometer_values", acc_n},
       {"gyroscopes_mv", gyro_n ? Json(std::sqrt(gyro_ss / gyro_n) * 1e3) : Json(nullptr)},
-      {"gyroscopes_sigma", gyro_n ? Json(std::sqrt(gyro_ss_sigma / gyro_n)) : Json(nullptr)},
+      {"gyroscopes_sigma",
+       gyro_n ? Json(std::sqrt(gyro_ss_sigma / gyro_n)) : Json(nullptr)},
       {"gyroscope_values", gyro_n}};
   for (const Json& w : report_warnings)
     if (warnings) warnings->push_back({w.get<std::string>()});
 
-  Json summary = {{"helmet",
-                   {{"file", sessions.front().helmet_path},
-                    {"accelerometers", na},
-                    {"gyroscopes", ng},
-                    {"sites", helmet.sites.size()}}},
-                  {"calibration",
-                   {{"file", in.calibration_path},
-                    {"method", method},
-                    {"tool_version", tool_version},
-                    {"gravity_mm_s2", cal->gravity_mm_s2},
-                    {"has_std", std::any_of(cal->accelerometers.begin(),
-                                            cal->accelerometers.end(),
-                                            [](const auto& a) { return a.std.has_value(); })}}},
-                  {"sessions", sessions_json},
-                  {"trials", trials_summary},
-                  {"residual_rms", residual_rms},
-                  {"verification", verification_summary},
-                  {"warnings", report_warnings}};
-  return Json{{"format", "shct-report/1"},
-              {"tool_version", SHCT_VERSION},
-              {"title", "SHCT calibration report: " + BaseName(in.calibration_path)},
-              {"max_buckets", options.max_buckets},
-              {"nominal", nominal ? "the axes of " + in.nominal_path
-                                  : std::string("the nearest axis ±x, ±y, ±z of {H}; the "
-                                                "helmet description has no nominal axes")},
-              {"points", points},
-              {"summary", summary},
-              {"channels", {{"accelerometers", acc_json}, {"gyroscopes", gyro_json}}},
-              {"trials", trials_json},
-              {"verification", verification}};
+  Json summary = {
+      {"helmet",
+       {{"file", sessions.front().helmet_path},
+        {"accelerometers", na},
+        {"gyroscopes", ng},
+        {"sites", helmet.sites.size()}}},
+      {"calibration",
+       {{"file", in.calibration_path},
+        {"method", method},
+        {"tool_version", tool_version},
+        {"gravity_mm_s2", cal->gravity_mm_s2},
+        {"has_std", std::any_of(cal->accelerometers.begin(), cal->accelerometers.end(),
+                                [](const auto& a) { return a.std.has_value(); })}}},
+      {"sessions", sessions_json},
+      {"trials", trials_summary},
+      {"residual_rms", residual_rms},
+      {"verification", verification_summary},
+      {"warnings", report_warnings}};
+  return Json{
+      {"format", "shct-report/1"},
+      {"tool_version", SHCT_VERSION},
+      {"title", "SHCT calibration report: " + BaseName(in.calibration_path)},
+      {"max_buckets", options.max_buckets},
+      {"nominal", nominal ? "the axes of " + in.nominal_path
+                          : std::string("the nearest axis ±x, ±y, ±z of {H}; the "
+                                        "helmet description has no nominal axes")},
+      {"points", points},
+      {"summary", summary},
+      {"channels", {{"accelerometers", acc_json}, {"gyroscopes", gyro_json}}},
+      {"trials", trials_json},
+      {"verification", verification}};
 }
 
 std::string JsonForScript(const Json& data) {
@@ -606,8 +619,7 @@ std::string RenderReportHtml(const Json& data, const std::string& title) {
   html += report_assets::UplotCss();
   html += "\n</style>\n<style>\n";
   html += report_assets::ReportCss();
-  html +=
-      "\n</style>\n</head>\n<body>\n<main id=\"report\">\n<h1 id=\"title\">";
+  html += "\n</style>\n</head>\n<body>\n<main id=\"report\">\n<h1 id=\"title\">";
   html += EscapeHtml(title);
   html +=
       "</h1>\n<noscript><p>This report draws its tables and plots with JavaScript; "

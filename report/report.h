@@ -25,9 +25,10 @@
 //                 — that channel's axis in ReportInputs::nominal_path (a calibration
 //                 JSON: the design, a previous calibration, the simulator's truth.json)
 //                 when given, else the nearest of ±x, ±y, ±z of {H} (the helmet
-//                 description has no nominal axes, SPEC §5.2) —, offset, position, each with its 1-σ when the calibration has it
-//                 (SPEC §5.4 std); as a table and as plots with ±1σ whiskers; positions
-//                 in three views (x–y, x–z, y–z) of {H}.
+//                 description has no nominal axes, SPEC §5.2) —, offset, position, each
+//                 with its 1-σ when the calibration has it (SPEC §5.4 std); as a table
+//                 and as plots with ±1σ whiskers; positions in three views (x–y, x–z,
+//                 y–z) of {H}.
 //   trials        per trial used by the refinement model (calib/refine.h
 //                 CollectRefineData: rest, dp_static holds, dp_dynamic and mp trimmed,
 //                 so_motion frames with a good pose), the residual model − V (mV) of
@@ -47,9 +48,10 @@
 // magnitude (times to 1 µs), far below what a plot or a table shows.
 //
 // Errors (one line, nothing written): a session or calibration that cannot be read,
-// a nominal calibration that cannot be read or lacks a channel, a session whose helmet and the calibration have different channels ("... lacks
-// channel acc_21 ..."), sessions of different helmets, only one of measured/reference,
-// kinematics that cannot be read or compared, and the errors of CollectRefineData.
+// a nominal calibration that cannot be read or lacks a channel, a session whose helmet
+// and the calibration have different channels ("... lacks channel acc_21 ..."), sessions
+// of different helmets, only one of measured/reference, kinematics that cannot be read or
+// compared, and the errors of CollectRefineData.
 //
 // Example usage:
 //   ReportInputs in;
@@ -59,10 +61,9 @@
 //   ReportStats stats;
 //   Status s = WriteReport(in, ReportOptions(), "report.html", &stats, &warnings);
 
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "calib/verify.h"
 #include "core/calibration.h"
@@ -95,10 +96,10 @@ struct ReportOptions {
 
 struct ReportStats {
   size_t html_bytes = 0;
-  size_t plots = 0;        // charts the page will draw
-  size_t points = 0;       // plotted values in the data
+  size_t plots = 0;   // charts the page will draw
+  size_t points = 0;  // plotted values in the data
   size_t trials = 0;
-  double seconds = 0.0;    // building the report (reading, residuals, rendering)
+  double seconds = 0.0;  // building the report (reading, residuals, rendering)
 };
 
 // Every channel of the session's helmet is in the calibration and the other way round;
@@ -113,14 +114,16 @@ StatusOr<nlohmann::ordered_json> BuildReportData(const ReportInputs& inputs,
                                                  Warnings* warnings);
 
 // The page: the assets and `data` (escaped as in the header).
-std::string RenderReportHtml(const nlohmann::ordered_json& data, const std::string& title);
+std::string RenderReportHtml(const nlohmann::ordered_json& data,
+                             const std::string& title);
 
 // JSON text safe inside <script>: <, >, & as \u003c, \u003e, \u0026 (only ever inside
 // JSON strings, where the escapes mean the same characters).
 std::string JsonForScript(const nlohmann::ordered_json& data);
 std::string EscapeHtml(const std::string& text);
 
-// BuildReportData + RenderReportHtml, written atomically to `out_path` (io/atomic_file.h).
+// BuildReportData + RenderReportHtml, written atomically to `out_path`
+// (io/atomic_file.h).
 Status WriteReport(const ReportInputs& inputs,
                    const ReportOptions& options,
                    const std::string& out_path,

@@ -3,11 +3,11 @@
 
 #include "report/decimate.h"
 
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
 #include <random>
-
-#include <gtest/gtest.h>
 
 namespace shct {
 namespace {
@@ -110,8 +110,10 @@ TEST(Histogram, GaussianSampleMatchesTheNormalDensity) {
   for (size_t k = 0; k < 80; ++k) {
     const double x = h.Edge(k) + 0.5 * w;
     if (std::abs(x) > 2.0) continue;
-    const double expected = v.size() * w * std::exp(-x * x / 8.0) / (2.0 * std::sqrt(2 * M_PI));
-    EXPECT_NEAR(static_cast<double>(h.counts[k]), expected, 4 * std::sqrt(expected) + 0.01 * expected)
+    const double expected =
+        v.size() * w * std::exp(-x * x / 8.0) / (2.0 * std::sqrt(2 * M_PI));
+    EXPECT_NEAR(static_cast<double>(h.counts[k]), expected,
+                4 * std::sqrt(expected) + 0.01 * expected)
         << "bin " << k;
   }
 }

@@ -3,11 +3,11 @@
 
 #include "report/report.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
-
-#include <gtest/gtest.h>
 
 #include "io/calibration_json.h"
 #include "io/kinematics_csv.h"
@@ -60,7 +60,8 @@ double NoiseMv(double white_v, int adc_bits) {
 
 TEST_F(ReportOnCampaign, TheTrueCalibrationLeavesOnlyTheSensorNoise) {
   Warnings warnings;
-  StatusOr<Json> data = BuildReportData(Inputs(*dir_ + "/truth.json"), ReportOptions(), &warnings);
+  StatusOr<Json> data =
+      BuildReportData(Inputs(*dir_ + "/truth.json"), ReportOptions(), &warnings);
   ASSERT_TRUE(data.ok()) << data.status().message();
   // On the rest trial the kinematic input is exact (g in a known attitude), so the
   // residual of the truth is the simulated noise: 0.4 mV (acc), 0.3 mV (gyro), with the
@@ -97,8 +98,8 @@ TEST(Report, EachSessionIsModelledWithItsOwnOffsets) {
   // session_offsets the rest residuals of BOTH sessions are the noise; with the
   // top-level offsets only (those of the last session) session 1 would be off by the
   // drift.
-  const std::string dir = ::testing::TempDir() + "/shct_report_sessions_" +
-                          std::to_string(::getpid());
+  const std::string dir =
+      ::testing::TempDir() + "/shct_report_sessions_" + std::to_string(::getpid());
   std::filesystem::remove_all(dir);
   sim::CampaignOptions o;
   o.seed = 12;
@@ -169,8 +170,9 @@ TEST_F(ReportOnCampaign, AnOffsetErrorIsTheResidualMeanAndIsWarnedAbout) {
   }
   EXPECT_TRUE(rest_warned);
   // The summary says which offsets were used.
-  EXPECT_NE((*data)["summary"]["sessions"][0]["offsets"].get<std::string>().find("top-level"),
-            std::string::npos);
+  EXPECT_NE(
+      (*data)["summary"]["sessions"][0]["offsets"].get<std::string>().find("top-level"),
+      std::string::npos);
 }
 
 TEST_F(ReportOnCampaign, TheVerificationShowsAKnownBias) {
@@ -205,7 +207,8 @@ TEST_F(ReportOnCampaign, StringsFromTheInputsCannotBreakThePage) {
   std::ifstream src(*dir_ + "/session.yaml");
   std::stringstream manifest;
   for (std::string line; std::getline(src, line);)
-    manifest << (line.rfind("session:", 0) == 0 ? "session: \"" + evil + "\"" : line) << "\n";
+    manifest << (line.rfind("session:", 0) == 0 ? "session: \"" + evil + "\"" : line)
+             << "\n";
   std::ofstream(*dir_ + "/evil.yaml") << manifest.str();
   ReportInputs in = Inputs(*dir_ + "/truth.json");
   in.session_paths = {*dir_ + "/evil.yaml"};
@@ -216,7 +219,8 @@ TEST_F(ReportOnCampaign, StringsFromTheInputsCannotBreakThePage) {
   EXPECT_NE(html.find("<title>title &lt;i&gt;&amp;</title>"), std::string::npos);
   // Three scripts (data, uPlot, the page), so exactly three "</script>".
   size_t closes = 0;
-  for (size_t p = html.find("</script>"); p != std::string::npos; p = html.find("</script>", p + 1))
+  for (size_t p = html.find("</script>"); p != std::string::npos;
+       p = html.find("</script>", p + 1))
     ++closes;
   EXPECT_EQ(closes, 3u);
   const std::string open = "<script type=\"application/json\" id=\"report-data\">";
