@@ -74,7 +74,8 @@ const std::vector<Command>& Commands() {
        "sessions: positions, axes and sensitivities shared, offsets per session, "
        "residuals whitened by each channel's noise (from the rest trial), robust loss, "
        "every parameter's standard deviation from the covariance.",
-       {"session", "init", "out", "loss", "loss_scale_sigma", "quiet"}, RunRefine},
+       {"session", "init", "out", "loss", "loss_scale_sigma", "bin_frames", "quiet"},
+       RunRefine},
       {"simulate", "a complete synthetic calibration campaign in the data contract",
        "shct simulate --out=DIR [--seed=N] [options]\n\n"
        "Writes helmet.yaml, the rigs, session.yaml, every trial, truth.json and "

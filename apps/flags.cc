@@ -64,3 +64,8 @@ DEFINE_string(init, "",
               "the first session");
 DEFINE_string(loss, "huber", "robust loss of the refinement: huber, cauchy or none");
 DEFINE_double(loss_scale_sigma, 3.0, "scale of the robust loss, in units of each channel's σ");
+DEFINE_int32(bin_frames, 0,
+             "refine: file frames averaged per residual (exact for the linear models; "
+             "bins never straddle a gap); 0 = automatic per trial: the largest m with "
+             "sample rate / m >= 20 x the cut-off of the trial's kinematics filter "
+             "(5 at 1000 Hz and 10 Hz); 1 = no binning");

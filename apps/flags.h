@@ -45,3 +45,4 @@ DECLARE_double(trim_s);
 DECLARE_string(init);
 DECLARE_string(loss);
 DECLARE_double(loss_scale_sigma);
+DECLARE_int32(bin_frames);

@@ -34,6 +34,7 @@ int RunRefine() {
   if (!ParseRobustLoss(FLAGS_loss, &options.loss))
     return Fail(kName, "--loss=" + FLAGS_loss + ": expected huber, cauchy or none");
   options.loss_scale_sigma = FLAGS_loss_scale_sigma;
+  options.bin_frames = FLAGS_bin_frames;
   options.progress = !FLAGS_quiet;
   SHCT_CHECK_OPTIONS(kName, options);
   Warnings warnings;

@@ -6,7 +6,12 @@
 // campaign (sim::CampaignOptions) with duration_scale $SHCT_CONSISTENCY_SCALE (default
 // 0.25, to keep it practical; the floors of sim/campaign.h keep every trial usable) is
 // simulated into a temporary folder, refined with default RefineOptions (Huber 3σ,
-// num_threads 2) and compared with sim::TrueCalibration. For every channel, error e
+// num_threads 2; $SHCT_CONSISTENCY_BIN_FRAMES sets bin_frames, default 0 = automatic,
+// $SHCT_CONSISTENCY_MATCH_GYRO=0 turns match_gyro_transfer off;
+// $SHCT_CONSISTENCY_ENCODER_RES_DEG overrides the simulated encoder quantisation, deg,
+// and $SHCT_CONSISTENCY_ADC_BITS the ADC resolution (0 = none), to measure their
+// share) and compared with
+// sim::TrueCalibration. For every channel, error e
 // against the truth and reported σ, per parameter class:
 //   acc S, gyro S   e = S − S_true, as % of S_true;      σ = std.sensitivity (same unit)
 //   acc n, gyro n   e = angle(n, n_true), deg (≥ 0, a 2-D error); σ = std.axis_deg =
@@ -73,6 +78,10 @@ double EnvDouble(const char* name, double fallback) {
 int Run() {
   const int campaigns = EnvInt("SHCT_CONSISTENCY_CAMPAIGNS", 30);
   const double scale = EnvDouble("SHCT_CONSISTENCY_SCALE", 0.25);
+  const int bin_frames = EnvInt("SHCT_CONSISTENCY_BIN_FRAMES", 0);
+  const bool match_gyro = EnvInt("SHCT_CONSISTENCY_MATCH_GYRO", 1) != 0;
+  const double encoder_res = EnvDouble("SHCT_CONSISTENCY_ENCODER_RES_DEG", -1.0);
+  const int adc_bits = EnvInt("SHCT_CONSISTENCY_ADC_BITS", -1);
   CHECK_GT(campaigns, 0);
   const std::string root = "/tmp/shct_refine_consistency_" + std::to_string(::getpid());
   std::filesystem::create_directories(root);
@@ -90,6 +99,8 @@ int Run() {
     sim::CampaignOptions options;
     options.seed = static_cast<uint64_t>(seed);
     options.duration_scale = scale;
+    if (encoder_res >= 0.0) options.noise.encoder_resolution_deg = encoder_res;
+    if (adc_bits >= 0) options.noise.adc_bits = adc_bits;
     const std::string dir = root + "/seed_" + std::to_string(seed);
     sim::CampaignSummary summary;
     auto start = std::chrono::steady_clock::now();
@@ -103,7 +114,10 @@ int Run() {
 
     start = std::chrono::steady_clock::now();
     Warnings warnings;
-    StatusOr<RefineResult> r = Refine({*m}, std::nullopt, RefineOptions(), &warnings);
+    RefineOptions ro;
+    ro.bin_frames = bin_frames;
+    ro.match_gyro_transfer = match_gyro;
+    StatusOr<RefineResult> r = Refine({*m}, std::nullopt, ro, &warnings);
     refine_seconds +=
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     std::error_code ec;
@@ -144,6 +158,9 @@ int Run() {
                         100.0 * s.sensitivity / t->sensitivity);
       stats[kGyroN].Add(AngleBetweenDeg(g.axis, t->axis), s.axis_deg);
       stats[kGyroO].Add(1e3 * (g.offset - t->offset), 1e3 * s.offset);
+      std::fprintf(stderr, "seed %d %s: z(S) %+.2f z(O) %+.2f\n", seed, g.channel.c_str(),
+                   (g.sensitivity - t->sensitivity) / s.sensitivity,
+                   (g.offset - t->offset) / s.offset);
     }
     std::fprintf(stderr, "seed %d/%d: %zu residuals, %d iterations, refine %.2f s\n",
                  seed, campaigns, r->residual_count, r->iterations,
@@ -156,8 +173,8 @@ int Run() {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   std::printf("refine consistency: %d campaigns (seeds 1..%d), duration_scale %g, "
-              "default RefineOptions\n",
-              campaigns, campaigns, scale);
+              "default RefineOptions but bin_frames %d, match_gyro_transfer %d\n",
+              campaigns, campaigns, scale, bin_frames, match_gyro ? 1 : 0);
   std::printf("failed %d, channels without std %d, unobservable reports %d; "
               "simulate %.1f s, refine %.1f s (solve %.1f s), total %.1f s\n",
               failed, no_std, unobservable, sim_seconds, refine_seconds, solve_seconds,

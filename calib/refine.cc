@@ -75,25 +75,28 @@ void Warn(Warnings* warnings, Provenance* p, const std::string& w) {
   if (warnings) warnings->push_back({w});
 }
 
-// Appends the frames [first, last) of a rig trial.
+// Appends the frames [first, last) of a rig trial; gyro voltages from `gyro_columns`
+// (the file's, or passed through MatchEncoderRateTransfer).
 void AppendRigFrames(const RigTrial& t,
                      size_t first,
                      size_t last,
                      const RefineData& data,
-                     bool gyros,
+                     const std::vector<std::vector<double>>& gyro_columns,
                      RefineTrial* out) {
+  const bool gyros = !gyro_columns.empty();
   for (size_t f = first; f < last; ++f) {
     const RigState& s = t.states[f];
     AccelerometerFrame fr;
     fr.a0_minus_g = s.a0_minus_g_in_helmet;
     fr.W = AngularAccelerationMatrix(s.omega_in_helmet, s.omegadot_in_helmet);
     out->frames.push_back(fr);
+    out->source_frame.push_back(f);
     if (gyros) out->omega_rad_s.push_back(s.omega_in_helmet);
     for (size_t i = 0; i < data.accelerometers.size(); ++i)
       out->acc_v[i].push_back(t.trial.Column(data.accelerometers[i])[f]);
     if (gyros)
       for (size_t j = 0; j < data.gyroscopes.size(); ++j)
-        out->gyro_v[j].push_back(t.trial.Column(data.gyroscopes[j])[f]);
+        out->gyro_v[j].push_back(gyro_columns[j][f]);
   }
 }
 
@@ -127,6 +130,7 @@ Status AppendSoMotion(const SessionManifest& session,
       return InputError(e.file_path, "missing channel column `" + c + "`");
   const size_t n = trial->frames();
   const double rate = trial->sample_rate_hz;
+  out->sample_rate_hz = rate;
   const LowPassOptions& diff = options.so.differentiation;
   const Status filter_ok = diff.Check(rate);
   if (!filter_ok.ok())
@@ -176,6 +180,7 @@ Status AppendSoMotion(const SessionManifest& session,
     fr.a0_minus_g = Rt * (odd - g);
     fr.W = Rt * Rdd;
     out->frames.push_back(fr);
+    out->source_frame.push_back(f);
     for (size_t i = 0; i < data->accelerometers.size(); ++i)
       out->acc_v[i].push_back(trial->Column(data->accelerometers[i])[f]);
   }
@@ -213,6 +218,80 @@ bool ParseRobustLoss(const std::string& name, RobustLoss* loss) {
   return false;
 }
 
+int AutoBinFrames(double sample_rate_hz, const LowPassOptions& filter) {
+  if (!filter.Enabled() || !(sample_rate_hz > 0.0)) return 1;
+  return std::max(1, static_cast<int>(std::floor(sample_rate_hz / (20.0 * filter.cutoff_hz))));
+}
+
+std::vector<std::pair<size_t, size_t>> BinRanges(const std::vector<size_t>& source_frame,
+                                                 int m) {
+  CHECK_GE(m, 1);
+  std::vector<std::pair<size_t, size_t>> bins;
+  const size_t n = source_frame.size(), mm = static_cast<size_t>(m);
+  for (size_t run = 0; run < n;) {
+    size_t end = run + 1;
+    while (end < n && source_frame[end] == source_frame[end - 1] + 1) ++end;
+    for (size_t b = run; b + mm <= end; b += mm) bins.push_back({b, b + mm});
+    run = end;
+  }
+  return bins;
+}
+
+namespace {
+
+// Mean of x over each bin (the generic step of BinRefineTrial).
+template <typename T>
+std::vector<T> BinMean(const std::vector<T>& x,
+                       const std::vector<std::pair<size_t, size_t>>& bins) {
+  std::vector<T> out;
+  out.reserve(bins.size());
+  for (const auto& [first, last] : bins) {
+    T sum = x[first];
+    for (size_t f = first + 1; f < last; ++f) sum = sum + x[f];
+    out.push_back(sum * (1.0 / static_cast<double>(last - first)));
+  }
+  return out;
+}
+
+}  // namespace
+
+RefineTrial BinRefineTrial(const RefineTrial& t, int m) {
+  CHECK_GE(m, 1);
+  RefineTrial b = t;
+  if (m == 1) return b;
+  const std::vector<std::pair<size_t, size_t>> bins = BinRanges(t.source_frame, m);
+  CHECK(t.frames.size() == t.source_frame.size());
+  b.bin_frames = t.bin_frames * m;
+  // Every per-frame array of RefineTrial, averaged (the models are linear in each).
+  std::vector<Eigen::Vector3d> a0(t.frames.size());
+  std::vector<Eigen::Matrix3d> W(t.frames.size());
+  for (size_t f = 0; f < t.frames.size(); ++f) {
+    a0[f] = t.frames[f].a0_minus_g;
+    W[f] = t.frames[f].W;
+  }
+  a0 = BinMean(a0, bins);
+  W = BinMean(W, bins);
+  b.frames.resize(bins.size());
+  for (size_t k = 0; k < bins.size(); ++k) b.frames[k] = {a0[k], W[k]};
+  if (!t.omega_rad_s.empty()) b.omega_rad_s = BinMean(t.omega_rad_s, bins);
+  for (size_t i = 0; i < t.acc_v.size(); ++i) b.acc_v[i] = BinMean(t.acc_v[i], bins);
+  for (size_t j = 0; j < t.gyro_v.size(); ++j)
+    if (!t.gyro_v[j].empty()) b.gyro_v[j] = BinMean(t.gyro_v[j], bins);
+  b.source_frame.resize(bins.size());
+  for (size_t k = 0; k < bins.size(); ++k) b.source_frame[k] = t.source_frame[bins[k].first];
+  return b;
+}
+
+std::vector<double> MatchEncoderRateTransfer(const std::vector<double>& rate_signal,
+                                             double sample_rate_hz,
+                                             const LowPassOptions& lowpass) {
+  const std::vector<double> y = LowPassZeroPhase(rate_signal, sample_rate_hz, lowpass);
+  std::vector<double> out = y;
+  for (size_t k = 1; k + 1 < y.size(); ++k)
+    out[k] = (y[k - 1] + 4.0 * y[k] + y[k + 1]) / 6.0;
+  return out;
+}
+
 Status RefineOptions::Check() const {
   if (!(loss_scale_sigma > 0.0) || !std::isfinite(loss_scale_sigma))
     return Bad("loss_scale_sigma must be > 0 (units of σ)");
@@ -227,6 +306,7 @@ Status RefineOptions::Check() const {
   if (!(min_sigma_v > 0.0)) return Bad("min_sigma_v must be > 0 V");
   if (max_iterations < 1) return Bad("max_iterations must be >= 1");
   if (num_threads < 1) return Bad("num_threads must be >= 1");
+  if (bin_frames < 0) return Bad("bin_frames must be >= 0 (0 = automatic)");
   if (!(function_tolerance > 0.0) || !(parameter_tolerance > 0.0))
     return Bad("function_tolerance and parameter_tolerance must be > 0");
   if (!(min_reciprocal_condition > 0.0 && min_reciprocal_condition < 1.0))
@@ -259,8 +339,10 @@ StatusOr<RefineData> CollectRefineData(const std::vector<SessionManifest>& sessi
   std::vector<std::string> channels = data.accelerometers;
   channels.insert(channels.end(), data.gyroscopes.begin(), data.gyroscopes.end());
   const bool gyros = !data.gyroscopes.empty();
-  // Rest deviations about each trial's median, per channel (whitening σ).
-  std::vector<std::vector<double>> rest_dev(channels.size());
+  // Rest deviations about each trial's median, per channel and rest trial (whitening
+  // σ), and the rest trials' sample rates.
+  std::vector<std::vector<std::vector<double>>> rest_dev(channels.size());
+  std::vector<double> rest_rate;
 
   for (size_t si = 0; si < sessions.size(); ++si) {
     const SessionManifest& session = sessions[si];
@@ -278,10 +360,15 @@ StatusOr<RefineData> CollectRefineData(const std::vector<SessionManifest>& sessi
           return InputError(e->file_path, "missing channel column `" + channels[c] + "`");
         const std::vector<double>& v = trial->Column(channels[c]);
         const double m = Median(v);
-        for (double x : v) rest_dev[c].push_back(x - m);
+        rest_dev[c].emplace_back();
+        for (double x : v) rest_dev[c].back().push_back(x - m);
       }
+      rest_rate.push_back(trial->sample_rate_hz);
       if (!options.use_rest) continue;
       RefineTrial t = NewTrial(sk, *e, data);
+      t.sample_rate_hz = trial->sample_rate_hz;
+      t.source_frame.resize(trial->frames());
+      for (size_t f = 0; f < trial->frames(); ++f) t.source_frame[f] = f;
       AccelerometerFrame fr;
       fr.a0_minus_g = -session.gravity_mm_s2 * e->gravity_in_helmet.normalized();
       t.frames.assign(trial->frames(), fr);
@@ -303,16 +390,26 @@ StatusOr<RefineData> CollectRefineData(const std::vector<SessionManifest>& sessi
           LoadRigTrial(session, e, channels, options.lowpass, warnings);
       if (!rt.ok()) return rt.status();
       RefineTrial t = NewTrial(sk, e, data);
+      t.sample_rate_hz = rt->trial.sample_rate_hz;
+      // Gyro voltages with the encoder rate's transfer function (header).
+      std::vector<std::vector<double>> gyro_columns;
+      for (const std::string& g : data.gyroscopes)
+        gyro_columns.push_back(options.match_gyro_transfer
+                                   ? MatchEncoderRateTransfer(rt->trial.Column(g),
+                                                              t.sample_rate_hz,
+                                                              options.lowpass)
+                                   : rt->trial.Column(g));
+      t.gyro_filtered = gyros && options.match_gyro_transfer;
       if (dyn) {
         StatusOr<std::pair<size_t, size_t>> range =
             TrimmedRange(rt->trial, options.edge_trim_s, 1);
         if (!range.ok()) return range.status();
-        AppendRigFrames(*rt, range->first, range->second, data, gyros, &t);
+        AppendRigFrames(*rt, range->first, range->second, data, gyro_columns, &t);
       } else {
         const std::vector<RestHold> holds =
             DetectRestHolds(rt->states, rt->trial.sample_rate_hz, options.dp);
         for (const RestHold& h : holds)
-          AppendRigFrames(*rt, h.first, h.last, data, gyros, &t);
+          AppendRigFrames(*rt, h.first, h.last, data, gyro_columns, &t);
         if (t.frames.empty())
           return InputError(e.file_path, "no attitude held at rest (DP rest detection)");
       }
@@ -340,14 +437,26 @@ StatusOr<RefineData> CollectRefineData(const std::vector<SessionManifest>& sessi
   }
   // σ₀ = 1.4826 · MAD (the std of Gaussian noise, blind to spikes), then the plain std
   // of the deviations within 5 σ₀ (MAD alone is coarse on ADC-quantised data: it takes
-  // the values of the quantisation steps; a 5σ cut removes 6e-7 of a Gaussian).
-  for (size_t c = 0; c < channels.size(); ++c) {
-    std::vector<double> a(rest_dev[c].size());
-    for (size_t k = 0; k < a.size(); ++k) a[k] = std::abs(rest_dev[c][k]);
+  // the values of the quantisation steps; a 5σ cut removes 6e-7 of a Gaussian). Of the
+  // rest deviations binned by m like the data (header "Binning").
+  auto robust_sigma = [&](size_t c, int m) {
+    std::vector<double> dev;
+    for (const std::vector<double>& d : rest_dev[c]) {
+      std::vector<size_t> idx(d.size());
+      for (size_t k = 0; k < d.size(); ++k) idx[k] = k;
+      for (const auto& [first, last] : BinRanges(idx, m)) {
+        double sum = 0.0;
+        for (size_t k = first; k < last; ++k) sum += d[k];
+        dev.push_back(sum / static_cast<double>(last - first));
+      }
+    }
+    if (dev.empty()) return options.min_sigma_v;
+    std::vector<double> a(dev.size());
+    for (size_t k = 0; k < a.size(); ++k) a[k] = std::abs(dev[k]);
     const double sigma0 = 1.4826 * Median(a);
     double sum = 0.0, sum2 = 0.0;
     size_t kept = 0;
-    for (double d : rest_dev[c]) {
+    for (double d : dev) {
       if (std::abs(d) > 5.0 * sigma0) continue;
       sum += d;
       sum2 += d * d;
@@ -355,9 +464,57 @@ StatusOr<RefineData> CollectRefineData(const std::vector<SessionManifest>& sessi
     }
     const double mean = kept ? sum / kept : 0.0;
     const double var = kept > 1 ? (sum2 - kept * mean * mean) / (kept - 1) : 0.0;
-    const double sigma = std::max(options.min_sigma_v, std::sqrt(std::max(0.0, var)));
-    (c < data.accelerometers.size() ? data.acc_sigma_v : data.gyro_sigma_v)
-        .push_back(sigma);
+    return std::max(options.min_sigma_v, std::sqrt(std::max(0.0, var)));
+  };
+  std::map<int, std::vector<double>> sigma_by_bin;  // m → σ per channel
+  auto sigma_for = [&](int m) -> const std::vector<double>& {
+    auto it = sigma_by_bin.find(m);
+    if (it != sigma_by_bin.end()) return it->second;
+    std::vector<double> sig(channels.size());
+    for (size_t c = 0; c < channels.size(); ++c) sig[c] = robust_sigma(c, m);
+    return sigma_by_bin[m] = sig;
+  };
+  const std::vector<double>& sigma1 = sigma_for(1);
+  data.acc_sigma_v.assign(sigma1.begin(), sigma1.begin() + data.accelerometers.size());
+  data.gyro_sigma_v.assign(sigma1.begin() + data.accelerometers.size(), sigma1.end());
+  // Bin every trial, and set the σ of its entries.
+  const size_t na = data.accelerometers.size();
+  for (RefineTrial& t : data.trials) {
+    const LowPassOptions& filter =
+        t.kind == TrialKind::kSoMotion ? options.so.differentiation : options.lowpass;
+    const int m =
+        options.bin_frames > 0 ? options.bin_frames : AutoBinFrames(t.sample_rate_hz, filter);
+    if (m > 1) t = BinRefineTrial(t, m);
+    if (t.frames.empty())
+      return InputError(t.entry->file_path, "no frame left after binning by " +
+                                                std::to_string(m) + " frames");
+    const std::vector<double>& sig = sigma_for(m);
+    t.acc_sigma_v.assign(sig.begin(), sig.begin() + na);
+    t.gyro_sigma_v.assign(sig.begin() + na, sig.end());
+    t.gyro_noise_sigma_v = t.gyro_sigma_v;
+    if (t.gyro_filtered && !t.omega_rad_s.empty()) {
+      // The filtered noise of an entry: σ₁ · sqrt(Σₖ gₖ²), g the bin mean of the
+      // impulse response of MatchEncoderRateTransfer (white per-sample noise σ₁).
+      size_t half = 4 * static_cast<size_t>(m) + 4;
+      if (options.lowpass.Enabled())
+        half += 4 * static_cast<size_t>(ButterworthLowPass(options.lowpass.order,
+                                                           options.lowpass.cutoff_hz,
+                                                           t.sample_rate_hz)
+                                            .PadLength());
+      std::vector<double> impulse(2 * half + 1, 0.0);
+      impulse[half] = 1.0;
+      const std::vector<double> h =
+          MatchEncoderRateTransfer(impulse, t.sample_rate_hz, options.lowpass);
+      double g2 = 0.0;
+      for (size_t k = 0; k + m <= h.size(); ++k) {
+        double g = 0.0;
+        for (int j = 0; j < m; ++j) g += h[k + j];
+        g2 += (g / m) * (g / m);
+      }
+      for (size_t j = 0; j < t.gyro_noise_sigma_v.size(); ++j)
+        t.gyro_noise_sigma_v[j] =
+            std::max(options.min_sigma_v, data.gyro_sigma_v[j] * std::sqrt(g2));
+    }
   }
   return data;
 }
@@ -432,8 +589,16 @@ StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
                               const std::optional<Calibration>& init,
                               const RefineOptions& options,
                               Warnings* warnings) {
+  using Clock = std::chrono::steady_clock;
+  const auto since = [](Clock::time_point t) {
+    return std::chrono::duration<double>(Clock::now() - t).count();
+  };
+  const Clock::time_point t_start = Clock::now();
+  RefineResult::Timing timing;
   StatusOr<RefineData> collected = CollectRefineData(sessions, options, warnings);
   if (!collected.ok()) return collected.status();
+  timing.collect = since(t_start);
+  Clock::time_point t_phase = Clock::now();
   const RefineData& data = *collected;
   const size_t na = data.accelerometers.size(), ng = data.gyroscopes.size();
   const size_t ns = data.sessions.size();
@@ -554,6 +719,8 @@ StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
     return c;
   };
   RefineResult result;
+  timing.init = since(t_phase);
+  t_phase = Clock::now();
   result.initial = to_calibration(true);
   result.acc_sigma_v = data.acc_sigma_v;
   result.gyro_sigma_v = data.gyro_sigma_v;
@@ -582,14 +749,14 @@ StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
     for (size_t i = 0; i < na; ++i)
       for (size_t f = 0; f < t.frames.size(); ++f)
         acc_blocks[i].push_back(problem.AddResidualBlock(
-            NewAccelerometerCost(&t.frames[f], t.acc_v[i][f], data.acc_sigma_v[i],
+            NewAccelerometerCost(&t.frames[f], t.acc_v[i][f], t.acc_sigma_v[i],
                                  kAccUnit),
             loss.get(), &acc[i].s, acc[i].n.data(), &acc[i].offset[k], acc[i].r.data()));
     if (t.omega_rad_s.empty()) continue;
     for (size_t j = 0; j < ng; ++j)
       for (size_t f = 0; f < t.omega_rad_s.size(); ++f)
         gyro_blocks[j].push_back(problem.AddResidualBlock(
-            NewGyroscopeCost(&t.omega_rad_s[f], t.gyro_v[j][f], data.gyro_sigma_v[j],
+            NewGyroscopeCost(&t.omega_rad_s[f], t.gyro_v[j][f], t.gyro_sigma_v[j],
                              kGyroUnit),
             loss.get(), &gyr[j].s, gyr[j].n.data(), &gyr[j].offset[k]));
   }
@@ -629,10 +796,11 @@ StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
     so.update_state_every_iteration = false;
   }
   ceres::Solver::Summary summary;
-  const auto t0 = std::chrono::steady_clock::now();
+  timing.build = since(t_phase);
+  t_phase = Clock::now();
   ceres::Solve(so, &problem, &summary);
-  result.solve_seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  result.solve_seconds = since(t_phase);
+  timing.solve = result.solve_seconds;
   result.solver_report = summary.BriefReport();
   result.iterations = static_cast<int>(summary.iterations.size()) - 1;
   result.initial_cost = summary.initial_cost;
@@ -658,12 +826,12 @@ StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
                                             acc[i].offset[k], acc[i].r, t.frames[f]) -
                          t.acc_v[i][f];
         ss += e * e;
-        if (std::abs(e) > a_scale * data.acc_sigma_v[i]) ++st.downweighted;
+        if (std::abs(e) > a_scale * t.acc_sigma_v[i]) ++st.downweighted;
       }
       acc_ss[i] += ss;
       acc_cnt[i] += t.frames.size();
       st.rms_v = std::sqrt(ss / std::max<size_t>(1, t.frames.size()));
-      st.rms_sigma = st.rms_v / data.acc_sigma_v[i];
+      st.rms_sigma = st.rms_v / t.acc_sigma_v[i];
       result.residuals.push_back(st);
     }
     for (size_t j = 0; j < ng && !t.omega_rad_s.empty(); ++j) {
@@ -674,12 +842,12 @@ StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
                                         t.omega_rad_s[f]) -
                          t.gyro_v[j][f];
         ss += e * e;
-        if (std::abs(e) > a_scale * data.gyro_sigma_v[j]) ++st.downweighted;
+        if (std::abs(e) > a_scale * t.gyro_sigma_v[j]) ++st.downweighted;
       }
       gyro_ss[j] += ss;
       gyro_cnt[j] += t.omega_rad_s.size();
       st.rms_v = std::sqrt(ss / std::max<size_t>(1, t.omega_rad_s.size()));
-      st.rms_sigma = st.rms_v / data.gyro_sigma_v[j];
+      st.rms_sigma = st.rms_v / t.gyro_noise_sigma_v[j];
       result.residuals.push_back(st);
     }
   }
@@ -740,6 +908,7 @@ StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
     }
     return !pairs.empty() && covariance->Compute(pairs, &problem);
   };
+  t_phase = Clock::now();
   if (options.compute_covariance) {
     result.covariance_computed = compute_covariance();
     if (!result.covariance_computed) {
@@ -784,6 +953,7 @@ StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
              "refine: ceres::Covariance failed; no std or covariance reported");
     }
   }
+  timing.covariance = since(t_phase);
   if (result.covariance_computed) {
     nlohmann::ordered_json cov_json;
     cov_json["format"] = "shct-covariance/1";
@@ -861,7 +1031,9 @@ StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
   for (size_t j = 0; j < ng; ++j) sigma[data.gyroscopes[j]] = data.gyro_sigma_v[j];
   x["noise_sigma_v"] = sigma;
   x["noise_sigma_method"] =
-      "1.4826 * median absolute deviation of the rest trials' voltages";
+      "per file frame: std within 5 sigma0 of the rest trials' voltages about each "
+      "trial's median, sigma0 = 1.4826 * median absolute deviation; residuals are "
+      "whitened by the same statistic of the rest voltages binned like the data";
   x["loss"] = {{"type", RobustLossName(options.loss)},
                {"scale_sigma", options.loss_scale_sigma}};
   nlohmann::ordered_json per_trial = nlohmann::ordered_json::array();
@@ -892,6 +1064,36 @@ StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
   x["filter"] = {{"order", options.lowpass.order},
                  {"cutoff_hz", options.lowpass.cutoff_hz},
                  {"edge_trim_s", options.edge_trim_s}};
+  x["gyro_rig_voltages"] =
+      options.match_gyro_transfer
+          ? "passed through the encoder rate's transfer function (the encoder "
+            "low-pass, then Simpson [1,4,1]/6)"
+          : "unfiltered";
+  nlohmann::ordered_json bins = nlohmann::ordered_json::object();
+  std::map<std::string, int> kind_bins;
+  std::vector<std::string> kind_order;
+  for (const RefineTrial& t : data.trials) {
+    bins[t.file] = t.bin_frames;
+    const std::string kind = TrialKindName(t.kind);
+    if (!kind_bins.count(kind)) kind_order.push_back(kind);
+    kind_bins[kind] = t.bin_frames;
+  }
+  for (const std::string& k : kind_order) {
+    if (!result.binning.empty()) result.binning += ", ";
+    result.binning += k + " " + std::to_string(kind_bins[k]);
+  }
+  x["binning"] = {{"bin_frames_option", options.bin_frames},
+                  {"rule",
+                   options.bin_frames > 0
+                       ? "fixed by the option"
+                       : "automatic: largest m with rate / m >= 20 * cut-off of the "
+                         "trial's kinematics filter (1 if unfiltered)"},
+                  {"frames_per_residual", bins}};
+  timing.total = since(t_start);
+  result.timing = timing;
+  x["timing_s"] = {{"collect", timing.collect},       {"init", timing.init},
+                   {"build", timing.build},           {"solve", timing.solve},
+                   {"covariance", timing.covariance}, {"total", timing.total}};
   cal.provenance = provenance.ToJson();
   result.calibration = std::move(cal);
   return result;
@@ -903,6 +1105,11 @@ std::string FormatRefineReport(const RefineResult& r) {
   s << "  " << r.residual_count << " residuals, " << r.iterations << " iterations, "
     << Num(r.solve_seconds) << " s; cost " << Num(r.initial_cost) << " -> "
     << Num(r.final_cost) << "\n";
+  const RefineResult::Timing& tm = r.timing;
+  s << "  time (s): collect " << Num(tm.collect) << ", init " << Num(tm.init)
+    << ", build " << Num(tm.build) << ", solve " << Num(tm.solve) << ", covariance "
+    << Num(tm.covariance) << ", total " << Num(tm.total) << "\n";
+  s << "  file frames per residual: " << r.binning << "\n";
   s << "  noise σ from the rest trials (mV):";
   const Calibration& c = r.calibration;
   for (size_t i = 0; i < r.acc_sigma_v.size(); ++i)

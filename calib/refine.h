@@ -153,23 +153,63 @@ struct RefineOptions {
   // condition number of its column-scaled whitened normal matrix.
   double min_reciprocal_condition = 1e-10;
   bool compute_covariance = true;
+  // Frame binning (header "Binning"): frames averaged per residual; 0 = automatic
+  // (AutoBinFrames per trial), 1 = no binning.
+  int bin_frames = 0;
+  // Pass the gyro voltages of rig trials through the transfer function of the encoder
+  // rate (header "Gyro voltages of rig trials"). false only to measure its effect.
+  bool match_gyro_transfer = true;
   // Print "iteration k  cost c  |gradient| g" on stderr after each solver iteration.
   bool progress = false;
 
   Status Check() const;
 };
 
-// One trial's kinematic input and voltages (the data of the problem).
+// One trial's kinematic input and voltages (the data of the problem). After
+// CollectRefineData every per-frame array holds one entry per BIN (header "Binning").
 struct RefineTrial {
   int session = 0;                    // index into the sessions given
   const TrialEntry* entry = nullptr;  // into the caller's SessionManifest
   std::string file;
   TrialKind kind = TrialKind::kRest;
+  double sample_rate_hz = 0.0;       // of the trial file, Hz
+  int bin_frames = 1;                // file frames averaged per entry
+  // Per-frame arrays (BinRefineTrial averages every one of them; a new per-frame array
+  // must be added there too).
   std::vector<AccelerometerFrame> frames;    // accelerometer input per kept frame
   std::vector<Eigen::Vector3d> omega_rad_s;  // per kept frame; empty: no gyro rows
   std::vector<std::vector<double>> acc_v;    // [accelerometer][frame]
   std::vector<std::vector<double>> gyro_v;   // [gyro][frame]; empty with omega
+  std::vector<size_t> source_frame;  // frame index in the file (first frame of a bin)
+  // Per channel, V: the whitening σ of one entry (the rest trials binned alike) and
+  // the σ the entry's noise actually has (differs from the whitening σ only for the
+  // filtered gyro voltages of rig trials; the unit of ResidualStats::rms_sigma).
+  std::vector<double> acc_sigma_v, gyro_sigma_v, gyro_noise_sigma_v;
+  bool gyro_filtered = false;  // gyro_v passed through MatchEncoderRateTransfer
 };
+
+// Automatic bin size (header "Binning"): the largest m with f_s / m ≥ 20 f_c, f_c the
+// cut-off of the low-pass that shaped the trial's kinematic input; 1 when that filter
+// is disabled (the input then has content up to Nyquist).
+int AutoBinFrames(double sample_rate_hz, const LowPassOptions& filter);
+
+// The bins of m consecutive entries [first, last) of `t`: runs of consecutive
+// source_frame are cut into floor(length / m) bins (the remainder of each run is
+// dropped), so that no bin straddles a dropped frame, a hold boundary or a trial edge.
+std::vector<std::pair<size_t, size_t>> BinRanges(const std::vector<size_t>& source_frame,
+                                                 int m);
+// `t` with every per-frame array averaged over BinRanges(t.source_frame, m) (exact for
+// the models, which are linear in the per-frame input; header "Binning"); bin_frames
+// multiplied by m. σ fields are left as they are.
+RefineTrial BinRefineTrial(const RefineTrial& t, int m);
+
+// The transfer function of the encoder rate (Derivative of LowPassZeroPhase, SPEC §4.1)
+// applied to a signal that is ALREADY a rate (a gyro voltage): the same zero-phase
+// low-pass, then the Simpson weights [1, 4, 1]/6 (the mean over ±1 sample that the
+// central difference takes of the true rate; header "Gyro voltages of rig trials").
+std::vector<double> MatchEncoderRateTransfer(const std::vector<double>& rate_signal,
+                                             double sample_rate_hz,
+                                             const LowPassOptions& lowpass);
 
 struct RefineData {
   std::vector<std::string> sessions;        // names, in the order given
@@ -216,6 +256,13 @@ struct RefineResult {
   double initial_cost = 0.0, final_cost = 0.0;  // ½ Σ ρ(e²)
   size_t residual_count = 0;
   double solve_seconds = 0.0;
+  // Wall time of each phase, s: data collection (read, kinematics, binning), linear
+  // initialisation, problem build, solve, covariance (incl. any rank check), total.
+  struct Timing {
+    double collect = 0, init = 0, build = 0, solve = 0, covariance = 0, total = 0;
+  } timing;
+  // "rest 5, dp_static 5, ..." : the file frames per residual, per trial kind.
+  std::string binning;
 };
 
 // The refinement of the header. Errors (one line): invalid options, the errors of

@@ -14,6 +14,7 @@
 #include "calib/so_calibration.h"
 #include "calib/summary.h"
 #include "io/session_yaml.h"
+#include "models/filters.h"
 #include "sim/campaign.h"
 #include "tests/calib/rig_campaign.h"
 
@@ -109,6 +110,173 @@ TEST(Refine, ModelsFitNoiseFreeDataAtTheTruth) {
     EXPECT_LT(m, kind == "rest" ? 1e-9 : 1e-4) << kind;
   }
   EXPECT_EQ(max_gyro.size(), 4u);  // no gyro rows on so_motion
+}
+
+TEST(RefineBinning, AutomaticBinKeepsTwentySamplesPerFilterCutoff) {
+  const LowPassOptions rig{4, 10.0}, so{4, 2.0}, none{0, 0.0};
+  EXPECT_EQ(AutoBinFrames(1000.0, rig), 5);  // 200 Hz = 20 × 10 Hz
+  EXPECT_EQ(AutoBinFrames(200.0, so), 5);    // 40 Hz = 20 × 2 Hz
+  EXPECT_EQ(AutoBinFrames(1000.0, LowPassOptions{4, 7.0}), 7);  // floor(1000 / 140)
+  EXPECT_EQ(AutoBinFrames(100.0, rig), 1);   // never below one frame
+  EXPECT_EQ(AutoBinFrames(1000.0, none), 1);  // unfiltered: content up to Nyquist
+}
+
+TEST(RefineBinning, BinsNeverStraddleAGapAndDropEachRunsRemainder) {
+  // Runs 0–6 (7 frames), 10–12 (3), 20–27 (8): bins of 3 → [0,3) [3,6) | [7,10) |
+  // [10,13) [13,16) in entry indices (the remainders 6, and 26–27 dropped).
+  const std::vector<size_t> source = {0,  1,  2,  3,  4,  5,  6,  10, 11, 12,
+                                      20, 21, 22, 23, 24, 25, 26, 27};
+  const std::vector<std::pair<size_t, size_t>> expected = {
+      {0, 3}, {3, 6}, {7, 10}, {10, 13}, {13, 16}};
+  EXPECT_EQ(BinRanges(source, 3), expected);
+  EXPECT_EQ(BinRanges(source, 1).size(), source.size());
+  EXPECT_TRUE(BinRanges(source, 9).empty());
+}
+
+TEST(RefineBinning, BinnedInputReproducesTheBinMeanOfTheModel) {
+  // An analytic trial: (a₀ − g) a ramp plus a sinusoid, W constant plus a ramp, ω a
+  // sinusoid; voltages the models' exact values. Both models are linear in the
+  // per-frame input, so at the bin-mean input they equal the bin mean of the
+  // voltages (to rounding: |V| ≲ 2.5 V, 1e-12 V).
+  const Eigen::Vector3d n = Eigen::Vector3d(0.3, -0.2, 0.93).normalized();
+  const Eigen::Vector3d r(40.0, -25.0, 110.0);
+  const double S = 2.04e-6, O = 2.5, Sg = 0.076, Og = 2.4;
+  RefineTrial t;
+  t.acc_v.assign(1, {});
+  t.gyro_v.assign(1, {});
+  Eigen::Matrix3d W0;
+  W0 << -4.0, 1.5, 0.2, -1.5, -3.0, 0.7, 0.1, -0.7, -2.0;
+  for (size_t f = 0; f < 1000; ++f) {
+    if (f == 400 || f == 401) continue;  // a gap: bins must not straddle it
+    const double tt = f * 1e-3;
+    AccelerometerFrame fr;
+    fr.a0_minus_g = Eigen::Vector3d(100.0 * tt, -9810.0 + 50.0 * std::sin(7.0 * tt),
+                                    30.0 * std::cos(3.0 * tt));
+    fr.W = W0 + tt * Eigen::Matrix3d::Identity();
+    const Eigen::Vector3d w(std::sin(5.0 * tt), 0.5 * tt, -std::cos(2.0 * tt));
+    t.frames.push_back(fr);
+    t.omega_rad_s.push_back(w);
+    t.acc_v[0].push_back(AccelerometerModel(S, n, O, r, fr));
+    t.gyro_v[0].push_back(GyroscopeModel(Sg, n, Og, w));
+    t.source_frame.push_back(f);
+  }
+  const RefineTrial b = BinRefineTrial(t, 7);
+  // 400 frames before the gap: 57 bins (1 dropped), 598 after: 85 bins (3 dropped).
+  ASSERT_EQ(b.frames.size(), 57u + 85u);
+  EXPECT_EQ(b.bin_frames, 7);
+  ASSERT_EQ(b.acc_v[0].size(), b.frames.size());
+  ASSERT_EQ(b.gyro_v[0].size(), b.frames.size());
+  ASSERT_EQ(b.omega_rad_s.size(), b.frames.size());
+  EXPECT_EQ(b.source_frame[57], 402u);
+  for (size_t k = 0; k < b.frames.size(); ++k) {
+    EXPECT_NEAR(AccelerometerModel(S, n, O, r, b.frames[k]), b.acc_v[0][k], 1e-12);
+    EXPECT_NEAR(GyroscopeModel(Sg, n, Og, b.omega_rad_s[k]), b.gyro_v[0][k], 1e-12);
+  }
+}
+
+TEST(RefineBinning, GyroVoltagesGetTheEncoderRatesTransferFunction) {
+  // θ = A sin(2π f t) at 1 kHz: the encoder rate Derivative(θ) (10 Hz, order 4) and
+  // MatchEncoderRateTransfer of the true rate agree to the Simpson error
+  // (2π f h)⁴/180 ≈ 5e-10 relative at 2.7 Hz, 2 s away from the filter edges (their
+  // transients differ: θ vs its rate); the raw true
+  // rate differs by the attenuation |H|²·sin(ωh)/(ωh) − 1 ≈ −7.6e-5 (filters.h).
+  const double rate = 1000.0, f = 2.7, A = 0.5, w = 2.0 * M_PI * f;
+  const LowPassOptions lp{4, 10.0};
+  std::vector<double> theta(8000), theta_dot(8000);
+  for (size_t k = 0; k < theta.size(); ++k) {
+    theta[k] = A * std::sin(w * k / rate);
+    theta_dot[k] = A * w * std::cos(w * k / rate);
+  }
+  const std::vector<double> encoder_rate = Derivative(theta, rate, lp);
+  const std::vector<double> matched = MatchEncoderRateTransfer(theta_dot, rate, lp);
+  double worst_matched = 0.0, worst_raw = 0.0;
+  for (size_t k = 2000; k + 2000 < theta.size(); ++k) {
+    worst_matched = std::max(worst_matched, std::abs(matched[k] - encoder_rate[k]));
+    worst_raw = std::max(worst_raw, std::abs(theta_dot[k] - encoder_rate[k]));
+  }
+  const double amplitude = A * w;
+  EXPECT_LT(worst_matched / amplitude, 1e-8);
+  EXPECT_GT(worst_raw / amplitude, 6e-5);
+  EXPECT_LT(worst_raw / amplitude, 9e-5);
+}
+
+// The gyro sensitivity bias of errors-in-variables (calib/refine.h "Gyro voltages of
+// rig trials"), measured against the simulator's truth on noise-free sensors and
+// encoders: with the raw gyro voltages the encoder rate is attenuated relative to the
+// true ω by the central difference (sin ωh/ωh: 4.8e-5 at 2.7 Hz) and the 10 Hz
+// zero-phase low-pass (1 − (f/f_c)⁸: 2.8e-5 at 2.7 Hz), so S comes out too large by
+// ~1e-5 relative (the attenuation averaged over the motion's spectrum, as the axis
+// sees it; measured +1.0e-5 … +2.6e-5, vs a σ of ≈ 3e-5 at this trial length); with
+// the transfer function matched what is left is ≤ 1.2e-6 (measured: the filter edges
+// and the hold boundaries).
+TEST(Refine, MatchedGyroTransferRemovesTheSensitivityBias) {
+  sim::CampaignOptions options = ShortCampaign(kScale, 37);
+  options.noise = sim::NoiseOptions::NoiseFree();
+  StatusOr<SimulatedSession> s = SimulateSession(options, "refine_gyro_transfer");
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  double worst[2] = {0.0, 0.0}, mean[2] = {0.0, 0.0};
+  for (int matched = 0; matched < 2; ++matched) {
+    RefineOptions ro;
+    ro.match_gyro_transfer = matched == 1;
+    ro.compute_covariance = false;
+    StatusOr<RefineResult> r = Refine({s->session}, std::nullopt, ro, nullptr);
+    ASSERT_TRUE(r.ok()) << r.status().message();
+    for (const GyroscopeCalibration& g : r->calibration.gyroscopes) {
+      const GyroscopeCalibration* t = s->truth.FindGyroscope(g.channel);
+      const double rel = (g.sensitivity - t->sensitivity) / t->sensitivity;
+      std::printf("%s %s: S relative error %+.3g\n", matched ? "matched  " : "unmatched",
+                  g.channel.c_str(), rel);
+      worst[matched] = std::max(worst[matched], std::abs(rel));
+      mean[matched] += rel / r->calibration.gyroscopes.size();
+    }
+  }
+  EXPECT_GT(mean[0], 5e-6);   // the bias: positive, ~1e-5
+  EXPECT_LT(worst[1], 3e-6);  // matched: ≤ 1.2e-6 measured, ≪ σ ≈ 3e-5
+  EXPECT_LT(worst[1], 0.2 * worst[0]);
+}
+
+// Binning (calib/refine.h "Binning") loses only the within-bin variation of the
+// regressors, ≲ (2π f T)²/6 ≈ 1.5e-4 of the information of 3 Hz motion in bins of
+// T = 5 ms: binned and unbinned solutions of the same data differ by ≪ their σ. The
+// reported σ differ by the sampling error of the two σ estimates of the 1 s rest trial
+// (1000 samples vs 200 bin means: ≈ 5 % rms on the ratio), bound at 15 %.
+TEST(Refine, BinnedAndUnbinnedSolutionsAgreeWithinAFractionOfSigma) {
+  StatusOr<SimulatedSession> s = SimulateSession(ShortCampaign(kScale, 38), "refine_bins");
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  RefineOptions unbinned;
+  unbinned.bin_frames = 1;
+  StatusOr<RefineResult> a = Refine({s->session}, std::nullopt, unbinned, nullptr);
+  ASSERT_TRUE(a.ok()) << a.status().message();
+  StatusOr<RefineResult> b = Refine({s->session}, std::nullopt, RefineOptions(), nullptr);
+  ASSERT_TRUE(b.ok()) << b.status().message();
+  EXPECT_LT(b->residual_count * 4, a->residual_count);  // 5× fewer residuals
+  double worst = 0.0, worst_std = 0.0;
+  auto compare = [&](double x, double y, double sx, double sy) {
+    worst = std::max(worst, std::abs(x - y) / sy);
+    worst_std = std::max(worst_std, std::abs(sx / sy - 1.0));
+  };
+  const Calibration &ca = a->calibration, &cb = b->calibration;
+  for (size_t i = 0; i < ca.accelerometers.size(); ++i) {
+    const AccelerometerCalibration &x = ca.accelerometers[i], &y = cb.accelerometers[i];
+    ASSERT_TRUE(x.std && y.std && x.std->position_mm && y.std->position_mm);
+    compare(x.sensitivity, y.sensitivity, x.std->sensitivity, y.std->sensitivity);
+    compare(x.offset, y.offset, x.std->offset, y.std->offset);
+    for (int k = 0; k < 3; ++k)
+      compare(x.position_mm[k], y.position_mm[k], (*x.std->position_mm)[k],
+              (*y.std->position_mm)[k]);
+    worst = std::max(worst, AngleBetweenDeg(x.axis, y.axis) / y.std->axis_deg);
+  }
+  for (size_t j = 0; j < ca.gyroscopes.size(); ++j) {
+    const GyroscopeCalibration &x = ca.gyroscopes[j], &y = cb.gyroscopes[j];
+    ASSERT_TRUE(x.std && y.std);
+    compare(x.sensitivity, y.sensitivity, x.std->sensitivity, y.std->sensitivity);
+    compare(x.offset, y.offset, x.std->offset, y.std->offset);
+    worst = std::max(worst, AngleBetweenDeg(x.axis, y.axis) / y.std->axis_deg);
+  }
+  std::printf("binned vs unbinned: worst |difference|/σ %.3f, worst σ ratio − 1 %.3f\n",
+              worst, worst_std);
+  EXPECT_LT(worst, 0.25);
+  EXPECT_LT(worst_std, 0.15);
 }
 
 // The refinement and the linear methods on one clean campaign.
