@@ -466,12 +466,29 @@ StatusOr<RefineData> CollectRefineData(const std::vector<SessionManifest>& sessi
     const double var = kept > 1 ? (sum2 - kept * mean * mean) / (kept - 1) : 0.0;
     return std::max(options.min_sigma_v, std::sqrt(std::max(0.0, var)));
   };
+  // σ of a bin of m: the channel's per-sample σ₁ times sqrt(κ/m), κ = m σ_m²/σ₁² the
+  // variance ratio of bin means to white noise, pooled (mean) over the channels of one
+  // sensor type (header "Whitening").
   std::map<int, std::vector<double>> sigma_by_bin;  // m → σ per channel
   auto sigma_for = [&](int m) -> const std::vector<double>& {
     auto it = sigma_by_bin.find(m);
     if (it != sigma_by_bin.end()) return it->second;
     std::vector<double> sig(channels.size());
-    for (size_t c = 0; c < channels.size(); ++c) sig[c] = robust_sigma(c, m);
+    for (size_t c = 0; c < channels.size(); ++c) sig[c] = robust_sigma(c, 1);
+    if (m > 1) {
+      const size_t na_ = data.accelerometers.size();
+      for (auto [first, last] : {std::make_pair<size_t, size_t>(0, size_t{na_}),
+                                 std::make_pair(size_t{na_}, channels.size())}) {
+        if (first == last) continue;
+        double kappa = 0.0;
+        for (size_t c = first; c < last; ++c) {
+          const double sm = robust_sigma(c, m);
+          kappa += m * sm * sm / (sig[c] * sig[c]) / static_cast<double>(last - first);
+        }
+        for (size_t c = first; c < last; ++c)
+          sig[c] = std::max(options.min_sigma_v, sig[c] * std::sqrt(kappa / m));
+      }
+    }
     return sigma_by_bin[m] = sig;
   };
   const std::vector<double>& sigma1 = sigma_for(1);
@@ -1110,7 +1127,7 @@ std::string FormatRefineReport(const RefineResult& r) {
     << ", build " << Num(tm.build) << ", solve " << Num(tm.solve) << ", covariance "
     << Num(tm.covariance) << ", total " << Num(tm.total) << "\n";
   s << "  file frames per residual: " << r.binning << "\n";
-  s << "  noise σ from the rest trials (mV):";
+  s << "  noise σ per sample from the rest trials (mV):";
   const Calibration& c = r.calibration;
   for (size_t i = 0; i < r.acc_sigma_v.size(); ++i)
     s << " " << c.accelerometers[i].channel << " " << Num(1e3 * r.acc_sigma_v[i]);

@@ -35,14 +35,70 @@
 //               verification). Wand positions are not a prior on rᵢ: the wand touches
 //               the site, not the element (calib/so_calibration.h step 2).
 //
-// Whitening. Every residual is divided by its channel's white-noise σ (V): the std of
-// the channel's voltages over the rest trials of all sessions (each trial about its own
-// median), over the samples within 5 σ₀ of it, σ₀ = 1.4826 · median absolute deviation
-// (so spikes do not inflate it), floored at min_sigma_v. It is reported per channel
-// (RefineResult, provenance "noise_sigma_v"). A rest trial is therefore required.
+// Binning (bin_frames; `shct refine --bin_frames`). Both models are LINEAR in the
+// per-frame input for fixed parameters: V = S nᵀ((a₀ − g) + W r) + O is linear in
+// ((a₀ − g), W), V = S nᵀ ω + O in ω. So the mean of the model over m frames equals the
+// model at the mean input, exactly, and one residual per bin of m consecutive kept
+// frames — inputs and voltages averaged (BinRefineTrial, generic over every per-frame
+// array of RefineTrial) — is the same model, with noise σ/√m for white noise. Bins
+// never straddle a dropped frame (so_motion gaps and bumps), a hold boundary
+// (dp_static) or a trial edge (BinRanges: runs of consecutive file frames, each run's
+// remainder of < m frames dropped). What is lost is only the within-bin variation of
+// the regressors: a component of frequency f over a bin of T = m/f_s holds a fraction
+// ≈ (2π f T)²/6 of its information inside the bin (variance of a ramp over T). The
+// kinematic input of every trial is low-passed (cut-off f_c: the encoder filter
+// `lowpass`, 10 Hz, for rig trials; so.differentiation, 2 Hz, for so_motion; rest is
+// constant), so the automatic m (bin_frames = 0, AutoBinFrames) is the largest with
+// f_s/m ≥ 20 f_c: ≤ (2π/20)²/6 = 1.6 % at f_c itself, 1.5e-4 for the ≤ 3 Hz rig
+// motions (5 frames = 5 ms at 1 kHz; 5 frames = 25 ms for SO at 200 Hz). That cuts the
+// residual blocks (and the memory and time of the problem and its covariance) by m.
+//
+// Whitening. Every residual is divided by its channel's noise σ for ONE BIN. The robust
+// std of a set of deviations is the plain std of those within 5 σ₀, σ₀ = 1.4826 ·
+// median absolute deviation (so spikes do not inflate it). σ₁, per sample: the robust
+// std of the channel's voltages over the rest trials of all sessions (each trial about
+// its own median), floored at min_sigma_v. For bins of m: the rest deviations binned by
+// the same m (so that noise correlated over < m samples is counted as it is), their
+// robust std σ_m, and κ = m σ_m²/σ₁² (1 for white noise) POOLED (mean) over the
+// channels of one sensor type; the bin's σ is σ₁ sqrt(κ/m). (Per channel, σ_m alone
+// would come from m times fewer values: ±5 % instead of ±2.2 % from a 1 s rest trial
+// binned by 5; the colouring of the noise is the ADC chain's, shared by the channels
+// of a type, while its level is per channel.) σ₁ is reported per channel (RefineResult,
+// provenance "noise_sigma_v"). A rest trial is therefore required.
+//
+// Gyro voltages of rig trials (match_gyro_transfer). The encoder rate is D H θ: the
+// zero-phase low-pass H (SPEC §4.1), then the central difference D, whose gain on a
+// sinusoid of frequency f is |H(f)|² · sin(2πf/f_s)/(2πf/f_s) — 1 − 2.8e-5 − 4.8e-5 at
+// 2.7 Hz (order 4, 10 Hz, 1 kHz) — while the gyro measures the true ω. Regressing the
+// raw V on that rate inflates S by the attenuation averaged over the motion's spectrum
+// as the axis sees it: measured with noise-free sensors against the simulator's truth
+// +1.0e-5 … +2.6e-5 relative (tests/calib/refine_test.cc), ≈ +0.45 σ over 90
+// simulated campaigns (benchmarks/refine_consistency_benchmark.cc). Since D H = H D
+// (both linear, shift-invariant) and D θ at sample k is the mean of ω over ±1 sample,
+// which the Simpson weights (ω_{k−1} + 4ω_k + ω_{k+1})/6 give to (2πf/f_s)⁴/180
+// (5e-10 at 2.7 Hz), the gyro voltages of every rig trial are passed through H and then
+// Simpson (MatchEncoderRateTransfer) before frames are picked and binned: then V_f =
+// S nᵀ(D H θ) + O + (filtered noise) holds exactly to that order (O passes with H's
+// unit DC gain), and both sides of the regression share one transfer function.
+// (The encoders' quantisation, 0.01° in the simulation, stays in D H θ; the benchmark
+// with and without it gives the same consistency: ~3e-4 rad/s in the 10 Hz band vs the
+// gyro's ~4e-3 rad/s noise.) The filtered noise is coloured (bandwidth ≈ f_c ≪ f_s/m),
+// so its bins are correlated and their own std (≈ 0.3 σ_bin) is NOT their weight. For
+// regressors X whose content lies in H's pass band (the rig motions, ≤ 3 Hz ≪ f_c), the
+// least-squares covariance (XᵀX)⁻¹ Xᵀ Cov(H e) X (XᵀX)⁻¹ = σ_bin² (XᵀX)⁻¹, because H
+// is symmetric (zero phase) and HX ≈ X: the filtered rows carry exactly the
+// information of the unfiltered ones, and the effective number of independent samples
+// per bin is that of the unfiltered noise, m. They are therefore whitened by the same
+// σ_bin (the rest trials, unfiltered, binned alike). ResidualStats::rms_sigma of these
+// rows is in units of the filtered noise's own σ per bin, σ₁ · sqrt(Σₖ gₖ²) with g the
+// bin mean of MatchEncoderRateTransfer's impulse response (RefineTrial::
+// gyro_noise_sigma_v), so that it stays ≈ 1 where the model holds (its sampling spread
+// is larger: ≈ 2 f_c independent samples per second); the robust loss and its
+// down-weighted count act in σ_bin units, where these rows' noise is ≈ 0.3: on them the
+// loss starts at ≈ 10× their noise (it is there for spikes, which H spreads).
 //
 // Robust loss (loss, loss_scale_sigma): ρ applied to each whitened residual (one per
-// frame and channel): Huber (default), Cauchy or none, with scale a in units of σ. A
+// bin and channel): Huber (default), Cauchy or none, with scale a in units of σ. A
 // residual is counted as down-weighted when |e| > a (Huber turns linear there; the
 // Cauchy weight is below ½).
 //
@@ -55,7 +111,7 @@
 // Structure and solver. Channels share no parameter (the kinematics are inputs), so the
 // problem is block-diagonal: one block per channel of 1 + 2 (tangent of n) + 3 (r,
 // accelerometers only) + sessions parameters, ~20 × 8 in all, against 10⁵–10⁶
-// residuals. It is solved as ONE ceres::Problem (so that rig parameters can be shared
+// residuals (2.6e5 for the default campaign binned by 5, 1.3e6 unbinned). It is solved as ONE ceres::Problem (so that rig parameters can be shared
 // later) with SPARSE_NORMAL_CHOLESKY: the Jacobian is stored block-sparse (8 non-zeros
 // per row, memory O(rows)), and JᵀJ is block-diagonal, so its Cholesky factor has no
 // fill-in. DENSE_QR / DENSE_NORMAL_CHOLESKY would store the Jacobian densely (rows ×
@@ -83,6 +139,12 @@
 // normal matrix is examined (column-scaled eigen-decomposition); channels whose
 // reciprocal condition is below min_reciprocal_condition are reported with their weakest
 // parameter combination, held constant, and the covariance of the others recomputed.
+//
+// Provenance (besides the calibration's): the bin size per trial and the rule
+// ("binning"), the gyro voltage treatment, and the wall time of each phase
+// ("timing_s": collect, init, build, solve, covariance, total; also in
+// FormatRefineReport). Default campaign (`shct simulate`), 2 threads: 2.5 s wall and
+// 0.23 GB RSS binned by 5, against 13–16 s and 1.0 GB unbinned.
 //
 // Initial values (`init` absent): the linear DP calibration (calib/dp_calibration.h) of
 // the first session for S, n, r, the linear gyro calibration (calib/gyro_calibration.h)
@@ -273,8 +335,9 @@ StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
                               const RefineOptions& options,
                               Warnings* warnings);
 
-// Human-readable summary: solver line, σ per channel, per-trial residual table (rms in
-// mV and σ, down-weighted count), unobservable parameters.
+// Human-readable summary: solver line, time per phase, frames per residual per trial
+// kind, σ per channel, per-trial residual table (rms in σ units, down-weighted count),
+// unobservable parameters.
 std::string FormatRefineReport(const RefineResult& result);
 
 }  // namespace shct

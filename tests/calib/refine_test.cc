@@ -331,10 +331,29 @@ TEST(Refine, CleanCampaignIsAtLeastAsAccurateAsTheLinearMethods) {
   EXPECT_LE(rg.axis_deg_rms, l.gyro.axis_deg_rms);
   EXPECT_LE(rg.offset_mv_rms, l.gyro.offset_mv_rms);
   // The whitened residuals are white noise of unit variance where the model holds.
+  // Exception: the gyro rows of rig trials, low-passed at f_c = 10 Hz to match the
+  // encoder rate (calib/refine.h "Gyro voltages of rig trials"), whose rms is in units
+  // of their filtered noise but has only ≈ 2 f_c independent samples per second: ≈ 50
+  // per trial here (≈ 2.4 s), so its spread is ≈ 1/√(2·50) = 0.1 per trial and
+  // channel (bounds: 4 of those), and ≈ 0.03 pooled over the 12 (same bounds as the
+  // other rows).
+  double filtered_ss = 0.0;
+  int filtered_rows = 0;
   for (const ResidualStats& st : c.refined.residuals) {
+    const bool filtered = st.channel.rfind("gyro", 0) == 0 && st.file != "rest.csv";
+    if (filtered) {
+      EXPECT_GT(st.rms_sigma, 0.6) << st.file << " " << st.channel;
+      EXPECT_LT(st.rms_sigma, 1.4) << st.file << " " << st.channel;
+      filtered_ss += st.rms_sigma * st.rms_sigma;
+      ++filtered_rows;
+      continue;
+    }
     EXPECT_GT(st.rms_sigma, 0.9) << st.file << " " << st.channel;
     EXPECT_LT(st.rms_sigma, 1.15) << st.file << " " << st.channel;
   }
+  ASSERT_EQ(filtered_rows, 12);  // 3 gyros × (mp_x, mp_y, dp_static, dp_dynamic)
+  EXPECT_GT(std::sqrt(filtered_ss / filtered_rows), 0.9);
+  EXPECT_LT(std::sqrt(filtered_ss / filtered_rows), 1.15);
   // Output shape: std everywhere, covariance with its ordering, provenance.
   EXPECT_TRUE(c.refined.covariance_computed);
   EXPECT_TRUE(c.refined.unobservable.empty());
