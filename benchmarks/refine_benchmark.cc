@@ -11,6 +11,11 @@
 //   residuals      RefineResult::residual_count
 //   iterations     solver iterations
 //   solve_seconds  RefineResult::solve_seconds (the Ceres solve alone)
+//   collect_s, init_s, build_s, covariance_s
+//                  RefineResult::timing: data collection (incl. binning), linear
+//                  initialisation, problem build, ceres::Covariance
+// $SHCT_REFINE_BIN_FRAMES sets RefineOptions::bin_frames (default 0 = automatic; 1 =
+// unbinned, the pre-binning behaviour).
 //   maxrss_MB      peak resident memory of the process so far (ru_maxrss)
 //   ratio          time / time at scale 1 (run in order 1, 2, 4)
 // Target: ≤ 10 s for the default campaign (scale 1), and growth close to linear in the
@@ -80,6 +85,8 @@ void BM_Refine(benchmark::State& state) {
   const int scale = static_cast<int>(state.range(0));
   const std::vector<SessionManifest> sessions = {Session(scale)};
   RefineOptions options;  // Huber, num_threads = 2
+  if (const char* b = std::getenv("SHCT_REFINE_BIN_FRAMES"); b && *b)
+    options.bin_frames = std::atoi(b);
   double seconds = 0.0;
   RefineResult last;
   for (auto _ : state) {
@@ -96,6 +103,10 @@ void BM_Refine(benchmark::State& state) {
   state.counters["residuals"] = static_cast<double>(last.residual_count);
   state.counters["iterations"] = last.iterations;
   state.counters["solve_seconds"] = last.solve_seconds;
+  state.counters["collect_s"] = last.timing.collect;
+  state.counters["init_s"] = last.timing.init;
+  state.counters["build_s"] = last.timing.build;
+  state.counters["covariance_s"] = last.timing.covariance;
   state.counters["maxrss_MB"] = MaxRssMb();
   const auto base = Seconds().find(1);
   if (base != Seconds().end()) state.counters["ratio"] = seconds / base->second;
