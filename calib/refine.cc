@@ -1034,7 +1034,9 @@ StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
   }
 
   // ---- Provenance.
-  for (const RefineTrial& t : data.trials) provenance.AddTrial(*t.entry, t.frames.size());
+  // File frames used (bins × frames per bin).
+  for (const RefineTrial& t : data.trials)
+    provenance.AddTrial(*t.entry, t.frames.size() * static_cast<size_t>(t.bin_frames));
   for (size_t i = 0; i < na; ++i)
     provenance.AddResidualRms(data.accelerometers[i],
                               std::sqrt(acc_ss[i] / std::max<size_t>(1, acc_cnt[i])));
