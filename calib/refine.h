@@ -72,8 +72,9 @@
 // 2.7 Hz (order 4, 10 Hz, 1 kHz) — while the gyro measures the true ω. Regressing the
 // raw V on that rate inflates S by the attenuation averaged over the motion's spectrum
 // as the axis sees it: measured with noise-free sensors against the simulator's truth
-// +1.0e-5 … +2.6e-5 relative (tests/calib/refine_test.cc), ≈ +0.45 σ over 90
-// simulated campaigns (benchmarks/refine_consistency_benchmark.cc). Since D H = H D
+// +1.0e-5 … +2.6e-5 relative (tests/calib/refine_test.cc), +0.45 σ / +0.52 σ over
+// 30 / 90 simulated campaigns (benchmarks/refine_consistency_benchmark.cc; matched:
+// −0.07 σ / −0.01 σ, mean (error/σ)² 1.46 → 1.15 over 90). Since D H = H D
 // (both linear, shift-invariant) and D θ at sample k is the mean of ω over ±1 sample,
 // which the Simpson weights (ω_{k−1} + 4ω_k + ω_{k+1})/6 give to (2πf/f_s)⁴/180
 // (5e-10 at 2.7 Hz), the gyro voltages of every rig trial are passed through H and then
@@ -152,8 +153,12 @@
 // Provenance (besides the calibration's): the bin size per trial and the rule
 // ("binning"), the gyro voltage treatment, and the wall time of each phase
 // ("timing_s": collect, init, build, solve, covariance, total; also in
-// FormatRefineReport). Default campaign (`shct simulate`), 2 threads: 2.5 s wall and
-// 0.23 GB RSS binned by 5, against 13–16 s and 1.0 GB unbinned.
+// FormatRefineReport). Default campaign (`shct simulate`), 2 threads: 2.5–4.4 s wall
+// (machine load) and 0.23 GB RSS binned by 5, against 13–24 s and 1.0 GB unbinned; the
+// solve is then ~2 s, of which the Jacobian evaluation is ~0.35 s (so analytic
+// derivatives would save little), the rest Ceres' preprocessing and the sparse normal
+// equations (SuiteSparse, Eigen, CXSparse and CGNR measured within the load's noise of
+// each other: SPARSE_NORMAL_CHOLESKY kept).
 //
 // Initial values (`init` absent): the linear DP calibration (calib/dp_calibration.h) of
 // the first session for S, n, r, the linear gyro calibration (calib/gyro_calibration.h)
