@@ -197,6 +197,20 @@ TEST_F(CommandLine, RefineWritesUncertaintiesAndRefusesAnUnknownLoss) {
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.err.find("--loss=tukey"), std::string::npos) << r.err;
   EXPECT_FALSE(FileExists(out + "/other.json"));
+  // --bin_frames: automatic by default (5 frames per residual at 1 kHz, 10 Hz), stated
+  // in the provenance; a negative value is refused before anything is written.
+  EXPECT_NE(json.find("\"frames_per_residual\""), std::string::npos);
+  EXPECT_NE(json.find("\"timing_s\""), std::string::npos);
+  r = RunShct("refine --quiet --bin_frames=2 --session=" + *dir_ + "/session.yaml --out=" +
+              out + "/binned.json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(ReadFile(out + "/binned.json").find("\"bin_frames_option\": 2"),
+            std::string::npos);
+  r = RunShct("refine --bin_frames=-1 --session=" + *dir_ + "/session.yaml --out=" + out +
+              "/bad.json");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("bin_frames"), std::string::npos) << r.err;
+  EXPECT_FALSE(FileExists(out + "/bad.json"));
 }
 
 // Several sessions from the command line (comma-separated --session): one offset per
