@@ -501,6 +501,12 @@ StatusOr<RefineData> CollectRefineData(const std::vector<SessionManifest>& sessi
         t.kind == TrialKind::kSoMotion ? options.so.differentiation : options.lowpass;
     const int m =
         options.bin_frames > 0 ? options.bin_frames : AutoBinFrames(t.sample_rate_hz, filter);
+    size_t rest_bins = 0;
+    for (const std::vector<double>& d : rest_dev.front()) rest_bins += d.size() / m;
+    if (rest_bins < 10)
+      return Status::Error("refine: bins of " + std::to_string(m) +
+                           " frames leave fewer than 10 bins in the rest trials to "
+                           "estimate the noise σ from (bin_frames too large)");
     if (m > 1) t = BinRefineTrial(t, m);
     if (t.frames.empty())
       return InputError(t.entry->file_path, "no frame left after binning by " +

@@ -293,13 +293,15 @@ struct RefineData {
   std::vector<std::string> gyroscopes;
   double gravity_mm_s2 = kDefaultGravityMmS2;
   std::vector<RefineTrial> trials;
-  std::vector<double> acc_sigma_v, gyro_sigma_v;  // whitening σ per channel, V
+  std::vector<double> acc_sigma_v, gyro_sigma_v;  // per-sample σ₁ per channel, V
 };
 
-// The data of the problem (header "Kinematic input" and "Whitening"): trials read and
-// turned into kinematic inputs. Errors: no session, channel lists differing between
-// sessions, no rest trial, a trial that cannot be read or lacks a channel, an so_motion
-// trial without the SO reference needed for the marker model.
+// The data of the problem (header "Kinematic input", "Binning" and "Whitening"):
+// trials read, turned into kinematic inputs and binned, with the σ of their entries.
+// Errors: no session, channel lists differing between sessions, no rest trial, a trial
+// that cannot be read or lacks a channel, an so_motion trial without the SO reference
+// needed for the marker model, bins so long that the rest trials hold fewer than 10 or
+// a trial none.
 StatusOr<RefineData> CollectRefineData(const std::vector<SessionManifest>& sessions,
                                        const RefineOptions& options,
                                        Warnings* warnings);

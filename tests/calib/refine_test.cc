@@ -522,6 +522,16 @@ TEST(Refine, RefusesBadInput) {
   ASSERT_FALSE(r.ok());
   EXPECT_NE(r.status().message().find("no 'rest' trial"), std::string::npos)
       << r.status().message();
+  RefineOptions negative_bins;
+  negative_bins.bin_frames = -1;
+  EXPECT_FALSE(negative_bins.Check().ok());
+  RefineOptions huge_bins;  // the rest trial: 1 s (the floor of sim/campaign.h) = 1000
+                            // frames, 2 bins of 500
+  huge_bins.bin_frames = 500;
+  StatusOr<RefineResult> huge = Refine({s->session}, std::nullopt, huge_bins, nullptr);
+  ASSERT_FALSE(huge.ok());
+  EXPECT_NE(huge.status().message().find("bin_frames too large"), std::string::npos)
+      << huge.status().message();
   StatusOr<RefineResult> twice =
       Refine({s->session, s->session}, std::nullopt, RefineOptions(), nullptr);
   ASSERT_FALSE(twice.ok());
