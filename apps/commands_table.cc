@@ -75,7 +75,8 @@ const std::vector<Command>& Commands() {
        "sessions: positions, axes and sensitivities shared, offsets per session, "
        "residuals whitened by each channel's noise (from the rest trial), robust loss, "
        "every parameter's standard deviation from the covariance.",
-       {"session", "init", "out", "loss", "loss_scale_sigma", "quiet"}, RunRefine},
+       {"session", "init", "out", "loss", "loss_scale_sigma", "bin_frames", "quiet"},
+       RunRefine},
       {"report", "a self-contained offline HTML report of a calibration and its verification",
        "shct report --session=S.yaml[,S2.yaml ...] --calibration=helmet.json "
        "[--measured=K_helmet.csv --reference=K_reference.csv] [--nominal=N.json] "

@@ -72,3 +72,8 @@ DEFINE_string(nominal, "",
 DEFINE_int32(report_buckets, 2000,
              "report: min/max buckets per plotted series (2 points each); longer series "
              "are decimated keeping every bucket's extremes, shorter ones drawn raw");
+DEFINE_int32(bin_frames, 0,
+             "refine: file frames averaged per residual (exact for the linear models; "
+             "bins never straddle a gap); 0 = automatic per trial: the largest m with "
+             "sample rate / m >= 20 x the cut-off of the trial's kinematics filter "
+             "(5 at 1000 Hz and 10 Hz); 1 = no binning");

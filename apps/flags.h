@@ -48,3 +48,4 @@ DECLARE_double(loss_scale_sigma);
 // report
 DECLARE_int32(report_buckets);
 DECLARE_string(nominal);
+DECLARE_int32(bin_frames);

@@ -313,8 +313,13 @@ StatusOr<Json> BuildReportData(const ReportInputs& in,
   }
 
   Warnings collect_warnings;
-  StatusOr<RefineData> data =
-      CollectRefineData(sessions, RefineOptions(), &collect_warnings);
+  // Every file frame as recorded: no binning (a spike stays one sample) and the raw
+  // gyro voltages (not passed through the encoder rate's transfer function), so the
+  // residuals are those of the voltages in the files and σ is the per-sample noise.
+  RefineOptions collect;
+  collect.bin_frames = 1;
+  collect.match_gyro_transfer = false;
+  StatusOr<RefineData> data = CollectRefineData(sessions, collect, &collect_warnings);
   if (!data.ok()) return data.status();
   const HelmetDescription& helmet = sessions.front().helmet_description;
   const size_t na = data->accelerometers.size(), ng = data->gyroscopes.size();

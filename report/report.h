@@ -31,7 +31,7 @@
 //                 y–z) of {H}.
 //   trials        per trial used by the refinement model (calib/refine.h
 //                 CollectRefineData: rest, dp_static holds, dp_dynamic and mp trimmed,
-//                 so_motion frames with a good pose), the residual model − V (mV) of
+//                 so_motion frames with a good pose; unbinned, raw gyro voltages), the residual model − V (mV) of
 //                 every channel over time, with the SPEC §3 models
 //                 (models/cost_functions.h) and the calibration's S, n, r and offsets:
 //                 the calibration's session_offsets of a session of that name when it
