@@ -46,7 +46,8 @@ configure_file(core/version.h.in ${CMAKE_BINARY_DIR}/generated/core/version.h @O
 #   models     <- sim, calib
 #   io         <- sim, calib
 #   estimators <- calib
-#   calib      <- apps
+#   calib      <- report, apps
+#   report     <- apps
 function(shct_room name)
   cmake_parse_arguments(ARG "" "" "DEPS" ${ARGN})
   file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/${name}/*.cc)
@@ -61,7 +62,34 @@ shct_room(models DEPS shct_core Ceres::ceres)
 shct_room(estimators DEPS shct_core Ceres::ceres)
 shct_room(sim DEPS shct_models shct_io)
 shct_room(calib DEPS shct_models shct_io shct_estimators)
-shct_room(apps DEPS shct_calib shct_sim gflags glog::glog)
+# report/: `shct report`, an offline HTML page. Its browser side (uPlot from the npm
+# registry, the page's own script and style) lives in report/web/ and is embedded into
+# the library at build time (report/embed_assets.cmake); `npm ci` there (run by
+# scripts/setup.sh) installs uPlot at the version pinned in package-lock.json.
+set(SHCT_WEB ${CMAKE_SOURCE_DIR}/report/web)
+set(SHCT_REPORT_ASSETS
+  ${SHCT_WEB}/node_modules/uplot/dist/uPlot.iife.min.js
+  ${SHCT_WEB}/node_modules/uplot/dist/uPlot.min.css
+  ${SHCT_WEB}/report.js
+  ${SHCT_WEB}/report.css)
+foreach(asset ${SHCT_REPORT_ASSETS})
+  if(NOT EXISTS ${asset})
+    message(FATAL_ERROR "${asset} is missing: run scripts/setup.sh (it runs `npm ci` in report/web)")
+  endif()
+endforeach()
+set(SHCT_REPORT_ASSETS_CC ${CMAKE_BINARY_DIR}/generated/report/assets.cc)
+add_custom_command(
+  OUTPUT ${SHCT_REPORT_ASSETS_CC}
+  COMMAND ${CMAKE_COMMAND} -DOUT=${SHCT_REPORT_ASSETS_CC}
+          -DUPLOT_JS=${SHCT_WEB}/node_modules/uplot/dist/uPlot.iife.min.js
+          -DUPLOT_CSS=${SHCT_WEB}/node_modules/uplot/dist/uPlot.min.css
+          -DREPORT_JS=${SHCT_WEB}/report.js -DREPORT_CSS=${SHCT_WEB}/report.css
+          -P ${CMAKE_SOURCE_DIR}/report/embed_assets.cmake
+  DEPENDS ${SHCT_REPORT_ASSETS} ${CMAKE_SOURCE_DIR}/report/embed_assets.cmake
+  COMMENT "Embedding the report's web assets (uPlot, report.js, report.css)")
+shct_room(report DEPS shct_calib)
+target_sources(shct_report PRIVATE ${SHCT_REPORT_ASSETS_CC})
+shct_room(apps DEPS shct_report shct_calib shct_sim gflags glog::glog)
 
 add_executable(shct apps/main.cpp)
 target_link_libraries(shct PRIVATE shct_apps)
@@ -71,7 +99,7 @@ if(SHCT_BUILD_TESTS)
   find_package(GTest REQUIRED)
   include(GoogleTest)
   # One test program per room: tests/<room>/*.cc (tests are *_test.cc, helpers beside).
-  foreach(room core io models estimators sim calib apps)
+  foreach(room core io models estimators sim calib report apps)
     file(GLOB test_srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/${room}/*.cc)
     if(test_srcs)
       add_executable(test_${room} ${test_srcs})
@@ -84,6 +112,10 @@ if(SHCT_BUILD_TESTS)
         target_compile_definitions(test_${room} PRIVATE SHCT_BINARY="$<TARGET_FILE:shct>")
         add_dependencies(test_${room} shct)
       endif()
+      if(room STREQUAL "report")
+        # Its tests simulate a campaign (the simulator is the independent witness).
+        target_link_libraries(test_${room} PRIVATE shct_sim)
+      endif()
       if(room STREQUAL "calib")
         # calib/ tests run simulated campaigns end to end (ARCHITECTURE.md): the
         # simulator is their independent witness of the physics.
@@ -92,6 +124,18 @@ if(SHCT_BUILD_TESTS)
       gtest_discover_tests(test_${room} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
     endif()
   endforeach()
+  # The report of `shct demo` in headless Chromium (tests/report/chromium_test.js):
+  # no console error, no request, every section and plot drawn, a screenshot that is
+  # not blank. Needs node, report/web/node_modules and /usr/bin/chromium
+  # (scripts/setup.sh --test); without them it FAILS, saying so.
+  find_program(SHCT_NODE node)
+  if(NOT SHCT_NODE)
+    set(SHCT_NODE node)  # ctest then reports it missing: a failure, not a skip
+  endif()
+  add_test(NAME report_chromium
+           COMMAND ${SHCT_NODE} ${CMAKE_SOURCE_DIR}/tests/report/chromium_test.js
+                   --shct=$<TARGET_FILE:shct> --work=${CMAKE_BINARY_DIR}/report_chromium)
+  set_tests_properties(report_chromium PROPERTIES TIMEOUT 300)
 endif()
 
 if(SHCT_BUILD_BENCHMARKS)

@@ -87,3 +87,16 @@ DEFINE_bool(refine_dp_slider, false,
 DEFINE_int32(rig_max_passes, 4,
              "with a --refine_* rig flag: re-linearisation passes at most (stops early "
              "once every rig update is below 1e-4 deg / 1e-3 mm or 1 % of its σ)");
+
+// report
+DEFINE_string(nominal, "",
+              "report: calibration JSON whose axes are the nominal ones (the design, a "
+              "previous calibration); default: the nearest axis ±x, ±y, ±z of {H}");
+DEFINE_int32(report_buckets, 2000,
+             "report: min/max buckets per plotted series (2 points each); longer series "
+             "are decimated keeping every bucket's extremes, shorter ones drawn raw");
+DEFINE_int32(bin_frames, 0,
+             "refine: file frames averaged per residual (exact for the linear models; "
+             "bins never straddle a gap); 0 = automatic per trial: the largest m with "
+             "sample rate / m >= 20 x the cut-off of the trial's kinematics filter "
+             "(5 at 1000 Hz and 10 Hz); 1 = no binning");

@@ -50,3 +50,7 @@ DECLARE_bool(refine_mount_rotation);
 DECLARE_bool(refine_mount_origin);
 DECLARE_bool(refine_dp_slider);
 DECLARE_int32(rig_max_passes);
+// report
+DECLARE_int32(report_buckets);
+DECLARE_string(nominal);
+DECLARE_int32(bin_frames);

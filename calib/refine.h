@@ -35,27 +35,86 @@
 //               verification). Wand positions are not a prior on rᵢ: the wand touches
 //               the site, not the element (calib/so_calibration.h step 2).
 //
-// Whitening. Every residual is divided by its channel's white-noise σ (V): the std of
-// the channel's voltages over the rest trials of all sessions (each trial about its own
-// median), over the samples within 5 σ₀ of it, σ₀ = 1.4826 · median absolute deviation
-// (so spikes do not inflate it), floored at min_sigma_v. It is reported per channel
-// (RefineResult, provenance "noise_sigma_v"). A rest trial is therefore required.
+// Binning (bin_frames; `shct refine --bin_frames`). Both models are LINEAR in the
+// per-frame input for fixed parameters: V = S nᵀ((a₀ − g) + W r) + O is linear in
+// ((a₀ − g), W), V = S nᵀ ω + O in ω. So the mean of the model over m frames equals the
+// model at the mean input, exactly, and one residual per bin of m consecutive kept
+// frames — inputs and voltages averaged (BinRefineTrial, generic over every per-frame
+// array of RefineTrial) — is the same model, with noise σ/√m for white noise. Bins
+// never straddle a dropped frame (so_motion gaps and bumps), a hold boundary
+// (dp_static) or a trial edge (BinRanges: runs of consecutive file frames, each run's
+// remainder of < m frames dropped). What is lost is only the within-bin variation of
+// the regressors: a component of frequency f over a bin of T = m/f_s holds a fraction
+// ≈ (2π f T)²/6 of its information inside the bin (variance of a ramp over T). The
+// kinematic input of every trial is low-passed (cut-off f_c: the encoder filter
+// `lowpass`, 10 Hz, for rig trials; so.differentiation, 2 Hz, for so_motion; rest is
+// constant), so the automatic m (bin_frames = 0, AutoBinFrames) is the largest with
+// f_s/m ≥ 20 f_c: ≤ (2π/20)²/6 = 1.6 % at f_c itself, 1.5e-4 for the ≤ 3 Hz rig
+// motions (5 frames = 5 ms at 1 kHz; 5 frames = 25 ms for SO at 200 Hz). That cuts the
+// residual blocks (and the memory and time of the problem and its covariance) by m.
+//
+// Whitening. Every residual is divided by its channel's noise σ for ONE BIN. The robust
+// std of a set of deviations is the plain std of those within 5 σ₀, σ₀ = 1.4826 ·
+// median absolute deviation (so spikes do not inflate it). σ₁, per sample: the robust
+// std of the channel's voltages over the rest trials of all sessions (each trial about
+// its own median), floored at min_sigma_v. For bins of m: the rest deviations binned by
+// the same m (so that noise correlated over < m samples is counted as it is), their
+// robust std σ_m, and κ = m σ_m²/σ₁² (1 for white noise) POOLED (mean) over the
+// channels of one sensor type; the bin's σ is σ₁ sqrt(κ/m). (Per channel, σ_m alone
+// would come from m times fewer values: ±5 % instead of ±2.2 % from a 1 s rest trial
+// binned by 5; the colouring of the noise is the ADC chain's, shared by the channels
+// of a type, while its level is per channel.) σ₁ is reported per channel (RefineResult,
+// provenance "noise_sigma_v"). A rest trial is therefore required.
+//
+// Gyro voltages of rig trials (match_gyro_transfer). The encoder rate is D H θ: the
+// zero-phase low-pass H (SPEC §4.1), then the central difference D, whose gain on a
+// sinusoid of frequency f is |H(f)|² · sin(2πf/f_s)/(2πf/f_s) — 1 − 2.8e-5 − 4.8e-5 at
+// 2.7 Hz (order 4, 10 Hz, 1 kHz) — while the gyro measures the true ω. Regressing the
+// raw V on that rate inflates S by the attenuation averaged over the motion's spectrum
+// as the axis sees it: measured with noise-free sensors against the simulator's truth
+// +1.0e-5 … +2.6e-5 relative (tests/calib/refine_test.cc), +0.45 σ / +0.52 σ over
+// 30 / 90 simulated campaigns (benchmarks/refine_consistency_benchmark.cc; matched:
+// −0.07 σ / −0.01 σ, mean (error/σ)² 1.46 → 1.15 over 90). Since D H = H D
+// (both linear, shift-invariant) and D θ at sample k is the mean of ω over ±1 sample,
+// which the Simpson weights (ω_{k−1} + 4ω_k + ω_{k+1})/6 give to (2πf/f_s)⁴/180
+// (5e-10 at 2.7 Hz), the gyro voltages of every rig trial are passed through H and then
+// Simpson (MatchEncoderRateTransfer) before frames are picked and binned: then V_f =
+// S nᵀ(D H θ) + O + (filtered noise) holds exactly to that order (O passes with H's
+// unit DC gain), and both sides of the regression share one transfer function.
+// (The encoders' quantisation, 0.01° in the simulation, stays in D H θ; the benchmark
+// with and without it gives the same consistency: ~3e-4 rad/s in the 10 Hz band vs the
+// gyro's ~4e-3 rad/s noise.) The filtered noise is coloured (bandwidth ≈ f_c ≪ f_s/m),
+// so its bins are correlated and their own std (≈ 0.3 σ_bin) is NOT their weight. For
+// regressors X whose content lies in H's pass band (the rig motions, ≤ 3 Hz ≪ f_c), the
+// least-squares covariance (XᵀX)⁻¹ Xᵀ Cov(H e) X (XᵀX)⁻¹ = σ_bin² (XᵀX)⁻¹, because H
+// is symmetric (zero phase) and HX ≈ X: the filtered rows carry exactly the
+// information of the unfiltered ones, and the effective number of independent samples
+// per bin is that of the unfiltered noise, m. They are therefore whitened by the same
+// σ_bin (the rest trials, unfiltered, binned alike). ResidualStats::rms_sigma of these
+// rows is in units of the filtered noise's own σ per bin, σ₁ · sqrt(Σₖ gₖ²) with g the
+// bin mean of MatchEncoderRateTransfer's impulse response (RefineTrial::
+// gyro_noise_sigma_v), so that it stays ≈ 1 where the model holds (its sampling spread
+// is larger: ≈ 2 f_c independent samples per second); the robust loss and its
+// down-weighted count act in σ_bin units, where these rows' noise is ≈ 0.3: on them the
+// loss starts at ≈ 10× their noise (it is there for spikes, which H spreads).
 //
 // Robust loss (loss, loss_scale_sigma): ρ applied to each whitened residual (one per
-// frame and channel): Huber (default), Cauchy or none, with scale a in units of σ. A
+// bin and channel): Huber (default), Cauchy or none, with scale a in units of σ. A
 // residual is counted as down-weighted when |e| > a (Huber turns linear there; the
 // Cauchy weight is below ½).
 //
 // Gauge. {H} is fixed by the rigs' mounts and the cross (the rig descriptions and the
 // marker model are inputs, not parameters), so nothing is held constant: every S, n, r,
 // O is a free parameter. The only symmetry, (S, n) → (−S, −n), is discrete; the solve
-// starts from S > 0 and stays there. A direction the trials do not excite is a rank
-// problem and is reported (RefineResult::unobservable), never hidden.
+// starts from S > 0 and stays there when the channel is excited (a barely excited one
+// that crosses S = 0 is reported as (−S, −n), with a warning). A direction the trials
+// do not excite is a rank problem and is reported (RefineResult::unobservable), never
+// hidden.
 //
 // Structure and solver. Channels share no parameter (the kinematics are inputs), so the
 // problem is block-diagonal: one block per channel of 1 + 2 (tangent of n) + 3 (r,
 // accelerometers only) + sessions parameters, ~20 × 8 in all, against 10⁵–10⁶
-// residuals. It is solved as ONE ceres::Problem (so that rig parameters can be shared
+// residuals (2.6e5 for the default campaign binned by 5, 1.3e6 unbinned). It is solved as ONE ceres::Problem (so that rig parameters can be shared
 // later) with SPARSE_NORMAL_CHOLESKY: the Jacobian is stored block-sparse (8 non-zeros
 // per row, memory O(rows)), and JᵀJ is block-diagonal, so its Cholesky factor has no
 // fill-in. DENSE_QR / DENSE_NORMAL_CHOLESKY would store the Jacobian densely (rows ×
@@ -81,8 +140,25 @@
 // std.position_mm, and std.offset / session_offsets[k].std. The top-level offset is the
 // last session's. If ceres::Covariance fails (rank deficiency), each channel's whitened
 // normal matrix is examined (column-scaled eigen-decomposition); channels whose
-// reciprocal condition is below min_reciprocal_condition are reported with their weakest
-// parameter combination, held constant, and the covariance of the others recomputed.
+// reciprocal condition is below min_reciprocal_condition are reported with every
+// parameter combination below it, held constant, and the covariance of the others
+// recomputed. If that still fails (SuiteSparseQR's rank test is not column-scaled: its
+// tolerance is relative to the largest column of the whole Jacobian, so a channel with
+// a tiny but independent Jacobian, e.g. a gyro's S and n with ω ≈ 0, fails it), each
+// remaining channel is tested alone (ceres::Covariance with the other channels held
+// constant); those that fail are reported with their weakest combinations in the
+// solve's units and held too, and the covariance of the rest is recomputed. A held
+// channel keeps its solved values but gets no std and no covariance block.
+//
+// Provenance (besides the calibration's): the bin size per trial and the rule
+// ("binning"), the gyro voltage treatment, and the wall time of each phase
+// ("timing_s": collect, init, build, solve, covariance, total; also in
+// FormatRefineReport). Default campaign (`shct simulate`), 2 threads: 2.5–4.4 s wall
+// (machine load) and 0.23 GB RSS binned by 5, against 13–24 s and 1.0 GB unbinned; the
+// solve is then ~2 s, of which the Jacobian evaluation is ~0.35 s (so analytic
+// derivatives would save little), the rest Ceres' preprocessing and the sparse normal
+// equations (SuiteSparse, Eigen, CXSparse and CGNR measured within the load's noise of
+// each other: SPARSE_NORMAL_CHOLESKY kept).
 //
 // Rig parameters (RefineOptions::rig; off by default; calib/rig_parameters.h documents
 // the parameters, the linearisation, the outer re-linearisation loop and the gauge).
@@ -169,6 +245,12 @@ struct RefineOptions {
   // condition number of its column-scaled whitened normal matrix.
   double min_reciprocal_condition = 1e-10;
   bool compute_covariance = true;
+  // Frame binning (header "Binning"): frames averaged per residual; 0 = automatic
+  // (AutoBinFrames per trial), 1 = no binning.
+  int bin_frames = 0;
+  // Pass the gyro voltages of rig trials through the transfer function of the encoder
+  // rate (header "Gyro voltages of rig trials"). false only to measure its effect.
+  bool match_gyro_transfer = true;
   // Optional rig parameters (header "Rig parameters"; all off by default).
   RigParameterOptions rig;
   // Print "iteration k  cost c  |gradient| g" on stderr after each solver iteration.
@@ -177,16 +259,28 @@ struct RefineOptions {
   Status Check() const;
 };
 
-// One trial's kinematic input and voltages (the data of the problem).
+// One trial's kinematic input and voltages (the data of the problem). After
+// CollectRefineData every per-frame array holds one entry per BIN (header "Binning").
 struct RefineTrial {
   int session = 0;                    // index into the sessions given
   const TrialEntry* entry = nullptr;  // into the caller's SessionManifest
   std::string file;
   TrialKind kind = TrialKind::kRest;
+  double sample_rate_hz = 0.0;       // of the trial file, Hz
+  int bin_frames = 1;                // file frames averaged per entry
+  // Per-frame arrays (BinRefineTrial averages every one of them; a new per-frame array
+  // must be added there too).
   std::vector<AccelerometerFrame> frames;    // accelerometer input per kept frame
+  std::vector<double> t_s;                   // per kept frame: the trial's t, s
   std::vector<Eigen::Vector3d> omega_rad_s;  // per kept frame; empty: no gyro rows
   std::vector<std::vector<double>> acc_v;    // [accelerometer][frame]
   std::vector<std::vector<double>> gyro_v;   // [gyro][frame]; empty with omega
+  std::vector<size_t> source_frame;  // frame index in the file (first frame of a bin)
+  // Per channel, V: the whitening σ of one entry (the rest trials binned alike) and
+  // the σ the entry's noise actually has (differs from the whitening σ only for the
+  // filtered gyro voltages of rig trials; the unit of ResidualStats::rms_sigma).
+  std::vector<double> acc_sigma_v, gyro_sigma_v, gyro_noise_sigma_v;
+  bool gyro_filtered = false;  // gyro_v passed through MatchEncoderRateTransfer
   // Rig parameters (header): the index of the trial's rig in the RigParameters given to
   // CollectRefineData, or -1; with rig >= 0, ∂(a₀ − g, W)/∂δp per kept frame and, with
   // gyros, ∂ω/∂δp per kept frame (parallel to frames / omega_rad_s). Averaging frames
@@ -197,19 +291,44 @@ struct RefineTrial {
   std::vector<GyroFrameJacobian> omega_jacobians;
 };
 
+// Automatic bin size (header "Binning"): the largest m with f_s / m ≥ 20 f_c, f_c the
+// cut-off of the low-pass that shaped the trial's kinematic input; 1 when that filter
+// is disabled (the input then has content up to Nyquist).
+int AutoBinFrames(double sample_rate_hz, const LowPassOptions& filter);
+
+// The bins of m consecutive entries [first, last) of `t`: runs of consecutive
+// source_frame are cut into floor(length / m) bins (the remainder of each run is
+// dropped), so that no bin straddles a dropped frame, a hold boundary or a trial edge.
+std::vector<std::pair<size_t, size_t>> BinRanges(const std::vector<size_t>& source_frame,
+                                                 int m);
+// `t` with every per-frame array averaged over BinRanges(t.source_frame, m) (exact for
+// the models, which are linear in the per-frame input; header "Binning"); bin_frames
+// multiplied by m. σ fields are left as they are.
+RefineTrial BinRefineTrial(const RefineTrial& t, int m);
+
+// The transfer function of the encoder rate (Derivative of LowPassZeroPhase, SPEC §4.1)
+// applied to a signal that is ALREADY a rate (a gyro voltage): the same zero-phase
+// low-pass, then the Simpson weights [1, 4, 1]/6 (the mean over ±1 sample that the
+// central difference takes of the true rate; header "Gyro voltages of rig trials").
+std::vector<double> MatchEncoderRateTransfer(const std::vector<double>& rate_signal,
+                                             double sample_rate_hz,
+                                             const LowPassOptions& lowpass);
+
 struct RefineData {
   std::vector<std::string> sessions;        // names, in the order given
   std::vector<std::string> accelerometers;  // helmet order (same for all sessions)
   std::vector<std::string> gyroscopes;
   double gravity_mm_s2 = kDefaultGravityMmS2;
   std::vector<RefineTrial> trials;
-  std::vector<double> acc_sigma_v, gyro_sigma_v;  // whitening σ per channel, V
+  std::vector<double> acc_sigma_v, gyro_sigma_v;  // per-sample σ₁ per channel, V
 };
 
-// The data of the problem (header "Kinematic input" and "Whitening"): trials read and
-// turned into kinematic inputs. Errors: no session, channel lists differing between
-// sessions, no rest trial, a trial that cannot be read or lacks a channel, an so_motion
-// trial without the SO reference needed for the marker model.
+// The data of the problem (header "Kinematic input", "Binning" and "Whitening"):
+// trials read, turned into kinematic inputs and binned, with the σ of their entries.
+// Errors: no session, channel lists differing between sessions, no rest trial, a trial
+// that cannot be read or lacks a channel, an so_motion trial without the SO reference
+// needed for the marker model, bins so long that the rest trials hold fewer than 10 or
+// a trial none.
 StatusOr<RefineData> CollectRefineData(const std::vector<SessionManifest>& sessions,
                                        const RefineOptions& options,
                                        Warnings* warnings);
@@ -240,7 +359,10 @@ struct RefineResult {
   Calibration initial;  // the starting point, same layout (no std)
   std::vector<ResidualStats> residuals;
   std::vector<double> acc_sigma_v, gyro_sigma_v;
-  // "acc_7: r_z (weakest: 0.98·r_z + 0.12·O) rcond 3e-14" for every rank problem.
+  // One per channel held for a rank problem, e.g. "gyro_1: not observable by these
+  // trials (rcond 0; weakest 1.00·S; 1.00·n_t1; 1.00·n_t2); held constant for the
+  // covariance, no std reported" (tangent names S, n_t1, n_t2, r_x, r_y, r_z,
+  // O.<session>).
   std::vector<std::string> unobservable;
   bool covariance_computed = false;
   std::string solver_report;  // ceres::Solver::Summary::BriefReport()
@@ -248,6 +370,13 @@ struct RefineResult {
   double initial_cost = 0.0, final_cost = 0.0;  // ½ Σ ρ(e²)
   size_t residual_count = 0;
   double solve_seconds = 0.0;
+  // Wall time of each phase, s: data collection (read, kinematics, binning), linear
+  // initialisation, problem build, solve, covariance (incl. any rank check), total.
+  struct Timing {
+    double collect = 0, init = 0, build = 0, solve = 0, covariance = 0, total = 0;
+  } timing;
+  // "rest 5, dp_static 5, ..." : the file frames per residual, per trial kind.
+  std::string binning;
   // Rig parameters (empty without RefineOptions::rig): p = the refined offsets from the
   // nominal descriptions, covariance of the last pass; passes of the outer loop.
   std::vector<RigParameters> rigs;
@@ -263,8 +392,9 @@ StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
                               const RefineOptions& options,
                               Warnings* warnings);
 
-// Human-readable summary: solver line, σ per channel, per-trial residual table (rms in
-// mV and σ, down-weighted count), unobservable parameters.
+// Human-readable summary: solver line, time per phase, frames per residual per trial
+// kind, σ per channel, per-trial residual table (rms in σ units, down-weighted count),
+// unobservable parameters.
 std::string FormatRefineReport(const RefineResult& result);
 
 }  // namespace shct

@@ -300,11 +300,9 @@ TEST(RefineRigParameters, ReportsTheGaugeOfTheLastJointZeroAndTheMount) {
   StatusOr<RefineResult> no_so = Refine({s->session}, std::nullopt, o, nullptr);
   ASSERT_TRUE(no_so.ok()) << no_so.status().message();
   for (const std::string& u : no_so->unobservable) std::printf("no SO: %s\n", u.c_str());
+  // The null space has 4 more dimensions (which slot of a mixed null vector is held is
+  // the largest weight's, not fixed by the physics: only the count is).
   EXPECT_EQ(held(*no_so, 0, kMaxRigParameters - 1), 9);
-  // The 3 of the common translation among the origins (2 were held with SO) ...
-  EXPECT_EQ(held(*no_so, kRigOriginX, kRigOriginZ), held(*r, kRigOriginX, kRigOriginZ) + 3);
-  // ... and the yaw among the rotations and last-joint zeros.
-  EXPECT_EQ(held(*no_so, kRigZero1, kRigRotZ), held(*r, kRigZero1, kRigRotZ) + 1);
 }
 
 }  // namespace
