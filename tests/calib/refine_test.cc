@@ -67,9 +67,14 @@ TEST(Refine, ModelsFitNoiseFreeDataAtTheTruth) {
     // (edge_trim_s) dropped on the encoder-differentiated trials.
     ASSERT_EQ(t.t_s.size(), t.frames.size()) << t.file;
     for (size_t f = 1; f < t.t_s.size(); ++f) ASSERT_GT(t.t_s[f], t.t_s[f - 1]) << t.file;
-    if (t.kind == TrialKind::kMp || t.kind == TrialKind::kDpDynamic)
+    if (t.kind == TrialKind::kMp || t.kind == TrialKind::kDpDynamic) {
       EXPECT_GE(t.t_s.front(), RefineOptions().edge_trim_s - 1e-3) << t.file;
-    if (t.kind == TrialKind::kRest) EXPECT_EQ(t.t_s.front(), 0.0) << t.file;
+    }
+    // A bin's t is the mean of its frames' (the first rest bin: frames 0 … m−1).
+    if (t.kind == TrialKind::kRest) {
+      EXPECT_NEAR(t.t_s.front(), 0.5 * (t.bin_frames - 1) / t.sample_rate_hz, 1e-9)
+          << t.file;
+    }
     for (size_t i = 0; i < data->accelerometers.size(); ++i) {
       const AccelerometerCalibration* a =
           s->truth.FindAccelerometer(data->accelerometers[i]);
