@@ -34,7 +34,8 @@ double Step(int slot) { return RigSlotIsAngle(slot) ? 1e-2 : 1e-2; }
 Eigen::Matrix<double, 15, 1> Input(const RigState& s) {
   Eigen::Matrix<double, 15, 1> f;
   f.head<3>() = s.a0_minus_g_in_helmet;
-  const Eigen::Matrix3d W = AngularAccelerationMatrix(s.omega_in_helmet, s.omegadot_in_helmet);
+  const Eigen::Matrix3d W =
+      AngularAccelerationMatrix(s.omega_in_helmet, s.omegadot_in_helmet);
   for (int a = 0; a < 3; ++a)
     for (int b = 0; b < 3; ++b) f[3 + 3 * a + b] = W(a, b);
   f.tail<3>() = s.omega_in_helmet;
@@ -174,7 +175,8 @@ StatusOr<RigTrialJacobians> RigKinematicJacobians(const RigParameters& rig,
         RigStatesFromTrial(ApplyRigParameters(rig, minus), trial, lowpass);
     if (!sm.ok()) return sm.status();
     for (size_t f = 0; f < n; ++f) {
-      const Eigen::Matrix<double, 15, 1> d = (Input((*sp)[f]) - Input((*sm)[f])) / (2 * h);
+      const Eigen::Matrix<double, 15, 1> d =
+          (Input((*sp)[f]) - Input((*sm)[f])) / (2 * h);
       out.acc[f].a0_minus_g.col(slot) = d.head<3>();
       out.acc[f].W.col(slot) = d.segment<9>(3);
       out.omega[f].col(slot) = d.tail<3>();
@@ -275,12 +277,12 @@ std::vector<std::string> HoldUnobservableRigParameters(
     r.held[c % kMaxRigParameters] = true;
     char buf[64];
     std::snprintf(buf, sizeof buf, "%.3g", fraction);
-    messages.push_back(
-        column_name(c) + ": not observable by these trials (" +
-        (none >= 0 ? std::string("no frame depends on it")
-                   : "information left by the helmet's parameters " + std::string(buf) +
-                         "; weakest " + DirectionText(v, names)) +
-        "); held at its current value, no std reported");
+    messages.push_back(column_name(c) + ": not observable by these trials (" +
+                       (none >= 0 ? std::string("no frame depends on it")
+                                  : "information left by the helmet's parameters " +
+                                        std::string(buf) + "; weakest " +
+                                        DirectionText(v, names)) +
+                       "); held at its current value, no std reported");
   }
   return messages;
 }

@@ -34,7 +34,9 @@
 // angles truncation (~h²) and the rounding of the filtered θ̈ (~1/h) balance at ~1e-6 of
 // J, far below the noise). The rig cost
 // functions (models/cost_functions.h NewAccelerometerRigCost / NewGyroscopeRigCost) take
-// δp as an extra parameter block. The refinement then re-linearises in an outer loop:
+// δp as an extra parameter block. J is a per-frame array of RefineTrial, averaged with the
+// frames by the binning (calib/refine.h BinRefineTrial; exact, f is linear in δp). The
+// refinement then re-linearises in an outer loop:
 //     pass: collect the trials at p₀ (kinematics and J), solve for the helmet's
 //           parameters and δp (warm start: the previous pass's calibration),
 //           p₀ ← p₀ + δp, δp ← 0,
@@ -45,8 +47,9 @@
 // passes (then a warning). Two passes are typical (a 0.3°
 // zero error leaves a second-order error of ~1e-5 g in f, far below the noise). Every
 // pass re-reads the rig trials; a pass whose update exceeds 100× the absolute tolerance
-// skips the covariance (another pass follows anyway). At convergence the residual is exact to first order; the
-// covariance is that of the last pass (of δp at fixed p₀, i.e. of p).
+// skips the covariance (another pass follows anyway). At convergence the residual is
+// exact to first order; the covariance is that of the last pass (of δp at fixed p₀, i.e.
+// of p).
 //
 // Gauge (with every Sᵢ, nᵢ, rᵢ, O free; what makes a selected parameter unobservable):
 //  • Mount rotations vs a common rotation of the helmet: rotating every nᵢ, rᵢ (and gyro
@@ -87,11 +90,10 @@
 
 #include <ceres/problem.h>
 
+#include <Eigen/Core>
 #include <array>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "core/rig.h"
 #include "core/session.h"
@@ -118,7 +120,9 @@ struct RigParameterOptions {
   // common translation of the origins, fixed by so_motion only) gave 3e-5.
   double min_information_fraction = 1e-7;
 
-  bool Any() const { return encoder_zeros || mount_rotation || mount_origin || dp_slider; }
+  bool Any() const {
+    return encoder_zeros || mount_rotation || mount_origin || dp_slider;
+  }
   Status Check() const;
 };
 

@@ -39,8 +39,8 @@ Trial SwingTrial(const RigDescription& rig) {
   for (size_t k = 0; k < rig.joints.size(); ++k) {
     std::vector<double> enc(n);
     for (size_t f = 0; f < n; ++f)
-      enc[f] = rig.joints[k].zero_deg + (30.0 - 10.0 * k) *
-                                            std::sin(2 * kPi * (0.7 + 0.4 * k) * time[f]);
+      enc[f] = rig.joints[k].zero_deg +
+               (30.0 - 10.0 * k) * std::sin(2 * kPi * (0.7 + 0.4 * k) * time[f]);
     t.SetColumn(rig.joints[k].encoder, enc);
   }
   return t;
@@ -72,7 +72,8 @@ TEST(RigKinematicJacobians, PendulumZeroTurnsGravityAboutTheJointAxis) {
   rig.mount.origin_mm = Eigen::Vector3d(0, 0, 800);
   const Trial trial = SwingTrial(rig);
   const RigParameters p = Selected(rig, {kRigZero1});
-  StatusOr<RigTrialJacobians> J = RigKinematicJacobians(p, trial, LowPassOptions{4, 10.0});
+  StatusOr<RigTrialJacobians> J =
+      RigKinematicJacobians(p, trial, LowPassOptions{4, 10.0});
   ASSERT_TRUE(J.ok()) << J.status().message();
   const Eigen::Matrix3d Rm = rig.mount.rotation;
   const Eigen::Vector3d u_h = Rm.transpose() * j.axis;
@@ -109,8 +110,8 @@ TEST(RigKinematicJacobians, PendulumZeroTurnsGravityAboutTheJointAxis) {
 TEST(RigKinematicJacobians, MountOriginAndRotationMatchTheRigidBodyRelations) {
   sim::TruthOptions truth;
   RigDescription rig = sim::MakeDpRig(truth);
-  rig.mount.rotation = Eigen::AngleAxisd(0.4, Eigen::Vector3d(1, 2, 3).normalized())
-                           .toRotationMatrix();
+  rig.mount.rotation =
+      Eigen::AngleAxisd(0.4, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
   const Trial trial = SwingTrial(rig);
   const RigParameters p = Selected(
       rig, {kRigRotX, kRigRotY, kRigRotZ, kRigOriginX, kRigOriginY, kRigOriginZ});
@@ -135,8 +136,8 @@ TEST(RigKinematicJacobians, MountOriginAndRotationMatchTheRigidBodyRelations) {
     origin_err = std::max(origin_err, (got_o - expected_o).norm());
     const Eigen::Matrix3d expected_r =
         kPi / 180.0 * Rm.transpose() * skew(Rm * s.a0_minus_g_in_helmet);
-    rot_err = std::max(rot_err,
-                       (J->acc[f].a0_minus_g.block<3, 3>(0, kRigRotX) - expected_r).norm());
+    rot_err = std::max(
+        rot_err, (J->acc[f].a0_minus_g.block<3, 3>(0, kRigRotX) - expected_r).norm());
     const Eigen::Matrix3d expected_w =
         kPi / 180.0 * Rm.transpose() * skew(Rm * s.omega_in_helmet);
     rot_w_err =
@@ -179,8 +180,7 @@ TEST(RefineRigParameters, RecoversAWrongEncoderZeroAndSlider) {
   SessionManifest session = s->session;
   const double true_zero = options.truth.dp_zero1_deg;
   for (TrialEntry& e : session.trials)
-    if (e.rig == "dp.yaml" && e.rig_description)
-    {
+    if (e.rig == "dp.yaml" && e.rig_description) {
       e.rig_description->joints[0].zero_deg += kZeroError;
       e.rig_description->mount.origin_mm.x() += kSliderError;
     }
@@ -280,9 +280,12 @@ TEST(RefineRigParameters, ReportsTheGaugeOfTheLastJointZeroAndTheMount) {
   // DP: zero_2 and rot_z about the same axis (one of the pair is held).
   EXPECT_TRUE(reported("dp.yaml:zero_2_deg") || reported("dp.yaml:rot_z_deg"));
   // MP: the origin along the joint axis x has no effect at all.
-  EXPECT_TRUE(reported("mp_x.yaml:origin_x_mm: not observable by these trials (no frame"));
-  EXPECT_TRUE(reported("mp_y.yaml:origin_x_mm: not observable by these trials (no frame"));
-  // The DP's first joint zero is observable on its own (a rotation of gravity in the rig).
+  EXPECT_TRUE(
+      reported("mp_x.yaml:origin_x_mm: not observable by these trials (no frame"));
+  EXPECT_TRUE(
+      reported("mp_y.yaml:origin_x_mm: not observable by these trials (no frame"));
+  // The DP's first joint zero is observable on its own (a rotation of gravity in the
+  // rig).
   EXPECT_FALSE(reported("dp.yaml:zero_1_deg"));
   for (const RigParameters& rig : r->rigs)
     for (int k = 0; k < kMaxRigParameters; ++k)
