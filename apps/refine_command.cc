@@ -36,6 +36,11 @@ int RunRefine() {
   options.loss_scale_sigma = FLAGS_loss_scale_sigma;
   options.bin_frames = FLAGS_bin_frames;
   options.progress = !FLAGS_quiet;
+  options.rig.encoder_zeros = FLAGS_refine_encoder_zeros;
+  options.rig.mount_rotation = FLAGS_refine_mount_rotation;
+  options.rig.mount_origin = FLAGS_refine_mount_origin;
+  options.rig.dp_slider = FLAGS_refine_dp_slider;
+  options.rig.max_passes = FLAGS_rig_max_passes;
   SHCT_CHECK_OPTIONS(kName, options);
   Warnings warnings;
   StatusOr<RefineResult> r = Refine(sessions, init, options, &warnings);

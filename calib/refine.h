@@ -160,6 +160,21 @@
 // equations (SuiteSparse, Eigen, CXSparse and CGNR measured within the load's noise of
 // each other: SPARSE_NORMAL_CHOLESKY kept).
 //
+// Rig parameters (RefineOptions::rig; off by default; calib/rig_parameters.h documents
+// the parameters, the linearisation, the outer re-linearisation loop and the gauge).
+// With any selected, each rig file used by an mp / dp_static / dp_dynamic trial gets a
+// block δp shared by all sessions; the rig frames' inputs become f(p₀) + J_f δp (J_f per
+// frame in RefineTrial::frame_jacobians / omega_jacobians), and the channels share δp:
+// they are then correlated, and the covariance JSON says so and holds, besides the
+// per-channel blocks (the marginals, ordering as above),
+//     "rig_parameters": {"<rig>": {"parameters": ["zero_1_deg", ...], "matrix": ...}},
+//     "joint": {"parameters": ["acc_1.S", "acc_1.n_x", ..., "<rig>.zero_1_deg", ...],
+//               "matrix": [[...]]}
+// "joint" being the full covariance of every free parameter: the channels in helmet
+// order (accelerometers, then gyros) with their blocks in the per-channel order, then
+// the rigs in order of first use with their free slots. Unobservable rig slots are held
+// and reported (RefineResult::unobservable). With no flag, the output is unchanged.
+//
 // Initial values (`init` absent): the linear DP calibration (calib/dp_calibration.h) of
 // the first session for S, n, r, the linear gyro calibration (calib/gyro_calibration.h)
 // for the gyros, and each session's offsets from its rest trials,
@@ -180,6 +195,7 @@
 #include <vector>
 
 #include "calib/dp_calibration.h"
+#include "calib/rig_parameters.h"
 #include "calib/so_calibration.h"
 #include "core/calibration.h"
 #include "core/session.h"
@@ -235,6 +251,8 @@ struct RefineOptions {
   // Pass the gyro voltages of rig trials through the transfer function of the encoder
   // rate (header "Gyro voltages of rig trials"). false only to measure its effect.
   bool match_gyro_transfer = true;
+  // Optional rig parameters (header "Rig parameters"; all off by default).
+  RigParameterOptions rig;
   // Print "iteration k  cost c  |gradient| g" on stderr after each solver iteration.
   bool progress = false;
 
@@ -263,6 +281,14 @@ struct RefineTrial {
   // filtered gyro voltages of rig trials; the unit of ResidualStats::rms_sigma).
   std::vector<double> acc_sigma_v, gyro_sigma_v, gyro_noise_sigma_v;
   bool gyro_filtered = false;  // gyro_v passed through MatchEncoderRateTransfer
+  // Rig parameters (header): the index of the trial's rig in the RigParameters given to
+  // CollectRefineData, or -1; with rig >= 0, ∂(a₀ − g, W)/∂δp per kept frame and, with
+  // gyros, ∂ω/∂δp per kept frame (parallel to frames / omega_rad_s). Averaging frames
+  // (e.g. over bins) extends to them exactly: the mean of f(p₀) + J δp is
+  // mean f(p₀) + (mean J) δp.
+  int rig = -1;
+  std::vector<AccelerometerFrameJacobian> frame_jacobians;
+  std::vector<GyroFrameJacobian> omega_jacobians;
 };
 
 // Automatic bin size (header "Binning"): the largest m with f_s / m ≥ 20 f_c, f_c the
@@ -306,6 +332,12 @@ struct RefineData {
 StatusOr<RefineData> CollectRefineData(const std::vector<SessionManifest>& sessions,
                                        const RefineOptions& options,
                                        Warnings* warnings);
+// The same with the rig trials' kinematics at the rigs' current parameters (rigs[k].p)
+// and the Jacobians of their free slots (rigs null: the overload above).
+StatusOr<RefineData> CollectRefineData(const std::vector<SessionManifest>& sessions,
+                                       const RefineOptions& options,
+                                       const std::vector<RigParameters>* rigs,
+                                       Warnings* warnings);
 
 // Per trial and channel: how the refined model fits.
 struct ResidualStats {
@@ -345,6 +377,11 @@ struct RefineResult {
   } timing;
   // "rest 5, dp_static 5, ..." : the file frames per residual, per trial kind.
   std::string binning;
+  // Rig parameters (empty without RefineOptions::rig): p = the refined offsets from the
+  // nominal descriptions, covariance of the last pass; passes of the outer loop.
+  std::vector<RigParameters> rigs;
+  int rig_passes = 0;
+  bool rig_converged = true;
 };
 
 // The refinement of the header. Errors (one line): invalid options, the errors of
