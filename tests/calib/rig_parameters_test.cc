@@ -289,7 +289,9 @@ TEST(RefineRigParameters, ReportsTheGaugeOfTheLastJointZeroAndTheMount) {
   EXPECT_FALSE(reported("dp.yaml:zero_1_deg"));
   for (const RigParameters& rig : r->rigs)
     for (int k = 0; k < kMaxRigParameters; ++k)
-      if (rig.held[k]) EXPECT_EQ(rig.p[k], 0.0) << rig.name << " " << RigSlotName(k);
+      if (rig.held[k]) {
+        EXPECT_EQ(rig.p[k], 0.0) << rig.name << " " << RigSlotName(k);
+      }
   EXPECT_EQ(r->calibration.provenance["unobservable"].size(), r->unobservable.size());
   auto held = [](const RefineResult& res, int first, int last) {
     int n = 0;
