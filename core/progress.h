@@ -1,0 +1,113 @@
+#pragma once
+// A one-line progress meter for long work (reading long trials, kinematics, refinement,
+// simulation), drawn on a terminal with '\r':
+//
+//   kinematics  1,234,000 / 5,000,000 frames  25 %  1.9 M frames/s  ETA 2 s
+//   reading dp_dynamic.csv  12.3 / 48.0 MB  25 %  40.1 MB/s  ETA 1 s
+//   refine  12 / 50 iterations  24 %  3.1 iterations/s  ETA 12 s  cost 1.234e+04
+//
+// and, once a phase is finished, its final line with the elapsed time and a newline:
+//
+//   kinematics  5,000,000 frames  in 2.6 s  1.9 M frames/s
+//
+// Who decides: the library never does. core/, io/, sim/ and calib/ take a nullable
+// `ProgressMeter*` (an argument or an options field, default null = silent) and only
+// report to it; apps/ creates one when stderr is a terminal and --quiet is off
+// (apps/command.h, MakeProgressMeter), the one decision every command shares. There is
+// no global state: the meter writes to the stream it was given, and its clock is
+// injectable so the formatting is tested deterministically (tests/core).
+//
+// Rules of the line:
+//   - counts carry thousands separators; the unit "bytes" is shown in kB/MB/GB (decimal,
+//     both numbers in the total's scale), any other unit as a plain count;
+//   - rate = done / elapsed since the phase started (an average, steady for ETA); SI
+//     prefixes k, M, G; no rate until some work is done and time has passed;
+//   - unknown total (0): no "/ total", no %, no ETA;
+//   - an empty unit: a phase without counts (e.g. "covariance"): only the label, the
+//     note and, at the end, the elapsed time;
+//   - Update() redraws at most every kRedrawSeconds (so at most ~5 lines a second reach
+//     the terminal however often it is called); Start() and Finish() always draw.
+//
+// Example usage (library side):
+//   void Work(size_t n, ProgressMeter* progress) {       // progress may be null
+//     if (progress) progress->Start("work", n, "frames");
+//     for (size_t k = 0; k < n; ++k) { ...; if (progress) progress->Update(k + 1); }
+//     if (progress) progress->Finish();
+//   }
+
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <iosfwd>
+#include <string>
+
+namespace shct {
+
+// Monotonic time in seconds (any origin).
+using ProgressClock = std::function<double()>;
+// std::chrono::steady_clock, in seconds.
+double SteadyClockSeconds();
+
+class ProgressMeter {
+ public:
+  static constexpr double kRedrawSeconds = 0.2;  // at most 5 redraws per second
+
+  // Draws on `out` (not owned, e.g. &std::cerr). No phase is open.
+  explicit ProgressMeter(std::ostream* out, ProgressClock clock = SteadyClockSeconds);
+  // Same, then Start(label, total, unit).
+  ProgressMeter(std::ostream* out,
+                std::string label,
+                size_t total,
+                std::string unit,
+                ProgressClock clock = SteadyClockSeconds);
+  // Finishes an open phase.
+  ~ProgressMeter();
+  ProgressMeter(const ProgressMeter&) = delete;
+  ProgressMeter& operator=(const ProgressMeter&) = delete;
+
+  // Opens a phase (finishing an open one first): `total` 0 = unknown; `unit` plural
+  // ("frames", "trials", "iterations", "steps") or "bytes", or empty (no counts).
+  // Draws its first line.
+  void Start(std::string label, size_t total, std::string unit);
+  // A better known (or estimated) total; 0 = unknown.
+  void SetTotal(size_t total);
+  // Text appended to the line, e.g. "cost 1.234e+04" (shown from the next draw).
+  void SetNote(std::string note);
+  // `done` units so far; redraws if kRedrawSeconds passed since the last draw.
+  void Update(size_t done);
+  // Draws the final line (elapsed time) and a newline; closes the phase. No-op when no
+  // phase is open.
+  void Finish();
+
+  bool active() const { return active_; }
+  size_t done() const { return done_; }
+
+  // The texts drawn (without '\r', padding or newline), for the tests: the running
+  // line and the final one, at `elapsed_s` seconds into the phase.
+  std::string Line(size_t done, double elapsed_s) const;
+  std::string FinalLine(size_t done, double elapsed_s) const;
+
+ private:
+  void Draw(const std::string& text, bool final_line);
+  std::string Counts(size_t done) const;
+
+  std::ostream* out_;
+  ProgressClock clock_;
+  std::string label_, unit_, note_;
+  size_t total_ = 0, done_ = 0;
+  double start_ = 0.0, last_draw_ = 0.0;
+  size_t last_length_ = 0;  // of the line on screen, to blank a longer previous one
+  bool active_ = false;
+};
+
+// 1234567 → "1,234,567".
+std::string FormatThousands(uint64_t n);
+// Bytes in decimal units: "512 B", "12.3 kB", "48.0 MB", "1.25 GB".
+std::string FormatBytes(double bytes);
+// "1.9 M frames/s", "950 frames/s", "3.1 iterations/s", "40.1 MB/s" (unit "bytes").
+std::string FormatRate(double per_second, const std::string& unit);
+// Durations: "0.4 s", "2.6 s" under 10 s when `tenths`, else "12 s", "1 min 05 s",
+// "2 h 03 min".
+std::string FormatDuration(double seconds, bool tenths = false);
+
+}  // namespace shct
