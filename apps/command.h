@@ -6,8 +6,11 @@
 // lists the flags it accepts; `shct <cmd> --help` shows exactly those, and a flag that
 // belongs to another command is refused with a one-line error.
 
+#include <memory>
 #include <string>
 #include <vector>
+
+#include "core/progress.h"
 
 namespace shct::apps {
 
@@ -17,6 +20,8 @@ struct Command {
   const char* usage;    // synopsis and a paragraph for `shct <cmd> --help`
   std::vector<std::string> flags;  // names of the flags it accepts
   int (*run)();                    // after flags are parsed and checked
+  // Draws progress on a terminal (MakeProgressMeter); --help then says when.
+  bool shows_progress = false;
 };
 
 const std::vector<Command>& Commands();
@@ -25,8 +30,16 @@ const std::vector<Command>& Commands();
 // one-line failures.
 int Fail(const std::string& command, const std::string& message);
 
-// Whether stderr is a terminal and --quiet is off (progress display, SPEC-free nicety).
+// Whether progress is shown: stderr is a terminal (isatty) and --quiet is off. Pipes,
+// files and --quiet get no progress. The one decision every command uses.
 bool ShowProgress();
+// A meter drawing on stderr if ShowProgress(), else null; the library functions take
+// it as a nullable ProgressMeter* (core/progress.h). Reset it before printing an error,
+// so the message starts on its own line.
+std::unique_ptr<ProgressMeter> MakeProgressMeter();
+
+// The sentence every command's --help ends with.
+extern const char kProgressHelp[];
 
 }  // namespace shct::apps
 

@@ -56,11 +56,11 @@ const std::vector<Command>& Commands() {
        "does not grow with its length). Output columns t, wdot_* (rad/s²), a_* "
        "(mm/s²), w_* (rad/s).",
        {"calibration", "rest", "rest_gravity_in_helmet", "trial", "out", "quiet"},
-       RunKinematics},
+       RunKinematics, true},
       {"dp-reference", "VII: encoder-only reference kinematics of the helmet on the DP",
        "shct dp-reference --rig=dp.yaml --trial=T.csv --out=K.csv",
        {"rig", "trial", "out", "encoder_cutoff_hz", "encoder_filter_order", "quiet"},
-       RunDpReference},
+       RunDpReference, true},
       {"verify", "VIII: RMSE between helmet and reference kinematics",
        "shct verify --measured=K1.csv --reference=K2.csv --out=rmse.json\n\n"
        "Both series are low-passed by the same zero-phase filter, the edges trimmed, "
@@ -76,7 +76,7 @@ const std::vector<Command>& Commands() {
        "residuals whitened by each channel's noise (from the rest trial), robust loss, "
        "every parameter's standard deviation from the covariance.",
        {"session", "init", "out", "loss", "loss_scale_sigma", "bin_frames", "quiet"},
-       RunRefine},
+       RunRefine, true},
       {"report", "a self-contained offline HTML report of a calibration and its verification",
        "shct report --session=S.yaml[,S2.yaml ...] --calibration=helmet.json "
        "[--measured=K_helmet.csv --reference=K_reference.csv] [--nominal=N.json] "
@@ -99,12 +99,12 @@ const std::vector<Command>& Commands() {
        {"out", "seed", "sessions", "duration_scale", "mp_free_swing", "acc_noise_mv",
         "gyro_noise_mv", "marker_noise_mm", "encoder_resolution_deg", "adc_bits",
         "marker_outlier_fraction", "acc_spike_fraction", "offset_drift_v", "quiet"},
-       RunSimulate},
+       RunSimulate, true},
       {"inspect", "validate a session (or one trial) and describe its trials",
        "shct inspect --session=S.yaml | --trial=T.csv [--helmet=H.yaml] [--rig=R.yaml]\n\n"
        "Reads every trial without calibrating anything; exits non-zero listing every "
        "problem if anything is invalid.",
-       {"session", "trial", "helmet", "rig", "quiet"}, RunInspect},
+       {"session", "trial", "helmet", "rig", "quiet"}, RunInspect, true},
       {"demo", "simulate + the whole pipeline, prints a comparison with the truth",
        "shct demo [--out=DIR] [--seed=N]\n\n"
        "Simulates the default campaign (into a temporary folder unless --out), runs "
@@ -113,7 +113,7 @@ const std::vector<Command>& Commands() {
        "then the joint refinement: linear vs refined errors with their σ; writes "
        "out/report.html (`shct report` of the refined calibration, verified on "
        "dp_verify) and prints its path.",
-       {"out", "seed", "duration_scale", "quiet"}, RunDemo},
+       {"out", "seed", "duration_scale", "quiet"}, RunDemo, true},
   };
   return kCommands;
 }

@@ -39,9 +39,14 @@ int RunDemo() {
   SHCT_CHECK_OPTIONS(kName, options);
   std::printf("1. simulating the default campaign (seed %llu) into %s\n",
               static_cast<unsigned long long>(options.seed), campaign_dir.c_str());
+  // One meter for every step (null unless stderr is a terminal, apps/command.h).
+  std::unique_ptr<ProgressMeter> progress = MakeProgressMeter();
   sim::CampaignSummary summary;
-  Status s = sim::SimulateCampaign(options, campaign_dir, &summary);
-  if (!s.ok()) return Fail(kName, s.message());
+  Status s = sim::SimulateCampaign(options, campaign_dir, &summary, progress.get());
+  if (!s.ok()) {
+    progress.reset();
+    return Fail(kName, s.message());
+  }
   std::printf("   %zu trials, %zu values\n\n", summary.trials.size(), summary.values);
 
   const std::string session_path = campaign_dir + "/session.yaml";
@@ -58,8 +63,11 @@ int RunDemo() {
   std::printf("3. linear pipeline (SO, MP, DP, gyro, save-cluster, kinematics, "
               "dp-reference, verify) into %s\n",
               out_dir.c_str());
-  StatusOr<PipelineResult> r = RunLinearPipeline(session_path, out_dir);
-  if (!r.ok()) return Fail(kName, r.status().message());
+  StatusOr<PipelineResult> r = RunLinearPipeline(session_path, out_dir, progress.get());
+  if (!r.ok()) {
+    progress.reset();
+    return Fail(kName, r.status().message());
+  }
   for (const auto& [step, seconds] : r->step_seconds)
     std::printf("   %-16s %7.3f s\n", step.c_str(), seconds);
   if (!FLAGS_quiet) {
@@ -87,10 +95,11 @@ int RunDemo() {
 
   std::printf("6. joint refinement (Ceres, Huber loss) over every trial\n");
   RefineOptions refine_options;
-  refine_options.progress = !FLAGS_quiet;
+  refine_options.progress = progress.get();
   std::vector<SessionManifest> sessions = {*session};
   StatusOr<RefineResult> refined =
       Refine(sessions, std::nullopt, refine_options, nullptr);
+  progress.reset();
   if (!refined.ok()) return Fail(kName, refined.status().message());
   s = WriteCalibrationJson(out_dir + "/helmet_refined.json", refined->calibration);
   if (!s.ok()) return Fail(kName, s.message());

@@ -16,6 +16,7 @@ int RunInspect() {
   if (FLAGS_session.empty() == FLAGS_trial.empty())
     return Fail(kName, "give exactly one of --session=S.yaml or --trial=T.csv");
   SessionInspection inspection;
+  std::unique_ptr<ProgressMeter> progress = MakeProgressMeter();
   if (!FLAGS_session.empty()) {
     StatusOr<SessionManifest> session = ReadSessionYaml(FLAGS_session);
     if (!session.ok()) return Fail(kName, session.status().message());
@@ -26,7 +27,7 @@ int RunInspect() {
               << " gyroscopes, " << session->helmet_description.sites.size()
               << " sites, " << session->helmet_description.markers.size()
               << " markers\n\n";
-    inspection = InspectSession(*session);
+    inspection = InspectSession(*session, progress.get());
   } else {
     std::vector<std::string> required = {"t"};
     if (!FLAGS_helmet.empty()) {
@@ -40,10 +41,11 @@ int RunInspect() {
       if (!rig.ok()) return Fail(kName, rig.status().message());
       for (const auto& j : rig->joints) required.push_back(j.encoder);
     }
-    TrialInspection t = InspectTrial(FLAGS_trial, required);
+    TrialInspection t = InspectTrial(FLAGS_trial, required, progress.get());
     if (!t.ok) inspection.problems.push_back(t.error);
     inspection.trials.push_back(std::move(t));
   }
+  progress.reset();
   std::cout << FormatInspection(inspection);
   if (!inspection.ok()) {
     std::cerr << "shct inspect: " << inspection.problems.size()

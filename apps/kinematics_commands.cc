@@ -50,8 +50,10 @@ int RunKinematics() {
   StatusOr<Calibration> c = ReadCalibrationJson(FLAGS_calibration);
   if (!c.ok()) return Fail(kName, c.status().message());
   Warnings warnings;
-  const Status s =
-      ComputeKinematicsFile(*c, FLAGS_rest, *g, FLAGS_trial, FLAGS_out, &warnings);
+  std::unique_ptr<ProgressMeter> progress = MakeProgressMeter();
+  const Status s = ComputeKinematicsFile(*c, FLAGS_rest, *g, FLAGS_trial, FLAGS_out,
+                                         &warnings, progress.get());
+  progress.reset();
   if (!s.ok()) return Fail(kName, s.message());
   PrintWarnings(kName, warnings);
   if (!FLAGS_quiet) std::cout << "written " << FLAGS_out << "\n";
@@ -66,8 +68,10 @@ int RunDpReference() {
   options.order = FLAGS_encoder_filter_order;
   options.cutoff_hz = FLAGS_encoder_cutoff_hz;
   Warnings warnings;
-  const Status s =
-      ComputeDpReferenceFile(FLAGS_rig, FLAGS_trial, FLAGS_out, options, &warnings);
+  std::unique_ptr<ProgressMeter> progress = MakeProgressMeter();
+  const Status s = ComputeDpReferenceFile(FLAGS_rig, FLAGS_trial, FLAGS_out, options,
+                                          &warnings, progress.get());
+  progress.reset();
   if (!s.ok()) return Fail(kName, s.message());
   PrintWarnings(kName, warnings);
   if (!FLAGS_quiet) std::cout << "written " << FLAGS_out << "\n";

@@ -35,7 +35,9 @@ void PrintToolHelp(std::ostream& os) {
 }
 
 void PrintCommandHelp(const Command& c, std::ostream& os) {
-  os << "usage: " << c.usage << "\n\nflags:\n";
+  os << "usage: " << c.usage << "\n\n";
+  if (c.shows_progress) os << kProgressHelp << "\n\n";
+  os << "flags:\n";
   for (const std::string& name : c.flags) {
     gflags::CommandLineFlagInfo info;
     if (!gflags::GetCommandLineFlagInfo(name.c_str(), &info)) continue;
@@ -60,6 +62,15 @@ int Fail(const std::string& command, const std::string& message) {
 }
 
 bool ShowProgress() { return !FLAGS_quiet && ::isatty(STDERR_FILENO) == 1; }
+
+std::unique_ptr<ProgressMeter> MakeProgressMeter() {
+  if (!ShowProgress()) return nullptr;
+  return std::make_unique<ProgressMeter>(&std::cerr);
+}
+
+const char kProgressHelp[] =
+    "Progress (done / total, rate, ETA) is drawn on stderr only when it is a terminal; "
+    "nothing in pipes, files or with --quiet.";
 
 int Main(int argc, char** argv) {
   if (argc < 2 || !strcmp(argv[1], "help") || !strcmp(argv[1], "--help") ||

@@ -35,10 +35,12 @@ int RunRefine() {
     return Fail(kName, "--loss=" + FLAGS_loss + ": expected huber, cauchy or none");
   options.loss_scale_sigma = FLAGS_loss_scale_sigma;
   options.bin_frames = FLAGS_bin_frames;
-  options.progress = !FLAGS_quiet;
   SHCT_CHECK_OPTIONS(kName, options);
+  std::unique_ptr<ProgressMeter> progress = MakeProgressMeter();
+  options.progress = progress.get();
   Warnings warnings;
   StatusOr<RefineResult> r = Refine(sessions, init, options, &warnings);
+  progress.reset();
   if (!r.ok()) return Fail(kName, r.status().message());
   const Status s = WriteCalibrationJson(FLAGS_out, r->calibration);
   if (!s.ok()) return Fail(kName, s.message());

@@ -34,7 +34,9 @@ int RunSimulate() {
   const Status check = options.Check();
   if (!check.ok()) return Fail(kName, check.message());
   sim::CampaignSummary summary;
-  const Status s = sim::SimulateCampaign(options, FLAGS_out, &summary);
+  std::unique_ptr<ProgressMeter> progress = MakeProgressMeter();
+  const Status s = sim::SimulateCampaign(options, FLAGS_out, &summary, progress.get());
+  progress.reset();
   if (!s.ok()) return Fail(kName, s.message());
   if (!FLAGS_quiet) {
     std::printf("simulated campaign (seed %llu, %d session(s)) in %s\n",

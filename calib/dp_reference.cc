@@ -33,7 +33,8 @@ Status ComputeDpReferenceFile(const std::string& rig_path,
                               const std::string& trial_path,
                               const std::string& out_path,
                               const LowPassOptions& options,
-                              Warnings* warnings) {
+                              Warnings* warnings,
+                              ProgressMeter* progress) {
   StatusOr<RigDescription> rig = ReadRigYaml(rig_path);
   if (!rig.ok()) return rig.status();
   if (rig->joints.empty()) {
@@ -45,11 +46,25 @@ Status ComputeDpReferenceFile(const std::string& rig_path,
   for (const RevoluteJoint& j : rig->joints) read.required_columns.push_back(j.encoder);
   read.wanted_columns = read.required_columns;
   read.warn_ignored_columns = false;
+  read.progress = progress;
   StatusOr<Trial> trial = ReadTrial(trial_path, read, warnings);
   if (!trial.ok()) return trial.status();
+  if (progress != nullptr) progress->Start("dp-reference: filter, rig kinematics", 0, "");
   StatusOr<KinematicsSeries> series = DpReference(*rig, *trial, options);
   if (!series.ok()) return series.status();
-  return WriteKinematicsCsv(out_path, *series);
+  if (progress != nullptr) progress->Finish();
+  if (progress == nullptr) return WriteKinematicsCsv(out_path, *series);
+  // The same rows as WriteKinematicsCsv, counted.
+  progress->Start("dp-reference", series->size(), "frames");
+  KinematicsCsvWriter writer;
+  SHCT_RETURN_IF_ERROR(writer.Open(out_path));
+  for (size_t f = 0; f < series->size(); ++f) {
+    writer.Append((*series)[f]);
+    if ((f & 0xfff) == 0xfff) progress->Update(f + 1);
+  }
+  progress->Update(series->size());
+  progress->Finish();
+  return writer.Commit();
 }
 
 }  // namespace shct

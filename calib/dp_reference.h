@@ -19,6 +19,7 @@
 #include <string>
 
 #include "core/kinematics.h"
+#include "core/progress.h"
 #include "core/rig.h"
 #include "core/status.h"
 #include "core/trial.h"
@@ -35,11 +36,13 @@ StatusOr<KinematicsSeries> DpReference(const RigDescription& rig,
 
 // On files: the rig YAML (SPEC §5.3), the trial (CSV or .mat, only `t` and the rig's
 // encoder columns are read), the kinematics CSV (SPEC §5.5) written atomically.
-// `warnings` (may be null) receives the reader's warnings.
+// `warnings` (may be null) receives the reader's warnings. `progress` (may be null)
+// shows the reading (bytes), the filter and rig kinematics, then the frames written.
 Status ComputeDpReferenceFile(const std::string& rig_path,
                               const std::string& trial_path,
                               const std::string& out_path,
                               const LowPassOptions& options,
-                              Warnings* warnings = nullptr);
+                              Warnings* warnings = nullptr,
+                              ProgressMeter* progress = nullptr);
 
 }  // namespace shct

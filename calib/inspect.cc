@@ -149,13 +149,15 @@ TrialReadOptions TrialOptionsFor(const SessionManifest& s, const TrialEntry& e) 
 }
 
 TrialInspection InspectTrial(const std::string& path,
-                             const std::vector<std::string>& required) {
+                             const std::vector<std::string>& required,
+                             ProgressMeter* progress) {
   TrialInspection out;
   out.file = path;
   out.kind = "trial";
   out.can_calibrate = "(kind unknown without a manifest)";
   TrialReadOptions options;
   options.required_columns = required;
+  options.progress = progress;
   StatusOr<Trial> trial = ReadTrial(path, options, &out.warnings);
   if (!trial.ok()) {
     out.error = trial.status().message();
@@ -166,14 +168,16 @@ TrialInspection InspectTrial(const std::string& path,
   return out;
 }
 
-SessionInspection InspectSession(const SessionManifest& session) {
+SessionInspection InspectSession(const SessionManifest& session,
+                                 ProgressMeter* progress) {
   SessionInspection out;
   for (const TrialEntry& e : session.trials) {
     TrialInspection ti;
     ti.file = e.file_path;
     ti.kind = TrialKindName(e.kind);
     ti.can_calibrate = CanCalibrate(e, session);
-    const TrialReadOptions options = TrialOptionsFor(session, e);
+    TrialReadOptions options = TrialOptionsFor(session, e);
+    options.progress = progress;
     StatusOr<Trial> trial = ReadTrial(e.file_path, options, &ti.warnings);
     if (!trial.ok()) {
       ti.error = trial.status().message();

@@ -43,11 +43,13 @@ std::vector<std::string> RequiredColumns(const SessionManifest& session,
 TrialReadOptions TrialOptionsFor(const SessionManifest& session, const TrialEntry& entry);
 
 // Reads and validates every trial of the manifest (keeps going after a failure so that
-// every problem is listed).
-SessionInspection InspectSession(const SessionManifest& session);
+// every problem is listed). `progress` (may be null) shows the reading of each trial.
+SessionInspection InspectSession(const SessionManifest& session,
+                                 ProgressMeter* progress = nullptr);
 // A lone trial file; `required` columns may be empty.
 TrialInspection InspectTrial(const std::string& path,
-                             const std::vector<std::string>& required);
+                             const std::vector<std::string>& required,
+                             ProgressMeter* progress = nullptr);
 
 // The human-readable table (one block per trial), for stdout.
 std::string FormatInspection(const SessionInspection& inspection);

@@ -209,13 +209,15 @@ Status ComputeKinematicsFile(const Calibration& c,
                              const Eigen::Vector3d& rest_gravity_in_helmet,
                              const std::string& trial_path,
                              const std::string& out_path,
-                             Warnings* warnings) {
+                             Warnings* warnings,
+                             ProgressMeter* progress) {
   Warnings local;
   Warnings* w = warnings != nullptr ? warnings : &local;
   TrialReadOptions options;
   options.required_columns = CalibrationChannels(c);
   options.wanted_columns = options.required_columns;
   options.warn_ignored_columns = false;
+  options.progress = progress;
 
   StatusOr<Trial> rest = ReadTrial(rest_path, options, w);
   if (!rest.ok()) return rest.status();
@@ -234,8 +236,9 @@ Status ComputeKinematicsFile(const Calibration& c,
   std::vector<double> acc(n), gyro(ng);
   KinematicsCsvWriter writer;
   SHCT_RETURN_IF_ERROR(writer.Open(out_path, KinematicsNumberFormat::kFixed));
-  // Frames [0, frames) of a chunk (or of a whole trial) → rows.
-  const auto process = [&](const Trial& chunk, size_t frames) {
+  size_t done = 0;  // frames written
+  // Frames [begin, end) of a chunk (or of a whole trial) → rows.
+  const auto process = [&](const Trial& chunk, size_t begin, size_t end) {
     const std::vector<int> acc_index =
         Indices(chunk.names, kin->accelerometer_channels());
     const std::vector<int> gyro_index = Indices(chunk.names, kin->gyroscope_channels());
@@ -243,29 +246,45 @@ Status ComputeKinematicsFile(const Calibration& c,
     std::vector<const double*> acc_col(n), gyro_col(ng);
     for (size_t i = 0; i < n; ++i) acc_col[i] = chunk.columns[acc_index[i]].data();
     for (size_t j = 0; j < ng; ++j) gyro_col[j] = chunk.columns[gyro_index[j]].data();
-    for (size_t f = 0; f < frames; ++f) {
+    for (size_t f = begin; f < end; ++f) {
       for (size_t i = 0; i < n; ++i) acc[i] = acc_col[i][f];
       for (size_t j = 0; j < ng; ++j) gyro[j] = gyro_col[j][f];
       writer.Append(kin->Apply(t[f], acc.data(), gyro.data()));
     }
+    done += end - begin;
   };
 
   if (EndsWithMat(trial_path)) {
     StatusOr<Trial> trial = ReadTrial(trial_path, options, w);
     if (!trial.ok()) return trial.status();
-    process(*trial, trial->frames());
+    const size_t frames = trial->frames();
+    if (progress != nullptr) progress->Start("kinematics", frames, "frames");
+    for (size_t begin = 0; begin < frames; begin += kKinematicsChunkFrames) {
+      process(*trial, begin, std::min(frames, begin + kKinematicsChunkFrames));
+      if (progress != nullptr) progress->Update(done);
+    }
   } else {
     StatusOr<std::unique_ptr<TrialCsvStream>> stream =
         TrialCsvStream::Open(trial_path, options);
     if (!stream.ok()) return stream.status();
+    if (progress != nullptr)
+      progress->Start("kinematics", (*stream)->EstimatedFrames(), "frames");
     Trial chunk;
     for (;;) {
       StatusOr<size_t> frames = (*stream)->Next(kKinematicsChunkFrames, &chunk);
       if (!frames.ok()) return frames.status();
       if (*frames == 0) break;
-      process(chunk, *frames);
+      process(chunk, 0, *frames);
+      if (progress != nullptr) {
+        progress->SetTotal((*stream)->EstimatedFrames());
+        progress->Update(done);
+      }
     }
     for (Warning& warning : (*stream)->TakeWarnings()) w->push_back(std::move(warning));
+  }
+  if (progress != nullptr) {
+    progress->SetTotal(done);  // the estimate becomes the count
+    progress->Finish();
   }
   return writer.Commit();
 }

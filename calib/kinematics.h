@@ -40,6 +40,7 @@
 
 #include "core/calibration.h"
 #include "core/kinematics.h"
+#include "core/progress.h"
 #include "core/status.h"
 #include "core/trial.h"
 
@@ -112,12 +113,15 @@ constexpr size_t kKinematicsChunkFrames = size_t{1} << 15;
 // (SPEC §5.5) through the atomic KinematicsCsvWriter: memory does not depend on the
 // trial's length for CSV, and nothing is written on any error. `warnings` (may be
 // null) receives the readers' warnings (saturation, ...) and an ill-conditioning
-// warning for M.
+// warning for M. `progress` (may be null) shows the reading of the rest trial (bytes)
+// and then "kinematics" in frames written / frames in the trial (for CSV estimated from
+// the bytes read so far, exact at the end; a .mat trial's reading is shown first).
 Status ComputeKinematicsFile(const Calibration& c,
                              const std::string& rest_path,
                              const Eigen::Vector3d& rest_gravity_in_helmet,
                              const std::string& trial_path,
                              const std::string& out_path,
-                             Warnings* warnings);
+                             Warnings* warnings,
+                             ProgressMeter* progress = nullptr);
 
 }  // namespace shct

@@ -18,26 +18,48 @@
 namespace shct {
 namespace {
 
+// The steps, in order (the progress display names the one running).
+constexpr const char* kSteps[] = {"read session", "calibrate-so", "calibrate-mp",
+                                  "calibrate-dp",   "calibrate-gyro", "save-cluster",
+                                  "kinematics",     "dp-reference", "verify"};
+constexpr size_t kStepCount = sizeof kSteps / sizeof kSteps[0];
+
 class StepTimer {
  public:
-  explicit StepTimer(PipelineResult* r) : r_(r) {}
+  StepTimer(PipelineResult* r, ProgressMeter* progress) : r_(r), progress_(progress) {
+    if (progress_ == nullptr) return;
+    progress_->Start("linear pipeline", kStepCount, "steps");
+    progress_->SetNote(kSteps[0]);
+  }
   void Done(const std::string& step) {
     const auto now = std::chrono::steady_clock::now();
     r_->step_seconds.push_back({step, std::chrono::duration<double>(now - t_).count()});
     t_ = now;
+    if (progress_ == nullptr) return;
+    const size_t done = r_->step_seconds.size();
+    if (done < kStepCount) {
+      progress_->SetNote(kSteps[done]);
+      progress_->Update(done);
+    } else {
+      progress_->SetNote("");
+      progress_->Update(done);
+      progress_->Finish();
+    }
   }
 
  private:
   PipelineResult* r_;
+  ProgressMeter* progress_;
   std::chrono::steady_clock::time_point t_ = std::chrono::steady_clock::now();
 };
 
 }  // namespace
 
 StatusOr<PipelineResult> RunLinearPipeline(const std::string& session_path,
-                                           const std::string& out_dir) {
+                                           const std::string& out_dir,
+                                           ProgressMeter* progress) {
   PipelineResult r;
-  StepTimer timer(&r);
+  StepTimer timer(&r, progress);
   StatusOr<SessionManifest> session = ReadSessionYaml(session_path);
   if (!session.ok()) return session.status();
   auto out = [&](const std::string& name) {

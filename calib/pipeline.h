@@ -14,6 +14,7 @@
 
 #include "core/calibration.h"
 #include "core/kinematics.h"
+#include "core/progress.h"
 #include "core/status.h"
 
 namespace shct {
@@ -27,7 +28,9 @@ struct PipelineResult {
   std::vector<std::string> files_written;
 };
 
+// `progress` (may be null): "linear pipeline", steps done / 9, the running one named.
 StatusOr<PipelineResult> RunLinearPipeline(const std::string& session_path,
-                                           const std::string& out_dir);
+                                           const std::string& out_dir,
+                                           ProgressMeter* progress = nullptr);
 
 }  // namespace shct

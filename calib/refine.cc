@@ -23,14 +23,21 @@
 namespace shct {
 namespace {
 
-// Solver progress on stderr (shct refine without --quiet).
+// Solver progress (RefineOptions::progress): iterations done, cost and |gradient|.
 class ProgressCallback : public ceres::IterationCallback {
  public:
+  explicit ProgressCallback(ProgressMeter* meter) : meter_(meter) {}
   ceres::CallbackReturnType operator()(const ceres::IterationSummary& it) override {
-    std::fprintf(stderr, "refine: iteration %2d  cost %.6e  |gradient| %.3e  %.2f s\n",
-                 it.iteration, it.cost, it.gradient_max_norm, it.cumulative_time_in_seconds);
+    char note[96];
+    std::snprintf(note, sizeof note, "cost %.6e  |gradient| %.3e", it.cost,
+                  it.gradient_max_norm);
+    meter_->SetNote(note);
+    meter_->Update(static_cast<size_t>(std::max(0, it.iteration)));
     return ceres::SOLVER_CONTINUE;
   }
+
+ private:
+  ProgressMeter* meter_;
 };
 
 
@@ -346,6 +353,25 @@ StatusOr<RefineData> CollectRefineData(const std::vector<SessionManifest>& sessi
   // σ), and the rest trials' sample rates.
   std::vector<std::vector<std::vector<double>>> rest_dev(channels.size());
   std::vector<double> rest_rate;
+  // Progress: the trials this loop reads (rest, the rig trials used, so_motion).
+  size_t trials_read = 0;
+  const auto trial_read = [&]() {
+    if (options.progress != nullptr) options.progress->Update(++trials_read);
+  };
+  if (options.progress != nullptr) {
+    size_t total = 0;
+    for (const SessionManifest& s : sessions) {
+      for (const TrialEntry& e : s.trials) {
+        total += e.kind == TrialKind::kRest ||
+                 (e.kind == TrialKind::kDpDynamic && options.use_dp_dynamic) ||
+                 (e.kind == TrialKind::kMp && options.use_mp) ||
+                 (e.kind == TrialKind::kDpStatic && options.use_dp_static) ||
+                 (e.kind == TrialKind::kSoMotion && options.use_so_motion &&
+                  !data.accelerometers.empty());
+      }
+    }
+    options.progress->Start("refine: trials", total, "trials");
+  }
 
   for (size_t si = 0; si < sessions.size(); ++si) {
     const SessionManifest& session = sessions[si];
@@ -367,6 +393,7 @@ StatusOr<RefineData> CollectRefineData(const std::vector<SessionManifest>& sessi
         for (double x : v) rest_dev[c].back().push_back(x - m);
       }
       rest_rate.push_back(trial->sample_rate_hz);
+      trial_read();
       if (!options.use_rest) continue;
       RefineTrial t = NewTrial(sk, *e, data);
       t.sample_rate_hz = trial->sample_rate_hz;
@@ -418,6 +445,7 @@ StatusOr<RefineData> CollectRefineData(const std::vector<SessionManifest>& sessi
           return InputError(e.file_path, "no attitude held at rest (DP rest detection)");
       }
       data.trials.push_back(std::move(t));
+      trial_read();
     }
     // SO motion.
     const std::vector<const TrialEntry*> so = session.TrialsOfKind(TrialKind::kSoMotion);
@@ -436,9 +464,11 @@ StatusOr<RefineData> CollectRefineData(const std::vector<SessionManifest>& sessi
         SHCT_RETURN_IF_ERROR(
             AppendSoMotion(session, *e, model, options, &data, warnings, &t));
         data.trials.push_back(std::move(t));
+        trial_read();
       }
     }
   }
+  if (options.progress != nullptr) options.progress->Finish();
   // σ₀ = 1.4826 · MAD (the std of Gaussian noise, blind to spikes), then the plain std
   // of the deviations within 5 σ₀ (MAD alone is coarse on ADC-quantised data: it takes
   // the values of the quantisation steps; a 5σ cut removes 6e-7 of a Gaussian). Of the
@@ -817,15 +847,18 @@ StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
   so.function_tolerance = options.function_tolerance;
   so.parameter_tolerance = options.parameter_tolerance;
   so.logging_type = ceres::SILENT;
-  ProgressCallback progress;
-  if (options.progress) {
+  ProgressCallback progress(options.progress);
+  if (options.progress != nullptr) {
     so.callbacks.push_back(&progress);
     so.update_state_every_iteration = false;
+    options.progress->Start("refine: solver", options.max_iterations, "iterations",
+                            /*total_is_maximum=*/true);
   }
   ceres::Solver::Summary summary;
   timing.build = since(t_phase);
   t_phase = Clock::now();
   ceres::Solve(so, &problem, &summary);
+  if (options.progress != nullptr) options.progress->Finish();
   result.solve_seconds = since(t_phase);
   timing.solve = result.solve_seconds;
   result.solver_report = summary.BriefReport();
@@ -1001,6 +1034,7 @@ StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
   };
   t_phase = Clock::now();
   if (options.compute_covariance) {
+    if (options.progress != nullptr) options.progress->Start("refine: covariance", 0, "");
     result.covariance_computed = compute_covariance();
     if (!result.covariance_computed) {
       // Rank check per channel: column-scaled whitened normal matrix in tangent space.
@@ -1072,6 +1106,7 @@ StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
         Warn(warnings, &provenance,
              "refine: ceres::Covariance failed; no std or covariance reported");
     }
+    if (options.progress != nullptr) options.progress->Finish();
   }
   timing.covariance = since(t_phase);
   if (result.covariance_computed) {

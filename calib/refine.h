@@ -182,6 +182,7 @@
 #include "calib/dp_calibration.h"
 #include "calib/so_calibration.h"
 #include "core/calibration.h"
+#include "core/progress.h"
 #include "core/session.h"
 #include "core/status.h"
 #include "models/cost_functions.h"
@@ -235,8 +236,10 @@ struct RefineOptions {
   // Pass the gyro voltages of rig trials through the transfer function of the encoder
   // rate (header "Gyro voltages of rig trials"). false only to measure its effect.
   bool match_gyro_transfer = true;
-  // Print "iteration k  cost c  |gradient| g" on stderr after each solver iteration.
-  bool progress = false;
+  // Not owned; null = silent. Phases "refine: trials" (trials read / used), "refine:
+  // solver" (iterations / max max_iterations, note "cost c  |gradient| g"), "refine:
+  // covariance" (no counts).
+  ProgressMeter* progress = nullptr;
 
   Status Check() const;
 };

@@ -43,6 +43,11 @@ double SteadyClockSeconds() {
       .count();
 }
 
+std::string ProgressFileLabel(const std::string& path) {
+  const size_t slash = path.find_last_of('/');
+  return slash == std::string::npos ? path : path.substr(slash + 1);
+}
+
 std::string FormatThousands(uint64_t n) {
   std::string digits = std::to_string(n);
   std::string out;
@@ -73,8 +78,10 @@ std::string FormatRate(double per_second, const std::string& unit) {
     x = per_second / 1e3;
     prefix = "k ";
   }
-  // Two significant figures under 10 ("1.9 M", "3.1"), whole numbers above.
-  return Printf(x < 10.0 ? "%.1f" : "%.0f", x) + " " + prefix + unit + "/s";
+  // One decimal under 10 ("1.9 M", "3.1"), whole numbers above, two significant
+  // figures under 1 (a slow solver: "0.043").
+  const char* format = x < 1.0 ? "%.2g" : x < 10.0 ? "%.1f" : "%.0f";
+  return Printf(format, x) + " " + prefix + unit + "/s";
 }
 
 std::string FormatDuration(double seconds, bool tenths) {
@@ -104,10 +111,14 @@ ProgressMeter::ProgressMeter(std::ostream* out,
   Start(std::move(label), total, std::move(unit));
 }
 
-ProgressMeter::~ProgressMeter() { Finish(); }
+ProgressMeter::~ProgressMeter() { Abandon(); }
 
-void ProgressMeter::Start(std::string label, size_t total, std::string unit) {
+void ProgressMeter::Start(std::string label,
+                          size_t total,
+                          std::string unit,
+                          bool total_is_maximum) {
   Finish();
+  total_is_maximum_ = total_is_maximum;
   label_ = std::move(label);
   unit_ = std::move(unit);
   note_.clear();
@@ -138,6 +149,13 @@ void ProgressMeter::Finish() {
   active_ = false;
 }
 
+void ProgressMeter::Abandon() {
+  if (!active_) return;
+  if (out_ != nullptr) *out_ << '\n' << std::flush;
+  last_length_ = 0;
+  active_ = false;
+}
+
 std::string ProgressMeter::Counts(size_t done) const {
   if (IsBytes(unit_)) {
     const double scale_of = total_ > 0 ? static_cast<double>(total_)
@@ -148,7 +166,7 @@ std::string ProgressMeter::Counts(size_t done) const {
     return s + " " + suffix;
   }
   std::string s = FormatThousands(done);
-  if (total_ > 0) s += " / " + FormatThousands(total_);
+  if (total_ > 0) s += (total_is_maximum_ ? " / max " : " / ") + FormatThousands(total_);
   return s + " " + unit_;
 }
 
@@ -156,7 +174,7 @@ std::string ProgressMeter::Line(size_t done, double elapsed_s) const {
   std::string s = label_;
   if (!unit_.empty()) {
     s += "  " + Counts(done);
-    if (total_ > 0) {
+    if (total_ > 0 && !total_is_maximum_) {
       // Nearest whole percent, but 100 % only once done reaches the total.
       const double fraction =
           std::min(1.0, static_cast<double>(done) / static_cast<double>(total_));
@@ -167,7 +185,7 @@ std::string ProgressMeter::Line(size_t done, double elapsed_s) const {
     if (done > 0 && elapsed_s > 0.0) {
       const double rate = static_cast<double>(done) / elapsed_s;
       s += "  " + FormatRate(rate, unit_);
-      if (total_ > 0 && done < total_) {
+      if (total_ > 0 && !total_is_maximum_ && done < total_) {
         const double remaining = static_cast<double>(total_ - done) / rate;
         s += "  ETA " + FormatDuration(std::ceil(remaining));
       }
@@ -181,7 +199,7 @@ std::string ProgressMeter::FinalLine(size_t done, double elapsed_s) const {
   std::string s = label_;
   if (!unit_.empty()) {
     // A phase that ended early (or a total that was an estimate) shows both numbers.
-    if (total_ > 0 && done != total_) {
+    if (total_ > 0 && done != total_ && !total_is_maximum_) {
       s += "  " + Counts(done);
     } else if (IsBytes(unit_)) {
       s += "  " + FormatBytes(static_cast<double>(done));

@@ -4,7 +4,7 @@
 //
 //   kinematics  1,234,000 / 5,000,000 frames  25 %  1.9 M frames/s  ETA 2 s
 //   reading dp_dynamic.csv  12.3 / 48.0 MB  25 %  40.1 MB/s  ETA 1 s
-//   refine  12 / 50 iterations  24 %  3.1 iterations/s  ETA 12 s  cost 1.234e+04
+//   refine: solver  12 / max 50 iterations  3.1 iterations/s  cost 1.234e+04
 //
 // and, once a phase is finished, its final line with the elapsed time and a newline:
 //
@@ -22,7 +22,8 @@
 //     both numbers in the total's scale), any other unit as a plain count;
 //   - rate = done / elapsed since the phase started (an average, steady for ETA); SI
 //     prefixes k, M, G; no rate until some work is done and time has passed;
-//   - unknown total (0): no "/ total", no %, no ETA;
+//   - unknown total (0): no "/ total", no %, no ETA; a maximum (the solver's iteration
+//     limit): "/ max N", no %, no ETA;
 //   - an empty unit: a phase without counts (e.g. "covariance"): only the label, the
 //     note and, at the end, the elapsed time;
 //   - Update() redraws at most every kRedrawSeconds (so at most ~5 lines a second reach
@@ -60,15 +61,17 @@ class ProgressMeter {
                 size_t total,
                 std::string unit,
                 ProgressClock clock = SteadyClockSeconds);
-  // Finishes an open phase.
+  // Abandon() (a phase still open means the work stopped early, e.g. on an error).
   ~ProgressMeter();
   ProgressMeter(const ProgressMeter&) = delete;
   ProgressMeter& operator=(const ProgressMeter&) = delete;
 
   // Opens a phase (finishing an open one first): `total` 0 = unknown; `unit` plural
   // ("frames", "trials", "iterations", "steps") or "bytes", or empty (no counts).
-  // Draws its first line.
-  void Start(std::string label, size_t total, std::string unit);
+  // Draws its first line. `total_is_maximum`: the work may stop before `total` (solver
+  // iterations): shown as "k / max N", without % or ETA.
+  void Start(std::string label, size_t total, std::string unit,
+             bool total_is_maximum = false);
   // A better known (or estimated) total; 0 = unknown.
   void SetTotal(size_t total);
   // Text appended to the line, e.g. "cost 1.234e+04" (shown from the next draw).
@@ -78,6 +81,9 @@ class ProgressMeter {
   // Draws the final line (elapsed time) and a newline; closes the phase. No-op when no
   // phase is open.
   void Finish();
+  // Ends the line as drawn (a newline, no final line) and closes the phase: the work
+  // stopped, e.g. on an error about to be printed. No-op when no phase is open.
+  void Abandon();
 
   bool active() const { return active_; }
   size_t done() const { return done_; }
@@ -98,13 +104,17 @@ class ProgressMeter {
   double start_ = 0.0, last_draw_ = 0.0;
   size_t last_length_ = 0;  // of the line on screen, to blank a longer previous one
   bool active_ = false;
+  bool total_is_maximum_ = false;
 };
 
+// The file name of a path without its folders ("a/b/dp.csv" → "dp.csv"), for labels.
+std::string ProgressFileLabel(const std::string& path);
 // 1234567 → "1,234,567".
 std::string FormatThousands(uint64_t n);
 // Bytes in decimal units: "512 B", "12.3 kB", "48.0 MB", "1.25 GB".
 std::string FormatBytes(double bytes);
-// "1.9 M frames/s", "950 frames/s", "3.1 iterations/s", "40.1 MB/s" (unit "bytes").
+// "1.9 M frames/s", "950 frames/s", "3.1 iterations/s", "0.043 iterations/s",
+// "40.1 MB/s" (unit "bytes").
 std::string FormatRate(double per_second, const std::string& unit);
 // Durations: "0.4 s", "2.6 s" under 10 s when `tenths`, else "12 s", "1 min 05 s",
 // "2 h 03 min".

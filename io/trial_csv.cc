@@ -103,6 +103,8 @@ class LineSource {
   const std::string& error() const { return error_; }
   // Bytes handed out so far (terminators included).
   size_t consumed() const { return consumed_; }
+  // Reports the bytes read from the file after each block (null = silent).
+  void set_progress(ProgressMeter* progress) { progress_ = progress; }
 
  private:
   void Emit(const char* stop, const char* next, std::string_view* line) {
@@ -119,6 +121,8 @@ class LineSource {
     const size_t got = std::fread(buffer_.data() + keep, 1, buffer_.size() - keep, file_);
     pos_ = buffer_.data();
     end_ = pos_ + keep + got;
+    read_ += got;
+    if (progress_ != nullptr) progress_->Update(read_);
     if (got == 0) {
       file_done_ = true;
       if (std::ferror(file_)) {
@@ -135,6 +139,8 @@ class LineSource {
   const char* pos_ = nullptr;
   const char* end_ = nullptr;
   size_t consumed_ = 0;
+  size_t read_ = 0;  // bytes read from the file
+  ProgressMeter* progress_ = nullptr;
   std::string error_;
 };
 
@@ -157,6 +163,7 @@ class TrialCsvParser {
   StatusOr<Trial> ReadAll(size_t size_hint, Warnings* warnings);
 
   const ColumnPlan& plan() const { return plan_; }
+  size_t consumed() const { return source_->consumed(); }
   const std::string& name() const { return name_; }
   const TimeChecker& time() const { return time_; }
   bool finished() const { return finished_; }
@@ -478,9 +485,18 @@ StatusOr<Trial> ReadTrialCsv(const std::string& path,
   size_t size = 0;
   StatusOr<FILE*> file = OpenForReading(path, &size);
   if (!file.ok()) return file.status();
-  internal::TrialCsvParser parser(path, options,
-                                  std::make_unique<internal::LineSource>(*file));
-  return parser.ReadAll(size, warnings);
+  auto source = std::make_unique<internal::LineSource>(*file);
+  if (options.progress != nullptr) {
+    options.progress->Start("reading " + ProgressFileLabel(path), size, "bytes");
+    source->set_progress(options.progress);
+  }
+  internal::TrialCsvParser parser(path, options, std::move(source));
+  StatusOr<Trial> trial = parser.ReadAll(size, warnings);
+  if (options.progress != nullptr) {
+    if (trial.ok()) options.progress->Update(size);
+    options.progress->Finish();
+  }
+  return trial;
 }
 
 StatusOr<Trial> ParseTrialCsv(std::string_view text,
@@ -507,6 +523,8 @@ StatusOr<std::unique_ptr<TrialCsvStream>> TrialCsvStream::Open(
   stream->parser_ = std::make_unique<internal::TrialCsvParser>(
       path, options, std::make_unique<internal::LineSource>(*file));
   SHCT_RETURN_IF_ERROR(stream->parser_->ReadHeader());
+  stream->file_bytes_ = size;
+  stream->header_bytes_ = stream->parser_->consumed();
   Trial& pending = stream->pending_;
   pending.path = path;
   pending.names = stream->parser_->plan().names;
@@ -562,6 +580,16 @@ StatusOr<size_t> TrialCsvStream::Next(size_t max_frames, Trial* chunk) {
     n += *more;
   }
   return n;
+}
+
+size_t TrialCsvStream::EstimatedFrames() const {
+  const size_t frames = parser_->time().frames();
+  if (parser_->finished()) return frames;
+  const size_t consumed = parser_->consumed();
+  if (file_bytes_ == 0 || frames == 0 || consumed <= header_bytes_) return 0;
+  const double rows_bytes = static_cast<double>(consumed - header_bytes_);
+  const double all_bytes = static_cast<double>(std::max(file_bytes_, consumed) - header_bytes_);
+  return static_cast<size_t>(static_cast<double>(frames) * all_bytes / rows_bytes + 0.5);
 }
 
 Warnings TrialCsvStream::TakeWarnings() {

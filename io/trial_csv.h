@@ -84,12 +84,17 @@ class TrialCsvStream {
   // Saturation / gaps found so far (runs still open are reported once they end, or at
   // end of file), plus the ignored-columns warning on the first call.
   Warnings TakeWarnings();
+  // The frame count of the whole file estimated from the bytes read so far (the rows
+  // still to come as long, on average, as those read): exact once Next() returned 0;
+  // 0 when unknown (not a regular file, or no row read yet). For progress displays.
+  size_t EstimatedFrames() const;
 
  private:
   TrialCsvStream();
   std::unique_ptr<internal::TrialCsvParser> parser_;
   Trial pending_;  // frames read by Open() and not yet handed out
   size_t pending_pos_ = 0;
+  size_t file_bytes_ = 0, header_bytes_ = 0;
 };
 
 // Writes `trial` as CSV per SPEC §5.1: the comments (each line prefixed "# "), the

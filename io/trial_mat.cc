@@ -121,11 +121,11 @@ std::string At(const std::string& path, const std::string& name, size_t frame) {
          " (frame " + std::to_string(frame) + ")";
 }
 
-}  // namespace
-
-StatusOr<Trial> ReadTrialMat(const std::string& path,
-                             const TrialReadOptions& options,
-                             Warnings* warnings) {
+// ReadTrialMat; `progress` (may be null) counts the kept columns read.
+StatusOr<Trial> ReadMat(const std::string& path,
+                        const TrialReadOptions& options,
+                        Warnings* warnings,
+                        ProgressMeter* progress) {
   SHCT_RETURN_IF_ERROR(ValidateTrialReadOptions(options));
   {
     FILE* f = std::fopen(path.c_str(), "rb");
@@ -180,9 +180,13 @@ StatusOr<Trial> ReadTrialMat(const std::string& path,
   trial.columns.resize(plan.names.size());
   size_t frames = 0;
   std::string first_name;
+  if (progress != nullptr)
+    progress->Start("reading " + ProgressFileLabel(path), plan.names.size(), "columns");
+  size_t columns_read = 0;
   for (size_t i = 0; i < names.size(); ++i) {
     const int k = plan.kept_of_source[i];
     if (k < 0) continue;
+    if (progress != nullptr) progress->Update(columns_read++);
     VarPtr var(Mat_VarRead(mat.get(), names[i].c_str()));
     if (var == nullptr || !ToDoubles(*var, &trial.columns[k]))
       return InputError(path, "variable '" + names[i] + "': cannot read its data");
@@ -239,6 +243,17 @@ StatusOr<Trial> ReadTrialMat(const std::string& path,
   if (options.warn_ignored_columns) internal::AppendIgnoredWarning(path, plan, warnings);
   trackers.TakeWarnings(path, plan, options, warnings);
   trial.sample_rate_hz = 1.0 / time.mean_dt();
+  if (progress != nullptr) progress->Update(plan.names.size());
+  return trial;
+}
+
+}  // namespace
+
+StatusOr<Trial> ReadTrialMat(const std::string& path,
+                             const TrialReadOptions& options,
+                             Warnings* warnings) {
+  StatusOr<Trial> trial = ReadMat(path, options, warnings, options.progress);
+  if (options.progress != nullptr) options.progress->Finish();
   return trial;
 }
 

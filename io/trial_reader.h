@@ -31,6 +31,7 @@
 #include <string>
 #include <vector>
 
+#include "core/progress.h"
 #include "core/status.h"
 #include "core/trial.h"
 
@@ -55,6 +56,10 @@ struct TrialReadOptions {
   double rail_low_v = 0.0, rail_high_v = 5.0;  // ADC rails of acc_/gyro_ channels (V)
   double rail_margin_v = 1e-3;  // a sample within this of a rail counts as saturated
   double long_gap_s = 0.1;      // marker gaps longer than this (s) are warned about
+  // Not owned; null = silent. ReadTrial/ReadTrialCsv report "reading <file>" in bytes
+  // read / file size, ReadTrialMat in columns read; the phase is finished on return
+  // (success or error). TrialCsvStream does not report: its callers count frames.
+  ProgressMeter* progress = nullptr;
 };
 
 // The options themselves, checked once (negative tolerance, rails the wrong way...).

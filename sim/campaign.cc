@@ -370,7 +370,8 @@ Calibration TrueCalibration(const CampaignOptions& options) {
 
 Status SimulateCampaign(const CampaignOptions& options,
                         const std::string& out_dir,
-                        CampaignSummary* summary) {
+                        CampaignSummary* summary,
+                        ProgressMeter* progress) {
   StatusOr<Campaign> created = Campaign::Create(options);
   if (!created.ok()) return created.status();
   const Campaign& campaign = *created;
@@ -401,6 +402,12 @@ Status SimulateCampaign(const CampaignOptions& options,
     wrote(path);
   }
 
+  size_t trials_written = 0;
+  if (progress != nullptr) {
+    size_t total = 0;
+    for (int s = 0; s < options.sessions; ++s) total += campaign.Plan(s).size();
+    progress->Start("simulate", total, "trials");
+  }
   for (int s = 0; s < options.sessions; ++s) {
     const std::string dir = Join(out_dir, campaign.SessionFolder(s));
     SHCT_RETURN_IF_ERROR(make_dir(dir));
@@ -427,6 +434,7 @@ Status SimulateCampaign(const CampaignOptions& options,
         SHCT_RETURN_IF_ERROR(WriteKinematicsCsv(truth_path, sim.truth_kinematics));
         wrote(truth_path);
       }
+      if (progress != nullptr) progress->Update(++trials_written);
     }
     // The manifest last: a folder with a session.yaml is complete.
     const std::string path = Join(dir, "session.yaml");
@@ -436,6 +444,7 @@ Status SimulateCampaign(const CampaignOptions& options,
   const std::string truth_path = Join(out_dir, "truth.json");
   SHCT_RETURN_IF_ERROR(WriteCalibrationJson(truth_path, campaign.TrueCalibration()));
   wrote(truth_path);
+  if (progress != nullptr) progress->Finish();
   return Status::Ok();
 }
 

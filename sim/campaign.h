@@ -55,6 +55,7 @@
 #include <vector>
 
 #include "core/calibration.h"
+#include "core/progress.h"
 #include "core/rig.h"
 #include "core/session.h"
 #include "core/status.h"
@@ -145,10 +146,12 @@ class Campaign {
 };
 
 // Writes the whole campaign into out_dir (created if missing, with the session_k/
-// subfolders), file by file, each atomically. summary may be null.
+// subfolders), file by file, each atomically. summary may be null. `progress` (may be
+// null) counts the trials simulated and written ("simulate", trials).
 Status SimulateCampaign(const CampaignOptions& options,
                         const std::string& out_dir,
-                        CampaignSummary* summary);
+                        CampaignSummary* summary,
+                        ProgressMeter* progress = nullptr);
 
 // What truth.json holds; CHECK-fails on invalid options (check them first).
 Calibration TrueCalibration(const CampaignOptions& options);

@@ -4,6 +4,7 @@
 #include "core/progress.h"
 
 #include <algorithm>
+#include <regex>
 #include <sstream>
 
 #include <gtest/gtest.h>
@@ -18,6 +19,11 @@ struct FakeClock {
     return [this] { return now; };
   }
 };
+
+// The output without the blanks that pad a line over a longer previous one.
+std::string Unpadded(const std::string& s) {
+  return std::regex_replace(s, std::regex(" +(?=[\r\n])"), "");
+}
 
 int Count(const std::string& s, char c) {
   return static_cast<int>(std::count(s.begin(), s.end(), c));
@@ -34,6 +40,7 @@ TEST(ProgressFormat, ThousandsSeparators) {
 TEST(ProgressFormat, RatesWithSiPrefixes) {
   EXPECT_EQ(FormatRate(950.0, "frames"), "950 frames/s");
   EXPECT_EQ(FormatRate(3.14, "iterations"), "3.1 iterations/s");
+  EXPECT_EQ(FormatRate(0.0432, "iterations"), "0.043 iterations/s");
   EXPECT_EQ(FormatRate(12345.0, "frames"), "12 k frames/s");
   EXPECT_EQ(FormatRate(1.9e6, "frames"), "1.9 M frames/s");
   EXPECT_EQ(FormatRate(2.5e9, "frames"), "2.5 G frames/s");
@@ -131,15 +138,20 @@ TEST(ProgressMeter, PhasesNotesAndPhasesWithoutCounts) {
   std::ostringstream out;
   ProgressMeter m(&out, c.clock());
   EXPECT_FALSE(m.active());
-  m.Start("refine", 50, "iterations");
+  m.Start("trials", 6, "trials");
+  c.now += 3.0;
+  m.Update(6);
+  m.Start("refine", 50, "iterations", /*total_is_maximum=*/true);  // finishes "trials"
+  EXPECT_NE(Unpadded(out.str()).find("\rtrials  6 trials  in 3.0 s  2.0 trials/s\n"),
+            std::string::npos);
   m.SetNote("cost 1.234e+04");
-  // 12 iterations in 4 s: 3 per second, 38 left → 12.7 s → "13 s"; 24 %.
+  // 12 iterations in 4 s: 3 per second; a maximum: no %, no ETA.
   EXPECT_EQ(m.Line(12, 4.0),
-            "refine  12 / 50 iterations  24 %  3.0 iterations/s  ETA 13 s  cost 1.234e+04");
+            "refine  12 / max 50 iterations  3.0 iterations/s  cost 1.234e+04");
   m.Update(12);
   c.now += 4.0;
-  m.Start("covariance", 0, "");  // finishes "refine" (ended early: both numbers)
-  EXPECT_NE(out.str().find("refine  12 / 50 iterations  in 4.0 s  3.0 iterations/s  "
+  m.Start("covariance", 0, "");  // finishes "refine" (stopped before the maximum)
+  EXPECT_NE(Unpadded(out.str()).find("\rrefine  12 iterations  in 4.0 s  3.0 iterations/s  "
                            "cost 1.234e+04\n"),
             std::string::npos);
   EXPECT_EQ(m.Line(0, 0.5), "covariance");
@@ -148,7 +160,30 @@ TEST(ProgressMeter, PhasesNotesAndPhasesWithoutCounts) {
   const std::string s = out.str();
   const std::string last = "\rcovariance  in 1.2 s\n";
   EXPECT_EQ(s.substr(s.size() - last.size()), last);
-  EXPECT_EQ(Count(s, '\n'), 2);
+  EXPECT_EQ(Count(s, '\n'), 3);
+}
+
+TEST(ProgressMeter, EstimateEndingOffItsTotalShowsBothNumbers) {
+  FakeClock c;
+  std::ostringstream out;
+  ProgressMeter m(&out, "kinematics", 1000, "frames", c.clock());
+  c.now += 1.0;
+  m.Update(900);
+  m.Finish();
+  EXPECT_NE(Unpadded(out.str()).find("\rkinematics  900 / 1,000 frames  in 1.0 s  900 frames/s\n"),
+            std::string::npos);
+}
+
+TEST(ProgressMeter, AbandonedPhaseEndsTheLineWithoutAFinalLine) {
+  FakeClock c;
+  std::ostringstream out;
+  {
+    ProgressMeter m(&out, "kinematics", 100, "frames", c.clock());
+    c.now += 1.0;
+    m.Update(40);
+  }  // destroyed with the phase open: the work stopped early
+  EXPECT_EQ(out.str(), "\rkinematics  0 / 100 frames  0 %"
+                       "\rkinematics  40 / 100 frames  40 %  40 frames/s  ETA 2 s\n");
 }
 
 TEST(ProgressMeter, NullStreamDrawsNothing) {
