@@ -111,6 +111,11 @@ if(SHCT_BUILD_TESTS)
         # The command-line tests run the real binary.
         target_compile_definitions(test_${room} PRIVATE SHCT_BINARY="$<TARGET_FILE:shct>")
         add_dependencies(test_${room} shct)
+        # forkpty (progress on a terminal): in libc since glibc 2.34, libutil before.
+        find_library(SHCT_UTIL_LIBRARY util)
+        if(SHCT_UTIL_LIBRARY)
+          target_link_libraries(test_${room} PRIVATE ${SHCT_UTIL_LIBRARY})
+        endif()
       endif()
       if(room STREQUAL "report")
         # Its tests simulate a campaign (the simulator is the independent witness).

@@ -1,8 +1,14 @@
 #include "tests/apps/cli_util.h"
 
+#include <pty.h>
 #include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdio>
 
 #include <algorithm>
+#include <cstring>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -26,6 +32,72 @@ CommandResult RunShct(const std::string& args) {
   r.err = ReadFile(base + ".err");
   std::filesystem::remove(base + ".out");
   std::filesystem::remove(base + ".err");
+  return r;
+}
+
+namespace {
+
+std::string OutputBase() {
+  static int counter = 0;
+  return ::testing::TempDir() + "/shct_cli_tty_" + std::to_string(::getpid()) + "_" +
+         std::to_string(counter++);
+}
+
+}  // namespace
+
+CommandResult RunShctOnTerminal(const std::string& args) {
+  const std::string base = OutputBase();
+  const std::string cmd =
+      std::string(SHCT_BINARY) + " " + args + " </dev/null >" + base + ".out";
+  CommandResult r;
+  int master = -1;
+  const pid_t pid = ::forkpty(&master, nullptr, nullptr, nullptr);
+  if (pid < 0) {
+    ADD_FAILURE() << "forkpty failed: " << std::strerror(errno);
+    return r;
+  }
+  if (pid == 0) {  // the child: stdin, stdout, stderr are the terminal's slave side
+    ::execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  char buf[4096];
+  for (;;) {  // until the slave side is closed by the child's exit (EIO)
+    const ssize_t n = ::read(master, buf, sizeof buf);
+    if (n > 0) {
+      r.err.append(buf, static_cast<size_t>(n));
+    } else if (n < 0 && errno == EINTR) {
+      continue;
+    } else {
+      break;
+    }
+  }
+  ::close(master);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.out = ReadFile(base + ".out");
+  std::filesystem::remove(base + ".out");
+  return r;
+}
+
+CommandResult RunShctStderrToPipe(const std::string& args) {
+  const std::string base = OutputBase();
+  // popen reads the shell's stdout; the command's stderr is sent there, its stdout to
+  // a file.
+  const std::string cmd =
+      std::string(SHCT_BINARY) + " " + args + " </dev/null 2>&1 >" + base + ".out";
+  CommandResult r;
+  FILE* pipe = ::popen(cmd.c_str(), "r");
+  if (pipe == nullptr) {
+    ADD_FAILURE() << "popen failed";
+    return r;
+  }
+  char buf[4096];
+  for (size_t n; (n = std::fread(buf, 1, sizeof buf, pipe)) > 0;) r.err.append(buf, n);
+  const int status = ::pclose(pipe);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.out = ReadFile(base + ".out");
+  std::filesystem::remove(base + ".out");
   return r;
 }
 

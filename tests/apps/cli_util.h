@@ -12,6 +12,11 @@ struct CommandResult {
 
 // Runs `shct <args>` (a shell-quoted argument string) with stdin closed.
 CommandResult RunShct(const std::string& args);
+// Same, with stderr on a pseudo-terminal (forkpty; stdout still to a file): `err` is
+// what the terminal received (its "\n" arrive as "\r\n", as on a real one).
+CommandResult RunShctOnTerminal(const std::string& args);
+// Same, with stderr into a pipe.
+CommandResult RunShctStderrToPipe(const std::string& args);
 
 // A fresh empty folder under the test temp dir.
 std::string FreshDir(const std::string& name);
