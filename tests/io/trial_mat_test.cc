@@ -14,9 +14,11 @@
 #include <fstream>
 #include <limits>
 #include <random>
+#include <sstream>
 #include <string>
 #include <vector>
 
+#include "core/progress.h"
 #include "io/trial_reader.h"
 
 namespace shct {
@@ -293,6 +295,30 @@ TEST(TrialMatTest, MissingTimeAndRequiredColumns) {
   options.required_columns = {"enc_1", "enc_2"};
   EXPECT_EQ(ReadTrialMat(path, options, &w).status().message(),
             path + ": missing required column(s) enc_1, enc_2");
+}
+
+}  // namespace
+}  // namespace shct
+
+namespace shct {
+namespace {
+
+TEST(TrialMatProgress, CountsTheColumnsKept) {
+  const std::string path = TestPath(".mat");
+  ASSERT_TRUE(WriteMat(path, MAT_FT_MAT5,
+                       {{"t", {0, 0.5, 1}}, {"enc_1", {5, 6, 7}}, {"acc_1", {1, 2, 3}}}));
+  std::ostringstream out;
+  double now = 0.0;
+  ProgressMeter meter(&out, [&now] { return now += 1.0; });
+  TrialReadOptions options;
+  options.wanted_columns = {"enc_1"};  // t is always kept: 2 columns
+  options.warn_ignored_columns = false;
+  options.progress = &meter;
+  ASSERT_TRUE(ReadTrial(path, options, nullptr).ok());
+  EXPECT_FALSE(meter.active());
+  EXPECT_EQ(meter.done(), 2u);
+  EXPECT_NE(out.str().find("\rreading "), std::string::npos);
+  EXPECT_NE(out.str().find(" columns"), std::string::npos);
 }
 
 }  // namespace
