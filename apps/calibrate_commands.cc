@@ -59,8 +59,11 @@ int RunCalibrateSo() {
   SoOptions options;
   options.max_fit_rms_mm = FLAGS_max_fit_rms_mm;
   SHCT_CHECK_OPTIONS(kName, options);
+  std::unique_ptr<ProgressMeter> progress = MakeProgressMeter();
+  options.progress = progress.get();
   Warnings warnings;
   StatusOr<SoResult> r = CalibrateSo(*session, options, &warnings);
+  progress.reset();
   if (!r.ok()) return Fail(kName, r.status().message());
   return Finish(kName, r->calibration, warnings);
 }
@@ -76,8 +79,11 @@ int RunCalibrateMp() {
   MpOptions options;
   options.lowpass = EncoderFilterFromFlags();
   SHCT_CHECK_OPTIONS(kName, options);
+  std::unique_ptr<ProgressMeter> progress = MakeProgressMeter();
+  options.progress = progress.get();
   Warnings warnings;
   StatusOr<MpResult> r = CalibrateMp(*session, *positions, options, &warnings);
+  progress.reset();
   if (!r.ok()) return Fail(kName, r.status().message());
   return Finish(kName, r->calibration, warnings);
 }
@@ -89,8 +95,11 @@ int RunCalibrateDp() {
   DpOptions options;
   options.lowpass = EncoderFilterFromFlags();
   SHCT_CHECK_OPTIONS(kName, options);
+  std::unique_ptr<ProgressMeter> progress = MakeProgressMeter();
+  options.progress = progress.get();
   Warnings warnings;
   StatusOr<DpResult> r = CalibrateDp(*session, options, &warnings);
+  progress.reset();
   if (!r.ok()) return Fail(kName, r.status().message());
   if (!FLAGS_quiet) {
     std::printf("static attitudes: %d distinct, %zu holds; frames kept per hold:",
@@ -108,8 +117,11 @@ int RunCalibrateGyro() {
   GyroOptions options;
   options.lowpass = EncoderFilterFromFlags();
   SHCT_CHECK_OPTIONS(kName, options);
+  std::unique_ptr<ProgressMeter> progress = MakeProgressMeter();
+  options.progress = progress.get();
   Warnings warnings;
   StatusOr<GyroResult> r = CalibrateGyro(*session, options, &warnings);
+  progress.reset();
   if (!r.ok()) return Fail(kName, r.status().message());
   return Finish(kName, r->calibration, warnings);
 }

@@ -25,24 +25,24 @@ const std::vector<Command>& Commands() {
        "Site positions from the so_wand trials (helmet pose from the markers by an "
        "optimal rigid fit, wand tip mapped into {H}, averaged) and per-channel "
        "sensitivity, axis and offset from the quasi-static so_motion trial.",
-       {"session", "out", "max_fit_rms_mm", "quiet"}, RunCalibrateSo},
+       {"session", "out", "max_fit_rms_mm", "quiet"}, RunCalibrateSo, true},
       {"calibrate-mp", "II: sensitivity, axis, offset from the single pendulum",
        "shct calibrate-mp --session=S.yaml --positions=A_so.json --out=A_mp.json\n\n"
        "Regresses each accelerometer on the specific force at its position (positions "
        "from --positions) over both mp trials (the two mountings).",
        {"session", "positions", "out", "encoder_cutoff_hz", "encoder_filter_order",
         "quiet"},
-       RunCalibrateMp},
+       RunCalibrateMp, true},
       {"calibrate-dp", "III: sensitivity, axis (static) + positions, offset (dynamic) on DP",
        "shct calibrate-dp --session=S.yaml --out=A_dp.json\n\n"
        "Sensitivity and axis from the frames at rest of the dp_static trial, then "
        "positions and offsets from the dp_dynamic trial (seed eq. 15).",
        {"session", "out", "encoder_cutoff_hz", "encoder_filter_order", "quiet"},
-       RunCalibrateDp},
+       RunCalibrateDp, true},
       {"calibrate-gyro", "IV: gyro sensitivity, axis, offset from the DP dynamic trial",
        "shct calibrate-gyro --session=S.yaml --out=G.json",
        {"session", "out", "encoder_cutoff_hz", "encoder_filter_order", "quiet"},
-       RunCalibrateGyro},
+       RunCalibrateGyro, true},
       {"save-cluster", "V: merge accelerometer cluster A and gyro cluster G",
        "shct save-cluster --accel=A_dp.json --gyro=G.json --out=helmet.json "
        "[--mat=helmet.mat]\n\n"

@@ -123,7 +123,8 @@ StatusOr<DpResult> CalibrateDp(const SessionManifest& session,
   std::vector<std::vector<double>> v_static(nc);
   nlohmann::ordered_json attitudes_json = nlohmann::ordered_json::array();
   for (const TrialEntry* e : *static_entries) {
-    StatusOr<RigTrial> t = LoadRigTrial(session, *e, channels, options.lowpass, warnings);
+    StatusOr<RigTrial> t = LoadRigTrial(session, *e, channels, options.lowpass, warnings,
+                                           options.progress);
     if (!t.ok()) return t.status();
     const RigDescription& rig = *e->rig_description;
     cal.gravity_mm_s2 = rig.gravity_mm_s2;
@@ -216,7 +217,8 @@ StatusOr<DpResult> CalibrateDp(const SessionManifest& session,
   std::vector<std::pair<size_t, size_t>> ranges;
   size_t total = 0;
   for (const TrialEntry* e : *dynamic_entries) {
-    StatusOr<RigTrial> t = LoadRigTrial(session, *e, channels, options.lowpass, warnings);
+    StatusOr<RigTrial> t = LoadRigTrial(session, *e, channels, options.lowpass, warnings,
+                                           options.progress);
     if (!t.ok()) return t.status();
     StatusOr<std::pair<size_t, size_t>> range =
         TrimmedRange(t->trial, options.edge_trim_s, 1);

@@ -56,6 +56,7 @@
 #include <vector>
 
 #include "core/calibration.h"
+#include "core/progress.h"
 #include "core/session.h"
 #include "core/status.h"
 #include "models/filters.h"
@@ -101,6 +102,9 @@ struct DpOptions {
   double warn_position_std_mm = 1.0;
   // Frames needed after trimming (dynamic) and after rest detection (static).
   size_t min_frames = 100;
+
+  // Not owned; null = silent. Shows the reading of each trial (core/progress.h).
+  ProgressMeter* progress = nullptr;
 
   Status Check() const;
 };

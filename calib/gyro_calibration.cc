@@ -51,7 +51,8 @@ StatusOr<GyroResult> CalibrateGyro(const SessionManifest& session,
   std::vector<std::pair<size_t, size_t>> ranges;
   size_t total = 0;
   for (const TrialEntry* e : *entries) {
-    StatusOr<RigTrial> t = LoadRigTrial(session, *e, gyros, options.lowpass, warnings);
+    StatusOr<RigTrial> t = LoadRigTrial(session, *e, gyros, options.lowpass, warnings,
+                                           options.progress);
     if (!t.ok()) return t.status();
     StatusOr<std::pair<size_t, size_t>> range =
         TrimmedRange(t->trial, options.edge_trim_s, 1);

@@ -30,6 +30,7 @@
 #include <vector>
 
 #include "core/calibration.h"
+#include "core/progress.h"
 #include "core/session.h"
 #include "core/status.h"
 #include "models/filters.h"
@@ -50,6 +51,9 @@ struct GyroOptions {
   double warn_rate_excitation_deg_s = 10.0;
   // Frames needed after trimming, over all trials.
   size_t min_frames = 100;
+
+  // Not owned; null = silent. Shows the reading of each trial (core/progress.h).
+  ProgressMeter* progress = nullptr;
 
   Status Check() const;
 };

@@ -59,7 +59,8 @@ StatusOr<MpResult> CalibrateMp(const SessionManifest& session,
   std::vector<std::pair<size_t, size_t>> ranges;
   size_t total = 0;
   for (const TrialEntry* e : *entries) {
-    StatusOr<RigTrial> t = LoadRigTrial(session, *e, channels, options.lowpass, warnings);
+    StatusOr<RigTrial> t = LoadRigTrial(session, *e, channels, options.lowpass, warnings,
+                                           options.progress);
     if (!t.ok()) return t.status();
     StatusOr<std::pair<size_t, size_t>> range =
         TrimmedRange(t->trial, options.edge_trim_s, 1);

@@ -49,6 +49,7 @@
 #include <vector>
 
 #include "core/calibration.h"
+#include "core/progress.h"
 #include "core/session.h"
 #include "core/status.h"
 #include "models/filters.h"
@@ -70,6 +71,9 @@ struct MpOptions {
   double warn_excitation_mm_s2 = 1000.0;
   // Frames needed after trimming, over all trials.
   size_t min_frames = 100;
+
+  // Not owned; null = silent. Shows the reading of each trial (core/progress.h).
+  ProgressMeter* progress = nullptr;
 
   Status Check() const;
 };

@@ -15,13 +15,14 @@ StatusOr<RigTrial> LoadRigTrial(const SessionManifest& session,
                                 const TrialEntry& entry,
                                 const std::vector<std::string>& channels,
                                 const LowPassOptions& lowpass,
-                                Warnings* warnings) {
+                                Warnings* warnings,
+                                ProgressMeter* progress) {
   if (!entry.rig_description.has_value()) {
     return InputError(session.path, entry.manifest_line, 0,
                       std::string("trial ") + entry.file + " (" +
                           TrialKindName(entry.kind) + ") has no rig description");
   }
-  StatusOr<Trial> trial = LoadSessionTrial(session, entry, warnings);
+  StatusOr<Trial> trial = LoadSessionTrial(session, entry, warnings, progress);
   if (!trial.ok()) return trial.status();
   for (const std::string& c : channels) {
     if (!trial->Has(c)) {

@@ -27,6 +27,7 @@
 
 #include "calib/channel_fit.h"
 #include "core/calibration.h"
+#include "core/progress.h"
 #include "core/session.h"
 #include "core/status.h"
 #include "core/trial.h"
@@ -44,12 +45,13 @@ struct RigTrial {
 
 // Reads `entry` (calib/session_trials.h LoadSessionTrial), checks that it names a rig
 // and holds the session's channels `channels`, and computes RigStatesFromTrial with
-// `lowpass`. Errors name the trial file.
+// `lowpass`. Errors name the trial file. `progress` (may be null) shows the reading.
 StatusOr<RigTrial> LoadRigTrial(const SessionManifest& session,
                                 const TrialEntry& entry,
                                 const std::vector<std::string>& channels,
                                 const LowPassOptions& lowpass,
-                                Warnings* warnings);
+                                Warnings* warnings,
+                                ProgressMeter* progress = nullptr);
 
 // Frames [first, last) left after dropping round(trim_s · f_s) frames at each end of
 // `trial`. Error naming the trial when fewer than `min_frames` remain.

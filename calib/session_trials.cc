@@ -6,8 +6,10 @@
 namespace shct {
 
 StatusOr<Trial> LoadSessionTrial(const SessionManifest& session, const TrialEntry& entry,
-                                 Warnings* warnings) {
-  return ReadTrial(entry.file_path, TrialOptionsFor(session, entry), warnings);
+                                 Warnings* warnings, ProgressMeter* progress) {
+  TrialReadOptions options = TrialOptionsFor(session, entry);
+  options.progress = progress;
+  return ReadTrial(entry.file_path, options, warnings);
 }
 
 StatusOr<std::vector<const TrialEntry*>> RequireTrials(const SessionManifest& session,

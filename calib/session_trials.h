@@ -5,14 +5,16 @@
 
 #include <vector>
 
+#include "core/progress.h"
 #include "core/session.h"
 #include "core/status.h"
 #include "core/trial.h"
 
 namespace shct {
 
+// `progress` (may be null) shows the reading (TrialReadOptions::progress).
 StatusOr<Trial> LoadSessionTrial(const SessionManifest& session, const TrialEntry& entry,
-                                 Warnings* warnings);
+                                 Warnings* warnings, ProgressMeter* progress = nullptr);
 
 // The entries of `kind`; an error naming the manifest and the missing kind if there
 // are none ("session.yaml: no 'dp_static' trial (needed by calibrate-dp)").

@@ -257,7 +257,7 @@ struct Context {
   }
   StatusOr<Trial> Load(const TrialEntry& entry) {
     Warnings local;
-    StatusOr<Trial> trial = LoadSessionTrial(session, entry, &local);
+    StatusOr<Trial> trial = LoadSessionTrial(session, entry, &local, options.progress);
     for (const Warning& w : local) Warn(w.message);
     return trial;
   }

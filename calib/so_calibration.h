@@ -65,6 +65,7 @@
 #include <vector>
 
 #include "core/calibration.h"
+#include "core/progress.h"
 #include "core/session.h"
 #include "core/status.h"
 #include "estimators/linear_least_squares.h"
@@ -99,6 +100,9 @@ struct SoOptions {
   double min_gravity_spread = 0.1;
   // Rank threshold and the condition number above which a warning is given.
   LinearLeastSquaresOptions least_squares;
+
+  // Not owned; null = silent. Shows the reading of each trial (core/progress.h).
+  ProgressMeter* progress = nullptr;
 
   Status Check() const;
 };

@@ -158,8 +158,8 @@ void ProgressMeter::Abandon() {
 
 std::string ProgressMeter::Counts(size_t done) const {
   if (IsBytes(unit_)) {
-    const double scale_of = total_ > 0 ? static_cast<double>(total_)
-                                       : static_cast<double>(done);
+    const double scale_of =
+        total_ > 0 ? static_cast<double>(total_) : static_cast<double>(done);
     const auto [divisor, suffix] = ByteScale(scale_of);
     std::string s = Scaled(static_cast<double>(done), divisor);
     if (total_ > 0) s += " / " + Scaled(static_cast<double>(total_), divisor);

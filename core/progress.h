@@ -70,7 +70,9 @@ class ProgressMeter {
   // ("frames", "trials", "iterations", "steps") or "bytes", or empty (no counts).
   // Draws its first line. `total_is_maximum`: the work may stop before `total` (solver
   // iterations): shown as "k / max N", without % or ETA.
-  void Start(std::string label, size_t total, std::string unit,
+  void Start(std::string label,
+             size_t total,
+             std::string unit,
              bool total_is_maximum = false);
   // A better known (or estimated) total; 0 = unknown.
   void SetTotal(size_t total);

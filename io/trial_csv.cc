@@ -588,7 +588,8 @@ size_t TrialCsvStream::EstimatedFrames() const {
   const size_t consumed = parser_->consumed();
   if (file_bytes_ == 0 || frames == 0 || consumed <= header_bytes_) return 0;
   const double rows_bytes = static_cast<double>(consumed - header_bytes_);
-  const double all_bytes = static_cast<double>(std::max(file_bytes_, consumed) - header_bytes_);
+  const double all_bytes =
+      static_cast<double>(std::max(file_bytes_, consumed) - header_bytes_);
   return static_cast<size_t>(static_cast<double>(frames) * all_bytes / rows_bytes + 0.5);
 }
 

@@ -4,11 +4,11 @@
 // second or so; the meter draws its first line at the start of a phase and its final
 // line at the end whatever the speed, so the assertions do not depend on timing.
 
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <fstream>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #include "tests/apps/cli_util.h"
 
@@ -26,7 +26,8 @@ class Progress : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new std::string(FreshDir("progress_campaign"));
-    const auto r = RunShct("simulate --quiet --seed=7 --duration_scale=0.2 --out=" + *dir_);
+    const auto r =
+        RunShct("simulate --quiet --seed=7 --duration_scale=0.2 --out=" + *dir_);
     ASSERT_EQ(r.exit_code, 0) << r.err;
   }
   static void TearDownTestSuite() { delete dir_; }
@@ -72,8 +73,8 @@ void ExpectNoProgress(const CommandResult& r, const std::string& label) {
 
 TEST_F(Progress, KinematicsOnATerminalOnly) {
   const std::string out = FreshDir("progress_kinematics");
-  const std::string args = "kinematics --calibration=" + *dir_ + "/truth.json --rest=" +
-                           *dir_ + "/rest.csv --trial=" + *dir_ +
+  const std::string args = "kinematics --calibration=" + *dir_ +
+                           "/truth.json --rest=" + *dir_ + "/rest.csv --trial=" + *dir_ +
                            "/dp_verify.csv --out=" + out + "/K.csv";
   const size_t frames = DataRows(*dir_ + "/dp_verify.csv");
   ASSERT_GT(frames, 100u);
@@ -168,8 +169,8 @@ TEST_F(Progress, AnErrorStartsOnItsOwnLine) {
 }
 
 TEST(ProgressHelp, SaysProgressIsForTerminalsOnly) {
-  for (const char* cmd : {"kinematics", "dp-reference", "refine", "simulate", "demo",
-                          "inspect"}) {
+  for (const char* cmd :
+       {"kinematics", "dp-reference", "refine", "simulate", "demo", "inspect"}) {
     const auto r = RunShct(std::string(cmd) + " --help");
     EXPECT_TRUE(Has(r.out, "only when it is a terminal")) << cmd << "\n" << r.out;
   }

@@ -3,11 +3,11 @@
 
 #include "core/progress.h"
 
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <regex>
 #include <sstream>
-
-#include <gtest/gtest.h>
 
 namespace shct {
 namespace {
@@ -92,7 +92,8 @@ TEST(ProgressMeter, FinalLineHasElapsedTimeAndNewline) {
   c.now += 2.6;
   m.Finish();
   const std::string s = out.str();
-  const std::string final_line = "kinematics  5,000,000 frames  in 2.6 s  1.9 M frames/s\n";
+  const std::string final_line =
+      "kinematics  5,000,000 frames  in 2.6 s  1.9 M frames/s\n";
   ASSERT_GE(s.size(), final_line.size());
   EXPECT_EQ(s.substr(s.size() - final_line.size()), final_line);
   EXPECT_EQ(s[s.size() - final_line.size() - 1], '\r');
@@ -151,9 +152,10 @@ TEST(ProgressMeter, PhasesNotesAndPhasesWithoutCounts) {
   m.Update(12);
   c.now += 4.0;
   m.Start("covariance", 0, "");  // finishes "refine" (stopped before the maximum)
-  EXPECT_NE(Unpadded(out.str()).find("\rrefine  12 iterations  in 4.0 s  3.0 iterations/s  "
-                           "cost 1.234e+04\n"),
-            std::string::npos);
+  EXPECT_NE(
+      Unpadded(out.str()).find("\rrefine  12 iterations  in 4.0 s  3.0 iterations/s  "
+                               "cost 1.234e+04\n"),
+      std::string::npos);
   EXPECT_EQ(m.Line(0, 0.5), "covariance");
   c.now += 1.2;
   m.Finish();
@@ -170,7 +172,8 @@ TEST(ProgressMeter, EstimateEndingOffItsTotalShowsBothNumbers) {
   c.now += 1.0;
   m.Update(900);
   m.Finish();
-  EXPECT_NE(Unpadded(out.str()).find("\rkinematics  900 / 1,000 frames  in 1.0 s  900 frames/s\n"),
+  EXPECT_NE(Unpadded(out.str()).find(
+                "\rkinematics  900 / 1,000 frames  in 1.0 s  900 frames/s\n"),
             std::string::npos);
 }
 
@@ -182,8 +185,9 @@ TEST(ProgressMeter, AbandonedPhaseEndsTheLineWithoutAFinalLine) {
     c.now += 1.0;
     m.Update(40);
   }  // destroyed with the phase open: the work stopped early
-  EXPECT_EQ(out.str(), "\rkinematics  0 / 100 frames  0 %"
-                       "\rkinematics  40 / 100 frames  40 %  40 frames/s  ETA 2 s\n");
+  EXPECT_EQ(out.str(),
+            "\rkinematics  0 / 100 frames  0 %"
+            "\rkinematics  40 / 100 frames  40 %  40 frames/s  ETA 2 s\n");
 }
 
 TEST(ProgressMeter, NullStreamDrawsNothing) {

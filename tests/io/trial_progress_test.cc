@@ -3,12 +3,12 @@
 // disk, its row count as written), with a clock that advances a second per reading so
 // that every report is drawn.
 
+#include <gtest/gtest.h>
+
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #include "core/progress.h"
 #include "io/trial_csv.h"
@@ -54,7 +54,8 @@ TEST(TrialReadProgress, CsvReportsBytesUpToTheFileSize) {
   EXPECT_FALSE(meter.active()) << "the phase is finished on return";
   EXPECT_EQ(meter.done(), size);
   const std::string s = out.str();
-  const std::string label = "\rreading " + std::filesystem::path(path).filename().string();
+  const std::string label =
+      "\rreading " + std::filesystem::path(path).filename().string();
   // The first line, one per block read (the clock ticks a second each time), the final.
   size_t lines = 0;
   for (size_t p = 0; (p = s.find(label, p)) != std::string::npos; ++p) ++lines;
