@@ -36,7 +36,9 @@ bool ShowProgress();
 // A meter drawing on stderr if ShowProgress(), else null; the library functions take
 // it as a nullable ProgressMeter* (core/progress.h). Reset it before printing an error,
 // so the message starts on its own line.
+// Phases shorter than kProgressDelaySeconds draw nothing (env SHCT_PROGRESS_DELAY).
 std::unique_ptr<ProgressMeter> MakeProgressMeter();
+constexpr double kProgressDelaySeconds = 1.0;
 
 // The sentence every command's --help ends with.
 extern const char kProgressHelp[];

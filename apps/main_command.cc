@@ -65,12 +65,23 @@ bool ShowProgress() { return !FLAGS_quiet && ::isatty(STDERR_FILENO) == 1; }
 
 std::unique_ptr<ProgressMeter> MakeProgressMeter() {
   if (!ShowProgress()) return nullptr;
-  return std::make_unique<ProgressMeter>(&std::cerr);
+  auto meter = std::make_unique<ProgressMeter>(&std::cerr);
+  // Work shorter than this leaves no line; SHCT_PROGRESS_DELAY (seconds, ≥ 0) overrides
+  // it, as GIT_PROGRESS_DELAY does for git (the tests set 0).
+  double delay_s = kProgressDelaySeconds;
+  if (const char* env = std::getenv("SHCT_PROGRESS_DELAY")) {
+    char* end = nullptr;
+    const double v = std::strtod(env, &end);
+    if (end != env && *end == '\0' && v >= 0.0 && v < 1e6) delay_s = v;
+  }
+  meter->set_delay_seconds(delay_s);
+  return meter;
 }
 
 const char kProgressHelp[] =
-    "Progress (done / total, rate, ETA) is drawn on stderr only when it is a terminal; "
-    "nothing in pipes, files or with --quiet.";
+    "Progress (done / total, rate, ETA) is drawn on stderr only when it is a terminal, "
+    "for work lasting over 1 s (SHCT_PROGRESS_DELAY=seconds changes that); nothing in "
+    "pipes, files or with --quiet.";
 
 int Main(int argc, char** argv) {
   if (argc < 2 || !strcmp(argv[1], "help") || !strcmp(argv[1], "--help") ||

@@ -127,7 +127,8 @@ void ProgressMeter::Start(std::string label,
   active_ = true;
   start_ = clock_();
   last_draw_ = start_;
-  Draw(Line(0, 0.0), false);
+  drawn_ = delay_s_ <= 0.0;
+  if (drawn_) Draw(Line(0, 0.0), false);
 }
 
 void ProgressMeter::SetTotal(size_t total) { total_ = total; }
@@ -138,20 +139,22 @@ void ProgressMeter::Update(size_t done) {
   if (!active_) return;
   done_ = done;
   const double now = clock_();
-  if (now - last_draw_ < kRedrawSeconds) return;
+  if (drawn_ ? now - last_draw_ < kRedrawSeconds : now - start_ < delay_s_) return;
+  drawn_ = true;
   last_draw_ = now;
   Draw(Line(done, now - start_), false);
 }
 
 void ProgressMeter::Finish() {
   if (!active_) return;
-  Draw(FinalLine(done_, clock_() - start_), true);
+  const double elapsed = clock_() - start_;
+  if (drawn_ || elapsed >= delay_s_) Draw(FinalLine(done_, elapsed), true);
   active_ = false;
 }
 
 void ProgressMeter::Abandon() {
   if (!active_) return;
-  if (out_ != nullptr) *out_ << '\n' << std::flush;
+  if (drawn_ && out_ != nullptr) *out_ << '\n' << std::flush;
   last_length_ = 0;
   active_ = false;
 }

@@ -27,7 +27,9 @@
 //   - an empty unit: a phase without counts (e.g. "covariance"): only the label, the
 //     note and, at the end, the elapsed time;
 //   - Update() redraws at most every kRedrawSeconds (so at most ~5 lines a second reach
-//     the terminal however often it is called); Start() and Finish() always draw.
+//     the terminal however often it is called); Start() and Finish() always draw,
+//     unless a delay is set (set_delay_seconds: short phases then leave no line; apps/
+//     uses one so that reading a small file does not print a line, as git does).
 //
 // Example usage (library side):
 //   void Work(size_t n, ProgressMeter* progress) {       // progress may be null
@@ -87,6 +89,11 @@ class ProgressMeter {
   // stopped, e.g. on an error about to be printed. No-op when no phase is open.
   void Abandon();
 
+  // Phases shorter than this draw nothing: the first line waits until the phase has
+  // lasted `seconds` (checked at Update), and Finish draws the final line only if a
+  // line was drawn or the phase lasted that long. 0 (the default) draws at once.
+  void set_delay_seconds(double seconds) { delay_s_ = seconds; }
+
   bool active() const { return active_; }
   size_t done() const { return done_; }
 
@@ -107,6 +114,8 @@ class ProgressMeter {
   size_t last_length_ = 0;  // of the line on screen, to blank a longer previous one
   bool active_ = false;
   bool total_is_maximum_ = false;
+  double delay_s_ = 0.0;
+  bool drawn_ = false;  // a line of this phase is on screen
 };
 
 // The file name of a path without its folders ("a/b/dp.csv" → "dp.csv"), for labels.

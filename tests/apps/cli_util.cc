@@ -45,10 +45,13 @@ std::string OutputBase() {
 
 }  // namespace
 
-CommandResult RunShctOnTerminal(const std::string& args) {
+CommandResult RunShctOnTerminal(const std::string& args,
+                                const std::string& progress_delay) {
   const std::string base = OutputBase();
+  const std::string env =
+      progress_delay.empty() ? "" : "SHCT_PROGRESS_DELAY=" + progress_delay + " ";
   const std::string cmd =
-      std::string(SHCT_BINARY) + " " + args + " </dev/null >" + base + ".out";
+      env + std::string(SHCT_BINARY) + " " + args + " </dev/null >" + base + ".out";
   CommandResult r;
   int master = -1;
   const pid_t pid = ::forkpty(&master, nullptr, nullptr, nullptr);
@@ -84,8 +87,8 @@ CommandResult RunShctStderrToPipe(const std::string& args) {
   const std::string base = OutputBase();
   // popen reads the shell's stdout; the command's stderr is sent there, its stdout to
   // a file.
-  const std::string cmd =
-      std::string(SHCT_BINARY) + " " + args + " </dev/null 2>&1 >" + base + ".out";
+  const std::string cmd = "SHCT_PROGRESS_DELAY=0 " + std::string(SHCT_BINARY) + " " +
+                          args + " </dev/null 2>&1 >" + base + ".out";
   CommandResult r;
   FILE* pipe = ::popen(cmd.c_str(), "r");
   if (pipe == nullptr) {

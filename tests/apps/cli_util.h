@@ -14,8 +14,12 @@ struct CommandResult {
 CommandResult RunShct(const std::string& args);
 // Same, with stderr on a pseudo-terminal (forkpty; stdout still to a file): `err` is
 // what the terminal received (its "\n" arrive as "\r\n", as on a real one).
-CommandResult RunShctOnTerminal(const std::string& args);
-// Same, with stderr into a pipe.
+// SHCT_PROGRESS_DELAY is set to `progress_delay` (empty: left unset, the default
+// delay), so that short work draws its progress too.
+CommandResult RunShctOnTerminal(const std::string& args,
+                                const std::string& progress_delay = "0");
+// Same, with stderr into a pipe (SHCT_PROGRESS_DELAY=0: no progress must be due to the
+// pipe alone).
 CommandResult RunShctStderrToPipe(const std::string& args);
 
 // A fresh empty folder under the test temp dir.

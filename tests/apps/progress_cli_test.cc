@@ -99,6 +99,11 @@ TEST_F(Progress, KinematicsOnATerminalOnly) {
   const CommandResult quiet = RunShctOnTerminal(args + " --quiet");
   ASSERT_EQ(quiet.exit_code, 0) << quiet.err;
   EXPECT_EQ(quiet.err, "") << "--quiet on a terminal";
+
+  // The default delay (1 s): this short trial's phases (≪ 0.1 s each) leave no line.
+  const CommandResult brief = RunShctOnTerminal(args, /*progress_delay=*/"");
+  ASSERT_EQ(brief.exit_code, 0) << brief.err;
+  EXPECT_EQ(brief.err, "") << "short work on a terminal";
 }
 
 TEST_F(Progress, DpReferenceAndSimulateOnATerminalOnly) {
@@ -170,7 +175,8 @@ TEST_F(Progress, AnErrorStartsOnItsOwnLine) {
 
 TEST(ProgressHelp, SaysProgressIsForTerminalsOnly) {
   for (const char* cmd :
-       {"kinematics", "dp-reference", "refine", "simulate", "demo", "inspect"}) {
+       {"kinematics", "dp-reference", "refine", "simulate", "demo", "inspect",
+        "calibrate-so", "calibrate-mp", "calibrate-dp", "calibrate-gyro"}) {
     const auto r = RunShct(std::string(cmd) + " --help");
     EXPECT_TRUE(Has(r.out, "only when it is a terminal")) << cmd << "\n" << r.out;
   }

@@ -190,6 +190,46 @@ TEST(ProgressMeter, AbandonedPhaseEndsTheLineWithoutAFinalLine) {
             "\rkinematics  40 / 100 frames  40 %  40 frames/s  ETA 2 s\n");
 }
 
+TEST(ProgressMeter, WithADelayShortPhasesLeaveNoLine) {
+  FakeClock c;
+  std::ostringstream out;
+  ProgressMeter m(&out, c.clock());
+  m.set_delay_seconds(1.0);
+  m.Start("reading a.csv", 1000, "bytes");
+  c.now += 0.5;
+  m.Update(1000);
+  m.Finish();  // 0.5 s < 1 s: nothing at all
+  m.Start("covariance", 0, "");
+  c.now += 0.9;
+  m.Abandon();  // nothing drawn, nothing to end
+  EXPECT_EQ(out.str(), "");
+  // A long phase: the first line once 1 s has passed, then every 0.2 s as usual.
+  m.Start("kinematics", 100, "frames");
+  c.now += 0.5;
+  m.Update(10);
+  EXPECT_EQ(out.str(), "");
+  c.now += 0.5;
+  m.Update(20);
+  EXPECT_EQ(out.str(), "\rkinematics  20 / 100 frames  20 %  20 frames/s  ETA 4 s");
+  c.now += 0.15;
+  m.Update(30);  // within 0.2 s of the last draw: not drawn
+  c.now += 0.15;
+  m.Update(40);
+  c.now += 3.0;
+  m.Update(100);
+  m.Finish();                            // 4.3 s: 100 / 4.3 = 23.3 frames/s
+  EXPECT_EQ(Count(out.str(), '\r'), 4);  // 20, 40, 100 and the final line
+  const std::string drawn = Unpadded(out.str());
+  EXPECT_EQ(drawn.substr(drawn.find("\rkinematics  100 frames")),
+            "\rkinematics  100 frames  in 4.3 s  23 frames/s\n");
+  // A phase without updates that lasts longer than the delay: its final line.
+  out.str("");
+  m.Start("covariance", 0, "");
+  c.now += 2.9;
+  m.Finish();
+  EXPECT_EQ(out.str(), "\rcovariance  in 2.9 s\n");
+}
+
 TEST(ProgressMeter, NullStreamDrawsNothing) {
   FakeClock c;
   ProgressMeter m(nullptr, "x", 10, "frames", c.clock());
