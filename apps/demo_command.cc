@@ -99,8 +99,10 @@ int RunDemo() {
   std::vector<SessionManifest> sessions = {*session};
   StatusOr<RefineResult> refined =
       Refine(sessions, std::nullopt, refine_options, nullptr);
-  progress.reset();
-  if (!refined.ok()) return Fail(kName, refined.status().message());
+  if (!refined.ok()) {
+    progress.reset();  // an open phase's line ends before the message
+    return Fail(kName, refined.status().message());
+  }
   s = WriteCalibrationJson(out_dir + "/helmet_refined.json", refined->calibration);
   if (!s.ok()) return Fail(kName, s.message());
   std::printf("   solved in %.2f s (%d iterations); errors against truth, σ reported:\n",
@@ -129,8 +131,12 @@ int RunDemo() {
   Warnings report_warnings;
   s = ComputeKinematicsFile(refined->calibration, rest.front()->file_path,
                             rest.front()->gravity_in_helmet, verify.front()->file_path,
-                            out_dir + "/K_helmet_refined.csv", &report_warnings);
-  if (!s.ok()) return Fail(kName, s.message());
+                            out_dir + "/K_helmet_refined.csv", &report_warnings,
+                            progress.get());
+  if (!s.ok()) {
+    progress.reset();
+    return Fail(kName, s.message());
+  }
   ReportInputs report_inputs;
   report_inputs.session_paths = {session_path};
   report_inputs.calibration_path = out_dir + "/helmet_refined.json";
