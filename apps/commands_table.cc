@@ -90,7 +90,7 @@ const std::vector<Command>& Commands() {
        "else from the nearest axis of {H}.",
        {"session", "calibration", "measured", "reference", "nominal", "out",
         "verify_cutoff_hz", "verify_filter_order", "trim_s", "report_buckets", "quiet"},
-       RunReport},
+       RunReport, true},
       {"simulate", "a complete synthetic calibration campaign in the data contract",
        "shct simulate --out=DIR [--seed=N] [options]\n\n"
        "Writes helmet.yaml, the rigs, session.yaml, every trial, truth.json and "

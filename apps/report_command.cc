@@ -40,9 +40,12 @@ int RunReport() {
   options.verify.filter_order = FLAGS_verify_filter_order;
   options.verify.trim_s = FLAGS_trim_s;
   SHCT_CHECK_OPTIONS(kName, options);
+  std::unique_ptr<ProgressMeter> progress = MakeProgressMeter();
+  options.progress = progress.get();
   Warnings warnings;
   ReportStats stats;
   const Status s = WriteReport(in, options, FLAGS_out, &stats, &warnings);
+  progress.reset();
   if (!s.ok()) return Fail(kName, s.message());
   if (!FLAGS_quiet) {
     for (const Warning& w : warnings)

@@ -370,7 +370,7 @@ StatusOr<RefineData> CollectRefineData(const std::vector<SessionManifest>& sessi
                   !data.accelerometers.empty());
       }
     }
-    options.progress->Start("refine: trials", total, "trials");
+    options.progress->Start("reading trials", total, "trials");
   }
 
   for (size_t si = 0; si < sessions.size(); ++si) {

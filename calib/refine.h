@@ -236,7 +236,7 @@ struct RefineOptions {
   // Pass the gyro voltages of rig trials through the transfer function of the encoder
   // rate (header "Gyro voltages of rig trials"). false only to measure its effect.
   bool match_gyro_transfer = true;
-  // Not owned; null = silent. Phases "refine: trials" (trials read / used), "refine:
+  // Not owned; null = silent. Phases "reading trials" (read / used), "refine:
   // solver" (iterations / max max_iterations, note "cost c  |gradient| g"), "refine:
   // covariance" (no counts).
   ProgressMeter* progress = nullptr;

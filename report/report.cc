@@ -319,6 +319,7 @@ StatusOr<Json> BuildReportData(const ReportInputs& in,
   RefineOptions collect;
   collect.bin_frames = 1;
   collect.match_gyro_transfer = false;
+  collect.progress = options.progress;
   StatusOr<RefineData> data = CollectRefineData(sessions, collect, &collect_warnings);
   if (!data.ok()) return data.status();
   const HelmetDescription& helmet = sessions.front().helmet_description;

@@ -67,6 +67,7 @@
 
 #include "calib/verify.h"
 #include "core/calibration.h"
+#include "core/progress.h"
 #include "core/session.h"
 #include "core/status.h"
 
@@ -90,6 +91,9 @@ struct ReportOptions {
   double warn_residual_sigma = 3.0;
   // The verification (as `shct verify`).
   VerifyOptions verify;
+  // Not owned; null = silent. Shows the reading of the sessions' trials ("reading
+  // trials", CollectRefineData in calib/refine.h; core/progress.h).
+  ProgressMeter* progress = nullptr;
 
   Status Check() const;
 };

@@ -142,7 +142,7 @@ TEST_F(Progress, RefineShowsItsPhasesOnATerminal) {
   const CommandResult r = RunShctOnTerminal("refine --session=" + *dir_ +
                                             "/session.yaml --out=" + out + "/h.json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_TRUE(Has(r.err, "\rrefine: trials  0 / ")) << r.err;
+  EXPECT_TRUE(Has(r.err, "\rreading trials  0 / ")) << r.err;
   EXPECT_TRUE(Has(r.err, "\rrefine: solver  0 / max 50 iterations")) << r.err;
   EXPECT_TRUE(Has(r.err, "  cost ")) << r.err;
   EXPECT_TRUE(Has(r.err, "\rrefine: covariance  in ")) << r.err;
@@ -176,7 +176,7 @@ TEST_F(Progress, AnErrorStartsOnItsOwnLine) {
 TEST(ProgressHelp, SaysProgressIsForTerminalsOnly) {
   for (const char* cmd :
        {"kinematics", "dp-reference", "refine", "simulate", "demo", "inspect",
-        "calibrate-so", "calibrate-mp", "calibrate-dp", "calibrate-gyro"}) {
+        "calibrate-so", "calibrate-mp", "calibrate-dp", "calibrate-gyro", "report"}) {
     const auto r = RunShct(std::string(cmd) + " --help");
     EXPECT_TRUE(Has(r.out, "only when it is a terminal")) << cmd << "\n" << r.out;
   }
