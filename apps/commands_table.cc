@@ -25,24 +25,24 @@ const std::vector<Command>& Commands() {
        "Site positions from the so_wand trials (helmet pose from the markers by an "
        "optimal rigid fit, wand tip mapped into {H}, averaged) and per-channel "
        "sensitivity, axis and offset from the quasi-static so_motion trial.",
-       {"session", "out", "max_fit_rms_mm", "quiet"}, RunCalibrateSo},
+       {"session", "out", "max_fit_rms_mm", "quiet"}, RunCalibrateSo, true},
       {"calibrate-mp", "II: sensitivity, axis, offset from the single pendulum",
        "shct calibrate-mp --session=S.yaml --positions=A_so.json --out=A_mp.json\n\n"
        "Regresses each accelerometer on the specific force at its position (positions "
        "from --positions) over both mp trials (the two mountings).",
        {"session", "positions", "out", "encoder_cutoff_hz", "encoder_filter_order",
         "quiet"},
-       RunCalibrateMp},
+       RunCalibrateMp, true},
       {"calibrate-dp", "III: sensitivity, axis (static) + positions, offset (dynamic) on DP",
        "shct calibrate-dp --session=S.yaml --out=A_dp.json\n\n"
        "Sensitivity and axis from the frames at rest of the dp_static trial, then "
        "positions and offsets from the dp_dynamic trial (seed eq. 15).",
        {"session", "out", "encoder_cutoff_hz", "encoder_filter_order", "quiet"},
-       RunCalibrateDp},
+       RunCalibrateDp, true},
       {"calibrate-gyro", "IV: gyro sensitivity, axis, offset from the DP dynamic trial",
        "shct calibrate-gyro --session=S.yaml --out=G.json",
        {"session", "out", "encoder_cutoff_hz", "encoder_filter_order", "quiet"},
-       RunCalibrateGyro},
+       RunCalibrateGyro, true},
       {"save-cluster", "V: merge accelerometer cluster A and gyro cluster G",
        "shct save-cluster --accel=A_dp.json --gyro=G.json --out=helmet.json "
        "[--mat=helmet.mat]\n\n"
@@ -56,11 +56,11 @@ const std::vector<Command>& Commands() {
        "does not grow with its length). Output columns t, wdot_* (rad/s²), a_* "
        "(mm/s²), w_* (rad/s).",
        {"calibration", "rest", "rest_gravity_in_helmet", "trial", "out", "quiet"},
-       RunKinematics},
+       RunKinematics, true},
       {"dp-reference", "VII: encoder-only reference kinematics of the helmet on the DP",
        "shct dp-reference --rig=dp.yaml --trial=T.csv --out=K.csv",
        {"rig", "trial", "out", "encoder_cutoff_hz", "encoder_filter_order", "quiet"},
-       RunDpReference},
+       RunDpReference, true},
       {"verify", "VIII: RMSE between helmet and reference kinematics",
        "shct verify --measured=K1.csv --reference=K2.csv --out=rmse.json\n\n"
        "Both series are low-passed by the same zero-phase filter, the edges trimmed, "
@@ -100,7 +100,7 @@ const std::vector<Command>& Commands() {
        "else from the nearest axis of {H}.",
        {"session", "calibration", "measured", "reference", "nominal", "out",
         "verify_cutoff_hz", "verify_filter_order", "trim_s", "report_buckets", "quiet"},
-       RunReport},
+       RunReport, true},
       {"simulate", "a complete synthetic calibration campaign in the data contract",
        "shct simulate --out=DIR [--seed=N] [options]\n\n"
        "Writes helmet.yaml, the rigs, session.yaml, every trial, truth.json and "
@@ -109,12 +109,12 @@ const std::vector<Command>& Commands() {
        {"out", "seed", "sessions", "duration_scale", "mp_free_swing", "acc_noise_mv",
         "gyro_noise_mv", "marker_noise_mm", "encoder_resolution_deg", "adc_bits",
         "marker_outlier_fraction", "acc_spike_fraction", "offset_drift_v", "quiet"},
-       RunSimulate},
+       RunSimulate, true},
       {"inspect", "validate a session (or one trial) and describe its trials",
        "shct inspect --session=S.yaml | --trial=T.csv [--helmet=H.yaml] [--rig=R.yaml]\n\n"
        "Reads every trial without calibrating anything; exits non-zero listing every "
        "problem if anything is invalid.",
-       {"session", "trial", "helmet", "rig", "quiet"}, RunInspect},
+       {"session", "trial", "helmet", "rig", "quiet"}, RunInspect, true},
       {"demo", "simulate + the whole pipeline, prints a comparison with the truth",
        "shct demo [--out=DIR] [--seed=N]\n\n"
        "Simulates the default campaign (into a temporary folder unless --out), runs "
@@ -123,7 +123,7 @@ const std::vector<Command>& Commands() {
        "then the joint refinement: linear vs refined errors with their σ; writes "
        "out/report.html (`shct report` of the refined calibration, verified on "
        "dp_verify) and prints its path.",
-       {"out", "seed", "duration_scale", "quiet"}, RunDemo},
+       {"out", "seed", "duration_scale", "quiet"}, RunDemo, true},
   };
   return kCommands;
 }

@@ -35,7 +35,9 @@ void PrintToolHelp(std::ostream& os) {
 }
 
 void PrintCommandHelp(const Command& c, std::ostream& os) {
-  os << "usage: " << c.usage << "\n\nflags:\n";
+  os << "usage: " << c.usage << "\n\n";
+  if (c.shows_progress) os << kProgressHelp << "\n\n";
+  os << "flags:\n";
   for (const std::string& name : c.flags) {
     gflags::CommandLineFlagInfo info;
     if (!gflags::GetCommandLineFlagInfo(name.c_str(), &info)) continue;
@@ -60,6 +62,26 @@ int Fail(const std::string& command, const std::string& message) {
 }
 
 bool ShowProgress() { return !FLAGS_quiet && ::isatty(STDERR_FILENO) == 1; }
+
+std::unique_ptr<ProgressMeter> MakeProgressMeter() {
+  if (!ShowProgress()) return nullptr;
+  auto meter = std::make_unique<ProgressMeter>(&std::cerr);
+  // Work shorter than this leaves no line; SHCT_PROGRESS_DELAY (seconds, ≥ 0) overrides
+  // it, as GIT_PROGRESS_DELAY does for git (the tests set 0).
+  double delay_s = kProgressDelaySeconds;
+  if (const char* env = std::getenv("SHCT_PROGRESS_DELAY")) {
+    char* end = nullptr;
+    const double v = std::strtod(env, &end);
+    if (end != env && *end == '\0' && v >= 0.0 && v < 1e6) delay_s = v;
+  }
+  meter->set_delay_seconds(delay_s);
+  return meter;
+}
+
+const char kProgressHelp[] =
+    "Progress (done / total, rate, ETA) is drawn on stderr only when it is a terminal, "
+    "for work lasting over 1 s (SHCT_PROGRESS_DELAY=seconds changes that); nothing in "
+    "pipes, files or with --quiet.";
 
 int Main(int argc, char** argv) {
   if (argc < 2 || !strcmp(argv[1], "help") || !strcmp(argv[1], "--help") ||

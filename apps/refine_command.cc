@@ -35,15 +35,17 @@ int RunRefine() {
     return Fail(kName, "--loss=" + FLAGS_loss + ": expected huber, cauchy or none");
   options.loss_scale_sigma = FLAGS_loss_scale_sigma;
   options.bin_frames = FLAGS_bin_frames;
-  options.progress = !FLAGS_quiet;
   options.rig.encoder_zeros = FLAGS_refine_encoder_zeros;
   options.rig.mount_rotation = FLAGS_refine_mount_rotation;
   options.rig.mount_origin = FLAGS_refine_mount_origin;
   options.rig.dp_slider = FLAGS_refine_dp_slider;
   options.rig.max_passes = FLAGS_rig_max_passes;
   SHCT_CHECK_OPTIONS(kName, options);
+  std::unique_ptr<ProgressMeter> progress = MakeProgressMeter();
+  options.progress = progress.get();
   Warnings warnings;
   StatusOr<RefineResult> r = Refine(sessions, init, options, &warnings);
+  progress.reset();
   if (!r.ok()) return Fail(kName, r.status().message());
   const Status s = WriteCalibrationJson(FLAGS_out, r->calibration);
   if (!s.ok()) return Fail(kName, s.message());

@@ -198,6 +198,7 @@
 #include "calib/rig_parameters.h"
 #include "calib/so_calibration.h"
 #include "core/calibration.h"
+#include "core/progress.h"
 #include "core/session.h"
 #include "core/status.h"
 #include "models/cost_functions.h"
@@ -253,8 +254,10 @@ struct RefineOptions {
   bool match_gyro_transfer = true;
   // Optional rig parameters (header "Rig parameters"; all off by default).
   RigParameterOptions rig;
-  // Print "iteration k  cost c  |gradient| g" on stderr after each solver iteration.
-  bool progress = false;
+  // Not owned; null = silent. Phases "reading trials" (read / used), "refine:
+  // solver" (iterations / max max_iterations, note "cost c  |gradient| g"), "refine:
+  // covariance" (no counts).
+  ProgressMeter* progress = nullptr;
 
   Status Check() const;
 };
