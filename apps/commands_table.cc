@@ -86,7 +86,7 @@ const std::vector<Command>& Commands() {
        {"session", "init", "out", "loss", "loss_scale_sigma", "refine_encoder_zeros",
         "refine_mount_rotation", "refine_mount_origin", "refine_dp_slider",
         "rig_max_passes", "bin_frames", "quiet"},
-       RunRefine},
+       RunRefine, true},
       {"report", "a self-contained offline HTML report of a calibration and its verification",
        "shct report --session=S.yaml[,S2.yaml ...] --calibration=helmet.json "
        "[--measured=K_helmet.csv --reference=K_reference.csv] [--nominal=N.json] "

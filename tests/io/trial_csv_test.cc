@@ -118,8 +118,9 @@ Result ReadAllWays(const std::string& content, const TrialReadOptions& options =
         streamed.columns[k].insert(streamed.columns[k].end(), chunk.columns[k].begin(),
                                    chunk.columns[k].end());
     }
-    if (stream_status.ok())
+    if (stream_status.ok()) {
       EXPECT_EQ(Messages((*stream)->TakeWarnings()), Messages(r.warnings));
+    }
   }
   EXPECT_EQ(stream_status.message(), r.trial.status().message());
   if (stream_status.ok() && r.trial.ok()) ExpectSameTrial(streamed, *r.trial, "stream");
