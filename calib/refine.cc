@@ -267,6 +267,27 @@ std::vector<T> BinMean(const std::vector<T>& x,
   return out;
 }
 
+// Bin means of a struct's two members a0_minus_g and W (AccelerometerFrame and its
+// rig-parameter Jacobian AccelerometerFrameJacobian).
+template <typename Frame>
+std::vector<Frame> BinMeanOfMembers(const std::vector<Frame>& x,
+                                    const std::vector<std::pair<size_t, size_t>>& bins) {
+  std::vector<decltype(Frame::a0_minus_g)> a(x.size());
+  std::vector<decltype(Frame::W)> w(x.size());
+  for (size_t f = 0; f < x.size(); ++f) {
+    a[f] = x[f].a0_minus_g;
+    w[f] = x[f].W;
+  }
+  a = BinMean(a, bins);
+  w = BinMean(w, bins);
+  std::vector<Frame> out(bins.size());
+  for (size_t k = 0; k < bins.size(); ++k) {
+    out[k].a0_minus_g = a[k];
+    out[k].W = w[k];
+  }
+  return out;
+}
+
 }  // namespace
 
 RefineTrial BinRefineTrial(const RefineTrial& t, int m) {
@@ -277,16 +298,7 @@ RefineTrial BinRefineTrial(const RefineTrial& t, int m) {
   CHECK(t.frames.size() == t.source_frame.size());
   b.bin_frames = t.bin_frames * m;
   // Every per-frame array of RefineTrial, averaged (the models are linear in each).
-  std::vector<Eigen::Vector3d> a0(t.frames.size());
-  std::vector<Eigen::Matrix3d> W(t.frames.size());
-  for (size_t f = 0; f < t.frames.size(); ++f) {
-    a0[f] = t.frames[f].a0_minus_g;
-    W[f] = t.frames[f].W;
-  }
-  a0 = BinMean(a0, bins);
-  W = BinMean(W, bins);
-  b.frames.resize(bins.size());
-  for (size_t k = 0; k < bins.size(); ++k) b.frames[k] = {a0[k], W[k]};
+  b.frames = BinMeanOfMembers(t.frames, bins);
   if (!t.omega_rad_s.empty()) b.omega_rad_s = BinMean(t.omega_rad_s, bins);
   if (!t.t_s.empty()) b.t_s = BinMean(t.t_s, bins);
   for (size_t i = 0; i < t.acc_v.size(); ++i) b.acc_v[i] = BinMean(t.acc_v[i], bins);
@@ -296,16 +308,7 @@ RefineTrial BinRefineTrial(const RefineTrial& t, int m) {
   // mean of f(p₀) + J δp is mean f(p₀) + (mean J) δp.
   if (!t.frame_jacobians.empty()) {
     CHECK(t.frame_jacobians.size() == t.frames.size());
-    std::vector<Eigen::Matrix<double, 3, kMaxRigParameters>> ja(t.frames.size());
-    std::vector<Eigen::Matrix<double, 9, kMaxRigParameters>> jw(t.frames.size());
-    for (size_t f = 0; f < t.frames.size(); ++f) {
-      ja[f] = t.frame_jacobians[f].a0_minus_g;
-      jw[f] = t.frame_jacobians[f].W;
-    }
-    ja = BinMean(ja, bins);
-    jw = BinMean(jw, bins);
-    b.frame_jacobians.resize(bins.size());
-    for (size_t k = 0; k < bins.size(); ++k) b.frame_jacobians[k] = {ja[k], jw[k]};
+    b.frame_jacobians = BinMeanOfMembers(t.frame_jacobians, bins);
   }
   if (!t.omega_jacobians.empty()) b.omega_jacobians = BinMean(t.omega_jacobians, bins);
   b.source_frame.resize(bins.size());
