@@ -4,7 +4,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh --test
+# 10 s per fuzzer keeps CI (2 cores, fresh machine, Chromium installed for the report
+# test) near 11 minutes; `bash scripts/fuzz.sh 600` fuzzes for real.
 if [[ -f scripts/fuzz.sh ]]; then
-  bash scripts/fuzz.sh "${SHCT_FUZZ_SECONDS:-20}"
+  bash scripts/fuzz.sh "${SHCT_FUZZ_SECONDS:-10}"
 fi
 cd build && ctest --output-on-failure -j"$(nproc)"
