@@ -111,15 +111,18 @@
 // do not excite is a rank problem and is reported (RefineResult::unobservable), never
 // hidden.
 //
-// Structure and solver. Channels share no parameter (the kinematics are inputs), so the
-// problem is block-diagonal: one block per channel of 1 + 2 (tangent of n) + 3 (r,
-// accelerometers only) + sessions parameters, ~20 × 8 in all, against 10⁵–10⁶
-// residuals (2.6e5 for the default campaign binned by 5, 1.3e6 unbinned). It is solved as ONE ceres::Problem (so that rig parameters can be shared
-// later) with SPARSE_NORMAL_CHOLESKY: the Jacobian is stored block-sparse (8 non-zeros
-// per row, memory O(rows)), and JᵀJ is block-diagonal, so its Cholesky factor has no
-// fill-in. DENSE_QR / DENSE_NORMAL_CHOLESKY would store the Jacobian densely (rows ×
-// 160 doubles: ~1 GB for a full campaign); DENSE_SCHUR needs an elimination structure
-// this problem does not have. num_threads Jacobian evaluation threads.
+// Structure and solver. Without rig parameters channels share no parameter (the
+// kinematics are inputs), so the problem is block-diagonal: one block per channel of
+// 1 + 2 (tangent of n) + 3 (r, accelerometers only) + sessions parameters, ~20 × 8 in
+// all, against 10⁵–10⁶ residuals (2.6e5 for the default campaign binned by 5, 1.3e6
+// unbinned). It is solved as ONE ceres::Problem, so that the optional rig parameters
+// (calib/rig_parameters.h) are shared by every channel of their rig's trials, with
+// SPARSE_NORMAL_CHOLESKY: the Jacobian is stored block-sparse (8 non-zeros per row,
+// memory O(rows)), and JᵀJ is block-diagonal (bordered by the few rig columns when
+// they are on), so its Cholesky factor has (almost) no fill-in. DENSE_QR /
+// DENSE_NORMAL_CHOLESKY would store the Jacobian densely (rows × 160 doubles: ~0.3 GB
+// binned, ~1.6 GB unbinned); DENSE_SCHUR needs an elimination structure this problem
+// does not have. num_threads Jacobian evaluation threads.
 //
 // Covariance (ceres::Covariance, SPARSE_QR, loss applied) on a usable solution only
 // (Summary::IsSolutionUsable()): per channel the full covariance of its parameters, in
