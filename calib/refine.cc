@@ -18,6 +18,7 @@
 #include "calib/rig_regression.h"
 #include "calib/session_trials.h"
 #include "core/units.h"
+#include "estimators/normal_matrix.h"
 #include "models/geometry.h"
 
 namespace shct {
@@ -1098,20 +1099,9 @@ static StatusOr<RefineResult> RefinePass(const std::vector<SessionManifest>& ses
   // Whitened normal matrix JᵀJ of one channel in its tangent coordinates (loss applied,
   // as ceres::Covariance uses it); false if the evaluation fails.
   auto normal_matrix = [&](const ChannelBlocks& cb, Eigen::MatrixXd* JtJ) {
-    ceres::Problem::EvaluateOptions eo;
-    eo.parameter_blocks = cb.blocks;
-    eo.residual_blocks = cb.gyro ? gyro_blocks[cb.index] : acc_blocks[cb.index];
-    eo.apply_loss_function = true;
-    eo.num_threads = options.num_threads;
-    ceres::CRSMatrix J;
-    if (!problem.Evaluate(eo, nullptr, nullptr, nullptr, &J)) return false;
-    *JtJ = Eigen::MatrixXd::Zero(J.num_cols, J.num_cols);
-    for (int row = 0; row < J.num_rows; ++row) {
-      for (int p = J.rows[row]; p < J.rows[row + 1]; ++p)
-        for (int q = J.rows[row]; q < J.rows[row + 1]; ++q)
-          (*JtJ)(J.cols[p], J.cols[q]) += J.values[p] * J.values[q];
-    }
-    return true;
+    return NormalMatrix(&problem, cb.blocks,
+                        cb.gyro ? gyro_blocks[cb.index] : acc_blocks[cb.index],
+                        /*apply_loss=*/true, options.num_threads, JtJ);
   };
   // Tangent names: S, n_t1, n_t2, (r_x, r_y, r_z), O.*
   auto tangent_names = [&](const ChannelBlocks& cb) {

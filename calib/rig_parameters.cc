@@ -1,6 +1,5 @@
 #include "calib/rig_parameters.h"
 
-#include <ceres/crs_matrix.h>
 #include <ceres/manifold.h>
 #include <glog/logging.h>
 
@@ -12,6 +11,7 @@
 
 #include "calib/rig_regression.h"
 #include "core/units.h"
+#include "estimators/normal_matrix.h"
 #include "models/rig_kinematics.h"
 
 namespace shct {
@@ -206,21 +206,13 @@ std::vector<std::string> HoldUnobservableRigParameters(
   if (nr == 0) return messages;
   Eigen::MatrixXd Hrr = Eigen::MatrixXd::Zero(nr, nr), S = Eigen::MatrixXd::Zero(nr, nr);
   for (const ChannelResidualBlocks& ch : channels) {
-    ceres::Problem::EvaluateOptions eo;
-    eo.parameter_blocks = ch.blocks;
-    eo.parameter_blocks.insert(eo.parameter_blocks.end(), rig_blocks.begin(),
-                               rig_blocks.end());
-    eo.residual_blocks = ch.residuals;
-    eo.apply_loss_function = false;
-    eo.num_threads = num_threads;
-    ceres::CRSMatrix J;
-    if (!problem->Evaluate(eo, nullptr, nullptr, nullptr, &J)) continue;
-    const int nc = J.num_cols - nr;
-    Eigen::MatrixXd H = Eigen::MatrixXd::Zero(J.num_cols, J.num_cols);
-    for (int row = 0; row < J.num_rows; ++row)
-      for (int p = J.rows[row]; p < J.rows[row + 1]; ++p)
-        for (int q = J.rows[row]; q < J.rows[row + 1]; ++q)
-          H(J.cols[p], J.cols[q]) += J.values[p] * J.values[q];
+    std::vector<double*> blocks = ch.blocks;
+    blocks.insert(blocks.end(), rig_blocks.begin(), rig_blocks.end());
+    Eigen::MatrixXd H;
+    if (!NormalMatrix(problem, blocks, ch.residuals, /*apply_loss=*/false, num_threads,
+                      &H))
+      continue;
+    const int nc = static_cast<int>(H.cols()) - nr;
     const Eigen::MatrixXd Hcc = H.topLeftCorner(nc, nc);
     const Eigen::MatrixXd Hcr = H.topRightCorner(nc, nr);
     // H_cc⁺ by a column-scaled eigen-decomposition (a channel may be rank deficient).
