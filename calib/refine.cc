@@ -685,6 +685,13 @@ double FallbackOffset(const RefineData& data,
   return o.empty() ? 0.0 : Median(o);
 }
 
+// Provenance "timing_s": the phases of RefineResult::Timing, s.
+nlohmann::ordered_json TimingJson(const RefineResult::Timing& t) {
+  return {{"collect", t.collect}, {"init", t.init},
+          {"build", t.build},     {"solve", t.solve},
+          {"covariance", t.covariance}, {"total", t.total}};
+}
+
 std::string Num(double v) {
   char b[48];
   std::snprintf(b, sizeof b, "%.3g", v);
@@ -1425,9 +1432,7 @@ static StatusOr<RefineResult> RefinePass(const std::vector<SessionManifest>& ses
                   {"frames_per_residual", bins}};
   timing.total = since(t_start);
   result.timing = timing;
-  x["timing_s"] = {{"collect", timing.collect},       {"init", timing.init},
-                   {"build", timing.build},           {"solve", timing.solve},
-                   {"covariance", timing.covariance}, {"total", timing.total}};
+  x["timing_s"] = TimingJson(timing);
   cal.provenance = provenance.ToJson();
   result.calibration = std::move(cal);
   return result;
@@ -1495,10 +1500,7 @@ StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
   RefineResult& out = *result;
   // Every pass's time (the calibration's other figures are the last pass's).
   out.timing = timing;
-  out.calibration.provenance["timing_s"] = {
-      {"collect", timing.collect}, {"init", timing.init},
-      {"build", timing.build},     {"solve", timing.solve},
-      {"covariance", timing.covariance}, {"total", timing.total}};
+  out.calibration.provenance["timing_s"] = TimingJson(timing);
   out.initial = *first_initial;
   if (passes > 1) {  // the rig slots held on the first pass, then this pass's own
     std::vector<std::string> u = rig_messages;
@@ -1533,17 +1535,7 @@ StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
     nlohmann::ordered_json held = nlohmann::ordered_json::array();
     for (int k = 0; k < kMaxRigParameters; ++k) {
       if (!rig.selected[k]) continue;
-      double nominal = 0.0;
-      if (k == kRigZero1) nominal = rig.nominal.joints[0].zero_deg;
-      if (k == kRigZero2) nominal = rig.nominal.joints[1].zero_deg;
-      if (k >= kRigOriginX && k <= kRigOriginZ)
-        nominal = rig.nominal.mount.origin_mm[k - kRigOriginX];
-      if (k == kRigSlider) {
-        const RevoluteJoint& last = rig.nominal.joints.back();
-        const Eigen::Vector3d u = last.axis.normalized();
-        const Eigen::Vector3d v = rig.nominal.mount.origin_mm - last.point_mm;
-        nominal = (v - u * u.dot(v)).norm();
-      }
+      const double nominal = RigSlotNominal(rig, k);
       nlohmann::ordered_json e = {{"nominal", nominal},
                                   {"refined", nominal + rig.p[k]},
                                   {"correction", rig.p[k]}};

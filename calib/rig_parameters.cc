@@ -75,6 +75,15 @@ bool RigParameters::AnyFree() const {
   return false;
 }
 
+double RigSlotNominal(const RigParameters& rig, int slot) {
+  if (slot == kRigZero1) return rig.nominal.joints[0].zero_deg;
+  if (slot == kRigZero2) return rig.nominal.joints[1].zero_deg;
+  if (slot >= kRigOriginX && slot <= kRigOriginZ)
+    return rig.nominal.mount.origin_mm[slot - kRigOriginX];
+  if (slot == kRigSlider) return rig.slider_mm;
+  return 0.0;
+}
+
 RigDescription ApplyRigParameters(const RigParameters& rig, const RigVector& p) {
   RigDescription d = rig.nominal;
   if (!d.joints.empty()) d.joints[0].zero_deg += p[kRigZero1];
@@ -131,6 +140,7 @@ StatusOr<std::vector<RigParameters>> CollectRigParameters(
                             "--refine_dp_slider: the mount origin lies on the second "
                             "axis (no slider direction)");
         r.slider_direction = d.normalized();
+        r.slider_mm = d.norm();
         r.selected[kRigSlider] = true;
       }
       rigs.push_back(r);

@@ -148,6 +148,7 @@ struct RigParameters {
   std::string name;        // as written in the manifest (first use)
   RigDescription nominal;  // as read
   Eigen::Vector3d slider_direction = Eigen::Vector3d::Zero();  // d̂ (header), last link
+  double slider_mm = 0.0;  // |d|: the nominal slider offset of the origin from the axis
   std::array<bool, kMaxRigParameters> selected{};  // by the flags and the rig's joints
   std::array<bool, kMaxRigParameters> held{};      // found unobservable: held at p
   RigVector p{};      // current estimate, offset from nominal (p₀ of the header)
@@ -160,6 +161,11 @@ struct RigParameters {
   bool Free(int slot) const { return selected[slot] && !held[slot]; }
   bool AnyFree() const;
 };
+
+// The nominal value of a slot in its unit, from rig.nominal: the zero_deg of a joint,
+// an origin coordinate, the slider offset |d|; 0 for the mount rotation (a rotation
+// relative to the nominal mount).
+double RigSlotNominal(const RigParameters& rig, int slot);
 
 // The description with the offsets p (slot units) applied to rig.nominal (header).
 RigDescription ApplyRigParameters(const RigParameters& rig, const RigVector& p);
