@@ -72,10 +72,9 @@ Status VerifyOptions::Check() const {
   return Status::Ok();
 }
 
-StatusOr<VerificationResult> Verify(const KinematicsSeries& measured,
-                                    const KinematicsSeries& reference,
-                                    const VerifyOptions& options,
-                                    VerificationResult* reference_rms) {
+StatusOr<VerificationSeries> PairAndFilter(const KinematicsSeries& measured,
+                                           const KinematicsSeries& reference,
+                                           const VerifyOptions& options) {
   SHCT_RETURN_IF_ERROR(options.Check());
   SHCT_RETURN_IF_ERROR(CheckSeries(measured, "measured"));
   SHCT_RETURN_IF_ERROR(CheckSeries(reference, "reference"));
@@ -133,19 +132,34 @@ StatusOr<VerificationResult> Verify(const KinematicsSeries& measured,
     const Status s = filter.Check(rate_hz);
     if (!s.ok()) return Status::Error("verify: " + s.message());
   }
-  std::array<std::vector<double>, 9> c, e;  // measured, reference components
+  VerificationSeries v;
+  v.measured_first = i0;
+  v.reference_first = j0;
+  v.trim = trim;
+  v.rate_hz = rate_hz;
+  v.t.resize(n);
+  for (size_t f = 0; f < n; ++f) v.t[f] = measured[i0 + f].t;
   for (int k = 0; k < 9; ++k) {
-    c[k].resize(n);
-    e[k].resize(n);
+    v.raw_measured[k].resize(n);
+    v.raw_reference[k].resize(n);
     for (size_t f = 0; f < n; ++f) {
-      c[k][f] = Component(measured[i0 + f], k);
-      e[k][f] = Component(reference[j0 + f], k);
+      v.raw_measured[k][f] = Component(measured[i0 + f], k);
+      v.raw_reference[k][f] = Component(reference[j0 + f], k);
     }
-    if (filter.Enabled()) {
-      c[k] = LowPassZeroPhase(c[k], rate_hz, filter);
-      e[k] = LowPassZeroPhase(e[k], rate_hz, filter);
-    }
+    v.measured[k] = filter.Enabled() ? LowPassZeroPhase(v.raw_measured[k], rate_hz, filter)
+                                     : v.raw_measured[k];
+    v.reference[k] = filter.Enabled()
+                         ? LowPassZeroPhase(v.raw_reference[k], rate_hz, filter)
+                         : v.raw_reference[k];
   }
+  return v;
+}
+
+VerificationResult VerificationRmse(const VerificationSeries& paired,
+                                    VerificationResult* reference_rms) {
+  const std::array<std::vector<double>, 9>& c = paired.measured;
+  const std::array<std::vector<double>, 9>& e = paired.reference;
+  const size_t n = paired.t.size(), trim = paired.trim;
 
   // ---- RMSE (seed eq. 30–32) and per axis; reference rms.
   std::array<double, 3> norm_sq{}, ref_norm_sq{};
@@ -182,6 +196,15 @@ StatusOr<VerificationResult> Verify(const KinematicsSeries& measured,
   fill(norm_sq, axis_sq, &result);
   if (reference_rms != nullptr) fill(ref_norm_sq, ref_axis_sq, reference_rms);
   return result;
+}
+
+StatusOr<VerificationResult> Verify(const KinematicsSeries& measured,
+                                    const KinematicsSeries& reference,
+                                    const VerifyOptions& options,
+                                    VerificationResult* reference_rms) {
+  StatusOr<VerificationSeries> paired = PairAndFilter(measured, reference, options);
+  if (!paired.ok()) return paired.status();
+  return VerificationRmse(*paired, reference_rms);
 }
 
 std::string FormatVerification(const VerificationResult& rmse,

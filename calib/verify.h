@@ -36,7 +36,9 @@
 // half a sample, every following pair must too (else an error naming both frames); the
 // comparison covers the span both series share.
 
+#include <array>
 #include <string>
+#include <vector>
 
 #include "core/kinematics.h"
 #include "core/status.h"
@@ -66,6 +68,26 @@ struct VerifyOptions {
 StatusOr<VerificationResult> Verify(const KinematicsSeries& measured,
                                     const KinematicsSeries& reference,
                                     const VerifyOptions& options,
+                                    VerificationResult* reference_rms = nullptr);
+
+// The frames Verify compares, as it compares them: paired by t (measured frames
+// measured_first …, reference frames reference_first …, t the measured times), the 9
+// components ω̇ (0–2), a₀ − g (3–5), ω (6–8) as read (raw_*) and after the low-pass
+// (measured, reference: what the RMSE is taken of, over [trim, n − trim)). Errors:
+// those of Verify.
+struct VerificationSeries {
+  size_t measured_first = 0, reference_first = 0;
+  size_t trim = 0;       // frames dropped at each end for the RMSE
+  double rate_hz = 0.0;  // 1 / the reference's mean interval
+  std::vector<double> t;
+  std::array<std::vector<double>, 9> raw_measured, raw_reference;
+  std::array<std::vector<double>, 9> measured, reference;
+};
+StatusOr<VerificationSeries> PairAndFilter(const KinematicsSeries& measured,
+                                           const KinematicsSeries& reference,
+                                           const VerifyOptions& options);
+// The RMSEs of Verify (= PairAndFilter, then this) from the paired, filtered series.
+VerificationResult VerificationRmse(const VerificationSeries& paired,
                                     VerificationResult* reference_rms = nullptr);
 
 // A table, one row per quantity (ω̇ rad/s², a₀ − g mm/s², ω rad/s): RMSE of the

@@ -93,31 +93,6 @@ Json HistogramJson(const std::vector<double>& v, size_t bins, double scale) {
   return Json{{"lo", h.lo}, {"hi", h.hi}, {"counts", counts}};
 }
 
-// Frames paired by t as calib/verify.cc pairs them (that succeeded before this runs):
-// from the first pair within half a sample, then one to one.
-void PairFrames(const KinematicsSeries& m,
-                const KinematicsSeries& r,
-                size_t* i0,
-                size_t* j0,
-                size_t* n) {
-  const double dt = (r.back().t - r.front().t) / static_cast<double>(r.size() - 1);
-  size_t i = 0, j = 0;
-  while (i < m.size() && j < r.size() && std::abs(m[i].t - r[j].t) > 0.5 * dt) {
-    if (m[i].t < r[j].t) {
-      ++i;
-    } else {
-      ++j;
-    }
-  }
-  *i0 = i;
-  *j0 = j;
-  *n = (i < m.size() && j < r.size()) ? std::min(m.size() - i, r.size() - j) : 0;
-}
-
-double Component(const KinematicsSample& s, int k) {
-  return k < 3 ? s.wdot[k] : (k < 6 ? s.a[k - 3] : s.w[k - 6]);
-}
-
 struct QuantityInfo {
   const char* key;
   const char* label;
@@ -135,12 +110,15 @@ StatusOr<Json> VerificationData(const ReportInputs& in,
   if (!measured.ok()) return measured.status();
   StatusOr<KinematicsSeries> reference = ReadKinematicsCsv(in.reference_path);
   if (!reference.ok()) return reference.status();
-  VerificationResult ref_rms;
-  StatusOr<VerificationResult> rmse =
-      Verify(*measured, *reference, options.verify, &ref_rms);
-  if (!rmse.ok())
+  // The frames Verify compares, exactly as it compares them: the table and the plots.
+  StatusOr<VerificationSeries> paired =
+      PairAndFilter(*measured, *reference, options.verify);
+  if (!paired.ok())
     return Status::Error(in.measured_path + " vs " + in.reference_path + ": " +
-                         rmse.status().message());
+                         paired.status().message());
+  VerificationResult ref_rms;
+  const VerificationResult rmse_value = VerificationRmse(*paired, &ref_rms);
+  const VerificationResult* rmse = &rmse_value;
   // The RMSE table.
   Json rows = Json::array();
   const double norms[3] = {rmse->wdot_norm, rmse->a_norm, rmse->w_norm};
@@ -167,19 +145,9 @@ StatusOr<Json> VerificationData(const ReportInputs& in,
       {"rows", rows}};
 
   // Time series over the paired frames.
-  size_t i0 = 0, j0 = 0, n = 0;
-  PairFrames(*measured, *reference, &i0, &j0, &n);
-  std::vector<double> t(n);
-  std::array<std::vector<double>, 9> c, e;
-  for (size_t f = 0; f < n; ++f) t[f] = (*measured)[i0 + f].t;
-  for (int k = 0; k < 9; ++k) {
-    c[k].resize(n);
-    e[k].resize(n);
-    for (size_t f = 0; f < n; ++f) {
-      c[k][f] = Component((*measured)[i0 + f], k);
-      e[k][f] = Component((*reference)[j0 + f], k);
-    }
-  }
+  const std::vector<double>& t = paired->t;
+  const std::array<std::vector<double>, 9>& c = paired->raw_measured;
+  const std::array<std::vector<double>, 9>& e = paired->raw_reference;
   Json quantities = Json::array();
   for (int q = 0; q < 3; ++q) {
     std::vector<const std::vector<double>*> s;
@@ -199,11 +167,7 @@ StatusOr<Json> VerificationData(const ReportInputs& in,
                           {"reference", ref}});
   }
   // The error as the RMSE sees it: both filtered alike, the trimmed span.
-  const double rate_hz = (n > 1) ? (n - 1) / (t.back() - t.front()) : 1.0;
-  LowPassOptions filter;
-  filter.order = options.verify.filter_order;
-  filter.cutoff_hz = options.verify.cutoff_hz;
-  const size_t trim = static_cast<size_t>(std::llround(options.verify.trim_s * rate_hz));
+  const size_t n = t.size(), trim = paired->trim;
   Json errors = Json::array();
   if (n > 2 * trim + 1) {
     std::vector<double> te(t.begin() + trim, t.end() - trim);
@@ -211,11 +175,8 @@ StatusOr<Json> VerificationData(const ReportInputs& in,
       std::array<std::vector<double>, 3> d;
       std::vector<const std::vector<double>*> s;
       for (int k = 0; k < 3; ++k) {
-        std::vector<double> cf = c[3 * q + k], ef = e[3 * q + k];
-        if (filter.Enabled() && filter.Check(rate_hz).ok()) {
-          cf = LowPassZeroPhase(cf, rate_hz, filter);
-          ef = LowPassZeroPhase(ef, rate_hz, filter);
-        }
+        const std::vector<double>& cf = paired->measured[3 * q + k];
+        const std::vector<double>& ef = paired->reference[3 * q + k];
         d[k].resize(te.size());
         for (size_t f = 0; f < te.size(); ++f) d[k][f] = cf[trim + f] - ef[trim + f];
         s.push_back(&d[k]);

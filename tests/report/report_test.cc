@@ -200,6 +200,35 @@ TEST_F(ReportOnCampaign, TheVerificationShowsAKnownBias) {
   EXPECT_EQ((*data)["verification"]["quantities"].size(), 3u);
 }
 
+TEST_F(ReportOnCampaign, ThePlottedErrorIsWhatTheRmseTableMeasures) {
+  // Measured = exact + 50 mm/s² · sin(2π · 1 Hz · t) on a_x. The 1 Hz error passes the
+  // 5 Hz low-pass with gain 1 − 3e-6, so the a_x RMSE is 50/√2 = 35.36 mm/s² up to the
+  // non-integer number of periods in the ~9 s compared (≤ 1/(2π·9 s·1 Hz) ≈ 2 %). The
+  // plotted error series, drawn raw (buckets above its length), must have exactly the
+  // table's rms: both come from the same paired, filtered, trimmed frames, rounded for
+  // display to 5 significant digits (relative 1e-5 per value).
+  StatusOr<KinematicsSeries> exact = ReadKinematicsCsv(*dir_ + "/dp_verify_truth.csv");
+  ASSERT_TRUE(exact.ok()) << exact.status().message();
+  KinematicsSeries wavy = *exact;
+  for (KinematicsSample& s : wavy) s.a.x() += 50.0 * std::sin(2.0 * M_PI * s.t);
+  ASSERT_TRUE(WriteKinematicsCsv(*dir_ + "/K_wavy.csv", wavy).ok());
+  ReportInputs in = Inputs(*dir_ + "/truth.json");
+  in.measured_path = *dir_ + "/K_wavy.csv";
+  in.reference_path = *dir_ + "/dp_verify_truth.csv";
+  ReportOptions options;
+  options.max_buckets = 1000000;
+  StatusOr<Json> data = BuildReportData(in, options, nullptr);
+  ASSERT_TRUE(data.ok()) << data.status().message();
+  const double table = (*data)["summary"]["verification"]["rows"][1]["xyz"][0].get<double>();
+  EXPECT_NEAR(table, 50.0 / std::sqrt(2.0), 0.02 * 50.0 / std::sqrt(2.0));
+  const Json& plotted = (*data)["verification"]["errors"][1]["series"][0];
+  ASSERT_EQ(plotted.size(),
+            (*data)["summary"]["verification"]["frames"].get<size_t>());
+  double ss = 0.0;
+  for (const Json& v : plotted) ss += v.get<double>() * v.get<double>();
+  EXPECT_NEAR(std::sqrt(ss / plotted.size()), table, 1e-4 * table);
+}
+
 TEST_F(ReportOnCampaign, StringsFromTheInputsCannotBreakThePage) {
   // A session name with markup: it must come back intact from the JSON and never
   // appear raw in the page.
