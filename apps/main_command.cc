@@ -72,7 +72,13 @@ std::unique_ptr<ProgressMeter> MakeProgressMeter() {
   if (const char* env = std::getenv("SHCT_PROGRESS_DELAY")) {
     char* end = nullptr;
     const double v = std::strtod(env, &end);
-    if (end != env && *end == '\0' && v >= 0.0 && v < 1e6) delay_s = v;
+    if (end != env && *end == '\0' && v >= 0.0) {  // inf: never draw
+      delay_s = v;
+    } else {
+      std::cerr << "shct: SHCT_PROGRESS_DELAY=\"" << env
+                << "\": expected seconds >= 0; using " << kProgressDelaySeconds << " s"
+                << std::endl;
+    }
   }
   meter->set_delay_seconds(delay_s);
   return meter;

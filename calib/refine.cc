@@ -749,14 +749,8 @@ static StatusOr<RefineResult> RefinePass(const std::vector<SessionManifest>& ses
     gyro_init = gr->calibration;
   }
   const Calibration& acc_source = init ? *init : *dp_init;
-  auto session_offset = [&](const Calibration& c, int k,
-                            const std::string& ch) -> std::optional<double> {
-    for (const SessionOffsets& so : c.session_offsets) {
-      if (so.session != data.sessions[k]) continue;
-      for (const auto& [name, off] : so.channels)
-        if (name == ch) return off.offset;
-    }
-    return std::nullopt;
+  auto session_offset = [&](const Calibration& c, int k, const std::string& ch) {
+    return c.SessionOffset(data.sessions[k], ch);
   };
   for (size_t i = 0; i < na; ++i) {
     const AccelerometerCalibration* a =

@@ -15,4 +15,14 @@ const GyroscopeCalibration* Calibration::FindGyroscope(const std::string& channe
   return nullptr;
 }
 
+std::optional<double> Calibration::SessionOffset(const std::string& session,
+                                                 const std::string& channel) const {
+  for (const SessionOffsets& so : session_offsets) {
+    if (so.session != session) continue;
+    for (const auto& [name, off] : so.channels)
+      if (name == channel) return off.offset;
+  }
+  return std::nullopt;
+}
+
 }  // namespace shct

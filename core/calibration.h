@@ -67,6 +67,9 @@ struct Calibration {
 
   const AccelerometerCalibration* FindAccelerometer(const std::string& channel) const;
   const GyroscopeCalibration* FindGyroscope(const std::string& channel) const;
+  // The offset of `channel` in session_offsets of `session`, if there is one.
+  std::optional<double> SessionOffset(const std::string& session,
+                                      const std::string& channel) const;
 };
 
 }  // namespace shct

@@ -492,9 +492,13 @@ StatusOr<Trial> ReadTrialCsv(const std::string& path,
   }
   internal::TrialCsvParser parser(path, options, std::move(source));
   StatusOr<Trial> trial = parser.ReadAll(size, warnings);
+  // The source has counted every byte read (to the end on success).
   if (options.progress != nullptr) {
-    if (trial.ok()) options.progress->Update(size);
-    options.progress->Finish();
+    if (trial.ok()) {
+      options.progress->Finish();
+    } else {
+      options.progress->Abandon();
+    }
   }
   return trial;
 }

@@ -253,7 +253,13 @@ StatusOr<Trial> ReadTrialMat(const std::string& path,
                              const TrialReadOptions& options,
                              Warnings* warnings) {
   StatusOr<Trial> trial = ReadMat(path, options, warnings, options.progress);
-  if (options.progress != nullptr) options.progress->Finish();
+  if (options.progress != nullptr) {
+    if (trial.ok()) {
+      options.progress->Finish();
+    } else {
+      options.progress->Abandon();
+    }
+  }
   return trial;
 }
 

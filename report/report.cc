@@ -9,6 +9,7 @@
 #include <map>
 #include <optional>
 
+#include "calib/channel_fit.h"
 #include "calib/refine.h"
 #include "core/version.h"
 #include "io/atomic_file.h"
@@ -76,9 +77,6 @@ Eigen::Vector3d NearestFrameAxis(const Eigen::Vector3d& n) {
   return e;
 }
 
-double AngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  return std::atan2(a.cross(b).norm(), a.dot(b)) * 180.0 / M_PI;
-}
 
 std::string BaseName(const std::string& path) {
   return std::filesystem::path(path).filename().string();
@@ -291,26 +289,21 @@ StatusOr<Json> BuildReportData(const ReportInputs& in,
       gyro_offset(sessions.size());
   Json sessions_json = Json::array();
   for (size_t k = 0; k < sessions.size(); ++k) {
-    const SessionOffsets* so = nullptr;
-    for (const SessionOffsets& x : cal->session_offsets)
-      if (x.session == sessions[k].session) so = &x;
-    std::map<std::string, double> by_channel;
-    if (so)
-      for (const auto& [ch, o] : so->channels) by_channel[ch] = o.offset;
-    bool all = so != nullptr;
+    const std::string& name = sessions[k].session;
+    const bool so = std::any_of(cal->session_offsets.begin(), cal->session_offsets.end(),
+                                [&](const SessionOffsets& x) { return x.session == name; });
+    bool all = so;
     for (size_t i = 0; i < na; ++i) {
       const std::string& ch = data->accelerometers[i];
-      auto it = by_channel.find(ch);
-      if (it == by_channel.end()) all = false;
-      acc_offset[k].push_back(
-          it != by_channel.end() ? it->second : cal->FindAccelerometer(ch)->offset);
+      const std::optional<double> o = cal->SessionOffset(name, ch);
+      all = all && o.has_value();
+      acc_offset[k].push_back(o ? *o : cal->FindAccelerometer(ch)->offset);
     }
     for (size_t j = 0; j < ng; ++j) {
       const std::string& ch = data->gyroscopes[j];
-      auto it = by_channel.find(ch);
-      if (it == by_channel.end()) all = false;
-      gyro_offset[k].push_back(it != by_channel.end() ? it->second
-                                                      : cal->FindGyroscope(ch)->offset);
+      const std::optional<double> o = cal->SessionOffset(name, ch);
+      all = all && o.has_value();
+      gyro_offset[k].push_back(o ? *o : cal->FindGyroscope(ch)->offset);
     }
     sessions_json.push_back(
         {{"name", sessions[k].session},
@@ -438,7 +431,7 @@ StatusOr<Json> BuildReportData(const ReportInputs& in,
          {"sensitivity", a.sensitivity},
          {"axis", Vec3(a.axis)},
          {"nominal", Vec3(nominal_axis)},
-         {"angle_deg", AngleDeg(a.axis, nominal_axis)},
+         {"angle_deg", AngleBetweenDeg(a.axis, nominal_axis)},
          {"offset", a.offset},
          {"position_mm", Vec3(a.position_mm)},
          {"std", sd},
@@ -458,7 +451,7 @@ StatusOr<Json> BuildReportData(const ReportInputs& in,
                          {"sensitivity", g.sensitivity},
                          {"axis", Vec3(g.axis)},
                          {"nominal", Vec3(nominal_axis)},
-                         {"angle_deg", AngleDeg(g.axis, nominal_axis)},
+                         {"angle_deg", AngleBetweenDeg(g.axis, nominal_axis)},
                          {"offset", g.offset},
                          {"std", sd},
                          {"noise_sigma_v", data->gyro_sigma_v[j]}});
