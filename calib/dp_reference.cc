@@ -53,18 +53,16 @@ Status ComputeDpReferenceFile(const std::string& rig_path,
   StatusOr<KinematicsSeries> series = DpReference(*rig, *trial, options);
   if (!series.ok()) return series.status();
   if (progress != nullptr) progress->Finish();
-  if (progress == nullptr) return WriteKinematicsCsv(out_path, *series);
-  // The same rows as WriteKinematicsCsv, counted.
-  progress->Start("dp-reference", series->size(), "frames");
-  KinematicsCsvWriter writer;
-  SHCT_RETURN_IF_ERROR(writer.Open(out_path));
-  for (size_t f = 0; f < series->size(); ++f) {
-    writer.Append((*series)[f]);
-    if ((f & 0xfff) == 0xfff) progress->Update(f + 1);
+  if (progress != nullptr) progress->Start("dp-reference", series->size(), "frames");
+  const Status written = WriteKinematicsCsv(out_path, *series, progress);
+  if (progress != nullptr) {
+    if (written.ok()) {
+      progress->Finish();
+    } else {
+      progress->Abandon();
+    }
   }
-  progress->Update(series->size());
-  progress->Finish();
-  return writer.Commit();
+  return written;
 }
 
 }  // namespace shct

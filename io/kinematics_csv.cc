@@ -132,10 +132,16 @@ Status KinematicsCsvWriter::Commit() {
   return out_.Commit();
 }
 
-Status WriteKinematicsCsv(const std::string& path, const KinematicsSeries& series) {
+Status WriteKinematicsCsv(const std::string& path,
+                          const KinematicsSeries& series,
+                          ProgressMeter* progress) {
   KinematicsCsvWriter writer;
   SHCT_RETURN_IF_ERROR(writer.Open(path));
-  for (const KinematicsSample& s : series) writer.Append(s);
+  for (size_t f = 0; f < series.size(); ++f) {
+    writer.Append(series[f]);
+    if (progress != nullptr && (f & 0xfff) == 0xfff) progress->Update(f + 1);
+  }
+  if (progress != nullptr) progress->Update(series.size());
   return writer.Commit();
 }
 

@@ -26,6 +26,7 @@
 #include <string>
 
 #include "core/kinematics.h"
+#include "core/progress.h"
 #include "core/status.h"
 #include "io/atomic_file.h"
 
@@ -36,7 +37,11 @@ enum class KinematicsNumberFormat { kRoundTrip, kFixed };
 // The SPEC §5.5 header, in order.
 extern const std::array<const char*, 10> kKinematicsColumns;
 
-Status WriteKinematicsCsv(const std::string& path, const KinematicsSeries& series);
+// With `progress`, the frames written are counted in the caller's open phase (every
+// 4096 frames and at the end).
+Status WriteKinematicsCsv(const std::string& path,
+                          const KinematicsSeries& series,
+                          ProgressMeter* progress = nullptr);
 StatusOr<KinematicsSeries> ReadKinematicsCsv(const std::string& path);
 
 // Streaming, atomic: rows go to a temporary file, Commit() renames it onto the path.

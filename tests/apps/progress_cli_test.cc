@@ -4,6 +4,7 @@
 // second or so; the meter draws its first line at the start of a phase and its final
 // line at the end whatever the speed, so the assertions do not depend on timing.
 
+#include <filesystem>
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -161,16 +162,35 @@ TEST_F(Progress, RefinePrintsNoProgressIntoAPipe) {
 
 TEST_F(Progress, AnErrorStartsOnItsOwnLine) {
   const std::string out = FreshDir("progress_error");
-  // so_reference.csv has no accelerometer channel: the rest trial is read (a finished
-  // progress line), then the trial is refused.
+  // dp_verify.csv with a non-number in its 2000th data row: the kinematics phase is
+  // drawn (delay 0) when the stream meets it, so the error must end that line first.
+  const std::string bad = out + "/bad_trial.csv";
+  {
+    std::ifstream in(*dir_ + "/dp_verify.csv");
+    std::ofstream o(bad);
+    std::string line;
+    size_t data_rows = 0;
+    bool header = false;
+    while (std::getline(in, line)) {
+      if (!header) {
+        header = !line.empty() && line[0] != '#';
+      } else if (++data_rows == 2000) {
+        line = "x" + line.substr(line.find(','));  // t is not a number
+      }
+      o << line << "\n";
+    }
+    ASSERT_GT(data_rows, 2000u);
+  }
   const CommandResult r = RunShctOnTerminal(
       "kinematics --calibration=" + *dir_ + "/truth.json --rest=" + *dir_ +
-      "/rest.csv --trial=" + *dir_ + "/so_reference.csv --out=" + out + "/K.csv");
+      "/rest.csv --trial=" + bad + " --out=" + out + "/K.csv");
   EXPECT_NE(r.exit_code, 0);
+  ASSERT_TRUE(Has(r.err, " frames")) << "no kinematics phase was drawn: " << r.err;
   const size_t at = r.err.find("shct kinematics: ");
   ASSERT_NE(at, std::string::npos) << r.err;
   EXPECT_TRUE(at == 0 || r.err[at - 1] == '\n') << r.err;
-  EXPECT_TRUE(Has(r.err, "so_reference.csv")) << r.err;
+  EXPECT_TRUE(Has(r.err, "bad_trial.csv:")) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(out + "/K.csv"));
 }
 
 TEST(ProgressHelp, SaysProgressIsForTerminalsOnly) {
