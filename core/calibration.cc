@@ -2,6 +2,10 @@
 
 namespace shct {
 
+bool IsChannelHealthState(const std::string& state) {
+  return state == kChannelDead || state == kChannelRailed || state == kChannelImplausible;
+}
+
 const AccelerometerCalibration* Calibration::FindAccelerometer(
     const std::string& channel) const {
   for (const auto& a : accelerometers)
@@ -23,6 +27,15 @@ std::optional<double> Calibration::SessionOffset(const std::string& session,
       if (name == channel) return off.offset;
   }
   return std::nullopt;
+}
+
+std::vector<std::pair<std::string, ChannelHealth>> Calibration::MarkedChannels() const {
+  std::vector<std::pair<std::string, ChannelHealth>> out;
+  for (const auto& a : accelerometers)
+    if (a.health) out.emplace_back(a.channel, *a.health);
+  for (const auto& g : gyroscopes)
+    if (g.health) out.emplace_back(g.channel, *g.health);
+  return out;
 }
 
 }  // namespace shct

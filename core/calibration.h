@@ -1,20 +1,40 @@
 #pragma once
 // Helmet calibration (SPEC §5.4, the seed's 'cluster casco'): per accelerometer channel
 // sensitivity S (V/(mm/s²)), unit axis n, offset O (V), position r (mm, {H}); per gyro
-// S (V/(rad/s)), n, O. Optional 1-σ uncertainties, covariance and provenance.
-
-#include <optional>
-#include <string>
-#include <vector>
+// S (V/(rad/s)), n, O. Optional 1-σ uncertainties, covariance and provenance, and a
+// health mark on a channel that a calibration command found unusable (dead, railed or
+// implausible; calib/channel_health.h): such a channel keeps the numbers its command
+// estimated, but they are not a calibration, and `kinematics` refuses to use it.
 
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "core/units.h"
 
 namespace shct {
 
 constexpr const char* kCalibrationFormat = "shct-calibration/1";
+
+// The mark of a channel found unusable (calib/channel_health.h). In the JSON (SPEC §5.4,
+// an extra key of the channel's entry):
+//   "health": {"state": "dead", "command": "calibrate-dp", "trial": "dp_static.csv",
+//              "detail": "constant 2.5013 V over 16000 frames"}
+// A channel without it is healthy (files written before the mark existed included).
+struct ChannelHealth {
+  std::string state;    // kChannelDead, kChannelRailed or kChannelImplausible
+  std::string command;  // the command that found it, e.g. "calibrate-dp"
+  std::string trial;    // the trial it was seen in; empty for a finding on the fit
+  std::string detail;   // what was measured, one phrase
+};
+constexpr const char* kChannelDead = "dead";                // no variation
+constexpr const char* kChannelRailed = "railed";            // stuck at an ADC rail
+constexpr const char* kChannelImplausible = "implausible";  // S or residual off
+// True for the three states above.
+bool IsChannelHealthState(const std::string& state);
 
 struct AccelerometerStd {
   double sensitivity = 0.0;  // V/(mm/s²)
@@ -30,6 +50,7 @@ struct AccelerometerCalibration {
   double offset = 0.0;                               // V
   Eigen::Vector3d position_mm = Eigen::Vector3d::Zero();  // {H}
   std::optional<AccelerometerStd> std;
+  std::optional<ChannelHealth> health;  // present: unusable (see ChannelHealth)
 };
 
 struct GyroscopeStd {
@@ -44,6 +65,7 @@ struct GyroscopeCalibration {
   Eigen::Vector3d axis = Eigen::Vector3d::UnitX();
   double offset = 0.0;  // V
   std::optional<GyroscopeStd> std;
+  std::optional<ChannelHealth> health;  // present: unusable (see ChannelHealth)
 };
 
 struct ChannelOffset {
@@ -64,12 +86,17 @@ struct Calibration {
   std::vector<SessionOffsets> session_offsets;
   nlohmann::ordered_json covariance;  // null when absent
   nlohmann::ordered_json provenance;  // null when absent: method, trials, residuals, version
+  // The file it was read from (io/calibration_json.h), for messages; empty when built
+  // in memory.
+  std::string path;
 
   const AccelerometerCalibration* FindAccelerometer(const std::string& channel) const;
   const GyroscopeCalibration* FindGyroscope(const std::string& channel) const;
   // The offset of `channel` in session_offsets of `session`, if there is one.
   std::optional<double> SessionOffset(const std::string& session,
                                       const std::string& channel) const;
+  // The channels carrying a health mark, accelerometers then gyros, in file order.
+  std::vector<std::pair<std::string, ChannelHealth>> MarkedChannels() const;
 };
 
 }  // namespace shct

@@ -4,6 +4,8 @@
 
 #include <cmath>
 #include <map>
+#include <optional>
+#include <utility>
 
 #include "core/trial.h"
 #include "io/atomic_file.h"
@@ -66,6 +68,58 @@ Status ReadChannel(const std::string& file,
   return o.Number("offset", offset);
 }
 
+// "health" of a channel entry (core/calibration.h ChannelHealth): an object with a
+// "state" and optional "command", "trial", "detail" strings, or the state alone as a
+// string ("health": "dead"). Absent: healthy.
+Status ReadHealth(const std::string& file,
+                  const JsonObject& o,
+                  std::optional<ChannelHealth>* out) {
+  const Json* h = o.Find("health");
+  if (h == nullptr) return Status::Ok();
+  const std::string path = o.PathOf("health");
+  const auto check_state = [&](const std::string& where,
+                               const std::string& state) -> Status {
+    if (IsChannelHealthState(state)) return Status::Ok();
+    return PathError(
+        file, where,
+        std::string("expected \"") + kChannelDead + "\", \"" + kChannelRailed +
+            "\" or \"" + kChannelImplausible + "\", got " +
+            Json(state).dump(-1, ' ', false, Json::error_handler_t::replace));
+  };
+  ChannelHealth health;
+  if (h->is_string()) {
+    health.state = h->get<std::string>();
+    SHCT_RETURN_IF_ERROR(check_state(path, health.state));
+  } else {
+    StatusOr<JsonObject> ho = JsonObject::Of(file, *h, path);
+    if (!ho.ok()) return ho.status();
+    SHCT_RETURN_IF_ERROR(ho->String("state", &health.state));
+    SHCT_RETURN_IF_ERROR(check_state(ho->PathOf("state"), health.state));
+    for (auto [key, field] :
+         {std::pair<const char*, std::string*>{"command", &health.command},
+          {"trial", &health.trial},
+          {"detail", &health.detail}}) {
+      if (const Json* v = ho->Find(key)) {
+        if (!v->is_string())
+          return PathError(file, ho->PathOf(key),
+                           "expected a string, got " + json_io::Describe(*v));
+        *field = v->get<std::string>();
+      }
+    }
+  }
+  *out = std::move(health);
+  return Status::Ok();
+}
+
+Json HealthJson(const ChannelHealth& h) {
+  Json j = Json::object();
+  j["state"] = h.state;
+  if (!h.command.empty()) j["command"] = h.command;
+  if (!h.trial.empty()) j["trial"] = h.trial;
+  if (!h.detail.empty()) j["detail"] = h.detail;
+  return j;
+}
+
 Status CheckUnique(const std::string& file,
                    const std::string& path,
                    const std::string& channel,
@@ -112,6 +166,7 @@ Status ReadAccelerometers(const std::string& file,
       }
       a.std = sd;
     }
+    SHCT_RETURN_IF_ERROR(ReadHealth(file, *o, &a.health));
     out->push_back(a);
   }
   return Status::Ok();
@@ -141,6 +196,7 @@ Status ReadGyroscopes(const std::string& file,
       SHCT_RETURN_IF_ERROR(NonNegative(file, *s, "offset", &sd.offset));
       g.std = sd;
     }
+    SHCT_RETURN_IF_ERROR(ReadHealth(file, *o, &g.health));
     out->push_back(g);
   }
   return Status::Ok();
@@ -233,6 +289,7 @@ StatusOr<Calibration> CalibrationFromJson(const nlohmann::ordered_json& json,
     }
     if (const Json* cov = top->Find("covariance")) c.covariance = *cov;
     if (const Json* prov = top->Find("provenance")) c.provenance = *prov;
+    c.path = name;
     return c;
   } catch (const nlohmann::json::exception& e) {
     return InputError(name, std::string("cannot read calibration: ") + e.what());
@@ -272,6 +329,7 @@ nlohmann::ordered_json CalibrationToJson(const Calibration& c) {
       if (a.std->position_mm) s["position_mm"] = Vector(*a.std->position_mm);
       e["std"] = s;
     }
+    if (a.health) e["health"] = HealthJson(*a.health);
     acc.push_back(e);
   }
   j["accelerometers"] = acc;
@@ -289,6 +347,7 @@ nlohmann::ordered_json CalibrationToJson(const Calibration& c) {
       s["offset"] = g.std->offset;
       e["std"] = s;
     }
+    if (g.health) e["health"] = HealthJson(*g.health);
     gyro.push_back(e);
   }
   j["gyroscopes"] = gyro;

@@ -8,10 +8,10 @@
 //                         "axis": [1, 0, 0], "offset": 2.5, "position_mm": [105, 0, 40],
 //                         "std": {"sensitivity": .., "axis_deg": .., "offset": ..,
 //                                 "position_mm": [..]}}],   std and its position_mm
-//                                 optional
+//                                 optional; "health": {...} optional (below)
 //     "gyroscopes": [{"channel": "gyro_1", "sensitivity": 0.076, "axis": [1, 0, 0],
 //                     "offset": 2.5, "std": {"sensitivity": .., "axis_deg": .., "offset":
-//                     ..}}],
+//                     ..}, "health": {...}}],          health optional (below)
 //     "session_offsets": {"<session>": {"<channel>": {"offset": .., "std": ..}}},
 //     optional "covariance": {...},                         optional, free-form, kept as
 //     is "provenance": {...}                          optional, free-form, kept as is
@@ -26,6 +26,13 @@
 // `accelerometers` and `gyroscopes` may be absent (an accelerometer-only cluster A, a
 // gyro-only cluster G). The reader does not enforce that the top-level offsets equal
 // the last session's (SPEC §5.4 states it for writers). Unknown keys are ignored.
+// "health" marks a channel a calibration command found unusable (core/calibration.h
+// ChannelHealth): {"state": "dead" | "railed" | "implausible", "command": ..,
+// "trial": .., "detail": ..} (command, trial, detail optional strings), or the state
+// alone as a string; absent = healthy, so files without it read as before, and
+// readers that do not know the key still read every channel. The reader keeps it
+// (Calibration::MarkedChannels) and the writer writes it back; Calibration::path is
+// set to the file read.
 // Errors: "file:line:col: malformed JSON: ..." for syntax, "file: <path>: what" for
 // content, e.g. "A.json: accelerometers[3].axis: expected 3 numbers [x, y, z], ...",
 // with 0-based indices.

@@ -422,5 +422,64 @@ TEST_F(CalibrationJsonTest, InvalidCalibrationIsNotWritten) {
   EXPECT_TRUE(fs::is_empty(dir_));
 }
 
+// Health marks (core/calibration.h ChannelHealth): kept by the reader, written back,
+// absent from files that never had them, and checked.
+TEST_F(CalibrationJsonTest, HealthMarkRoundTripsAndOldFilesHaveNone) {
+  Calibration c = HandWritten();
+  EXPECT_TRUE(c.MarkedChannels().empty());
+  c.accelerometers[1].health = ChannelHealth{"dead", "calibrate-dp", "dp_static.csv",
+                                             "constant 2.5013 V over 16000 frames"};
+  c.gyroscopes[0].health = ChannelHealth{"implausible", "calibrate-gyro", "", "S 0.1×"};
+  ASSERT_TRUE(WriteCalibrationJson(Path("h.json"), c).ok());
+  EXPECT_THAT(Slurp(Path("h.json")),
+              HasSubstr("\"health\": {\n        \"state\": \"dead\",\n        "
+                        "\"command\": \"calibrate-dp\",\n        \"trial\": "
+                        "\"dp_static.csv\",\n        \"detail\": \"constant 2.5013 V "
+                        "over 16000 frames\"\n      }"));
+  StatusOr<Calibration> back = ReadCalibrationJson(Path("h.json"));
+  ASSERT_TRUE(back.ok()) << back.status().message();
+  EXPECT_EQ(back->path, Path("h.json"));
+  const auto marks = back->MarkedChannels();
+  ASSERT_EQ(marks.size(), 2u);
+  EXPECT_EQ(marks[0].first, c.accelerometers[1].channel);
+  EXPECT_EQ(marks[0].second.state, "dead");
+  EXPECT_EQ(marks[0].second.command, "calibrate-dp");
+  EXPECT_EQ(marks[0].second.trial, "dp_static.csv");
+  EXPECT_EQ(marks[0].second.detail, "constant 2.5013 V over 16000 frames");
+  EXPECT_EQ(marks[1].first, c.gyroscopes[0].channel);
+  EXPECT_EQ(marks[1].second.trial, "");  // not written when empty
+  // A file from before the mark: nothing marked.
+  StatusOr<Calibration> old = ParseCalibrationJson(WithAccelerometer(kGoodAcc), "c.json");
+  ASSERT_TRUE(old.ok());
+  EXPECT_FALSE(old->accelerometers[0].health.has_value());
+  // The state alone, as a string.
+  const std::string acc =
+      std::string(kGoodAcc).substr(0, std::string(kGoodAcc).size() - 1) +
+      ", \"health\": \"railed\"}";
+  StatusOr<Calibration> short_form =
+      ParseCalibrationJson(WithAccelerometer(acc), "c.json");
+  ASSERT_TRUE(short_form.ok()) << short_form.status().message();
+  ASSERT_TRUE(short_form->accelerometers[0].health.has_value());
+  EXPECT_EQ(short_form->accelerometers[0].health->state, "railed");
+}
+
+TEST_F(CalibrationJsonTest, BadHealthMark) {
+  const std::string base =
+      std::string(kGoodAcc).substr(0, std::string(kGoodAcc).size() - 1);
+  EXPECT_EQ(ErrorOf(WithAccelerometer(base + ", \"health\": {\"state\": \"broken\"}}")),
+            "c.json: accelerometers[0].health.state: expected \"dead\", \"railed\" or "
+            "\"implausible\", got \"broken\"");
+  EXPECT_EQ(ErrorOf(WithAccelerometer(base + ", \"health\": \"ok\"}")),
+            "c.json: accelerometers[0].health: expected \"dead\", \"railed\" or "
+            "\"implausible\", got \"ok\"");
+  EXPECT_THAT(ErrorOf(WithAccelerometer(base + ", \"health\": {\"detail\": \"x\"}}")),
+              HasSubstr("accelerometers[0].health"));
+  EXPECT_THAT(ErrorOf(WithAccelerometer(base + ", \"health\": {\"state\": \"dead\", "
+                                               "\"trial\": 3}}")),
+              HasSubstr("accelerometers[0].health.trial: expected a string"));
+  EXPECT_THAT(ErrorOf(WithAccelerometer(base + ", \"health\": 1}")),
+              HasSubstr("accelerometers[0].health"));
+}
+
 }  // namespace
 }  // namespace shct
