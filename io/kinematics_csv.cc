@@ -60,9 +60,14 @@ char* WriteFixed(char* p, char* end, double v, int decimals) {
 const std::array<const char*, 10> kKinematicsColumns = {
     "t", "wdot_x", "wdot_y", "wdot_z", "a_x", "a_y", "a_z", "w_x", "w_y", "w_z"};
 
-Status KinematicsCsvWriter::Open(const std::string& path, KinematicsNumberFormat format) {
+const char* const kSaturatedColumn = "saturated";
+
+Status KinematicsCsvWriter::Open(const std::string& path,
+                                 KinematicsNumberFormat format,
+                                 bool saturated_column) {
   path_ = path;
   format_ = format;
+  saturated_column_ = saturated_column;
   buffer_.clear();
   problem_.clear();
   rows_ = 0;
@@ -74,11 +79,15 @@ Status KinematicsCsvWriter::Open(const std::string& path, KinematicsNumberFormat
     if (i > 0) buffer_ += ',';
     buffer_ += kKinematicsColumns[i];
   }
+  if (saturated_column_) {
+    buffer_ += ',';
+    buffer_ += kSaturatedColumn;
+  }
   buffer_ += '\n';
   return Status::Ok();
 }
 
-void KinematicsCsvWriter::Append(const KinematicsSample& s) {
+void KinematicsCsvWriter::Append(const KinematicsSample& s, int saturated) {
   CHECK(open_) << "KinematicsCsvWriter::Append before a successful Open";
   const double v[10] = {s.t,     s.wdot.x(), s.wdot.y(), s.wdot.z(), s.a.x(),
                         s.a.y(), s.a.z(),    s.w.x(),    s.w.y(),    s.w.z()};
@@ -97,13 +106,17 @@ void KinematicsCsvWriter::Append(const KinematicsSample& s) {
     }
   }
   last_t_ = s.t;
-  char row[10 * 32 + 1];
+  char row[11 * 32 + 1];
   char* p = row;
   for (int i = 0; i < 10; ++i) {
     if (i > 0) *p++ = ',';
     p = format_ == KinematicsNumberFormat::kFixed
             ? WriteFixed(p, p + 32, v[i], kFixedDecimals[i])
             : std::to_chars(p, p + 32, v[i]).ptr;
+  }
+  if (saturated_column_) {
+    *p++ = ',';
+    p = std::to_chars(p, p + 32, saturated).ptr;
   }
   *p++ = '\n';
   buffer_.append(row, p);
@@ -146,9 +159,17 @@ Status WriteKinematicsCsv(const std::string& path,
 }
 
 StatusOr<KinematicsSeries> ReadKinematicsCsv(const std::string& path) {
+  return ReadKinematicsCsv(path, nullptr);
+}
+
+StatusOr<KinematicsSeries> ReadKinematicsCsv(const std::string& path,
+                                             std::vector<int>* saturated) {
+  if (saturated != nullptr) saturated->clear();
   TrialReadOptions options;
   options.required_columns.assign(kKinematicsColumns.begin(), kKinematicsColumns.end());
   options.wanted_columns = options.required_columns;
+  // The optional extra column (header), kept when asked for and present.
+  if (saturated != nullptr) options.wanted_columns.push_back(kSaturatedColumn);
   // wdot_x, a_x, ... look like marker coordinates to ClassifyColumn: no gaps here.
   options.finite_columns = options.required_columns;
   options.max_jitter_fraction = std::numeric_limits<double>::infinity();
@@ -160,6 +181,12 @@ StatusOr<KinematicsSeries> ReadKinematicsCsv(const std::string& path) {
     index[i] = static_cast<int>(
         std::find(names.begin(), names.end(), kKinematicsColumns[i]) - names.begin());
     CHECK_LT(index[i], static_cast<int>(names.size()));  // required, so present
+  }
+  int saturated_index = -1;
+  if (saturated != nullptr) {
+    const auto& names = (*stream)->names();
+    const auto it = std::find(names.begin(), names.end(), kSaturatedColumn);
+    if (it != names.end()) saturated_index = static_cast<int>(it - names.begin());
   }
   KinematicsSeries series;
   Trial chunk;
@@ -176,6 +203,15 @@ StatusOr<KinematicsSeries> ReadKinematicsCsv(const std::string& path) {
       s.wdot = Eigen::Vector3d(col(1)[f], col(2)[f], col(3)[f]);
       s.a = Eigen::Vector3d(col(4)[f], col(5)[f], col(6)[f]);
       s.w = Eigen::Vector3d(col(7)[f], col(8)[f], col(9)[f]);
+      if (saturated_index >= 0) {
+        const double n = chunk.columns[saturated_index][f];
+        if (!(n >= 0.0 && n <= 1e9 && n == std::floor(n))) {
+          return Status::Error(path + ": frame " + std::to_string(series.size()) + ": " +
+                               kSaturatedColumn + " = " + internal::FormatNumber(n) +
+                               ", expected a count of channels (an integer >= 0)");
+        }
+        saturated->push_back(static_cast<int>(n));
+      }
       series.push_back(s);
     }
   }

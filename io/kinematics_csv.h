@@ -2,7 +2,14 @@
 // Kinematics files (SPEC §5.5): CSV with the columns, in this order,
 //   t, wdot_x, wdot_y, wdot_z, a_x, a_y, a_z, w_x, w_y, w_z
 // — t (s), ω̇ (rad/s²), (a₀ − g) (mm/s²), ω (rad/s), all in {H}. Written by
-// `kinematics` and `dp-reference`, read by `verify`.
+// `kinematics` and `dp-reference`, read by `verify` and `report`.
+//
+// One extra column (SPEC §5 allows extra columns), appended after those ten by
+// `kinematics` only (the writer's saturated_column; `dp-reference` output is unchanged):
+//   saturated — the number of the helmet's sensor channels (acc_* and gyro_* used) at
+//               an ADC rail in that frame (calib/channel_health.h; the readers' rail
+//               test), 0 = none: the frames whose kinematics rest on clipped samples.
+// The reader accepts files with or without it (ReadKinematicsCsv's `saturated`).
 //
 // Reading goes through the trial CSV parser (io/trial_csv.h): the same comments, line
 // endings, error locations ("file:line:col: what was expected"). Checked: the ten
@@ -24,6 +31,7 @@
 
 #include <array>
 #include <string>
+#include <vector>
 
 #include "core/kinematics.h"
 #include "core/progress.h"
@@ -43,6 +51,13 @@ Status WriteKinematicsCsv(const std::string& path,
                           const KinematicsSeries& series,
                           ProgressMeter* progress = nullptr);
 StatusOr<KinematicsSeries> ReadKinematicsCsv(const std::string& path);
+// Same, and the `saturated` column per frame when the file has it (else `saturated`
+// is left empty); each value must be a count (an integer >= 0).
+StatusOr<KinematicsSeries> ReadKinematicsCsv(const std::string& path,
+                                             std::vector<int>* saturated);
+
+// The name of the optional extra column (header).
+extern const char* const kSaturatedColumn;
 
 // Streaming, atomic: rows go to a temporary file, Commit() renames it onto the path.
 // Destroying the writer without a successful Commit leaves nothing behind.
@@ -52,12 +67,15 @@ class KinematicsCsvWriter {
   KinematicsCsvWriter(const KinematicsCsvWriter&) = delete;
   KinematicsCsvWriter& operator=(const KinematicsCsvWriter&) = delete;
 
-  // Creates the temporary file and writes the header.
+  // Creates the temporary file and writes the header; with saturated_column, the
+  // header and every row end with the `saturated` column (header).
   Status Open(const std::string& path,
-              KinematicsNumberFormat format = KinematicsNumberFormat::kRoundTrip);
-  // One row. A non-finite value or a t not after the previous one makes Commit fail
-  // (the file would not be readable), naming the first such sample.
-  void Append(const KinematicsSample& s);
+              KinematicsNumberFormat format = KinematicsNumberFormat::kRoundTrip,
+              bool saturated_column = false);
+  // One row; `saturated` (channels at a rail in the frame) is written only when the
+  // column was opened. A non-finite value or a t not after the previous one makes
+  // Commit fail (the file would not be readable), naming the first such sample.
+  void Append(const KinematicsSample& s, int saturated = 0);
   // Writes what is buffered and renames; fails (and writes nothing) after a bad sample.
   Status Commit();
   size_t rows() const { return rows_; }
@@ -71,6 +89,7 @@ class KinematicsCsvWriter {
   size_t rows_ = 0;
   double last_t_ = 0.0;
   KinematicsNumberFormat format_ = KinematicsNumberFormat::kRoundTrip;
+  bool saturated_column_ = false;
   bool open_ = false;
 };
 

@@ -232,5 +232,54 @@ TEST(KinematicsCsvWriterTest, FailsInAMissingFolder) {
   EXPECT_THAT(s.message(), HasSubstr("cannot create output file"));
 }
 
+// The extra `saturated` column of `kinematics` (io/kinematics_csv.h).
+TEST(KinematicsCsvTest, SaturatedColumnIsWrittenAfterTheSpecColumnsAndReadBack) {
+  const std::string path = TestPath();
+  KinematicsCsvWriter writer;
+  ASSERT_TRUE(writer.Open(path, KinematicsNumberFormat::kFixed, true).ok());
+  KinematicsSample s;
+  writer.Append(s, 0);
+  s.t = 0.001;
+  s.a = {1.5, 0, 0};
+  writer.Append(s, 3);
+  ASSERT_TRUE(writer.Commit().ok());
+  EXPECT_EQ(Slurp(path),
+            "t,wdot_x,wdot_y,wdot_z,a_x,a_y,a_z,w_x,w_y,w_z,saturated\n"
+            "0,0,0,0,0,0,0,0,0,0,0\n"
+            "0.001,0,0,0,1.5,0,0,0,0,0,3\n");
+  std::vector<int> saturated;
+  StatusOr<KinematicsSeries> back = ReadKinematicsCsv(path, &saturated);
+  ASSERT_TRUE(back.ok()) << back.status().message();
+  EXPECT_EQ(back->size(), 2u);
+  EXPECT_EQ(saturated, (std::vector<int>{0, 3}));
+  EXPECT_TRUE(ReadKinematicsCsv(path).ok());  // readers that ignore it (verify, report)
+  // An old file (no column): read as before, no counts.
+  const std::string old = WriteTemp(
+      "t,wdot_x,wdot_y,wdot_z,a_x,a_y,a_z,w_x,w_y,w_z\n0,0,0,0,0,0,0,0,0,0\n"
+      "1,0,0,0,0,0,0,0,0,0\n");
+  saturated = {7};
+  ASSERT_TRUE(ReadKinematicsCsv(old, &saturated).ok());
+  EXPECT_TRUE(saturated.empty());
+  // Without the option the writer's output is the SPEC's ten columns (dp-reference).
+  ASSERT_TRUE(WriteKinematicsCsv(path, *back).ok());
+  EXPECT_EQ(Slurp(path).substr(0, Slurp(path).find('\n')),
+            "t,wdot_x,wdot_y,wdot_z,a_x,a_y,a_z,w_x,w_y,w_z");
+  std::remove(path.c_str());
+}
+
+TEST(KinematicsCsvTest, SaturatedMustBeACount) {
+  const std::string path = WriteTemp(
+      "t,wdot_x,wdot_y,wdot_z,a_x,a_y,a_z,w_x,w_y,w_z,saturated\n"
+      "0,0,0,0,0,0,0,0,0,0,0\n1,0,0,0,0,0,0,0,0,0,1.5\n");
+  std::vector<int> saturated;
+  StatusOr<KinematicsSeries> k = ReadKinematicsCsv(path, &saturated);
+  ASSERT_FALSE(k.ok());
+  EXPECT_EQ(k.status().message(),
+            path +
+                ": frame 1: saturated = 1.5, expected a count of channels (an integer "
+                ">= 0)");
+  std::remove(path.c_str());
+}
+
 }  // namespace
 }  // namespace shct
