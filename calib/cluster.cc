@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <utility>
 
+#include "calib/channel_health.h"
 #include "core/version.h"
 #include "io/calibration_json.h"
 #include "io/calibration_mat.h"
@@ -95,7 +96,8 @@ StatusOr<Calibration> MergeClusters(const Calibration& accel, const Calibration&
 Status SaveClusterFiles(const std::string& accel_path,
                         const std::string& gyro_path,
                         const std::string& out_path,
-                        const std::string& mat_path) {
+                        const std::string& mat_path,
+                        Warnings* warnings) {
   StatusOr<Calibration> accel = ReadCalibrationJson(accel_path);
   if (!accel.ok()) return accel.status();
   StatusOr<Calibration> gyro = ReadCalibrationJson(gyro_path);
@@ -107,6 +109,21 @@ Status SaveClusterFiles(const std::string& accel_path,
   }
   merged->provenance["accelerometer_cluster_file"] = accel_path;
   merged->provenance["gyroscope_cluster_file"] = gyro_path;
+  // Health marks travel with their channels (header); say so.
+  if (warnings != nullptr) {
+    for (const auto& [channel, h] : merged->MarkedChannels()) {
+      const std::string& from =
+          merged->FindAccelerometer(channel) ? accel_path : gyro_path;
+      warnings->push_back({MarkedChannelLine(from, channel, h) +
+                           "; the mark is carried into " + out_path +
+                           (mat_path.empty() ? ""
+                                             : " (not into " + mat_path +
+                                                   ", which has no field for it)") +
+                           ", which kinematics refuses until the channel is excluded "
+                           "(--exclude_channels=" +
+                           channel + ")"});
+    }
+  }
   if (!mat_path.empty()) SHCT_RETURN_IF_ERROR(WriteCalibrationMat(mat_path, *merged));
   return WriteCalibrationJson(out_path, *merged);
 }

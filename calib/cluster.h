@@ -16,6 +16,11 @@
 //     "gyroscope_cluster": G's}, plus the source files when merged from files.
 // Gyros found in A or accelerometers found in G are not carried (each cluster's own
 // sensors come from its own procedure); the provenance lists them as ignored.
+// Health marks (core/calibration.h ChannelHealth: a channel its calibration command
+// found dead, railed or implausible) are carried with their channels, so that
+// `kinematics` refuses the merged calibration until the channel is excluded;
+// SaveClusterFiles names each on `warnings` (the .mat export has no field for them,
+// which is said too when --mat is written).
 
 #include <string>
 
@@ -34,6 +39,7 @@ StatusOr<Calibration> MergeClusters(const Calibration& accel, const Calibration&
 Status SaveClusterFiles(const std::string& accel_path,
                         const std::string& gyro_path,
                         const std::string& out_path,
-                        const std::string& mat_path);
+                        const std::string& mat_path,
+                        Warnings* warnings = nullptr);
 
 }  // namespace shct

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "calib/channel_fit.h"
+#include "calib/channel_health.h"
 #include "calib/provenance.h"
 #include "calib/rig_regression.h"
 #include "calib/session_trials.h"
@@ -61,7 +62,7 @@ Status DpOptions::Check() const {
   if (!Positive(min_position_excitation_s2))
     return Bad("min_position_excitation_s2 must be > 0");
   if (!Positive(warn_position_std_mm)) return Bad("warn_position_std_mm must be > 0");
-  return Status::Ok();
+  return health.Check();
 }
 
 std::vector<RestHold> DetectRestHolds(const std::vector<RigState>& states,
@@ -117,6 +118,10 @@ StatusOr<DpResult> CalibrateDp(const SessionManifest& session,
       "DP (static attitudes: sensitivity and axis; dynamic trial: "
       "positions and offset, seed eq. 15)",
       &session);
+  // Broken channels (calib/channel_health.h): found in the trials and in the fits,
+  // marked in the output; the other channels are calibrated as usual, and a marked
+  // channel's own refusals (excitation, rank) do not stop them.
+  ChannelHealthLog health("calibrate-dp");
 
   // ---- Steps 1 and 2: static attitudes.
   std::vector<Eigen::Vector3d> minus_g;  // −g_H per kept frame, mm/s²
@@ -126,6 +131,8 @@ StatusOr<DpResult> CalibrateDp(const SessionManifest& session,
     StatusOr<RigTrial> t = LoadRigTrial(session, *e, channels, options.lowpass, warnings,
                                            options.progress);
     if (!t.ok()) return t.status();
+    health.Add(
+        CheckTrialChannels(t->trial, channels, e->file, /*moving=*/true, options.health));
     const RigDescription& rig = *e->rig_description;
     cal.gravity_mm_s2 = rig.gravity_mm_s2;
     const std::vector<RestHold> holds =
@@ -211,6 +218,13 @@ StatusOr<DpResult> CalibrateDp(const SessionManifest& session,
       st.residual_rms.push_back(fit.residual_rms);
     }
   }
+  {
+    std::vector<ChannelFitSummary> fits;
+    for (size_t i = 0; i < nc; ++i)
+      fits.push_back({channels[i], st.axes[i].sensitivity, st.residual_rms[i]});
+    health.Add(CheckFitPlausibility(fits, "DP static fit", "V/(mm/s²)", health.Marked(),
+                                    options.health));
+  }
 
   // ---- Step 3: positions and offsets from the dynamic trials (seed eq. 15).
   std::vector<RigTrial> dyn;
@@ -220,6 +234,8 @@ StatusOr<DpResult> CalibrateDp(const SessionManifest& session,
     StatusOr<RigTrial> t = LoadRigTrial(session, *e, channels, options.lowpass, warnings,
                                            options.progress);
     if (!t.ok()) return t.status();
+    health.Add(
+        CheckTrialChannels(t->trial, channels, e->file, /*moving=*/true, options.health));
     StatusOr<std::pair<size_t, size_t>> range =
         TrimmedRange(t->trial, options.edge_trim_s, 1);
     if (!range.ok()) return range.status();
@@ -243,13 +259,28 @@ StatusOr<DpResult> CalibrateDp(const SessionManifest& session,
   nlohmann::ordered_json excitation_json = nlohmann::ordered_json::object();
   nlohmann::ordered_json static_rms_json = nlohmann::ordered_json::object();
   std::vector<std::string> imprecise;
+  std::vector<ChannelFitSummary> dynamic_fits;
   for (size_t i = 0; i < nc; ++i) {
     const AxisFit& ax = st.axes[i];
     const Eigen::Vector3d p = ax.sensitivity * ax.axis;  // S nᵀ, V/(mm/s²)
+    // A broken channel (marked above) keeps its static estimate; its position is fitted
+    // when the design allows, else left at 0 without std (the mark says why).
+    const bool marked = health.IsMarked(channels[i]);
+    AccelerometerCalibration a;
+    a.channel = channels[i];
+    a.sensitivity = ax.sensitivity;
+    a.axis = ax.axis;
+    a.offset = ax.offset;
+    a.std = StdFromAxisFit(ax);
     for (size_t t = 0; t < total; ++t) C.row(t) = ax.axis.transpose() * W[t];  // s⁻²
     const Excitation ex = CentredExcitation(C);
     result.position_excitation_s2.push_back(ex.min());
     excitation_json[channels[i]] = ex.min();
+    if (marked && !(ex.min() >= options.min_position_excitation_s2)) {
+      cal.accelerometers.push_back(a);
+      static_rms_json[channels[i]] = st.residual_rms[i];
+      continue;
+    }
     if (ex.min() < options.min_position_excitation_s2) {
       return Status::Error(
           dynamic_files + ": too gentle to locate the position of " + channels[i] +
@@ -262,6 +293,11 @@ StatusOr<DpResult> CalibrateDp(const SessionManifest& session,
     }
     A.leftCols<3>() = ax.sensitivity * C;
     StatusOr<LinearLeastSquares> ls = LinearLeastSquares::Factor(A, kPositionNames);
+    if (!ls.ok() && marked) {
+      cal.accelerometers.push_back(a);
+      static_rms_json[channels[i]] = st.residual_rms[i];
+      continue;
+    }
     if (!ls.ok())
       return Status::Error(dynamic_files + ": " + channels[i] + ": " +
                            ls.status().message());
@@ -284,22 +320,22 @@ StatusOr<DpResult> CalibrateDp(const SessionManifest& session,
     }
     const Eigen::Matrix4d cov = fit.covariance + J * st.p_covariance[i] * J.transpose();
     const Eigen::Vector4d std4 = cov.diagonal().cwiseMax(0.0).cwiseSqrt();
-    AccelerometerCalibration a;
-    a.channel = channels[i];
-    a.sensitivity = ax.sensitivity;
-    a.axis = ax.axis;
     a.position_mm = fit.x.head<3>();
     a.offset = fit.x[3];
     AccelerometerStd s = StdFromAxisFit(ax);
     s.offset = std4[3];
     s.position_mm = std4.head<3>();
     a.std = s;
-    if (s.position_mm->maxCoeff() > options.warn_position_std_mm)
+    // A marked channel's imprecision is its breakage, not the trial's (its mark says).
+    if (s.position_mm->maxCoeff() > options.warn_position_std_mm && !marked)
       imprecise.push_back(channels[i]);
     cal.accelerometers.push_back(a);
     provenance.AddResidualRms(channels[i], fit.residual_rms);
     static_rms_json[channels[i]] = st.residual_rms[i];
+    dynamic_fits.push_back({channels[i], ax.sensitivity, fit.residual_rms});
   }
+  health.Add(CheckFitPlausibility(dynamic_fits, "DP dynamic fit (positions, eq. 15)",
+                                  "V/(mm/s²)", health.Marked(), options.health));
   if (!imprecise.empty()) {
     std::string list;
     for (const std::string& c : imprecise) list += (list.empty() ? "" : ", ") + c;
@@ -326,6 +362,7 @@ StatusOr<DpResult> CalibrateDp(const SessionManifest& session,
   provenance.extra()["filter"] = {{"order", options.lowpass.order},
                                   {"cutoff_hz", options.lowpass.cutoff_hz},
                                   {"edge_trim_s", options.edge_trim_s}};
+  health.Apply(&cal, &provenance, warnings);
   cal.provenance = provenance.ToJson();
   return result;
 }

@@ -43,6 +43,13 @@
 //    gentle to locate the positions (a motion about one axis only never excites the
 //    coordinate along it; tiny amplitudes excite nothing). A position std above
 //    warn_position_std_mm is warned about.
+// 4. Broken channels (calib/channel_health.h): every dp_static and dp_dynamic trial is
+//    checked for dead and railed channels, the static fit (S, residual) and the
+//    dynamic fit (residual) for implausible ones. A broken channel is named in the
+//    warnings and in provenance "channel_health" and marked "health" in its entry; it
+//    keeps its static S, n, O and, when its design allows, its fitted position (else
+//    position 0 without std); its own excitation or rank refusal does not stop the
+//    others, which are calibrated as usual.
 //
 // Example usage:
 //   Warnings warnings;
@@ -55,6 +62,7 @@
 #include <string>
 #include <vector>
 
+#include "calib/channel_health.h"
 #include "core/calibration.h"
 #include "core/progress.h"
 #include "core/session.h"
@@ -102,6 +110,9 @@ struct DpOptions {
   double warn_position_std_mm = 1.0;
   // Frames needed after trimming (dynamic) and after rest detection (static).
   size_t min_frames = 100;
+  // Broken channels (calib/channel_health.h), checked on every dp_static and
+  // dp_dynamic trial and on both fits.
+  ChannelHealthOptions health;
 
   // Not owned; null = silent. Shows the reading of each trial (core/progress.h).
   ProgressMeter* progress = nullptr;

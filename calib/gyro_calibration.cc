@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "calib/channel_fit.h"
+#include "calib/channel_health.h"
 #include "calib/provenance.h"
 #include "calib/rig_regression.h"
 #include "calib/session_trials.h"
@@ -26,7 +27,7 @@ Status GyroOptions::Check() const {
   if (!std::isfinite(warn_rate_excitation_deg_s) ||
       warn_rate_excitation_deg_s < min_rate_excitation_deg_s)
     return Bad("warn_rate_excitation_deg_s must be >= min_rate_excitation_deg_s");
-  return Status::Ok();
+  return health.Check();
 }
 
 StatusOr<GyroResult> CalibrateGyro(const SessionManifest& session,
@@ -47,6 +48,9 @@ StatusOr<GyroResult> CalibrateGyro(const SessionManifest& session,
       "DP gyro (regression of the gyro outputs on the encoder-derived "
       "angular velocity)",
       &session);
+  // Broken gyros (calib/channel_health.h): dead or railed in a trial, implausible S or
+  // residual; marked in the output, the others calibrated as usual.
+  ChannelHealthLog health("calibrate-gyro");
   std::vector<RigTrial> trials;
   std::vector<std::pair<size_t, size_t>> ranges;
   size_t total = 0;
@@ -54,6 +58,8 @@ StatusOr<GyroResult> CalibrateGyro(const SessionManifest& session,
     StatusOr<RigTrial> t = LoadRigTrial(session, *e, gyros, options.lowpass, warnings,
                                            options.progress);
     if (!t.ok()) return t.status();
+    health.Add(
+        CheckTrialChannels(t->trial, gyros, e->file, /*moving=*/true, options.health));
     StatusOr<std::pair<size_t, size_t>> range =
         TrimmedRange(t->trial, options.edge_trim_s, 1);
     if (!range.ok()) return range.status();
@@ -114,6 +120,7 @@ StatusOr<GyroResult> CalibrateGyro(const SessionManifest& session,
   StatusOr<LinearLeastSquares> ls = LinearLeastSquares::Factor(A, kNames);
   if (!ls.ok()) return Status::Error(files + ": " + ls.status().message());
   Eigen::VectorXd v(total);
+  std::vector<ChannelFitSummary> fits;
   for (const std::string& g : gyros) {
     row = 0;
     for (size_t k = 0; k < trials.size(); ++k) {
@@ -131,7 +138,11 @@ StatusOr<GyroResult> CalibrateGyro(const SessionManifest& session,
     c.std = GyroscopeStd{axis.sensitivity_std, axis.axis_std_deg, axis.offset_std};
     cal.gyroscopes.push_back(c);
     provenance.AddResidualRms(g, fit.residual_rms);
+    fits.push_back({g, axis.sensitivity, fit.residual_rms});
   }
+  health.Add(CheckFitPlausibility(fits, "gyro fit", "V/(rad/s)", health.Marked(),
+                                  options.health));
+  health.Apply(&cal, &provenance, warnings);
   provenance.extra()["rate_excitation_deg_s"] = result.rate_excitation_deg_s;
   provenance.extra()["filter"] = {{"order", options.lowpass.order},
                                   {"cutoff_hz", options.lowpass.cutoff_hz},

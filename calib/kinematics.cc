@@ -7,6 +7,7 @@
 #include <memory>
 #include <sstream>
 
+#include "calib/channel_health.h"
 #include "estimators/linear_least_squares.h"
 #include "io/kinematics_csv.h"
 #include "io/trial_csv.h"
@@ -51,6 +52,21 @@ std::vector<int> Indices(const std::vector<std::string>& names,
   return index;
 }
 
+// ---- Broken channels in the rest and test trials (calib/channel_health.h): dead or
+// railed channels refuse the kinematics, naming the trial and the channels.
+Status RefuseBrokenTrialChannels(const std::string& trial,
+                                 const std::vector<ChannelFinding>& findings) {
+  if (findings.empty()) return Status::Ok();
+  std::string parts;
+  std::vector<std::string> names;
+  for (const ChannelFinding& f : findings) {
+    parts += (parts.empty() ? "" : ", ") + FindingText(f);
+    names.push_back(f.channel);
+  }
+  return Status::Error(trial + ": " + parts + "; no kinematics written; " +
+                       ExcludeHint(names));
+}
+
 }  // namespace
 
 StatusOr<HelmetKinematics> HelmetKinematics::Create(
@@ -58,6 +74,10 @@ StatusOr<HelmetKinematics> HelmetKinematics::Create(
     const Trial& rest,
     const Eigen::Vector3d& gravity_direction_in_helmet) {
   const std::string rest_name = rest.path.empty() ? "rest trial" : rest.path;
+  // ---- Broken channels (calib/channel_health.h): a channel a calibration command
+  // marked unusable is never used; this sees the channels actually used (after any
+  // exclusion removed some from `c`).
+  SHCT_RETURN_IF_ERROR(RefuseMarkedChannels(c));
   const int n = static_cast<int>(c.accelerometers.size());
   const int ng = static_cast<int>(c.gyroscopes.size());
   if (n == 0) {
@@ -224,6 +244,14 @@ Status ComputeKinematicsFile(const Calibration& c,
   StatusOr<HelmetKinematics> kin =
       HelmetKinematics::Create(c, *rest, rest_gravity_in_helmet);
   if (!kin.ok()) return kin.status();
+  // ---- Broken channels: the rest trial (read whole), then the test trial (streamed,
+  // below: `watch`, which also counts the channels at a rail per frame).
+  std::vector<std::string> used = kin->accelerometer_channels();
+  used.insert(used.end(), kin->gyroscope_channels().begin(),
+              kin->gyroscope_channels().end());
+  SHCT_RETURN_IF_ERROR(RefuseBrokenTrialChannels(
+      rest_path, CheckTrialChannels(*rest, used, rest_path, /*moving=*/false)));
+  TrialChannelCheck watch(used);
   if (kin->ill_conditioned()) {
     w->push_back({"kinematics: ill-conditioned sensor layout (condition number of M " +
                   Num(kin->accelerometer_condition_number()) + ", of the gyros " +
@@ -235,7 +263,8 @@ Status ComputeKinematicsFile(const Calibration& c,
   const size_t ng = kin->gyroscope_channels().size();
   std::vector<double> acc(n), gyro(ng);
   KinematicsCsvWriter writer;
-  SHCT_RETURN_IF_ERROR(writer.Open(out_path, KinematicsNumberFormat::kFixed));
+  SHCT_RETURN_IF_ERROR(
+      writer.Open(out_path, KinematicsNumberFormat::kFixed, /*saturated_column=*/true));
   size_t done = 0;  // frames written
   // Frames [begin, end) of a chunk (or of a whole trial) → rows.
   const auto process = [&](const Trial& chunk, size_t begin, size_t end) {
@@ -249,7 +278,8 @@ Status ComputeKinematicsFile(const Calibration& c,
     for (size_t f = begin; f < end; ++f) {
       for (size_t i = 0; i < n; ++i) acc[i] = acc_col[i][f];
       for (size_t j = 0; j < ng; ++j) gyro[j] = gyro_col[j][f];
-      writer.Append(kin->Apply(t[f], acc.data(), gyro.data()));
+      const int saturated = watch.Add(0, acc.data(), n) + watch.Add(n, gyro.data(), ng);
+      writer.Append(kin->Apply(t[f], acc.data(), gyro.data()), saturated);
     }
     done += end - begin;
   };
@@ -286,6 +316,10 @@ Status ComputeKinematicsFile(const Calibration& c,
     progress->SetTotal(done);  // the estimate becomes the count
     progress->Finish();
   }
+  // Broken channels over the whole test trial: refused before anything is committed
+  // (the writer's temporary file is removed).
+  SHCT_RETURN_IF_ERROR(RefuseBrokenTrialChannels(
+      trial_path, watch.Findings(trial_path, /*moving=*/false)));
   return writer.Commit();
 }
 

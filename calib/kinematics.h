@@ -57,7 +57,11 @@ class HelmetKinematics {
   // Builds P and G from `c` (accelerometer sensitivities, axes, positions; gyro
   // sensitivities, axes) and the offsets from `rest` (a trial holding every channel of
   // `c`; `gravity_direction_in_helmet` the unit direction of g in {H} during it).
-  // Errors (messages name the rest trial's file where it concerns it): no
+  // Errors (messages name the rest trial's file where it concerns it): a channel of `c`
+  // marked unusable by a calibration command (calib/channel_health.h
+  // RefuseMarkedChannels: "helmet.json: acc_7 is marked dead (calibrate-dp,
+  // dp_static.csv); exclude it with --exclude_channels=acc_7" — checked on the channels
+  // of `c`, so a channel excluded before the call is not refused), no
   // accelerometers, fewer than 12 of them, rank(M) < 12, no gyroscopes or rank(S_g N_gᵀ)
   // < 3, a channel missing from the rest trial, a gravity direction not of unit norm.
   static StatusOr<HelmetKinematics> Create(
@@ -116,6 +120,12 @@ constexpr size_t kKinematicsChunkFrames = size_t{1} << 15;
 // warning for M. `progress` (may be null) shows the reading of the rest trial (bytes)
 // and then "kinematics" in frames written / frames in the trial (for CSV estimated from
 // the bytes read so far, exact at the end; a .mat trial's reading is shown first).
+// Broken channels (calib/channel_health.h) among those used: a calibration mark
+// (Create), a dead or railed channel in the rest trial, or in the test trial (detected
+// while streaming, O(1) per channel) refuse with one line naming the trial, the
+// channels and --exclude_channels; nothing is written. The output has the SPEC §5.5
+// columns and `saturated` (io/kinematics_csv.h): per frame, the number of channels
+// used that are at an ADC rail (rails of TrialReadOptions), 0 = none.
 Status ComputeKinematicsFile(const Calibration& c,
                              const std::string& rest_path,
                              const Eigen::Vector3d& rest_gravity_in_helmet,

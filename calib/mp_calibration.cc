@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "calib/channel_fit.h"
+#include "calib/channel_health.h"
 #include "calib/provenance.h"
 #include "calib/rig_regression.h"
 #include "calib/session_trials.h"
@@ -27,7 +28,7 @@ Status MpOptions::Check() const {
   if (!std::isfinite(warn_excitation_mm_s2) ||
       warn_excitation_mm_s2 < min_excitation_mm_s2)
     return Bad("warn_excitation_mm_s2 must be >= min_excitation_mm_s2");
-  return Status::Ok();
+  return health.Check();
 }
 
 StatusOr<MpResult> CalibrateMp(const SessionManifest& session,
@@ -53,15 +54,23 @@ StatusOr<MpResult> CalibrateMp(const SessionManifest& session,
     }
     r[i] = a->position_mm;
   }
+  for (const std::string& line : MarkedChannelLines(positions)) {
+    if (warnings) warnings->push_back({line + "; its position is used as given"});
+  }
 
   // Rig states and voltages of the kept frames of every trial.
   std::vector<RigTrial> trials;
   std::vector<std::pair<size_t, size_t>> ranges;
   size_t total = 0;
+  // Broken channels (calib/channel_health.h): dead or railed in a trial, implausible S
+  // or residual; marked in the output, the others calibrated as usual.
+  ChannelHealthLog health("calibrate-mp");
   for (const TrialEntry* e : *entries) {
     StatusOr<RigTrial> t = LoadRigTrial(session, *e, channels, options.lowpass, warnings,
                                            options.progress);
     if (!t.ok()) return t.status();
+    health.Add(
+        CheckTrialChannels(t->trial, channels, e->file, /*moving=*/true, options.health));
     StatusOr<std::pair<size_t, size_t>> range =
         TrimmedRange(t->trial, options.edge_trim_s, 1);
     if (!range.ok()) return range.status();
@@ -98,6 +107,7 @@ StatusOr<MpResult> CalibrateMp(const SessionManifest& session,
   Eigen::MatrixXd A(total, 4);
   A.col(3).setOnes();
   Eigen::VectorXd v(total);
+  std::vector<ChannelFitSummary> fits;
   for (size_t i = 0; i < channels.size(); ++i) {
     for (size_t t = 0; t < total; ++t)
       A.row(t).head<3>() = (a0g[t] + W[t] * r[i]).transpose();
@@ -153,7 +163,11 @@ StatusOr<MpResult> CalibrateMp(const SessionManifest& session,
     a.std = s;
     cal.accelerometers.push_back(a);
     provenance.AddResidualRms(channels[i], fit.residual_rms);
+    fits.push_back({channels[i], axis.sensitivity, fit.residual_rms});
   }
+  health.Add(
+      CheckFitPlausibility(fits, "MP fit", "V/(mm/s²)", health.Marked(), options.health));
+  health.Apply(&cal, &provenance, warnings);
 
   if (!weak_channels.empty()) {
     std::string list;

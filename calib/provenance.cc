@@ -19,6 +19,16 @@ void Provenance::AddResidualRms(const std::string& channel, double rms_v) {
 
 void Provenance::AddWarning(const std::string& warning) { warnings_.push_back(warning); }
 
+void Provenance::AddChannelHealth(const std::string& channel,
+                                  const std::string& state,
+                                  const std::string& trial,
+                                  const std::string& detail) {
+  nlohmann::ordered_json e = {{"channel", channel}, {"state", state}};
+  if (!trial.empty()) e["trial"] = trial;
+  e["detail"] = detail;
+  channel_health_.push_back(std::move(e));
+}
+
 nlohmann::ordered_json Provenance::ToJson() const {
   nlohmann::ordered_json j;
   j["method"] = method_;
@@ -27,6 +37,7 @@ nlohmann::ordered_json Provenance::ToJson() const {
   j["trials"] = trials_;
   j["residual_rms_v"] = residuals_;
   j["warnings"] = warnings_;
+  j["channel_health"] = channel_health_;
   for (auto it = extra_.begin(); it != extra_.end(); ++it) j[it.key()] = it.value();
   return j;
 }

@@ -9,8 +9,12 @@
 //     "session": "2026-12-01",
 //     "trials": [{"kind": "so_motion", "file": "so_motion.csv", "frames_used": 8000}],
 //     "residual_rms_v": {"acc_1": 4.1e-4, ...},
-//     "warnings": ["..."]
+//     "warnings": ["..."],
+//     "channel_health": [{"channel": "acc_7", "state": "dead", "trial": "dp_static.csv",
+//                         "detail": "constant 2.5013 V over 16000 frames"}]
 //   }
+// channel_health (calib/channel_health.h) lists every broken channel found, [] if none;
+// "trial" is absent for a finding on the fit (implausible sensitivity or residual).
 
 #include <string>
 #include <vector>
@@ -27,6 +31,11 @@ class Provenance {
   void AddTrial(const TrialEntry& entry, size_t frames_used);
   void AddResidualRms(const std::string& channel, double rms_v);
   void AddWarning(const std::string& warning);
+  // A broken channel found (calib/channel_health.h); `trial` may be empty.
+  void AddChannelHealth(const std::string& channel,
+                        const std::string& state,
+                        const std::string& trial,
+                        const std::string& detail);
   // Extra, procedure-specific entries (extend, never break).
   nlohmann::ordered_json& extra() { return extra_; }
   const std::vector<std::string>& warnings() const { return warnings_; }
@@ -38,6 +47,7 @@ class Provenance {
   nlohmann::ordered_json trials_ = nlohmann::ordered_json::array();
   nlohmann::ordered_json residuals_ = nlohmann::ordered_json::object();
   std::vector<std::string> warnings_;
+  nlohmann::ordered_json channel_health_ = nlohmann::ordered_json::array();
   nlohmann::ordered_json extra_ = nlohmann::ordered_json::object();
 };
 

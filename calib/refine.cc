@@ -136,6 +136,9 @@ Status AppendSoMotion(const SessionManifest& session,
                       RefineTrial* out) {
   StatusOr<Trial> trial = LoadSessionTrial(session, e, warnings);
   if (!trial.ok()) return trial.status();
+  for (ChannelFinding& f : CheckTrialChannels(*trial, data->accelerometers, e.file,
+                                              /*moving=*/true, options.health))
+    data->channel_health.push_back(std::move(f));
   const std::vector<std::string>& markers = session.helmet_description.markers;
   for (const std::string& m : markers)
     if (!trial->HasMarker(m)) return InputError(e.file_path, "no helmet marker " + m);
@@ -338,6 +341,7 @@ Status RefineOptions::Check() const {
   SHCT_RETURN_IF_ERROR(dp.Check());
   SHCT_RETURN_IF_ERROR(so.Check());
   SHCT_RETURN_IF_ERROR(rig.Check());
+  SHCT_RETURN_IF_ERROR(health.Check());
   if (!(so_inertial_radius_mm >= 0.0)) return Bad("so_inertial_radius_mm must be >= 0");
   if (!(min_sigma_v > 0.0)) return Bad("min_sigma_v must be > 0 V");
   if (max_iterations < 1) return Bad("max_iterations must be >= 1");
@@ -426,6 +430,9 @@ StatusOr<RefineData> CollectRefineData(const std::vector<SessionManifest>& sessi
         for (double x : v) rest_dev[c].back().push_back(x - m);
       }
       rest_rate.push_back(trial->sample_rate_hz);
+      for (ChannelFinding& f : CheckTrialChannels(*trial, channels, e->file,
+                                                  /*moving=*/false, options.health))
+        data.channel_health.push_back(std::move(f));
       trial_read();
       if (!options.use_rest) continue;
       RefineTrial t = NewTrial(sk, *e, data);
@@ -462,6 +469,9 @@ StatusOr<RefineData> CollectRefineData(const std::vector<SessionManifest>& sessi
       StatusOr<RigTrial> rt = LoadRigTrial(session, linearised ? at_p : e, channels,
                                            options.lowpass, warnings);
       if (!rt.ok()) return rt.status();
+      for (ChannelFinding& f : CheckTrialChannels(rt->trial, channels, e.file,
+                                                  /*moving=*/true, options.health))
+        data.channel_health.push_back(std::move(f));
       std::optional<RigTrialJacobians> jac;
       if (linearised) {
         StatusOr<RigTrialJacobians> j =
@@ -725,6 +735,14 @@ static StatusOr<RefineResult> RefinePass(const std::vector<SessionManifest>& ses
   const size_t ns = data.sessions.size();
   Provenance provenance("refine (joint nonlinear least squares, Ceres; SO, MP, DP, rest)",
                         ns == 1 ? &sessions.front() : nullptr);
+  // Broken channels (header of RefineOptions::health): the trials' findings now, the
+  // solution's below; a calibration given as init that holds marks is said once.
+  ChannelHealthLog health("refine");
+  health.Add(data.channel_health);
+  if (init && first_pass)
+    for (const std::string& line : MarkedChannelLines(*init))
+      Warn(warnings, &provenance,
+           "refine --init: " + line + "; used as initial values only");
 
   // ---- Initial values.
   std::vector<AccParams> acc(na);
@@ -1027,6 +1045,21 @@ static StatusOr<RefineResult> RefinePass(const std::vector<SessionManifest>& ses
   }
 
   Calibration cal = to_calibration(true);
+  {
+    // Implausible channels of the solution (calib/channel_health.h), per sensor type.
+    std::vector<ChannelFitSummary> af, gf;
+    for (size_t i = 0; i < na; ++i)
+      af.push_back({data.accelerometers[i], acc[i].s * kAccUnit,
+                    std::sqrt(acc_ss[i] / std::max<size_t>(1, acc_cnt[i]))});
+    for (size_t j = 0; j < ng; ++j)
+      gf.push_back({data.gyroscopes[j], gyr[j].s * kGyroUnit,
+                    gyro_cnt[j] ? std::sqrt(gyro_ss[j] / gyro_cnt[j])
+                                : std::numeric_limits<double>::quiet_NaN()});
+    health.Add(CheckFitPlausibility(af, "refined solution", "V/(mm/s²)", health.Marked(),
+                                    options.health));
+    health.Add(CheckFitPlausibility(gf, "refined solution", "V/(rad/s)", health.Marked(),
+                                    options.health));
+  }
 
   // ---- Covariance (header).
   // Per channel: its blocks in the order of the header, and their ambient sizes.
@@ -1427,6 +1460,7 @@ static StatusOr<RefineResult> RefinePass(const std::vector<SessionManifest>& ses
   timing.total = since(t_start);
   result.timing = timing;
   x["timing_s"] = TimingJson(timing);
+  health.Apply(&cal, &provenance, warnings);
   cal.provenance = provenance.ToJson();
   result.calibration = std::move(cal);
   return result;

@@ -197,6 +197,7 @@
 #include <string>
 #include <vector>
 
+#include "calib/channel_health.h"
 #include "calib/dp_calibration.h"
 #include "calib/rig_parameters.h"
 #include "calib/so_calibration.h"
@@ -257,6 +258,13 @@ struct RefineOptions {
   bool match_gyro_transfer = true;
   // Optional rig parameters (header "Rig parameters"; all off by default).
   RigParameterOptions rig;
+  // Broken channels (calib/channel_health.h): every trial read is checked for dead and
+  // railed channels, the solution for implausible ones (S, residual rms against the
+  // channel's siblings). A broken channel stays in the problem (channels share no
+  // parameter without rig parameters, so it does not move the others), is named in
+  // the warnings and provenance "channel_health", and is marked "health" in the
+  // output. Channels marked in `init` are warned about (used as initial values only).
+  ChannelHealthOptions health;
   // Not owned; null = silent. Phases "reading trials" (read / used), "refine:
   // solver" (iterations / max max_iterations, note "cost c  |gradient| g"), "refine:
   // covariance" (no counts).
@@ -327,6 +335,10 @@ struct RefineData {
   double gravity_mm_s2 = kDefaultGravityMmS2;
   std::vector<RefineTrial> trials;
   std::vector<double> acc_sigma_v, gyro_sigma_v;  // per-sample σ₁ per channel, V
+  // Dead or railed channels of the trials read (calib/channel_health.h), in reading
+  // order: rest trials, rig trials (accelerometers and gyros), so_motion
+  // (accelerometers).
+  std::vector<ChannelFinding> channel_health;
 };
 
 // The data of the problem (header "Kinematic input", "Binning" and "Whitening"):

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "calib/channel_fit.h"
+#include "calib/channel_health.h"
 #include "calib/provenance.h"
 #include "calib/session_trials.h"
 #include "core/trial.h"
@@ -34,7 +35,7 @@ Status SoOptions::Check() const {
       !(least_squares.warn_condition_number > 1.0))
     return bad(
         "least_squares: min_reciprocal_condition > 0 and warn_condition_number > 1");
-  return Status::Ok();
+  return health.Check();
 }
 
 namespace internal {
@@ -250,6 +251,8 @@ struct Context {
   Provenance* provenance;
   Warnings* warnings;  // the caller's (may be null)
   nlohmann::ordered_json frame_report = nlohmann::ordered_json::array();
+  // Broken channels (calib/channel_health.h) of the so_motion trials and of the fit.
+  ChannelHealthLog health{"calibrate-so"};
 
   void Warn(const std::string& message) {
     provenance->AddWarning(message);
@@ -438,6 +441,8 @@ Status CollectMotion(Context* ctx,
       if (!trial->Has(ch)) return InputError(FileOf(*entry), "no column " + ch);
       volts.push_back(&trial->Column(ch));
     }
+    ctx->health.Add(CheckTrialChannels(*trial, helmet.accelerometers, entry->file,
+                                       /*moving=*/true, ctx->options.health));
     const size_t n = trial->frames();
     const double rate_hz = trial->sample_rate_hz;
     const Status filter_ok = opt.differentiation.Check(rate_hz);
@@ -622,6 +627,7 @@ StatusOr<SoResult> CalibrateSo(const SessionManifest& session,
     result.site_positions_mm.emplace_back(helmet.sites[s].name, (*sites)[s].position_mm);
     result.site_position_std_mm.emplace_back(helmet.sites[s].name, (*sites)[s].std_mm);
   }
+  std::vector<ChannelFitSummary> fits;
   for (size_t i = 0; i < helmet.accelerometers.size(); ++i) {
     const std::string& channel = helmet.accelerometers[i];
     const size_t site = static_cast<size_t>(helmet.SiteOfChannel(channel));
@@ -631,7 +637,10 @@ StatusOr<SoResult> CalibrateSo(const SessionManifest& session,
         (*ls)->Solve(Eigen::Map<const Eigen::VectorXd>(data.volts[i].data(), n));
     const AxisFit axis =
         AxisFitFromRegression(fit.x.head<4>(), fit.covariance.topLeftCorner<4, 4>());
-    if (!(axis.sensitivity > 0.0) || !axis.axis.allFinite()) {
+    // A broken channel (marked) keeps whatever it gave (its mark says it is no
+    // calibration); only a channel thought healthy is refused for this.
+    if ((!(axis.sensitivity > 0.0) || !axis.axis.allFinite()) &&
+        !ctx.health.IsMarked(channel)) {
       return Status::Error(data.files + ": channel " + channel +
                            " does not respond to gravity (zero sensitivity)");
     }
@@ -649,7 +658,11 @@ StatusOr<SoResult> CalibrateSo(const SessionManifest& session,
     a.std = std;
     result.calibration.accelerometers.push_back(std::move(a));
     provenance.AddResidualRms(channel, fit.residual_rms);
+    fits.push_back({channel, axis.sensitivity, fit.residual_rms});
   }
+  ctx.health.Add(CheckFitPlausibility(fits, "SO fit", "V/(mm/s²)", ctx.health.Marked(),
+                                      options.health));
+  ctx.health.Apply(&result.calibration, &provenance, warnings);
 
   nlohmann::ordered_json& extra = provenance.extra();
   extra["frames"] = ctx.frame_report;

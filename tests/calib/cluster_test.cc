@@ -116,5 +116,44 @@ TEST(ClusterTest, SavesJsonAndMat) {
   EXPECT_EQ(std::fopen(out.c_str(), "r"), nullptr);
 }
 
+// A channel marked unusable by its calibration command stays marked in the merged
+// calibration (on main the mark did not exist: save-cluster accepted a dead channel
+// silently), and save-cluster says so.
+TEST(ClusterTest, CarriesHealthMarksAndSaysSo) {
+  Calibration a = ClusterA();
+  a.accelerometers[1].health = ChannelHealth{"dead", "calibrate-dp", "dp_static.csv",
+                                             "constant 2.5013 V over 16000 frames"};
+  Calibration g = ClusterG();
+  g.gyroscopes[2].health = ChannelHealth{"railed", "calibrate-gyro", "dp_dynamic.csv",
+                                         "at the 5 V rail in 30.0 % of 4801 frames"};
+  StatusOr<Calibration> merged = MergeClusters(a, g);
+  ASSERT_TRUE(merged.ok());
+  const auto marks = merged->MarkedChannels();
+  ASSERT_EQ(marks.size(), 2u);
+  EXPECT_EQ(marks[0].first, "acc_2");
+  EXPECT_EQ(marks[1].first, "gyro_3");
+  EXPECT_EQ(marks[1].second.state, "railed");
+
+  const std::string dir = ::testing::TempDir();
+  ASSERT_TRUE(WriteCalibrationJson(dir + "/health_A.json", a).ok());
+  ASSERT_TRUE(WriteCalibrationJson(dir + "/health_G.json", g).ok());
+  Warnings w;
+  const std::string out = dir + "/health_helmet.json";
+  ASSERT_TRUE(SaveClusterFiles(dir + "/health_A.json", dir + "/health_G.json", out,
+                               dir + "/health_helmet.mat", &w)
+                  .ok());
+  ASSERT_EQ(w.size(), 2u);
+  EXPECT_EQ(w[0].message,
+            dir +
+                "/health_A.json: acc_2 is marked dead (calibrate-dp, dp_static.csv: "
+                "constant 2.5013 V over 16000 frames); the mark is carried into " +
+                out + " (not into " + dir +
+                "/health_helmet.mat, which has no field for it), which kinematics "
+                "refuses until the channel is excluded (--exclude_channels=acc_2)");
+  StatusOr<Calibration> back = ReadCalibrationJson(out);
+  ASSERT_TRUE(back.ok());
+  EXPECT_EQ(back->MarkedChannels().size(), 2u);
+}
+
 }  // namespace
 }  // namespace shct
