@@ -130,8 +130,11 @@ int RunSaveCluster() {
   const char* kName = "save-cluster";
   if (FLAGS_accel.empty() || FLAGS_gyro.empty() || FLAGS_out.empty())
     return Fail(kName, "--accel=A.json, --gyro=G.json and --out=helmet.json are required");
-  const Status s = SaveClusterFiles(FLAGS_accel, FLAGS_gyro, FLAGS_out, FLAGS_mat);
+  Warnings warnings;  // the health marks carried (calib/cluster.h)
+  const Status s =
+      SaveClusterFiles(FLAGS_accel, FLAGS_gyro, FLAGS_out, FLAGS_mat, &warnings);
   if (!s.ok()) return Fail(kName, s.message());
+  PrintWarnings(kName, warnings);
   if (!FLAGS_quiet) {
     std::cout << "written " << FLAGS_out;
     if (!FLAGS_mat.empty()) std::cout << " and " << FLAGS_mat;

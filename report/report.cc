@@ -10,6 +10,7 @@
 #include <optional>
 
 #include "calib/channel_fit.h"
+#include "calib/channel_health.h"
 #include "calib/refine.h"
 #include "core/version.h"
 #include "io/atomic_file.h"
@@ -327,6 +328,12 @@ StatusOr<Json> BuildReportData(const ReportInputs& in,
     }
   }
   for (const Warning& w : collect_warnings) report_warnings.push_back(w.message);
+  // Broken channels (calib/channel_health.h): the calibration's marks, then what the
+  // trials show now.
+  for (const std::string& line : MarkedChannelLines(*cal))
+    report_warnings.push_back(line + "; its values are not a calibration");
+  for (const ChannelFinding& f : data->channel_health)
+    report_warnings.push_back(f.trial + ": " + FindingText(f));
 
   // Residuals per trial and channel.
   size_t points = 0;

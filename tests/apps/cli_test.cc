@@ -151,7 +151,12 @@ TEST_F(CommandLine, PipelineCommandsChain) {
   }
   EXPECT_NE(ReadFile(out + "/helmet.json").find("\"format\": \"shct-calibration/1\""),
             std::string::npos);
-  EXPECT_EQ(ReadFile(out + "/K.csv").rfind("t,wdot_x,wdot_y,wdot_z,a_x,a_y,a_z,w_x,w_y,w_z\n", 0),
+  // SPEC §5.5's columns, then kinematics' extra `saturated` (io/kinematics_csv.h).
+  EXPECT_EQ(ReadFile(out + "/K.csv")
+                .rfind("t,wdot_x,wdot_y,wdot_z,a_x,a_y,a_z,w_x,w_y,w_z,saturated\n", 0),
+            0u);
+  EXPECT_EQ(ReadFile(out + "/R.csv")
+                .rfind("t,wdot_x,wdot_y,wdot_z,a_x,a_y,a_z,w_x,w_y,w_z\n", 0),
             0u);
   EXPECT_NE(ReadFile(out + "/rmse.json").find("\"wdot_norm\""), std::string::npos);
 }
