@@ -92,7 +92,8 @@ TEST_F(CommandLine, SimulateWritesTheWholeContract) {
                         "truth.json", "dp_verify_truth.csv"}) {
     EXPECT_NE(listing.find(std::string(f) + "\n"), std::string::npos) << f;
   }
-  EXPECT_EQ(listing.find(".tmp"), std::string::npos) << "temporary files left behind";
+  // Temporaries: ".<name>.shct-tmp.<pid>.<n>" (before issue 9 "<name>.tmp.<pid>.<n>").
+  EXPECT_EQ(listing.find("tmp."), std::string::npos) << "temporary files left behind";
 }
 
 TEST_F(CommandLine, InspectRunsCleanOnTheSimulatedCampaign) {
