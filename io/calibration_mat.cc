@@ -12,7 +12,9 @@
 #include <memory>
 #include <vector>
 
+#include "io/atomic_file.h"
 #include "io/calibration_json.h"
+#include "io/mat_check.h"
 
 namespace shct {
 namespace {
@@ -233,10 +235,14 @@ Status ReadCluster(const std::string& path,
 
 }  // namespace
 
-Status WriteCalibrationMat(const std::string& path, const Calibration& c) {
+Status PrepareCalibrationMat(AtomicOutputFile* out, const Calibration& c) {
+  const std::string& path = out->path();
   {
     StatusOr<Calibration> check = CalibrationFromJson(CalibrationToJson(c), path);
-    if (!check.ok()) return Status::Error(check.status().message() + " (not written)");
+    if (!check.ok()) {
+      out->Abandon();
+      return Status::Error(check.status().message() + " (not written)");
+    }
   }
   Cluster a, g;
   const int n = static_cast<int>(c.accelerometers.size());
@@ -262,36 +268,82 @@ Status WriteCalibrationMat(const std::string& path, const Calibration& c) {
     g.O[j] = x.offset;
   }
 
-  static int counter = 0;
-  const std::string tmp =
-      path + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(counter++);
-  bool ok = true;
+  // matio writes by name, into the temporary of `out`; Finish then fsyncs it.
   {
-    MatPtr mat(Mat_CreateVer(tmp.c_str(), "SHCT helmet calibration (clusters A and G)",
-                             MAT_FT_MAT5));
-    if (mat == nullptr) {
-      return Status::Error(path + ": cannot create the output file (" +
-                           std::strerror(errno) + ")");
+    mat_t* raw = Mat_CreateVer(out->temp_path().c_str(),
+                               "SHCT helmet calibration (clusters A and G)", MAT_FT_MAT5);
+    if (raw == nullptr) {
+      const std::string why = std::strerror(errno);
+      out->Abandon();
+      return Status::Error(out->path() + ": cannot create the output file (" + why + ")");
     }
     VarPtr va = ClusterStruct("A", a, true);
     VarPtr vg = ClusterStruct("G", g, false);
     VarPtr grav(DoubleMatrix("gravity_mm_s2", 1, 1, &c.gravity_mm_s2));
-    ok = va != nullptr && vg != nullptr && grav != nullptr &&
-         Mat_VarWrite(mat.get(), va.get(), MAT_COMPRESSION_NONE) == 0 &&
-         Mat_VarWrite(mat.get(), vg.get(), MAT_COMPRESSION_NONE) == 0 &&
-         Mat_VarWrite(mat.get(), grav.get(), MAT_COMPRESSION_NONE) == 0;
-  }  // closes the file
-  if (!ok) {
-    std::remove(tmp.c_str());
-    return Status::Error(path + ": writing the .mat file failed (not written)");
+    const char* failed = nullptr;
+    int error = 0;
+    if (va == nullptr || vg == nullptr || grav == nullptr) {
+      failed = "Mat_VarCreate";
+    } else if (Mat_VarWrite(raw, va.get(), MAT_COMPRESSION_NONE) != 0 ||
+               Mat_VarWrite(raw, vg.get(), MAT_COMPRESSION_NONE) != 0 ||
+               Mat_VarWrite(raw, grav.get(), MAT_COMPRESSION_NONE) != 0) {
+      failed = "Mat_VarWrite";
+      error = errno;
+    }
+    errno = 0;
+    // matio 1.5 writes through stdio: a full disk may only show here, in its fclose.
+    if (Mat_Close(raw) != 0 && failed == nullptr) {
+      failed = "Mat_Close";
+      error = errno;
+    }
+    if (failed != nullptr) {
+      out->Abandon();
+      return Status::Error(out->path() + ": writing the .mat file failed (" + failed +
+                           (error != 0 ? std::string(": ") + std::strerror(error) : "") +
+                           "); not written");
+    }
   }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    const std::string why = std::strerror(errno);
-    std::remove(tmp.c_str());
-    return Status::Error(path + ": cannot rename the temporary file onto it (" + why +
-                         ")");
+  // matio 1.5 does not check every fwrite: the file must be whole (every element as
+  // long as its tag says, the 3 variables A, G, gravity_mm_s2) and read back to the
+  // same channels and g₀, so a short write (full disk, EFBIG) cannot pass.
+  StatusOr<MatFileExtent> extent = MeasureMatFile(out->temp_path());
+  std::string why;
+  if (!extent.ok()) {
+    why = extent.status().message();
+  } else if (extent->truncated) {
+    why = "cut short: " + std::to_string(extent->file_bytes) +
+          " bytes written, variable " + std::to_string(extent->elements + 1) +
+          " ends at byte " + std::to_string(extent->needed_bytes) + "; disk full?";
+  } else if (extent->elements != 3) {
+    why = std::to_string(extent->elements) + " of 3 variables written; disk full?";
   }
-  return Status::Ok();
+  const Status whole = why.empty() ? Status::Ok() : Status::Error(why);
+  StatusOr<Calibration> back =
+      whole.ok() ? ReadCalibrationMat(out->temp_path()) : StatusOr<Calibration>(whole);
+  bool same = back.ok() && back->gravity_mm_s2 == c.gravity_mm_s2 &&
+              back->accelerometers.size() == c.accelerometers.size() &&
+              back->gyroscopes.size() == c.gyroscopes.size();
+  for (size_t i = 0; same && i < c.accelerometers.size(); ++i)
+    same = back->accelerometers[i].channel == c.accelerometers[i].channel;
+  for (size_t j = 0; same && j < c.gyroscopes.size(); ++j)
+    same = back->gyroscopes[j].channel == c.gyroscopes[j].channel;
+  if (!same) {
+    out->Abandon();
+    if (why.empty()) {
+      why = back.ok() ? "it reads back with other channels or g\u2080"
+                      : back.status().message();
+    }
+    return Status::Error(out->path() + ": writing the .mat file failed (" + why +
+                         "); not written");
+  }
+  return out->Finish();
+}
+
+Status WriteCalibrationMat(const std::string& path, const Calibration& c) {
+  AtomicOutputFile out;
+  SHCT_RETURN_IF_ERROR(out.Open(path));
+  SHCT_RETURN_IF_ERROR(PrepareCalibrationMat(&out, c));
+  return out.Commit();
 }
 
 StatusOr<Calibration> ReadCalibrationMat(const std::string& path) {
@@ -301,6 +353,7 @@ StatusOr<Calibration> ReadCalibrationMat(const std::string& path) {
       return Status::Error(path + ": cannot open (" + std::strerror(errno) + ")");
     std::fclose(f);
   }
+  SHCT_RETURN_IF_ERROR(CheckMatFileNotTruncated(path));
   MatPtr mat(Mat_Open(path.c_str(), MAT_ACC_RDONLY));
   if (mat == nullptr) {
     return InputError(path,

@@ -29,12 +29,21 @@
 
 #include "core/calibration.h"
 #include "core/status.h"
+#include "io/atomic_file.h"
 
 namespace shct {
 
-// Writes atomically (temporary file beside `path`, renamed when complete); refuses
-// (writing nothing) a calibration that would not read back.
+// Writes atomically and durably (io/atomic_file.h: temporary beside `path`, fsynced,
+// renamed when complete); refuses (writing nothing) a calibration that would not read
+// back. Every matio call is checked (Mat_VarCreate, Mat_VarWrite, Mat_Close), and the
+// temporary is then measured (io/mat_check.h) and read back: a short write (full disk,
+// EFBIG) is an error "<path>: writing the .mat file failed (...); not written".
 Status WriteCalibrationMat(const std::string& path, const Calibration& c);
+
+// The same into `out` (already Open): writes, checks, Finishes (fsync, close) the
+// temporary but does not rename it, for CommitTogether (save-cluster's JSON and .mat
+// together or not at all). On error `out` is abandoned.
+Status PrepareCalibrationMat(AtomicOutputFile* out, const Calibration& c);
 
 StatusOr<Calibration> ReadCalibrationMat(const std::string& path);
 

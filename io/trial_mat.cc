@@ -12,6 +12,7 @@
 #include <memory>
 #include <unordered_set>
 
+#include "io/mat_check.h"
 #include "io/trial_checks.h"
 
 namespace shct {
@@ -133,6 +134,9 @@ StatusOr<Trial> ReadMat(const std::string& path,
       return Status::Error(path + ": cannot open (" + std::strerror(errno) + ")");
     std::fclose(f);
   }
+  // Before matio: it stops quietly at a cut element, and the trial would then look
+  // like one whose columns are missing.
+  SHCT_RETURN_IF_ERROR(CheckMatFileNotTruncated(path));
   MatPtr mat(Mat_Open(path.c_str(), MAT_ACC_RDONLY));
   if (mat == nullptr)
     return InputError(path,

@@ -1,9 +1,15 @@
 #include "io/calibration_mat.h"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <matio.h>
+#include <signal.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdio>
+#include <filesystem>
 #include <string>
 
 namespace shct {
@@ -210,6 +216,64 @@ TEST(CalibrationMatTest, AccelerometerOnlyClusterRoundTrips) {
   ASSERT_TRUE(back.ok()) << back.status().message();
   EXPECT_EQ(back->accelerometers.size(), 5u);
   EXPECT_TRUE(back->gyroscopes.empty());
+}
+
+// A full disk, honestly without root mounts: in a child, RLIMIT_FSIZE caps every file
+// (SIGXFSZ ignored, so writes fail with EFBIG). matio 1.5 reports none of it (its
+// fwrite results are unchecked and Mat_Close returned 0 here): the writer must see the
+// short file itself. The child sends the message through a pipe.
+std::string WriteMatWithFileSizeLimit(const std::string& path, rlim_t bytes) {
+  int fds[2];
+  EXPECT_EQ(::pipe(fds), 0);
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    ::close(fds[0]);
+    ::signal(SIGXFSZ, SIG_IGN);
+    const rlimit limit{bytes, bytes};
+    ::setrlimit(RLIMIT_FSIZE, &limit);
+    const Status s = WriteCalibrationMat(path, TwoClusters());
+    const std::string m = s.ok() ? "written" : s.message();
+    if (::write(fds[1], m.data(), m.size()) < 0) ::_exit(2);
+    ::_exit(0);
+  }
+  ::close(fds[1]);
+  std::string m;
+  char buf[1024];
+  for (ssize_t n; (n = ::read(fds[0], buf, sizeof buf)) > 0;) m.append(buf, n);
+  ::close(fds[0]);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+  return m;
+}
+
+TEST(CalibrationMatTest, FullDiskIsAnErrorAndLeavesNoFile) {
+  const std::string dir =
+      ::testing::TempDir() + "/calibration_mat_full_" + std::to_string(::getpid());
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const std::string path = dir + "/helmet.mat";
+  // The whole file is ~2.7 kB (5 + 3 channels); 1 KiB and 2 KiB cut it in A and in G.
+  for (rlim_t limit : {rlim_t{1024}, rlim_t{2048}}) {
+    const std::string m = WriteMatWithFileSizeLimit(path, limit);
+    EXPECT_THAT(m, ::testing::StartsWith(path + ": writing the .mat file failed (")) << m;
+    EXPECT_THAT(m, ::testing::EndsWith("); not written")) << m;
+    EXPECT_TRUE(std::filesystem::is_empty(dir)) << "limit " << limit;
+  }
+  EXPECT_EQ(WriteMatWithFileSizeLimit(path, 1 << 20), "written");
+  EXPECT_TRUE(ReadCalibrationMat(path).ok());
+}
+
+TEST(CalibrationMatTest, TruncatedFileSaysItIsTruncated) {
+  const std::string path = ::testing::TempDir() + "/calibration_mat_cut.mat";
+  ASSERT_TRUE(WriteCalibrationMat(path, TwoClusters()).ok());
+  const auto size = std::filesystem::file_size(path);
+  std::filesystem::resize_file(path, size / 2);
+  StatusOr<Calibration> c = ReadCalibrationMat(path);
+  ASSERT_FALSE(c.ok());
+  EXPECT_THAT(c.status().message(),
+              ::testing::StartsWith(path + ": truncated or corrupt MATLAB file (" +
+                                    std::to_string(size / 2) + " bytes, but variable "));
 }
 
 }  // namespace

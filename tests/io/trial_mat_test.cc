@@ -11,7 +11,9 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <limits>
 #include <random>
 #include <sstream>
@@ -295,6 +297,60 @@ TEST(TrialMatTest, MissingTimeAndRequiredColumns) {
   options.required_columns = {"enc_1", "enc_2"};
   EXPECT_EQ(ReadTrialMat(path, options, &w).status().message(),
             path + ": missing required column(s) enc_1, enc_2");
+}
+
+// A .mat cut short (a copy interrupted, a full disk) says so, with its size and where
+// the cut variable should end, instead of "missing required column(s)".
+std::string CutTo(const std::string& path, size_t bytes) {
+  std::ifstream in(path, std::ios::binary);
+  std::string data((std::istreambuf_iterator<char>(in)),
+                   std::istreambuf_iterator<char>());
+  EXPECT_GT(data.size(), bytes);
+  const std::string cut = path + ".cut.mat";
+  std::ofstream(cut, std::ios::binary) << data.substr(0, bytes);
+  return cut;
+}
+
+TEST(TrialMatTest, TruncatedFileSaysItIsTruncated) {
+  const std::string path = TestPath(".mat");
+  ASSERT_TRUE(WriteMat(path, MAT_FT_MAT5, TypicalTrial()));
+  // The v5 layout (MATLAB "MAT-File Format"): a 128-byte header, then per variable an
+  // 8-byte miMATRIX tag + array flags (16) + dimensions (16) + name (8 when ≤ 4
+  // characters, packed; 16 for "acc_1", "gyro_1") + data tag (8) + 1000 doubles (8000):
+  // t 8056, acc_1 8064, H1_x 8056, gyro_1 8064 bytes; variable 3 ends at byte
+  // 128 + 8056 + 8064 + 8056 = 24304, the file at 32368.
+  ASSERT_EQ(std::filesystem::file_size(path), 32368u);
+  const std::string cut = CutTo(path, 20000);  // inside variable 3 (H1_x)
+  TrialReadOptions options;
+  options.required_columns = {"acc_1", "gyro_1"};
+  Warnings w;
+  EXPECT_EQ(ReadTrialMat(cut, options, &w).status().message(),
+            cut +
+                ": truncated or corrupt MATLAB file (20000 bytes, but variable 3 ends "
+                "at byte 24304)");
+  // Cut inside the header.
+  const std::string head = CutTo(path, 100);
+  EXPECT_EQ(ReadTrialMat(head, options, &w).status().message(),
+            head +
+                ": truncated or corrupt MATLAB file (100 bytes, but the 128-byte "
+                "header ends at byte 128)");
+}
+
+TEST(TrialMatTest, TruncatedCompressedFileSaysItIsTruncated) {
+  const std::string path = TestPath(".mat");
+  ASSERT_TRUE(WriteMat(path, MAT_FT_MAT5, TypicalTrial(), MAT_COMPRESSION_ZLIB));
+  const size_t size = std::filesystem::file_size(path);
+  const std::string cut = CutTo(path, size * 6 / 10);
+  TrialReadOptions options;
+  options.required_columns = {"acc_1", "gyro_1"};
+  Warnings w;
+  const std::string m = ReadTrialMat(cut, options, &w).status().message();
+  EXPECT_THAT(m, ::testing::StartsWith(cut + ": truncated or corrupt MATLAB file (" +
+                                       std::to_string(size * 6 / 10) +
+                                       " bytes, but "
+                                       "variable "));
+  // The whole file still reads (the check accepts what matio writes).
+  EXPECT_TRUE(ReadTrialMat(path, options, &w).ok());
 }
 
 }  // namespace
