@@ -5,6 +5,7 @@
 #include <utility>
 
 #include "core/version.h"
+#include "io/atomic_file.h"
 #include "io/calibration_json.h"
 #include "io/calibration_mat.h"
 
@@ -107,8 +108,18 @@ Status SaveClusterFiles(const std::string& accel_path,
   }
   merged->provenance["accelerometer_cluster_file"] = accel_path;
   merged->provenance["gyroscope_cluster_file"] = gyro_path;
-  if (!mat_path.empty()) SHCT_RETURN_IF_ERROR(WriteCalibrationMat(mat_path, *merged));
-  return WriteCalibrationJson(out_path, *merged);
+  // Both temporaries written, fsynced and closed before either is renamed: the JSON
+  // and the .mat are committed together or not at all.
+  StatusOr<std::string> text = FormatCalibrationJson(out_path, *merged);
+  if (!text.ok()) return text.status();
+  AtomicOutputFile json;
+  SHCT_RETURN_IF_ERROR(json.Open(out_path));
+  json.stream().write(text->data(), static_cast<std::streamsize>(text->size()));
+  if (mat_path.empty()) return json.Commit();
+  AtomicOutputFile mat;
+  SHCT_RETURN_IF_ERROR(mat.Open(mat_path));
+  SHCT_RETURN_IF_ERROR(PrepareCalibrationMat(&mat, *merged));
+  return CommitTogether({&json, &mat});
 }
 
 }  // namespace shct

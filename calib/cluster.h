@@ -28,9 +28,9 @@ namespace shct {
 StatusOr<Calibration> MergeClusters(const Calibration& accel, const Calibration& gyro);
 
 // On files: reads both calibration JSONs (SPEC §5.4), merges, writes `out_path` (JSON)
-// and, when `mat_path` is not empty, the MATLAB export (io/calibration_mat.h). Each
-// output is atomic; the .mat is written first, so if it cannot be written no JSON is
-// written either.
+// and, when `mat_path` is not empty, the MATLAB export (io/calibration_mat.h). Both are
+// committed together or not at all (io/atomic_file.h CommitTogether): if either cannot
+// be written completely, neither target is created or changed.
 Status SaveClusterFiles(const std::string& accel_path,
                         const std::string& gyro_path,
                         const std::string& out_path,

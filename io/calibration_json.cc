@@ -311,7 +311,8 @@ nlohmann::ordered_json CalibrationToJson(const Calibration& c) {
   return j;
 }
 
-Status WriteCalibrationJson(const std::string& path, const Calibration& calibration) {
+StatusOr<std::string> FormatCalibrationJson(const std::string& path,
+                                            const Calibration& calibration) {
   // JSON objects cannot hold a key twice: refuse what the file could not represent.
   std::map<std::string, int> sessions;
   for (const SessionOffsets& so : calibration.session_offsets) {
@@ -334,7 +335,11 @@ Status WriteCalibrationJson(const std::string& path, const Calibration& calibrat
     return Status::Error(path + ": refusing to write an invalid calibration (" +
                          check.status().message() + ")");
   }
-  StatusOr<std::string> text = json_io::FormatJson(json, path);
+  return json_io::FormatJson(json, path);
+}
+
+Status WriteCalibrationJson(const std::string& path, const Calibration& calibration) {
+  StatusOr<std::string> text = FormatCalibrationJson(path, calibration);
   if (!text.ok()) return text.status();
   return WriteFileAtomically(path, *text);
 }

@@ -52,6 +52,10 @@ StatusOr<Calibration> CalibrationFromJson(const nlohmann::ordered_json& json,
 // Writes atomically (SPEC §5), 2-space indent, doubles in round-trip precision; refuses
 // (writing nothing) a calibration that would not read back.
 Status WriteCalibrationJson(const std::string& path, const Calibration& calibration);
+// The text WriteCalibrationJson writes (same refusals, `path` only for messages), for
+// writers that commit it together with other files (io/atomic_file.h CommitTogether).
+StatusOr<std::string> FormatCalibrationJson(const std::string& path,
+                                            const Calibration& calibration);
 // The same content the writer writes; keys in SPEC order, absent optional parts
 // omitted (std, std.position_mm, session_offsets, covariance, provenance).
 nlohmann::ordered_json CalibrationToJson(const Calibration& c);
