@@ -4,9 +4,12 @@
 
 #include <cstdio>
 #include <iostream>
+#include <utility>
+#include <vector>
 
 #include "apps/command.h"
 #include "apps/flags.h"
+#include "apps/output_checks.h"
 #include "calib/cluster.h"
 #include "calib/dp_calibration.h"
 #include "calib/gyro_calibration.h"
@@ -44,10 +47,18 @@ int Finish(const char* name, const Calibration& c, const Warnings& warnings) {
   return 0;
 }
 
-StatusOr<SessionManifest> SessionFromFlags() {
+// The manifest, after --out is checked (writable, not a folder, not one of the
+// inputs: --session, the files it names, and `inputs`), before any trial is read.
+StatusOr<SessionManifest> SessionFromFlags(std::vector<NamedInput> inputs = {}) {
   if (FLAGS_session.empty()) return Status::Error("--session=S.yaml is required");
   if (FLAGS_out.empty()) return Status::Error("--out=FILE.json is required");
-  return ReadSessionYaml(FLAGS_session);
+  SHCT_RETURN_IF_ERROR(CheckOutputFile("out", FLAGS_out));
+  StatusOr<SessionManifest> session = ReadSessionYaml(FLAGS_session);
+  if (!session.ok()) return session;
+  AddFlagInput("session", FLAGS_session, &inputs);
+  AddSessionInputs(*session, &inputs);
+  SHCT_RETURN_IF_ERROR(CheckOutputIsNotAnInput("out", FLAGS_out, inputs));
+  return session;
 }
 
 }  // namespace
@@ -70,7 +81,9 @@ int RunCalibrateSo() {
 
 int RunCalibrateMp() {
   const char* kName = "calibrate-mp";
-  StatusOr<SessionManifest> session = SessionFromFlags();
+  std::vector<NamedInput> positions_input;
+  AddFlagInput("positions", FLAGS_positions, &positions_input);
+  StatusOr<SessionManifest> session = SessionFromFlags(positions_input);
   if (!session.ok()) return Fail(kName, session.status().message());
   if (FLAGS_positions.empty())
     return Fail(kName, "--positions=A_so.json is required (accelerometer positions)");
@@ -130,6 +143,19 @@ int RunSaveCluster() {
   const char* kName = "save-cluster";
   if (FLAGS_accel.empty() || FLAGS_gyro.empty() || FLAGS_out.empty())
     return Fail(kName, "--accel=A.json, --gyro=G.json and --out=helmet.json are required");
+  std::vector<NamedInput> inputs;
+  AddFlagInput("accel", FLAGS_accel, &inputs);
+  AddFlagInput("gyro", FLAGS_gyro, &inputs);
+  for (const auto& [flag, path] :
+       {std::pair{"out", FLAGS_out}, std::pair{"mat", FLAGS_mat}}) {
+    if (path.empty()) continue;
+    Status s = CheckOutputFile(flag, path);
+    if (s.ok()) s = CheckOutputIsNotAnInput(flag, path, inputs);
+    if (!s.ok()) return Fail(kName, s.message());
+  }
+  if (!FLAGS_mat.empty() && SameFile(FLAGS_out, FLAGS_mat))
+    return Fail(kName, "--mat=" + FLAGS_mat + ": is also --out=" + FLAGS_out +
+                           "; the JSON and the .mat need two files");
   const Status s = SaveClusterFiles(FLAGS_accel, FLAGS_gyro, FLAGS_out, FLAGS_mat);
   if (!s.ok()) return Fail(kName, s.message());
   if (!FLAGS_quiet) {

@@ -15,6 +15,7 @@
 #include "calib/refine.h"
 #include "calib/summary.h"
 #include "io/calibration_json.h"
+#include "io/output_path.h"
 #include "io/session_yaml.h"
 #include "report/report.h"
 #include "sim/campaign.h"
@@ -24,6 +25,11 @@ namespace shct::apps {
 int RunDemo() {
   const char* kName = "demo";
   std::string dir = FLAGS_out;
+  // A folder (created if missing): checked before anything is simulated.
+  if (!dir.empty()) {
+    if (const Status s = CheckOutputFolder("out", dir); !s.ok())
+      return Fail(kName, s.message());
+  }
   if (dir.empty()) {
     char tmpl[] = "/tmp/shct-demo-XXXXXX";
     if (!::mkdtemp(tmpl)) return Fail(kName, "cannot create a temporary folder");

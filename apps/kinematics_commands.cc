@@ -4,9 +4,11 @@
 #include <cstdio>
 #include <iostream>
 #include <sstream>
+#include <vector>
 
 #include "apps/command.h"
 #include "apps/flags.h"
+#include "apps/output_checks.h"
 #include "calib/dp_reference.h"
 #include "calib/kinematics.h"
 #include "calib/verify.h"
@@ -28,6 +30,12 @@ StatusOr<Eigen::Vector3d> ParseDirection(const std::string& flag, const std::str
   return Eigen::Vector3d(v.normalized());
 }
 
+// --out: writable, not a folder, not one of `inputs` (io/output_path.h).
+Status CheckOutput(const std::vector<NamedInput>& inputs) {
+  SHCT_RETURN_IF_ERROR(CheckOutputFile("out", FLAGS_out));
+  return CheckOutputIsNotAnInput("out", FLAGS_out, inputs);
+}
+
 void PrintWarnings(const char* name, const Warnings& warnings) {
   if (FLAGS_quiet) return;
   for (const Warning& w : warnings)
@@ -43,6 +51,16 @@ int RunKinematics() {
     return Fail(kName,
                 "--calibration=helmet.json, --rest=REST.csv, --trial=T.csv and "
                 "--out=K.csv are required");
+  }
+  // Before anything is read: a run that cannot write its result, or would overwrite
+  // one of its inputs, is refused at once.
+  {
+    std::vector<NamedInput> inputs;
+    AddFlagInput("calibration", FLAGS_calibration, &inputs);
+    AddFlagInput("rest", FLAGS_rest, &inputs);
+    AddFlagInput("trial", FLAGS_trial, &inputs);
+    const Status s = CheckOutput(inputs);
+    if (!s.ok()) return Fail(kName, s.message());
   }
   StatusOr<Eigen::Vector3d> g =
       ParseDirection("rest_gravity_in_helmet", FLAGS_rest_gravity_in_helmet);
@@ -64,6 +82,13 @@ int RunDpReference() {
   const char* kName = "dp-reference";
   if (FLAGS_rig.empty() || FLAGS_trial.empty() || FLAGS_out.empty())
     return Fail(kName, "--rig=dp.yaml, --trial=T.csv and --out=K.csv are required");
+  {
+    std::vector<NamedInput> inputs;
+    AddFlagInput("rig", FLAGS_rig, &inputs);
+    AddFlagInput("trial", FLAGS_trial, &inputs);
+    const Status s = CheckOutput(inputs);
+    if (!s.ok()) return Fail(kName, s.message());
+  }
   LowPassOptions options;
   options.order = FLAGS_encoder_filter_order;
   options.cutoff_hz = FLAGS_encoder_cutoff_hz;
@@ -83,6 +108,13 @@ int RunVerify() {
   if (FLAGS_measured.empty() || FLAGS_reference.empty() || FLAGS_out.empty()) {
     return Fail(kName,
                 "--measured=K1.csv, --reference=K2.csv and --out=rmse.json are required");
+  }
+  {
+    std::vector<NamedInput> inputs;
+    AddFlagInput("measured", FLAGS_measured, &inputs);
+    AddFlagInput("reference", FLAGS_reference, &inputs);
+    const Status s = CheckOutput(inputs);
+    if (!s.ok()) return Fail(kName, s.message());
   }
   VerifyOptions options;
   options.cutoff_hz = FLAGS_verify_cutoff_hz;

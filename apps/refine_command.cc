@@ -3,9 +3,11 @@
 #include <iostream>
 #include <optional>
 #include <sstream>
+#include <vector>
 
 #include "apps/command.h"
 #include "apps/flags.h"
+#include "apps/output_checks.h"
 #include "calib/refine.h"
 #include "io/calibration_json.h"
 #include "io/session_yaml.h"
@@ -16,6 +18,14 @@ int RunRefine() {
   const char* kName = "refine";
   if (FLAGS_session.empty() || FLAGS_out.empty())
     return Fail(kName, "--session=S1.yaml[,S2.yaml ...] and --out=helmet.json are required");
+  {  // --out before any work: writable, not a folder, none of the inputs
+    std::vector<NamedInput> inputs;
+    AddSessionListInputs(FLAGS_session, &inputs);
+    AddFlagInput("init", FLAGS_init, &inputs);
+    Status s = CheckOutputFile("out", FLAGS_out);
+    if (s.ok()) s = CheckOutputIsNotAnInput("out", FLAGS_out, inputs);
+    if (!s.ok()) return Fail(kName, s.message());
+  }
   std::vector<SessionManifest> sessions;
   std::stringstream list(FLAGS_session);
   for (std::string path; std::getline(list, path, ',');) {

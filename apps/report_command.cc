@@ -5,9 +5,11 @@
 #include <cstdio>
 #include <iostream>
 #include <sstream>
+#include <vector>
 
 #include "apps/command.h"
 #include "apps/flags.h"
+#include "apps/output_checks.h"
 #include "report/report.h"
 
 namespace shct::apps {
@@ -18,6 +20,17 @@ int RunReport() {
     return Fail(kName,
                 "--session=S.yaml[,S2.yaml ...], --calibration=helmet.json and "
                 "--out=report.html are required");
+  {  // --out before any work: writable, not a folder, none of the inputs
+    std::vector<NamedInput> inputs;
+    AddSessionListInputs(FLAGS_session, &inputs);
+    AddFlagInput("calibration", FLAGS_calibration, &inputs);
+    AddFlagInput("measured", FLAGS_measured, &inputs);
+    AddFlagInput("reference", FLAGS_reference, &inputs);
+    AddFlagInput("nominal", FLAGS_nominal, &inputs);
+    Status s = CheckOutputFile("out", FLAGS_out);
+    if (s.ok()) s = CheckOutputIsNotAnInput("out", FLAGS_out, inputs);
+    if (!s.ok()) return Fail(kName, s.message());
+  }
   ReportInputs in;
   std::stringstream list(FLAGS_session);
   for (std::string path; std::getline(list, path, ',');) {

@@ -6,6 +6,7 @@
 #include "apps/command.h"
 #include "apps/flags.h"
 #include "apps/simulate_flags.h"
+#include "io/output_path.h"
 #include "sim/campaign.h"
 
 namespace shct::apps {
@@ -30,6 +31,9 @@ sim::CampaignOptions CampaignOptionsFromFlags() {
 int RunSimulate() {
   const char* kName = "simulate";
   if (FLAGS_out.empty()) return Fail(kName, "--out=DIR is required");
+  // A folder (created if missing): checked before anything is simulated.
+  if (const Status s = CheckOutputFolder("out", FLAGS_out); !s.ok())
+    return Fail(kName, s.message());
   const sim::CampaignOptions options = CampaignOptionsFromFlags();
   const Status check = options.Check();
   if (!check.ok()) return Fail(kName, check.message());
