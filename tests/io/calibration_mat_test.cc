@@ -253,7 +253,8 @@ TEST(CalibrationMatTest, FullDiskIsAnErrorAndLeavesNoFile) {
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   const std::string path = dir + "/helmet.mat";
-  // The whole file is ~2.7 kB (5 + 3 channels); 1 KiB and 2 KiB cut it in A and in G.
+  // The whole file is 2168 bytes (5 + 3 channels): 1 KiB cuts it inside A, 2 KiB near
+  // its end.
   for (rlim_t limit : {rlim_t{1024}, rlim_t{2048}}) {
     const std::string m = WriteMatWithFileSizeLimit(path, limit);
     EXPECT_THAT(m, ::testing::StartsWith(path + ": writing the .mat file failed (")) << m;
@@ -262,6 +263,7 @@ TEST(CalibrationMatTest, FullDiskIsAnErrorAndLeavesNoFile) {
   }
   EXPECT_EQ(WriteMatWithFileSizeLimit(path, 1 << 20), "written");
   EXPECT_TRUE(ReadCalibrationMat(path).ok());
+  std::filesystem::remove_all(dir);
 }
 
 TEST(CalibrationMatTest, TruncatedFileSaysItIsTruncated) {
