@@ -59,7 +59,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   shct::TrialReadOptions some;  // a selection, any sampling, a tight gap threshold
   some.wanted_columns = {"acc_1", "H1_x"};
   some.required_columns = {"gyro_1"};
-  some.max_jitter_fraction = std::numeric_limits<double>::infinity();
+  some.max_time_jitter = std::numeric_limits<double>::infinity();
   some.long_gap_s = 0.0;
   warnings.clear();
   CheckResult(shct::ParseTrialCsv(text, "fuzz.csv", some, &warnings), warnings, some);

@@ -145,13 +145,14 @@ Status WriteKinematicsCsv(const std::string& path,
   return writer.Commit();
 }
 
-StatusOr<KinematicsSeries> ReadKinematicsCsv(const std::string& path) {
+StatusOr<KinematicsSeries> ReadKinematicsCsv(const std::string& path,
+                                             double max_time_jitter) {
   TrialReadOptions options;
   options.required_columns.assign(kKinematicsColumns.begin(), kKinematicsColumns.end());
   options.wanted_columns = options.required_columns;
   // wdot_x, a_x, ... look like marker coordinates to ClassifyColumn: no gaps here.
   options.finite_columns = options.required_columns;
-  options.max_jitter_fraction = std::numeric_limits<double>::infinity();
+  options.max_time_jitter = max_time_jitter;
   StatusOr<std::unique_ptr<TrialCsvStream>> stream = TrialCsvStream::Open(path, options);
   if (!stream.ok()) return stream.status();
   int index[10];

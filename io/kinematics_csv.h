@@ -8,7 +8,9 @@
 // endings, error locations ("file:line:col: what was expected"). Checked: the ten
 // columns present (in any order; extra columns are ignored, SPEC §5 "extend, never
 // break"), every value finite, t strictly increasing, at least 2 frames. Uniform
-// sampling is not required.
+// sampling is checked as for trials (io/trial_reader.h) when max_time_jitter is finite
+// (`verify` and `report` pass --max_time_jitter); the default, infinity, does not
+// require it.
 //
 // Writing is atomic (temporary file, renamed by Commit). Numbers are written in
 // shortest round-trip form (reading back gives the same doubles) or, for long streamed
@@ -23,6 +25,7 @@
 //   SHCT_RETURN_IF_ERROR(writer.Commit());   // nothing at K.csv unless this succeeds
 
 #include <array>
+#include <limits>
 #include <string>
 
 #include "core/kinematics.h"
@@ -42,7 +45,9 @@ extern const std::array<const char*, 10> kKinematicsColumns;
 Status WriteKinematicsCsv(const std::string& path,
                           const KinematicsSeries& series,
                           ProgressMeter* progress = nullptr);
-StatusOr<KinematicsSeries> ReadKinematicsCsv(const std::string& path);
+StatusOr<KinematicsSeries> ReadKinematicsCsv(
+    const std::string& path,
+    double max_time_jitter = std::numeric_limits<double>::infinity());
 
 // Streaming, atomic: rows go to a temporary file, Commit() renames it onto the path.
 // Destroying the writer without a successful Commit leaves nothing behind.

@@ -3,6 +3,9 @@
 
 #include <algorithm>
 #include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <unordered_map>
 #include <unordered_set>
 
@@ -14,6 +17,63 @@ std::string FormatNumber(double v) {
   char buf[64];
   const auto r = std::to_chars(buf, buf + sizeof(buf), v);
   return std::string(buf, r.ptr);
+}
+
+std::string FormatSignificant(double v, int sig) {
+  if (!std::isfinite(v) || v == 0.0) return FormatNumber(v);
+  const int magnitude = static_cast<int>(std::floor(std::log10(std::fabs(v))));
+  int decimals = std::max(0, sig - 1 - magnitude);
+  char buf[400];
+  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
+  // Rounding up to the next power of ten (9.9996 → "10.000") adds a digit: drop one.
+  if (decimals > 0 &&
+      std::fabs(std::strtod(buf, nullptr)) >= std::pow(10.0, magnitude + 1))
+    std::snprintf(buf, sizeof buf, "%.*f", decimals - 1, v);
+  return buf;
+}
+
+namespace {
+
+struct TimeUnit {
+  double seconds;
+  const char* name;
+};
+
+// The unit in which |seconds| reads 1 … 999.
+TimeUnit UnitOf(double seconds) {
+  const double a = std::fabs(seconds);
+  if (a >= 1.0 || !std::isfinite(a) || a == 0.0) return {1.0, "s"};
+  if (a >= 1e-3) return {1e-3, "ms"};
+  if (a >= 1e-6) return {1e-6, "µs"};
+  return {1e-9, "ns"};
+}
+
+}  // namespace
+
+std::string FormatDuration(double seconds, int sig) {
+  const TimeUnit u = UnitOf(seconds);
+  std::string s = FormatSignificant(seconds / u.seconds, sig);
+  // 999.7 µs at 3 digits reads "1000 µs": say "1.00 ms".
+  if (u.seconds < 1.0 && std::fabs(std::strtod(s.c_str(), nullptr)) >= 1000.0)
+    return FormatDuration(std::copysign(u.seconds * 1000.0, seconds), sig);
+  return s + " " + u.name;
+}
+
+std::string FormatDurationLike(double seconds, double like_s, int sig) {
+  const TimeUnit u = UnitOf(like_s);
+  return FormatSignificant(seconds / u.seconds, sig) + " " + u.name;
+}
+
+std::string FormatDurationRange(double from_s, double to_s) {
+  const TimeUnit u = UnitOf(std::max(std::fabs(from_s), std::fabs(to_s)));
+  return FormatSignificant(from_s / u.seconds, 3) + "–" +
+         FormatSignificant(to_s / u.seconds, 3) + " " + u.name;
+}
+
+std::string FormatPercent(double fraction) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.1f %%", 100.0 * fraction);
+  return buf;
 }
 
 std::string Printable(std::string_view text) {
@@ -118,11 +178,35 @@ void AppendIgnoredWarning(const std::string& file,
   warnings->push_back({file + ": ignoring unknown column(s) " + JoinNames(plan.ignored)});
 }
 
-bool TimeChecker::Fail(size_t frame, double t, TimeIssue* issue) const {
+std::string TimeChecker::Stamp(double t, double scale) const {
+  if (!(scale > 0.0) || !std::isfinite(scale) || !(std::fabs(t) < 1e15))
+    return FormatNumber(t);
+  // Two decimals below the interval's: a few % of it (0.01 s → 4 decimals). Rounded
+  // log, so that an interval of 9.999 ms prints as one of 10 ms does.
+  const int decimals =
+      std::clamp(static_cast<int>(std::lround(-std::log10(scale))) + 2, 0, 12);
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", decimals, t);
+  return buf;
+}
+
+std::string TimeChecker::ToleranceText(const char* of) const {
+  return "\u00b1" + FormatPercent(tolerance_) + " of an interval" + of +
+         " (max_time_jitter = " + FormatNumber(tolerance_) + ")";
+}
+
+bool TimeChecker::NotIncreasing(size_t frame, double t, TimeIssue* issue) const {
   issue->frame = frame;
-  issue->what = "expected t strictly increasing, found t = " + FormatNumber(t) +
-                " s at frame " + std::to_string(frame) +
-                " after t = " + FormatNumber(last_t_) + " s";
+  const std::string at = Stamp(t, last_dt_) + " s at frame " + std::to_string(frame);
+  if (t == last_t_) {
+    issue->what = "repeated timestamp: t = " + at + ", the same as frame " +
+                  std::to_string(frame - 1) + "; expected t strictly increasing";
+  } else {
+    issue->what = "timestamps go backwards: t = " + at + " is " +
+                  FormatDuration(last_t_ - t) +
+                  " before t = " + Stamp(last_t_, last_dt_) + " s of frame " +
+                  std::to_string(frame - 1) + "; expected t strictly increasing";
+  }
   return false;
 }
 
@@ -134,33 +218,145 @@ bool TimeChecker::Overflow(size_t frame, double t, TimeIssue* issue) const {
   return false;
 }
 
-bool TimeChecker::Jitter(size_t frame, double dt, TimeIssue* issue) const {
+// An interval of a sample-index ambiguity or worse (dt ≥ 1.5 T: at least one sample's
+// worth missing; dt ≤ 0.5 T: an extra sample), said as such.
+bool TimeChecker::Break(
+    size_t frame, double t, double dt, double nominal, TimeIssue* issue) const {
   issue->frame = frame;
-  const double off = std::fabs(dt - nominal_dt_) / nominal_dt_;
-  issue->what = "expected uniform sampling: the interval before frame " +
-                std::to_string(frame) + " is " + FormatNumber(dt) +
-                " s, off the nominal " + FormatNumber(nominal_dt_) + " s by " +
-                FormatNumber(off * 100.0) + "%, more than the tolerance of " +
-                FormatNumber(tolerance_ * 100.0) +
-                "% (max_jitter_fraction = " + FormatNumber(tolerance_) + ")";
+  char ratio[32];
+  std::snprintf(ratio, sizeof ratio, "%.2f", dt / nominal);
+  const bool gap = dt > nominal;
+  issue->what = std::string(gap ? "gap in the timestamps" : "timestamps too close") +
+                ": t = " + Stamp(t, nominal) + " s at frame " + std::to_string(frame) +
+                " is " + ratio + " intervals after the previous sample (nominal " +
+                FormatDuration(nominal, 4) +
+                "); expected one interval, each timestamp within " +
+                ToleranceText(" of the uniform grid") + "; " +
+                (gap ? "missing samples (or a lower rate)?"
+                     : "duplicated samples (or a higher rate)?");
+  return false;
+}
+
+bool TimeChecker::OffGrid(size_t frame,
+                          double t,
+                          double dt,
+                          double deviation,
+                          double interval,
+                          bool in_head,
+                          TimeIssue* issue) const {
+  if (!in_head && (dt >= 1.5 * interval || dt <= 0.5 * interval))
+    return Break(frame, t, dt, interval, issue);
+  issue->frame = frame;
+  const std::string against =
+      in_head ? "the grid fitted to the first " + std::to_string(head_.size()) + " frames"
+              : "the grid of the frames before it";
+  issue->what = "timestamp off the uniform grid: t = " + Stamp(t, interval) +
+                " s at frame " + std::to_string(frame) + " is " +
+                FormatDurationLike(std::fabs(deviation), interval) + " (" +
+                FormatPercent(std::fabs(deviation) / interval) + " of an interval) " +
+                (deviation > 0.0 ? "later" : "earlier") + " than " + against +
+                " predicts (nominal " + FormatDuration(interval, 4) +
+                "); expected within " + ToleranceText("") +
+                "; stamping jitter beyond the tolerance, or a change of rate?";
   return false;
 }
 
 bool TimeChecker::SetNominal(TimeIssue* issue) {
-  std::vector<double> dt(head_.size() - 1);
-  for (size_t k = 1; k < head_.size(); ++k) dt[k - 1] = head_[k] - head_[k - 1];
+  const size_t n = head_.size();
+  std::vector<double> dt(n - 1);
+  for (size_t k = 1; k < n; ++k) dt[k - 1] = head_[k] - head_[k - 1];
   std::vector<double> sorted = dt;
   const size_t mid = sorted.size() / 2;
   std::nth_element(sorted.begin(), sorted.begin() + mid, sorted.end());
-  nominal_dt_ = sorted[mid];
+  t0_dt_ = sorted[mid];
+  // Breaks first: they are what bends the head's fit (see the class comment).
+  const double break_limit = std::max(0.5, 2.0 * tolerance_) * t0_dt_;
+  for (size_t k = 1; k < n; ++k)
+    if (std::fabs(dt[k - 1] - t0_dt_) > break_limit)
+      return Break(k, head_[k], dt[k - 1], t0_dt_, issue);
+  std::vector<double> r(n, 0.0);
+  for (size_t k = 1; k < n; ++k) r[k] = r[k - 1] + (dt[k - 1] - t0_dt_);
+  for (size_t k = 0; k < n; ++k) {
+    fit_.Add(static_cast<double>(k), r[k]);
+    grid_.Add(static_cast<double>(k), r[k]);
+  }
+  // The head's frames against their own fit: the worst one is named (a stamp moved
+  // off the grid pulls the fit towards it, so that frames near it may be off too, but
+  // less: the one furthest from the fit is the culprit).
+  const double interval = t0_dt_ + grid_.slope();
+  size_t worst = 0;
+  double worst_deviation = 0.0;
+  for (size_t k = 0; k < n; ++k) {
+    const double deviation = r[k] - grid_.At(static_cast<double>(k));
+    if (std::fabs(deviation) > std::fabs(worst_deviation)) {
+      worst = k;
+      worst_deviation = deviation;
+    }
+  }
+  if (std::fabs(worst_deviation) > tolerance_ * interval) {
+    return OffGrid(worst, head_[worst], worst > 0 ? dt[worst - 1] : interval,
+                   worst_deviation, interval, /*in_head=*/true, issue);
+  }
+  max_deviation_ = std::fabs(worst_deviation);
+  r_ = r[n - 1];
   have_nominal_ = true;
   head_.clear();
   head_.shrink_to_fit();
-  for (size_t k = 0; k < dt.size(); ++k) {
-    if (std::fabs(dt[k] - nominal_dt_) > tolerance_ * nominal_dt_)
-      return Jitter(k + 1, dt[k], issue);
-  }
   return true;
+}
+
+double TimeChecker::nominal_dt() const {
+  const double fitted = t0_dt_ + fit_.slope();
+  if (std::isfinite(fitted) && fitted > 0.0) return fitted;
+  // Only with an infinite tolerance can r overflow; then the mean interval, computed so
+  // that a finite span of infinite sum (t from −1e308 to 1e308) stays finite.
+  const double n = static_cast<double>(frames_ - 1);
+  const double span = last_t_ - first_t_;
+  return std::isfinite(span) ? span / n : last_t_ / n - first_t_ / n;
+}
+
+TrialTiming TimeChecker::Timing() const {
+  TrialTiming timing;
+  if (!have_nominal_ || frames_ < 2) return timing;
+  timing.nominal_interval_s = nominal_dt();
+  timing.nominal_rate_hz = 1.0 / timing.nominal_interval_s;
+  timing.jitter_rms_s =
+      std::sqrt(fit_.ResidualSumOfSquares() / static_cast<double>(frames_));
+  timing.jitter_max_s = max_deviation_;
+  timing.interval_min_s = min_dt_;
+  timing.interval_max_s = max_dt_;
+  return timing;
+}
+
+std::string FormatTimingText(const TrialTiming& timing) {
+  const double nominal = timing.nominal_interval_s;
+  return "nominal " + FormatDuration(nominal, 6) + " (" +
+         FormatSignificant(timing.nominal_rate_hz, 6) + " Hz), intervals " +
+         FormatDurationRange(timing.interval_min_s, timing.interval_max_s) + ", jitter " +
+         FormatDurationLike(timing.jitter_rms_s, nominal) + " rms, " +
+         FormatDurationLike(timing.jitter_max_s, nominal) + " max (" +
+         FormatPercent(timing.jitter_max_s / nominal) + " of an interval)";
+}
+
+void AppendTimingWarning(const std::string& file,
+                         const TrialTiming& timing,
+                         Warnings* warnings) {
+  // 1 % of an interval: what the former strict check accepted, so trials read as
+  // before stay silent, as do timestamps rounded when written (t = k/fs printed to
+  // 0.1 µs at 1 kHz deviates by 0.005 %); host stamping is well above it.
+  constexpr double kWarnFraction = 0.01;
+  const double nominal = timing.nominal_interval_s;
+  if (warnings == nullptr || !(nominal > 0.0) || !std::isfinite(timing.jitter_max_s) ||
+      !(timing.jitter_max_s > kWarnFraction * nominal))
+    return;
+  warnings->push_back({file + ": host-stamped timestamps: intervals " +
+                       FormatDurationRange(timing.interval_min_s, timing.interval_max_s) +
+                       " around the nominal " + FormatDuration(nominal, 6) + " (" +
+                       FormatSignificant(timing.nominal_rate_hz, 6) + " Hz), jitter " +
+                       FormatDurationLike(timing.jitter_rms_s, nominal) + " rms, " +
+                       FormatDurationLike(timing.jitter_max_s, nominal) + " max (" +
+                       FormatPercent(timing.jitter_max_s / nominal) +
+                       " of an interval); read at the nominal rate"});
 }
 
 void RunList::Add(size_t first, size_t last) {

@@ -3,11 +3,12 @@
 // so that both accept and reject the same trials and word their findings alike. The
 // CSV reader feeds them row by row while parsing; the .mat reader column by column.
 //   ColumnPlan        which columns are kept, their class, what is checked on each;
-//   TimeChecker       `t` strictly increasing and uniformly sampled;
+//   TimeChecker       `t` strictly increasing, on a uniform grid (host jitter allowed);
 //   SaturationTracker acc_/gyro_ samples at an ADC rail, as frame ranges;
 //   GapTracker        marker gaps longer than long_gap_s, as frame ranges.
 // Frames are 0-based indices into Trial::columns.
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <string>
@@ -54,39 +55,112 @@ struct TimeIssue {
   std::string what;  // the message without location
 };
 
-// `t` of frame k must exceed that of frame k − 1, and |dt_k − dt_nominal| must stay
-// within max_jitter_fraction · dt_nominal. dt_nominal is the median of the first
-// kHeadIntervals intervals, so it is known after kHeadIntervals + 1 frames (or at the
-// end, for shorter trials); the head frames are checked when it becomes known, so an
-// issue may then concern an earlier frame.
+// Least-squares line r ≈ a + b·k through the points (k, r_k) added so far, in O(1)
+// memory (weighted West/Welford updates of the means and co-moments, stable for any
+// number of points). With decay λ < 1 every older point's weight is multiplied by λ at
+// each new point (exponential forgetting, a memory of about 1/(1 − λ) points); λ = 1
+// is the ordinary fit.
+class LineFit {
+ public:
+  explicit LineFit(double decay = 1.0) : decay_(decay) {}
+  void Add(double k, double r) {
+    w_ = decay_ * w_ + 1.0;
+    const double dk = k - mk_, dr = r - mr_;
+    mk_ += dk / w_;
+    mr_ += dr / w_;
+    ckk_ = decay_ * ckk_ + dk * (k - mk_);
+    ckr_ = decay_ * ckr_ + dk * (r - mr_);
+    crr_ = decay_ * crr_ + dr * (r - mr_);
+  }
+  // b; 0 with fewer than 2 points.
+  double slope() const { return ckk_ > 0.0 ? ckr_ / ckk_ : 0.0; }
+  // a + b·k.
+  double At(double k) const { return mr_ + slope() * (k - mk_); }
+  // Σ w·(r − a − b·k)²: the weighted residual sum of squares.
+  double ResidualSumOfSquares() const {
+    const double rss = ckk_ > 0.0 ? crr_ - ckr_ * ckr_ / ckk_ : 0.0;
+    return rss > 0.0 ? rss : 0.0;
+  }
+
+ private:
+  double decay_;
+  double w_ = 0.0, mk_ = 0.0, mr_ = 0.0, ckk_ = 0.0, ckr_ = 0.0, crr_ = 0.0;
+};
+
+// The clock model of SPEC §5.1: the samples were taken uniformly, t_k = t0 + k·T + e_k,
+// and stamped with a bounded jitter e_k (a host stamping USB/serial samples). Checked,
+// frame by frame as the trial streams in:
+//   - t strictly increasing (a repeat or a reversal is refused at once);
+//   - every timestamp within max_time_jitter · T of the grid predicted by the frames
+//     before it (a lost sample is a full interval off; a rate change makes the
+//     deviations grow until they pass the tolerance).
+// The grid is a running least-squares line of t on k. The one that predicts forgets
+// old frames with a memory of kGridMemoryFrames, so that a host clock drifting against
+// the sensor's (tens of ppm, slowly changing) is absorbed; a second, ordinary fit over
+// every frame gives the nominal interval T and the jitter rms of TrialTiming.
+//
+// The grid needs a first estimate: the first kHeadIntervals + 1 frames (or all of a
+// shorter trial) are buffered, their intervals checked against the median interval T0
+// for breaks (below), the line fitted to them, and each of them checked against that
+// line; they are checked when the head is complete, so an issue may then concern an
+// earlier frame. The fits run on r_k = Σ_{j≤k} (t_j − t_{j−1} − T0) (the deviation
+// from the first grid: small numbers, no cancellation even for epoch timestamps).
+//
+// A per-interval check is not needed beyond the head: two timestamps each within
+// ±tol·T of the grid are within (1 ± 2·tol)·T of each other, so an interval check is
+// implied by the grid check. In the head, before the grid is known, intervals off the
+// median by more than max(½, 2·tol) of it are refused as breaks, at the frame where
+// they happen (a gap inside the head would otherwise bend the first fit and be
+// reported at the wrong frame); intervals of a sample-index ambiguity (½) are never
+// read as jitter there.
 class TimeChecker {
  public:
   static constexpr size_t kHeadIntervals = 64;
+  // Memory of the predicting fit, frames. Long enough that the prediction's own error
+  // (≈ 2σ/√memory for a jitter σ) is 2 % of the jitter, and that on real host stamps it
+  // is the trial's own grid (the Xsens recording: largest deviation 5.36 % of T against
+  // 5.33 % for a fit of the whole trial); short enough that the grid follows a host
+  // clock whose rate wanders by a few ppm per memory (a ramp of 50 ppm over 20 min at
+  // 1 kHz moves the prediction by < 1 % of T; a single fit over such a trial would be
+  // several intervals off).
+  static constexpr double kGridMemoryFrames = 1e4;
 
-  explicit TimeChecker(double max_jitter_fraction) : tolerance_(max_jitter_fraction) {}
+  explicit TimeChecker(double max_time_jitter)
+      : tolerance_(max_time_jitter), grid_(1.0 - 1.0 / kGridMemoryFrames) {}
 
-  // Adds frame frames() at time t. False (and *issue) when a check fails.
+  // Adds frame frames() at time t (finite). False (and *issue) when a check fails.
   bool Add(double t, TimeIssue* issue) {
     const size_t frame = frames_++;
     if (frame == 0) {
-      first_t_ = t;
-    } else {
-      if (!(t > last_t_)) return Fail(frame, t, issue);
-      const double dt = t - last_t_;
-      if (!std::isfinite(dt)) return Overflow(frame, t, issue);
-      if (have_nominal_) {
-        if (std::fabs(dt - nominal_dt_) > tolerance_ * nominal_dt_)
-          return Jitter(frame, dt, issue);
-      }
+      first_t_ = last_t_ = t;
+      head_.push_back(t);
+      return true;
     }
+    if (!(t > last_t_)) return NotIncreasing(frame, t, issue);
+    const double dt = t - last_t_;
+    if (!std::isfinite(dt)) return Overflow(frame, t, issue);
+    if (frame == 1 || dt < min_dt_) min_dt_ = dt;
+    if (frame == 1 || dt > max_dt_) max_dt_ = dt;
+    last_dt_ = dt;
     last_t_ = t;
     if (!have_nominal_) {
       head_.push_back(t);
       if (head_.size() == kHeadIntervals + 1) return SetNominal(issue);
+      return true;
     }
+    const double k = static_cast<double>(frame);
+    const double r = r_ + (dt - t0_dt_);
+    const double deviation = r - grid_.At(k);
+    const double interval = t0_dt_ + grid_.slope();
+    if (std::fabs(deviation) > tolerance_ * interval)
+      return OffGrid(frame, t, dt, deviation, interval, /*in_head=*/false, issue);
+    max_deviation_ = std::max(max_deviation_, std::fabs(deviation));
+    r_ = r;
+    fit_.Add(k, r);
+    grid_.Add(k, r);
     return true;
   }
-  // End of data: sets the nominal interval of a short trial and checks it.
+  // End of data: fits and checks the frames of a trial shorter than the head.
   bool Finish(TimeIssue* issue) {
     if (!have_nominal_ && head_.size() >= 2) return SetNominal(issue);
     return true;
@@ -94,29 +168,50 @@ class TimeChecker {
 
   size_t frames() const { return frames_; }
   bool has_nominal() const { return have_nominal_; }
-  double nominal_dt() const { return nominal_dt_; }
-  // (t_last − t_first) / (frames − 1); 0 with fewer than 2 frames.
-  double mean_dt() const {
-    if (frames_ < 2) return 0.0;
-    const double n = static_cast<double>(frames_ - 1);
-    const double span = last_t_ - first_t_;
-    // Each interval is finite, but their sum may not be (t from −1e308 to 1e308).
-    return std::isfinite(span) ? span / n : last_t_ / n - first_t_ / n;
-  }
+  // T of the fit of every frame so far (once has_nominal()).
+  double nominal_dt() const;
+  // The summary of the frames so far (once has_nominal()).
+  TrialTiming Timing() const;
 
  private:
-  bool Fail(size_t frame, double t, TimeIssue* issue) const;
+  bool NotIncreasing(size_t frame, double t, TimeIssue* issue) const;
   bool Overflow(size_t frame, double t, TimeIssue* issue) const;
-  bool Jitter(size_t frame, double dt, TimeIssue* issue) const;
+  bool Break(size_t frame, double t, double dt, double nominal, TimeIssue* issue) const;
+  bool OffGrid(size_t frame,
+               double t,
+               double dt,
+               double deviation,
+               double interval,
+               bool in_head,
+               TimeIssue* issue) const;
   bool SetNominal(TimeIssue* issue);
+  // t formatted to resolve 1 % of the interval `scale` (s).
+  std::string Stamp(double t, double scale) const;
+  // "±25.0 % of an interval<of> (max_time_jitter = 0.25)".
+  std::string ToleranceText(const char* of) const;
 
   double tolerance_;
   size_t frames_ = 0;
-  double first_t_ = 0.0, last_t_ = 0.0;
+  double first_t_ = 0.0, last_t_ = 0.0, last_dt_ = 0.0;
+  double min_dt_ = 0.0, max_dt_ = 0.0;
   bool have_nominal_ = false;
-  double nominal_dt_ = 0.0;
+  double t0_dt_ = 0.0;  // T0: median of the head's intervals
+  double r_ = 0.0;      // r of the last frame
+  LineFit fit_;         // every frame, equal weights: T and the jitter rms
+  LineFit grid_;        // forgetting: the grid each new frame is checked against
+  double max_deviation_ = 0.0;
   std::vector<double> head_;
 };
+
+// The summary as a phrase: "nominal 9.99900 ms (100.010 Hz), intervals 9.00–10.4 ms,
+// jitter 0.260 ms rms, 0.536 ms max (5.4 % of an interval)".
+std::string FormatTimingText(const TrialTiming& timing);
+// The warning of a trial whose timestamps jitter by more than 1 % of an interval, if
+// so: "<file>: host-stamped timestamps: intervals ... around the nominal ...; read at
+// the nominal rate".
+void AppendTimingWarning(const std::string& file,
+                         const TrialTiming& timing,
+                         Warnings* warnings);
 
 // Contiguous frame ranges; the first kMaxListed are kept, all are counted.
 class RunList {
@@ -207,8 +302,20 @@ struct Trackers {
   std::vector<GapTracker> gaps;
 };
 
-// Number formatting for messages: shortest round-trip representation.
+// Number formatting for messages: shortest round-trip representation. For values as
+// given (a file's numbers, an option); computed values use the formats below.
 std::string FormatNumber(double v);
+// `sig` significant digits, fixed notation: FormatSignificant(100.0099, 6) = "100.010".
+std::string FormatSignificant(double v, int sig);
+// A duration with its unit (s, ms, µs, ns) and `sig` significant digits: "9.90 ms".
+std::string FormatDuration(double seconds, int sig = 3);
+// In the unit FormatDuration would use for like_s: jitter in the unit of its interval
+// ("0.260 ms" beside "9.999 ms").
+std::string FormatDurationLike(double seconds, double like_s, int sig = 3);
+// Two durations in the unit of the larger, 3 significant digits each: "9.00–10.4 ms".
+std::string FormatDurationRange(double from_s, double to_s);
+// A fraction as a percentage with 1 decimal: "1.0 %".
+std::string FormatPercent(double fraction);
 
 // Text from a file for a one-line message: control characters shown as '?'.
 std::string Printable(std::string_view text);

@@ -152,7 +152,7 @@ class TrialCsvParser {
       : name_(std::move(name)),
         options_(options),
         source_(std::move(source)),
-        time_(options.max_jitter_fraction) {}
+        time_(options.max_time_jitter) {}
 
   Status ReadHeader();
   // Appends up to max_frames rows to `columns` (one vector per kept column); returns
@@ -173,6 +173,10 @@ class TrialCsvParser {
       ignored_reported_ = true;
     }
     trackers_->TakeWarnings(name_, plan_, options_, warnings);
+    if (finished_ && status_.ok() && !timing_reported_) {
+      AppendTimingWarning(name_, time_.Timing(), warnings);
+      timing_reported_ = true;
+    }
   }
 
  private:
@@ -217,6 +221,7 @@ class TrialCsvParser {
   double last_t_ = 0.0;
   bool finished_ = false;
   bool ignored_reported_ = false;
+  bool timing_reported_ = false;  // the jitter warning, once at the end
   Status status_;
 };
 
@@ -456,7 +461,8 @@ StatusOr<Trial> TrialCsvParser::ReadAll(size_t size_hint, Warnings* warnings) {
   if (!n.ok()) return n.status();
   for (std::vector<double>& c : trial.columns)
     if (c.capacity() > c.size() + c.size() / 4) c.shrink_to_fit();
-  trial.sample_rate_hz = 1.0 / time_.mean_dt();
+  trial.timing = time_.Timing();
+  trial.sample_rate_hz = trial.timing.nominal_rate_hz;
   TakeWarnings(warnings);
   return trial;
 }
@@ -540,6 +546,7 @@ StatusOr<std::unique_ptr<TrialCsvStream>> TrialCsvStream::Open(
   // Either the head is complete or the end of file was reached (and checked).
   CHECK(stream->parser_->time().has_nominal());
   pending.sample_rate_hz = stream->sample_rate_hz();
+  pending.timing = stream->timing();
   return stream;
 }
 
@@ -551,11 +558,14 @@ double TrialCsvStream::sample_rate_hz() const {
   return 1.0 / parser_->time().nominal_dt();
 }
 
+TrialTiming TrialCsvStream::timing() const { return parser_->time().Timing(); }
+
 StatusOr<size_t> TrialCsvStream::Next(size_t max_frames, Trial* chunk) {
   CHECK_GT(max_frames, 0u);
   chunk->path = parser_->name();
   chunk->names = names();
   chunk->sample_rate_hz = sample_rate_hz();
+  chunk->timing = timing();
   chunk->columns.resize(chunk->names.size());
   const size_t reserve = std::min<size_t>(max_frames, size_t{1} << 16);
   for (std::vector<double>& c : chunk->columns) {

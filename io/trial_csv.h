@@ -63,7 +63,8 @@ class TrialCsvParser;
 }  // namespace internal
 
 // Streaming: memory independent of file length (a read buffer of a few MB, the caller's
-// chunk, and the first 64 frames kept to establish the sampling interval).
+// chunk, and the first 65 frames kept to establish the sampling grid; the grid is then
+// a running fit, O(1)). The same checks as ReadTrialCsv, frame by frame.
 class TrialCsvStream {
  public:
   // Opens the file, reads the header and the first frames (to know the sample rate).
@@ -74,15 +75,20 @@ class TrialCsvStream {
   TrialCsvStream& operator=(const TrialCsvStream&) = delete;
 
   const std::vector<std::string>& names() const;  // kept columns, file order
-  // 1 / nominal interval (median of the first 64 intervals).
+  // 1 / nominal interval of the frames read so far (from the first 65 after Open; the
+  // trial's, as ReadTrialCsv gives it, once Next() returned 0).
   double sample_rate_hz() const;
+  // The timing summary of the frames read so far (final once Next() returned 0).
+  TrialTiming timing() const;
   // Reads up to max_frames (> 0) frames into `chunk` (names/columns replaced, their
-  // capacity reused; chunk->sample_rate_hz = sample_rate_hz()); returns the number
+  // capacity reused; chunk->sample_rate_hz and chunk->timing as the stream's before
+  // the chunk is read); returns the number
   // read, 0 at end of file. Errors as ReadTrialCsv (line numbers are file lines); after
   // an error the stream is finished and returns the same error again.
   StatusOr<size_t> Next(size_t max_frames, Trial* chunk);
   // Saturation / gaps found so far (runs still open are reported once they end, or at
-  // end of file), plus the ignored-columns warning on the first call.
+  // end of file), plus the ignored-columns warning on the first call and the timing
+  // (jitter) warning once the end of file has been read.
   Warnings TakeWarnings();
   // The frame count of the whole file estimated from the bytes read so far (the rows
   // still to come as long, on average, as those read): exact once Next() returned 0;

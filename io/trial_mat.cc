@@ -215,7 +215,7 @@ StatusOr<Trial> ReadMat(const std::string& path,
   }
   // Time axis.
   const std::vector<double>& t = trial.columns[plan.time];
-  internal::TimeChecker time(options.max_jitter_fraction);
+  internal::TimeChecker time(options.max_time_jitter);
   internal::TimeIssue issue;
   bool ok = true;
   for (size_t i = 0; i < t.size() && ok; ++i) ok = time.Add(t[i], &issue);
@@ -242,7 +242,9 @@ StatusOr<Trial> ReadMat(const std::string& path,
   trackers.Finish(frames, t.back());
   if (options.warn_ignored_columns) internal::AppendIgnoredWarning(path, plan, warnings);
   trackers.TakeWarnings(path, plan, options, warnings);
-  trial.sample_rate_hz = 1.0 / time.mean_dt();
+  trial.timing = time.Timing();
+  trial.sample_rate_hz = trial.timing.nominal_rate_hz;
+  internal::AppendTimingWarning(path, trial.timing, warnings);
   if (progress != nullptr) progress->Update(plan.names.size());
   return trial;
 }

@@ -12,9 +12,11 @@ namespace shct {
 
 Status ValidateTrialReadOptions(const TrialReadOptions& o) {
   using internal::FormatNumber;
-  if (!(o.max_jitter_fraction >= 0.0))
-    return Status::Error("trial options: max_jitter_fraction must be >= 0, got " +
-                         FormatNumber(o.max_jitter_fraction));
+  if (!(o.max_time_jitter >= 0.0))
+    return Status::Error(
+        "trial options: max_time_jitter (a fraction of the sampling interval) must be "
+        ">= 0, got " +
+        FormatNumber(o.max_time_jitter));
   if (!(o.rail_low_v < o.rail_high_v))
     return Status::Error("trial options: rail_low_v (" + FormatNumber(o.rail_low_v) +
                          ") must be below rail_high_v (" + FormatNumber(o.rail_high_v) +
@@ -26,6 +28,10 @@ Status ValidateTrialReadOptions(const TrialReadOptions& o) {
     return Status::Error("trial options: long_gap_s must be >= 0, got " +
                          FormatNumber(o.long_gap_s));
   return Status::Ok();
+}
+
+std::string FormatTiming(const TrialTiming& timing) {
+  return internal::FormatTimingText(timing);
 }
 
 StatusOr<Trial> ReadTrial(const std::string& path,

@@ -12,9 +12,13 @@
 //
 // What both readers check (SPEC §5, "every reader rejects bad input with a message
 // naming the file, the line and column, and what was expected"):
-//   - a column `t` exists, holds finite values, strictly increasing, uniformly sampled:
-//     every interval t[k] − t[k−1] is within max_jitter_fraction of the nominal
-//     interval (the median of the first 64 intervals);
+//   - a column `t` exists, holds finite values, strictly increasing, on one uniform
+//     grid: the samples were taken at a nominal interval T and may have been stamped
+//     unevenly (a host stamping a USB/serial sensor), t_k = t0 + k·T + e_k. Every
+//     timestamp must lie within max_time_jitter · T of the grid predicted by the
+//     frames before it (a running least-squares fit of t on k, io/trial_checks.h):
+//     a repeat, a reversal, a gap (one lost sample is a full interval off) or a change
+//     of rate is refused, naming the frame, its t and what was expected;
 //   - at least 2 frames (the sample rate is derived from `t`);
 //   - column names are unique and every required column is present;
 //   - only marker coordinates (`<MARKER>_x|_y|_z`, ClassifyColumn in core/trial.h) may
@@ -24,8 +28,11 @@
 //     frame ranges; frames are 0-based indices into Trial::columns;
 //   - marker gaps longer than long_gap_s, with their frame ranges; a gap lasts from the
 //     last frame the marker was seen to the next frame it is seen again;
-//   - columns present in the file but not kept (only when wanted_columns is set).
-// Trial::sample_rate_hz = 1 / mean interval = (frames − 1) / (t_last − t_first).
+//   - columns present in the file but not kept (only when wanted_columns is set);
+//   - timestamps jittering by more than 1 % of an interval (host-stamped): the
+//     intervals, the nominal interval and rate, the jitter rms and max.
+// Trial::timing (core/trial.h) is the summary; Trial::sample_rate_hz = 1 / T of the
+// fit of every frame (the nominal rate). `t` is kept as recorded.
 
 #include <limits>
 #include <string>
@@ -50,9 +57,11 @@ struct TrialReadOptions {
   // Columns that must be finite even though their names look like marker coordinates
   // (e.g. the kinematics columns `wdot_x`, `a_x`, ... of SPEC §5.5).
   std::vector<std::string> finite_columns;
-  // |dt_k − dt_nominal| / dt_nominal allowed; infinity accepts any sampling (`t` must
-  // still increase strictly).
-  double max_jitter_fraction = 0.01;
+  // Largest deviation of a timestamp from the uniform grid, as a fraction of the
+  // sampling interval (default and its reasons: core/trial.h kDefaultMaxTimeJitter).
+  // Up to 0.5 every sample's index stays unambiguous; infinity accepts any sampling
+  // (`t` must still increase strictly).
+  double max_time_jitter = kDefaultMaxTimeJitter;
   double rail_low_v = 0.0, rail_high_v = 5.0;  // ADC rails of acc_/gyro_ channels (V)
   double rail_margin_v = 1e-3;  // a sample within this of a rail counts as saturated
   double long_gap_s = 0.1;      // marker gaps longer than this (s) are warned about
@@ -61,6 +70,10 @@ struct TrialReadOptions {
   // (success or error). TrialCsvStream does not report: its callers count frames.
   ProgressMeter* progress = nullptr;
 };
+
+// "nominal 9.99900 ms (100.010 Hz), intervals 9.00–10.4 ms, jitter 0.260 ms rms,
+// 0.536 ms max (5.4 % of an interval)": a trial's timing in one phrase (inspect).
+std::string FormatTiming(const TrialTiming& timing);
 
 // The options themselves, checked once (negative tolerance, rails the wrong way...).
 Status ValidateTrialReadOptions(const TrialReadOptions& options);

@@ -172,8 +172,8 @@ TEST(KinematicsCsvTest, NonNumericAndTimeChecks) {
       "1,0,0,0,0,0,0,0,0,0\n");
   EXPECT_EQ(ReadKinematicsCsv(back).status().message(),
             back +
-                ":4:1: expected t strictly increasing, found t = 1 s at frame 2 after "
-                "t = 1 s");
+                ":4:1: repeated timestamp: t = 1.00 s at frame 2, the same as frame 1; "
+                "expected t strictly increasing");
 }
 
 TEST(KinematicsCsvTest, MissingFile) {

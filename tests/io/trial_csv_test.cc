@@ -246,11 +246,12 @@ TEST(TrialCsvTest, JitterWithinToleranceIsAccepted) {
 
 TEST(TrialCsvTest, InfiniteToleranceAcceptsIrregularSampling) {
   TrialReadOptions options;
-  options.max_jitter_fraction = std::numeric_limits<double>::infinity();
+  options.max_time_jitter = std::numeric_limits<double>::infinity();
   const Result r = ReadAllWays("t,acc_1\n0,1\n1,1\n1.5,1\n10,1\n", options);
   ASSERT_TRUE(r.trial.ok()) << r.message();
-  // 3 intervals over 10 s; 1/(10/3) may differ from 0.3 by an ulp.
-  EXPECT_DOUBLE_EQ(r.trial->sample_rate_hz, 0.3);
+  // The least-squares slope of t on k = 0…3: Σ(k − 1.5)(t − 3.125) / Σ(k − 1.5)² =
+  // (4.6875 + 1.0625 − 0.8125 + 10.3125) / 5 = 3.05 s, so 1/3.05 Hz.
+  EXPECT_DOUBLE_EQ(r.trial->sample_rate_hz, 1 / 3.05);
 }
 
 // ---------------------------------------------------------------------------------
@@ -427,17 +428,19 @@ TEST(TrialCsvTest, MissingTime) {
 TEST(TrialCsvTest, TimeNotStrictlyIncreasing) {
   const Result r = ReadAllWays("t,acc_1\n0,1\n0.25,1\n0.25,1\n");
   EXPECT_EQ(r.message(), r.path +
-                             ":4:1: expected t strictly increasing, found t = 0.25 s at "
-                             "frame 2 after t = 0.25 s");
+                             ":4:1: repeated timestamp: t = 0.250 s at frame 2, the same "
+                             "as frame 1; expected t strictly increasing");
 }
 
 TEST(TrialCsvTest, TimeGoingBackAfterManyFrames) {
   // Past the first 64 intervals the check is immediate: frame 100 on line 102.
   std::string rows = Rows(100, 0.25, [](size_t) { return "1"; });
   const Result r = ReadAllWays("t,acc_1\n" + rows + "3,1\n");
-  EXPECT_EQ(r.message(), r.path +
-                             ":102:1: expected t strictly increasing, found t = 3 s at "
-                             "frame 100 after t = 24.75 s");
+  EXPECT_EQ(r.message(),
+            r.path +
+                ":102:1: timestamps go backwards: t = 3.000 s at frame 100 is "
+                "21.8 s before t = 24.750 s of frame 99; expected t strictly "
+                "increasing");
 }
 
 TEST(TrialCsvTest, TimeIntervalMustBeFinite) {
@@ -451,14 +454,15 @@ TEST(TrialCsvTest, TimeIntervalMustBeFinite) {
 TEST(TrialCsvTest, SampleRateOfAHugeButFiniteSpan) {
   // Intervals of 1e308 s are finite, their sum is not: the mean is still 1e308 s.
   TrialReadOptions options;
-  options.max_jitter_fraction = std::numeric_limits<double>::infinity();
+  options.max_time_jitter = std::numeric_limits<double>::infinity();
   const Result r = ReadAllWays("t\n-1e308\n0\n1e308\n", options);
   ASSERT_TRUE(r.trial.ok()) << r.message();
   EXPECT_DOUBLE_EQ(r.trial->sample_rate_hz, 1e-308);  // within rounding of 1/1e308
 }
 
-// dt = 1/1024 s and a shift of 1/32768 s are exact in binary, so the interval
-// (33/32768 s), the nominal (1/1024 s) and the 3.125% deviation print exactly.
+// dt = 1/1024 s and a shift of 1/32768 s are exact in binary: the grid of the frames
+// before the shifted one is exact, so it is 1/32768 s = 30.5 µs = 3.125 % of the
+// nominal 1/1024 s = 976.6 µs off it.
 std::string JitteryRows(size_t n, size_t shifted) {
   std::string rows;
   for (size_t k = 0; k < n; ++k)
@@ -467,34 +471,42 @@ std::string JitteryRows(size_t n, size_t shifted) {
 }
 
 TEST(TrialCsvTest, JitterBeyondTolerance) {
-  // Frame 80 is on line 82 (header on line 1).
-  const Result r = ReadAllWays("t,acc_1\n" + JitteryRows(100, 80));
+  // Frame 80 is on line 82 (header on line 1). The tolerance of the former check, 1 %.
+  TrialReadOptions options;
+  options.max_time_jitter = 0.01;
+  const Result r = ReadAllWays("t,acc_1\n" + JitteryRows(100, 80), options);
   EXPECT_EQ(
       r.message(),
       r.path +
-          ":82:1: expected uniform sampling: the interval before frame 80 is "
-          "0.001007080078125 s, off the nominal 0.0009765625 s by 3.125%, more than "
-          "the tolerance of 1% (max_jitter_fraction = 0.01)");
+          ":82:1: timestamp off the uniform grid: t = 0.07816 s at frame 80 is "
+          "30.5 \u00b5s (3.1 % of an interval) later than the grid of the frames before "
+          "it predicts (nominal 976.6 \u00b5s); expected within \u00b11.0 % of an "
+          "interval (max_time_jitter = 0.01); stamping jitter beyond the tolerance, or a "
+          "change of rate?");
 }
 
 TEST(TrialCsvTest, JitterAmongTheFirstFramesPointsAtItsOwnLine) {
-  // Frame 10 is checked once the nominal interval is known (after 65 frames), but the
+  // Frame 10 is checked once the grid is known (fitted to the first 65 frames), but the
   // message still points at its line, 13 (comment on line 1, header on line 2).
-  const Result r = ReadAllWays("# c\nt,acc_1\n" + JitteryRows(100, 10));
-  EXPECT_THAT(r.message(), HasSubstr(r.path + ":13:1: expected uniform sampling: the "
-                                              "interval before frame 10 is "));
+  TrialReadOptions options;
+  options.max_time_jitter = 0.01;
+  const Result r = ReadAllWays("# c\nt,acc_1\n" + JitteryRows(100, 10), options);
+  EXPECT_THAT(r.message(), HasSubstr(r.path + ":13:1: timestamp off the uniform grid: "
+                                              "t = 0.00980 s at frame 10 is "));
 }
 
 TEST(TrialCsvTest, JitterInAShortTrialIsCheckedAtTheEnd) {
-  // 6 intervals: 0.25 s ×5 and 0.5 s. Median 0.25 s; frame 6 (line 8) is 100% off.
+  // 6 intervals: 0.25 s ×5 and 0.5 s. Median 0.25 s; frame 6 (line 8) is 2 intervals
+  // after frame 5: a lost sample.
   const Result r =
       ReadAllWays("t,acc_1\n0,1\n0.25,1\n0.5,1\n0.75,1\n1,1\n1.25,1\n1.75,1\n");
   EXPECT_EQ(
       r.message(),
       r.path +
-          ":8:1: expected uniform sampling: the interval before frame 6 is 0.5 s, off "
-          "the nominal 0.25 s by 100%, more than the tolerance of 1% "
-          "(max_jitter_fraction = 0.01)");
+          ":8:1: gap in the timestamps: t = 1.750 s at frame 6 is 2.00 intervals after "
+          "the previous sample (nominal 250.0 ms); expected one interval, each timestamp "
+          "within \u00b125.0 % of an interval of the uniform grid (max_time_jitter = "
+          "0.25); missing samples (or a lower rate)?");
 }
 
 TEST(TrialCsvTest, InvalidOptions) {

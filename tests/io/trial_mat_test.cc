@@ -8,6 +8,8 @@
 #include <gtest/gtest.h>
 #include <matio.h>
 
+#include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -244,22 +246,112 @@ TEST(TrialMatTest, TimeNotIncreasing) {
   Warnings w;
   EXPECT_EQ(ReadTrialMat(path, {}, &w).status().message(),
             path +
-                ": variable 't' element 3 (frame 2): expected t strictly increasing, "
-                "found t = 0.5 s at frame 2 after t = 1 s");
+                ": variable 't' element 3 (frame 2): timestamps go backwards: t = 0.50 s "
+                "at frame 2 is 500 ms before t = 1.00 s of frame 1; expected t strictly "
+                "increasing");
 }
 
 TEST(TrialMatTest, JitterBeyondTolerance) {
   const std::string path = TestPath(".mat");
-  // Intervals 0.25 s, then 0.375 s before frame 3: 50% off the median 0.25 s.
+  // Intervals 0.25 s, then 0.375 s before frame 3: frames 3–4 are half an interval
+  // off the grid of frames 0–2. In 5 frames the step bends the fitted line (slope
+  // 0.2875 s, through r = 0, 0, 0, 0.125, 0.125 s above the first grid): frame 2 is
+  // furthest from it, 0.05 s = 17.4 % of an interval. The former check's 1 %:
+  TrialReadOptions options;
+  options.max_time_jitter = 0.01;
   ASSERT_TRUE(
       WriteMat(path, MAT_FT_MAT5,
                {{"t", {0, 0.25, 0.5, 0.875, 1.125}}, {"acc_1", {1, 2, 3, 4, 1}}}));
   Warnings w;
-  EXPECT_EQ(ReadTrialMat(path, {}, &w).status().message(),
+  EXPECT_EQ(ReadTrialMat(path, options, &w).status().message(),
             path +
-                ": variable 't' element 4 (frame 3): expected uniform sampling: the "
-                "interval before frame 3 is 0.375 s, off the nominal 0.25 s by 50%, "
-                "more than the tolerance of 1% (max_jitter_fraction = 0.01)");
+                ": variable 't' element 3 (frame 2): timestamp off the uniform grid: t = "
+                "0.500 s at frame 2 is 50.0 ms (17.4 % of an interval) earlier than the "
+                "grid fitted to the first 5 frames predicts (nominal 287.5 ms); expected "
+                "within \u00b11.0 % of an interval (max_time_jitter = 0.01); stamping "
+                "jitter beyond the tolerance, or a change of rate?");
+}
+
+// The same timestamps as a .mat and as a CSV (shortest round-trip text: the same
+// doubles): the same timing, warnings and refusals, only the location differs.
+struct BothWays {
+  StatusOr<Trial> mat = Status::Error("not read"), csv = Status::Error("not read");
+  Warnings mat_warnings, csv_warnings;
+  std::string mat_path, csv_path;
+};
+
+BothWays ReadBothWays(const std::vector<double>& t,
+                      const TrialReadOptions& options = {}) {
+  BothWays b;
+  b.mat_path = TestPath(".mat");
+  b.csv_path = TestPath(".csv");
+  std::vector<double> acc(t.size(), 2.5);
+  EXPECT_TRUE(WriteMat(b.mat_path, MAT_FT_MAT5, {{"t", t}, {"acc_1", acc}}));
+  {
+    std::ofstream out(b.csv_path, std::ios::trunc);
+    out << "t,acc_1\n";
+    char buf[64];
+    for (double v : t)
+      out << std::string(buf, std::to_chars(buf, buf + 64, v).ptr) << ",2.5\n";
+  }
+  b.mat = ReadTrial(b.mat_path, options, &b.mat_warnings);
+  b.csv = ReadTrial(b.csv_path, options, &b.csv_warnings);
+  return b;
+}
+
+// The message without its location ("file:line:col: " or "file: variable 't' ...: ").
+std::string What(const Status& s, const std::string& location) {
+  const std::string& m = s.message();
+  EXPECT_EQ(m.rfind(location, 0), 0u) << m;
+  return m.substr(std::min(m.size(), location.size()));
+}
+
+TEST(TrialMatTest, HostStampedTimesReadAsFromCsv) {
+  // 100 Hz with a stamping jitter uniform within ±15 % of an interval (seeded).
+  std::mt19937_64 rng(21);
+  std::uniform_real_distribution<double> jitter(-0.0015, 0.0015);
+  std::vector<double> t(3000);
+  for (size_t k = 0; k < t.size(); ++k)
+    t[k] = 0.01 * static_cast<double>(k) + jitter(rng);
+  const BothWays b = ReadBothWays(t);
+  ASSERT_TRUE(b.mat.ok()) << b.mat.status().message();
+  ASSERT_TRUE(b.csv.ok()) << b.csv.status().message();
+  const TrialTiming& m = b.mat->timing;
+  const TrialTiming& c = b.csv->timing;
+  EXPECT_EQ(m.nominal_interval_s, c.nominal_interval_s);
+  EXPECT_EQ(m.nominal_rate_hz, c.nominal_rate_hz);
+  EXPECT_EQ(m.jitter_rms_s, c.jitter_rms_s);
+  EXPECT_EQ(m.jitter_max_s, c.jitter_max_s);
+  EXPECT_EQ(m.interval_min_s, c.interval_min_s);
+  EXPECT_EQ(m.interval_max_s, c.interval_max_s);
+  EXPECT_EQ(b.mat->sample_rate_hz, b.csv->sample_rate_hz);
+  EXPECT_NEAR(m.nominal_interval_s, 0.01, 1e-7);  // σ_T = 0.87 ms·√(12/n³) = 1.8e-8 s
+  ASSERT_EQ(b.mat_warnings.size(), 1u);
+  ASSERT_EQ(b.csv_warnings.size(), 1u);
+  EXPECT_EQ(b.mat_warnings[0].message.substr(b.mat_path.size()),
+            b.csv_warnings[0].message.substr(b.csv_path.size()));
+}
+
+TEST(TrialMatTest, BrokenClocksRefusedAsFromCsv) {
+  std::vector<double> grid(2000);
+  for (size_t k = 0; k < grid.size(); ++k) grid[k] = static_cast<double>(k) / 100;
+  std::vector<double> lost = grid, back = grid, repeat = grid, slower = grid;
+  lost.erase(lost.begin() + 1200);
+  back[700] = grid[698];
+  repeat[700] = grid[699];
+  for (size_t k = 1000; k < slower.size(); ++k) slower[k] += 0.01 * (k - 999);
+  for (const std::vector<double>* t : {&lost, &back, &repeat, &slower}) {
+    const BothWays b = ReadBothWays(*t);
+    ASSERT_FALSE(b.mat.ok());
+    ASSERT_FALSE(b.csv.ok());
+    // Frame k: element k + 1 of the .mat, line k + 2 of the CSV.
+    const size_t frame = t == &lost ? 1200 : t == &slower ? 1000 : 700;
+    const std::string mat_at = b.mat_path + ": variable 't' element " +
+                               std::to_string(frame + 1) + " (frame " +
+                               std::to_string(frame) + "): ";
+    const std::string csv_at = b.csv_path + ":" + std::to_string(frame + 2) + ":1: ";
+    EXPECT_EQ(What(b.mat.status(), mat_at), What(b.csv.status(), csv_at));
+  }
 }
 
 TEST(TrialMatTest, NaNOutsideMarkers) {
