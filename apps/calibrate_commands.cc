@@ -47,7 +47,9 @@ int Finish(const char* name, const Calibration& c, const Warnings& warnings) {
 StatusOr<SessionManifest> SessionFromFlags() {
   if (FLAGS_session.empty()) return Status::Error("--session=S.yaml is required");
   if (FLAGS_out.empty()) return Status::Error("--out=FILE.json is required");
-  return ReadSessionYaml(FLAGS_session);
+  StatusOr<SessionManifest> session = ReadSessionYaml(FLAGS_session);
+  if (session.ok()) session->max_time_jitter = FLAGS_max_time_jitter;
+  return session;
 }
 
 }  // namespace

@@ -25,23 +25,26 @@ const std::vector<Command>& Commands() {
        "Site positions from the so_wand trials (helmet pose from the markers by an "
        "optimal rigid fit, wand tip mapped into {H}, averaged) and per-channel "
        "sensitivity, axis and offset from the quasi-static so_motion trial.",
-       {"session", "out", "max_fit_rms_mm", "quiet"}, RunCalibrateSo, true},
+       {"session", "out", "max_fit_rms_mm", "max_time_jitter", "quiet"}, RunCalibrateSo,
+       true},
       {"calibrate-mp", "II: sensitivity, axis, offset from the single pendulum",
        "shct calibrate-mp --session=S.yaml --positions=A_so.json --out=A_mp.json\n\n"
        "Regresses each accelerometer on the specific force at its position (positions "
        "from --positions) over both mp trials (the two mountings).",
        {"session", "positions", "out", "encoder_cutoff_hz", "encoder_filter_order",
-        "quiet"},
+        "max_time_jitter", "quiet"},
        RunCalibrateMp, true},
       {"calibrate-dp", "III: sensitivity, axis (static) + positions, offset (dynamic) on DP",
        "shct calibrate-dp --session=S.yaml --out=A_dp.json\n\n"
        "Sensitivity and axis from the frames at rest of the dp_static trial, then "
        "positions and offsets from the dp_dynamic trial (seed eq. 15).",
-       {"session", "out", "encoder_cutoff_hz", "encoder_filter_order", "quiet"},
+       {"session", "out", "encoder_cutoff_hz", "encoder_filter_order", "max_time_jitter",
+        "quiet"},
        RunCalibrateDp, true},
       {"calibrate-gyro", "IV: gyro sensitivity, axis, offset from the DP dynamic trial",
        "shct calibrate-gyro --session=S.yaml --out=G.json",
-       {"session", "out", "encoder_cutoff_hz", "encoder_filter_order", "quiet"},
+       {"session", "out", "encoder_cutoff_hz", "encoder_filter_order", "max_time_jitter",
+        "quiet"},
        RunCalibrateGyro, true},
       {"save-cluster", "V: merge accelerometer cluster A and gyro cluster G",
        "shct save-cluster --accel=A_dp.json --gyro=G.json --out=helmet.json "
@@ -55,18 +58,20 @@ const std::vector<Command>& Commands() {
        "Offsets are re-measured from the rest trial; the trial is streamed (memory "
        "does not grow with its length). Output columns t, wdot_* (rad/s²), a_* "
        "(mm/s²), w_* (rad/s).",
-       {"calibration", "rest", "rest_gravity_in_helmet", "trial", "out", "quiet"},
+       {"calibration", "rest", "rest_gravity_in_helmet", "trial", "out",
+        "max_time_jitter", "quiet"},
        RunKinematics, true},
       {"dp-reference", "VII: encoder-only reference kinematics of the helmet on the DP",
        "shct dp-reference --rig=dp.yaml --trial=T.csv --out=K.csv",
-       {"rig", "trial", "out", "encoder_cutoff_hz", "encoder_filter_order", "quiet"},
+       {"rig", "trial", "out", "encoder_cutoff_hz", "encoder_filter_order",
+        "max_time_jitter", "quiet"},
        RunDpReference, true},
       {"verify", "VIII: RMSE between helmet and reference kinematics",
        "shct verify --measured=K1.csv --reference=K2.csv --out=rmse.json\n\n"
        "Both series are low-passed by the same zero-phase filter, the edges trimmed, "
        "then the RMSE of the magnitudes (seed eq. 30–32) and per axis.",
        {"measured", "reference", "out", "verify_cutoff_hz", "verify_filter_order",
-        "trim_s", "quiet"},
+        "trim_s", "max_time_jitter", "quiet"},
        RunVerify},
       {"refine", "joint robust refinement (Ceres) over sessions, with covariance",
        "shct refine --session=S1.yaml[,S2.yaml ...] [--init=helmet.json] "
@@ -85,7 +90,7 @@ const std::vector<Command>& Commands() {
        "every axis, without SO trials) is reported UNOBSERVABLE and held.",
        {"session", "init", "out", "loss", "loss_scale_sigma", "refine_encoder_zeros",
         "refine_mount_rotation", "refine_mount_origin", "refine_dp_slider",
-        "rig_max_passes", "bin_frames", "quiet"},
+        "rig_max_passes", "bin_frames", "max_time_jitter", "quiet"},
        RunRefine, true},
       {"report", "a self-contained offline HTML report of a calibration and its verification",
        "shct report --session=S.yaml[,S2.yaml ...] --calibration=helmet.json "
@@ -99,7 +104,8 @@ const std::vector<Command>& Commands() {
        "vs reference kinematics and their error. Axis angles are from --nominal's axes, "
        "else from the nearest axis of {H}.",
        {"session", "calibration", "measured", "reference", "nominal", "out",
-        "verify_cutoff_hz", "verify_filter_order", "trim_s", "report_buckets", "quiet"},
+        "verify_cutoff_hz", "verify_filter_order", "trim_s", "report_buckets",
+        "max_time_jitter", "quiet"},
        RunReport, true},
       {"simulate", "a complete synthetic calibration campaign in the data contract",
        "shct simulate --out=DIR [--seed=N] [options]\n\n"
@@ -114,7 +120,8 @@ const std::vector<Command>& Commands() {
        "shct inspect --session=S.yaml | --trial=T.csv [--helmet=H.yaml] [--rig=R.yaml]\n\n"
        "Reads every trial without calibrating anything; exits non-zero listing every "
        "problem if anything is invalid.",
-       {"session", "trial", "helmet", "rig", "quiet"}, RunInspect, true},
+       {"session", "trial", "helmet", "rig", "max_time_jitter", "quiet"}, RunInspect,
+       true},
       {"demo", "simulate + the whole pipeline, prints a comparison with the truth",
        "shct demo [--out=DIR] [--seed=N]\n\n"
        "Simulates the default campaign (into a temporary folder unless --out), runs "

@@ -3,10 +3,20 @@
 
 #include "apps/flags.h"
 
+#include "core/trial.h"
+
 // Common
 DEFINE_string(session, "", "session manifest (YAML, SPEC §5.7)");
 DEFINE_string(out, "", "output file or folder (written atomically)");
 DEFINE_bool(quiet, false, "no progress or chatter on stderr (errors are still printed)");
+DEFINE_double(max_time_jitter,
+              shct::kDefaultMaxTimeJitter,
+              "largest deviation of a trial's timestamp from its uniform grid (fitted "
+              "to t), as a fraction of the sampling interval: host-stamped jitter "
+              "within it is read at the nominal rate, a repeat, reversal, gap or rate "
+              "change beyond it is refused. At most 0.5 keeps every sample's index "
+              "unambiguous (one lost sample is 1 interval off); inf accepts any "
+              "sampling");
 
 // inspect
 DEFINE_string(trial, "",

@@ -8,6 +8,7 @@
 DECLARE_string(session);
 DECLARE_string(out);
 DECLARE_bool(quiet);
+DECLARE_double(max_time_jitter);
 // inspect
 DECLARE_string(trial);
 DECLARE_string(helmet);

@@ -20,6 +20,7 @@ int RunInspect() {
   if (!FLAGS_session.empty()) {
     StatusOr<SessionManifest> session = ReadSessionYaml(FLAGS_session);
     if (!session.ok()) return Fail(kName, session.status().message());
+    session->max_time_jitter = FLAGS_max_time_jitter;
     std::cout << "session " << session->session << "  (" << session->path << ")\n"
               << "helmet " << session->helmet_path << ": "
               << session->helmet_description.accelerometers.size()
@@ -41,7 +42,8 @@ int RunInspect() {
       if (!rig.ok()) return Fail(kName, rig.status().message());
       for (const auto& j : rig->joints) required.push_back(j.encoder);
     }
-    TrialInspection t = InspectTrial(FLAGS_trial, required, progress.get());
+    TrialInspection t =
+        InspectTrial(FLAGS_trial, required, progress.get(), FLAGS_max_time_jitter);
     if (!t.ok) inspection.problems.push_back(t.error);
     inspection.trials.push_back(std::move(t));
   }

@@ -51,8 +51,9 @@ int RunKinematics() {
   if (!c.ok()) return Fail(kName, c.status().message());
   Warnings warnings;
   std::unique_ptr<ProgressMeter> progress = MakeProgressMeter();
-  const Status s = ComputeKinematicsFile(*c, FLAGS_rest, *g, FLAGS_trial, FLAGS_out,
-                                         &warnings, progress.get());
+  const Status s =
+      ComputeKinematicsFile(*c, FLAGS_rest, *g, FLAGS_trial, FLAGS_out, &warnings,
+                            progress.get(), FLAGS_max_time_jitter);
   progress.reset();
   if (!s.ok()) return Fail(kName, s.message());
   PrintWarnings(kName, warnings);
@@ -69,8 +70,9 @@ int RunDpReference() {
   options.cutoff_hz = FLAGS_encoder_cutoff_hz;
   Warnings warnings;
   std::unique_ptr<ProgressMeter> progress = MakeProgressMeter();
-  const Status s = ComputeDpReferenceFile(FLAGS_rig, FLAGS_trial, FLAGS_out, options,
-                                          &warnings, progress.get());
+  const Status s =
+      ComputeDpReferenceFile(FLAGS_rig, FLAGS_trial, FLAGS_out, options, &warnings,
+                             progress.get(), FLAGS_max_time_jitter);
   progress.reset();
   if (!s.ok()) return Fail(kName, s.message());
   PrintWarnings(kName, warnings);
@@ -88,6 +90,7 @@ int RunVerify() {
   options.cutoff_hz = FLAGS_verify_cutoff_hz;
   options.filter_order = FLAGS_verify_filter_order;
   options.trim_s = FLAGS_trim_s;
+  options.max_time_jitter = FLAGS_max_time_jitter;
   SHCT_CHECK_OPTIONS(kName, options);
   std::string table;
   const Status s = ComputeVerificationFile(FLAGS_measured, FLAGS_reference, FLAGS_out,

@@ -141,6 +141,16 @@ int Main(int argc, char** argv) {
     }
   }
 
+  // Shared by every command that reads trials; refused before any work.
+  if (std::find(command->flags.begin(), command->flags.end(), "max_time_jitter") !=
+          command->flags.end() &&
+      !(FLAGS_max_time_jitter >= 0.0)) {
+    std::string given;
+    gflags::GetCommandLineOption("max_time_jitter", &given);
+    return Fail(command->name, "--max_time_jitter=" + given +
+                                   ": expected a fraction of the sampling interval >= 0");
+  }
+
   FLAGS_logtostderr = true;
   if (FLAGS_quiet) FLAGS_minloglevel = google::GLOG_WARNING;
   google::InitGoogleLogging("shct");

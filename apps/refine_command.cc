@@ -22,6 +22,7 @@ int RunRefine() {
     if (path.empty()) return Fail(kName, "--session: empty path in the list");
     StatusOr<SessionManifest> s = ReadSessionYaml(path);
     if (!s.ok()) return Fail(kName, s.status().message());
+    s->max_time_jitter = FLAGS_max_time_jitter;
     sessions.push_back(std::move(*s));
   }
   std::optional<Calibration> init;

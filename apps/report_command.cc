@@ -39,6 +39,8 @@ int RunReport() {
   options.verify.cutoff_hz = FLAGS_verify_cutoff_hz;
   options.verify.filter_order = FLAGS_verify_filter_order;
   options.verify.trim_s = FLAGS_trim_s;
+  options.verify.max_time_jitter = FLAGS_max_time_jitter;
+  options.max_time_jitter = FLAGS_max_time_jitter;
   SHCT_CHECK_OPTIONS(kName, options);
   std::unique_ptr<ProgressMeter> progress = MakeProgressMeter();
   options.progress = progress.get();

@@ -34,7 +34,8 @@ Status ComputeDpReferenceFile(const std::string& rig_path,
                               const std::string& out_path,
                               const LowPassOptions& options,
                               Warnings* warnings,
-                              ProgressMeter* progress) {
+                              ProgressMeter* progress,
+                              double max_time_jitter) {
   StatusOr<RigDescription> rig = ReadRigYaml(rig_path);
   if (!rig.ok()) return rig.status();
   if (rig->joints.empty()) {
@@ -46,6 +47,7 @@ Status ComputeDpReferenceFile(const std::string& rig_path,
   for (const RevoluteJoint& j : rig->joints) read.required_columns.push_back(j.encoder);
   read.wanted_columns = read.required_columns;
   read.warn_ignored_columns = false;
+  read.max_time_jitter = max_time_jitter;
   read.progress = progress;
   StatusOr<Trial> trial = ReadTrial(trial_path, read, warnings);
   if (!trial.ok()) return trial.status();

@@ -38,11 +38,13 @@ StatusOr<KinematicsSeries> DpReference(const RigDescription& rig,
 // encoder columns are read), the kinematics CSV (SPEC §5.5) written atomically.
 // `warnings` (may be null) receives the reader's warnings. `progress` (may be null)
 // shows the reading (bytes), the filter and rig kinematics, then the frames written.
+// `max_time_jitter`: the reader's timestamp tolerance (TrialReadOptions).
 Status ComputeDpReferenceFile(const std::string& rig_path,
                               const std::string& trial_path,
                               const std::string& out_path,
                               const LowPassOptions& options,
                               Warnings* warnings = nullptr,
-                              ProgressMeter* progress = nullptr);
+                              ProgressMeter* progress = nullptr,
+                              double max_time_jitter = kDefaultMaxTimeJitter);
 
 }  // namespace shct

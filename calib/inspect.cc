@@ -52,6 +52,7 @@ void Describe(const Trial& trial, const TrialReadOptions& options,
               TrialInspection* out) {
   out->frames = trial.frames();
   out->rate_hz = trial.sample_rate_hz;
+  out->timing = trial.timing;
   const std::vector<double>& t = trial.Column("t");
   out->duration_s = t.empty() ? 0.0 : t.back() - t.front();
   size_t marker_samples = 0, gaps = 0;
@@ -134,6 +135,7 @@ std::vector<std::string> RequiredColumns(const SessionManifest& s, const TrialEn
 
 TrialReadOptions TrialOptionsFor(const SessionManifest& s, const TrialEntry& e) {
   TrialReadOptions o;
+  o.max_time_jitter = s.max_time_jitter;
   o.required_columns = RequiredColumns(s, e);
   std::vector<std::string> wanted = o.required_columns;
   const HelmetDescription& h = s.helmet_description;
@@ -150,13 +152,15 @@ TrialReadOptions TrialOptionsFor(const SessionManifest& s, const TrialEntry& e) 
 
 TrialInspection InspectTrial(const std::string& path,
                              const std::vector<std::string>& required,
-                             ProgressMeter* progress) {
+                             ProgressMeter* progress,
+                             double max_time_jitter) {
   TrialInspection out;
   out.file = path;
   out.kind = "trial";
   out.can_calibrate = "(kind unknown without a manifest)";
   TrialReadOptions options;
   options.required_columns = required;
+  options.max_time_jitter = max_time_jitter;
   options.progress = progress;
   StatusOr<Trial> trial = ReadTrial(path, options, &out.warnings);
   if (!trial.ok()) {
@@ -207,6 +211,8 @@ std::string FormatInspection(const SessionInspection& in) {
                   t.frames, t.rate_hz, t.duration_s, t.accelerometers, t.gyroscopes,
                   t.encoders, t.markers, t.marker_gap_percent, t.saturated_samples);
     os << buf;
+    if (t.timing.nominal_interval_s > 0.0)
+      os << "  timing: " << FormatTiming(t.timing) << "\n";
     for (const auto& [enc, range] : t.encoder_ranges_deg) {
       std::snprintf(buf, sizeof buf, "  %s range %.3f° … %.3f°\n", enc.c_str(),
                     range.first, range.second);

@@ -1,7 +1,7 @@
 #pragma once
 // `shct inspect`: validates a session manifest and every trial it names, without
 // calibrating anything, and describes each trial (frames, rate, channels, marker gaps,
-// saturation, encoder ranges, and what the trial can calibrate).
+// saturation, encoder ranges, the timing of `t`, and what the trial can calibrate).
 
 #include <string>
 #include <utility>
@@ -20,6 +20,7 @@ struct TrialInspection {
   std::string error;       // when !ok: the reader's one-line message
   size_t frames = 0;
   double rate_hz = 0.0;
+  TrialTiming timing;  // of `t`: nominal interval, jitter (core/trial.h)
   double duration_s = 0.0;
   int accelerometers = 0, gyroscopes = 0, encoders = 0, markers = 0;
   double marker_gap_percent = 0.0;  // over every marker coordinate sample
@@ -46,10 +47,12 @@ TrialReadOptions TrialOptionsFor(const SessionManifest& session, const TrialEntr
 // every problem is listed). `progress` (may be null) shows the reading of each trial.
 SessionInspection InspectSession(const SessionManifest& session,
                                  ProgressMeter* progress = nullptr);
-// A lone trial file; `required` columns may be empty.
+// A lone trial file; `required` columns may be empty; `max_time_jitter` as in
+// TrialReadOptions (a session's trials use SessionManifest::max_time_jitter).
 TrialInspection InspectTrial(const std::string& path,
                              const std::vector<std::string>& required,
-                             ProgressMeter* progress = nullptr);
+                             ProgressMeter* progress = nullptr,
+                             double max_time_jitter = kDefaultMaxTimeJitter);
 
 // The human-readable table (one block per trial), for stdout.
 std::string FormatInspection(const SessionInspection& inspection);

@@ -210,13 +210,15 @@ Status ComputeKinematicsFile(const Calibration& c,
                              const std::string& trial_path,
                              const std::string& out_path,
                              Warnings* warnings,
-                             ProgressMeter* progress) {
+                             ProgressMeter* progress,
+                             double max_time_jitter) {
   Warnings local;
   Warnings* w = warnings != nullptr ? warnings : &local;
   TrialReadOptions options;
   options.required_columns = CalibrationChannels(c);
   options.wanted_columns = options.required_columns;
   options.warn_ignored_columns = false;
+  options.max_time_jitter = max_time_jitter;
   options.progress = progress;
 
   StatusOr<Trial> rest = ReadTrial(rest_path, options, w);

@@ -116,12 +116,14 @@ constexpr size_t kKinematicsChunkFrames = size_t{1} << 15;
 // warning for M. `progress` (may be null) shows the reading of the rest trial (bytes)
 // and then "kinematics" in frames written / frames in the trial (for CSV estimated from
 // the bytes read so far, exact at the end; a .mat trial's reading is shown first).
+// `max_time_jitter`: the readers' timestamp tolerance (TrialReadOptions, both trials).
 Status ComputeKinematicsFile(const Calibration& c,
                              const std::string& rest_path,
                              const Eigen::Vector3d& rest_gravity_in_helmet,
                              const std::string& trial_path,
                              const std::string& out_path,
                              Warnings* warnings,
-                             ProgressMeter* progress = nullptr);
+                             ProgressMeter* progress = nullptr,
+                             double max_time_jitter = kDefaultMaxTimeJitter);
 
 }  // namespace shct

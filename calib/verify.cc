@@ -69,6 +69,12 @@ Status VerifyOptions::Check() const {
   if (!(max_rate_mismatch >= 0.0)) {
     return Status::Error("verify: max_rate_mismatch must be ≥ 0");
   }
+  if (!(max_time_jitter >= 0.0)) {
+    return Status::Error(
+        "verify: max_time_jitter must be ≥ 0 (a fraction of the sampling interval), "
+        "got " +
+        Num(max_time_jitter));
+  }
   return Status::Ok();
 }
 
@@ -258,9 +264,12 @@ Status ComputeVerificationFile(const std::string& measured_path,
                                const std::string& out_path,
                                const VerifyOptions& options,
                                std::string* table) {
-  StatusOr<KinematicsSeries> measured = ReadKinematicsCsv(measured_path);
+  SHCT_RETURN_IF_ERROR(options.Check());
+  StatusOr<KinematicsSeries> measured =
+      ReadKinematicsCsv(measured_path, options.max_time_jitter);
   if (!measured.ok()) return measured.status();
-  StatusOr<KinematicsSeries> reference = ReadKinematicsCsv(reference_path);
+  StatusOr<KinematicsSeries> reference =
+      ReadKinematicsCsv(reference_path, options.max_time_jitter);
   if (!reference.ok()) return reference.status();
   VerificationResult reference_rms;
   StatusOr<VerificationResult> result =

@@ -42,6 +42,7 @@
 
 #include "core/kinematics.h"
 #include "core/status.h"
+#include "core/trial.h"
 
 namespace shct {
 
@@ -54,6 +55,9 @@ struct VerifyOptions {
   double trim_s = 0.5;
   // Largest relative difference of the two series' mean sampling intervals.
   double max_rate_mismatch = 1e-3;
+  // ComputeVerificationFile: the timestamp tolerance of the kinematics CSVs it reads
+  // (TrialReadOptions::max_time_jitter); Verify on series does not use it.
+  double max_time_jitter = kDefaultMaxTimeJitter;
 
   Status Check() const;
 };

@@ -10,6 +10,7 @@
 
 #include "core/helmet.h"
 #include "core/rig.h"
+#include "core/trial.h"
 
 namespace shct {
 
@@ -54,6 +55,10 @@ struct SessionManifest {
   HelmetDescription helmet_description;
   double gravity_mm_s2 = kDefaultGravityMmS2;
   std::vector<TrialEntry> trials;
+  // Not in the manifest: the reader's tolerance for this session's trials
+  // (TrialReadOptions::max_time_jitter), set by the commands from --max_time_jitter
+  // after reading the manifest.
+  double max_time_jitter = kDefaultMaxTimeJitter;
 
   // All trials of one kind, in manifest order.
   std::vector<const TrialEntry*> TrialsOfKind(TrialKind kind) const;

@@ -104,9 +104,11 @@ StatusOr<Json> VerificationData(const ReportInputs& in,
                                 const ReportOptions& options,
                                 Json* summary,
                                 size_t* points) {
-  StatusOr<KinematicsSeries> measured = ReadKinematicsCsv(in.measured_path);
+  StatusOr<KinematicsSeries> measured =
+      ReadKinematicsCsv(in.measured_path, options.max_time_jitter);
   if (!measured.ok()) return measured.status();
-  StatusOr<KinematicsSeries> reference = ReadKinematicsCsv(in.reference_path);
+  StatusOr<KinematicsSeries> reference =
+      ReadKinematicsCsv(in.reference_path, options.max_time_jitter);
   if (!reference.ok()) return reference.status();
   // The frames Verify compares, exactly as it compares them: the table and the plots.
   StatusOr<VerificationSeries> paired =
@@ -203,6 +205,9 @@ Status ReportOptions::Check() const {
   if (histogram_bins < 1) return Status::Error("report: histogram_bins must be ≥ 1");
   if (!(warn_residual_sigma > 0.0))
     return Status::Error("report: warn_residual_sigma must be > 0");
+  if (!(max_time_jitter >= 0.0))
+    return Status::Error(
+        "report: max_time_jitter must be ≥ 0 (a fraction of the sampling interval)");
   return verify.Check();
 }
 
@@ -250,6 +255,7 @@ StatusOr<Json> BuildReportData(const ReportInputs& in,
   for (const std::string& p : in.session_paths) {
     StatusOr<SessionManifest> s = ReadSessionYaml(p);
     if (!s.ok()) return s.status();
+    s->max_time_jitter = options.max_time_jitter;
     SHCT_RETURN_IF_ERROR(CheckSameHelmet(*s, *cal, in.calibration_path));
     sessions.push_back(std::move(*s));
   }

@@ -91,6 +91,9 @@ struct ReportOptions {
   double warn_residual_sigma = 3.0;
   // The verification (as `shct verify`).
   VerifyOptions verify;
+  // The timestamp tolerance of every trial and kinematics CSV read
+  // (TrialReadOptions::max_time_jitter; SessionManifest::max_time_jitter).
+  double max_time_jitter = kDefaultMaxTimeJitter;
   // Not owned; null = silent. Shows the reading of the sessions' trials ("reading
   // trials", CollectRefineData in calib/refine.h; core/progress.h).
   ProgressMeter* progress = nullptr;
