@@ -55,6 +55,7 @@ StatusOr<SessionManifest> SessionFromFlags(std::vector<NamedInput> inputs = {}) 
   SHCT_RETURN_IF_ERROR(CheckOutputFile("out", FLAGS_out));
   StatusOr<SessionManifest> session = ReadSessionYaml(FLAGS_session);
   if (!session.ok()) return session;
+  session->max_time_jitter = FLAGS_max_time_jitter;
   AddFlagInput("session", FLAGS_session, &inputs);
   AddSessionInputs(*session, &inputs);
   SHCT_RETURN_IF_ERROR(CheckOutputIsNotAnInput("out", FLAGS_out, inputs));
