@@ -7,6 +7,7 @@
 
 #include "apps/command.h"
 #include "apps/flags.h"
+#include "calib/channel_selection.h"
 #include "calib/cluster.h"
 #include "calib/dp_calibration.h"
 #include "calib/gyro_calibration.h"
@@ -44,10 +45,17 @@ int Finish(const char* name, const Calibration& c, const Warnings& warnings) {
   return 0;
 }
 
+// The manifest, without the channels of --exclude_channels (calib/channel_selection.h).
 StatusOr<SessionManifest> SessionFromFlags() {
   if (FLAGS_session.empty()) return Status::Error("--session=S.yaml is required");
   if (FLAGS_out.empty()) return Status::Error("--out=FILE.json is required");
-  return ReadSessionYaml(FLAGS_session);
+  StatusOr<std::vector<std::string>> excluded =
+      ParseChannelList("exclude_channels", FLAGS_exclude_channels);
+  if (!excluded.ok()) return excluded.status();
+  StatusOr<SessionManifest> session = ReadSessionYaml(FLAGS_session);
+  if (!session.ok()) return session.status();
+  SHCT_RETURN_IF_ERROR(ExcludeChannels(*excluded, &*session));
+  return session;
 }
 
 }  // namespace
@@ -130,7 +138,11 @@ int RunSaveCluster() {
   const char* kName = "save-cluster";
   if (FLAGS_accel.empty() || FLAGS_gyro.empty() || FLAGS_out.empty())
     return Fail(kName, "--accel=A.json, --gyro=G.json and --out=helmet.json are required");
-  const Status s = SaveClusterFiles(FLAGS_accel, FLAGS_gyro, FLAGS_out, FLAGS_mat);
+  StatusOr<std::vector<std::string>> excluded =
+      ParseChannelList("exclude_channels", FLAGS_exclude_channels);
+  if (!excluded.ok()) return Fail(kName, excluded.status().message());
+  const Status s =
+      SaveClusterFiles(FLAGS_accel, FLAGS_gyro, FLAGS_out, FLAGS_mat, *excluded);
   if (!s.ok()) return Fail(kName, s.message());
   if (!FLAGS_quiet) {
     std::cout << "written " << FLAGS_out;

@@ -25,37 +25,48 @@ const std::vector<Command>& Commands() {
        "Site positions from the so_wand trials (helmet pose from the markers by an "
        "optimal rigid fit, wand tip mapped into {H}, averaged) and per-channel "
        "sensitivity, axis and offset from the quasi-static so_motion trial.",
-       {"session", "out", "max_fit_rms_mm", "quiet"}, RunCalibrateSo, true},
+       {"session", "out", "max_fit_rms_mm", "exclude_channels", "quiet"},
+       RunCalibrateSo, true},
       {"calibrate-mp", "II: sensitivity, axis, offset from the single pendulum",
        "shct calibrate-mp --session=S.yaml --positions=A_so.json --out=A_mp.json\n\n"
        "Regresses each accelerometer on the specific force at its position (positions "
        "from --positions) over both mp trials (the two mountings).",
        {"session", "positions", "out", "encoder_cutoff_hz", "encoder_filter_order",
-        "quiet"},
+        "exclude_channels", "quiet"},
        RunCalibrateMp, true},
       {"calibrate-dp", "III: sensitivity, axis (static) + positions, offset (dynamic) on DP",
        "shct calibrate-dp --session=S.yaml --out=A_dp.json\n\n"
        "Sensitivity and axis from the frames at rest of the dp_static trial, then "
        "positions and offsets from the dp_dynamic trial (seed eq. 15).",
-       {"session", "out", "encoder_cutoff_hz", "encoder_filter_order", "quiet"},
+       {"session", "out", "encoder_cutoff_hz", "encoder_filter_order", "exclude_channels",
+        "quiet"},
        RunCalibrateDp, true},
       {"calibrate-gyro", "IV: gyro sensitivity, axis, offset from the DP dynamic trial",
        "shct calibrate-gyro --session=S.yaml --out=G.json",
-       {"session", "out", "encoder_cutoff_hz", "encoder_filter_order", "quiet"},
+       {"session", "out", "encoder_cutoff_hz", "encoder_filter_order", "exclude_channels",
+        "quiet"},
        RunCalibrateGyro, true},
       {"save-cluster", "V: merge accelerometer cluster A and gyro cluster G",
        "shct save-cluster --accel=A_dp.json --gyro=G.json --out=helmet.json "
        "[--mat=helmet.mat]\n\n"
        "--mat also writes structs A (S, Svers, Smod, pacc1, O) and G (S, Svers, Smod, "
        "O) for the original MATLAB scripts.",
-       {"accel", "gyro", "out", "mat", "quiet"}, RunSaveCluster},
+       {"accel", "gyro", "out", "mat", "exclude_channels", "quiet"}, RunSaveCluster},
       {"kinematics", "VI: calibration + rest + trial → ω̇, a₀ − g, ω in {H}",
        "shct kinematics --calibration=helmet.json --rest=REST.csv --trial=T.csv "
        "--out=K.csv\n\n"
        "Offsets are re-measured from the rest trial; the trial is streamed (memory "
        "does not grow with its length). Output columns t, wdot_* (rad/s²), a_* "
-       "(mm/s²), w_* (rad/s).",
-       {"calibration", "rest", "rest_gravity_in_helmet", "trial", "out", "quiet"},
+       "(mm/s²), w_* (rad/s).\n\n"
+       "The rest trial is refused if it is shorter than 100 frames (the offsets' "
+       "standard error σ/√N must be ≤ 0.1 σ) or moves (a channel's std about its mean "
+       "above --rest_max_noise_ratio times its frame-to-frame noise). "
+       "--exclude_channels runs on the remaining channels if they still determine the "
+       "kinematics (rank 12 of M = [K Nᵀ], 3 non-coplanar gyros; refused with the "
+       "reason otherwise) and prints on stderr the predicted per-frame noise of ω̇, "
+       "a₀ − g and ω with all channels and without the excluded ones.",
+       {"calibration", "rest", "rest_gravity_in_helmet", "trial", "out",
+        "exclude_channels", "rest_max_noise_ratio", "quiet"},
        RunKinematics, true},
       {"dp-reference", "VII: encoder-only reference kinematics of the helmet on the DP",
        "shct dp-reference --rig=dp.yaml --trial=T.csv --out=K.csv",
@@ -85,7 +96,8 @@ const std::vector<Command>& Commands() {
        "every axis, without SO trials) is reported UNOBSERVABLE and held.",
        {"session", "init", "out", "loss", "loss_scale_sigma", "refine_encoder_zeros",
         "refine_mount_rotation", "refine_mount_origin", "refine_dp_slider",
-        "rig_max_passes", "bin_frames", "quiet"},
+        "rig_max_passes", "bin_frames", "exclude_channels", "rest_max_noise_ratio",
+        "quiet"},
        RunRefine, true},
       {"report", "a self-contained offline HTML report of a calibration and its verification",
        "shct report --session=S.yaml[,S2.yaml ...] --calibration=helmet.json "
@@ -99,7 +111,8 @@ const std::vector<Command>& Commands() {
        "vs reference kinematics and their error. Axis angles are from --nominal's axes, "
        "else from the nearest axis of {H}.",
        {"session", "calibration", "measured", "reference", "nominal", "out",
-        "verify_cutoff_hz", "verify_filter_order", "trim_s", "report_buckets", "quiet"},
+        "verify_cutoff_hz", "verify_filter_order", "trim_s", "report_buckets",
+        "exclude_channels", "rest_max_noise_ratio", "quiet"},
        RunReport, true},
       {"simulate", "a complete synthetic calibration campaign in the data contract",
        "shct simulate --out=DIR [--seed=N] [options]\n\n"
@@ -114,7 +127,9 @@ const std::vector<Command>& Commands() {
        "shct inspect --session=S.yaml | --trial=T.csv [--helmet=H.yaml] [--rig=R.yaml]\n\n"
        "Reads every trial without calibrating anything; exits non-zero listing every "
        "problem if anything is invalid.",
-       {"session", "trial", "helmet", "rig", "quiet"}, RunInspect, true},
+       {"session", "trial", "helmet", "rig", "exclude_channels", "rest_max_noise_ratio",
+        "quiet"},
+       RunInspect, true},
       {"demo", "simulate + the whole pipeline, prints a comparison with the truth",
        "shct demo [--out=DIR] [--seed=N]\n\n"
        "Simulates the default campaign (into a temporary folder unless --out), runs "

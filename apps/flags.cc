@@ -7,6 +7,17 @@
 DEFINE_string(session, "", "session manifest (YAML, SPEC §5.7)");
 DEFINE_string(out, "", "output file or folder (written atomically)");
 DEFINE_bool(quiet, false, "no progress or chatter on stderr (errors are still printed)");
+DEFINE_string(exclude_channels, "",
+              "channels to leave out everywhere, comma-separated (e.g. acc_7,gyro_2): "
+              "dropped from the helmet (session commands) or the calibration "
+              "(save-cluster, kinematics, report), listed in the output's provenance "
+              "\"excluded_channels\"; kinematics then needs rank 12 from the remaining "
+              "accelerometers and 3 non-coplanar remaining gyros");
+DEFINE_double(rest_max_noise_ratio, 1.5,
+              "rest trials: largest accepted ratio of a channel's std about its mean to "
+              "its frame-to-frame noise std(Δv)/√2 (still: ≈ 1; white noise stays below "
+              "max(this, 1/√(1 − 6/√N)) for N frames); a rest trial also needs ≥ 100 "
+              "frames");
 
 // inspect
 DEFINE_string(trial, "",

@@ -8,6 +8,8 @@
 DECLARE_string(session);
 DECLARE_string(out);
 DECLARE_bool(quiet);
+DECLARE_string(exclude_channels);
+DECLARE_double(rest_max_noise_ratio);
 // inspect
 DECLARE_string(trial);
 DECLARE_string(helmet);

@@ -4,6 +4,7 @@
 
 #include "apps/command.h"
 #include "apps/flags.h"
+#include "calib/channel_selection.h"
 #include "calib/inspect.h"
 #include "io/helmet_yaml.h"
 #include "io/rig_yaml.h"
@@ -15,24 +16,40 @@ int RunInspect() {
   const char* kName = "inspect";
   if (FLAGS_session.empty() == FLAGS_trial.empty())
     return Fail(kName, "give exactly one of --session=S.yaml or --trial=T.csv");
+  StatusOr<std::vector<std::string>> excluded =
+      ParseChannelList("exclude_channels", FLAGS_exclude_channels);
+  if (!excluded.ok()) return Fail(kName, excluded.status().message());
   SessionInspection inspection;
   std::unique_ptr<ProgressMeter> progress = MakeProgressMeter();
   if (!FLAGS_session.empty()) {
     StatusOr<SessionManifest> session = ReadSessionYaml(FLAGS_session);
     if (!session.ok()) return Fail(kName, session.status().message());
+    const Status ex = ExcludeChannels(*excluded, &*session);
+    if (!ex.ok()) return Fail(kName, ex.message());
     std::cout << "session " << session->session << "  (" << session->path << ")\n"
               << "helmet " << session->helmet_path << ": "
-              << session->helmet_description.accelerometers.size()
-              << " accelerometers, " << session->helmet_description.gyroscopes.size()
-              << " gyroscopes, " << session->helmet_description.sites.size()
-              << " sites, " << session->helmet_description.markers.size()
-              << " markers\n\n";
-    inspection = InspectSession(*session, progress.get());
+              << session->helmet_description.accelerometers.size() << " accelerometers, "
+              << session->helmet_description.gyroscopes.size() << " gyroscopes, "
+              << session->helmet_description.sites.size() << " sites, "
+              << session->helmet_description.markers.size() << " markers\n";
+    if (!excluded->empty())
+      std::cout << "excluded (--exclude_channels, not read or required): "
+                << JoinChannels(*excluded) << "\n";
+    std::cout << "\n";
+    RestCheckOptions rest_check;
+    rest_check.max_noise_ratio = FLAGS_rest_max_noise_ratio;
+    SHCT_CHECK_OPTIONS(kName, rest_check);
+    inspection = InspectSession(*session, progress.get(), rest_check);
   } else {
     std::vector<std::string> required = {"t"};
     if (!FLAGS_helmet.empty()) {
       StatusOr<HelmetDescription> helmet = ReadHelmetYaml(FLAGS_helmet);
       if (!helmet.ok()) return Fail(kName, helmet.status().message());
+      const Status ex = ExcludeChannels(*excluded, &*helmet);
+      if (!ex.ok()) return Fail(kName, ex.message());
+      if (!excluded->empty())
+        std::cout << "excluded (--exclude_channels, not required): "
+                  << JoinChannels(*excluded) << "\n\n";
       required.insert(required.end(), helmet->accelerometers.begin(),
                       helmet->accelerometers.end());
     }

@@ -7,6 +7,7 @@
 
 #include "apps/command.h"
 #include "apps/flags.h"
+#include "calib/channel_selection.h"
 #include "calib/dp_reference.h"
 #include "calib/kinematics.h"
 #include "calib/verify.h"
@@ -47,14 +48,43 @@ int RunKinematics() {
   StatusOr<Eigen::Vector3d> g =
       ParseDirection("rest_gravity_in_helmet", FLAGS_rest_gravity_in_helmet);
   if (!g.ok()) return Fail(kName, g.status().message());
+  StatusOr<std::vector<std::string>> excluded =
+      ParseChannelList("exclude_channels", FLAGS_exclude_channels);
+  if (!excluded.ok()) return Fail(kName, excluded.status().message());
+  RestCheckOptions rest_check;
+  rest_check.max_noise_ratio = FLAGS_rest_max_noise_ratio;
+  SHCT_CHECK_OPTIONS(kName, rest_check);
   StatusOr<Calibration> c = ReadCalibrationJson(FLAGS_calibration);
   if (!c.ok()) return Fail(kName, c.status().message());
+  // Channels left out (calib/channel_selection.h): the kinematics run on the others,
+  // and the noise they cost is said with the result.
+  Calibration remaining = *c;
+  const Status ex = ExcludeChannels(*excluded, &remaining, FLAGS_calibration);
+  if (!ex.ok()) return Fail(kName, ex.message());
   Warnings warnings;
+  std::string noise_table;
+  if (remaining.accelerometers.size() != c->accelerometers.size() ||
+      remaining.gyroscopes.size() != c->gyroscopes.size()) {
+    StatusOr<ExclusionNoiseGrowth> growth =
+        PredictExclusionNoiseGrowthFile(*c, *excluded, FLAGS_rest, rest_check, &warnings);
+    if (!growth.ok()) return Fail(kName, growth.status().message());
+    noise_table = growth->Format();
+  } else if (const std::vector<std::string> made_without = ExcludedChannels(*c);
+             !made_without.empty()) {
+    noise_table = "the calibration was made without " + JoinChannels(made_without) +
+                  " (provenance excluded_channels)\n";
+  }
   std::unique_ptr<ProgressMeter> progress = MakeProgressMeter();
-  const Status s = ComputeKinematicsFile(*c, FLAGS_rest, *g, FLAGS_trial, FLAGS_out,
-                                         &warnings, progress.get());
+  const Status s =
+      ComputeKinematicsFile(remaining, FLAGS_rest, *g, FLAGS_trial, FLAGS_out, &warnings,
+                            progress.get(), rest_check);
   progress.reset();
   if (!s.ok()) return Fail(kName, s.message());
+  if (!FLAGS_quiet && !noise_table.empty()) {
+    std::stringstream lines(noise_table);
+    for (std::string line; std::getline(lines, line);)
+      std::cerr << "shct " << kName << ": " << line << "\n";
+  }
   PrintWarnings(kName, warnings);
   if (!FLAGS_quiet) std::cout << "written " << FLAGS_out << "\n";
   return 0;

@@ -6,6 +6,7 @@
 
 #include "apps/command.h"
 #include "apps/flags.h"
+#include "calib/channel_selection.h"
 #include "calib/refine.h"
 #include "io/calibration_json.h"
 #include "io/session_yaml.h"
@@ -16,12 +17,17 @@ int RunRefine() {
   const char* kName = "refine";
   if (FLAGS_session.empty() || FLAGS_out.empty())
     return Fail(kName, "--session=S1.yaml[,S2.yaml ...] and --out=helmet.json are required");
+  StatusOr<std::vector<std::string>> excluded =
+      ParseChannelList("exclude_channels", FLAGS_exclude_channels);
+  if (!excluded.ok()) return Fail(kName, excluded.status().message());
   std::vector<SessionManifest> sessions;
   std::stringstream list(FLAGS_session);
   for (std::string path; std::getline(list, path, ',');) {
     if (path.empty()) return Fail(kName, "--session: empty path in the list");
     StatusOr<SessionManifest> s = ReadSessionYaml(path);
     if (!s.ok()) return Fail(kName, s.status().message());
+    const Status ex = ExcludeChannels(*excluded, &*s);
+    if (!ex.ok()) return Fail(kName, ex.message());
     sessions.push_back(std::move(*s));
   }
   std::optional<Calibration> init;
@@ -40,6 +46,7 @@ int RunRefine() {
   options.rig.mount_origin = FLAGS_refine_mount_origin;
   options.rig.dp_slider = FLAGS_refine_dp_slider;
   options.rig.max_passes = FLAGS_rig_max_passes;
+  options.rest_check.max_noise_ratio = FLAGS_rest_max_noise_ratio;
   SHCT_CHECK_OPTIONS(kName, options);
   std::unique_ptr<ProgressMeter> progress = MakeProgressMeter();
   options.progress = progress.get();

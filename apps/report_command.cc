@@ -8,6 +8,7 @@
 
 #include "apps/command.h"
 #include "apps/flags.h"
+#include "calib/channel_selection.h"
 #include "report/report.h"
 
 namespace shct::apps {
@@ -28,6 +29,10 @@ int RunReport() {
   in.measured_path = FLAGS_measured;
   in.reference_path = FLAGS_reference;
   in.nominal_path = FLAGS_nominal;
+  StatusOr<std::vector<std::string>> excluded =
+      ParseChannelList("exclude_channels", FLAGS_exclude_channels);
+  if (!excluded.ok()) return Fail(kName, excluded.status().message());
+  in.exclude_channels = *excluded;
   if (in.measured_path.empty() != in.reference_path.empty())
     return Fail(
         kName, "--measured and --reference go together (the verification compares them)");
@@ -39,6 +44,7 @@ int RunReport() {
   options.verify.cutoff_hz = FLAGS_verify_cutoff_hz;
   options.verify.filter_order = FLAGS_verify_filter_order;
   options.verify.trim_s = FLAGS_trim_s;
+  options.rest_check.max_noise_ratio = FLAGS_rest_max_noise_ratio;
   SHCT_CHECK_OPTIONS(kName, options);
   std::unique_ptr<ProgressMeter> progress = MakeProgressMeter();
   options.progress = progress.get();

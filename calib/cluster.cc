@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <utility>
 
+#include "calib/channel_selection.h"
 #include "core/version.h"
 #include "io/calibration_json.h"
 #include "io/calibration_mat.h"
@@ -85,6 +86,16 @@ StatusOr<Calibration> MergeClusters(const Calibration& accel, const Calibration&
     ignored.push_back(a.channel + " (in G)");
   }
   if (!ignored.empty()) p["ignored_channels"] = ignored;
+  // Channels the clusters were made without (calib/channel_selection.h).
+  std::vector<std::string> excluded;
+  for (const Calibration* cluster : {&accel, &gyro}) {
+    for (const std::string& ch : ExcludedChannels(*cluster)) {
+      if (c.FindAccelerometer(ch) || c.FindGyroscope(ch)) continue;
+      if (std::find(excluded.begin(), excluded.end(), ch) == excluded.end())
+        excluded.push_back(ch);
+    }
+  }
+  if (!excluded.empty()) p[kExcludedChannelsKey] = excluded;
   if (accel.gravity_mm_s2 != gyro.gravity_mm_s2) {
     p["gyroscope_cluster_gravity_mm_s2"] = gyro.gravity_mm_s2;
   }
@@ -95,7 +106,8 @@ StatusOr<Calibration> MergeClusters(const Calibration& accel, const Calibration&
 Status SaveClusterFiles(const std::string& accel_path,
                         const std::string& gyro_path,
                         const std::string& out_path,
-                        const std::string& mat_path) {
+                        const std::string& mat_path,
+                        const std::vector<std::string>& exclude_channels) {
   StatusOr<Calibration> accel = ReadCalibrationJson(accel_path);
   if (!accel.ok()) return accel.status();
   StatusOr<Calibration> gyro = ReadCalibrationJson(gyro_path);
@@ -107,6 +119,8 @@ Status SaveClusterFiles(const std::string& accel_path,
   }
   merged->provenance["accelerometer_cluster_file"] = accel_path;
   merged->provenance["gyroscope_cluster_file"] = gyro_path;
+  SHCT_RETURN_IF_ERROR(
+      ExcludeChannels(exclude_channels, &*merged, accel_path + " + " + gyro_path));
   if (!mat_path.empty()) SHCT_RETURN_IF_ERROR(WriteCalibrationMat(mat_path, *merged));
   return WriteCalibrationJson(out_path, *merged);
 }

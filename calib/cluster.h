@@ -13,11 +13,14 @@
 //   covariance: {"accelerometer_cluster": A's, "gyroscope_cluster": G's} (those present;
 //     the clusters were estimated from different data, so no cross terms);
 //   provenance: {"method": ..., "tool_version", "accelerometer_cluster": A's,
-//     "gyroscope_cluster": G's}, plus the source files when merged from files.
+//     "gyroscope_cluster": G's}, plus the source files when merged from files, and
+//     "excluded_channels": the channels A or G list as excluded that the merge lacks
+//     (calib/channel_selection.h), so that the merged calibration says it too.
 // Gyros found in A or accelerometers found in G are not carried (each cluster's own
 // sensors come from its own procedure); the provenance lists them as ignored.
 
 #include <string>
+#include <vector>
 
 #include "core/calibration.h"
 #include "core/status.h"
@@ -27,13 +30,16 @@ namespace shct {
 // Errors: A has no accelerometers, G has no gyroscopes.
 StatusOr<Calibration> MergeClusters(const Calibration& accel, const Calibration& gyro);
 
-// On files: reads both calibration JSONs (SPEC §5.4), merges, writes `out_path` (JSON)
-// and, when `mat_path` is not empty, the MATLAB export (io/calibration_mat.h). Each
-// output is atomic; the .mat is written first, so if it cannot be written no JSON is
-// written either.
+// On files: reads both calibration JSONs (SPEC §5.4), merges, drops the channels of
+// `exclude_channels` from the merged calibration (calib/channel_selection.h: a name must
+// be a channel of A or G, or one they already exclude), writes `out_path` (JSON) and,
+// when `mat_path` is not empty, the MATLAB export (io/calibration_mat.h). Each output
+// is atomic; the .mat is written first, so if it cannot be written no JSON is written
+// either.
 Status SaveClusterFiles(const std::string& accel_path,
                         const std::string& gyro_path,
                         const std::string& out_path,
-                        const std::string& mat_path);
+                        const std::string& mat_path,
+                        const std::vector<std::string>& exclude_channels = {});
 
 }  // namespace shct

@@ -145,6 +145,7 @@ TrialReadOptions TrialOptionsFor(const SessionManifest& s, const TrialEntry& e) 
   std::set<std::string> seen;
   for (const auto& w : wanted)
     if (seen.insert(w).second) o.wanted_columns.push_back(w);
+  o.silent_columns = h.excluded_channels;  // left out on purpose: no "ignoring" warning
   return o;
 }
 
@@ -169,7 +170,8 @@ TrialInspection InspectTrial(const std::string& path,
 }
 
 SessionInspection InspectSession(const SessionManifest& session,
-                                 ProgressMeter* progress) {
+                                 ProgressMeter* progress,
+                                 const RestCheckOptions& rest_check) {
   SessionInspection out;
   for (const TrialEntry& e : session.trials) {
     TrialInspection ti;
@@ -185,6 +187,17 @@ SessionInspection InspectSession(const SessionManifest& session,
     } else {
       ti.ok = true;
       Describe(*trial, options, &ti);
+      if (e.kind == TrialKind::kRest) {
+        // What kinematics and refine would refuse (calib/rest_check.h).
+        std::vector<std::string> channels = session.helmet_description.accelerometers;
+        channels.insert(channels.end(), session.helmet_description.gyroscopes.begin(),
+                        session.helmet_description.gyroscopes.end());
+        const Status rest = CheckRestTrial(*trial, channels, rest_check);
+        if (!rest.ok()) {
+          out.problems.push_back(rest.message());
+          ti.warnings.push_back({"unusable as a rest trial: " + rest.message()});
+        }
+      }
     }
     out.trials.push_back(std::move(ti));
   }

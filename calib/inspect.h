@@ -7,6 +7,7 @@
 #include <utility>
 #include <vector>
 
+#include "calib/rest_check.h"
 #include "core/session.h"
 #include "core/status.h"
 #include "io/trial_csv.h"
@@ -44,8 +45,11 @@ TrialReadOptions TrialOptionsFor(const SessionManifest& session, const TrialEntr
 
 // Reads and validates every trial of the manifest (keeps going after a failure so that
 // every problem is listed). `progress` (may be null) shows the reading of each trial.
+// A rest trial that moves or is too short for the offsets (CheckRestTrial with
+// `rest_check` on every channel of the helmet) is a problem too.
 SessionInspection InspectSession(const SessionManifest& session,
-                                 ProgressMeter* progress = nullptr);
+                                 ProgressMeter* progress = nullptr,
+                                 const RestCheckOptions& rest_check = RestCheckOptions());
 // A lone trial file; `required` columns may be empty.
 TrialInspection InspectTrial(const std::string& path,
                              const std::vector<std::string>& required,

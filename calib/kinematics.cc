@@ -1,12 +1,16 @@
 // Head kinematics from the calibrated helmet; see calib/kinematics.h.
 #include "calib/kinematics.h"
 
+#include <glog/logging.h>
+
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdio>
 #include <memory>
 #include <sstream>
 
+#include "calib/channel_selection.h"
 #include "estimators/linear_least_squares.h"
 #include "io/kinematics_csv.h"
 #include "io/trial_csv.h"
@@ -53,11 +57,20 @@ std::vector<int> Indices(const std::vector<std::string>& names,
 
 }  // namespace
 
-StatusOr<HelmetKinematics> HelmetKinematics::Create(
-    const Calibration& c,
-    const Trial& rest,
-    const Eigen::Vector3d& gravity_direction_in_helmet) {
-  const std::string rest_name = rest.path.empty() ? "rest trial" : rest.path;
+namespace {
+
+// P = M⁺ S⁻¹ and G = (S_g N_gᵀ)⁺ of a calibration, with their conditioning: the part of
+// HelmetKinematics that depends on the calibration alone (PredictExclusionNoiseGrowth
+// also builds it for the full calibration, whose excluded columns the rest may lack).
+struct Projection {
+  std::vector<std::string> acc_channels, gyro_channels;
+  Eigen::Matrix<double, kKinematicsUnknowns, Eigen::Dynamic> p;
+  Eigen::Matrix<double, 3, Eigen::Dynamic> g;
+  double acc_condition = 0.0, gyro_condition = 0.0;
+  bool ill_conditioned = false;
+};
+
+StatusOr<Projection> BuildProjection(const Calibration& c) {
   const int n = static_cast<int>(c.accelerometers.size());
   const int ng = static_cast<int>(c.gyroscopes.size());
   if (n == 0) {
@@ -74,17 +87,8 @@ StatusOr<HelmetKinematics> HelmetKinematics::Create(
         "kinematics: the calibration has no gyroscopes (ω needs 3 non-coplanar gyro "
         "axes)");
   }
-  if (!gravity_direction_in_helmet.allFinite() ||
-      std::abs(gravity_direction_in_helmet.norm() - 1.0) > kGravityDirectionTolerance) {
-    return Status::Error(rest_name +
-                         ": the direction of gravity in {H} must be a unit "
-                         "vector, got norm " +
-                         Num(gravity_direction_in_helmet.norm()));
-  }
-  const Eigen::Vector3d minus_g =
-      -c.gravity_mm_s2 * gravity_direction_in_helmet.normalized();  // −g in {H}, mm/s²
 
-  HelmetKinematics k;
+  Projection k;
   // ---- M = [K Nᵀ] (eq. 21–24), P = M⁺ S⁻¹ (eq. 25).
   Eigen::MatrixXd M(n, kKinematicsUnknowns);
   for (int i = 0; i < n; ++i) {
@@ -99,7 +103,7 @@ StatusOr<HelmetKinematics> HelmetKinematics::Create(
       for (int m = 0; m < 3; ++m) M(i, 3 * l + m) = kmat(l, m);  // row-major k*
     }
     M.block<1, 3>(i, 9) = axis.transpose();
-    k.acc_channels_.push_back(a.channel);
+    k.acc_channels.push_back(a.channel);
   }
   static const std::vector<std::string> kUnknowns = {
       "W11", "W12", "W13", "W21",      "W22",      "W23",
@@ -112,9 +116,9 @@ StatusOr<HelmetKinematics> HelmetKinematics::Create(
         "line or share too few directions): " +
         m_ls.status().message());
   }
-  k.acc_condition_ = m_ls->condition_number();
-  k.p_ = m_ls->PseudoInverse();
-  for (int i = 0; i < n; ++i) k.p_.col(i) /= c.accelerometers[i].sensitivity;
+  k.acc_condition = m_ls->condition_number();
+  k.p = m_ls->PseudoInverse();
+  for (int i = 0; i < n; ++i) k.p.col(i) /= c.accelerometers[i].sensitivity;
 
   // ---- Gyros: G = (S_g N_gᵀ)⁺ (eq. 28).
   Eigen::MatrixXd SN(ng, 3);
@@ -125,7 +129,7 @@ StatusOr<HelmetKinematics> HelmetKinematics::Create(
                            Num(g.sensitivity) + " V/(rad/s); expected > 0");
     }
     SN.row(j) = g.sensitivity * g.axis.normalized().transpose();
-    k.gyro_channels_.push_back(g.channel);
+    k.gyro_channels.push_back(g.channel);
   }
   StatusOr<LinearLeastSquares> g_ls =
       LinearLeastSquares::Factor(SN, {"w_x", "w_y", "w_z"});
@@ -135,9 +139,41 @@ StatusOr<HelmetKinematics> HelmetKinematics::Create(
         "the gyros needs rank 3): " +
         g_ls.status().message());
   }
-  k.gyro_condition_ = g_ls->condition_number();
-  k.g_ = g_ls->PseudoInverse();
-  k.ill_conditioned_ = m_ls->ill_conditioned() || g_ls->ill_conditioned();
+  k.gyro_condition = g_ls->condition_number();
+  k.g = g_ls->PseudoInverse();
+  k.ill_conditioned = m_ls->ill_conditioned() || g_ls->ill_conditioned();
+  return k;
+}
+
+}  // namespace
+
+StatusOr<HelmetKinematics> HelmetKinematics::Create(
+    const Calibration& c,
+    const Trial& rest,
+    const Eigen::Vector3d& gravity_direction_in_helmet) {
+  const std::string rest_name = rest.path.empty() ? "rest trial" : rest.path;
+  const int n = static_cast<int>(c.accelerometers.size());
+  const int ng = static_cast<int>(c.gyroscopes.size());
+  StatusOr<Projection> projection = BuildProjection(c);
+  if (!projection.ok()) return projection.status();
+  if (!gravity_direction_in_helmet.allFinite() ||
+      std::abs(gravity_direction_in_helmet.norm() - 1.0) > kGravityDirectionTolerance) {
+    return Status::Error(rest_name +
+                         ": the direction of gravity in {H} must be a unit "
+                         "vector, got norm " +
+                         Num(gravity_direction_in_helmet.norm()));
+  }
+  const Eigen::Vector3d minus_g =
+      -c.gravity_mm_s2 * gravity_direction_in_helmet.normalized();  // −g in {H}, mm/s²
+
+  HelmetKinematics k;
+  k.acc_channels_ = std::move(projection->acc_channels);
+  k.gyro_channels_ = std::move(projection->gyro_channels);
+  k.p_ = std::move(projection->p);
+  k.g_ = std::move(projection->g);
+  k.acc_condition_ = projection->acc_condition;
+  k.gyro_condition_ = projection->gyro_condition;
+  k.ill_conditioned_ = projection->ill_conditioned;
 
   // ---- Offsets from the rest trial (eq. 27, 29).
   if (rest.frames() == 0)
@@ -210,7 +246,8 @@ Status ComputeKinematicsFile(const Calibration& c,
                              const std::string& trial_path,
                              const std::string& out_path,
                              Warnings* warnings,
-                             ProgressMeter* progress) {
+                             ProgressMeter* progress,
+                             const RestCheckOptions& rest_check) {
   Warnings local;
   Warnings* w = warnings != nullptr ? warnings : &local;
   TrialReadOptions options;
@@ -221,6 +258,8 @@ Status ComputeKinematicsFile(const Calibration& c,
 
   StatusOr<Trial> rest = ReadTrial(rest_path, options, w);
   if (!rest.ok()) return rest.status();
+  // Still and long enough for the offsets (calib/rest_check.h).
+  SHCT_RETURN_IF_ERROR(CheckRestTrial(*rest, options.required_columns, rest_check));
   StatusOr<HelmetKinematics> kin =
       HelmetKinematics::Create(c, *rest, rest_gravity_in_helmet);
   if (!kin.ok()) return kin.status();
@@ -287,6 +326,189 @@ Status ComputeKinematicsFile(const Calibration& c,
     progress->Finish();
   }
   return writer.Commit();
+}
+
+// ---- Channels left out (issue 9); see the header. ----
+namespace {
+
+// A (3×12): ω̇ = axial(W) = ½ (w*₇ − w*₅, w*₂ − w*₆, w*₃ − w*₁) (0-based, eq. 26).
+Eigen::Matrix<double, 3, kKinematicsUnknowns> AxialOfW() {
+  Eigen::Matrix<double, 3, kKinematicsUnknowns> a =
+      Eigen::Matrix<double, 3, kKinematicsUnknowns>::Zero();
+  a(0, 7) = 0.5;
+  a(0, 5) = -0.5;
+  a(1, 2) = 0.5;
+  a(1, 6) = -0.5;
+  a(2, 3) = 0.5;
+  a(2, 1) = -0.5;
+  return a;
+}
+
+// sqrt(diag(X diag(σ²) Xᵀ)) = the row norms of X diag(σ).
+template <typename Matrix>
+Eigen::Vector3d RowNoise(const Matrix& x, const Eigen::VectorXd& sigma) {
+  return (x * sigma.asDiagonal()).rowwise().norm();
+}
+
+KinematicsNoise NoiseOf(
+    const Eigen::Matrix<double, kKinematicsUnknowns, Eigen::Dynamic>& p,
+    const Eigen::Matrix<double, 3, Eigen::Dynamic>& g,
+    const Eigen::VectorXd& acc_sigma_v,
+    const Eigen::VectorXd& gyro_sigma_v) {
+  KinematicsNoise out;
+  out.wdot_rad_s2 = RowNoise(AxialOfW() * p, acc_sigma_v);
+  out.a_mm_s2 = RowNoise(p.bottomRows<3>(), acc_sigma_v);
+  out.w_rad_s = RowNoise(g, gyro_sigma_v);
+  return out;
+}
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const size_t m = v.size() / 2;
+  return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
+}
+
+// The noise-free fallback of the header: a common σ, V.
+constexpr double kAssumedSigmaV = 1e-3;
+
+// Σ of `channels` (V): the measured σ_n of the remaining ones, the median of those for
+// the excluded ones and for remaining ones without noise.
+Eigen::VectorXd SigmaOf(const std::vector<std::string>& channels,
+                        const std::vector<RestChannelStats>& measured,
+                        bool* assumed) {
+  std::vector<double> positive;
+  for (const RestChannelStats& s : measured)
+    if (s.noise_v > 0.0) positive.push_back(s.noise_v);
+  double fill = Median(positive);
+  if (!(fill > 0.0)) {
+    fill = kAssumedSigmaV;
+    *assumed = true;
+  }
+  Eigen::VectorXd sigma(channels.size());
+  for (size_t i = 0; i < channels.size(); ++i) {
+    sigma[i] = fill;
+    for (const RestChannelStats& s : measured)
+      if (s.channel == channels[i] && s.noise_v > 0.0) sigma[i] = s.noise_v;
+  }
+  return sigma;
+}
+
+std::string Sig3(double x) {
+  if (!std::isfinite(x) || x == 0.0) return x == 0.0 ? "0" : Num(x);
+  const int decimals =
+      std::max(0, 2 - static_cast<int>(std::floor(std::log10(std::abs(x)))));
+  char b[64];
+  std::snprintf(b, sizeof b, "%.*f", decimals, x);
+  return b;
+}
+
+}  // namespace
+
+KinematicsNoise PredictKinematicsNoise(const HelmetKinematics& k,
+                                       const Eigen::VectorXd& acc_sigma_v,
+                                       const Eigen::VectorXd& gyro_sigma_v) {
+  CHECK_EQ(acc_sigma_v.size(),
+           static_cast<Eigen::Index>(k.accelerometer_channels().size()));
+  CHECK_EQ(gyro_sigma_v.size(), static_cast<Eigen::Index>(k.gyroscope_channels().size()));
+  return NoiseOf(k.P(), k.G(), acc_sigma_v, gyro_sigma_v);
+}
+
+StatusOr<ExclusionNoiseGrowth> PredictExclusionNoiseGrowth(
+    const Calibration& full,
+    const std::vector<std::string>& excluded,
+    const Trial& rest) {
+  ExclusionNoiseGrowth out;
+  Calibration reduced = full;
+  for (const std::string& ch : excluded)
+    if (full.FindAccelerometer(ch) || full.FindGyroscope(ch)) out.excluded.push_back(ch);
+  SHCT_RETURN_IF_ERROR(ExcludeChannels(out.excluded, &reduced, "calibration"));
+  out.all_accelerometers = full.accelerometers.size();
+  out.all_gyroscopes = full.gyroscopes.size();
+  out.accelerometers = reduced.accelerometers.size();
+  out.gyroscopes = reduced.gyroscopes.size();
+
+  StatusOr<Projection> all = BuildProjection(full);
+  if (!all.ok()) return all.status();
+  StatusOr<Projection> remaining = BuildProjection(reduced);
+  if (!remaining.ok()) {
+    std::string why = remaining.status().message();
+    const std::string prefix = "kinematics: ";
+    if (why.rfind(prefix, 0) == 0) why = why.substr(prefix.size());
+    return Status::Error(prefix + "without " + JoinChannels(out.excluded) + ", " +
+                         std::to_string(out.accelerometers) + " of " +
+                         std::to_string(out.all_accelerometers) + " accelerometers and " +
+                         std::to_string(out.gyroscopes) + " of " +
+                         std::to_string(out.all_gyroscopes) +
+                         " gyroscopes remain, too few for the kinematics: " + why);
+  }
+
+  std::vector<std::string> kept = remaining->acc_channels;
+  StatusOr<std::vector<RestChannelStats>> acc_stats = MeasureRestTrial(rest, kept);
+  if (!acc_stats.ok()) return acc_stats.status();
+  StatusOr<std::vector<RestChannelStats>> gyro_stats =
+      MeasureRestTrial(rest, remaining->gyro_channels);
+  if (!gyro_stats.ok()) return gyro_stats.status();
+  const Eigen::VectorXd sa_all =
+      SigmaOf(all->acc_channels, *acc_stats, &out.assumed_sigma);
+  const Eigen::VectorXd sg_all =
+      SigmaOf(all->gyro_channels, *gyro_stats, &out.assumed_sigma);
+  const Eigen::VectorXd sa =
+      SigmaOf(remaining->acc_channels, *acc_stats, &out.assumed_sigma);
+  const Eigen::VectorXd sg =
+      SigmaOf(remaining->gyro_channels, *gyro_stats, &out.assumed_sigma);
+  out.all = NoiseOf(all->p, all->g, sa_all, sg_all);
+  out.remaining = NoiseOf(remaining->p, remaining->g, sa, sg);
+  return out;
+}
+
+StatusOr<ExclusionNoiseGrowth> PredictExclusionNoiseGrowthFile(
+    const Calibration& full,
+    const std::vector<std::string>& excluded,
+    const std::string& rest_path,
+    const RestCheckOptions& rest_check,
+    Warnings* warnings) {
+  TrialReadOptions options;
+  for (const std::string& ch : CalibrationChannels(full)) {
+    options.wanted_columns.push_back(ch);
+    if (std::find(excluded.begin(), excluded.end(), ch) == excluded.end())
+      options.required_columns.push_back(ch);
+  }
+  options.warn_ignored_columns = false;
+  StatusOr<Trial> rest = ReadTrial(rest_path, options, warnings);
+  if (!rest.ok()) return rest.status();
+  SHCT_RETURN_IF_ERROR(CheckRestTrial(*rest, options.required_columns, rest_check));
+  return PredictExclusionNoiseGrowth(full, excluded, *rest);
+}
+
+std::string ExclusionNoiseGrowth::Format() const {
+  std::ostringstream os;
+  os << "without " << JoinChannels(excluded) << ": " << accelerometers << " of "
+     << all_accelerometers << " accelerometers and " << gyroscopes << " of "
+     << all_gyroscopes << " gyroscopes remain\n";
+  os << "predicted per-frame noise (1σ; channel noise from the rest trial"
+     << (assumed_sigma ? ", a common 1 mV where it shows none" : "") << "):\n";
+  char line[160];
+  std::snprintf(line, sizeof line, "  %-10s %-8s %12s %12s %8s\n", "output", "unit",
+                "all", "remaining", "ratio");
+  os << line;
+  const auto row = [&](const char* name, const char* unit, double a, double r) {
+    const std::string ratio = a > 0.0 ? Sig3(r / a) : std::string("-");
+    std::snprintf(line, sizeof line, "  %-10s %-8s %12s %12s %8s\n", name, unit,
+                  Sig3(a).c_str(), Sig3(r).c_str(), ratio.c_str());
+    os << line;
+  };
+  static const char* kAxis[3] = {"x", "y", "z"};
+  for (int k = 0; k < 3; ++k)
+    row((std::string("wdot_") + kAxis[k]).c_str(), "rad/s²", all.wdot_rad_s2[k],
+        remaining.wdot_rad_s2[k]);
+  for (int k = 0; k < 3; ++k)
+    row((std::string("a_") + kAxis[k]).c_str(), "mm/s²", all.a_mm_s2[k],
+        remaining.a_mm_s2[k]);
+  for (int k = 0; k < 3; ++k)
+    row((std::string("w_") + kAxis[k]).c_str(), "rad/s", all.w_rad_s[k],
+        remaining.w_rad_s[k]);
+  return os.str();
 }
 
 }  // namespace shct

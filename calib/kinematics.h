@@ -38,6 +38,7 @@
 #include <string>
 #include <vector>
 
+#include "calib/rest_check.h"
 #include "core/calibration.h"
 #include "core/kinematics.h"
 #include "core/progress.h"
@@ -116,12 +117,72 @@ constexpr size_t kKinematicsChunkFrames = size_t{1} << 15;
 // warning for M. `progress` (may be null) shows the reading of the rest trial (bytes)
 // and then "kinematics" in frames written / frames in the trial (for CSV estimated from
 // the bytes read so far, exact at the end; a .mat trial's reading is shown first).
+// The rest trial is refused, before anything is written, if it moves or is too short
+// for the offsets (CheckRestTrial with `rest_check`, calib/rest_check.h).
 Status ComputeKinematicsFile(const Calibration& c,
                              const std::string& rest_path,
                              const Eigen::Vector3d& rest_gravity_in_helmet,
                              const std::string& trial_path,
                              const std::string& out_path,
                              Warnings* warnings,
-                             ProgressMeter* progress = nullptr);
+                             ProgressMeter* progress = nullptr,
+                             const RestCheckOptions& rest_check = RestCheckOptions());
+
+// ---- Channels left out (issue 9: --exclude_channels, calib/channel_selection.h) ----
+//
+// Kinematics run on the channels that remain when the geometry allows it: rank(M) = 12
+// with the remaining accelerometers and rank(S_g N_gᵀ) = 3 with the remaining gyros
+// (HelmetKinematics::Create refuses otherwise). What it costs is the growth of the
+// outputs' noise. For independent white channel noise Σ = diag(σᵢ²) the per-frame
+// covariance of the outputs is (eq. 25, 26, 28)
+//   Cov[w*; a₀ − g] = P Σ Pᵀ,   Cov ω̇ = A P Σ Pᵀ Aᵀ (A: axial(W) of w*),
+//   Cov ω = G Σ_g Gᵀ,
+// and their diagonals' square roots are the 1-σ per axis below.
+
+// Per-frame 1-σ of each output axis, in its unit.
+struct KinematicsNoise {
+  Eigen::Vector3d wdot_rad_s2 = Eigen::Vector3d::Zero();
+  Eigen::Vector3d a_mm_s2 = Eigen::Vector3d::Zero();  // a₀ − g
+  Eigen::Vector3d w_rad_s = Eigen::Vector3d::Zero();
+};
+
+// The noise of `k`'s outputs for channel noise σ (V rms, the calibration's order).
+KinematicsNoise PredictKinematicsNoise(const HelmetKinematics& k,
+                                       const Eigen::VectorXd& acc_sigma_v,
+                                       const Eigen::VectorXd& gyro_sigma_v);
+
+// The noise with every channel of a calibration vs without the excluded ones.
+struct ExclusionNoiseGrowth {
+  std::vector<std::string> excluded;          // the calibration's channels left out
+  size_t accelerometers = 0, gyroscopes = 0;  // remaining
+  size_t all_accelerometers = 0, all_gyroscopes = 0;  // of the calibration
+  KinematicsNoise all, remaining;
+  // The rest trial showed no noise on any remaining channel of a kind (noise-free
+  // data): a common σ of 1 mV is assumed for it, so only the ratios mean something.
+  bool assumed_sigma = false;
+  // The table printed by `shct kinematics` (one line per output axis: all channels,
+  // without the excluded ones, ratio), lines ending in "\n".
+  std::string Format() const;
+};
+
+// Σ: σ_n of each remaining channel measured on `rest` (calib/rest_check.h, the
+// sample-to-sample noise); an excluded channel (broken: its own noise says nothing of a
+// working one) and a remaining one that shows none get the median σ of the remaining
+// channels of their kind. `excluded` are channels of `full` (channel_selection.h
+// validates names). Errors: the remaining channels do not determine the kinematics,
+// with the reason ("kinematics: without acc_1, …, 11 of 20 accelerometers and 3 of 3
+// gyroscopes remain, too few for the kinematics: …", then the count, or the rank and
+// the weak combination of M or of the gyros); `rest` lacks a remaining channel.
+StatusOr<ExclusionNoiseGrowth> PredictExclusionNoiseGrowth(
+    const Calibration& full, const std::vector<std::string>& excluded, const Trial& rest);
+
+// On files: reads `rest_path` (the excluded channels' columns may be absent), checks it
+// (CheckRestTrial on the remaining channels) and predicts as above.
+StatusOr<ExclusionNoiseGrowth> PredictExclusionNoiseGrowthFile(
+    const Calibration& full,
+    const std::vector<std::string>& excluded,
+    const std::string& rest_path,
+    const RestCheckOptions& rest_check,
+    Warnings* warnings);
 
 }  // namespace shct

@@ -5,7 +5,10 @@
 namespace shct {
 
 Provenance::Provenance(std::string method, const SessionManifest* session)
-    : method_(std::move(method)), session_(session ? session->session : "") {}
+    : method_(std::move(method)), session_(session ? session->session : "") {
+  if (session != nullptr)
+    excluded_channels_ = session->helmet_description.excluded_channels;
+}
 
 void Provenance::AddTrial(const TrialEntry& entry, size_t frames_used) {
   trials_.push_back({{"kind", TrialKindName(entry.kind)},
@@ -27,6 +30,7 @@ nlohmann::ordered_json Provenance::ToJson() const {
   j["trials"] = trials_;
   j["residual_rms_v"] = residuals_;
   j["warnings"] = warnings_;
+  if (!excluded_channels_.empty()) j["excluded_channels"] = excluded_channels_;
   for (auto it = extra_.begin(); it != extra_.end(); ++it) j[it.key()] = it.value();
   return j;
 }

@@ -9,8 +9,9 @@
 //     "session": "2026-12-01",
 //     "trials": [{"kind": "so_motion", "file": "so_motion.csv", "frames_used": 8000}],
 //     "residual_rms_v": {"acc_1": 4.1e-4, ...},
-//     "warnings": ["..."]
-//   }
+//     "warnings": ["..."],
+//     "excluded_channels": ["acc_7"]     // when the session's helmet had channels left
+//   }                                     //   out (calib/channel_selection.h)
 
 #include <string>
 #include <vector>
@@ -38,6 +39,7 @@ class Provenance {
   nlohmann::ordered_json trials_ = nlohmann::ordered_json::array();
   nlohmann::ordered_json residuals_ = nlohmann::ordered_json::object();
   std::vector<std::string> warnings_;
+  std::vector<std::string> excluded_channels_;  // the session helmet's
   nlohmann::ordered_json extra_ = nlohmann::ordered_json::object();
 };
 

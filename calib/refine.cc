@@ -339,6 +339,7 @@ Status RefineOptions::Check() const {
   SHCT_RETURN_IF_ERROR(so.Check());
   SHCT_RETURN_IF_ERROR(rig.Check());
   if (!(so_inertial_radius_mm >= 0.0)) return Bad("so_inertial_radius_mm must be >= 0");
+  SHCT_RETURN_IF_ERROR(rest_check.Check());
   if (!(min_sigma_v > 0.0)) return Bad("min_sigma_v must be > 0 V");
   if (max_iterations < 1) return Bad("max_iterations must be >= 1");
   if (num_threads < 1) return Bad("num_threads must be >= 1");
@@ -417,6 +418,7 @@ StatusOr<RefineData> CollectRefineData(const std::vector<SessionManifest>& sessi
     for (const TrialEntry* e : rests) {
       StatusOr<Trial> trial = LoadSessionTrial(session, *e, warnings);
       if (!trial.ok()) return trial.status();
+      SHCT_RETURN_IF_ERROR(CheckRestTrial(*trial, channels, options.rest_check));
       for (size_t c = 0; c < channels.size(); ++c) {
         if (!trial->Has(channels[c]))
           return InputError(e->file_path, "missing channel column `" + channels[c] + "`");
@@ -725,6 +727,10 @@ static StatusOr<RefineResult> RefinePass(const std::vector<SessionManifest>& ses
   const size_t ns = data.sessions.size();
   Provenance provenance("refine (joint nonlinear least squares, Ceres; SO, MP, DP, rest)",
                         ns == 1 ? &sessions.front() : nullptr);
+  // Channels left out (calib/channel_selection.h): every session's helmet lost the same.
+  if (ns > 1 && !sessions.front().helmet_description.excluded_channels.empty())
+    provenance.extra()["excluded_channels"] =
+        sessions.front().helmet_description.excluded_channels;
 
   // ---- Initial values.
   std::vector<AccParams> acc(na);

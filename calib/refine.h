@@ -198,6 +198,7 @@
 #include <vector>
 
 #include "calib/dp_calibration.h"
+#include "calib/rest_check.h"
 #include "calib/rig_parameters.h"
 #include "calib/so_calibration.h"
 #include "core/calibration.h"
@@ -237,6 +238,9 @@ struct RefineOptions {
   // Radius (mm) at which ‖R̈‖ is turned into an acceleration for the bump check.
   double so_inertial_radius_mm = 200.0;
 
+  // Every rest trial must be still and long enough (its σ whitens, its median gives
+  // the offsets' start): calib/rest_check.h, checked on every channel of the helmet.
+  RestCheckOptions rest_check;
   // Floor of the whitening σ, V (noise-free simulations; ~ a 16-bit ADC step over 5 V
   // is 76 µV, its quantisation noise 22 µV).
   double min_sigma_v = 1e-6;

@@ -81,7 +81,9 @@ Status PlanColumns(const std::vector<std::string>& names,
   for (size_t i = 0; i < names.size(); ++i) {
     const std::string& name = names[i];
     if (!keep_all && keep.count(name) == 0) {
-      plan->ignored.push_back(name);
+      if (std::find(options.silent_columns.begin(), options.silent_columns.end(), name) ==
+          options.silent_columns.end())
+        plan->ignored.push_back(name);
       continue;
     }
     const int k = static_cast<int>(plan->names.size());

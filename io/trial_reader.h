@@ -47,6 +47,9 @@ struct TrialReadOptions {
   // Whether skipped columns are reported. Off for readers that want a few columns of a
   // richer trial (dp-reference reads only t and the encoders of a dp_verify trial).
   bool warn_ignored_columns = true;
+  // Columns skipped without a word even when warn_ignored_columns is on: channels the
+  // user excluded (--exclude_channels), known and left out on purpose.
+  std::vector<std::string> silent_columns;
   // Columns that must be finite even though their names look like marker coordinates
   // (e.g. the kinematics columns `wdot_x`, `a_x`, ... of SPEC §5.5).
   std::vector<std::string> finite_columns;

@@ -10,6 +10,7 @@
 #include <optional>
 
 #include "calib/channel_fit.h"
+#include "calib/channel_selection.h"
 #include "calib/refine.h"
 #include "core/version.h"
 #include "io/atomic_file.h"
@@ -203,6 +204,7 @@ Status ReportOptions::Check() const {
   if (histogram_bins < 1) return Status::Error("report: histogram_bins must be ≥ 1");
   if (!(warn_residual_sigma > 0.0))
     return Status::Error("report: warn_residual_sigma must be > 0");
+  SHCT_RETURN_IF_ERROR(rest_check.Check());
   return verify.Check();
 }
 
@@ -236,6 +238,49 @@ Status CheckSameHelmet(const SessionManifest& session,
   return Status::Ok();
 }
 
+namespace {
+
+// ReportInputs::exclude_channels applied (header); `excluded` receives the channels
+// left out. Error: a name that is neither the calibration's nor a helmet's.
+Status ExcludeReportChannels(const ReportInputs& in,
+                             Calibration* cal,
+                             std::vector<SessionManifest>* sessions,
+                             std::vector<std::string>* excluded) {
+  const auto has = [](const std::vector<std::string>& v, const std::string& x) {
+    return std::find(v.begin(), v.end(), x) != v.end();
+  };
+  std::vector<std::string> from_cal;
+  for (const std::string& ch : in.exclude_channels) {
+    bool in_helmet = false;
+    for (const SessionManifest& s : *sessions)
+      in_helmet = in_helmet || has(s.helmet_description.accelerometers, ch) ||
+                  has(s.helmet_description.gyroscopes, ch);
+    const bool in_cal = cal->FindAccelerometer(ch) || cal->FindGyroscope(ch) ||
+                        has(ExcludedChannels(*cal), ch);
+    if (in_cal) {
+      from_cal.push_back(ch);
+    } else if (!in_helmet) {
+      return ExcludeChannels({ch}, cal, in.calibration_path);  // the error naming it
+    }
+  }
+  SHCT_RETURN_IF_ERROR(ExcludeChannels(from_cal, cal, in.calibration_path));
+  std::vector<std::string> all = ExcludedChannels(*cal);
+  for (const std::string& ch : in.exclude_channels)
+    if (!has(all, ch)) all.push_back(ch);
+  for (SessionManifest& s : *sessions) {
+    std::vector<std::string> here;
+    for (const std::string& ch : all)
+      if (has(s.helmet_description.accelerometers, ch) ||
+          has(s.helmet_description.gyroscopes, ch))
+        here.push_back(ch);
+    SHCT_RETURN_IF_ERROR(ExcludeChannels(here, &s));
+  }
+  *excluded = std::move(all);
+  return Status::Ok();
+}
+
+}  // namespace
+
 StatusOr<Json> BuildReportData(const ReportInputs& in,
                                const ReportOptions& options,
                                Warnings* warnings) {
@@ -250,9 +295,12 @@ StatusOr<Json> BuildReportData(const ReportInputs& in,
   for (const std::string& p : in.session_paths) {
     StatusOr<SessionManifest> s = ReadSessionYaml(p);
     if (!s.ok()) return s.status();
-    SHCT_RETURN_IF_ERROR(CheckSameHelmet(*s, *cal, in.calibration_path));
     sessions.push_back(std::move(*s));
   }
+  std::vector<std::string> excluded;
+  SHCT_RETURN_IF_ERROR(ExcludeReportChannels(in, &*cal, &sessions, &excluded));
+  for (const SessionManifest& s : sessions)
+    SHCT_RETURN_IF_ERROR(CheckSameHelmet(s, *cal, in.calibration_path));
 
   std::optional<Calibration> nominal;
   if (!in.nominal_path.empty()) {
@@ -279,6 +327,7 @@ StatusOr<Json> BuildReportData(const ReportInputs& in,
   collect.bin_frames = 1;
   collect.match_gyro_transfer = false;
   collect.progress = options.progress;
+  collect.rest_check = options.rest_check;
   StatusOr<RefineData> data = CollectRefineData(sessions, collect, &collect_warnings);
   if (!data.ok()) return data.status();
   const HelmetDescription& helmet = sessions.front().helmet_description;
@@ -327,6 +376,8 @@ StatusOr<Json> BuildReportData(const ReportInputs& in,
     }
   }
   for (const Warning& w : collect_warnings) report_warnings.push_back(w.message);
+  if (!excluded.empty())
+    report_warnings.push_back("channels left out (excluded): " + JoinChannels(excluded));
 
   // Residuals per trial and channel.
   size_t points = 0;

@@ -65,6 +65,7 @@
 #include <string>
 #include <vector>
 
+#include "calib/rest_check.h"
 #include "calib/verify.h"
 #include "core/calibration.h"
 #include "core/progress.h"
@@ -80,6 +81,12 @@ struct ReportInputs {
   std::string measured_path, reference_path;
   // Optional calibration JSON whose axes are the nominal ones (header "channels").
   std::string nominal_path;
+  // Channels left out (--exclude_channels, calib/channel_selection.h): dropped from the
+  // calibration and the sessions' helmets; so are the channels the calibration lists as
+  // excluded (provenance "excluded_channels"), so that it matches the helmets. A name
+  // in neither the calibration nor a helmet is an error. The summary's warnings say
+  // which channels were left out.
+  std::vector<std::string> exclude_channels;
 };
 
 struct ReportOptions {
@@ -91,6 +98,8 @@ struct ReportOptions {
   double warn_residual_sigma = 3.0;
   // The verification (as `shct verify`).
   VerifyOptions verify;
+  // The sessions' rest trials must be still and long enough (calib/rest_check.h).
+  RestCheckOptions rest_check;
   // Not owned; null = silent. Shows the reading of the sessions' trials ("reading
   // trials", CollectRefineData in calib/refine.h; core/progress.h).
   ProgressMeter* progress = nullptr;

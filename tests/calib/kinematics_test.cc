@@ -245,7 +245,7 @@ class KinematicsFileTest : public ::testing::Test {
 TEST_F(KinematicsFileTest, StreamsTrialToKinematicsCsv) {
   const Calibration c = SyntheticHelmet();
   const Eigen::Vector3d up(0, 0, -1);
-  Trial rest = RestTrial(c, up, 50);
+  Trial rest = RestTrial(c, up, 200);  // ≥ 100 frames: a shorter rest is refused
   ASSERT_TRUE(WriteTrialCsv(dir_ + "/rest.csv", rest).ok());
   // A spinning, accelerating helmet, 1.5 chunks long (so a chunk boundary is crossed),
   // columns shuffled (gyros first, accelerometers reversed) and an extra column.
@@ -295,7 +295,7 @@ TEST_F(KinematicsFileTest, StreamsTrialToKinematicsCsv) {
 TEST_F(KinematicsFileTest, WritesNothingOnError) {
   const Calibration c = SyntheticHelmet();
   const Eigen::Vector3d up(0, 0, -1);
-  Trial rest = RestTrial(c, up, 50);
+  Trial rest = RestTrial(c, up, 200);  // ≥ 100 frames (calib/rest_check.h)
   ASSERT_TRUE(WriteTrialCsv(dir_ + "/rest.csv", rest).ok());
   // The trial lacks gyro_3: refused before anything is written.
   Trial trial = rest;

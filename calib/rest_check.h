@@ -1,0 +1,87 @@
+#pragma once
+// Is a rest trial really at rest, and long enough? (issue 9: a moving "rest" gave 568×
+// the a₀ − g error, a 5-frame one 3.9×, both accepted silently.) A rest trial gives the
+// offsets of the day (SPEC §4 "Kinematics", eq. 27, 29: O = mean(V) − S nᵀ(−g)) and,
+// in refine and report, each channel's noise σ (calib/refine.h "Whitening"); both
+// assume the helmet still, so both commands and `kinematics --rest` check it first.
+//
+// Stationarity, per channel, over the trial's N frames:
+//   s   = std(v) about the mean: what the offset averages;
+//   σ_d = std(Δv)/√2, Δv_t = v_{t+1} − v_t: the sample-to-sample noise. For white noise
+//         of σ, var(Δv) = 2σ², so σ_d ≈ σ; motion that is slow next to the sample rate
+//         (a sway, a swing, a drift) hardly changes Δv, so σ_d stays the noise while s
+//         grows with the motion;
+//   r   = s / σ_n with σ_n = max(σ_d, q/2), q the smallest non-zero |Δv| (the ADC step
+//         of a quantised channel): a channel that only toggles between two adjacent
+//         codes has s ≤ q/2 whatever the pattern (e.g. one code for a while, then the
+//         next: σ_d ≈ 0), so it is at rest (r ≤ 1), not "moving". For noise ≫ q the
+//         floor is far below σ_d and changes nothing; for unquantised data q is tiny.
+//         A channel that never varies (s = 0: noise-free or dead) has r = 0; nothing
+//         divides by zero.
+// Sampling distribution at rest: for white noise σ_d² ≈ s² (1 − ρ̂), ρ̂ the lag-1
+// autocorrelation of the samples, so r² ≈ 1/(1 − ρ̂) with ρ̂ ~ N(0, 1/N). A trial is
+// refused when any channel has
+//   r > r_max(N) = max(max_noise_ratio, 1/√(1 − z/√N)),
+// z = false_alarm_sigmas = 6 (a one-sided 1e-9 per channel: no false alarm over millions
+// of channel-trials), and max_noise_ratio = 1.5 for real sensors whose noise is not
+// quite white (a real IMU at rest gives 1.05–1.10: the first 48 s of
+// shared/data/xsens/xsens_multipos.csv). So r_max = 1.58 at N = 100, 1.5 from N = 120
+// on. A moving helmet gives r ≫ 10 (dp_verify given as the rest trial: hundreds).
+// What can pass is motion of rms at most √(r_max² − 1) ≈ 1.1 σ on every channel.
+//
+// Length: the offsets are means of N frames, standard error σ/√N for white noise (the
+// stationarity test bounds how far from white the noise may be). It must be at most
+// max_offset_se_fraction · σ: 0.1 → N ≥ 1/0.1² = 100 frames (0.1 s at 1 kHz).
+//
+// Example usage:
+//   SHCT_RETURN_IF_ERROR(CheckRestTrial(rest, {"acc_1", ..., "gyro_3"},
+//                                       RestCheckOptions()));
+
+#include <string>
+#include <vector>
+
+#include "core/status.h"
+#include "core/trial.h"
+
+namespace shct {
+
+struct RestCheckOptions {
+  // The offsets' standard error σ/√N may be at most this fraction of σ (sets the
+  // minimum number of frames, MinFrames() = ⌈1/f²⌉).
+  double max_offset_se_fraction = 0.1;
+  // Largest accepted ratio r of a channel's std to its sample-to-sample noise σ_d
+  // (header) for long trials; 1.5 leaves room for real, slightly coloured noise.
+  double max_noise_ratio = 1.5;
+  // White-noise margin of the ratio test, in standard deviations of ρ̂ (header).
+  double false_alarm_sigmas = 6.0;
+
+  Status Check() const;
+  size_t MinFrames() const;
+  // r_max(N) of the header.
+  double MaxRatio(size_t frames) const;
+};
+
+// One channel's statistics over a rest trial (header), V.
+struct RestChannelStats {
+  std::string channel;
+  double std_v = 0.0;    // s, about the mean
+  double noise_v = 0.0;  // σ_n = max(σ_d, q/2)
+  double ratio = 0.0;    // r = s / σ_n (0 when s = 0)
+};
+
+// The statistics of `channels` (every one a column of `rest`; an absent one is an error
+// naming the trial and the column).
+StatusOr<std::vector<RestChannelStats>> MeasureRestTrial(
+    const Trial& rest, const std::vector<std::string>& channels);
+
+// Refuses a rest trial with fewer than MinFrames() frames ("rest.csv: only 5 frames at
+// rest; at least 100 are needed ...") or on which a channel moves ("rest.csv: not at
+// rest: acc_3 varies 41.2 mV rms, 103× its noise of 0.400 mV ..."; the worst channel
+// and the next ones named). `stats` (may be null) receives MeasureRestTrial's figures
+// when the trial is long enough.
+Status CheckRestTrial(const Trial& rest,
+                      const std::vector<std::string>& channels,
+                      const RestCheckOptions& options,
+                      std::vector<RestChannelStats>* stats = nullptr);
+
+}  // namespace shct
