@@ -10,6 +10,7 @@
 #include "apps/command.h"
 #include "apps/flags.h"
 #include "apps/output_checks.h"
+#include "calib/channel_selection.h"
 #include "calib/cluster.h"
 #include "calib/dp_calibration.h"
 #include "calib/gyro_calibration.h"
@@ -48,17 +49,22 @@ int Finish(const char* name, const Calibration& c, const Warnings& warnings) {
 }
 
 // The manifest, after --out is checked (writable, not a folder, not one of the
-// inputs: --session, the files it names, and `inputs`), before any trial is read.
+// inputs: --session, the files it names, and `inputs`), before any trial is read;
+// without the channels of --exclude_channels (calib/channel_selection.h).
 StatusOr<SessionManifest> SessionFromFlags(std::vector<NamedInput> inputs = {}) {
   if (FLAGS_session.empty()) return Status::Error("--session=S.yaml is required");
   if (FLAGS_out.empty()) return Status::Error("--out=FILE.json is required");
   SHCT_RETURN_IF_ERROR(CheckOutputFile("out", FLAGS_out));
+  StatusOr<std::vector<std::string>> excluded =
+      ParseChannelList("exclude_channels", FLAGS_exclude_channels);
+  if (!excluded.ok()) return excluded.status();
   StatusOr<SessionManifest> session = ReadSessionYaml(FLAGS_session);
   if (!session.ok()) return session;
   session->max_time_jitter = FLAGS_max_time_jitter;
   AddFlagInput("session", FLAGS_session, &inputs);
   AddSessionInputs(*session, &inputs);
   SHCT_RETURN_IF_ERROR(CheckOutputIsNotAnInput("out", FLAGS_out, inputs));
+  SHCT_RETURN_IF_ERROR(ExcludeChannels(*excluded, &*session));
   return session;
 }
 
@@ -157,7 +163,11 @@ int RunSaveCluster() {
   if (!FLAGS_mat.empty() && SameFile(FLAGS_out, FLAGS_mat))
     return Fail(kName, "--mat=" + FLAGS_mat + ": is also --out=" + FLAGS_out +
                            "; the JSON and the .mat need two files");
-  const Status s = SaveClusterFiles(FLAGS_accel, FLAGS_gyro, FLAGS_out, FLAGS_mat);
+  StatusOr<std::vector<std::string>> excluded =
+      ParseChannelList("exclude_channels", FLAGS_exclude_channels);
+  if (!excluded.ok()) return Fail(kName, excluded.status().message());
+  const Status s =
+      SaveClusterFiles(FLAGS_accel, FLAGS_gyro, FLAGS_out, FLAGS_mat, *excluded);
   if (!s.ok()) return Fail(kName, s.message());
   if (!FLAGS_quiet) {
     std::cout << "written " << FLAGS_out;

@@ -17,6 +17,17 @@ DEFINE_double(max_time_jitter,
               "change beyond it is refused. At most 0.5 keeps every sample's index "
               "unambiguous (one lost sample is 1 interval off); inf accepts any "
               "sampling");
+DEFINE_string(exclude_channels, "",
+              "channels to leave out everywhere, comma-separated (e.g. acc_7,gyro_2): "
+              "dropped from the helmet (session commands) or the calibration "
+              "(save-cluster, kinematics, report), listed in the output's provenance "
+              "\"excluded_channels\"; kinematics then needs rank 12 from the remaining "
+              "accelerometers and 3 non-coplanar remaining gyros");
+DEFINE_double(rest_max_noise_ratio, 1.5,
+              "rest trials: largest accepted ratio of a channel's std about its mean to "
+              "its frame-to-frame noise std(Δv)/√2 (still: ≈ 1; white noise stays below "
+              "max(this, 1/√(1 − 6/√N)) for N frames); a rest trial also needs ≥ 100 "
+              "frames");
 
 // inspect
 DEFINE_string(trial, "",

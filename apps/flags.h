@@ -9,6 +9,8 @@ DECLARE_string(session);
 DECLARE_string(out);
 DECLARE_bool(quiet);
 DECLARE_double(max_time_jitter);
+DECLARE_string(exclude_channels);
+DECLARE_double(rest_max_noise_ratio);
 // inspect
 DECLARE_string(trial);
 DECLARE_string(helmet);

@@ -8,6 +8,7 @@
 #include "apps/command.h"
 #include "apps/flags.h"
 #include "apps/output_checks.h"
+#include "calib/channel_selection.h"
 #include "calib/refine.h"
 #include "io/calibration_json.h"
 #include "io/session_yaml.h"
@@ -26,6 +27,9 @@ int RunRefine() {
     if (s.ok()) s = CheckOutputIsNotAnInput("out", FLAGS_out, inputs);
     if (!s.ok()) return Fail(kName, s.message());
   }
+  StatusOr<std::vector<std::string>> excluded =
+      ParseChannelList("exclude_channels", FLAGS_exclude_channels);
+  if (!excluded.ok()) return Fail(kName, excluded.status().message());
   std::vector<SessionManifest> sessions;
   std::stringstream list(FLAGS_session);
   for (std::string path; std::getline(list, path, ',');) {
@@ -33,6 +37,8 @@ int RunRefine() {
     StatusOr<SessionManifest> s = ReadSessionYaml(path);
     if (!s.ok()) return Fail(kName, s.status().message());
     s->max_time_jitter = FLAGS_max_time_jitter;
+    const Status ex = ExcludeChannels(*excluded, &*s);
+    if (!ex.ok()) return Fail(kName, ex.message());
     sessions.push_back(std::move(*s));
   }
   std::optional<Calibration> init;
@@ -51,6 +57,7 @@ int RunRefine() {
   options.rig.mount_origin = FLAGS_refine_mount_origin;
   options.rig.dp_slider = FLAGS_refine_dp_slider;
   options.rig.max_passes = FLAGS_rig_max_passes;
+  options.rest_check.max_noise_ratio = FLAGS_rest_max_noise_ratio;
   SHCT_CHECK_OPTIONS(kName, options);
   std::unique_ptr<ProgressMeter> progress = MakeProgressMeter();
   options.progress = progress.get();
