@@ -108,7 +108,8 @@ const std::vector<Command>& Commands() {
        "differentiating each sensor's own world trajectory.",
        {"out", "seed", "sessions", "duration_scale", "mp_free_swing", "acc_noise_mv",
         "gyro_noise_mv", "marker_noise_mm", "encoder_resolution_deg", "adc_bits",
-        "marker_outlier_fraction", "acc_spike_fraction", "offset_drift_v", "quiet"},
+        "marker_outlier_fraction", "acc_spike_fraction", "offset_drift_v",
+        "accelerometer_only_sessions", "quiet"},
        RunSimulate, true},
       {"inspect", "validate a session (or one trial) and describe its trials",
        "shct inspect --session=S.yaml | --trial=T.csv [--helmet=H.yaml] [--rig=R.yaml]\n\n"

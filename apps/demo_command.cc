@@ -35,7 +35,9 @@ int RunDemo() {
   std::filesystem::create_directories(out_dir, ec);
   if (ec) return Fail(kName, out_dir + ": cannot create (" + ec.message() + ")");
 
-  sim::CampaignOptions options = CampaignOptionsFromFlags();
+  StatusOr<sim::CampaignOptions> from_flags = CampaignOptionsFromFlags();
+  if (!from_flags.ok()) return Fail(kName, from_flags.status().message());
+  sim::CampaignOptions options = *from_flags;
   SHCT_CHECK_OPTIONS(kName, options);
   std::printf("1. simulating the default campaign (seed %llu) into %s\n",
               static_cast<unsigned long long>(options.seed), campaign_dir.c_str());

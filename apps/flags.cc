@@ -32,6 +32,10 @@ DEFINE_double(marker_outlier_fraction, 0.0,
               "fraction of SO marker frames with one marker jumped by tens of mm");
 DEFINE_double(acc_spike_fraction, 0.0, "fraction of accelerometer samples spiked");
 DEFINE_double(offset_drift_v, 0.02, "rms drift of the offsets between sessions, V");
+DEFINE_string(accelerometer_only_sessions, "",
+              "comma-separated session numbers (1 = the first, at most --sessions) whose "
+              "mp and so_motion trials hold accelerometer columns only, no gyro_* (as "
+              "many labs record them); empty = gyro columns in every trial with sensors");
 
 // calibrate-* / save-cluster / kinematics / dp-reference / verify
 DEFINE_string(positions, "",

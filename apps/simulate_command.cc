@@ -2,6 +2,9 @@
 
 #include <cstdio>
 #include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
 
 #include "apps/command.h"
 #include "apps/flags.h"
@@ -10,7 +13,37 @@
 
 namespace shct::apps {
 
-sim::CampaignOptions CampaignOptionsFromFlags() {
+namespace {
+
+// "2" or "2,3" → {2, 3}; an empty list is none.
+Status ParseSessionNumbers(const std::string& flag,
+                           const std::string& text,
+                           std::vector<int>* out) {
+  out->clear();
+  if (text.empty()) return Status::Ok();
+  std::stringstream list(text);
+  for (std::string item; std::getline(list, item, ',');) {
+    size_t used = 0;
+    int n = 0;
+    try {
+      n = std::stoi(item, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (item.empty() || used != item.size() || n < 1)
+      return Status::Error("--" + flag + ": \"" + item +
+                           "\" is not a session number (expected e.g. 2 or 2,3; 1 = the "
+                           "first session)");
+    out->push_back(n);
+  }
+  if (!text.empty() && text.back() == ',')
+    return Status::Error("--" + flag + ": empty item at the end of \"" + text + "\"");
+  return Status::Ok();
+}
+
+}  // namespace
+
+StatusOr<sim::CampaignOptions> CampaignOptionsFromFlags() {
   sim::CampaignOptions o;
   o.seed = FLAGS_seed;
   o.sessions = FLAGS_sessions;
@@ -24,13 +57,18 @@ sim::CampaignOptions CampaignOptionsFromFlags() {
   o.noise.adc_bits = FLAGS_adc_bits;
   o.noise.marker_outlier_fraction = FLAGS_marker_outlier_fraction;
   o.noise.acc_spike_fraction = FLAGS_acc_spike_fraction;
+  SHCT_RETURN_IF_ERROR(ParseSessionNumbers("accelerometer_only_sessions",
+                                           FLAGS_accelerometer_only_sessions,
+                                           &o.accelerometer_only_sessions));
   return o;
 }
 
 int RunSimulate() {
   const char* kName = "simulate";
   if (FLAGS_out.empty()) return Fail(kName, "--out=DIR is required");
-  const sim::CampaignOptions options = CampaignOptionsFromFlags();
+  StatusOr<sim::CampaignOptions> from_flags = CampaignOptionsFromFlags();
+  if (!from_flags.ok()) return Fail(kName, from_flags.status().message());
+  const sim::CampaignOptions& options = *from_flags;
   const Status check = options.Check();
   if (!check.ok()) return Fail(kName, check.message());
   sim::CampaignSummary summary;

@@ -247,6 +247,7 @@ std::vector<PlannedTrial> Campaign::Plan(int session) const {
     plan.rate_hz = tr.so_rate_hz;
     plan.frames = FramesFor(duration, tr.so_rate_hz);
     plan.sensors = true;
+    plan.gyros = !options_.AccelerometerOnly(session);
     plan.world_from_helmet =
         SoMotionPose(Pose(Rz(10.0), Eigen::Vector3d(50, 30, 1200)), duration,
                      tr.so_motion_yaw_rate_deg_s * kDegToRad, tr.so_motion_sway_mm);
@@ -267,8 +268,9 @@ std::vector<PlannedTrial> Campaign::Plan(int session) const {
         MultiSine driven{0.0, {{tr.mp_amplitude_deg, tr.mp_frequency_hz, 0.0}}, 1.0};
         angle = MultiSineAngle(WithFadeAtMost(driven, duration), duration);
       }
-      PlannedTrial& p = add(TrialKind::kMp, name + ".csv",
-                            RigTrialPlan(rig, {angle}, tr.rig_rate_hz, duration));
+      TrialPlan plan = RigTrialPlan(rig, {angle}, tr.rig_rate_hz, duration);
+      plan.gyros = !options_.AccelerometerOnly(session);
+      PlannedTrial& p = add(TrialKind::kMp, name + ".csv", std::move(plan));
       p.entry.rig = up + name + ".yaml";
       p.entry.rig_description = rig;
     }
@@ -357,6 +359,14 @@ Calibration Campaign::TrueCalibration() const {
       options_.truth.seed != 0 ? options_.truth.seed : options_.seed;
   for (auto it = c.provenance.begin(); it != c.provenance.end(); ++it)
     if (it.key() != "method") provenance[it.key()] = it.value();
+  // The trials written with sensors but without gyro columns (accelerometer_only_
+  // sessions), as paths relative to the campaign folder; empty when there are none.
+  nlohmann::ordered_json no_gyros = nlohmann::ordered_json::array();
+  for (int s = 0; s < options_.sessions; ++s)
+    for (const PlannedTrial& p : Plan(s))
+      if (p.plan.sensors && !p.plan.gyros)
+        no_gyros.push_back(SessionFolder(s) + p.entry.file);
+  provenance["trials_without_gyro_columns"] = no_gyros;
   provenance["options"] = options_.ToJson();
   c.provenance = std::move(provenance);
   return c;
@@ -414,11 +424,15 @@ Status SimulateCampaign(const CampaignOptions& options,
     for (const PlannedTrial& planned : campaign.Plan(s)) {
       const SimulatedTrial sim = campaign.Simulate(planned);
       const std::string path = Join(dir, planned.entry.file);
-      const std::vector<std::string> comments = {
+      std::vector<std::string> comments = {
           "simulated by SHCT (sim/campaign.h): " + campaign.session_names()[s] +
               ", kind " + TrialKindName(planned.entry.kind) + ", seed " +
               std::to_string(options.seed),
           "units: t s, acc_*/gyro_* V, enc_* deg, markers mm in {0}; empty field = gap"};
+      if (planned.plan.sensors && !planned.plan.gyros)
+        comments.push_back(
+            "accelerometers only: no gyro columns (this session's mp and so_motion "
+            "trials, as labs record them)");
       SHCT_RETURN_IF_ERROR(WriteTrialCsv(path, sim.trial, comments));
       wrote(path);
       TrialSummary ts;

@@ -20,8 +20,10 @@
 //     wand_<site>.csv    WAND_1, WAND_2 and H1..H4: helmet held by hand (1 mm, 0.5°
 //                        sway), the wand pivoting about its tip at the site centre
 //                        (entries carry site and tip_mm)
-//     so_motion.csv      H1..H4 + acc_* + gyro_*: quasi-static tumbling (motions.h)
-//     mp_x.csv, mp_y.csv enc_1 + sensors: driven θ = A sin(2π f t) (faded in/out), or
+//     so_motion.csv      H1..H4 + acc_* + gyro_* (acc_* only in an accelerometer-only
+//                        session, below): quasi-static tumbling (motions.h)
+//     mp_x.csv, mp_y.csv enc_1 + sensors (idem): driven θ = A sin(2π f t) (faded in/out),
+//     or
 //                        with mp_free_swing the exact free pendulum
 //     dp_static.csv      enc_1, enc_2 + sensors: the attitudes held, smooth moves
 //     dp_dynamic.csv     enc_1, enc_2 + sensors: multi-sine on both axes
@@ -33,6 +35,11 @@
 // files, dp_verify_truth.csv) and refers to ../helmet.yaml and the shared rigs
 // ../mp_x.yaml, ...; sessions are named "session_1" … "session_N"; offsets drift by a
 // random walk of offset_drift_v rms per session, everything else is the helmet's own.
+//
+// With accelerometer_only_sessions (options.h), the so_motion.csv, mp_x.csv and mp_y.csv
+// of those sessions hold acc_* but no gyro_* columns (everything else unchanged, their
+// accelerometer voltages included); truth.json lists them in its provenance
+// "trials_without_gyro_columns" (and the options in "options").
 //
 // Durations are TruthOptions' times duration_scale, floored at: so_reference, so_wand,
 // rest 1 s; mp 3 s; dp_dynamic 4 s; dp_verify 3 s; so_motion 12 s (a shorter tumble

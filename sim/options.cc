@@ -1,6 +1,8 @@
 #include "sim/options.h"
 
+#include <algorithm>
 #include <cmath>
+#include <string>
 
 namespace shct::sim {
 namespace {
@@ -130,10 +132,26 @@ double NoiseOptions::AdcStepV() const {
   return adc_bits > 0 ? (adc_max_v - adc_min_v) / std::ldexp(1.0, adc_bits) : 0.0;
 }
 
+bool CampaignOptions::AccelerometerOnly(int session) const {
+  return std::find(accelerometer_only_sessions.begin(), accelerometer_only_sessions.end(),
+                   session + 1) != accelerometer_only_sessions.end();
+}
+
 Status CampaignOptions::Check() const {
   const TruthOptions& t = truth;
   const NoiseOptions& n = noise;
   if (sessions < 1 || sessions > 99) return Bad("sessions must be in [1, 99]");
+  for (size_t k = 0; k < accelerometer_only_sessions.size(); ++k) {
+    const int s = accelerometer_only_sessions[k];
+    if (s < 1 || s > sessions)
+      return Bad("accelerometer_only_sessions: session " + std::to_string(s) +
+                 " is not in [1, " + std::to_string(sessions) + "] (the sessions)");
+    if (std::find(accelerometer_only_sessions.begin(),
+                  accelerometer_only_sessions.begin() + k,
+                  s) != accelerometer_only_sessions.begin() + k)
+      return Bad("accelerometer_only_sessions: session " + std::to_string(s) +
+                 " given twice");
+  }
   if (!Positive(duration_scale) || duration_scale > 10.0)
     return Bad("duration_scale must be in (0, 10]");
   if (!NonNegative(offset_drift_v)) return Bad("offset_drift_v must be >= 0 V");
@@ -226,6 +244,7 @@ nlohmann::ordered_json CampaignOptions::ToJson() const {
   j["offset_drift_v"] = offset_drift_v;
   j["mp_free_swing"] = mp_free_swing;
   j["duration_scale"] = duration_scale;
+  j["accelerometer_only_sessions"] = accelerometer_only_sessions;
   nlohmann::ordered_json& tj = j["truth"];
   tj["seed"] = t.seed;
   tj["gravity_mm_s2"] = t.gravity_mm_s2;

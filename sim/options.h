@@ -179,6 +179,14 @@ struct CampaignOptions {
   bool mp_free_swing = false;    // MP trials swing freely at sqrt(g₀/L)/2π (the
                                  //   ill-conditioned case) instead of being driven
   double duration_scale = 1.0;   // multiplies every trial duration (tests: ≪ 1)
+  // Sessions (1-based numbers, each in [1, sessions], no repeats) whose mp and
+  // so_motion trials hold the accelerometer columns only, no gyro_* (SPEC §5.1: "a
+  // trial holds only the columns its rig produced"; many labs record the single
+  // pendulum and motion capture without the gyros). Every other trial with sensors, and
+  // every trial of the other sessions, has both. Empty (default): gyros everywhere.
+  std::vector<int> accelerometer_only_sessions;
+  // True when session s (0-based) is one of accelerometer_only_sessions.
+  bool AccelerometerOnly(int session) const;
 
   Status Check() const;
   // The options as JSON (provenance of truth.json).

@@ -76,7 +76,11 @@ SimulatedTrial SimulateTrial(const TrialPlan& plan,
   out.world_from_helmet.resize(n);
   std::vector<double> t(n);
   std::vector<std::vector<double>> acc(plan.sensors ? n_acc : 0, std::vector<double>(n));
-  std::vector<std::vector<double>> gyro(plan.sensors ? n_gyro : 0,
+  // Without gyro columns the gyro noise stream is simply not drawn: the other streams
+  // (accelerometers, markers) are independent of it, so the accelerometer voltages are
+  // those of the same trial with gyros.
+  const bool gyro_columns = plan.sensors && plan.gyros;
+  std::vector<std::vector<double>> gyro(gyro_columns ? n_gyro : 0,
                                         std::vector<double>(n));
 
   for (size_t k = 0; k < n; ++k) {
@@ -97,7 +101,7 @@ SimulatedTrial SimulateTrial(const TrialPlan& plan,
           helmet_from_world * (PointAccelerationWorld(s, a.position_mm) - g);
       acc[i][k] = AccelerometerVoltage(a, setup.offsets.acc_v[i], f_h);
     }
-    for (size_t j = 0; j < n_gyro; ++j)
+    for (size_t j = 0; j < gyro.size(); ++j)
       gyro[j][k] = GyroscopeVoltage(helmet.gyroscopes[j], setup.offsets.gyro_v[j], s.w_h);
   }
 

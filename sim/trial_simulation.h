@@ -49,6 +49,8 @@ struct TrialPlan {
   size_t frames = 0;  // t_k = k / rate_hz, k = 0 … frames − 1
   PoseFunction world_from_helmet;
   bool sensors = true;  // acc_* and gyro_* columns
+  bool gyros = true;    // with sensors: the gyro_* columns too (false: acc_* only, as
+                        //   labs record MP and motion-capture trials; SPEC §5.1)
   std::vector<EncoderTrack> encoders;
   std::vector<MarkerTrack> markers;  // in column order (cross, wand, helmet markers)
 };

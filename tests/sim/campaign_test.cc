@@ -152,6 +152,21 @@ TEST(OptionsTest, CheckAcceptsDefaultsAndRejectsNonsense) {
                  return o;
                }())
                    .ok());
+  // Accelerometer-only sessions: numbers of existing sessions, each once.
+  auto sessions = [](int n, std::vector<int> only) {
+    CampaignOptions o;
+    o.sessions = n;
+    o.accelerometer_only_sessions = std::move(only);
+    return o.Check();
+  };
+  EXPECT_TRUE(sessions(2, {2}).ok());
+  EXPECT_TRUE(sessions(3, {1, 3}).ok());
+  EXPECT_FALSE(sessions(2, {3}).ok());
+  EXPECT_NE(sessions(2, {3}).message().find("session 3 is not in [1, 2]"),
+            std::string::npos)
+      << sessions(2, {3}).message();
+  EXPECT_FALSE(sessions(2, {0}).ok());
+  EXPECT_FALSE(sessions(2, {2, 2}).ok());
 }
 
 // The reference cross by hand (SPEC §4): x̂ = (X−O)/|X−O|, ẑ = x̂ × (Y−O) normalised,
@@ -452,6 +467,93 @@ TEST(SimulateCampaignTest, WritesTheWholeContractAndItReadsBack) {
   }
   EXPECT_EQ(truth->provenance["method"], "simulator truth");
   EXPECT_EQ(truth->provenance["seed"], 1);
+}
+
+}  // namespace
+}  // namespace shct::sim
+
+namespace shct::sim {
+namespace {
+
+// The column names of a trial CSV: its first line that is not a '#' comment.
+std::vector<std::string> CsvHeader(const std::string& path) {
+  std::ifstream in(path);
+  std::string line;
+  while (std::getline(in, line) && !line.empty() && line[0] == '#') {
+  }
+  std::vector<std::string> names;
+  std::stringstream cells(line);
+  for (std::string c; std::getline(cells, c, ',');) names.push_back(c);
+  return names;
+}
+
+int CountPrefix(const std::vector<std::string>& names, const std::string& prefix) {
+  return static_cast<int>(
+      std::count_if(names.begin(), names.end(),
+                    [&](const std::string& n) { return n.rfind(prefix, 0) == 0; }));
+}
+
+// SPEC §5.1, "a trial holds only the columns its rig produced": with
+// accelerometer_only_sessions the mp and so_motion trials of those sessions are
+// written without gyro columns (read from the files' own headers), every other trial
+// keeps them, the accelerometer voltages are the same as with gyros (independent noise
+// streams), and truth.json records the choice.
+TEST(SimulateCampaignTest, AccelerometerOnlySessionsWriteMpAndSoMotionWithoutGyros) {
+  TempDir with, without;
+  CampaignOptions options = QuickOptions();
+  options.truth.rig_rate_hz = 400.0;
+  options.truth.dp_static_attitudes.resize(4);
+  options.sessions = 2;
+  ASSERT_TRUE(SimulateCampaign(options, with.path(), nullptr).ok());
+  options.accelerometer_only_sessions = {2};
+  CampaignSummary summary;
+  const Status st = SimulateCampaign(options, without.path(), &summary);
+  ASSERT_TRUE(st.ok()) << st.message();
+
+  const std::set<std::string> accelerometer_only = {
+      "session_2/so_motion.csv", "session_2/mp_x.csv", "session_2/mp_y.csv"};
+  int checked = 0;
+  for (const std::string& f : Files(without.path())) {
+    if (f.size() < 4 || f.substr(f.size() - 4) != ".csv" ||
+        f.find("dp_verify_truth") != std::string::npos)
+      continue;
+    const std::vector<std::string> header = CsvHeader(without.path() + "/" + f);
+    const int acc = CountPrefix(header, "acc_"), gyro = CountPrefix(header, "gyro_");
+    if (acc == 0) {  // so_reference, wands: markers only, as before
+      EXPECT_EQ(gyro, 0) << f;
+      continue;
+    }
+    ++checked;
+    EXPECT_EQ(acc, 20) << f;
+    EXPECT_EQ(gyro, accelerometer_only.count(f) ? 0 : 3) << f;
+  }
+  EXPECT_EQ(checked, 2 * 7);  // so_motion, mp ×2, dp ×3, rest per session
+  for (const TrialSummary& t : summary.trials) {
+    if (t.file.find("session_2/mp_x.csv") != std::string::npos) {
+      EXPECT_EQ(t.columns, 1u + 1u + 20u) << "t, enc_1, acc_*";
+    }
+  }
+
+  // The same accelerometer voltages, byte for byte, with and without the gyros.
+  for (const std::string& f : accelerometer_only) {
+    Warnings w;
+    StatusOr<Trial> a = ReadTrial(with.path() + "/" + f, TrialReadOptions{}, &w);
+    StatusOr<Trial> b = ReadTrial(without.path() + "/" + f, TrialReadOptions{}, &w);
+    ASSERT_TRUE(a.ok() && b.ok()) << f;
+    EXPECT_TRUE(a->Has("gyro_1")) << f;
+    EXPECT_FALSE(b->Has("gyro_1")) << f;
+    EXPECT_EQ(a->Column("acc_7"), b->Column("acc_7")) << f;
+  }
+
+  StatusOr<Calibration> truth = ReadCalibrationJson(without.path() + "/truth.json");
+  ASSERT_TRUE(truth.ok()) << truth.status().message();
+  EXPECT_EQ(truth->provenance["options"]["accelerometer_only_sessions"].dump(), "[2]");
+  const std::vector<std::string> listed =
+      truth->provenance["trials_without_gyro_columns"];
+  EXPECT_EQ(std::set<std::string>(listed.begin(), listed.end()), accelerometer_only);
+  StatusOr<Calibration> truth_with = ReadCalibrationJson(with.path() + "/truth.json");
+  ASSERT_TRUE(truth_with.ok());
+  EXPECT_TRUE(truth_with->provenance["trials_without_gyro_columns"].empty());
 }
 
 }  // namespace
