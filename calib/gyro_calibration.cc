@@ -51,9 +51,20 @@ StatusOr<GyroResult> CalibrateGyro(const SessionManifest& session,
   std::vector<std::pair<size_t, size_t>> ranges;
   size_t total = 0;
   for (const TrialEntry* e : *entries) {
-    StatusOr<RigTrial> t = LoadRigTrial(session, *e, gyros, options.lowpass, warnings,
-                                           options.progress);
+    // The dp_dynamic kind does not require gyro columns (calib/inspect.h: calibrate-dp
+    // and refine use such a trial without them); this regression does.
+    StatusOr<RigTrial> t =
+        LoadRigTrial(session, *e, {}, options.lowpass, warnings, options.progress);
     if (!t.ok()) return t.status();
+    std::string missing;
+    for (const std::string& g : gyros)
+      if (!t->trial.Has(g)) missing += (missing.empty() ? "" : ", ") + g;
+    if (!missing.empty())
+      return InputError(e->file_path,
+                        "no gyro column " + missing +
+                            " (this dp_dynamic trial holds no output of those gyros; "
+                            "calibrate-gyro regresses every gyro on the encoder rate of "
+                            "the session's dp_dynamic trials)");
     StatusOr<std::pair<size_t, size_t>> range =
         TrimmedRange(t->trial, options.edge_trim_s, 1);
     if (!range.ok()) return range.status();

@@ -22,7 +22,19 @@ std::vector<std::string> Encoders(const TrialEntry& entry) {
   return out;
 }
 
-std::string CanCalibrate(const TrialEntry& e, const SessionManifest& s) {
+// `gyros`: the helmet's gyros with a column in the trial (all of them when unknown).
+std::string CanCalibrate(const TrialEntry& e,
+                         const SessionManifest& s,
+                         const std::vector<std::string>& gyros) {
+  const std::vector<std::string>& all = s.helmet_description.gyroscopes;
+  std::string names;
+  for (const std::string& g : gyros) names += (names.empty() ? "" : ", ") + g;
+  // What a rig trial that turns the helmet adds for the gyros.
+  const std::string turning =
+      all.empty()     ? ""
+      : gyros.empty() ? "; not the gyros (no gyro column)"
+      : gyros == all  ? "; gyro sensitivity, axis, offset"
+                      : "; gyro sensitivity, axis, offset of " + names + " only";
   switch (e.kind) {
     case TrialKind::kSoReference:
       return "helmet frame {H} from the cross; helmet markers' {H} coordinates";
@@ -31,15 +43,20 @@ std::string CanCalibrate(const TrialEntry& e, const SessionManifest& s) {
     case TrialKind::kSoMotion:
       return "accelerometer sensitivity, axis, offset (SO, quasi-static gravity)";
     case TrialKind::kMp:
-      return s.TrialsOfKind(TrialKind::kMp).size() >= 2
-                 ? "accelerometer sensitivity, axis, offset (MP, with the other mounting)"
-                 : "accelerometer sensitivity, axis, offset (MP) — needs a second "
-                   "mounting rotated 90°";
+      return std::string(s.TrialsOfKind(TrialKind::kMp).size() >= 2
+                             ? "accelerometer sensitivity, axis, offset (MP, with the "
+                               "other mounting)"
+                             : "accelerometer sensitivity, axis, offset (MP) — needs a "
+                               "second mounting rotated 90°") +
+             (turning.empty() || gyros.empty() ? turning : turning + " (refine)");
     case TrialKind::kDpStatic:
       return "accelerometer sensitivity, axis, offset (DP static attitudes)";
     case TrialKind::kDpDynamic:
-      return "accelerometer positions and offsets (DP, eq. 15); gyro sensitivity, "
-             "axis, offset";
+      return "accelerometer positions and offsets (DP, eq. 15)" +
+             (gyros.empty() && !all.empty()
+                  ? std::string("; not the gyros (no gyro column: calibrate-gyro needs "
+                                "them)")
+                  : turning);
     case TrialKind::kDpVerify:
       return "nothing: verification of kinematics against the DP reference";
     case TrialKind::kRest:
@@ -113,12 +130,20 @@ std::vector<std::string> RequiredColumns(const SessionManifest& s, const TrialEn
       for (const auto& m : h.markers) AddMarker(m, &cols);
       add_all(h.accelerometers);
       break;
+    // Gyro columns are optional in the calibrating rig trials (SPEC §5.1: a trial holds
+    // only the columns its rig produced; many labs record mp and so_motion without the
+    // gyros): the accelerometer methods (calibrate-so/-mp/-dp) never read them, refine
+    // takes gyro rows only from trials that have them, and calibrate-gyro refuses a
+    // dp_dynamic trial without them itself, naming it. Accelerometers stay required:
+    // every method of these kinds calibrates each of them.
     case TrialKind::kMp:
     case TrialKind::kDpStatic:
+    case TrialKind::kDpDynamic:
       add_all(Encoders(e));
       add_all(h.accelerometers);
       break;
-    case TrialKind::kDpDynamic:
+    // Kinematics reads every channel of the calibration from both: the rest trial gives
+    // the offsets of the day, dp_verify is the trial it is verified on.
     case TrialKind::kDpVerify:
       add_all(Encoders(e));
       add_all(h.accelerometers);
@@ -175,7 +200,7 @@ SessionInspection InspectSession(const SessionManifest& session,
     TrialInspection ti;
     ti.file = e.file_path;
     ti.kind = TrialKindName(e.kind);
-    ti.can_calibrate = CanCalibrate(e, session);
+    ti.can_calibrate = CanCalibrate(e, session, session.helmet_description.gyroscopes);
     TrialReadOptions options = TrialOptionsFor(session, e);
     options.progress = progress;
     StatusOr<Trial> trial = ReadTrial(e.file_path, options, &ti.warnings);
@@ -185,6 +210,10 @@ SessionInspection InspectSession(const SessionManifest& session,
     } else {
       ti.ok = true;
       Describe(*trial, options, &ti);
+      std::vector<std::string> present;
+      for (const std::string& g : session.helmet_description.gyroscopes)
+        if (trial->Has(g)) present.push_back(g);
+      ti.can_calibrate = CanCalibrate(e, session, present);
     }
     out.trials.push_back(std::move(ti));
   }

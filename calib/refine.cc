@@ -2,12 +2,14 @@
 
 #include <ceres/ceres.h>
 #include <glog/logging.h>
+#include <sys/stat.h>
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <map>
 #include <memory>
 #include <sstream>
@@ -83,8 +85,73 @@ void Warn(Warnings* warnings, Provenance* p, const std::string& w) {
   if (warnings) warnings->push_back({w});
 }
 
+// Whether the frames of a trial of this kind enter the problem (or, rest, the noise σ).
+bool KindUsed(TrialKind kind, const RefineOptions& o) {
+  switch (kind) {
+    case TrialKind::kRest:
+      return true;  // σ and offsets, even without use_rest
+    case TrialKind::kDpStatic:
+      return o.use_dp_static;
+    case TrialKind::kDpDynamic:
+      return o.use_dp_dynamic;
+    case TrialKind::kMp:
+      return o.use_mp;
+    case TrialKind::kSoMotion:
+      return o.use_so_motion;
+    default:
+      return false;
+  }
+}
+
+// The same recording given twice (header "Trials"): one file under two entries of the
+// sessions given, of the kinds whose frames are used. Files are the same when stat()
+// gives the same (st_dev, st_ino) — hard links, symbolic links, "./x" and "../s/x" —
+// else (a file that cannot be stat'ed: its read reports it) when their normalised
+// absolute paths are equal.
+Status RefuseRepeatedTrials(const std::vector<SessionManifest>& sessions,
+                            const RefineOptions& options) {
+  struct Seen {
+    const SessionManifest* session;
+    const TrialEntry* entry;
+  };
+  std::map<std::pair<dev_t, ino_t>, Seen> by_inode;
+  std::map<std::string, Seen> by_path;
+  auto describe = [](const Seen& x) {
+    return std::string("trial ") + x.entry->file + " (" + TrialKindName(x.entry->kind) +
+           ", session \"" + x.session->session + "\" of " +
+           FormatLocation(x.session->path, x.entry->manifest_line) + ")";
+  };
+  for (const SessionManifest& s : sessions) {
+    for (const TrialEntry& e : s.trials) {
+      if (!KindUsed(e.kind, options)) continue;
+      const Seen here{&s, &e};
+      std::optional<Seen> before;
+      struct stat st {};
+      if (::stat(e.file_path.c_str(), &st) == 0) {
+        auto [it, inserted] = by_inode.insert({{st.st_dev, st.st_ino}, here});
+        if (!inserted) before = it->second;
+      } else {
+        std::error_code ec;
+        std::filesystem::path p = std::filesystem::absolute(e.file_path, ec);
+        const std::string key =
+            (ec ? std::filesystem::path(e.file_path) : p).lexically_normal().string();
+        auto [it, inserted] = by_path.insert({key, here});
+        if (!inserted) before = it->second;
+      }
+      if (before)
+        return InputError(
+            s.path, e.manifest_line, 0,
+            describe(here) + " is the same file as " + describe(*before) +
+                ": its frames would be counted twice (every σ too small by √2); give "
+                "each recording once");
+    }
+  }
+  return Status::Ok();
+}
+
 // Appends the frames [first, last) of a rig trial; gyro voltages from `gyro_columns`
-// (the file's, or passed through MatchEncoderRateTransfer).
+// (per gyro: the file's, or passed through MatchEncoderRateTransfer; empty for a gyro
+// the trial has no column of, which then gets no rows).
 void AppendRigFrames(const RigTrial& t,
                      size_t first,
                      size_t last,
@@ -92,7 +159,8 @@ void AppendRigFrames(const RigTrial& t,
                      const std::vector<std::vector<double>>& gyro_columns,
                      const RigTrialJacobians* jacobians,
                      RefineTrial* out) {
-  const bool gyros = !gyro_columns.empty();
+  bool gyros = false;
+  for (const std::vector<double>& c : gyro_columns) gyros = gyros || !c.empty();
   for (size_t f = first; f < last; ++f) {
     if (jacobians) {
       out->frame_jacobians.push_back(jacobians->acc[f]);
@@ -108,9 +176,8 @@ void AppendRigFrames(const RigTrial& t,
     if (gyros) out->omega_rad_s.push_back(s.omega_in_helmet);
     for (size_t i = 0; i < data.accelerometers.size(); ++i)
       out->acc_v[i].push_back(t.trial.Column(data.accelerometers[i])[f]);
-    if (gyros)
-      for (size_t j = 0; j < data.gyroscopes.size(); ++j)
-        out->gyro_v[j].push_back(gyro_columns[j][f]);
+    for (size_t j = 0; j < gyro_columns.size(); ++j)
+      if (!gyro_columns[j].empty()) out->gyro_v[j].push_back(gyro_columns[j][f]);
   }
 }
 
@@ -302,7 +369,8 @@ RefineTrial BinRefineTrial(const RefineTrial& t, int m) {
   b.frames = BinMeanOfMembers(t.frames, bins);
   if (!t.omega_rad_s.empty()) b.omega_rad_s = BinMean(t.omega_rad_s, bins);
   if (!t.t_s.empty()) b.t_s = BinMean(t.t_s, bins);
-  for (size_t i = 0; i < t.acc_v.size(); ++i) b.acc_v[i] = BinMean(t.acc_v[i], bins);
+  for (size_t i = 0; i < t.acc_v.size(); ++i)
+    if (!t.acc_v[i].empty()) b.acc_v[i] = BinMean(t.acc_v[i], bins);
   for (size_t j = 0; j < t.gyro_v.size(); ++j)
     if (!t.gyro_v[j].empty()) b.gyro_v[j] = BinMean(t.gyro_v[j], bins);
   // The rig-parameter Jacobians (parallel to frames / omega_rad_s): exact too, the
@@ -379,6 +447,7 @@ StatusOr<RefineData> CollectRefineData(const std::vector<SessionManifest>& sessi
       return InputError(s.path, "session \"" + s.session + "\" given twice");
     data.sessions.push_back(s.session);
   }
+  SHCT_RETURN_IF_ERROR(RefuseRepeatedTrials(sessions, options));
   std::vector<std::string> channels = data.accelerometers;
   channels.insert(channels.end(), data.gyroscopes.begin(), data.gyroscopes.end());
   const bool gyros = !data.gyroscopes.empty();
@@ -459,8 +528,10 @@ StatusOr<RefineData> CollectRefineData(const std::vector<SessionManifest>& sessi
         at_p = e;
         at_p.rig_description = ApplyRigParameters((*rigs)[rig], (*rigs)[rig].p);
       }
-      StatusOr<RigTrial> rt = LoadRigTrial(session, linearised ? at_p : e, channels,
-                                           options.lowpass, warnings);
+      // Accelerometers required; gyros used where the trial has their columns (header
+      // "Trials": mp and dp trials may hold the accelerometers only).
+      StatusOr<RigTrial> rt = LoadRigTrial(
+          session, linearised ? at_p : e, data.accelerometers, options.lowpass, warnings);
       if (!rt.ok()) return rt.status();
       std::optional<RigTrialJacobians> jac;
       if (linearised) {
@@ -475,13 +546,20 @@ StatusOr<RefineData> CollectRefineData(const std::vector<SessionManifest>& sessi
       t.sample_rate_hz = rt->trial.sample_rate_hz;
       // Gyro voltages with the encoder rate's transfer function (header).
       std::vector<std::vector<double>> gyro_columns;
-      for (const std::string& g : data.gyroscopes)
+      bool any_gyro = false;
+      for (const std::string& g : data.gyroscopes) {
+        if (!rt->trial.Has(g)) {
+          gyro_columns.emplace_back();
+          continue;
+        }
+        any_gyro = true;
         gyro_columns.push_back(options.match_gyro_transfer
                                    ? MatchEncoderRateTransfer(rt->trial.Column(g),
                                                               t.sample_rate_hz,
                                                               options.lowpass)
                                    : rt->trial.Column(g));
-      t.gyro_filtered = gyros && options.match_gyro_transfer;
+      }
+      t.gyro_filtered = any_gyro && options.match_gyro_transfer;
       if (dyn) {
         StatusOr<std::pair<size_t, size_t>> range =
             TrimmedRange(rt->trial, options.edge_trim_s, 1);
@@ -675,7 +753,7 @@ double FallbackOffset(const RefineData& data,
     if (t.session != session) continue;
     for (size_t f = 0; f < t.frames.size(); ++f) {
       if (gyro) {
-        if (!t.omega_rad_s.empty())
+        if (!t.omega_rad_s.empty() && !t.gyro_v[c].empty())
           o.push_back(t.gyro_v[c][f] - S * n.dot(t.omega_rad_s[f]));
       } else {
         o.push_back(t.acc_v[c][f] - S * n.dot(SpecificForceAt(t.frames[f], r)));
@@ -738,15 +816,71 @@ static StatusOr<RefineResult> RefinePass(const std::vector<SessionManifest>& ses
     dp_init = dp->calibration;
   }
   const bool init_has_gyros = init && !init->gyroscopes.empty();
+  // Gyros that no trial turns (header "Trials"): only mp and dp_dynamic frames carry
+  // information on S and n (rest has ω = 0, the dp_static holds |ω| ≤ 0.5 deg/s); a
+  // gyro whose column is in none of them gets at most its offsets.
+  std::string turning_trials;  // "session_1: mp_x.csv, dp_dynamic.csv; session_2: ..."
+  for (size_t k = 0; k < ns; ++k) {
+    std::string files;
+    for (const RefineTrial& t : data.trials)
+      if (t.session == static_cast<int>(k) &&
+          (t.kind == TrialKind::kMp || t.kind == TrialKind::kDpDynamic))
+        files += (files.empty() ? "" : ", ") + t.file;
+    if (!files.empty())
+      turning_trials +=
+          (turning_trials.empty() ? "" : "; ") + data.sessions[k] + ": " + files;
+  }
+  // Where the gyros' S and n were looked for, for the messages.
+  const std::string looked_at =
+      turning_trials.empty()
+          ? "no mp or dp_dynamic trial is used, the only kinds that turn the helmet"
+          : "looked at the mp and dp_dynamic trials, the only kinds that turn the "
+            "helmet — " +
+                turning_trials;
+  std::vector<size_t> unturned;
+  std::string unturned_names;
+  for (size_t j = 0; j < ng; ++j) {
+    bool turned = false;
+    for (const RefineTrial& t : data.trials)
+      turned = turned || ((t.kind == TrialKind::kMp || t.kind == TrialKind::kDpDynamic) &&
+                          !t.gyro_v[j].empty());
+    if (turned) continue;
+    unturned.push_back(j);
+    unturned_names += (unturned_names.empty() ? "" : ", ") + data.gyroscopes[j];
+  }
+  // The linear gyro calibration (start values without a given calibration of the
+  // gyros) regresses every gyro on the dp_dynamic trials of one session: the first
+  // session for which it succeeds (usually the first; a later one when the earlier
+  // sessions' dp_dynamic trials hold no gyro columns). It reads the dp_dynamic trials
+  // whether or not use_dp_dynamic fits them: they are only its start.
+  std::string gyro_init_session;
   if (!init_has_gyros && ng > 0) {
     GyroOptions go;
     go.lowpass = options.lowpass;
     go.edge_trim_s = options.edge_trim_s;
-    StatusOr<GyroResult> gr = CalibrateGyro(sessions.front(), go, warnings);
-    if (!gr.ok())
+    std::optional<Status> first_error;
+    for (size_t k = 0; k < ns && !gyro_init; ++k) {
+      StatusOr<GyroResult> gr = CalibrateGyro(sessions[k], go, warnings);
+      if (gr.ok()) {
+        gyro_init = gr->calibration;
+        gyro_init_session = data.sessions[k];
+      } else if (!first_error) {
+        first_error = gr.status();
+      }
+    }
+    // A gyro no trial turns and no value to hold it at: refused, rather than given a
+    // number no trial supports.
+    if (!gyro_init && !unturned.empty())
+      return Status::Error(
+          "refine: " + unturned_names +
+          ": no trial that turns the helmet has their column (" + looked_at +
+          "; rest and dp_static only give offsets): their sensitivity and axis cannot "
+          "be calibrated; give mp or dp_dynamic trials with these columns, or --init "
+          "with a calibration of the gyros (they are then held at it and reported "
+          "unobservable)");
+    if (!gyro_init)
       return Status::Error("refine: initial values (linear gyro calibration): " +
-                           gr.status().message());
-    gyro_init = gr->calibration;
+                           first_error->message());
   }
   const Calibration& acc_source = init ? *init : *dp_init;
   auto session_offset = [&](const Calibration& c, int k, const std::string& ch) {
@@ -880,7 +1014,7 @@ static StatusOr<RefineResult> RefinePass(const std::vector<SessionManifest>& ses
                      acc[i].r.data()));
     if (t.omega_rad_s.empty()) continue;
     for (size_t j = 0; j < ng; ++j)
-      for (size_t f = 0; f < t.omega_rad_s.size(); ++f)
+      for (size_t f = 0; f < t.omega_rad_s.size() && !t.gyro_v[j].empty(); ++f)
         gyro_blocks[j].push_back(
             dp ? problem.AddResidualBlock(
                      NewGyroscopeRigCost(&t.omega_rad_s[f], &t.omega_jacobians[f],
@@ -900,6 +1034,12 @@ static StatusOr<RefineResult> RefinePass(const std::vector<SessionManifest>& ses
     if (gyro_blocks[j].empty())
       return Status::Error("refine: no rig or rest frame for " + data.gyroscopes[j]);
     problem.SetManifold(gyr[j].n.data(), NewAxisManifold());
+  }
+  // A gyro no trial turns keeps its start S and n (its offsets are still
+  // solved from the rest trials); reported unobservable below.
+  for (size_t j : unturned) {
+    problem.SetParameterBlockConstant(&gyr[j].s);
+    problem.SetParameterBlockConstant(gyr[j].n.data());
   }
   // Session offsets without a single residual (e.g. a session with only SO trials for a
   // gyro) would make the problem singular.
@@ -1009,6 +1149,7 @@ static StatusOr<RefineResult> RefinePass(const std::vector<SessionManifest>& ses
       result.residuals.push_back(st);
     }
     for (size_t j = 0; j < ng && !t.omega_rad_s.empty(); ++j) {
+      if (t.gyro_v[j].empty()) continue;  // no column of this gyro in the trial
       ResidualStats st{t.file, k, data.gyroscopes[j], t.omega_rad_s.size(), 0, 0, 0};
       double ss = 0.0;
       for (size_t f = 0; f < t.omega_rad_s.size(); ++f) {
@@ -1135,6 +1276,12 @@ static StatusOr<RefineResult> RefinePass(const std::vector<SessionManifest>& ses
     cb->constant = true;
     for (double* b : cb->blocks) problem.SetParameterBlockConstant(b);
   };
+  for (size_t j : unturned)
+    hold(&channel_blocks[na + j],
+         "no trial that turns the helmet has its column: " + looked_at +
+             "; weakest 1.00·S; 1.00·n_t1; 1.00·n_t2, S and n kept at the " +
+             (init_has_gyros ? std::string("given calibration's")
+                             : "linear gyro calibration's (" + gyro_init_session + ")"));
   t_phase = Clock::now();
   // A pass whose rig update is far from converged is followed by another: its
   // covariance would be thrown away (calib/rig_parameters.h).
@@ -1147,6 +1294,7 @@ static StatusOr<RefineResult> RefinePass(const std::vector<SessionManifest>& ses
       // A channel may have several weak directions (a gyro that never turns: S, n_t1
       // and n_t2); all are named.
       for (ChannelBlocks& cb : channel_blocks) {
+        if (cb.constant) continue;  // held already (a gyro no trial turns)
         Eigen::MatrixXd JtJ;
         if (!normal_matrix(cb, &JtJ)) continue;
         const Eigen::VectorXd d =
@@ -1389,9 +1537,14 @@ static StatusOr<RefineResult> RefinePass(const std::vector<SessionManifest>& ses
                  {"residuals", result.residual_count},
                  {"termination", summary.message},
                  {"seconds", result.solve_seconds}};
-  x["initialisation"] = init ? "given calibration"
-                             : "linear DP + gyro (first session), "
-                               "offsets from the rest trials";
+  x["initialisation"] =
+      init ? (init_has_gyros || ng == 0
+                  ? std::string("given calibration")
+                  : "given calibration; gyros: linear gyro calibration (" +
+                        gyro_init_session + ")")
+           : "linear DP (first session) + gyro (" +
+                 (ng > 0 ? gyro_init_session : std::string("no gyros")) +
+                 "), offsets from the rest trials";
   x["covariance"] = result.covariance_computed
                         ? "ceres::Covariance SPARSE_QR, loss applied"
                         : "not computed";

@@ -35,6 +35,24 @@
 //               verification). Wand positions are not a prior on rᵢ: the wand touches
 //               the site, not the element (calib/so_calibration.h step 2).
 //
+// Trials (SPEC §5.1: "a trial holds only the columns its rig produced"). Every trial
+// must hold the helmet's accelerometers; gyro columns are optional in mp, dp_static,
+// dp_dynamic and so_motion trials (many labs record the single pendulum and motion
+// capture without the gyros) and required in rest (their noise σ and offsets). A gyro
+// gets rows only from the trials that have its column. Its S and n are informed only
+// by the mp and dp_dynamic trials (rest has ω = 0, the dp_static holds |ω| ≤ 0.5
+// deg/s; the dp_static rows are used, but S and n are not asked of them): a gyro whose
+// column is in none of the mp and dp_dynamic trials used has its S and n held at their
+// start values (`init`'s, else the linear gyro calibration's), its offsets solved, and
+// is reported UNOBSERVABLE naming the trials looked at (RefineResult::unobservable, no
+// std); with no start value either (no `init` of it, and no session whose dp_dynamic
+// trials give the linear calibration) it is refused, naming it and those trials. Never
+// a silent number. The linear gyro start is the first session's for which it succeeds.
+//   The same recording may not be given twice: a file (same st_dev/st_ino, else the
+// same normalised absolute path) under two entries of the sessions given, of the kinds
+// used, is refused naming both entries (manifest:line, session, kind, file): its
+// frames would count twice and every σ would come out √2 too small.
+//
 // Binning (bin_frames; `shct refine --bin_frames`). Both models are LINEAR in the
 // per-frame input for fixed parameters: V = S nᵀ((a₀ − g) + W r) + O is linear in
 // ((a₀ − g), W), V = S nᵀ ω + O in ω. So the mean of the model over m frames equals the
@@ -280,7 +298,8 @@ struct RefineTrial {
   std::vector<double> t_s;                   // per kept frame: the trial's t, s
   std::vector<Eigen::Vector3d> omega_rad_s;  // per kept frame; empty: no gyro rows
   std::vector<std::vector<double>> acc_v;    // [accelerometer][frame]
-  std::vector<std::vector<double>> gyro_v;   // [gyro][frame]; empty with omega
+  std::vector<std::vector<double>> gyro_v;   // [gyro][frame]; empty with omega, and
+                                             //   for a gyro without a column here
   std::vector<size_t> source_frame;  // frame index in the file (first frame of a bin)
   // Per channel, V: the whitening σ of one entry (the rest trials binned alike) and
   // the σ the entry's noise actually has (differs from the whitening σ only for the
@@ -331,8 +350,9 @@ struct RefineData {
 
 // The data of the problem (header "Kinematic input", "Binning" and "Whitening"):
 // trials read, turned into kinematic inputs and binned, with the σ of their entries.
-// Errors: no session, channel lists differing between sessions, no rest trial, a trial
-// that cannot be read or lacks a channel, an so_motion trial without the SO reference
+// Errors: no session, channel lists differing between sessions, a session name or a
+// trial file given twice (header "Trials"), no rest trial, a trial that cannot be read
+// or lacks a required channel, an so_motion trial without the SO reference
 // needed for the marker model, bins so long that the rest trials hold fewer than 10 or
 // a trial none.
 StatusOr<RefineData> CollectRefineData(const std::vector<SessionManifest>& sessions,
@@ -391,7 +411,8 @@ struct RefineResult {
 };
 
 // The refinement of the header. Errors (one line): invalid options, the errors of
-// CollectRefineData, an init without some channel or position, a failed linear
+// CollectRefineData, a gyro in no mp or dp_dynamic trial and without a start value
+// (header "Trials"), an init without some channel or position, a failed linear
 // initialisation, a solver failure (no usable solution).
 StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
                               const std::optional<Calibration>& init,

@@ -351,9 +351,12 @@ StatusOr<Json> BuildReportData(const ReportInputs& in,
       names.push_back(a.channel);
       sigmas.push_back(data->acc_sigma_v[i]);
     }
+    // Gyro residuals only where the trial has that gyro's column (calib/refine.h
+    // "Trials": mp and so_motion trials may hold the accelerometers only).
     const bool gyros = !t.omega_rad_s.empty() && ng > 0;
     if (gyros) {
       for (size_t j = 0; j < ng; ++j) {
+        if (t.gyro_v[j].empty()) continue;
         const GyroscopeCalibration& g = *cal->FindGyroscope(data->gyroscopes[j]);
         std::vector<double> r(nf);
         for (size_t f = 0; f < nf; ++f)

@@ -31,14 +31,16 @@
 //                 y–z) of {H}.
 //   trials        per trial used by the refinement model (calib/refine.h
 //                 CollectRefineData: rest, dp_static holds, dp_dynamic and mp trimmed,
-//                 so_motion frames with a good pose; unbinned, raw gyro voltages), the residual model − V (mV) of
-//                 every channel over time, with the SPEC §3 models
-//                 (models/cost_functions.h) and the calibration's S, n, r and offsets:
-//                 the calibration's session_offsets of a session of that name when it
-//                 has them, else its top-level offsets (the summary says which); min/max
-//                 envelope decimation (report/decimate.h, `max_buckets`) and a histogram
-//                 per channel with the N(0, σ²) the noise alone would give (σ: the
-//                 channel's rest-trial noise, calib/refine.h "Whitening").
+//                 so_motion frames with a good pose; unbinned, raw gyro voltages), the
+//                 residual model − V (mV) of every channel over time (a gyro only in the
+//                 trials that have its column: mp and so_motion trials may hold the
+//                 accelerometers only), with the SPEC §3 models (models/cost_functions.h)
+//                 and the calibration's S, n, r and offsets: the calibration's
+//                 session_offsets of a session of that name when it has them, else its
+//                 top-level offsets (the summary says which); min/max envelope decimation
+//                 (report/decimate.h, `max_buckets`) and a histogram per channel with the
+//                 N(0, σ²) the noise alone would give (σ: the channel's rest-trial noise,
+//                 calib/refine.h "Whitening").
 //   verification  with measured and reference kinematics (SPEC §5.5): helmet and
 //                 reference ω̇, a₀ − g, ω over time (decimated like the residuals), and
 //                 the error helmet − reference after the verification's low-pass over
@@ -51,7 +53,8 @@
 // a nominal calibration that cannot be read or lacks a channel, a session whose helmet
 // and the calibration have different channels ("... lacks channel acc_21 ..."), sessions
 // of different helmets, only one of measured/reference, kinematics that cannot be read or
-// compared, and the errors of CollectRefineData.
+// compared, and the errors of CollectRefineData (among them one trial file under two
+// entries of the sessions given, calib/refine.h "Trials").
 //
 // Example usage:
 //   ReportInputs in;

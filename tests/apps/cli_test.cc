@@ -356,6 +356,84 @@ TEST_F(CommandLine, RefineRigFlagsReachTheOutputAndExcludeEachOther) {
   EXPECT_NE(json.find("\"joint\""), std::string::npos);
 }
 
+// The first line of a CSV that is not a '#' comment: its column names.
+std::string CsvHeader(const std::string& path) {
+  std::stringstream in(ReadFile(path));
+  std::string line;
+  while (std::getline(in, line) && !line.empty() && line[0] == '#') {
+  }
+  return line;
+}
+
+// `simulate --accelerometer_only_sessions`: those sessions' mp and so_motion trials are
+// written without gyro columns; bad lists are refused in one line, nothing written.
+// refine and report then run on such a campaign (issue 9: they stopped on "mp_x.csv:
+// missing channel column `gyro_1`"), and refuse the same trials under a second session
+// name (a manifest copied and renamed), naming both entries, writing nothing.
+TEST(Cli, AccelerometerOnlySessionsAndRepeatedTrials) {
+  const std::string bad = FreshDir("cli_acc_only_bad") + "/campaign";
+  for (const char* list : {"3", "x", "2,", "0", "2,2"}) {
+    const auto r =
+        RunShct("simulate --quiet --sessions=2 --accelerometer_only_sessions=" +
+                std::string(list) + " --out=" + bad);
+    EXPECT_NE(r.exit_code, 0) << list;
+    EXPECT_NE(r.err.find("accelerometer_only_sessions"), std::string::npos) << r.err;
+    EXPECT_EQ(Lines(r.err), 1) << r.err;
+    EXPECT_FALSE(FileExists(bad)) << list;
+  }
+  const auto help = RunShct("simulate --help");
+  EXPECT_NE(help.out.find("--accelerometer_only_sessions"), std::string::npos)
+      << help.out;
+
+  const std::string dir = FreshDir("cli_acc_only");
+  auto r = RunShct(
+      "simulate --quiet --seed=8 --duration_scale=0.1 --sessions=2 "
+      "--accelerometer_only_sessions=2 --out=" +
+      dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* f :
+       {"session_2/mp_x.csv", "session_2/mp_y.csv", "session_2/so_motion.csv"}) {
+    const std::string header = CsvHeader(dir + "/" + f);
+    EXPECT_NE(header.find("acc_20"), std::string::npos) << f << ": " << header;
+    EXPECT_EQ(header.find("gyro_"), std::string::npos) << f << ": " << header;
+  }
+  for (const char* f :
+       {"mp_x.csv", "so_motion.csv", "session_2/dp_dynamic.csv", "session_2/rest.csv"})
+    EXPECT_NE(CsvHeader(dir + "/" + f).find("gyro_3"), std::string::npos) << f;
+
+  const std::string sessions =
+      " --session=" + dir + "/session.yaml," + dir + "/session_2/session.yaml";
+  r = RunShct("refine --quiet" + sessions + " --out=" + dir + "/refined.json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  StatusOr<Calibration> c = ReadCalibrationJson(dir + "/refined.json");
+  ASSERT_TRUE(c.ok()) << c.status().message();
+  for (const GyroscopeCalibration& g : c->gyroscopes) EXPECT_TRUE(g.std) << g.channel;
+  r = RunShct("report --quiet" + sessions + " --calibration=" + dir +
+              "/refined.json --out=" + dir + "/report.html");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+
+  std::string yaml = ReadFile(dir + "/session_2/session.yaml");
+  const std::string name = "session: session_2";
+  ASSERT_NE(yaml.find(name), std::string::npos);
+  yaml.replace(yaml.find(name), name.size(), "session: session_2_again");
+  std::ofstream(dir + "/session_2/again.yaml") << yaml;
+  const std::string twice =
+      " --session=" + dir + "/session_2/session.yaml," + dir + "/session_2/again.yaml";
+  for (const std::string& cmd : {"refine" + twice + " --out=" + dir + "/twice.json",
+                                 "report" + twice + " --calibration=" + dir +
+                                     "/refined.json --out=" + dir + "/twice.html"}) {
+    r = RunShct(cmd);
+    EXPECT_NE(r.exit_code, 0) << cmd;
+    EXPECT_EQ(Lines(r.err), 1) << r.err;
+    for (const char* part : {"again.yaml:", "\"session_2_again\"", "\"session_2\"",
+                             "same file", "counted twice"})
+      EXPECT_NE(r.err.find(part), std::string::npos) << part << ": " << r.err;
+  }
+  EXPECT_FALSE(FileExists(dir + "/twice.json"));
+  EXPECT_FALSE(FileExists(dir + "/twice.html"));
+  std::filesystem::remove_all(dir);
+}
+
 TEST(Cli, InspectOfMissingManifestNamesIt) {
   const auto r = RunShct("inspect --session=/nonexistent/s.yaml");
   EXPECT_NE(r.exit_code, 0);

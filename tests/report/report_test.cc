@@ -8,6 +8,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "io/calibration_json.h"
 #include "io/kinematics_csv.h"
@@ -293,6 +294,63 @@ TEST_F(ReportOnCampaign, ACalibrationOfAnotherHelmetIsRefusedAndNothingWritten) 
   half.measured_path = *dir_ + "/dp_verify_truth.csv";
   EXPECT_FALSE(WriteReport(half, ReportOptions(), out, nullptr, nullptr).ok());
   EXPECT_FALSE(std::filesystem::exists(out));
+}
+
+// SPEC §5.1: a trial holds only the columns its rig produced. A second session whose
+// mp and so_motion trials have no gyro columns (today's main stopped on "mp_x.csv:
+// missing channel column `gyro_1`"): the report is built, those trials show the
+// accelerometers' residuals only, every other trial all 23 channels, and the gyro
+// statistics count only the values that exist. The same trial files under a second
+// session name are refused, naming both entries, and nothing is written.
+TEST(Report, TrialsWithoutGyroColumnsAndRepeatedTrials) {
+  const std::string dir =
+      ::testing::TempDir() + "/shct_report_acc_only_" + std::to_string(::getpid());
+  std::filesystem::remove_all(dir);
+  sim::CampaignOptions o;
+  o.seed = 13;
+  o.duration_scale = 0.1;
+  o.sessions = 2;
+  o.accelerometer_only_sessions = {2};
+  ASSERT_TRUE(sim::SimulateCampaign(o, dir, nullptr).ok());
+  ReportInputs in;
+  in.session_paths = {dir + "/session.yaml", dir + "/session_2/session.yaml"};
+  in.calibration_path = dir + "/truth.json";
+  StatusOr<Json> data = BuildReportData(in, ReportOptions(), nullptr);
+  ASSERT_TRUE(data.ok()) << data.status().message();
+  size_t gyro_values = 0, accelerometer_only = 0;
+  for (const Json& t : (*data)["trials"]) {
+    const std::string kind = t["kind"], session = t["session"];
+    size_t gyros = 0;
+    for (const Json& c : t["channels"])
+      gyros += c["name"].get<std::string>().rfind("gyro_", 0) == 0;
+    const bool without = session == "session_2" && (kind == "mp" || kind == "so_motion");
+    // so_motion never has gyro rows (calib/refine.h: ω from marker poses is too noisy).
+    const size_t want_gyros = without || kind == "so_motion" ? 0 : 3;
+    EXPECT_EQ(gyros, want_gyros) << session << " " << t["file"];
+    EXPECT_EQ(t["channels"].size(), 20 + want_gyros) << session << " " << t["file"];
+    gyro_values += gyros * t["frames"].get<size_t>();
+    accelerometer_only += without;
+  }
+  EXPECT_EQ(accelerometer_only, 3u);  // session_2: so_motion, mp_x, mp_y
+  EXPECT_EQ((*data)["summary"]["residual_rms"]["gyroscope_values"].get<size_t>(),
+            gyro_values);
+
+  std::stringstream text;
+  text << std::ifstream(dir + "/session.yaml").rdbuf();
+  std::string yaml = text.str();
+  const std::string name = "session: session_1";
+  ASSERT_NE(yaml.find(name), std::string::npos);
+  yaml.replace(yaml.find(name), name.size(), "session: again");
+  std::ofstream(dir + "/again.yaml") << yaml;
+  in.session_paths = {dir + "/session.yaml", dir + "/again.yaml"};
+  const std::string out = dir + "/refused.html";
+  const Status s = WriteReport(in, ReportOptions(), out, nullptr, nullptr);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("same file"), std::string::npos) << s.message();
+  EXPECT_NE(s.message().find("\"again\""), std::string::npos) << s.message();
+  EXPECT_NE(s.message().find("\"session_1\""), std::string::npos) << s.message();
+  EXPECT_FALSE(std::filesystem::exists(out));
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace
