@@ -118,12 +118,15 @@ const std::vector<Command>& Commands() {
        {"session", "trial", "helmet", "rig", "quiet"}, RunInspect, true},
       {"demo", "simulate + the whole pipeline, prints a comparison with the truth",
        "shct demo [--out=DIR] [--seed=N]\n\n"
-       "Simulates the default campaign (into a temporary folder unless --out), runs "
-       "SO, MP, DP, gyro, save-cluster, kinematics, dp-reference and verify, and "
-       "prints each method's errors against the simulator's truth and the RMSE table, "
-       "then the joint refinement: linear vs refined errors with their σ; writes "
-       "out/report.html (`shct report` of the refined calibration, verified on "
-       "dp_verify) and prints its path.",
+       "Simulates the default campaign (into a temporary folder unless --out): two "
+       "sessions, their trials half as long as --duration_scale says (together the "
+       "frames of one full session), the second with accelerometer-only mp and "
+       "so_motion trials (no gyro columns, as many labs record them). Runs SO, MP, DP, gyro, save-cluster, "
+       "kinematics, dp-reference and verify on session 1, and prints each method's "
+       "errors against the simulator's truth and the RMSE table, then the joint "
+       "refinement over both sessions: linear vs refined errors with their σ; writes "
+       "out/report.html (`shct report` of the refined calibration over both sessions, "
+       "verified on dp_verify) and prints its path.",
        {"out", "seed", "duration_scale", "quiet"}, RunDemo, true},
   };
   return kCommands;

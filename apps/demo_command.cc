@@ -1,5 +1,11 @@
 // shct demo: simulate the default campaign, run the whole linear pipeline on it and
 // compare every estimate with the simulator's truth.
+//
+// The campaign has two sessions (days, offsets drifted), the second recorded as many
+// labs do: its mp and so_motion trials hold the accelerometers only (no gyro columns,
+// sim::CampaignOptions::accelerometer_only_sessions), so that this path of the data
+// contract (SPEC §5.1) runs every time. The linear pipeline runs on session 1; the
+// refinement and the report on both.
 
 #include <cstdio>
 #include <cstdlib>
@@ -20,6 +26,38 @@
 #include "sim/campaign.h"
 
 namespace shct::apps {
+namespace {
+
+// The demo's trials are this fraction of --duration_scale's (see RunDemo).
+constexpr double kDemoDurationScale = 0.5;
+
+// `truth` with the top-level offsets of `session` (truth.json's top level is the last
+// session's, SPEC §5.4), to compare a calibration of that session alone.
+Calibration TruthOfSession(Calibration truth, const std::string& session) {
+  for (AccelerometerCalibration& a : truth.accelerometers)
+    a.offset = truth.SessionOffset(session, a.channel).value_or(a.offset);
+  for (GyroscopeCalibration& g : truth.gyroscopes)
+    g.offset = truth.SessionOffset(session, g.channel).value_or(g.offset);
+  return truth;
+}
+
+// "session_1: mp_x.csv, ...; session_2: ..." — the trials a channel has rows in.
+std::string TrialsWithRows(const RefineResult& r, const std::string& channel) {
+  const std::vector<std::string> sessions =
+      r.calibration.provenance.value("sessions", std::vector<std::string>());
+  std::string out;
+  for (size_t k = 0; k < sessions.size(); ++k) {
+    std::string files;
+    for (const ResidualStats& st : r.residuals)
+      if (st.channel == channel && st.session == static_cast<int>(k))
+        files += (files.empty() ? "" : ", ") + st.file;
+    out +=
+        (out.empty() ? "" : "; ") + sessions[k] + ": " + (files.empty() ? "none" : files);
+  }
+  return out;
+}
+
+}  // namespace
 
 int RunDemo() {
   const char* kName = "demo";
@@ -38,9 +76,20 @@ int RunDemo() {
   StatusOr<sim::CampaignOptions> from_flags = CampaignOptionsFromFlags();
   if (!from_flags.ok()) return Fail(kName, from_flags.status().message());
   sim::CampaignOptions options = *from_flags;
+  options.sessions = 2;
+  options.accelerometer_only_sessions = {2};
+  // Two sessions of half-length trials hold the frames of one full-length session, so
+  // the demo's runtime stays that of the one-session demo (~4 s): the simulation,
+  // refinement and report scale with the frames. Every scaled duration stays above the
+  // simulator's floors (sim/campaign.h; so_motion 30 s × 0.5 = 15 s > 12 s).
+  options.duration_scale *= kDemoDurationScale;
   SHCT_CHECK_OPTIONS(kName, options);
-  std::printf("1. simulating the default campaign (seed %llu) into %s\n",
-              static_cast<unsigned long long>(options.seed), campaign_dir.c_str());
+  std::printf(
+      "1. simulating the default campaign (seed %llu) into %s: 2 sessions of trials "
+      "%.2g× the default durations, the second with accelerometer-only mp and "
+      "so_motion trials (no gyro columns)\n",
+      static_cast<unsigned long long>(options.seed), campaign_dir.c_str(),
+      options.duration_scale);
   // One meter for every step (null unless stderr is a terminal, apps/command.h).
   std::unique_ptr<ProgressMeter> progress = MakeProgressMeter();
   sim::CampaignSummary summary;
@@ -52,19 +101,26 @@ int RunDemo() {
   std::printf("   %zu trials, %zu values\n\n", summary.trials.size(), summary.values);
 
   const std::string session_path = campaign_dir + "/session.yaml";
+  const std::string session2_path = campaign_dir + "/session_2/session.yaml";
   StatusOr<SessionManifest> session = ReadSessionYaml(session_path);
   if (!session.ok()) return Fail(kName, session.status().message());
-  const SessionInspection inspection = InspectSession(*session);
-  std::printf("2. inspect: %s\n\n",
-              inspection.ok() ? "every trial valid" : "INVALID trials");
-  if (!inspection.ok()) {
-    std::cout << FormatInspection(inspection);
-    return Fail(kName, "the simulated campaign does not validate");
+  StatusOr<SessionManifest> session2 = ReadSessionYaml(session2_path);
+  if (!session2.ok()) return Fail(kName, session2.status().message());
+  for (const SessionManifest* m : {&*session, &*session2}) {
+    const SessionInspection inspection = InspectSession(*m);
+    std::printf("2. inspect %s: %s\n", m->session.c_str(),
+                inspection.ok() ? "every trial valid" : "INVALID trials");
+    if (!inspection.ok()) {
+      std::cout << FormatInspection(inspection);
+      return Fail(kName, "the simulated campaign does not validate");
+    }
   }
+  std::printf("\n");
 
-  std::printf("3. linear pipeline (SO, MP, DP, gyro, save-cluster, kinematics, "
-              "dp-reference, verify) into %s\n",
-              out_dir.c_str());
+  std::printf(
+      "3. linear pipeline (SO, MP, DP, gyro, save-cluster, kinematics, "
+      "dp-reference, verify) on %s into %s\n",
+      session->session.c_str(), out_dir.c_str());
   StatusOr<PipelineResult> r = RunLinearPipeline(session_path, out_dir, progress.get());
   if (!r.ok()) {
     progress.reset();
@@ -76,29 +132,32 @@ int RunDemo() {
     for (const Warning& w : r->warnings) std::printf("   warning: %s\n", w.message.c_str());
   }
 
+  // truth.json's top-level offsets are the last session's; the linear pipeline
+  // calibrates session 1's.
   const Calibration truth = sim::TrueCalibration(options);
+  const Calibration truth1 = TruthOfSession(truth, session->session);
   std::printf("\n4. errors against the simulator's truth (rms over channels; σ: mean "
               "reported 1-σ)\n");
   std::printf("   %s\n", FormatErrorSummary("SO accelerometers",
-                                            CompareAccelerometers(r->so, truth), true)
+                                            CompareAccelerometers(r->so, truth1), true)
                              .c_str());
   std::printf("   %s\n", FormatErrorSummary("MP accelerometers",
-                                            CompareAccelerometers(r->mp, truth), false)
+                                            CompareAccelerometers(r->mp, truth1), false)
                              .c_str());
   std::printf("   %s\n", FormatErrorSummary("DP accelerometers",
-                                            CompareAccelerometers(r->dp, truth), true)
+                                            CompareAccelerometers(r->dp, truth1), true)
                              .c_str());
-  std::printf("   %s\n",
-              FormatErrorSummary("DP gyroscopes", CompareGyroscopes(r->gyro, truth),
-                                 false)
-                  .c_str());
+  std::printf("   %s\n", FormatErrorSummary("DP gyroscopes",
+                                            CompareGyroscopes(r->gyro, truth1), false)
+                             .c_str());
   std::printf("\n5. verification on dp_verify (helmet vs encoder reference)\n%s\n",
               r->verification_table.c_str());
 
-  std::printf("6. joint refinement (Ceres, Huber loss) over every trial\n");
+  std::printf(
+      "6. joint refinement (Ceres, Huber loss) over every trial of both sessions\n");
   RefineOptions refine_options;
   refine_options.progress = progress.get();
-  std::vector<SessionManifest> sessions = {*session};
+  std::vector<SessionManifest> sessions = {*session, *session2};
   StatusOr<RefineResult> refined =
       Refine(sessions, std::nullopt, refine_options, nullptr);
   if (!refined.ok()) {
@@ -107,17 +166,25 @@ int RunDemo() {
   }
   s = WriteCalibrationJson(out_dir + "/helmet_refined.json", refined->calibration);
   if (!s.ok()) return Fail(kName, s.message());
-  std::printf("   solved in %.2f s (%d iterations); errors against truth, σ reported:\n",
-              refined->solve_seconds, refined->iterations);
+  if (!refined->calibration.gyroscopes.empty()) {
+    const std::string& g = refined->calibration.gyroscopes.front().channel;
+    std::printf("   gyro rows (e.g. %s) only from the trials with gyro columns: %s\n",
+                g.c_str(), TrialsWithRows(*refined, g).c_str());
+  }
+  std::printf(
+      "   solved in %.2f s (%d iterations); errors against truth, σ reported "
+      "(offsets: lin %s's, refined %s's, its top level):\n",
+      refined->solve_seconds, refined->iterations, session->session.c_str(),
+      session2->session.c_str());
   std::printf("   %s\n", FormatErrorSummary("DP accelerometers (lin)",
-                                            CompareAccelerometers(r->dp, truth), true)
+                                            CompareAccelerometers(r->dp, truth1), true)
                              .c_str());
   std::printf("   %s\n",
               FormatErrorSummary("refined accelerometers",
                                  CompareAccelerometers(refined->calibration, truth), true)
                   .c_str());
   std::printf("   %s\n", FormatErrorSummary("DP gyroscopes (lin)",
-                                            CompareGyroscopes(r->gyro, truth), false)
+                                            CompareGyroscopes(r->gyro, truth1), false)
                              .c_str());
   std::printf("   %s\n",
               FormatErrorSummary("refined gyroscopes",
@@ -140,7 +207,7 @@ int RunDemo() {
     return Fail(kName, s.message());
   }
   ReportInputs report_inputs;
-  report_inputs.session_paths = {session_path};
+  report_inputs.session_paths = {session_path, session2_path};
   report_inputs.calibration_path = out_dir + "/helmet_refined.json";
   report_inputs.measured_path = out_dir + "/K_helmet_refined.csv";
   report_inputs.reference_path = out_dir + "/K_reference.csv";
