@@ -124,7 +124,8 @@ const std::vector<Command>& Commands() {
        "differentiating each sensor's own world trajectory.",
        {"out", "seed", "sessions", "duration_scale", "mp_free_swing", "acc_noise_mv",
         "gyro_noise_mv", "marker_noise_mm", "encoder_resolution_deg", "adc_bits",
-        "marker_outlier_fraction", "acc_spike_fraction", "offset_drift_v", "quiet"},
+        "marker_outlier_fraction", "acc_spike_fraction", "offset_drift_v",
+        "accelerometer_only_sessions", "quiet"},
        RunSimulate, true},
       {"inspect", "validate a session (or one trial) and describe its trials",
        "shct inspect --session=S.yaml | --trial=T.csv [--helmet=H.yaml] [--rig=R.yaml]\n\n"
@@ -135,12 +136,15 @@ const std::vector<Command>& Commands() {
        RunInspect, true},
       {"demo", "simulate + the whole pipeline, prints a comparison with the truth",
        "shct demo [--out=DIR] [--seed=N]\n\n"
-       "Simulates the default campaign (into a temporary folder unless --out), runs "
-       "SO, MP, DP, gyro, save-cluster, kinematics, dp-reference and verify, and "
-       "prints each method's errors against the simulator's truth and the RMSE table, "
-       "then the joint refinement: linear vs refined errors with their σ; writes "
-       "out/report.html (`shct report` of the refined calibration, verified on "
-       "dp_verify) and prints its path.",
+       "Simulates the default campaign (into a temporary folder unless --out): two "
+       "sessions, their trials half as long as --duration_scale says (together the "
+       "frames of one full session), the second with accelerometer-only mp and "
+       "so_motion trials (no gyro columns, as many labs record them). Runs SO, MP, DP, gyro, save-cluster, "
+       "kinematics, dp-reference and verify on session 1, and prints each method's "
+       "errors against the simulator's truth and the RMSE table, then the joint "
+       "refinement over both sessions: linear vs refined errors with their σ; writes "
+       "out/report.html (`shct report` of the refined calibration over both sessions, "
+       "verified on dp_verify) and prints its path.",
        {"out", "seed", "duration_scale", "quiet"}, RunDemo, true},
   };
   return kCommands;
