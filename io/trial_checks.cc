@@ -41,12 +41,22 @@ std::string MarkerOf(const std::string& coordinate) {
 
 }  // namespace
 
-Status PlanColumns(const std::vector<std::string>& names,
+Status PlanColumns(const std::vector<std::string>& source_names,
                    const TrialReadOptions& options,
                    const std::vector<std::string>& where,
                    const std::string& header_where,
                    ColumnPlan* plan) {
   *plan = ColumnPlan();
+  // The name mapping (TrialReadOptions::column_labels): file label → project name.
+  std::vector<std::string> names = source_names;
+  if (!options.column_labels.empty()) {
+    std::unordered_map<std::string, std::string> ours;
+    for (const auto& [name, label] : options.column_labels) ours.emplace(label, name);
+    for (std::string& n : names) {
+      auto it = ours.find(n);
+      if (it != ours.end()) n = it->second;
+    }
+  }
   std::unordered_map<std::string, size_t> first_seen;
   for (size_t i = 0; i < names.size(); ++i) {
     if (names[i].empty())

@@ -35,7 +35,8 @@ struct ColumnPlan {
   int time = -1;                          // kept index of `t`
 };
 
-// Builds the plan for the source columns `names`. Errors (empty or duplicated name,
+// Builds the plan for the source columns `names`, renamed by options.column_labels
+// (a source column labelled as a mapping's value is planned under its key). Errors (empty or duplicated name,
 // missing `t`, missing required columns) are prefixed by where[i] (the location of
 // source column i) or by header_where for the file-level ones.
 Status PlanColumns(const std::vector<std::string>& names,

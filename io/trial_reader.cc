@@ -1,12 +1,14 @@
-// ReadTrial: the trial reader chosen by extension (SPEC §5.1); see io/trial_reader.h.
+// ReadTrial: the trial reader chosen by content or extension (SPEC §5.1); see
+// io/trial_reader.h.
 #include "io/trial_reader.h"
 
-#include <cctype>
 #include <cmath>
 
+#include "io/c3d_reader.h"
 #include "io/trial_checks.h"
 #include "io/trial_csv.h"
 #include "io/trial_mat.h"
+#include "io/trial_source.h"
 
 namespace shct {
 
@@ -31,17 +33,17 @@ Status ValidateTrialReadOptions(const TrialReadOptions& o) {
 StatusOr<Trial> ReadTrial(const std::string& path,
                           const TrialReadOptions& options,
                           Warnings* warnings) {
-  const size_t slash = path.find_last_of('/');
-  const size_t dot = path.find_last_of('.');
-  std::string ext;
-  if (dot != std::string::npos && (slash == std::string::npos || dot > slash)) {
-    ext = path.substr(dot);
-    for (char& c : ext)
-      c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  StatusOr<TrialFormat> format = DetectTrialFormat(path);
+  if (!format.ok()) return format.status();
+  switch (*format) {
+    case TrialFormat::kCsv:
+      return ReadTrialCsv(path, options, warnings);
+    case TrialFormat::kMat:
+      return ReadTrialMat(path, options, warnings);
+    case TrialFormat::kC3d:
+      return ReadTrialC3d(path, options, warnings);
   }
-  if (ext == ".csv") return ReadTrialCsv(path, options, warnings);
-  if (ext == ".mat") return ReadTrialMat(path, options, warnings);
-  return InputError(path, "expected a trial file ending in .csv or .mat");
+  return InputError(path, "unknown trial format");
 }
 
 }  // namespace shct

@@ -1,6 +1,6 @@
 #pragma once
-// Reading trial files (SPEC §5.1): the options shared by the CSV and .mat readers, and
-// ReadTrial, which picks the reader by the file's extension (.csv or .mat, any case).
+// Reading trial files (SPEC §5.1): the options shared by the CSV, .mat and C3D readers,
+// and ReadTrial, which picks the reader by the file's content (io/trial_source.h).
 //
 // Example usage:
 //   TrialReadOptions options;
@@ -28,6 +28,7 @@
 // Trial::sample_rate_hz = 1 / mean interval = (frames − 1) / (t_last − t_first).
 
 #include <limits>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -47,6 +48,11 @@ struct TrialReadOptions {
   // Whether skipped columns are reported. Off for readers that want a few columns of a
   // richer trial (dp-reference reads only t and the encoders of a dp_verify trial).
   bool warn_ignored_columns = true;
+  // The file's name of a column, by the project's name (SPEC §5.1 mapping from the
+  // manifest or helmet file): {"acc_1", "Voltage.1"}, {"H1_x", "helmet:H1_x"}. A
+  // source column so named is read under the key (classified, required, kept and
+  // reported by that name); unmapped columns keep their own name. Every format.
+  std::map<std::string, std::string> column_labels;
   // Columns that must be finite even though their names look like marker coordinates
   // (e.g. the kinematics columns `wdot_x`, `a_x`, ... of SPEC §5.5).
   std::vector<std::string> finite_columns;
@@ -65,8 +71,10 @@ struct TrialReadOptions {
 // The options themselves, checked once (negative tolerance, rails the wrong way...).
 Status ValidateTrialReadOptions(const TrialReadOptions& options);
 
-// By extension: `.csv` → ReadTrialCsv, `.mat` → ReadTrialMat (trial_csv.h,
-// trial_mat.h). `warnings` may be null (warnings are then dropped).
+// The reader chosen by the file's content where it has a signature (C3D, MAT v5/v7/
+// v7.3), else by extension (`.csv`, `.mat`, `.c3d`, any case): ReadTrialCsv,
+// ReadTrialMat, ReadTrialC3d (io/trial_source.h DetectTrialFormat). `warnings` may be
+// null (warnings are then dropped).
 StatusOr<Trial> ReadTrial(const std::string& path,
                           const TrialReadOptions& options,
                           Warnings* warnings);

@@ -513,7 +513,9 @@ TEST(TrialCsvTest, ReadTrialPicksTheReaderByExtension) {
   EXPECT_THAT(t->Column("acc_1"), ElementsAre(1.0, 2.0));
   const std::string txt = WriteTemp("t,acc_1\n0,1\n1,2\n", ".txt");
   EXPECT_EQ(ReadTrial(txt, {}, &w).status().message(),
-            txt + ": expected a trial file ending in .csv or .mat");
+            txt +
+                ": expected a trial file: CSV (.csv), MATLAB (.mat) or C3D (.c3d, or any "
+                "file with the C3D signature)");
 }
 
 // ---------------------------------------------------------------------------------
