@@ -17,6 +17,7 @@ int RunVerify();
 int RunRefine();
 int RunReport();
 int RunDemo();
+int RunConvert();
 
 const std::vector<Command>& Commands() {
   static const std::vector<Command> kCommands = {
@@ -115,6 +116,15 @@ const std::vector<Command>& Commands() {
        "Reads every trial without calibrating anything; exits non-zero listing every "
        "problem if anything is invalid.",
        {"session", "trial", "helmet", "rig", "quiet"}, RunInspect, true},
+      {"convert", "any trial (C3D, MATLAB .mat, CSV) as the SPEC CSV",
+       "shct convert --trial=IN.(c3d|mat|csv) --out=OUT.csv\n\n"
+       "Reads the trial with the reader of its format (chosen by content, else "
+       "extension) and writes every column as SPEC §5.1 CSV. C3D: one table at the "
+       "analog rate (markers LABEL_x/_y/_z in mm, exact at their frames, linearly "
+       "interpolated between, gaps kept), analog channels under their labels in V (a "
+       "non-voltage unit is carried unchanged and named in the header comments), t = 0 "
+       "at the file's first frame.",
+       {"trial", "out", "quiet"}, RunConvert, true},
       {"demo", "simulate + the whole pipeline, prints a comparison with the truth",
        "shct demo [--out=DIR] [--seed=N]\n\n"
        "Simulates the default campaign (into a temporary folder unless --out), runs "

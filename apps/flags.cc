@@ -10,8 +10,8 @@ DEFINE_bool(quiet, false, "no progress or chatter on stderr (errors are still pr
 
 // inspect
 DEFINE_string(trial, "",
-              "trial file (.csv or .mat): the test trial (kinematics, dp-reference) or "
-              "a lone trial to validate (inspect)");
+              "trial file (.csv, .mat or .c3d): the test trial (kinematics, "
+              "dp-reference), a lone trial to validate (inspect) or to convert");
 DEFINE_string(helmet, "", "helmet description (YAML, SPEC §5.2), optional with --trial");
 DEFINE_string(rig, "", "rig description (YAML, SPEC §5.3), optional with --trial");
 

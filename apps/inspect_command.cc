@@ -30,18 +30,20 @@ int RunInspect() {
     inspection = InspectSession(*session, progress.get());
   } else {
     std::vector<std::string> required = {"t"};
+    std::map<std::string, std::string> labels;
     if (!FLAGS_helmet.empty()) {
       StatusOr<HelmetDescription> helmet = ReadHelmetYaml(FLAGS_helmet);
       if (!helmet.ok()) return Fail(kName, helmet.status().message());
       required.insert(required.end(), helmet->accelerometers.begin(),
                       helmet->accelerometers.end());
+      labels = ColumnLabels(*helmet, SessionManifest());
     }
     if (!FLAGS_rig.empty()) {
       StatusOr<RigDescription> rig = ReadRigYaml(FLAGS_rig);
       if (!rig.ok()) return Fail(kName, rig.status().message());
       for (const auto& j : rig->joints) required.push_back(j.encoder);
     }
-    TrialInspection t = InspectTrial(FLAGS_trial, required, progress.get());
+    TrialInspection t = InspectTrial(FLAGS_trial, required, progress.get(), labels);
     if (!t.ok) inspection.problems.push_back(t.error);
     inspection.trials.push_back(std::move(t));
   }

@@ -7,6 +7,8 @@
 #include <sstream>
 
 #include "core/trial.h"
+#include "io/c3d_reader.h"
+#include "io/trial_source.h"
 
 namespace shct {
 namespace {
@@ -48,8 +50,7 @@ std::string CanCalibrate(const TrialEntry& e, const SessionManifest& s) {
   return "";
 }
 
-void Describe(const Trial& trial, const TrialReadOptions& options,
-              TrialInspection* out) {
+void Describe(const Trial& trial, const TrialReadOptions& options, TrialInspection* out) {
   out->frames = trial.frames();
   out->rate_hz = trial.sample_rate_hz;
   const std::vector<double>& t = trial.Column("t");
@@ -89,6 +90,14 @@ void Describe(const Trial& trial, const TrialReadOptions& options,
   out->markers = static_cast<int>(trial.MarkerNames().size());
   out->marker_gap_percent =
       marker_samples ? 100.0 * static_cast<double>(gaps) / marker_samples : 0.0;
+}
+
+// C3D files get their own description (C3dDescription).
+void AddFormatDetails(const std::string& path, TrialInspection* out) {
+  StatusOr<TrialFormat> format = DetectTrialFormat(path);
+  if (!format.ok() || *format != TrialFormat::kC3d) return;
+  StatusOr<C3dDescription> d = DescribeC3d(path);
+  if (d.ok()) out->details = FormatC3dDescription(*d);
 }
 
 }  // namespace
@@ -145,12 +154,28 @@ TrialReadOptions TrialOptionsFor(const SessionManifest& s, const TrialEntry& e) 
   std::set<std::string> seen;
   for (const auto& w : wanted)
     if (seen.insert(w).second) o.wanted_columns.push_back(w);
+  o.column_labels = ColumnLabels(h, s);
   return o;
+}
+
+std::map<std::string, std::string> ColumnLabels(const HelmetDescription& h,
+                                                const SessionManifest& s) {
+  std::map<std::string, std::string> labels;
+  // The helmet's first, then the session's (which override them).
+  for (const auto* list : {&h.channel_labels, &s.channel_labels})
+    for (const auto& [name, label] : *list) labels[name] = label;
+  for (const auto* list : {&h.marker_labels, &s.marker_labels}) {
+    for (const auto& [name, label] : *list) {
+      for (const char* c : {"_x", "_y", "_z"}) labels[name + c] = label + c;
+    }
+  }
+  return labels;
 }
 
 TrialInspection InspectTrial(const std::string& path,
                              const std::vector<std::string>& required,
-                             ProgressMeter* progress) {
+                             ProgressMeter* progress,
+                             const std::map<std::string, std::string>& column_labels) {
   TrialInspection out;
   out.file = path;
   out.kind = "trial";
@@ -158,6 +183,7 @@ TrialInspection InspectTrial(const std::string& path,
   TrialReadOptions options;
   options.required_columns = required;
   options.progress = progress;
+  options.column_labels = column_labels;
   StatusOr<Trial> trial = ReadTrial(path, options, &out.warnings);
   if (!trial.ok()) {
     out.error = trial.status().message();
@@ -165,6 +191,7 @@ TrialInspection InspectTrial(const std::string& path,
   }
   out.ok = true;
   Describe(*trial, options, &out);
+  AddFormatDetails(path, &out);
   return out;
 }
 
@@ -185,6 +212,7 @@ SessionInspection InspectSession(const SessionManifest& session,
     } else {
       ti.ok = true;
       Describe(*trial, options, &ti);
+      AddFormatDetails(e.file_path, &ti);
     }
     out.trials.push_back(std::move(ti));
   }
@@ -213,6 +241,7 @@ std::string FormatInspection(const SessionInspection& in) {
       os << buf;
     }
     os << "  calibrates: " << t.can_calibrate << "\n";
+    os << t.details;
     for (const Warning& w : t.warnings) os << "  warning: " << w.message << "\n";
     os << "\n";
   }

@@ -3,6 +3,7 @@
 // calibrating anything, and describes each trial (frames, rate, channels, marker gaps,
 // saturation, encoder ranges, and what the trial can calibrate).
 
+#include <map>
 #include <string>
 #include <utility>
 #include <vector>
@@ -14,10 +15,10 @@
 namespace shct {
 
 struct TrialInspection {
-  std::string file;        // path as resolved
-  std::string kind;        // trial kind name, or "trial" for a lone --trial
-  bool ok = false;         // read and validated
-  std::string error;       // when !ok: the reader's one-line message
+  std::string file;   // path as resolved
+  std::string kind;   // trial kind name, or "trial" for a lone --trial
+  bool ok = false;    // read and validated
+  std::string error;  // when !ok: the reader's one-line message
   size_t frames = 0;
   double rate_hz = 0.0;
   double duration_s = 0.0;
@@ -26,6 +27,9 @@ struct TrialInspection {
   size_t saturated_samples = 0;     // acc_/gyro_ samples within the rail margin
   std::vector<std::pair<std::string, std::pair<double, double>>> encoder_ranges_deg;
   std::string can_calibrate;  // what this trial is used for
+  // Format-specific lines (C3D: vendor, processor, storage, rates, frames, every point
+  // with its gap fraction, every analog channel with its unit); empty for CSV/.mat.
+  std::string details;
   Warnings warnings;
 };
 
@@ -40,16 +44,25 @@ std::vector<std::string> RequiredColumns(const SessionManifest& session,
                                          const TrialEntry& entry);
 // The reader options for a session trial: required columns, and every column the
 // helmet/rig knows of as wanted (the rest is reported as ignored).
+// Their column_labels are ColumnLabels(helmet, session).
 TrialReadOptions TrialOptionsFor(const SessionManifest& session, const TrialEntry& entry);
+// The name mapping of a session's trials (TrialReadOptions::column_labels): the
+// helmet's channel and marker labels, overridden by the manifest's; a marker H1 →
+// "helmet:H1" maps H1_x → "helmet:H1_x" and so on.
+std::map<std::string, std::string> ColumnLabels(const HelmetDescription& helmet,
+                                                const SessionManifest& session);
 
 // Reads and validates every trial of the manifest (keeps going after a failure so that
 // every problem is listed). `progress` (may be null) shows the reading of each trial.
 SessionInspection InspectSession(const SessionManifest& session,
                                  ProgressMeter* progress = nullptr);
 // A lone trial file; `required` columns may be empty.
-TrialInspection InspectTrial(const std::string& path,
-                             const std::vector<std::string>& required,
-                             ProgressMeter* progress = nullptr);
+// `column_labels`: the name mapping (e.g. ColumnLabels of a --helmet).
+TrialInspection InspectTrial(
+    const std::string& path,
+    const std::vector<std::string>& required,
+    ProgressMeter* progress = nullptr,
+    const std::map<std::string, std::string>& column_labels = {});
 
 // The human-readable table (one block per trial), for stdout.
 std::string FormatInspection(const SessionInspection& inspection);

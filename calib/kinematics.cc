@@ -2,7 +2,6 @@
 #include "calib/kinematics.h"
 
 #include <algorithm>
-#include <cctype>
 #include <cmath>
 #include <memory>
 #include <sstream>
@@ -11,6 +10,7 @@
 #include "io/kinematics_csv.h"
 #include "io/trial_csv.h"
 #include "io/trial_reader.h"
+#include "io/trial_source.h"
 #include "models/geometry.h"
 
 namespace shct {
@@ -21,14 +21,6 @@ std::string Num(double v) {
   s.precision(4);
   s << v;
   return s.str();
-}
-
-bool EndsWithMat(const std::string& path) {
-  if (path.size() < 4) return false;
-  std::string ext = path.substr(path.size() - 4);
-  for (char& ch : ext)
-    ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
-  return ext == ".mat";
 }
 
 // Every channel of the calibration, accelerometers first.
@@ -254,34 +246,23 @@ Status ComputeKinematicsFile(const Calibration& c,
     done += end - begin;
   };
 
-  if (EndsWithMat(trial_path)) {
-    StatusOr<Trial> trial = ReadTrial(trial_path, options, w);
-    if (!trial.ok()) return trial.status();
-    const size_t frames = trial->frames();
-    if (progress != nullptr) progress->Start("kinematics", frames, "frames");
-    for (size_t begin = 0; begin < frames; begin += kKinematicsChunkFrames) {
-      process(*trial, begin, std::min(frames, begin + kKinematicsChunkFrames));
-      if (progress != nullptr) progress->Update(done);
+  // Any trial format (io/trial_source.h): CSV and C3D stream in chunks, .mat is held.
+  StatusOr<std::unique_ptr<TrialSource>> source = OpenTrialSource(trial_path, options);
+  if (!source.ok()) return source.status();
+  if (progress != nullptr)
+    progress->Start("kinematics", (*source)->EstimatedFrames(), "frames");
+  Trial chunk;
+  for (;;) {
+    StatusOr<size_t> frames = (*source)->Next(kKinematicsChunkFrames, &chunk);
+    if (!frames.ok()) return frames.status();
+    if (*frames == 0) break;
+    process(chunk, 0, *frames);
+    if (progress != nullptr) {
+      progress->SetTotal((*source)->EstimatedFrames());
+      progress->Update(done);
     }
-  } else {
-    StatusOr<std::unique_ptr<TrialCsvStream>> stream =
-        TrialCsvStream::Open(trial_path, options);
-    if (!stream.ok()) return stream.status();
-    if (progress != nullptr)
-      progress->Start("kinematics", (*stream)->EstimatedFrames(), "frames");
-    Trial chunk;
-    for (;;) {
-      StatusOr<size_t> frames = (*stream)->Next(kKinematicsChunkFrames, &chunk);
-      if (!frames.ok()) return frames.status();
-      if (*frames == 0) break;
-      process(chunk, 0, *frames);
-      if (progress != nullptr) {
-        progress->SetTotal((*stream)->EstimatedFrames());
-        progress->Update(done);
-      }
-    }
-    for (Warning& warning : (*stream)->TakeWarnings()) w->push_back(std::move(warning));
   }
+  for (Warning& warning : (*source)->TakeWarnings()) w->push_back(std::move(warning));
   if (progress != nullptr) {
     progress->SetTotal(done);  // the estimate becomes the count
     progress->Finish();

@@ -54,6 +54,9 @@ struct SessionManifest {
   HelmetDescription helmet_description;
   double gravity_mm_s2 = kDefaultGravityMmS2;
   std::vector<TrialEntry> trials;
+  // Name mappings of this session's trial files (SPEC §5.1), over the helmet's
+  // (core/helmet.h): `channels: {acc_1: "Voltage.1"}`, `markers: {H1: "helmet:H1"}`.
+  std::vector<std::pair<std::string, std::string>> channel_labels, marker_labels;
 
   // All trials of one kind, in manifest order.
   std::vector<const TrialEntry*> TrialsOfKind(TrialKind kind) const;

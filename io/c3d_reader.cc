@@ -155,28 +155,32 @@ class C3dParser {
   Status BuildPlan();
   // Decodes point frame `frame` into points (kept coordinates, NaN when invalid) and
   // analog (analog_per_frame × kept channels).
-  Status DecodeFrame(size_t frame, std::vector<double>* points,
+  Status DecodeFrame(size_t frame,
+                     std::vector<double>* points,
                      std::vector<double>* analog);
   Status Fail(const Status& s) {
     failed_ = s;
     return s;
   }
-  std::vector<double> Continued(const std::string& group, const std::string& name,
-                                size_t n, double fill) const;
+  std::vector<double> Continued(const std::string& group,
+                                const std::string& name,
+                                size_t n,
+                                double fill) const;
   std::vector<std::string> ContinuedStrings(const std::string& group,
-                                            const std::string& name, size_t n) const;
+                                            const std::string& name,
+                                            size_t n) const;
 
   std::unique_ptr<ByteSource> source_;
   std::string file_;
   TrialReadOptions options_;
   bool analog_unsigned_ = false;
-  double int_point_scale_ = 1.0;  // mm per count is this × unit factor
+  double int_point_scale_ = 1.0;     // mm per count is this × unit factor
   std::vector<double> point_to_mm_;  // per point
   // Kept columns: per point coordinate / analog channel, its kept index or −1.
-  std::vector<int> point_kept_;   // 3 per point
-  std::vector<int> analog_kept_;  // per channel
-  std::vector<size_t> kept_points_;   // points with at least one kept coordinate
-  std::vector<size_t> kept_analog_;   // channels kept
+  std::vector<int> point_kept_;      // 3 per point
+  std::vector<int> analog_kept_;     // per channel
+  std::vector<size_t> kept_points_;  // points with at least one kept coordinate
+  std::vector<size_t> kept_analog_;  // channels kept
   std::vector<uint8_t> buffer_;
   size_t buffer_first_ = 0, buffer_frames_ = 0;  // frames held in buffer_
   // Rows are emitted for frame cur_ once frame cur_ + 1 is decoded.
@@ -192,7 +196,8 @@ class C3dParser {
 };
 
 std::vector<double> C3dParser::Continued(const std::string& group,
-                                         const std::string& name, size_t n,
+                                         const std::string& name,
+                                         size_t n,
                                          double fill) const {
   std::vector<double> out;
   for (int k = 1; out.size() < n; ++k) {
@@ -229,7 +234,8 @@ Status C3dParser::ParseHeader() {
   const size_t size = source_->size();
   uint8_t h[kBlockBytes];
   if (size < kBlockBytes || source_->Read(0, kBlockBytes, h) != kBlockBytes) {
-    return Status::Error(f + ": byte 0: expected a C3D header of 512 bytes, the file has " +
+    return Status::Error(f +
+                         ": byte 0: expected a C3D header of 512 bytes, the file has " +
                          std::to_string(size));
   }
   if (h[1] != c3d::kKey) {
@@ -238,8 +244,9 @@ Status C3dParser::ParseHeader() {
     return Status::Error(f + ": byte 1: expected the C3D key 0x50, found " + hex);
   }
   if (h[0] < 2) {
-    return Status::Error(f + ": byte 0: expected the parameter section's block (≥ 2), found " +
-                         std::to_string(h[0]));
+    return Status::Error(
+        f + ": byte 0: expected the parameter section's block (≥ 2), found " +
+        std::to_string(h[0]));
   }
   const size_t section = C3dParameterOffset(h);
   uint8_t sh[4];
@@ -284,8 +291,9 @@ Status C3dParser::ParseHeader() {
   }
   int_point_scale_ = std::fabs(info.point_scale);
   if (!info.float_storage && info.points > 0 && !(int_point_scale_ > 0.0)) {
-    return Status::Error(f + ": byte 12: integer storage needs a non-zero point scale "
-                             "(POINT:SCALE), found 0");
+    return Status::Error(f +
+                         ": byte 12: integer storage needs a non-zero point scale "
+                         "(POINT:SCALE), found 0");
   }
   const double used = number("POINT", "USED", static_cast<double>(info.points));
   if (static_cast<size_t>(used < 0 ? used + 65536 : used) != info.points) {
@@ -297,7 +305,8 @@ Status C3dParser::ParseHeader() {
   // Rates.
   info.point_rate_hz = number("POINT", "RATE", header_rate);
   if (!(info.point_rate_hz > 0.0) || !std::isfinite(info.point_rate_hz)) {
-    return Status::Error(where("POINT", "RATE") + ": expected a positive frame rate (Hz), found " +
+    return Status::Error(where("POINT", "RATE") +
+                         ": expected a positive frame rate (Hz), found " +
                          Num(info.point_rate_hz));
   }
   // Analog layout: analog_total samples per frame = channels × spf.
@@ -310,23 +319,24 @@ Status C3dParser::ParseHeader() {
     info.analog_channels = 0;
   } else {
     if (info.analog_channels == 0) {
-      return Status::Error(where("ANALOG", "USED") + ": 0 channels, but the header holds " +
+      return Status::Error(where("ANALOG", "USED") +
+                           ": 0 channels, but the header holds " +
                            std::to_string(analog_total) + " analog samples per frame");
     }
     if (spf == 0) spf = analog_total / info.analog_channels;
     if (spf * info.analog_channels != analog_total) {
-      return Status::Error(
-          where("ANALOG", "USED") + ": " + std::to_string(info.analog_channels) +
-          " channels do not divide the header's " + std::to_string(analog_total) +
-          " analog samples per frame");
+      return Status::Error(where("ANALOG", "USED") + ": " +
+                           std::to_string(info.analog_channels) +
+                           " channels do not divide the header's " +
+                           std::to_string(analog_total) + " analog samples per frame");
     }
     const double analog_rate = info.point_rate_hz * static_cast<double>(spf);
     const double declared = number("ANALOG", "RATE", analog_rate);
     // The rate parameters are 32-bit floats: 1e-5 relative covers their rounding.
     if (!(std::fabs(declared - analog_rate) <= 1e-5 * analog_rate)) {
       return Status::Error(where("ANALOG", "RATE") + ": " + Num(declared) +
-                           " Hz is not " + std::to_string(spf) +
-                           " samples per frame × " + Num(info.point_rate_hz) + " Hz");
+                           " Hz is not " + std::to_string(spf) + " samples per frame × " +
+                           Num(info.point_rate_hz) + " Hz");
     }
     info.analog_rate_hz = analog_rate;
   }
@@ -335,8 +345,10 @@ Status C3dParser::ParseHeader() {
   // Data section.
   if (data_block == 0) data_block = static_cast<size_t>(number("POINT", "DATA_START", 0));
   if (data_block < 2) {
-    return Status::Error(f + ": byte 16: expected the first block of the data section "
-                             "(≥ 2), found " + std::to_string(data_block));
+    return Status::Error(f +
+                         ": byte 16: expected the first block of the data section "
+                         "(≥ 2), found " +
+                         std::to_string(data_block));
   }
   info.data_offset = (data_block - 1) * kBlockBytes;
   if (info.data_offset < section + 4) {
@@ -391,7 +403,8 @@ Status C3dParser::ParseHeader() {
   info.point_labels = ContinuedStrings("POINT", "LABELS", info.points);
   for (size_t k = 0; k < info.points; ++k) {
     if (k >= info.point_labels.size()) info.point_labels.push_back("");
-    if (info.point_labels[k].empty()) info.point_labels[k] = "point_" + std::to_string(k + 1);
+    if (info.point_labels[k].empty())
+      info.point_labels[k] = "point_" + std::to_string(k + 1);
   }
   const std::vector<std::string> units = ContinuedStrings("POINT", "UNITS", info.points);
   point_to_mm_.resize(info.points);
@@ -405,15 +418,16 @@ Status C3dParser::ParseHeader() {
   info.analog_labels = ContinuedStrings("ANALOG", "LABELS", na);
   for (size_t k = 0; k < na; ++k) {
     if (k >= info.analog_labels.size()) info.analog_labels.push_back("");
-    if (info.analog_labels[k].empty()) info.analog_labels[k] = "analog_" + std::to_string(k + 1);
+    if (info.analog_labels[k].empty())
+      info.analog_labels[k] = "analog_" + std::to_string(k + 1);
   }
   std::vector<std::string> aunits = ContinuedStrings("ANALOG", "UNITS", na);
   const std::vector<double> scale = Continued("ANALOG", "SCALE", na, 1.0);
   const std::vector<double> offset = Continued("ANALOG", "OFFSET", na, 0.0);
   const double gen_scale = number("ANALOG", "GEN_SCALE", 1.0);
   if (!std::isfinite(gen_scale)) {
-    return Status::Error(where("ANALOG", "GEN_SCALE") + ": expected a finite scale, found " +
-                         Num(gen_scale));
+    return Status::Error(where("ANALOG", "GEN_SCALE") +
+                         ": expected a finite scale, found " + Num(gen_scale));
   }
   for (size_t k = 0; k < na; ++k) {
     std::string unit = k < aunits.size() ? aunits[k] : (aunits.empty() ? "V" : "");
@@ -421,14 +435,16 @@ Status C3dParser::ParseHeader() {
     info.analog_units.push_back(unit);
     info.analog_is_voltage.push_back(to_v > 0.0 ? 1 : 0);
     if (!std::isfinite(scale[k])) {
-      return Status::Error(where("ANALOG", "SCALE") + " element " + std::to_string(k + 1) +
-                           ": expected a finite scale, found " + Num(scale[k]));
+      return Status::Error(where("ANALOG", "SCALE") + " element " +
+                           std::to_string(k + 1) + ": expected a finite scale, found " +
+                           Num(scale[k]));
     }
     info.analog_gain.push_back(scale[k] * gen_scale * (to_v > 0.0 ? to_v : 1.0));
     info.analog_offset.push_back(offset[k]);
   }
   if (const Parameter* fmt = info.Find("ANALOG", "FORMAT")) {
-    analog_unsigned_ = !fmt->strings.empty() && Upper(Trim(fmt->strings[0])) == "UNSIGNED";
+    analog_unsigned_ =
+        !fmt->strings.empty() && Upper(Trim(fmt->strings[0])) == "UNSIGNED";
   }
   if (const Parameter* c = info.Find("MANUFACTURER", "COMPANY")) {
     if (!c->strings.empty()) info.manufacturer = c->strings[0];
@@ -445,7 +461,8 @@ Status C3dParser::BuildPlan() {
   for (size_t k = 0; k < info.points; ++k) {
     for (const char* c : {"_x", "_y", "_z"}) {
       names.push_back(info.point_labels[k] + c);
-      where.push_back(file_ + ": parameter POINT:LABELS element " + std::to_string(k + 1));
+      where.push_back(file_ + ": parameter POINT:LABELS element " +
+                      std::to_string(k + 1));
     }
   }
   for (size_t k = 0; k < info.analog_channels; ++k) {
@@ -533,8 +550,8 @@ Status C3dParser::DecodeFrame(size_t frame,
   if (count_gaps) {
     for (size_t k = 0; k < info.points; ++k) {
       const uint8_t* q = p + 4 * k * word;
-      const bool valid = fl ? c3d::GetFloat(q + 12, proc) >= 0.0f
-                            : c3d::GetInt16(q + 6, proc) >= 0;
+      const bool valid =
+          fl ? c3d::GetFloat(q + 12, proc) >= 0.0f : c3d::GetInt16(q + 6, proc) >= 0;
       if (!valid) ++invalid_frames[k];
     }
   }
@@ -547,7 +564,8 @@ Status C3dParser::DecodeFrame(size_t frame,
     if (fl) {
       const float r = c3d::GetFloat(q + 12, proc);
       valid = r >= 0.0f;  // negative residual word: invalid; NaN counts as invalid too
-      for (int c = 0; c < 3; ++c) xyz[c] = c3d::GetFloat(q + 4 * c, proc) * point_to_mm_[k];
+      for (int c = 0; c < 3; ++c)
+        xyz[c] = c3d::GetFloat(q + 4 * c, proc) * point_to_mm_[k];
     } else {
       valid = c3d::GetInt16(q + 6, proc) >= 0;
       const double s = int_point_scale_ * point_to_mm_[k];
@@ -577,13 +595,11 @@ Status C3dParser::DecodeFrame(size_t frame,
       }
       const double v = (raw - info.analog_offset[k]) * info.analog_gain[k];
       if (!std::isfinite(v)) {
-        return Status::Error(file_ + ": byte " +
-                             std::to_string(info.data_offset +
-                                            frame * info.frame_bytes +
-                                            (q - p)) +
-                             ": analog channel '" + info.analog_labels[k] + "' frame " +
-                             std::to_string(frame) + ": expected a finite sample, found " +
-                             Num(v));
+        return Status::Error(
+            file_ + ": byte " +
+            std::to_string(info.data_offset + frame * info.frame_bytes + (q - p)) +
+            ": analog channel '" + info.analog_labels[k] + "' frame " +
+            std::to_string(frame) + ": expected a finite sample, found " + Num(v));
       }
       (*analog)[s * ka + i] = v;
     }
@@ -673,13 +689,16 @@ StatusOr<size_t> C3dParser::Next(size_t max_rows, Trial* chunk) {
   for (size_t r = 0; r < emitted; ++r) {
     const size_t frame = rows_out_ + r;
     for (size_t c = 0; c < ncols; ++c) {
-      if (plan.rail[c] >= 0) trackers_->saturation[plan.rail[c]].Add(frame, chunk->columns[c][r]);
+      if (plan.rail[c] >= 0)
+        trackers_->saturation[plan.rail[c]].Add(frame, chunk->columns[c][r]);
     }
     if (!gap.empty()) {
       std::fill(gap.begin(), gap.end(), 0);
       for (size_t c = 0; c < ncols; ++c)
-        if (plan.marker[c] >= 0 && std::isnan(chunk->columns[c][r])) gap[plan.marker[c]] = 1;
-      for (size_t g = 0; g < gap.size(); ++g) trackers_->gaps[g].Add(frame, t[r], gap[g] != 0);
+        if (plan.marker[c] >= 0 && std::isnan(chunk->columns[c][r]))
+          gap[plan.marker[c]] = 1;
+      for (size_t g = 0; g < gap.size(); ++g)
+        trackers_->gaps[g].Add(frame, t[r], gap[g] != 0);
     }
   }
   rows_out_ += emitted;
@@ -822,11 +841,11 @@ std::string FormatC3dDescription(const C3dDescription& d) {
   const C3dInfo& i = d.info;
   std::string s;
   char buf[512];
-  std::snprintf(buf, sizeof buf, "  C3D %s%s, processor %s, %s storage (POINT:SCALE %s)\n",
-                i.manufacturer.empty() ? "(no MANUFACTURER)" : "from ",
-                i.manufacturer.c_str(), c3d::ProcessorName(i.processor),
-                i.float_storage ? "32-bit float" : "16-bit integer",
-                Num(i.point_scale).c_str());
+  std::snprintf(
+      buf, sizeof buf, "  C3D %s%s, processor %s, %s storage (POINT:SCALE %s)\n",
+      i.manufacturer.empty() ? "(no MANUFACTURER)" : "from ", i.manufacturer.c_str(),
+      c3d::ProcessorName(i.processor),
+      i.float_storage ? "32-bit float" : "16-bit integer", Num(i.point_scale).c_str());
   s += buf;
   std::snprintf(buf, sizeof buf,
                 "  points %zu at %s Hz, %zu frames (first frame %zu, %zu declared); "
@@ -837,8 +856,8 @@ std::string FormatC3dDescription(const C3dDescription& d) {
                 i.analog_channels ? i.analog_per_frame : size_t{0});
   s += buf;
   for (const C3dPointSummary& p : d.points) {
-    std::snprintf(buf, sizeof buf, "    point  %-32s %-3s gaps %5.1f %%\n", p.label.c_str(),
-                  p.unit.c_str(), 100.0 * p.gap_fraction);
+    std::snprintf(buf, sizeof buf, "    point  %-32s %-3s gaps %5.1f %%\n",
+                  p.label.c_str(), p.unit.c_str(), 100.0 * p.gap_fraction);
     s += buf;
   }
   for (size_t k = 0; k < i.analog_channels; ++k) {

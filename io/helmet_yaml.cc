@@ -54,6 +54,26 @@ bool IsUsableMarkerName(const std::string& name) {
   return !name.empty();
 }
 
+// Two names mapped to one label would read one file column twice.
+Status CheckLabelsUnique(
+    const std::string& file,
+    const MapFields& top,
+    const std::vector<std::pair<std::string, std::string>>& channels,
+    const std::vector<std::pair<std::string, std::string>>& markers) {
+  std::map<std::string, std::string> seen;
+  for (const auto* list : {&channels, &markers}) {
+    for (const auto& [name, label] : *list) {
+      auto [it, inserted] = seen.emplace(label, name);
+      if (!inserted) {
+        return FieldError(
+            file, top.self(),
+            "label '" + label + "' is mapped to both " + it->second + " and " + name);
+      }
+    }
+  }
+  return Status::Ok();
+}
+
 StatusOr<HelmetDescription> ParseImpl(std::string_view text, const std::string& file) {
   StatusOr<Field> doc = yaml_io::LoadDocument(text, file);
   if (!doc.ok()) return doc.status();
@@ -123,8 +143,16 @@ StatusOr<HelmetDescription> ParseImpl(std::string_view text, const std::string& 
 
   if (std::optional<Field> markers = top->Get("markers")) {
     std::vector<Field> elements;
-    SHCT_RETURN_IF_ERROR(
-        yaml_io::ToStringList(file, *markers, &helmet.markers, &elements));
+    if (markers->node.IsMap()) {  // {H1: "helmet:H1", ...}: names and their labels
+      SHCT_RETURN_IF_ERROR(
+          yaml_io::ToStringMap(file, *markers, &helmet.marker_labels, &elements));
+      helmet.markers.clear();
+      for (const auto& [name, label] : helmet.marker_labels)
+        helmet.markers.push_back(name);
+    } else {
+      SHCT_RETURN_IF_ERROR(
+          yaml_io::ToStringList(file, *markers, &helmet.markers, &elements));
+    }
     std::map<std::string, Field> seen;
     for (size_t i = 0; i < helmet.markers.size(); ++i) {
       const std::string& name = helmet.markers[i];
@@ -148,6 +176,21 @@ StatusOr<HelmetDescription> ParseImpl(std::string_view text, const std::string& 
                             std::to_string(helmet.markers.size()));
     }
   }
+  if (std::optional<Field> labels = top->Get("channels")) {
+    std::vector<Field> values;
+    SHCT_RETURN_IF_ERROR(
+        yaml_io::ToStringMap(file, *labels, &helmet.channel_labels, &values));
+    for (size_t i = 0; i < helmet.channel_labels.size(); ++i) {
+      if (channels.count(helmet.channel_labels[i].first) == 0) {
+        return FieldError(
+            file, values[i],
+            "channel '" + helmet.channel_labels[i].first +
+                "' is not one of the helmet's accelerometers or gyroscopes");
+      }
+    }
+  }
+  SHCT_RETURN_IF_ERROR(
+      CheckLabelsUnique(file, *top, helmet.channel_labels, helmet.marker_labels));
   return helmet;
 }
 
@@ -190,7 +233,15 @@ Status WriteHelmetYaml(const std::string& path, const HelmetDescription& helmet)
   }
   out << YAML::EndSeq;
   out << YAML::Key << "markers" << YAML::Value;
-  yaml_io::EmitStringList(out, helmet.markers);
+  if (helmet.marker_labels.empty()) {
+    yaml_io::EmitStringList(out, helmet.markers);
+  } else {
+    yaml_io::EmitStringMap(out, helmet.marker_labels);
+  }
+  if (!helmet.channel_labels.empty()) {
+    out << YAML::Key << "channels" << YAML::Value;
+    yaml_io::EmitStringMap(out, helmet.channel_labels);
+  }
   out << YAML::EndMap;
 
   StatusOr<std::string> text = yaml_io::EmittedText(path, out);

@@ -7,6 +7,7 @@
 #include <map>
 #include <system_error>
 
+#include "core/trial.h"
 #include "io/atomic_file.h"
 #include "io/helmet_yaml.h"
 #include "io/rig_yaml.h"
@@ -127,6 +128,26 @@ StatusOr<ParsedManifest> ParseStructure(const std::string& text,
     }
   }
 
+  // Name mappings (SPEC §5.1): our channel (acc_N, gyro_N, enc_N) or marker → the
+  // trial files' label.
+  if (std::optional<Field> labels = top->Get("channels")) {
+    std::vector<Field> values;
+    SHCT_RETURN_IF_ERROR(yaml_io::ToStringMap(file, *labels, &s.channel_labels, &values));
+    for (size_t i = 0; i < s.channel_labels.size(); ++i) {
+      const ColumnClass c = ClassifyColumn(s.channel_labels[i].first);
+      if (c != ColumnClass::kAccelerometer && c != ColumnClass::kGyroscope &&
+          c != ColumnClass::kEncoder) {
+        return FieldError(file, values[i],
+                          "expected a channel name acc_<N>, gyro_<N> or enc_<N> as the "
+                          "key, got '" +
+                              s.channel_labels[i].first + "'");
+      }
+    }
+  }
+  if (std::optional<Field> labels = top->Get("markers")) {
+    SHCT_RETURN_IF_ERROR(yaml_io::ToStringMap(file, *labels, &s.marker_labels));
+  }
+
   StatusOr<Field> trials = top->Require("trials");
   if (!trials.ok()) return trials.status();
   std::vector<Field> entries;
@@ -230,6 +251,14 @@ Status WriteSessionYaml(const std::string& path, const SessionManifest& session)
   out << YAML::Key << "helmet" << YAML::Value << session.helmet;
   out << YAML::Key << "gravity_mm_s2" << YAML::Value
       << yaml_io::FormatNumber(session.gravity_mm_s2);
+  if (!session.channel_labels.empty()) {
+    out << YAML::Key << "channels" << YAML::Value;
+    yaml_io::EmitStringMap(out, session.channel_labels);
+  }
+  if (!session.marker_labels.empty()) {
+    out << YAML::Key << "markers" << YAML::Value;
+    yaml_io::EmitStringMap(out, session.marker_labels);
+  }
   out << YAML::Key << "trials" << YAML::Value;
   if (session.trials.empty()) out << YAML::Flow;
   out << YAML::BeginSeq;

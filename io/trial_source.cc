@@ -20,7 +20,8 @@ std::string Extension(const std::string& path) {
   std::string ext;
   if (dot != std::string::npos && (slash == std::string::npos || dot > slash)) {
     ext = path.substr(dot);
-    for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    for (char& c : ext)
+      c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   }
   return ext;
 }
@@ -106,13 +107,11 @@ StatusOr<TrialFormat> DetectTrialFormat(const std::string& path) {
   bool c3d = false;
   if (n == sizeof head && head[1] == c3d::kKey && head[0] >= 2) {
     // The parameter section's header (4 bytes) at block head[0].
-    std::vector<uint8_t> bytes(head, head + n);
-    const size_t section = C3dParameterOffset(head);
-    uint8_t sh[4] = {0, 0, 0, 0};
+    const size_t section = C3dParameterOffset(head);  // ≥ 512
+    std::vector<uint8_t> bytes(section + 4, 0);
+    std::memcpy(bytes.data(), head, sizeof head);
     if (std::fseek(f, static_cast<long>(section), SEEK_SET) == 0 &&
-        std::fread(sh, 1, 4, f) == 4) {
-      bytes.resize(section + 4);
-      std::copy(sh, sh + 4, bytes.begin() + section);
+        std::fread(bytes.data() + section, 1, 4, f) == 4) {
       c3d = HasC3dSignature(bytes.data(), bytes.size());
     }
   }

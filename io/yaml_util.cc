@@ -215,6 +215,32 @@ Status ToStringList(const std::string& file,
   return Status::Ok();
 }
 
+Status ToStringMap(const std::string& file,
+                   const Field& field,
+                   std::vector<std::pair<std::string, std::string>>* out,
+                   std::vector<Field>* values) {
+  StatusOr<MapFields> m = MapFields::Of(file, field);
+  if (!m.ok()) return m.status();
+  out->clear();
+  if (values) values->clear();
+  for (const auto& [key, value] : m->fields()) {
+    std::string text;
+    SHCT_RETURN_IF_ERROR(ToString(file, value, &text));
+    out->emplace_back(key, text);
+    if (values) values->push_back(value);
+  }
+  return Status::Ok();
+}
+
+void EmitStringMap(YAML::Emitter& out,
+                   const std::vector<std::pair<std::string, std::string>>& pairs) {
+  out << YAML::Flow << YAML::BeginMap;
+  for (const auto& [k, v] : pairs) {
+    out << YAML::Key << k << YAML::Value << YAML::DoubleQuoted << v;
+  }
+  out << YAML::EndMap;
+}
+
 std::string FormatNumber(double value) {
   char buf[64];
   const std::to_chars_result r = std::to_chars(buf, buf + sizeof(buf), value);

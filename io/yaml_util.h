@@ -50,6 +50,8 @@ class MapFields {
   // The value under `key`, or "missing required key 'key'" pointing at the mapping.
   StatusOr<Field> Require(const std::string& key) const;
   const Field& self() const { return self_; }
+  // Every (key, value), in document order.
+  const std::vector<std::pair<std::string, Field>>& fields() const { return fields_; }
 
  private:
   std::string file_;
@@ -76,6 +78,15 @@ Status ToStringList(const std::string& file,
                     const Field& field,
                     std::vector<std::string>* out,
                     std::vector<Field>* elements = nullptr);
+// Mapping of names to non-empty scalars ({acc_1: "Voltage.1", ...}), in document
+// order; `keys` (optional) receives each key's Field (its value's location).
+Status ToStringMap(const std::string& file,
+                   const Field& field,
+                   std::vector<std::pair<std::string, std::string>>* out,
+                   std::vector<Field>* values = nullptr);
+// Flow mapping of names to names.
+void EmitStringMap(YAML::Emitter& out,
+                   const std::vector<std::pair<std::string, std::string>>& pairs);
 
 // Shortest decimal text that reads back to exactly `value` ("9810", "2.04e-06").
 std::string FormatNumber(double value);

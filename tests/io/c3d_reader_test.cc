@@ -144,7 +144,8 @@ TEST(C3dRealFiles, QualisysForceChannelRefusedAsASensor) {
   o.required_columns = {"acc_1"};
   StatusOr<Trial> t = ReadTrial(DataFile("Qualisys.c3d"), o, nullptr);
   ASSERT_FALSE(t.ok());
-  EXPECT_THAT(t.status().message(), HasSubstr("Qualisys.c3d: parameter ANALOG:UNITS element 58"));
+  EXPECT_THAT(t.status().message(),
+              HasSubstr("Qualisys.c3d: parameter ANALOG:UNITS element 58"));
   EXPECT_THAT(t.status().message(), HasSubstr("read as acc_1 is in 'N'"));
   // A voltage channel maps fine.
   o.column_labels = {{"acc_1", "FP1_FX"}};
