@@ -109,7 +109,8 @@ const std::vector<Command>& Commands() {
        "differentiating each sensor's own world trajectory.",
        {"out", "seed", "sessions", "duration_scale", "mp_free_swing", "acc_noise_mv",
         "gyro_noise_mv", "marker_noise_mm", "encoder_resolution_deg", "adc_bits",
-        "marker_outlier_fraction", "acc_spike_fraction", "offset_drift_v", "quiet"},
+        "marker_outlier_fraction", "acc_spike_fraction", "offset_drift_v", "c3d",
+        "quiet"},
        RunSimulate, true},
       {"inspect", "validate a session (or one trial) and describe its trials",
        "shct inspect --session=S.yaml | --trial=T.csv [--helmet=H.yaml] [--rig=R.yaml]\n\n"
@@ -133,7 +134,7 @@ const std::vector<Command>& Commands() {
        "then the joint refinement: linear vs refined errors with their σ; writes "
        "out/report.html (`shct report` of the refined calibration, verified on "
        "dp_verify) and prints its path.",
-       {"out", "seed", "duration_scale", "quiet"}, RunDemo, true},
+       {"out", "seed", "duration_scale", "c3d", "quiet"}, RunDemo, true},
   };
   return kCommands;
 }

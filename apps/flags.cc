@@ -32,6 +32,11 @@ DEFINE_double(marker_outlier_fraction, 0.0,
               "fraction of SO marker frames with one marker jumped by tens of mm");
 DEFINE_double(acc_spike_fraction, 0.0, "fraction of accelerometer samples spiked");
 DEFINE_double(offset_drift_v, 0.02, "rms drift of the offsets between sessions, V");
+DEFINE_bool(c3d, false,
+            "write the SO trials (so_reference, so_wand, so_motion) as C3D, as a "
+            "motion-capture system does: markers at 200 Hz, the sensors' voltages as "
+            "analog channels at 1000 Hz, Vicon-like labels (helmet:H1, Voltage.1) "
+            "mapped in helmet.yaml");
 
 // calibrate-* / save-cluster / kinematics / dp-reference / verify
 DEFINE_string(positions, "",

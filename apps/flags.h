@@ -25,6 +25,7 @@ DECLARE_int32(adc_bits);
 DECLARE_double(marker_outlier_fraction);
 DECLARE_double(acc_spike_fraction);
 DECLARE_double(offset_drift_v);
+DECLARE_bool(c3d);
 // calibrate-* / save-cluster / kinematics / dp-reference / verify
 DECLARE_string(positions);
 DECLARE_string(accel);

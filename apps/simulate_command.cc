@@ -24,6 +24,7 @@ sim::CampaignOptions CampaignOptionsFromFlags() {
   o.noise.adc_bits = FLAGS_adc_bits;
   o.noise.marker_outlier_fraction = FLAGS_marker_outlier_fraction;
   o.noise.acc_spike_fraction = FLAGS_acc_spike_fraction;
+  if (FLAGS_c3d) o.so_format = sim::SoTrialFormat::kC3d;
   return o;
 }
 

@@ -16,6 +16,7 @@
 #include "io/rig_yaml.h"
 #include "io/session_yaml.h"
 #include "io/trial_csv.h"
+#include "sim/motion_capture.h"
 #include "sim/random.h"
 
 namespace shct::sim {
@@ -180,6 +181,11 @@ std::vector<PlannedTrial> Campaign::Plan(int session) const {
   };
   const std::string up = session == 0 ? "" : "../";
   const HelmetTruth& h = helmet_;
+  // SO trials' files (sim/motion_capture.h): C3D or CSV.
+  const std::string so_ext = options_.so_format == SoTrialFormat::kC3d ? ".c3d" : ".csv";
+  const bool mocap = options_.so_format != SoTrialFormat::kCsv;
+  const size_t mocap_k =
+      mocap ? static_cast<size_t>(std::llround(tr.so_analog_rate_hz / tr.so_rate_hz)) : 1;
 
   std::vector<PlannedTrial> out;
   auto add = [&](TrialKind kind, const std::string& file,
@@ -211,7 +217,7 @@ std::vector<PlannedTrial> Campaign::Plan(int session) const {
     plan.markers.push_back(HelmetMarker("CROSS_X", kCrossX, plan.world_from_helmet));
     plan.markers.push_back(HelmetMarker("CROSS_Y", kCrossY, plan.world_from_helmet));
     add_helmet_markers(&plan);
-    add(TrialKind::kSoReference, "so_reference.csv", std::move(plan));
+    add(TrialKind::kSoReference, "so_reference" + so_ext, std::move(plan));
   }
   // so_wand, one per site: the wand pivots about its tip at the site centre.
   for (size_t i = 0; i < h.sites.size(); ++i) {
@@ -236,7 +242,7 @@ std::vector<PlannedTrial> Campaign::Plan(int session) const {
          }});
     add_helmet_markers(&plan);
     PlannedTrial& p =
-        add(TrialKind::kSoWand, "wand_" + h.sites[i].name + ".csv", std::move(plan));
+        add(TrialKind::kSoWand, "wand_" + h.sites[i].name + so_ext, std::move(plan));
     p.entry.site = h.sites[i].name;
     p.entry.tip_mm = tr.tip_mm;
   }
@@ -244,14 +250,15 @@ std::vector<PlannedTrial> Campaign::Plan(int session) const {
   {
     const double duration = scaled(tr.so_motion_s, kMinSoMotionS);
     TrialPlan plan;
-    plan.rate_hz = tr.so_rate_hz;
-    plan.frames = FramesFor(duration, tr.so_rate_hz);
+    plan.rate_hz = tr.so_rate_hz * static_cast<double>(mocap_k);  // DAQ rate if mocap
+    plan.frames = mocap_k * FramesFor(duration, tr.so_rate_hz);
     plan.sensors = true;
     plan.world_from_helmet =
         SoMotionPose(Pose(Rz(10.0), Eigen::Vector3d(50, 30, 1200)), duration,
                      tr.so_motion_yaw_rate_deg_s * kDegToRad, tr.so_motion_sway_mm);
     add_helmet_markers(&plan);
-    add(TrialKind::kSoMotion, "so_motion.csv", std::move(plan));
+    add(TrialKind::kSoMotion, "so_motion" + so_ext, std::move(plan)).analog_per_frame =
+        mocap_k;
   }
   // mp_x, mp_y.
   {
@@ -323,11 +330,20 @@ PlannedTrial Campaign::FindTrial(int session, const std::string& file) const {
   return {};
 }
 
+HelmetDescription Campaign::HelmetFile() const {
+  HelmetDescription d = helmet_.Description();
+  if (options_.so_format != SoTrialFormat::kCsv) {
+    d.channel_labels = MotionCaptureChannelLabels(helmet_);
+    d.marker_labels = MotionCaptureMarkerLabels(helmet_);
+  }
+  return d;
+}
+
 SessionManifest Campaign::Manifest(int session) const {
   SessionManifest m;
   m.session = session_names_.at(session);
   m.helmet = session == 0 ? "helmet.yaml" : "../helmet.yaml";
-  m.helmet_description = helmet_.Description();
+  m.helmet_description = HelmetFile();
   m.gravity_mm_s2 = options_.truth.gravity_mm_s2;
   for (const PlannedTrial& p : Plan(session)) m.trials.push_back(p.entry);
   return m;
@@ -343,6 +359,7 @@ SimulatedTrial Campaign::Simulate(const PlannedTrial& planned,
   SimulatedTrial out = SimulateTrial(
       planned.plan, setup, noise ? *noise : options_.noise,
       StreamSeed(options_.seed, TrialStream(planned.session, planned.index)));
+  InterpolateMarkersBetweenCameraFrames(planned.analog_per_frame, &out.trial);
   out.trial.path = SessionFolder(planned.session) + planned.entry.file;
   return out;
 }
@@ -390,7 +407,7 @@ Status SimulateCampaign(const CampaignOptions& options,
   SHCT_RETURN_IF_ERROR(make_dir(out_dir));
   {
     const std::string path = Join(out_dir, "helmet.yaml");
-    SHCT_RETURN_IF_ERROR(WriteHelmetYaml(path, campaign.helmet().Description()));
+    SHCT_RETURN_IF_ERROR(WriteHelmetYaml(path, campaign.HelmetFile()));
     wrote(path);
   }
   for (const auto& [file, rig] :
@@ -419,7 +436,17 @@ Status SimulateCampaign(const CampaignOptions& options,
               ", kind " + TrialKindName(planned.entry.kind) + ", seed " +
               std::to_string(options.seed),
           "units: t s, acc_*/gyro_* V, enc_* deg, markers mm in {0}; empty field = gap"};
-      SHCT_RETURN_IF_ERROR(WriteTrialCsv(path, sim.trial, comments));
+      const TrialKind kind = planned.entry.kind;
+      const bool so = kind == TrialKind::kSoReference || kind == TrialKind::kSoWand ||
+                      kind == TrialKind::kSoMotion;
+      if (so && options.so_format == SoTrialFormat::kC3d) {
+        const HelmetDescription h = campaign.HelmetFile();
+        SHCT_RETURN_IF_ERROR(WriteTrialC3d(
+            path, Relabelled(sim.trial, h.channel_labels, h.marker_labels),
+            MotionCaptureWriteOptions(kind, planned.analog_per_frame)));
+      } else {
+        SHCT_RETURN_IF_ERROR(WriteTrialCsv(path, sim.trial, comments));
+      }
       wrote(path);
       TrialSummary ts;
       ts.file = path;

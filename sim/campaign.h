@@ -29,6 +29,9 @@
 //     dp_verify.csv      enc_1, enc_2 + sensors: another multi-sine
 //   DIR/dp_verify_truth.csv               true ω̇, a₀ − g, ω in {H} (SPEC §5.5)
 //   DIR/truth.json                        the true calibration (SPEC §5.4)
+// With so_format = kC3d the three SO kinds are .c3d files instead (markers at
+// so_rate_hz, sensors as analog channels at so_analog_rate_hz, Vicon-like labels mapped
+// by helmet.yaml; sim/motion_capture.h); kC3dTableCsv writes the same tables as .csv.
 // With sessions = N > 1, session k ≥ 2 lives in DIR/session_k/ (session.yaml, trial
 // files, dp_verify_truth.csv) and refers to ../helmet.yaml and the shared rigs
 // ../mp_x.yaml, ...; sessions are named "session_1" … "session_N"; offsets drift by a
@@ -90,6 +93,9 @@ struct PlannedTrial {
   int index = 0;     // position in the manifest
   TrialEntry entry;  // kind, file, site/tip_mm, rig (relative), gravity_in_helmet
   TrialPlan plan;
+  // > 1: a motion-capture table (sim/motion_capture.h), markers measured every this
+  // many frames (so_motion with CampaignOptions::so_format ≠ kCsv).
+  size_t analog_per_frame = 1;
 };
 
 struct TrialSummary {
@@ -123,6 +129,9 @@ class Campaign {
   // Folder of session s (0-based) relative to DIR: "" for the first, "session_k/" else.
   std::string SessionFolder(int session) const;
 
+  // What helmet.yaml holds: the helmet's channels, sites and markers, and with
+  // so_format ≠ kCsv the labels of the motion-capture files (sim/motion_capture.h).
+  HelmetDescription HelmetFile() const;
   // The manifest of session s (relative paths; rig descriptions attached).
   SessionManifest Manifest(int session) const;
   // Every trial of session s, in manifest order.

@@ -175,6 +175,11 @@ Status CampaignOptions::Check() const {
   if (!Positive(t.so_rate_hz) || !Positive(t.rig_rate_hz) || t.so_rate_hz > 1e5 ||
       t.rig_rate_hz > 1e5)
     return Bad("sample rates must be in (0, 1e5] Hz");
+  if (so_format != SoTrialFormat::kCsv) {
+    const double k = t.so_analog_rate_hz / t.so_rate_hz;
+    if (!(t.so_analog_rate_hz <= 1e5) || !(k >= 1.0) || std::fabs(k - std::round(k)) > 1e-9)
+      return Bad("so_analog_rate_hz must be a whole multiple of so_rate_hz (C3D), ≤ 1e5 Hz");
+  }
   for (double d : {t.so_reference_s, t.so_wand_s, t.so_motion_s, t.mp_s, t.dp_dynamic_s,
                    t.dp_verify_s, t.rest_s, t.dp_static_hold_s, t.dp_static_move_s})
     if (!Positive(d) || d > 3600.0) return Bad("durations must be in (0, 3600] s");
@@ -226,6 +231,9 @@ nlohmann::ordered_json CampaignOptions::ToJson() const {
   j["offset_drift_v"] = offset_drift_v;
   j["mp_free_swing"] = mp_free_swing;
   j["duration_scale"] = duration_scale;
+  j["so_format"] = so_format == SoTrialFormat::kCsv   ? "csv"
+                   : so_format == SoTrialFormat::kC3d ? "c3d"
+                                                      : "c3d_table_csv";
   nlohmann::ordered_json& tj = j["truth"];
   tj["seed"] = t.seed;
   tj["gravity_mm_s2"] = t.gravity_mm_s2;
@@ -260,6 +268,7 @@ nlohmann::ordered_json CampaignOptions::ToJson() const {
   tj["dp_slider_mm"] = t.dp_slider_mm;
   tj["dp_zero_deg"] = {t.dp_zero1_deg, t.dp_zero2_deg};
   tj["so_rate_hz"] = t.so_rate_hz;
+  tj["so_analog_rate_hz"] = t.so_analog_rate_hz;
   tj["rig_rate_hz"] = t.rig_rate_hz;
   tj["durations_s"] = {{"so_reference", t.so_reference_s},
                        {"so_wand", t.so_wand_s},

@@ -111,6 +111,10 @@ struct TruthOptions {
 
   // ---- Sample rates, Hz.
   double so_rate_hz = 200.0;    // so_reference, so_wand, so_motion
+  // DAQ rate of the SO trials' sensors when they are written as C3D (CampaignOptions::
+  // so_format): analog channels at this rate, markers at so_rate_hz; an integer
+  // multiple of so_rate_hz (C3D stores whole analog samples per point frame).
+  double so_analog_rate_hz = 1000.0;
   double rig_rate_hz = 1000.0;  // mp, dp_*, rest
 
   // ---- Durations, s (multiplied by CampaignOptions::duration_scale, then floored at
@@ -170,6 +174,13 @@ struct NoiseOptions {
   double AdcStepV() const;
 };
 
+// How the SO trials (so_reference, so_wand, so_motion) are written.
+enum class SoTrialFormat {
+  kCsv,          // SPEC CSV, everything at so_rate_hz (the default campaign)
+  kC3d,          // C3D as a motion-capture system writes them (sim/motion_capture.h)
+  kC3dTableCsv,  // the very tables of kC3d as CSV: the same data, to compare formats
+};
+
 struct CampaignOptions {
   TruthOptions truth;
   NoiseOptions noise;
@@ -179,6 +190,7 @@ struct CampaignOptions {
   bool mp_free_swing = false;    // MP trials swing freely at sqrt(g₀/L)/2π (the
                                  //   ill-conditioned case) instead of being driven
   double duration_scale = 1.0;   // multiplies every trial duration (tests: ≪ 1)
+  SoTrialFormat so_format = SoTrialFormat::kCsv;  // `simulate --c3d`: kC3d
 
   Status Check() const;
   // The options as JSON (provenance of truth.json).
