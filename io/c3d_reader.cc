@@ -153,11 +153,10 @@ class C3dParser {
  private:
   Status ParseHeader();
   Status BuildPlan();
-  // Decodes point frame `frame` into points (kept coordinates, NaN when invalid) and
-  // analog (analog_per_frame × kept channels).
-  Status DecodeFrame(size_t frame,
-                     std::vector<double>* points,
-                     std::vector<double>* analog);
+  // Decodes point frame `frame` into points[3 × kept points] (NaN when invalid) and
+  // analog[analog_per_frame × kept channels]; `count`: add its invalid points to
+  // invalid_frames (count_gaps; once per frame).
+  Status DecodeFrame(size_t frame, bool count, double* points, double* analog);
   Status Fail(const Status& s) {
     failed_ = s;
     return s;
@@ -183,10 +182,11 @@ class C3dParser {
   std::vector<size_t> kept_analog_;  // channels kept
   std::vector<uint8_t> buffer_;
   size_t buffer_first_ = 0, buffer_frames_ = 0;  // frames held in buffer_
-  // Rows are emitted for frame cur_ once frame cur_ + 1 is decoded.
-  size_t cur_ = 0, row_in_frame_ = 0;
-  bool have_cur_ = false, have_next_ = false, done_ = false;
-  std::vector<double> cur_points_, next_points_, cur_analog_, next_analog_;
+  size_t next_row_ = 0;                          // first row of the next chunk
+  bool done_ = false;
+  // A batch of decoded frames: points of frames f … f + m (one look-ahead), analog of
+  // f … f + m − 1.
+  std::vector<double> batch_points_, batch_analog_;
   std::unique_ptr<Trackers> trackers_;
   size_t rows_out_ = 0;
   double t_last_ = 0.0;
@@ -528,9 +528,7 @@ Status C3dParser::Open(std::unique_ptr<ByteSource> source,
   return Status::Ok();
 }
 
-Status C3dParser::DecodeFrame(size_t frame,
-                              std::vector<double>* points,
-                              std::vector<double>* analog) {
+Status C3dParser::DecodeFrame(size_t frame, bool count, double* points, double* analog) {
   if (frame < buffer_first_ || frame >= buffer_first_ + buffer_frames_) {
     const size_t per = std::max<size_t>(1, kReadBufferBytes / info.frame_bytes);
     const size_t n = std::min(per, info.point_frames - frame);
@@ -547,7 +545,7 @@ Status C3dParser::DecodeFrame(size_t frame,
   const Processor proc = info.processor;
   const bool fl = info.float_storage;
   const size_t word = fl ? 4 : 2;
-  if (count_gaps) {
+  if (count_gaps && count) {
     for (size_t k = 0; k < info.points; ++k) {
       const uint8_t* q = p + 4 * k * word;
       const bool valid =
@@ -555,7 +553,7 @@ Status C3dParser::DecodeFrame(size_t frame,
       if (!valid) ++invalid_frames[k];
     }
   }
-  points->assign(3 * kept_points_.size(), kNaN);
+  std::fill(points, points + 3 * kept_points_.size(), kNaN);
   for (size_t i = 0; i < kept_points_.size(); ++i) {
     const size_t k = kept_points_[i];
     const uint8_t* q = p + 4 * k * word;
@@ -576,10 +574,9 @@ Status C3dParser::DecodeFrame(size_t frame,
         if (!std::isfinite(xyz[c])) valid = false;
     }
     if (!valid) continue;
-    for (int c = 0; c < 3; ++c) (*points)[3 * i + c] = xyz[c];
+    for (int c = 0; c < 3; ++c) points[3 * i + c] = xyz[c];
   }
   const size_t na = info.analog_channels, ka = kept_analog_.size();
-  analog->resize(info.analog_per_frame * ka);
   const uint8_t* a = p + 4 * info.points * word;
   for (size_t s = 0; s < info.analog_per_frame && ka > 0; ++s) {
     for (size_t i = 0; i < ka; ++i) {
@@ -601,7 +598,7 @@ Status C3dParser::DecodeFrame(size_t frame,
             ": analog channel '" + info.analog_labels[k] + "' frame " +
             std::to_string(frame) + ": expected a finite sample, found " + Num(v));
       }
-      (*analog)[s * ka + i] = v;
+      analog[s * ka + i] = v;
     }
   }
   return Status::Ok();
@@ -612,99 +609,111 @@ StatusOr<size_t> C3dParser::Next(size_t max_rows, Trial* chunk) {
   const size_t ncols = plan.names.size();
   chunk->names = plan.names;
   chunk->columns.resize(ncols);
-  for (auto& c : chunk->columns) c.clear();
   chunk->sample_rate_hz = info.rate_hz();
   chunk->path = file_;
-  if (done_ || max_rows == 0) return size_t{0};
   const size_t k = info.analog_per_frame;
+  const size_t total = info.rows();
+  const size_t n = done_ ? 0 : std::min(max_rows, total - next_row_);
+  for (auto& c : chunk->columns) c.resize(n);
+  if (n == 0) {
+    done_ = true;
+    return size_t{0};
+  }
   const double rate = info.rate_hz();
   const size_t kp = kept_points_.size(), ka = kept_analog_.size();
-  // Kept index of each kept point's coordinates, of each kept analog channel.
-  size_t emitted = 0;
-  for (auto& c : chunk->columns) c.reserve(std::min(max_rows, info.rows()));
-  while (emitted < max_rows) {
-    if (!have_cur_) {
-      if (cur_ >= info.point_frames) {
-        done_ = true;
-        break;
-      }
-      Status s = DecodeFrame(cur_, &cur_points_, &cur_analog_);
-      if (!s.ok()) return Fail(s);
-      have_cur_ = true;
-      row_in_frame_ = 0;
-      have_next_ = false;
+  std::vector<double*> point_out(3 * kp, nullptr), analog_out(ka, nullptr);
+  for (size_t i = 0; i < kp; ++i)
+    for (int c = 0; c < 3; ++c) {
+      const int col = point_kept_[3 * kept_points_[i] + c];
+      if (col >= 0) point_out[3 * i + c] = chunk->columns[col].data();
     }
-    if (!have_next_ && cur_ + 1 < info.point_frames && k > 1) {
-      Status s = DecodeFrame(cur_ + 1, &next_points_, &next_analog_);
+  for (size_t i = 0; i < ka; ++i)
+    analog_out[i] = chunk->columns[analog_kept_[kept_analog_[i]]].data();
+  double* time = chunk->columns[plan.time].data();
+  const size_t first = next_row_;  // row of chunk index 0
+
+  // Frames are decoded in batches, then written column by column: each column gets
+  // long sequential runs (writing row by row across ~100 columns is several times
+  // slower, every store landing on another cache line and page).
+  constexpr size_t kBatchFrames = 512;
+  const size_t end_row = next_row_ + n;
+  for (size_t row = next_row_; row < end_row;) {
+    const size_t f0 = row / k;
+    const size_t f1 = std::min((end_row - 1) / k + 1, f0 + kBatchFrames);  // [f0, f1)
+    const size_t m = f1 - f0;
+    const bool look_ahead = f1 < info.point_frames && k > 1;
+    batch_points_.resize((m + 1) * 3 * kp);
+    batch_analog_.resize(m * k * ka);
+    for (size_t f = f0; f < f1; ++f) {
+      // A frame whose first row was emitted by an earlier chunk is decoded again but
+      // counted once: where its first row is emitted.
+      Status s = DecodeFrame(f, f * k >= row, batch_points_.data() + (f - f0) * 3 * kp,
+                             batch_analog_.data() + (f - f0) * k * ka);
       if (!s.ok()) return Fail(s);
-      have_next_ = true;
     }
-    const bool has_next = cur_ + 1 < info.point_frames;
-    for (; row_in_frame_ < k && emitted < max_rows; ++row_in_frame_, ++emitted) {
-      const size_t row = cur_ * k + row_in_frame_;
-      chunk->columns[plan.time].push_back(static_cast<double>(row) / rate);
-      const double alpha = static_cast<double>(row_in_frame_) / static_cast<double>(k);
-      for (size_t i = 0; i < kp; ++i) {
-        const size_t pt = kept_points_[i];
-        for (int c = 0; c < 3; ++c) {
-          const int col = point_kept_[3 * pt + c];
-          if (col < 0) continue;
-          double v;
-          if (row_in_frame_ == 0) {
-            v = cur_points_[3 * i + c];
-          } else if (has_next) {
-            // NaN in either end stays NaN: gaps are never bridged.
-            v = (1.0 - alpha) * cur_points_[3 * i + c] + alpha * next_points_[3 * i + c];
-          } else {
-            v = kNaN;  // after the last point frame
-          }
-          chunk->columns[col].push_back(v);
+    if (look_ahead) {
+      std::vector<double> scratch(k * ka);
+      Status s =
+          DecodeFrame(f1, false, batch_points_.data() + m * 3 * kp, scratch.data());
+      if (!s.ok()) return Fail(s);
+    } else {
+      std::fill(batch_points_.begin() + m * 3 * kp, batch_points_.end(), kNaN);
+    }
+    const size_t stop = std::min(end_row, f1 * k);  // rows [row, stop) in this batch
+    for (size_t r = row; r < stop; ++r) time[r - first] = static_cast<double>(r) / rate;
+    for (size_t j = 0; j < 3 * kp; ++j) {
+      double* out = point_out[j] == nullptr ? nullptr : point_out[j] - first;
+      if (out == nullptr) continue;
+      for (size_t r = row; r < stop; ++r) {
+        const size_t f = r / k - f0, s = r % k;
+        const double p0 = batch_points_[f * 3 * kp + j];
+        if (s == 0) {
+          out[r] = p0;
+        } else {
+          // NaN at either end stays NaN: gaps are never bridged; after the last point
+          // frame the next one is NaN.
+          const double p1 = batch_points_[(f + 1) * 3 * kp + j];
+          const double a = static_cast<double>(s) / static_cast<double>(k);
+          out[r] = (1.0 - a) * p0 + a * p1;
         }
       }
-      for (size_t i = 0; i < ka; ++i)
-        chunk->columns[analog_kept_[kept_analog_[i]]].push_back(
-            cur_analog_[row_in_frame_ * ka + i]);
     }
-    if (row_in_frame_ == k) {
-      // Advance: the look-ahead frame becomes the current one.
-      ++cur_;
-      if (have_next_) {
-        std::swap(cur_points_, next_points_);
-        std::swap(cur_analog_, next_analog_);
-        have_cur_ = true;
-        have_next_ = false;
-        row_in_frame_ = 0;
-      } else {
-        have_cur_ = false;
+    for (size_t i = 0; i < ka; ++i) {
+      double* out = analog_out[i] - first;
+      for (size_t r = row; r < stop; ++r) {
+        const size_t f = r / k - f0, s = r % k;
+        out[r] = batch_analog_[(f * k + s) * ka + i];
       }
-      if (cur_ >= info.point_frames) {
-        done_ = true;
-        have_cur_ = false;
+    }
+    row = stop;
+  }
+  next_row_ = end_row;
+  if (next_row_ == total) done_ = true;
+  // Warnings' trackers: saturation column by column, gaps marker by marker.
+  for (size_t c = 0; c < ncols; ++c) {
+    if (plan.rail[c] < 0) continue;
+    SaturationTracker& sat = trackers_->saturation[plan.rail[c]];
+    const double* v = chunk->columns[c].data();
+    for (size_t r = 0; r < n; ++r) sat.Add(rows_out_ + r, v[r]);
+  }
+  if (!plan.marker_names.empty()) {
+    std::vector<std::vector<const double*>> of_marker(plan.marker_names.size());
+    for (size_t c = 0; c < ncols; ++c)
+      if (plan.marker[c] >= 0)
+        of_marker[plan.marker[c]].push_back(chunk->columns[c].data());
+    for (size_t g = 0; g < of_marker.size(); ++g) {
+      GapTracker& gaps = trackers_->gaps[g];
+      for (size_t r = 0; r < n; ++r) {
+        bool gap = false;
+        for (const double* v : of_marker[g]) gap = gap || std::isnan(v[r]);
+        gaps.Add(rows_out_ + r, time[r], gap);
       }
     }
   }
-  // Warnings' trackers, row by row.
-  const std::vector<double>& t = chunk->columns[plan.time];
-  std::vector<char> gap(plan.marker_names.size());
-  for (size_t r = 0; r < emitted; ++r) {
-    const size_t frame = rows_out_ + r;
-    for (size_t c = 0; c < ncols; ++c) {
-      if (plan.rail[c] >= 0)
-        trackers_->saturation[plan.rail[c]].Add(frame, chunk->columns[c][r]);
-    }
-    if (!gap.empty()) {
-      std::fill(gap.begin(), gap.end(), 0);
-      for (size_t c = 0; c < ncols; ++c)
-        if (plan.marker[c] >= 0 && std::isnan(chunk->columns[c][r]))
-          gap[plan.marker[c]] = 1;
-      for (size_t g = 0; g < gap.size(); ++g)
-        trackers_->gaps[g].Add(frame, t[r], gap[g] != 0);
-    }
-  }
-  rows_out_ += emitted;
-  if (emitted > 0) t_last_ = t[emitted - 1];
+  rows_out_ += n;
+  t_last_ = time[n - 1];
   if (done_) trackers_->Finish(rows_out_, t_last_);
-  return emitted;
+  return n;
 }
 
 Warnings C3dParser::TakeWarnings() {

@@ -26,8 +26,8 @@ using ::testing::HasSubstr;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // 2 markers, 2 analog channels, k = 4 analog samples per point frame, 6 point frames at
-// 250 Hz (table at 1000 Hz). Values are multiples of 1/64 mm (exact in float32 and on
-// a 1/64 mm integer grid) and of the 16-bit ADC step 5/65536 V.
+// 250 Hz (table at 1000 Hz). Values are multiples of 1/16 mm (exact in float32 and on
+// a 1/16 mm integer grid (1200.25 mm = 19204 counts)) and of the 16-bit ADC step 5/65536 V.
 Trial Table() {
   const size_t k = 4, frames = 6, rows = k * frames;
   Trial t;
@@ -38,8 +38,8 @@ Trial Table() {
   for (size_t r = 0; r < rows; ++r) {
     time[r] = r / 1000.0;
     const double f = static_cast<double>(r / k);  // point value held over the frame
-    ax[r] = 100.0 + f / 64.0;
-    ay[r] = -250.5 - 3.0 * f / 64.0;
+    ax[r] = 100.0 + f / 16.0;
+    ay[r] = -250.5 - 3.0 * f / 16.0;
     az[r] = 1200.25;
     bx[r] = -7.0 + f;
     by[r] = 3.0;
@@ -63,7 +63,7 @@ TEST_P(C3dRoundTrip, EveryProcessorAndStorage) {
   o.processor = proc;
   o.float_storage = float_storage;
   o.analog_per_frame = 4;
-  o.point_scale_mm = 1.0 / 64.0;  // integer storage: the values' own grid
+  o.point_scale_mm = 1.0 / 16.0;  // integer storage: the values' own grid
   StatusOr<std::string> bytes = EncodeTrialC3d(in, o);
   ASSERT_TRUE(bytes.ok()) << bytes.status().message();
   // The processor type is byte 4 of the parameter section (block 2): 83 + type.
@@ -89,11 +89,11 @@ TEST_P(C3dRoundTrip, EveryProcessorAndStorage) {
   }
   // Markers: exact at point rows, linear in between, gaps kept.
   for (size_t f = 0; f < 6; ++f) {
-    EXPECT_EQ(out->Column("A_x")[4 * f], 100.0 + f / 64.0);
+    EXPECT_EQ(out->Column("A_x")[4 * f], 100.0 + f / 16.0);
     EXPECT_EQ(out->Column("A_z")[4 * f], 1200.25);
   }
-  EXPECT_DOUBLE_EQ(out->Column("A_x")[4 * 3 + 1], 100.0 + (3.0 + 0.25) / 64.0);
-  EXPECT_DOUBLE_EQ(out->Column("A_y")[4 * 1 + 2], -250.5 - 3.0 * 1.5 / 64.0);
+  EXPECT_DOUBLE_EQ(out->Column("A_x")[4 * 3 + 1], 100.0 + (3.0 + 0.25) / 16.0);
+  EXPECT_DOUBLE_EQ(out->Column("A_y")[4 * 1 + 2], -250.5 - 3.0 * 1.5 / 16.0);
   EXPECT_TRUE(std::isnan(out->Column("B_x")[8]));
   EXPECT_TRUE(std::isnan(out->Column("B_x")[5]));  // interpolating towards the gap
   EXPECT_TRUE(std::isnan(out->Column("B_z")[11]));
