@@ -635,7 +635,10 @@ StatusOr<size_t> C3dParser::Next(size_t max_rows, Trial* chunk) {
   // Frames are decoded in batches, then written column by column: each column gets
   // long sequential runs (writing row by row across ~100 columns is several times
   // slower, every store landing on another cache line and page).
-  constexpr size_t kBatchFrames = 512;
+  // Batches of at most 512 frames and ~1 MB of file bytes (their decoded values are
+  // 2–4× that), so memory stays bounded however wide a frame is.
+  const size_t kBatchFrames =
+      std::clamp<size_t>(kReadBufferBytes / info.frame_bytes, 1, 512);
   const size_t end_row = next_row_ + n;
   for (size_t row = next_row_; row < end_row;) {
     const size_t f0 = row / k;
