@@ -27,7 +27,8 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // 2 markers, 2 analog channels, k = 4 analog samples per point frame, 6 point frames at
 // 250 Hz (table at 1000 Hz). Values are multiples of 1/16 mm (exact in float32 and on
-// a 1/16 mm integer grid (1200.25 mm = 19204 counts)) and of the 16-bit ADC step 5/65536 V.
+// a 1/16 mm integer grid (1200.25 mm = 19204 counts)) and of the 16-bit ADC step 5/65536
+// V.
 Trial Table() {
   const size_t k = 4, frames = 6, rows = k * frames;
   Trial t;
@@ -248,6 +249,33 @@ TEST_F(C3dMalformed, AnalogUnitOfASensorChannel) {
   EXPECT_EQ(Error(b),
             "bad.c3d: parameter ANALOG:UNITS element 1: channel 'acc_1' read as acc_1 is "
             "in 'N', expected V, mV or uV (a sensor channel)");
+}
+
+}  // namespace
+}  // namespace shct
+
+namespace shct {
+namespace {
+
+TEST(C3dFormat, LockedParametersAreRead) {
+  C3dWriteOptions o;
+  o.analog_per_frame = 4;
+  StatusOr<std::string> b = EncodeTrialC3d(Table(), o);
+  ASSERT_TRUE(b.ok());
+  std::string bytes = *b;
+  // POINT:RATE's record starts 2 bytes before its name: a negative name length marks
+  // it locked (C3D user guide); the reader must take it all the same.
+  const size_t rate = bytes.find("RATE", 516);
+  ASSERT_NE(rate, std::string::npos);
+  ASSERT_EQ(bytes[rate - 2], 4);
+  bytes[rate - 2] = static_cast<char>(-4);
+  StatusOr<std::unique_ptr<C3dTrialStream>> s =
+      C3dTrialStream::OpenBytes(bytes, "l.c3d", {});
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  const c3d::Parameter* p = (*s)->info().Find("POINT", "RATE");
+  ASSERT_NE(p, nullptr);
+  EXPECT_TRUE(p->locked);
+  EXPECT_DOUBLE_EQ((*s)->info().point_rate_hz, 250.0);
 }
 
 }  // namespace
