@@ -17,6 +17,7 @@ int RunVerify();
 int RunRefine();
 int RunReport();
 int RunDemo();
+int RunConvert();
 
 const std::vector<Command>& Commands() {
   static const std::vector<Command> kCommands = {
@@ -125,7 +126,7 @@ const std::vector<Command>& Commands() {
        {"out", "seed", "sessions", "duration_scale", "mp_free_swing", "acc_noise_mv",
         "gyro_noise_mv", "marker_noise_mm", "encoder_resolution_deg", "adc_bits",
         "marker_outlier_fraction", "acc_spike_fraction", "offset_drift_v",
-        "accelerometer_only_sessions", "quiet"},
+        "accelerometer_only_sessions", "c3d", "quiet"},
        RunSimulate, true},
       {"inspect", "validate a session (or one trial) and describe its trials",
        "shct inspect --session=S.yaml | --trial=T.csv [--helmet=H.yaml] [--rig=R.yaml]\n\n"
@@ -134,18 +135,28 @@ const std::vector<Command>& Commands() {
        {"session", "trial", "helmet", "rig", "max_time_jitter", "exclude_channels",
         "rest_max_noise_ratio", "quiet"},
        RunInspect, true},
+      {"convert", "any trial (C3D, MATLAB .mat, CSV) as the SPEC CSV",
+       "shct convert --trial=IN.(c3d|mat|csv) --out=OUT.csv\n\n"
+       "Reads the trial with the reader of its format (chosen by content, else "
+       "extension) and writes every column as SPEC §5.1 CSV. C3D: one table at the "
+       "analog rate (markers LABEL_x/_y/_z in mm, exact at their frames, linearly "
+       "interpolated between, gaps kept), analog channels under their labels in V (a "
+       "non-voltage unit is carried unchanged and named in the header comments), t = 0 "
+       "at the file's first frame.",
+       {"trial", "out", "max_time_jitter", "quiet"}, RunConvert, true},
       {"demo", "simulate + the whole pipeline, prints a comparison with the truth",
-       "shct demo [--out=DIR] [--seed=N]\n\n"
+       "shct demo [--out=DIR] [--seed=N] [--c3d]\n\n"
        "Simulates the default campaign (into a temporary folder unless --out): two "
        "sessions, their trials half as long as --duration_scale says (together the "
        "frames of one full session), the second with accelerometer-only mp and "
-       "so_motion trials (no gyro columns, as many labs record them). Runs SO, MP, DP, gyro, save-cluster, "
+       "so_motion trials (no gyro columns, as many labs record them); with --c3d the "
+       "SO trials are C3D files. Runs SO, MP, DP, gyro, save-cluster, "
        "kinematics, dp-reference and verify on session 1, and prints each method's "
        "errors against the simulator's truth and the RMSE table, then the joint "
        "refinement over both sessions: linear vs refined errors with their σ; writes "
        "out/report.html (`shct report` of the refined calibration over both sessions, "
        "verified on dp_verify) and prints its path.",
-       {"out", "seed", "duration_scale", "quiet"}, RunDemo, true},
+       {"out", "seed", "duration_scale", "c3d", "quiet"}, RunDemo, true},
   };
   return kCommands;
 }

@@ -31,8 +31,8 @@ DEFINE_double(rest_max_noise_ratio, 1.5,
 
 // inspect
 DEFINE_string(trial, "",
-              "trial file (.csv or .mat): the test trial (kinematics, dp-reference) or "
-              "a lone trial to validate (inspect)");
+              "trial file (.csv, .mat or .c3d): the test trial (kinematics, "
+              "dp-reference), a lone trial to validate (inspect) or to convert");
 DEFINE_string(helmet, "", "helmet description (YAML, SPEC §5.2), optional with --trial");
 DEFINE_string(rig, "", "rig description (YAML, SPEC §5.3), optional with --trial");
 
@@ -57,6 +57,11 @@ DEFINE_string(accelerometer_only_sessions, "",
               "comma-separated session numbers (1 = the first, at most --sessions) whose "
               "mp and so_motion trials hold accelerometer columns only, no gyro_* (as "
               "many labs record them); empty = gyro columns in every trial with sensors");
+DEFINE_bool(c3d, false,
+            "write the SO trials (so_reference, so_wand, so_motion) as C3D, as a "
+            "motion-capture system does: markers at 200 Hz, the sensors' voltages as "
+            "analog channels at 1000 Hz, Vicon-like labels (helmet:H1, Voltage.1) "
+            "mapped in helmet.yaml");
 
 // calibrate-* / save-cluster / kinematics / dp-reference / verify
 DEFINE_string(positions, "",

@@ -61,6 +61,7 @@ StatusOr<sim::CampaignOptions> CampaignOptionsFromFlags() {
   SHCT_RETURN_IF_ERROR(ParseSessionNumbers("accelerometer_only_sessions",
                                            FLAGS_accelerometer_only_sessions,
                                            &o.accelerometer_only_sessions));
+  if (FLAGS_c3d) o.so_format = sim::SoTrialFormat::kC3d;
   return o;
 }
 

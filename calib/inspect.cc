@@ -7,6 +7,8 @@
 #include <sstream>
 
 #include "core/trial.h"
+#include "io/c3d_reader.h"
+#include "io/trial_source.h"
 
 namespace shct {
 namespace {
@@ -65,8 +67,7 @@ std::string CanCalibrate(const TrialEntry& e,
   return "";
 }
 
-void Describe(const Trial& trial, const TrialReadOptions& options,
-              TrialInspection* out) {
+void Describe(const Trial& trial, const TrialReadOptions& options, TrialInspection* out) {
   out->frames = trial.frames();
   out->rate_hz = trial.sample_rate_hz;
   out->timing = trial.timing;
@@ -107,6 +108,14 @@ void Describe(const Trial& trial, const TrialReadOptions& options,
   out->markers = static_cast<int>(trial.MarkerNames().size());
   out->marker_gap_percent =
       marker_samples ? 100.0 * static_cast<double>(gaps) / marker_samples : 0.0;
+}
+
+// C3D files get their own description (C3dDescription).
+void AddFormatDetails(const std::string& path, TrialInspection* out) {
+  StatusOr<TrialFormat> format = DetectTrialFormat(path);
+  if (!format.ok() || *format != TrialFormat::kC3d) return;
+  StatusOr<C3dDescription> d = DescribeC3d(path);
+  if (d.ok()) out->details = FormatC3dDescription(*d);
 }
 
 }  // namespace
@@ -173,13 +182,29 @@ TrialReadOptions TrialOptionsFor(const SessionManifest& s, const TrialEntry& e) 
   for (const auto& w : wanted)
     if (seen.insert(w).second) o.wanted_columns.push_back(w);
   o.silent_columns = h.excluded_channels;  // left out on purpose: no "ignoring" warning
+  o.column_labels = ColumnLabels(h, s);
   return o;
+}
+
+std::map<std::string, std::string> ColumnLabels(const HelmetDescription& h,
+                                                const SessionManifest& s) {
+  std::map<std::string, std::string> labels;
+  // The helmet's first, then the session's (which override them).
+  for (const auto* list : {&h.channel_labels, &s.channel_labels})
+    for (const auto& [name, label] : *list) labels[name] = label;
+  for (const auto* list : {&h.marker_labels, &s.marker_labels}) {
+    for (const auto& [name, label] : *list) {
+      for (const char* c : {"_x", "_y", "_z"}) labels[name + c] = label + c;
+    }
+  }
+  return labels;
 }
 
 TrialInspection InspectTrial(const std::string& path,
                              const std::vector<std::string>& required,
                              ProgressMeter* progress,
-                             double max_time_jitter) {
+                             double max_time_jitter,
+                             const std::map<std::string, std::string>& column_labels) {
   TrialInspection out;
   out.file = path;
   out.kind = "trial";
@@ -188,6 +213,7 @@ TrialInspection InspectTrial(const std::string& path,
   options.required_columns = required;
   options.max_time_jitter = max_time_jitter;
   options.progress = progress;
+  options.column_labels = column_labels;
   StatusOr<Trial> trial = ReadTrial(path, options, &out.warnings);
   if (!trial.ok()) {
     out.error = trial.status().message();
@@ -195,6 +221,7 @@ TrialInspection InspectTrial(const std::string& path,
   }
   out.ok = true;
   Describe(*trial, options, &out);
+  AddFormatDetails(path, &out);
   return out;
 }
 
@@ -231,6 +258,7 @@ SessionInspection InspectSession(const SessionManifest& session,
       for (const std::string& g : session.helmet_description.gyroscopes)
         if (trial->Has(g)) present.push_back(g);
       ti.can_calibrate = CanCalibrate(e, session, present);
+      AddFormatDetails(e.file_path, &ti);
     }
     out.trials.push_back(std::move(ti));
   }
@@ -261,6 +289,7 @@ std::string FormatInspection(const SessionInspection& in) {
       os << buf;
     }
     os << "  calibrates: " << t.can_calibrate << "\n";
+    os << t.details;
     for (const Warning& w : t.warnings) os << "  warning: " << w.message << "\n";
     os << "\n";
   }

@@ -59,6 +59,9 @@ struct SessionManifest {
   // (TrialReadOptions::max_time_jitter), set by the commands from --max_time_jitter
   // after reading the manifest.
   double max_time_jitter = kDefaultMaxTimeJitter;
+  // Name mappings of this session's trial files (SPEC §5.1), over the helmet's
+  // (core/helmet.h): `channels: {acc_1: "Voltage.1"}`, `markers: {H1: "helmet:H1"}`.
+  std::vector<std::pair<std::string, std::string>> channel_labels, marker_labels;
 
   // All trials of one kind, in manifest order.
   std::vector<const TrialEntry*> TrialsOfKind(TrialKind kind) const;

@@ -111,6 +111,10 @@ struct TruthOptions {
 
   // ---- Sample rates, Hz.
   double so_rate_hz = 200.0;    // so_reference, so_wand, so_motion
+  // DAQ rate of the SO trials' sensors when they are written as C3D (CampaignOptions::
+  // so_format): analog channels at this rate, markers at so_rate_hz; an integer
+  // multiple of so_rate_hz (C3D stores whole analog samples per point frame).
+  double so_analog_rate_hz = 1000.0;
   double rig_rate_hz = 1000.0;  // mp, dp_*, rest
 
   // ---- Durations, s (multiplied by CampaignOptions::duration_scale, then floored at
@@ -170,6 +174,13 @@ struct NoiseOptions {
   double AdcStepV() const;
 };
 
+// How the SO trials (so_reference, so_wand, so_motion) are written.
+enum class SoTrialFormat {
+  kCsv,          // SPEC CSV, everything at so_rate_hz (the default campaign)
+  kC3d,          // C3D as a motion-capture system writes them (sim/motion_capture.h)
+  kC3dTableCsv,  // the very tables of kC3d as CSV: the same data, to compare formats
+};
+
 struct CampaignOptions {
   TruthOptions truth;
   NoiseOptions noise;
@@ -187,6 +198,7 @@ struct CampaignOptions {
   std::vector<int> accelerometer_only_sessions;
   // True when session s (0-based) is one of accelerometer_only_sessions.
   bool AccelerometerOnly(int session) const;
+  SoTrialFormat so_format = SoTrialFormat::kCsv;  // `simulate --c3d`: kC3d
 
   Status Check() const;
   // The options as JSON (provenance of truth.json).
