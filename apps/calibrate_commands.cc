@@ -4,9 +4,13 @@
 
 #include <cstdio>
 #include <iostream>
+#include <utility>
+#include <vector>
 
 #include "apps/command.h"
 #include "apps/flags.h"
+#include "apps/output_checks.h"
+#include "calib/channel_selection.h"
 #include "calib/cluster.h"
 #include "calib/dp_calibration.h"
 #include "calib/gyro_calibration.h"
@@ -44,10 +48,24 @@ int Finish(const char* name, const Calibration& c, const Warnings& warnings) {
   return 0;
 }
 
-StatusOr<SessionManifest> SessionFromFlags() {
+// The manifest, after --out is checked (writable, not a folder, not one of the
+// inputs: --session, the files it names, and `inputs`), before any trial is read;
+// without the channels of --exclude_channels (calib/channel_selection.h).
+StatusOr<SessionManifest> SessionFromFlags(std::vector<NamedInput> inputs = {}) {
   if (FLAGS_session.empty()) return Status::Error("--session=S.yaml is required");
   if (FLAGS_out.empty()) return Status::Error("--out=FILE.json is required");
-  return ReadSessionYaml(FLAGS_session);
+  SHCT_RETURN_IF_ERROR(CheckOutputFile("out", FLAGS_out));
+  StatusOr<std::vector<std::string>> excluded =
+      ParseChannelList("exclude_channels", FLAGS_exclude_channels);
+  if (!excluded.ok()) return excluded.status();
+  StatusOr<SessionManifest> session = ReadSessionYaml(FLAGS_session);
+  if (!session.ok()) return session;
+  session->max_time_jitter = FLAGS_max_time_jitter;
+  AddFlagInput("session", FLAGS_session, &inputs);
+  AddSessionInputs(*session, &inputs);
+  SHCT_RETURN_IF_ERROR(CheckOutputIsNotAnInput("out", FLAGS_out, inputs));
+  SHCT_RETURN_IF_ERROR(ExcludeChannels(*excluded, &*session));
+  return session;
 }
 
 }  // namespace
@@ -70,7 +88,9 @@ int RunCalibrateSo() {
 
 int RunCalibrateMp() {
   const char* kName = "calibrate-mp";
-  StatusOr<SessionManifest> session = SessionFromFlags();
+  std::vector<NamedInput> positions_input;
+  AddFlagInput("positions", FLAGS_positions, &positions_input);
+  StatusOr<SessionManifest> session = SessionFromFlags(positions_input);
   if (!session.ok()) return Fail(kName, session.status().message());
   if (FLAGS_positions.empty())
     return Fail(kName, "--positions=A_so.json is required (accelerometer positions)");
@@ -130,9 +150,25 @@ int RunSaveCluster() {
   const char* kName = "save-cluster";
   if (FLAGS_accel.empty() || FLAGS_gyro.empty() || FLAGS_out.empty())
     return Fail(kName, "--accel=A.json, --gyro=G.json and --out=helmet.json are required");
+  std::vector<NamedInput> inputs;
+  AddFlagInput("accel", FLAGS_accel, &inputs);
+  AddFlagInput("gyro", FLAGS_gyro, &inputs);
+  for (const auto& [flag, path] :
+       {std::pair{"out", FLAGS_out}, std::pair{"mat", FLAGS_mat}}) {
+    if (path.empty()) continue;
+    Status s = CheckOutputFile(flag, path);
+    if (s.ok()) s = CheckOutputIsNotAnInput(flag, path, inputs);
+    if (!s.ok()) return Fail(kName, s.message());
+  }
+  if (!FLAGS_mat.empty() && SameFile(FLAGS_out, FLAGS_mat))
+    return Fail(kName, "--mat=" + FLAGS_mat + ": is also --out=" + FLAGS_out +
+                           "; the JSON and the .mat need two files");
+  StatusOr<std::vector<std::string>> excluded =
+      ParseChannelList("exclude_channels", FLAGS_exclude_channels);
+  if (!excluded.ok()) return Fail(kName, excluded.status().message());
   Warnings warnings;  // the health marks carried (calib/cluster.h)
-  const Status s =
-      SaveClusterFiles(FLAGS_accel, FLAGS_gyro, FLAGS_out, FLAGS_mat, &warnings);
+  const Status s = SaveClusterFiles(FLAGS_accel, FLAGS_gyro, FLAGS_out, FLAGS_mat,
+                                    *excluded, &warnings);
   if (!s.ok()) return Fail(kName, s.message());
   PrintWarnings(kName, warnings);
   if (!FLAGS_quiet) {

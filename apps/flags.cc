@@ -3,15 +3,36 @@
 
 #include "apps/flags.h"
 
+#include "core/trial.h"
+
 // Common
 DEFINE_string(session, "", "session manifest (YAML, SPEC §5.7)");
 DEFINE_string(out, "", "output file or folder (written atomically)");
 DEFINE_bool(quiet, false, "no progress or chatter on stderr (errors are still printed)");
+DEFINE_double(max_time_jitter,
+              shct::kDefaultMaxTimeJitter,
+              "largest deviation of a trial's timestamp from its uniform grid (fitted "
+              "to t), as a fraction of the sampling interval: host-stamped jitter "
+              "within it is read at the nominal rate, a repeat, reversal, gap or rate "
+              "change beyond it is refused. At most 0.5 keeps every sample's index "
+              "unambiguous (one lost sample is 1 interval off); inf accepts any "
+              "sampling");
+DEFINE_string(exclude_channels, "",
+              "channels to leave out everywhere, comma-separated (e.g. acc_7,gyro_2): "
+              "dropped from the helmet (session commands) or the calibration "
+              "(save-cluster, kinematics, report), listed in the output's provenance "
+              "\"excluded_channels\"; kinematics then needs rank 12 from the remaining "
+              "accelerometers and 3 non-coplanar remaining gyros");
+DEFINE_double(rest_max_noise_ratio, 1.5,
+              "rest trials: largest accepted ratio of a channel's std about its mean to "
+              "its frame-to-frame noise std(Δv)/√2 (still: ≈ 1; white noise stays below "
+              "max(this, 1/√(1 − 6/√N)) for N frames); a rest trial also needs ≥ 100 "
+              "frames");
 
 // inspect
 DEFINE_string(trial, "",
-              "trial file (.csv or .mat): the test trial (kinematics, dp-reference) or "
-              "a lone trial to validate (inspect)");
+              "trial file (.csv, .mat or .c3d): the test trial (kinematics, "
+              "dp-reference), a lone trial to validate (inspect) or to convert");
 DEFINE_string(helmet, "", "helmet description (YAML, SPEC §5.2), optional with --trial");
 DEFINE_string(rig, "", "rig description (YAML, SPEC §5.3), optional with --trial");
 
@@ -32,6 +53,15 @@ DEFINE_double(marker_outlier_fraction, 0.0,
               "fraction of SO marker frames with one marker jumped by tens of mm");
 DEFINE_double(acc_spike_fraction, 0.0, "fraction of accelerometer samples spiked");
 DEFINE_double(offset_drift_v, 0.02, "rms drift of the offsets between sessions, V");
+DEFINE_string(accelerometer_only_sessions, "",
+              "comma-separated session numbers (1 = the first, at most --sessions) whose "
+              "mp and so_motion trials hold accelerometer columns only, no gyro_* (as "
+              "many labs record them); empty = gyro columns in every trial with sensors");
+DEFINE_bool(c3d, false,
+            "write the SO trials (so_reference, so_wand, so_motion) as C3D, as a "
+            "motion-capture system does: markers at 200 Hz, the sensors' voltages as "
+            "analog channels at 1000 Hz, Vicon-like labels (helmet:H1, Voltage.1) "
+            "mapped in helmet.yaml");
 
 // calibrate-* / save-cluster / kinematics / dp-reference / verify
 DEFINE_string(positions, "",

@@ -8,6 +8,9 @@
 DECLARE_string(session);
 DECLARE_string(out);
 DECLARE_bool(quiet);
+DECLARE_double(max_time_jitter);
+DECLARE_string(exclude_channels);
+DECLARE_double(rest_max_noise_ratio);
 // inspect
 DECLARE_string(trial);
 DECLARE_string(helmet);
@@ -25,6 +28,8 @@ DECLARE_int32(adc_bits);
 DECLARE_double(marker_outlier_fraction);
 DECLARE_double(acc_spike_fraction);
 DECLARE_double(offset_drift_v);
+DECLARE_string(accelerometer_only_sessions);
+DECLARE_bool(c3d);
 // calibrate-* / save-cluster / kinematics / dp-reference / verify
 DECLARE_string(positions);
 DECLARE_string(accel);

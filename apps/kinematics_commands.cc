@@ -4,9 +4,12 @@
 #include <cstdio>
 #include <iostream>
 #include <sstream>
+#include <vector>
 
 #include "apps/command.h"
 #include "apps/flags.h"
+#include "apps/output_checks.h"
+#include "calib/channel_selection.h"
 #include "calib/dp_reference.h"
 #include "calib/kinematics.h"
 #include "calib/verify.h"
@@ -28,6 +31,12 @@ StatusOr<Eigen::Vector3d> ParseDirection(const std::string& flag, const std::str
   return Eigen::Vector3d(v.normalized());
 }
 
+// --out: writable, not a folder, not one of `inputs` (io/output_path.h).
+Status CheckOutput(const std::vector<NamedInput>& inputs) {
+  SHCT_RETURN_IF_ERROR(CheckOutputFile("out", FLAGS_out));
+  return CheckOutputIsNotAnInput("out", FLAGS_out, inputs);
+}
+
 void PrintWarnings(const char* name, const Warnings& warnings) {
   if (FLAGS_quiet) return;
   for (const Warning& w : warnings)
@@ -44,17 +53,57 @@ int RunKinematics() {
                 "--calibration=helmet.json, --rest=REST.csv, --trial=T.csv and "
                 "--out=K.csv are required");
   }
+  // Before anything is read: a run that cannot write its result, or would overwrite
+  // one of its inputs, is refused at once.
+  {
+    std::vector<NamedInput> inputs;
+    AddFlagInput("calibration", FLAGS_calibration, &inputs);
+    AddFlagInput("rest", FLAGS_rest, &inputs);
+    AddFlagInput("trial", FLAGS_trial, &inputs);
+    const Status s = CheckOutput(inputs);
+    if (!s.ok()) return Fail(kName, s.message());
+  }
   StatusOr<Eigen::Vector3d> g =
       ParseDirection("rest_gravity_in_helmet", FLAGS_rest_gravity_in_helmet);
   if (!g.ok()) return Fail(kName, g.status().message());
+  StatusOr<std::vector<std::string>> excluded =
+      ParseChannelList("exclude_channels", FLAGS_exclude_channels);
+  if (!excluded.ok()) return Fail(kName, excluded.status().message());
+  RestCheckOptions rest_check;
+  rest_check.max_noise_ratio = FLAGS_rest_max_noise_ratio;
+  SHCT_CHECK_OPTIONS(kName, rest_check);
   StatusOr<Calibration> c = ReadCalibrationJson(FLAGS_calibration);
   if (!c.ok()) return Fail(kName, c.status().message());
+  // Channels left out (calib/channel_selection.h): the kinematics run on the others,
+  // and the noise they cost is said with the result.
+  Calibration remaining = *c;
+  const Status ex = ExcludeChannels(*excluded, &remaining, FLAGS_calibration);
+  if (!ex.ok()) return Fail(kName, ex.message());
   Warnings warnings;
+  std::string noise_table;
+  if (remaining.accelerometers.size() != c->accelerometers.size() ||
+      remaining.gyroscopes.size() != c->gyroscopes.size()) {
+    StatusOr<ExclusionNoiseGrowth> growth =
+        PredictExclusionNoiseGrowthFile(*c, *excluded, FLAGS_rest, rest_check, &warnings,
+                                        FLAGS_max_time_jitter);
+    if (!growth.ok()) return Fail(kName, growth.status().message());
+    noise_table = growth->Format();
+  } else if (const std::vector<std::string> made_without = ExcludedChannels(*c);
+             !made_without.empty()) {
+    noise_table = "the calibration was made without " + JoinChannels(made_without) +
+                  " (provenance excluded_channels)\n";
+  }
   std::unique_ptr<ProgressMeter> progress = MakeProgressMeter();
-  const Status s = ComputeKinematicsFile(*c, FLAGS_rest, *g, FLAGS_trial, FLAGS_out,
-                                         &warnings, progress.get());
+  const Status s =
+      ComputeKinematicsFile(remaining, FLAGS_rest, *g, FLAGS_trial, FLAGS_out, &warnings,
+                            progress.get(), FLAGS_max_time_jitter, rest_check);
   progress.reset();
   if (!s.ok()) return Fail(kName, s.message());
+  if (!FLAGS_quiet && !noise_table.empty()) {
+    std::stringstream lines(noise_table);
+    for (std::string line; std::getline(lines, line);)
+      std::cerr << "shct " << kName << ": " << line << "\n";
+  }
   PrintWarnings(kName, warnings);
   if (!FLAGS_quiet) std::cout << "written " << FLAGS_out << "\n";
   return 0;
@@ -64,13 +113,21 @@ int RunDpReference() {
   const char* kName = "dp-reference";
   if (FLAGS_rig.empty() || FLAGS_trial.empty() || FLAGS_out.empty())
     return Fail(kName, "--rig=dp.yaml, --trial=T.csv and --out=K.csv are required");
+  {
+    std::vector<NamedInput> inputs;
+    AddFlagInput("rig", FLAGS_rig, &inputs);
+    AddFlagInput("trial", FLAGS_trial, &inputs);
+    const Status s = CheckOutput(inputs);
+    if (!s.ok()) return Fail(kName, s.message());
+  }
   LowPassOptions options;
   options.order = FLAGS_encoder_filter_order;
   options.cutoff_hz = FLAGS_encoder_cutoff_hz;
   Warnings warnings;
   std::unique_ptr<ProgressMeter> progress = MakeProgressMeter();
-  const Status s = ComputeDpReferenceFile(FLAGS_rig, FLAGS_trial, FLAGS_out, options,
-                                          &warnings, progress.get());
+  const Status s =
+      ComputeDpReferenceFile(FLAGS_rig, FLAGS_trial, FLAGS_out, options, &warnings,
+                             progress.get(), FLAGS_max_time_jitter);
   progress.reset();
   if (!s.ok()) return Fail(kName, s.message());
   PrintWarnings(kName, warnings);
@@ -84,10 +141,18 @@ int RunVerify() {
     return Fail(kName,
                 "--measured=K1.csv, --reference=K2.csv and --out=rmse.json are required");
   }
+  {
+    std::vector<NamedInput> inputs;
+    AddFlagInput("measured", FLAGS_measured, &inputs);
+    AddFlagInput("reference", FLAGS_reference, &inputs);
+    const Status s = CheckOutput(inputs);
+    if (!s.ok()) return Fail(kName, s.message());
+  }
   VerifyOptions options;
   options.cutoff_hz = FLAGS_verify_cutoff_hz;
   options.filter_order = FLAGS_verify_filter_order;
   options.trim_s = FLAGS_trim_s;
+  options.max_time_jitter = FLAGS_max_time_jitter;
   SHCT_CHECK_OPTIONS(kName, options);
   std::string table;
   const Status s = ComputeVerificationFile(FLAGS_measured, FLAGS_reference, FLAGS_out,

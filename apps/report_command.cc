@@ -5,9 +5,12 @@
 #include <cstdio>
 #include <iostream>
 #include <sstream>
+#include <vector>
 
 #include "apps/command.h"
 #include "apps/flags.h"
+#include "apps/output_checks.h"
+#include "calib/channel_selection.h"
 #include "report/report.h"
 
 namespace shct::apps {
@@ -18,6 +21,17 @@ int RunReport() {
     return Fail(kName,
                 "--session=S.yaml[,S2.yaml ...], --calibration=helmet.json and "
                 "--out=report.html are required");
+  {  // --out before any work: writable, not a folder, none of the inputs
+    std::vector<NamedInput> inputs;
+    AddSessionListInputs(FLAGS_session, &inputs);
+    AddFlagInput("calibration", FLAGS_calibration, &inputs);
+    AddFlagInput("measured", FLAGS_measured, &inputs);
+    AddFlagInput("reference", FLAGS_reference, &inputs);
+    AddFlagInput("nominal", FLAGS_nominal, &inputs);
+    Status s = CheckOutputFile("out", FLAGS_out);
+    if (s.ok()) s = CheckOutputIsNotAnInput("out", FLAGS_out, inputs);
+    if (!s.ok()) return Fail(kName, s.message());
+  }
   ReportInputs in;
   std::stringstream list(FLAGS_session);
   for (std::string path; std::getline(list, path, ',');) {
@@ -28,6 +42,10 @@ int RunReport() {
   in.measured_path = FLAGS_measured;
   in.reference_path = FLAGS_reference;
   in.nominal_path = FLAGS_nominal;
+  StatusOr<std::vector<std::string>> excluded =
+      ParseChannelList("exclude_channels", FLAGS_exclude_channels);
+  if (!excluded.ok()) return Fail(kName, excluded.status().message());
+  in.exclude_channels = *excluded;
   if (in.measured_path.empty() != in.reference_path.empty())
     return Fail(
         kName, "--measured and --reference go together (the verification compares them)");
@@ -39,6 +57,9 @@ int RunReport() {
   options.verify.cutoff_hz = FLAGS_verify_cutoff_hz;
   options.verify.filter_order = FLAGS_verify_filter_order;
   options.verify.trim_s = FLAGS_trim_s;
+  options.verify.max_time_jitter = FLAGS_max_time_jitter;
+  options.max_time_jitter = FLAGS_max_time_jitter;
+  options.rest_check.max_noise_ratio = FLAGS_rest_max_noise_ratio;
   SHCT_CHECK_OPTIONS(kName, options);
   std::unique_ptr<ProgressMeter> progress = MakeProgressMeter();
   options.progress = progress.get();

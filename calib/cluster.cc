@@ -5,7 +5,9 @@
 #include <utility>
 
 #include "calib/channel_health.h"
+#include "calib/channel_selection.h"
 #include "core/version.h"
+#include "io/atomic_file.h"
 #include "io/calibration_json.h"
 #include "io/calibration_mat.h"
 
@@ -86,6 +88,16 @@ StatusOr<Calibration> MergeClusters(const Calibration& accel, const Calibration&
     ignored.push_back(a.channel + " (in G)");
   }
   if (!ignored.empty()) p["ignored_channels"] = ignored;
+  // Channels the clusters were made without (calib/channel_selection.h).
+  std::vector<std::string> excluded;
+  for (const Calibration* cluster : {&accel, &gyro}) {
+    for (const std::string& ch : ExcludedChannels(*cluster)) {
+      if (c.FindAccelerometer(ch) || c.FindGyroscope(ch)) continue;
+      if (std::find(excluded.begin(), excluded.end(), ch) == excluded.end())
+        excluded.push_back(ch);
+    }
+  }
+  if (!excluded.empty()) p[kExcludedChannelsKey] = excluded;
   if (accel.gravity_mm_s2 != gyro.gravity_mm_s2) {
     p["gyroscope_cluster_gravity_mm_s2"] = gyro.gravity_mm_s2;
   }
@@ -97,6 +109,7 @@ Status SaveClusterFiles(const std::string& accel_path,
                         const std::string& gyro_path,
                         const std::string& out_path,
                         const std::string& mat_path,
+                        const std::vector<std::string>& exclude_channels,
                         Warnings* warnings) {
   StatusOr<Calibration> accel = ReadCalibrationJson(accel_path);
   if (!accel.ok()) return accel.status();
@@ -109,6 +122,8 @@ Status SaveClusterFiles(const std::string& accel_path,
   }
   merged->provenance["accelerometer_cluster_file"] = accel_path;
   merged->provenance["gyroscope_cluster_file"] = gyro_path;
+  SHCT_RETURN_IF_ERROR(
+      ExcludeChannels(exclude_channels, &*merged, accel_path + " + " + gyro_path));
   // Health marks travel with their channels (header); say so.
   if (warnings != nullptr) {
     for (const auto& [channel, h] : merged->MarkedChannels()) {
@@ -124,8 +139,18 @@ Status SaveClusterFiles(const std::string& accel_path,
                            channel + ")"});
     }
   }
-  if (!mat_path.empty()) SHCT_RETURN_IF_ERROR(WriteCalibrationMat(mat_path, *merged));
-  return WriteCalibrationJson(out_path, *merged);
+  // Both temporaries written, fsynced and closed before either is renamed: the JSON
+  // and the .mat are committed together or not at all.
+  StatusOr<std::string> text = FormatCalibrationJson(out_path, *merged);
+  if (!text.ok()) return text.status();
+  AtomicOutputFile json;
+  SHCT_RETURN_IF_ERROR(json.Open(out_path));
+  json.stream().write(text->data(), static_cast<std::streamsize>(text->size()));
+  if (mat_path.empty()) return json.Commit();
+  AtomicOutputFile mat;
+  SHCT_RETURN_IF_ERROR(mat.Open(mat_path));
+  SHCT_RETURN_IF_ERROR(PrepareCalibrationMat(&mat, *merged));
+  return CommitTogether({&json, &mat});
 }
 
 }  // namespace shct

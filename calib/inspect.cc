@@ -7,6 +7,8 @@
 #include <sstream>
 
 #include "core/trial.h"
+#include "io/c3d_reader.h"
+#include "io/trial_source.h"
 
 namespace shct {
 namespace {
@@ -22,7 +24,19 @@ std::vector<std::string> Encoders(const TrialEntry& entry) {
   return out;
 }
 
-std::string CanCalibrate(const TrialEntry& e, const SessionManifest& s) {
+// `gyros`: the helmet's gyros with a column in the trial (all of them when unknown).
+std::string CanCalibrate(const TrialEntry& e,
+                         const SessionManifest& s,
+                         const std::vector<std::string>& gyros) {
+  const std::vector<std::string>& all = s.helmet_description.gyroscopes;
+  std::string names;
+  for (const std::string& g : gyros) names += (names.empty() ? "" : ", ") + g;
+  // What a rig trial that turns the helmet adds for the gyros.
+  const std::string turning =
+      all.empty()     ? ""
+      : gyros.empty() ? "; not the gyros (no gyro column)"
+      : gyros == all  ? "; gyro sensitivity, axis, offset"
+                      : "; gyro sensitivity, axis, offset of " + names + " only";
   switch (e.kind) {
     case TrialKind::kSoReference:
       return "helmet frame {H} from the cross; helmet markers' {H} coordinates";
@@ -31,15 +45,20 @@ std::string CanCalibrate(const TrialEntry& e, const SessionManifest& s) {
     case TrialKind::kSoMotion:
       return "accelerometer sensitivity, axis, offset (SO, quasi-static gravity)";
     case TrialKind::kMp:
-      return s.TrialsOfKind(TrialKind::kMp).size() >= 2
-                 ? "accelerometer sensitivity, axis, offset (MP, with the other mounting)"
-                 : "accelerometer sensitivity, axis, offset (MP) — needs a second "
-                   "mounting rotated 90°";
+      return std::string(s.TrialsOfKind(TrialKind::kMp).size() >= 2
+                             ? "accelerometer sensitivity, axis, offset (MP, with the "
+                               "other mounting)"
+                             : "accelerometer sensitivity, axis, offset (MP) — needs a "
+                               "second mounting rotated 90°") +
+             (turning.empty() || gyros.empty() ? turning : turning + " (refine)");
     case TrialKind::kDpStatic:
       return "accelerometer sensitivity, axis, offset (DP static attitudes)";
     case TrialKind::kDpDynamic:
-      return "accelerometer positions and offsets (DP, eq. 15); gyro sensitivity, "
-             "axis, offset";
+      return "accelerometer positions and offsets (DP, eq. 15)" +
+             (gyros.empty() && !all.empty()
+                  ? std::string("; not the gyros (no gyro column: calibrate-gyro needs "
+                                "them)")
+                  : turning);
     case TrialKind::kDpVerify:
       return "nothing: verification of kinematics against the DP reference";
     case TrialKind::kRest:
@@ -48,10 +67,10 @@ std::string CanCalibrate(const TrialEntry& e, const SessionManifest& s) {
   return "";
 }
 
-void Describe(const Trial& trial, const TrialReadOptions& options,
-              TrialInspection* out) {
+void Describe(const Trial& trial, const TrialReadOptions& options, TrialInspection* out) {
   out->frames = trial.frames();
   out->rate_hz = trial.sample_rate_hz;
+  out->timing = trial.timing;
   const std::vector<double>& t = trial.Column("t");
   out->duration_s = t.empty() ? 0.0 : t.back() - t.front();
   size_t marker_samples = 0, gaps = 0;
@@ -91,6 +110,14 @@ void Describe(const Trial& trial, const TrialReadOptions& options,
       marker_samples ? 100.0 * static_cast<double>(gaps) / marker_samples : 0.0;
 }
 
+// C3D files get their own description (C3dDescription).
+void AddFormatDetails(const std::string& path, TrialInspection* out) {
+  StatusOr<TrialFormat> format = DetectTrialFormat(path);
+  if (!format.ok() || *format != TrialFormat::kC3d) return;
+  StatusOr<C3dDescription> d = DescribeC3d(path);
+  if (d.ok()) out->details = FormatC3dDescription(*d);
+}
+
 }  // namespace
 
 std::vector<std::string> RequiredColumns(const SessionManifest& s, const TrialEntry& e) {
@@ -113,12 +140,20 @@ std::vector<std::string> RequiredColumns(const SessionManifest& s, const TrialEn
       for (const auto& m : h.markers) AddMarker(m, &cols);
       add_all(h.accelerometers);
       break;
+    // Gyro columns are optional in the calibrating rig trials (SPEC §5.1: a trial holds
+    // only the columns its rig produced; many labs record mp and so_motion without the
+    // gyros): the accelerometer methods (calibrate-so/-mp/-dp) never read them, refine
+    // takes gyro rows only from trials that have them, and calibrate-gyro refuses a
+    // dp_dynamic trial without them itself, naming it. Accelerometers stay required:
+    // every method of these kinds calibrates each of them.
     case TrialKind::kMp:
     case TrialKind::kDpStatic:
+    case TrialKind::kDpDynamic:
       add_all(Encoders(e));
       add_all(h.accelerometers);
       break;
-    case TrialKind::kDpDynamic:
+    // Kinematics reads every channel of the calibration from both: the rest trial gives
+    // the offsets of the day, dp_verify is the trial it is verified on.
     case TrialKind::kDpVerify:
       add_all(Encoders(e));
       add_all(h.accelerometers);
@@ -134,6 +169,7 @@ std::vector<std::string> RequiredColumns(const SessionManifest& s, const TrialEn
 
 TrialReadOptions TrialOptionsFor(const SessionManifest& s, const TrialEntry& e) {
   TrialReadOptions o;
+  o.max_time_jitter = s.max_time_jitter;
   o.required_columns = RequiredColumns(s, e);
   std::vector<std::string> wanted = o.required_columns;
   const HelmetDescription& h = s.helmet_description;
@@ -145,19 +181,39 @@ TrialReadOptions TrialOptionsFor(const SessionManifest& s, const TrialEntry& e) 
   std::set<std::string> seen;
   for (const auto& w : wanted)
     if (seen.insert(w).second) o.wanted_columns.push_back(w);
+  o.silent_columns = h.excluded_channels;  // left out on purpose: no "ignoring" warning
+  o.column_labels = ColumnLabels(h, s);
   return o;
+}
+
+std::map<std::string, std::string> ColumnLabels(const HelmetDescription& h,
+                                                const SessionManifest& s) {
+  std::map<std::string, std::string> labels;
+  // The helmet's first, then the session's (which override them).
+  for (const auto* list : {&h.channel_labels, &s.channel_labels})
+    for (const auto& [name, label] : *list) labels[name] = label;
+  for (const auto* list : {&h.marker_labels, &s.marker_labels}) {
+    for (const auto& [name, label] : *list) {
+      for (const char* c : {"_x", "_y", "_z"}) labels[name + c] = label + c;
+    }
+  }
+  return labels;
 }
 
 TrialInspection InspectTrial(const std::string& path,
                              const std::vector<std::string>& required,
-                             ProgressMeter* progress) {
+                             ProgressMeter* progress,
+                             double max_time_jitter,
+                             const std::map<std::string, std::string>& column_labels) {
   TrialInspection out;
   out.file = path;
   out.kind = "trial";
   out.can_calibrate = "(kind unknown without a manifest)";
   TrialReadOptions options;
   options.required_columns = required;
+  options.max_time_jitter = max_time_jitter;
   options.progress = progress;
+  options.column_labels = column_labels;
   StatusOr<Trial> trial = ReadTrial(path, options, &out.warnings);
   if (!trial.ok()) {
     out.error = trial.status().message();
@@ -165,17 +221,19 @@ TrialInspection InspectTrial(const std::string& path,
   }
   out.ok = true;
   Describe(*trial, options, &out);
+  AddFormatDetails(path, &out);
   return out;
 }
 
 SessionInspection InspectSession(const SessionManifest& session,
-                                 ProgressMeter* progress) {
+                                 ProgressMeter* progress,
+                                 const RestCheckOptions& rest_check) {
   SessionInspection out;
   for (const TrialEntry& e : session.trials) {
     TrialInspection ti;
     ti.file = e.file_path;
     ti.kind = TrialKindName(e.kind);
-    ti.can_calibrate = CanCalibrate(e, session);
+    ti.can_calibrate = CanCalibrate(e, session, session.helmet_description.gyroscopes);
     TrialReadOptions options = TrialOptionsFor(session, e);
     options.progress = progress;
     StatusOr<Trial> trial = ReadTrial(e.file_path, options, &ti.warnings);
@@ -185,6 +243,22 @@ SessionInspection InspectSession(const SessionManifest& session,
     } else {
       ti.ok = true;
       Describe(*trial, options, &ti);
+      if (e.kind == TrialKind::kRest) {
+        // What kinematics and refine would refuse (calib/rest_check.h).
+        std::vector<std::string> channels = session.helmet_description.accelerometers;
+        channels.insert(channels.end(), session.helmet_description.gyroscopes.begin(),
+                        session.helmet_description.gyroscopes.end());
+        const Status rest = CheckRestTrial(*trial, channels, rest_check);
+        if (!rest.ok()) {
+          out.problems.push_back(rest.message());
+          ti.warnings.push_back({"unusable as a rest trial: " + rest.message()});
+        }
+      }
+      std::vector<std::string> present;
+      for (const std::string& g : session.helmet_description.gyroscopes)
+        if (trial->Has(g)) present.push_back(g);
+      ti.can_calibrate = CanCalibrate(e, session, present);
+      AddFormatDetails(e.file_path, &ti);
     }
     out.trials.push_back(std::move(ti));
   }
@@ -207,12 +281,15 @@ std::string FormatInspection(const SessionInspection& in) {
                   t.frames, t.rate_hz, t.duration_s, t.accelerometers, t.gyroscopes,
                   t.encoders, t.markers, t.marker_gap_percent, t.saturated_samples);
     os << buf;
+    if (t.timing.nominal_interval_s > 0.0)
+      os << "  timing: " << FormatTiming(t.timing) << "\n";
     for (const auto& [enc, range] : t.encoder_ranges_deg) {
       std::snprintf(buf, sizeof buf, "  %s range %.3f° … %.3f°\n", enc.c_str(),
                     range.first, range.second);
       os << buf;
     }
     os << "  calibrates: " << t.can_calibrate << "\n";
+    os << t.details;
     for (const Warning& w : t.warnings) os << "  warning: " << w.message << "\n";
     os << "\n";
   }

@@ -11,8 +11,9 @@
 //     "residual_rms_v": {"acc_1": 4.1e-4, ...},
 //     "warnings": ["..."],
 //     "channel_health": [{"channel": "acc_7", "state": "dead", "trial": "dp_static.csv",
-//                         "detail": "constant 2.5013 V over 16000 frames"}]
-//   }
+//                         "detail": "constant 2.5013 V over 16000 frames"}],
+//     "excluded_channels": ["acc_7"]     // when the session's helmet had channels left
+//   }                                     //   out (calib/channel_selection.h)
 // channel_health (calib/channel_health.h) lists every broken channel found, [] if none;
 // "trial" is absent for a finding on the fit (implausible sensitivity or residual).
 
@@ -48,6 +49,7 @@ class Provenance {
   nlohmann::ordered_json residuals_ = nlohmann::ordered_json::object();
   std::vector<std::string> warnings_;
   nlohmann::ordered_json channel_health_ = nlohmann::ordered_json::array();
+  std::vector<std::string> excluded_channels_;  // the session helmet's
   nlohmann::ordered_json extra_ = nlohmann::ordered_json::object();
 };
 

@@ -158,11 +158,8 @@ Status WriteKinematicsCsv(const std::string& path,
   return writer.Commit();
 }
 
-StatusOr<KinematicsSeries> ReadKinematicsCsv(const std::string& path) {
-  return ReadKinematicsCsv(path, nullptr);
-}
-
 StatusOr<KinematicsSeries> ReadKinematicsCsv(const std::string& path,
+                                             double max_time_jitter,
                                              std::vector<int>* saturated) {
   if (saturated != nullptr) saturated->clear();
   TrialReadOptions options;
@@ -172,7 +169,7 @@ StatusOr<KinematicsSeries> ReadKinematicsCsv(const std::string& path,
   if (saturated != nullptr) options.wanted_columns.push_back(kSaturatedColumn);
   // wdot_x, a_x, ... look like marker coordinates to ClassifyColumn: no gaps here.
   options.finite_columns = options.required_columns;
-  options.max_jitter_fraction = std::numeric_limits<double>::infinity();
+  options.max_time_jitter = max_time_jitter;
   StatusOr<std::unique_ptr<TrialCsvStream>> stream = TrialCsvStream::Open(path, options);
   if (!stream.ok()) return stream.status();
   int index[10];

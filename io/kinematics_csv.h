@@ -15,7 +15,9 @@
 // endings, error locations ("file:line:col: what was expected"). Checked: the ten
 // columns present (in any order; extra columns are ignored, SPEC §5 "extend, never
 // break"), every value finite, t strictly increasing, at least 2 frames. Uniform
-// sampling is not required.
+// sampling is checked as for trials (io/trial_reader.h) when max_time_jitter is finite
+// (`verify` and `report` pass --max_time_jitter); the default, infinity, does not
+// require it.
 //
 // Writing is atomic (temporary file, renamed by Commit). Numbers are written in
 // shortest round-trip form (reading back gives the same doubles) or, for long streamed
@@ -30,6 +32,7 @@
 //   SHCT_RETURN_IF_ERROR(writer.Commit());   // nothing at K.csv unless this succeeds
 
 #include <array>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -50,11 +53,13 @@ extern const std::array<const char*, 10> kKinematicsColumns;
 Status WriteKinematicsCsv(const std::string& path,
                           const KinematicsSeries& series,
                           ProgressMeter* progress = nullptr);
-StatusOr<KinematicsSeries> ReadKinematicsCsv(const std::string& path);
-// Same, and the `saturated` column per frame when the file has it (else `saturated`
-// is left empty); each value must be a count (an integer >= 0).
-StatusOr<KinematicsSeries> ReadKinematicsCsv(const std::string& path,
-                                             std::vector<int>* saturated);
+// `max_time_jitter` as TrialReadOptions (default: any sampling, t strictly increasing);
+// `saturated` (may be null) receives the `saturated` column per frame when the file has
+// it (else it is left empty); each value must be a count (an integer >= 0).
+StatusOr<KinematicsSeries> ReadKinematicsCsv(
+    const std::string& path,
+    double max_time_jitter = std::numeric_limits<double>::infinity(),
+    std::vector<int>* saturated = nullptr);
 
 // The name of the optional extra column (header).
 extern const char* const kSaturatedColumn;

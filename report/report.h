@@ -31,14 +31,16 @@
 //                 y–z) of {H}.
 //   trials        per trial used by the refinement model (calib/refine.h
 //                 CollectRefineData: rest, dp_static holds, dp_dynamic and mp trimmed,
-//                 so_motion frames with a good pose; unbinned, raw gyro voltages), the residual model − V (mV) of
-//                 every channel over time, with the SPEC §3 models
-//                 (models/cost_functions.h) and the calibration's S, n, r and offsets:
-//                 the calibration's session_offsets of a session of that name when it
-//                 has them, else its top-level offsets (the summary says which); min/max
-//                 envelope decimation (report/decimate.h, `max_buckets`) and a histogram
-//                 per channel with the N(0, σ²) the noise alone would give (σ: the
-//                 channel's rest-trial noise, calib/refine.h "Whitening").
+//                 so_motion frames with a good pose; unbinned, raw gyro voltages), the
+//                 residual model − V (mV) of every channel over time (a gyro only in the
+//                 trials that have its column: mp and so_motion trials may hold the
+//                 accelerometers only), with the SPEC §3 models (models/cost_functions.h)
+//                 and the calibration's S, n, r and offsets: the calibration's
+//                 session_offsets of a session of that name when it has them, else its
+//                 top-level offsets (the summary says which); min/max envelope decimation
+//                 (report/decimate.h, `max_buckets`) and a histogram per channel with the
+//                 N(0, σ²) the noise alone would give (σ: the channel's rest-trial noise,
+//                 calib/refine.h "Whitening").
 //   verification  with measured and reference kinematics (SPEC §5.5): helmet and
 //                 reference ω̇, a₀ − g, ω over time (decimated like the residuals), and
 //                 the error helmet − reference after the verification's low-pass over
@@ -51,7 +53,8 @@
 // a nominal calibration that cannot be read or lacks a channel, a session whose helmet
 // and the calibration have different channels ("... lacks channel acc_21 ..."), sessions
 // of different helmets, only one of measured/reference, kinematics that cannot be read or
-// compared, and the errors of CollectRefineData.
+// compared, and the errors of CollectRefineData (among them one trial file under two
+// entries of the sessions given, calib/refine.h "Trials").
 //
 // Example usage:
 //   ReportInputs in;
@@ -65,6 +68,7 @@
 #include <string>
 #include <vector>
 
+#include "calib/rest_check.h"
 #include "calib/verify.h"
 #include "core/calibration.h"
 #include "core/progress.h"
@@ -80,6 +84,12 @@ struct ReportInputs {
   std::string measured_path, reference_path;
   // Optional calibration JSON whose axes are the nominal ones (header "channels").
   std::string nominal_path;
+  // Channels left out (--exclude_channels, calib/channel_selection.h): dropped from the
+  // calibration and the sessions' helmets; so are the channels the calibration lists as
+  // excluded (provenance "excluded_channels"), so that it matches the helmets. A name
+  // in neither the calibration nor a helmet is an error. The summary's warnings say
+  // which channels were left out.
+  std::vector<std::string> exclude_channels;
 };
 
 struct ReportOptions {
@@ -91,6 +101,11 @@ struct ReportOptions {
   double warn_residual_sigma = 3.0;
   // The verification (as `shct verify`).
   VerifyOptions verify;
+  // The timestamp tolerance of every trial and kinematics CSV read
+  // (TrialReadOptions::max_time_jitter; SessionManifest::max_time_jitter).
+  double max_time_jitter = kDefaultMaxTimeJitter;
+  // The sessions' rest trials must be still and long enough (calib/rest_check.h).
+  RestCheckOptions rest_check;
   // Not owned; null = silent. Shows the reading of the sessions' trials ("reading
   // trials", CollectRefineData in calib/refine.h; core/progress.h).
   ProgressMeter* progress = nullptr;

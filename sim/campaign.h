@@ -20,8 +20,10 @@
 //     wand_<site>.csv    WAND_1, WAND_2 and H1..H4: helmet held by hand (1 mm, 0.5°
 //                        sway), the wand pivoting about its tip at the site centre
 //                        (entries carry site and tip_mm)
-//     so_motion.csv      H1..H4 + acc_* + gyro_*: quasi-static tumbling (motions.h)
-//     mp_x.csv, mp_y.csv enc_1 + sensors: driven θ = A sin(2π f t) (faded in/out), or
+//     so_motion.csv      H1..H4 + acc_* + gyro_* (acc_* only in an accelerometer-only
+//                        session, below): quasi-static tumbling (motions.h)
+//     mp_x.csv, mp_y.csv enc_1 + sensors (idem): driven θ = A sin(2π f t) (faded in/out),
+//     or
 //                        with mp_free_swing the exact free pendulum
 //     dp_static.csv      enc_1, enc_2 + sensors: the attitudes held, smooth moves
 //     dp_dynamic.csv     enc_1, enc_2 + sensors: multi-sine on both axes
@@ -29,10 +31,18 @@
 //     dp_verify.csv      enc_1, enc_2 + sensors: another multi-sine
 //   DIR/dp_verify_truth.csv               true ω̇, a₀ − g, ω in {H} (SPEC §5.5)
 //   DIR/truth.json                        the true calibration (SPEC §5.4)
+// With so_format = kC3d the three SO kinds are .c3d files instead (markers at
+// so_rate_hz, sensors as analog channels at so_analog_rate_hz, Vicon-like labels mapped
+// by helmet.yaml; sim/motion_capture.h); kC3dTableCsv writes the same tables as .csv.
 // With sessions = N > 1, session k ≥ 2 lives in DIR/session_k/ (session.yaml, trial
 // files, dp_verify_truth.csv) and refers to ../helmet.yaml and the shared rigs
 // ../mp_x.yaml, ...; sessions are named "session_1" … "session_N"; offsets drift by a
 // random walk of offset_drift_v rms per session, everything else is the helmet's own.
+//
+// With accelerometer_only_sessions (options.h), the so_motion.csv, mp_x.csv and mp_y.csv
+// of those sessions hold acc_* but no gyro_* columns (everything else unchanged, their
+// accelerometer voltages included); truth.json lists them in its provenance
+// "trials_without_gyro_columns" (and the options in "options").
 //
 // Durations are TruthOptions' times duration_scale, floored at: so_reference, so_wand,
 // rest 1 s; mp 3 s; dp_dynamic 4 s; dp_verify 3 s; so_motion 12 s (a shorter tumble
@@ -90,6 +100,9 @@ struct PlannedTrial {
   int index = 0;     // position in the manifest
   TrialEntry entry;  // kind, file, site/tip_mm, rig (relative), gravity_in_helmet
   TrialPlan plan;
+  // > 1: a motion-capture table (sim/motion_capture.h), markers measured every this
+  // many frames (so_motion with CampaignOptions::so_format ≠ kCsv).
+  size_t analog_per_frame = 1;
 };
 
 struct TrialSummary {
@@ -123,6 +136,9 @@ class Campaign {
   // Folder of session s (0-based) relative to DIR: "" for the first, "session_k/" else.
   std::string SessionFolder(int session) const;
 
+  // What helmet.yaml holds: the helmet's channels, sites and markers, and with
+  // so_format ≠ kCsv the labels of the motion-capture files (sim/motion_capture.h).
+  HelmetDescription HelmetFile() const;
   // The manifest of session s (relative paths; rig descriptions attached).
   SessionManifest Manifest(int session) const;
   // Every trial of session s, in manifest order.

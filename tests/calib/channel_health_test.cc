@@ -535,7 +535,7 @@ TEST(BrokenChannels, KinematicsRefusesBrokenChannelsAndFlagsSaturatedFrames) {
   Warnings w;
   ASSERT_TRUE(ComputeKinematicsFile(*truth, d + "rest.csv", up, clipped, out, &w).ok());
   std::vector<int> saturated;
-  StatusOr<KinematicsSeries> k = ReadKinematicsCsv(out, &saturated);
+  StatusOr<KinematicsSeries> k = ReadKinematicsCsv(out, std::numeric_limits<double>::infinity(), &saturated);
   ASSERT_TRUE(k.ok()) << k.status().message();
   ASSERT_EQ(saturated.size(), k->size());
   ASSERT_EQ(k->size(), 3001u);

@@ -140,7 +140,7 @@ TEST(ClusterTest, CarriesHealthMarksAndSaysSo) {
   Warnings w;
   const std::string out = dir + "/health_helmet.json";
   ASSERT_TRUE(SaveClusterFiles(dir + "/health_A.json", dir + "/health_G.json", out,
-                               dir + "/health_helmet.mat", &w)
+                               dir + "/health_helmet.mat", {}, &w)
                   .ok());
   ASSERT_EQ(w.size(), 2u);
   EXPECT_EQ(w[0].message,

@@ -172,8 +172,8 @@ TEST(KinematicsCsvTest, NonNumericAndTimeChecks) {
       "1,0,0,0,0,0,0,0,0,0\n");
   EXPECT_EQ(ReadKinematicsCsv(back).status().message(),
             back +
-                ":4:1: expected t strictly increasing, found t = 1 s at frame 2 after "
-                "t = 1 s");
+                ":4:1: repeated timestamp: t = 1.00 s at frame 2, the same as frame 1; "
+                "expected t strictly increasing");
 }
 
 TEST(KinematicsCsvTest, MissingFile) {
@@ -248,7 +248,7 @@ TEST(KinematicsCsvTest, SaturatedColumnIsWrittenAfterTheSpecColumnsAndReadBack) 
             "0,0,0,0,0,0,0,0,0,0,0\n"
             "0.001,0,0,0,1.5,0,0,0,0,0,3\n");
   std::vector<int> saturated;
-  StatusOr<KinematicsSeries> back = ReadKinematicsCsv(path, &saturated);
+  StatusOr<KinematicsSeries> back = ReadKinematicsCsv(path, std::numeric_limits<double>::infinity(), &saturated);
   ASSERT_TRUE(back.ok()) << back.status().message();
   EXPECT_EQ(back->size(), 2u);
   EXPECT_EQ(saturated, (std::vector<int>{0, 3}));
@@ -258,7 +258,7 @@ TEST(KinematicsCsvTest, SaturatedColumnIsWrittenAfterTheSpecColumnsAndReadBack) 
       "t,wdot_x,wdot_y,wdot_z,a_x,a_y,a_z,w_x,w_y,w_z\n0,0,0,0,0,0,0,0,0,0\n"
       "1,0,0,0,0,0,0,0,0,0\n");
   saturated = {7};
-  ASSERT_TRUE(ReadKinematicsCsv(old, &saturated).ok());
+  ASSERT_TRUE(ReadKinematicsCsv(old, std::numeric_limits<double>::infinity(), &saturated).ok());
   EXPECT_TRUE(saturated.empty());
   // Without the option the writer's output is the SPEC's ten columns (dp-reference).
   ASSERT_TRUE(WriteKinematicsCsv(path, *back).ok());
@@ -272,7 +272,7 @@ TEST(KinematicsCsvTest, SaturatedMustBeACount) {
       "t,wdot_x,wdot_y,wdot_z,a_x,a_y,a_z,w_x,w_y,w_z,saturated\n"
       "0,0,0,0,0,0,0,0,0,0,0\n1,0,0,0,0,0,0,0,0,0,1.5\n");
   std::vector<int> saturated;
-  StatusOr<KinematicsSeries> k = ReadKinematicsCsv(path, &saturated);
+  StatusOr<KinematicsSeries> k = ReadKinematicsCsv(path, std::numeric_limits<double>::infinity(), &saturated);
   ASSERT_FALSE(k.ok());
   EXPECT_EQ(k.status().message(),
             path +
