@@ -166,9 +166,11 @@ int RunSaveCluster() {
   StatusOr<std::vector<std::string>> excluded =
       ParseChannelList("exclude_channels", FLAGS_exclude_channels);
   if (!excluded.ok()) return Fail(kName, excluded.status().message());
-  const Status s =
-      SaveClusterFiles(FLAGS_accel, FLAGS_gyro, FLAGS_out, FLAGS_mat, *excluded);
+  Warnings warnings;  // the health marks carried (calib/cluster.h)
+  const Status s = SaveClusterFiles(FLAGS_accel, FLAGS_gyro, FLAGS_out, FLAGS_mat,
+                                    *excluded, &warnings);
   if (!s.ok()) return Fail(kName, s.message());
+  PrintWarnings(kName, warnings);
   if (!FLAGS_quiet) {
     std::cout << "written " << FLAGS_out;
     if (!FLAGS_mat.empty()) std::cout << " and " << FLAGS_mat;

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <utility>
 
+#include "calib/channel_health.h"
 #include "calib/channel_selection.h"
 #include "core/version.h"
 #include "io/atomic_file.h"
@@ -108,7 +109,8 @@ Status SaveClusterFiles(const std::string& accel_path,
                         const std::string& gyro_path,
                         const std::string& out_path,
                         const std::string& mat_path,
-                        const std::vector<std::string>& exclude_channels) {
+                        const std::vector<std::string>& exclude_channels,
+                        Warnings* warnings) {
   StatusOr<Calibration> accel = ReadCalibrationJson(accel_path);
   if (!accel.ok()) return accel.status();
   StatusOr<Calibration> gyro = ReadCalibrationJson(gyro_path);
@@ -122,6 +124,21 @@ Status SaveClusterFiles(const std::string& accel_path,
   merged->provenance["gyroscope_cluster_file"] = gyro_path;
   SHCT_RETURN_IF_ERROR(
       ExcludeChannels(exclude_channels, &*merged, accel_path + " + " + gyro_path));
+  // Health marks travel with their channels (header); say so.
+  if (warnings != nullptr) {
+    for (const auto& [channel, h] : merged->MarkedChannels()) {
+      const std::string& from =
+          merged->FindAccelerometer(channel) ? accel_path : gyro_path;
+      warnings->push_back({MarkedChannelLine(from, channel, h) +
+                           "; the mark is carried into " + out_path +
+                           (mat_path.empty() ? ""
+                                             : " (not into " + mat_path +
+                                                   ", which has no field for it)") +
+                           ", which kinematics refuses until the channel is excluded "
+                           "(--exclude_channels=" +
+                           channel + ")"});
+    }
+  }
   // Both temporaries written, fsynced and closed before either is renamed: the JSON
   // and the .mat are committed together or not at all.
   StatusOr<std::string> text = FormatCalibrationJson(out_path, *merged);

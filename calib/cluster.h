@@ -18,6 +18,11 @@
 //     (calib/channel_selection.h), so that the merged calibration says it too.
 // Gyros found in A or accelerometers found in G are not carried (each cluster's own
 // sensors come from its own procedure); the provenance lists them as ignored.
+// Health marks (core/calibration.h ChannelHealth: a channel its calibration command
+// found dead, railed or implausible) are carried with their channels, so that
+// `kinematics` refuses the merged calibration until the channel is excluded;
+// SaveClusterFiles names each on `warnings` (the .mat export has no field for them,
+// which is said too when --mat is written).
 
 #include <string>
 #include <vector>
@@ -40,6 +45,7 @@ Status SaveClusterFiles(const std::string& accel_path,
                         const std::string& gyro_path,
                         const std::string& out_path,
                         const std::string& mat_path,
-                        const std::vector<std::string>& exclude_channels = {});
+                        const std::vector<std::string>& exclude_channels = {},
+                        Warnings* warnings = nullptr);
 
 }  // namespace shct
