@@ -1,10 +1,13 @@
 // C3D trial reader (SPEC §5.1); see io/c3d_reader.h.
 #include "io/c3d_reader.h"
 
+#include <sys/mman.h>
+
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <limits>
@@ -98,6 +101,40 @@ class MemorySource : public ByteSource {
   std::string_view bytes_;
 };
 
+// Makes `column` hold exactly `rows` values in memory that is already mapped. Called
+// when a chunk's column must grow (the whole-file read: one fresh column per channel),
+// never on a reused chunk. The old values are dropped first (they are all replaced), so
+// growing copies nothing. Fresh memory costs a page fault per 4 KiB on first touch,
+// which, not decoding, dominates a whole-file read (measured on the 60,000-row
+// benchmark trial: 29 MB of columns, ~7,000 faults, 60–80 % of the read's time).
+// Two hints cut it, neither changing the memory used or the values:
+//   - MADV_HUGEPAGE on the 2 MiB-aligned part of a long column (as the CSV reader):
+//     one fault per 2 MiB;
+//   - MADV_POPULATE_WRITE (Linux ≥ 5.14): every page faulted in one system call
+//     rather than one trap each (about half the cost where traps are dear, as in a
+//     VM).
+// Where the kernel refuses a hint (older kernel, THP off) nothing changes but speed.
+void FreshColumn(size_t rows, std::vector<double>* column) {
+  column->clear();
+  column->shrink_to_fit();
+  column->reserve(rows);
+  constexpr uintptr_t kPage = 4096, kHuge = uintptr_t{2} << 20;
+  const uintptr_t begin = reinterpret_cast<uintptr_t>(column->data());
+  const uintptr_t end = begin + rows * sizeof(double);
+  const uintptr_t huge_first = (begin + kHuge - 1) & ~(kHuge - 1);
+  const uintptr_t huge_last = end & ~(kHuge - 1);
+  if (huge_last > huge_first)
+    ::madvise(reinterpret_cast<void*>(huge_first), huge_last - huge_first, MADV_HUGEPAGE);
+#ifndef MADV_POPULATE_WRITE
+  constexpr int MADV_POPULATE_WRITE = 23;  // <linux/mman.h>, Linux 5.14
+#endif
+  // Whole pages inside the buffer only: the allocator's own bytes are left alone.
+  const uintptr_t first = (begin + kPage - 1) & ~(kPage - 1), last = end & ~(kPage - 1);
+  if (last > first)
+    ::madvise(reinterpret_cast<void*>(first), last - first, MADV_POPULATE_WRITE);
+  column->resize(rows);
+}
+
 // mm per unit of POINT:UNITS; 0 if unknown. Empty = mm (the format's default).
 double PointUnitToMm(const std::string& unit) {
   const std::string u = Trim(unit);
@@ -186,7 +223,8 @@ class C3dParser {
   bool done_ = false;
   // A batch of decoded frames: points of frames f … f + m (one look-ahead), analog of
   // f … f + m − 1.
-  std::vector<double> batch_points_, batch_analog_;
+  std::vector<double> batch_points_, batch_analog_, scratch_analog_;
+  std::vector<double> weight_;  // s / k for s = 0 … k − 1 (marker interpolation)
   std::unique_ptr<Trackers> trackers_;
   size_t rows_out_ = 0;
   double t_last_ = 0.0;
@@ -525,6 +563,9 @@ Status C3dParser::Open(std::unique_ptr<ByteSource> source,
   SHCT_RETURN_IF_ERROR(ParseHeader());
   SHCT_RETURN_IF_ERROR(BuildPlan());
   if (count_gaps) invalid_frames.assign(info.points, 0);
+  const size_t k = info.analog_per_frame;
+  for (size_t s = 0; s < k; ++s)
+    weight_.push_back(static_cast<double>(s) / static_cast<double>(k));
   return Status::Ok();
 }
 
@@ -614,7 +655,13 @@ StatusOr<size_t> C3dParser::Next(size_t max_rows, Trial* chunk) {
   const size_t k = info.analog_per_frame;
   const size_t total = info.rows();
   const size_t n = done_ ? 0 : std::min(max_rows, total - next_row_);
-  for (auto& c : chunk->columns) c.resize(n);
+  for (auto& c : chunk->columns) {
+    if (c.capacity() < n) {
+      FreshColumn(n, &c);
+    } else {
+      c.resize(n);
+    }
+  }
   if (n == 0) {
     done_ = true;
     return size_t{0};
@@ -655,38 +702,41 @@ StatusOr<size_t> C3dParser::Next(size_t max_rows, Trial* chunk) {
       if (!s.ok()) return Fail(s);
     }
     if (look_ahead) {
-      std::vector<double> scratch(k * ka);
-      Status s =
-          DecodeFrame(f1, false, batch_points_.data() + m * 3 * kp, scratch.data());
+      scratch_analog_.resize(k * ka);  // the look-ahead's analog: not used
+      Status s = DecodeFrame(f1, false, batch_points_.data() + m * 3 * kp,
+                             scratch_analog_.data());
       if (!s.ok()) return Fail(s);
     } else {
       std::fill(batch_points_.begin() + m * 3 * kp, batch_points_.end(), kNaN);
     }
     const size_t stop = std::min(end_row, f1 * k);  // rows [row, stop) in this batch
     for (size_t r = row; r < stop; ++r) time[r - first] = static_cast<double>(r) / rate;
+    // Markers: frame by frame, its k rows from the two frames' values (one division
+    // per frame, not per row); the weights s/k are computed once.
     for (size_t j = 0; j < 3 * kp; ++j) {
-      double* out = point_out[j] == nullptr ? nullptr : point_out[j] - first;
-      if (out == nullptr) continue;
-      for (size_t r = row; r < stop; ++r) {
-        const size_t f = r / k - f0, s = r % k;
-        const double p0 = batch_points_[f * 3 * kp + j];
-        if (s == 0) {
-          out[r] = p0;
-        } else {
+      if (point_out[j] == nullptr) continue;
+      double* out = point_out[j] - first;
+      const double* pj = batch_points_.data() + j;
+      for (size_t r = row; r < stop;) {
+        const size_t f = r / k, s_end = std::min(k, stop - f * k);
+        const double p0 = pj[(f - f0) * 3 * kp];
+        size_t s = r - f * k;
+        if (s == 0) out[f * k + s++] = p0;  // the point frame: the file's value exactly
+        if (s < s_end) {
           // NaN at either end stays NaN: gaps are never bridged; after the last point
           // frame the next one is NaN.
-          const double p1 = batch_points_[(f + 1) * 3 * kp + j];
-          const double a = static_cast<double>(s) / static_cast<double>(k);
-          out[r] = (1.0 - a) * p0 + a * p1;
+          const double p1 = pj[(f - f0 + 1) * 3 * kp];
+          for (; s < s_end; ++s)
+            out[f * k + s] = (1.0 - weight_[s]) * p0 + weight_[s] * p1;
         }
+        r = f * k + s_end;
       }
     }
+    // Analog: row r of the batch is sample (r − f0·k) of its decoded values.
     for (size_t i = 0; i < ka; ++i) {
       double* out = analog_out[i] - first;
-      for (size_t r = row; r < stop; ++r) {
-        const size_t f = r / k - f0, s = r % k;
-        out[r] = batch_analog_[(f * k + s) * ka + i];
-      }
+      const double* in = batch_analog_.data() + i;
+      for (size_t r = row; r < stop; ++r) out[r] = in[(r - f0 * k) * ka];
     }
     row = stop;
   }

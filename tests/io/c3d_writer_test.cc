@@ -109,6 +109,50 @@ INSTANTIATE_TEST_SUITE_P(AllProcessors,
                                                               Processor::kMips),
                                             ::testing::Bool()));
 
+// Streamed in chunks of every size from 1 to 9 rows (most cutting a point frame's k = 4
+// rows in two), each row is the table's own: analog exact, markers exact at point rows
+// and (1 − s/4)·p_f + (s/4)·p_{f+1} between (hand-derived from Table(): A_x at frame f
+// is 100 + f/16, so 100 + (f + s/4)/16), gaps kept. Guards the frame-by-frame marker
+// loop, which must resume mid-frame where a chunk ends.
+TEST(C3dReader, ChunksOfAnySizeResumeMidFrame) {
+  const Trial in = Table();
+  C3dWriteOptions o;
+  o.analog_per_frame = 4;
+  StatusOr<std::string> bytes = EncodeTrialC3d(in, o);
+  ASSERT_TRUE(bytes.ok()) << bytes.status().message();
+  for (size_t chunk_rows = 1; chunk_rows <= 9; ++chunk_rows) {
+    StatusOr<std::unique_ptr<C3dTrialStream>> s =
+        C3dTrialStream::OpenBytes(*bytes, "chunks.c3d", {});
+    ASSERT_TRUE(s.ok()) << s.status().message();
+    Trial chunk;
+    size_t row = 0;
+    for (;;) {
+      StatusOr<size_t> n = (*s)->Next(chunk_rows, &chunk);
+      ASSERT_TRUE(n.ok()) << n.status().message();
+      if (*n == 0) break;
+      for (size_t i = 0; i < *n; ++i, ++row) {
+        SCOPED_TRACE("chunk " + std::to_string(chunk_rows) + " row " +
+                     std::to_string(row));
+        const size_t f = row / 4, sub = row % 4;
+        EXPECT_EQ(chunk.Column("acc_1")[i], in.Column("acc_1")[row]);
+        EXPECT_EQ(chunk.Column("Voltage.2")[i], in.Column("Voltage.2")[row]);
+        const double a_x = chunk.Column("A_x")[i];
+        if (sub == 0) {
+          EXPECT_EQ(a_x, 100.0 + f / 16.0);
+        } else if (f + 1 < 6) {
+          EXPECT_DOUBLE_EQ(a_x, 100.0 + (f + sub / 4.0) / 16.0);
+        } else {
+          EXPECT_TRUE(std::isnan(a_x));  // after the last point frame
+        }
+        // B is invalid at frame 2: rows 5–11 touch it (interpolating from or to it).
+        EXPECT_EQ(std::isnan(chunk.Column("B_x")[i]),
+                  (row >= 5 && row <= 11) || row > 20);
+      }
+    }
+    EXPECT_EQ(row, 24u);
+  }
+}
+
 TEST(C3dFormat, DecFloatsByHand) {
   // VAX F_floating 1.0: exponent 129 (bias 128, fraction 0.1₂), sign 0 → word 1 =
   // 0x4080, word 2 = 0, each little-endian: bytes 80 40 00 00.
