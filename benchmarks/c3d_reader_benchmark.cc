@@ -12,7 +12,9 @@
 //   BM_ReadTrialCsv    ReadTrialCsv of the same table.
 //   BM_CsvStream       TrialCsvStream, chunks of 4096 rows reused (as BM_C3dStream).
 // bytes_per_second counts each file's own bytes; items_per_second the values (rows ×
-// columns), the fair comparison of the two formats.
+// columns), the fair comparison of the two formats. The whole-file benchmarks make a
+// fresh Trial every iteration, as one real read does, so they include the first touch
+// of its 29 MB of columns (~7,000 new pages; in a VM most of the C3D read's time).
 
 #include <benchmark/benchmark.h>
 #include <sys/stat.h>

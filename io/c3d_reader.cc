@@ -2,6 +2,7 @@
 #include "io/c3d_reader.h"
 
 #include <sys/mman.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cctype>
@@ -105,9 +106,12 @@ class MemorySource : public ByteSource {
 // when a chunk's column must grow (the whole-file read: one fresh column per channel),
 // never on a reused chunk. The old values are dropped first (they are all replaced), so
 // growing copies nothing. Fresh memory costs a page fault per 4 KiB on first touch,
-// which, not decoding, dominates a whole-file read (measured on the 60,000-row
-// benchmark trial: 29 MB of columns, ~7,000 faults, 60–80 % of the read's time).
-// Two hints cut it, neither changing the memory used or the values:
+// which, not decoding, dominates a whole-file read: on the benchmark's 60,000-row
+// trial (benchmarks/c3d_reader_benchmark.cc: 29 MB of columns, ~7,000 pages) decoding
+// takes ~16 ms (the streamed read, chunk reused) and the whole-file read ~150 ms CPU
+// without the hints below, ~100 ms with them, in the project's VM (where each new page
+// costs ~20 µs: ~10 µs the guest's fault, ~10 µs the hypervisor's first mapping, which
+// no hint avoids but huge pages). Neither hint changes the memory used or the values:
 //   - MADV_HUGEPAGE on the 2 MiB-aligned part of a long column (as the CSV reader):
 //     one fault per 2 MiB;
 //   - MADV_POPULATE_WRITE (Linux ≥ 5.14): every page faulted in one system call
@@ -118,7 +122,8 @@ void FreshColumn(size_t rows, std::vector<double>* column) {
   column->clear();
   column->shrink_to_fit();
   column->reserve(rows);
-  constexpr uintptr_t kPage = 4096, kHuge = uintptr_t{2} << 20;
+  static const uintptr_t kPage = static_cast<uintptr_t>(::sysconf(_SC_PAGESIZE));
+  constexpr uintptr_t kHuge = uintptr_t{2} << 20;
   const uintptr_t begin = reinterpret_cast<uintptr_t>(column->data());
   const uintptr_t end = begin + rows * sizeof(double);
   const uintptr_t huge_first = (begin + kHuge - 1) & ~(kHuge - 1);
