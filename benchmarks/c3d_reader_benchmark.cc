@@ -14,7 +14,9 @@
 // bytes_per_second counts each file's own bytes; items_per_second the values (rows ×
 // columns), the fair comparison of the two formats. The whole-file benchmarks make a
 // fresh Trial every iteration, as one real read does, so they include the first touch
-// of its 29 MB of columns (~7,000 new pages; in a VM most of the C3D read's time).
+// of its 29 MB of columns (~7,000 new 4 KiB pages; the C3D reader asks for huge pages
+// where the kernel allows, see FreshColumns in io/c3d_reader.cc). For one run each way,
+// as the issue asks: --benchmark_min_time=0 (a single iteration per benchmark).
 
 #include <benchmark/benchmark.h>
 #include <sys/stat.h>

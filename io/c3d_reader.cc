@@ -102,42 +102,68 @@ class MemorySource : public ByteSource {
   std::string_view bytes_;
 };
 
-// Makes `column` hold exactly `rows` values in memory that is already mapped. Called
-// when a chunk's column must grow (the whole-file read: one fresh column per channel),
-// never on a reused chunk. The old values are dropped first (they are all replaced), so
-// growing copies nothing. Fresh memory costs a page fault per 4 KiB on first touch,
-// which, not decoding, dominates a whole-file read: on the benchmark's 60,000-row
-// trial (benchmarks/c3d_reader_benchmark.cc: 29 MB of columns, ~7,000 pages) decoding
-// takes ~16 ms (the streamed read, chunk reused) and the whole-file read ~150 ms CPU
-// without the hints below, ~100 ms with them, in the project's VM (where each new page
-// costs ~20 µs: ~10 µs the guest's fault, ~10 µs the hypervisor's first mapping, which
-// no hint avoids but huge pages). Neither hint changes the memory used or the values:
-//   - MADV_HUGEPAGE on the 2 MiB-aligned part of a long column (as the CSV reader):
-//     one fault per 2 MiB;
-//   - MADV_POPULATE_WRITE (Linux ≥ 5.14): every page faulted in one system call
-//     rather than one trap each (about half the cost where traps are dear, as in a
-//     VM).
+// Makes every column hold exactly `rows` values in memory that is already mapped.
+// Called when a chunk's columns must grow (the whole-file read: one fresh column per
+// channel), never on a reused chunk. The old values are dropped first (they are all
+// replaced), so growing copies nothing.
+//
+// Why: fresh memory costs a page fault per 4 KiB on first touch, and that, not
+// decoding, dominates a whole-file read. On the trial of benchmarks/c3d_reader_
+// benchmark.cc (60,000 rows × 60 columns = 29 MB, ~7,000 pages), in the project's VM:
+// decoding takes ~10 ms (the streamed read, chunk reused), touching 29 MB of new pages
+// ~80 ms (each 4 KiB page ~11 µs: the guest's fault, then the hypervisor's first
+// mapping of it); the whole-file read took ~110 ms, ~30 ms with these hints. They
+// change neither the memory used nor a value:
+//   - the columns, allocated one after the other, are normally contiguous (the
+//     allocator maps each large block next to the last); when their span is their own
+//     bytes (plus at most a block header per column), the 2 MiB-aligned part of it is
+//     marked MADV_HUGEPAGE and collapsed into huge pages (MADV_COLLAPSE, Linux ≥ 6.1):
+//     one mapping per 2 MiB (measured: 29 MB touched in ~10 ms instead of ~80 ms);
+//   - every remaining page is faulted in one system call per column
+//     (MADV_POPULATE_WRITE, Linux ≥ 5.14) rather than one trap each (~45 ms instead of
+//     ~80 ms where huge pages are refused).
 // Where the kernel refuses a hint (older kernel, THP off) nothing changes but speed.
-void FreshColumn(size_t rows, std::vector<double>* column) {
-  column->clear();
-  column->shrink_to_fit();
-  column->reserve(rows);
-  static const uintptr_t kPage = static_cast<uintptr_t>(::sysconf(_SC_PAGESIZE));
-  constexpr uintptr_t kHuge = uintptr_t{2} << 20;
-  const uintptr_t begin = reinterpret_cast<uintptr_t>(column->data());
-  const uintptr_t end = begin + rows * sizeof(double);
-  const uintptr_t huge_first = (begin + kHuge - 1) & ~(kHuge - 1);
-  const uintptr_t huge_last = end & ~(kHuge - 1);
-  if (huge_last > huge_first)
-    ::madvise(reinterpret_cast<void*>(huge_first), huge_last - huge_first, MADV_HUGEPAGE);
+void FreshColumns(size_t rows, std::vector<std::vector<double>>* columns) {
 #ifndef MADV_POPULATE_WRITE
   constexpr int MADV_POPULATE_WRITE = 23;  // <linux/mman.h>, Linux 5.14
 #endif
-  // Whole pages inside the buffer only: the allocator's own bytes are left alone.
-  const uintptr_t first = (begin + kPage - 1) & ~(kPage - 1), last = end & ~(kPage - 1);
-  if (last > first)
-    ::madvise(reinterpret_cast<void*>(first), last - first, MADV_POPULATE_WRITE);
-  column->resize(rows);
+#ifndef MADV_COLLAPSE
+  constexpr int MADV_COLLAPSE = 25;  // <linux/mman.h>, Linux 6.1
+#endif
+  static const uintptr_t kPage = static_cast<uintptr_t>(::sysconf(_SC_PAGESIZE));
+  constexpr uintptr_t kHuge = uintptr_t{2} << 20;
+  for (std::vector<double>& c : *columns) {
+    c.clear();
+    c.shrink_to_fit();
+  }
+  const uintptr_t bytes = rows * sizeof(double);
+  uintptr_t lo = std::numeric_limits<uintptr_t>::max(), hi = 0;
+  for (std::vector<double>& c : *columns) {
+    c.reserve(rows);
+    lo = std::min(lo, reinterpret_cast<uintptr_t>(c.data()));
+    hi = std::max(hi, reinterpret_cast<uintptr_t>(c.data()) + bytes);
+  }
+  // Contiguous: the span holds nothing but the columns and one page of allocator
+  // header per column (glibc: 16 bytes before each block, blocks page-rounded), so the
+  // hints touch no one else's memory beyond a few pages.
+  const uintptr_t n = columns->size();
+  if (n > 0 && hi - lo <= n * (bytes + kPage)) {
+    const uintptr_t first = (lo + kHuge - 1) & ~(kHuge - 1), last = hi & ~(kHuge - 1);
+    if (last > first) {
+      void* start = reinterpret_cast<void*>(first);
+      if (::madvise(start, last - first, MADV_HUGEPAGE) == 0)
+        ::madvise(start, last - first, MADV_COLLAPSE);
+    }
+  }
+  for (std::vector<double>& c : *columns) {
+    // Whole pages inside the buffer only: the allocator's own bytes are left alone.
+    const uintptr_t begin = reinterpret_cast<uintptr_t>(c.data());
+    const uintptr_t first = (begin + kPage - 1) & ~(kPage - 1);
+    const uintptr_t last = (begin + bytes) & ~(kPage - 1);
+    if (last > first)
+      ::madvise(reinterpret_cast<void*>(first), last - first, MADV_POPULATE_WRITE);
+    c.resize(rows);
+  }
 }
 
 // mm per unit of POINT:UNITS; 0 if unknown. Empty = mm (the format's default).
@@ -660,12 +686,12 @@ StatusOr<size_t> C3dParser::Next(size_t max_rows, Trial* chunk) {
   const size_t k = info.analog_per_frame;
   const size_t total = info.rows();
   const size_t n = done_ ? 0 : std::min(max_rows, total - next_row_);
-  for (auto& c : chunk->columns) {
-    if (c.capacity() < n) {
-      FreshColumn(n, &c);
-    } else {
-      c.resize(n);
-    }
+  bool grow = false;
+  for (const auto& c : chunk->columns) grow = grow || c.capacity() < n;
+  if (grow) {
+    FreshColumns(n, &chunk->columns);
+  } else {
+    for (auto& c : chunk->columns) c.resize(n);
   }
   if (n == 0) {
     done_ = true;

@@ -153,6 +153,30 @@ TEST(C3dReader, ChunksOfAnySizeResumeMidFrame) {
   }
 }
 
+// A chunk whose columns must grow (a small chunk, then a larger one) holds only the new
+// rows: the old ones are dropped, not kept in front. Truth: Table()'s rows 3–23.
+TEST(C3dReader, GrowingChunkHoldsOnlyTheNewRows) {
+  const Trial in = Table();
+  C3dWriteOptions o;
+  o.analog_per_frame = 4;
+  StatusOr<std::string> bytes = EncodeTrialC3d(in, o);
+  ASSERT_TRUE(bytes.ok()) << bytes.status().message();
+  StatusOr<std::unique_ptr<C3dTrialStream>> s =
+      C3dTrialStream::OpenBytes(*bytes, "grow.c3d", {});
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  Trial chunk;
+  ASSERT_EQ(*(*s)->Next(3, &chunk), 3u);
+  StatusOr<size_t> n = (*s)->Next(100, &chunk);
+  ASSERT_TRUE(n.ok()) << n.status().message();
+  ASSERT_EQ(*n, 21u);
+  ASSERT_EQ(chunk.frames(), 21u);
+  for (size_t i = 0; i < 21; ++i) {
+    EXPECT_EQ(chunk.Column("Voltage.2")[i], in.Column("Voltage.2")[3 + i]) << i;
+    EXPECT_NEAR(chunk.Column("t")[i], (3 + i) / 1000.0, 1e-15) << i;
+  }
+  EXPECT_EQ(chunk.Column("A_z")[1], 1200.25);  // row 4: point frame 1
+}
+
 TEST(C3dFormat, DecFloatsByHand) {
   // VAX F_floating 1.0: exponent 129 (bias 128, fraction 0.1₂), sign 0 → word 1 =
   // 0x4080, word 2 = 0, each little-endian: bytes 80 40 00 00.
