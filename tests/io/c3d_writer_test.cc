@@ -109,6 +109,74 @@ INSTANTIATE_TEST_SUITE_P(AllProcessors,
                                                               Processor::kMips),
                                             ::testing::Bool()));
 
+// Streamed in chunks of every size from 1 to 9 rows (most cutting a point frame's k = 4
+// rows in two), each row is the table's own: analog exact, markers exact at point rows
+// and (1 − s/4)·p_f + (s/4)·p_{f+1} between (hand-derived from Table(): A_x at frame f
+// is 100 + f/16, so 100 + (f + s/4)/16), gaps kept. Guards the frame-by-frame marker
+// loop, which must resume mid-frame where a chunk ends.
+TEST(C3dReader, ChunksOfAnySizeResumeMidFrame) {
+  const Trial in = Table();
+  C3dWriteOptions o;
+  o.analog_per_frame = 4;
+  StatusOr<std::string> bytes = EncodeTrialC3d(in, o);
+  ASSERT_TRUE(bytes.ok()) << bytes.status().message();
+  for (size_t chunk_rows = 1; chunk_rows <= 9; ++chunk_rows) {
+    StatusOr<std::unique_ptr<C3dTrialStream>> s =
+        C3dTrialStream::OpenBytes(*bytes, "chunks.c3d", {});
+    ASSERT_TRUE(s.ok()) << s.status().message();
+    Trial chunk;
+    size_t row = 0;
+    for (;;) {
+      StatusOr<size_t> n = (*s)->Next(chunk_rows, &chunk);
+      ASSERT_TRUE(n.ok()) << n.status().message();
+      if (*n == 0) break;
+      for (size_t i = 0; i < *n; ++i, ++row) {
+        SCOPED_TRACE("chunk " + std::to_string(chunk_rows) + " row " +
+                     std::to_string(row));
+        const size_t f = row / 4, sub = row % 4;
+        EXPECT_EQ(chunk.Column("acc_1")[i], in.Column("acc_1")[row]);
+        EXPECT_EQ(chunk.Column("Voltage.2")[i], in.Column("Voltage.2")[row]);
+        const double a_x = chunk.Column("A_x")[i];
+        if (sub == 0) {
+          EXPECT_EQ(a_x, 100.0 + f / 16.0);
+        } else if (f + 1 < 6) {
+          EXPECT_DOUBLE_EQ(a_x, 100.0 + (f + sub / 4.0) / 16.0);
+        } else {
+          EXPECT_TRUE(std::isnan(a_x));  // after the last point frame
+        }
+        // B is invalid at frame 2: rows 5–11 touch it (interpolating from or to it).
+        EXPECT_EQ(std::isnan(chunk.Column("B_x")[i]),
+                  (row >= 5 && row <= 11) || row > 20);
+      }
+    }
+    EXPECT_EQ(row, 24u);
+  }
+}
+
+// A chunk whose columns must grow (a small chunk, then a larger one) holds only the new
+// rows: the old ones are dropped, not kept in front. Truth: Table()'s rows 3–23.
+TEST(C3dReader, GrowingChunkHoldsOnlyTheNewRows) {
+  const Trial in = Table();
+  C3dWriteOptions o;
+  o.analog_per_frame = 4;
+  StatusOr<std::string> bytes = EncodeTrialC3d(in, o);
+  ASSERT_TRUE(bytes.ok()) << bytes.status().message();
+  StatusOr<std::unique_ptr<C3dTrialStream>> s =
+      C3dTrialStream::OpenBytes(*bytes, "grow.c3d", {});
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  Trial chunk;
+  ASSERT_EQ(*(*s)->Next(3, &chunk), 3u);
+  StatusOr<size_t> n = (*s)->Next(100, &chunk);
+  ASSERT_TRUE(n.ok()) << n.status().message();
+  ASSERT_EQ(*n, 21u);
+  ASSERT_EQ(chunk.frames(), 21u);
+  for (size_t i = 0; i < 21; ++i) {
+    EXPECT_EQ(chunk.Column("Voltage.2")[i], in.Column("Voltage.2")[3 + i]) << i;
+    EXPECT_NEAR(chunk.Column("t")[i], (3 + i) / 1000.0, 1e-15) << i;
+  }
+  EXPECT_EQ(chunk.Column("A_z")[1], 1200.25);  // row 4: point frame 1
+}
+
 TEST(C3dFormat, DecFloatsByHand) {
   // VAX F_floating 1.0: exponent 129 (bias 128, fraction 0.1₂), sign 0 → word 1 =
   // 0x4080, word 2 = 0, each little-endian: bytes 80 40 00 00.
