@@ -220,7 +220,7 @@ void RewriteChannel(const std::string& path,
                     const std::string& channel,
                     const std::function<double(size_t, double, size_t)>& fn) {
   TrialReadOptions options;
-  options.max_jitter_fraction = HUGE_VAL;
+  options.max_time_jitter = HUGE_VAL;
   StatusOr<Trial> t = ReadTrial(path, options, nullptr);
   ASSERT_TRUE(t.ok()) << t.status().message();
   std::vector<double>& v = t->MutableColumn(channel);
