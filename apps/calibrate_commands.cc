@@ -4,6 +4,7 @@
 
 #include <cstdio>
 #include <iostream>
+#include <optional>
 #include <utility>
 #include <vector>
 
@@ -15,6 +16,7 @@
 #include "calib/dp_calibration.h"
 #include "calib/gyro_calibration.h"
 #include "calib/mp_calibration.h"
+#include "calib/multipos_calibration.h"
 #include "calib/so_calibration.h"
 #include "calib/summary.h"
 #include "io/calibration_json.h"
@@ -146,10 +148,59 @@ int RunCalibrateGyro() {
   return Finish(kName, r->calibration, warnings);
 }
 
+int RunCalibrateStatic() {
+  const char* kName = "calibrate-static";
+  std::vector<NamedInput> reference_input;
+  AddFlagInput("reference", FLAGS_reference, &reference_input);
+  StatusOr<SessionManifest> session = SessionFromFlags(reference_input);
+  if (!session.ok()) return Fail(kName, session.status().message());
+  std::optional<Calibration> reference;
+  if (!FLAGS_reference.empty()) {
+    StatusOr<Calibration> r = ReadCalibrationJson(FLAGS_reference);
+    if (!r.ok()) return Fail(kName, r.status().message());
+    reference = *r;
+  }
+  if (!(FLAGS_drift_sigmas > 0.0)) return Fail(kName, "--drift_sigmas must be > 0");
+  MultiposOptions options;
+  SHCT_CHECK_OPTIONS(kName, options);
+  std::unique_ptr<ProgressMeter> progress = MakeProgressMeter();
+  options.progress = progress.get();
+  Warnings warnings;
+  StatusOr<MultiposResult> r =
+      CalibrateMultipos(*session, options, reference ? &*reference : nullptr, &warnings);
+  progress.reset();
+  if (!r.ok()) return Fail(kName, r.status().message());
+  if (!FLAGS_quiet) {
+    std::printf("holds found: %zu (start s, end s, frames):\n", r->holds.size());
+    for (size_t k = 0; k < r->holds.size(); ++k) {
+      const Hold& h = r->holds[k].hold;
+      std::printf("  %2zu  %8.2f  %8.2f  %6zu\n", k + 1, h.start_s, h.end_s, h.frames());
+    }
+    std::printf("frame: %s\n", r->gauge.c_str());
+    std::printf(
+        "|a| - g over the holds: %.2f mm/s^2 rms (within holds %.2f, hold means "
+        "%.2f; linear initial guess %.2f)\n",
+        r->norm_rms_mm_s2, r->norm_within_mm_s2, r->norm_hold_mm_s2,
+        r->initial_norm_rms_mm_s2);
+    if (r->gyro_moves > 0)
+      std::printf(
+          "gyros: %zu moves, gravity carried by the gyros vs measured: %.3f deg "
+          "rms (initial %.3f deg)\n",
+          r->gyro_moves, r->gyro_angle_rms_deg, r->initial_gyro_angle_rms_deg);
+  }
+  const int rc = Finish(kName, r->calibration, warnings);
+  if (rc != 0 || !reference) return rc;
+  const std::vector<ChannelDrift> drift =
+      CompareCalibrations(r->calibration, *reference, FLAGS_drift_sigmas);
+  if (!FLAGS_quiet) std::cout << FormatDriftTable(drift, FLAGS_drift_sigmas);
+  return 0;
+}
+
 int RunSaveCluster() {
   const char* kName = "save-cluster";
   if (FLAGS_accel.empty() || FLAGS_gyro.empty() || FLAGS_out.empty())
-    return Fail(kName, "--accel=A.json, --gyro=G.json and --out=helmet.json are required");
+    return Fail(kName,
+                "--accel=A.json, --gyro=G.json and --out=helmet.json are required");
   std::vector<NamedInput> inputs;
   AddFlagInput("accel", FLAGS_accel, &inputs);
   AddFlagInput("gyro", FLAGS_gyro, &inputs);

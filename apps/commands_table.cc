@@ -10,6 +10,7 @@ int RunCalibrateSo();
 int RunCalibrateMp();
 int RunCalibrateDp();
 int RunCalibrateGyro();
+int RunCalibrateStatic();
 int RunSaveCluster();
 int RunKinematics();
 int RunDpReference();
@@ -49,6 +50,18 @@ const std::vector<Command>& Commands() {
         "exclude_channels",
         "quiet"},
        RunCalibrateGyro, true},
+      {"calibrate-static",
+       "field check without a rig: multi-position calibration from gravity and rotation",
+       "shct calibrate-static --session=S.yaml --out=C.json [--reference=C0.json]\n\n"
+       "The session's `multipos` trial: a rest period, then the helmet held by hand in a "
+       "dozen or more static attitudes. Holds are detected, every accelerometer's "
+       "sensitivity, axis and offset fitted to gravity (|g| = the session's "
+       "gravity_mm_s2), every gyro's to the rotations between the holds. --reference "
+       "fixes the frame by the best rotation onto its axes and prints the drift of every "
+       "channel in units of the combined sigma.",
+       {"session", "out", "reference", "max_time_jitter", "exclude_channels",
+        "drift_sigmas", "quiet"},
+       RunCalibrateStatic, true},
       {"save-cluster", "V: merge accelerometer cluster A and gyro cluster G",
        "shct save-cluster --accel=A_dp.json --gyro=G.json --out=helmet.json "
        "[--mat=helmet.mat]\n\n"

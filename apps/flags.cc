@@ -74,7 +74,12 @@ DEFINE_string(rest, "", "rest trial: helmet still in a known attitude (offsets o
 DEFINE_string(rest_gravity_in_helmet, "0,0,-1",
               "unit direction of gravity in {H} during the rest trial (upright: 0,0,-1)");
 DEFINE_string(measured, "", "kinematics CSV of the helmet (from `kinematics`)");
-DEFINE_string(reference, "", "reference kinematics CSV (from `dp-reference`)");
+DEFINE_string(reference, "",
+              "verify: reference kinematics CSV (from `dp-reference`); calibrate-static: "
+              "reference calibration JSON (frame and drift verdict)");
+DEFINE_double(drift_sigmas, 3.0,
+              "calibrate-static --reference: a channel whose change of sensitivity, axis "
+              "or offset exceeds this many combined sigma is flagged");
 // These mirror the defaults of the calibration options structs (calib/*.h).
 DEFINE_double(encoder_cutoff_hz, 10.0,
               "cut-off of the zero-phase Butterworth low-pass applied before "

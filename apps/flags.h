@@ -40,6 +40,7 @@ DECLARE_string(rest);
 DECLARE_string(rest_gravity_in_helmet);
 DECLARE_string(measured);
 DECLARE_string(reference);
+DECLARE_double(drift_sigmas);
 DECLARE_double(encoder_cutoff_hz);
 DECLARE_int32(encoder_filter_order);
 DECLARE_double(max_fit_rms_mm);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <set>
 #include <sstream>
 
@@ -63,6 +64,10 @@ std::string CanCalibrate(const TrialEntry& e,
       return "nothing: verification of kinematics against the DP reference";
     case TrialKind::kRest:
       return "offsets of the day (kinematics)";
+    case TrialKind::kMultipos:
+      return "accelerometer sensitivity, axis, offset from gravity in the holds" +
+             std::string(gyros.empty() ? "" : "; gyros from the moves") +
+             " (calibrate-static)";
   }
   return "";
 }
@@ -163,6 +168,10 @@ std::vector<std::string> RequiredColumns(const SessionManifest& s, const TrialEn
       add_all(h.accelerometers);
       add_all(h.gyroscopes);
       break;
+    // Gyros optional: without them calibrate-static calibrates the accelerometers only.
+    case TrialKind::kMultipos:
+      add_all(h.accelerometers);
+      break;
   }
   return cols;
 }
@@ -183,6 +192,11 @@ TrialReadOptions TrialOptionsFor(const SessionManifest& s, const TrialEntry& e) 
     if (seen.insert(w).second) o.wanted_columns.push_back(w);
   o.silent_columns = h.excluded_channels;  // left out on purpose: no "ignoring" warning
   o.column_labels = ColumnLabels(h, s);
+  // The rails are an ADC's 0–5 V: channels in another unit (raw counts) are not checked.
+  if (e.channel_unit != "V") {
+    o.rail_low_v = -std::numeric_limits<double>::infinity();
+    o.rail_high_v = std::numeric_limits<double>::infinity();
+  }
   return o;
 }
 

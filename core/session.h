@@ -2,11 +2,10 @@
 // Session manifest (SPEC §5.7): one calibration session (one day, one mounting of the
 // sensors) and its trials. Paths are resolved relative to the manifest when read.
 
+#include <Eigen/Core>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "core/helmet.h"
 #include "core/rig.h"
@@ -23,6 +22,7 @@ enum class TrialKind {
   kDpDynamic,    // double pendulum, dynamic
   kDpVerify,     // double pendulum, verification (never used to calibrate)
   kRest,         // helmet still in a known attitude
+  kMultipos,     // no rig: hand-placed static holds after a rest period (issue 11)
 };
 
 // "so_reference", ... as written in manifests; ParseTrialKind returns false if unknown.
@@ -45,6 +45,9 @@ struct TrialEntry {
   std::optional<RigDescription> rig_description;
   // rest: unit direction of g in {H}; default upright (0, 0, −1)
   Eigen::Vector3d gravity_in_helmet = Eigen::Vector3d(0, 0, -1);
+  // multipos: the unit of the sensor channels (`unit: counts`; default "V"). Any unit
+  // proportional to the input works; the ADC rails (0–5 V) are checked for volts only.
+  std::string channel_unit = "V";
 };
 
 struct SessionManifest {

@@ -24,7 +24,7 @@ using yaml_io::MapFields;
 constexpr TrialKind kAllKinds[] = {
     TrialKind::kSoReference, TrialKind::kSoWand,   TrialKind::kSoMotion,
     TrialKind::kMp,          TrialKind::kDpStatic, TrialKind::kDpDynamic,
-    TrialKind::kDpVerify,    TrialKind::kRest,
+    TrialKind::kDpVerify,    TrialKind::kRest,     TrialKind::kMultipos,
 };
 
 std::string KindList() {
@@ -95,6 +95,13 @@ Status ReadTrial(const std::string& file, const Field& field, ParsedTrial* out) 
         return FieldError(file, *g, "expected a non-zero direction of gravity in {H}");
       }
       t.gravity_in_helmet = v / norm;
+    }
+  }
+  if (t.kind == TrialKind::kMultipos) {
+    if (std::optional<Field> unit = m->Get("unit")) {
+      SHCT_RETURN_IF_ERROR(yaml_io::ToString(file, *unit, &t.channel_unit));
+      if (t.channel_unit.empty())
+        return FieldError(file, *unit, "expected the channels' unit (e.g. V, counts)");
     }
   }
   return Status::Ok();
@@ -275,6 +282,8 @@ Status WriteSessionYaml(const std::string& path, const SessionManifest& session)
       out << YAML::Key << "gravity_in_helmet" << YAML::Value;
       yaml_io::EmitVector3(out, t.gravity_in_helmet);
     }
+    if (t.kind == TrialKind::kMultipos && t.channel_unit != "V")
+      out << YAML::Key << "unit" << YAML::Value << t.channel_unit;
     out << YAML::EndMap;
   }
   out << YAML::EndSeq;
