@@ -1,0 +1,62 @@
+// `shct calibrate-static` (issue 11) on the command line: the real Xsens recording in
+// raw counts end to end, and a refusal that writes nothing.
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "tests/apps/cli_util.h"
+
+namespace shct {
+namespace {
+
+using testing_util::FileExists;
+using testing_util::FreshDir;
+using testing_util::ReadFile;
+using testing_util::RunShct;
+
+std::string XsensSession(const std::string& dir, const std::string& gravity) {
+  std::ofstream(dir + "/helmet.yaml") << "accelerometers: [acc_1, acc_2, acc_3]\n"
+                                         "gyroscopes: [gyro_1, gyro_2, gyro_3]\n";
+  std::ofstream(dir + "/session.yaml")
+      << "session: xsens\nhelmet: helmet.yaml\ngravity_mm_s2: " << gravity
+      << "\ntrials:\n  - {kind: multipos, file: \"" << SHCT_SOURCE_DIR
+      << "/tests/data/xsens/xsens_multipos.csv\", unit: counts}\n";
+  return dir + "/session.yaml";
+}
+
+TEST(CalibrateStaticCli, CalibratesTheXsensRecordingAndPrintsTheHolds) {
+  const std::string dir = FreshDir("calibrate_static_xsens");
+  const std::string session = XsensSession(dir, "9817.44");
+  const auto r =
+      RunShct("calibrate-static --session=" + session + " --out=" + dir + "/C.json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("holds found: "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("frame: fixed by the channels"), std::string::npos);
+  EXPECT_EQ(r.err.find("saturat"), std::string::npos) << r.err;  // counts: no rails
+  const nlohmann::json c = nlohmann::json::parse(ReadFile(dir + "/C.json"));
+  EXPECT_EQ(c["accelerometers"].size(), 3u);
+  EXPECT_EQ(c["gyroscopes"].size(), 3u);
+  EXPECT_TRUE(c["accelerometers"][2].contains("std"));
+  EXPECT_GE(c["provenance"]["holds"].size(), 36u);
+  EXPECT_EQ(c["provenance"]["channel_unit"], "counts");
+  EXPECT_TRUE(c.contains("covariance"));
+}
+
+TEST(CalibrateStaticCli, WithoutAMultiposTrialFailsAndWritesNothing) {
+  const std::string dir = FreshDir("calibrate_static_none");
+  std::ofstream(dir + "/helmet.yaml") << "accelerometers: [acc_1, acc_2, acc_3]\n";
+  std::ofstream(dir + "/rest.csv") << "t,acc_1,acc_2,acc_3\n0,1,1,1\n0.01,1,1,1\n";
+  std::ofstream(dir + "/session.yaml")
+      << "session: s\nhelmet: helmet.yaml\ntrials:\n  - {kind: rest, file: rest.csv}\n";
+  const auto r = RunShct("calibrate-static --session=" + dir +
+                         "/session.yaml --out=" + dir + "/C.json");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("multipos"), std::string::npos) << r.err;
+  EXPECT_FALSE(FileExists(dir + "/C.json"));
+}
+
+}  // namespace
+}  // namespace shct
