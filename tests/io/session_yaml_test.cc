@@ -214,7 +214,25 @@ TEST_F(SessionYamlTest, UnknownTrialKindListsTheValidOnes) {
             Path("S.yaml") +
                 ":6:12: trials[1].kind: unknown trial kind 'pendulum'; expected one of "
                 "so_reference, so_wand, so_motion, mp, dp_static, dp_dynamic, dp_verify, "
-                "rest");
+                "rest, multipos");
+}
+
+// issue 11: the multipos kind, its channel unit (default V) and its round trip.
+TEST_F(SessionYamlTest, MultiposTrialKeepsItsChannelUnit) {
+  const std::string path = Put("S.yaml",
+                               "session: d\nhelmet: helmet.yaml\ntrials:\n"
+                               "  - {kind: multipos, file: rest.csv, unit: counts}\n"
+                               "  - {kind: multipos, file: rest.csv}\n");
+  StatusOr<SessionManifest> s = ReadSessionYaml(path);
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  EXPECT_EQ(s->trials[0].kind, TrialKind::kMultipos);
+  EXPECT_EQ(s->trials[0].channel_unit, "counts");
+  EXPECT_EQ(s->trials[1].channel_unit, "V");
+  ASSERT_TRUE(WriteSessionYaml(Path("S2.yaml"), *s).ok());
+  StatusOr<SessionManifest> back = ReadSessionYaml(Path("S2.yaml"));
+  ASSERT_TRUE(back.ok()) << back.status().message();
+  EXPECT_EQ(back->trials[0].channel_unit, "counts");
+  EXPECT_EQ(back->trials[1].channel_unit, "V");
 }
 
 TEST_F(SessionYamlTest, MissingTrialFileNamesTheResolvedPath) {
