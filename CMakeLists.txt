@@ -1,7 +1,7 @@
 cmake_minimum_required(VERSION 3.16)
 project(shct VERSION 0.1.0 LANGUAGES CXX)
 
-# SHCT — Software Helmet Calibration and Testing. See README.md and ../shared/SPEC.md.
+# SHCT — Software Helmet Calibration and Testing. See README.md and docs/data-contract.md.
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)

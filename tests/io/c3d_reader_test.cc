@@ -1,6 +1,6 @@
 // Tests of the C3D reader (io/c3d_reader.h) on the three real files of tests/data/c3d
 // (Vicon, Qualisys, NDI Optotrak; ezc3d's test files, MIT). Expected values are those
-// of the README of ../shared/data/c3d and of tests/data/c3d/decode_c3d.py, an
+// of tests/data/c3d/README.md and of tests/data/c3d/decode_c3d.py, an
 // independent decoder of the same bytes (Python struct), never this reader's output.
 
 #include "io/c3d_reader.h"
