@@ -26,10 +26,12 @@ std::string Extension(const std::string& path) {
   return ext;
 }
 
-class CsvSource : public TrialSource {
+// A streaming reader (TrialCsvStream, C3dTrialStream: the same interface) as a source.
+template <typename Stream, TrialFormat kFormat>
+class StreamSource : public TrialSource {
  public:
-  explicit CsvSource(std::unique_ptr<TrialCsvStream> s) : s_(std::move(s)) {}
-  TrialFormat format() const override { return TrialFormat::kCsv; }
+  explicit StreamSource(std::unique_ptr<Stream> s) : s_(std::move(s)) {}
+  TrialFormat format() const override { return kFormat; }
   const std::vector<std::string>& names() const override { return s_->names(); }
   double sample_rate_hz() const override { return s_->sample_rate_hz(); }
   StatusOr<size_t> Next(size_t n, Trial* chunk) override { return s_->Next(n, chunk); }
@@ -37,22 +39,10 @@ class CsvSource : public TrialSource {
   size_t EstimatedFrames() const override { return s_->EstimatedFrames(); }
 
  private:
-  std::unique_ptr<TrialCsvStream> s_;
+  std::unique_ptr<Stream> s_;
 };
-
-class C3dSource : public TrialSource {
- public:
-  explicit C3dSource(std::unique_ptr<C3dTrialStream> s) : s_(std::move(s)) {}
-  TrialFormat format() const override { return TrialFormat::kC3d; }
-  const std::vector<std::string>& names() const override { return s_->names(); }
-  double sample_rate_hz() const override { return s_->sample_rate_hz(); }
-  StatusOr<size_t> Next(size_t n, Trial* chunk) override { return s_->Next(n, chunk); }
-  Warnings TakeWarnings() override { return s_->TakeWarnings(); }
-  size_t EstimatedFrames() const override { return s_->EstimatedFrames(); }
-
- private:
-  std::unique_ptr<C3dTrialStream> s_;
-};
+using CsvSource = StreamSource<TrialCsvStream, TrialFormat::kCsv>;
+using C3dSource = StreamSource<C3dTrialStream, TrialFormat::kC3d>;
 
 // The whole trial, handed out in chunks.
 class InMemorySource : public TrialSource {
