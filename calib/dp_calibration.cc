@@ -130,7 +130,8 @@ StatusOr<DpResult> CalibrateDp(const SessionManifest& session,
   nlohmann::ordered_json attitudes_json = nlohmann::ordered_json::array();
   for (const TrialEntry* e : *static_entries) {
     StatusOr<RigTrial> t =
-        LoadRigTrial(session, *e, channels, options.lowpass, warnings, options.progress);
+        LoadRigTrial(session, *e, channels, options.lowpass, warnings, options.progress,
+                     options.trial_cache);
     if (!t.ok()) return t.status();
     health.Add(
         CheckTrialChannels(t->trial, channels, e->file, /*moving=*/true, options.health));
@@ -232,7 +233,8 @@ StatusOr<DpResult> CalibrateDp(const SessionManifest& session,
   StatusOr<TrimmedRigTrials> loaded =
       LoadTrimmedRigTrials(session, *dynamic_entries, channels, channels, options.lowpass,
                            options.edge_trim_s, static_cast<size_t>(options.min_frames),
-                           options.health, &health, warnings, options.progress);
+                           options.health, &health, warnings, options.progress,
+                           /*check=*/{}, options.trial_cache);
   if (!loaded.ok()) return loaded.status();
   const std::vector<RigTrial>& dyn = loaded->trials;
   const std::vector<std::pair<size_t, size_t>>& ranges = loaded->ranges;

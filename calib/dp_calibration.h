@@ -72,6 +72,8 @@
 
 namespace shct {
 
+class RigTrialCache;  // calib/rig_regression.h
+
 struct DpOptions {
   // Encoder differentiation (SPEC §4.1). The DP moves below ~3 Hz; a 4th-order 10 Hz
   // cut-off passes 3 Hz to within 3e-5 in amplitude and keeps θ̈ of the 0.01° encoder
@@ -116,6 +118,9 @@ struct DpOptions {
 
   // Not owned; null = silent. Shows the reading of each trial (core/progress.h).
   ProgressMeter* progress = nullptr;
+  // Not owned; may be null. Trials already read by the caller (refine's start
+  // values: calib/rig_regression.h RigTrialCache).
+  RigTrialCache* trial_cache = nullptr;
 
   Status Check() const;
 };

@@ -68,7 +68,7 @@ StatusOr<GyroResult> CalibrateGyro(const SessionManifest& session,
   StatusOr<TrimmedRigTrials> loaded = LoadTrimmedRigTrials(
       session, *entries, {}, gyros, options.lowpass, options.edge_trim_s,
       static_cast<size_t>(options.min_frames), options.health, &health, warnings,
-      options.progress, has_gyros);
+      options.progress, has_gyros, options.trial_cache);
   if (!loaded.ok()) return loaded.status();
   const std::vector<RigTrial>& trials = loaded->trials;
   const std::vector<std::pair<size_t, size_t>>& ranges = loaded->ranges;

@@ -43,6 +43,8 @@
 
 namespace shct {
 
+class RigTrialCache;  // calib/rig_regression.h
+
 struct GyroOptions {
   // Encoder differentiation (SPEC §4.1): as DpOptions (the DP moves below ~3 Hz; a
   // 4th-order 10 Hz cut-off passes it to within 3e-5 in amplitude).
@@ -62,6 +64,9 @@ struct GyroOptions {
 
   // Not owned; null = silent. Shows the reading of each trial (core/progress.h).
   ProgressMeter* progress = nullptr;
+  // Not owned; may be null. Trials already read by the caller (refine's start
+  // values: calib/rig_regression.h RigTrialCache).
+  RigTrialCache* trial_cache = nullptr;
 
   Status Check() const;
 };

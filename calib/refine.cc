@@ -13,6 +13,7 @@
 #include "calib/refine_init.h"
 #include "calib/refine_problem.h"
 #include "calib/refine_report.h"
+#include "calib/rig_regression.h"
 
 namespace shct {
 namespace {
@@ -122,7 +123,8 @@ StatusOr<RefineResult> RefinePass(const std::vector<SessionManifest>& sessions,
                                   std::vector<RigParameters>* rigs,
                                   bool first_pass,
                                   bool last_pass,
-                                  Warnings* warnings) {
+                                  Warnings* warnings,
+                                  RigTrialCache* start_trials = nullptr) {
   const Clock::time_point t_start = Clock::now();
   RefineResult result;
   RefineResult::Timing& timing = result.timing;
@@ -144,7 +146,8 @@ StatusOr<RefineResult> RefinePass(const std::vector<SessionManifest>& sessions,
     provenance.extra()["excluded_channels"] =
         sessions.front().helmet_description.excluded_channels;
 
-  StatusOr<RefineStart> started = StartValues(sessions, data, init, options, warnings);
+  StatusOr<RefineStart> started =
+      StartValues(sessions, data, init, options, warnings, start_trials);
   if (!started.ok()) return started.status();
   RefineStart& start = *started;
   timing.init = Since(t_phase);
@@ -206,12 +209,16 @@ StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
                               Warnings* warnings) {
   SHCT_RETURN_IF_ERROR(options.Check());
   Clock::time_point t_collect = Clock::now();
+  // Each trial read once: the start values' linear calibrations get the trials they
+  // share with the refinement from the collection (calib/refine_init.h).
+  RigTrialCache start_trials;
+  MarkStartTrials(sessions, init, &start_trials);
   if (!options.rig.Any()) {
-    StatusOr<RefineData> data =
-        internal::CollectRefineDataChecked(sessions, options, nullptr, warnings);
+    StatusOr<RefineData> data = internal::CollectRefineDataChecked(
+        sessions, options, nullptr, warnings, &start_trials);
     if (!data.ok()) return data.status();
     return RefinePass(sessions, *data, Since(t_collect), init, options, nullptr, true,
-                      true, warnings);
+                      true, warnings, &start_trials);
   }
   // The outer loop of calib/rig_parameters.h: every trial read once, the rig trials
   // re-linearised at the updated parameters between passes.
@@ -221,8 +228,8 @@ StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
   if (!collected.ok()) return collected.status();
   std::vector<RigParameters> rigs = std::move(collected).value();
   Warnings read_warnings;
-  StatusOr<RefineData> data =
-      internal::CollectRefineDataChecked(sessions, options, &rigs, &read_warnings);
+  StatusOr<RefineData> data = internal::CollectRefineDataChecked(
+      sessions, options, &rigs, &read_warnings, &start_trials);
   if (!data.ok()) return data.status();
   double collect_s = Since(t_collect);
   std::optional<Calibration> start = init;
@@ -250,7 +257,7 @@ StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
     Warnings w;
     StatusOr<RefineResult> r =
         RefinePass(sessions, *data, collect_s, start, options, &rigs, passes == 0,
-                   passes + 1 == options.rig.max_passes, &w);
+                   passes + 1 == options.rig.max_passes, &w, &start_trials);
     if (!r.ok()) return r.status();
     keep(w);
     if (passes == 0) {

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "models/sensor_model.h"
+
 namespace shct {
 namespace {
 
@@ -111,9 +113,11 @@ class ChunkCost : public ceres::CostFunction {
             for (int b = 0; b < 3; ++b) W(a, b) += dw[3 * a + b];  // row-major vec
           x += J.a0_minus_g * dp;
         }
-        x += W * r;
+        x = SpecificForceAtSensor(x, W, r);  // (M2) at the perturbed (a₀ − g), W
       }
-      const double e = (unit_ * s * n.dot(x) + offset - volts[f]) * inv_sigma;
+      // (M1) or (M4): the prediction of models/sensor_model.h, whitened.
+      const double e =
+          (SingleAxisVoltage(unit_ * s, n, offset, x) - volts[f]) * inv_sigma;
       double g = 1.0;
       residuals[k] = Robustify(*robust_, e, &g);
       if (jacobians == nullptr) continue;

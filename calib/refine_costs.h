@@ -2,7 +2,7 @@
 // The refinement's residual blocks (calib/refine.h "Structure and solver", "Robust
 // loss"): one block per channel and run of up to kRefineChunkBins consecutive entries
 // of one trial, the robust loss applied to EACH residual inside the block, with
-// analytic Jacobians. The models are those of models/cost_functions.h (SPEC §3):
+// analytic Jacobians. The models are models/sensor_model.h (M1, M2, M4; SPEC §3):
 //     e = (S nᵀ f + O − V)/σ,  f = (a₀ − g) + J_a δp + (W + unvec(J_W δp)) r   (acc)
 //     e = (S nᵀ (ω + J_ω δp) + O − V)/σ                                        (gyro)
 // (δp only on rig trials with rig parameters).

@@ -344,7 +344,8 @@ StatusOr<RefineTrial> CollectRigTrial(const SessionManifest& session,
                                       const std::vector<RigParameters>* rigs,
                                       const RefineData& data,
                                       std::vector<ChannelFinding>* findings,
-                                      Warnings* warnings) {
+                                      Warnings* warnings,
+                                      RigTrialCache* cache = nullptr) {
   const bool dyn = e.kind != TrialKind::kDpStatic;
   // Rig parameters (calib/refine.h): the kinematics at the rig's current p and their
   // Jacobians.
@@ -357,8 +358,10 @@ StatusOr<RefineTrial> CollectRigTrial(const SessionManifest& session,
   }
   // Accelerometers required; gyros used where the trial has their columns
   // (calib/refine.h "Trials": mp and dp trials may hold the accelerometers only).
-  StatusOr<RigTrial> rt = LoadRigTrial(session, linearised ? at_p : e,
-                                       data.accelerometers, options.lowpass, warnings);
+  // (The cache holds trials at the manifest's rig description only.)
+  StatusOr<RigTrial> rt =
+      LoadRigTrial(session, linearised ? at_p : e, data.accelerometers, options.lowpass,
+                   warnings, /*progress=*/nullptr, linearised ? nullptr : cache);
   if (!rt.ok()) return rt.status();
   if (findings) {
     std::vector<std::string> channels = data.accelerometers;
@@ -458,7 +461,8 @@ StatusOr<RefineData> CollectRefineDataChecked(
     const std::vector<SessionManifest>& sessions,
     const RefineOptions& options,
     const std::vector<RigParameters>* rigs,
-    Warnings* warnings) {
+    Warnings* warnings,
+    RigTrialCache* start_trials) {
   RefineData data;
   SHCT_RETURN_IF_ERROR(StartData(sessions, options, &data));
   std::vector<std::string> channels = data.accelerometers;
@@ -473,8 +477,9 @@ StatusOr<RefineData> CollectRefineDataChecked(
                                            &rest_dev, &progress, warnings));
     for (const TrialEntry& e : session.trials) {
       if (!UsedRigTrial(e, options)) continue;
-      StatusOr<RefineTrial> t = CollectRigTrial(session, sk, e, options, rigs, data,
-                                                &data.channel_health, warnings);
+      StatusOr<RefineTrial> t =
+          CollectRigTrial(session, sk, e, options, rigs, data, &data.channel_health,
+                          warnings, start_trials);
       if (!t.ok()) return t.status();
       data.trials.push_back(std::move(t).value());
       progress.Read();

@@ -19,6 +19,8 @@
 
 namespace shct {
 
+class RigTrialCache;  // calib/rig_regression.h
+
 // One trial's kinematic input and voltages (the data of the problem). After
 // CollectRefineData every per-frame array holds one entry per BIN (calib/refine.h
 // "Binning").
@@ -119,11 +121,14 @@ Status RelineariseRigTrials(const std::vector<SessionManifest>& sessions,
 
 namespace internal {
 // CollectRefineData without RefineOptions::Check (for Refine, which checked them).
+// `start_trials` (may be null): the rig trials it marks are kept in it as read, for
+// the start values (calib/refine_init.h MarkStartTrials).
 StatusOr<RefineData> CollectRefineDataChecked(
     const std::vector<SessionManifest>& sessions,
     const RefineOptions& options,
     const std::vector<RigParameters>* rigs,
-    Warnings* warnings);
+    Warnings* warnings,
+    RigTrialCache* start_trials = nullptr);
 }  // namespace internal
 
 }  // namespace shct

@@ -3,6 +3,7 @@
 
 #include "calib/dp_calibration.h"
 #include "calib/gyro_calibration.h"
+#include "calib/rig_regression.h"
 #include "estimators/robust_statistics.h"
 
 namespace shct {
@@ -97,10 +98,12 @@ StatusOr<Calibration> LinearGyroStart(const std::vector<SessionManifest>& sessio
                                       const RefineOptions& options,
                                       const std::string& unturned_names,
                                       RefineStart* start,
-                                      Warnings* warnings) {
+                                      Warnings* warnings,
+                                      RigTrialCache* start_trials) {
   GyroOptions go;
   go.lowpass = options.lowpass;
   go.edge_trim_s = options.edge_trim_s;
+  go.trial_cache = start_trials;
   std::optional<Status> first_error;
   for (size_t k = 0; k < sessions.size(); ++k) {
     StatusOr<GyroResult> gr = CalibrateGyro(sessions[k], go, warnings);
@@ -130,7 +133,8 @@ StatusOr<RefineStart> StartValues(const std::vector<SessionManifest>& sessions,
                                   const RefineData& data,
                                   const std::optional<Calibration>& init,
                                   const RefineOptions& options,
-                                  Warnings* warnings) {
+                                  Warnings* warnings,
+                                  RigTrialCache* start_trials) {
   const size_t na = data.accelerometers.size(), ng = data.gyroscopes.size();
   const size_t ns = data.sessions.size();
   RefineStart start;
@@ -138,7 +142,9 @@ StatusOr<RefineStart> StartValues(const std::vector<SessionManifest>& sessions,
   start.gyr.resize(ng);
   std::optional<Calibration> dp_init, gyro_init;
   if (!init && na > 0) {
-    StatusOr<DpResult> dp = CalibrateDp(sessions.front(), options.dp, warnings);
+    DpOptions dp_options = options.dp;
+    dp_options.trial_cache = start_trials;
+    StatusOr<DpResult> dp = CalibrateDp(sessions.front(), dp_options, warnings);
     if (!dp.ok())
       return Status::Error("refine: initial values (linear DP calibration): " +
                            dp.status().message());
@@ -147,11 +153,12 @@ StatusOr<RefineStart> StartValues(const std::vector<SessionManifest>& sessions,
   start.init_has_gyros = init && !init->gyroscopes.empty();
   const std::string unturned_names = FindUnturnedGyros(data, &start);
   if (!start.init_has_gyros && ng > 0) {
-    StatusOr<Calibration> g =
-        LinearGyroStart(sessions, data, options, unturned_names, &start, warnings);
+    StatusOr<Calibration> g = LinearGyroStart(sessions, data, options, unturned_names,
+                                              &start, warnings, start_trials);
     if (!g.ok()) return g.status();
     gyro_init = std::move(g).value();
   }
+  if (start_trials) start_trials->Clear();
   // The offset of channel c in session k: init's, else from the rest trials.
   auto offset = [&](int k, const std::string& channel, bool gyro, size_t c, double S,
                     const Eigen::Vector3d& n, const Eigen::Vector3d& r) {
@@ -197,6 +204,15 @@ StatusOr<RefineStart> StartValues(const std::vector<SessionManifest>& sessions,
                            Eigen::Vector3d::Zero());
   }
   return start;
+}
+
+void MarkStartTrials(const std::vector<SessionManifest>& sessions,
+                     const std::optional<Calibration>& init,
+                     RigTrialCache* start_trials) {
+  if (sessions.empty() || (init && !init->gyroscopes.empty())) return;
+  for (const TrialEntry& e : sessions.front().trials)
+    if ((!init && e.kind == TrialKind::kDpStatic) || e.kind == TrialKind::kDpDynamic)
+      start_trials->Keep(e.file_path);
 }
 
 Calibration RefineCalibration(const RefineData& data,

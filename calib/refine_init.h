@@ -49,11 +49,22 @@ struct RefineStart {
 // The start values (calib/refine.h "Initial values"); errors: a gyro no trial turns
 // without a start value, an init without some channel or position, a failed linear
 // initialisation.
+// `start_trials` (may be null): the trials MarkStartTrials marked, as the collection of
+// `data` kept them; the linear calibrations read them from there (no file is read
+// twice), and they are freed.
 StatusOr<RefineStart> StartValues(const std::vector<SessionManifest>& sessions,
                                   const RefineData& data,
                                   const std::optional<Calibration>& init,
                                   const RefineOptions& options,
-                                  Warnings* warnings);
+                                  Warnings* warnings,
+                                  RigTrialCache* start_trials = nullptr);
+
+// Marks in `start_trials` the trials StartValues will read with `init`: without an
+// init, the first session's dp_static and dp_dynamic trials (the linear DP calibration
+// and, without an init of the gyros, the linear gyro calibration's first try).
+void MarkStartTrials(const std::vector<SessionManifest>& sessions,
+                     const std::optional<Calibration>& init,
+                     RigTrialCache* start_trials);
 
 // The parameters as a calibration: S, n, r and the last session's offsets at the top
 // level, with session_offsets per session when there are several (no std).

@@ -10,24 +10,57 @@
 
 namespace shct {
 
+const RigTrialCache::Kept* RigTrialCache::Find(const std::string& file_path,
+                                               const LowPassOptions& lowpass) const {
+  const auto it = kept_.find(file_path);
+  if (it == kept_.end() || it->second.lowpass.order != lowpass.order ||
+      it->second.lowpass.cutoff_hz != lowpass.cutoff_hz)
+    return nullptr;
+  return &it->second;
+}
+
+namespace {
+
+Status RequireChannels(const TrialEntry& entry,
+                       const Trial& trial,
+                       const std::vector<std::string>& channels) {
+  for (const std::string& c : channels)
+    if (!trial.Has(c))
+      return InputError(entry.file_path, "missing channel column `" + c + "`");
+  return Status::Ok();
+}
+
+}  // namespace
+
 StatusOr<RigTrial> LoadRigTrial(const SessionManifest& session,
                                 const TrialEntry& entry,
                                 const std::vector<std::string>& channels,
                                 const LowPassOptions& lowpass,
                                 Warnings* warnings,
-                                ProgressMeter* progress) {
+                                ProgressMeter* progress,
+                                RigTrialCache* cache) {
   if (!entry.rig_description.has_value()) {
     return InputError(session.path, entry.manifest_line, 0,
                       std::string("trial ") + entry.file + " (" +
                           TrialKindName(entry.kind) + ") has no rig description");
   }
-  StatusOr<Trial> trial = LoadSessionTrial(session, entry, warnings, progress);
-  if (!trial.ok()) return trial.status();
-  for (const std::string& c : channels) {
-    if (!trial->Has(c)) {
-      return InputError(entry.file_path, "missing channel column `" + c + "`");
-    }
+  if (const RigTrialCache::Kept* kept =
+          cache ? cache->Find(entry.file_path, lowpass) : nullptr) {
+    SHCT_RETURN_IF_ERROR(RequireChannels(entry, kept->trial.trial, channels));
+    if (warnings)
+      warnings->insert(warnings->end(), kept->warnings.begin(), kept->warnings.end());
+    RigTrial out = kept->trial;
+    out.entry = &entry;
+    return out;
   }
+  const bool keep = cache && cache->Keeps(entry.file_path);
+  Warnings read_warnings;
+  StatusOr<Trial> trial =
+      LoadSessionTrial(session, entry, keep ? &read_warnings : warnings, progress);
+  if (keep && warnings)
+    warnings->insert(warnings->end(), read_warnings.begin(), read_warnings.end());
+  if (!trial.ok()) return trial.status();
+  SHCT_RETURN_IF_ERROR(RequireChannels(entry, *trial, channels));
   StatusOr<std::vector<RigState>> states =
       RigStatesFromTrial(*entry.rig_description, *trial, lowpass);
   if (!states.ok()) return states.status();
@@ -35,6 +68,7 @@ StatusOr<RigTrial> LoadRigTrial(const SessionManifest& session,
   out.entry = &entry;
   out.trial = std::move(trial).value();
   out.states = std::move(states).value();
+  if (keep) cache->Store(entry.file_path, {out, lowpass, std::move(read_warnings)});
   return out;
 }
 
@@ -115,11 +149,12 @@ StatusOr<TrimmedRigTrials> LoadTrimmedRigTrials(
     ChannelHealthLog* health,
     Warnings* warnings,
     ProgressMeter* progress,
-    const std::function<Status(const TrialEntry&, const Trial&)>& check) {
+    const std::function<Status(const TrialEntry&, const Trial&)>& check,
+    RigTrialCache* cache) {
   TrimmedRigTrials out;
   for (const TrialEntry* e : entries) {
     StatusOr<RigTrial> t =
-        LoadRigTrial(session, *e, channels, lowpass, warnings, progress);
+        LoadRigTrial(session, *e, channels, lowpass, warnings, progress, cache);
     if (!t.ok()) return t.status();
     if (check) SHCT_RETURN_IF_ERROR(check(*e, t->trial));
     health->Add(

@@ -22,6 +22,8 @@
 #include <Eigen/Core>
 #include <cstddef>
 #include <functional>
+#include <map>
+#include <set>
 #include <string>
 #include <utility>
 #include <vector>
@@ -45,15 +47,48 @@ struct RigTrial {
   std::vector<RigState> states;  // one per frame (models/rig_kinematics.h)
 };
 
+// Rig trials kept for a second reader, so that one procedure reads each file once:
+// refine collects the first session's dp trials, then its linear start values
+// (calibrate-dp, calibrate-gyro) need the same trials again. A file marked with Keep
+// is kept as LoadRigTrial read it (the trial, its encoder kinematics and the reader's
+// warnings); a later LoadRigTrial of the same file with the same filter is served from
+// memory, with the same warnings. Only the manifest's own rig description is cached:
+// pass no cache where the entry carries other rig parameters (a re-linearised trial).
+class RigTrialCache {
+ public:
+  void Keep(const std::string& file_path) { keep_.insert(file_path); }
+  bool Keeps(const std::string& file_path) const { return keep_.count(file_path) > 0; }
+  // Frees the kept trials (the marks stay).
+  void Clear() { kept_.clear(); }
+
+  struct Kept {
+    RigTrial trial;
+    LowPassOptions lowpass;
+    Warnings warnings;  // the reader's, given again to each later reader
+  };
+  // The trial kept for `file_path` read with `lowpass`, or null.
+  const Kept* Find(const std::string& file_path, const LowPassOptions& lowpass) const;
+  void Store(const std::string& file_path, Kept kept) {
+    kept_[file_path] = std::move(kept);
+  }
+
+ private:
+  std::set<std::string> keep_;
+  std::map<std::string, Kept> kept_;
+};
+
 // Reads `entry` (calib/session_trials.h LoadSessionTrial), checks that it names a rig
 // and holds the session's channels `channels`, and computes RigStatesFromTrial with
 // `lowpass`. Errors name the trial file. `progress` (may be null) shows the reading.
+// `cache` (may be null): served from it when it holds the file, kept in it when it
+// marks the file (RigTrialCache).
 StatusOr<RigTrial> LoadRigTrial(const SessionManifest& session,
                                 const TrialEntry& entry,
                                 const std::vector<std::string>& channels,
                                 const LowPassOptions& lowpass,
                                 Warnings* warnings,
-                                ProgressMeter* progress = nullptr);
+                                ProgressMeter* progress = nullptr,
+                                RigTrialCache* cache = nullptr);
 
 // Frames [first, last) left after dropping round(trim_s · f_s) frames at each end of
 // `trial`. Error naming the trial when fewer than `min_frames` remain.
@@ -66,7 +101,8 @@ StatusOr<std::pair<size_t, size_t>> TrimmedRange(const Trial& trial,
 // for dead and railed ones (calib/channel_health.h, into `health`), `check` (may be
 // empty) run on it, and the frames left after trimming edge_trim_s at each end
 // counted. Errors: those of the reads and checks, and fewer than min_frames frames in
-// all ("<files>: only N frames after trimming the filter edges; need M").
+// all ("<files>: only N frames after trimming the filter edges; need M"). `cache` as
+// for LoadRigTrial.
 struct TrimmedRigTrials {
   std::vector<RigTrial> trials;                   // in the entries' order
   std::vector<std::pair<size_t, size_t>> ranges;  // kept frames [first, last)
@@ -84,7 +120,8 @@ StatusOr<TrimmedRigTrials> LoadTrimmedRigTrials(
     ChannelHealthLog* health,
     Warnings* warnings,
     ProgressMeter* progress,
-    const std::function<Status(const TrialEntry&, const Trial&)>& check = {});
+    const std::function<Status(const TrialEntry&, const Trial&)>& check = {},
+    RigTrialCache* cache = nullptr);
 
 // The options every rig-trial procedure (MP, DP, gyro) shares: the encoder filter, the
 // edge trim (s) and the frames needed for four parameters per channel. Returns what is
