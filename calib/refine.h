@@ -197,14 +197,18 @@
 // for the gyros, and each session's offsets from its rest trials,
 // O = median(V) − S nᵀ(−g₀u) (SPEC §4 "Kinematics"). With `init`: its S, n, r (every
 // accelerometer must have a position); its session_offsets for sessions of the same name,
-// else the rest trials; its gyros if present, else the linear gyro calibration.
+// else the rest trials; its gyros if present, else the linear gyro calibration. The
+// linear calibrations get the trials they share with the refinement from its
+// collection: every file is read once per Refine (calib/rig_regression.h RigTrialCache).
 //
 // Example usage:
 //   std::vector<SessionManifest> sessions = {*ReadSessionYaml("S1.yaml"), ...};
 //   Warnings warnings;
-//   StatusOr<RefineResult> r = Refine(sessions, std::nullopt, RefineOptions(),
-//   &warnings); if (!r.ok()) return r.status(); WriteCalibrationJson("helmet.json",
-//   r->calibration); std::cout << FormatRefineReport(*r);
+//   StatusOr<RefineResult> r =
+//       Refine(sessions, std::nullopt, RefineOptions(), &warnings);
+//   if (!r.ok()) return r.status();
+//   WriteCalibrationJson("helmet.json", r->calibration);
+//   std::cout << FormatRefineReport(*r);
 
 #include <optional>
 #include <string>
