@@ -14,6 +14,7 @@
 #include "calib/channel_health.h"
 #include "calib/kinematics.h"
 #include "calib/kinematics_ml.h"
+#include "core/format.h"
 #include "io/atomic_file.h"
 #include "io/kinematics_csv.h"
 #include "io/trial_reader.h"
@@ -36,12 +37,9 @@ std::string WithTrial(const std::string& trial, const std::string& message) {
   return message.compare(0, trial.size(), trial) == 0 ? message : trial + ": " + message;
 }
 
-// 7 significant digits: HIC to 0.001 of ~1000, times in ms to 0.1 µs at t ~ 100 s.
-std::string Number(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof(buf), "%.7g", v);
-  return buf;
-}
+// The CSV's numbers, 7 significant digits: HIC to 0.001 of ~1000, times in ms to
+// 0.1 µs at t ~ 100 s.
+std::string Number(double v) { return internal::FormatG(v, 7); }
 
 // RFC 4180 quoting when needed.
 std::string CsvField(const std::string& s) {

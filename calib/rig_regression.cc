@@ -172,12 +172,6 @@ StatusOr<TrimmedRigTrials> LoadTrimmedRigTrials(
   return out;
 }
 
-std::string Number(double v) {
-  char buf[48];
-  std::snprintf(buf, sizeof buf, "%.3g", v);
-  return buf;
-}
-
 std::string TrialFiles(const std::vector<const TrialEntry*>& entries) {
   std::string s;
   for (const TrialEntry* e : entries) s += (s.empty() ? "" : ", ") + e->file;

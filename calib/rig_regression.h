@@ -31,6 +31,7 @@
 #include "calib/channel_fit.h"
 #include "calib/channel_health.h"
 #include "core/calibration.h"
+#include "core/format.h"
 #include "core/progress.h"
 #include "core/session.h"
 #include "core/status.h"
@@ -155,8 +156,8 @@ std::string DirectionText(const Eigen::VectorXd& v,
                           const std::vector<std::string>& names);
 // "(0.99, 0.12, 0.00)".
 std::string VectorText(const Eigen::Vector3d& v, int decimals = 2);
-// printf-style "%.3g".
-std::string Number(double v);
+// A computed value in the rig procedures' messages: 3 significant digits (%.3g).
+inline std::string Number(double v) { return internal::FormatG(v, 3); }
 
 // Comma-separated files of the trials, for messages: "mp_x.csv, mp_y.csv".
 std::string TrialFiles(const std::vector<const TrialEntry*>& entries);

@@ -4,9 +4,9 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
-#include <sstream>
 #include <vector>
 
+#include "core/format.h"
 #include "io/kinematics_csv.h"
 #include "io/verification_json.h"
 #include "models/filters.h"
@@ -14,12 +14,7 @@
 namespace shct {
 namespace {
 
-std::string Num(double v) {
-  std::ostringstream s;
-  s.precision(6);
-  s << v;
-  return s.str();
-}
+std::string Num(double v) { return internal::FormatG(v, 6); }
 
 // The 9 components of a sample: ω̇ (0–2), a₀ − g (3–5), ω (6–8).
 double Component(const KinematicsSample& s, int k) {
@@ -152,8 +147,9 @@ StatusOr<VerificationSeries> PairAndFilter(const KinematicsSeries& measured,
       v.raw_measured[k][f] = Component(measured[i0 + f], k);
       v.raw_reference[k][f] = Component(reference[j0 + f], k);
     }
-    v.measured[k] = filter.Enabled() ? LowPassZeroPhase(v.raw_measured[k], rate_hz, filter)
-                                     : v.raw_measured[k];
+    v.measured[k] = filter.Enabled()
+                        ? LowPassZeroPhase(v.raw_measured[k], rate_hz, filter)
+                        : v.raw_measured[k];
     v.reference[k] = filter.Enabled()
                          ? LowPassZeroPhase(v.raw_reference[k], rate_hz, filter)
                          : v.raw_reference[k];

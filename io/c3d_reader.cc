@@ -13,6 +13,7 @@
 #include <cstring>
 #include <limits>
 
+#include "core/format.h"
 #include "io/trial_checks.h"
 
 namespace shct {
@@ -39,11 +40,7 @@ std::string Trim(const std::string& s) {
   return s.substr(a, b - a);
 }
 
-std::string Num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.6g", v);
-  return buf;
-}
+std::string Num(double v) { return internal::FormatG(v, 6); }
 
 // Where bytes come from: a file (read on demand) or memory.
 class ByteSource {

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <cstdio>
 
+#include "core/format.h"
 #include "io/atomic_file.h"
 
 namespace shct {
@@ -23,11 +24,7 @@ constexpr double kIntSpan = 32000.0;
 // Float storage: POINT:SCALE only scales the residual word; 0.1 mm per count.
 constexpr float kFloatPointScale = -0.1f;
 
-std::string Num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.6g", v);
-  return buf;
-}
+std::string Num(double v) { return internal::FormatG(v, 6); }
 
 class ParameterWriter {
  public:

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <map>
 
+#include "core/format.h"
 #include "core/trial.h"
 #include "io/atomic_file.h"
 #include "io/yaml_util.h"
@@ -17,7 +18,7 @@ using yaml_io::Field;
 using yaml_io::FieldError;
 using yaml_io::MapFields;
 
-std::string Num(double v) { return yaml_io::FormatNumber(v); }
+std::string Num(double v) { return internal::FormatNumber(v); }
 
 Status ReadJoint(const std::string& file,
                  const Field& entry,

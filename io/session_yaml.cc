@@ -7,6 +7,7 @@
 #include <map>
 #include <system_error>
 
+#include "core/format.h"
 #include "core/trial.h"
 #include "io/atomic_file.h"
 #include "io/helmet_yaml.h"
@@ -78,7 +79,7 @@ Status ReadTrial(const std::string& file, const Field& field, ParsedTrial* out) 
     if (!(t.tip_mm > 0.0)) {
       return FieldError(file, *tip,
                         "expected a positive distance from WAND_2 to the tip (mm), got " +
-                            yaml_io::FormatNumber(t.tip_mm));
+                            internal::FormatNumber(t.tip_mm));
     }
   }
   if (TrialKindNeedsRig(t.kind)) {
@@ -132,7 +133,7 @@ StatusOr<ParsedManifest> ParseStructure(const std::string& text,
     if (!(s.gravity_mm_s2 > 0.0)) {
       return FieldError(file, *g,
                         "expected a positive magnitude of gravity (mm/s^2), got " +
-                            yaml_io::FormatNumber(s.gravity_mm_s2));
+                            internal::FormatNumber(s.gravity_mm_s2));
     }
   }
 
@@ -258,7 +259,7 @@ Status WriteSessionYaml(const std::string& path, const SessionManifest& session)
   out << YAML::Key << "session" << YAML::Value << session.session;
   out << YAML::Key << "helmet" << YAML::Value << session.helmet;
   out << YAML::Key << "gravity_mm_s2" << YAML::Value
-      << yaml_io::FormatNumber(session.gravity_mm_s2);
+      << internal::FormatNumber(session.gravity_mm_s2);
   if (!session.channel_labels.empty()) {
     out << YAML::Key << "channels" << YAML::Value;
     yaml_io::EmitStringMap(out, session.channel_labels);
@@ -276,7 +277,7 @@ Status WriteSessionYaml(const std::string& path, const SessionManifest& session)
     out << YAML::Key << "file" << YAML::Value << t.file;
     if (t.kind == TrialKind::kSoWand) {
       out << YAML::Key << "site" << YAML::Value << t.site;
-      out << YAML::Key << "tip_mm" << YAML::Value << yaml_io::FormatNumber(t.tip_mm);
+      out << YAML::Key << "tip_mm" << YAML::Value << internal::FormatNumber(t.tip_mm);
     }
     if (TrialKindNeedsRig(t.kind)) out << YAML::Key << "rig" << YAML::Value << t.rig;
     if (t.kind == TrialKind::kRest) {

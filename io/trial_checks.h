@@ -16,6 +16,7 @@
 #include <utility>
 #include <vector>
 
+#include "core/format.h"
 #include "core/status.h"
 #include "core/trial.h"
 #include "io/trial_reader.h"
@@ -37,9 +38,9 @@ struct ColumnPlan {
 };
 
 // Builds the plan for the source columns `names`, renamed by options.column_labels
-// (a source column labelled as a mapping's value is planned under its key). Errors (empty or duplicated name,
-// missing `t`, missing required columns) are prefixed by where[i] (the location of
-// source column i) or by header_where for the file-level ones.
+// (a source column labelled as a mapping's value is planned under its key). Errors (empty
+// or duplicated name, missing `t`, missing required columns) are prefixed by where[i]
+// (the location of source column i) or by header_where for the file-level ones.
 Status PlanColumns(const std::vector<std::string>& names,
                    const TrialReadOptions& options,
                    const std::vector<std::string>& where,
@@ -303,20 +304,8 @@ struct Trackers {
   std::vector<GapTracker> gaps;
 };
 
-// Number formatting for messages: shortest round-trip representation. For values as
-// given (a file's numbers, an option); computed values use the formats below.
-std::string FormatNumber(double v);
-// `sig` significant digits, fixed notation: FormatSignificant(100.0099, 6) = "100.010".
-std::string FormatSignificant(double v, int sig);
-// A duration with its unit (s, ms, µs, ns) and `sig` significant digits: "9.90 ms".
-std::string FormatDuration(double seconds, int sig = 3);
-// In the unit FormatDuration would use for like_s: jitter in the unit of its interval
-// ("0.260 ms" beside "9.999 ms").
-std::string FormatDurationLike(double seconds, double like_s, int sig = 3);
-// Two durations in the unit of the larger, 3 significant digits each: "9.00–10.4 ms".
-std::string FormatDurationRange(double from_s, double to_s);
-// A fraction as a percentage with 1 decimal: "1.0 %".
-std::string FormatPercent(double fraction);
+// The message formatters (FormatNumber, FormatSignificant, FormatDuration…):
+// core/format.h.
 
 // Text from a file for a one-line message: control characters shown as '?'.
 std::string Printable(std::string_view text);

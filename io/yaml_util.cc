@@ -6,6 +6,8 @@
 #include <cmath>
 #include <system_error>
 
+#include "core/format.h"
+
 namespace shct {
 namespace yaml_io {
 namespace {
@@ -241,15 +243,9 @@ void EmitStringMap(YAML::Emitter& out,
   out << YAML::EndMap;
 }
 
-std::string FormatNumber(double value) {
-  char buf[64];
-  const std::to_chars_result r = std::to_chars(buf, buf + sizeof(buf), value);
-  return std::string(buf, r.ptr);
-}
-
 void EmitVector3(YAML::Emitter& out, const Eigen::Vector3d& v) {
   out << YAML::Flow << YAML::BeginSeq;
-  for (int k = 0; k < 3; ++k) out << FormatNumber(v[k]);
+  for (int k = 0; k < 3; ++k) out << internal::FormatNumber(v[k]);
   out << YAML::EndSeq;
 }
 

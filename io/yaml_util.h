@@ -88,9 +88,8 @@ Status ToStringMap(const std::string& file,
 void EmitStringMap(YAML::Emitter& out,
                    const std::vector<std::pair<std::string, std::string>>& pairs);
 
-// Shortest decimal text that reads back to exactly `value` ("9810", "2.04e-06").
-std::string FormatNumber(double value);
-// Flow sequences of numbers: [1, 0, 0] and [[1, 0, 0], [0, 1, 0], [0, 0, 1]].
+// Flow sequences of numbers (core/format.h FormatNumber: the shortest text that reads
+// back exactly): [1, 0, 0] and [[1, 0, 0], [0, 1, 0], [0, 0, 1]].
 void EmitVector3(YAML::Emitter& out, const Eigen::Vector3d& v);
 void EmitMatrix3(YAML::Emitter& out, const Eigen::Matrix3d& m);
 // Flow sequence of names.

@@ -1,11 +1,11 @@
 #include "models/filters.h"
 
-#include <algorithm>
-#include <cmath>
-#include <sstream>
-
 #include <glog/logging.h>
 
+#include <algorithm>
+#include <cmath>
+
+#include "core/format.h"
 #include "core/units.h"
 
 namespace shct {
@@ -17,11 +17,8 @@ constexpr double kPadDecay = 1e-9;
 // integer conversion safe when a pole is at rounding distance from the unit circle.
 constexpr double kMaxPad = 1e8;
 
-std::string Number(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
+// Values in the messages: an ostream's default, %.6g.
+std::string Number(double v) { return internal::FormatG(v, 6); }
 
 // Modulus of the largest root of z² + a1 z + a2 (z + a1 when second_order is false).
 double LargestPoleRadius(const ButterworthLowPass::Section& s, bool second_order) {

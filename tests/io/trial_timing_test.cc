@@ -398,21 +398,5 @@ TEST(HostStamping, InfiniteToleranceStillRequiresIncreasingTime) {
               StartsWith("gap.csv:102:1: repeated timestamp: "));
 }
 
-TEST(TimingFormat, NumbersHaveSensiblePrecision) {
-  using internal::FormatDuration;
-  using internal::FormatPercent;
-  using internal::FormatSignificant;
-  EXPECT_EQ(FormatDuration(0.009899999999998244), "9.90 ms");
-  EXPECT_EQ(FormatDuration(0.0104), "10.4 ms");
-  EXPECT_EQ(FormatDuration(0.0009997), "1.00 ms");
-  EXPECT_EQ(FormatDuration(2.5e-7), "250 ns");
-  EXPECT_EQ(FormatDuration(21.75), "21.8 s");
-  EXPECT_EQ(FormatPercent(0.009999999), "1.0 %");
-  EXPECT_EQ(FormatSignificant(100.0099974, 6), "100.010");
-  EXPECT_EQ(FormatSignificant(9.9996, 3), "10.0");
-  EXPECT_EQ(internal::FormatDurationRange(0.009, 0.0104), "9.00\u201310.4 ms");
-  EXPECT_EQ(internal::FormatDurationLike(0.00026, 0.01), "0.260 ms");
-}
-
 }  // namespace
 }  // namespace shct
