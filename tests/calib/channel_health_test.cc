@@ -319,6 +319,22 @@ Calibration Without(Calibration c, const std::set<std::string>& channels) {
 
 // On main, a dead accelerometer got S ≈ 5e-17 from calibrate-dp with only an
 // "ill-conditioned positions" warning, and a dead gyro S = 8e-16 with no warning.
+// The reported std of `estimate`'s accelerometers against the truth from both sides:
+// the rms of error/σ over its `channels` channels in the 99.9 % χ² band, for S, O and
+// r (tests/calib/rig_campaign.h ChiSquareRmsBand).
+void ExpectHonestSigma(const Calibration& estimate,
+                       const Calibration& truth,
+                       size_t channels) {
+  testing_util::NormalisedErrors z;
+  testing_util::AddNormalisedErrors(estimate, truth, &z);
+  ASSERT_EQ(z.sensitivity.size(), channels);
+  const testing_util::RmsBand band = testing_util::ChiSquareRmsBand(channels);
+  for (const auto* v : {&z.sensitivity, &z.offset, &z.position}) {
+    EXPECT_GT(testing_util::Rms(*v), band.lo);
+    EXPECT_LT(testing_util::Rms(*v), band.hi);
+  }
+}
+
 TEST(BrokenChannels, CalibrateDpAndGyroNameAndMarkADeadChannel) {
   StatusOr<SimulatedSession> s = SimulateSession(ShortCampaign(0.3, 41), "health_dead");
   ASSERT_TRUE(s.ok()) << s.status().message();
@@ -351,10 +367,13 @@ TEST(BrokenChannels, CalibrateDpAndGyroNameAndMarkADeadChannel) {
   EXPECT_EQ(entries[0]["state"], "dead");
   EXPECT_EQ(entries[1]["trial"], "dp_dynamic.csv");
   ExpectOthersUnchanged(dp_clean->calibration, dp->calibration, {"acc_7"});
-  // ... and those are the truth within their own std (5σ over 19 × 5 parameters).
+  // ... and those are the truth within their own std, from both sides: no single
+  // parameter beyond 5σ (19 × 6 parameters), and the rms of error/σ over the 19 in the
+  // 99.9 % χ² band (a σ 10× too large or too small fails).
   EXPECT_LT(AccelerometerErrors(Without(dp->calibration, {"acc_7"}), s->truth)
                 .max_normalised_error,
             5.0);
+  ExpectHonestSigma(Without(dp->calibration, {"acc_7"}), s->truth, 19);
 
   Warnings wg;
   StatusOr<GyroResult> gyro = CalibrateGyro(s->session, GyroOptions(), &wg);
@@ -535,7 +554,8 @@ TEST(BrokenChannels, KinematicsRefusesBrokenChannelsAndFlagsSaturatedFrames) {
   Warnings w;
   ASSERT_TRUE(ComputeKinematicsFile(*truth, d + "rest.csv", up, clipped, out, &w).ok());
   std::vector<int> saturated;
-  StatusOr<KinematicsSeries> k = ReadKinematicsCsv(out, std::numeric_limits<double>::infinity(), &saturated);
+  StatusOr<KinematicsSeries> k =
+      ReadKinematicsCsv(out, std::numeric_limits<double>::infinity(), &saturated);
   ASSERT_TRUE(k.ok()) << k.status().message();
   ASSERT_EQ(saturated.size(), k->size());
   ASSERT_EQ(k->size(), 3001u);

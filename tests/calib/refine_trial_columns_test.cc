@@ -182,6 +182,16 @@ TEST(RefineTrialColumns, LinearMethodsAndInspectUseTheColumnsEachTrialHas) {
   const testing_util::ChannelErrors e =
       testing_util::AccelerometerErrors(dp->calibration, s->truth);
   EXPECT_LT(e.max_normalised_error, 5.0);  // 20 channels × 6 parameters, honest σ
+  // ... from both sides: the rms of error/σ over the 20 channels in the 99.9 % χ² band
+  // (a σ 10× too large or too small fails).
+  testing_util::NormalisedErrors z;
+  testing_util::AddNormalisedErrors(dp->calibration, s->truth, &z);
+  ASSERT_EQ(z.sensitivity.size(), 20u);
+  const testing_util::RmsBand band = testing_util::ChiSquareRmsBand(20);
+  for (const auto* v : {&z.sensitivity, &z.offset, &z.position}) {
+    EXPECT_GT(testing_util::Rms(*v), band.lo);
+    EXPECT_LT(testing_util::Rms(*v), band.hi);
+  }
   StatusOr<GyroResult> gyro = CalibrateGyro(s->session, GyroOptions(), nullptr);
   ASSERT_FALSE(gyro.ok());
   const std::string& m = gyro.status().message();
