@@ -1,9 +1,11 @@
 // `shct calibrate-static` (issue 11) on the command line: the real Xsens recording in
 // raw counts end to end, a refusal that writes nothing, and the drift verdict on the
-// simulated helmet (`simulate --multipos`).
+// simulated helmet (`simulate --multipos`), and that the output does not depend on
+// the heap.
 
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -172,6 +174,38 @@ TEST(CalibrateStaticCli, DriftVerdictOnTheSimulatedHelmetFlagsTheChangedChannelO
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("0 channel(s) flagged"), std::string::npos) << r.out;
   EXPECT_EQ(r.out.find("DRIFT"), std::string::npos) << r.out;
+}
+
+// The output does not depend on the heap's history. ceres::Covariance orders its
+// Jacobian's columns by the parameter blocks' addresses; while the accelerometer
+// solve's blocks were separate allocations, glibc without its thread cache
+// (GLIBC_TUNABLES=glibc.malloc.tcache_count=0) put them in another order and the
+// covariance, hence every std, changed in its last digits (~1e-10 relative on this
+// trial): the same data gave another file. Now they share one buffer in a fixed order.
+// (Outside glibc the variable is ignored and both runs are alike anyway.)
+TEST(CalibrateStaticCli, TheCalibrationDoesNotDependOnTheHeap) {
+  const std::string dir = FreshDir("calibrate_static_heap");
+  auto r = RunShct(
+      "simulate --quiet --multipos --duration_scale=0.05 --helmet_seed=1 --seed=1 "
+      "--out=" +
+      dir + "/a");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string calibrate =
+      "calibrate-static --quiet --session=" + dir + "/a/session.yaml --out=" + dir;
+  r = RunShct(calibrate + "/C1.json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const char* previous = std::getenv("GLIBC_TUNABLES");
+  const std::string saved = previous ? previous : "";
+  ::setenv("GLIBC_TUNABLES", "glibc.malloc.tcache_count=0", 1);
+  r = RunShct(calibrate + "/C2.json");
+  if (previous)
+    ::setenv("GLIBC_TUNABLES", saved.c_str(), 1);
+  else
+    ::unsetenv("GLIBC_TUNABLES");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string c1 = ReadFile(dir + "/C1.json"), c2 = ReadFile(dir + "/C2.json");
+  ASSERT_FALSE(c1.empty());
+  EXPECT_TRUE(c1 == c2) << "the two runs' calibrations differ";
 }
 
 TEST(CalibrateStaticCli, SimulateRefusesABadSensitivityChange) {
