@@ -17,6 +17,10 @@
 #include "models/multipos.h"
 #include "models/sensor_model.h"
 
+// The one instantiation of the header's extern templates.
+template class Eigen::JacobiSVD<Eigen::MatrixXd>;
+template class Eigen::ColPivHouseholderQR<Eigen::MatrixXd>;
+
 namespace shct {
 namespace {
 
@@ -381,17 +385,11 @@ bool JointCovariance(JointProblem* joint,
   return true;
 }
 
-// The calibrated channels (final frame) and, when covariance_ok, their std and the
-// "covariance" JSON.
+// The calibrated channels (final frame) and, when covariance_ok, their std.
 void Assemble(const std::vector<std::string>& acc,
               JointProblem* joint,
-              const std::vector<Matrix5d>& cov,
               MultiposAccelerometerFit* fit) {
-  fit->covariance = {
-      {"format", "shct-covariance/1"},
-      {"ordering", "per channel: S, n_x, n_y, n_z, O (ambient; n's block has rank 2)"},
-      {"cross_channel", "not written (the channels share the holds' gravity)"},
-      {"channels", nlohmann::ordered_json::object()}};
+  const std::vector<Matrix5d>& cov = fit->covariance;
   for (size_t i = 0; i < acc.size(); ++i) {
     AccelerometerCalibration a;
     a.channel = acc[i];
@@ -405,14 +403,6 @@ void Assemble(const std::vector<std::string>& acc,
           std::sqrt(std::max(0.0, cov[i].block<3, 3>(1, 1).trace())) * kRadToDeg;
       st.offset = std::sqrt(cov[i](4, 4));
       a.std = st;
-      nlohmann::ordered_json m = nlohmann::ordered_json::array();
-      for (int r1 = 0; r1 < 5; ++r1) {
-        nlohmann::ordered_json row = nlohmann::ordered_json::array();
-        for (int c = 0; c < 5; ++c) row.push_back(cov[i](r1, c));
-        m.push_back(row);
-      }
-      fit->covariance["channels"][acc[i]] = {
-          {"parameters", {"S", "n_x", "n_y", "n_z", "O"}}, {"matrix", m}};
     }
     fit->accelerometers.push_back(a);
   }
@@ -489,9 +479,8 @@ StatusOr<MultiposAccelerometerFit> FitMultiposAccelerometers(
   fit.inflation = joint.inflation();
 
   const Eigen::Matrix3d R = FinalGauge(channels, &joint, reference, &fit, warnings);
-  std::vector<Matrix5d> cov;
-  fit.covariance_ok =
-      JointCovariance(&joint, &problem, fit.by_reference, R, &cov, &fit.gravity_dirs_cov);
+  fit.covariance_ok = JointCovariance(&joint, &problem, fit.by_reference, R,
+                                      &fit.covariance, &fit.gravity_dirs_cov);
   if (!fit.covariance_ok && warnings)
     warnings->push_back({"ceres::Covariance failed; no std or covariance reported"});
   for (size_t i = 0; i < joint.channels(); ++i) joint.n(i) = R * joint.n(i);
@@ -501,7 +490,7 @@ StatusOr<MultiposAccelerometerFit> FitMultiposAccelerometers(
   }
   fit.initial_A = guess->A * R.transpose();
   fit.initial_O = guess->O;
-  Assemble(channels, &joint, cov, &fit);
+  Assemble(channels, &joint, &fit);
   return fit;
 }
 

@@ -25,7 +25,8 @@
 #include <ceres/solver.h>
 
 #include <Eigen/Core>
-#include <nlohmann/json.hpp>
+#include <Eigen/QR>
+#include <Eigen/SVD>
 #include <string>
 #include <vector>
 
@@ -34,14 +35,20 @@
 #include "core/status.h"
 #include "core/trial.h"
 
+// JacobiSVD of a dynamic matrix (the accelerometers' spread, the minimal rotations of the
+// gyros) is instantiated once, in multipos_accelerometers.cc: each instantiation costs ~8
+// CPU-s of an -O3 compile.
+extern template class Eigen::JacobiSVD<Eigen::MatrixXd>;
+
 namespace shct {
 
 struct MultiposAccelerometerFit {
   // Position 0 (not estimated); std present when covariance_ok.
   std::vector<AccelerometerCalibration> accelerometers;
-  // The calibration's "covariance" (shct-covariance/1, per channel [S, n, O]); only
+  // Per channel the covariance of [S, n_x, n_y, n_z, O] (channel unit, ambient n: its
+  // block has rank 2; all zero for the held n_1 in the channels' gauge); only
   // meaningful when covariance_ok.
-  nlohmann::ordered_json covariance;
+  std::vector<Eigen::Matrix<double, 5, 5>> covariance;
   bool covariance_ok = false;
   bool by_reference = false;  // frame fixed by the reference (else by the channels)
   std::string gauge;          // how the frame was fixed (printed, provenance)

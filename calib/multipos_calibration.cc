@@ -11,14 +11,62 @@
 namespace shct {
 namespace {
 
+// The calibration's "covariance" (shct-covariance/1): per accelerometer its 5×5 block.
+nlohmann::ordered_json CovarianceJson(const std::vector<std::string>& acc,
+                                      const MultiposAccelerometerFit& fit) {
+  nlohmann::ordered_json cov_json = {
+      {"format", "shct-covariance/1"},
+      {"ordering", "per channel: S, n_x, n_y, n_z, O (ambient; n's block has rank 2)"},
+      {"cross_channel", "not written (the channels share the holds' gravity)"},
+      {"channels", nlohmann::ordered_json::object()}};
+  for (size_t i = 0; i < acc.size(); ++i) {
+    nlohmann::ordered_json m = nlohmann::ordered_json::array();
+    for (int r1 = 0; r1 < 5; ++r1) {
+      nlohmann::ordered_json row = nlohmann::ordered_json::array();
+      for (int c = 0; c < 5; ++c) row.push_back(fit.covariance[i](r1, c));
+      m.push_back(row);
+    }
+    cov_json["channels"][acc[i]] = {{"parameters", {"S", "n_x", "n_y", "n_z", "O"}},
+                                    {"matrix", m}};
+  }
+  return cov_json;
+}
+
+// The provenance's "gyros": the moves, the initialisation, the σ and the angles.
+nlohmann::ordered_json GyroJson(const MultiposResult& result,
+                                const MultiposGyroFit& fit) {
+  nlohmann::ordered_json per_move = nlohmann::ordered_json::array();
+  for (size_t m = 0; m < result.gyro_moves; ++m)
+    per_move.push_back({{"from_hold", result.gyro_move_from_hold[m]},
+                        {"to_hold", result.gyro_move_from_hold[m] + 1},
+                        {"angle_deg", result.gyro_angle_deg[m]}});
+  return {{"moves", result.gyro_moves},
+          {"initialisation", fit.from_reference ? "reference calibration's gyros"
+                                                : "minimal rotations between the holds"},
+          {"residual_sigma_rad", fit.residual_sigma_rad},
+          {"gyro_noise_sigma_rad", fit.noise_sigma_rad},
+          {"residual_share_of_gravity_directions", fit.gravity_dirs_share},
+          {"covariance",
+           "linear propagation of the gyro residuals' noise and of the "
+           "gravity directions' covariance from the accelerometer solve"},
+          {"angle_rms_deg", result.gyro_angle_rms_deg},
+          {"initial_angle_rms_deg", result.initial_gyro_angle_rms_deg},
+          {"integrator",
+           "exponential map per sample interval, midpoint rate, "
+           "the samples' own timestamps"},
+          // Per move, the holds by their 0-based index in "holds".
+          {"move_angles_deg", per_move}};
+}
+
 // The calibration's provenance: the trial, the hold rule and holds, the noise and its
-// inflation, |a| − g₀, the solver, the covariance's method and `gyros` (null: none).
+// inflation, |a| − g₀, the solver, the covariance's method and the gyros' (when
+// calibrated).
 nlohmann::ordered_json MultiposProvenance(const SessionManifest& session,
                                           const TrialEntry& entry,
                                           const MultiposOptions& options,
                                           const MultiposResult& result,
                                           const MultiposAccelerometerFit& fit,
-                                          const nlohmann::ordered_json& gyros,
+                                          const MultiposGyroFit& gyros,
                                           const Warnings* warnings) {
   const std::vector<std::string>& acc = session.helmet_description.accelerometers;
   const size_t N = acc.size(), K = result.holds.size();
@@ -81,7 +129,7 @@ nlohmann::ordered_json MultiposProvenance(const SessionManifest& session,
                               : "ceres::Covariance DENSE_SVD, loss applied, "
                                 "channels' gauge")
           : "not computed";
-  if (!gyros.is_null()) x["gyros"] = gyros;
+  if (gyros.calibrated) x["gyros"] = GyroJson(result, gyros);
   if (warnings)
     for (const Warning& w : *warnings) prov.AddWarning(w.message);
   return prov.ToJson();
@@ -160,14 +208,17 @@ StatusOr<MultiposResult> CalibrateMultipos(const SessionManifest& session,
   cal.accelerometers = fit->accelerometers;
   SummariseMultiposHolds(trial, acc, holds, sigma, g0, *fit, &result);
 
-  nlohmann::ordered_json gyro_json = nullptr;
-  if (!gyros.empty())
-    SHCT_RETURN_IF_ERROR(FitMultiposGyros(trial, gyros, holds, *fit, options, reference,
-                                          &result, &gyro_json, warnings));
+  MultiposGyroFit gyro_fit;
+  if (!gyros.empty()) {
+    StatusOr<MultiposGyroFit> g = FitMultiposGyros(trial, gyros, holds, *fit, options,
+                                                   reference, &result, warnings);
+    if (!g.ok()) return g.status();
+    gyro_fit = *g;
+  }
 
   cal.provenance =
-      MultiposProvenance(session, entry, options, result, *fit, gyro_json, warnings);
-  if (fit->covariance_ok) cal.covariance = fit->covariance;
+      MultiposProvenance(session, entry, options, result, *fit, gyro_fit, warnings);
+  if (fit->covariance_ok) cal.covariance = CovarianceJson(acc, *fit);
   return result;
 }
 

@@ -238,16 +238,15 @@ std::vector<GyroscopeCalibration> AssembleGyros(const Trial& trial,
 
 }  // namespace
 
-Status FitMultiposGyros(const Trial& trial,
-                        const std::vector<std::string>& gyros,
-                        const std::vector<Hold>& holds,
-                        const MultiposAccelerometerFit& accelerometers,
-                        const MultiposOptions& options,
-                        const Calibration* reference,
-                        MultiposResult* result,
-                        nlohmann::ordered_json* provenance,
-                        Warnings* warnings) {
-  *provenance = nullptr;
+StatusOr<MultiposGyroFit> FitMultiposGyros(const Trial& trial,
+                                           const std::vector<std::string>& gyros,
+                                           const std::vector<Hold>& holds,
+                                           const MultiposAccelerometerFit& accelerometers,
+                                           const MultiposOptions& options,
+                                           const Calibration* reference,
+                                           MultiposResult* result,
+                                           Warnings* warnings) {
+  MultiposGyroFit fit;
   const size_t G = gyros.size(), K = holds.size();
   Eigen::MatrixXd Og(G, K);  // the gyros' hold means
   for (size_t j = 0; j < G; ++j)
@@ -261,19 +260,19 @@ Status FitMultiposGyros(const Trial& trial,
     if (warnings)
       warnings->push_back({trial.path + ": only " + std::to_string(Mv) +
                            " moves between holds usable for the gyros; not calibrated"});
-    return Status::Ok();
+    return fit;
   }
   // Initial A: the reference's gyros if it has them all, else minimal rotations.
   Eigen::MatrixXd Ag(G, 3);
-  bool from_ref = reference != nullptr;
-  for (size_t j = 0; j < G && from_ref; ++j) {
+  fit.from_reference = reference != nullptr;
+  for (size_t j = 0; j < G && fit.from_reference; ++j) {
     const GyroscopeCalibration* gc = reference->FindGyroscope(gyros[j]);
     if (!gc)
-      from_ref = false;
+      fit.from_reference = false;
     else
       Ag.row(j) = gc->sensitivity * gc->axis.transpose();
   }
-  if (!from_ref) Ag = MinimalRotations(moves, G);
+  if (!fit.from_reference) Ag = MinimalRotations(moves, G);
   GyroParameters p;
   p.unit = Ag.rowwise().norm().mean();
   p.a.resize(3 * G);
@@ -284,14 +283,14 @@ Status FitMultiposGyros(const Trial& trial,
   // Plain, then robust at the first pass's σ: 2 effective components per move.
   ceres::Solver::Summary gs;
   SHCT_RETURN_IF_ERROR(SolveMoves(trial.path, moves, 1.0, 0.0, &p, &gs));
-  const double sig =
+  fit.residual_sigma_rad =
       std::max(1e-9, std::sqrt(2.0 * gs.final_cost / std::max(1.0, 2.0 * Mv - 3.0 * G)));
-  SHCT_RETURN_IF_ERROR(SolveMoves(trial.path, moves, sig, options.huber_sigmas, &p, &gs));
+  SHCT_RETURN_IF_ERROR(SolveMoves(trial.path, moves, fit.residual_sigma_rad,
+                                  options.huber_sigmas, &p, &gs));
 
   Eigen::MatrixXd Ca(3 * G, 3 * G);
-  double sigma_g = 0.0, u_share = 0.0;
   const bool gok = GyroCovariance(moves, move_from, p, accelerometers.gravity_dirs_cov,
-                                  &Ca, &sigma_g, &u_share);
+                                  &Ca, &fit.noise_sigma_rad, &fit.gravity_dirs_share);
   if (!gok && warnings)
     warnings->push_back({"gyro covariance failed; no gyro std reported"});
   result->calibration.gyroscopes = AssembleGyros(trial, gyros, holds[0], Og, p, Ca, gok);
@@ -299,28 +298,8 @@ Status FitMultiposGyros(const Trial& trial,
   result->gyro_angle_rms_deg = MoveAngles(moves, p, &result->gyro_angle_deg);
   result->gyro_move_from_hold = move_from;
 
-  nlohmann::ordered_json per_move = nlohmann::ordered_json::array();
-  for (size_t m = 0; m < Mv; ++m)
-    per_move.push_back({{"from_hold", move_from[m]},
-                        {"to_hold", move_from[m] + 1},
-                        {"angle_deg", result->gyro_angle_deg[m]}});
-  *provenance = {{"moves", Mv},
-                 {"initialisation", from_ref ? "reference calibration's gyros"
-                                             : "minimal rotations between the holds"},
-                 {"residual_sigma_rad", sig},
-                 {"gyro_noise_sigma_rad", sigma_g},
-                 {"residual_share_of_gravity_directions", u_share},
-                 {"covariance",
-                  "linear propagation of the gyro residuals' noise and of the "
-                  "gravity directions' covariance from the accelerometer solve"},
-                 {"angle_rms_deg", result->gyro_angle_rms_deg},
-                 {"initial_angle_rms_deg", result->initial_gyro_angle_rms_deg},
-                 {"integrator",
-                  "exponential map per sample interval, midpoint rate, "
-                  "the samples' own timestamps"},
-                 // Per move, the holds by their 0-based index in "holds".
-                 {"move_angles_deg", per_move}};
-  return Status::Ok();
+  fit.calibrated = true;
+  return fit;
 }
 
 }  // namespace shct

@@ -17,7 +17,6 @@
 // residuals (details at the code). Gyro offsets are the hold means of the first hold
 // (the rest period), their σ its standard error.
 
-#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -28,19 +27,27 @@
 
 namespace shct {
 
+// What the stage reports besides the calibration (the provenance's "gyros").
+struct MultiposGyroFit {
+  bool calibrated = false;  // false: too few moves (a warning says so)
+  bool from_reference =
+      false;  // initial A: the reference's gyros, else minimal rotations
+  double residual_sigma_rad = 0.0;  // σ of the plain pass's residuals (the robust pass's)
+  double noise_sigma_rad = 0.0;     // σ_g, what Σ_u does not explain (header)
+  double gravity_dirs_share = 0.0;  // share of the residuals' Σ|r|² that Σ_u explains
+};
+
 // Calibrates `gyros` (≥ 3 columns of `trial`) over `holds` against `accelerometers`'
 // gravity directions. With enough moves (2 per move ≥ 3G + 3 unknowns) fills
-// result->calibration.gyroscopes and result's gyro_* fields and sets `provenance` to
-// the calibration's provenance "gyros" (moves, σ, angles); with too few, a warning and
-// `provenance` null. Error: a solver failure naming the trial.
-Status FitMultiposGyros(const Trial& trial,
-                        const std::vector<std::string>& gyros,
-                        const std::vector<Hold>& holds,
-                        const MultiposAccelerometerFit& accelerometers,
-                        const MultiposOptions& options,
-                        const Calibration* reference,
-                        MultiposResult* result,
-                        nlohmann::ordered_json* provenance,
-                        Warnings* warnings);
+// result->calibration.gyroscopes and result's gyro_* fields; with too few, a warning
+// and `calibrated` false. Error: a solver failure naming the trial.
+StatusOr<MultiposGyroFit> FitMultiposGyros(const Trial& trial,
+                                           const std::vector<std::string>& gyros,
+                                           const std::vector<Hold>& holds,
+                                           const MultiposAccelerometerFit& accelerometers,
+                                           const MultiposOptions& options,
+                                           const Calibration* reference,
+                                           MultiposResult* result,
+                                           Warnings* warnings);
 
 }  // namespace shct
