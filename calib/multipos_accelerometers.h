@@ -35,10 +35,11 @@
 #include "core/status.h"
 #include "core/trial.h"
 
-// JacobiSVD of a dynamic matrix (the accelerometers' spread, the minimal rotations of the
-// gyros) is instantiated once, in multipos_accelerometers.cc: each instantiation costs ~8
-// CPU-s of an -O3 compile.
+// The dynamic decompositions both stages use (the accelerometers' spread and linear
+// guess, the gyros' minimal rotations and pseudo-inverses) are instantiated once, in
+// multipos_accelerometers.cc: each instantiation costs several CPU-s of an -O3 compile.
 extern template class Eigen::JacobiSVD<Eigen::MatrixXd>;
+extern template class Eigen::ColPivHouseholderQR<Eigen::MatrixXd>;
 
 namespace shct {
 

@@ -30,8 +30,8 @@ namespace shct {
 // What the stage reports besides the calibration (the provenance's "gyros").
 struct MultiposGyroFit {
   bool calibrated = false;  // false: too few moves (a warning says so)
-  bool from_reference =
-      false;  // initial A: the reference's gyros, else minimal rotations
+  // The initial A: the reference's gyros (true), else the minimal rotations.
+  bool from_reference = false;
   double residual_sigma_rad = 0.0;  // σ of the plain pass's residuals (the robust pass's)
   double noise_sigma_rad = 0.0;     // σ_g, what Σ_u does not explain (header)
   double gravity_dirs_share = 0.0;  // share of the residuals' Σ|r|² that Σ_u explains
