@@ -12,7 +12,7 @@
 #include <memory>
 #include <numeric>
 
-#include "calib/multipos_internal.h"
+#include "core/format.h"
 #include "core/units.h"
 #include "models/multipos.h"
 #include "models/sensor_model.h"
@@ -61,7 +61,8 @@ Status SpreadError(const std::string& path,
   return Status::Error(
       path + ": the " + std::to_string(K) + " holds span gravity in only " +
       (one_direction ? "one direction" : "two directions") +
-      " (weakest/strongest spread " + Fixed(spread, 3) + " < " + Fixed(min_spread, 3) +
+      " (weakest/strongest spread " + internal::FormatFixed(spread, 3) + " < " +
+      internal::FormatFixed(min_spread, 3) +
       (one_direction ? "" : "; e.g. all holds turned about one axis") +
       "): unobservable are each channel's axis component along the unseen direction "
       "(nearest " +

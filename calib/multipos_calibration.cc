@@ -4,9 +4,9 @@
 
 #include "calib/multipos_accelerometers.h"
 #include "calib/multipos_gyros.h"
-#include "calib/multipos_internal.h"
 #include "calib/provenance.h"
 #include "calib/session_trials.h"
+#include "core/format.h"
 
 namespace shct {
 namespace {
@@ -192,11 +192,11 @@ StatusOr<MultiposResult> CalibrateMultipos(const SessionManifest& session,
   const std::vector<Hold>& holds = *holds_or;
   const std::vector<double>& sigma = result.accelerometer_noise;
   if (holds.size() < options.min_holds)
-    return Status::Error(trial.path + ": " + std::to_string(holds.size()) +
-                         " static holds found; at least " +
-                         std::to_string(options.min_holds) +
-                         " are needed (hold each attitude " +
-                         Fixed(options.holds.min_hold_s, 1) + " s or more)");
+    return Status::Error(
+        trial.path + ": " + std::to_string(holds.size()) +
+        " static holds found; at least " + std::to_string(options.min_holds) +
+        " are needed (hold each attitude " +
+        internal::FormatFixed(options.holds.min_hold_s, 1) + " s or more)");
   const double g0 = session.gravity_mm_s2;
 
   StatusOr<MultiposAccelerometerFit> fit = FitMultiposAccelerometers(

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "calib/multipos_internal.h"
+#include "core/format.h"
 #include "core/units.h"
 
 namespace shct {
@@ -74,7 +74,7 @@ std::vector<ChannelDrift> CompareCalibrations(const Calibration& now,
 std::string FormatDriftTable(const std::vector<ChannelDrift>& drift, double max_sigmas) {
   std::string out =
       "drift against the reference (Δ and Δ/σ, σ combined; flagged beyond " +
-      Fixed(max_sigmas, 1) + " σ):\n";
+      internal::FormatFixed(max_sigmas, 1) + " σ):\n";
   char buf[256];
   std::snprintf(buf, sizeof(buf), "  %-10s %12s %8s %10s %8s %12s %8s\n", "channel",
                 "dS/S", "dS/σ", "daxis_deg", "/σ", "dO", "dO/σ");

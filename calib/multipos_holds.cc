@@ -4,7 +4,7 @@
 #include <cmath>
 #include <limits>
 
-#include "calib/multipos_internal.h"
+#include "core/format.h"
 
 namespace shct {
 namespace {
@@ -115,8 +115,9 @@ StatusOr<std::vector<Hold>> DetectHolds(const Trial& trial,
   if (frames < n0 + 2 * w)
     return Status::Error(trial.path + ": only " + std::to_string(frames) +
                          " frames; a multipos trial needs a rest period of " +
-                         Fixed(options.noise_init_s, 1) + " s and holds of " +
-                         Fixed(options.min_hold_s, 1) + " s");
+                         internal::FormatFixed(options.noise_init_s, 1) +
+                         " s and holds of " +
+                         internal::FormatFixed(options.min_hold_s, 1) + " s");
   std::vector<Prefix> prefixes;
   prefixes.reserve(channels.size());
   std::vector<double> noise;
@@ -135,8 +136,9 @@ StatusOr<std::vector<Hold>> DetectHolds(const Trial& trial,
     holds = FindHolds(trial, p, noise, w, min_frames, options.threshold);
     if (holds.empty() || holds.front().start > n0)
       return Status::Error(trial.path + ": does not start at rest (no still " +
-                           Fixed(options.min_hold_s, 1) + " s within the first " +
-                           Fixed(options.noise_init_s, 1) +
+                           internal::FormatFixed(options.min_hold_s, 1) +
+                           " s within the first " +
+                           internal::FormatFixed(options.noise_init_s, 1) +
                            " s); a multipos trial starts with the helmet at rest");
     if (pass == 0) {
       // σ over the whole rest period (the first hold) for the final detection.

@@ -21,6 +21,12 @@ std::string FormatG(double v, int sig) {
   return buf;
 }
 
+std::string FormatFixed(double v, int decimals) {
+  char buf[400];  // |v| up to 1e308 in fixed notation
+  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
+  return buf;
+}
+
 std::string FormatSignificant(double v, int sig) {
   if (!std::isfinite(v) || v == 0.0) return FormatNumber(v);
   const int magnitude = static_cast<int>(std::floor(std::log10(std::fabs(v))));

@@ -4,6 +4,7 @@
 // library formats durations with their unit).
 //   FormatNumber(0.1)                 "0.1"        a value as given (file, option)
 //   FormatG(0.000123456, 3)           "0.000123"   printf %.*g: computed values
+//   FormatFixed(0.6667, 2)            "0.67"       printf %.*f
 //   FormatSignificant(100.0099, 6)    "100.010"    fixed notation, sig digits
 //   FormatDuration(0.0099)            "9.90 ms"
 //   FormatPercent(0.01)               "1.0 %"
@@ -17,6 +18,8 @@ namespace shct::internal {
 std::string FormatNumber(double v);
 // printf's %.<sig>g: `sig` significant digits, exponent notation outside 1e-4 … 1e<sig>.
 std::string FormatG(double v, int sig);
+// `decimals` digits after the point (printf's %.*f): FormatFixed(2.0/3.0, 2) = "0.67".
+std::string FormatFixed(double v, int decimals);
 // `sig` significant digits, fixed notation: FormatSignificant(100.0099, 6) = "100.010".
 std::string FormatSignificant(double v, int sig);
 // A duration with its unit (s, ms, µs, ns) and `sig` significant digits: "9.90 ms".

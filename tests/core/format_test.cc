@@ -32,6 +32,8 @@ TEST(Format, ShortestRoundTripAndPrintfG) {
   EXPECT_EQ(FormatG(1234567.0, 3), "1.23e+06");
   EXPECT_EQ(FormatG(999.96, 4), "1000");
   EXPECT_EQ(FormatG(1.0 / 3.0, 7), "0.3333333");
+  EXPECT_EQ(internal::FormatFixed(2.0 / 3.0, 2), "0.67");
+  EXPECT_EQ(internal::FormatFixed(-1e300, 0).size(), 302u);  // no truncation
 }
 
 }  // namespace
