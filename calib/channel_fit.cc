@@ -1,9 +1,9 @@
 #include "calib/channel_fit.h"
 
+#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>  // cross()
 #include <algorithm>
 #include <cmath>
-
-#include <Eigen/Geometry>  // cross()
 
 #include "core/units.h"
 
@@ -19,8 +19,8 @@ AxisFit AxisFitFromRegression(const Eigen::Vector4d& x, const Eigen::Matrix4d& c
   f.sensitivity_std = std::sqrt(std::max(0.0, f.axis.dot(cov_p * f.axis)));
   const Eigen::Matrix3d J =
       (Eigen::Matrix3d::Identity() - f.axis * f.axis.transpose()) / f.sensitivity;
-  f.axis_std_deg = std::sqrt(std::max(0.0, (J * cov_p * J.transpose()).trace())) *
-                   kRadToDeg;
+  f.axis_std_deg =
+      std::sqrt(std::max(0.0, (J * cov_p * J.transpose()).trace())) * kRadToDeg;
   f.offset_std = std::sqrt(std::max(0.0, cov(3, 3)));
   return f;
 }
@@ -28,6 +28,18 @@ AxisFit AxisFitFromRegression(const Eigen::Vector4d& x, const Eigen::Matrix4d& c
 double AngleBetweenDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   // atan2 of |a×b| and a·b: accurate for small angles, unlike acos.
   return std::atan2(a.cross(b).norm(), a.dot(b)) * kRadToDeg;
+}
+
+std::pair<double, Eigen::Vector3d> DirectionSpread(
+    const std::vector<Eigen::Vector3d>& u) {
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const auto& x : u) mean += x;
+  mean /= static_cast<double>(u.size());
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (const auto& x : u) cov += (x - mean) * (x - mean).transpose();
+  cov /= static_cast<double>(u.size());
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+  return {std::sqrt(std::max(0.0, eig.eigenvalues()[0])), eig.eigenvectors().col(0)};
 }
 
 }  // namespace shct

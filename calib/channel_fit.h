@@ -9,9 +9,10 @@
 //     std.axis_deg = sqrt(trace Σ_n) in degrees (SPEC §5.4),
 // with Σ_p the 3×3 block of the regression covariance.
 
-#include <string>
-
 #include <Eigen/Core>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "core/calibration.h"
 
@@ -27,9 +28,16 @@ struct AxisFit {
   double axis_std_deg = 0.0;
   double offset_std = 0.0;
 };
-AxisFit AxisFitFromRegression(const Eigen::Vector4d& x, const Eigen::Matrix4d& covariance);
+AxisFit AxisFitFromRegression(const Eigen::Vector4d& x,
+                              const Eigen::Matrix4d& covariance);
 
 // Angle between two axes, degrees (for comparisons with truth and nominal axes).
 double AngleBetweenDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b);
+
+// How well the attitudes of a gravity fit (SO, DP static) excite the axes: for unit
+// directions u (gravity in {H}, one per frame), sqrt(λ_min) of their 3×3 covariance
+// (dimensionless: 1/√3 for directions uniform over the sphere, 0 for coplanar ones)
+// and its unit eigenvector, the least excited direction of {H}.
+std::pair<double, Eigen::Vector3d> DirectionSpread(const std::vector<Eigen::Vector3d>& u);
 
 }  // namespace shct

@@ -1,6 +1,5 @@
 #include "calib/dp_calibration.h"
 
-#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 
@@ -24,19 +23,6 @@ bool Positive(double v) { return std::isfinite(v) && v > 0.0; }
 
 const std::vector<std::string> kStaticNames = {"Sn_x", "Sn_y", "Sn_z", "O"};
 const std::vector<std::string> kPositionNames = {"r_x", "r_y", "r_z", "O"};
-
-// sqrt(λ_min) of the covariance of unit vectors (rows), and its eigenvector.
-std::pair<double, Eigen::Vector3d> DirectionSpread(
-    const std::vector<Eigen::Vector3d>& u) {
-  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-  for (const auto& x : u) mean += x;
-  mean /= static_cast<double>(u.size());
-  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-  for (const auto& x : u) cov += (x - mean) * (x - mean).transpose();
-  cov /= static_cast<double>(u.size());
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
-  return {std::sqrt(std::max(0.0, eig.eigenvalues()[0])), eig.eigenvectors().col(0)};
-}
 
 struct StaticFit {
   std::vector<AxisFit> axes;                  // helmet channel order
@@ -96,6 +82,245 @@ std::vector<RestHold> DetectRestHolds(const std::vector<RigState>& states,
   return holds;
 }
 
+namespace {
+
+// Step 1's data: −g in {H} and the voltages of every frame held at rest.
+struct StaticHolds {
+  std::vector<Eigen::Vector3d> minus_g;    // −g_H per kept frame, mm/s²
+  std::vector<std::vector<double>> volts;  // [channel][frame], helmet order
+  nlohmann::ordered_json attitudes = nlohmann::ordered_json::array();  // provenance
+};
+
+// Step 1: the rest holds of every dp_static trial (DetectRestHolds), read with the
+// encoder angles unfiltered. Per hold, its frames and mean gravity direction go into
+// `result`, the trial and its frames used into `provenance`, the channels' health into
+// `health`.
+Status CollectStaticHolds(const SessionManifest& session,
+                          const std::vector<const TrialEntry*>& entries,
+                          const DpOptions& options,
+                          ChannelHealthLog* health,
+                          Provenance* provenance,
+                          DpResult* result,
+                          StaticHolds* data,
+                          Warnings* warnings) {
+  const std::vector<std::string>& channels = session.helmet_description.accelerometers;
+  const size_t nc = channels.size();
+  data->volts.resize(nc);
+  for (const TrialEntry* e : entries) {
+    StatusOr<RigTrial> t =
+        LoadRigTrial(session, *e, channels, options.lowpass, warnings, options.progress);
+    if (!t.ok()) return t.status();
+    health->Add(
+        CheckTrialChannels(t->trial, channels, e->file, /*moving=*/true, options.health));
+    const RigDescription& rig = *e->rig_description;
+    result->calibration.gravity_mm_s2 = rig.gravity_mm_s2;
+    const std::vector<RestHold> holds =
+        DetectRestHolds(t->states, t->trial.sample_rate_hz, options);
+    size_t used = 0;
+    for (const RestHold& h : holds) {
+      Eigen::Vector3d mean_dir = Eigen::Vector3d::Zero();
+      for (size_t f = h.first; f < h.last; ++f) {
+        // R₀ₕ from the raw encoder angles (RigStatesFromTrial does not filter θ).
+        const Eigen::Matrix3d& R = t->states[f].world_from_helmet.R;
+        const Eigen::Vector3d mg =
+            R.transpose() * Eigen::Vector3d(0, 0, rig.gravity_mm_s2);
+        data->minus_g.push_back(mg);
+        mean_dir -= mg.normalized();
+        for (size_t i = 0; i < nc; ++i)
+          data->volts[i].push_back(t->trial.Column(channels[i])[f]);
+      }
+      mean_dir.normalize();
+      result->frames_kept_per_attitude.push_back(h.frames());
+      result->gravity_direction_per_attitude.push_back(mean_dir);
+      const double t0 = static_cast<double>(h.first) / t->trial.sample_rate_hz;
+      data->attitudes.push_back(
+          {{"trial", e->file},
+           {"start_s", t0},
+           {"frames_kept", h.frames()},
+           {"gravity_in_helmet", {mean_dir.x(), mean_dir.y(), mean_dir.z()}}});
+      used += h.frames();
+    }
+    provenance->AddTrial(*e, used);
+  }
+  return Status::Ok();
+}
+
+// Step 2's refusals (header): too few distinct attitudes (greedy clustering of the
+// hold directions) or frames at rest, or coplanar gravity directions. Sets
+// result->distinct_attitudes and result->gravity_spread.
+Status CheckStaticExcitation(const std::vector<Eigen::Vector3d>& minus_g,
+                             const DpOptions& options,
+                             const std::string& static_files,
+                             DpResult* result) {
+  std::vector<Eigen::Vector3d> distinct;
+  for (const Eigen::Vector3d& d : result->gravity_direction_per_attitude) {
+    bool seen = false;
+    for (const Eigen::Vector3d& c : distinct)
+      seen = seen || AngleBetweenDeg(c, d) <= options.same_attitude_deg;
+    if (!seen) distinct.push_back(d);
+  }
+  result->distinct_attitudes = static_cast<int>(distinct.size());
+  const std::string rest_rule = "(rest: |ω| ≤ " + Number(options.rest_rate_deg_s) +
+                                " deg/s and |ω̇| ≤ " + Number(options.rest_accel_deg_s2) +
+                                " deg/s² for ≥ " + Number(options.min_hold_s) + " s)";
+  if (result->distinct_attitudes < options.min_attitudes) {
+    return Status::Error(static_files + ": only " +
+                         std::to_string(result->distinct_attitudes) +
+                         " distinct attitude(s) held at rest " + rest_rule + "; need " +
+                         std::to_string(options.min_attitudes));
+  }
+  if (minus_g.size() < options.min_frames) {
+    return Status::Error(static_files + ": only " + std::to_string(minus_g.size()) +
+                         " frames at rest " + rest_rule + "; need " +
+                         std::to_string(options.min_frames));
+  }
+  std::vector<Eigen::Vector3d> u(minus_g.size());
+  for (size_t f = 0; f < u.size(); ++f) u[f] = -minus_g[f].normalized();
+  const auto [spread, weak] = DirectionSpread(u);
+  result->gravity_spread = spread;
+  if (spread < options.min_gravity_spread) {
+    return Status::Error(
+        static_files + ": the gravity directions of the " +
+        std::to_string(result->distinct_attitudes) + " attitudes are coplanar (spread " +
+        Number(spread) + " < " + Number(options.min_gravity_spread) + " along {H} " +
+        VectorText(weak) + "): the axis component " + DirectionText(weak, kStaticNames) +
+        " is not excited (confounded with the offset); hold attitudes that also "
+        "rotate about the other axis");
+  }
+  return Status::Ok();
+}
+
+// Step 2: per channel [S n; O] from the held frames, one factorisation for all.
+Status FitStatic(const StaticHolds& holds,
+                 const std::string& static_files,
+                 StaticFit* st) {
+  const size_t m = holds.minus_g.size();
+  Eigen::MatrixXd A(m, 4);
+  // At rest a₀ = 0 and W = 0: V = [(−g)ᵀ 1] [S n; O] (models/sensor_model.h L1).
+  for (size_t f = 0; f < m; ++f) A.row(f) = AxisOffsetDesignRow(holds.minus_g[f]);
+  StatusOr<LinearLeastSquares> ls = LinearLeastSquares::Factor(A, kStaticNames);
+  if (!ls.ok()) return Status::Error(static_files + ": " + ls.status().message());
+  for (const std::vector<double>& v : holds.volts) {
+    const LinearFit fit = ls->Solve(
+        Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(m)));
+    st->axes.push_back(
+        AxisFitFromRegression(fit.x.head<4>(), fit.covariance.topLeftCorner<4, 4>()));
+    st->p_covariance.push_back(fit.covariance.topLeftCorner<3, 3>());
+    st->residual_rms.push_back(fit.residual_rms);
+  }
+  return Status::Ok();
+}
+
+// One channel's step 3 (below).
+struct PositionFit {
+  AccelerometerCalibration calibration;
+  double excitation_s2 = 0.0;  // smallest excitation of nᵀW, s⁻²
+  bool fitted = false;         // false: a marked channel left at its static estimate
+  double residual_rms = 0.0;   // V, when fitted
+};
+
+// Step 3 for one channel (seed eq. 15): r and O by (L2) at the static S n of `ax`, the
+// static uncertainty of p = S n (`p_covariance`) propagated into their std (header).
+// A broken channel (`marked`) keeps its static estimate, its position left at 0
+// without std, when the design cannot locate it (the mark says why); another channel
+// is refused then.
+Status FitPosition(const std::string& channel,
+                   const AxisFit& ax,
+                   const Eigen::Matrix3d& p_covariance,
+                   bool marked,
+                   const TrimmedRigTrials& dynamic,
+                   const StackedKinematics& stacked,
+                   const DpOptions& options,
+                   const std::string& dynamic_files,
+                   PositionFit* fit_out) {
+  const size_t total = dynamic.total;
+  const std::vector<Eigen::Vector3d>& a0g = stacked.a0_minus_g;
+  const std::vector<Eigen::Matrix3d>& W = stacked.W;
+  PositionFit& out = *fit_out;
+  AccelerometerCalibration& a = out.calibration;
+  a.channel = channel;
+  a.sensitivity = ax.sensitivity;
+  a.axis = ax.axis;
+  a.offset = ax.offset;
+  a.std = StdFromAxisFit(ax);
+  // V − S nᵀ(a₀ − g) = [S nᵀW 1] [r; O] (models/sensor_model.h L2); the excitation
+  // is that of nᵀW (s⁻²: mm/s² of specific force along n per mm of position).
+  Eigen::MatrixXd A(total, 4);
+  for (size_t t = 0; t < total; ++t)
+    A.row(t) = PositionOffsetDesignRow(ax.sensitivity, ax.axis, W[t]);
+  const Eigen::MatrixXd C = A.leftCols<3>() / ax.sensitivity;
+  const Excitation ex = CentredExcitation(C);
+  out.excitation_s2 = ex.min();
+  if (marked && !(ex.min() >= options.min_position_excitation_s2)) return Status::Ok();
+  if (ex.min() < options.min_position_excitation_s2) {
+    return Status::Error(
+        dynamic_files + ": too gentle to locate the position of " + channel +
+        ": a position error along {H} " + VectorText(ex.directions.col(2)) +
+        " changes its specific force by only " + Number(ex.min()) +
+        " mm/s² rms per mm (< " + Number(options.min_position_excitation_s2) + "), so " +
+        DirectionText(ex.directions.col(2), kPositionNames) +
+        " is not excited (amplitudes too small, or a motion about one axis only); "
+        "move both axes, with larger and faster swings");
+  }
+  StatusOr<LinearLeastSquares> ls = LinearLeastSquares::Factor(A, kPositionNames);
+  if (!ls.ok() && marked) return Status::Ok();
+  if (!ls.ok())
+    return Status::Error(dynamic_files + ": " + channel + ": " + ls.status().message());
+  Eigen::VectorXd y = StackColumn(dynamic.trials, dynamic.ranges, channel);
+  for (size_t row = 0; row < total; ++row)
+    y[row] -= PredictAccelerometerVoltage(ax.sensitivity, ax.axis, 0.0,
+                                          Eigen::Vector3d::Zero(), a0g[row],
+                                          W[row]);  // (M1) at r = 0, O = 0
+  const LinearFit fit = ls->Solve(y);
+  // Propagate the static uncertainty of p (see the header): x = A(p)⁺ (V − F₀ p) with
+  // F₀ the rows (a₀ − g)ᵀ and A(p) = [pᵀW, 1] gives, to first order,
+  // dx = −A⁺ F dp, F the rows fᵢ(t)ᵀ = ((a₀ − g) + W rᵢ)ᵀ at the fitted rᵢ.
+  Eigen::Matrix<double, 4, 3> J;
+  {
+    const Eigen::Vector3d r = fit.x.head<3>();
+    Eigen::MatrixXd F(total, 3);
+    for (size_t t = 0; t < total; ++t)
+      F.row(t) = SpecificForceAtSensor(a0g[t], W[t], r).transpose();
+    for (int k = 0; k < 3; ++k) J.col(k) = -ls->Solve(F.col(k)).x;
+  }
+  const Eigen::Matrix4d cov = fit.covariance + J * p_covariance * J.transpose();
+  const Eigen::Vector4d std4 = cov.diagonal().cwiseMax(0.0).cwiseSqrt();
+  a.position_mm = fit.x.head<3>();
+  a.offset = fit.x[3];
+  AccelerometerStd s = StdFromAxisFit(ax);
+  s.offset = std4[3];
+  s.position_mm = std4.head<3>();
+  a.std = s;
+  out.fitted = true;
+  out.residual_rms = fit.residual_rms;
+  return Status::Ok();
+}
+
+// DP's procedure-specific provenance entries (SPEC §5.4 "extend, never break").
+void AddDpProvenance(const DpOptions& options,
+                     const DpResult& result,
+                     const nlohmann::ordered_json& attitudes,
+                     const nlohmann::ordered_json& static_rms,
+                     const nlohmann::ordered_json& excitation,
+                     Provenance* provenance) {
+  nlohmann::ordered_json& extra = provenance->extra();
+  extra["static_residual_rms_v"] = static_rms;
+  extra["attitudes"] = attitudes;
+  extra["distinct_attitudes"] = result.distinct_attitudes;
+  extra["frames_kept_per_attitude"] = result.frames_kept_per_attitude;
+  extra["gravity_spread"] = result.gravity_spread;
+  extra["rest_detection"] = {{"rate_deg_s", options.rest_rate_deg_s},
+                             {"accel_deg_s2", options.rest_accel_deg_s2},
+                             {"min_hold_s", options.min_hold_s},
+                             {"hold_margin_s", options.hold_margin_s}};
+  extra["position_excitation_s2"] = excitation;
+  extra["filter"] = {{"order", options.lowpass.order},
+                     {"cutoff_hz", options.lowpass.cutoff_hz},
+                     {"edge_trim_s", options.edge_trim_s}};
+}
+
+}  // namespace
+
 StatusOr<DpResult> CalibrateDp(const SessionManifest& session,
                                const DpOptions& options,
                                Warnings* warnings) {
@@ -125,101 +350,13 @@ StatusOr<DpResult> CalibrateDp(const SessionManifest& session,
   ChannelHealthLog health("calibrate-dp");
 
   // ---- Steps 1 and 2: static attitudes.
-  std::vector<Eigen::Vector3d> minus_g;  // −g_H per kept frame, mm/s²
-  std::vector<std::vector<double>> v_static(nc);
-  nlohmann::ordered_json attitudes_json = nlohmann::ordered_json::array();
-  for (const TrialEntry* e : *static_entries) {
-    StatusOr<RigTrial> t =
-        LoadRigTrial(session, *e, channels, options.lowpass, warnings, options.progress);
-    if (!t.ok()) return t.status();
-    health.Add(
-        CheckTrialChannels(t->trial, channels, e->file, /*moving=*/true, options.health));
-    const RigDescription& rig = *e->rig_description;
-    cal.gravity_mm_s2 = rig.gravity_mm_s2;
-    const std::vector<RestHold> holds =
-        DetectRestHolds(t->states, t->trial.sample_rate_hz, options);
-    size_t used = 0;
-    for (const RestHold& h : holds) {
-      Eigen::Vector3d mean_dir = Eigen::Vector3d::Zero();
-      for (size_t f = h.first; f < h.last; ++f) {
-        // R₀ₕ from the raw encoder angles (RigStatesFromTrial does not filter θ).
-        const Eigen::Matrix3d& R = t->states[f].world_from_helmet.R;
-        const Eigen::Vector3d mg =
-            R.transpose() * Eigen::Vector3d(0, 0, rig.gravity_mm_s2);
-        minus_g.push_back(mg);
-        mean_dir -= mg.normalized();
-        for (size_t i = 0; i < nc; ++i)
-          v_static[i].push_back(t->trial.Column(channels[i])[f]);
-      }
-      mean_dir.normalize();
-      result.frames_kept_per_attitude.push_back(h.frames());
-      result.gravity_direction_per_attitude.push_back(mean_dir);
-      const double t0 = static_cast<double>(h.first) / t->trial.sample_rate_hz;
-      attitudes_json.push_back(
-          {{"trial", e->file},
-           {"start_s", t0},
-           {"frames_kept", h.frames()},
-           {"gravity_in_helmet", {mean_dir.x(), mean_dir.y(), mean_dir.z()}}});
-      used += h.frames();
-    }
-    provenance.AddTrial(*e, used);
-  }
-  // Distinct attitudes (greedy clustering of the hold directions).
-  std::vector<Eigen::Vector3d> distinct;
-  for (const Eigen::Vector3d& d : result.gravity_direction_per_attitude) {
-    bool seen = false;
-    for (const Eigen::Vector3d& c : distinct)
-      seen = seen || AngleBetweenDeg(c, d) <= options.same_attitude_deg;
-    if (!seen) distinct.push_back(d);
-  }
-  result.distinct_attitudes = static_cast<int>(distinct.size());
-  const std::string rest_rule = "(rest: |ω| ≤ " + Number(options.rest_rate_deg_s) +
-                                " deg/s and |ω̇| ≤ " + Number(options.rest_accel_deg_s2) +
-                                " deg/s² for ≥ " + Number(options.min_hold_s) + " s)";
-  if (result.distinct_attitudes < options.min_attitudes) {
-    return Status::Error(static_files + ": only " +
-                         std::to_string(result.distinct_attitudes) +
-                         " distinct attitude(s) held at rest " + rest_rule + "; need " +
-                         std::to_string(options.min_attitudes));
-  }
-  if (minus_g.size() < options.min_frames) {
-    return Status::Error(static_files + ": only " + std::to_string(minus_g.size()) +
-                         " frames at rest " + rest_rule + "; need " +
-                         std::to_string(options.min_frames));
-  }
-  {
-    std::vector<Eigen::Vector3d> u(minus_g.size());
-    for (size_t f = 0; f < u.size(); ++f) u[f] = -minus_g[f].normalized();
-    const auto [spread, weak] = DirectionSpread(u);
-    result.gravity_spread = spread;
-    if (spread < options.min_gravity_spread) {
-      return Status::Error(
-          static_files + ": the gravity directions of the " +
-          std::to_string(result.distinct_attitudes) + " attitudes are coplanar (spread " +
-          Number(spread) + " < " + Number(options.min_gravity_spread) + " along {H} " +
-          VectorText(weak) + "): the axis component " +
-          DirectionText(weak, kStaticNames) +
-          " is not excited (confounded with the offset); hold attitudes that also "
-          "rotate about the other axis");
-    }
-  }
+  StaticHolds holds;
+  SHCT_RETURN_IF_ERROR(CollectStaticHolds(session, *static_entries, options, &health,
+                                          &provenance, &result, &holds, warnings));
+  SHCT_RETURN_IF_ERROR(
+      CheckStaticExcitation(holds.minus_g, options, static_files, &result));
   StaticFit st;
-  {
-    const size_t m = minus_g.size();
-    Eigen::MatrixXd A(m, 4);
-    // At rest a₀ = 0 and W = 0: V = [(−g)ᵀ 1] [S n; O] (models/sensor_model.h L1).
-    for (size_t f = 0; f < m; ++f) A.row(f) = AxisOffsetDesignRow(minus_g[f]);
-    StatusOr<LinearLeastSquares> ls = LinearLeastSquares::Factor(A, kStaticNames);
-    if (!ls.ok()) return Status::Error(static_files + ": " + ls.status().message());
-    for (size_t i = 0; i < nc; ++i) {
-      const LinearFit fit = ls->Solve(Eigen::Map<const Eigen::VectorXd>(
-          v_static[i].data(), static_cast<Eigen::Index>(m)));
-      st.axes.push_back(
-          AxisFitFromRegression(fit.x.head<4>(), fit.covariance.topLeftCorner<4, 4>()));
-      st.p_covariance.push_back(fit.covariance.topLeftCorner<3, 3>());
-      st.residual_rms.push_back(fit.residual_rms);
-    }
-  }
+  SHCT_RETURN_IF_ERROR(FitStatic(holds, static_files, &st));
   {
     std::vector<ChannelFitSummary> fits;
     for (size_t i = 0; i < nc; ++i)
@@ -234,99 +371,31 @@ StatusOr<DpResult> CalibrateDp(const SessionManifest& session,
                            options.edge_trim_s, static_cast<size_t>(options.min_frames),
                            options.health, &health, warnings, options.progress);
   if (!loaded.ok()) return loaded.status();
-  const std::vector<RigTrial>& dyn = loaded->trials;
-  const std::vector<std::pair<size_t, size_t>>& ranges = loaded->ranges;
-  const size_t total = loaded->total;
-  for (size_t k = 0; k < dyn.size(); ++k)
-    provenance.AddTrial(*dyn[k].entry, ranges[k].second - ranges[k].first);
-  StackedKinematics stacked = StackKinematics(dyn, ranges);
-  const std::vector<Eigen::Vector3d>& a0g = stacked.a0_minus_g;
-  const std::vector<Eigen::Matrix3d>& W = stacked.W;
-  Eigen::MatrixXd A(total, 4);
-  Eigen::MatrixXd C(total, 3);
-  Eigen::VectorXd y(total);
+  for (size_t k = 0; k < loaded->trials.size(); ++k)
+    provenance.AddTrial(*loaded->trials[k].entry,
+                        loaded->ranges[k].second - loaded->ranges[k].first);
+  const StackedKinematics stacked = StackKinematics(loaded->trials, loaded->ranges);
   nlohmann::ordered_json excitation_json = nlohmann::ordered_json::object();
   nlohmann::ordered_json static_rms_json = nlohmann::ordered_json::object();
   std::vector<std::string> imprecise;
   std::vector<ChannelFitSummary> dynamic_fits;
   for (size_t i = 0; i < nc; ++i) {
-    const AxisFit& ax = st.axes[i];
-    // A broken channel (marked above) keeps its static estimate; its position is fitted
-    // when the design allows, else left at 0 without std (the mark says why).
     const bool marked = health.IsMarked(channels[i]);
-    AccelerometerCalibration a;
-    a.channel = channels[i];
-    a.sensitivity = ax.sensitivity;
-    a.axis = ax.axis;
-    a.offset = ax.offset;
-    a.std = StdFromAxisFit(ax);
-    // V − S nᵀ(a₀ − g) = [S nᵀW 1] [r; O] (models/sensor_model.h L2); the excitation
-    // is that of nᵀW (s⁻²: mm/s² of specific force along n per mm of position).
-    for (size_t t = 0; t < total; ++t)
-      A.row(t) = PositionOffsetDesignRow(ax.sensitivity, ax.axis, W[t]);
-    C = A.leftCols<3>() / ax.sensitivity;
-    const Excitation ex = CentredExcitation(C);
-    result.position_excitation_s2.push_back(ex.min());
-    excitation_json[channels[i]] = ex.min();
-    if (marked && !(ex.min() >= options.min_position_excitation_s2)) {
-      cal.accelerometers.push_back(a);
-      static_rms_json[channels[i]] = st.residual_rms[i];
-      continue;
+    PositionFit fit;
+    SHCT_RETURN_IF_ERROR(FitPosition(channels[i], st.axes[i], st.p_covariance[i], marked,
+                                     *loaded, stacked, options, dynamic_files, &fit));
+    result.position_excitation_s2.push_back(fit.excitation_s2);
+    excitation_json[channels[i]] = fit.excitation_s2;
+    if (fit.fitted) {
+      // A marked channel's imprecision is its breakage, not the trial's (its mark says).
+      if (fit.calibration.std->position_mm->maxCoeff() > options.warn_position_std_mm &&
+          !marked)
+        imprecise.push_back(channels[i]);
+      provenance.AddResidualRms(channels[i], fit.residual_rms);
+      dynamic_fits.push_back({channels[i], st.axes[i].sensitivity, fit.residual_rms});
     }
-    if (ex.min() < options.min_position_excitation_s2) {
-      return Status::Error(
-          dynamic_files + ": too gentle to locate the position of " + channels[i] +
-          ": a position error along {H} " + VectorText(ex.directions.col(2)) +
-          " changes its specific force by only " + Number(ex.min()) +
-          " mm/s² rms per mm (< " + Number(options.min_position_excitation_s2) +
-          "), so " + DirectionText(ex.directions.col(2), kPositionNames) +
-          " is not excited (amplitudes too small, or a motion about one axis only); "
-          "move both axes, with larger and faster swings");
-    }
-    StatusOr<LinearLeastSquares> ls = LinearLeastSquares::Factor(A, kPositionNames);
-    if (!ls.ok() && marked) {
-      cal.accelerometers.push_back(a);
-      static_rms_json[channels[i]] = st.residual_rms[i];
-      continue;
-    }
-    if (!ls.ok())
-      return Status::Error(dynamic_files + ": " + channels[i] + ": " +
-                           ls.status().message());
-    size_t row = 0;
-    for (size_t k = 0; k < dyn.size(); ++k) {
-      const std::vector<double>& col = dyn[k].trial.Column(channels[i]);
-      for (size_t t = ranges[k].first; t < ranges[k].second; ++t, ++row)
-        y[row] = col[t] - PredictAccelerometerVoltage(ax.sensitivity, ax.axis, 0.0,
-                                                      Eigen::Vector3d::Zero(), a0g[row],
-                                                      W[row]);  // (M1) at r = 0, O = 0
-    }
-    const LinearFit fit = ls->Solve(y);
-    // Propagate the static uncertainty of p (see the header): x = A(p)⁺ (V − F₀ p) with
-    // F₀ the rows (a₀ − g)ᵀ and A(p) = [pᵀW, 1] gives, to first order,
-    // dx = −A⁺ F dp, F the rows fᵢ(t)ᵀ = ((a₀ − g) + W rᵢ)ᵀ at the fitted rᵢ.
-    Eigen::Matrix<double, 4, 3> J;
-    {
-      const Eigen::Vector3d r = fit.x.head<3>();
-      Eigen::MatrixXd F(total, 3);
-      for (size_t t = 0; t < total; ++t)
-        F.row(t) = SpecificForceAtSensor(a0g[t], W[t], r).transpose();
-      for (int k = 0; k < 3; ++k) J.col(k) = -ls->Solve(F.col(k)).x;
-    }
-    const Eigen::Matrix4d cov = fit.covariance + J * st.p_covariance[i] * J.transpose();
-    const Eigen::Vector4d std4 = cov.diagonal().cwiseMax(0.0).cwiseSqrt();
-    a.position_mm = fit.x.head<3>();
-    a.offset = fit.x[3];
-    AccelerometerStd s = StdFromAxisFit(ax);
-    s.offset = std4[3];
-    s.position_mm = std4.head<3>();
-    a.std = s;
-    // A marked channel's imprecision is its breakage, not the trial's (its mark says).
-    if (s.position_mm->maxCoeff() > options.warn_position_std_mm && !marked)
-      imprecise.push_back(channels[i]);
-    cal.accelerometers.push_back(a);
-    provenance.AddResidualRms(channels[i], fit.residual_rms);
+    cal.accelerometers.push_back(std::move(fit.calibration));
     static_rms_json[channels[i]] = st.residual_rms[i];
-    dynamic_fits.push_back({channels[i], ax.sensitivity, fit.residual_rms});
   }
   health.Add(CheckFitPlausibility(dynamic_fits, "DP dynamic fit (positions, eq. 15)",
                                   "V/(mm/s²)", health.Marked(), options.health));
@@ -342,20 +411,8 @@ StatusOr<DpResult> CalibrateDp(const SessionManifest& session,
     provenance.AddWarning(w);
     if (warnings) warnings->push_back({w});
   }
-
-  provenance.extra()["static_residual_rms_v"] = static_rms_json;
-  provenance.extra()["attitudes"] = attitudes_json;
-  provenance.extra()["distinct_attitudes"] = result.distinct_attitudes;
-  provenance.extra()["frames_kept_per_attitude"] = result.frames_kept_per_attitude;
-  provenance.extra()["gravity_spread"] = result.gravity_spread;
-  provenance.extra()["rest_detection"] = {{"rate_deg_s", options.rest_rate_deg_s},
-                                          {"accel_deg_s2", options.rest_accel_deg_s2},
-                                          {"min_hold_s", options.min_hold_s},
-                                          {"hold_margin_s", options.hold_margin_s}};
-  provenance.extra()["position_excitation_s2"] = excitation_json;
-  provenance.extra()["filter"] = {{"order", options.lowpass.order},
-                                  {"cutoff_hz", options.lowpass.cutoff_hz},
-                                  {"edge_trim_s", options.edge_trim_s}};
+  AddDpProvenance(options, result, holds.attitudes, static_rms_json, excitation_json,
+                  &provenance);
   health.Apply(&cal, &provenance, warnings);
   cal.provenance = provenance.ToJson();
   return result;

@@ -122,15 +122,9 @@ StatusOr<GyroResult> CalibrateGyro(const SessionManifest& session,
 
   StatusOr<LinearLeastSquares> ls = LinearLeastSquares::Factor(A, kNames);
   if (!ls.ok()) return Status::Error(files + ": " + ls.status().message());
-  Eigen::VectorXd v(total);
   std::vector<ChannelFitSummary> fits;
   for (const std::string& g : gyros) {
-    row = 0;
-    for (size_t k = 0; k < trials.size(); ++k) {
-      const std::vector<double>& col = trials[k].trial.Column(g);
-      for (size_t t = ranges[k].first; t < ranges[k].second; ++t) v[row++] = col[t];
-    }
-    const LinearFit fit = ls->Solve(v);
+    const LinearFit fit = ls->Solve(StackColumn(trials, ranges, g));
     const AxisFit axis =
         AxisFitFromRegression(fit.x.head<4>(), fit.covariance.topLeftCorner<4, 4>());
     GyroscopeCalibration c;

@@ -93,7 +93,6 @@ StatusOr<MpResult> CalibrateMp(const SessionManifest& session,
   double worst = INFINITY;
   nlohmann::ordered_json excitation_json = nlohmann::ordered_json::object();
   Eigen::MatrixXd A(total, 4);
-  Eigen::VectorXd v(total);
   std::vector<ChannelFitSummary> fits;
   for (size_t i = 0; i < channels.size(); ++i) {
     // V = [fᵀ 1] [S n; O] with f the specific force at r_i (models/sensor_model.h L1).
@@ -131,12 +130,7 @@ StatusOr<MpResult> CalibrateMp(const SessionManifest& session,
     StatusOr<LinearLeastSquares> ls = LinearLeastSquares::Factor(A, kNames);
     if (!ls.ok())
       return Status::Error(files + ": " + channels[i] + ": " + ls.status().message());
-    size_t row = 0;
-    for (size_t k = 0; k < trials.size(); ++k) {
-      const std::vector<double>& col = trials[k].trial.Column(channels[i]);
-      for (size_t t = ranges[k].first; t < ranges[k].second; ++t) v[row++] = col[t];
-    }
-    const LinearFit fit = ls->Solve(v);
+    const LinearFit fit = ls->Solve(StackColumn(trials, ranges, channels[i]));
     const AxisFit axis =
         AxisFitFromRegression(fit.x.head<4>(), fit.covariance.topLeftCorner<4, 4>());
     AccelerometerCalibration a;

@@ -174,6 +174,20 @@ StackedKinematics StackKinematics(const std::vector<RigTrial>& trials,
   return out;
 }
 
+Eigen::VectorXd StackColumn(const std::vector<RigTrial>& trials,
+                            const std::vector<std::pair<size_t, size_t>>& ranges,
+                            const std::string& channel) {
+  size_t total = 0;
+  for (const auto& r : ranges) total += r.second - r.first;
+  Eigen::VectorXd v(static_cast<Eigen::Index>(total));
+  size_t row = 0;
+  for (size_t k = 0; k < trials.size(); ++k) {
+    const std::vector<double>& col = trials[k].trial.Column(channel);
+    for (size_t t = ranges[k].first; t < ranges[k].second; ++t) v[row++] = col[t];
+  }
+  return v;
+}
+
 std::string RigTrialOptionsProblem(const LowPassOptions& lowpass,
                                    double edge_trim_s,
                                    size_t min_frames) {

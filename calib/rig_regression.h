@@ -103,6 +103,12 @@ struct StackedKinematics {
 StackedKinematics StackKinematics(const std::vector<RigTrial>& trials,
                                   const std::vector<std::pair<size_t, size_t>>& ranges);
 
+// The voltages (V) of `channel` at the same kept frames in the same order: the
+// regression's left-hand side, one entry per row of StackKinematics.
+Eigen::VectorXd StackColumn(const std::vector<RigTrial>& trials,
+                            const std::vector<std::pair<size_t, size_t>>& ranges,
+                            const std::string& channel);
+
 // The excitation of X described above: `rms` descending (the unit of X), `directions`
 // the matching unit right singular vectors (columns, k × k).
 struct Excitation {
