@@ -1,8 +1,7 @@
+// calibrate-so (calib/so_calibration.h): the steps' trials, refusals, provenance and
+// the regression of step 3; the geometry of each trial is calib/so_poses.cc.
 #include "calib/so_calibration.h"
 
-#include <glog/logging.h>
-
-#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -13,10 +12,9 @@
 #include "calib/channel_health.h"
 #include "calib/provenance.h"
 #include "calib/session_trials.h"
+#include "calib/so_poses.h"
 #include "core/trial.h"
-#include "core/units.h"
-#include "estimators/robust_statistics.h"
-#include "models/geometry.h"
+#include "models/sensor_model.h"
 
 namespace shct {
 
@@ -70,11 +68,8 @@ double EffectiveSampleSize(const std::vector<double>& x) {
 
 namespace {
 
-constexpr const char* kCrossO = "CROSS_O";
-constexpr const char* kCrossX = "CROSS_X";
-constexpr const char* kCrossY = "CROSS_Y";
-constexpr const char* kWand1 = "WAND_1";
-constexpr const char* kWand2 = "WAND_2";
+using so::FrameCounts;
+using so::Mean;
 
 std::string FileOf(const TrialEntry& e) {
   return e.file_path.empty() ? e.file : e.file_path;
@@ -85,32 +80,6 @@ std::string Vec(const Eigen::Vector3d& v, int precision = 3) {
   s.precision(precision);
   s << "(" << v.x() << ", " << v.y() << ", " << v.z() << ")";
   return s.str();
-}
-
-// Points farther than max_dev from the coordinate-wise median are dropped.
-std::vector<Eigen::Vector3d> DropFarFromMedian(const std::vector<Eigen::Vector3d>& p,
-                                               double max_dev,
-                                               size_t* dropped) {
-  if (p.empty()) return p;
-  Eigen::Vector3d median;
-  for (int c = 0; c < 3; ++c) {
-    std::vector<double> v(p.size());
-    for (size_t k = 0; k < p.size(); ++k) v[k] = p[k][c];
-    median[c] = Median(std::move(v));
-  }
-  std::vector<Eigen::Vector3d> kept;
-  kept.reserve(p.size());
-  for (const Eigen::Vector3d& x : p) {
-    if ((x - median).norm() <= max_dev) kept.push_back(x);
-  }
-  *dropped += p.size() - kept.size();
-  return kept;
-}
-
-Eigen::Vector3d Mean(const std::vector<Eigen::Vector3d>& p) {
-  Eigen::Vector3d m = Eigen::Vector3d::Zero();
-  for (const Eigen::Vector3d& x : p) m += x;
-  return m / static_cast<double>(p.size());
 }
 
 // Standard error of the mean of correlated frames, per coordinate (header, step 2).
@@ -144,58 +113,15 @@ Status RequireMarkers(const Trial& trial,
   return Status::Ok();
 }
 
-// Why frames were not used, per trial (provenance).
-struct FrameCounts {
-  size_t frames = 0;
-  size_t used = 0;
-  size_t no_fit = 0;     // < 3 visible markers, or collinear
-  size_t fit_rms = 0;    // fit rms > max_fit_rms_mm
-  size_t point_gap = 0;  // the measured point (cross/wand marker) is a gap
-  size_t outliers = 0;   // point far from the median
-  size_t edges = 0;      // filter edge frames (so_motion)
-  size_t inertial = 0;   // |p̈| too large (so_motion)
-
-  nlohmann::ordered_json ToJson(const std::string& file) const {
-    nlohmann::ordered_json j;
-    j["file"] = file;
-    j["frames"] = frames;
-    j["used"] = used;
-    j["dropped"] = {{"no_rigid_fit", no_fit},  {"fit_rms", fit_rms},
-                    {"marker_gap", point_gap}, {"point_outlier", outliers},
-                    {"filter_edges", edges},   {"inertial_acceleration", inertial}};
-    return j;
-  }
-};
-
-// Observed helmet markers of one frame, columns in model order, NaN = gap.
-Eigen::Matrix3Xd ObservedMarkers(const Trial& trial,
-                                 const std::vector<std::string>& names,
-                                 size_t frame) {
-  Eigen::Matrix3Xd obs(3, names.size());
-  for (size_t k = 0; k < names.size(); ++k) obs.col(k) = trial.Marker(names[k], frame);
-  return obs;
-}
-
-// world_from_helmet per frame from the helmet markers (nullopt: dropped, counted).
-std::vector<std::optional<RigidTransform>> FitPoses(const Trial& trial,
-                                                    const std::vector<std::string>& names,
-                                                    const Eigen::Matrix3Xd& model,
-                                                    double max_rms_mm,
-                                                    FrameCounts* counts) {
-  std::vector<std::optional<RigidTransform>> poses(trial.frames());
-  for (size_t f = 0; f < trial.frames(); ++f) {
-    double rms = 0.0;
-    std::optional<RigidTransform> T =
-        FitRigidTransform(model, ObservedMarkers(trial, names, f), &rms);
-    if (!T) {
-      ++counts->no_fit;
-    } else if (!(rms <= max_rms_mm)) {
-      ++counts->fit_rms;
-    } else {
-      poses[f] = T;
-    }
-  }
-  return poses;
+nlohmann::ordered_json FramesJson(const FrameCounts& c, const std::string& file) {
+  nlohmann::ordered_json j;
+  j["file"] = file;
+  j["frames"] = c.frames;
+  j["used"] = c.used;
+  j["dropped"] = {{"no_rigid_fit", c.no_fit},  {"fit_rms", c.fit_rms},
+                  {"marker_gap", c.point_gap}, {"point_outlier", c.outliers},
+                  {"filter_edges", c.edges},   {"inertial_acceleration", c.inertial}};
+  return j;
 }
 
 std::string DroppedSummary(const FrameCounts& c) {
@@ -238,7 +164,7 @@ struct Context {
   }
   void Report(const TrialEntry& entry, const FrameCounts& counts) {
     provenance->AddTrial(entry, counts.used);
-    frame_report.push_back(counts.ToJson(entry.file));
+    frame_report.push_back(FramesJson(counts, entry.file));
     // Marker gaps are normal (and the readers warn about long ones); outliers, bad
     // frames and bumps are worth telling when they are more than 5 % of the frames, and
     // so is a trial of which less than half could be used.
@@ -261,38 +187,17 @@ StatusOr<Eigen::Matrix3Xd> ReferenceMarkers(Context* ctx) {
                           std::to_string(names.size()) + ")");
   }
   std::vector<std::vector<Eigen::Vector3d>> samples(names.size());
-  std::vector<size_t> dropped(names.size(), 0);
   for (const TrialEntry* entry : *entries) {
     StatusOr<Trial> trial = ctx->Load(*entry);
     if (!trial.ok()) return trial.status();
-    SHCT_RETURN_IF_ERROR(
-        RequireMarkers(*trial, *entry, {kCrossO, kCrossX, kCrossY}, "to define {H}"));
+    SHCT_RETURN_IF_ERROR(RequireMarkers(
+        *trial, *entry, {so::kCrossO, so::kCrossX, so::kCrossY}, "to define {H}"));
     SHCT_RETURN_IF_ERROR(RequireMarkers(*trial, *entry, names, "(helmet markers)"));
     FrameCounts counts;
-    counts.frames = trial->frames();
-    std::vector<std::vector<Eigen::Vector3d>> trial_samples(names.size());
-    for (size_t f = 0; f < trial->frames(); ++f) {
-      std::optional<RigidTransform> world_from_helmet =
-          FrameFromCross(trial->Marker(kCrossO, f), trial->Marker(kCrossX, f),
-                         trial->Marker(kCrossY, f));
-      if (!world_from_helmet) {
-        ++counts.point_gap;
-        continue;
-      }
-      const RigidTransform helmet_from_world = world_from_helmet->Inverse();
-      for (size_t k = 0; k < names.size(); ++k) {
-        const Eigen::Vector3d m = trial->Marker(names[k], f);
-        if (m.allFinite()) trial_samples[k].push_back(helmet_from_world * m);
-      }
-      ++counts.used;
-    }
-    size_t outliers = 0;
-    for (size_t k = 0; k < names.size(); ++k) {
-      std::vector<Eigen::Vector3d> kept = DropFarFromMedian(
-          trial_samples[k], ctx->options.max_point_deviation_mm, &outliers);
-      samples[k].insert(samples[k].end(), kept.begin(), kept.end());
-    }
-    counts.outliers = outliers;  // marker samples, not frames
+    const std::vector<std::vector<Eigen::Vector3d>> kept =
+        so::MarkersInHelmet(*trial, names, ctx->options.max_point_deviation_mm, &counts);
+    for (size_t k = 0; k < names.size(); ++k)
+      samples[k].insert(samples[k].end(), kept[k].begin(), kept[k].end());
     if (counts.used < static_cast<size_t>(ctx->options.min_frames)) {
       return InputError(FileOf(*entry),
                         "only " + std::to_string(counts.used) +
@@ -338,27 +243,13 @@ StatusOr<std::vector<SitePosition>> SitePositions(Context* ctx,
       StatusOr<Trial> trial = ctx->Load(*entry);
       if (!trial.ok()) return trial.status();
       SHCT_RETURN_IF_ERROR(
-          RequireMarkers(*trial, *entry, {kWand1, kWand2}, "for the wand tip"));
+          RequireMarkers(*trial, *entry, {so::kWand1, so::kWand2}, "for the wand tip"));
       SHCT_RETURN_IF_ERROR(RequireMarkers(*trial, *entry, helmet.markers,
                                           "(helmet markers, for the helmet pose)"));
       FrameCounts counts;
-      counts.frames = trial->frames();
-      std::vector<std::optional<RigidTransform>> poses =
-          FitPoses(*trial, helmet.markers, model, ctx->options.max_fit_rms_mm, &counts);
-      std::vector<Eigen::Vector3d> trial_tips;
-      for (size_t f = 0; f < trial->frames(); ++f) {
-        if (!poses[f]) continue;
-        const Eigen::Vector3d tip =
-            WandTip(trial->Marker(kWand1, f), trial->Marker(kWand2, f), entry->tip_mm);
-        if (!tip.allFinite()) {
-          ++counts.point_gap;
-          continue;
-        }
-        trial_tips.push_back(poses[f]->Inverse() * tip);
-      }
-      std::vector<Eigen::Vector3d> kept = DropFarFromMedian(
-          trial_tips, ctx->options.max_point_deviation_mm, &counts.outliers);
-      counts.used = kept.size();
+      const std::vector<Eigen::Vector3d> kept = so::WandTipsInHelmet(
+          *trial, helmet.markers, model, entry->tip_mm, ctx->options.max_fit_rms_mm,
+          ctx->options.max_point_deviation_mm, &counts);
       if (counts.used < static_cast<size_t>(ctx->options.min_frames)) {
         return InputError(FileOf(*entry),
                           "only " + std::to_string(counts.used) + " of " +
@@ -425,8 +316,8 @@ Status CollectMotion(Context* ctx,
     }
     FrameCounts counts;
     counts.frames = n;
-    std::vector<std::optional<RigidTransform>> poses =
-        FitPoses(*trial, helmet.markers, model, opt.max_fit_rms_mm, &counts);
+    const std::vector<std::optional<RigidTransform>> poses =
+        so::FitPoses(*trial, helmet.markers, model, opt.max_fit_rms_mm, &counts);
     std::vector<bool> valid(n);
     size_t n_valid = 0;
     for (size_t f = 0; f < n; ++f) n_valid += (valid[f] = poses[f].has_value());
@@ -437,19 +328,10 @@ Status CollectMotion(Context* ctx,
                                             std::to_string(opt.min_frames) + ")");
     }
     // Site trajectories in {0}, bridged over dropped frames, differentiated twice.
-    std::vector<std::vector<Eigen::Vector3d>> accel(sites.size(),
-                                                    std::vector<Eigen::Vector3d>(n));
-    for (size_t s = 0; s < sites.size(); ++s) {
-      for (int c = 0; c < 3; ++c) {
-        std::vector<double> p(n, 0.0);
-        for (size_t f = 0; f < n; ++f) {
-          if (valid[f]) p[f] = ((*poses[f]) * sites[s].position_mm)[c];
-        }
-        BridgeGaps(valid, &p);
-        const std::vector<double> pdd = SecondDerivative(p, rate_hz, opt.differentiation);
-        for (size_t f = 0; f < n; ++f) accel[s][f][c] = pdd[f];
-      }
-    }
+    std::vector<Eigen::Vector3d> sites_mm;
+    for (const SitePosition& s : sites) sites_mm.push_back(s.position_mm);
+    const std::vector<std::vector<Eigen::Vector3d>> accel =
+        so::SiteAccelerations(poses, valid, sites_mm, rate_hz, opt.differentiation);
     // Frames where the filter's edge handling biases p̈ (header, step 3).
     // Only the compensated model uses p̈ itself; the bump check is not fooled by the
     // edges (the odd extension takes p̈ towards 0 there).
@@ -492,24 +374,17 @@ Status CollectMotion(Context* ctx,
 
 // Refuses attitudes that leave a direction of {H} unexcited (header, step 3).
 Status CheckExcitation(Context* ctx, const MotionData& data, double* spread) {
-  const size_t n = data.helmet_from_world.size();
-  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-  for (const Eigen::Matrix3d& Rt : data.helmet_from_world) mean += Rt.col(2);
-  mean /= n;
-  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-  for (const Eigen::Matrix3d& Rt : data.helmet_from_world) {
-    const Eigen::Vector3d d = Rt.col(2) - mean;  // R₀ₕᵀ e_z: the "up" direction in {H}
-    cov += d * d.transpose();
-  }
-  cov /= n;
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
-  *spread = std::sqrt(std::max(0.0, eig.eigenvalues()[0]));
+  std::vector<Eigen::Vector3d> up;  // R₀ₕᵀ e_z: the "up" direction in {H}
+  up.reserve(data.helmet_from_world.size());
+  for (const Eigen::Matrix3d& Rt : data.helmet_from_world) up.push_back(Rt.col(2));
+  const auto [up_spread, weakest] = DirectionSpread(up);
+  *spread = up_spread;
   if (*spread < ctx->options.min_gravity_spread) {
     std::ostringstream s;
     s.precision(3);
     s << data.files << ": sensitive axes not excited: the direction of gravity in {H} "
-      << "spreads only " << *spread << " rms along " << Vec(eig.eigenvectors().col(0), 2)
-      << " (need ≥ " << ctx->options.min_gravity_spread
+      << "spreads only " << *spread << " rms along " << Vec(weakest, 2) << " (need ≥ "
+      << ctx->options.min_gravity_spread
       << "); tumble the helmet slowly through attitudes covering the sphere";
     return Status::Error(s.str());
   }
@@ -561,7 +436,8 @@ StatusOr<SoResult> CalibrateSo(const SessionManifest& session,
   double spread = 0.0;
   SHCT_RETURN_IF_ERROR(CheckExcitation(&ctx, data, &spread));
 
-  // Design per site: rows [f_iᵀ, 1], f_i = R₀ₕᵀ (p̈_i − g), g = (0, 0, −g₀) in {0}.
+  // Design per site: rows [f_iᵀ, 1], f_i = R₀ₕᵀ (p̈_i − g), g = (0, 0, −g₀) in {0}
+  // (models/sensor_model.h L1).
   const size_t n = data.helmet_from_world.size();
   const Eigen::Vector3d minus_g(0.0, 0.0, g0);
   const std::vector<std::string> columns = {"S·n_x", "S·n_y", "S·n_z", "O"};
@@ -577,8 +453,7 @@ StatusOr<SoResult> CalibrateSo(const SessionManifest& session,
           options.inertial_compensation
               ? Eigen::Vector3d(data.accel_mm_s2[site][f] + minus_g)
               : minus_g;
-      A.block<1, 3>(f, 0) = (data.helmet_from_world[f] * world).transpose();
-      A(f, 3) = 1.0;
+      A.row(f) = AxisOffsetDesignRow(data.helmet_from_world[f] * world);
     }
     StatusOr<LinearLeastSquares> ls =
         LinearLeastSquares::Factor(A, columns, options.least_squares);
