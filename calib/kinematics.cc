@@ -18,6 +18,7 @@
 #include "io/trial_reader.h"
 #include "io/trial_source.h"
 #include "models/geometry.h"
+#include "models/sensor_model.h"
 
 namespace shct {
 namespace {
@@ -204,7 +205,9 @@ StatusOr<HelmetKinematics> HelmetKinematics::Create(
     const AccelerometerCalibration& a = c.accelerometers[i];
     double mean = 0.0;
     SHCT_RETURN_IF_ERROR(mean_of(a.channel, &mean));
-    k.acc_offsets_[i] = mean - a.sensitivity * a.axis.normalized().dot(minus_g);
+    // (M1) solved for O at rest (a₀ = 0, W = 0): O = V − S nᵀ(−g).
+    k.acc_offsets_[i] =
+        mean - SingleAxisVoltage(a.sensitivity, a.axis.normalized(), 0.0, minus_g);
   }
   for (int j = 0; j < ng; ++j) {
     double mean = 0.0;

@@ -4,11 +4,13 @@
 #include "calib/dp_calibration.h"
 #include "calib/gyro_calibration.h"
 #include "estimators/robust_statistics.h"
+#include "models/sensor_model.h"
 
 namespace shct {
 namespace {
 
-// Offset of a channel from the rest trials of one session: median(V) − S nᵀ f_rest.
+// Offset of a channel from the rest trials of one session: median(V) − S nᵀ f_rest
+// ((M1) and (M4) solved for O; at rest W = 0 and a gyro's ω = 0).
 double RestOffset(const RefineData& data,
                   int session,
                   bool gyro,
@@ -22,7 +24,7 @@ double RestOffset(const RefineData& data,
       for (double v : t.gyro_v[c]) o.push_back(v);
     } else {
       for (size_t f = 0; f < t.frames.size(); ++f)
-        o.push_back(t.acc_v[c][f] - S * n.dot(t.frames[f].a0_minus_g));
+        o.push_back(t.acc_v[c][f] - SingleAxisVoltage(S, n, 0.0, t.frames[f].a0_minus_g));
     }
   }
   return o.empty() ? 0.0 : Median(o);
@@ -43,9 +45,11 @@ double FallbackOffset(const RefineData& data,
     for (size_t f = 0; f < t.frames.size(); ++f) {
       if (gyro) {
         if (!t.omega_rad_s.empty() && !t.gyro_v[c].empty())
-          o.push_back(t.gyro_v[c][f] - S * n.dot(t.omega_rad_s[f]));
+          o.push_back(t.gyro_v[c][f] -
+                      GyroscopeModel(S, n, 0.0, t.omega_rad_s[f]));  // (M4) at O = 0
       } else {
-        o.push_back(t.acc_v[c][f] - S * n.dot(SpecificForceAt(t.frames[f], r)));
+        o.push_back(t.acc_v[c][f] -
+                    AccelerometerModel(S, n, 0.0, r, t.frames[f]));  // (M1) at O = 0
       }
     }
   }
