@@ -16,6 +16,7 @@
 #include "calib/rig_regression.h"
 #include "calib/session_trials.h"
 #include "calib/so_calibration.h"
+#include "calib/so_poses.h"
 #include "estimators/robust_statistics.h"
 #include "models/geometry.h"
 
@@ -159,16 +160,14 @@ Status AppendSoMotion(const SessionManifest& session,
   std::vector<RigidTransform> pose(n);
   std::vector<bool> valid(n, false);
   size_t n_valid = 0;
+  so::FrameCounts dropped;  // (calibrate-so's own counts; refine needs n_valid only)
+  const std::vector<std::optional<RigidTransform>> fitted =
+      so::FitPoses(*trial, markers, model, options.so.max_fit_rms_mm, &dropped);
   for (size_t f = 0; f < n; ++f) {
-    Eigen::Matrix3Xd obs(3, markers.size());
-    for (size_t k = 0; k < markers.size(); ++k) obs.col(k) = trial->Marker(markers[k], f);
-    double rms = 0.0;
-    std::optional<RigidTransform> T = FitRigidTransform(model, obs, &rms);
-    if (T && rms <= options.so.max_fit_rms_mm) {
-      pose[f] = *T;
-      valid[f] = true;
-      ++n_valid;
-    }
+    if (!fitted[f]) continue;
+    pose[f] = *fitted[f];
+    valid[f] = true;
+    ++n_valid;
   }
   if (n_valid < static_cast<size_t>(options.so.min_frames))
     return InputError(e.file_path, "only " + std::to_string(n_valid) +
