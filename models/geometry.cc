@@ -1,11 +1,11 @@
 #include "models/geometry.h"
 
+#include <Eigen/Geometry>
+#include <Eigen/QR>
+#include <Eigen/SVD>
 #include <cmath>
 #include <limits>
 #include <vector>
-
-#include <Eigen/Geometry>
-#include <Eigen/SVD>
 
 namespace shct {
 namespace {
@@ -17,9 +17,14 @@ constexpr double kRoundingSpread = 1e-12;
 
 // True when the centred points (columns) span at least a plane: σ₁ above rounding and
 // σ₂ ≥ kMinRigidFitSingularValueRatio σ₁.
+// The σ of the 3×n points are those of the 3×3 R of the QR of their transpose (n ≥ 3
+// here; equal to ~1e-15 σ₁): the 3×3 SVD is the one FitRigidTransform needs anyway,
+// where a JacobiSVD<Matrix3Xd> (dynamic, both QR preconditioners) took this file from
+// 14 to 32 s of CPU to compile.
 bool SpansPlane(const Eigen::Matrix3Xd& centred, double largest_coordinate) {
-  const Eigen::Vector3d sigma =
-      Eigen::JacobiSVD<Eigen::Matrix3Xd>(centred).singularValues();
+  const Eigen::HouseholderQR<Eigen::MatrixX3d> qr(centred.transpose());
+  const Eigen::Matrix3d r = qr.matrixQR().topRows<3>().triangularView<Eigen::Upper>();
+  const Eigen::Vector3d sigma = Eigen::JacobiSVD<Eigen::Matrix3d>(r).singularValues();
   if (!(sigma(0) > kRoundingSpread * std::max(1.0, largest_coordinate))) return false;
   return sigma(1) >= kMinRigidFitSingularValueRatio * sigma(0);
 }

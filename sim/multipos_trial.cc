@@ -3,6 +3,7 @@
 #include <glog/logging.h>
 
 #include <Eigen/Geometry>
+#include <Eigen/QR>
 #include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
@@ -29,7 +30,11 @@ double Spread(const std::vector<Eigen::Vector3d>& d) {
   Eigen::MatrixXd m(d.size(), 3);
   for (size_t k = 0; k < d.size(); ++k) m.row(k) = d[k].transpose();
   const Eigen::MatrixXd c = m.rowwise() - m.colwise().mean();
-  const Eigen::VectorXd sv = Eigen::JacobiSVD<Eigen::MatrixXd>(c).singularValues();
+  // σ of the n×3 c (n ≥ 3: the caller checks) are those of the 3×3 R of its QR; a
+  // fixed-size SVD of R compiles in a fraction of the time of a JacobiSVD<MatrixXd>.
+  const Eigen::HouseholderQR<Eigen::MatrixX3d> qr(c);
+  const Eigen::Matrix3d r = qr.matrixQR().topRows<3>().triangularView<Eigen::Upper>();
+  const Eigen::Vector3d sv = Eigen::JacobiSVD<Eigen::Matrix3d>(r).singularValues();
   return sv(0) > 0.0 ? sv(2) / sv(0) : 0.0;
 }
 
