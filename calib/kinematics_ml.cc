@@ -148,12 +148,12 @@ Eigen::Matrix3d AxisCovariance(const Eigen::Vector3d& axis, double axis_deg) {
 }
 
 // F with C = F Fᵀ for a symmetric positive semi-definite C (rank-deficient allowed:
-// the axis blocks have rank 2).
-template <int K>
-Eigen::Matrix<double, K, K> Factor(const Eigen::Matrix<double, K, K>& c) {
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, K, K>> eig(0.5 *
-                                                                 (c + c.transpose()));
-  const Eigen::Matrix<double, K, 1> root = eig.eigenvalues().cwiseMax(0.0).cwiseSqrt();
+// the axis blocks have rank 2). Dynamic-size: it runs once per channel when the
+// perturbation is created, not per frame; the fixed-size 7×7 and 4×4 eigensolvers
+// were two more instantiations, ~20 % of this file's compile time (same F to the bit).
+Eigen::MatrixXd Factor(const Eigen::MatrixXd& c) {
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(0.5 * (c + c.transpose()));
+  const Eigen::VectorXd root = eig.eigenvalues().cwiseMax(0.0).cwiseSqrt();
   return eig.eigenvectors() * root.asDiagonal();
 }
 
@@ -522,8 +522,8 @@ StatusOr<KinematicsPerturbation> KinematicsPerturbation::Create(
   p.gravity_ = gravity_direction_in_helmet;
   p.method_ = method;
   p.point_ = point_mm;
-  for (const auto& m : est->uncertainty().acc) p.acc_factor_.push_back(Factor<7>(m));
-  for (const auto& m : est->uncertainty().gyro) p.gyro_factor_.push_back(Factor<4>(m));
+  for (const auto& m : est->uncertainty().acc) p.acc_factor_.push_back(Factor(m));
+  for (const auto& m : est->uncertainty().gyro) p.gyro_factor_.push_back(Factor(m));
   p.nominal_.emplace(std::move(*est));
   return p;
 }
