@@ -123,6 +123,13 @@ if(SHCT_BUILD_TESTS)
       # tests build while another room is half-written.
       target_link_libraries(test_${room} PRIVATE shct_${room} GTest::gtest GTest::gtest_main)
       target_compile_definitions(test_${room} PRIVATE SHCT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+      # The test files themselves at -O1 (it follows Release's -O3 on the command line,
+      # so it wins): the code under test is the libraries, still -O3; the tests' own code
+      # is set-up and assertions. Measured side by side (with the PCH, s of CPU):
+      # trial_csv_test 12.5 -> 9.0, kinematics_sigma_test 9.5 -> 8.6, campaign_test
+      # 21.3 -> 20.0; the same numbers (no -ffast-math, -std=c++17 contracts no FMA, so
+      # -O1 and -O3 round identically) and the same test run times. Debug keeps -O0.
+      target_compile_options(test_${room} PRIVATE $<$<NOT:$<CONFIG:Debug>>:-O1>)
       if(SHCT_TEST_PCH_TARGET STREQUAL "")
         target_precompile_headers(test_${room} PRIVATE ${SHCT_TEST_PCH})
         set(SHCT_TEST_PCH_TARGET test_${room})
