@@ -171,6 +171,10 @@ if(SHCT_BUILD_TESTS)
            COMMAND ${SHCT_NODE} ${CMAKE_SOURCE_DIR}/tests/report/chromium_test.js
                    --shct=$<TARGET_FILE:shct> --work=${CMAKE_BINARY_DIR}/report_chromium)
   set_tests_properties(report_chromium PROPERTIES TIMEOUT 300)
+  # Every tracked C++ source clang-format clean (scripts/format_check.sh; skipped outside
+  # a git checkout, fails without clang-format, which scripts/setup.sh --test installs).
+  add_test(NAME clang_format COMMAND bash ${CMAKE_SOURCE_DIR}/scripts/format_check.sh)
+  set_tests_properties(clang_format PROPERTIES TIMEOUT 120 SKIP_RETURN_CODE 77)
 endif()
 
 if(SHCT_BUILD_BENCHMARKS)

@@ -3,7 +3,8 @@
 # builds it (Release) in build/. Run as root, or as a user with sudo.
 #   bash scripts/setup.sh            # library, shct, tests, benchmarks
 #   bash scripts/setup.sh --test     # also the tools the test suite uses (clang for the
-#                                    # fuzz smoke, Chromium for the report's browser test);
+#                                    # fuzz smoke, Chromium for the report's browser test,
+#                                    # clang-format for the sources' format check);
 #                                    # builds shct and the tests only (no benchmarks)
 # The report's browser side (report/web: uPlot, and for the tests playwright-core and
 # pngjs) comes from the npm registry at the exact versions of report/web/package-lock.json
@@ -15,7 +16,7 @@ pkgs=(build-essential cmake pkg-config libceres-dev libeigen3-dev libgflags-dev
       libgoogle-glog-dev libyaml-cpp-dev nlohmann-json3-dev libmatio-dev
       libgtest-dev libbenchmark-dev)
 if [[ "${1:-}" == "--test" ]]; then
-  pkgs+=(clang libclang-rt-14-dev chromium)
+  pkgs+=(clang libclang-rt-14-dev chromium clang-format)
 fi
 # node and npm: Debian's, unless some node is already there (a NodeSource nodejs
 # bundles npm and conflicts with Debian's npm package).
