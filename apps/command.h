@@ -16,8 +16,8 @@ namespace shct::apps {
 
 struct Command {
   const char* name;
-  const char* summary;  // one line for `shct help`
-  const char* usage;    // synopsis and a paragraph for `shct <cmd> --help`
+  const char* summary;             // one line for `shct help`
+  const char* usage;               // synopsis and a paragraph for `shct <cmd> --help`
   std::vector<std::string> flags;  // names of the flags it accepts
   int (*run)();                    // after flags are parsed and checked
   // Draws progress on a terminal (MakeProgressMeter); --help then says when.
@@ -46,8 +46,8 @@ extern const char kProgressHelp[];
 }  // namespace shct::apps
 
 // Options structs have `Status Check() const`; refuse bad flag values with its message.
-#define SHCT_CHECK_OPTIONS(name, options)                                      \
-  do {                                                                         \
-    const ::shct::Status shct_check_ = (options).Check();                      \
+#define SHCT_CHECK_OPTIONS(name, options)                                          \
+  do {                                                                             \
+    const ::shct::Status shct_check_ = (options).Check();                          \
     if (!shct_check_.ok()) return ::shct::apps::Fail(name, shct_check_.message()); \
   } while (0)

@@ -23,34 +23,41 @@ int RunImpact();
 
 const std::vector<Command>& Commands() {
   static const std::vector<Command> kCommands = {
-      {"calibrate-so", "I: positions (wand) + sensitivity, axis, offset from SO",
+      {"calibrate-so",
+       "I: positions (wand) + sensitivity, axis, offset from SO",
        "shct calibrate-so --session=S.yaml --out=A_so.json\n\n"
        "Site positions from the so_wand trials (helmet pose from the markers by an "
        "optimal rigid fit, wand tip mapped into {H}, averaged) and per-channel "
        "sensitivity, axis and offset from the quasi-static so_motion trial.",
-       {"session", "out", "max_fit_rms_mm", "max_time_jitter", "exclude_channels", "quiet"},
-       RunCalibrateSo, true},
-      {"calibrate-mp", "II: sensitivity, axis, offset from the single pendulum",
+       {"session", "out", "max_fit_rms_mm", "max_time_jitter", "exclude_channels",
+        "quiet"},
+       RunCalibrateSo,
+       true},
+      {"calibrate-mp",
+       "II: sensitivity, axis, offset from the single pendulum",
        "shct calibrate-mp --session=S.yaml --positions=A_so.json --out=A_mp.json\n\n"
        "Regresses each accelerometer on the specific force at its position (positions "
        "from --positions) over both mp trials (the two mountings).",
        {"session", "positions", "out", "encoder_cutoff_hz", "encoder_filter_order",
         "max_time_jitter", "exclude_channels", "quiet"},
-       RunCalibrateMp, true},
-      {"calibrate-dp", "III: sensitivity, axis (static) + positions, offset (dynamic) on DP",
+       RunCalibrateMp,
+       true},
+      {"calibrate-dp",
+       "III: sensitivity, axis (static) + positions, offset (dynamic) on DP",
        "shct calibrate-dp --session=S.yaml --out=A_dp.json\n\n"
        "Sensitivity and axis from the frames at rest of the dp_static trial, then "
        "positions and offsets from the dp_dynamic trial (seed eq. 15).",
        {"session", "out", "encoder_cutoff_hz", "encoder_filter_order", "max_time_jitter",
-        "exclude_channels",
-        "quiet"},
-       RunCalibrateDp, true},
-      {"calibrate-gyro", "IV: gyro sensitivity, axis, offset from the DP dynamic trial",
+        "exclude_channels", "quiet"},
+       RunCalibrateDp,
+       true},
+      {"calibrate-gyro",
+       "IV: gyro sensitivity, axis, offset from the DP dynamic trial",
        "shct calibrate-gyro --session=S.yaml --out=G.json",
        {"session", "out", "encoder_cutoff_hz", "encoder_filter_order", "max_time_jitter",
-        "exclude_channels",
-        "quiet"},
-       RunCalibrateGyro, true},
+        "exclude_channels", "quiet"},
+       RunCalibrateGyro,
+       true},
       {"calibrate-static",
        "field check without a rig: multi-position calibration from gravity and rotation",
        "shct calibrate-static --session=S.yaml --out=C.json [--reference=C0.json]\n\n"
@@ -62,14 +69,18 @@ const std::vector<Command>& Commands() {
        "channel in units of the combined sigma.",
        {"session", "out", "reference", "max_time_jitter", "exclude_channels",
         "drift_sigmas", "quiet"},
-       RunCalibrateStatic, true},
-      {"save-cluster", "V: merge accelerometer cluster A and gyro cluster G",
+       RunCalibrateStatic,
+       true},
+      {"save-cluster",
+       "V: merge accelerometer cluster A and gyro cluster G",
        "shct save-cluster --accel=A_dp.json --gyro=G.json --out=helmet.json "
        "[--mat=helmet.mat]\n\n"
        "--mat also writes structs A (S, Svers, Smod, pacc1, O) and G (S, Svers, Smod, "
        "O) for the original MATLAB scripts.",
-       {"accel", "gyro", "out", "mat", "exclude_channels", "quiet"}, RunSaveCluster},
-      {"kinematics", "VI: calibration + rest + trial → ω̇, a₀ − g, ω in {H}",
+       {"accel", "gyro", "out", "mat", "exclude_channels", "quiet"},
+       RunSaveCluster},
+      {"kinematics",
+       "VI: calibration + rest + trial → ω̇, a₀ − g, ω in {H}",
        "shct kinematics --calibration=helmet.json --rest=REST.csv --trial=T.csv "
        "--out=K.csv\n\n"
        "Offsets are re-measured from the rest trial; the trial is streamed (memory "
@@ -90,8 +101,10 @@ const std::vector<Command>& Commands() {
        {"calibration", "rest", "rest_gravity_in_helmet", "trial", "out",
         "max_time_jitter", "exclude_channels", "rest_max_noise_ratio", "method", "sigma",
         "point_mm", "quiet"},
-       RunKinematics, true},
-      {"impact", "HIC15/36, peaks, dwell, BrIC of impact trials, with their σ",
+       RunKinematics,
+       true},
+      {"impact",
+       "HIC15/36, peaks, dwell, BrIC of impact trials, with their σ",
        "shct impact --calibration=C.json --rest=REST.csv --trial=T1.csv[,T2.csv,...] "
        "--out=impacts.csv\n"
        "shct impact --kinematics=K1.csv[,K2.csv,...] --out=impacts.csv\n\n"
@@ -109,25 +122,44 @@ const std::vector<Command>& Commands() {
        "common calibration error); otherwise no σ (sigma_source \"none\"). "
        "--method and --point_mm as for `kinematics`. Trials run on all cores "
        "(--threads).",
-       {"calibration", "rest", "rest_gravity_in_helmet", "trial", "kinematics", "out",
-        "method", "point_mm",
-        "plots", "cfc_standard", "a_cfc", "w_cfc", "wdot_cfc", "bric_critical_rad_s",
-        "sigma_draws", "threads", "max_time_jitter", "exclude_channels",
-        "rest_max_noise_ratio", "quiet"},
+       {"calibration",
+        "rest",
+        "rest_gravity_in_helmet",
+        "trial",
+        "kinematics",
+        "out",
+        "method",
+        "point_mm",
+        "plots",
+        "cfc_standard",
+        "a_cfc",
+        "w_cfc",
+        "wdot_cfc",
+        "bric_critical_rad_s",
+        "sigma_draws",
+        "threads",
+        "max_time_jitter",
+        "exclude_channels",
+        "rest_max_noise_ratio",
+        "quiet"},
        RunImpact},
-      {"dp-reference", "VII: encoder-only reference kinematics of the helmet on the DP",
+      {"dp-reference",
+       "VII: encoder-only reference kinematics of the helmet on the DP",
        "shct dp-reference --rig=dp.yaml --trial=T.csv --out=K.csv",
        {"rig", "trial", "out", "encoder_cutoff_hz", "encoder_filter_order",
         "max_time_jitter", "quiet"},
-       RunDpReference, true},
-      {"verify", "VIII: RMSE between helmet and reference kinematics",
+       RunDpReference,
+       true},
+      {"verify",
+       "VIII: RMSE between helmet and reference kinematics",
        "shct verify --measured=K1.csv --reference=K2.csv --out=rmse.json\n\n"
        "Both series are low-passed by the same zero-phase filter, the edges trimmed, "
        "then the RMSE of the magnitudes (seed eq. 30–32) and per axis.",
        {"measured", "reference", "out", "verify_cutoff_hz", "verify_filter_order",
         "trim_s", "max_time_jitter", "quiet"},
        RunVerify},
-      {"refine", "joint robust refinement (Ceres) over sessions, with covariance",
+      {"refine",
+       "joint robust refinement (Ceres) over sessions, with covariance",
        "shct refine --session=S1.yaml[,S2.yaml ...] [--init=helmet.json] "
        "--out=helmet.json\n\n"
        "One maximum-likelihood problem over every rest, SO, MP and DP trial of the "
@@ -146,8 +178,10 @@ const std::vector<Command>& Commands() {
         "refine_mount_rotation", "refine_mount_origin", "refine_dp_slider",
         "rig_max_passes", "bin_frames", "max_time_jitter", "exclude_channels",
         "rest_max_noise_ratio", "quiet"},
-       RunRefine, true},
-      {"report", "a self-contained offline HTML report of a calibration and its verification",
+       RunRefine,
+       true},
+      {"report",
+       "a self-contained offline HTML report of a calibration and its verification",
        "shct report --session=S.yaml[,S2.yaml ...] --calibration=helmet.json "
        "[--measured=K_helmet.csv --reference=K_reference.csv] [--nominal=N.json] "
        "--out=report.html\n\n"
@@ -161,8 +195,10 @@ const std::vector<Command>& Commands() {
        {"session", "calibration", "measured", "reference", "nominal", "out",
         "verify_cutoff_hz", "verify_filter_order", "trim_s", "report_buckets",
         "max_time_jitter", "exclude_channels", "rest_max_noise_ratio", "quiet"},
-       RunReport, true},
-      {"simulate", "a complete synthetic calibration campaign in the data contract",
+       RunReport,
+       true},
+      {"simulate",
+       "a complete synthetic calibration campaign in the data contract",
        "shct simulate --out=DIR [--seed=N] [options]\n\n"
        "Writes helmet.yaml, the rigs, session.yaml, every trial, truth.json and "
        "dp_verify_truth.csv (with --multipos also multipos.csv, a field check for "
@@ -171,20 +207,41 @@ const std::vector<Command>& Commands() {
        "also N head impacts (kind impact) in session 1 with their truth kinematics "
        "impact_k_truth.csv and impacts_truth.json (pulse, contact, axes, whether a draw "
        "was scaled to fit the ADC range).",
-       {"out", "seed", "sessions", "duration_scale", "mp_free_swing", "acc_noise_mv",
-        "gyro_noise_mv", "marker_noise_mm", "encoder_resolution_deg", "adc_bits",
-        "marker_outlier_fraction", "acc_spike_fraction", "offset_drift_v",
-        "accelerometer_only_sessions", "c3d", "multipos", "helmet_seed",
-        "sensitivity_change", "impact_trials", "impact_helmet", "quiet"},
-       RunSimulate, true},
-      {"inspect", "validate a session (or one trial) and describe its trials",
-       "shct inspect --session=S.yaml | --trial=T.csv [--helmet=H.yaml] [--rig=R.yaml]\n\n"
+       {"out",
+        "seed",
+        "sessions",
+        "duration_scale",
+        "mp_free_swing",
+        "acc_noise_mv",
+        "gyro_noise_mv",
+        "marker_noise_mm",
+        "encoder_resolution_deg",
+        "adc_bits",
+        "marker_outlier_fraction",
+        "acc_spike_fraction",
+        "offset_drift_v",
+        "accelerometer_only_sessions",
+        "c3d",
+        "multipos",
+        "helmet_seed",
+        "sensitivity_change",
+        "impact_trials",
+        "impact_helmet",
+        "quiet"},
+       RunSimulate,
+       true},
+      {"inspect",
+       "validate a session (or one trial) and describe its trials",
+       "shct inspect --session=S.yaml | --trial=T.csv [--helmet=H.yaml] "
+       "[--rig=R.yaml]\n\n"
        "Reads every trial without calibrating anything; exits non-zero listing every "
        "problem if anything is invalid.",
        {"session", "trial", "helmet", "rig", "max_time_jitter", "exclude_channels",
         "rest_max_noise_ratio", "quiet"},
-       RunInspect, true},
-      {"convert", "any trial (C3D, MATLAB .mat, CSV) as the SPEC CSV",
+       RunInspect,
+       true},
+      {"convert",
+       "any trial (C3D, MATLAB .mat, CSV) as the SPEC CSV",
        "shct convert --trial=IN.(c3d|mat|csv) --out=OUT.csv\n\n"
        "Reads the trial with the reader of its format (chosen by content, else "
        "extension) and writes every column as SPEC §5.1 CSV. C3D: one table at the "
@@ -192,8 +249,11 @@ const std::vector<Command>& Commands() {
        "interpolated between, gaps kept), analog channels under their labels in V (a "
        "non-voltage unit is carried unchanged and named in the header comments), t = 0 "
        "at the file's first frame.",
-       {"trial", "out", "max_time_jitter", "quiet"}, RunConvert, true},
-      {"demo", "simulate + the whole pipeline, prints a comparison with the truth",
+       {"trial", "out", "max_time_jitter", "quiet"},
+       RunConvert,
+       true},
+      {"demo",
+       "simulate + the whole pipeline, prints a comparison with the truth",
        "shct demo [--out=DIR] [--seed=N] [--c3d]\n\n"
        "Simulates the default campaign (into a temporary folder unless --out): two "
        "sessions, their trials half as long as --duration_scale says (together the "
@@ -205,7 +265,9 @@ const std::vector<Command>& Commands() {
        "refinement over both sessions: linear vs refined errors with their σ; writes "
        "out/report.html (`shct report` of the refined calibration over both sessions, "
        "verified on dp_verify) and prints its path.",
-       {"out", "seed", "duration_scale", "c3d", "quiet"}, RunDemo, true},
+       {"out", "seed", "duration_scale", "c3d", "quiet"},
+       RunDemo,
+       true},
   };
   return kCommands;
 }

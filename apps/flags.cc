@@ -17,20 +17,23 @@ DEFINE_double(max_time_jitter,
               "change beyond it is refused. At most 0.5 keeps every sample's index "
               "unambiguous (one lost sample is 1 interval off); inf accepts any "
               "sampling");
-DEFINE_string(exclude_channels, "",
+DEFINE_string(exclude_channels,
+              "",
               "channels to leave out everywhere, comma-separated (e.g. acc_7,gyro_2): "
               "dropped from the helmet (session commands) or the calibration "
               "(save-cluster, kinematics, report), listed in the output's provenance "
               "\"excluded_channels\"; kinematics then needs rank 12 from the remaining "
               "accelerometers and 3 non-coplanar remaining gyros");
-DEFINE_double(rest_max_noise_ratio, 1.5,
+DEFINE_double(rest_max_noise_ratio,
+              1.5,
               "rest trials: largest accepted ratio of a channel's std about its mean to "
               "its frame-to-frame noise std(Δv)/√2 (still: ≈ 1; white noise stays below "
               "max(this, 1/√(1 − 6/√N)) for N frames); a rest trial also needs ≥ 100 "
               "frames");
 
 // inspect
-DEFINE_string(trial, "",
+DEFINE_string(trial,
+              "",
               "trial file (.csv, .mat or .c3d): the test trial (kinematics, "
               "dp-reference), a lone trial to validate (inspect) or to convert; impact: "
               "one or more, comma-separated");
@@ -40,9 +43,11 @@ DEFINE_string(rig, "", "rig description (YAML, SPEC §5.3), optional with --tria
 // simulate / demo
 DEFINE_uint64(seed, 1, "random seed of the simulated campaign (same seed, same files)");
 DEFINE_int32(sessions, 1, "number of calibration sessions (days) with drifted offsets");
-DEFINE_double(duration_scale, 1.0,
+DEFINE_double(duration_scale,
+              1.0,
               "multiplies the duration of every simulated trial (0 < x ≤ 10)");
-DEFINE_bool(mp_free_swing, false,
+DEFINE_bool(mp_free_swing,
+            false,
             "swing the single pendulum freely at the helmet's own simple-pendulum "
             "frequency (almost no tangential specific force: the ill-conditioned case)");
 DEFINE_double(acc_noise_mv, 0.4, "accelerometer noise, mV rms");
@@ -50,160 +55,204 @@ DEFINE_double(gyro_noise_mv, 0.3, "gyroscope noise, mV rms");
 DEFINE_double(marker_noise_mm, 0.4, "marker noise, mm rms per coordinate");
 DEFINE_double(encoder_resolution_deg, 0.01, "encoder quantisation step, degrees");
 DEFINE_int32(adc_bits, 16, "ADC resolution over 0–5 V, bits (0 = no quantisation)");
-DEFINE_double(marker_outlier_fraction, 0.0,
+DEFINE_double(marker_outlier_fraction,
+              0.0,
               "fraction of SO marker frames with one marker jumped by tens of mm");
 DEFINE_double(acc_spike_fraction, 0.0, "fraction of accelerometer samples spiked");
 DEFINE_double(offset_drift_v, 0.02, "rms drift of the offsets between sessions, V");
-DEFINE_string(accelerometer_only_sessions, "",
+DEFINE_string(accelerometer_only_sessions,
+              "",
               "comma-separated session numbers (1 = the first, at most --sessions) whose "
               "mp and so_motion trials hold accelerometer columns only, no gyro_* (as "
               "many labs record them); empty = gyro columns in every trial with sensors");
-DEFINE_bool(c3d, false,
+DEFINE_bool(c3d,
+            false,
             "write the SO trials (so_reference, so_wand, so_motion) as C3D, as a "
             "motion-capture system does: markers at 200 Hz, the sensors' voltages as "
             "analog channels at 1000 Hz, Vicon-like labels (helmet:H1, Voltage.1) "
             "mapped in helmet.yaml");
-DEFINE_bool(multipos, false,
+DEFINE_bool(multipos,
+            false,
             "also write a multipos trial (multipos.csv, last in every session.yaml): the "
             "helmet at rest 6 s, then held by hand in 16 random attitudes, 4 s each "
             "(both times --duration_scale, at least 5 s and 2.5 s), 1.5 s moves, 100 Hz "
             "(for calibrate-static)");
-DEFINE_uint64(helmet_seed, 0,
+DEFINE_uint64(helmet_seed,
+              0,
               "seed of the helmet's manufacturing spread (0 = --seed): the same helmet "
               "with other noise and motions under another --seed");
-DEFINE_string(sensitivity_change, "",
+DEFINE_string(sensitivity_change,
+              "",
               "CHANNEL:PERCENT, e.g. acc_5:1 — that channel's sensitivity changed by "
               "+1 % from the helmet's (in every trial and truth.json): a drifted sensor");
-DEFINE_int32(impact_trials, 0,
+DEFINE_int32(impact_trials,
+             0,
              "write this many head-impact trials impact_1.csv … (kind impact, 20 kHz, "
              "100 ms, a 50–150 g, 2–8 krad/s², 5–15 ms contact pulse each) in session 1, "
              "with impact_k_truth.csv and impacts_truth.json; draws that would clip the "
              "helmet's ADC range are redrawn (0 = none)");
-DEFINE_bool(impact_helmet, false,
+DEFINE_bool(impact_helmet,
+            false,
             "simulate an impact-grade helmet: accelerometers 2.5 mV/g (±1000 g), gyros "
             "0.01 V/(rad/s) (±250 rad/s), their noise 0.5 mV and 1 mV rms unless "
             "--acc_noise_mv / --gyro_noise_mv are given");
 
 // calibrate-* / save-cluster / kinematics / dp-reference / verify
-DEFINE_string(positions, "",
+DEFINE_string(positions,
+              "",
               "calibration JSON whose accelerometer positions are used (e.g. A_so.json)");
 DEFINE_string(accel, "", "accelerometer cluster A (calibration JSON)");
 DEFINE_string(gyro, "", "gyroscope cluster G (calibration JSON)");
 DEFINE_string(mat, "", "also write a MATLAB file with structs A and G (optional)");
 DEFINE_string(calibration, "", "helmet calibration (JSON, SPEC §5.4)");
-DEFINE_string(rest, "", "rest trial: helmet still in a known attitude (offsets of the day)");
-DEFINE_string(rest_gravity_in_helmet, "0,0,-1",
+DEFINE_string(rest,
+              "",
+              "rest trial: helmet still in a known attitude (offsets of the day)");
+DEFINE_string(rest_gravity_in_helmet,
+              "0,0,-1",
               "unit direction of gravity in {H} during the rest trial (upright: 0,0,-1)");
 DEFINE_string(measured, "", "kinematics CSV of the helmet (from `kinematics`)");
-DEFINE_string(method, "pinv",
-              "kinematics estimator (kinematics, impact): pinv (the seed's 12-unknown pseudo-inverse, eq. "
+DEFINE_string(method,
+              "pinv",
+              "kinematics estimator (kinematics, impact): pinv (the seed's 12-unknown "
+              "pseudo-inverse, eq. "
               "25-28) or ml (gyro-aided maximum likelihood: ω̇ and a₀ − g by weighted "
               "least squares given ω, ω from the gyros and the accelerometers' ω² "
               "information, each channel weighted by its noise σ from the rest trial; "
               "calib/kinematics_ml.h)");
-DEFINE_bool(sigma, false,
+DEFINE_bool(sigma,
+            false,
             "kinematics: append the per-frame 1-σ of every output (sigma_wdot_x ... "
             "sigma_w_z, the outputs' units): the marginal sqrt(noise² + calibration²), "
             "the noise part from the rest trial's channel noise, the calibration part "
             "from the calibration's covariance (or std) and the rest offsets' error. "
             "The calibration part is the same error in every frame of a trial (fully "
             "correlated): it does not average out over frames");
-DEFINE_string(point_mm, "",
-              "kinematics, impact: report a_* at this point of {H}, x,y,z in mm (e.g. the head's "
-              "centre of gravity): a_p − g = (a₀ − g) + W p, W = F(ω̇) + F(ω)²; empty = "
-              "the helmet origin");
-DEFINE_string(reference, "",
+DEFINE_string(
+    point_mm,
+    "",
+    "kinematics, impact: report a_* at this point of {H}, x,y,z in mm (e.g. the head's "
+    "centre of gravity): a_p − g = (a₀ − g) + W p, W = F(ω̇) + F(ω)²; empty = "
+    "the helmet origin");
+DEFINE_string(reference,
+              "",
               "verify: reference kinematics CSV (from `dp-reference`); calibrate-static: "
               "reference calibration JSON (frame and drift verdict)");
-DEFINE_double(drift_sigmas, 3.0,
+DEFINE_double(drift_sigmas,
+              3.0,
               "calibrate-static --reference: a channel whose change of sensitivity, axis "
               "or offset exceeds this many combined sigma is flagged");
 // These mirror the defaults of the calibration options structs (calib/*.h).
-DEFINE_double(encoder_cutoff_hz, 10.0,
+DEFINE_double(encoder_cutoff_hz,
+              10.0,
               "cut-off of the zero-phase Butterworth low-pass applied before "
               "differentiating the encoder angles, Hz (0 = no filter)");
 DEFINE_int32(encoder_filter_order, 4, "order of that Butterworth filter (per pass)");
-DEFINE_double(max_fit_rms_mm, 3.0,
-              "SO: frames whose helmet-marker rigid fit has a larger rms are dropped, mm");
-DEFINE_double(verify_cutoff_hz, 5.0,
-              "cut-off of the zero-phase low-pass applied to BOTH series before the RMSE, "
-              "Hz (0 = compare unfiltered)");
+DEFINE_double(
+    max_fit_rms_mm,
+    3.0,
+    "SO: frames whose helmet-marker rigid fit has a larger rms are dropped, mm");
+DEFINE_double(
+    verify_cutoff_hz,
+    5.0,
+    "cut-off of the zero-phase low-pass applied to BOTH series before the RMSE, "
+    "Hz (0 = compare unfiltered)");
 DEFINE_int32(verify_filter_order, 4, "order of that Butterworth filter (per pass)");
 DEFINE_double(trim_s, 0.5, "dropped at each end before the RMSE (filter edges), s");
 
 // refine
-DEFINE_string(init, "",
+DEFINE_string(init,
+              "",
               "initial calibration (JSON); default: the linear DP + gyro calibration of "
               "the first session");
 DEFINE_string(loss, "huber", "robust loss of the refinement: huber, cauchy or none");
-DEFINE_double(loss_scale_sigma, 3.0, "scale of the robust loss, in units of each channel's σ");
+DEFINE_double(loss_scale_sigma,
+              3.0,
+              "scale of the robust loss, in units of each channel's σ");
 // refine: optional rig parameters (calib/rig_parameters.h), one block per rig file
 // shared by all sessions; unobservable combinations are reported and held, never hidden.
-DEFINE_bool(refine_encoder_zeros, false,
+DEFINE_bool(refine_encoder_zeros,
+            false,
             "also refine every rig's encoder zero offsets zero_deg, deg (one per joint). "
             "Gauge: the last joint's zero (an MP's only one) is a rotation of the mount "
             "about that axis; with --refine_mount_rotation and --refine_mount_origin "
             "too it is unobservable (reported, held)");
-DEFINE_bool(refine_mount_rotation, false,
+DEFINE_bool(refine_mount_rotation,
+            false,
             "also refine a small rotation of every rig's mount R_mount, deg (rotation "
             "vector about the last link's axes). Gauge: a common rotation of every mount "
             "and every sensor axis is fixed only by so_motion trials (and, in tilt, by "
             "the rest trials' gravity_in_helmet)");
-DEFINE_bool(refine_mount_origin, false,
+DEFINE_bool(refine_mount_origin,
+            false,
             "also refine every rig's mount origin o_mount, mm (last link). Gauge: a "
             "common translation of every mount origin and every accelerometer position "
             "is fixed only by so_motion trials");
-DEFINE_bool(refine_dp_slider, false,
+DEFINE_bool(refine_dp_slider,
+            false,
             "also refine the DP slider: the distance of the mount origin from the "
             "second axis, mm (along the perpendicular from that axis to the nominal "
             "origin); one component of --refine_mount_origin, so not with it");
-DEFINE_int32(rig_max_passes, 4,
+DEFINE_int32(rig_max_passes,
+             4,
              "with a --refine_* rig flag: re-linearisation passes at most (stops early "
              "once every rig update is below 1e-4 deg / 1e-3 mm or 1 % of its σ)");
 
 // impact
-DEFINE_string(kinematics, "",
+DEFINE_string(kinematics,
+              "",
               "impact: kinematics CSV file(s) (SPEC §5.5, from `kinematics`), "
               "comma-separated, instead of --calibration, --rest and --trial; σ from "
               "their per-frame sigma_* columns when present (drawn independently per "
               "frame: the calibration's common error is not in it), else none");
-DEFINE_string(plots, "",
+DEFINE_string(plots,
+              "",
               "impact: also write one self-contained HTML page per trial into this "
               "folder: the filtered |a| (g), ω and ω̇ with their ±1σ bands, 50 ms "
               "before to 100 ms after the peak |a|");
-DEFINE_string(cfc_standard, "sae",
+DEFINE_string(cfc_standard,
+              "sae",
               "impact: CFC filter constant, sae (SAE J211-1: ω_d = 2π·CFC·2.0775) or "
               "iso (ISO 6487: ·2.0833)");
-DEFINE_double(a_cfc, 1000,
+DEFINE_double(a_cfc,
+              1000,
               "impact: channel frequency class of the linear acceleration a₀ − g (HIC, "
               "peaks, dwell), Hz (SAE J211-1 head acceleration: 1000; 0 = no filter)");
-DEFINE_double(w_cfc, 60,
+DEFINE_double(w_cfc,
+              60,
               "impact: CFC of the angular velocity ω (BrIC), Hz (Takhounts et al. 2013: "
               "60; 0 = no filter)");
-DEFINE_double(wdot_cfc, 180,
+DEFINE_double(wdot_cfc,
+              180,
               "impact: CFC of the array's angular acceleration ω̇, Hz (no standard "
               "class; 180 keeps a 5 ms pulse's peak within 0.5 %; 0 = no filter)");
-DEFINE_string(bric_critical_rad_s, "66.25,56.45,42.87",
+DEFINE_string(bric_critical_rad_s,
+              "66.25,56.45,42.87",
               "impact: BrIC critical angular velocities about x,y,z of {H}, rad/s "
               "(Takhounts et al. 2013, mean of the CSDM- and MPS-based values)");
-DEFINE_int32(sigma_draws, 200,
+DEFINE_int32(sigma_draws,
+             200,
              "impact: Monte Carlo draws per trial for the metrics' σ (fixed seed; the "
              "σ is itself uncertain by 1/√(2(n − 1)): 5 % at 200); 0 = no σ. With "
              "--calibration each draw takes the calibration's parameters once from "
              "their covariance (common to the trial's frames) and every frame's "
              "channel noise from the rest trial");
-DEFINE_int32(threads, 0,
+DEFINE_int32(threads,
+             0,
              "impact: trials processed at once (0 = one per core, "
              "std::thread::hardware_concurrency)");
 
 // report
-DEFINE_string(nominal, "",
+DEFINE_string(nominal,
+              "",
               "report: calibration JSON whose axes are the nominal ones (the design, a "
               "previous calibration); default: the nearest axis ±x, ±y, ±z of {H}");
-DEFINE_int32(report_buckets, 2000,
+DEFINE_int32(report_buckets,
+             2000,
              "report: min/max buckets per plotted series (2 points each); longer series "
              "are decimated keeping every bucket's extremes, shorter ones drawn raw");
-DEFINE_int32(bin_frames, 0,
+DEFINE_int32(bin_frames,
+             0,
              "refine: file frames averaged per residual (exact for the linear models; "
              "bins never straddle a gap); 0 = automatic per trial: the largest m with "
              "sample rate / m >= 20 x the cut-off of the trial's kinematics filter "

@@ -1,5 +1,7 @@
 // `shct` entry point: picks the subcommand, parses and checks its flags, runs it.
 
+#include <gflags/gflags.h>
+#include <glog/logging.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -9,9 +11,6 @@
 #include <iostream>
 #include <string>
 #include <vector>
-
-#include <gflags/gflags.h>
-#include <glog/logging.h>
 
 #include "apps/command.h"
 #include "apps/commands.h"

@@ -18,7 +18,8 @@ namespace shct::apps {
 int RunRefine() {
   const char* kName = "refine";
   if (FLAGS_session.empty() || FLAGS_out.empty())
-    return Fail(kName, "--session=S1.yaml[,S2.yaml ...] and --out=helmet.json are required");
+    return Fail(kName,
+                "--session=S1.yaml[,S2.yaml ...] and --out=helmet.json are required");
   {  // --out before any work: writable, not a folder, none of the inputs
     std::vector<NamedInput> inputs;
     AddSessionListInputs(FLAGS_session, &inputs);
@@ -68,7 +69,8 @@ int RunRefine() {
   const Status s = WriteCalibrationJson(FLAGS_out, r->calibration);
   if (!s.ok()) return Fail(kName, s.message());
   if (!FLAGS_quiet) {
-    for (const Warning& w : warnings) std::cerr << "shct refine: warning: " << w.message << "\n";
+    for (const Warning& w : warnings)
+      std::cerr << "shct refine: warning: " << w.message << "\n";
     std::cout << FormatRefineReport(*r) << "written " << FLAGS_out << "\n";
   }
   return 0;

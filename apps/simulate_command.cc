@@ -121,7 +121,7 @@ int RunSimulate() {
   sim::CampaignSummary summary;
   std::unique_ptr<ProgressMeter> progress = MakeProgressMeter();
   const Status s = sim::SimulateCampaign(options, FLAGS_out, &summary, progress.get(),
-                                          ImpactTruthMetrics);
+                                         ImpactTruthMetrics);
   progress.reset();
   if (!s.ok()) return Fail(kName, s.message());
   if (!FLAGS_quiet) {

@@ -88,9 +88,9 @@ int Run() {
 
   enum { kAccS, kAccN, kAccRx, kAccRy, kAccRz, kAccO, kGyroS, kGyroN, kGyroO, kCount };
   std::vector<ClassStats> stats = {
-      {"acc S", "%"},     {"acc n", "deg", true}, {"acc r_x", "mm"},
-      {"acc r_y", "mm"},  {"acc r_z", "mm"},      {"acc O", "mV"},
-      {"gyro S", "%"},    {"gyro n", "deg", true}, {"gyro O", "mV"}};
+      {"acc S", "%"},    {"acc n", "deg", true},  {"acc r_x", "mm"},
+      {"acc r_y", "mm"}, {"acc r_z", "mm"},       {"acc O", "mV"},
+      {"gyro S", "%"},   {"gyro n", "deg", true}, {"gyro O", "mV"}};
   int failed = 0, no_std = 0, unobservable = 0;
   double refine_seconds = 0.0, solve_seconds = 0.0, sim_seconds = 0.0;
   const auto t0 = std::chrono::steady_clock::now();
@@ -162,25 +162,26 @@ int Run() {
                    (g.sensitivity - t->sensitivity) / s.sensitivity,
                    (g.offset - t->offset) / s.offset);
     }
-    std::fprintf(stderr, "seed %d/%d: %zu residuals, %d iterations, refine %.2f s\n",
-                 seed, campaigns, r->residual_count, r->iterations,
-                 std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
-                     .count());
+    std::fprintf(
+        stderr, "seed %d/%d: %zu residuals, %d iterations, refine %.2f s\n", seed,
+        campaigns, r->residual_count, r->iterations,
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   }
   std::error_code ec;
   std::filesystem::remove_all(root, ec);
   const double total =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
-  std::printf("refine consistency: %d campaigns (seeds 1..%d), duration_scale %g, "
-              "default RefineOptions but bin_frames %d, match_gyro_transfer %d\n",
-              campaigns, campaigns, scale, bin_frames, match_gyro ? 1 : 0);
-  std::printf("failed %d, channels without std %d, unobservable reports %d; "
-              "simulate %.1f s, refine %.1f s (solve %.1f s), total %.1f s\n",
-              failed, no_std, unobservable, sim_seconds, refine_seconds, solve_seconds,
-              total);
-  std::printf("%-8s %-4s %5s %12s %12s %8s %7s %8s  %s\n", "class", "unit", "n",
-              "rms_e", "mean_σ", "bias_z", "ratio", "mean_z²", "verdict");
+  std::printf(
+      "refine consistency: %d campaigns (seeds 1..%d), duration_scale %g, "
+      "default RefineOptions but bin_frames %d, match_gyro_transfer %d\n",
+      campaigns, campaigns, scale, bin_frames, match_gyro ? 1 : 0);
+  std::printf(
+      "failed %d, channels without std %d, unobservable reports %d; "
+      "simulate %.1f s, refine %.1f s (solve %.1f s), total %.1f s\n",
+      failed, no_std, unobservable, sim_seconds, refine_seconds, solve_seconds, total);
+  std::printf("%-8s %-4s %5s %12s %12s %8s %7s %8s  %s\n", "class", "unit", "n", "rms_e",
+              "mean_σ", "bias_z", "ratio", "mean_z²", "verdict");
   bool all_ok = true;
   for (const ClassStats& s : stats) {
     if (s.n == 0) continue;

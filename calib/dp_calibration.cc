@@ -107,9 +107,8 @@ Status CollectStaticHolds(const SessionManifest& session,
   const size_t nc = channels.size();
   data->volts.resize(nc);
   for (const TrialEntry* e : entries) {
-    StatusOr<RigTrial> t =
-        LoadRigTrial(session, *e, channels, options.lowpass, warnings, options.progress,
-                     options.trial_cache);
+    StatusOr<RigTrial> t = LoadRigTrial(session, *e, channels, options.lowpass, warnings,
+                                        options.progress, options.trial_cache);
     if (!t.ok()) return t.status();
     health->Add(
         CheckTrialChannels(t->trial, channels, e->file, /*moving=*/true, options.health));

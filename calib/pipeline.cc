@@ -19,9 +19,9 @@ namespace shct {
 namespace {
 
 // The steps, in order (the progress display names the one running).
-constexpr const char* kSteps[] = {"read session", "calibrate-so", "calibrate-mp",
-                                  "calibrate-dp",   "calibrate-gyro", "save-cluster",
-                                  "kinematics",     "dp-reference", "verify"};
+constexpr const char* kSteps[] = {"read session", "calibrate-so",   "calibrate-mp",
+                                  "calibrate-dp", "calibrate-gyro", "save-cluster",
+                                  "kinematics",   "dp-reference",   "verify"};
 constexpr size_t kStepCount = sizeof kSteps / sizeof kSteps[0];
 
 class StepTimer {
@@ -111,10 +111,9 @@ StatusOr<PipelineResult> RunLinearPipeline(const std::string& session_path,
       verify.front()->file_path, out("K_helmet.csv"), &r.warnings));
   timer.Done("kinematics");
 
-  SHCT_RETURN_IF_ERROR(ComputeDpReferenceFile(verify.front()->rig_path,
-                                              verify.front()->file_path,
-                                              out("K_reference.csv"), LowPassOptions(),
-                                              &r.warnings));
+  SHCT_RETURN_IF_ERROR(
+      ComputeDpReferenceFile(verify.front()->rig_path, verify.front()->file_path,
+                             out("K_reference.csv"), LowPassOptions(), &r.warnings));
   timer.Done("dp-reference");
 
   StatusOr<KinematicsSeries> measured = ReadKinematicsCsv(out_dir + "/K_helmet.csv");

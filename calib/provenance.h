@@ -17,10 +17,9 @@
 // channel_health (calib/channel_health.h) lists every broken channel found, [] if none;
 // "trial" is absent for a finding on the fit (implausible sensitivity or residual).
 
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "core/session.h"
 

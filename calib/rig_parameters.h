@@ -34,9 +34,9 @@
 // angles truncation (~h²) and the rounding of the filtered θ̈ (~1/h) balance at ~1e-6 of
 // J, far below the noise). The rig cost
 // functions (models/cost_functions.h NewAccelerometerRigCost / NewGyroscopeRigCost) take
-// δp as an extra parameter block. J is a per-frame array of RefineTrial, averaged with the
-// frames by the binning (calib/refine.h BinRefineTrial; exact, f is linear in δp). The
-// refinement then re-linearises in an outer loop:
+// δp as an extra parameter block. J is a per-frame array of RefineTrial, averaged with
+// the frames by the binning (calib/refine.h BinRefineTrial; exact, f is linear in δp).
+// The refinement then re-linearises in an outer loop:
 //     pass: collect the trials at p₀ (kinematics and J), solve for the helmet's
 //           parameters and δp (warm start: the previous pass's calibration),
 //           p₀ ← p₀ + δp, δp ← 0,

@@ -5,8 +5,10 @@
 
 namespace shct {
 
-StatusOr<Trial> LoadSessionTrial(const SessionManifest& session, const TrialEntry& entry,
-                                 Warnings* warnings, ProgressMeter* progress) {
+StatusOr<Trial> LoadSessionTrial(const SessionManifest& session,
+                                 const TrialEntry& entry,
+                                 Warnings* warnings,
+                                 ProgressMeter* progress) {
   TrialReadOptions options = TrialOptionsFor(session, entry);
   options.progress = progress;
   return ReadTrial(entry.file_path, options, warnings);

@@ -13,8 +13,10 @@
 namespace shct {
 
 // `progress` (may be null) shows the reading (TrialReadOptions::progress).
-StatusOr<Trial> LoadSessionTrial(const SessionManifest& session, const TrialEntry& entry,
-                                 Warnings* warnings, ProgressMeter* progress = nullptr);
+StatusOr<Trial> LoadSessionTrial(const SessionManifest& session,
+                                 const TrialEntry& entry,
+                                 Warnings* warnings,
+                                 ProgressMeter* progress = nullptr);
 
 // The entries of `kind`; an error naming the manifest and the missing kind if there
 // are none ("session.yaml: no 'dp_static' trial (needed by calibrate-dp)").

@@ -26,11 +26,13 @@ struct ErrorSummary {
   double sensitivity_std_pct = 0.0, axis_std_deg = 0.0, offset_std_mv = 0.0,
          position_std_mm = 0.0;
 };
-ErrorSummary CompareAccelerometers(const Calibration& estimated, const Calibration& truth);
+ErrorSummary CompareAccelerometers(const Calibration& estimated,
+                                   const Calibration& truth);
 ErrorSummary CompareGyroscopes(const Calibration& estimated, const Calibration& truth);
 
 // "label  S 0.031 % (σ 0.02)  axis 0.05° ..." one line.
-std::string FormatErrorSummary(const std::string& label, const ErrorSummary& e,
+std::string FormatErrorSummary(const std::string& label,
+                               const ErrorSummary& e,
                                bool positions);
 
 }  // namespace shct

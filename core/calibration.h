@@ -45,9 +45,9 @@ struct AccelerometerStd {
 
 struct AccelerometerCalibration {
   std::string channel;
-  double sensitivity = 0.0;  // V/(mm/s²), > 0
-  Eigen::Vector3d axis = Eigen::Vector3d::UnitX();  // unit, {H}
-  double offset = 0.0;                               // V
+  double sensitivity = 0.0;                               // V/(mm/s²), > 0
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitX();        // unit, {H}
+  double offset = 0.0;                                    // V
   Eigen::Vector3d position_mm = Eigen::Vector3d::Zero();  // {H}
   std::optional<AccelerometerStd> std;
   std::optional<ChannelHealth> health;  // present: unusable (see ChannelHealth)
@@ -85,7 +85,8 @@ struct Calibration {
   // Order as listed in the file; the top-level offsets are those of the last session.
   std::vector<SessionOffsets> session_offsets;
   nlohmann::ordered_json covariance;  // null when absent
-  nlohmann::ordered_json provenance;  // null when absent: method, trials, residuals, version
+  nlohmann::ordered_json
+      provenance;  // null when absent: method, trials, residuals, version
   // The file it was read from (io/calibration_json.h), for messages; empty when built
   // in memory.
   std::string path;

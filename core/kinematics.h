@@ -1,18 +1,17 @@
 #pragma once
 // Head kinematics in {H} (SPEC §1, §5.5): ω̇ (rad/s²), (a₀ − g) (mm/s²), ω (rad/s).
 
+#include <Eigen/Core>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 namespace shct {
 
 struct KinematicsSample {
-  double t = 0.0;                                    // s
-  Eigen::Vector3d wdot = Eigen::Vector3d::Zero();    // ω̇, rad/s²
-  Eigen::Vector3d a = Eigen::Vector3d::Zero();       // a₀ − g, mm/s²
-  Eigen::Vector3d w = Eigen::Vector3d::Zero();       // ω, rad/s
+  double t = 0.0;                                  // s
+  Eigen::Vector3d wdot = Eigen::Vector3d::Zero();  // ω̇, rad/s²
+  Eigen::Vector3d a = Eigen::Vector3d::Zero();     // a₀ − g, mm/s²
+  Eigen::Vector3d w = Eigen::Vector3d::Zero();     // ω, rad/s
 };
 
 using KinematicsSeries = std::vector<KinematicsSample>;

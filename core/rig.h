@@ -2,10 +2,9 @@
 // Rig description (SPEC §4.2, §5.3): a serial chain of revolute joints and the helmet
 // mount in the last link. Plain data; the kinematics is models/rig_kinematics.h.
 
+#include <Eigen/Core>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "core/units.h"
 

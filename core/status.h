@@ -44,8 +44,8 @@ Status InputError(const std::string& file, const std::string& what);
 template <typename T>
 class StatusOr {
  public:
-  StatusOr(T value) : v_(std::move(value)) {}                 // NOLINT: implicit by design
-  StatusOr(Status status) : v_(std::move(status)) {}           // NOLINT: implicit by design
+  StatusOr(T value) : v_(std::move(value)) {}         // NOLINT: implicit by design
+  StatusOr(Status status) : v_(std::move(status)) {}  // NOLINT: implicit by design
 
   bool ok() const { return std::holds_alternative<T>(v_); }
   // A reference (not a copy), so that `const std::string& m = x.status().message();`
@@ -75,8 +75,8 @@ using Warnings = std::vector<Warning>;
 
 }  // namespace shct
 
-#define SHCT_RETURN_IF_ERROR(expr)        \
-  do {                                    \
-    ::shct::Status shct_status_ = (expr); \
+#define SHCT_RETURN_IF_ERROR(expr)               \
+  do {                                           \
+    ::shct::Status shct_status_ = (expr);        \
     if (!shct_status_.ok()) return shct_status_; \
   } while (0)

@@ -1,10 +1,10 @@
 #include "core/trial.h"
 
+#include <glog/logging.h>
+
 #include <algorithm>
 #include <cctype>
 #include <limits>
-
-#include <glog/logging.h>
 
 namespace shct {
 namespace {

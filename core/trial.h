@@ -3,11 +3,10 @@
 // Column names follow the contract: `t` (s), `acc_N` (V), `gyro_N` (V), `enc_N` (deg),
 // `<MARKER>_x|_y|_z` (mm, NaN = marker gap). Storage is column-major: columns[k][frame].
 
+#include <Eigen/Core>
 #include <cstddef>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 namespace shct {
 
@@ -44,11 +43,11 @@ struct TrialTiming {
 inline constexpr double kDefaultMaxTimeJitter = 0.25;
 
 struct Trial {
-  std::string path;                           // file it was read from (for messages)
-  std::vector<std::string> names;             // column names kept, in file order
-  std::vector<std::vector<double>> columns;   // columns[k][frame], same order as names
-  double sample_rate_hz = 0.0;                // = timing.nominal_rate_hz (Hz)
-  TrialTiming timing;                         // derived from `t` by the reader
+  std::string path;                          // file it was read from (for messages)
+  std::vector<std::string> names;            // column names kept, in file order
+  std::vector<std::vector<double>> columns;  // columns[k][frame], same order as names
+  double sample_rate_hz = 0.0;               // = timing.nominal_rate_hz (Hz)
+  TrialTiming timing;                        // derived from `t` by the reader
 
   size_t frames() const { return columns.empty() ? 0 : columns.front().size(); }
   int ColumnIndex(const std::string& name) const;  // -1 when absent
@@ -56,7 +55,8 @@ struct Trial {
   // The column `name`; CHECK-fails if absent (check Has() or validate first).
   const std::vector<double>& Column(const std::string& name) const;
   std::vector<double>& MutableColumn(const std::string& name);
-  // Adds (or replaces) a column; its length must match frames() unless the trial is empty.
+  // Adds (or replaces) a column; its length must match frames() unless the trial is
+  // empty.
   void SetColumn(const std::string& name, std::vector<double> values);
 
   // Markers: `<name>_x`, `<name>_y`, `<name>_z` all present.

@@ -1,14 +1,14 @@
 #include "estimators/linear_least_squares.h"
 
+#include <Eigen/SVD>
 #include <cmath>
 #include <cstdio>
-
-#include <Eigen/SVD>
 
 namespace shct {
 
 StatusOr<LinearLeastSquares> LinearLeastSquares::Factor(
-    const Eigen::MatrixXd& A, const std::vector<std::string>& column_names,
+    const Eigen::MatrixXd& A,
+    const std::vector<std::string>& column_names,
     const LinearLeastSquaresOptions& options) {
   const Eigen::Index m = A.rows(), n = A.cols();
   if (static_cast<Eigen::Index>(column_names.size()) != n)
@@ -28,8 +28,7 @@ StatusOr<LinearLeastSquares> LinearLeastSquares::Factor(
                            " is not excited at all");
   }
   ls.qr_.compute(A * ls.scale_.cwiseInverse().asDiagonal());
-  const Eigen::MatrixXd R =
-      ls.qr_.matrixQR().topRows(n).triangularView<Eigen::Upper>();
+  const Eigen::MatrixXd R = ls.qr_.matrixQR().topRows(n).triangularView<Eigen::Upper>();
   Eigen::JacobiSVD<Eigen::MatrixXd> svd(R, Eigen::ComputeFullU | Eigen::ComputeFullV);
   ls.u_ = svd.matrixU();
   ls.v_ = svd.matrixV();
@@ -39,9 +38,9 @@ StatusOr<LinearLeastSquares> LinearLeastSquares::Factor(
   for (Eigen::Index j = 0; j < n; ++j)
     rank += ls.singular_values_[j] > options.min_reciprocal_condition * smax ? 1 : 0;
   if (rank < n) {
-    return Status::Error("rank-deficient design (rank " + std::to_string(rank) +
-                         " of " + std::to_string(n) +
-                         "): the data does not excite " + ls.WeakestDirection());
+    return Status::Error("rank-deficient design (rank " + std::to_string(rank) + " of " +
+                         std::to_string(n) + "): the data does not excite " +
+                         ls.WeakestDirection());
   }
   return ls;
 }
@@ -99,9 +98,9 @@ std::string LinearLeastSquares::Direction(const Eigen::VectorXd& v,
     const double w = sign * v[j];
     if (std::abs(w) < 0.1 * vmax) continue;
     char buf[64];
-    std::snprintf(buf, sizeof buf, "%s%.2f·%s", s.empty() ? (w < 0 ? "−" : "")
-                                                           : (w < 0 ? " − " : " + "),
-                  std::abs(w), names[j].c_str());
+    std::snprintf(buf, sizeof buf, "%s%.2f·%s",
+                  s.empty() ? (w < 0 ? "−" : "") : (w < 0 ? " − " : " + "), std::abs(w),
+                  names[j].c_str());
     s += buf;
   }
   return s;

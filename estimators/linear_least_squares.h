@@ -15,15 +15,15 @@
 // "solution" a pinv would silently return.
 //
 // Example usage:
-//   StatusOr<LinearLeastSquares> ls = LinearLeastSquares::Factor(A, {"Sn_x", "Sn_y", "Sn_z", "O"});
-//   if (!ls.ok()) return Status::Error("so_motion.csv: " + ls.status().message());
-//   LinearFit fit = ls->Solve(v);   // one factorisation, many right-hand sides
-
-#include <string>
-#include <vector>
+//   StatusOr<LinearLeastSquares> ls = LinearLeastSquares::Factor(A, {"Sn_x", "Sn_y",
+//   "Sn_z", "O"}); if (!ls.ok()) return Status::Error("so_motion.csv: " +
+//   ls.status().message()); LinearFit fit = ls->Solve(v);   // one factorisation, many
+//   right-hand sides
 
 #include <Eigen/Core>
 #include <Eigen/QR>
+#include <string>
+#include <vector>
 
 #include "core/status.h"
 
@@ -44,8 +44,8 @@ struct LinearFit {
   Eigen::VectorXd std;         // 1-σ predicted standard deviation of each x
   Eigen::MatrixXd covariance;  // σ̂² (AᵀA)⁻¹
   double residual_rms = 0.0;   // sqrt(|A x − b|² / m)
-  double sigma = 0.0;          // σ̂ = sqrt(|A x − b|² / (m − n)), the noise estimate
-  Eigen::VectorXd residuals;   // b − A x
+  double sigma = 0.0;  // σ̂ = sqrt(|A x − b|² / (m − n)), the noise estimate
+  Eigen::VectorXd residuals;  // b − A x
 };
 
 class LinearLeastSquares {
@@ -53,7 +53,8 @@ class LinearLeastSquares {
   // `column_names` (one per column of A) are used in the diagnostics. Fails if A has
   // fewer rows than columns, non-finite entries, a zero column, or rank < n.
   static StatusOr<LinearLeastSquares> Factor(
-      const Eigen::MatrixXd& A, const std::vector<std::string>& column_names,
+      const Eigen::MatrixXd& A,
+      const std::vector<std::string>& column_names,
       const LinearLeastSquaresOptions& options = LinearLeastSquaresOptions());
 
   LinearFit Solve(const Eigen::VectorXd& b) const;
@@ -64,7 +65,9 @@ class LinearLeastSquares {
   int rows() const { return static_cast<int>(qr_.rows()); }
   int cols() const { return static_cast<int>(scale_.size()); }
   double condition_number() const;  // κ of the column-scaled design
-  bool ill_conditioned() const { return condition_number() > options_.warn_condition_number; }
+  bool ill_conditioned() const {
+    return condition_number() > options_.warn_condition_number;
+  }
   const Eigen::VectorXd& singular_values() const { return singular_values_; }
   // The least-excited combination of parameters, e.g. "0.71·Sn_x − 0.70·O" (terms
   // with |weight| ≥ 0.1 of the right singular vector of σ_min, in scaled units).
@@ -77,9 +80,9 @@ class LinearLeastSquares {
 
   LinearLeastSquaresOptions options_;
   std::vector<std::string> names_;
-  Eigen::VectorXd scale_;              // D: column norms
+  Eigen::VectorXd scale_;  // D: column norms
   Eigen::HouseholderQR<Eigen::MatrixXd> qr_;
-  Eigen::MatrixXd u_, v_;              // SVD of R
+  Eigen::MatrixXd u_, v_;  // SVD of R
   Eigen::VectorXd singular_values_;
 };
 

@@ -14,10 +14,10 @@
 //   Eigen::MatrixXd JtJ;
 //   if (!NormalMatrix(&problem, {&s, n.data()}, residual_ids, true, 2, &JtJ)) ...
 
+#include <ceres/problem.h>
+
 #include <Eigen/Core>
 #include <vector>
-
-#include <ceres/problem.h>
 
 namespace shct {
 

@@ -78,7 +78,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     CHECK(encoded.ok()) << encoded.status().message();
     bytes = *encoded;
     for (size_t i = 2; i + 2 < size; i += 3) {
-      const size_t offset = (static_cast<size_t>(data[i]) << 8 | data[i + 1]) % bytes.size();
+      const size_t offset =
+          (static_cast<size_t>(data[i]) << 8 | data[i + 1]) % bytes.size();
       bytes[offset] = static_cast<char>(data[i + 2]);
     }
     chunk = 1 + data[1] % 13;
@@ -86,7 +87,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     bytes.assign(reinterpret_cast<const char*>(data), size);
   }
   shct::Warnings warnings;
-  shct::StatusOr<shct::Trial> whole = shct::ParseTrialC3d(bytes, "fuzz.c3d", {}, &warnings);
+  shct::StatusOr<shct::Trial> whole =
+      shct::ParseTrialC3d(bytes, "fuzz.c3d", {}, &warnings);
   Check(whole, warnings);
   // Streamed in small chunks: the same table.
   shct::StatusOr<std::unique_ptr<shct::C3dTrialStream>> s =
@@ -108,7 +110,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       for (size_t c = 0; c < part.columns.size(); ++c)
         for (size_t r = 0; r < *n; ++r) {
           const double a = part.columns[c][r], b = whole->columns[c][rows + r];
-          CHECK(a == b || (std::isnan(a) && std::isnan(b))) << part.names[c] << " " << rows + r;
+          CHECK(a == b || (std::isnan(a) && std::isnan(b)))
+              << part.names[c] << " " << rows + r;
         }
     }
     rows += *n;

@@ -22,9 +22,8 @@
 //   Reference cross (SPEC §4 "SO positions"): x̂ = (X−O)/|X−O|,
 //       ẑ = x̂ × (Y−O)/|x̂ × (Y−O)|, ŷ = ẑ × x̂;  world_from_helmet = ([x̂ ŷ ẑ], O).
 
-#include <optional>
-
 #include <Eigen/Core>
+#include <optional>
 
 namespace shct {
 

@@ -1,9 +1,9 @@
 #include "models/rig_kinematics.h"
 
-#include <cmath>
+#include <glog/logging.h>
 
 #include <Eigen/Geometry>
-#include <glog/logging.h>
+#include <cmath>
 
 #include "core/units.h"
 

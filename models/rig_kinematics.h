@@ -25,10 +25,9 @@
 // because d/dt(Rᵀ ω) = Rᵀ ω̇ + Ṙᵀ ω = Rᵀ ω̇ − Rᵀ (ω × ω) = Rᵀ ω̇.
 // Units: mm, s, rad; ω rad/s, ω̇ rad/s², accelerations mm/s².
 
+#include <Eigen/Core>
 #include <cstddef>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "core/rig.h"
 #include "core/status.h"

@@ -18,8 +18,8 @@
 #include "io/calibration_json.h"
 #include "io/kinematics_csv.h"
 #include "io/session_yaml.h"
-#include "models/sensor_model.h"
 #include "models/filters.h"
+#include "models/sensor_model.h"
 #include "report/assets.h"
 #include "report/decimate.h"
 #include "report/multipos_section.h"
@@ -346,8 +346,9 @@ StatusOr<Json> BuildReportData(const ReportInputs& in,
   Json sessions_json = Json::array();
   for (size_t k = 0; k < sessions.size(); ++k) {
     const std::string& name = sessions[k].session;
-    const bool so = std::any_of(cal->session_offsets.begin(), cal->session_offsets.end(),
-                                [&](const SessionOffsets& x) { return x.session == name; });
+    const bool so =
+        std::any_of(cal->session_offsets.begin(), cal->session_offsets.end(),
+                    [&](const SessionOffsets& x) { return x.session == name; });
     bool all = so;
     for (size_t i = 0; i < na; ++i) {
       const std::string& ch = data->accelerometers[i];

@@ -1,12 +1,12 @@
 // The command line: exit codes, one-line messages, files written or not.
 
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <sstream>
-
-#include <gtest/gtest.h>
 
 #include "core/calibration.h"
 #include "io/calibration_json.h"
@@ -26,7 +26,8 @@ class CommandLine : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new std::string(FreshDir("cli_campaign"));
-    const auto r = RunShct("simulate --quiet --seed=5 --duration_scale=0.2 --out=" + *dir_);
+    const auto r =
+        RunShct("simulate --quiet --seed=5 --duration_scale=0.2 --out=" + *dir_);
     ASSERT_EQ(r.exit_code, 0) << r.err;
   }
   static void TearDownTestSuite() { delete dir_; }
@@ -34,14 +35,16 @@ class CommandLine : public ::testing::Test {
 };
 std::string* CommandLine::dir_ = nullptr;
 
-int Lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), s.end(), '\n')); }
+int Lines(const std::string& s) {
+  return static_cast<int>(std::count(s.begin(), s.end(), '\n'));
+}
 
 TEST(Cli, HelpListsEveryCommandOfTheSpec) {
   const auto r = RunShct("help");
   EXPECT_EQ(r.exit_code, 0);
   for (const char* c : {"calibrate-so", "calibrate-mp", "calibrate-dp", "calibrate-gyro",
-                        "save-cluster", "kinematics", "dp-reference", "verify", "simulate",
-                        "report", "demo", "inspect"}) {
+                        "save-cluster", "kinematics", "dp-reference", "verify",
+                        "simulate", "report", "demo", "inspect"}) {
     EXPECT_NE(r.out.find(c), std::string::npos) << c;
   }
 }
@@ -66,7 +69,8 @@ TEST(Cli, NoCommandOrUnknownCommandFails) {
 TEST(Cli, FlagOfAnotherCommandIsRefused) {
   const auto r = RunShct("verify --seed=3 --measured=a --reference=b --out=c");
   EXPECT_NE(r.exit_code, 0);
-  EXPECT_NE(r.err.find("--seed is not a flag of this command"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--seed is not a flag of this command"), std::string::npos)
+      << r.err;
   EXPECT_EQ(Lines(r.err), 1);
 }
 
@@ -86,10 +90,10 @@ TEST(Cli, SimulateRefusesBadOptionsAndWritesNothing) {
 
 TEST_F(CommandLine, SimulateWritesTheWholeContract) {
   const std::string listing = ListDir(*dir_);
-  for (const char* f : {"helmet.yaml", "mp_x.yaml", "mp_y.yaml", "dp.yaml", "session.yaml",
-                        "so_reference.csv", "so_motion.csv", "mp_x.csv", "mp_y.csv",
-                        "dp_static.csv", "dp_dynamic.csv", "rest.csv", "dp_verify.csv",
-                        "truth.json", "dp_verify_truth.csv"}) {
+  for (const char* f : {"helmet.yaml", "mp_x.yaml", "mp_y.yaml", "dp.yaml",
+                        "session.yaml", "so_reference.csv", "so_motion.csv", "mp_x.csv",
+                        "mp_y.csv", "dp_static.csv", "dp_dynamic.csv", "rest.csv",
+                        "dp_verify.csv", "truth.json", "dp_verify_truth.csv"}) {
     EXPECT_NE(listing.find(std::string(f) + "\n"), std::string::npos) << f;
   }
   // Temporaries: ".<name>.shct-tmp.<pid>.<n>" (before issue 9 "<name>.tmp.<pid>.<n>").
@@ -106,8 +110,9 @@ TEST_F(CommandLine, InspectRunsCleanOnTheSimulatedCampaign) {
 
 TEST_F(CommandLine, InspectListsEveryProblemAndFails) {
   const std::string dir = FreshDir("cli_broken");
-  std::filesystem::copy(*dir_, dir, std::filesystem::copy_options::recursive |
-                                        std::filesystem::copy_options::overwrite_existing);
+  std::filesystem::copy(*dir_, dir,
+                        std::filesystem::copy_options::recursive |
+                            std::filesystem::copy_options::overwrite_existing);
   // Two broken trials: a non-numeric cell in rest.csv and a truncated dp_static.csv.
   {
     std::string rest = ReadFile(dir + "/rest.csv");
@@ -134,7 +139,8 @@ TEST_F(CommandLine, PipelineCommandsChain) {
     return r;
   };
   run("calibrate-so" + s + " --out=" + out + "/A_so.json");
-  run("calibrate-mp" + s + " --positions=" + out + "/A_so.json --out=" + out + "/A_mp.json");
+  run("calibrate-mp" + s + " --positions=" + out + "/A_so.json --out=" + out +
+      "/A_mp.json");
   run("calibrate-dp" + s + " --out=" + out + "/A_dp.json");
   run("calibrate-gyro" + s + " --out=" + out + "/G.json");
   run("save-cluster --quiet --accel=" + out + "/A_dp.json --gyro=" + out +
@@ -165,7 +171,8 @@ TEST_F(CommandLine, PipelineCommandsChain) {
 TEST_F(CommandLine, FailingCommandsWriteNothing) {
   const std::string out = FreshDir("cli_fail");
   // MP needs positions.
-  auto r = RunShct("calibrate-mp --session=" + *dir_ + "/session.yaml --out=" + out + "/A.json");
+  auto r = RunShct("calibrate-mp --session=" + *dir_ + "/session.yaml --out=" + out +
+                   "/A.json");
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.err.find("--positions"), std::string::npos) << r.err;
   // A calibration that does not exist.
@@ -207,8 +214,8 @@ TEST_F(CommandLine, RefineWritesUncertaintiesAndRefusesAnUnknownLoss) {
   // in the provenance; a negative value is refused before anything is written.
   EXPECT_NE(json.find("\"frames_per_residual\""), std::string::npos);
   EXPECT_NE(json.find("\"timing_s\""), std::string::npos);
-  r = RunShct("refine --quiet --bin_frames=2 --session=" + *dir_ + "/session.yaml --out=" +
-              out + "/binned.json");
+  r = RunShct("refine --quiet --bin_frames=2 --session=" + *dir_ +
+              "/session.yaml --out=" + out + "/binned.json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(ReadFile(out + "/binned.json").find("\"bin_frames_option\": 2"),
             std::string::npos);
@@ -319,23 +326,26 @@ TEST_F(CommandLine, ReportIsOneSelfContainedPageAndRefusesBadInputs) {
 
   // A calibration that does not exist: one line naming it, nothing written.
   const std::string bad = FreshDir("cli_report_bad");
-  r = RunShct("report" + s + " --calibration=" + bad + "/none.json --out=" + bad + "/r.html");
+  r = RunShct("report" + s + " --calibration=" + bad + "/none.json --out=" + bad +
+              "/r.html");
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.err.find("none.json"), std::string::npos) << r.err;
   EXPECT_EQ(Lines(r.err), 1) << r.err;
   // A calibration of another helmet (acc_20 renamed): names the missing channel.
   std::string truth = ReadFile(*dir_ + "/truth.json");
-  for (size_t p = truth.find("\"acc_20\""); p != std::string::npos; p = truth.find("\"acc_20\"", p))
+  for (size_t p = truth.find("\"acc_20\""); p != std::string::npos;
+       p = truth.find("\"acc_20\"", p))
     truth.replace(p, 8, "\"acc_99\"");
   std::ofstream(bad + "/other.json") << truth;
-  r = RunShct("report" + s + " --calibration=" + bad + "/other.json --out=" + bad + "/r.html");
+  r = RunShct("report" + s + " --calibration=" + bad + "/other.json --out=" + bad +
+              "/r.html");
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.err.find("acc_20"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("different helmets"), std::string::npos) << r.err;
   EXPECT_EQ(Lines(r.err), 1) << r.err;
   // The verification needs both series; --out is required.
-  r = RunShct("report" + s + " --calibration=" + *dir_ + "/truth.json --measured=" + *dir_ +
-              "/dp_verify_truth.csv --out=" + bad + "/r.html");
+  r = RunShct("report" + s + " --calibration=" + *dir_ + "/truth.json --measured=" +
+              *dir_ + "/dp_verify_truth.csv --out=" + bad + "/r.html");
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.err.find("--reference"), std::string::npos) << r.err;
   r = RunShct("report" + s + " --calibration=" + *dir_ + "/truth.json");

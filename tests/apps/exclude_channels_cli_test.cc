@@ -170,7 +170,8 @@ TEST_F(ExcludeChannelsCli, KinematicsWithoutABrokenAccelerometer) {
   EXPECT_TRUE(Has(r.err, "wdot_z")) << r.err;
   EXPECT_TRUE(Has(r.err, "ratio")) << r.err;
   EXPECT_TRUE(FileExists(out + "/K.csv"));
-  // SPEC §5.5 columns, then the extra `saturated` column of kinematics (io/kinematics_csv.h).
+  // SPEC §5.5 columns, then the extra `saturated` column of kinematics
+  // (io/kinematics_csv.h).
   EXPECT_EQ(ReadFile(out + "/K.csv")
                 .rfind("t,wdot_x,wdot_y,wdot_z,a_x,a_y,a_z,w_x,w_y,w_z,saturated\n", 0),
             0u);

@@ -240,7 +240,8 @@ TEST_F(ImpactCli, OneThreadAndAllCoresGiveTheSameFile) {
 // Cramér–Rao bound, calib/kinematics_ml.h), so is its σ.
 TEST_F(ImpactCli, CalibratedTrialsGetTheirSigmaFromTheNoiseModel) {
   const std::string out = *dir_ + "/sigma_pinv.csv", ml = *dir_ + "/sigma_ml.csv";
-  auto r = RunShct("impact" + Calibrated() + " --trial=" + TrialPath(0) + " --out=" + out);
+  auto r =
+      RunShct("impact" + Calibrated() + " --trial=" + TrialPath(0) + " --out=" + out);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto rows = ParseCsv(ReadFile(out));
   ASSERT_EQ(rows.size(), 1u);

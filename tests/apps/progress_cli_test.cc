@@ -4,10 +4,10 @@
 // second or so; the meter draws its first line at the start of a phase and its final
 // line at the end whatever the speed, so the assertions do not depend on timing.
 
-#include <filesystem>
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <filesystem>
 #include <fstream>
 #include <string>
 

@@ -31,9 +31,10 @@ TEST(TimingCli, InspectStatesTheRateAndJitterOfARealRecording) {
   const auto r = RunShct("inspect --trial=" + kXsens);
   EXPECT_EQ(r.exit_code, 0) << r.out << r.err;
   EXPECT_TRUE(Has(r.out, "rate 100.01 Hz")) << r.out;
-  EXPECT_TRUE(Has(r.out,
-                  "  timing: nominal 9.99900 ms (100.010 Hz), intervals 9.00\u201310.4 ms, "
-                  "jitter 0.260 ms rms, 0.536 ms max (5.4 % of an interval)\n"))
+  EXPECT_TRUE(
+      Has(r.out,
+          "  timing: nominal 9.99900 ms (100.010 Hz), intervals 9.00\u201310.4 ms, "
+          "jitter 0.260 ms rms, 0.536 ms max (5.4 % of an interval)\n"))
       << r.out;
   EXPECT_TRUE(Has(r.out, "host-stamped timestamps")) << r.out;
   EXPECT_TRUE(Has(r.out, "all 1 trials valid")) << r.out;
@@ -43,9 +44,11 @@ TEST(TimingCli, TheFlagSetsTheTolerance) {
   // The recording deviates by up to 5.36 % of an interval (tests/io/trial_timing_test).
   const auto tight = RunShct("inspect --trial=" + kXsens + " --max_time_jitter=0.05");
   EXPECT_EQ(tight.exit_code, 1);
-  EXPECT_TRUE(Has(tight.err, kXsens + ":10124:1: timestamp off the uniform grid: ")) << tight.err;
+  EXPECT_TRUE(Has(tight.err, kXsens + ":10124:1: timestamp off the uniform grid: "))
+      << tight.err;
   EXPECT_TRUE(Has(tight.err, "(5.3 % of an interval)")) << tight.err;
-  EXPECT_EQ(RunShct("inspect --trial=" + kXsens + " --max_time_jitter=0.06").exit_code, 0);
+  EXPECT_EQ(RunShct("inspect --trial=" + kXsens + " --max_time_jitter=0.06").exit_code,
+            0);
   const auto bad = RunShct("inspect --trial=" + kXsens + " --max_time_jitter=-1");
   EXPECT_EQ(bad.exit_code, 1);
   EXPECT_EQ(bad.err,
@@ -81,7 +84,8 @@ void JitterTimes(const std::string& path, unsigned seed) {
     double t = std::stod(fields[t_field]);
     if (row == 0) first = t;
     if (row == 1) interval = t - first;
-    if (row > 0) t += 0.05 * interval * unit(rng);  // row 0 kept: its interval is the scale
+    if (row > 0)
+      t += 0.05 * interval * unit(rng);  // row 0 kept: its interval is the scale
     char buf[64];
     fields[t_field] = std::string(buf, std::to_chars(buf, buf + sizeof buf, t).ptr);
     for (size_t i = 0; i < fields.size(); ++i) out += (i ? "," : "") + fields[i];
@@ -93,8 +97,9 @@ void JitterTimes(const std::string& path, unsigned seed) {
 
 TEST(TimingCli, EveryCommandThatReadsTrialsTakesTheTolerance) {
   const std::string dir = FreshDir("timing_cli_campaign");
-  ASSERT_EQ(RunShct("simulate --quiet --seed=3 --duration_scale=0.2 --out=" + dir).exit_code,
-            0);
+  ASSERT_EQ(
+      RunShct("simulate --quiet --seed=3 --duration_scale=0.2 --out=" + dir).exit_code,
+      0);
   unsigned seed = 1;
   for (const auto& entry : std::filesystem::directory_iterator(dir))
     if (entry.path().extension() == ".csv") JitterTimes(entry.path().string(), seed++);
@@ -107,8 +112,9 @@ TEST(TimingCli, EveryCommandThatReadsTrialsTakesTheTolerance) {
   EXPECT_EQ(inspect.exit_code, 0) << inspect.out << inspect.err;
   EXPECT_TRUE(Has(inspect.out, "host-stamped timestamps")) << inspect.out;
   EXPECT_TRUE(Has(inspect.out, "  timing: nominal ")) << inspect.out;
-  const auto reference = RunShct("dp-reference --quiet --rig=" + dir + "/dp.yaml --trial=" +
-                                 dir + "/dp_verify.csv --out=" + out + "/R.csv");
+  const auto reference =
+      RunShct("dp-reference --quiet --rig=" + dir + "/dp.yaml --trial=" + dir +
+              "/dp_verify.csv --out=" + out + "/R.csv");
   EXPECT_EQ(reference.exit_code, 0) << reference.err;
   const auto verify = RunShct("verify --quiet --measured=" + dir +
                               "/dp_verify_truth.csv --reference=" + dir +
@@ -123,10 +129,10 @@ TEST(TimingCli, EveryCommandThatReadsTrialsTakesTheTolerance) {
       "calibrate-mp" + s + " --positions=" + truth + " --out=" + out + "/A_mp.json",
       "calibrate-dp" + s + " --out=" + out + "/A_dp.json",
       "calibrate-gyro" + s + " --out=" + out + "/G.json",
-      "kinematics --calibration=" + truth + " --rest=" + dir + "/rest.csv --trial=" + dir +
-          "/dp_verify.csv --out=" + out + "/K.csv",
-      "dp-reference --rig=" + dir + "/dp.yaml --trial=" + dir + "/dp_verify.csv --out=" +
-          out + "/R2.csv",
+      "kinematics --calibration=" + truth + " --rest=" + dir +
+          "/rest.csv --trial=" + dir + "/dp_verify.csv --out=" + out + "/K.csv",
+      "dp-reference --rig=" + dir + "/dp.yaml --trial=" + dir +
+          "/dp_verify.csv --out=" + out + "/R2.csv",
       "verify --measured=" + dir + "/dp_verify_truth.csv --reference=" + out +
           "/R.csv --out=" + out + "/rmse2.json",
       "refine" + s + " --init=" + truth + " --out=" + out + "/refined.json",
@@ -142,12 +148,13 @@ TEST(TimingCli, EveryCommandThatReadsTrialsTakesTheTolerance) {
 }
 
 TEST(TimingCli, HelpOfEveryCommandThatReadsTrialsListsTheFlag) {
-  for (const char* c : {"calibrate-so", "calibrate-mp", "calibrate-dp", "calibrate-gyro",
-                        "kinematics", "dp-reference", "verify", "refine", "report",
-                        "inspect"}) {
+  for (const char* c :
+       {"calibrate-so", "calibrate-mp", "calibrate-dp", "calibrate-gyro", "kinematics",
+        "dp-reference", "verify", "refine", "report", "inspect"}) {
     const auto r = RunShct(std::string(c) + " --help");
     EXPECT_TRUE(Has(r.out, "--max_time_jitter (largest deviation of a trial's timestamp"))
-        << c << "\n" << r.out;
+        << c << "\n"
+        << r.out;
     EXPECT_TRUE(Has(r.out, "default: 0.25")) << c;
   }
 }

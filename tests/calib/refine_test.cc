@@ -126,18 +126,18 @@ TEST(Refine, ModelsFitNoiseFreeDataAtTheTruth) {
 
 TEST(RefineBinning, AutomaticBinKeepsTwentySamplesPerFilterCutoff) {
   const LowPassOptions rig{4, 10.0}, so{4, 2.0}, none{0, 0.0};
-  EXPECT_EQ(AutoBinFrames(1000.0, rig), 5);  // 200 Hz = 20 × 10 Hz
-  EXPECT_EQ(AutoBinFrames(200.0, so), 5);    // 40 Hz = 20 × 2 Hz
+  EXPECT_EQ(AutoBinFrames(1000.0, rig), 5);                     // 200 Hz = 20 × 10 Hz
+  EXPECT_EQ(AutoBinFrames(200.0, so), 5);                       // 40 Hz = 20 × 2 Hz
   EXPECT_EQ(AutoBinFrames(1000.0, LowPassOptions{4, 7.0}), 7);  // floor(1000 / 140)
-  EXPECT_EQ(AutoBinFrames(100.0, rig), 1);   // never below one frame
+  EXPECT_EQ(AutoBinFrames(100.0, rig), 1);                      // never below one frame
   EXPECT_EQ(AutoBinFrames(1000.0, none), 1);  // unfiltered: content up to Nyquist
 }
 
 TEST(RefineBinning, BinsNeverStraddleAGapAndDropEachRunsRemainder) {
   // Runs 0–6 (7 frames), 10–12 (3), 20–27 (8): bins of 3 → [0,3) [3,6) | [7,10) |
   // [10,13) [13,16) in entry indices (the remainders 6, and 26–27 dropped).
-  const std::vector<size_t> source = {0,  1,  2,  3,  4,  5,  6,  10, 11, 12,
-                                      20, 21, 22, 23, 24, 25, 26, 27};
+  const std::vector<size_t> source = {0,  1,  2,  3,  4,  5,  6,  10, 11,
+                                      12, 20, 21, 22, 23, 24, 25, 26, 27};
   const std::vector<std::pair<size_t, size_t>> expected = {
       {0, 3}, {3, 6}, {7, 10}, {10, 13}, {13, 16}};
   EXPECT_EQ(BinRanges(source, 3), expected);
@@ -253,7 +253,8 @@ TEST(Refine, MatchedGyroTransferRemovesTheSensitivityBias) {
 // reported σ differ by the sampling error of the two σ estimates of the 1 s rest trial
 // (1000 samples vs 200 bin means: ≈ 5 % rms on the ratio), bound at 15 %.
 TEST(Refine, BinnedAndUnbinnedSolutionsAgreeWithinAFractionOfSigma) {
-  StatusOr<SimulatedSession> s = SimulateSession(ShortCampaign(kScale, 38), "refine_bins");
+  StatusOr<SimulatedSession> s =
+      SimulateSession(ShortCampaign(kScale, 38), "refine_bins");
   ASSERT_TRUE(s.ok()) << s.status().message();
   RefineOptions unbinned;
   unbinned.bin_frames = 1;

@@ -1,9 +1,9 @@
 #include "estimators/linear_least_squares.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <random>
-
-#include <gtest/gtest.h>
 
 namespace shct {
 namespace {
@@ -28,7 +28,8 @@ TEST(LinearLeastSquares, RecoversExactSolutionOfConsistentSystem) {
   ASSERT_TRUE(ls.ok()) << ls.status().message();
   const LinearFit fit = ls->Solve(A * x_true);
   // Noise-free: only round-off, ~1e-15·κ relative to the size of the parameters that
-  // share a column scale (|Sn| for the three Sn, O for O); κ of the scaled design is O(1).
+  // share a column scale (|Sn| for the three Sn, O for O); κ of the scaled design is
+  // O(1).
   const double sn = x_true.head<3>().norm();
   for (int j = 0; j < 3; ++j) EXPECT_NEAR(fit.x[j], x_true[j], 1e-12 * sn);
   EXPECT_NEAR(fit.x[3], x_true[3], 1e-12 * x_true[3]);

@@ -46,8 +46,8 @@ TEST(NormalMatrix, IsTheDesignsGramMatrixInTheOrderOfTheBlocksGiven) {
   P(0, 3) = P(1, 0) = P(2, 1) = P(3, 2) = 1.0;
   EXPECT_LT((H - P * A.transpose() * A * P.transpose()).norm(), 1e-10);
   // A subset of the residuals: only their rows.
-  ASSERT_TRUE(NormalMatrix(&problem, {x, &y}, {ids.begin(), ids.begin() + 10}, false, 1,
-                           &H));
+  ASSERT_TRUE(
+      NormalMatrix(&problem, {x, &y}, {ids.begin(), ids.begin() + 10}, false, 1, &H));
   const Eigen::MatrixXd A10 = A.topRows(10);
   EXPECT_LT((H - A10.transpose() * A10).norm(), 1e-12 * (A10.transpose() * A10).norm());
 }

@@ -62,7 +62,8 @@ TEST(KinematicsCsvSigmaTest, WritesAfterSaturatedAndReadsBack) {
   StatusOr<KinematicsSeries> k = ReadKinematicsCsv(path, kInf, &saturated, &back);
   ASSERT_TRUE(k.ok()) << k.status().message();
   ASSERT_EQ(back.size(), 2u);
-  for (int i = 0; i < 9; ++i) EXPECT_DOUBLE_EQ(KinematicsComponent(back[1], i), sigma[i]) << i;
+  for (int i = 0; i < 9; ++i)
+    EXPECT_DOUBLE_EQ(KinematicsComponent(back[1], i), sigma[i]) << i;
   EXPECT_EQ(saturated, (std::vector<int>{0, 2}));
   std::remove(path.c_str());
 }

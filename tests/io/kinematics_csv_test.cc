@@ -90,9 +90,9 @@ TEST(KinematicsCsvTest, RoundTripIsBitExact) {
 TEST(KinematicsCsvTest, FixedFormatWritesTheStatedDecimals) {
   KinematicsSeries s(2);
   s[0].t = 0.001;
-  s[0].wdot = {-1.2345678, 0.00004, 30};           // 1e-4 rad/s²: rounds to −1.2346, 0
-  s[0].a = {-12345.6789012, 9810, 0.5};            // 1e-3 mm/s²
-  s[0].w = {1.25e-5, -3.00000000004, 2.5};         // 1e-7 rad/s
+  s[0].wdot = {-1.2345678, 0.00004, 30};    // 1e-4 rad/s²: rounds to −1.2346, 0
+  s[0].a = {-12345.6789012, 9810, 0.5};     // 1e-3 mm/s²
+  s[0].w = {1.25e-5, -3.00000000004, 2.5};  // 1e-7 rad/s
   s[1].t = 0.002;
   const std::string path = TestPath();
   KinematicsCsvWriter writer;
@@ -116,7 +116,8 @@ TEST(KinematicsCsvTest, FixedFormatReadsBackWithinHalfTheLastDecimal) {
   ASSERT_TRUE(back.ok()) << back.status().message();
   ASSERT_EQ(back->size(), s.size());
   for (size_t k = 0; k < s.size(); ++k) {
-    // Half a unit of the last decimal, plus the double's own rounding of the scaled value.
+    // Half a unit of the last decimal, plus the double's own rounding of the scaled
+    // value.
     EXPECT_NEAR((*back)[k].t, s[k].t, 0.5e-7 + 1e-15);
     EXPECT_LE(((*back)[k].wdot - s[k].wdot).cwiseAbs().maxCoeff(), 0.5e-4 + 1e-10);
     EXPECT_LE(((*back)[k].a - s[k].a).cwiseAbs().maxCoeff(), 0.5e-3 + 1e-9);
@@ -248,7 +249,8 @@ TEST(KinematicsCsvTest, SaturatedColumnIsWrittenAfterTheSpecColumnsAndReadBack) 
             "0,0,0,0,0,0,0,0,0,0,0\n"
             "0.001,0,0,0,1.5,0,0,0,0,0,3\n");
   std::vector<int> saturated;
-  StatusOr<KinematicsSeries> back = ReadKinematicsCsv(path, std::numeric_limits<double>::infinity(), &saturated);
+  StatusOr<KinematicsSeries> back =
+      ReadKinematicsCsv(path, std::numeric_limits<double>::infinity(), &saturated);
   ASSERT_TRUE(back.ok()) << back.status().message();
   EXPECT_EQ(back->size(), 2u);
   EXPECT_EQ(saturated, (std::vector<int>{0, 3}));
@@ -258,7 +260,8 @@ TEST(KinematicsCsvTest, SaturatedColumnIsWrittenAfterTheSpecColumnsAndReadBack) 
       "t,wdot_x,wdot_y,wdot_z,a_x,a_y,a_z,w_x,w_y,w_z\n0,0,0,0,0,0,0,0,0,0\n"
       "1,0,0,0,0,0,0,0,0,0\n");
   saturated = {7};
-  ASSERT_TRUE(ReadKinematicsCsv(old, std::numeric_limits<double>::infinity(), &saturated).ok());
+  ASSERT_TRUE(
+      ReadKinematicsCsv(old, std::numeric_limits<double>::infinity(), &saturated).ok());
   EXPECT_TRUE(saturated.empty());
   // Without the option the writer's output is the SPEC's ten columns (dp-reference).
   ASSERT_TRUE(WriteKinematicsCsv(path, *back).ok());
@@ -272,7 +275,8 @@ TEST(KinematicsCsvTest, SaturatedMustBeACount) {
       "t,wdot_x,wdot_y,wdot_z,a_x,a_y,a_z,w_x,w_y,w_z,saturated\n"
       "0,0,0,0,0,0,0,0,0,0,0\n1,0,0,0,0,0,0,0,0,0,1.5\n");
   std::vector<int> saturated;
-  StatusOr<KinematicsSeries> k = ReadKinematicsCsv(path, std::numeric_limits<double>::infinity(), &saturated);
+  StatusOr<KinematicsSeries> k =
+      ReadKinematicsCsv(path, std::numeric_limits<double>::infinity(), &saturated);
   ASSERT_FALSE(k.ok());
   EXPECT_EQ(k.status().message(),
             path +
@@ -280,7 +284,6 @@ TEST(KinematicsCsvTest, SaturatedMustBeACount) {
                 ">= 0)");
   std::remove(path.c_str());
 }
-
 
 TEST(KinematicsCsvTest, SigmaColumnsAreReadWhenAllNineArePresent) {
   constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -321,9 +324,10 @@ TEST(KinematicsCsvTest, SigmaColumnsAreReadWhenAllNineArePresent) {
                                          "1,0,0,0,0,0,0,0,0,0,0,1,2,3,4,-5,6,7,8,9\n");
   k = ReadKinematicsCsv(negative, kInf, nullptr, &sigma);
   ASSERT_FALSE(k.ok());
-  EXPECT_EQ(k.status().message(),
-            negative +
-                ": frame 1: sigma_a_y = -5, expected a standard deviation (finite, >= 0)");
+  EXPECT_EQ(
+      k.status().message(),
+      negative +
+          ": frame 1: sigma_a_y = -5, expected a standard deviation (finite, >= 0)");
   std::remove(path.c_str());
 }
 

@@ -402,7 +402,8 @@ TEST(TrialCsvTest, DuplicatedColumnName) {
 TEST(TrialCsvTest, ControlCharactersInMessagesAreMasked) {
   // Messages stay on one line: a '\r' inside a field is shown as '?'.
   const Result r = ReadAllWays("t,a\rb,a\rb\n0,1,2\n1,1,2\n");
-  EXPECT_EQ(r.message(), r.path + ":1:7: duplicated column name 'a?b' (first as field 2)");
+  EXPECT_EQ(r.message(),
+            r.path + ":1:7: duplicated column name 'a?b' (first as field 2)");
   const Result v = ReadAllWays("t,acc_1\n0,1\n1,x\ry\n");
   EXPECT_EQ(v.message(),
             v.path + ":3:3: expected a number in column 'acc_1' (field 2), found 'x?y'");

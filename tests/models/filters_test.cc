@@ -1,11 +1,11 @@
 #include "models/filters.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <complex>
 #include <random>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "core/units.h"
 
