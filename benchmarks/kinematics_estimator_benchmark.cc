@@ -136,11 +136,12 @@ KinematicsSeries Run(const KinematicsEstimator& est, const Trial& trial) {
   for (const auto& ch : ac) a.push_back(trial.Column(ch).data());
   for (const auto& ch : gc) g.push_back(trial.Column(ch).data());
   std::vector<double> va(ac.size()), vg(gc.size());
+  KinematicsWorkspace ws;
   KinematicsSeries out(trial.frames());
   for (size_t f = 0; f < trial.frames(); ++f) {
     for (size_t i = 0; i < a.size(); ++i) va[i] = a[i][f];
     for (size_t j = 0; j < g.size(); ++j) vg[j] = g[j][f];
-    out[f] = est.Apply(trial.Column("t")[f], va.data(), vg.data());
+    out[f] = est.Apply(trial.Column("t")[f], va.data(), vg.data(), &ws);
   }
   return out;
 }

@@ -321,6 +321,7 @@ Status ComputeKinematicsFile(const Calibration& c,
            "a common 1 mV is assumed for it in the σ columns"});
     }
   }
+  KinematicsWorkspace workspace;
   KinematicsLinearisation lin;
   KinematicsVector sigma = KinematicsVector::Zero();
 
@@ -348,8 +349,8 @@ Status ComputeKinematicsFile(const Calibration& c,
         writer.Append(kin->Apply(t[f], acc.data(), gyro.data()), saturated);
         continue;
       }
-      KinematicsSample s =
-          estimator->Apply(t[f], acc.data(), gyro.data(), output.sigma ? &lin : nullptr);
+      KinematicsSample s = estimator->Apply(t[f], acc.data(), gyro.data(), &workspace,
+                                            output.sigma ? &lin : nullptr);
       if (output.sigma) sigma = estimator->Sigma(s, lin, output.point_mm);
       if (output.point_mm) s = MoveToPoint(s, *output.point_mm);
       writer.Append(s, saturated, output.sigma ? sigma.data() : nullptr);

@@ -367,12 +367,6 @@ StatusOr<KinematicsEstimator> KinematicsEstimator::Create(
   e.pinv_l_.block(3, 0, 3, n) = P.bottomRows<3>();
   e.pinv_l_.block(6, n, 3, ng) = e.pinv_.G();
 
-  e.ya_.resize(n);
-  e.yg_.resize(ng);
-  e.h_.resize(n);
-  e.r_scratch_.resize(n);
-  e.D_.resize(n, 3);
-  e.QD_.resize(n, 3);
   return e;
 }
 
@@ -392,28 +386,33 @@ void KinematicsEstimator::Model(const Eigen::Vector3d& w,
 KinematicsSample KinematicsEstimator::Apply(double t,
                                             const double* acc_v,
                                             const double* gyro_v,
+                                            KinematicsWorkspace* ws,
                                             KinematicsLinearisation* lin) const {
   if (method_ == KinematicsMethod::kPinv) {
     if (lin != nullptr) lin->L = pinv_l_;
     return pinv_.Apply(t, acc_v, gyro_v);
   }
+  CHECK(ws != nullptr) << "KinematicsEstimator::Apply: no workspace";
   const Eigen::Index n = s_.size(), ng = sg_.size();
+  // Sized once per workspace; a no-op for one carried from frame to frame.
+  ws->h.resize(n);
+  ws->D.resize(n, 3);
   const Eigen::Map<const Eigen::VectorXd> v(acc_v, n), vg(gyro_v, ng);
-  ya_ = v - pinv_.accelerometer_offsets();
-  yg_ = vg - pinv_.gyroscope_offsets();
-  const Eigen::VectorXd& yg = yg_;
+  ws->ya = v - pinv_.accelerometer_offsets();
+  ws->yg = vg - pinv_.gyroscope_offsets();
+  const Eigen::VectorXd& yg = ws->yg;
   Eigen::Vector3d w = gyro_ls_ * yg;  // ω⁽⁰⁾: the gyros alone
   for (int k = 0; k < steps_; ++k) {
-    Model(w, &h_, &D_);
-    r_scratch_ = ya_ - h_;
-    QD_.noalias() = Q_ * D_;
-    const Eigen::Matrix3d normal = D_.transpose() * QD_ + gt_w_g_;
-    const Eigen::Vector3d rhs = QD_.transpose() * r_scratch_ + gt_w_ * yg - gt_w_g_ * w;
+    Model(w, &ws->h, &ws->D);
+    ws->r = ws->ya - ws->h;
+    ws->QD.noalias() = Q_ * ws->D;
+    const Eigen::Matrix3d normal = ws->D.transpose() * ws->QD + gt_w_g_;
+    const Eigen::Vector3d rhs = ws->QD.transpose() * ws->r + gt_w_ * yg - gt_w_g_ * w;
     w += normal.ldlt().solve(rhs);
   }
-  Model(w, &h_, lin != nullptr ? &D_ : nullptr);
-  r_scratch_ = ya_ - h_;
-  const Eigen::Matrix<double, 6, 1> phi = B_ * r_scratch_;
+  Model(w, &ws->h, lin != nullptr ? &ws->D : nullptr);
+  ws->r = ws->ya - ws->h;
+  const Eigen::Matrix<double, 6, 1> phi = B_ * ws->r;
   KinematicsSample s;
   s.t = t;
   s.wdot = phi.head<3>();
@@ -421,12 +420,12 @@ KinematicsSample KinematicsEstimator::Apply(double t,
   s.w = w;
   if (lin != nullptr) {
     // L = I⁻¹ Jᵀ Σ⁻¹ at ω̂ (header).
-    FullJacobian(H_, D_, G_, &J_);
+    FullJacobian(H_, ws->D, G_, &ws->J);
     Eigen::VectorXd weight(n + ng);
     weight << noise_.acc_v.cwiseInverse().cwiseAbs2(),
         noise_.gyro_v.cwiseInverse().cwiseAbs2();
-    const Eigen::MatrixXd jw = J_.transpose() * weight.asDiagonal();  // 9×(N+N_g)
-    const KinematicsCovariance info = jw * J_;
+    const Eigen::MatrixXd jw = ws->J.transpose() * weight.asDiagonal();  // 9×(N+N_g)
+    const KinematicsCovariance info = jw * ws->J;
     const KinematicsVector d = info.diagonal().cwiseSqrt().cwiseInverse();
     const KinematicsCovariance scaled = d.asDiagonal() * info * d.asDiagonal();
     lin->L = d.asDiagonal() * scaled.ldlt().solve(d.asDiagonal() * jw);
@@ -553,6 +552,7 @@ KinematicsSeries KinematicsPerturbation::Run(const KinematicsEstimator& est,
   const std::vector<double>& t = trial.Column("t");
   std::normal_distribution<double> z(0.0, 1.0);
   std::vector<double> va(n), vg(ng);
+  KinematicsWorkspace ws;  // this call's own: Run may be called from many threads
   KinematicsSeries out(trial.frames());
   for (size_t f = 0; f < trial.frames(); ++f) {
     for (size_t i = 0; i < n; ++i) {
@@ -563,7 +563,7 @@ KinematicsSeries KinematicsPerturbation::Run(const KinematicsEstimator& est,
       vg[j] = gyro[j][f];
       if (rng != nullptr) vg[j] += (*extra_gyro)[j] + est.noise().gyro_v[j] * z(*rng);
     }
-    out[f] = est.Apply(t[f], va.data(), vg.data());
+    out[f] = est.Apply(t[f], va.data(), vg.data(), &ws);
     if (point_) out[f] = MoveToPoint(out[f], *point_);
   }
   return out;

@@ -72,8 +72,9 @@
 // Example usage:
 //   StatusOr<KinematicsEstimator> est = KinematicsEstimator::Create(c, rest, {0, 0, -1},
 //                                                                   KinematicsMethod::kMl);
+//   KinematicsWorkspace ws;                 // one per thread (Apply writes only here)
 //   KinematicsLinearisation lin;
-//   KinematicsSample s = est->Apply(t, acc_v, gyro_v, &lin);
+//   KinematicsSample s = est->Apply(t, acc_v, gyro_v, &ws, &lin);
 //   KinematicsVector sigma = est->Sigma(s, lin, point_mm);   // before MoveToPoint
 //   s = MoveToPoint(s, *point_mm);
 
@@ -149,6 +150,19 @@ struct KinematicsLinearisation {
   Eigen::Matrix<double, kKinematicsOutputs, Eigen::Dynamic> L;
 };
 
+// The per-frame scratch of the ML solve (residuals, h(ω), D(ω), QD, J), owned by the
+// caller: one per thread. A KinematicsEstimator is immutable after Create, so any number
+// of threads may call Apply on one estimator at the same time, each with its own
+// workspace (issue 23: the scratch used to be `mutable` members of the estimator, and
+// the impact batch's workers wrote into it at once). Default-constructed is fine: Apply
+// sizes it on first use (a no-op afterwards), so a workspace carried from frame to frame
+// allocates nothing.
+struct KinematicsWorkspace {
+  Eigen::VectorXd ya, yg, h, r;
+  Eigen::Matrix<double, Eigen::Dynamic, 3> D, QD;
+  Eigen::MatrixXd J;
+};
+
 struct KinematicsEstimatorOptions {
   KinematicsMethod method = KinematicsMethod::kPinv;
   int gauss_newton_steps = 2;         // ML only (header)
@@ -166,10 +180,12 @@ class KinematicsEstimator {
       const KinematicsEstimatorOptions& options = KinematicsEstimatorOptions());
 
   // One frame (voltages in the calibration's order). pinv: exactly
-  // HelmetKinematics::Apply. `lin` (may be null): L for Sigma.
+  // HelmetKinematics::Apply. `ws`: the caller's scratch (KinematicsWorkspace; CHECK
+  // non-null); `lin` (may be null): L for Sigma. Thread-safe: reads the estimator only.
   KinematicsSample Apply(double t,
                          const double* acc_v,
                          const double* gyro_v,
+                         KinematicsWorkspace* ws,
                          KinematicsLinearisation* lin = nullptr) const;
   // Per-axis 1-σ of the outputs of `s` (as Apply returned it, at the origin), moved to
   // `point_mm` if given: √(noise² + calibration²) (header). `lin` from the same Apply.
@@ -216,10 +232,7 @@ class KinematicsEstimator {
   Eigen::Matrix<double, 3, Eigen::Dynamic> gt_w_;     // Gᵀ Σg⁻¹
   Eigen::Matrix3d gt_w_g_;                            // Gᵀ Σg⁻¹ G
   Eigen::Matrix<double, kKinematicsOutputs, Eigen::Dynamic> pinv_l_;  // pinv's L
-  // Scratch of the per-frame ML (mutable: Apply is const; sized once).
-  mutable Eigen::VectorXd ya_, yg_, h_, r_scratch_;
-  mutable Eigen::Matrix<double, Eigen::Dynamic, 3> D_, QD_;
-  mutable Eigen::MatrixXd J_;
+  // No per-frame scratch here: it is the caller's (KinematicsWorkspace).
 };
 
 // The sample moved to point p of {H} (mm): a ← a + W p (header); ω̇, ω unchanged.

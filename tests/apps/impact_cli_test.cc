@@ -218,17 +218,31 @@ TEST_F(ImpactCli, MetricsMatchTheTruthsInInputOrder) {
   }
 }
 
+// Issue 23: the same command gives the same bytes whatever --threads (default: one per
+// core), for both estimators, with and without σ draws, run after run. Before the fix
+// `--method=ml` shared the estimator's per-frame scratch between the workers.
 TEST_F(ImpactCli, OneThreadAndAllCoresGiveTheSameFile) {
   const std::string a = *dir_ + "/one.csv", b = *dir_ + "/all.csv";
   const std::string trials =
       " --trial=" + TrialPath(0) + "," + TrialPath(1) + "," + TrialPath(0);
-  ASSERT_EQ(RunShct("impact --quiet --threads=1" + Calibrated() + trials + " --out=" + a)
+  for (const char* method : {"pinv", "ml"}) {
+    for (const char* draws : {"0", "10"}) {
+      SCOPED_TRACE(std::string(method) + ", " + draws + " draws");
+      const std::string common = std::string(" --method=") + method +
+                                 " --sigma_draws=" + draws + Calibrated() + trials;
+      ASSERT_EQ(RunShct("impact --quiet --threads=1" + common + " --out=" + a).exit_code,
+                0);
+      EXPECT_EQ(ParseCsv(ReadFile(a)).size(), 3u);
+      for (const char* threads :
+           {"", " --threads=2", " --threads=8", "", " --threads=8"}) {
+        ASSERT_EQ(
+            RunShct("impact --quiet" + std::string(threads) + common + " --out=" + b)
                 .exit_code,
             0);
-  ASSERT_EQ(RunShct("impact --quiet" + Calibrated() + trials + " --out=" + b).exit_code,
-            0);
-  EXPECT_EQ(ReadFile(a), ReadFile(b));
-  EXPECT_EQ(ParseCsv(ReadFile(a)).size(), 3u);
+        EXPECT_EQ(ReadFile(a), ReadFile(b)) << "--threads" << threads;
+      }
+    }
+  }
 }
 
 // With --calibration the σ is drawn by default: truth.json has no covariance, so the

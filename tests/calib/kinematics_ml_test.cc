@@ -110,10 +110,11 @@ double NegLogLikelihood(const Calibration& c,
 TEST(KinematicsMlTest, NoiseFreeRecoversImpactMotionExactly) {
   for (KinematicsMethod method : {KinematicsMethod::kPinv, KinematicsMethod::kMl}) {
     const KinematicsEstimator est = Make(method);
+    KinematicsWorkspace ws;
     const Motion m = Impact();
     std::vector<double> acc, gyro;
     Voltages(Helmet(), m, &acc, &gyro);
-    const KinematicsSample s = est.Apply(0.5, acc.data(), gyro.data());
+    const KinematicsSample s = est.Apply(0.5, acc.data(), gyro.data(), &ws);
     // Round-off only: ~1e-16 of the 2.5 V voltages over signals ≥ 1e-2 V, times the
     // conditioning (~10) — 1e-9 relative is far above it.
     EXPECT_LT((s.wdot - m.wdot).norm(), 1e-9 * m.wdot.norm() + 1e-9 * m.a.norm() / 100)
@@ -133,6 +134,7 @@ TEST(KinematicsMlTest, MlEstimateMinimisesTheLikelihood) {
   const KinematicsEstimator ml = Make(KinematicsMethod::kMl);
   const KinematicsEstimator gyro_only = Make(KinematicsMethod::kMl, 0);
   const KinematicsEstimator pinv = Make(KinematicsMethod::kPinv);
+  KinematicsWorkspace ws;
   const Motion m = Impact();
   StatusOr<KinematicsCovariance> crb = KinematicsCrb(c, noise, m.w);
   ASSERT_TRUE(crb.ok()) << crb.status().message();
@@ -145,7 +147,7 @@ TEST(KinematicsMlTest, MlEstimateMinimisesTheLikelihood) {
     Voltages(c, m, &acc, &gyro);
     for (size_t i = 0; i < acc.size(); ++i) acc[i] += noise.acc_v[i] * z(rng);
     for (size_t j = 0; j < gyro.size(); ++j) gyro[j] += noise.gyro_v[j] * z(rng);
-    const KinematicsVector x = ToVector(ml.Apply(0, acc.data(), gyro.data()));
+    const KinematicsVector x = ToVector(ml.Apply(0, acc.data(), gyro.data(), &ws));
     const double l = NegLogLikelihood(c, noise, acc, gyro, x);
     for (int k = 0; k < kKinematicsOutputs; ++k) {
       for (double sign : {-1.0, 1.0}) {
@@ -161,10 +163,11 @@ TEST(KinematicsMlTest, MlEstimateMinimisesTheLikelihood) {
     xt << truth.wdot, truth.a, truth.w;
     EXPECT_LE(l, NegLogLikelihood(c, noise, acc, gyro, xt) + 1e-9);
     EXPECT_LE(l, NegLogLikelihood(c, noise, acc, gyro,
-                                  ToVector(pinv.Apply(0, acc.data(), gyro.data()))) +
+                                  ToVector(pinv.Apply(0, acc.data(), gyro.data(), &ws))) +
                      1e-9);
     // The gyro-only estimate (φ optimal for the gyros' ω) is less likely.
-    const KinematicsVector x0 = ToVector(gyro_only.Apply(0, acc.data(), gyro.data()));
+    const KinematicsVector x0 =
+        ToVector(gyro_only.Apply(0, acc.data(), gyro.data(), &ws));
     if (NegLogLikelihood(c, noise, acc, gyro, x0) > l + 1e-3) ++gyro_only_not_minimal;
   }
   // The gyro-only ω is measurably not the likelihood's minimum at impact speeds.
@@ -206,6 +209,7 @@ TEST(KinematicsMlTest, MlReachesTheCramerRaoBoundAndPinvDoesNot) {
   // √(2/4000)) of the true one; 10 % is 4.5σ.
   const KinematicsEstimator ml = Make(KinematicsMethod::kMl);
   const KinematicsEstimator pinv = Make(KinematicsMethod::kPinv);
+  KinematicsWorkspace ws;
   std::mt19937_64 rng(5);
   std::normal_distribution<double> z(0.0, 1.0);
   const int draws = 4000;
@@ -216,8 +220,8 @@ TEST(KinematicsMlTest, MlReachesTheCramerRaoBoundAndPinvDoesNot) {
     std::vector<double> acc = acc0, gyro = gyro0;
     for (size_t i = 0; i < n; ++i) acc[i] += noise.acc_v[i] * z(rng);
     for (size_t j = 0; j < ng; ++j) gyro[j] += noise.gyro_v[j] * z(rng);
-    ml_ss += (ToVector(ml.Apply(0, acc.data(), gyro.data())) - x0).cwiseAbs2();
-    pinv_ss += (ToVector(pinv.Apply(0, acc.data(), gyro.data())) - x0).cwiseAbs2();
+    ml_ss += (ToVector(ml.Apply(0, acc.data(), gyro.data(), &ws)) - x0).cwiseAbs2();
+    pinv_ss += (ToVector(pinv.Apply(0, acc.data(), gyro.data(), &ws)) - x0).cwiseAbs2();
   }
   const KinematicsVector ml_var = ml_ss / draws, pinv_var = pinv_ss / draws;
   for (int k = 0; k < kKinematicsOutputs; ++k) {
@@ -243,6 +247,7 @@ TEST(KinematicsMlTest, TwoGaussNewtonStepsAreConverged) {
   const KinematicsEstimator two = Make(KinematicsMethod::kMl, 2);
   const KinematicsEstimator many = Make(KinematicsMethod::kMl, 10);
   const KinematicsEstimator none = Make(KinematicsMethod::kMl, 0);
+  KinematicsWorkspace ws;
   const Motion m = Impact();
   StatusOr<KinematicsCovariance> crb = KinematicsCrb(c, noise, m.w);
   ASSERT_TRUE(crb.ok());
@@ -255,13 +260,14 @@ TEST(KinematicsMlTest, TwoGaussNewtonStepsAreConverged) {
     Voltages(c, m, &acc, &gyro);
     for (size_t i = 0; i < acc.size(); ++i) acc[i] += noise.acc_v[i] * z(rng);
     for (size_t j = 0; j < gyro.size(); ++j) gyro[j] += noise.gyro_v[j] * z(rng);
-    const KinematicsVector x = ToVector(many.Apply(0, acc.data(), gyro.data()));
-    worst_two = std::max(worst_two, (ToVector(two.Apply(0, acc.data(), gyro.data())) - x)
-                                        .cwiseQuotient(sd)
-                                        .cwiseAbs()
-                                        .maxCoeff());
+    const KinematicsVector x = ToVector(many.Apply(0, acc.data(), gyro.data(), &ws));
+    worst_two =
+        std::max(worst_two, (ToVector(two.Apply(0, acc.data(), gyro.data(), &ws)) - x)
+                                .cwiseQuotient(sd)
+                                .cwiseAbs()
+                                .maxCoeff());
     worst_none =
-        std::max(worst_none, (ToVector(none.Apply(0, acc.data(), gyro.data())) - x)
+        std::max(worst_none, (ToVector(none.Apply(0, acc.data(), gyro.data(), &ws)) - x)
                                  .cwiseQuotient(sd)
                                  .cwiseAbs()
                                  .maxCoeff());
@@ -278,8 +284,9 @@ TEST(KinematicsMlTest, NoiseCovarianceOfMlIsTheCrb) {
   const Motion m = Impact();
   std::vector<double> acc, gyro;
   Voltages(Helmet(), m, &acc, &gyro);
+  KinematicsWorkspace ws;
   KinematicsLinearisation lin;
-  const KinematicsSample s = ml.Apply(0, acc.data(), gyro.data(), &lin);
+  const KinematicsSample s = ml.Apply(0, acc.data(), gyro.data(), &ws, &lin);
   StatusOr<KinematicsCovariance> crb = KinematicsCrb(Helmet(), ml.noise(), s.w);
   ASSERT_TRUE(crb.ok());
   const KinematicsCovariance cov = ml.NoiseCovariance(lin);

@@ -165,13 +165,14 @@ void RunSeries(const KinematicsEstimator& est,
   const auto& ac = est.pinv().accelerometer_channels();
   const auto& gc = est.pinv().gyroscope_channels();
   std::vector<double> va(ac.size()), vg(gc.size());
+  KinematicsWorkspace ws;
   KinematicsLinearisation lin;
   x->clear();
   var->clear();
   for (size_t f = 0; f < trial.frames(); ++f) {
     for (size_t i = 0; i < ac.size(); ++i) va[i] = trial.Column(ac[i])[f];
     for (size_t j = 0; j < gc.size(); ++j) vg[j] = trial.Column(gc[j])[f];
-    KinematicsSample s = est.Apply(trial.Column("t")[f], va.data(), vg.data(), &lin);
+    KinematicsSample s = est.Apply(trial.Column("t")[f], va.data(), vg.data(), &ws, &lin);
     var->push_back(est.Sigma(s, lin, point).cwiseAbs2());
     if (point) s = MoveToPoint(s, *point);
     x->push_back(ToVector(s));
