@@ -173,11 +173,12 @@ const std::vector<Command>& Commands() {
        "their corrections and σ are in the provenance (\"rig_parameters\"). The "
        "helmet frame is fixed by the mounts, the cross and the rest attitude: a "
        "combination the trials cannot see (e.g. every mount rotated together with "
-       "every axis, without SO trials) is reported UNOBSERVABLE and held.",
+       "every axis, without SO trials) is reported UNOBSERVABLE and held. Ceres runs on "
+       "all cores (--threads); the result does not depend on their number.",
        {"session", "init", "out", "loss", "loss_scale_sigma", "refine_encoder_zeros",
         "refine_mount_rotation", "refine_mount_origin", "refine_dp_slider",
         "rig_max_passes", "bin_frames", "max_time_jitter", "exclude_channels",
-        "rest_max_noise_ratio", "quiet"},
+        "rest_max_noise_ratio", "threads", "quiet"},
        RunRefine,
        true},
       {"report",

@@ -239,8 +239,9 @@ DEFINE_int32(sigma_draws,
              "channel noise from the rest trial");
 DEFINE_int32(threads,
              0,
-             "impact: trials processed at once (0 = one per core, "
-             "std::thread::hardware_concurrency)");
+             "impact: trials processed at once; refine: Ceres' threads for the "
+             "covariance's Jacobians (the solve runs on one) (0 = one per core, "
+             "std::thread::hardware_concurrency). The outputs do not depend on it");
 
 // report
 DEFINE_string(nominal,

@@ -21,6 +21,10 @@ enum class RobustLoss { kHuber, kCauchy, kNone };
 const char* RobustLossName(RobustLoss loss);  // "huber", "cauchy", "none"
 bool ParseRobustLoss(const std::string& name, RobustLoss* loss);
 
+// Ceres' threads in the solve: one, so that the result does not depend on the thread
+// count (calib/refine_problem.cc SolveRefineProblem says why).
+constexpr int kRefineSolverThreads = 1;
+
 struct RefineOptions {
   RobustLoss loss = RobustLoss::kHuber;
   // Scale a of the loss, in units of the channel's σ. Huber at 3σ costs ~1 % of
@@ -53,6 +57,8 @@ struct RefineOptions {
   double min_sigma_v = 1e-6;
   // Solver.
   int max_iterations = 50;
+  // Threads of the covariance's Jacobian evaluations (the solve runs on
+  // kRefineSolverThreads); the result does not depend on it.
   int num_threads = 2;
   double function_tolerance = 1e-10;
   double parameter_tolerance = 1e-10;

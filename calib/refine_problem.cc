@@ -131,7 +131,16 @@ Status SolveRefineProblem(const RefineOptions& options,
                           ceres::Solver::Summary* summary) {
   ceres::Solver::Options so;
   so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
-  so.num_threads = options.num_threads;
+  // One thread, whatever options.num_threads (issue 23): Ceres 2.1 sums the cost and
+  // the gradient of the residual blocks per evaluation thread, so their last bits depend
+  // on how many threads there are and on how the blocks fell to them. The step's
+  // acceptance and the termination read that sum (cost_change / cost is the difference
+  // of two nearly equal numbers), so a last-bit difference may change the iterations
+  // and every number after them. Measured on the default campaign: the solve takes the
+  // same 0.15 s on 1 thread as on 2 (1 and 3 sessions), the Jacobians being cheap
+  // beside the factorisation. The covariance's Jacobians still use num_threads: each
+  // block writes its own rows and our sums run in row order (estimators/normal_matrix).
+  so.num_threads = kRefineSolverThreads;
   so.max_num_iterations = options.max_iterations;
   so.function_tolerance = options.function_tolerance;
   so.parameter_tolerance = options.parameter_tolerance;

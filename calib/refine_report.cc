@@ -59,7 +59,7 @@ void AddRefineProvenance(const RefineData& data,
                          {"downweighted", st.downweighted}});
   x["residuals_per_trial"] = per_trial;
   x["solver"] = {{"linear_solver", "SPARSE_NORMAL_CHOLESKY"},
-                 {"num_threads", options.num_threads},
+                 {"num_threads", kRefineSolverThreads},
                  {"iterations", result->iterations},
                  {"initial_cost", result->initial_cost},
                  {"final_cost", result->final_cost},

@@ -2,6 +2,9 @@
 
 #include <ceres/crs_matrix.h>
 
+#include <algorithm>
+#include <thread>
+
 namespace shct {
 
 bool NormalMatrix(ceres::Problem* problem,
@@ -14,7 +17,10 @@ bool NormalMatrix(ceres::Problem* problem,
   eo.parameter_blocks = parameter_blocks;
   eo.residual_blocks = residual_blocks;
   eo.apply_loss_function = apply_loss;
-  eo.num_threads = num_threads;
+  // At most one per core: Ceres bounds the count itself, with a warning on stderr.
+  eo.num_threads =
+      std::clamp(num_threads, 1,
+                 static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
   ceres::CRSMatrix J;
   if (!problem->Evaluate(eo, nullptr, nullptr, nullptr, &J)) return false;
   *JtJ = Eigen::MatrixXd::Zero(J.num_cols, J.num_cols);
