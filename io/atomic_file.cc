@@ -249,9 +249,12 @@ AtomicOutputFile::~AtomicOutputFile() { Abandon(); }
 
 std::ostream& AtomicOutputFile::stream() {
   if (out_ == nullptr) {  // before Open, or after it failed: a stream that fails
-    static std::ofstream kClosed;
-    kClosed.setstate(std::ios::badbit);
-    return kClosed;
+    // One per thread: setstate writes the stream's state, and outputs are opened from
+    // the impact batch's workers too (issue 23's audit: a static shared by all threads
+    // was a data race).
+    thread_local std::ofstream closed;
+    closed.setstate(std::ios::badbit);
+    return closed;
   }
   return *out_;
 }

@@ -357,5 +357,22 @@ TEST(Report, TrialsWithoutGyroColumnsAndRepeatedTrials) {
   std::filesystem::remove_all(dir);
 }
 
+// Issue 23: the report's numbers are one function of its inputs — built three times,
+// the data are the same to the byte (the report runs on one thread; nothing in it may
+// depend on the heap, the clock or a thread's schedule).
+TEST_F(ReportOnCampaign, TheSameInputsGiveTheSameNumbers) {
+  std::string first;
+  for (int k = 0; k < 3; ++k) {
+    StatusOr<Json> data =
+        BuildReportData(Inputs(*dir_ + "/truth.json"), ReportOptions(), nullptr);
+    ASSERT_TRUE(data.ok()) << data.status().message();
+    const std::string text = data->dump();
+    if (k == 0)
+      first = text;
+    else
+      EXPECT_TRUE(text == first) << "build " << k << " differs";
+  }
+}
+
 }  // namespace
 }  // namespace shct
