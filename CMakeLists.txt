@@ -13,6 +13,9 @@ endif()
 option(SHCT_BUILD_TESTS "Build the unit tests" ON)
 option(SHCT_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(SHCT_BUILD_FUZZERS "Build libFuzzer targets (needs clang)" OFF)
+option(SHCT_SANITIZE_THREAD
+       "ThreadSanitizer build of the libraries and the concurrency tests (scripts/tsan.sh)"
+       OFF)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 
@@ -27,6 +30,19 @@ if(SHCT_BUILD_FUZZERS)
   add_compile_options(-fsanitize=fuzzer-no-link,address,undefined
                       -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g)
   add_link_options(-fsanitize=address,undefined)
+endif()
+
+if(SHCT_SANITIZE_THREAD)
+  # ThreadSanitizer (scripts/tsan.sh): every library and the concurrency tests are
+  # instrumented, so a race between two of our threads — or between Ceres' evaluation
+  # threads inside our cost functions — is reported and fails the test. Ceres, glog and
+  # GoogleTest themselves are Debian's, not instrumented: their pthread locks are still
+  # seen through TSan's interceptors.
+  if(SHCT_BUILD_FUZZERS)
+    message(FATAL_ERROR "SHCT_SANITIZE_THREAD and SHCT_BUILD_FUZZERS: one sanitizer a build")
+  endif()
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
@@ -175,6 +191,23 @@ if(SHCT_BUILD_TESTS)
   # a git checkout, fails without clang-format, which scripts/setup.sh --test installs).
   add_test(NAME clang_format COMMAND bash ${CMAKE_SOURCE_DIR}/scripts/format_check.sh)
   set_tests_properties(clang_format PROPERTIES TIMEOUT 120 SKIP_RETURN_CODE 77)
+endif()
+
+if(SHCT_SANITIZE_THREAD)
+  # The concurrency tests, one program: every tests/<room>/*_threads_test.cc (a test of
+  # objects that threads share: the impact batch, the kinematics estimator, refine's
+  # Ceres evaluation), built and run with ThreadSanitizer by scripts/tsan.sh, which
+  # the README's test command calls. The ordinary build runs them too (their room's
+  # test program), without the sanitizer.
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  file(GLOB tsan_srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/*/*_threads_test.cc)
+  add_executable(test_threads ${tsan_srcs} ${CMAKE_SOURCE_DIR}/tests/calib/rig_campaign.cc)
+  target_link_libraries(test_threads PRIVATE shct_calib shct_sim GTest::gtest
+                                             GTest::gtest_main)
+  target_compile_definitions(test_threads PRIVATE SHCT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  gtest_discover_tests(test_threads DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 900)
 endif()
 
 if(SHCT_BUILD_BENCHMARKS)

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Builds SHCT and runs the whole test suite: a short fuzz smoke of the file readers,
-# then every unit/integration test through ctest (its summary is the last output).
+# Builds SHCT and runs the whole test suite: a short fuzz smoke of the file readers, the
+# concurrency tests under ThreadSanitizer, then every unit/integration test through
+# ctest (its summary is the last output).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh --test
@@ -10,4 +11,7 @@ bash scripts/setup.sh --test
 if [[ -f scripts/fuzz.sh ]]; then
   bash scripts/fuzz.sh "${SHCT_FUZZ_SECONDS:-10}"
 fi
+# The concurrency tests (tests/*/*_threads_test.cc) under ThreadSanitizer: a data race
+# fails the run here, as a fuzzer's crash does.
+bash scripts/tsan.sh
 cd build && ctest --output-on-failure -j"$(nproc)"
