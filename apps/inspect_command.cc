@@ -6,6 +6,7 @@
 #include "apps/flags.h"
 #include "calib/channel_selection.h"
 #include "calib/inspect.h"
+#include "calib/session_trials.h"
 #include "io/helmet_yaml.h"
 #include "io/rig_yaml.h"
 #include "io/session_yaml.h"

@@ -41,19 +41,6 @@ struct SessionInspection {
   bool ok() const { return problems.empty(); }
 };
 
-// The columns a trial of `kind` must hold for `session`'s helmet and the entry's rig.
-std::vector<std::string> RequiredColumns(const SessionManifest& session,
-                                         const TrialEntry& entry);
-// The reader options for a session trial: required columns, and every column the
-// helmet/rig knows of as wanted (the rest is reported as ignored).
-// Their column_labels are ColumnLabels(helmet, session).
-TrialReadOptions TrialOptionsFor(const SessionManifest& session, const TrialEntry& entry);
-// The name mapping of a session's trials (TrialReadOptions::column_labels): the
-// helmet's channel and marker labels, overridden by the manifest's; a marker H1 →
-// "helmet:H1" maps H1_x → "helmet:H1_x" and so on.
-std::map<std::string, std::string> ColumnLabels(const HelmetDescription& helmet,
-                                                const SessionManifest& session);
-
 // Reads and validates every trial of the manifest (keeps going after a failure so that
 // every problem is listed). `progress` (may be null) shows the reading of each trial.
 // A rest trial that moves or is too short for the offsets (CheckRestTrial with
