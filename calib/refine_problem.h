@@ -10,9 +10,9 @@
 #include <string>
 #include <vector>
 
-#include "calib/refine.h"
 #include "calib/refine_costs.h"
 #include "calib/refine_init.h"
+#include "calib/refine_result.h"
 
 namespace shct {
 

@@ -8,6 +8,7 @@
 #include <sstream>
 #include <tuple>
 
+#include "calib/refine.h"
 #include "calib/rig_regression.h"
 
 namespace shct {
