@@ -30,7 +30,7 @@
 #include <string>
 #include <vector>
 
-#include "calib/multipos_calibration.h"
+#include "calib/multipos_types.h"
 #include "core/calibration.h"
 #include "core/status.h"
 #include "core/trial.h"

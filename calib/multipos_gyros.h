@@ -21,7 +21,7 @@
 #include <vector>
 
 #include "calib/multipos_accelerometers.h"
-#include "calib/multipos_calibration.h"
+#include "calib/multipos_types.h"
 #include "core/status.h"
 #include "core/trial.h"
 
