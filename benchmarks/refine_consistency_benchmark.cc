@@ -39,10 +39,10 @@
 #include <string>
 #include <vector>
 
-#include "calib/channel_fit.h"
 #include "calib/refine.h"
 #include "core/calibration.h"
 #include "core/session.h"
+#include "estimators/channel_fit.h"
 #include "io/session_yaml.h"
 #include "sim/campaign.h"
 #include "sim/options.h"

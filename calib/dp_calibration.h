@@ -21,7 +21,7 @@
 //        −g_H = R₀ₕᵀ (0, 0, g₀),   R₀ₕ from the raw (unfiltered) encoder angles,
 //    and per channel [Sᵢ nᵢᵀ, Oᵢ] = argmin Σ_t (Vᵢ − [Sᵢ nᵢᵀ, Oᵢ]·[−g_H; 1])², one
 //    factorisation for all channels (estimators/linear_least_squares.h), Sᵢ = |Sᵢnᵢᵀ|,
-//    nᵢ = Sᵢnᵢᵀ/Sᵢ, std propagated (calib/channel_fit.h). Refused when fewer than
+//    nᵢ = Sᵢnᵢᵀ/Sᵢ, std propagated (estimators/channel_fit.h). Refused when fewer than
 //    min_attitudes distinct attitudes are held, or when their gravity directions are
 //    (nearly) coplanar: with u the unit gravity direction of the kept frames,
 //    sqrt(λ_min(Cov u)) < min_gravity_spread (the axis component ⟂ that plane, or, for

@@ -2,12 +2,12 @@
 
 #include <cmath>
 
-#include "calib/channel_fit.h"
 #include "calib/channel_health.h"
 #include "calib/provenance.h"
 #include "calib/rig_regression.h"
 #include "calib/session_trials.h"
 #include "core/units.h"
+#include "estimators/channel_fit.h"
 #include "estimators/linear_least_squares.h"
 #include "models/sensor_model.h"
 

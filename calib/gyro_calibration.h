@@ -13,7 +13,7 @@
 //     Sⱼ = |Sⱼ nⱼᵀ|, nⱼ = Sⱼ nⱼᵀ / Sⱼ,
 // one factorisation for all gyros (the design is shared; estimators/
 // linear_least_squares.h), with the regression's predicted std propagated
-// (calib/channel_fit.h).
+// (estimators/channel_fit.h).
 //
 // Excitation (calib/rig_regression.h): the centred ω_H(t) must vary by at least
 // min_rate_excitation_deg_s rms along every direction of {H}, else the trial is refused

@@ -22,7 +22,7 @@
 //         [Sᵢ nᵢᵀ, Oᵢ] = argmin Σ_t (Vᵢ(t) − [Sᵢ nᵢᵀ, Oᵢ]·[fᵢ(t); 1])²,
 //         Sᵢ = |Sᵢ nᵢᵀ|, nᵢ = Sᵢ nᵢᵀ / Sᵢ,
 //     by estimators/linear_least_squares.h (column-scaled QR + SVD), with the
-//     regression's predicted std propagated to S, n, O (calib/channel_fit.h). The
+//     regression's predicted std propagated to S, n, O (estimators/channel_fit.h). The
 //     position errors of `positions` are not propagated (they bias S and n by about
 //     |W| δr / |f|: ~0.3 % for 2 mm on the default rig).
 //

@@ -28,7 +28,6 @@
 #include <utility>
 #include <vector>
 
-#include "calib/channel_fit.h"
 #include "calib/channel_health.h"
 #include "core/calibration.h"
 #include "core/format.h"
@@ -36,6 +35,7 @@
 #include "core/session.h"
 #include "core/status.h"
 #include "core/trial.h"
+#include "estimators/channel_fit.h"
 #include "models/filters.h"
 #include "models/rig_kinematics.h"
 

@@ -8,12 +8,12 @@
 #include <optional>
 #include <sstream>
 
-#include "calib/channel_fit.h"
 #include "calib/channel_health.h"
 #include "calib/provenance.h"
 #include "calib/session_trials.h"
 #include "calib/so_poses.h"
 #include "core/trial.h"
+#include "estimators/channel_fit.h"
 #include "models/sensor_model.h"
 
 namespace shct {

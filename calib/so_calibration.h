@@ -46,7 +46,7 @@
 //    by estimators/linear_least_squares.h (column scaling, QR + SVD; one factorisation
 //    per site, or one for all channels in the quasi-static mode, where the design is
 //    shared), with the regression's predicted std propagated to S, n, O
-//    (calib/channel_fit.h). The attitudes must excite every axis: with u(t) = f/|f|
+//    (estimators/channel_fit.h). The attitudes must excite every axis: with u(t) = f/|f|
 //    the unit gravity direction in {H}, sqrt(λ_min(Cov u)) ≥ min_gravity_spread, else
 //    the trial is refused ("not excited"); an ill-conditioned design is warned about.
 //

@@ -3,7 +3,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "calib/channel_fit.h"
+#include "estimators/channel_fit.h"
 
 namespace shct {
 namespace {

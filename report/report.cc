@@ -9,11 +9,11 @@
 #include <map>
 #include <optional>
 
-#include "calib/channel_fit.h"
 #include "calib/channel_health.h"
 #include "calib/channel_selection.h"
 #include "calib/refine.h"
 #include "core/version.h"
+#include "estimators/channel_fit.h"
 #include "io/atomic_file.h"
 #include "io/calibration_json.h"
 #include "io/kinematics_csv.h"

@@ -6,8 +6,8 @@
 #include <cmath>
 #include <cstdio>
 
-#include "calib/channel_fit.h"
 #include "core/units.h"
+#include "estimators/channel_fit.h"
 #include "sim/campaign.h"
 #include "tests/calib/rig_campaign.h"
 

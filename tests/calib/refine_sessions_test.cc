@@ -14,9 +14,9 @@
 #include <string>
 #include <vector>
 
-#include "calib/channel_fit.h"
 #include "calib/refine.h"
 #include "core/units.h"
+#include "estimators/channel_fit.h"
 #include "io/calibration_json.h"
 #include "io/session_yaml.h"
 #include "models/cost_functions.h"

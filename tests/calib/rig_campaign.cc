@@ -7,7 +7,7 @@
 #include <cmath>
 #include <filesystem>
 
-#include "calib/channel_fit.h"
+#include "estimators/channel_fit.h"
 #include "io/session_yaml.h"
 #include "sim/campaign.h"
 

@@ -28,8 +28,8 @@
 #include <string>
 #include <vector>
 
-#include "calib/channel_fit.h"
 #include "core/units.h"
+#include "estimators/channel_fit.h"
 #include "io/trial_csv.h"
 #include "models/geometry.h"
 #include "sim/campaign.h"

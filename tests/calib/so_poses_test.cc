@@ -1,5 +1,5 @@
 // calibrate-so's per-trial geometry (calib/so_poses.h) and the gravity spread
-// (calib/channel_fit.h DirectionSpread) against hand-derived values.
+// (estimators/channel_fit.h DirectionSpread) against hand-derived values.
 #include "calib/so_poses.h"
 
 #include <gtest/gtest.h>
@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "calib/channel_fit.h"
+#include "estimators/channel_fit.h"
 #include "models/geometry.h"
 
 namespace shct {

@@ -1,4 +1,4 @@
-#include "calib/channel_fit.h"
+#include "estimators/channel_fit.h"
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>  // cross()
