@@ -115,13 +115,24 @@ if(SHCT_BUILD_TESTS)
   # benchmarks are built by scripts/setup.sh, the README's first command).
   add_custom_target(shct_tests)
   add_dependencies(shct_tests shct)
+  # Simulated campaigns for the procedures' tests (tests/support/): a campaign in a temp
+  # folder, its manifest read back, errors against the truth. The simulator is their
+  # independent witness of the physics (ARCHITECTURE.md).
+  add_library(shct_test_support STATIC ${CMAKE_SOURCE_DIR}/tests/support/rig_campaign.cc)
+  target_link_libraries(shct_test_support PUBLIC shct_sim shct_estimators GTest::gtest)
+  target_compile_options(shct_test_support PRIVATE $<$<NOT:$<CONFIG:Debug>>:-O1>)
+  # What a room's tests link besides the room itself: the simulator and the campaign
+  # helpers for the procedures tested end to end on simulated campaigns.
+  set(SHCT_TEST_LINKS_report shct_sim)
+  set(SHCT_TEST_LINKS_calib shct_sim shct_test_support)
   foreach(room core io models estimators impact sim calib report apps)
     file(GLOB test_srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/${room}/*.cc)
     if(test_srcs)
       add_executable(test_${room} ${test_srcs})
       # Each room's tests link that room only (and what it depends on), so one room's
       # tests build while another room is half-written.
-      target_link_libraries(test_${room} PRIVATE shct_${room} GTest::gtest GTest::gtest_main)
+      target_link_libraries(test_${room} PRIVATE shct_${room} ${SHCT_TEST_LINKS_${room}}
+                                                 GTest::gtest GTest::gtest_main)
       target_compile_definitions(test_${room} PRIVATE SHCT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
       # The test files themselves at -O1 (it follows Release's -O3 on the command line,
       # so it wins): the code under test is the libraries, still -O3; the tests' own code
@@ -145,15 +156,6 @@ if(SHCT_BUILD_TESTS)
         if(SHCT_UTIL_LIBRARY)
           target_link_libraries(test_${room} PRIVATE ${SHCT_UTIL_LIBRARY})
         endif()
-      endif()
-      if(room STREQUAL "report")
-        # Its tests simulate a campaign (the simulator is the independent witness).
-        target_link_libraries(test_${room} PRIVATE shct_sim)
-      endif()
-      if(room STREQUAL "calib")
-        # calib/ tests run simulated campaigns end to end (ARCHITECTURE.md): the
-        # simulator is their independent witness of the physics.
-        target_link_libraries(test_${room} PRIVATE shct_sim)
       endif()
       add_dependencies(shct_tests test_${room})
       gtest_discover_tests(test_${room} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

@@ -26,7 +26,7 @@
 #include "io/kinematics_csv.h"
 #include "io/trial_csv.h"
 #include "io/trial_reader.h"
-#include "tests/calib/rig_campaign.h"
+#include "tests/support/rig_campaign.h"
 
 namespace shct {
 namespace {
@@ -321,7 +321,7 @@ Calibration Without(Calibration c, const std::set<std::string>& channels) {
 // "ill-conditioned positions" warning, and a dead gyro S = 8e-16 with no warning.
 // The reported std of `estimate`'s accelerometers against the truth from both sides:
 // the rms of error/σ over its `channels` channels in the 99.9 % χ² band, for S, O and
-// r (tests/calib/rig_campaign.h ChiSquareRmsBand).
+// r (tests/support/rig_campaign.h ChiSquareRmsBand).
 void ExpectHonestSigma(const Calibration& estimate,
                        const Calibration& truth,
                        size_t channels) {

@@ -9,7 +9,7 @@
 #include "core/units.h"
 #include "estimators/channel_fit.h"
 #include "sim/campaign.h"
-#include "tests/calib/rig_campaign.h"
+#include "tests/support/rig_campaign.h"
 
 namespace shct {
 namespace {

@@ -10,7 +10,7 @@
 #include "core/units.h"
 #include "io/trial_csv.h"
 #include "sim/campaign.h"
-#include "tests/calib/rig_campaign.h"
+#include "tests/support/rig_campaign.h"
 
 namespace shct {
 namespace {

@@ -15,7 +15,7 @@
 #include "calib/refine_problem.h"
 #include "estimators/block_covariance.h"
 #include "sim/campaign.h"
-#include "tests/calib/rig_campaign.h"
+#include "tests/support/rig_campaign.h"
 
 namespace shct {
 namespace {

@@ -8,7 +8,7 @@
 
 #include "calib/refine.h"
 #include "sim/campaign.h"
-#include "tests/calib/rig_campaign.h"
+#include "tests/support/rig_campaign.h"
 
 namespace shct {
 namespace {

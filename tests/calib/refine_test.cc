@@ -16,7 +16,7 @@
 #include "io/session_yaml.h"
 #include "models/filters.h"
 #include "sim/campaign.h"
-#include "tests/calib/rig_campaign.h"
+#include "tests/support/rig_campaign.h"
 
 namespace shct {
 namespace {

@@ -26,7 +26,7 @@
 #include "io/session_yaml.h"
 #include "io/trial_csv.h"
 #include "io/trial_reader.h"
-#include "tests/calib/rig_campaign.h"
+#include "tests/support/rig_campaign.h"
 
 namespace shct {
 namespace {

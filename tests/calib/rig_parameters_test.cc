@@ -14,7 +14,7 @@
 #include "core/units.h"
 #include "models/rig_kinematics.h"
 #include "sim/campaign.h"
-#include "tests/calib/rig_campaign.h"
+#include "tests/support/rig_campaign.h"
 
 namespace shct {
 namespace {

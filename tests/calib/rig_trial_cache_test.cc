@@ -7,7 +7,7 @@
 #include <cstdio>
 
 #include "calib/rig_regression.h"
-#include "tests/calib/rig_campaign.h"
+#include "tests/support/rig_campaign.h"
 
 namespace shct {
 namespace {

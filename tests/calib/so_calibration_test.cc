@@ -33,7 +33,7 @@
 #include "io/trial_csv.h"
 #include "models/geometry.h"
 #include "sim/campaign.h"
-#include "tests/calib/rig_campaign.h"
+#include "tests/support/rig_campaign.h"
 
 namespace shct {
 namespace {

@@ -1,4 +1,4 @@
-#include "tests/calib/rig_campaign.h"
+#include "tests/support/rig_campaign.h"
 
 #include <gtest/gtest.h>
 #include <unistd.h>
