@@ -63,7 +63,8 @@ shct_room(models DEPS shct_core Ceres::ceres)
 shct_room(estimators DEPS shct_core Ceres::ceres)
 shct_room(impact DEPS shct_core)
 shct_room(sim DEPS shct_models shct_io)
-shct_room(calib DEPS shct_models shct_io shct_estimators shct_impact)
+shct_room(session DEPS shct_io)
+shct_room(calib DEPS shct_models shct_io shct_estimators shct_impact shct_session)
 # report/: `shct report`, an offline HTML page. Its browser side (uPlot from the npm
 # registry, the page's own script and style) lives in report/web/ and is embedded into
 # the library at build time (report/embed_assets.cmake); `npm ci` there (run by

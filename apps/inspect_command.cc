@@ -6,10 +6,10 @@
 #include "apps/flags.h"
 #include "calib/channel_selection.h"
 #include "calib/inspect.h"
-#include "calib/session_trials.h"
 #include "io/helmet_yaml.h"
 #include "io/rig_yaml.h"
 #include "io/session_yaml.h"
+#include "session/session_trials.h"
 
 namespace shct::apps {
 

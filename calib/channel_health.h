@@ -52,10 +52,10 @@
 #include <string>
 #include <vector>
 
-#include "calib/provenance.h"
 #include "core/calibration.h"
 #include "core/status.h"
 #include "core/trial.h"
+#include "session/provenance.h"
 
 namespace shct {
 

@@ -9,7 +9,7 @@
 //     stays: its so_wand trial still gives the other channels' position), so no
 //     procedure reads or needs its column; HelmetDescription::excluded_channels keeps
 //     it, and every calibration made from that helmet lists it in provenance
-//     "excluded_channels" (calib/provenance.h);
+//     "excluded_channels" (session/provenance.h);
 //   - from a calibration (SPEC §5.4) before it is used (save-cluster, kinematics,
 //     report): its accelerometer or gyroscope entry, its session_offsets entries and its
 //     covariance rows and columns (the marginal covariance of the rest) go, and

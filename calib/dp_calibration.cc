@@ -4,14 +4,14 @@
 #include <cmath>
 
 #include "calib/channel_health.h"
-#include "calib/provenance.h"
 #include "calib/rig_regression.h"
-#include "calib/session_trials.h"
 #include "core/units.h"
 #include "estimators/channel_fit.h"
 #include "estimators/linear_least_squares.h"
 #include "models/geometry.h"
 #include "models/sensor_model.h"
+#include "session/provenance.h"
+#include "session/session_trials.h"
 
 namespace shct {
 namespace {

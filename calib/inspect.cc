@@ -5,10 +5,10 @@
 #include <cstdio>
 #include <sstream>
 
-#include "calib/session_trials.h"
 #include "core/trial.h"
 #include "io/c3d_reader.h"
 #include "io/trial_source.h"
+#include "session/session_trials.h"
 
 namespace shct {
 namespace {

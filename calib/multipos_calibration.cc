@@ -4,9 +4,9 @@
 
 #include "calib/multipos_accelerometers.h"
 #include "calib/multipos_gyros.h"
-#include "calib/provenance.h"
-#include "calib/session_trials.h"
 #include "core/format.h"
+#include "session/provenance.h"
+#include "session/session_trials.h"
 
 namespace shct {
 namespace {

@@ -8,12 +8,12 @@
 #include <chrono>
 #include <cmath>
 
-#include "calib/provenance.h"
 #include "calib/refine_covariance.h"
 #include "calib/refine_init.h"
 #include "calib/refine_problem.h"
 #include "calib/refine_report.h"
 #include "calib/rig_regression.h"
+#include "session/provenance.h"
 
 namespace shct {
 namespace {

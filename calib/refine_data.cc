@@ -14,11 +14,11 @@
 #include "calib/refine_noise.h"
 #include "calib/rest_check.h"
 #include "calib/rig_regression.h"
-#include "calib/session_trials.h"
 #include "calib/so_calibration.h"
 #include "calib/so_poses.h"
 #include "estimators/robust_statistics.h"
 #include "models/geometry.h"
+#include "session/session_trials.h"
 
 namespace shct {
 namespace {

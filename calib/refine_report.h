@@ -8,8 +8,8 @@
 #include <optional>
 #include <vector>
 
-#include "calib/provenance.h"
 #include "calib/refine_problem.h"
+#include "session/provenance.h"
 
 namespace shct {
 

@@ -5,8 +5,8 @@
 #include <cmath>
 #include <cstdio>
 
-#include "calib/session_trials.h"
 #include "models/cost_functions.h"
+#include "session/session_trials.h"
 
 namespace shct {
 

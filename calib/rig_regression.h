@@ -78,7 +78,7 @@ class RigTrialCache {
   std::map<std::string, Kept> kept_;
 };
 
-// Reads `entry` (calib/session_trials.h LoadSessionTrial), checks that it names a rig
+// Reads `entry` (session/session_trials.h LoadSessionTrial), checks that it names a rig
 // and holds the session's channels `channels`, and computes RigStatesFromTrial with
 // `lowpass`. Errors name the trial file. `progress` (may be null) shows the reading.
 // `cache` (may be null): served from it when it holds the file, kept in it when it

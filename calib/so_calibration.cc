@@ -9,12 +9,12 @@
 #include <sstream>
 
 #include "calib/channel_health.h"
-#include "calib/provenance.h"
-#include "calib/session_trials.h"
 #include "calib/so_poses.h"
 #include "core/trial.h"
 #include "estimators/channel_fit.h"
 #include "models/sensor_model.h"
+#include "session/provenance.h"
+#include "session/session_trials.h"
 
 namespace shct {
 

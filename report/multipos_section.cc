@@ -6,9 +6,9 @@
 
 #include "calib/channel_selection.h"
 #include "calib/multipos_calibration.h"
-#include "calib/session_trials.h"
 #include "report/decimate.h"
 #include "report/report_json.h"
+#include "session/session_trials.h"
 
 namespace shct {
 namespace {

@@ -1,4 +1,4 @@
-#include "calib/session_trials.h"
+#include "session/session_trials.h"
 
 #include <limits>
 #include <set>

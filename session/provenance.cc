@@ -1,4 +1,4 @@
-#include "calib/provenance.h"
+#include "session/provenance.h"
 
 #include "core/version.h"
 
