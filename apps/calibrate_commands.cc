@@ -11,7 +11,6 @@
 #include "apps/command.h"
 #include "apps/flags.h"
 #include "apps/output_checks.h"
-#include "calib/channel_selection.h"
 #include "calib/cluster.h"
 #include "calib/dp_calibration.h"
 #include "calib/gyro_calibration.h"
@@ -19,6 +18,7 @@
 #include "calib/multipos_calibration.h"
 #include "calib/so_calibration.h"
 #include "calib/summary.h"
+#include "health/channel_selection.h"
 #include "io/calibration_json.h"
 #include "io/session_yaml.h"
 
@@ -52,7 +52,7 @@ int Finish(const char* name, const Calibration& c, const Warnings& warnings) {
 
 // The manifest, after --out is checked (writable, not a folder, not one of the
 // inputs: --session, the files it names, and `inputs`), before any trial is read;
-// without the channels of --exclude_channels (calib/channel_selection.h).
+// without the channels of --exclude_channels (health/channel_selection.h).
 StatusOr<SessionManifest> SessionFromFlags(std::vector<NamedInput> inputs = {}) {
   if (FLAGS_session.empty()) return Status::Error("--session=S.yaml is required");
   if (FLAGS_out.empty()) return Status::Error("--out=FILE.json is required");

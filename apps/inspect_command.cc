@@ -4,8 +4,8 @@
 
 #include "apps/command.h"
 #include "apps/flags.h"
-#include "calib/channel_selection.h"
-#include "calib/inspect.h"
+#include "health/channel_selection.h"
+#include "health/inspect.h"
 #include "io/helmet_yaml.h"
 #include "io/rig_yaml.h"
 #include "io/session_yaml.h"

@@ -9,11 +9,11 @@
 #include "apps/command.h"
 #include "apps/flags.h"
 #include "apps/output_checks.h"
-#include "calib/channel_selection.h"
 #include "calib/dp_reference.h"
 #include "calib/kinematics.h"
 #include "calib/kinematics_ml.h"
 #include "calib/verify.h"
+#include "health/channel_selection.h"
 #include "io/calibration_json.h"
 
 namespace shct::apps {
@@ -87,7 +87,7 @@ int RunKinematics() {
   SHCT_CHECK_OPTIONS(kName, rest_check);
   StatusOr<Calibration> c = ReadCalibrationJson(FLAGS_calibration);
   if (!c.ok()) return Fail(kName, c.status().message());
-  // Channels left out (calib/channel_selection.h): the kinematics run on the others,
+  // Channels left out (health/channel_selection.h): the kinematics run on the others,
   // and the noise they cost is said with the result.
   Calibration remaining = *c;
   const Status ex = ExcludeChannels(*excluded, &remaining, FLAGS_calibration);

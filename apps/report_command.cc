@@ -10,7 +10,7 @@
 #include "apps/command.h"
 #include "apps/flags.h"
 #include "apps/output_checks.h"
-#include "calib/channel_selection.h"
+#include "health/channel_selection.h"
 #include "report/report.h"
 
 namespace shct::apps {

@@ -4,9 +4,9 @@
 #include <algorithm>
 #include <utility>
 
-#include "calib/channel_health.h"
-#include "calib/channel_selection.h"
 #include "core/version.h"
+#include "health/channel_health.h"
+#include "health/channel_selection.h"
 #include "io/atomic_file.h"
 #include "io/calibration_json.h"
 #include "io/calibration_mat.h"
@@ -88,7 +88,7 @@ StatusOr<Calibration> MergeClusters(const Calibration& accel, const Calibration&
     ignored.push_back(a.channel + " (in G)");
   }
   if (!ignored.empty()) p["ignored_channels"] = ignored;
-  // Channels the clusters were made without (calib/channel_selection.h).
+  // Channels the clusters were made without (health/channel_selection.h).
   std::vector<std::string> excluded;
   for (const Calibration* cluster : {&accel, &gyro}) {
     for (const std::string& ch : ExcludedChannels(*cluster)) {

@@ -15,7 +15,7 @@
 //   provenance: {"method": ..., "tool_version", "accelerometer_cluster": A's,
 //     "gyroscope_cluster": G's}, plus the source files when merged from files, and
 //     "excluded_channels": the channels A or G list as excluded that the merge lacks
-//     (calib/channel_selection.h), so that the merged calibration says it too.
+//     (health/channel_selection.h), so that the merged calibration says it too.
 // Gyros found in A or accelerometers found in G are not carried (each cluster's own
 // sensors come from its own procedure); the provenance lists them as ignored.
 // Health marks (core/calibration.h ChannelHealth: a channel its calibration command
@@ -36,7 +36,7 @@ namespace shct {
 StatusOr<Calibration> MergeClusters(const Calibration& accel, const Calibration& gyro);
 
 // On files: reads both calibration JSONs (SPEC §5.4), merges, drops the channels of
-// `exclude_channels` from the merged calibration (calib/channel_selection.h: a name must
+// `exclude_channels` from the merged calibration (health/channel_selection.h: a name must
 // be a channel of A or G, or one they already exclude), writes `out_path` (JSON) and,
 // when `mat_path` is not empty, the MATLAB export (io/calibration_mat.h). Both are
 // committed together or not at all (io/atomic_file.h CommitTogether): if either cannot

@@ -3,11 +3,11 @@
 #include <algorithm>
 #include <cmath>
 
-#include "calib/channel_health.h"
 #include "calib/rig_regression.h"
 #include "core/units.h"
 #include "estimators/channel_fit.h"
 #include "estimators/linear_least_squares.h"
+#include "health/channel_health.h"
 #include "models/geometry.h"
 #include "models/sensor_model.h"
 #include "session/provenance.h"
@@ -344,7 +344,7 @@ StatusOr<DpResult> CalibrateDp(const SessionManifest& session,
       "DP (static attitudes: sensitivity and axis; dynamic trial: "
       "positions and offset, seed eq. 15)",
       &session);
-  // Broken channels (calib/channel_health.h): found in the trials and in the fits,
+  // Broken channels (health/channel_health.h): found in the trials and in the fits,
   // marked in the output; the other channels are calibrated as usual, and a marked
   // channel's own refusals (excitation, rank) do not stop them.
   ChannelHealthLog health("calibrate-dp");

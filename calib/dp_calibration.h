@@ -43,7 +43,7 @@
 //    gentle to locate the positions (a motion about one axis only never excites the
 //    coordinate along it; tiny amplitudes excite nothing). A position std above
 //    warn_position_std_mm is warned about.
-// 4. Broken channels (calib/channel_health.h): every dp_static and dp_dynamic trial is
+// 4. Broken channels (health/channel_health.h): every dp_static and dp_dynamic trial is
 //    checked for dead and railed channels, the static fit (S, residual) and the
 //    dynamic fit (residual) for implausible ones. A broken channel is named in the
 //    warnings and in provenance "channel_health" and marked "health" in its entry; it
@@ -62,11 +62,11 @@
 #include <string>
 #include <vector>
 
-#include "calib/channel_health.h"
 #include "core/calibration.h"
 #include "core/progress.h"
 #include "core/session.h"
 #include "core/status.h"
+#include "health/channel_health.h"
 #include "models/filters.h"
 #include "models/rig_kinematics.h"
 
@@ -112,7 +112,7 @@ struct DpOptions {
   double warn_position_std_mm = 1.0;
   // Frames needed after trimming (dynamic) and after rest detection (static).
   size_t min_frames = 100;
-  // Broken channels (calib/channel_health.h), checked on every dp_static and
+  // Broken channels (health/channel_health.h), checked on every dp_static and
   // dp_dynamic trial and on both fits.
   ChannelHealthOptions health;
 

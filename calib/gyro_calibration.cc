@@ -2,11 +2,11 @@
 
 #include <cmath>
 
-#include "calib/channel_health.h"
 #include "calib/rig_regression.h"
 #include "core/units.h"
 #include "estimators/channel_fit.h"
 #include "estimators/linear_least_squares.h"
+#include "health/channel_health.h"
 #include "models/sensor_model.h"
 #include "session/provenance.h"
 #include "session/session_trials.h"
@@ -49,10 +49,10 @@ StatusOr<GyroResult> CalibrateGyro(const SessionManifest& session,
       "DP gyro (regression of the gyro outputs on the encoder-derived "
       "angular velocity)",
       &session);
-  // Broken gyros (calib/channel_health.h): dead or railed in a trial, implausible S or
+  // Broken gyros (health/channel_health.h): dead or railed in a trial, implausible S or
   // residual; marked in the output, the others calibrated as usual.
   ChannelHealthLog health("calibrate-gyro");
-  // The dp_dynamic kind does not require gyro columns (calib/inspect.h: calibrate-dp
+  // The dp_dynamic kind does not require gyro columns (health/inspect.h: calibrate-dp
   // and refine use such a trial without them); this regression does.
   auto has_gyros = [&](const TrialEntry& e, const Trial& trial) {
     std::string missing;

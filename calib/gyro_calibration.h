@@ -20,7 +20,7 @@
 // naming the direction not excited (e.g. a motion about one DP axis only keeps ω along
 // that axis); below warn_rate_excitation_deg_s a warning names the weak parameters.
 //
-// Broken gyros (calib/channel_health.h): every trial is checked for dead and railed
+// Broken gyros (health/channel_health.h): every trial is checked for dead and railed
 // gyros, the fit for implausible ones (S or residual against the other gyros); a
 // broken gyro is named in the warnings and in provenance "channel_health" and marked
 // "health" in its entry (its estimate kept); the others are calibrated as usual.
@@ -34,11 +34,11 @@
 #include <cstddef>
 #include <vector>
 
-#include "calib/channel_health.h"
 #include "core/calibration.h"
 #include "core/progress.h"
 #include "core/session.h"
 #include "core/status.h"
+#include "health/channel_health.h"
 #include "models/filters.h"
 
 namespace shct {
@@ -59,7 +59,7 @@ struct GyroOptions {
   double warn_rate_excitation_deg_s = 10.0;
   // Frames needed after trimming, over all trials.
   size_t min_frames = 100;
-  // Broken gyros (calib/channel_health.h), checked on every trial and on the fit.
+  // Broken gyros (health/channel_health.h), checked on every trial and on the fit.
   ChannelHealthOptions health;
 
   // Not owned; null = silent. Shows the reading of each trial (core/progress.h).

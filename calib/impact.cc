@@ -11,10 +11,10 @@
 #include <mutex>
 #include <thread>
 
-#include "calib/channel_health.h"
 #include "calib/kinematics.h"
 #include "calib/kinematics_ml.h"
 #include "core/format.h"
+#include "health/channel_health.h"
 #include "io/atomic_file.h"
 #include "io/kinematics_csv.h"
 #include "io/trial_reader.h"

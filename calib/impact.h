@@ -42,11 +42,11 @@
 #include <vector>
 
 #include "calib/kinematics.h"
-#include "calib/rest_check.h"
 #include "core/calibration.h"
 #include "core/kinematics.h"
 #include "core/status.h"
 #include "core/trial.h"
+#include "health/rest_check.h"
 #include "impact/impact_metrics.h"
 
 namespace shct {

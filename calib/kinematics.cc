@@ -9,10 +9,10 @@
 #include <memory>
 #include <sstream>
 
-#include "calib/channel_health.h"
-#include "calib/channel_selection.h"
 #include "calib/kinematics_ml.h"
 #include "estimators/linear_least_squares.h"
+#include "health/channel_health.h"
+#include "health/channel_selection.h"
 #include "io/kinematics_csv.h"
 #include "io/trial_csv.h"
 #include "io/trial_reader.h"
@@ -50,7 +50,7 @@ std::vector<int> Indices(const std::vector<std::string>& names,
   return index;
 }
 
-// Broken channels in the rest and test trials (calib/channel_health.h): dead or
+// Broken channels in the rest and test trials (health/channel_health.h): dead or
 // railed channels refuse the kinematics, naming the trial and the channels.
 Status RefuseBrokenTrialChannels(const std::string& trial,
                                  const std::vector<ChannelFinding>& findings) {
@@ -154,7 +154,7 @@ StatusOr<HelmetKinematics> HelmetKinematics::Create(
     const Trial& rest,
     const Eigen::Vector3d& gravity_direction_in_helmet) {
   const std::string rest_name = rest.path.empty() ? "rest trial" : rest.path;
-  // ---- Broken channels (calib/channel_health.h): a channel a calibration command
+  // ---- Broken channels (health/channel_health.h): a channel a calibration command
   // marked unusable is never used; this sees the channels actually used (after any
   // exclusion removed some from `c`).
   SHCT_RETURN_IF_ERROR(RefuseMarkedChannels(c));
@@ -269,7 +269,7 @@ Status ComputeKinematicsFile(const Calibration& c,
 
   StatusOr<Trial> rest = ReadTrial(rest_path, options, w);
   if (!rest.ok()) return rest.status();
-  // Still and long enough for the offsets (calib/rest_check.h).
+  // Still and long enough for the offsets (health/rest_check.h).
   SHCT_RETURN_IF_ERROR(CheckRestTrial(*rest, options.required_columns, rest_check));
   StatusOr<HelmetKinematics> kin =
       HelmetKinematics::Create(c, *rest, rest_gravity_in_helmet);

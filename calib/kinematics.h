@@ -39,12 +39,12 @@
 #include <string>
 #include <vector>
 
-#include "calib/rest_check.h"
 #include "core/calibration.h"
 #include "core/kinematics.h"
 #include "core/progress.h"
 #include "core/status.h"
 #include "core/trial.h"
+#include "health/rest_check.h"
 
 namespace shct {
 
@@ -60,7 +60,7 @@ class HelmetKinematics {
   // sensitivities, axes) and the offsets from `rest` (a trial holding every channel of
   // `c`; `gravity_direction_in_helmet` the unit direction of g in {H} during it).
   // Errors (messages name the rest trial's file where it concerns it): a channel of `c`
-  // marked unusable by a calibration command (calib/channel_health.h
+  // marked unusable by a calibration command (health/channel_health.h
   // RefuseMarkedChannels: "helmet.json: acc_7 is marked dead (calibrate-dp,
   // dp_static.csv); exclude it with --exclude_channels=acc_7" — checked on the channels
   // of `c`, so a channel excluded before the call is not refused), no
@@ -141,8 +141,8 @@ struct KinematicsFileOptions {
 // the bytes read so far, exact at the end; a .mat trial's reading is shown first).
 // `max_time_jitter`: the readers' timestamp tolerance (TrialReadOptions, both trials).
 // The rest trial is refused, before anything is written, if it moves or is too short
-// for the offsets (CheckRestTrial with `rest_check`, calib/rest_check.h).
-// Broken channels (calib/channel_health.h) among those used: a calibration mark
+// for the offsets (CheckRestTrial with `rest_check`, health/rest_check.h).
+// Broken channels (health/channel_health.h) among those used: a calibration mark
 // (Create), a dead or railed channel in the rest trial, or in the test trial (detected
 // while streaming, O(1) per channel) refuse with one line naming the trial, the
 // channels and --exclude_channels; nothing is written. The output has the SPEC §5.5
@@ -162,7 +162,7 @@ Status ComputeKinematicsFile(
     const RestCheckOptions& rest_check = RestCheckOptions(),
     const KinematicsFileOptions& output = KinematicsFileOptions());
 
-// ---- Channels left out (issue 9: --exclude_channels, calib/channel_selection.h) ----
+// ---- Channels left out (issue 9: --exclude_channels, health/channel_selection.h) ----
 //
 // Kinematics run on the channels that remain when the geometry allows it: rank(M) = 12
 // with the remaining accelerometers and rank(S_g N_gᵀ) = 3 with the remaining gyros
@@ -199,7 +199,7 @@ struct ExclusionNoiseGrowth {
   std::string Format() const;
 };
 
-// Σ: σ_n of each remaining channel measured on `rest` (calib/rest_check.h, the
+// Σ: σ_n of each remaining channel measured on `rest` (health/rest_check.h, the
 // sample-to-sample noise); an excluded channel (broken: its own noise says nothing of a
 // working one) and a remaining one that shows none get the median σ of the remaining
 // channels of their kind. `excluded` are channels of `full` (channel_selection.h

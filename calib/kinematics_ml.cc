@@ -9,8 +9,8 @@
 #include <cmath>
 #include <sstream>
 
-#include "calib/rest_check.h"
 #include "estimators/linear_least_squares.h"
+#include "health/rest_check.h"
 #include "models/geometry.h"
 
 namespace shct {

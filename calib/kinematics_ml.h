@@ -104,7 +104,7 @@ using KinematicsCovariance =
 KinematicsVector ToVector(const KinematicsSample& s);
 
 // Per-channel white-noise σ, V, in the calibration's channel order: σ_n of each
-// channel on the rest trial (calib/rest_check.h MeasureRestTrial: the frame-to-frame
+// channel on the rest trial (health/rest_check.h MeasureRestTrial: the frame-to-frame
 // noise, ADC step included — the same statistic as PredictExclusionNoiseGrowth); a
 // channel that shows none gets the median of its kind, and if none of a kind shows any,
 // a common 1 mV (`assumed`: only ratios then mean something). The calibration's own

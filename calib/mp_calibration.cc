@@ -3,10 +3,10 @@
 #include <algorithm>
 #include <cmath>
 
-#include "calib/channel_health.h"
 #include "calib/rig_regression.h"
 #include "estimators/channel_fit.h"
 #include "estimators/linear_least_squares.h"
+#include "health/channel_health.h"
 #include "models/geometry.h"
 #include "models/sensor_model.h"
 #include "session/provenance.h"
@@ -60,7 +60,7 @@ StatusOr<MpResult> CalibrateMp(const SessionManifest& session,
   }
 
   // Rig states and voltages of the kept frames of every trial.
-  // Broken channels (calib/channel_health.h): dead or railed in a trial, implausible S
+  // Broken channels (health/channel_health.h): dead or railed in a trial, implausible S
   // or residual; marked in the output, the others calibrated as usual.
   ChannelHealthLog health("calibrate-mp");
   StatusOr<TrimmedRigTrials> loaded =

@@ -48,11 +48,11 @@
 #include <string>
 #include <vector>
 
-#include "calib/channel_health.h"
 #include "core/calibration.h"
 #include "core/progress.h"
 #include "core/session.h"
 #include "core/status.h"
+#include "health/channel_health.h"
 #include "models/filters.h"
 
 namespace shct {
@@ -72,7 +72,7 @@ struct MpOptions {
   double warn_excitation_mm_s2 = 1000.0;
   // Frames needed after trimming, over all trials.
   size_t min_frames = 100;
-  // Broken channels (calib/channel_health.h), checked on every mp trial and on the fit:
+  // Broken channels (health/channel_health.h), checked on every mp trial and on the fit:
   // named in the warnings and provenance "channel_health", marked "health" in the
   // output (estimate kept); the others are calibrated as usual. A channel marked in
   // `positions` is warned about (its position is used as given).

@@ -53,7 +53,7 @@ void FlipNegativeSensitivities(const RefineData& data,
     flip(data.gyroscopes[j], &start->gyr[j].s, &start->gyr[j].n);
 }
 
-// Implausible channels of the solution (calib/channel_health.h), per sensor type.
+// Implausible channels of the solution (health/channel_health.h), per sensor type.
 void CheckSolutionHealth(const RefineData& data,
                          const RefineStart& solved,
                          const RefineFit& fit,
@@ -140,7 +140,7 @@ StatusOr<RefineResult> RefinePass(const std::vector<SessionManifest>& sessions,
     for (const std::string& line : MarkedChannelLines(*init))
       Warn(warnings, &provenance,
            "refine --init: " + line + "; used as initial values only");
-  // Channels left out (calib/channel_selection.h): every session's helmet lost the same.
+  // Channels left out (health/channel_selection.h): every session's helmet lost the same.
   if (data.sessions.size() > 1 &&
       !sessions.front().helmet_description.excluded_channels.empty())
     provenance.extra()["excluded_channels"] =

@@ -12,11 +12,11 @@
 
 #include "calib/dp_calibration.h"
 #include "calib/refine_noise.h"
-#include "calib/rest_check.h"
 #include "calib/rig_regression.h"
 #include "calib/so_calibration.h"
 #include "calib/so_poses.h"
 #include "estimators/robust_statistics.h"
+#include "health/rest_check.h"
 #include "models/geometry.h"
 #include "session/session_trials.h"
 

@@ -9,11 +9,11 @@
 #include <utility>
 #include <vector>
 
-#include "calib/channel_health.h"
 #include "calib/refine_options.h"
 #include "calib/rig_parameters.h"
 #include "core/session.h"
 #include "core/status.h"
+#include "health/channel_health.h"
 #include "models/cost_functions.h"
 #include "models/filters.h"
 
@@ -85,7 +85,7 @@ struct RefineData {
   double gravity_mm_s2 = kDefaultGravityMmS2;
   std::vector<RefineTrial> trials;
   std::vector<double> acc_sigma_v, gyro_sigma_v;  // per-sample σ₁ per channel, V
-  // Dead or railed channels of the trials read (calib/channel_health.h), in reading
+  // Dead or railed channels of the trials read (health/channel_health.h), in reading
   // order: rest trials, rig trials (accelerometers and gyros), so_motion
   // (accelerometers).
   std::vector<ChannelFinding> channel_health;

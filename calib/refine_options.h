@@ -6,13 +6,13 @@
 
 #include <string>
 
-#include "calib/channel_health.h"
 #include "calib/dp_calibration.h"
-#include "calib/rest_check.h"
 #include "calib/rig_parameters.h"
 #include "calib/so_calibration.h"
 #include "core/progress.h"
 #include "core/status.h"
+#include "health/channel_health.h"
+#include "health/rest_check.h"
 #include "models/filters.h"
 
 namespace shct {
@@ -46,7 +46,7 @@ struct RefineOptions {
   double so_inertial_radius_mm = 200.0;
 
   // Every rest trial must be still and long enough (its σ whitens, its median gives
-  // the offsets' start): calib/rest_check.h, checked on every channel of the helmet.
+  // the offsets' start): health/rest_check.h, checked on every channel of the helmet.
   RestCheckOptions rest_check;
   // Floor of the whitening σ, V (noise-free simulations; ~ a 16-bit ADC step over 5 V
   // is 76 µV, its quantisation noise 22 µV).
@@ -68,7 +68,7 @@ struct RefineOptions {
   bool match_gyro_transfer = true;
   // Optional rig parameters (header "Rig parameters"; all off by default).
   RigParameterOptions rig;
-  // Broken channels (calib/channel_health.h): every trial read is checked for dead and
+  // Broken channels (health/channel_health.h): every trial read is checked for dead and
   // railed channels, the solution for implausible ones (S, residual rms against the
   // channel's siblings). A broken channel stays in the problem (channels share no
   // parameter without rig parameters, so it does not move the others), is named in

@@ -28,7 +28,6 @@
 #include <utility>
 #include <vector>
 
-#include "calib/channel_health.h"
 #include "core/calibration.h"
 #include "core/format.h"
 #include "core/progress.h"
@@ -36,6 +35,7 @@
 #include "core/status.h"
 #include "core/trial.h"
 #include "estimators/channel_fit.h"
+#include "health/channel_health.h"
 #include "models/filters.h"
 #include "models/rig_kinematics.h"
 
@@ -99,7 +99,7 @@ StatusOr<std::pair<size_t, size_t>> TrimmedRange(const Trial& trial,
 
 // The load–trim–count loop of the rig-trial procedures (MP, DP step 3, gyro): every
 // entry read (LoadRigTrial with `channels` required), its `checked` channels examined
-// for dead and railed ones (calib/channel_health.h, into `health`), `check` (may be
+// for dead and railed ones (health/channel_health.h, into `health`), `check` (may be
 // empty) run on it, and the frames left after trimming edge_trim_s at each end
 // counted. Errors: those of the reads and checks, and fewer than min_frames frames in
 // all ("<files>: only N frames after trimming the filter edges; need M"). `cache` as

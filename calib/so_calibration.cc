@@ -8,10 +8,10 @@
 #include <optional>
 #include <sstream>
 
-#include "calib/channel_health.h"
 #include "calib/so_poses.h"
 #include "core/trial.h"
 #include "estimators/channel_fit.h"
+#include "health/channel_health.h"
 #include "models/sensor_model.h"
 #include "session/provenance.h"
 #include "session/session_trials.h"
@@ -149,7 +149,7 @@ struct Context {
   Provenance* provenance;
   Warnings* warnings;  // the caller's (may be null)
   nlohmann::ordered_json frame_report = nlohmann::ordered_json::array();
-  // Broken channels (calib/channel_health.h) of the so_motion trials and of the fit.
+  // Broken channels (health/channel_health.h) of the so_motion trials and of the fit.
   ChannelHealthLog health{"calibrate-so"};
 
   void Warn(const std::string& message) {

@@ -64,12 +64,12 @@
 #include <utility>
 #include <vector>
 
-#include "calib/channel_health.h"
 #include "core/calibration.h"
 #include "core/progress.h"
 #include "core/session.h"
 #include "core/status.h"
 #include "estimators/linear_least_squares.h"
+#include "health/channel_health.h"
 #include "models/filters.h"
 
 namespace shct {
@@ -101,7 +101,7 @@ struct SoOptions {
   double min_gravity_spread = 0.1;
   // Rank threshold and the condition number above which a warning is given.
   LinearLeastSquaresOptions least_squares;
-  // Broken channels (calib/channel_health.h), checked on every so_motion trial and on
+  // Broken channels (health/channel_health.h), checked on every so_motion trial and on
   // the fit: named in the warnings and provenance "channel_health", marked "health"
   // in the output (estimate kept; a zero sensitivity is then not refused); the others
   // are calibrated as usual.

@@ -3,7 +3,7 @@
 // sensitivity S (V/(mm/s²)), unit axis n, offset O (V), position r (mm, {H}); per gyro
 // S (V/(rad/s)), n, O. Optional 1-σ uncertainties, covariance and provenance, and a
 // health mark on a channel that a calibration command found unusable (dead, railed or
-// implausible; calib/channel_health.h): such a channel keeps the numbers its command
+// implausible; health/channel_health.h): such a channel keeps the numbers its command
 // estimated, but they are not a calibration, and `kinematics` refuses to use it.
 
 #include <Eigen/Core>
@@ -19,7 +19,7 @@ namespace shct {
 
 constexpr const char* kCalibrationFormat = "shct-calibration/1";
 
-// The mark of a channel found unusable (calib/channel_health.h). In the JSON (SPEC §5.4,
+// The mark of a channel found unusable (health/channel_health.h). In the JSON (SPEC §5.4,
 // an extra key of the channel's entry):
 //   "health": {"state": "dead", "command": "calibrate-dp", "trial": "dp_static.csv",
 //              "detail": "constant 2.5013 V over 16000 frames"}

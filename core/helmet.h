@@ -18,7 +18,7 @@ struct HelmetDescription {
   std::vector<std::string> gyroscopes;      // gyro_1 ...
   std::vector<Site> sites;
   std::vector<std::string> markers;  // helmet markers seen in SO trials (H1 ...)
-  // Channels the user left out (--exclude_channels, calib/channel_selection.h): no
+  // Channels the user left out (--exclude_channels, health/channel_selection.h): no
   // longer in the lists above, no trial needs their columns, and every calibration
   // made from this helmet lists them in provenance "excluded_channels".
   std::vector<std::string> excluded_channels;

@@ -7,7 +7,7 @@
 // One extra column (SPEC §5 allows extra columns), appended after those ten by
 // `kinematics` only (the writer's saturated_column; `dp-reference` output is unchanged):
 //   saturated — the number of the helmet's sensor channels (acc_* and gyro_* used) at
-//               an ADC rail in that frame (calib/channel_health.h; the readers' rail
+//               an ADC rail in that frame (health/channel_health.h; the readers' rail
 //               test), 0 = none: the frames whose kinematics rest on clipped samples.
 // The reader accepts files with or without it (ReadKinematicsCsv's `saturated`).
 // Nine more, after it, with `kinematics --sigma` (the writer's sigma_columns):

@@ -4,8 +4,8 @@
 #include <cmath>
 #include <limits>
 
-#include "calib/channel_selection.h"
 #include "calib/multipos_calibration.h"
+#include "health/channel_selection.h"
 #include "report/decimate.h"
 #include "report/report_json.h"
 #include "session/session_trials.h"

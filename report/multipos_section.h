@@ -53,7 +53,7 @@ bool IsMultiposCalibration(const Calibration& calibration);
 
 // A multi-position calibration calibrates the gyros only when its trial has three gyro
 // columns and enough moves between the holds: the session's helmet gyros that
-// `calibration` lacks are left out of `session` (calib/channel_selection.h) and named
+// `calibration` lacks are left out of `session` (health/channel_selection.h) and named
 // in the returned warning ("" when none), so that CheckSameHelmet holds.
 StatusOr<std::string> LeaveOutUncalibratedGyros(const Calibration& calibration,
                                                 const std::string& calibration_path,

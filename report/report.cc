@@ -9,11 +9,11 @@
 #include <map>
 #include <optional>
 
-#include "calib/channel_health.h"
-#include "calib/channel_selection.h"
 #include "calib/refine.h"
 #include "core/version.h"
 #include "estimators/channel_fit.h"
+#include "health/channel_health.h"
+#include "health/channel_selection.h"
 #include "io/atomic_file.h"
 #include "io/calibration_json.h"
 #include "io/kinematics_csv.h"
@@ -384,7 +384,7 @@ StatusOr<Json> BuildReportData(const ReportInputs& in,
     }
   }
   for (const Warning& w : collect_warnings) report_warnings.push_back(w.message);
-  // Broken channels (calib/channel_health.h): the calibration's marks, then what the
+  // Broken channels (health/channel_health.h): the calibration's marks, then what the
   // trials show now.
   for (const std::string& line : MarkedChannelLines(*cal))
     report_warnings.push_back(line + "; its values are not a calibration");

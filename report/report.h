@@ -78,12 +78,12 @@
 #include <string>
 #include <vector>
 
-#include "calib/rest_check.h"
 #include "calib/verify.h"
 #include "core/calibration.h"
 #include "core/progress.h"
 #include "core/session.h"
 #include "core/status.h"
+#include "health/rest_check.h"
 
 namespace shct {
 
@@ -94,7 +94,7 @@ struct ReportInputs {
   std::string measured_path, reference_path;
   // Optional calibration JSON whose axes are the nominal ones (header "channels").
   std::string nominal_path;
-  // Channels left out (--exclude_channels, calib/channel_selection.h): dropped from the
+  // Channels left out (--exclude_channels, health/channel_selection.h): dropped from the
   // calibration and the sessions' helmets; so are the channels the calibration lists as
   // excluded (provenance "excluded_channels"), so that it matches the helmets. A name
   // in neither the calibration nor a helmet is an error. The summary's warnings say
@@ -114,7 +114,7 @@ struct ReportOptions {
   // The timestamp tolerance of every trial and kinematics CSV read
   // (TrialReadOptions::max_time_jitter; SessionManifest::max_time_jitter).
   double max_time_jitter = kDefaultMaxTimeJitter;
-  // The sessions' rest trials must be still and long enough (calib/rest_check.h).
+  // The sessions' rest trials must be still and long enough (health/rest_check.h).
   RestCheckOptions rest_check;
   // Not owned; null = silent. Shows the reading of the sessions' trials ("reading
   // trials", CollectRefineData in calib/refine.h; core/progress.h).

@@ -13,8 +13,8 @@
 //     "channel_health": [{"channel": "acc_7", "state": "dead", "trial": "dp_static.csv",
 //                         "detail": "constant 2.5013 V over 16000 frames"}],
 //     "excluded_channels": ["acc_7"]     // when the session's helmet had channels left
-//   }                                     //   out (calib/channel_selection.h)
-// channel_health (calib/channel_health.h) lists every broken channel found, [] if none;
+//   }                                     //   out (health/channel_selection.h)
+// channel_health (health/channel_health.h) lists every broken channel found, [] if none;
 // "trial" is absent for a finding on the fit (implausible sensitivity or residual).
 
 #include <nlohmann/json.hpp>
@@ -31,7 +31,7 @@ class Provenance {
   void AddTrial(const TrialEntry& entry, size_t frames_used);
   void AddResidualRms(const std::string& channel, double rms_v);
   void AddWarning(const std::string& warning);
-  // A broken channel found (calib/channel_health.h); `trial` may be empty.
+  // A broken channel found (health/channel_health.h); `trial` may be empty.
   void AddChannelHealth(const std::string& channel,
                         const std::string& state,
                         const std::string& trial,

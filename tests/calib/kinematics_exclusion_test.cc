@@ -1,4 +1,4 @@
-// Channels left out (--exclude_channels, calib/channel_selection.h) and the kinematics
+// Channels left out (--exclude_channels, health/channel_selection.h) and the kinematics
 // of the remaining channels (calib/kinematics.h "Channels left out"), against the
 // simulator's truth.
 #include <gtest/gtest.h>
@@ -9,9 +9,9 @@
 #include <string>
 #include <vector>
 
-#include "calib/channel_selection.h"
 #include "calib/kinematics.h"
 #include "calib/verify.h"
+#include "health/channel_selection.h"
 #include "models/filters.h"
 #include "sim/campaign.h"
 
@@ -261,7 +261,7 @@ TEST(KinematicsExclusionTest, OneBrokenAccelerometerLessGrowsTheErrorsAsPredicte
 
   // The library's prediction (σ measured on the rest trial) against the rows of P with
   // the simulator's true σ (white noise plus the ADC's q/√12). σ_n of 1000 rest frames
-  // has a relative 1-σ error of ½√(3/1000) ≈ 2.7 % per channel (calib/rest_check.h's
+  // has a relative 1-σ error of ½√(3/1000) ≈ 2.7 % per channel (health/rest_check.h's
   // ρ̂), averaged over ≈ 20 channels per output: 5 % is ≥ 5σ; the ratios share it.
   StatusOr<ExclusionNoiseGrowth> growth =
       PredictExclusionNoiseGrowth(truth, {broken}, rest.trial);

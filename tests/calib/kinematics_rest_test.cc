@@ -1,4 +1,4 @@
-// Rest trials that must be refused (calib/rest_check.h): one that moves, one too short;
+// Rest trials that must be refused (health/rest_check.h): one that moves, one too short;
 // and no false alarm on proper ones. Simulated with the project's simulator.
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "calib/kinematics.h"
-#include "calib/rest_check.h"
+#include "health/rest_check.h"
 #include "io/trial_csv.h"
 #include "sim/campaign.h"
 

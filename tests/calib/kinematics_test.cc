@@ -295,7 +295,7 @@ TEST_F(KinematicsFileTest, StreamsTrialToKinematicsCsv) {
 TEST_F(KinematicsFileTest, WritesNothingOnError) {
   const Calibration c = SyntheticHelmet();
   const Eigen::Vector3d up(0, 0, -1);
-  Trial rest = RestTrial(c, up, 200);  // ≥ 100 frames (calib/rest_check.h)
+  Trial rest = RestTrial(c, up, 200);  // ≥ 100 frames (health/rest_check.h)
   ASSERT_TRUE(WriteTrialCsv(dir_ + "/rest.csv", rest).ok());
   // The trial lacks gyro_3: refused before anything is written.
   Trial trial = rest;

@@ -18,11 +18,11 @@
 
 #include "calib/dp_calibration.h"
 #include "calib/gyro_calibration.h"
-#include "calib/inspect.h"
 #include "calib/mp_calibration.h"
 #include "calib/refine.h"
 #include "calib/so_calibration.h"
 #include "estimators/channel_fit.h"
+#include "health/inspect.h"
 #include "io/session_yaml.h"
 #include "io/trial_csv.h"
 #include "io/trial_reader.h"

@@ -1,9 +1,9 @@
-// Broken channels (calib/channel_health.h): the detectors on synthetic columns, and
+// Broken channels (health/channel_health.h): the detectors on synthetic columns, and
 // every command on simulated campaigns with one channel broken by the test itself
 // (constant, clipped at the 5 V rail, its response scaled ×0.1, huge noise), asserted
 // against ground truth: the simulator's truth, the clean run of the same campaign, and
 // the frames the test clipped.
-#include "calib/channel_health.h"
+#include "health/channel_health.h"
 
 #include <gtest/gtest.h>
 

@@ -8,9 +8,9 @@
 #include <utility>
 #include <vector>
 
-#include "calib/rest_check.h"
 #include "core/session.h"
 #include "core/status.h"
+#include "health/rest_check.h"
 #include "io/trial_csv.h"
 
 namespace shct {

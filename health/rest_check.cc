@@ -1,5 +1,5 @@
-// Rest trials: at rest and long enough; see calib/rest_check.h.
-#include "calib/rest_check.h"
+// Rest trials: at rest and long enough; see health/rest_check.h.
+#include "health/rest_check.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "calib/inspect.h"
+#include "health/inspect.h"
 
 #include <algorithm>
 #include <cmath>
@@ -159,7 +159,7 @@ SessionInspection InspectSession(const SessionManifest& session,
       ti.ok = true;
       Describe(*trial, options, &ti);
       if (e.kind == TrialKind::kRest) {
-        // What kinematics and refine would refuse (calib/rest_check.h).
+        // What kinematics and refine would refuse (health/rest_check.h).
         std::vector<std::string> channels = session.helmet_description.accelerometers;
         channels.insert(channels.end(), session.helmet_description.gyroscopes.begin(),
                         session.helmet_description.gyroscopes.end());

@@ -1,5 +1,5 @@
-// Channels left out by the user; see calib/channel_selection.h.
-#include "calib/channel_selection.h"
+// Channels left out by the user; see health/channel_selection.h.
+#include "health/channel_selection.h"
 
 #include <algorithm>
 #include <set>

@@ -1,5 +1,5 @@
-// Broken channels; see calib/channel_health.h.
-#include "calib/channel_health.h"
+// Broken channels; see health/channel_health.h.
+#include "health/channel_health.h"
 
 #include <algorithm>
 #include <cmath>
