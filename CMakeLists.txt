@@ -65,7 +65,8 @@ shct_room(impact DEPS shct_core)
 shct_room(sim DEPS shct_models shct_io)
 shct_room(session DEPS shct_io)
 shct_room(health DEPS shct_session shct_io shct_estimators)
-shct_room(calib DEPS shct_models shct_io shct_estimators shct_impact shct_session shct_health)
+shct_room(so DEPS shct_health shct_session shct_estimators shct_models)
+shct_room(calib DEPS shct_models shct_io shct_estimators shct_impact shct_session shct_health shct_so)
 # report/: `shct report`, an offline HTML page. Its browser side (uPlot from the npm
 # registry, the page's own script and style) lives in report/web/ and is embedded into
 # the library at build time (report/embed_assets.cmake); `npm ci` there (run by
@@ -127,9 +128,10 @@ if(SHCT_BUILD_TESTS)
   # helpers for the procedures tested end to end on simulated campaigns.
   set(SHCT_TEST_LINKS_report shct_sim)
   set(SHCT_TEST_LINKS_calib shct_sim shct_test_support)
+  set(SHCT_TEST_LINKS_so shct_sim shct_test_support)
   # channel_health_test also runs the procedures on broken channels.
   set(SHCT_TEST_LINKS_health shct_calib shct_sim shct_test_support)
-  foreach(room core io models estimators impact sim health calib report apps)
+  foreach(room core io models estimators impact sim health so calib report apps)
     file(GLOB test_srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/${room}/*.cc)
     if(test_srcs)
       add_executable(test_${room} ${test_srcs})

@@ -16,11 +16,11 @@
 #include "calib/gyro_calibration.h"
 #include "calib/mp_calibration.h"
 #include "calib/multipos_calibration.h"
-#include "calib/so_calibration.h"
 #include "calib/summary.h"
 #include "health/channel_selection.h"
 #include "io/calibration_json.h"
 #include "io/session_yaml.h"
+#include "so/so_calibration.h"
 
 namespace shct::apps {
 namespace {

@@ -26,7 +26,7 @@
 //    (nearly) coplanar: with u the unit gravity direction of the kept frames,
 //    sqrt(λ_min(Cov u)) < min_gravity_spread (the axis component ⟂ that plane, or, for
 //    directions on a cone, the axis component along the cone's axis, is then confounded
-//    with the offset). Same measure and default as SO (calib/so_calibration.h).
+//    with the offset). Same measure and default as SO (so/so_calibration.h).
 // 3. Positions and offsets (SPEC §4 "DP positions", seed eq. 15), dp_dynamic trials,
 //    edge_trim_s dropped at each end (filter edges): with pᵢ = Sᵢ nᵢ from step 2 and
 //    (a₀ − g)_H, W = F(ω̇_H) + F(ω_H)² from the encoders,

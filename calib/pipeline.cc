@@ -8,12 +8,12 @@
 #include "calib/gyro_calibration.h"
 #include "calib/kinematics.h"
 #include "calib/mp_calibration.h"
-#include "calib/so_calibration.h"
 #include "calib/verify.h"
 #include "io/calibration_json.h"
 #include "io/kinematics_csv.h"
 #include "io/session_yaml.h"
 #include "io/verification_json.h"
+#include "so/so_calibration.h"
 
 namespace shct {
 namespace {

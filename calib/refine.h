@@ -20,7 +20,7 @@
 //               differentiation, SPEC §4.1), edge_trim_s dropped at each end
 //               (calib/rig_regression.h TrimmedRange).
 //   so_motion   (accelerometers only) the helmet pose R₀ₕ(t), o₀ₕ(t) from the rigid fit
-//               of the so_reference marker model (calib/so_calibration.h, step 1) to the
+//               of the so_reference marker model (so/so_calibration.h, step 1) to the
 //               helmet markers; frames without a fit or with fit rms > so.max_fit_rms_mm
 //               are dropped (marker outliers), the pose bridged over them linearly, and
 //                   (a₀ − g) = R₀ₕᵀ (ö₀ₕ − g),   W = R₀ₕᵀ R̈₀ₕ
@@ -33,7 +33,7 @@
 //               fitted on SO trials (ω from marker poses is far noisier than the gyro).
 //   so_reference, so_wand, dp_verify: not used (no sensor model; dp_verify is kept for
 //               verification). Wand positions are not a prior on rᵢ: the wand touches
-//               the site, not the element (calib/so_calibration.h step 2).
+//               the site, not the element (so/so_calibration.h step 2).
 //
 // Trials (SPEC §5.1: "a trial holds only the columns its rig produced"). Every trial
 // must hold the helmet's accelerometers; gyro columns are optional in mp, dp_static,

@@ -13,12 +13,12 @@
 #include "calib/dp_calibration.h"
 #include "calib/refine_noise.h"
 #include "calib/rig_regression.h"
-#include "calib/so_calibration.h"
-#include "calib/so_poses.h"
 #include "estimators/robust_statistics.h"
 #include "health/rest_check.h"
 #include "models/geometry.h"
 #include "session/session_trials.h"
+#include "so/so_calibration.h"
+#include "so/so_poses.h"
 
 namespace shct {
 namespace {
@@ -413,7 +413,7 @@ StatusOr<RefineTrial> CollectRigTrial(const SessionManifest& session,
 }
 
 // The so_motion trials of one session (accelerometers only), with the marker model of
-// its so_reference trials (calib/so_calibration.h HelmetMarkerModel).
+// its so_reference trials (so/so_calibration.h HelmetMarkerModel).
 Status CollectSoMotionTrials(const SessionManifest& session,
                              int sk,
                              const RefineOptions& options,

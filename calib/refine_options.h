@@ -8,12 +8,12 @@
 
 #include "calib/dp_calibration.h"
 #include "calib/rig_parameters.h"
-#include "calib/so_calibration.h"
 #include "core/progress.h"
 #include "core/status.h"
 #include "health/channel_health.h"
 #include "health/rest_check.h"
 #include "models/filters.h"
+#include "so/so_calibration.h"
 
 namespace shct {
 

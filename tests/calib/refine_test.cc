@@ -10,12 +10,12 @@
 #include "calib/dp_calibration.h"
 #include "calib/gyro_calibration.h"
 #include "calib/mp_calibration.h"
-#include "calib/so_calibration.h"
 #include "calib/summary.h"
 #include "estimators/channel_fit.h"
 #include "io/session_yaml.h"
 #include "models/filters.h"
 #include "sim/campaign.h"
+#include "so/so_calibration.h"
 #include "tests/support/rig_campaign.h"
 
 namespace shct {

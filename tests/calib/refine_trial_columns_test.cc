@@ -20,12 +20,12 @@
 #include "calib/gyro_calibration.h"
 #include "calib/mp_calibration.h"
 #include "calib/refine.h"
-#include "calib/so_calibration.h"
 #include "estimators/channel_fit.h"
 #include "health/inspect.h"
 #include "io/session_yaml.h"
 #include "io/trial_csv.h"
 #include "io/trial_reader.h"
+#include "so/so_calibration.h"
 #include "tests/support/rig_campaign.h"
 
 namespace shct {

@@ -15,7 +15,7 @@
 // Markers: 0.4 mm per coordinate and frame; the wand tip per frame ≈ 0.5 mm, averaged
 // over ≈ 600 frames → ≈ 0.03 mm; the site centre is what the wand touches, the
 // elements sit element_offset_mm = 2 mm rms per axis (≈ 3.5 mm in 3-D) away from it.
-#include "calib/so_calibration.h"
+#include "so/so_calibration.h"
 
 #include <glog/logging.h>
 #include <gtest/gtest.h>

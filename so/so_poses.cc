@@ -1,5 +1,5 @@
-// The geometry of calibrate-so per trial (calib/so_poses.h).
-#include "calib/so_poses.h"
+// The geometry of calibrate-so per trial (so/so_poses.h).
+#include "so/so_poses.h"
 
 #include "estimators/robust_statistics.h"
 

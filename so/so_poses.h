@@ -1,10 +1,10 @@
 #pragma once
-// The geometry of `shct calibrate-so` (calib/so_calibration.h, steps 1–3), per trial:
+// The geometry of `shct calibrate-so` (so/so_calibration.h, steps 1–3), per trial:
 // the helmet markers in {H} from the reference cross (step 1), the helmet pose per
 // frame by the rigid fit of the marker model, the wand tip in {H} (step 2), the sites'
 // accelerations in {0} (step 3), and the robust mean of a cloud of points. Frames, units
-// and rules are those of calib/so_calibration.h; what is read, refused and reported is
-// calib/so_calibration.cc's. Internal to calibrate-so.
+// and rules are those of so/so_calibration.h; what is read, refused and reported is
+// so/so_calibration.cc's. Internal to calibrate-so.
 
 #include <Eigen/Core>
 #include <optional>

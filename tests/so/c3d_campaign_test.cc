@@ -26,10 +26,10 @@
 #include <cstdlib>
 #include <string>
 
-#include "calib/so_calibration.h"
 #include "core/units.h"
 #include "io/session_yaml.h"
 #include "sim/campaign.h"
+#include "so/so_calibration.h"
 
 namespace shct {
 namespace {

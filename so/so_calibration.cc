@@ -1,6 +1,6 @@
-// calibrate-so (calib/so_calibration.h): the steps' trials, refusals, provenance and
-// the regression of step 3; the geometry of each trial is calib/so_poses.cc.
-#include "calib/so_calibration.h"
+// calibrate-so (so/so_calibration.h): the steps' trials, refusals, provenance and
+// the regression of step 3; the geometry of each trial is so/so_poses.cc.
+#include "so/so_calibration.h"
 
 #include <algorithm>
 #include <cmath>
@@ -8,13 +8,13 @@
 #include <optional>
 #include <sstream>
 
-#include "calib/so_poses.h"
 #include "core/trial.h"
 #include "estimators/channel_fit.h"
 #include "health/channel_health.h"
 #include "models/sensor_model.h"
 #include "session/provenance.h"
 #include "session/session_trials.h"
+#include "so/so_poses.h"
 
 namespace shct {
 

@@ -1,6 +1,6 @@
-// calibrate-so's per-trial geometry (calib/so_poses.h) and the gravity spread
+// calibrate-so's per-trial geometry (so/so_poses.h) and the gravity spread
 // (estimators/channel_fit.h DirectionSpread) against hand-derived values.
-#include "calib/so_poses.h"
+#include "so/so_poses.h"
 
 #include <gtest/gtest.h>
 
