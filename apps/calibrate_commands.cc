@@ -12,14 +12,14 @@
 #include "apps/flags.h"
 #include "apps/output_checks.h"
 #include "calib/cluster.h"
-#include "calib/dp_calibration.h"
-#include "calib/gyro_calibration.h"
-#include "calib/mp_calibration.h"
 #include "calib/multipos_calibration.h"
 #include "calib/summary.h"
 #include "health/channel_selection.h"
 #include "io/calibration_json.h"
 #include "io/session_yaml.h"
+#include "rig/dp_calibration.h"
+#include "rig/gyro_calibration.h"
+#include "rig/mp_calibration.h"
 #include "so/so_calibration.h"
 
 namespace shct::apps {

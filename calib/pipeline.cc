@@ -3,16 +3,16 @@
 #include <chrono>
 
 #include "calib/cluster.h"
-#include "calib/dp_calibration.h"
 #include "calib/dp_reference.h"
-#include "calib/gyro_calibration.h"
 #include "calib/kinematics.h"
-#include "calib/mp_calibration.h"
 #include "calib/verify.h"
 #include "io/calibration_json.h"
 #include "io/kinematics_csv.h"
 #include "io/session_yaml.h"
 #include "io/verification_json.h"
+#include "rig/dp_calibration.h"
+#include "rig/gyro_calibration.h"
+#include "rig/mp_calibration.h"
 #include "so/so_calibration.h"
 
 namespace shct {

@@ -12,7 +12,7 @@
 #include "calib/refine_init.h"
 #include "calib/refine_problem.h"
 #include "calib/refine_report.h"
-#include "calib/rig_regression.h"
+#include "rig/rig_regression.h"
 #include "session/provenance.h"
 
 namespace shct {

@@ -13,12 +13,12 @@
 //   rest        known attitude: (a₀ − g) = −g₀ u (u = gravity_in_helmet), W = 0, ω = 0;
 //               every frame.
 //   dp_static   encoder kinematics (models/rig_kinematics.h) on the frames of the holds
-//               found by the DP rest detection (calib/dp_calibration.h DetectRestHolds
+//               found by the DP rest detection (rig/dp_calibration.h DetectRestHolds
 //               with RefineOptions::dp): the static attitudes of the linear method.
 //   dp_dynamic, mp
 //               encoder kinematics, (a₀ − g), W, ω from θ, θ̇, θ̈ (filtered
 //               differentiation, SPEC §4.1), edge_trim_s dropped at each end
-//               (calib/rig_regression.h TrimmedRange).
+//               (rig/rig_regression.h TrimmedRange).
 //   so_motion   (accelerometers only) the helmet pose R₀ₕ(t), o₀ₕ(t) from the rigid fit
 //               of the so_reference marker model (so/so_calibration.h, step 1) to the
 //               helmet markers; frames without a fit or with fit rms > so.max_fit_rms_mm
@@ -192,14 +192,14 @@
 // the rigs in order of first use with their free slots. Unobservable rig slots are held
 // and reported (RefineResult::unobservable). With no flag, the output is unchanged.
 //
-// Initial values (`init` absent): the linear DP calibration (calib/dp_calibration.h) of
-// the first session for S, n, r, the linear gyro calibration (calib/gyro_calibration.h)
+// Initial values (`init` absent): the linear DP calibration (rig/dp_calibration.h) of
+// the first session for S, n, r, the linear gyro calibration (rig/gyro_calibration.h)
 // for the gyros, and each session's offsets from its rest trials,
 // O = median(V) − S nᵀ(−g₀u) (SPEC §4 "Kinematics"). With `init`: its S, n, r (every
 // accelerometer must have a position); its session_offsets for sessions of the same name,
 // else the rest trials; its gyros if present, else the linear gyro calibration. The
 // linear calibrations get the trials they share with the refinement from its
-// collection: every file is read once per Refine (calib/rig_regression.h RigTrialCache).
+// collection: every file is read once per Refine (rig/rig_regression.h RigTrialCache).
 //
 // Example usage:
 //   std::vector<SessionManifest> sessions = {*ReadSessionYaml("S1.yaml"), ...};

@@ -6,10 +6,10 @@
 #include <cmath>
 #include <limits>
 
-#include "calib/rig_regression.h"
 #include "core/units.h"
 #include "estimators/block_covariance.h"
 #include "estimators/normal_matrix.h"
+#include "rig/rig_regression.h"
 
 namespace shct {
 namespace {

@@ -10,12 +10,12 @@
 #include <map>
 #include <optional>
 
-#include "calib/dp_calibration.h"
 #include "calib/refine_noise.h"
-#include "calib/rig_regression.h"
 #include "estimators/robust_statistics.h"
 #include "health/rest_check.h"
 #include "models/geometry.h"
+#include "rig/dp_calibration.h"
+#include "rig/rig_regression.h"
 #include "session/session_trials.h"
 #include "so/so_calibration.h"
 #include "so/so_poses.h"

@@ -19,7 +19,7 @@
 
 namespace shct {
 
-class RigTrialCache;  // calib/rig_regression.h
+class RigTrialCache;  // rig/rig_regression.h
 
 // One trial's kinematic input and voltages (the data of the problem). After
 // CollectRefineData every per-frame array holds one entry per BIN (calib/refine.h

@@ -1,11 +1,11 @@
 // Start values of the refinement (calib/refine_init.h).
 #include "calib/refine_init.h"
 
-#include "calib/dp_calibration.h"
-#include "calib/gyro_calibration.h"
-#include "calib/rig_regression.h"
 #include "estimators/robust_statistics.h"
 #include "models/sensor_model.h"
+#include "rig/dp_calibration.h"
+#include "rig/gyro_calibration.h"
+#include "rig/rig_regression.h"
 
 namespace shct {
 namespace {

@@ -6,13 +6,13 @@
 
 #include <string>
 
-#include "calib/dp_calibration.h"
 #include "calib/rig_parameters.h"
 #include "core/progress.h"
 #include "core/status.h"
 #include "health/channel_health.h"
 #include "health/rest_check.h"
 #include "models/filters.h"
+#include "rig/dp_calibration.h"
 #include "so/so_calibration.h"
 
 namespace shct {

@@ -9,7 +9,7 @@
 #include <tuple>
 
 #include "calib/refine.h"
-#include "calib/rig_regression.h"
+#include "rig/rig_regression.h"
 
 namespace shct {
 

@@ -9,10 +9,10 @@
 #include <cstdio>
 #include <filesystem>
 
-#include "calib/rig_regression.h"
 #include "core/units.h"
 #include "estimators/normal_matrix.h"
 #include "models/rig_kinematics.h"
+#include "rig/rig_regression.h"
 
 namespace shct {
 namespace {

@@ -7,13 +7,13 @@
 #include <filesystem>
 #include <map>
 
-#include "calib/dp_calibration.h"
-#include "calib/gyro_calibration.h"
-#include "calib/mp_calibration.h"
 #include "calib/summary.h"
 #include "estimators/channel_fit.h"
 #include "io/session_yaml.h"
 #include "models/filters.h"
+#include "rig/dp_calibration.h"
+#include "rig/gyro_calibration.h"
+#include "rig/mp_calibration.h"
 #include "sim/campaign.h"
 #include "so/so_calibration.h"
 #include "tests/support/rig_campaign.h"

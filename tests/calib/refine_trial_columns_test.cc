@@ -16,15 +16,15 @@
 #include <string>
 #include <vector>
 
-#include "calib/dp_calibration.h"
-#include "calib/gyro_calibration.h"
-#include "calib/mp_calibration.h"
 #include "calib/refine.h"
 #include "estimators/channel_fit.h"
 #include "health/inspect.h"
 #include "io/session_yaml.h"
 #include "io/trial_csv.h"
 #include "io/trial_reader.h"
+#include "rig/dp_calibration.h"
+#include "rig/gyro_calibration.h"
+#include "rig/mp_calibration.h"
 #include "so/so_calibration.h"
 #include "tests/support/rig_campaign.h"
 

@@ -1,4 +1,4 @@
-#include "calib/gyro_calibration.h"
+#include "rig/gyro_calibration.h"
 
 #include <gtest/gtest.h>
 #include <unistd.h>

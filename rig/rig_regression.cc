@@ -1,4 +1,4 @@
-#include "calib/rig_regression.h"
+#include "rig/rig_regression.h"
 
 #include <Eigen/QR>
 #include <Eigen/SVD>

@@ -1,4 +1,4 @@
-// calib/rig_regression.h RigTrialCache: a marked trial is read from its file once and
+// rig/rig_regression.h RigTrialCache: a marked trial is read from its file once and
 // served from memory after, identical; an unmarked one, or one asked for with another
 // filter, is read from the file again. The file is removed between the two loads, so a
 // second read from disk cannot pass unnoticed.
@@ -6,7 +6,7 @@
 
 #include <cstdio>
 
-#include "calib/rig_regression.h"
+#include "rig/rig_regression.h"
 #include "tests/support/rig_campaign.h"
 
 namespace shct {

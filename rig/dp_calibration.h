@@ -39,7 +39,7 @@
 //    Excitation: a 1 mm error of rᵢ along a unit direction d changes the modelled
 //    specific force along nᵢ by nᵢᵀ W d mm/s²; per channel the centred rows nᵢᵀ W(t)
 //    (unit s⁻², i.e. mm/s² per mm) must vary by at least min_position_excitation_s2 rms
-//    along every direction (calib/rig_regression.h), else the trial is refused as too
+//    along every direction (rig/rig_regression.h), else the trial is refused as too
 //    gentle to locate the positions (a motion about one axis only never excites the
 //    coordinate along it; tiny amplitudes excite nothing). A position std above
 //    warn_position_std_mm is warned about.
@@ -72,7 +72,7 @@
 
 namespace shct {
 
-class RigTrialCache;  // calib/rig_regression.h
+class RigTrialCache;  // rig/rig_regression.h
 
 struct DpOptions {
   // Encoder differentiation (SPEC §4.1). The DP moves below ~3 Hz; a 4th-order 10 Hz
@@ -119,7 +119,7 @@ struct DpOptions {
   // Not owned; null = silent. Shows the reading of each trial (core/progress.h).
   ProgressMeter* progress = nullptr;
   // Not owned; may be null. Trials already read by the caller (refine's start
-  // values: calib/rig_regression.h RigTrialCache).
+  // values: rig/rig_regression.h RigTrialCache).
   RigTrialCache* trial_cache = nullptr;
 
   Status Check() const;

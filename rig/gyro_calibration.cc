@@ -1,13 +1,13 @@
-#include "calib/gyro_calibration.h"
+#include "rig/gyro_calibration.h"
 
 #include <cmath>
 
-#include "calib/rig_regression.h"
 #include "core/units.h"
 #include "estimators/channel_fit.h"
 #include "estimators/linear_least_squares.h"
 #include "health/channel_health.h"
 #include "models/sensor_model.h"
+#include "rig/rig_regression.h"
 #include "session/provenance.h"
 #include "session/session_trials.h"
 

@@ -1,4 +1,4 @@
-#include "calib/dp_calibration.h"
+#include "rig/dp_calibration.h"
 
 #include <gtest/gtest.h>
 

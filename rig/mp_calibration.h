@@ -26,7 +26,7 @@
 //     position errors of `positions` are not propagated (they bias S and n by about
 //     |W| δr / |f|: ~0.3 % for 2 mm on the default rig).
 //
-// Excitation (calib/rig_regression.h). A pendulum swinging about one axis u keeps every
+// Excitation (rig/rig_regression.h). A pendulum swinging about one axis u keeps every
 // specific force in the plane ⟂ u (gravity, tangential and centripetal terms all are),
 // so Sᵢnᵢ·u is not excited by one mounting: the second mounting (another axis in {H})
 // is what makes the problem solvable. Per channel the centred fᵢ(t) must vary by at

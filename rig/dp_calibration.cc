@@ -1,15 +1,15 @@
-#include "calib/dp_calibration.h"
+#include "rig/dp_calibration.h"
 
 #include <algorithm>
 #include <cmath>
 
-#include "calib/rig_regression.h"
 #include "core/units.h"
 #include "estimators/channel_fit.h"
 #include "estimators/linear_least_squares.h"
 #include "health/channel_health.h"
 #include "models/geometry.h"
 #include "models/sensor_model.h"
+#include "rig/rig_regression.h"
 #include "session/provenance.h"
 #include "session/session_trials.h"
 

@@ -15,7 +15,7 @@
 // linear_least_squares.h), with the regression's predicted std propagated
 // (estimators/channel_fit.h).
 //
-// Excitation (calib/rig_regression.h): the centred ω_H(t) must vary by at least
+// Excitation (rig/rig_regression.h): the centred ω_H(t) must vary by at least
 // min_rate_excitation_deg_s rms along every direction of {H}, else the trial is refused
 // naming the direction not excited (e.g. a motion about one DP axis only keeps ω along
 // that axis); below warn_rate_excitation_deg_s a warning names the weak parameters.
@@ -43,7 +43,7 @@
 
 namespace shct {
 
-class RigTrialCache;  // calib/rig_regression.h
+class RigTrialCache;  // rig/rig_regression.h
 
 struct GyroOptions {
   // Encoder differentiation (SPEC §4.1): as DpOptions (the DP moves below ~3 Hz; a
@@ -65,7 +65,7 @@ struct GyroOptions {
   // Not owned; null = silent. Shows the reading of each trial (core/progress.h).
   ProgressMeter* progress = nullptr;
   // Not owned; may be null. Trials already read by the caller (refine's start
-  // values: calib/rig_regression.h RigTrialCache).
+  // values: rig/rig_regression.h RigTrialCache).
   RigTrialCache* trial_cache = nullptr;
 
   Status Check() const;

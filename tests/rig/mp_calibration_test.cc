@@ -1,4 +1,4 @@
-#include "calib/mp_calibration.h"
+#include "rig/mp_calibration.h"
 
 #include <gtest/gtest.h>
 
