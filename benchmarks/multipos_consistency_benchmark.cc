@@ -1,7 +1,7 @@
-// Consistency of the σ of `shct calibrate-static` (calib/multipos_calibration.h) on the
+// Consistency of the σ of `calibrate-static` (multipos/multipos_calibration.h) on the
 // simulator's multipos trial (sim/multipos_trial.h): over N seeds, are the reported σ
 // the actual spread of the errors? A tool, not a CI test (minutes); it registers no
-// Google Benchmark and has its own main(). tests/calib/multipos_simulated_test.cc runs
+// Google Benchmark and has its own main(). tests/multipos/multipos_simulated_test.cc runs
 // the same on 8 short trials.
 //
 // For seeds 1..N (N = $SHCT_MULTIPOS_CAMPAIGNS, default 100), the default multipos
@@ -37,12 +37,12 @@
 #include <string>
 #include <vector>
 
-#include "calib/multipos_calibration.h"
 #include "core/calibration.h"
 #include "core/session.h"
 #include "core/units.h"
 #include "io/calibration_json.h"
 #include "io/session_yaml.h"
+#include "multipos/multipos_calibration.h"
 #include "sim/campaign.h"
 #include "sim/options.h"
 

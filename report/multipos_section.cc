@@ -4,8 +4,8 @@
 #include <cmath>
 #include <limits>
 
-#include "calib/multipos_calibration.h"
 #include "health/channel_selection.h"
+#include "multipos/multipos_calibration.h"
 #include "report/decimate.h"
 #include "report/report_json.h"
 #include "session/session_trials.h"
@@ -88,7 +88,7 @@ StatusOr<MultiposSection> BuildMultiposSection(const SessionManifest& session,
   const Json& prov = calibration.provenance;
   const std::string& cp = calibration_path;
   // The provenance's channels: "noise" lists them in the order of every hold's
-  // "residuals" (calib/multipos_calibration.cc).
+  // "residuals" (multipos/multipos_calibration.cc).
   const Json* noise_json = Find(prov, "noise");
   if (!noise_json || !noise_json->is_object() || noise_json->empty())
     return InputError(cp,
@@ -252,7 +252,7 @@ StatusOr<MultiposSection> BuildMultiposSection(const SessionManifest& session,
          z_white = Json::array();
     for (size_t c = 0; c < N; ++c) {
       const size_t i = index[c];
-      // The σ of the hold mean the fit weighs it by (calib/multipos_calibration.h):
+      // The σ of the hold mean the fit weighs it by (multipos/multipos_calibration.h):
       // σ_i r_i / √N_k; without the inflation r_i, what white noise alone would give.
       const double white =
           prov_noise[i] / std::sqrt(static_cast<double>(h.end - h.start));

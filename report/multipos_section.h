@@ -1,6 +1,6 @@
 #pragma once
 // The multi-position section of `shct report` (issue 11): a calibration written by
-// `shct calibrate-static` (calib/multipos_calibration.h) shown against the session's
+// `shct calibrate-static` (multipos/multipos_calibration.h) shown against the session's
 // `multipos` trial. report/report.cc uses it instead of the rig trials' residuals when
 // IsMultiposCalibration; report/web/report.js draws it (data key "multipos").
 //

@@ -171,7 +171,7 @@ struct TruthOptions {
   // table): the origin by at most sway_mm, the attitude by at most sway_deg about a
   // fixed axis, at 0.19–0.41 Hz. The defaults move gravity in {H} by 5 mm/s² and the
   // origin by ≤ 2 mm/s², ≪ the 200 mm/s² accelerometer noise, so the holds are found by
-  // the default HoldOptions (calib/multipos_calibration.h).
+  // the default HoldOptions (multipos/multipos_calibration.h).
   double multipos_sway_mm = 0.3;
   double multipos_sway_deg = 0.03;
 };

@@ -13,9 +13,9 @@
 #include <string>
 #include <vector>
 
-#include "calib/multipos_calibration.h"
 #include "io/calibration_json.h"
 #include "io/session_yaml.h"
+#include "multipos/multipos_calibration.h"
 #include "report/multipos_section.h"
 #include "report/report.h"
 

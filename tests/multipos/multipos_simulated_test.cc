@@ -17,9 +17,9 @@
 #include <string>
 #include <vector>
 
-#include "calib/multipos_calibration.h"
 #include "io/calibration_json.h"
 #include "io/session_yaml.h"
+#include "multipos/multipos_calibration.h"
 #include "sim/campaign.h"
 
 namespace shct {
@@ -149,7 +149,7 @@ TEST(MultiposSimulated, RecoversTheCampaignHelmetWithinThePredictedSigma) {
   EXPECT_EQ(r->gyro_moves, motion.holds.size() - 1);
 }
 
-// Without a reference the frame is the channels' (calib/multipos_calibration.h): acc_1's
+// Without a reference the frame is the channels' (multipos_calibration.h): acc_1's
 // axis is x, acc_2's lies in the x–y plane (+y), and the channel farthest from that
 // plane has +z. The truth in that gauge, built here from the truth's own axes by that
 // rule: R with rows e1 = n_1, e2 = n_2 ⊥ e1 (normalised), e3 = ±e1 × e2; the
@@ -243,7 +243,7 @@ TEST(MultiposSimulated, SigmaMatchesTheSpreadOverSeeds) {
   }
 }
 
-// The defect the simulated trial exposed (fixed in calib/multipos_calibration.cc): the
+// The defect the simulated trial exposed (fixed in multipos/multipos_calibration.cc): the
 // gyros' σ ignored the uncertainty of the gravity directions u_k they are fitted to
 // (shared by consecutive moves, and by the accelerometers' errors), so σ(S) of the
 // gyros was too small: over 100 default seeds spread/σ was 1.22 (mean z² 1.79). Here

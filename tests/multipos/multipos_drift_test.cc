@@ -1,8 +1,8 @@
-// calib/multipos_drift.h on hand-made calibrations: one code path serves accelerometers
+// multipos_drift.h on hand-made calibrations: one code path serves accelerometers
 // and gyros, so the same hand-derived Δ, z and flags must come out of both, in the
 // order accelerometers then gyros, channels missing from either side left out.
 
-#include "calib/multipos_drift.h"
+#include "multipos/multipos_drift.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "calib/multipos_holds.h"
+#include "multipos/multipos_holds.h"
 
 #include <algorithm>
 #include <cmath>

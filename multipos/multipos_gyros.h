@@ -1,8 +1,8 @@
 #pragma once
-// The gyro stage of CalibrateMultipos (calib/multipos_calibration.h): every gyro's
+// The gyro stage of CalibrateMultipos (multipos/multipos_calibration.h): every gyro's
 // S, n, O from the moves between the static holds, given the gravity directions u_k
 // and their covariance Σ_u from the accelerometer stage
-// (calib/multipos_accelerometers.h).
+// (multipos/multipos_accelerometers.h).
 //
 // For each move between consecutive holds (the last frame of hold k to the first of
 // hold k+1, at most max_move_s long), ω = A⁺(V − O) with O interpolated linearly in
@@ -20,10 +20,10 @@
 #include <string>
 #include <vector>
 
-#include "calib/multipos_accelerometers.h"
-#include "calib/multipos_types.h"
 #include "core/status.h"
 #include "core/trial.h"
+#include "multipos/multipos_accelerometers.h"
+#include "multipos/multipos_types.h"
 
 namespace shct {
 

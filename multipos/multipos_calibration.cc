@@ -1,10 +1,10 @@
-#include "calib/multipos_calibration.h"
+#include "multipos/multipos_calibration.h"
 
 #include <cmath>
 
-#include "calib/multipos_accelerometers.h"
-#include "calib/multipos_gyros.h"
 #include "core/format.h"
+#include "multipos/multipos_accelerometers.h"
+#include "multipos/multipos_gyros.h"
 #include "session/provenance.h"
 #include "session/session_trials.h"
 
@@ -150,7 +150,7 @@ Status MultiposOptions::Check() const {
   return Status::Ok();
 }
 
-// The stages (calib/multipos_holds.h, multipos_accelerometers.h, multipos_gyros.h) in
+// The stages (multipos/multipos_holds.h, multipos_accelerometers.h, multipos_gyros.h) in
 // turn, then the calibration and its provenance.
 StatusOr<MultiposResult> CalibrateMultipos(const SessionManifest& session,
                                            const MultiposOptions& options,

@@ -1,4 +1,4 @@
-#include "calib/multipos_drift.h"
+#include "multipos/multipos_drift.h"
 
 #include <Eigen/Geometry>
 #include <cmath>

@@ -1,8 +1,8 @@
 #pragma once
-// The accelerometer stage of CalibrateMultipos (calib/multipos_calibration.h): from the
+// The accelerometer stage of CalibrateMultipos (multipos_calibration.h): from the
 // static holds to every accelerometer's S, n, O with covariance, and the gravity
 // directions u_k of the holds with their joint covariance Σ_u (the gyros' input,
-// calib/multipos_gyros.h).
+// multipos/multipos_gyros.h).
 //
 // Per hold the mean V̄_ik and its standard error σ_i/√N_k (σ_i the rest noise of
 // DetectHolds). Initial guess, linear: the centred hold means (N×K) by SVD keep three
@@ -30,10 +30,10 @@
 #include <string>
 #include <vector>
 
-#include "calib/multipos_types.h"
 #include "core/calibration.h"
 #include "core/status.h"
 #include "core/trial.h"
+#include "multipos/multipos_types.h"
 
 // The dynamic decompositions both stages use (the accelerometers' spread and linear
 // guess, the gyros' minimal rotations and pseudo-inverses) are instantiated once, in

@@ -1,16 +1,16 @@
 #pragma once
-// The options and the result of CalibrateMultipos (calib/multipos_calibration.h), in a
-// header of their own so that its stages (calib/multipos_accelerometers.h,
-// calib/multipos_gyros.h) use them without including the orchestrator.
+// The options and the result of CalibrateMultipos (multipos/multipos_calibration.h), in a
+// header of their own so that its stages (multipos/multipos_accelerometers.h,
+// multipos/multipos_gyros.h) use them without including the orchestrator.
 
 #include <Eigen/Core>
 #include <string>
 #include <vector>
 
-#include "calib/multipos_holds.h"
 #include "core/calibration.h"
 #include "core/progress.h"
 #include "core/status.h"
+#include "multipos/multipos_holds.h"
 
 namespace shct {
 
@@ -19,7 +19,7 @@ struct MultiposOptions {
   // Fewest holds: the linear ellipsoid fit has 9 unknowns; 12 leaves 3 of margin.
   size_t min_holds = 12;
   // Refusal: weakest/strongest rms spread of the whitened hold means
-  // (calib/multipos_accelerometers.h). 0.05 ≈
+  // (multipos/multipos_accelerometers.h). 0.05 ≈
   // holds tilted ±3° out of a plane: below it the axes' components along the weak
   // direction are not separable from the offsets.
   double min_spread_fraction = 0.05;

@@ -1,4 +1,4 @@
-#include "calib/multipos_accelerometers.h"
+#include "multipos/multipos_accelerometers.h"
 
 #include <ceres/ceres.h>
 #include <ceres/sphere_manifold.h>

@@ -3,7 +3,7 @@
 // the ground truth of every sample is exact), and on the real Xsens recording of
 // tests/data/xsens/ end to end.
 
-#include "calib/multipos_calibration.h"
+#include "multipos/multipos_calibration.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "calib/multipos_gyros.h"
+#include "multipos/multipos_gyros.h"
 
 #include <ceres/ceres.h>
 
@@ -151,7 +151,7 @@ Status SolveMoves(const std::string& path,
 // accelerometer solve, joint over the holds). The moves share the u_k (each is the end
 // of one move and the start of the next) and the u_k share the accelerometers' errors,
 // so treating the residuals as independent with one σ underestimates the spread of S
-// (by 1.34× on the simulated trial: tests/calib/multipos_simulated_test.cc).
+// (by 1.34× on the simulated trial: tests/multipos/multipos_simulated_test.cc).
 // r_m = R_mᵀ u_from − u_to: J_a by autodiff (NewGyroMoveCost, σ = 1),
 // ∂r/∂u_from = R_mᵀ, ∂r/∂u_to = −I. With H = J_aᵀJ_a (the estimator weighs every move
 // alike; Huber weights ≈ 1 at the optimum are ignored here),

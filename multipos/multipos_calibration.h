@@ -5,17 +5,17 @@
 // (models/multipos.h), every gyro's from the rotations between the holds.
 //
 // CalibrateMultipos runs three stages, each described in its header:
-//   holds (calib/multipos_holds.h, public: DetectHolds, HoldStatistic) — the static
+//   holds (multipos/multipos_holds.h, public: DetectHolds, HoldStatistic) — the static
 //     periods and the accelerometers' rest noise σ_i;
-//   accelerometers (calib/multipos_accelerometers.h) — hold means, the linear
+//   accelerometers (multipos/multipos_accelerometers.h) — hold means, the linear
 //     (ellipsoid) initial guess, the joint robust Ceres solve, the gauge (by the
 //     reference, else by the channels), the covariance and that of the gravity
 //     directions Σ_u; refusal when the holds do not span gravity in three directions;
-//   gyros (calib/multipos_gyros.h) — the moves between the holds, the integrated
+//   gyros (multipos/multipos_gyros.h) — the moves between the holds, the integrated
 //     gyros carrying gravity from one hold to the next, the covariance propagated
 //     from Σ_u and the residuals.
 // The drift of the result against a reference (`--reference`) is in
-// calib/multipos_drift.h.
+// multipos/multipos_drift.h.
 //
 // Example usage:
 //   StatusOr<MultiposResult> r = CalibrateMultipos(session, MultiposOptions(), nullptr,
@@ -27,14 +27,14 @@
 #include <string>
 #include <vector>
 
-#include "calib/multipos_drift.h"
-#include "calib/multipos_holds.h"
-#include "calib/multipos_types.h"
 #include "core/calibration.h"
 #include "core/progress.h"
 #include "core/session.h"
 #include "core/status.h"
 #include "core/trial.h"
+#include "multipos/multipos_drift.h"
+#include "multipos/multipos_holds.h"
+#include "multipos/multipos_types.h"
 
 namespace shct {
 
