@@ -119,7 +119,7 @@ DEFINE_string(method,
               "25-28) or ml (gyro-aided maximum likelihood: ω̇ and a₀ − g by weighted "
               "least squares given ω, ω from the gyros and the accelerometers' ω² "
               "information, each channel weighted by its noise σ from the rest trial; "
-              "calib/kinematics_ml.h)");
+              "kinematics/kinematics_ml.h)");
 DEFINE_bool(sigma,
             false,
             "kinematics: append the per-frame 1-σ of every output (sigma_wdot_x ... "

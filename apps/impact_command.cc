@@ -14,11 +14,11 @@
 #include "apps/flags.h"
 #include "apps/output_checks.h"
 #include "calib/impact.h"
-#include "calib/kinematics_ml.h"
 #include "core/version.h"
 #include "health/channel_selection.h"
 #include "io/atomic_file.h"
 #include "io/calibration_json.h"
+#include "kinematics/kinematics_ml.h"
 #include "report/assets.h"
 #include "report/report.h"
 

@@ -10,11 +10,11 @@
 #include "apps/flags.h"
 #include "apps/output_checks.h"
 #include "calib/dp_reference.h"
-#include "calib/kinematics.h"
-#include "calib/kinematics_ml.h"
 #include "calib/verify.h"
 #include "health/channel_selection.h"
 #include "io/calibration_json.h"
+#include "kinematics/kinematics.h"
+#include "kinematics/kinematics_ml.h"
 
 namespace shct::apps {
 namespace {

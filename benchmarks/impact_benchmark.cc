@@ -10,7 +10,7 @@
 //                            as `shct impact --trial=...` does.
 //   BM_ImpactBatchWithSigma  20 trials with a Monte Carlo σ of 200 draws each (an
 //                            independent-frame draw with the helmet's predicted
-//                            per-frame noise, calib/kinematics.h PredictKinematicsNoise).
+//                            per-frame noise, kinematics/ PredictKinematicsNoise).
 // Counters: trials_per_s (wall clock), trials_per_cpu_s (per second of CPU time of the
 // whole process, every thread: getrusage user + system; on an idle machine
 // trials_per_s ≈ trials_per_cpu_s × cores, on a shared one the wall clock says little),
@@ -32,9 +32,9 @@
 #include <vector>
 
 #include "calib/impact.h"
-#include "calib/kinematics.h"
 #include "core/units.h"
 #include "io/trial_csv.h"
+#include "kinematics/kinematics.h"
 #include "models/geometry.h"
 #include "sim/campaign.h"
 #include "sim/trial_simulation.h"

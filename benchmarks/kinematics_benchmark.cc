@@ -26,8 +26,8 @@
 #include <random>
 #include <string>
 
-#include "calib/kinematics.h"
 #include "io/trial_csv.h"
+#include "kinematics/kinematics.h"
 #include "models/geometry.h"
 #include "sim/campaign.h"
 

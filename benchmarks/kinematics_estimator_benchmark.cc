@@ -1,6 +1,6 @@
 // The kinematics estimators against the truth and the Cramér–Rao bound (issue 12):
 // `--method=pinv` (the seed's 12-unknown pseudo-inverse) vs `--method=ml` (gyro-aided
-// maximum likelihood, calib/kinematics_ml.h) on simulated trials of the simulator's
+// maximum likelihood, kinematics/kinematics_ml.h) on simulated trials of the simulator's
 // default helmet (20 accelerometers, 3 gyros, 0.4 / 0.3 mV noise, 16-bit ADC):
 //   - the three SVVP DP motions (sim/options.h kSvvpSingleAxis, kSvvpSame,
 //     kSvvpDifferent), 10 s at 1 kHz, rest 5 s — the setup of tests/calib/
@@ -32,9 +32,9 @@
 #include <string>
 #include <vector>
 
-#include "calib/kinematics_ml.h"
 #include "calib/pipeline.h"
 #include "calib/verify.h"
+#include "kinematics/kinematics_ml.h"
 #include "models/geometry.h"
 #include "sim/campaign.h"
 #include "sim/motions.h"

@@ -11,13 +11,13 @@
 #include <mutex>
 #include <thread>
 
-#include "calib/kinematics.h"
-#include "calib/kinematics_ml.h"
 #include "core/format.h"
 #include "health/channel_health.h"
 #include "io/atomic_file.h"
 #include "io/kinematics_csv.h"
 #include "io/trial_reader.h"
+#include "kinematics/kinematics.h"
+#include "kinematics/kinematics_ml.h"
 
 namespace shct {
 namespace {
@@ -96,13 +96,13 @@ StatusOr<ImpactKinematicsSource> CalibratedTrialSource(
       rest_path, CheckTrialChannels(*rest, used, rest_path, /*moving=*/false)));
   if (kin->ill_conditioned()) {
     w->push_back(
-        {"impact: ill-conditioned sensor layout (calib/kinematics.h): noise is "
+        {"impact: ill-conditioned sensor layout (kinematics/kinematics.h): noise is "
          "strongly amplified in some direction"});
   }
   const bool seed_path = source_options.method == KinematicsMethod::kPinv &&
                          !source_options.point_mm && !source_options.sigma;
   if (!seed_path) {
-    // The estimator of calib/kinematics_ml.h (the pinv there equals HelmetKinematics'
+    // The estimator of kinematics/kinematics_ml.h (its pinv equals HelmetKinematics'
     // to rounding), with its draws for the σ.
     StatusOr<KinematicsPerturbation> p = KinematicsPerturbation::Create(
         c, *rest, rest_gravity_in_helmet, source_options.method, source_options.point_mm);

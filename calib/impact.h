@@ -11,8 +11,8 @@
 //                             any error common to the frames (the calibration's);
 //                             without those columns: no σ.
 //   CalibratedTrialSource     the voltages of a trial through HelmetKinematics
-//                             (calib/kinematics.h: the seed's pseudo-inverse) or the
-//                             ML estimator (calib/kinematics_ml.h), in memory, offsets
+//                             (kinematics/kinematics.h: the seed's pseudo-inverse) or the
+//                             ML estimator (kinematics_ml.h), in memory, offsets
 //                             from one rest trial read once; with
 //                             CalibratedSourceOptions::sigma a draw over the
 //                             calibration covariance (common to the trial's frames)
@@ -41,13 +41,13 @@
 #include <string>
 #include <vector>
 
-#include "calib/kinematics.h"
 #include "core/calibration.h"
 #include "core/kinematics.h"
 #include "core/status.h"
 #include "core/trial.h"
 #include "health/rest_check.h"
 #include "impact/impact_metrics.h"
+#include "kinematics/kinematics.h"
 
 namespace shct {
 
@@ -66,10 +66,10 @@ ImpactKinematicsSource KinematicsFileSource();
 
 // Reads and checks `rest_path` (CheckRestTrial with `rest_check`, broken channels) and
 // builds HelmetKinematics once; errors are those of ComputeKinematicsFile
-// (calib/kinematics.h). The source then reads each trial whole (any format), refuses
+// (kinematics/kinematics.h). The source then reads each trial whole (any format), refuses
 // dead or railed channels (naming the trial and --exclude_channels) and applies the
 // kinematics per frame. `warnings` gets the rest trial's reader warnings.
-// How CalibratedTrialSource estimates (calib/kinematics_ml.h): the estimator, the
+// How CalibratedTrialSource estimates (kinematics/kinematics_ml.h): the estimator, the
 // point of {H} whose a_p − g is reported, and whether each trial gets a draw for the
 // σ: one realisation = the calibration's parameters drawn ONCE from their covariance
 // (the same error in every frame of the trial, as it is in reality) plus white noise

@@ -4,12 +4,12 @@
 
 #include "calib/cluster.h"
 #include "calib/dp_reference.h"
-#include "calib/kinematics.h"
 #include "calib/verify.h"
 #include "io/calibration_json.h"
 #include "io/kinematics_csv.h"
 #include "io/session_yaml.h"
 #include "io/verification_json.h"
+#include "kinematics/kinematics.h"
 #include "rig/dp_calibration.h"
 #include "rig/gyro_calibration.h"
 #include "rig/mp_calibration.h"

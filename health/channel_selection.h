@@ -21,7 +21,7 @@
 //
 // Whether the remaining channels still determine the kinematics (rank of M with the
 // remaining accelerometers, of S_g N_gᵀ with the remaining gyros) is checked where they
-// are used (calib/kinematics.h).
+// are used (kinematics/kinematics.h).
 //
 // Example usage:
 //   StatusOr<std::vector<std::string>> excluded =

@@ -13,7 +13,7 @@
 // Nine more, after it, with `kinematics --sigma` (the writer's sigma_columns):
 //   sigma_wdot_x, sigma_wdot_y, sigma_wdot_z, sigma_a_x, sigma_a_y, sigma_a_z,
 //   sigma_w_x, sigma_w_y, sigma_w_z — the per-frame 1-σ of each output, in its unit:
-//               the marginal √(noise² + calibration²) (calib/kinematics_ml.h); the
+//               the marginal √(noise² + calibration²) (kinematics/kinematics_ml.h); the
 //               calibration part is common to all frames of a trial (it does not
 //               average over frames). All nine or none; the reader returns them
 //               (ReadKinematicsCsv's `sigma`) when present, values finite and >= 0.

@@ -14,12 +14,12 @@
 #include <string>
 #include <vector>
 
-#include "calib/kinematics.h"
 #include "core/units.h"
 #include "impact/impact_metrics.h"
 #include "io/calibration_json.h"
 #include "io/kinematics_csv.h"
 #include "io/trial_csv.h"
+#include "kinematics/kinematics.h"
 #include "models/geometry.h"
 #include "sim/campaign.h"
 #include "sim/trial_simulation.h"
@@ -108,7 +108,7 @@ class ImpactCli : public ::testing::Test {
     const sim::SimulatedTrial rest =
         sim::SimulateTrial(sim::StillPlan(RigidTransform(), 1000, 1.0), setup, noise, 11);
     ASSERT_TRUE(WriteTrialCsv(*dir_ + "/rest.csv", rest.trial).ok());
-    // The per-frame noise of the kinematics this helmet gives (calib/kinematics.h,
+    // The per-frame noise of the kinematics this helmet gives (kinematics/kinematics.h,
     // from the sensors' σ; the ADC's q/√12 = 22 µV is negligible beside them).
     StatusOr<HelmetKinematics> kin =
         HelmetKinematics::Create(campaign->TrueCalibration(), rest.trial);
@@ -237,7 +237,7 @@ TEST_F(ImpactCli, OneThreadAndAllCoresGiveTheSameFile) {
 // a_x noise through CFC 1000 at 20 kHz (PredictKinematicsNoise for the pinv, computed
 // independently in SetUpTestSuite), within 25 % (200 draws: 5 % standard error; the
 // peak's argmax wander adds a little). The ML estimator's a₀ − g noise is lower (the
-// Cramér–Rao bound, calib/kinematics_ml.h), so is its σ.
+// Cramér–Rao bound, kinematics/kinematics_ml.h), so is its σ.
 TEST_F(ImpactCli, CalibratedTrialsGetTheirSigmaFromTheNoiseModel) {
   const std::string out = *dir_ + "/sigma_pinv.csv", ml = *dir_ + "/sigma_ml.csv";
   auto r =

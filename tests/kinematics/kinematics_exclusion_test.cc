@@ -1,5 +1,5 @@
 // Channels left out (--exclude_channels, health/channel_selection.h) and the kinematics
-// of the remaining channels (calib/kinematics.h "Channels left out"), against the
+// of the remaining channels (kinematics/kinematics.h "Channels left out"), against the
 // simulator's truth.
 #include <gtest/gtest.h>
 
@@ -9,9 +9,9 @@
 #include <string>
 #include <vector>
 
-#include "calib/kinematics.h"
 #include "calib/verify.h"
 #include "health/channel_selection.h"
+#include "kinematics/kinematics.h"
 #include "models/filters.h"
 #include "sim/campaign.h"
 

@@ -1,5 +1,5 @@
-// Kinematics at the noise bound; see calib/kinematics_ml.h for the equations.
-#include "calib/kinematics_ml.h"
+// Kinematics at the noise bound; see kinematics/kinematics_ml.h for the equations.
+#include "kinematics/kinematics_ml.h"
 
 #include <glog/logging.h>
 

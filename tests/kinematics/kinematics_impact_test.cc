@@ -1,5 +1,5 @@
 // End to end: a simulated impact trial (sim/impact.h) through the seed's pseudo-inverse
-// kinematics (calib/kinematics.h) with the TRUE calibration reproduces the simulator's
+// kinematics (kinematics.h) with the TRUE calibration reproduces the simulator's
 // truth kinematics. The two are independent: the simulator differentiates each
 // element's own world trajectory numerically, the kinematics inverts SPEC §3's rigid-
 // body model; they meet only in the physics.
@@ -9,7 +9,7 @@
 #include <algorithm>
 #include <vector>
 
-#include "calib/kinematics.h"
+#include "kinematics/kinematics.h"
 #include "sim/campaign.h"
 #include "sim/impact.h"
 

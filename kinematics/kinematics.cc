@@ -1,5 +1,5 @@
-// Head kinematics from the calibrated helmet; see calib/kinematics.h.
-#include "calib/kinematics.h"
+// Head kinematics from the calibrated helmet; see kinematics/kinematics.h.
+#include "kinematics/kinematics.h"
 
 #include <glog/logging.h>
 
@@ -9,7 +9,6 @@
 #include <memory>
 #include <sstream>
 
-#include "calib/kinematics_ml.h"
 #include "estimators/linear_least_squares.h"
 #include "health/channel_health.h"
 #include "health/channel_selection.h"
@@ -17,6 +16,7 @@
 #include "io/trial_csv.h"
 #include "io/trial_reader.h"
 #include "io/trial_source.h"
+#include "kinematics/kinematics_ml.h"
 #include "models/geometry.h"
 #include "models/sensor_model.h"
 

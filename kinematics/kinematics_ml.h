@@ -3,10 +3,10 @@
 // its Cramér–Rao bound, the per-frame 1-σ of every output (sensor noise and calibration
 // covariance), the move to another point of the head, and random draws of a trial's
 // kinematics for Monte Carlo. The seed's 12-unknown pseudo-inverse stays in
-// calib/kinematics.h (HelmetKinematics, `--method=pinv`, the default).
+// kinematics/kinematics.h (HelmetKinematics, `--method=pinv`, the default).
 //
 // ---- Model (SPEC §3), per frame, every vector in {H}; outputs x = (ω̇, a₀ − g, ω) ----
-// With the offsets O of the rest trial (calib/kinematics.h, eq. 27, 29), y = V − O:
+// With the offsets O of the rest trial (kinematics/kinematics.h, eq. 27, 29), y = V − O:
 //   accelerometer i:  yᵢ = Hᵢ φ + hᵢ(ω) + eᵢ,    φ = (ω̇, a₀ − g)  (6 unknowns, linear)
 //                     Hᵢ = Sᵢ [ (rᵢ × nᵢ)ᵀ, nᵢᵀ ]        (nᵢᵀ(ω̇ × rᵢ) = ω̇ᵀ(rᵢ × nᵢ))
 //                     hᵢ(ω) = Sᵢ nᵢᵀ F(ω)² rᵢ = Sᵢ [(nᵢ·ω)(rᵢ·ω) − |ω|² (nᵢ·rᵢ)]
@@ -32,7 +32,7 @@
 // of 0.3 mV) it is small even at impacts — the CRB of ω at |ω| ≈ 35 rad/s is 1–3 % below
 // the gyros' own σ — but the steps cost little. Two steps by default: at |ω| ≈ 35 rad/s
 // further steps move the estimate by < 1e-8 σ, while the gyros' ω (0 steps) is up to
-// 0.5 σ from the likelihood's maximum (tests/calib/kinematics_ml_test.cc).
+// 0.5 σ from the likelihood's maximum (tests/kinematics/kinematics_ml_test.cc).
 // Cost per frame: ~2·(3N² + 30N) flops (measured 2.3 µs per frame against
 // the pinv's 0.1 µs, benchmarks/kinematics_estimator_benchmark.cc); streaming as the
 // pinv.
@@ -83,11 +83,11 @@
 #include <string>
 #include <vector>
 
-#include "calib/kinematics.h"
 #include "core/calibration.h"
 #include "core/kinematics.h"
 #include "core/status.h"
 #include "core/trial.h"
+#include "kinematics/kinematics.h"
 
 namespace shct {
 
@@ -234,7 +234,7 @@ StatusOr<Eigen::Vector3d> ParsePointMm(const std::string& s);
 // rest trial with it and adds N(0, σᵢ²/N_rest) to them (the rest mean's error), then
 // runs the estimator on every frame of `trial` with fresh white noise N(0, σᵢ²) added
 // to each channel's voltage (ChannelNoise). The spread of many draws about the
-// nominal series is what Sigma predicts (tested: tests/calib/kinematics_sigma_test.cc);
+// nominal series is what Sigma predicts (tests/kinematics/kinematics_sigma_test.cc);
 // its mean is the nominal series (the voltages already carry one noise realisation:
 // this is a parametric bootstrap about the measurement). Output at `point_mm` if given.
 class KinematicsPerturbation {

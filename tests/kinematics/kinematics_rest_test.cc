@@ -9,9 +9,9 @@
 #include <string>
 #include <vector>
 
-#include "calib/kinematics.h"
 #include "health/rest_check.h"
 #include "io/trial_csv.h"
+#include "kinematics/kinematics.h"
 #include "sim/campaign.h"
 
 namespace shct {

@@ -1,4 +1,4 @@
-#include "calib/kinematics.h"
+#include "kinematics/kinematics.h"
 
 #include <gtest/gtest.h>
 

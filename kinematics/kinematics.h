@@ -26,7 +26,7 @@
 //
 // Consistency check (not needed for the outputs): only W's antisymmetric part is F(ω̇);
 // its symmetric part is F(ω)² = ω ωᵀ − |ω|² I, so the accelerometers alone also give ω
-// up to sign. ApplyWithW returns W for such checks (tests/calib/kinematics_test.cc).
+// up to sign. ApplyWithW returns W for such checks (tests/kinematics/kinematics_test.cc).
 //
 // Example usage:
 //   StatusOr<HelmetKinematics> kin = HelmetKinematics::Create(calibration, rest, {0, 0,
@@ -113,17 +113,17 @@ class HelmetKinematics {
 // Frames per chunk of ComputeKinematicsFile (a few MB of columns at most).
 constexpr size_t kKinematicsChunkFrames = size_t{1} << 15;
 
-// The estimators of `shct kinematics --method` (calib/kinematics_ml.h documents ml).
+// The estimators of `shct kinematics --method` (kinematics/kinematics_ml.h documents ml).
 enum class KinematicsMethod {
   kPinv,  // the seed's 12-unknown pseudo-inverse (HelmetKinematics, eq. 25–28)
-  kMl,    // gyro-aided maximum likelihood (calib/kinematics_ml.h)
+  kMl,    // gyro-aided maximum likelihood (kinematics/kinematics_ml.h)
 };
 
 // What ComputeKinematicsFile writes beyond the seed's output (issue 12). The default
 // (pinv, no σ, the origin) writes exactly what it always wrote.
 struct KinematicsFileOptions {
   KinematicsMethod method = KinematicsMethod::kPinv;
-  // Append the 9 σ columns (io/kinematics_csv.h; calib/kinematics_ml.h "Per-frame
+  // Append the 9 σ columns (io/kinematics_csv.h; kinematics/kinematics_ml.h "Per-frame
   // uncertainty").
   bool sigma = false;
   // Outputs at this point of {H} (mm) instead of the origin: a_* = a_p − g.

@@ -13,11 +13,11 @@
 #include <fstream>
 #include <string>
 
-#include "calib/kinematics.h"
 #include "io/c3d_writer.h"
 #include "io/kinematics_csv.h"
 #include "io/trial_csv.h"
 #include "io/trial_reader.h"
+#include "kinematics/kinematics.h"
 #include "sim/campaign.h"
 
 namespace shct {

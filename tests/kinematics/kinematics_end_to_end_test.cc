@@ -19,12 +19,12 @@
 #include <string>
 
 #include "calib/dp_reference.h"
-#include "calib/kinematics.h"
 #include "calib/verify.h"
 #include "io/calibration_json.h"
 #include "io/kinematics_csv.h"
 #include "io/trial_reader.h"
 #include "io/verification_json.h"
+#include "kinematics/kinematics.h"
 #include "models/filters.h"
 #include "sim/campaign.h"
 

@@ -1,4 +1,4 @@
-// Per-frame σ (calib/kinematics_ml.h "Per-frame uncertainty"), the point move and the
+// Per-frame σ (kinematics_ml.h "Per-frame uncertainty"), the point move and the
 // Monte Carlo draws, against the simulator: an impact-like motion of the simulator's
 // helmet simulated noise-free (sim/), then per realisation white noise added here and
 // a calibration drawn here from a stated covariance; the spread of the errors against
@@ -13,9 +13,9 @@
 #include <string>
 #include <vector>
 
-#include "calib/kinematics_ml.h"
 #include "io/kinematics_csv.h"
 #include "io/trial_csv.h"
+#include "kinematics/kinematics_ml.h"
 #include "models/geometry.h"
 #include "sim/campaign.h"
 #include "sim/motions.h"

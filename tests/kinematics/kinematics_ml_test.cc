@@ -1,7 +1,7 @@
-// The gyro-aided ML estimator and its Cramér–Rao bound (calib/kinematics_ml.h), against
+// The gyro-aided ML estimator and its Cramér–Rao bound (kinematics_ml.h), against
 // independent truth: the SPEC §3 forward model written out here (not the estimator's
 // H, h, D), a likelihood computed here, and Monte Carlo spreads.
-#include "calib/kinematics_ml.h"
+#include "kinematics/kinematics_ml.h"
 
 #include <glog/logging.h>
 #include <gtest/gtest.h>
