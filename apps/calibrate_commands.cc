@@ -12,7 +12,6 @@
 #include "apps/flags.h"
 #include "apps/output_checks.h"
 #include "calib/cluster.h"
-#include "calib/summary.h"
 #include "health/channel_selection.h"
 #include "io/calibration_json.h"
 #include "io/session_yaml.h"
@@ -21,6 +20,7 @@
 #include "rig/gyro_calibration.h"
 #include "rig/mp_calibration.h"
 #include "so/so_calibration.h"
+#include "verify/summary.h"
 
 namespace shct::apps {
 namespace {

@@ -22,7 +22,6 @@
 #include "calib/impact.h"
 #include "calib/pipeline.h"
 #include "calib/refine.h"
-#include "calib/summary.h"
 #include "health/inspect.h"
 #include "io/calibration_json.h"
 #include "io/kinematics_csv.h"
@@ -33,6 +32,7 @@
 #include "report/report.h"
 #include "sim/campaign.h"
 #include "sim/impact.h"
+#include "verify/summary.h"
 
 namespace shct::apps {
 namespace {

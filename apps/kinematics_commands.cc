@@ -9,12 +9,12 @@
 #include "apps/command.h"
 #include "apps/flags.h"
 #include "apps/output_checks.h"
-#include "calib/dp_reference.h"
-#include "calib/verify.h"
 #include "health/channel_selection.h"
 #include "io/calibration_json.h"
 #include "kinematics/kinematics.h"
 #include "kinematics/kinematics_ml.h"
+#include "verify/dp_reference.h"
+#include "verify/verify.h"
 
 namespace shct::apps {
 namespace {

@@ -33,12 +33,12 @@
 #include <vector>
 
 #include "calib/pipeline.h"
-#include "calib/verify.h"
 #include "kinematics/kinematics_ml.h"
 #include "models/geometry.h"
 #include "sim/campaign.h"
 #include "sim/motions.h"
 #include "sim/trial_simulation.h"
+#include "verify/verify.h"
 
 namespace shct {
 namespace {

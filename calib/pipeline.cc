@@ -3,8 +3,6 @@
 #include <chrono>
 
 #include "calib/cluster.h"
-#include "calib/dp_reference.h"
-#include "calib/verify.h"
 #include "io/calibration_json.h"
 #include "io/kinematics_csv.h"
 #include "io/session_yaml.h"
@@ -14,6 +12,8 @@
 #include "rig/gyro_calibration.h"
 #include "rig/mp_calibration.h"
 #include "so/so_calibration.h"
+#include "verify/dp_reference.h"
+#include "verify/verify.h"
 
 namespace shct {
 namespace {

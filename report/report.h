@@ -17,7 +17,7 @@
 // Contents (the data are computed here, the script only draws them):
 //   summary       helmet, calibration file and method, sessions (and which offsets were
 //                 used for each), trials used and their frames, overall residual RMS,
-//                 the verification RMSE table (calib/verify.h, with the reference rms
+//                 the verification RMSE table (verify/verify.h, with the reference rms
 //                 and %), warnings: the calibration's own (provenance "warnings",
 //                 "unobservable"), the readers', and every trial/channel whose residual
 //                 rms exceeds ReportOptions::warn_residual_sigma times its noise σ.
@@ -78,12 +78,12 @@
 #include <string>
 #include <vector>
 
-#include "calib/verify.h"
 #include "core/calibration.h"
 #include "core/progress.h"
 #include "core/session.h"
 #include "core/status.h"
 #include "health/rest_check.h"
+#include "verify/verify.h"
 
 namespace shct {
 

@@ -7,7 +7,6 @@
 #include <filesystem>
 #include <map>
 
-#include "calib/summary.h"
 #include "estimators/channel_fit.h"
 #include "io/session_yaml.h"
 #include "models/filters.h"
@@ -17,6 +16,7 @@
 #include "sim/campaign.h"
 #include "so/so_calibration.h"
 #include "tests/support/rig_campaign.h"
+#include "verify/summary.h"
 
 namespace shct {
 namespace {

@@ -18,8 +18,6 @@
 #include <cstdlib>
 #include <string>
 
-#include "calib/dp_reference.h"
-#include "calib/verify.h"
 #include "io/calibration_json.h"
 #include "io/kinematics_csv.h"
 #include "io/trial_reader.h"
@@ -27,6 +25,8 @@
 #include "kinematics/kinematics.h"
 #include "models/filters.h"
 #include "sim/campaign.h"
+#include "verify/dp_reference.h"
+#include "verify/verify.h"
 
 namespace shct {
 namespace {

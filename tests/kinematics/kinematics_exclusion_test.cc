@@ -9,11 +9,11 @@
 #include <string>
 #include <vector>
 
-#include "calib/verify.h"
 #include "health/channel_selection.h"
 #include "kinematics/kinematics.h"
 #include "models/filters.h"
 #include "sim/campaign.h"
+#include "verify/verify.h"
 
 namespace shct {
 namespace {

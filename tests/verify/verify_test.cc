@@ -1,4 +1,4 @@
-#include "calib/verify.h"
+#include "verify/verify.h"
 
 #include <gtest/gtest.h>
 

@@ -1,5 +1,5 @@
-// Encoder-only reference kinematics; see calib/dp_reference.h.
-#include "calib/dp_reference.h"
+// Encoder-only reference kinematics; see verify/dp_reference.h.
+#include "verify/dp_reference.h"
 
 #include <vector>
 

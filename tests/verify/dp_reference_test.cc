@@ -1,4 +1,4 @@
-#include "calib/dp_reference.h"
+#include "verify/dp_reference.h"
 
 #include <gtest/gtest.h>
 

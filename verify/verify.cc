@@ -1,5 +1,5 @@
-// Verification against a reference; see calib/verify.h.
-#include "calib/verify.h"
+// Verification against a reference; see verify/verify.h.
+#include "verify/verify.h"
 
 #include <array>
 #include <cmath>

@@ -10,7 +10,7 @@
 //   ω̇_H = Rᵀ ω̇          (rad/s², with the Coriolis terms ωₖ₋₁ × aₖ θ̇ₖ),
 //   (a₀ − g)_H = Rᵀ (a₀ − g)  (mm/s², a₀ of the helmet origin, g = (0, 0, −g₀) in {0}).
 // The sensors (acc_, gyro_) are not used: this is the independent witness the helmet's
-// own kinematics (kinematics/kinematics.h) is verified against (calib/verify.h).
+// own kinematics (kinematics/kinematics.h) is verified against (verify/verify.h).
 //
 // Edges: θ̇, θ̈ inherit the filter's edge behaviour (models/filters.h: biased in the
 // first/last ≈ f_s/f_c frames of a moving rig); Verify trims them.

@@ -1,4 +1,4 @@
-#include "calib/summary.h"
+#include "verify/summary.h"
 
 #include <cmath>
 #include <cstdio>
