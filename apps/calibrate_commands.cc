@@ -11,7 +11,7 @@
 #include "apps/command.h"
 #include "apps/flags.h"
 #include "apps/output_checks.h"
-#include "calib/cluster.h"
+#include "cluster/cluster.h"
 #include "health/channel_selection.h"
 #include "io/calibration_json.h"
 #include "io/session_yaml.h"
@@ -222,7 +222,7 @@ int RunSaveCluster() {
   StatusOr<std::vector<std::string>> excluded =
       ParseChannelList("exclude_channels", FLAGS_exclude_channels);
   if (!excluded.ok()) return Fail(kName, excluded.status().message());
-  Warnings warnings;  // the health marks carried (calib/cluster.h)
+  Warnings warnings;  // the health marks carried (cluster/cluster.h)
   const Status s = SaveClusterFiles(FLAGS_accel, FLAGS_gyro, FLAGS_out, FLAGS_mat,
                                     *excluded, &warnings);
   if (!s.ok()) return Fail(kName, s.message());

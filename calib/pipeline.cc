@@ -2,7 +2,7 @@
 
 #include <chrono>
 
-#include "calib/cluster.h"
+#include "cluster/cluster.h"
 #include "io/calibration_json.h"
 #include "io/kinematics_csv.h"
 #include "io/session_yaml.h"

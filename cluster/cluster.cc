@@ -1,5 +1,5 @@
-// Merging clusters A and G; see calib/cluster.h.
-#include "calib/cluster.h"
+// Merging clusters A and G; see cluster/cluster.h.
+#include "cluster/cluster.h"
 
 #include <algorithm>
 #include <utility>
