@@ -169,7 +169,7 @@ DEFINE_string(loss, "huber", "robust loss of the refinement: huber, cauchy or no
 DEFINE_double(loss_scale_sigma,
               3.0,
               "scale of the robust loss, in units of each channel's σ");
-// refine: optional rig parameters (calib/rig_parameters.h), one block per rig file
+// refine: optional rig parameters (refine/rig_parameters.h), one block per rig file
 // shared by all sessions; unobservable combinations are reported and held, never hidden.
 DEFINE_bool(refine_encoder_zeros,
             false,

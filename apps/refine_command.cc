@@ -8,10 +8,10 @@
 #include "apps/command.h"
 #include "apps/flags.h"
 #include "apps/output_checks.h"
-#include "calib/refine.h"
 #include "health/channel_selection.h"
 #include "io/calibration_json.h"
 #include "io/session_yaml.h"
+#include "refine/refine.h"
 
 namespace shct::apps {
 

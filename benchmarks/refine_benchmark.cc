@@ -1,4 +1,4 @@
-// `shct refine` (calib/refine.h) on the default simulated campaign: how long does the
+// `shct refine` (refine/refine.h) on the default simulated campaign: how long does the
 // joint Ceres refinement take, and how does it grow with the length of the trials?
 //
 //   BM_Refine/<scale>   Refine(session, no init, default RefineOptions: Huber 3σ,
@@ -47,10 +47,10 @@
 #include <string>
 #include <vector>
 
-#include "calib/refine.h"
 #include "core/session.h"
 #include "io/calibration_json.h"
 #include "io/session_yaml.h"
+#include "refine/refine.h"
 #include "sim/campaign.h"
 #include "sim/options.h"
 

@@ -1,4 +1,4 @@
-// Consistency of the covariance of `shct refine` (calib/refine.h): over N simulated
+// Consistency of the covariance of `shct refine` (refine/refine.h): over N simulated
 // campaigns, are the reported σ the actual spread of the errors? A tool, not a CI test
 // (it takes minutes); it registers no Google Benchmark and has its own main().
 //
@@ -39,11 +39,11 @@
 #include <string>
 #include <vector>
 
-#include "calib/refine.h"
 #include "core/calibration.h"
 #include "core/session.h"
 #include "estimators/channel_fit.h"
 #include "io/session_yaml.h"
+#include "refine/refine.h"
 #include "sim/campaign.h"
 #include "sim/options.h"
 

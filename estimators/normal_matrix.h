@@ -6,8 +6,8 @@
 // from its CRS form (J itself is never stored densely). With apply_loss the robust
 // loss's Jacobian correction is applied, as ceres::Covariance does.
 //
-// Used by the refinement's rank checks (calib/refine.cc: a channel's weak directions;
-// calib/rig_parameters.cc: how much of a rig slot's information the helmet's own
+// Used by the refinement's rank checks (refine/refine.cc: a channel's weak directions;
+// refine/rig_parameters.cc: how much of a rig slot's information the helmet's own
 // parameters absorb).
 //
 // Example usage:

@@ -20,7 +20,7 @@ void Append(std::vector<std::string>* v, const std::string& x) {
   if (!Contains(*v, x)) v->push_back(x);
 }
 
-// Drops `channel` from a covariance JSON (SPEC §5.4 "covariance", calib/refine.h): the
+// Drops `channel` from a covariance JSON (SPEC §5.4 "covariance", refine/refine.h): the
 // per-channel blocks {"channels": {"acc_7": ...}} and, from every {"parameters": [...],
 // "matrix": [[...]]} block, the rows and columns of parameters named "acc_7.<p>" (a
 // marginal covariance is the sub-matrix of the kept parameters), at any depth (save-

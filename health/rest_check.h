@@ -2,7 +2,7 @@
 // Is a rest trial really at rest, and long enough? (issue 9: a moving "rest" gave 568×
 // the a₀ − g error, a 5-frame one 3.9×, both accepted silently.) A rest trial gives the
 // offsets of the day (SPEC §4 "Kinematics", eq. 27, 29: O = mean(V) − S nᵀ(−g)) and,
-// in refine and report, each channel's noise σ (calib/refine.h "Whitening"); both
+// in refine and report, each channel's noise σ (refine/refine.h "Whitening"); both
 // assume the helmet still, so both commands and `kinematics --rest` check it first.
 //
 // Stationarity, per channel, over the trial's N frames:

@@ -1,12 +1,12 @@
 #pragma once
 // The sensor models of SPEC §3 (models/sensor_model.h) as Ceres cost functions (the
-// joint refinement of calib/refine.h; SPEC §1 "every sensor model is also a Ceres cost
+// joint refinement of refine/refine.h; SPEC §1 "every sensor model is also a Ceres cost
 // function"). Every functor here evaluates the model through models/sensor_model.h.
 //
 // The models, their units and frames: models/sensor_model.h (M1–M4), e.g.
 //     V = S nᵀ f + O,   f = (a₀ − g) + W r   (accelerometer),   V = S nᵀ ω + O (gyro).
 // The kinematic input of one frame, (a₀ − g) and W, is precomputed per trial kind by
-// calib/refine.h (rig encoders, marker-fitted pose, or a known attitude at rest: W = 0).
+// refine/refine.h (rig encoders, marker-fitted pose, or a known attitude at rest: W = 0).
 //
 // Residual (one per frame and channel, 1-D, dimensionless): the model minus the
 // measured voltage, whitened by the channel's white-noise σ (V),
@@ -26,11 +26,11 @@
 // with S > 0 and the solution stays in that branch (a sign flip would need S to cross 0,
 // where the residual is blind to n).
 //
-// Rig-parameter variants (calib/rig_parameters.h, the --refine_encoder_zeros/…
+// Rig-parameter variants (refine/rig_parameters.h, the --refine_encoder_zeros/…
 // flags of `shct refine`). The kinematic input of a rig frame depends on the rig
 // description p (encoder zeros, mount); the refinement linearises it about the current
 // p₀ and adds the correction δp as one more parameter block (kMaxRigParameters values,
-// the slot layout of calib/rig_parameters.h):
+// the slot layout of refine/rig_parameters.h):
 //     (a₀ − g)(p₀ + δp) ≈ (a₀ − g)(p₀) + J_a δp,   vec(W)(p₀ + δp) ≈ vec(W)(p₀) + J_W δp,
 //     ω(p₀ + δp) ≈ ω(p₀) + J_ω δp,
 // with J per frame (AccelerometerFrameJacobian, GyroFrameJacobian; vec row-major). The
@@ -60,7 +60,7 @@ class Manifold;
 
 namespace shct {
 
-// Slots of the rig-parameter block δp (calib/rig_parameters.h RigSlot).
+// Slots of the rig-parameter block δp (refine/rig_parameters.h RigSlot).
 constexpr int kMaxRigParameters = 9;
 
 // ∂(kinematic input)/∂δp of one frame: (a₀ − g) (mm/s² per unit of the slot) and

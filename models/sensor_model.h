@@ -15,7 +15,7 @@
 // rᵢ mm; (a₀ − g) the specific force of the helmet origin, mm/s²; ω, ω̇ the absolute
 // angular velocity and acceleration of the helmet expressed in {H}, rad/s and rad/s²;
 // W s⁻². W may come from (M3) (rig encoders) or, for a marker-fitted pose R = R₀ₕ,
-// as Rᵀ R̈ (the same matrix for a rigid body; calib/refine.h).
+// as Rᵀ R̈ (the same matrix for a rigid body; refine/refine.h).
 //
 // Linear design rows (SPEC §4). (M1) and (M4) are linear in (S n, O) at a known input,
 // and (M1) is linear in (rᵢ, Oᵢ) at a known S n, so the linear calibrations regress the

@@ -9,7 +9,6 @@
 #include <map>
 #include <optional>
 
-#include "calib/refine.h"
 #include "core/version.h"
 #include "estimators/channel_fit.h"
 #include "health/channel_health.h"
@@ -20,6 +19,7 @@
 #include "io/session_yaml.h"
 #include "models/filters.h"
 #include "models/sensor_model.h"
+#include "refine/refine.h"
 #include "report/assets.h"
 #include "report/decimate.h"
 #include "report/multipos_section.h"
@@ -416,7 +416,7 @@ StatusOr<Json> BuildReportData(const ReportInputs& in,
       names.push_back(a.channel);
       sigmas.push_back(data->acc_sigma_v[i]);
     }
-    // Gyro residuals only where the trial has that gyro's column (calib/refine.h
+    // Gyro residuals only where the trial has that gyro's column (refine/refine.h
     // "Trials": mp and so_motion trials may hold the accelerometers only).
     const bool gyros = !t.omega_rad_s.empty() && ng > 0;
     if (gyros) {

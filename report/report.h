@@ -29,7 +29,7 @@
 //                 with its 1-σ when the calibration has it (SPEC §5.4 std); as a table
 //                 and as plots with ±1σ whiskers; positions in three views (x–y, x–z,
 //                 y–z) of {H}.
-//   trials        per trial used by the refinement model (calib/refine.h
+//   trials        per trial used by the refinement model (refine/refine.h
 //                 CollectRefineData: rest, dp_static holds, dp_dynamic and mp trimmed,
 //                 so_motion frames with a good pose; unbinned, raw gyro voltages), the
 //                 residual model − V (mV) of every channel over time (a gyro only in the
@@ -40,7 +40,7 @@
 //                 top-level offsets (the summary says which); min/max envelope decimation
 //                 (report/decimate.h, `max_buckets`) and a histogram per channel with the
 //                 N(0, σ²) the noise alone would give (σ: the channel's rest-trial noise,
-//                 calib/refine.h "Whitening").
+//                 refine/refine.h "Whitening").
 //   multipos      instead of the trials and positions, for a calibration of `shct
 //                 calibrate-static` (provenance "holds"; report/multipos_section.h):
 //                 with its one session's multipos trial, the accelerometer channels over
@@ -64,7 +64,7 @@
 // and the calibration have different channels ("... lacks channel acc_21 ..."), sessions
 // of different helmets, only one of measured/reference, kinematics that cannot be read or
 // compared, and the errors of CollectRefineData (among them one trial file under two
-// entries of the sessions given, calib/refine.h "Trials").
+// entries of the sessions given, refine/refine.h "Trials").
 //
 // Example usage:
 //   ReportInputs in;
@@ -117,7 +117,7 @@ struct ReportOptions {
   // The sessions' rest trials must be still and long enough (health/rest_check.h).
   RestCheckOptions rest_check;
   // Not owned; null = silent. Shows the reading of the sessions' trials ("reading
-  // trials", CollectRefineData in calib/refine.h; core/progress.h).
+  // trials", CollectRefineData in refine/refine.h; core/progress.h).
   ProgressMeter* progress = nullptr;
 
   Status Check() const;

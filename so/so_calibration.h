@@ -137,7 +137,7 @@ StatusOr<SoResult> CalibrateSo(const SessionManifest& session,
 
 // Step 1 alone: the helmet markers in {H} (mm, helmet order: the columns of the
 // result are SoResult::markers_in_helmet_mm) from the session's so_reference trial(s),
-// for the procedures that fit the marker model to so_motion poses (calib/refine.h)
+// for the procedures that fit the marker model to so_motion poses (refine/refine.h)
 // without the rest of the SO calibration. Errors as CalibrateSo's for step 1 (no
 // so_reference trial, fewer than 3 helmet markers, a missing marker, too few good
 // frames); `warnings` (may be null) receives the readers' warnings.

@@ -256,7 +256,7 @@ TEST(Cli, RefineOfTwoSessionsWritesEverySessionsOffsets) {
       ASSERT_TRUE(o.std.has_value()) << est.session << " " << ch;
       ASSERT_TRUE(true_offset.count(ch)) << ch;
       // 46 offsets: P(any beyond 4.5σ) ≈ 46 × 6.8e-6 ≈ 3e-4 for honest σ (the 3σ
-      // statistics of the sessions are tests/calib/refine_sessions_test.cc's).
+      // statistics of the sessions are tests/refine/refine_sessions_test.cc's).
       EXPECT_LT(std::abs(o.offset - true_offset[ch]), 4.5 * *o.std)
           << est.session << " " << ch;
     }

@@ -18,12 +18,12 @@
 #include <string>
 #include <vector>
 
-#include "calib/refine.h"
 #include "io/calibration_json.h"
 #include "io/kinematics_csv.h"
 #include "io/trial_csv.h"
 #include "io/trial_reader.h"
 #include "kinematics/kinematics.h"
+#include "refine/refine.h"
 #include "rig/dp_calibration.h"
 #include "rig/gyro_calibration.h"
 #include "tests/support/rig_campaign.h"

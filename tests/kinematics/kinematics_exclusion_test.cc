@@ -80,7 +80,7 @@ TEST(ChannelSelectionTest, DropsAChannelFromACalibrationWithItsOffsetsAndCovaria
   c.gyroscopes.push_back(g);
   c.session_offsets = {{"day1", {{"acc_1", {}}, {"acc_2", {}}, {"gyro_1", {}}}},
                        {"day2", {{"acc_2", {}}}}};
-  // A refined calibration's covariance (calib/refine.cc): per-channel blocks and the
+  // A refined calibration's covariance (refine/refine.cc): per-channel blocks and the
   // joint matrix of every channel's parameters.
   c.covariance = nlohmann::ordered_json::parse(R"({
     "channels": {"acc_1": {"parameters": ["S"], "matrix": [[1]]},

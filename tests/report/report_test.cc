@@ -328,7 +328,7 @@ TEST(Report, TrialsWithoutGyroColumnsAndRepeatedTrials) {
     for (const Json& c : t["channels"])
       gyros += c["name"].get<std::string>().rfind("gyro_", 0) == 0;
     const bool without = session == "session_2" && (kind == "mp" || kind == "so_motion");
-    // so_motion never has gyro rows (calib/refine.h: ω from marker poses is too noisy).
+    // so_motion never has gyro rows (refine/refine.h: ω from marker poses is too noisy).
     const size_t want_gyros = without || kind == "so_motion" ? 0 : 3;
     EXPECT_EQ(gyros, want_gyros) << session << " " << t["file"];
     EXPECT_EQ(t["channels"].size(), 20 + want_gyros) << session << " " << t["file"];

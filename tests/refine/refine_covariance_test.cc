@@ -10,10 +10,10 @@
 #include <string>
 #include <vector>
 
-#include "calib/refine.h"
-#include "calib/refine_init.h"
-#include "calib/refine_problem.h"
 #include "estimators/block_covariance.h"
+#include "refine/refine.h"
+#include "refine/refine_init.h"
+#include "refine/refine_problem.h"
 #include "sim/campaign.h"
 #include "tests/support/rig_campaign.h"
 
@@ -94,7 +94,7 @@ void CompareOnShortCampaign(const RigParameterOptions& rig_options, const char* 
     all.insert(all.end(), g.blocks.begin(), g.blocks.end());
   all.insert(all.end(), shared.begin(), shared.end());
 
-  // Both on the Jacobians of ceres::Covariance's loss corrector (calib/refine_costs.h).
+  // Both on the Jacobians of ceres::Covariance's loss corrector (refine/refine_costs.h).
   problem.robust->mode = RefineRobust::Mode::kCorrected;
   BlockCovariance structured;
   BlockCovarianceOptions bo;

@@ -1,8 +1,8 @@
-// Optional rig parameters of the refinement (calib/rig_parameters.h): the per-frame
+// Optional rig parameters of the refinement (refine/rig_parameters.h): the per-frame
 // Jacobians against analytic cases, and the refinement of a wrong encoder zero on a
 // simulated campaign.
 
-#include "calib/rig_parameters.h"
+#include "refine/rig_parameters.h"
 
 #include <gtest/gtest.h>
 
@@ -10,9 +10,9 @@
 #include <cmath>
 #include <string>
 
-#include "calib/refine.h"
 #include "core/units.h"
 #include "models/rig_kinematics.h"
+#include "refine/refine.h"
 #include "sim/campaign.h"
 #include "tests/support/rig_campaign.h"
 
@@ -253,7 +253,7 @@ TEST(RefineRigParameters, RecoversAWrongEncoderZeroAndSlider) {
   EXPECT_EQ(cov["joint"]["parameters"].size(), 20u * 8 + 3 * 5 + 5);
 }
 
-// Exact gauges are reported and held, never hidden (calib/rig_parameters.h "Gauge"):
+// Exact gauges are reported and held, never hidden (refine/rig_parameters.h "Gauge"):
 // with zeros, mount rotation and origin refined, the DP's last joint zero is a mount
 // rotation about that axis, the MP mount origin along its only axis moves nothing, and
 // each MP's zero is a mount rotation about its axis line (rotation + origin): 5 exact

@@ -1,6 +1,6 @@
 #pragma once
-// The refinement's problem (calib/refine.h "Structure and solver", "Robust loss"):
-// residual blocks of many bins of one channel (calib/refine_costs.h), whitened by the
+// The refinement's problem (refine/refine.h "Structure and solver", "Robust loss"):
+// residual blocks of many bins of one channel (refine/refine_costs.h), whitened by the
 // bin's σ, the robust loss per residual,
 // the solve, and the fit statistics per trial and channel.
 
@@ -10,15 +10,15 @@
 #include <string>
 #include <vector>
 
-#include "calib/refine_costs.h"
-#include "calib/refine_init.h"
-#include "calib/refine_result.h"
+#include "refine/refine_costs.h"
+#include "refine/refine_init.h"
+#include "refine/refine_result.h"
 
 namespace shct {
 
 struct RefineProblem {
   // The robust loss of every residual, and the mode the blocks evaluate in
-  // (calib/refine_costs.h: kSolve but while the covariance, the rank checks or the
+  // (refine/refine_costs.h: kSolve but while the covariance, the rank checks or the
   // statistics evaluate them).
   std::unique_ptr<RefineRobust> robust;
   std::unique_ptr<ceres::Problem> problem;

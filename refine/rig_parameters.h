@@ -1,7 +1,7 @@
 #pragma once
 // Optional rig parameters of the joint refinement (`shct refine --refine_encoder_zeros
 // --refine_mount_rotation --refine_mount_origin --refine_dp_slider`; issue #4; SPEC
-// §4.2, §5.3). Off by default: the rig descriptions are then inputs (calib/refine.h).
+// §4.2, §5.3). Off by default: the rig descriptions are then inputs (refine/refine.h).
 //
 // What a rig is. A rig is a rig file (the resolved path of the `rig:` of an mp,
 // dp_static or dp_dynamic trial, made canonical): the rigs are the lab's, so trials of
@@ -35,7 +35,7 @@
 // J, far below the noise). The rig cost
 // functions (models/cost_functions.h NewAccelerometerRigCost / NewGyroscopeRigCost) take
 // δp as an extra parameter block. J is a per-frame array of RefineTrial, averaged with
-// the frames by the binning (calib/refine.h BinRefineTrial; exact, f is linear in δp).
+// the frames by the binning (refine/refine.h BinRefineTrial; exact, f is linear in δp).
 // The refinement then re-linearises in an outer loop:
 //     pass: collect the trials at p₀ (kinematics and J), solve for the helmet's
 //           parameters and δp (warm start: the previous pass's calibration),
@@ -86,7 +86,7 @@
 // (as written), "path", "parameters": {"<slot>": {"nominal", "refined", "correction",
 // "std"}}, "mount_rotation" (refined matrix, with rotation), "held": [...]}]} ("std" null
 // for a held slot; "nominal" of the rotation slots is 0: they are a correction), and the
-// covariance JSON gains the rig blocks and the joint covariance (calib/refine.h).
+// covariance JSON gains the rig blocks and the joint covariance (refine/refine.h).
 
 #include <ceres/problem.h>
 

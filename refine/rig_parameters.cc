@@ -1,4 +1,4 @@
-#include "calib/rig_parameters.h"
+#include "refine/rig_parameters.h"
 
 #include <ceres/manifold.h>
 #include <glog/logging.h>

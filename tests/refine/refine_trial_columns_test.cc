@@ -16,12 +16,12 @@
 #include <string>
 #include <vector>
 
-#include "calib/refine.h"
 #include "estimators/channel_fit.h"
 #include "health/inspect.h"
 #include "io/session_yaml.h"
 #include "io/trial_csv.h"
 #include "io/trial_reader.h"
+#include "refine/refine.h"
 #include "rig/dp_calibration.h"
 #include "rig/gyro_calibration.h"
 #include "rig/mp_calibration.h"
@@ -37,7 +37,7 @@ using testing_util::SimulateSession;
 
 // Short trials (the simulator's floors, sim/campaign.h), rig trials at 400 Hz (the
 // 10 Hz differentiation filter is far below Nyquist) and a 3 s rest (1200 samples for
-// the noise σ), as tests/calib/refine_sessions_test.cc: ~1 s of CPU per refinement.
+// the noise σ), as tests/refine/refine_sessions_test.cc: ~1 s of CPU per refinement.
 sim::CampaignOptions Short(uint64_t seed) {
   sim::CampaignOptions options = ShortCampaign(0.1, seed);
   options.truth.rig_rate_hz = 400.0;

@@ -1,11 +1,11 @@
 // Binning of the refinement's trials and the gyro voltages' transfer function
-// (calib/refine.h "Binning", "Gyro voltages of rig trials").
+// (refine/refine.h "Binning", "Gyro voltages of rig trials").
 #include <glog/logging.h>
 
 #include <algorithm>
 #include <cmath>
 
-#include "calib/refine_data.h"
+#include "refine/refine_data.h"
 
 namespace shct {
 

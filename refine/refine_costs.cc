@@ -1,4 +1,4 @@
-#include "calib/refine_costs.h"
+#include "refine/refine_costs.h"
 
 #include <cmath>
 

@@ -1,5 +1,5 @@
 #pragma once
-// The parameters of the refinement (calib/refine.h) in the solver's units, and their
+// The parameters of the refinement (refine/refine.h) in the solver's units, and their
 // start values ("Initial values"): the linear DP and gyro calibrations, or a given
 // calibration, with each session's offsets from its rest trials.
 
@@ -8,11 +8,11 @@
 #include <string>
 #include <vector>
 
-#include "calib/refine_data.h"
-#include "calib/refine_options.h"
 #include "core/calibration.h"
 #include "core/session.h"
 #include "core/status.h"
+#include "refine/refine_data.h"
+#include "refine/refine_options.h"
 
 namespace shct {
 
@@ -36,7 +36,7 @@ struct RefineGyroParams {
 struct RefineStart {
   std::vector<RefineAccParams> acc;  // helmet order
   std::vector<RefineGyroParams> gyr;
-  // Gyros whose column is in no mp or dp_dynamic trial used (calib/refine.h "Trials"):
+  // Gyros whose column is in no mp or dp_dynamic trial used (refine/refine.h "Trials"):
   // their S and n are held at the start values.
   std::vector<size_t> unturned;
   // Where the gyros' S and n were looked for, for the messages.
@@ -46,7 +46,7 @@ struct RefineStart {
   bool init_has_gyros = false;  // init given with gyros
 };
 
-// The start values (calib/refine.h "Initial values"); errors: a gyro no trial turns
+// The start values (refine/refine.h "Initial values"); errors: a gyro no trial turns
 // without a start value, an init without some channel or position, a failed linear
 // initialisation.
 // `start_trials` (may be null): the trials MarkStartTrials marked, as the collection of

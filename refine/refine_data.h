@@ -1,28 +1,28 @@
 #pragma once
-// The data of the refinement (calib/refine.h): every trial used, read once, turned into
+// The data of the refinement (refine/refine.h): every trial used, read once, turned into
 // the kinematic input of the sensor models ("Kinematic input"), binned ("Binning") and
 // given the whitening σ of its entries ("Whitening"). Binning and the gyro transfer
-// function are in calib/refine_binning.cc, the noise model in calib/refine_noise.h.
+// function are in refine/refine_binning.cc, the noise model in refine/refine_noise.h.
 
 #include <Eigen/Core>
 #include <string>
 #include <utility>
 #include <vector>
 
-#include "calib/refine_options.h"
-#include "calib/rig_parameters.h"
 #include "core/session.h"
 #include "core/status.h"
 #include "health/channel_health.h"
 #include "models/cost_functions.h"
 #include "models/filters.h"
+#include "refine/refine_options.h"
+#include "refine/rig_parameters.h"
 
 namespace shct {
 
 class RigTrialCache;  // rig/rig_regression.h
 
 // One trial's kinematic input and voltages (the data of the problem). After
-// CollectRefineData every per-frame array holds one entry per BIN (calib/refine.h
+// CollectRefineData every per-frame array holds one entry per BIN (refine/refine.h
 // "Binning").
 struct RefineTrial {
   int session = 0;                    // index into the sessions given
@@ -45,7 +45,7 @@ struct RefineTrial {
   // filtered gyro voltages of rig trials; the unit of ResidualStats::rms_sigma).
   std::vector<double> acc_sigma_v, gyro_sigma_v, gyro_noise_sigma_v;
   bool gyro_filtered = false;  // gyro_v passed through MatchEncoderRateTransfer
-  // Rig parameters (calib/refine.h): the index of the trial's rig in the RigParameters
+  // Rig parameters (refine/refine.h): the index of the trial's rig in the RigParameters
   // given to CollectRefineData, or -1; with rig >= 0, ∂(a₀ − g, W)/∂δp per kept frame
   // and, with gyros, ∂ω/∂δp per kept frame (parallel to frames / omega_rad_s). Averaging
   // frames (e.g. over bins) extends to them exactly: the mean of f(p₀) + J δp is mean
@@ -55,7 +55,7 @@ struct RefineTrial {
   std::vector<GyroFrameJacobian> omega_jacobians;
 };
 
-// Automatic bin size (calib/refine.h "Binning"): the largest m with f_s / m ≥ 20 f_c, f_c
+// Automatic bin size (refine.h "Binning"): the largest m with f_s / m ≥ 20 f_c, f_c
 // the cut-off of the low-pass that shaped the trial's kinematic input; 1 when that filter
 // is disabled (the input then has content up to Nyquist).
 int AutoBinFrames(double sample_rate_hz, const LowPassOptions& filter);
@@ -91,11 +91,11 @@ struct RefineData {
   std::vector<ChannelFinding> channel_health;
 };
 
-// The data of the problem (calib/refine.h "Kinematic input", "Binning" and
+// The data of the problem (refine/refine.h "Kinematic input", "Binning" and
 // "Whitening"):
 // trials read, turned into kinematic inputs and binned, with the σ of their entries.
 // Errors: no session, channel lists differing between sessions, a session name or a
-// trial file given twice (calib/refine.h "Trials"), no rest trial, a trial that cannot be
+// trial file given twice (refine.h "Trials"), no rest trial, a trial that cannot be
 // read or lacks a required channel, an so_motion trial without the SO reference needed
 // for the marker model, bins so long that the rest trials hold fewer than 10 or a trial
 // none.
@@ -111,7 +111,7 @@ StatusOr<RefineData> CollectRefineData(const std::vector<SessionManifest>& sessi
 
 // The rig trials of `data` (RefineTrial::rig >= 0) collected again at the rigs' current
 // parameters rigs[k].p, with the Jacobians of their free slots (the re-linearisation of
-// calib/rig_parameters.h; the other trials, the σ and the channel findings are the
+// refine/rig_parameters.h; the other trials, the σ and the channel findings are the
 // data's own). `data` must come from CollectRefineData of the same sessions, options
 // and rigs.
 Status RelineariseRigTrials(const std::vector<SessionManifest>& sessions,
@@ -122,7 +122,7 @@ Status RelineariseRigTrials(const std::vector<SessionManifest>& sessions,
 namespace internal {
 // CollectRefineData without RefineOptions::Check (for Refine, which checked them).
 // `start_trials` (may be null): the rig trials it marks are kept in it as read, for
-// the start values (calib/refine_init.h MarkStartTrials).
+// the start values (refine/refine_init.h MarkStartTrials).
 StatusOr<RefineData> CollectRefineDataChecked(
     const std::vector<SessionManifest>& sessions,
     const RefineOptions& options,

@@ -1,4 +1,4 @@
-#include "calib/refine.h"
+#include "refine/refine.h"
 
 #include <gtest/gtest.h>
 
@@ -212,7 +212,7 @@ TEST(RefineBinning, GyroVoltagesGetTheEncoderRatesTransferFunction) {
   EXPECT_LT(worst_raw / amplitude, 9e-5);
 }
 
-// The gyro sensitivity bias of errors-in-variables (calib/refine.h "Gyro voltages of
+// The gyro sensitivity bias of errors-in-variables (refine/refine.h "Gyro voltages of
 // rig trials"), measured against the simulator's truth on noise-free sensors and
 // encoders: with the raw gyro voltages the encoder rate is attenuated relative to the
 // true ω by the central difference (sin ωh/ωh: 4.8e-5 at 2.7 Hz) and the 10 Hz
@@ -247,7 +247,7 @@ TEST(Refine, MatchedGyroTransferRemovesTheSensitivityBias) {
   EXPECT_LT(worst[1], 0.2 * worst[0]);
 }
 
-// Binning (calib/refine.h "Binning") loses only the within-bin variation of the
+// Binning (refine/refine.h "Binning") loses only the within-bin variation of the
 // regressors, ≲ (2π f T)²/6 ≈ 1.5e-4 of the information of 3 Hz motion in bins of
 // T = 5 ms: binned and unbinned solutions of the same data differ by ≪ their σ. The
 // reported σ differ by the sampling error of the two σ estimates of the 1 s rest trial
@@ -345,7 +345,7 @@ TEST(Refine, CleanCampaignIsAtLeastAsAccurateAsTheLinearMethods) {
   EXPECT_LE(rg.offset_mv_rms, l.gyro.offset_mv_rms);
   // The whitened residuals are white noise of unit variance where the model holds.
   // Exception: the gyro rows of rig trials, low-passed at f_c = 10 Hz to match the
-  // encoder rate (calib/refine.h "Gyro voltages of rig trials"), whose rms is in units
+  // encoder rate (refine/refine.h "Gyro voltages of rig trials"), whose rms is in units
   // of their filtered noise but has only ≈ 2 f_c independent samples per second: ≈ 50
   // per trial here (≈ 2.4 s), so its spread is ≈ 1/√(2·50) = 0.1 per trial and
   // channel (bounds: 4 of those), and ≈ 0.03 pooled over the 12 (same bounds as the

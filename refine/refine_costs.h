@@ -1,5 +1,5 @@
 #pragma once
-// The refinement's residual blocks (calib/refine.h "Structure and solver", "Robust
+// The refinement's residual blocks (refine/refine.h "Structure and solver", "Robust
 // loss"): one block per channel and run of up to kRefineChunkBins consecutive entries
 // of one trial, the robust loss applied to EACH residual inside the block, with
 // analytic Jacobians. The models are models/sensor_model.h (M1, M2, M4; SPEC §3):
@@ -28,8 +28,8 @@
 
 #include <ceres/ceres.h>
 
-#include "calib/refine_data.h"
-#include "calib/refine_options.h"
+#include "refine/refine_data.h"
+#include "refine/refine_options.h"
 
 namespace shct {
 

@@ -1,5 +1,5 @@
 #pragma once
-// The noise model of the refinement (calib/refine.h "Whitening" and "Gyro voltages of
+// The noise model of the refinement (refine/refine.h "Whitening" and "Gyro voltages of
 // rig trials"): the per-sample σ₁ of every channel from its rest deviations, the σ of
 // a bin of m samples σ₁ sqrt(κ/m) with κ pooled per sensor type, and the σ of the
 // filtered gyro voltages of rig trials.
@@ -11,9 +11,9 @@
 #include <map>
 #include <vector>
 
-#include "calib/refine_data.h"
 #include "core/status.h"
 #include "models/filters.h"
+#include "refine/refine_data.h"
 
 namespace shct {
 

@@ -1,5 +1,5 @@
 #pragma once
-// The covariance of the refinement (calib/refine.h "Covariance"): per channel the full
+// The covariance of the refinement (refine/refine.h "Covariance"): per channel the full
 // covariance of its parameters (and with rig parameters the joint covariance of every
 // free parameter), the rank checks that hold the channels the trials do not determine,
 // and what is written of it to the calibration (std, session offsets' std, the
@@ -17,8 +17,8 @@
 #include <string>
 #include <vector>
 
-#include "calib/refine_problem.h"
 #include "estimators/block_covariance.h"
+#include "refine/refine_problem.h"
 
 namespace shct {
 
@@ -37,7 +37,7 @@ class RefineCovariance {
 
   // Holds the gyros no trial turns (RefineStart::unturned) and reports them.
   void HoldUnturned();
-  // The covariance, with the rank checks of calib/refine.h; false when it cannot be
+  // The covariance, with the rank checks of refine/refine.h; false when it cannot be
   // computed even for the channels left (then warned).
   bool Compute();
   // Writes std (channels, session offsets), the covariance JSON and, with rig

@@ -1,14 +1,14 @@
 #pragma once
-// What the joint refinement returns (calib/refine.h Refine): the refined calibration
+// What the joint refinement returns (refine/refine.h Refine): the refined calibration
 // and how the model fits, per trial and channel. Its own header so that the stages of
-// the refinement (calib/refine_problem.h, calib/refine_report.h) fill it without
+// the refinement (refine/refine_problem.h, refine/refine_report.h) fill it without
 // including the top-level API.
 
 #include <string>
 #include <vector>
 
-#include "calib/rig_parameters.h"
 #include "core/calibration.h"
+#include "refine/rig_parameters.h"
 
 namespace shct {
 

@@ -90,7 +90,7 @@
 // 2.7 Hz (order 4, 10 Hz, 1 kHz) — while the gyro measures the true ω. Regressing the
 // raw V on that rate inflates S by the attenuation averaged over the motion's spectrum
 // as the axis sees it (≈ +1e-5 relative, about half a σ of the default campaign's S:
-// tests/calib/refine_test.cc; benchmarks/README.md holds the consistency figures with
+// tests/refine/refine_test.cc; benchmarks/README.md holds the consistency figures with
 // and without the matching). Since D H = H D
 // (both linear, shift-invariant) and D θ at sample k is the mean of ω over ±1 sample,
 // which the Simpson weights (ω_{k−1} + 4ω_k + ω_{k+1})/6 give to (2πf/f_s)⁴/180
@@ -119,7 +119,7 @@
 // bin and channel): Huber (default), Cauchy or none, with scale a in units of σ. A
 // residual is counted as down-weighted when |e| > a (Huber turns linear there; the
 // Cauchy weight is below ½). The residual blocks hold many residuals each and apply ρ
-// to every residual themselves (calib/refine_costs.h): the cost is ½ Σ ρ(e²) as with
+// to every residual themselves (refine/refine_costs.h): the cost is ½ Σ ρ(e²) as with
 // one residual per block.
 //
 // Gauge. {H} is fixed by the rigs' mounts and the cross (the rig descriptions and the
@@ -135,7 +135,7 @@
 // 1 + 2 (tangent of n) + 3 (r, accelerometers only) + sessions parameters, ~20 × 8 in
 // all, against 10⁵–10⁶ residuals (2.6e5 for the default campaign binned by 5, 1.3e6
 // unbinned). It is solved as ONE ceres::Problem, so that the optional rig parameters
-// (calib/rig_parameters.h) are shared by every channel of their rig's trials, with
+// (refine/rig_parameters.h) are shared by every channel of their rig's trials, with
 // residual blocks of up to kRefineChunkBins consecutive bins of one channel and trial
 // (analytic Jacobians; Ceres' cost per block is paid once per chunk, not per
 // residual), with SPARSE_NORMAL_CHOLESKY: the Jacobian is stored block-sparse (8
@@ -147,7 +147,7 @@
 //
 // Covariance on a usable solution only (Summary::IsSolutionUsable()), the inverse of
 // the Gauss–Newton normal matrix with the loss applied as ceres::Covariance applies it,
-// computed from the structure (estimators/block_covariance.h, calib/refine_covariance.h):
+// computed from the structure (estimators/block_covariance.h, refine_covariance.h):
 // the normal matrix is block-diagonal per channel, so each channel's block is inverted
 // alone — and with rig parameters, which border it, by the Schur complement onto the
 // rigs' δp. Per channel the full covariance of its parameters, in
@@ -177,7 +177,7 @@
 // ("timing_s": collect, init, build, solve, covariance, total; also in
 // FormatRefineReport; measured figures per campaign size: benchmarks/README.md).
 //
-// Rig parameters (RefineOptions::rig; off by default; calib/rig_parameters.h documents
+// Rig parameters (RefineOptions::rig; off by default; refine/rig_parameters.h documents
 // the parameters, the linearisation, the outer re-linearisation loop and the gauge).
 // With any selected, each rig file used by an mp / dp_static / dp_dynamic trial gets a
 // block δp shared by all sessions; the rig frames' inputs become f(p₀) + J_f δp (J_f per
@@ -214,13 +214,13 @@
 #include <string>
 #include <vector>
 
-#include "calib/refine_data.h"
-#include "calib/refine_options.h"
-#include "calib/refine_result.h"
-#include "calib/rig_parameters.h"
 #include "core/calibration.h"
 #include "core/session.h"
 #include "core/status.h"
+#include "refine/refine_data.h"
+#include "refine/refine_options.h"
+#include "refine/refine_result.h"
+#include "refine/rig_parameters.h"
 
 namespace shct {
 

@@ -1,4 +1,4 @@
-#include "calib/refine_options.h"
+#include "refine/refine_options.h"
 
 #include <cmath>
 

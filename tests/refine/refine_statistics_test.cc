@@ -6,7 +6,7 @@
 #include <cstdio>
 #include <string>
 
-#include "calib/refine.h"
+#include "refine/refine.h"
 #include "sim/campaign.h"
 #include "tests/support/rig_campaign.h"
 
@@ -54,7 +54,7 @@ TEST(RefineStatistics, PerTrialResidualsAreThoseOfTheSolvedCostWithRigParameters
   // 2. Where the model holds, the rms of whitened residuals is 1: over the DP trials'
   //    accelerometers (≥ 600 residuals each, rms sampling spread 1/sqrt(2n) < 3 %), the
   //    whitening σ from the rest trials (±3 % for a short rest trial binned by 5:
-  //    calib/refine.h "Whitening") and the fitted parameters' share (p/n ≈ 1 %): within
+  //    refine/refine.h "Whitening") and the fitted parameters' share (p/n ≈ 1 %): within
   //    ±15 % (5 × the ~3 % of each). At δp = 0 the 1° zero error turns 1 g by
   //    0.017 rad, 171 mm/s² (the statistics before issue 13: 1.13 … 1.96 σ).
   int dp_rows = 0;

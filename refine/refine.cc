@@ -1,17 +1,17 @@
-// `shct refine` (calib/refine.h): the pass and the outer loop of the rig parameters;
-// the rooms it calls: calib/refine_data.h (trials), calib/refine_init.h (start),
-// calib/refine_problem.h (problem, solve, fit), calib/refine_covariance.h,
-// calib/refine_report.h (provenance, text).
-#include "calib/refine.h"
+// `shct refine` (refine/refine.h): the pass and the outer loop of the rig parameters;
+// the rooms it calls: refine/refine_data.h (trials), refine/refine_init.h (start),
+// refine/refine_problem.h (problem, solve, fit), refine/refine_covariance.h,
+// refine/refine_report.h (provenance, text).
+#include "refine/refine.h"
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 
-#include "calib/refine_covariance.h"
-#include "calib/refine_init.h"
-#include "calib/refine_problem.h"
-#include "calib/refine_report.h"
+#include "refine/refine_covariance.h"
+#include "refine/refine_init.h"
+#include "refine/refine_problem.h"
+#include "refine/refine_report.h"
 #include "rig/rig_regression.h"
 #include "session/provenance.h"
 
@@ -28,7 +28,7 @@ void Warn(Warnings* warnings, Provenance* p, const std::string& w) {
   if (warnings) warnings->push_back({w});
 }
 
-// (S, n) and (−S, −n) are the same model (calib/refine.h "Gauge"). A well-excited
+// (S, n) and (−S, −n) are the same model (refine/refine.h "Gauge"). A well-excited
 // channel stays at S > 0 from its start; one the trials barely excite can wander across
 // S = 0 (a gyro seeing only the residual rates of the DP holds). Reported with S > 0,
 // as the data contract requires (SPEC §5.4), before the covariance is taken.
@@ -97,7 +97,7 @@ void SetUpRigParameters(const RefineData& data,
       channels.push_back(std::move(c));
     }
     // The normal matrices as ceres::Covariance's corrector makes them
-    // (calib/refine_costs.h).
+    // (refine/refine_costs.h).
     problem->robust->mode = RefineRobust::Mode::kCorrected;
     const std::vector<std::string> held = HoldUnobservableRigParameters(
         problem->problem.get(), channels, options.rig.min_information_fraction,
@@ -113,7 +113,7 @@ void SetUpRigParameters(const RefineData& data,
 
 // One solve of the refinement (the whole of it without rig parameters) on the data
 // collected by Refine (collect_s: the time that took). With `rigs`: one pass of the
-// outer loop of calib/rig_parameters.h (rigs[k].delta is the solver's δp, reset here;
+// outer loop of refine/rig_parameters.h (rigs[k].delta is the solver's δp, reset here;
 // the observability check runs on the first pass).
 StatusOr<RefineResult> RefinePass(const std::vector<SessionManifest>& sessions,
                                   const RefineData& data,
@@ -182,7 +182,7 @@ StatusOr<RefineResult> RefinePass(const std::vector<SessionManifest>& sessions,
   covariance.HoldUnturned();
   t_phase = Clock::now();
   // A pass whose rig update is far from converged is followed by another: its
-  // covariance would be thrown away (calib/rig_parameters.h).
+  // covariance would be thrown away (refine/rig_parameters.h).
   if (options.compute_covariance &&
       !(rigs && !last_pass && RigUpdateIsLarge(*rigs, options.rig))) {
     if (options.progress != nullptr) options.progress->Start("refine: covariance", 0, "");
@@ -210,7 +210,7 @@ StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
   SHCT_RETURN_IF_ERROR(options.Check());
   Clock::time_point t_collect = Clock::now();
   // Each trial read once: the start values' linear calibrations get the trials they
-  // share with the refinement from the collection (calib/refine_init.h).
+  // share with the refinement from the collection (refine/refine_init.h).
   RigTrialCache start_trials;
   MarkStartTrials(sessions, init, &start_trials);
   if (!options.rig.Any()) {
@@ -220,7 +220,7 @@ StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
     return RefinePass(sessions, *data, Since(t_collect), init, options, nullptr, true,
                       true, warnings, &start_trials);
   }
-  // The outer loop of calib/rig_parameters.h: every trial read once, the rig trials
+  // The outer loop of refine/rig_parameters.h: every trial read once, the rig trials
   // re-linearised at the updated parameters between passes.
   StatusOr<std::vector<RigParameters>> collected =
       CollectRigParameters(sessions, options.use_mp, options.use_dp_static,
@@ -249,7 +249,7 @@ StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
   int passes = 0;
   RefineResult::Timing timing;
   while (passes < options.rig.max_passes && !converged) {
-    if (passes > 0) {  // the rig trials at the updated p (calib/rig_parameters.h)
+    if (passes > 0) {  // the rig trials at the updated p (refine/rig_parameters.h)
       t_collect = Clock::now();
       SHCT_RETURN_IF_ERROR(RelineariseRigTrials(sessions, options, rigs, &*data));
       collect_s = Since(t_collect);

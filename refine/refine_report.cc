@@ -1,5 +1,5 @@
-// The refinement's provenance and text report (calib/refine_report.h, calib/refine.h).
-#include "calib/refine_report.h"
+// The refinement's provenance and text report (refine/refine_report.h, refine/refine.h).
+#include "refine/refine_report.h"
 
 #include <algorithm>
 #include <cmath>
@@ -8,7 +8,7 @@
 #include <sstream>
 #include <tuple>
 
-#include "calib/refine.h"
+#include "refine/refine.h"
 #include "rig/rig_regression.h"
 
 namespace shct {

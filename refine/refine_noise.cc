@@ -1,4 +1,4 @@
-#include "calib/refine_noise.h"
+#include "refine/refine_noise.h"
 
 #include <algorithm>
 #include <cmath>
@@ -17,7 +17,7 @@ RefineNoise::RefineNoise(std::vector<std::vector<std::vector<double>>> rest_devi
 
 // σ₀ = 1.4826 · MAD, then the plain std of the deviations within 5 σ₀
 // (estimators/robust_statistics.h RobustStd), of the rest deviations binned by m like
-// the data (calib/refine.h "Binning").
+// the data (refine/refine.h "Binning").
 double RefineNoise::RobustSigma(size_t c, int m) const {
   std::vector<double> dev;
   for (const std::vector<double>& d : rest_dev_[c]) {
@@ -35,7 +35,7 @@ double RefineNoise::RobustSigma(size_t c, int m) const {
 
 // σ of a bin of m: the channel's per-sample σ₁ times sqrt(κ/m), κ = m σ_m²/σ₁² the
 // variance ratio of bin means to white noise, pooled (mean) over the channels of one
-// sensor type (calib/refine.h "Whitening").
+// sensor type (refine/refine.h "Whitening").
 const std::vector<double>& RefineNoise::BinSigma(int m) {
   auto it = by_bin_.find(m);
   if (it != by_bin_.end()) return it->second;

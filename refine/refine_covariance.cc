@@ -1,5 +1,5 @@
-// The covariance of the refinement (calib/refine_covariance.h).
-#include "calib/refine_covariance.h"
+// The covariance of the refinement (refine/refine_covariance.h).
+#include "refine/refine_covariance.h"
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
@@ -60,7 +60,7 @@ RefineCovariance::RefineCovariance(const RefineData& data,
       rigs_(rigs),
       warn_(std::move(warn)),
       unobservable_(unobservable) {
-  // Per channel: its blocks in the order of calib/refine.h, and their ambient sizes.
+  // Per channel: its blocks in the order of refine/refine.h, and their ambient sizes.
   const size_t ns = data.sessions.size();
   for (size_t i = 0; i < start->acc.size(); ++i) {
     RefineAccParams& a = start->acc[i];
@@ -89,7 +89,7 @@ RefineCovariance::RefineCovariance(const RefineData& data,
     }
     channels_.push_back(cb);
   }
-  // Rig blocks with a free slot (calib/refine.h "Rig parameters"): channels are
+  // Rig blocks with a free slot (refine/refine.h "Rig parameters"): channels are
   // correlated through them, so then every pair of blocks is computed (the "joint"
   // covariance).
   if (rigs)
@@ -101,7 +101,7 @@ RefineCovariance::RefineCovariance(const RefineData& data,
 
 RefineCovariance::~RefineCovariance() = default;
 
-// The structure (calib/refine.h "Covariance"): one group per channel not held, the
+// The structure (refine/refine.h "Covariance"): one group per channel not held, the
 // rigs' δp blocks shared (estimators/block_covariance.h).
 bool RefineCovariance::ComputeAll() {
   std::vector<CovarianceGroup> groups;
@@ -183,7 +183,7 @@ void RefineCovariance::HoldIllConditioned() {
 
 bool RefineCovariance::Compute() {
   // The blocks' Jacobians as ceres::Covariance's corrector makes them
-  // (calib/refine_costs.h), then back to the solve's.
+  // (refine/refine_costs.h), then back to the solve's.
   RefineRobust::Mode& mode = problem_->robust->mode;
   const RefineRobust::Mode solve_mode = mode;
   mode = RefineRobust::Mode::kCorrected;
@@ -286,7 +286,7 @@ void RefineCovariance::WriteChannel(const ChannelBlocks& cb,
   }
 }
 
-// The joint covariance (calib/refine.h "Rig parameters"): channels, then rigs.
+// The joint covariance (refine/refine.h "Rig parameters"): channels, then rigs.
 void RefineCovariance::WriteJoint(nlohmann::ordered_json* cov_json) {
   std::vector<const double*> jb;
   std::vector<std::string> jnames;

@@ -1,5 +1,5 @@
 #pragma once
-// The refinement's record of itself (calib/refine.h "Provenance"): the provenance
+// The refinement's record of itself (refine/refine.h "Provenance"): the provenance
 // entries of a pass, those of the rig parameters' outer loop, and the phases' time.
 
 #include <ceres/ceres.h>
@@ -8,7 +8,7 @@
 #include <optional>
 #include <vector>
 
-#include "calib/refine_problem.h"
+#include "refine/refine_problem.h"
 #include "session/provenance.h"
 
 namespace shct {
@@ -28,7 +28,7 @@ void AddRefineProvenance(const RefineData& data,
                          RefineResult* result,
                          Provenance* provenance);
 
-// provenance "rig_parameters" (calib/rig_parameters.h): the slots selected, passes,
+// provenance "rig_parameters" (refine/rig_parameters.h): the slots selected, passes,
 // convergence and per rig the nominal, refined, correction and std of every slot.
 nlohmann::ordered_json RigParametersProvenance(const RefineOptions& options,
                                                const std::vector<RigParameters>& rigs,

@@ -1,17 +1,17 @@
 #pragma once
-// The options of `shct refine` (calib/refine.h): the robust loss, the trial kinds used,
+// The options of `shct refine` (refine/refine.h): the robust loss, the trial kinds used,
 // the kinematics of every kind, the noise model, the solver, the binning, the rig
 // parameters and the channel health checks. RefineOptions::Check validates them; Refine
-// calls it once, and the steps it calls (calib/refine_data.h, ...) take them as valid.
+// calls it once, and the steps it calls (refine/refine_data.h, ...) take them as valid.
 
 #include <string>
 
-#include "calib/rig_parameters.h"
 #include "core/progress.h"
 #include "core/status.h"
 #include "health/channel_health.h"
 #include "health/rest_check.h"
 #include "models/filters.h"
+#include "refine/rig_parameters.h"
 #include "rig/dp_calibration.h"
 #include "so/so_calibration.h"
 
@@ -56,7 +56,7 @@ struct RefineOptions {
   int num_threads = 2;
   double function_tolerance = 1e-10;
   double parameter_tolerance = 1e-10;
-  // Rank check of a channel (calib/refine.h "Covariance"): reciprocal
+  // Rank check of a channel (refine/refine.h "Covariance"): reciprocal
   // condition number of its column-scaled whitened normal matrix.
   double min_reciprocal_condition = 1e-10;
   bool compute_covariance = true;

@@ -1,5 +1,5 @@
-// Collecting the refinement's trials (calib/refine_data.h).
-#include "calib/refine_data.h"
+// Collecting the refinement's trials (refine/refine_data.h).
+#include "refine/refine_data.h"
 
 #include <glog/logging.h>
 #include <sys/stat.h>
@@ -10,10 +10,10 @@
 #include <map>
 #include <optional>
 
-#include "calib/refine_noise.h"
 #include "estimators/robust_statistics.h"
 #include "health/rest_check.h"
 #include "models/geometry.h"
+#include "refine/refine_noise.h"
 #include "rig/dp_calibration.h"
 #include "rig/rig_regression.h"
 #include "session/session_trials.h"
@@ -41,7 +41,7 @@ bool KindUsed(TrialKind kind, const RefineOptions& o) {
   }
 }
 
-// The same recording given twice (calib/refine.h "Trials"): one file under two entries of
+// The same recording given twice (refine.h "Trials"): one file under two entries of
 // the sessions given, of the kinds whose frames are used. Files are the same when stat()
 // gives the same (st_dev, st_ino) — hard links, symbolic links, "./x" and "../s/x" —
 // else (a file that cannot be stat'ed: its read reports it) when their normalised
@@ -130,7 +130,7 @@ RefineTrial NewTrial(int session, const TrialEntry& e, const RefineData& data) {
   return t;
 }
 
-// so_motion kinematics (calib/refine.h "Kinematic input"): pose per frame from the marker
+// so_motion kinematics (refine.h "Kinematic input"): pose per frame from the marker
 // model, then (a₀ − g) = Rᵀ(ö − g), W = Rᵀ R̈.
 Status AppendSoMotion(const SessionManifest& session,
                       const TrialEntry& e,
@@ -346,7 +346,7 @@ StatusOr<RefineTrial> CollectRigTrial(const SessionManifest& session,
                                       Warnings* warnings,
                                       RigTrialCache* cache = nullptr) {
   const bool dyn = e.kind != TrialKind::kDpStatic;
-  // Rig parameters (calib/refine.h): the kinematics at the rig's current p and their
+  // Rig parameters (refine/refine.h): the kinematics at the rig's current p and their
   // Jacobians.
   const int rig = rigs ? FindRig(*rigs, e) : -1;
   const bool linearised = rig >= 0 && (*rigs)[rig].AnyFree();
@@ -356,7 +356,7 @@ StatusOr<RefineTrial> CollectRigTrial(const SessionManifest& session,
     at_p.rig_description = ApplyRigParameters((*rigs)[rig], (*rigs)[rig].p);
   }
   // Accelerometers required; gyros used where the trial has their columns
-  // (calib/refine.h "Trials": mp and dp trials may hold the accelerometers only).
+  // (refine/refine.h "Trials": mp and dp trials may hold the accelerometers only).
   // (The cache holds trials at the manifest's rig description only.)
   StatusOr<RigTrial> rt =
       LoadRigTrial(session, linearised ? at_p : e, data.accelerometers, options.lowpass,
@@ -380,7 +380,7 @@ StatusOr<RefineTrial> CollectRigTrial(const SessionManifest& session,
   if (linearised) t.rig = rig;
   const RigTrialJacobians* jp = jac ? &*jac : nullptr;
   t.sample_rate_hz = rt->trial.sample_rate_hz;
-  // Gyro voltages with the encoder rate's transfer function (calib/refine.h).
+  // Gyro voltages with the encoder rate's transfer function (refine/refine.h).
   std::vector<std::vector<double>> gyro_columns;
   bool any_gyro = false;
   for (const std::string& g : data.gyroscopes) {

@@ -1,5 +1,5 @@
-// Start values of the refinement (calib/refine_init.h).
-#include "calib/refine_init.h"
+// Start values of the refinement (refine/refine_init.h).
+#include "refine/refine_init.h"
 
 #include "estimators/robust_statistics.h"
 #include "models/sensor_model.h"
@@ -57,7 +57,7 @@ double FallbackOffset(const RefineData& data,
   return o.empty() ? 0.0 : Median(o);
 }
 
-// Gyros that no trial turns (calib/refine.h "Trials"): only mp and dp_dynamic frames
+// Gyros that no trial turns (refine/refine.h "Trials"): only mp and dp_dynamic frames
 // carry information on S and n (rest has ω = 0, the dp_static holds |ω| ≤ 0.5 deg/s); a
 // gyro whose column is in none of them gets at most its offsets. Sets start->unturned
 // and start->looked_at; returns their names, comma-separated.

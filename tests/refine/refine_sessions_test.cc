@@ -14,12 +14,12 @@
 #include <string>
 #include <vector>
 
-#include "calib/refine.h"
 #include "core/units.h"
 #include "estimators/channel_fit.h"
 #include "io/calibration_json.h"
 #include "io/session_yaml.h"
 #include "models/cost_functions.h"
+#include "refine/refine.h"
 #include "sim/campaign.h"
 #include "tests/support/rig_campaign.h"
 

@@ -1,5 +1,5 @@
-// The refinement's problem and solve (calib/refine_problem.h).
-#include "calib/refine_problem.h"
+// The refinement's problem and solve (refine/refine_problem.h).
+#include "refine/refine_problem.h"
 
 #include <glog/logging.h>
 
@@ -8,8 +8,8 @@
 #include <cstdio>
 #include <limits>
 
-#include "calib/refine_costs.h"
 #include "models/cost_functions.h"
+#include "refine/refine_costs.h"
 
 namespace shct {
 namespace {
@@ -31,9 +31,9 @@ class ProgressCallback : public ceres::IterationCallback {
   ProgressMeter* meter_;
 };
 
-// The residual blocks of one trial (calib/refine.h "Structure and solver"; blocks of
-// kRefineChunkBins entries, calib/refine_costs.h); rig frames with rig parameters get
-// the linearised costs (calib/refine.h "Rig parameters").
+// The residual blocks of one trial (refine/refine.h "Structure and solver"; blocks of
+// kRefineChunkBins entries, refine/refine_costs.h); rig frames with rig parameters get
+// the linearised costs (refine/refine.h "Rig parameters").
 void AddTrialBlocks(const RefineTrial& t,
                     std::vector<RigParameters>* rigs,
                     RefineStart* start,
