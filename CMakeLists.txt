@@ -72,7 +72,8 @@ shct_room(kinematics DEPS shct_health shct_io shct_estimators shct_models)
 shct_room(verify DEPS shct_io shct_estimators shct_models)
 shct_room(cluster DEPS shct_health shct_io)
 shct_room(refine DEPS shct_rig shct_so shct_health shct_session shct_estimators shct_models)
-shct_room(calib DEPS shct_models shct_io shct_estimators shct_impact shct_session shct_health shct_so shct_rig shct_multipos shct_kinematics shct_verify shct_cluster shct_refine)
+shct_room(impact_batch DEPS shct_kinematics shct_health shct_io shct_impact)
+shct_room(calib DEPS shct_models shct_io shct_estimators shct_impact shct_session shct_health shct_so shct_rig shct_multipos shct_kinematics shct_verify shct_cluster shct_refine shct_impact_batch)
 # report/: `shct report`, an offline HTML page. Its browser side (uPlot from the npm
 # registry, the page's own script and style) lives in report/web/ and is embedded into
 # the library at build time (report/embed_assets.cmake); `npm ci` there (run by
@@ -144,7 +145,7 @@ if(SHCT_BUILD_TESTS)
   set(SHCT_TEST_LINKS_refine shct_verify shct_sim shct_test_support)
   # channel_health_test also runs the procedures on broken channels.
   set(SHCT_TEST_LINKS_health shct_calib shct_sim shct_test_support)
-  foreach(room core io models estimators impact sim health so rig multipos kinematics verify cluster refine calib report apps)
+  foreach(room core io models estimators impact sim health so rig multipos kinematics verify cluster refine impact_batch calib report apps)
     file(GLOB test_srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/${room}/*.cc)
     if(test_srcs)
       add_executable(test_${room} ${test_srcs})

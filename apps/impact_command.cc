@@ -1,4 +1,4 @@
-// shct impact (issue 12): impact criteria of a batch of trials (calib/impact.h), and
+// shct impact (issue 12): impact criteria of a batch of trials (impact_batch/), and
 // with --plots one self-contained HTML page per trial.
 
 #include <algorithm>
@@ -13,9 +13,9 @@
 #include "apps/command.h"
 #include "apps/flags.h"
 #include "apps/output_checks.h"
-#include "calib/impact.h"
 #include "core/version.h"
 #include "health/channel_selection.h"
+#include "impact_batch/impact_batch.h"
 #include "io/atomic_file.h"
 #include "io/calibration_json.h"
 #include "kinematics/kinematics_ml.h"

@@ -31,8 +31,8 @@
 #include <string>
 #include <vector>
 
-#include "calib/impact.h"
 #include "core/units.h"
+#include "impact_batch/impact_batch.h"
 #include "io/trial_csv.h"
 #include "kinematics/kinematics.h"
 #include "models/geometry.h"

@@ -1,5 +1,5 @@
 // calib/impact: the batch (order, errors, σ through a source's draw) and the CSV.
-#include "calib/impact.h"
+#include "impact_batch/impact_batch.h"
 
 #include <gtest/gtest.h>
 

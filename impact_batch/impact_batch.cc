@@ -1,5 +1,5 @@
-// `shct impact` orchestration; see calib/impact.h.
-#include "calib/impact.h"
+// `shct impact` orchestration; see impact_batch/impact_batch.h.
+#include "impact_batch/impact_batch.h"
 
 #include <glog/logging.h>
 
