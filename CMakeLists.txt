@@ -40,15 +40,17 @@ pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
 
 configure_file(core/version.h.in ${CMAKE_BINARY_DIR}/generated/core/version.h @ONLY)
 
-# One static library per room (ARCHITECTURE.md); the link dependencies below are the
-# allowed import directions, so a wrong-way include fails to link.
-#   core       <- io, models, estimators
-#   models     <- sim, calib
-#   io         <- sim, calib
-#   estimators <- calib
-#   calib      <- report, apps
-#   impact     <- calib (impact criteria: pure functions of kinematics, core only)
-#   report     <- apps
+# One static library per room (docs/architecture.md): a folder per idea, and its DEPS
+# are exactly the rooms its files include, so the link lines are the allowed import
+# directions and a wrong-way include fails to link. Bottom to top:
+#   core                                   trial, calibration, session, status, units
+#   io, models, estimators, impact         files; physics; solvers; impact criteria
+#   sim                                    the simulator (models, io only)
+#   session, health                        loading a session's trials; is the data fit
+#   so, rig, multipos, kinematics, verify, cluster    the procedures
+#   refine                                 (uses the linear rig and SO procedures)
+#   impact_batch, pipeline                 batches over files of the procedures above
+#   report, apps                           pages; the shct command
 function(shct_room name)
   cmake_parse_arguments(ARG "" "" "DEPS" ${ARGN})
   file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/${name}/*.cc)
@@ -62,18 +64,20 @@ shct_room(io DEPS shct_core yaml-cpp PkgConfig::MATIO)
 shct_room(models DEPS shct_core Ceres::ceres)
 shct_room(estimators DEPS shct_core Ceres::ceres)
 shct_room(impact DEPS shct_core)
-shct_room(sim DEPS shct_models shct_io)
-shct_room(session DEPS shct_io)
-shct_room(health DEPS shct_session shct_io shct_estimators)
-shct_room(so DEPS shct_health shct_session shct_estimators shct_models)
-shct_room(rig DEPS shct_health shct_session shct_estimators shct_models)
-shct_room(multipos DEPS shct_session shct_models)
-shct_room(kinematics DEPS shct_health shct_io shct_estimators shct_models)
-shct_room(verify DEPS shct_io shct_estimators shct_models)
-shct_room(cluster DEPS shct_health shct_io)
-shct_room(refine DEPS shct_rig shct_so shct_health shct_session shct_estimators shct_models)
-shct_room(impact_batch DEPS shct_kinematics shct_health shct_io shct_impact)
-shct_room(calib DEPS shct_models shct_io shct_estimators shct_impact shct_session shct_health shct_so shct_rig shct_multipos shct_kinematics shct_verify shct_cluster shct_refine shct_impact_batch)
+shct_room(sim DEPS shct_core shct_io shct_models)
+shct_room(session DEPS shct_core shct_io)
+shct_room(health DEPS shct_core shct_io shct_estimators shct_session)
+shct_room(so DEPS shct_core shct_models shct_estimators shct_session shct_health)
+shct_room(rig DEPS shct_core shct_models shct_estimators shct_session shct_health)
+shct_room(multipos DEPS shct_core shct_models shct_session Ceres::ceres)
+shct_room(kinematics DEPS shct_core shct_io shct_models shct_estimators shct_health)
+shct_room(verify DEPS shct_core shct_io shct_models shct_estimators)
+shct_room(cluster DEPS shct_core shct_io shct_health)
+shct_room(refine DEPS shct_core shct_models shct_estimators shct_session shct_health
+                      shct_so shct_rig Ceres::ceres)
+shct_room(impact_batch DEPS shct_core shct_io shct_impact shct_health shct_kinematics)
+shct_room(pipeline DEPS shct_core shct_io shct_so shct_rig shct_kinematics shct_verify
+                        shct_cluster)
 # report/: `shct report`, an offline HTML page. Its browser side (uPlot from the npm
 # registry, the page's own script and style) lives in report/web/ and is embedded into
 # the library at build time (report/embed_assets.cmake); `npm ci` there (run by
@@ -99,9 +103,12 @@ add_custom_command(
           -P ${CMAKE_SOURCE_DIR}/report/embed_assets.cmake
   DEPENDS ${SHCT_REPORT_ASSETS} ${CMAKE_SOURCE_DIR}/report/embed_assets.cmake
   COMMENT "Embedding the report's web assets (uPlot, report.js, report.css)")
-shct_room(report DEPS shct_calib)
+shct_room(report DEPS shct_core shct_io shct_models shct_estimators shct_session
+                      shct_health shct_multipos shct_refine shct_verify)
 target_sources(shct_report PRIVATE ${SHCT_REPORT_ASSETS_CC})
-shct_room(apps DEPS shct_report shct_calib shct_sim gflags glog::glog)
+shct_room(apps DEPS shct_core shct_io shct_sim shct_session shct_health shct_so shct_rig
+                    shct_multipos shct_kinematics shct_verify shct_cluster shct_refine
+                    shct_impact_batch shct_pipeline shct_report gflags glog::glog)
 
 add_executable(shct apps/main.cpp)
 target_link_libraries(shct PRIVATE shct_apps)
@@ -132,20 +139,21 @@ if(SHCT_BUILD_TESTS)
   target_link_libraries(shct_test_support PUBLIC shct_sim shct_estimators GTest::gtest)
   target_compile_options(shct_test_support PRIVATE $<$<NOT:$<CONFIG:Debug>>:-O1>)
   # What a room's tests link besides the room itself: the simulator and the campaign
-  # helpers for the procedures tested end to end on simulated campaigns.
+  # helpers for the procedures tested end to end on simulated campaigns, and the rooms
+  # a test checks its room against.
   set(SHCT_TEST_LINKS_report shct_sim)
-  set(SHCT_TEST_LINKS_calib shct_sim shct_test_support)
   set(SHCT_TEST_LINKS_so shct_sim shct_test_support)
   set(SHCT_TEST_LINKS_rig shct_sim shct_test_support)
   set(SHCT_TEST_LINKS_multipos shct_sim)
   # kinematics_end_to_end_test and kinematics_exclusion_test compare with the encoder
   # reference (verify/).
-  set(SHCT_TEST_LINKS_kinematics shct_calib shct_sim)
+  set(SHCT_TEST_LINKS_kinematics shct_verify shct_sim)
   # refine_test compares with the linear methods against the truth (verify/summary.h).
   set(SHCT_TEST_LINKS_refine shct_verify shct_sim shct_test_support)
-  # channel_health_test also runs the procedures on broken channels.
-  set(SHCT_TEST_LINKS_health shct_calib shct_sim shct_test_support)
-  foreach(room core io models estimators impact sim health so rig multipos kinematics verify cluster refine impact_batch calib report apps)
+  # channel_health_test also runs the procedures that find broken channels on them.
+  set(SHCT_TEST_LINKS_health shct_rig shct_refine shct_kinematics shct_sim shct_test_support)
+  foreach(room core io models estimators impact sim session health so rig multipos
+               kinematics verify cluster refine impact_batch pipeline report apps)
     file(GLOB test_srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/${room}/*.cc)
     if(test_srcs)
       add_executable(test_${room} ${test_srcs})
@@ -202,10 +210,24 @@ endif()
 if(SHCT_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
   file(GLOB bench_srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/benchmarks/*_benchmark.cc)
+  # Each benchmark links the rooms it includes.
+  set(SHCT_BENCH_LINKS_c3d_reader_benchmark shct_io)
+  set(SHCT_BENCH_LINKS_trial_reader_benchmark shct_io)
+  set(SHCT_BENCH_LINKS_impact_simulation_benchmark shct_sim)
+  set(SHCT_BENCH_LINKS_impact_benchmark shct_impact_batch shct_sim)
+  set(SHCT_BENCH_LINKS_kinematics_benchmark shct_kinematics shct_sim)
+  set(SHCT_BENCH_LINKS_kinematics_estimator_benchmark shct_kinematics shct_pipeline
+      shct_verify shct_sim)
+  set(SHCT_BENCH_LINKS_multipos_consistency_benchmark shct_multipos shct_sim)
+  set(SHCT_BENCH_LINKS_refine_benchmark shct_refine shct_sim)
+  set(SHCT_BENCH_LINKS_refine_consistency_benchmark shct_refine shct_sim)
   foreach(src ${bench_srcs})
     get_filename_component(name ${src} NAME_WE)
+    if(NOT DEFINED SHCT_BENCH_LINKS_${name})
+      message(FATAL_ERROR "benchmarks/${name}.cc: set SHCT_BENCH_LINKS_${name} to the rooms it includes")
+    endif()
     add_executable(${name} ${src})
-    target_link_libraries(${name} PRIVATE shct_calib shct_sim benchmark::benchmark)
+    target_link_libraries(${name} PRIVATE ${SHCT_BENCH_LINKS_${name}} benchmark::benchmark)
   endforeach()
 endif()
 

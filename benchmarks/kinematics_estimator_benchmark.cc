@@ -3,7 +3,7 @@
 // maximum likelihood, kinematics/kinematics_ml.h) on simulated trials of the simulator's
 // default helmet (20 accelerometers, 3 gyros, 0.4 / 0.3 mV noise, 16-bit ADC):
 //   - the three SVVP DP motions (sim/options.h kSvvpSingleAxis, kSvvpSame,
-//     kSvvpDifferent), 10 s at 1 kHz, rest 5 s — the setup of tests/calib/
+//     kSvvpDifferent), 10 s at 1 kHz, rest 5 s — the setup of tests/kinematics/
 //     kinematics_end_to_end_test.cc SvvpTest, whose |ω̇| figure (Verify at 2 Hz) is the
 //     pinv's 1.08 % on the single-axis motion;
 //   - impact-like pulses (made here with sim's PoseFunction machinery: a rotation by
@@ -12,7 +12,7 @@
 //     simulator's own impact trials can replace them once merged.
 // Calibrations: "true" = the simulator's truth (truth.json: only the noise remains),
 // "calibrated" = the seed's linear pipeline (calibrate-so, -mp, -dp, -gyro,
-// save-cluster: calib/pipeline.h) on the same helmet's simulated campaign
+// save-cluster: pipeline/pipeline.h) on the same helmet's simulated campaign
 // (duration_scale 0.5, seed 1) — its own calibration errors then add a bias that no
 // estimator removes.
 // Per motion, calibration and method: the per-frame rms error per axis against the
@@ -32,9 +32,9 @@
 #include <string>
 #include <vector>
 
-#include "calib/pipeline.h"
 #include "kinematics/kinematics_ml.h"
 #include "models/geometry.h"
+#include "pipeline/pipeline.h"
 #include "sim/campaign.h"
 #include "sim/motions.h"
 #include "sim/trial_simulation.h"
@@ -100,7 +100,7 @@ std::vector<Motion> Motions() {
   setup.offsets = campaign->session_offsets()[0];
   setup.gravity_mm_s2 = options.truth.gravity_mm_s2;
   setup.diff_step_s =
-      1e-4;  // the pulse's 12 ms time scale (tests/calib/kinematics_sigma)
+      1e-4;  // the pulse's 12 ms time scale (tests/kinematics/kinematics_sigma)
   const Trial rest = campaign->Simulate(campaign->FindTrial(0, "rest.csv")).trial;
   for (int k = 0; k < 4; ++k) {
     sim::TrialPlan plan;

@@ -1,4 +1,4 @@
-#include "calib/pipeline.h"
+#include "pipeline/pipeline.h"
 
 #include <chrono>
 
