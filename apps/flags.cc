@@ -142,7 +142,7 @@ DEFINE_double(drift_sigmas,
               3.0,
               "calibrate-static --reference: a channel whose change of sensitivity, axis "
               "or offset exceeds this many combined sigma is flagged");
-// These mirror the defaults of the calibration options structs (calib/*.h).
+// These mirror the defaults of the procedures' options structs (rig/, so/, refine/...).
 DEFINE_double(encoder_cutoff_hz,
               10.0,
               "cut-off of the zero-phase Butterworth low-pass applied before "

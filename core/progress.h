@@ -10,7 +10,7 @@
 //
 //   kinematics  5,000,000 frames  in 2.6 s  1.9 M frames/s
 //
-// Who decides: the library never does. core/, io/, sim/ and calib/ take a nullable
+// Who decides: the library never does. Its rooms (core/, io/, sim/, ...) take a nullable
 // `ProgressMeter*` (an argument or an options field, default null = silent) and only
 // report to it; apps/ creates one when stderr is a terminal and --quiet is off
 // (apps/command.h, MakeProgressMeter), the one decision every command shares. There is

@@ -1,7 +1,7 @@
 #pragma once
 // The sensor models of SPEC §3, written once. Every prediction of a channel's voltage
 // in SHCT calls these functions: the Ceres cost functions (models/cost_functions.h),
-// the linear calibrations' design rows (calib/mp_calibration, dp_calibration,
+// the linear calibrations' design rows (rig/mp_calibration, dp_calibration,
 // gyro_calibration), the refinement and the report's residuals.
 //
 // SPEC §3 (its equations are not numbered there; labelled M1–M4 here), every vector

@@ -1,7 +1,7 @@
 #pragma once
 // A complete simulated calibration campaign in the data contract (SPEC §5): the
 // simulator is the independent witness of the physics (ARCHITECTURE.md) — it uses the
-// geometry basics and the io/ writers, never estimators/, calib/ or
+// geometry basics and the io/ writers, never estimators/, the procedures or
 // models/rig_kinematics.
 //
 // SimulateCampaign(options, DIR) writes

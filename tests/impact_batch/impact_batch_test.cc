@@ -1,4 +1,4 @@
-// calib/impact: the batch (order, errors, σ through a source's draw) and the CSV.
+// impact_batch/: the batch (order, errors, σ through a source's draw) and the CSV.
 #include "impact_batch/impact_batch.h"
 
 #include <gtest/gtest.h>

@@ -2,7 +2,7 @@
 // simulated dp_verify trial as CSV and as C3D (the sensors as analog channels, 32-bit
 // floats, read in chunks) gives the same kinematics (exactly: the voltages are on the ADC
 // grid); and a trial of unknown format is refused as ReadTrial refuses it (before,
-// calib/kinematics streamed any non-.mat name as CSV, disagreeing with
+// kinematics/kinematics.cc streamed any non-.mat name as CSV, disagreeing with
 // io/trial_reader.cc).
 
 #include <gtest/gtest.h>

@@ -235,7 +235,7 @@ Eigen::Matrix<double, 6, 1> RowNoise(const Eigen::MatrixXd& P, double sigma) {
 // error (a constant of variance σ²/n_rest through the same rows): σ·|row|·√(F² + 1/n).
 // With ≈ 2·B·T ≈ 90 independent filtered samples (B ≈ 5 Hz, T = 9 s compared) an rms
 // scatters by ±7.5 % (1σ) and the offset term is one draw per axis, so each measured
-// rms is checked within [0.6, 1.5] of its prediction (as tests/calib/
+// rms is checked within [0.6, 1.5] of its prediction (as tests/kinematics/
 // kinematics_end_to_end_test.cc, with its margins). The difference of the two
 // estimates is itself noise through P_without − P_all (P_without with a zero column for
 // acc_7), so it is checked the same way: this pins the growth itself, even where it is

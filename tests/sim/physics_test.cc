@@ -1,6 +1,6 @@
 // The simulator's physics against closed forms derived by hand (independent of models/,
-// estimators/, calib/): numerical differentiation of true trajectories, the sensor
-// models of SPEC §3, the exact free pendulum.
+// estimators/, the procedures): numerical differentiation of true trajectories, the
+// sensor models of SPEC §3, the exact free pendulum.
 
 #include <gtest/gtest.h>
 
