@@ -44,7 +44,8 @@ configure_file(core/version.h.in ${CMAKE_BINARY_DIR}/generated/core/version.h @O
 # are exactly the rooms its files include, so the link lines are the allowed import
 # directions and a wrong-way include fails to link. Bottom to top:
 #   core                                   trial, calibration, session, status, units
-#   io, models, estimators, impact         files; physics; solvers; impact criteria
+#   io, models, estimators, impact         streamed files; physics; solvers; impact criteria
+#   records                                the whole-file records: YAML, JSON, .mat
 #   sim                                    the simulator (models, io only)
 #   session, health                        loading a session's trials; is the data fit
 #   so, rig, multipos, kinematics, verify, cluster    the procedures
@@ -60,23 +61,24 @@ function(shct_room name)
 endfunction()
 
 shct_room(core DEPS Eigen3::Eigen nlohmann_json::nlohmann_json glog::glog)
-shct_room(io DEPS shct_core yaml-cpp PkgConfig::MATIO)
+shct_room(io DEPS shct_core PkgConfig::MATIO)
+shct_room(records DEPS shct_core shct_io yaml-cpp PkgConfig::MATIO)
 shct_room(models DEPS shct_core Ceres::ceres)
 shct_room(estimators DEPS shct_core Ceres::ceres)
 shct_room(impact DEPS shct_core)
-shct_room(sim DEPS shct_core shct_io shct_models)
+shct_room(sim DEPS shct_core shct_io shct_records shct_models)
 shct_room(session DEPS shct_core shct_io)
 shct_room(health DEPS shct_core shct_io shct_estimators shct_session)
 shct_room(so DEPS shct_core shct_models shct_estimators shct_session shct_health)
 shct_room(rig DEPS shct_core shct_models shct_estimators shct_session shct_health)
 shct_room(multipos DEPS shct_core shct_models shct_session Ceres::ceres)
 shct_room(kinematics DEPS shct_core shct_io shct_models shct_estimators shct_health)
-shct_room(verify DEPS shct_core shct_io shct_models shct_estimators)
-shct_room(cluster DEPS shct_core shct_io shct_health)
+shct_room(verify DEPS shct_core shct_io shct_records shct_models shct_estimators)
+shct_room(cluster DEPS shct_core shct_io shct_records shct_health)
 shct_room(refine DEPS shct_core shct_models shct_estimators shct_session shct_health
                       shct_so shct_rig Ceres::ceres)
 shct_room(impact_batch DEPS shct_core shct_io shct_impact shct_health shct_kinematics)
-shct_room(pipeline DEPS shct_core shct_io shct_so shct_rig shct_kinematics shct_verify
+shct_room(pipeline DEPS shct_core shct_io shct_records shct_so shct_rig shct_kinematics shct_verify
                         shct_cluster)
 # report/: `shct report`, an offline HTML page. Its browser side (uPlot from the npm
 # registry, the page's own script and style) lives in report/web/ and is embedded into
@@ -103,10 +105,10 @@ add_custom_command(
           -P ${CMAKE_SOURCE_DIR}/report/embed_assets.cmake
   DEPENDS ${SHCT_REPORT_ASSETS} ${CMAKE_SOURCE_DIR}/report/embed_assets.cmake
   COMMENT "Embedding the report's web assets (uPlot, report.js, report.css)")
-shct_room(report DEPS shct_core shct_io shct_models shct_estimators shct_session
+shct_room(report DEPS shct_core shct_io shct_records shct_models shct_estimators shct_session
                       shct_health shct_multipos shct_refine shct_verify)
 target_sources(shct_report PRIVATE ${SHCT_REPORT_ASSETS_CC})
-shct_room(apps DEPS shct_core shct_io shct_sim shct_session shct_health shct_so shct_rig
+shct_room(apps DEPS shct_core shct_io shct_records shct_sim shct_session shct_health shct_so shct_rig
                     shct_multipos shct_kinematics shct_verify shct_cluster shct_refine
                     shct_impact_batch shct_pipeline shct_report gflags glog::glog)
 
@@ -152,7 +154,7 @@ if(SHCT_BUILD_TESTS)
   set(SHCT_TEST_LINKS_refine shct_verify shct_sim shct_test_support)
   # channel_health_test also runs the procedures that find broken channels on them.
   set(SHCT_TEST_LINKS_health shct_rig shct_refine shct_kinematics shct_sim shct_test_support)
-  foreach(room core io models estimators impact sim session health so rig multipos
+  foreach(room core io records models estimators impact sim session health so rig multipos
                kinematics verify cluster refine impact_batch pipeline report apps)
     file(GLOB test_srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/${room}/*.cc)
     if(test_srcs)
@@ -239,6 +241,6 @@ if(SHCT_BUILD_FUZZERS)
     # The sanitizers come from the global options above; this adds libFuzzer's main.
     target_compile_options(${name} PRIVATE -fsanitize=fuzzer)
     target_link_options(${name} PRIVATE -fsanitize=fuzzer)
-    target_link_libraries(${name} PRIVATE shct_io)
+    target_link_libraries(${name} PRIVATE shct_io shct_records)
   endforeach()
 endif()

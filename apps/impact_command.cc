@@ -17,8 +17,8 @@
 #include "health/channel_selection.h"
 #include "impact_batch/impact_batch.h"
 #include "io/atomic_file.h"
-#include "io/calibration_json.h"
 #include "kinematics/kinematics_ml.h"
+#include "records/calibration_json.h"
 #include "report/assets.h"
 #include "report/report.h"
 

@@ -6,9 +6,9 @@
 #include "apps/flags.h"
 #include "health/channel_selection.h"
 #include "health/inspect.h"
-#include "io/helmet_yaml.h"
-#include "io/rig_yaml.h"
-#include "io/session_yaml.h"
+#include "records/helmet_yaml.h"
+#include "records/rig_yaml.h"
+#include "records/session_yaml.h"
 #include "session/session_trials.h"
 
 namespace shct::apps {

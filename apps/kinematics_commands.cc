@@ -10,9 +10,9 @@
 #include "apps/flags.h"
 #include "apps/output_checks.h"
 #include "health/channel_selection.h"
-#include "io/calibration_json.h"
 #include "kinematics/kinematics.h"
 #include "kinematics/kinematics_ml.h"
+#include "records/calibration_json.h"
 #include "verify/dp_reference.h"
 #include "verify/verify.h"
 

@@ -3,7 +3,7 @@
 
 #include <sstream>
 
-#include "io/session_yaml.h"
+#include "records/session_yaml.h"
 
 namespace shct::apps {
 

@@ -9,8 +9,8 @@
 #include "apps/flags.h"
 #include "apps/output_checks.h"
 #include "health/channel_selection.h"
-#include "io/calibration_json.h"
-#include "io/session_yaml.h"
+#include "records/calibration_json.h"
+#include "records/session_yaml.h"
 #include "refine/refine.h"
 
 namespace shct::apps {

@@ -40,9 +40,9 @@
 #include "core/calibration.h"
 #include "core/session.h"
 #include "core/units.h"
-#include "io/calibration_json.h"
-#include "io/session_yaml.h"
 #include "multipos/multipos_calibration.h"
+#include "records/calibration_json.h"
+#include "records/session_yaml.h"
 #include "sim/campaign.h"
 #include "sim/options.h"
 

@@ -48,8 +48,8 @@
 #include <vector>
 
 #include "core/session.h"
-#include "io/calibration_json.h"
-#include "io/session_yaml.h"
+#include "records/calibration_json.h"
+#include "records/session_yaml.h"
 #include "refine/refine.h"
 #include "sim/campaign.h"
 #include "sim/options.h"

@@ -42,7 +42,7 @@
 #include "core/calibration.h"
 #include "core/session.h"
 #include "estimators/channel_fit.h"
-#include "io/session_yaml.h"
+#include "records/session_yaml.h"
 #include "refine/refine.h"
 #include "sim/campaign.h"
 #include "sim/options.h"

@@ -8,8 +8,8 @@
 #include "health/channel_health.h"
 #include "health/channel_selection.h"
 #include "io/atomic_file.h"
-#include "io/calibration_json.h"
-#include "io/calibration_mat.h"
+#include "records/calibration_json.h"
+#include "records/calibration_mat.h"
 
 namespace shct {
 namespace {

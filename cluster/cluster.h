@@ -38,7 +38,7 @@ StatusOr<Calibration> MergeClusters(const Calibration& accel, const Calibration&
 // On files: reads both calibration JSONs (SPEC §5.4), merges, drops the channels of
 // `exclude_channels` from the merged calibration (health/channel_selection.h: a name must
 // be a channel of A or G, or one they already exclude), writes `out_path` (JSON) and,
-// when `mat_path` is not empty, the MATLAB export (io/calibration_mat.h). Both are
+// when `mat_path` is not empty, the MATLAB export (records/calibration_mat.h). Both are
 // committed together or not at all (io/atomic_file.h CommitTogether): if either cannot
 // be written completely, neither target is created or changed.
 Status SaveClusterFiles(const std::string& accel_path,

@@ -87,7 +87,7 @@ struct Calibration {
   nlohmann::ordered_json covariance;  // null when absent
   nlohmann::ordered_json
       provenance;  // null when absent: method, trials, residuals, version
-  // The file it was read from (io/calibration_json.h), for messages; empty when built
+  // The file it was read from (records/calibration_json.h), for messages; empty if built
   // in memory.
   std::string path;
 

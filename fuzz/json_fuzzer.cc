@@ -8,8 +8,8 @@
 #include <cstdint>
 #include <string_view>
 
-#include "io/calibration_json.h"
-#include "io/verification_json.h"
+#include "records/calibration_json.h"
+#include "records/verification_json.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string_view text(reinterpret_cast<const char*>(data), size);

@@ -8,8 +8,8 @@
 #include <cstdint>
 #include <string_view>
 
-#include "io/helmet_yaml.h"
-#include "io/rig_yaml.h"
+#include "records/helmet_yaml.h"
+#include "records/rig_yaml.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string_view text(reinterpret_cast<const char*>(data), size);

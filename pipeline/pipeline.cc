@@ -3,11 +3,11 @@
 #include <chrono>
 
 #include "cluster/cluster.h"
-#include "io/calibration_json.h"
 #include "io/kinematics_csv.h"
-#include "io/session_yaml.h"
-#include "io/verification_json.h"
 #include "kinematics/kinematics.h"
+#include "records/calibration_json.h"
+#include "records/session_yaml.h"
+#include "records/verification_json.h"
 #include "rig/dp_calibration.h"
 #include "rig/gyro_calibration.h"
 #include "rig/mp_calibration.h"

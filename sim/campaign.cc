@@ -10,12 +10,12 @@
 #include <utility>
 
 #include "core/units.h"
-#include "io/calibration_json.h"
-#include "io/helmet_yaml.h"
 #include "io/kinematics_csv.h"
-#include "io/rig_yaml.h"
-#include "io/session_yaml.h"
 #include "io/trial_csv.h"
+#include "records/calibration_json.h"
+#include "records/helmet_yaml.h"
+#include "records/rig_yaml.h"
+#include "records/session_yaml.h"
 #include "sim/motion_capture.h"
 #include "sim/random.h"
 

@@ -9,7 +9,7 @@
 
 #include "core/units.h"
 #include "io/atomic_file.h"
-#include "io/json_util.h"
+#include "records/json_util.h"
 
 namespace shct::sim {
 namespace {

@@ -4,9 +4,9 @@
 #include <vector>
 
 #include "io/kinematics_csv.h"
-#include "io/rig_yaml.h"
 #include "io/trial_reader.h"
 #include "models/rig_kinematics.h"
+#include "records/rig_yaml.h"
 
 namespace shct {
 

@@ -8,8 +8,8 @@
 
 #include "core/format.h"
 #include "io/kinematics_csv.h"
-#include "io/verification_json.h"
 #include "models/filters.h"
+#include "records/verification_json.h"
 
 namespace shct {
 namespace {

@@ -9,7 +9,7 @@
 #include <sstream>
 
 #include "core/calibration.h"
-#include "io/calibration_json.h"
+#include "records/calibration_json.h"
 #include "tests/apps/cli_util.h"
 
 namespace shct {

@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "core/calibration.h"
-#include "io/calibration_json.h"
+#include "records/calibration_json.h"
 #include "tests/apps/cli_util.h"
 
 namespace shct {

@@ -16,11 +16,11 @@
 
 #include "core/units.h"
 #include "impact/impact_metrics.h"
-#include "io/calibration_json.h"
 #include "io/kinematics_csv.h"
 #include "io/trial_csv.h"
 #include "kinematics/kinematics.h"
 #include "models/geometry.h"
+#include "records/calibration_json.h"
 #include "sim/campaign.h"
 #include "sim/trial_simulation.h"
 #include "tests/apps/cli_util.h"

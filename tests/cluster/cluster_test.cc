@@ -5,8 +5,8 @@
 #include <cstdio>
 #include <string>
 
-#include "io/calibration_json.h"
-#include "io/calibration_mat.h"
+#include "records/calibration_json.h"
+#include "records/calibration_mat.h"
 
 namespace shct {
 namespace {

@@ -18,11 +18,11 @@
 #include <string>
 #include <vector>
 
-#include "io/calibration_json.h"
 #include "io/kinematics_csv.h"
 #include "io/trial_csv.h"
 #include "io/trial_reader.h"
 #include "kinematics/kinematics.h"
+#include "records/calibration_json.h"
 #include "refine/refine.h"
 #include "rig/dp_calibration.h"
 #include "rig/gyro_calibration.h"

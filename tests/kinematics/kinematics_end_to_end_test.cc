@@ -18,12 +18,12 @@
 #include <cstdlib>
 #include <string>
 
-#include "io/calibration_json.h"
 #include "io/kinematics_csv.h"
 #include "io/trial_reader.h"
-#include "io/verification_json.h"
 #include "kinematics/kinematics.h"
 #include "models/filters.h"
+#include "records/calibration_json.h"
+#include "records/verification_json.h"
 #include "sim/campaign.h"
 #include "verify/dp_reference.h"
 #include "verify/verify.h"

@@ -18,8 +18,8 @@
 #include <vector>
 
 #include "core/units.h"
-#include "io/session_yaml.h"
 #include "io/trial_reader.h"
+#include "records/session_yaml.h"
 
 namespace shct {
 namespace {

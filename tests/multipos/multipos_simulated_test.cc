@@ -17,9 +17,9 @@
 #include <string>
 #include <vector>
 
-#include "io/calibration_json.h"
-#include "io/session_yaml.h"
 #include "multipos/multipos_calibration.h"
+#include "records/calibration_json.h"
+#include "records/session_yaml.h"
 #include "sim/campaign.h"
 
 namespace shct {

@@ -16,9 +16,9 @@
 
 #include "core/units.h"
 #include "estimators/channel_fit.h"
-#include "io/calibration_json.h"
-#include "io/session_yaml.h"
 #include "models/cost_functions.h"
+#include "records/calibration_json.h"
+#include "records/session_yaml.h"
 #include "refine/refine.h"
 #include "sim/campaign.h"
 #include "tests/support/rig_campaign.h"

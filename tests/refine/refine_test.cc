@@ -8,8 +8,8 @@
 #include <map>
 
 #include "estimators/channel_fit.h"
-#include "io/session_yaml.h"
 #include "models/filters.h"
+#include "records/session_yaml.h"
 #include "rig/dp_calibration.h"
 #include "rig/gyro_calibration.h"
 #include "rig/mp_calibration.h"

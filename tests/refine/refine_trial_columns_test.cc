@@ -18,9 +18,9 @@
 
 #include "estimators/channel_fit.h"
 #include "health/inspect.h"
-#include "io/session_yaml.h"
 #include "io/trial_csv.h"
 #include "io/trial_reader.h"
+#include "records/session_yaml.h"
 #include "refine/refine.h"
 #include "rig/dp_calibration.h"
 #include "rig/gyro_calibration.h"

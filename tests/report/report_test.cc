@@ -10,8 +10,8 @@
 #include <fstream>
 #include <sstream>
 
-#include "io/calibration_json.h"
 #include "io/kinematics_csv.h"
+#include "records/calibration_json.h"
 #include "sim/campaign.h"
 
 namespace shct {

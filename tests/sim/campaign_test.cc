@@ -17,10 +17,10 @@
 #include <string>
 
 #include "core/units.h"
-#include "io/calibration_json.h"
 #include "io/kinematics_csv.h"
-#include "io/session_yaml.h"
 #include "io/trial_reader.h"
+#include "records/calibration_json.h"
+#include "records/session_yaml.h"
 
 namespace shct::sim {
 namespace {

@@ -15,8 +15,8 @@
 #include <string>
 
 #include "core/units.h"
-#include "io/session_yaml.h"
 #include "io/trial_reader.h"
+#include "records/session_yaml.h"
 #include "sim/campaign.h"
 
 namespace shct::sim {

@@ -27,7 +27,7 @@
 #include <string>
 
 #include "core/units.h"
-#include "io/session_yaml.h"
+#include "records/session_yaml.h"
 #include "sim/campaign.h"
 #include "so/so_calibration.h"
 

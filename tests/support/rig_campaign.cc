@@ -8,7 +8,7 @@
 #include <filesystem>
 
 #include "estimators/channel_fit.h"
-#include "io/session_yaml.h"
+#include "records/session_yaml.h"
 #include "sim/campaign.h"
 
 namespace shct::testing_util {

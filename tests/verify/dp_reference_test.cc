@@ -8,8 +8,8 @@
 
 #include "core/units.h"
 #include "io/kinematics_csv.h"
-#include "io/rig_yaml.h"
 #include "io/trial_csv.h"
+#include "records/rig_yaml.h"
 
 namespace shct {
 namespace {

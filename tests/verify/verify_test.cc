@@ -7,7 +7,7 @@
 #include <string>
 
 #include "io/kinematics_csv.h"
-#include "io/verification_json.h"
+#include "records/verification_json.h"
 
 namespace shct {
 namespace {

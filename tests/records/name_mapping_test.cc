@@ -10,9 +10,9 @@
 #include <fstream>
 #include <string>
 
-#include "io/helmet_yaml.h"
-#include "io/session_yaml.h"
 #include "io/trial_reader.h"
+#include "records/helmet_yaml.h"
+#include "records/session_yaml.h"
 
 namespace shct {
 namespace {

@@ -1,6 +1,6 @@
 // Helmet calibration JSON (SPEC §5.4).
 
-#include "io/calibration_json.h"
+#include "records/calibration_json.h"
 
 #include <cmath>
 #include <map>
@@ -9,7 +9,7 @@
 
 #include "core/trial.h"
 #include "io/atomic_file.h"
-#include "io/json_util.h"
+#include "records/json_util.h"
 
 namespace shct {
 namespace {

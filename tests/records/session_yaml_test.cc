@@ -2,7 +2,7 @@
 // disk, path resolution, round trips, and one test per kind of bad input (file,
 // line:col and the gist).
 
-#include "io/session_yaml.h"
+#include "records/session_yaml.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

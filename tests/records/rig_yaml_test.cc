@@ -1,7 +1,7 @@
 // Tests of the rig description YAML (SPEC §4.2, §5.3): the SPEC's example, defaults,
 // round trips, and one test per kind of bad input (file:line:col and the gist).
 
-#include "io/rig_yaml.h"
+#include "records/rig_yaml.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

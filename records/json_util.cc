@@ -1,6 +1,6 @@
 // Shared helpers of the JSON readers and writers (SPEC §5.4, §5.6).
 
-#include "io/json_util.h"
+#include "records/json_util.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,7 +1,7 @@
 // Tests of the verification result JSON (SPEC §5.6): the SPEC's shape, exact round
 // trip, layout, and bad input.
 
-#include "io/verification_json.h"
+#include "records/verification_json.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

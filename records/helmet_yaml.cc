@@ -1,13 +1,13 @@
 // Helmet description YAML (SPEC §5.2).
 
-#include "io/helmet_yaml.h"
+#include "records/helmet_yaml.h"
 
 #include <map>
 #include <set>
 
 #include "core/trial.h"
 #include "io/atomic_file.h"
-#include "io/yaml_util.h"
+#include "records/yaml_util.h"
 
 namespace shct {
 namespace {

@@ -1,6 +1,6 @@
 // Shared helpers of the YAML readers and writers (SPEC §5.2, §5.3, §5.7).
 
-#include "io/yaml_util.h"
+#include "records/yaml_util.h"
 
 #include <charconv>
 #include <cmath>

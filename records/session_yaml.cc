@@ -1,6 +1,6 @@
 // Session manifest YAML (SPEC §5.7).
 
-#include "io/session_yaml.h"
+#include "records/session_yaml.h"
 
 #include <cmath>
 #include <filesystem>
@@ -10,9 +10,9 @@
 #include "core/format.h"
 #include "core/trial.h"
 #include "io/atomic_file.h"
-#include "io/helmet_yaml.h"
-#include "io/rig_yaml.h"
-#include "io/yaml_util.h"
+#include "records/helmet_yaml.h"
+#include "records/rig_yaml.h"
+#include "records/yaml_util.h"
 
 namespace shct {
 namespace {

@@ -1,11 +1,11 @@
 // Verification result JSON (SPEC §5.6).
 
-#include "io/verification_json.h"
+#include "records/verification_json.h"
 
 #include <cstdint>
 
 #include "io/atomic_file.h"
-#include "io/json_util.h"
+#include "records/json_util.h"
 
 namespace shct {
 namespace {

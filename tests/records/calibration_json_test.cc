@@ -2,7 +2,7 @@
 // trips (values, std, session offsets in file order, free-form covariance and
 // provenance), the written layout, and one test per kind of bad input.
 
-#include "io/calibration_json.h"
+#include "records/calibration_json.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

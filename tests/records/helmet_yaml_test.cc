@@ -1,7 +1,7 @@
 // Tests of the helmet description YAML (SPEC §5.2): the SPEC's example, round trips,
 // and one test per kind of bad input, each asserting file:line:col and the gist.
 
-#include "io/helmet_yaml.h"
+#include "records/helmet_yaml.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

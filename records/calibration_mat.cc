@@ -1,5 +1,5 @@
-// Calibration .mat export/import; see io/calibration_mat.h.
-#include "io/calibration_mat.h"
+// Calibration .mat export/import; see records/calibration_mat.h.
+#include "records/calibration_mat.h"
 
 #include <matio.h>
 #include <unistd.h>
@@ -13,8 +13,8 @@
 #include <vector>
 
 #include "io/atomic_file.h"
-#include "io/calibration_json.h"
 #include "io/mat_check.h"
+#include "records/calibration_json.h"
 
 namespace shct {
 namespace {

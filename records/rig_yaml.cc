@@ -1,6 +1,6 @@
 // Rig description YAML (SPEC §4.2, §5.3).
 
-#include "io/rig_yaml.h"
+#include "records/rig_yaml.h"
 
 #include <Eigen/Dense>
 #include <cmath>
@@ -9,7 +9,7 @@
 #include "core/format.h"
 #include "core/trial.h"
 #include "io/atomic_file.h"
-#include "io/yaml_util.h"
+#include "records/yaml_util.h"
 
 namespace shct {
 namespace {

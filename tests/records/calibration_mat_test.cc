@@ -1,4 +1,4 @@
-#include "io/calibration_mat.h"
+#include "records/calibration_mat.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
