@@ -108,9 +108,10 @@ add_custom_command(
 shct_room(report DEPS shct_core shct_io shct_records shct_models shct_estimators shct_session
                       shct_health shct_multipos shct_refine shct_verify)
 target_sources(shct_report PRIVATE ${SHCT_REPORT_ASSETS_CC})
-shct_room(apps DEPS shct_core shct_io shct_records shct_sim shct_session shct_health shct_so shct_rig
-                    shct_multipos shct_kinematics shct_verify shct_cluster shct_refine
-                    shct_impact_batch shct_pipeline shct_report gflags glog::glog)
+shct_room(apps DEPS shct_core shct_io shct_records shct_sim shct_session shct_health shct_so
+                    shct_rig shct_multipos shct_kinematics shct_verify shct_cluster
+                    shct_refine shct_impact shct_impact_batch shct_pipeline shct_report
+                    gflags glog::glog)
 
 add_executable(shct apps/main.cpp)
 target_link_libraries(shct PRIVATE shct_apps)

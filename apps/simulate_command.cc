@@ -10,7 +10,7 @@
 #include "apps/command.h"
 #include "apps/flags.h"
 #include "apps/simulate_flags.h"
-#include "impact_batch/impact_batch.h"
+#include "impact/impact_results.h"
 #include "io/output_path.h"
 #include "sim/campaign.h"
 

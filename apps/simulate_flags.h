@@ -14,7 +14,7 @@ namespace shct::apps {
 StatusOr<sim::CampaignOptions> CampaignOptionsFromFlags();
 
 // The truth metrics of one simulated impact (impacts_truth.json "metrics"): the impact
-// criteria of impact_batch/ with their default filters, from its truth kinematics —
+// criteria of impact/ with their default filters, from its truth kinematics —
 // the same definitions `shct impact` applies to the measured kinematics.
 nlohmann::ordered_json ImpactTruthMetrics(const KinematicsSeries& truth);
 

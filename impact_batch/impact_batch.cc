@@ -11,7 +11,6 @@
 #include <mutex>
 #include <thread>
 
-#include "core/format.h"
 #include "health/channel_health.h"
 #include "io/atomic_file.h"
 #include "io/kinematics_csv.h"
@@ -35,18 +34,6 @@ Status RefuseBroken(const std::string& trial, const std::vector<ChannelFinding>&
 
 std::string WithTrial(const std::string& trial, const std::string& message) {
   return message.compare(0, trial.size(), trial) == 0 ? message : trial + ": " + message;
-}
-
-// The CSV's numbers, 7 significant digits: HIC to 0.001 of ~1000, times in ms to
-// 0.1 µs at t ~ 100 s.
-std::string Number(double v) { return internal::FormatG(v, 7); }
-
-// RFC 4180 quoting when needed.
-std::string CsvField(const std::string& s) {
-  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
-  std::string out = "\"";
-  for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
-  return out + "\"";
 }
 
 }  // namespace
@@ -220,41 +207,6 @@ StatusOr<std::vector<ImpactTrialResult>> RunImpactBatch(
     if (!errors[k].ok()) return Status::Error(WithTrial(trials[k], errors[k].message()));
   }
   return results;
-}
-
-nlohmann::ordered_json ImpactMetricsJson(const KinematicsSeries& series,
-                                         const ImpactOptions& options) {
-  StatusOr<ImpactMetrics> m = ComputeImpactMetrics(series, options, nullptr);
-  if (!m.ok()) return {{"error", m.status().message()}};
-  const std::vector<double> values = FlattenImpactMetrics(*m);
-  const std::vector<std::string>& names = ImpactMetricNames();
-  nlohmann::ordered_json j = nlohmann::ordered_json::object();
-  for (size_t i = 0; i < names.size(); ++i) j[names[i]] = values[i];
-  return j;
-}
-
-std::string FormatImpactCsv(const std::vector<ImpactTrialResult>& results) {
-  const std::vector<std::string>& names = ImpactMetricNames();
-  const bool any_sigma =
-      std::any_of(results.begin(), results.end(),
-                  [](const ImpactTrialResult& r) { return !r.sigma.empty(); });
-  std::string text = "trial";
-  for (const std::string& n : names) {
-    text += "," + n;
-    if (any_sigma) text += "," + n + "_sigma";
-  }
-  text += ",sigma_draws,sigma_source\n";
-  for (const ImpactTrialResult& r : results) {
-    text += CsvField(r.trial);
-    const std::vector<double> v = FlattenImpactMetrics(r.metrics);
-    for (size_t i = 0; i < v.size(); ++i) {
-      text += "," + Number(v[i]);
-      if (any_sigma) text += "," + (r.sigma.empty() ? std::string() : Number(r.sigma[i]));
-    }
-    text += "," + std::to_string(r.sigma.empty() ? 0 : r.sigma_draws) + "," +
-            CsvField(r.sigma.empty() ? "none" : r.sigma_source) + "\n";
-  }
-  return text;
 }
 
 Status WriteImpactCsv(const std::string& path,

@@ -27,16 +27,10 @@
 // its own fixed seed). An error stops the batch; the one reported is that of the first
 // failing trial in input order, its message naming the trial ("T2.csv: ...").
 //
-// Output (WriteImpactCsv, atomic): header `trial`, then every metric of
-// ImpactMetricNames() (units in the names: hic15, hic15_t1_ms, ..., peak_a_g,
-// dwell_150g_ms, peak_w_rad_s, ..., bric), each followed by `<name>_sigma` when any
-// trial has σ (empty for a trial without), then `sigma_draws` and `sigma_source` (the
-// source's description, or "none"). Numbers with 7 significant digits; a trial name
-// holding a comma or a quote is quoted (RFC 4180).
+// Output (WriteImpactCsv, atomic): the CSV of impact/impact_results.h FormatImpactCsv.
 
 #include <Eigen/Core>
 #include <functional>
-#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
@@ -47,6 +41,7 @@
 #include "core/trial.h"
 #include "health/rest_check.h"
 #include "impact/impact_metrics.h"
+#include "impact/impact_results.h"
 #include "kinematics/kinematics.h"
 
 namespace shct {
@@ -95,16 +90,6 @@ struct ImpactBatchOptions {
   bool keep_curves = false;  // fill ImpactTrialResult::curves (for plots)
 };
 
-struct ImpactTrialResult {
-  std::string trial;
-  ImpactMetrics metrics;
-  std::vector<double> sigma;  // per ImpactMetricNames(); empty: no σ
-  std::string sigma_source;   // empty: no σ
-  int sigma_draws = 0;
-  ImpactCurves curves, curves_sigma;  // with keep_curves (curves_sigma only with σ)
-  Warnings warnings;  // the trial's (reader, filter sample rate), each naming it
-};
-
 // Every trial through `source`, then ComputeImpactMetrics and (with a draw)
 // MonteCarloImpactSigma. Errors: ImpactOptions::Check, no trials, the first failing
 // trial's (prefixed with its path unless the message already starts with it).
@@ -113,16 +98,7 @@ StatusOr<std::vector<ImpactTrialResult>> RunImpactBatch(
     const ImpactKinematicsSource& source,
     const ImpactBatchOptions& options);
 
-// Every metric of `series` (filtered per `options`, ComputeImpactMetrics) as
-// {name: value} in the order of ImpactMetricNames() — the truth metrics `shct simulate`
-// writes into impacts_truth.json from each impact's truth kinematics; {"error": why}
-// when they cannot be computed.
-nlohmann::ordered_json ImpactMetricsJson(const KinematicsSeries& series,
-                                         const ImpactOptions& options);
-
-// The CSV described above, as text and written atomically (nothing at `path` on
-// error).
-std::string FormatImpactCsv(const std::vector<ImpactTrialResult>& results);
+// The CSV of FormatImpactCsv written atomically (nothing at `path` on error).
 Status WriteImpactCsv(const std::string& path,
                       const std::vector<ImpactTrialResult>& results);
 
