@@ -80,8 +80,9 @@ shct_room(refine DEPS shct_core shct_models shct_estimators shct_session shct_he
 shct_room(impact_batch DEPS shct_core shct_io shct_impact shct_health shct_kinematics)
 shct_room(pipeline DEPS shct_core shct_io shct_records shct_so shct_rig shct_kinematics shct_verify
                         shct_cluster)
-# report/: `shct report`, an offline HTML page. Its browser side (uPlot from the npm
-# registry, the page's own script and style) lives in report/web/ and is embedded into
+# report/: `shct report`, an offline HTML page, and the impact pages of `shct impact
+# --plots`. Their browser side (uPlot from the npm registry, the pages' own scripts and
+# style) lives in report/web/ and is embedded into
 # the library at build time (report/embed_assets.cmake); `npm ci` there (run by
 # scripts/setup.sh) installs uPlot at the version pinned in package-lock.json.
 set(SHCT_WEB ${CMAKE_SOURCE_DIR}/report/web)
@@ -89,7 +90,8 @@ set(SHCT_REPORT_ASSETS
   ${SHCT_WEB}/node_modules/uplot/dist/uPlot.iife.min.js
   ${SHCT_WEB}/node_modules/uplot/dist/uPlot.min.css
   ${SHCT_WEB}/report.js
-  ${SHCT_WEB}/report.css)
+  ${SHCT_WEB}/report.css
+  ${SHCT_WEB}/impact.js)
 foreach(asset ${SHCT_REPORT_ASSETS})
   if(NOT EXISTS ${asset})
     message(FATAL_ERROR "${asset} is missing: run scripts/setup.sh (it runs `npm ci` in report/web)")
@@ -102,11 +104,12 @@ add_custom_command(
           -DUPLOT_JS=${SHCT_WEB}/node_modules/uplot/dist/uPlot.iife.min.js
           -DUPLOT_CSS=${SHCT_WEB}/node_modules/uplot/dist/uPlot.min.css
           -DREPORT_JS=${SHCT_WEB}/report.js -DREPORT_CSS=${SHCT_WEB}/report.css
+          -DIMPACT_JS=${SHCT_WEB}/impact.js
           -P ${CMAKE_SOURCE_DIR}/report/embed_assets.cmake
   DEPENDS ${SHCT_REPORT_ASSETS} ${CMAKE_SOURCE_DIR}/report/embed_assets.cmake
-  COMMENT "Embedding the report's web assets (uPlot, report.js, report.css)")
+  COMMENT "Embedding the report's web assets (uPlot, report.js, report.css, impact.js)")
 shct_room(report DEPS shct_core shct_io shct_records shct_models shct_estimators shct_session
-                      shct_health shct_multipos shct_refine shct_verify)
+                      shct_health shct_multipos shct_refine shct_verify shct_impact)
 target_sources(shct_report PRIVATE ${SHCT_REPORT_ASSETS_CC})
 shct_room(apps DEPS shct_core shct_io shct_records shct_sim shct_session shct_health shct_so
                     shct_rig shct_multipos shct_kinematics shct_verify shct_cluster

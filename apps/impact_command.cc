@@ -1,31 +1,23 @@
 // shct impact (issue 12): impact criteria of a batch of trials (impact_batch/), and
-// with --plots one self-contained HTML page per trial.
+// with --plots one self-contained HTML page per trial (report/impact_page.h).
 
-#include <algorithm>
-#include <cmath>
-#include <cstdio>
 #include <filesystem>
 #include <iostream>
-#include <nlohmann/json.hpp>
 #include <sstream>
 #include <vector>
 
 #include "apps/command.h"
 #include "apps/flags.h"
 #include "apps/output_checks.h"
-#include "core/version.h"
 #include "health/channel_selection.h"
 #include "impact_batch/impact_batch.h"
 #include "io/atomic_file.h"
 #include "kinematics/kinematics_ml.h"
 #include "records/calibration_json.h"
-#include "report/assets.h"
-#include "report/report.h"
+#include "report/impact_page.h"
 
 namespace shct::apps {
 namespace {
-
-using Json = nlohmann::ordered_json;
 
 std::vector<std::string> SplitList(const std::string& list) {
   std::vector<std::string> out;
@@ -44,170 +36,6 @@ StatusOr<Eigen::Vector3d> ParseVector(const std::string& flag, const std::string
     return Status::Error("--" + flag + "=" + s + ": expected three numbers x,y,z");
   }
   return v;
-}
-
-std::string Fixed(double v, int decimals) {
-  char buf[48];
-  std::snprintf(buf, sizeof(buf), "%.*f", decimals, v);
-  return buf;
-}
-
-// 4 significant digits (σ: 2), as "654.1 ± 3.2"; the value alone without σ.
-std::string WithSigma(const ImpactTrialResult& r, const std::string& name, double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof(buf), "%.4g", v);
-  std::string s = buf;
-  if (r.sigma.empty()) return s;
-  const auto& names = ImpactMetricNames();
-  const size_t i = std::find(names.begin(), names.end(), name) - names.begin();
-  std::snprintf(buf, sizeof(buf), " ± %.2g", r.sigma[i]);
-  return s + buf;
-}
-
-// One line per trial on stdout.
-std::string Summary(const ImpactTrialResult& r) {
-  const ImpactMetrics& m = r.metrics;
-  return r.trial + ": HIC15 " + WithSigma(r, "hic15", m.hic15.value) + " (" +
-         Fixed(m.hic15.t1 * 1e3, 2) + "–" + Fixed(m.hic15.t2 * 1e3, 2) + " ms), HIC36 " +
-         WithSigma(r, "hic36", m.hic36.value) + ", peak |a| " +
-         WithSigma(r, "peak_a_g", m.peak_a_g) + " g at " + Fixed(m.peak_a_t * 1e3, 2) +
-         " ms, >150 g " + Fixed(m.dwell_150g_s * 1e3, 2) + " ms, >200 g " +
-         Fixed(m.dwell_200g_s * 1e3, 2) + " ms, peak |ω| " +
-         WithSigma(r, "peak_w_rad_s", m.peak_w_rad_s) + " rad/s, peak |ω̇| " +
-         WithSigma(r, "peak_wdot_rad_s2", m.peak_wdot_rad_s2) + " rad/s², BrIC " +
-         WithSigma(r, "bric", m.bric);
-}
-
-// 6 significant digits for the page (far below what a plot shows).
-double Round6(double v) {
-  if (v == 0.0 || !std::isfinite(v)) return v;
-  const double scale =
-      std::pow(10.0, 5 - static_cast<int>(std::floor(std::log10(std::abs(v)))));
-  return std::round(v * scale) / scale;
-}
-
-Json Series(const std::vector<double>& v, size_t begin, size_t end) {
-  Json a = Json::array();
-  for (size_t k = begin; k < end && k < v.size(); ++k) a.push_back(Round6(v[k]));
-  return a;
-}
-
-// The page's script: three uPlot charts (|a|, ω, ω̇) from the JSON block, with ±1σ
-// bands when the data have them. Inputs reach the page only through that JSON and
-// textContent (report/report.h "Self-contained").
-constexpr char kPlotScript[] = R"JS(
-(function () {
-  const d = JSON.parse(document.getElementById('impact-data').textContent);
-  document.getElementById('trial').textContent = d.trial;
-  document.getElementById('summary').textContent = d.summary;
-  document.getElementById('sigma').textContent = d.sigma_source;
-  const colors = ['#1f77b4', '#d62728', '#2ca02c'];
-  function chart(id, title, unit, curves) {
-    const data = [d.t_ms];
-    const series = [{label: 't (ms)'}];
-    const bands = [];
-    curves.forEach(function (c, i) {
-      data.push(c.v);
-      series.push({label: c.label, stroke: colors[i], width: 1.5});
-      if (c.s) {
-        const hi = c.v.map(function (v, k) { return v + c.s[k]; });
-        const lo = c.v.map(function (v, k) { return v - c.s[k]; });
-        data.push(hi, lo);
-        series.push({label: c.label + ' +1σ', stroke: colors[i], width: 0.5, dash: [4, 4]});
-        series.push({label: c.label + ' −1σ', stroke: colors[i], width: 0.5, dash: [4, 4]});
-        bands.push({series: [data.length - 2, data.length - 1], fill: colors[i] + '33'});
-      }
-    });
-    const box = document.getElementById(id);
-    const h = document.createElement('h2');
-    h.textContent = title + ' (' + unit + ')';
-    box.appendChild(h);
-    new uPlot({width: Math.min(1100, window.innerWidth - 40), height: 300,
-               scales: {x: {time: false}}, series: series, bands: bands,
-               axes: [{label: 't (ms)'}, {label: unit}]}, data, box);
-  }
-  chart('a', 'resultant linear acceleration |a₀ − g|', 'g',
-        [{label: '|a|', v: d.a_g, s: d.a_g_sigma}]);
-  chart('w', 'angular velocity ω', 'rad/s', ['x', 'y', 'z'].map(function (x, i) {
-    return {label: 'ω_' + x, v: d.w[i], s: d.w_sigma ? d.w_sigma[i] : null};
-  }));
-  chart('wdot', 'angular acceleration ω̇', 'rad/s²', ['x', 'y', 'z'].map(function (x, i) {
-    return {label: 'ω̇_' + x, v: d.wdot[i], s: d.wdot_sigma ? d.wdot_sigma[i] : null};
-  }));
-})();
-)JS";
-
-std::string PlotPage(const ImpactTrialResult& r) {
-  const ImpactCurves& c = r.curves;
-  // 50 ms before to 100 ms after the peak |a| (the HIC36 window and the rotation's
-  // peak, which trails the contact, are inside).
-  const double peak_ms = r.metrics.peak_a_t * 1e3;
-  const auto lower = std::lower_bound(c.t_ms.begin(), c.t_ms.end(), peak_ms - 50.0);
-  const auto upper = std::upper_bound(c.t_ms.begin(), c.t_ms.end(), peak_ms + 100.0);
-  const size_t b = static_cast<size_t>(lower - c.t_ms.begin());
-  const size_t e = static_cast<size_t>(upper - c.t_ms.begin());
-  Json data;
-  data["trial"] = r.trial;
-  data["summary"] = Summary(r);
-  data["sigma_source"] =
-      r.sigma.empty() ? std::string("σ: none (no uncertainty model for this input)")
-                      : "σ bands: " + r.sigma_source + ", " +
-                            std::to_string(r.sigma_draws) + " Monte Carlo draws";
-  data["t_ms"] = Series(c.t_ms, b, e);
-  data["a_g"] = Series(c.a_g, b, e);
-  data["w"] = Json::array();
-  data["wdot"] = Json::array();
-  for (int i = 0; i < 3; ++i) {
-    data["w"].push_back(Series(c.w_rad_s[i], b, e));
-    data["wdot"].push_back(Series(c.wdot_rad_s2[i], b, e));
-  }
-  if (!r.sigma.empty()) {
-    const ImpactCurves& s = r.curves_sigma;
-    data["a_g_sigma"] = Series(s.a_g, b, e);
-    data["w_sigma"] = Json::array();
-    data["wdot_sigma"] = Json::array();
-    for (int i = 0; i < 3; ++i) {
-      data["w_sigma"].push_back(Series(s.w_rad_s[i], b, e));
-      data["wdot_sigma"].push_back(Series(s.wdot_rad_s2[i], b, e));
-    }
-  }
-  std::string html =
-      "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
-      "<meta http-equiv=\"Content-Security-Policy\" content=\"default-src 'none'; "
-      "script-src 'unsafe-inline'; style-src 'unsafe-inline'; img-src data:\">\n"
-      "<meta name=\"generator\" content=\"shct " SHCT_VERSION "\">\n<title>impact ";
-  html += EscapeHtml(r.trial);
-  html += "</title>\n<style>\n";
-  html += report_assets::UplotCss();
-  html +=
-      "\nbody{font-family:sans-serif;margin:20px}h2{font-size:1.05em;margin:18px 0 4px}"
-      "\n</style>\n</head>\n<body>\n<h1 id=\"trial\"></h1>\n<p id=\"summary\"></p>\n"
-      "<p id=\"sigma\"></p>\n<div id=\"a\"></div>\n<div id=\"w\"></div>\n"
-      "<div id=\"wdot\"></div>\n<noscript>The plots need JavaScript.</noscript>\n"
-      "<script type=\"application/json\" id=\"impact-data\">";
-  html += JsonForScript(data);
-  html += "</script>\n<script>\n";
-  html += report_assets::UplotJs();
-  html += "\n</script>\n<script>\n";
-  html += kPlotScript;
-  html += "</script>\n</body>\n</html>\n";
-  return html;
-}
-
-// DIR/<trial file's stem>.html; two trials of one stem get _2, _3, ...
-std::vector<std::string> PlotPaths(const std::string& dir,
-                                   const std::vector<std::string>& trials) {
-  std::vector<std::string> paths;
-  std::vector<std::string> used;
-  for (const std::string& t : trials) {
-    const std::string stem = std::filesystem::path(t).stem().string();
-    std::string name = stem;
-    for (int k = 2; std::find(used.begin(), used.end(), name) != used.end(); ++k)
-      name = stem + "_" + std::to_string(k);
-    used.push_back(name);
-    paths.push_back((std::filesystem::path(dir) / (name + ".html")).string());
-  }
-  return paths;
 }
 
 }  // namespace
@@ -318,11 +146,11 @@ int RunImpact() {
     std::error_code ec;
     std::filesystem::create_directories(FLAGS_plots, ec);
     if (ec) return Fail(kName, "--plots=" + FLAGS_plots + ": " + ec.message());
-    const std::vector<std::string> paths = PlotPaths(FLAGS_plots, trials);
+    const std::vector<std::string> paths = ImpactPagePaths(FLAGS_plots, trials);
     for (size_t k = 0; k < results->size(); ++k) {
       const Status s = pages[k].Open(paths[k]);
       if (!s.ok()) return Fail(kName, s.message());
-      pages[k].stream() << PlotPage((*results)[k]);
+      pages[k].stream() << RenderImpactPage((*results)[k]);
       outputs.push_back(&pages[k]);
     }
   }
@@ -335,16 +163,9 @@ int RunImpact() {
   if (!FLAGS_quiet) {
     for (const Warning& w : warnings)
       std::cerr << "shct " << kName << ": warning: " << w.message << "\n";
-    for (const ImpactTrialResult& r : *results) std::cout << Summary(r) << "\n";
-    const auto with_sigma =
-        std::find_if(results->begin(), results->end(),
-                     [](const ImpactTrialResult& r) { return !r.sigma.empty(); });
-    std::cout << (with_sigma == results->end()
-                      ? std::string("σ: none (no uncertainty model for this input)")
-                      : "σ: " + with_sigma->sigma_source + ", " +
-                            std::to_string(with_sigma->sigma_draws) +
-                            " Monte Carlo draws")
-              << "\nwritten " << FLAGS_out << "\n";
+    for (const ImpactTrialResult& r : *results)
+      std::cout << FormatImpactSummary(r) << "\n";
+    std::cout << DescribeImpactSigma(*results) << "\nwritten " << FLAGS_out << "\n";
     if (!FLAGS_plots.empty()) std::cout << "plots in " << FLAGS_plots << "\n";
   }
   return 0;
