@@ -9,8 +9,6 @@
 // (20 kHz), run through `shct impact`'s batch with the refined calibration and compared
 // with the truth metrics (step 8).
 
-#include <algorithm>
-#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -20,8 +18,9 @@
 #include "apps/flags.h"
 #include "apps/simulate_flags.h"
 #include "health/inspect.h"
+#include "impact/impact_results.h"
 #include "impact_batch/impact_batch.h"
-#include "io/kinematics_csv.h"
+#include "impact_batch/impact_truth.h"
 #include "io/output_path.h"
 #include "kinematics/kinematics.h"
 #include "kinematics/kinematics_ml.h"
@@ -37,35 +36,180 @@
 namespace shct::apps {
 namespace {
 
-// The demo's trials are this fraction of --duration_scale's (see RunDemo).
+// The demo's trials are this fraction of --duration_scale's (see SimulateDemoCampaign).
 constexpr double kDemoDurationScale = 0.5;
 // Simulated head impacts in session 1 (sim/impact.h: 100 ms at 20 kHz each).
 constexpr int kDemoImpacts = 3;
 
-// `truth` with the top-level offsets of `session` (truth.json's top level is the last
-// session's, SPEC §5.4), to compare a calibration of that session alone.
-Calibration TruthOfSession(Calibration truth, const std::string& session) {
-  for (AccelerometerCalibration& a : truth.accelerometers)
-    a.offset = truth.SessionOffset(session, a.channel).value_or(a.offset);
-  for (GyroscopeCalibration& g : truth.gyroscopes)
-    g.offset = truth.SessionOffset(session, g.channel).value_or(g.offset);
-  return truth;
+// The folders of one run: DIR (--out or a fresh temp folder), DIR/campaign, DIR/out.
+struct DemoFolders {
+  std::string campaign, out;
+};
+
+StatusOr<DemoFolders> MakeDemoFolders() {
+  std::string dir = FLAGS_out;
+  // A folder (created if missing): checked before anything is simulated.
+  if (!dir.empty()) SHCT_RETURN_IF_ERROR(CheckOutputFolder("out", dir));
+  if (dir.empty()) {
+    char tmpl[] = "/tmp/shct-demo-XXXXXX";
+    if (!::mkdtemp(tmpl)) return Status::Error("cannot create a temporary folder");
+    dir = tmpl;
+  }
+  DemoFolders f{dir + "/campaign", dir + "/out"};
+  std::error_code ec;
+  std::filesystem::create_directories(f.out, ec);
+  if (ec) return Status::Error(f.out + ": cannot create (" + ec.message() + ")");
+  return f;
 }
 
-// "session_1: mp_x.csv, ...; session_2: ..." — the trials a channel has rows in.
-std::string TrialsWithRows(const RefineResult& r, const std::string& channel) {
-  const std::vector<std::string> sessions =
-      r.calibration.provenance.value("sessions", std::vector<std::string>());
-  std::string out;
-  for (size_t k = 0; k < sessions.size(); ++k) {
-    std::string files;
-    for (const ResidualStats& st : r.residuals)
-      if (st.channel == channel && st.session == static_cast<int>(k))
-        files += (files.empty() ? "" : ", ") + st.file;
-    out +=
-        (out.empty() ? "" : "; ") + sessions[k] + ": " + (files.empty() ? "none" : files);
+// Step 1: the default campaign of the flags, two sessions (the second with
+// accelerometer-only mp and so_motion trials), kDemoImpacts impacts in session 1.
+StatusOr<sim::CampaignOptions> DemoCampaignOptions() {
+  StatusOr<sim::CampaignOptions> options = CampaignOptionsFromFlags();
+  if (!options.ok()) return options;
+  options->sessions = 2;
+  options->accelerometer_only_sessions = {2};
+  options->impact_trials = kDemoImpacts;
+  // Two sessions of half-length trials hold the frames of one full-length session, so
+  // the demo's runtime stays that of the one-session demo (~4 s): the simulation,
+  // refinement and report scale with the frames. Every scaled duration stays above the
+  // simulator's floors (sim/campaign.h; so_motion 30 s × 0.5 = 15 s > 12 s).
+  options->duration_scale *= kDemoDurationScale;
+  SHCT_RETURN_IF_ERROR(options->Check());
+  return options;
+}
+
+Status SimulateDemoCampaign(const sim::CampaignOptions& options,
+                            const std::string& campaign_dir,
+                            ProgressMeter* progress) {
+  std::printf(
+      "1. simulating the default campaign (seed %llu) into %s: 2 sessions of trials "
+      "%.2g× the default durations, the second with accelerometer-only mp and "
+      "so_motion trials (no gyro columns)\n",
+      static_cast<unsigned long long>(options.seed), campaign_dir.c_str(),
+      options.duration_scale);
+  sim::CampaignSummary summary;
+  SHCT_RETURN_IF_ERROR(sim::SimulateCampaign(options, campaign_dir, &summary, progress,
+                                             ImpactTruthMetrics));
+  std::printf("   %zu trials, %zu values\n\n", summary.trials.size(), summary.values);
+  return Status::Ok();
+}
+
+// Step 2: every trial of both sessions validates. On failure the inspection is
+// printed and the error says so.
+Status InspectDemoSessions(const std::vector<SessionManifest>& sessions) {
+  for (const SessionManifest& m : sessions) {
+    const SessionInspection inspection = InspectSession(m);
+    std::printf("2. inspect %s: %s\n", m.session.c_str(),
+                inspection.ok() ? "every trial valid" : "INVALID trials");
+    if (!inspection.ok()) {
+      std::cout << FormatInspection(inspection);
+      return Status::Error("the simulated campaign does not validate");
+    }
   }
-  return out;
+  std::printf("\n");
+  return Status::Ok();
+}
+
+void PrintErrors(const char* label, const ErrorSummary& e, bool positions) {
+  std::printf("   %s\n", FormatErrorSummary(label, e, positions).c_str());
+}
+
+// Steps 3–5: the linear pipeline on session 1, its errors against the truth and its
+// verification on dp_verify.
+StatusOr<PipelineResult> RunDemoPipeline(const std::string& session_path,
+                                         const std::string& session,
+                                         const std::string& out_dir,
+                                         const Calibration& truth1,
+                                         ProgressMeter* progress) {
+  std::printf(
+      "3. linear pipeline (SO, MP, DP, gyro, save-cluster, kinematics, "
+      "dp-reference, verify) on %s into %s\n",
+      session.c_str(), out_dir.c_str());
+  StatusOr<PipelineResult> r = RunLinearPipeline(session_path, out_dir, progress);
+  if (!r.ok()) return r;
+  for (const auto& [step, seconds] : r->step_seconds)
+    std::printf("   %-16s %7.3f s\n", step.c_str(), seconds);
+  if (!FLAGS_quiet) {
+    for (const Warning& w : r->warnings)
+      std::printf("   warning: %s\n", w.message.c_str());
+  }
+  std::printf(
+      "\n4. errors against the simulator's truth (rms over channels; σ: mean "
+      "reported 1-σ)\n");
+  PrintErrors("SO accelerometers", CompareAccelerometers(r->so, truth1), true);
+  PrintErrors("MP accelerometers", CompareAccelerometers(r->mp, truth1), false);
+  PrintErrors("DP accelerometers", CompareAccelerometers(r->dp, truth1), true);
+  PrintErrors("DP gyroscopes", CompareGyroscopes(r->gyro, truth1), false);
+  std::printf("\n5. verification on dp_verify (helmet vs encoder reference)\n%s\n",
+              r->verification_table.c_str());
+  return r;
+}
+
+// Step 6: the joint refinement over both sessions, written to helmet_refined.json, its
+// errors against the truth next to the linear DP's.
+StatusOr<RefineResult> RunDemoRefine(const std::vector<SessionManifest>& sessions,
+                                     const std::string& out_dir,
+                                     const PipelineResult& linear,
+                                     const Calibration& truth,
+                                     const Calibration& truth1,
+                                     ProgressMeter* progress) {
+  std::printf(
+      "6. joint refinement (Ceres, Huber loss) over every trial of both sessions\n");
+  RefineOptions refine_options;
+  refine_options.progress = progress;
+  StatusOr<RefineResult> refined =
+      Refine(sessions, std::nullopt, refine_options, nullptr);
+  if (!refined.ok()) return refined;
+  SHCT_RETURN_IF_ERROR(
+      WriteCalibrationJson(out_dir + "/helmet_refined.json", refined->calibration));
+  if (!refined->calibration.gyroscopes.empty()) {
+    const std::string& g = refined->calibration.gyroscopes.front().channel;
+    std::printf("   gyro rows (e.g. %s) only from the trials with gyro columns: %s\n",
+                g.c_str(), TrialsWithRows(*refined, g).c_str());
+  }
+  std::printf(
+      "   solved in %.2f s (%d iterations); errors against truth, σ reported "
+      "(offsets: lin %s's, refined %s's, its top level):\n",
+      refined->solve_seconds, refined->iterations, sessions[0].session.c_str(),
+      sessions[1].session.c_str());
+  PrintErrors("DP accelerometers (lin)", CompareAccelerometers(linear.dp, truth1), true);
+  PrintErrors("refined accelerometers",
+              CompareAccelerometers(refined->calibration, truth), true);
+  PrintErrors("DP gyroscopes (lin)", CompareGyroscopes(linear.gyro, truth1), false);
+  PrintErrors("refined gyroscopes", CompareGyroscopes(refined->calibration, truth),
+              false);
+  return refined;
+}
+
+// Step 7 (after its heading): the report of the refined calibration, verified on
+// dp_verify like the linear one. Returns the report's path.
+StatusOr<std::string> WriteDemoReport(const Calibration& refined,
+                                      const TrialEntry& rest,
+                                      const TrialEntry& verify,
+                                      const std::vector<std::string>& session_paths,
+                                      const DemoFolders& folders,
+                                      ProgressMeter* progress) {
+  const std::string& out_dir = folders.out;
+  Warnings report_warnings;
+  SHCT_RETURN_IF_ERROR(ComputeKinematicsFile(
+      refined, rest.file_path, rest.gravity_in_helmet, verify.file_path,
+      out_dir + "/K_helmet_refined.csv", &report_warnings, progress));
+  ReportInputs report_inputs;
+  report_inputs.session_paths = session_paths;
+  report_inputs.calibration_path = out_dir + "/helmet_refined.json";
+  report_inputs.measured_path = out_dir + "/K_helmet_refined.csv";
+  report_inputs.reference_path = out_dir + "/K_reference.csv";
+  // The simulator's design axes are not in any file; its truth.json is the helmet's
+  // real axes, so the angles shown are the refined axes' errors (compare their σ).
+  report_inputs.nominal_path = folders.campaign + "/truth.json";
+  ReportStats report_stats;
+  const std::string report_path = out_dir + "/report.html";
+  SHCT_RETURN_IF_ERROR(WriteReport(report_inputs, ReportOptions(), report_path,
+                                   &report_stats, &report_warnings));
+  std::printf("   %zu plots, %.1f MB, built in %.2f s\n", report_stats.plots,
+              report_stats.html_bytes / 1e6, report_stats.seconds);
+  return report_path;
 }
 
 // Step 8: `shct impact`'s batch on the simulated impacts with `c` (the ML estimator;
@@ -76,6 +220,10 @@ Status RunDemoImpacts(const Calibration& c,
                       const TrialEntry& rest,
                       const std::string& campaign_dir,
                       const std::string& out_dir) {
+  std::printf(
+      "\n8. head impacts: %d simulated (100 ms at 20 kHz) through `shct impact` "
+      "with the refined calibration (--method=ml), against the truth\n",
+      kDemoImpacts);
   std::vector<std::string> trials, truths;
   for (int k = 1; k <= kDemoImpacts; ++k) {
     trials.push_back(campaign_dir + "/impact_" + std::to_string(k) + ".csv");
@@ -94,223 +242,74 @@ Status RunDemoImpacts(const Calibration& c,
       RunImpactBatch(trials, *source, options);
   if (!results.ok()) return results.status();
   SHCT_RETURN_IF_ERROR(WriteImpactCsv(out_dir + "/impacts.csv", *results));
-  const std::vector<std::string>& names = ImpactMetricNames();
-  const char* shown[] = {"hic15",         "hic36",        "peak_a_g",
-                         "dwell_150g_ms", "peak_w_rad_s", "peak_wdot_rad_s2",
-                         "bric"};
+  StatusOr<std::vector<ImpactMetrics>> truth = TruthImpactMetrics(truths, options.impact);
+  if (!truth.ok()) return truth.status();
   for (size_t k = 0; k < results->size(); ++k) {
     const ImpactTrialResult& r = (*results)[k];
-    StatusOr<KinematicsSeries> truth = ReadKinematicsCsv(truths[k]);
-    if (!truth.ok()) return truth.status();
-    StatusOr<ImpactMetrics> tm = ComputeImpactMetrics(*truth, options.impact, nullptr);
-    if (!tm.ok()) return tm.status();
-    const std::vector<double> measured = FlattenImpactMetrics(r.metrics);
-    const std::vector<double> expected = FlattenImpactMetrics(*tm);
     std::printf("   impact_%zu.csv (%d draws for σ)\n", k + 1, r.sigma_draws);
-    std::printf("     %-18s %12s %10s %12s %8s\n", "metric", "measured", "σ", "truth",
-                "err/σ");
-    for (const char* name : shown) {
-      const size_t i = static_cast<size_t>(std::find(names.begin(), names.end(), name) -
-                                           names.begin());
-      if (i >= names.size()) continue;
-      const double sigma = r.sigma.empty() ? NAN : r.sigma[i];
-      const double z = sigma > 0 ? (measured[i] - expected[i]) / sigma : NAN;
-      if (std::isfinite(z)) {
-        std::printf("     %-18s %12.4g %10.3g %12.4g %8.2f\n", name, measured[i], sigma,
-                    expected[i], z);
-      } else {  // σ = 0: e.g. no dwell above 150 g in any draw
-        std::printf("     %-18s %12.4g %10.3g %12.4g %8s\n", name, measured[i], sigma,
-                    expected[i], "—");
-      }
-    }
+    std::fputs(FormatImpactAgainstTruth(r, (*truth)[k]).c_str(), stdout);
   }
   std::printf("   written %s/impacts.csv\n", out_dir.c_str());
   return Status::Ok();
 }
+
 }  // namespace
 
 int RunDemo() {
   const char* kName = "demo";
-  std::string dir = FLAGS_out;
-  // A folder (created if missing): checked before anything is simulated.
-  if (!dir.empty()) {
-    if (const Status s = CheckOutputFolder("out", dir); !s.ok())
-      return Fail(kName, s.message());
-  }
-  if (dir.empty()) {
-    char tmpl[] = "/tmp/shct-demo-XXXXXX";
-    if (!::mkdtemp(tmpl)) return Fail(kName, "cannot create a temporary folder");
-    dir = tmpl;
-  }
-  const std::string campaign_dir = dir + "/campaign";
-  const std::string out_dir = dir + "/out";
-  std::error_code ec;
-  std::filesystem::create_directories(out_dir, ec);
-  if (ec) return Fail(kName, out_dir + ": cannot create (" + ec.message() + ")");
-
-  StatusOr<sim::CampaignOptions> from_flags = CampaignOptionsFromFlags();
-  if (!from_flags.ok()) return Fail(kName, from_flags.status().message());
-  sim::CampaignOptions options = *from_flags;
-  options.sessions = 2;
-  options.accelerometer_only_sessions = {2};
-  options.impact_trials = kDemoImpacts;
-  // Two sessions of half-length trials hold the frames of one full-length session, so
-  // the demo's runtime stays that of the one-session demo (~4 s): the simulation,
-  // refinement and report scale with the frames. Every scaled duration stays above the
-  // simulator's floors (sim/campaign.h; so_motion 30 s × 0.5 = 15 s > 12 s).
-  options.duration_scale *= kDemoDurationScale;
-  SHCT_CHECK_OPTIONS(kName, options);
-  std::printf(
-      "1. simulating the default campaign (seed %llu) into %s: 2 sessions of trials "
-      "%.2g× the default durations, the second with accelerometer-only mp and "
-      "so_motion trials (no gyro columns)\n",
-      static_cast<unsigned long long>(options.seed), campaign_dir.c_str(),
-      options.duration_scale);
-  // One meter for every step (null unless stderr is a terminal, apps/command.h).
-  std::unique_ptr<ProgressMeter> progress = MakeProgressMeter();
-  sim::CampaignSummary summary;
-  Status s = sim::SimulateCampaign(options, campaign_dir, &summary, progress.get(),
-                                   ImpactTruthMetrics);
-  if (!s.ok()) {
+  // One meter for every step (null unless stderr is a terminal, apps/command.h); reset
+  // before an error so that the message starts on its own line.
+  std::unique_ptr<ProgressMeter> progress;
+  const auto fail = [&](const Status& s) {
     progress.reset();
     return Fail(kName, s.message());
-  }
-  std::printf("   %zu trials, %zu values\n\n", summary.trials.size(), summary.values);
+  };
+  StatusOr<DemoFolders> folders = MakeDemoFolders();
+  if (!folders.ok()) return fail(folders.status());
+  StatusOr<sim::CampaignOptions> options = DemoCampaignOptions();
+  if (!options.ok()) return fail(options.status());
+  progress = MakeProgressMeter();
+  Status s = SimulateDemoCampaign(*options, folders->campaign, progress.get());
+  if (!s.ok()) return fail(s);
 
-  const std::string session_path = campaign_dir + "/session.yaml";
-  const std::string session2_path = campaign_dir + "/session_2/session.yaml";
-  StatusOr<SessionManifest> session = ReadSessionYaml(session_path);
-  if (!session.ok()) return Fail(kName, session.status().message());
-  StatusOr<SessionManifest> session2 = ReadSessionYaml(session2_path);
-  if (!session2.ok()) return Fail(kName, session2.status().message());
-  for (const SessionManifest* m : {&*session, &*session2}) {
-    const SessionInspection inspection = InspectSession(*m);
-    std::printf("2. inspect %s: %s\n", m->session.c_str(),
-                inspection.ok() ? "every trial valid" : "INVALID trials");
-    if (!inspection.ok()) {
-      std::cout << FormatInspection(inspection);
-      return Fail(kName, "the simulated campaign does not validate");
-    }
+  const std::vector<std::string> session_paths = {
+      folders->campaign + "/session.yaml", folders->campaign + "/session_2/session.yaml"};
+  std::vector<SessionManifest> sessions;
+  for (const std::string& path : session_paths) {
+    StatusOr<SessionManifest> m = ReadSessionYaml(path);
+    if (!m.ok()) return fail(m.status());
+    sessions.push_back(std::move(*m));
   }
-  std::printf("\n");
-
-  std::printf(
-      "3. linear pipeline (SO, MP, DP, gyro, save-cluster, kinematics, "
-      "dp-reference, verify) on %s into %s\n",
-      session->session.c_str(), out_dir.c_str());
-  StatusOr<PipelineResult> r = RunLinearPipeline(session_path, out_dir, progress.get());
-  if (!r.ok()) {
-    progress.reset();
-    return Fail(kName, r.status().message());
-  }
-  for (const auto& [step, seconds] : r->step_seconds)
-    std::printf("   %-16s %7.3f s\n", step.c_str(), seconds);
-  if (!FLAGS_quiet) {
-    for (const Warning& w : r->warnings)
-      std::printf("   warning: %s\n", w.message.c_str());
-  }
+  s = InspectDemoSessions(sessions);
+  if (!s.ok()) return fail(s);
 
   // truth.json's top-level offsets are the last session's; the linear pipeline
   // calibrates session 1's.
-  const Calibration truth = sim::TrueCalibration(options);
-  const Calibration truth1 = TruthOfSession(truth, session->session);
-  std::printf(
-      "\n4. errors against the simulator's truth (rms over channels; σ: mean "
-      "reported 1-σ)\n");
-  std::printf("   %s\n", FormatErrorSummary("SO accelerometers",
-                                            CompareAccelerometers(r->so, truth1), true)
-                             .c_str());
-  std::printf("   %s\n", FormatErrorSummary("MP accelerometers",
-                                            CompareAccelerometers(r->mp, truth1), false)
-                             .c_str());
-  std::printf("   %s\n", FormatErrorSummary("DP accelerometers",
-                                            CompareAccelerometers(r->dp, truth1), true)
-                             .c_str());
-  std::printf("   %s\n", FormatErrorSummary("DP gyroscopes",
-                                            CompareGyroscopes(r->gyro, truth1), false)
-                             .c_str());
-  std::printf("\n5. verification on dp_verify (helmet vs encoder reference)\n%s\n",
-              r->verification_table.c_str());
-
-  std::printf(
-      "6. joint refinement (Ceres, Huber loss) over every trial of both sessions\n");
-  RefineOptions refine_options;
-  refine_options.progress = progress.get();
-  std::vector<SessionManifest> sessions = {*session, *session2};
+  const Calibration truth = sim::TrueCalibration(*options);
+  const Calibration truth1 = WithSessionOffsets(truth, sessions[0].session);
+  StatusOr<PipelineResult> linear = RunDemoPipeline(session_paths[0], sessions[0].session,
+                                                    folders->out, truth1, progress.get());
+  if (!linear.ok()) return fail(linear.status());
   StatusOr<RefineResult> refined =
-      Refine(sessions, std::nullopt, refine_options, nullptr);
-  if (!refined.ok()) {
-    progress.reset();  // an open phase's line ends before the message
-    return Fail(kName, refined.status().message());
-  }
-  s = WriteCalibrationJson(out_dir + "/helmet_refined.json", refined->calibration);
-  if (!s.ok()) return Fail(kName, s.message());
-  if (!refined->calibration.gyroscopes.empty()) {
-    const std::string& g = refined->calibration.gyroscopes.front().channel;
-    std::printf("   gyro rows (e.g. %s) only from the trials with gyro columns: %s\n",
-                g.c_str(), TrialsWithRows(*refined, g).c_str());
-  }
-  std::printf(
-      "   solved in %.2f s (%d iterations); errors against truth, σ reported "
-      "(offsets: lin %s's, refined %s's, its top level):\n",
-      refined->solve_seconds, refined->iterations, session->session.c_str(),
-      session2->session.c_str());
-  std::printf("   %s\n", FormatErrorSummary("DP accelerometers (lin)",
-                                            CompareAccelerometers(r->dp, truth1), true)
-                             .c_str());
-  std::printf("   %s\n",
-              FormatErrorSummary("refined accelerometers",
-                                 CompareAccelerometers(refined->calibration, truth), true)
-                  .c_str());
-  std::printf("   %s\n", FormatErrorSummary("DP gyroscopes (lin)",
-                                            CompareGyroscopes(r->gyro, truth1), false)
-                             .c_str());
-  std::printf("   %s\n",
-              FormatErrorSummary("refined gyroscopes",
-                                 CompareGyroscopes(refined->calibration, truth), false)
-                  .c_str());
+      RunDemoRefine(sessions, folders->out, *linear, truth, truth1, progress.get());
+  if (!refined.ok()) return fail(refined.status());
 
-  // The report of the refined calibration, verified on dp_verify like the linear one.
   std::printf("\n7. report of the refined calibration\n");
-  const std::vector<const TrialEntry*> rest = session->TrialsOfKind(TrialKind::kRest);
+  const std::vector<const TrialEntry*> rest = sessions[0].TrialsOfKind(TrialKind::kRest);
   const std::vector<const TrialEntry*> verify =
-      session->TrialsOfKind(TrialKind::kDpVerify);
+      sessions[0].TrialsOfKind(TrialKind::kDpVerify);
   if (rest.empty() || verify.empty())
-    return Fail(kName,
-                session_path + ": the report needs a 'rest' and a 'dp_verify' trial");
-  Warnings report_warnings;
-  s = ComputeKinematicsFile(refined->calibration, rest.front()->file_path,
-                            rest.front()->gravity_in_helmet, verify.front()->file_path,
-                            out_dir + "/K_helmet_refined.csv", &report_warnings,
-                            progress.get());
-  if (!s.ok()) {
-    progress.reset();
-    return Fail(kName, s.message());
-  }
-  ReportInputs report_inputs;
-  report_inputs.session_paths = {session_path, session2_path};
-  report_inputs.calibration_path = out_dir + "/helmet_refined.json";
-  report_inputs.measured_path = out_dir + "/K_helmet_refined.csv";
-  report_inputs.reference_path = out_dir + "/K_reference.csv";
-  // The simulator's design axes are not in any file; its truth.json is the helmet's
-  // real axes, so the angles shown are the refined axes' errors (compare their σ).
-  report_inputs.nominal_path = campaign_dir + "/truth.json";
-  ReportStats report_stats;
-  const std::string report_path = out_dir + "/report.html";
-  s = WriteReport(report_inputs, ReportOptions(), report_path, &report_stats,
-                  &report_warnings);
-  if (!s.ok()) return Fail(kName, s.message());
-  std::printf("   %zu plots, %.1f MB, built in %.2f s\n", report_stats.plots,
-              report_stats.html_bytes / 1e6, report_stats.seconds);
-
-  std::printf(
-      "\n8. head impacts: %d simulated (100 ms at 20 kHz) through `shct impact` "
-      "with the refined calibration (--method=ml), against the truth\n",
-      kDemoImpacts);
-  s = RunDemoImpacts(refined->calibration, *rest.front(), campaign_dir, out_dir);
-  if (!s.ok()) return Fail(kName, s.message());
-  std::printf("outputs: %s\n", out_dir.c_str());
-  std::printf("report: %s\n", report_path.c_str());
+    return fail(Status::Error(session_paths[0] +
+                              ": the report needs a 'rest' and a 'dp_verify' trial"));
+  StatusOr<std::string> report_path =
+      WriteDemoReport(refined->calibration, *rest.front(), *verify.front(), session_paths,
+                      *folders, progress.get());
+  if (!report_path.ok()) return fail(report_path.status());
+  s = RunDemoImpacts(refined->calibration, *rest.front(), folders->campaign,
+                     folders->out);
+  if (!s.ok()) return fail(s);
+  std::printf("outputs: %s\n", folders->out.c_str());
+  std::printf("report: %s\n", report_path->c_str());
   return 0;
 }
 

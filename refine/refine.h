@@ -238,4 +238,8 @@ StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
 // unobservable parameters.
 std::string FormatRefineReport(const RefineResult& result);
 
+// The trials a channel has residuals in, per session: "S1: mp_x.csv, dp_static.csv;
+// S2: none" (the sessions of the provenance, in order).
+std::string TrialsWithRows(const RefineResult& result, const std::string& channel);
+
 }  // namespace shct

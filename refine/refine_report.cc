@@ -209,4 +209,19 @@ std::string FormatRefineReport(const RefineResult& r) {
   return s.str();
 }
 
+std::string TrialsWithRows(const RefineResult& r, const std::string& channel) {
+  const std::vector<std::string> sessions =
+      r.calibration.provenance.value("sessions", std::vector<std::string>());
+  std::string out;
+  for (size_t k = 0; k < sessions.size(); ++k) {
+    std::string files;
+    for (const ResidualStats& st : r.residuals)
+      if (st.channel == channel && st.session == static_cast<int>(k))
+        files += (files.empty() ? "" : ", ") + st.file;
+    out +=
+        (out.empty() ? "" : "; ") + sessions[k] + ": " + (files.empty() ? "none" : files);
+  }
+  return out;
+}
+
 }  // namespace shct

@@ -155,4 +155,12 @@ std::string FormatErrorSummary(const std::string& label,
   return buf;
 }
 
+Calibration WithSessionOffsets(Calibration c, const std::string& session) {
+  for (AccelerometerCalibration& a : c.accelerometers)
+    a.offset = c.SessionOffset(session, a.channel).value_or(a.offset);
+  for (GyroscopeCalibration& g : c.gyroscopes)
+    g.offset = c.SessionOffset(session, g.channel).value_or(g.offset);
+  return c;
+}
+
 }  // namespace shct

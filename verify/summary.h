@@ -35,4 +35,10 @@ std::string FormatErrorSummary(const std::string& label,
                                const ErrorSummary& e,
                                bool positions);
 
+// `c` with the top-level offsets of `session` (its session_offsets; a channel without
+// one keeps its own), to compare a calibration of that session alone with a truth whose
+// top level is another session's (the simulator's truth.json: the last session's,
+// SPEC §5.4).
+Calibration WithSessionOffsets(Calibration c, const std::string& session);
+
 }  // namespace shct
