@@ -1,8 +1,8 @@
 // shct calibrate-so | calibrate-mp | calibrate-dp | calibrate-gyro | save-cluster
-// (seed scripts I–V). Each reads a session manifest, runs the procedure in calib/,
-// writes the calibration JSON atomically and prints a per-channel table.
+// (seed scripts I–V). Each reads a session manifest, runs the procedure (so/, rig/,
+// multipos/, cluster/), writes the calibration JSON atomically and prints what the
+// procedure's room formats (verify/summary.h FormatCalibrationTable and the rest).
 
-#include <cstdio>
 #include <iostream>
 #include <optional>
 #include <utility>
@@ -123,12 +123,7 @@ int RunCalibrateDp() {
   StatusOr<DpResult> r = CalibrateDp(*session, options, &warnings);
   progress.reset();
   if (!r.ok()) return Fail(kName, r.status().message());
-  if (!FLAGS_quiet) {
-    std::printf("static attitudes: %d distinct, %zu holds; frames kept per hold:",
-                r->distinct_attitudes, r->frames_kept_per_attitude.size());
-    for (size_t n : r->frames_kept_per_attitude) std::printf(" %zu", n);
-    std::printf("\n");
-  }
+  if (!FLAGS_quiet) std::cout << FormatDpHolds(*r);
   return Finish(kName, r->calibration, warnings);
 }
 
@@ -170,24 +165,7 @@ int RunCalibrateStatic() {
       CalibrateMultipos(*session, options, reference ? &*reference : nullptr, &warnings);
   progress.reset();
   if (!r.ok()) return Fail(kName, r.status().message());
-  if (!FLAGS_quiet) {
-    std::printf("holds found: %zu (start s, end s, frames):\n", r->holds.size());
-    for (size_t k = 0; k < r->holds.size(); ++k) {
-      const Hold& h = r->holds[k].hold;
-      std::printf("  %2zu  %8.2f  %8.2f  %6zu\n", k + 1, h.start_s, h.end_s, h.frames());
-    }
-    std::printf("frame: %s\n", r->gauge.c_str());
-    std::printf(
-        "|a| - g over the holds: %.2f mm/s^2 rms (within holds %.2f, hold means "
-        "%.2f; linear initial guess %.2f)\n",
-        r->norm_rms_mm_s2, r->norm_within_mm_s2, r->norm_hold_mm_s2,
-        r->initial_norm_rms_mm_s2);
-    if (r->gyro_moves > 0)
-      std::printf(
-          "gyros: %zu moves, gravity carried by the gyros vs measured: %.3f deg "
-          "rms (initial %.3f deg)\n",
-          r->gyro_moves, r->gyro_angle_rms_deg, r->initial_gyro_angle_rms_deg);
-  }
+  if (!FLAGS_quiet) std::cout << FormatMultiposSummary(*r);
   // The drift verdict goes into the provenance too ("drift"; `shct report` shows it).
   std::vector<ChannelDrift> drift;
   if (reference) {

@@ -1,6 +1,7 @@
 #include "multipos/multipos_calibration.h"
 
 #include <cmath>
+#include <cstdio>
 
 #include "core/format.h"
 #include "multipos/multipos_accelerometers.h"
@@ -220,6 +221,35 @@ StatusOr<MultiposResult> CalibrateMultipos(const SessionManifest& session,
       MultiposProvenance(session, entry, options, result, *fit, gyro_fit, warnings);
   if (fit->covariance_ok) cal.covariance = CovarianceJson(acc, *fit);
   return result;
+}
+
+std::string FormatMultiposSummary(const MultiposResult& r) {
+  std::string out;
+  char line[256];
+  std::snprintf(line, sizeof line, "holds found: %zu (start s, end s, frames):\n",
+                r.holds.size());
+  out += line;
+  for (size_t k = 0; k < r.holds.size(); ++k) {
+    const Hold& h = r.holds[k].hold;
+    std::snprintf(line, sizeof line, "  %2zu  %8.2f  %8.2f  %6zu\n", k + 1, h.start_s,
+                  h.end_s, h.frames());
+    out += line;
+  }
+  out += "frame: " + r.gauge + "\n";
+  std::snprintf(line, sizeof line,
+                "|a| - g over the holds: %.2f mm/s^2 rms (within holds %.2f, hold means "
+                "%.2f; linear initial guess %.2f)\n",
+                r.norm_rms_mm_s2, r.norm_within_mm_s2, r.norm_hold_mm_s2,
+                r.initial_norm_rms_mm_s2);
+  out += line;
+  if (r.gyro_moves > 0) {
+    std::snprintf(line, sizeof line,
+                  "gyros: %zu moves, gravity carried by the gyros vs measured: %.3f deg "
+                  "rms (initial %.3f deg)\n",
+                  r.gyro_moves, r.gyro_angle_rms_deg, r.initial_gyro_angle_rms_deg);
+    out += line;
+  }
+  return out;
 }
 
 }  // namespace shct

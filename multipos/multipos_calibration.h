@@ -46,4 +46,10 @@ StatusOr<MultiposResult> CalibrateMultipos(const SessionManifest& session,
                                            const Calibration* reference,
                                            Warnings* warnings);
 
+// What `calibrate-static` prints before the calibration table: the holds found (start
+// and end s, frames), the frame's gauge, |a| − g over the holds (rms, within holds,
+// hold means; the linear guess's) and, with gyro moves, the gravity carried by the
+// gyros against the measured one.
+std::string FormatMultiposSummary(const MultiposResult& r);
+
 }  // namespace shct

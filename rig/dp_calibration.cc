@@ -419,4 +419,12 @@ StatusOr<DpResult> CalibrateDp(const SessionManifest& session,
   return result;
 }
 
+std::string FormatDpHolds(const DpResult& r) {
+  std::string out = "static attitudes: " + std::to_string(r.distinct_attitudes) +
+                    " distinct, " + std::to_string(r.frames_kept_per_attitude.size()) +
+                    " holds; frames kept per hold:";
+  for (size_t n : r.frames_kept_per_attitude) out += " " + std::to_string(n);
+  return out + "\n";
+}
+
 }  // namespace shct

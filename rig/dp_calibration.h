@@ -162,4 +162,8 @@ StatusOr<DpResult> CalibrateDp(const SessionManifest& session,
                                const DpOptions& options,
                                Warnings* warnings);
 
+// What `calibrate-dp` prints before the calibration table, one line: "static
+// attitudes: 14 distinct, 14 holds; frames kept per hold: 419 437 ...".
+std::string FormatDpHolds(const DpResult& r);
+
 }  // namespace shct
