@@ -80,35 +80,42 @@ StatusOr<std::string> LeaveOutUncalibratedGyros(const Calibration& calibration,
          "columns and enough moves between the holds); left out of this report";
 }
 
-StatusOr<MultiposSection> BuildMultiposSection(const SessionManifest& session,
-                                               const Calibration& calibration,
-                                               const std::string& calibration_path,
-                                               const ReportOptions& options,
-                                               Warnings* warnings) {
-  const Json& prov = calibration.provenance;
-  const std::string& cp = calibration_path;
-  // The provenance's channels: "noise" lists them in the order of every hold's
-  // "residuals" (multipos/multipos_calibration.cc).
+namespace {
+
+// The provenance's channels: "noise" lists them in the order of every hold's
+// "residuals" (multipos/multipos_calibration.cc), with their σ and inflation r_i.
+struct ProvenanceChannels {
+  std::vector<std::string> names;
+  std::vector<double> noise, inflation;
+};
+
+StatusOr<ProvenanceChannels> ReadProvenanceChannels(const Json& prov,
+                                                    const std::string& cp) {
   const Json* noise_json = Find(prov, "noise");
   if (!noise_json || !noise_json->is_object() || noise_json->empty())
     return InputError(cp,
                       "provenance: expected \"noise\" (per accelerometer σ) with "
                       "the holds of a multi-position calibration");
-  std::vector<std::string> prov_channels;
-  std::vector<double> prov_noise;
+  ProvenanceChannels out;
   for (auto it = noise_json->begin(); it != noise_json->end(); ++it) {
     if (!it->is_number() || !(it->get<double>() > 0.0))
       return InputError(cp, "provenance noise." + it.key() + ": expected a number > 0");
-    prov_channels.push_back(it.key());
-    prov_noise.push_back(it->get<double>());
+    out.names.push_back(it.key());
+    out.noise.push_back(it->get<double>());
   }
-  const size_t P = prov_channels.size();
-  std::vector<double> inflation(P, 1.0);
+  const size_t P = out.names.size();
+  out.inflation.assign(P, 1.0);
   if (const Json* infl = Find(prov, "noise_inflation"))
     for (size_t i = 0; i < P; ++i)
-      if (const Json* r = Find(*infl, prov_channels[i].c_str()); r && r->is_number())
-        inflation[i] = r->get<double>();
+      if (const Json* r = Find(*infl, out.names[i].c_str()); r && r->is_number())
+        out.inflation[i] = r->get<double>();
+  return out;
+}
 
+// The provenance's holds, each with one residual per channel of "noise" (P).
+StatusOr<std::vector<ProvenanceHold>> ReadProvenanceHolds(const Json& prov,
+                                                          size_t P,
+                                                          const std::string& cp) {
   std::vector<ProvenanceHold> holds;
   for (const Json& h : prov["holds"]) {
     const std::string where = "holds[" + std::to_string(holds.size()) + "]";
@@ -139,8 +146,20 @@ StatusOr<MultiposSection> BuildMultiposSection(const SessionManifest& session,
     holds.push_back(std::move(x));
   }
   if (holds.empty()) return InputError(cp, "provenance: no holds");
+  return holds;
+}
 
-  // The trial: the session's first multipos trial, as calibrate-static reads it.
+// The session's first multipos trial, as calibrate-static reads it, refused when it is
+// not the trial the calibration was made on (another file, another unit, fewer frames
+// than the holds reach). `entry` receives its entry, `unit` the channels' unit.
+StatusOr<Trial> LoadCalibratedTrial(const SessionManifest& session,
+                                    const Json& prov,
+                                    const std::string& cp,
+                                    size_t holds_end,
+                                    ProgressMeter* progress,
+                                    Warnings* warnings,
+                                    const TrialEntry** entry_out,
+                                    std::string* unit_out) {
   StatusOr<std::vector<const TrialEntry*>> entries =
       RequireTrials(session, TrialKind::kMultipos, "the report of " + cp);
   if (!entries.ok()) return entries.status();
@@ -158,14 +177,196 @@ StatusOr<MultiposSection> BuildMultiposSection(const SessionManifest& session,
   if (unit != entry.channel_unit)
     return InputError(session.path, "its multipos trial is in " + entry.channel_unit +
                                         ", the calibration " + cp + " in " + unit);
-  StatusOr<Trial> trial_or = LoadSessionTrial(session, entry, warnings, options.progress);
+  StatusOr<Trial> trial = LoadSessionTrial(session, entry, warnings, progress);
+  if (!trial.ok()) return trial.status();
+  const size_t frames = trial->frames();
+  if (holds_end > frames)
+    return InputError(cp, "its holds reach frame " + std::to_string(holds_end) +
+                              ", but " + entry.file + " has " + std::to_string(frames) +
+                              " frames: not the trial it was calibrated on");
+  *entry_out = &entry;
+  *unit_out = unit;
+  return trial;
+}
+
+// The detector's statistic m(t) over the channels it used (all of the provenance's),
+// with the provenance's hold rule; null without a rule or a channel's column (a
+// failure is a warning: the rest of the section stands).
+Json HoldStatisticJson(const Json& prov,
+                       const Trial& trial,
+                       const ProvenanceChannels& pc,
+                       const ReportOptions& options,
+                       const std::string& cp,
+                       Warnings* warnings,
+                       MultiposSection* out) {
+  Json statistic = nullptr;
+  HoldOptions hold_options;
+  bool have_rule = false;
+  if (const Json* rule = Find(prov, "hold_rule")) {
+    have_rule = true;
+    for (auto [key, field] : {std::pair{"window_s", &hold_options.window_s},
+                              std::pair{"threshold", &hold_options.threshold},
+                              std::pair{"min_hold_s", &hold_options.min_hold_s},
+                              std::pair{"noise_init_s", &hold_options.noise_init_s}}) {
+      double v = 0;
+      if (Number(*rule, key, "hold_rule", cp, &v).ok()) {
+        *field = v;
+      } else {
+        have_rule = false;
+      }
+    }
+  }
+  bool all_columns = true;
+  for (const std::string& ch : pc.names) all_columns = all_columns && trial.Has(ch);
+  if (have_rule && all_columns) {
+    StatusOr<std::vector<double>> m =
+        HoldStatistic(trial, pc.names, pc.noise, hold_options);
+    if (m.ok()) {
+      const Envelope me = MinMaxEnvelope(trial.Column("t"), {&*m}, options.max_buckets);
+      statistic = {{"t", TimeArray(me.x)},
+                   {"decimated", me.decimated},
+                   // m spans 1 to ~10⁶ (rest to a move): 3 digits of each value.
+                   {"m", report_json::EachRoundedArray(me.y[0], 3)},
+                   {"threshold", hold_options.threshold},
+                   {"window_s", hold_options.window_s}};
+      out->points += 2 * me.x.size();
+      out->plots += 1;
+    } else if (warnings) {
+      warnings->push_back({"hold statistic not drawn: " + m.status().message()});
+    }
+  }
+  return statistic;
+}
+
+// Residuals per hold (header "holds"), the worst ones and the channels' rows; `index`
+// maps each shown channel to its provenance index.
+struct HoldResiduals {
+  Json holds = Json::array(), worst = Json::array(), channels = Json::array();
+};
+
+HoldResiduals HoldResidualsJson(const std::vector<ProvenanceHold>& holds,
+                                const std::vector<size_t>& index,
+                                const ProvenanceChannels& pc,
+                                const HelmetDescription& helmet,
+                                MultiposSection* out) {
+  HoldResiduals r;
+  const size_t N = index.size();
+  struct Worst {
+    size_t hold, channel;
+    double residual, sigma, z, z_white;
+  };
+  std::vector<Worst> all;
+  std::vector<double> ss(N, 0.0), ss_z(N, 0.0);
+  for (size_t k = 0; k < holds.size(); ++k) {
+    const ProvenanceHold& h = holds[k];
+    Json res = Json::array(), sig = Json::array(), z = Json::array(),
+         z_white = Json::array();
+    for (size_t c = 0; c < N; ++c) {
+      const size_t i = index[c];
+      // The σ of the hold mean the fit weighs it by (multipos/multipos_calibration.h):
+      // σ_i r_i / √N_k; without the inflation r_i, what white noise alone would give.
+      const double white = pc.noise[i] / std::sqrt(static_cast<double>(h.end - h.start));
+      const double s = white * pc.inflation[i];
+      const double e = h.residual[i];
+      res.push_back(e);
+      sig.push_back(s);
+      z.push_back(e / s);
+      z_white.push_back(e / white);
+      ss[c] += e * e;
+      ss_z[c] += (e / s) * (e / s);
+      all.push_back({k, c, e, s, e / s, e / white});
+    }
+    r.holds.push_back({{"index", k + 1},
+                       {"start_frame", h.start},
+                       {"end_frame", h.end},
+                       {"frames", h.end - h.start},
+                       {"start_s", h.start_s},
+                       {"end_s", h.end_s},
+                       {"mid_s", 0.5 * (h.start_s + h.end_s)},
+                       {"norm_error_mm_s2", h.norm_error},
+                       {"gravity_in_helmet", h.gravity},
+                       {"residual", res},
+                       {"sigma", sig},
+                       {"z", z},
+                       {"z_white", z_white}});
+  }
+  out->points += holds.size() * (2 * N + 1);  // residual, z, |a| − g
+  out->plots += 3;  // residual (unit), residual (σ), |a| − g per hold
+  std::sort(all.begin(), all.end(),
+            [](const Worst& a, const Worst& b) { return std::abs(a.z) > std::abs(b.z); });
+  for (size_t w = 0; w < std::min(kWorstListed, all.size()); ++w)
+    r.worst.push_back({{"hold", all[w].hold + 1},
+                       {"channel", helmet.accelerometers[all[w].channel]},
+                       {"residual", all[w].residual},
+                       {"sigma", all[w].sigma},
+                       {"z", all[w].z},
+                       {"z_white", all[w].z_white}});
+  for (size_t c = 0; c < N; ++c)
+    r.channels.push_back({{"channel", helmet.accelerometers[c]},
+                          {"noise", pc.noise[index[c]]},
+                          {"inflation", pc.inflation[index[c]]},
+                          {"rms", std::sqrt(ss[c] / holds.size())},
+                          {"rms_sigma", std::sqrt(ss_z[c] / holds.size())}});
+  return r;
+}
+
+// Gyros: the provenance's summary and the angle per move (its mid-time between the two
+// holds); `gyros` stays null without them.
+Status GyroMovesJson(const Json& prov,
+                     const std::vector<ProvenanceHold>& holds,
+                     const std::string& cp,
+                     Json* gyros,
+                     Json* moves,
+                     MultiposSection* out) {
+  *gyros = nullptr;
+  *moves = Json::array();
+  if (const Json* g = Find(prov, "gyros"); g && g->is_object()) {
+    *gyros = {{"moves", g->value("moves", 0)},
+              {"angle_rms_deg", g->value("angle_rms_deg", std::nan(""))},
+              {"initial_angle_rms_deg", g->value("initial_angle_rms_deg", std::nan(""))},
+              {"initialisation", g->value("initialisation", "")}};
+    if (const Json* per = Find(*g, "move_angles_deg"); per && per->is_array()) {
+      for (const Json& m : *per) {
+        if (!m.is_object()) continue;
+        const size_t a = m.value("from_hold", holds.size()),
+                     b = m.value("to_hold", holds.size());
+        if (a >= holds.size() || b >= holds.size())
+          return InputError(cp,
+                            "provenance gyros.move_angles_deg: a hold index beyond "
+                            "the holds");
+        moves->push_back({{"from_hold", a + 1},
+                          {"to_hold", b + 1},
+                          {"mid_s", 0.5 * (holds[a].end_s + holds[b].start_s)},
+                          {"angle_deg", m.value("angle_deg", std::nan(""))}});
+      }
+      if (!moves->empty()) out->plots += 1;
+    }
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
+StatusOr<MultiposSection> BuildMultiposSection(const SessionManifest& session,
+                                               const Calibration& calibration,
+                                               const std::string& calibration_path,
+                                               const ReportOptions& options,
+                                               Warnings* warnings) {
+  const Json& prov = calibration.provenance;
+  const std::string& cp = calibration_path;
+  StatusOr<ProvenanceChannels> pc = ReadProvenanceChannels(prov, cp);
+  if (!pc.ok()) return pc.status();
+  StatusOr<std::vector<ProvenanceHold>> holds_or =
+      ReadProvenanceHolds(prov, pc->names.size(), cp);
+  if (!holds_or.ok()) return holds_or.status();
+  const std::vector<ProvenanceHold>& holds = *holds_or;
+  const TrialEntry* entry = nullptr;
+  std::string unit;
+  StatusOr<Trial> trial_or = LoadCalibratedTrial(
+      session, prov, cp, holds.back().end, options.progress, warnings, &entry, &unit);
   if (!trial_or.ok()) return trial_or.status();
   const Trial& trial = *trial_or;
   const size_t frames = trial.frames();
-  if (holds.back().end > frames)
-    return InputError(cp, "its holds reach frame " + std::to_string(holds.back().end) +
-                              ", but " + entry.file + " has " + std::to_string(frames) +
-                              " frames: not the trial it was calibrated on");
 
   MultiposSection out;
   out.unit = unit;
@@ -175,12 +376,12 @@ StatusOr<MultiposSection> BuildMultiposSection(const SessionManifest& session,
   // Channels shown: the helmet's (after exclusion), each with its provenance index.
   std::vector<size_t> index;
   for (const std::string& ch : helmet.accelerometers) {
-    auto it = std::find(prov_channels.begin(), prov_channels.end(), ch);
-    if (it == prov_channels.end())
+    auto it = std::find(pc->names.begin(), pc->names.end(), ch);
+    if (it == pc->names.end())
       return InputError(cp, "provenance noise: no accelerometer " + ch);
-    if (!trial.Has(ch)) return InputError(entry.file_path, "no column " + ch);
-    index.push_back(static_cast<size_t>(it - prov_channels.begin()));
-    out.acc_noise.push_back(prov_noise[index.back()]);
+    if (!trial.Has(ch)) return InputError(entry->file_path, "no column " + ch);
+    index.push_back(static_cast<size_t>(it - pc->names.begin()));
+    out.acc_noise.push_back(pc->noise[index.back()]);
   }
   for (const std::string& ch : helmet.gyroscopes)
     out.gyro_noise.push_back(trial.Has(ch)
@@ -200,130 +401,11 @@ StatusOr<MultiposSection> BuildMultiposSection(const SessionManifest& session,
   for (const std::vector<double>& y : env.y) values.push_back(RoundedArray(y));
   out.points += env.x.size() * (1 + N);
   out.plots = 1;
-  // The detector's statistic, over the channels it used (all of the provenance's).
-  Json statistic = nullptr;
-  HoldOptions hold_options;
-  bool have_rule = false;
-  if (const Json* rule = Find(prov, "hold_rule")) {
-    have_rule = true;
-    for (auto [key, field] : {std::pair{"window_s", &hold_options.window_s},
-                              std::pair{"threshold", &hold_options.threshold},
-                              std::pair{"min_hold_s", &hold_options.min_hold_s},
-                              std::pair{"noise_init_s", &hold_options.noise_init_s}}) {
-      double v = 0;
-      if (Number(*rule, key, "hold_rule", cp, &v).ok()) {
-        *field = v;
-      } else {
-        have_rule = false;
-      }
-    }
-  }
-  bool all_columns = true;
-  for (const std::string& ch : prov_channels) all_columns = all_columns && trial.Has(ch);
-  if (have_rule && all_columns) {
-    StatusOr<std::vector<double>> m =
-        HoldStatistic(trial, prov_channels, prov_noise, hold_options);
-    if (m.ok()) {
-      const Envelope me = MinMaxEnvelope(t, {&*m}, options.max_buckets);
-      statistic = {{"t", TimeArray(me.x)},
-                   {"decimated", me.decimated},
-                   // m spans 1 to ~10⁶ (rest to a move): 3 digits of each value.
-                   {"m", report_json::EachRoundedArray(me.y[0], 3)},
-                   {"threshold", hold_options.threshold},
-                   {"window_s", hold_options.window_s}};
-      out.points += 2 * me.x.size();
-      out.plots += 1;
-    } else if (warnings) {
-      warnings->push_back({"hold statistic not drawn: " + m.status().message()});
-    }
-  }
+  const Json statistic = HoldStatisticJson(prov, trial, *pc, options, cp, warnings, &out);
+  const HoldResiduals residuals = HoldResidualsJson(holds, index, *pc, helmet, &out);
+  Json gyros, moves;
+  SHCT_RETURN_IF_ERROR(GyroMovesJson(prov, holds, cp, &gyros, &moves, &out));
 
-  // Residuals per hold.
-  Json holds_json = Json::array();
-  struct Worst {
-    size_t hold, channel;
-    double residual, sigma, z, z_white;
-  };
-  std::vector<Worst> all;
-  std::vector<double> ss(N, 0.0), ss_z(N, 0.0);
-  for (size_t k = 0; k < holds.size(); ++k) {
-    const ProvenanceHold& h = holds[k];
-    Json res = Json::array(), sig = Json::array(), z = Json::array(),
-         z_white = Json::array();
-    for (size_t c = 0; c < N; ++c) {
-      const size_t i = index[c];
-      // The σ of the hold mean the fit weighs it by (multipos/multipos_calibration.h):
-      // σ_i r_i / √N_k; without the inflation r_i, what white noise alone would give.
-      const double white =
-          prov_noise[i] / std::sqrt(static_cast<double>(h.end - h.start));
-      const double s = white * inflation[i];
-      const double e = h.residual[i];
-      res.push_back(e);
-      sig.push_back(s);
-      z.push_back(e / s);
-      z_white.push_back(e / white);
-      ss[c] += e * e;
-      ss_z[c] += (e / s) * (e / s);
-      all.push_back({k, c, e, s, e / s, e / white});
-    }
-    holds_json.push_back({{"index", k + 1},
-                          {"start_frame", h.start},
-                          {"end_frame", h.end},
-                          {"frames", h.end - h.start},
-                          {"start_s", h.start_s},
-                          {"end_s", h.end_s},
-                          {"mid_s", 0.5 * (h.start_s + h.end_s)},
-                          {"norm_error_mm_s2", h.norm_error},
-                          {"gravity_in_helmet", h.gravity},
-                          {"residual", res},
-                          {"sigma", sig},
-                          {"z", z},
-                          {"z_white", z_white}});
-  }
-  out.points += holds.size() * (2 * N + 1);  // residual, z, |a| − g
-  out.plots += 3;  // residual (unit), residual (σ), |a| − g per hold
-  std::sort(all.begin(), all.end(),
-            [](const Worst& a, const Worst& b) { return std::abs(a.z) > std::abs(b.z); });
-  Json worst = Json::array();
-  for (size_t w = 0; w < std::min(kWorstListed, all.size()); ++w)
-    worst.push_back({{"hold", all[w].hold + 1},
-                     {"channel", helmet.accelerometers[all[w].channel]},
-                     {"residual", all[w].residual},
-                     {"sigma", all[w].sigma},
-                     {"z", all[w].z},
-                     {"z_white", all[w].z_white}});
-  Json channels = Json::array();
-  for (size_t c = 0; c < N; ++c)
-    channels.push_back({{"channel", helmet.accelerometers[c]},
-                        {"noise", prov_noise[index[c]]},
-                        {"inflation", inflation[index[c]]},
-                        {"rms", std::sqrt(ss[c] / holds.size())},
-                        {"rms_sigma", std::sqrt(ss_z[c] / holds.size())}});
-
-  // Gyros: the angle per move (its mid-time between the two holds).
-  Json gyros = nullptr, moves = Json::array();
-  if (const Json* g = Find(prov, "gyros"); g && g->is_object()) {
-    gyros = {{"moves", g->value("moves", 0)},
-             {"angle_rms_deg", g->value("angle_rms_deg", std::nan(""))},
-             {"initial_angle_rms_deg", g->value("initial_angle_rms_deg", std::nan(""))},
-             {"initialisation", g->value("initialisation", "")}};
-    if (const Json* per = Find(*g, "move_angles_deg"); per && per->is_array()) {
-      for (const Json& m : *per) {
-        if (!m.is_object()) continue;
-        const size_t a = m.value("from_hold", holds.size()),
-                     b = m.value("to_hold", holds.size());
-        if (a >= holds.size() || b >= holds.size())
-          return InputError(cp,
-                            "provenance gyros.move_angles_deg: a hold index beyond "
-                            "the holds");
-        moves.push_back({{"from_hold", a + 1},
-                         {"to_hold", b + 1},
-                         {"mid_s", 0.5 * (holds[a].end_s + holds[b].start_s)},
-                         {"angle_deg", m.value("angle_deg", std::nan(""))}});
-      }
-      if (!moves.empty()) out.plots += 1;
-    }
-  }
   const Json* norm = Find(prov, "gravity_norm_error_mm_s2");
   const Json* drift = Find(prov, "drift");
   const Json* rule = Find(prov, "hold_rule");
@@ -331,7 +413,7 @@ StatusOr<MultiposSection> BuildMultiposSection(const SessionManifest& session,
   for (const ProvenanceHold& h : holds) hold_frames += h.end - h.start;
   out.section = {{"id", "multipos"},
                  {"session", session.session},
-                 {"file", entry.file},
+                 {"file", entry->file},
                  {"frames", frames},
                  {"sample_rate_hz", trial.sample_rate_hz},
                  {"unit", unit},
@@ -351,14 +433,14 @@ StatusOr<MultiposSection> BuildMultiposSection(const SessionManifest& session,
                    {"channels", names},
                    {"values", values},
                    {"statistic", statistic}}},
-                 {"channels", channels},
-                 {"holds", holds_json},
-                 {"worst", worst},
+                 {"channels", residuals.channels},
+                 {"holds", residuals.holds},
+                 {"worst", residuals.worst},
                  {"moves", moves}};
   out.trial = {{"id", "multipos"},
                {"session", session.session},
                {"kind", "multipos"},
-               {"file", entry.file},
+               {"file", entry->file},
                {"frames", frames}};
   return out;
 }
