@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <functional>
+#include <utility>
 
 #include "core/format.h"
 #include "io/atomic_file.h"
@@ -170,107 +172,220 @@ class ParameterWriter {
   std::vector<uint8_t> bytes_;
 };
 
-}  // namespace
+// What goes where: the trial's markers as points (x, y, z columns), every other column
+// but t as an analog channel, k analog samples per point frame.
+struct C3dLayout {
+  std::vector<std::string> markers;
+  std::vector<std::array<int, 3>> point_cols;
+  std::vector<int> analog_cols;
+  std::vector<std::string> analog_labels;
+  size_t np = 0, na = 0;
+  size_t kk = 1;  // analog samples per point frame (1 without analog channels)
+  size_t rows = 0, frames = 0;
+  double point_rate = 0.0;
+};
 
-StatusOr<std::string> EncodeTrialC3d(const Trial& trial,
-                                     const C3dWriteOptions& o,
-                                     const std::string& name) {
-  const auto fail = [&name](const std::string& what) {
-    return Status::Error(name + ": not written as C3D: " + what);
-  };
-  const Processor proc = o.processor;
+StatusOr<C3dLayout> PlanC3dLayout(const Trial& trial,
+                                  const C3dWriteOptions& o,
+                                  const std::function<Status(const std::string&)>& fail) {
   const size_t k = o.analog_per_frame;
   if (k == 0) return fail("analog_per_frame must be ≥ 1");
   if (!(o.analog_scale_v > 0.0)) return fail("analog_scale_v must be > 0");
   const int ti = trial.ColumnIndex("t");
   if (ti < 0) return fail("no column 't'");
   if (!(trial.sample_rate_hz > 0.0)) return fail("the trial has no sample rate");
-  const std::vector<std::string> markers = trial.MarkerNames();
-  std::vector<std::array<int, 3>> point_cols;
+  C3dLayout l;
+  l.markers = trial.MarkerNames();
   std::vector<char> is_point(trial.names.size(), 0);
-  for (const std::string& m : markers) {
+  for (const std::string& m : l.markers) {
     std::array<int, 3> c = {trial.ColumnIndex(m + "_x"), trial.ColumnIndex(m + "_y"),
                             trial.ColumnIndex(m + "_z")};
     for (int i : c) is_point[i] = 1;
-    point_cols.push_back(c);
+    l.point_cols.push_back(c);
     if (m.size() > 255) return fail("marker label longer than 255 characters");
   }
-  std::vector<int> analog_cols;
-  std::vector<std::string> analog_labels;
   for (size_t c = 0; c < trial.names.size(); ++c) {
     if (static_cast<int>(c) == ti || is_point[c]) continue;
     if (trial.names[c].size() > 255)
       return fail("column label longer than 255 characters");
-    analog_cols.push_back(static_cast<int>(c));
-    analog_labels.push_back(trial.names[c]);
+    l.analog_cols.push_back(static_cast<int>(c));
+    l.analog_labels.push_back(trial.names[c]);
   }
-  const size_t np = markers.size(), na = analog_cols.size();
-  const size_t kk = na > 0 ? k : 1;
-  if (np > 65535 || na * kk > 65535) return fail("too many points or analog channels");
-  const size_t rows = trial.frames();
-  if (rows % kk != 0) {
-    return fail(std::to_string(rows) +
+  l.np = l.markers.size();
+  l.na = l.analog_cols.size();
+  l.kk = l.na > 0 ? k : 1;
+  if (l.np > 65535 || l.na * l.kk > 65535)
+    return fail("too many points or analog channels");
+  l.rows = trial.frames();
+  if (l.rows % l.kk != 0) {
+    return fail(std::to_string(l.rows) +
                 " frames are not a whole number of point frames of " +
-                std::to_string(kk) + " analog samples");
+                std::to_string(l.kk) + " analog samples");
   }
-  const size_t frames = rows / kk;
-  if (frames < 1) return fail("no frames");
-  const double point_rate = trial.sample_rate_hz / static_cast<double>(kk);
+  l.frames = l.rows / l.kk;
+  if (l.frames < 1) return fail("no frames");
+  l.point_rate = trial.sample_rate_hz / static_cast<double>(l.kk);
+  return l;
+}
 
-  // Integer point scale from the data.
+// The point scale as stored (a float): integer storage's from the data unless given.
+float StoredPointScale(const Trial& trial, const C3dLayout& l, const C3dWriteOptions& o) {
   double scale_mm = o.point_scale_mm;
   if (!o.float_storage && !(scale_mm > 0.0)) {
     double max_abs = 0.0;
-    for (const auto& c : point_cols)
+    for (const auto& c : l.point_cols)
       for (int i : c)
-        for (size_t f = 0; f < rows; f += kk) {
+        for (size_t f = 0; f < l.rows; f += l.kk) {
           const double v = trial.columns[i][f];
           if (std::isfinite(v)) max_abs = std::max(max_abs, std::fabs(v));
         }
     scale_mm = max_abs > 0.0 ? max_abs / kIntSpan : 1.0;
   }
   // The scale is stored as a float: quantise with the stored value.
-  const float point_scale =
-      o.float_storage ? kFloatPointScale : static_cast<float>(scale_mm);
+  return o.float_storage ? kFloatPointScale : static_cast<float>(scale_mm);
+}
+
+// The parameter section with POINT:DATA_START = `data_block`; false when a scale or a
+// rate cannot be stored as the processor's float.
+std::pair<bool, std::vector<uint8_t>> ParameterSection(const C3dLayout& l,
+                                                       const C3dWriteOptions& o,
+                                                       double sample_rate_hz,
+                                                       float point_scale,
+                                                       float analog_scale,
+                                                       size_t data_block) {
+  const size_t np = l.np, na = l.na, frames = l.frames;
+  bool floats_ok = true;
+  ParameterWriter pw(o.processor);
+  pw.Group(1, "POINT");
+  pw.Group(2, "ANALOG");
+  pw.Group(3, "TRIAL");
+  pw.Group(4, "MANUFACTURER");
+  pw.Int16s(1, "USED", {}, {static_cast<int>(np)});
+  floats_ok = pw.Floats(1, "SCALE", {}, {point_scale});
+  floats_ok = pw.Floats(1, "RATE", {}, {static_cast<float>(l.point_rate)}) && floats_ok;
+  pw.Int16s(1, "FRAMES", {}, {static_cast<int>(std::min<size_t>(frames, 65535))});
+  pw.Int16s(1, "DATA_START", {}, {static_cast<int>(data_block)});
+  pw.Chars(1, "UNITS", {"mm"}, false);
+  pw.CharsContinued(1, "LABELS", l.markers);
+  pw.Int16s(2, "USED", {}, {static_cast<int>(na)});
+  floats_ok = pw.Floats(2, "RATE", {}, {static_cast<float>(sample_rate_hz)}) && floats_ok;
+  floats_ok = pw.Floats(2, "GEN_SCALE", {}, {1.0f}) && floats_ok;
+  if (na > 0) {
+    pw.CharsContinued(2, "LABELS", l.analog_labels);
+    pw.CharsContinued(2, "UNITS", std::vector<std::string>(na, "V"));
+    floats_ok =
+        pw.FloatsContinued(
+            2, "SCALE", std::vector<float>(na, o.float_storage ? 1.0f : analog_scale)) &&
+        floats_ok;
+    pw.Int16sContinued(2, "OFFSET", std::vector<int>(na, o.float_storage ? 0 : -32768));
+    pw.Chars(2, "FORMAT", {"SIGNED"}, false);
+  }
+  pw.Int16s(3, "ACTUAL_START_FIELD", {2}, {1, 0});
+  pw.Int16s(3, "ACTUAL_END_FIELD", {2},
+            {static_cast<int>(static_cast<int16_t>(frames & 0xffff)),
+             static_cast<int>(static_cast<int16_t>((frames >> 16) & 0xffff))});
+  pw.Chars(4, "COMPANY", {o.manufacturer}, false);
+  pw.Chars(4, "SOFTWARE", {"shct"}, false);
+  return std::make_pair(floats_ok, pw.Section());
+}
+
+// The data section appended to `out`: per point frame the points (x, y, z, residual
+// word; an invalid point is zeros with a negative residual) then kk analog samples.
+Status AppendFrames(const Trial& trial,
+                    const C3dLayout& l,
+                    const C3dWriteOptions& o,
+                    float point_scale,
+                    float analog_scale,
+                    const std::function<Status(const std::string&)>& fail,
+                    std::string* out) {
+  const Processor proc = o.processor;
+  const size_t np = l.np, na = l.na, kk = l.kk;
+  const size_t word = o.float_storage ? 4 : 2;
+  const size_t frame_bytes = (4 * np + na * kk) * word;
+  const size_t data_start = out->size();
+  out->resize(data_start + l.frames * frame_bytes, '\0');
+  const auto put = [&](uint8_t* p, double v) {
+    if (o.float_storage) return c3d::PutFloat(static_cast<float>(v), proc, p);
+    c3d::PutInt16(static_cast<int16_t>(v), proc, p);
+    return true;
+  };
+  for (size_t f = 0; f < l.frames; ++f) {
+    uint8_t* p = reinterpret_cast<uint8_t*>(out->data()) + data_start + f * frame_bytes;
+    const size_t row = f * kk;
+    for (size_t i = 0; i < np; ++i) {
+      double xyz[3];
+      bool valid = true;
+      for (int c = 0; c < 3; ++c) {
+        xyz[c] = trial.columns[l.point_cols[i][c]][row];
+        valid = valid && std::isfinite(xyz[c]);
+      }
+      uint8_t* q = p + 4 * i * word;
+      for (int c = 0; c < 3; ++c) {
+        double v = valid ? xyz[c] : 0.0;
+        if (!o.float_storage) {
+          v = std::round(v / point_scale);
+          if (!(std::fabs(v) <= 32767.0)) {
+            return fail("marker " + l.markers[i] + " frame " + std::to_string(row) +
+                        ": " + Num(xyz[c]) + " mm is beyond the 16-bit range at " +
+                        Num(point_scale) + " mm per count");
+          }
+        }
+        if (!put(q + c * word, v)) {
+          return fail("marker " + l.markers[i] + " frame " + std::to_string(row) + ": " +
+                      Num(v) + " cannot be stored as a DEC float");
+        }
+      }
+      put(q + 3 * word, valid ? 0.0 : -1.0);  // residual word: negative = invalid
+    }
+    uint8_t* a = p + 4 * np * word;
+    for (size_t s = 0; s < kk && na > 0; ++s) {
+      for (size_t c = 0; c < na; ++c) {
+        const double v = trial.columns[l.analog_cols[c]][row + s];
+        const std::string& label = l.analog_labels[c];
+        if (!std::isfinite(v)) {
+          return fail("column '" + label + "' frame " + std::to_string(row + s) +
+                      ": expected a finite value, found " + Num(v));
+        }
+        double stored = v;
+        if (!o.float_storage) {
+          stored = std::round(v / analog_scale) - 32768.0;
+          if (!(stored >= -32768.0 && stored <= 32767.0)) {
+            return fail("column '" + label + "' frame " + std::to_string(row + s) + ": " +
+                        Num(v) + " V is outside the 16-bit range [0, " +
+                        Num(65536.0 * analog_scale) + ") V");
+          }
+        }
+        if (!put(a + (s * na + c) * word, stored)) {
+          return fail("column '" + label + "' frame " + std::to_string(row + s) + ": " +
+                      Num(v) + " cannot be stored as a DEC float");
+        }
+      }
+    }
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
+StatusOr<std::string> EncodeTrialC3d(const Trial& trial,
+                                     const C3dWriteOptions& o,
+                                     const std::string& name) {
+  const std::function<Status(const std::string&)> fail =
+      [&name](const std::string& what) {
+        return Status::Error(name + ": not written as C3D: " + what);
+      };
+  StatusOr<C3dLayout> layout = PlanC3dLayout(trial, o, fail);
+  if (!layout.ok()) return layout.status();
+  const C3dLayout& l = *layout;
+  const Processor proc = o.processor;
+  const float point_scale = StoredPointScale(trial, l, o);
   const float analog_scale = static_cast<float>(o.analog_scale_v);
 
   // Parameters. POINT:DATA_START depends on the section's size, which does not
   // depend on its value: build once to learn the size, then with the value.
   const auto build = [&](size_t data_block) {
-    bool floats_ok = true;
-    ParameterWriter pw(proc);
-    pw.Group(1, "POINT");
-    pw.Group(2, "ANALOG");
-    pw.Group(3, "TRIAL");
-    pw.Group(4, "MANUFACTURER");
-    pw.Int16s(1, "USED", {}, {static_cast<int>(np)});
-    floats_ok = pw.Floats(1, "SCALE", {}, {point_scale});
-    floats_ok = pw.Floats(1, "RATE", {}, {static_cast<float>(point_rate)}) && floats_ok;
-    pw.Int16s(1, "FRAMES", {}, {static_cast<int>(std::min<size_t>(frames, 65535))});
-    pw.Int16s(1, "DATA_START", {}, {static_cast<int>(data_block)});
-    pw.Chars(1, "UNITS", {"mm"}, false);
-    pw.CharsContinued(1, "LABELS", markers);
-    pw.Int16s(2, "USED", {}, {static_cast<int>(na)});
-    floats_ok =
-        pw.Floats(2, "RATE", {}, {static_cast<float>(trial.sample_rate_hz)}) && floats_ok;
-    floats_ok = pw.Floats(2, "GEN_SCALE", {}, {1.0f}) && floats_ok;
-    if (na > 0) {
-      pw.CharsContinued(2, "LABELS", analog_labels);
-      pw.CharsContinued(2, "UNITS", std::vector<std::string>(na, "V"));
-      floats_ok = pw.FloatsContinued(
-                      2, "SCALE",
-                      std::vector<float>(na, o.float_storage ? 1.0f : analog_scale)) &&
-                  floats_ok;
-      pw.Int16sContinued(2, "OFFSET", std::vector<int>(na, o.float_storage ? 0 : -32768));
-      pw.Chars(2, "FORMAT", {"SIGNED"}, false);
-    }
-    pw.Int16s(3, "ACTUAL_START_FIELD", {2}, {1, 0});
-    pw.Int16s(3, "ACTUAL_END_FIELD", {2},
-              {static_cast<int>(static_cast<int16_t>(frames & 0xffff)),
-               static_cast<int>(static_cast<int16_t>((frames >> 16) & 0xffff))});
-    pw.Chars(4, "COMPANY", {o.manufacturer}, false);
-    pw.Chars(4, "SOFTWARE", {"shct"}, false);
-    return std::make_pair(floats_ok, pw.Section());
+    return ParameterSection(l, o, trial.sample_rate_hz, point_scale, analog_scale,
+                            data_block);
   };
   const size_t data_block = 2 + build(0).second.size() / kBlockBytes;  // 1-based
   const auto [floats_ok, section] = build(data_block);
@@ -279,6 +394,7 @@ StatusOr<std::string> EncodeTrialC3d(const Trial& trial,
                 c3d::ProcessorName(proc) + " float");
   }
 
+  const size_t np = l.np, na = l.na, kk = l.kk, frames = l.frames;
   std::string out(kBlockBytes, '\0');
   uint8_t* h = reinterpret_cast<uint8_t*>(out.data());
   h[0] = 2;
@@ -290,74 +406,9 @@ StatusOr<std::string> EncodeTrialC3d(const Trial& trial,
   c3d::PutFloat(point_scale, proc, h + 12);
   c3d::PutUint16(static_cast<uint16_t>(data_block), proc, h + 16);
   c3d::PutUint16(static_cast<uint16_t>(na > 0 ? kk : 0), proc, h + 18);
-  c3d::PutFloat(static_cast<float>(point_rate), proc, h + 20);
+  c3d::PutFloat(static_cast<float>(l.point_rate), proc, h + 20);
   out.append(reinterpret_cast<const char*>(section.data()), section.size());
-
-  // Data.
-  const size_t word = o.float_storage ? 4 : 2;
-  const size_t frame_bytes = (4 * np + na * kk) * word;
-  const size_t data_start = out.size();
-  out.resize(data_start + frames * frame_bytes, '\0');
-  const auto put = [&](uint8_t* p, double v) {
-    if (o.float_storage) return c3d::PutFloat(static_cast<float>(v), proc, p);
-    c3d::PutInt16(static_cast<int16_t>(v), proc, p);
-    return true;
-  };
-  for (size_t f = 0; f < frames; ++f) {
-    uint8_t* p = reinterpret_cast<uint8_t*>(out.data()) + data_start + f * frame_bytes;
-    const size_t row = f * kk;
-    for (size_t i = 0; i < np; ++i) {
-      double xyz[3];
-      bool valid = true;
-      for (int c = 0; c < 3; ++c) {
-        xyz[c] = trial.columns[point_cols[i][c]][row];
-        valid = valid && std::isfinite(xyz[c]);
-      }
-      uint8_t* q = p + 4 * i * word;
-      for (int c = 0; c < 3; ++c) {
-        double v = valid ? xyz[c] : 0.0;
-        if (!o.float_storage) {
-          v = std::round(v / point_scale);
-          if (!(std::fabs(v) <= 32767.0)) {
-            return fail("marker " + markers[i] + " frame " + std::to_string(row) + ": " +
-                        Num(xyz[c]) + " mm is beyond the 16-bit range at " +
-                        Num(point_scale) + " mm per count");
-          }
-        }
-        if (!put(q + c * word, v)) {
-          return fail("marker " + markers[i] + " frame " + std::to_string(row) + ": " +
-                      Num(v) + " cannot be stored as a DEC float");
-        }
-      }
-      put(q + 3 * word, valid ? 0.0 : -1.0);  // residual word: negative = invalid
-    }
-    uint8_t* a = p + 4 * np * word;
-    for (size_t s = 0; s < kk && na > 0; ++s) {
-      for (size_t c = 0; c < na; ++c) {
-        const double v = trial.columns[analog_cols[c]][row + s];
-        if (!std::isfinite(v)) {
-          return fail("column '" + analog_labels[c] + "' frame " +
-                      std::to_string(row + s) + ": expected a finite value, found " +
-                      Num(v));
-        }
-        double stored = v;
-        if (!o.float_storage) {
-          stored = std::round(v / analog_scale) - 32768.0;
-          if (!(stored >= -32768.0 && stored <= 32767.0)) {
-            return fail("column '" + analog_labels[c] + "' frame " +
-                        std::to_string(row + s) + ": " + Num(v) +
-                        " V is outside the 16-bit range [0, " +
-                        Num(65536.0 * analog_scale) + ") V");
-          }
-        }
-        if (!put(a + (s * na + c) * word, stored)) {
-          return fail("column '" + analog_labels[c] + "' frame " +
-                      std::to_string(row + s) + ": " + Num(v) +
-                      " cannot be stored as a DEC float");
-        }
-      }
-    }
-  }
+  SHCT_RETURN_IF_ERROR(AppendFrames(trial, l, o, point_scale, analog_scale, fail, &out));
   return out;
 }
 
