@@ -1,4 +1,5 @@
-// Trial CSV reader, stream and writer (SPEC §5.1); see io/trial_csv.h.
+// Trial CSV reader and stream (SPEC §5.1); see io/trial_csv.h. The writer is
+// io/trial_csv_writer.cc.
 //
 // The parser works on lines handed out by a LineSource, which is either text in memory
 // (no copy) or a file read in 1 MiB blocks (a line longer than the block grows the
@@ -23,14 +24,12 @@
 #include <limits>
 #include <utility>
 
-#include "io/atomic_file.h"
+#include "io/line_source.h"
 #include "io/trial_checks.h"
 
 namespace shct {
 namespace internal {
 namespace {
-
-constexpr size_t kBlockBytes = size_t{1} << 20;
 
 bool IsBlank(std::string_view line) {
   for (char c : line)
@@ -68,81 +67,6 @@ void AdviseHugePages(const std::vector<double>& v) {
 }
 
 }  // namespace
-
-// Lines of text in memory or of a file, without their terminator ("\n" or "\r\n").
-class LineSource {
- public:
-  explicit LineSource(std::string_view text)
-      : pos_(text.data()), end_(text.data() + text.size()) {}
-  explicit LineSource(FILE* file) : file_(file), buffer_(kBlockBytes) {
-    pos_ = end_ = buffer_.data();
-  }
-  ~LineSource() {
-    if (file_ != nullptr) std::fclose(file_);
-  }
-  LineSource(const LineSource&) = delete;
-  LineSource& operator=(const LineSource&) = delete;
-
-  // False at the end of the text, or on a read error (then error() is set).
-  bool Next(std::string_view* line) {
-    for (;;) {
-      const char* nl = static_cast<const char*>(std::memchr(pos_, '\n', end_ - pos_));
-      if (nl != nullptr) {
-        Emit(nl, nl + 1, line);
-        return true;
-      }
-      if (file_ != nullptr && !file_done_) {
-        if (!Refill()) return false;
-        continue;
-      }
-      if (pos_ == end_) return false;
-      Emit(end_, end_, line);
-      return true;
-    }
-  }
-  const std::string& error() const { return error_; }
-  // Bytes handed out so far (terminators included).
-  size_t consumed() const { return consumed_; }
-  // Reports the bytes read from the file after each block (null = silent).
-  void set_progress(ProgressMeter* progress) { progress_ = progress; }
-
- private:
-  void Emit(const char* stop, const char* next, std::string_view* line) {
-    size_t n = stop - pos_;
-    if (n > 0 && pos_[n - 1] == '\r') --n;
-    *line = std::string_view(pos_, n);
-    consumed_ += next - pos_;
-    pos_ = next;
-  }
-  bool Refill() {
-    const size_t keep = end_ - pos_;
-    if (keep > 0 && pos_ != buffer_.data()) std::memmove(buffer_.data(), pos_, keep);
-    if (keep == buffer_.size()) buffer_.resize(buffer_.size() * 2);  // a long line
-    const size_t got = std::fread(buffer_.data() + keep, 1, buffer_.size() - keep, file_);
-    pos_ = buffer_.data();
-    end_ = pos_ + keep + got;
-    read_ += got;
-    if (progress_ != nullptr) progress_->Update(read_);
-    if (got == 0) {
-      file_done_ = true;
-      if (std::ferror(file_)) {
-        error_ = std::string("read failed (") + std::strerror(errno) + ")";
-        return false;
-      }
-    }
-    return true;
-  }
-
-  FILE* file_ = nullptr;
-  bool file_done_ = false;
-  std::vector<char> buffer_;
-  const char* pos_ = nullptr;
-  const char* end_ = nullptr;
-  size_t consumed_ = 0;
-  size_t read_ = 0;  // bytes read from the file
-  ProgressMeter* progress_ = nullptr;
-  std::string error_;
-};
 
 class TrialCsvParser {
  public:
@@ -611,74 +535,6 @@ Warnings TrialCsvStream::TakeWarnings() {
   Warnings w;
   parser_->TakeWarnings(&w);
   return w;
-}
-
-// ---------------------------------------------------------------------------------
-// Writer
-
-Status WriteTrialCsv(const std::string& path,
-                     const Trial& trial,
-                     const std::vector<std::string>& comments) {
-  CHECK_EQ(trial.names.size(), trial.columns.size()) << path;
-  const size_t frames = trial.frames();
-  std::vector<char> may_gap(trial.names.size());
-  for (size_t k = 0; k < trial.names.size(); ++k) {
-    CHECK_EQ(trial.columns[k].size(), frames) << path << " column " << trial.names[k];
-    const std::string& name = trial.names[k];
-    if (name.empty() || name.find_first_of(",\r\n\"") != std::string::npos ||
-        name.front() == '#') {
-      return Status::Error(path + ": column name '" + name +
-                           "' cannot be written in a CSV header");
-    }
-    may_gap[k] = ColumnMayHaveGaps(ClassifyColumn(name)) ? 1 : 0;
-    for (size_t i = 0; i < frames; ++i) {
-      const double v = trial.columns[k][i];
-      if (!std::isfinite(v) && !(may_gap[k] && std::isnan(v))) {
-        return Status::Error(path + ": not written: column '" + name + "' frame " +
-                             std::to_string(i) + " holds " + internal::FormatNumber(v) +
-                             " (only marker coordinates may have gaps)");
-      }
-    }
-  }
-  AtomicOutputFile out;
-  SHCT_RETURN_IF_ERROR(out.Open(path));
-  std::string buf;
-  for (const std::string& comment : comments) {
-    size_t start = 0;
-    for (;;) {
-      const size_t nl = comment.find('\n', start);
-      buf += "# ";
-      buf.append(comment, start,
-                 nl == std::string::npos ? std::string::npos : nl - start);
-      buf += '\n';
-      if (nl == std::string::npos) break;
-      start = nl + 1;
-    }
-  }
-  for (size_t k = 0; k < trial.names.size(); ++k) {
-    if (k > 0) buf += ',';
-    buf += trial.names[k];
-  }
-  buf += '\n';
-  constexpr size_t kFlushBytes = size_t{1} << 20;
-  buf.reserve(kFlushBytes + 4096);
-  char number[32];
-  for (size_t i = 0; i < frames; ++i) {
-    for (size_t k = 0; k < trial.columns.size(); ++k) {
-      if (k > 0) buf += ',';
-      const double v = trial.columns[k][i];
-      if (std::isnan(v)) continue;  // a marker gap: empty field
-      const std::to_chars_result r = std::to_chars(number, number + sizeof(number), v);
-      buf.append(number, r.ptr);
-    }
-    buf += '\n';
-    if (buf.size() >= kFlushBytes) {
-      out.stream().write(buf.data(), static_cast<std::streamsize>(buf.size()));
-      buf.clear();
-    }
-  }
-  out.stream().write(buf.data(), static_cast<std::streamsize>(buf.size()));
-  return out.Commit();
 }
 
 }  // namespace shct
