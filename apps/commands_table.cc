@@ -21,8 +21,11 @@ int RunDemo();
 int RunConvert();
 int RunImpact();
 
-const std::vector<Command>& Commands() {
-  static const std::vector<Command> kCommands = {
+namespace {
+
+// The calibration procedures (seed scripts I–V) and the field check.
+std::vector<Command> CalibrationCommands() {
+  return {
       {"calibrate-so",
        "I: positions (wand) + sensitivity, axis, offset from SO",
        "shct calibrate-so --session=S.yaml --out=A_so.json\n\n"
@@ -79,6 +82,12 @@ const std::vector<Command>& Commands() {
        "O) for the original MATLAB scripts.",
        {"accel", "gyro", "out", "mat", "exclude_channels", "quiet"},
        RunSaveCluster},
+  };
+}
+
+// Kinematics and what is computed from it (seed scripts VI–VIII, impacts).
+std::vector<Command> KinematicsCommands() {
+  return {
       {"kinematics",
        "VI: calibration + rest + trial → ω̇, a₀ − g, ω in {H}",
        "shct kinematics --calibration=helmet.json --rest=REST.csv --trial=T.csv "
@@ -158,6 +167,12 @@ const std::vector<Command>& Commands() {
        {"measured", "reference", "out", "verify_cutoff_hz", "verify_filter_order",
         "trim_s", "max_time_jitter", "quiet"},
        RunVerify},
+  };
+}
+
+// The refinement, the report, the simulator and the tools around them.
+std::vector<Command> ToolCommands() {
+  return {
       {"refine",
        "joint robust refinement (Ceres) over sessions, with covariance",
        "shct refine --session=S1.yaml[,S2.yaml ...] [--init=helmet.json] "
@@ -269,6 +284,19 @@ const std::vector<Command>& Commands() {
        RunDemo,
        true},
   };
+}
+
+}  // namespace
+
+const std::vector<Command>& Commands() {
+  // In the order `shct help` lists them.
+  static const std::vector<Command> kCommands = [] {
+    std::vector<Command> all;
+    for (std::vector<Command> (*group)() :
+         {CalibrationCommands, KinematicsCommands, ToolCommands})
+      for (Command& c : group()) all.push_back(std::move(c));
+    return all;
+  }();
   return kCommands;
 }
 
