@@ -42,11 +42,12 @@ configure_file(core/version.h.in ${CMAKE_BINARY_DIR}/generated/core/version.h @O
 
 # One static library per room (docs/architecture.md): a folder per idea, and its DEPS
 # are exactly the rooms its files include, so the link lines are the allowed import
-# directions and a wrong-way include fails to link. Bottom to top:
+# directions: an include against them fails the ctest `rooms` (scripts/check_rooms.sh),
+# and to link when it needs the other room's code. Bottom to top:
 #   core                                   trial, calibration, session, status, units
 #   io, models, estimators, impact         streamed files; physics; solvers; impact criteria
 #   records                                the whole-file records: YAML, JSON, .mat
-#   sim                                    the simulator (models, io only)
+#   sim                                    the simulator (models, io, records; no solver)
 #   session, health                        loading a session's trials; is the data fit
 #   so, rig, multipos, kinematics, verify, cluster    the procedures
 #   refine                                 (uses the linear rig and SO procedures)
@@ -211,6 +212,10 @@ if(SHCT_BUILD_TESTS)
   # a git checkout, fails without clang-format, which scripts/setup.sh --test installs).
   add_test(NAME clang_format COMMAND bash ${CMAKE_SOURCE_DIR}/scripts/format_check.sh)
   set_tests_properties(clang_format PROPERTIES TIMEOUT 120 SKIP_RETURN_CODE 77)
+  # The map of the rooms stays true: each room includes exactly the rooms of its DEPS,
+  # and docs/architecture.md says the same (scripts/check_rooms.sh).
+  add_test(NAME rooms COMMAND bash ${CMAKE_SOURCE_DIR}/scripts/check_rooms.sh)
+  set_tests_properties(rooms PROPERTIES TIMEOUT 60)
 endif()
 
 if(SHCT_BUILD_BENCHMARKS)
