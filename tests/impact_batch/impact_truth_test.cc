@@ -13,19 +13,20 @@
 namespace shct {
 namespace {
 
-// A triangle of `peak_g` lasting 10 ms at 20 kHz, and an ω ramp.
-KinematicsSeries Pulse(double peak_g) {
-  KinematicsSeries s;
-  for (int k = 0; k <= 1000; ++k) {
-    KinematicsSample f;
-    f.t = k / 20000.0;
-    const double x = (f.t - 0.010) / 0.010;
-    const double g = (x <= 0 || x >= 1) ? 0.0 : peak_g * (1 - std::abs(2 * x - 1));
-    f.a = Eigen::Vector3d(0, g * 9806.65, 0);
-    f.w = Eigen::Vector3d(0, 0, 20.0 * f.t);
-    s.push_back(f);
+// A half-sine of `peak_g` over 8 ms along x at 10 kHz, 60 ms in all, with ω about z
+// following its integral.
+KinematicsSeries HalfSine(double peak_g) {
+  constexpr double kPi = 3.14159265358979323846;
+  KinematicsSeries series(601);
+  for (size_t k = 0; k < series.size(); ++k) {
+    KinematicsSample& f = series[k];
+    f.t = 1e-4 * static_cast<double>(k);
+    const double phase = (f.t - 0.02) / 0.008;
+    const bool on = phase > 0 && phase < 1;
+    f.a.x() = on ? peak_g * 9806.65 * std::sin(kPi * phase) : 0.0;
+    f.w.z() = phase <= 0 ? 0.0 : (on ? 1.0 - std::cos(kPi * phase) : 2.0);
   }
-  return s;
+  return series;
 }
 
 TEST(TruthImpactMetrics, TheMetricsOfEachFileInOrder) {
@@ -34,7 +35,7 @@ TEST(TruthImpactMetrics, TheMetricsOfEachFileInOrder) {
   std::vector<KinematicsSeries> read_back;
   for (double peak : {100.0, 60.0}) {
     paths.push_back(dir + "/truth_" + std::to_string(static_cast<int>(peak)) + ".csv");
-    ASSERT_TRUE(WriteKinematicsCsv(paths.back(), Pulse(peak)).ok());
+    ASSERT_TRUE(WriteKinematicsCsv(paths.back(), HalfSine(peak)).ok());
     StatusOr<KinematicsSeries> k = ReadKinematicsCsv(paths.back());
     ASSERT_TRUE(k.ok()) << k.status().message();
     read_back.push_back(*k);
