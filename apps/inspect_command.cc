@@ -9,7 +9,7 @@
 #include "records/helmet_yaml.h"
 #include "records/rig_yaml.h"
 #include "records/session_yaml.h"
-#include "session/session_trials.h"
+#include "session/trial_options.h"
 
 namespace shct::apps {
 

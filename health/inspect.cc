@@ -8,7 +8,7 @@
 #include "core/trial.h"
 #include "io/c3d_reader.h"
 #include "io/trial_source.h"
-#include "session/session_trials.h"
+#include "session/trial_options.h"
 
 namespace shct {
 namespace {
