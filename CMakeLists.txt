@@ -56,15 +56,19 @@ pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
 
 configure_file(core/version.h.in ${CMAKE_BINARY_DIR}/generated/core/version.h @ONLY)
 
-# One static library per room (ARCHITECTURE.md); the link dependencies below are the
-# allowed import directions, so a wrong-way include fails to link.
-#   core       <- io, models, estimators
-#   models     <- sim, calib
-#   io         <- sim, calib
-#   estimators <- calib
-#   calib      <- report, apps
-#   impact     <- calib (impact criteria: pure functions of kinematics, core only)
-#   report     <- apps
+# One static library per room (docs/architecture.md): a folder per idea, and its DEPS
+# are exactly the rooms its files include, so the link lines are the allowed import
+# directions: an include against them fails the ctest `rooms` (scripts/check_rooms.sh),
+# and to link when it needs the other room's code. Bottom to top:
+#   core                                   trial, calibration, session, status, units
+#   io, models, estimators, impact         streamed files; physics; solvers; impact criteria
+#   records                                the whole-file records: YAML, JSON, .mat
+#   sim                                    the simulator (models, io, records; no solver)
+#   session, health                        loading a session's trials; is the data fit
+#   so, rig, multipos, kinematics, verify, cluster    the procedures
+#   refine                                 (uses the linear rig and SO procedures)
+#   impact_batch, pipeline                 batches over files of the procedures above
+#   report, apps                           pages; the shct command
 function(shct_room name)
   cmake_parse_arguments(ARG "" "" "DEPS" ${ARGN})
   file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/${name}/*.cc)
@@ -74,14 +78,28 @@ function(shct_room name)
 endfunction()
 
 shct_room(core DEPS Eigen3::Eigen nlohmann_json::nlohmann_json glog::glog)
-shct_room(io DEPS shct_core yaml-cpp PkgConfig::MATIO)
+shct_room(io DEPS shct_core PkgConfig::MATIO)
+shct_room(records DEPS shct_core shct_io yaml-cpp PkgConfig::MATIO)
 shct_room(models DEPS shct_core Ceres::ceres)
 shct_room(estimators DEPS shct_core Ceres::ceres)
 shct_room(impact DEPS shct_core)
-shct_room(sim DEPS shct_models shct_io)
-shct_room(calib DEPS shct_models shct_io shct_estimators shct_impact)
-# report/: `shct report`, an offline HTML page. Its browser side (uPlot from the npm
-# registry, the page's own script and style) lives in report/web/ and is embedded into
+shct_room(sim DEPS shct_core shct_io shct_records shct_models)
+shct_room(session DEPS shct_core shct_io)
+shct_room(health DEPS shct_core shct_io shct_estimators shct_session)
+shct_room(so DEPS shct_core shct_models shct_estimators shct_session shct_health)
+shct_room(rig DEPS shct_core shct_models shct_estimators shct_session shct_health)
+shct_room(multipos DEPS shct_core shct_models shct_session Ceres::ceres)
+shct_room(kinematics DEPS shct_core shct_io shct_models shct_estimators shct_health)
+shct_room(verify DEPS shct_core shct_io shct_records shct_models shct_estimators)
+shct_room(cluster DEPS shct_core shct_io shct_records shct_health)
+shct_room(refine DEPS shct_core shct_models shct_estimators shct_session shct_health
+                      shct_so shct_rig Ceres::ceres)
+shct_room(impact_batch DEPS shct_core shct_io shct_impact shct_health shct_kinematics)
+shct_room(pipeline DEPS shct_core shct_io shct_records shct_so shct_rig shct_kinematics shct_verify
+                        shct_cluster)
+# report/: `shct report`, an offline HTML page, and the impact pages of `shct impact
+# --plots`. Their browser side (uPlot from the npm registry, the pages' own scripts and
+# style) lives in report/web/ and is embedded into
 # the library at build time (report/embed_assets.cmake); `npm ci` there (run by
 # scripts/setup.sh) installs uPlot at the version pinned in package-lock.json.
 set(SHCT_WEB ${CMAKE_SOURCE_DIR}/report/web)
@@ -89,7 +107,8 @@ set(SHCT_REPORT_ASSETS
   ${SHCT_WEB}/node_modules/uplot/dist/uPlot.iife.min.js
   ${SHCT_WEB}/node_modules/uplot/dist/uPlot.min.css
   ${SHCT_WEB}/report.js
-  ${SHCT_WEB}/report.css)
+  ${SHCT_WEB}/report.css
+  ${SHCT_WEB}/impact.js)
 foreach(asset ${SHCT_REPORT_ASSETS})
   if(NOT EXISTS ${asset})
     message(FATAL_ERROR "${asset} is missing: run scripts/setup.sh (it runs `npm ci` in report/web)")
@@ -102,12 +121,17 @@ add_custom_command(
           -DUPLOT_JS=${SHCT_WEB}/node_modules/uplot/dist/uPlot.iife.min.js
           -DUPLOT_CSS=${SHCT_WEB}/node_modules/uplot/dist/uPlot.min.css
           -DREPORT_JS=${SHCT_WEB}/report.js -DREPORT_CSS=${SHCT_WEB}/report.css
+          -DIMPACT_JS=${SHCT_WEB}/impact.js
           -P ${CMAKE_SOURCE_DIR}/report/embed_assets.cmake
   DEPENDS ${SHCT_REPORT_ASSETS} ${CMAKE_SOURCE_DIR}/report/embed_assets.cmake
-  COMMENT "Embedding the report's web assets (uPlot, report.js, report.css)")
-shct_room(report DEPS shct_calib)
+  COMMENT "Embedding the report's web assets (uPlot, report.js, report.css, impact.js)")
+shct_room(report DEPS shct_core shct_io shct_records shct_models shct_estimators shct_session
+                      shct_health shct_multipos shct_refine shct_verify shct_impact)
 target_sources(shct_report PRIVATE ${SHCT_REPORT_ASSETS_CC})
-shct_room(apps DEPS shct_report shct_calib shct_sim gflags glog::glog)
+shct_room(apps DEPS shct_core shct_io shct_records shct_sim shct_session shct_health shct_so
+                    shct_rig shct_multipos shct_kinematics shct_verify shct_cluster
+                    shct_refine shct_impact shct_impact_batch shct_pipeline shct_report
+                    gflags glog::glog)
 
 add_executable(shct apps/main.cpp)
 target_link_libraries(shct PRIVATE shct_apps)
@@ -131,13 +155,35 @@ if(SHCT_BUILD_TESTS)
   # benchmarks are built by scripts/setup.sh, the README's first command).
   add_custom_target(shct_tests)
   add_dependencies(shct_tests shct)
-  foreach(room core io models estimators impact sim calib report apps)
+  # Simulated campaigns for the procedures' tests (tests/support/): a campaign in a temp
+  # folder, its manifest read back, errors against the truth. The simulator is their
+  # independent witness of the physics (ARCHITECTURE.md).
+  add_library(shct_test_support STATIC ${CMAKE_SOURCE_DIR}/tests/support/rig_campaign.cc)
+  target_link_libraries(shct_test_support PUBLIC shct_sim shct_estimators GTest::gtest)
+  target_compile_options(shct_test_support PRIVATE $<$<NOT:$<CONFIG:Debug>>:-O1>)
+  # What a room's tests link besides the room itself: the simulator and the campaign
+  # helpers for the procedures tested end to end on simulated campaigns, and the rooms
+  # a test checks its room against.
+  set(SHCT_TEST_LINKS_report shct_sim)
+  set(SHCT_TEST_LINKS_so shct_sim shct_test_support)
+  set(SHCT_TEST_LINKS_rig shct_sim shct_test_support)
+  set(SHCT_TEST_LINKS_multipos shct_sim)
+  # kinematics_end_to_end_test and kinematics_exclusion_test compare with the encoder
+  # reference (verify/).
+  set(SHCT_TEST_LINKS_kinematics shct_verify shct_sim)
+  # refine_test compares with the linear methods against the truth (verify/summary.h).
+  set(SHCT_TEST_LINKS_refine shct_verify shct_sim shct_test_support)
+  # channel_health_test also runs the procedures that find broken channels on them.
+  set(SHCT_TEST_LINKS_health shct_rig shct_refine shct_kinematics shct_sim shct_test_support)
+  foreach(room core io records models estimators impact sim session health so rig multipos
+               kinematics verify cluster refine impact_batch pipeline report apps)
     file(GLOB test_srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/${room}/*.cc)
     if(test_srcs)
       add_executable(test_${room} ${test_srcs})
       # Each room's tests link that room only (and what it depends on), so one room's
       # tests build while another room is half-written.
-      target_link_libraries(test_${room} PRIVATE shct_${room} GTest::gtest GTest::gtest_main)
+      target_link_libraries(test_${room} PRIVATE shct_${room} ${SHCT_TEST_LINKS_${room}}
+                                                 GTest::gtest GTest::gtest_main)
       target_compile_definitions(test_${room} PRIVATE SHCT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
       # The test files themselves at -O1 (it follows Release's -O3 on the command line,
       # so it wins): the code under test is the libraries, still -O3; the tests' own code
@@ -162,15 +208,6 @@ if(SHCT_BUILD_TESTS)
           target_link_libraries(test_${room} PRIVATE ${SHCT_UTIL_LIBRARY})
         endif()
       endif()
-      if(room STREQUAL "report")
-        # Its tests simulate a campaign (the simulator is the independent witness).
-        target_link_libraries(test_${room} PRIVATE shct_sim)
-      endif()
-      if(room STREQUAL "calib")
-        # calib/ tests run simulated campaigns end to end (ARCHITECTURE.md): the
-        # simulator is their independent witness of the physics.
-        target_link_libraries(test_${room} PRIVATE shct_sim)
-      endif()
       add_dependencies(shct_tests test_${room})
       gtest_discover_tests(test_${room} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
     endif()
@@ -191,6 +228,10 @@ if(SHCT_BUILD_TESTS)
   # a git checkout, fails without clang-format, which scripts/setup.sh --test installs).
   add_test(NAME clang_format COMMAND bash ${CMAKE_SOURCE_DIR}/scripts/format_check.sh)
   set_tests_properties(clang_format PROPERTIES TIMEOUT 120 SKIP_RETURN_CODE 77)
+  # The map of the rooms stays true: each room includes exactly the rooms of its DEPS,
+  # and docs/architecture.md says the same (scripts/check_rooms.sh).
+  add_test(NAME rooms COMMAND bash ${CMAKE_SOURCE_DIR}/scripts/check_rooms.sh)
+  set_tests_properties(rooms PROPERTIES TIMEOUT 60)
 endif()
 
 if(SHCT_SANITIZE_THREAD)
@@ -203,8 +244,9 @@ if(SHCT_SANITIZE_THREAD)
   find_package(GTest REQUIRED)
   include(GoogleTest)
   file(GLOB tsan_srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/*/*_threads_test.cc)
-  add_executable(test_threads ${tsan_srcs} ${CMAKE_SOURCE_DIR}/tests/calib/rig_campaign.cc)
-  target_link_libraries(test_threads PRIVATE shct_calib shct_sim GTest::gtest
+  add_executable(test_threads ${tsan_srcs} ${CMAKE_SOURCE_DIR}/tests/support/rig_campaign.cc)
+  target_link_libraries(test_threads PRIVATE shct_kinematics shct_impact_batch shct_refine
+                                             shct_records shct_sim GTest::gtest
                                              GTest::gtest_main)
   target_compile_definitions(test_threads PRIVATE SHCT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   gtest_discover_tests(test_threads DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 900)
@@ -213,10 +255,24 @@ endif()
 if(SHCT_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
   file(GLOB bench_srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/benchmarks/*_benchmark.cc)
+  # Each benchmark links the rooms it includes.
+  set(SHCT_BENCH_LINKS_c3d_reader_benchmark shct_io)
+  set(SHCT_BENCH_LINKS_trial_reader_benchmark shct_io)
+  set(SHCT_BENCH_LINKS_impact_simulation_benchmark shct_sim)
+  set(SHCT_BENCH_LINKS_impact_benchmark shct_impact_batch shct_sim)
+  set(SHCT_BENCH_LINKS_kinematics_benchmark shct_kinematics shct_sim)
+  set(SHCT_BENCH_LINKS_kinematics_estimator_benchmark shct_kinematics shct_pipeline
+      shct_verify shct_sim)
+  set(SHCT_BENCH_LINKS_multipos_consistency_benchmark shct_multipos shct_sim)
+  set(SHCT_BENCH_LINKS_refine_benchmark shct_refine shct_sim)
+  set(SHCT_BENCH_LINKS_refine_consistency_benchmark shct_refine shct_sim)
   foreach(src ${bench_srcs})
     get_filename_component(name ${src} NAME_WE)
+    if(NOT DEFINED SHCT_BENCH_LINKS_${name})
+      message(FATAL_ERROR "benchmarks/${name}.cc: set SHCT_BENCH_LINKS_${name} to the rooms it includes")
+    endif()
     add_executable(${name} ${src})
-    target_link_libraries(${name} PRIVATE shct_calib shct_sim benchmark::benchmark)
+    target_link_libraries(${name} PRIVATE ${SHCT_BENCH_LINKS_${name}} benchmark::benchmark)
   endforeach()
 endif()
 
@@ -228,6 +284,6 @@ if(SHCT_BUILD_FUZZERS)
     # The sanitizers come from the global options above; this adds libFuzzer's main.
     target_compile_options(${name} PRIVATE -fsanitize=fuzzer)
     target_link_options(${name} PRIVATE -fsanitize=fuzzer)
-    target_link_libraries(${name} PRIVATE shct_io)
+    target_link_libraries(${name} PRIVATE shct_io shct_records)
   endforeach()
 endif()

@@ -119,7 +119,7 @@ DEFINE_string(method,
               "25-28) or ml (gyro-aided maximum likelihood: ω̇ and a₀ − g by weighted "
               "least squares given ω, ω from the gyros and the accelerometers' ω² "
               "information, each channel weighted by its noise σ from the rest trial; "
-              "calib/kinematics_ml.h)");
+              "kinematics/kinematics_ml.h)");
 DEFINE_bool(sigma,
             false,
             "kinematics: append the per-frame 1-σ of every output (sigma_wdot_x ... "
@@ -142,7 +142,7 @@ DEFINE_double(drift_sigmas,
               3.0,
               "calibrate-static --reference: a channel whose change of sensitivity, axis "
               "or offset exceeds this many combined sigma is flagged");
-// These mirror the defaults of the calibration options structs (calib/*.h).
+// These mirror the defaults of the procedures' options structs (rig/, so/, refine/...).
 DEFINE_double(encoder_cutoff_hz,
               10.0,
               "cut-off of the zero-phase Butterworth low-pass applied before "
@@ -169,7 +169,7 @@ DEFINE_string(loss, "huber", "robust loss of the refinement: huber, cauchy or no
 DEFINE_double(loss_scale_sigma,
               3.0,
               "scale of the robust loss, in units of each channel's σ");
-// refine: optional rig parameters (calib/rig_parameters.h), one block per rig file
+// refine: optional rig parameters (refine/rig_parameters.h), one block per rig file
 // shared by all sessions; unobservable combinations are reported and held, never hidden.
 DEFINE_bool(refine_encoder_zeros,
             false,

@@ -4,11 +4,12 @@
 
 #include "apps/command.h"
 #include "apps/flags.h"
-#include "calib/channel_selection.h"
-#include "calib/inspect.h"
-#include "io/helmet_yaml.h"
-#include "io/rig_yaml.h"
-#include "io/session_yaml.h"
+#include "health/channel_selection.h"
+#include "health/inspect.h"
+#include "records/helmet_yaml.h"
+#include "records/rig_yaml.h"
+#include "records/session_yaml.h"
+#include "session/trial_options.h"
 
 namespace shct::apps {
 

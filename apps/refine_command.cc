@@ -11,10 +11,10 @@
 #include "apps/command.h"
 #include "apps/flags.h"
 #include "apps/output_checks.h"
-#include "calib/channel_selection.h"
-#include "calib/refine.h"
-#include "io/calibration_json.h"
-#include "io/session_yaml.h"
+#include "health/channel_selection.h"
+#include "records/calibration_json.h"
+#include "records/session_yaml.h"
+#include "refine/refine.h"
 
 namespace shct::apps {
 

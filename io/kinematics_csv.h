@@ -7,13 +7,13 @@
 // One extra column (SPEC §5 allows extra columns), appended after those ten by
 // `kinematics` only (the writer's saturated_column; `dp-reference` output is unchanged):
 //   saturated — the number of the helmet's sensor channels (acc_* and gyro_* used) at
-//               an ADC rail in that frame (calib/channel_health.h; the readers' rail
+//               an ADC rail in that frame (health/channel_health.h; the readers' rail
 //               test), 0 = none: the frames whose kinematics rest on clipped samples.
 // The reader accepts files with or without it (ReadKinematicsCsv's `saturated`).
 // Nine more, after it, with `kinematics --sigma` (the writer's sigma_columns):
 //   sigma_wdot_x, sigma_wdot_y, sigma_wdot_z, sigma_a_x, sigma_a_y, sigma_a_z,
 //   sigma_w_x, sigma_w_y, sigma_w_z — the per-frame 1-σ of each output, in its unit:
-//               the marginal √(noise² + calibration²) (calib/kinematics_ml.h); the
+//               the marginal √(noise² + calibration²) (kinematics/kinematics_ml.h); the
 //               calibration part is common to all frames of a trial (it does not
 //               average over frames). All nine or none; the reader returns them
 //               (ReadKinematicsCsv's `sigma`) when present, values finite and >= 0.

@@ -1,7 +1,7 @@
 #pragma once
 // The sensor models of SPEC §3, written once. Every prediction of a channel's voltage
 // in SHCT calls these functions: the Ceres cost functions (models/cost_functions.h),
-// the linear calibrations' design rows (calib/mp_calibration, dp_calibration,
+// the linear calibrations' design rows (rig/mp_calibration, dp_calibration,
 // gyro_calibration), the refinement and the report's residuals.
 //
 // SPEC §3 (its equations are not numbered there; labelled M1–M4 here), every vector
@@ -15,7 +15,7 @@
 // rᵢ mm; (a₀ − g) the specific force of the helmet origin, mm/s²; ω, ω̇ the absolute
 // angular velocity and acceleration of the helmet expressed in {H}, rad/s and rad/s²;
 // W s⁻². W may come from (M3) (rig encoders) or, for a marker-fitted pose R = R₀ₕ,
-// as Rᵀ R̈ (the same matrix for a rigid body; calib/refine.h).
+// as Rᵀ R̈ (the same matrix for a rigid body; refine/refine.h).
 //
 // Linear design rows (SPEC §4). (M1) and (M4) are linear in (S n, O) at a known input,
 // and (M1) is linear in (rᵢ, Oᵢ) at a known S n, so the linear calibrations regress the

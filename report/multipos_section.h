@@ -1,6 +1,6 @@
 #pragma once
 // The multi-position section of `shct report` (issue 11): a calibration written by
-// `shct calibrate-static` (calib/multipos_calibration.h) shown against the session's
+// `shct calibrate-static` (multipos/multipos_calibration.h) shown against the session's
 // `multipos` trial. report/report.cc uses it instead of the rig trials' residuals when
 // IsMultiposCalibration; report/web/report.js draws it (data key "multipos").
 //
@@ -53,7 +53,7 @@ bool IsMultiposCalibration(const Calibration& calibration);
 
 // A multi-position calibration calibrates the gyros only when its trial has three gyro
 // columns and enough moves between the holds: the session's helmet gyros that
-// `calibration` lacks are left out of `session` (calib/channel_selection.h) and named
+// `calibration` lacks are left out of `session` (health/channel_selection.h) and named
 // in the returned warning ("" when none), so that CheckSameHelmet holds.
 StatusOr<std::string> LeaveOutUncalibratedGyros(const Calibration& calibration,
                                                 const std::string& calibration_path,

@@ -1,0 +1,156 @@
+// Merging clusters A and G; see cluster/cluster.h.
+#include "cluster/cluster.h"
+
+#include <algorithm>
+#include <utility>
+
+#include "core/version.h"
+#include "health/channel_health.h"
+#include "health/channel_selection.h"
+#include "io/atomic_file.h"
+#include "records/calibration_json.h"
+#include "records/calibration_mat.h"
+
+namespace shct {
+namespace {
+
+// Entries of `offsets` whose channel is one of `is_kept`.
+template <typename Pred>
+std::vector<std::pair<std::string, ChannelOffset>> Keep(const SessionOffsets& offsets,
+                                                        Pred is_kept) {
+  std::vector<std::pair<std::string, ChannelOffset>> kept;
+  for (const auto& entry : offsets.channels) {
+    if (is_kept(entry.first)) kept.push_back(entry);
+  }
+  return kept;
+}
+
+}  // namespace
+
+StatusOr<Calibration> MergeClusters(const Calibration& accel, const Calibration& gyro) {
+  if (accel.accelerometers.empty()) {
+    return Status::Error(
+        "save-cluster: the accelerometer cluster (A) has no "
+        "accelerometers");
+  }
+  if (gyro.gyroscopes.empty()) {
+    return Status::Error("save-cluster: the gyro cluster (G) has no gyroscopes");
+  }
+  Calibration c;
+  c.gravity_mm_s2 = accel.gravity_mm_s2;
+  c.accelerometers = accel.accelerometers;
+  c.gyroscopes = gyro.gyroscopes;
+
+  const auto is_acc = [&](const std::string& ch) { return accel.FindAccelerometer(ch); };
+  const auto is_gyro = [&](const std::string& ch) { return gyro.FindGyroscope(ch); };
+  for (const SessionOffsets& s : accel.session_offsets) {
+    SessionOffsets merged;
+    merged.session = s.session;
+    merged.channels =
+        Keep(s, [&](const std::string& ch) { return is_acc(ch) != nullptr; });
+    for (const SessionOffsets& g : gyro.session_offsets) {
+      if (g.session != s.session) continue;
+      for (auto& entry :
+           Keep(g, [&](const std::string& ch) { return is_gyro(ch) != nullptr; })) {
+        merged.channels.push_back(std::move(entry));
+      }
+    }
+    if (!merged.channels.empty()) c.session_offsets.push_back(std::move(merged));
+  }
+  for (const SessionOffsets& g : gyro.session_offsets) {
+    const bool in_accel =
+        std::any_of(accel.session_offsets.begin(), accel.session_offsets.end(),
+                    [&](const SessionOffsets& s) { return s.session == g.session; });
+    if (in_accel) continue;
+    SessionOffsets merged;
+    merged.session = g.session;
+    merged.channels =
+        Keep(g, [&](const std::string& ch) { return is_gyro(ch) != nullptr; });
+    if (!merged.channels.empty()) c.session_offsets.push_back(std::move(merged));
+  }
+
+  if (!accel.covariance.is_null() || !gyro.covariance.is_null()) {
+    c.covariance = nlohmann::ordered_json::object();
+    if (!accel.covariance.is_null())
+      c.covariance["accelerometer_cluster"] = accel.covariance;
+    if (!gyro.covariance.is_null()) c.covariance["gyroscope_cluster"] = gyro.covariance;
+  }
+
+  nlohmann::ordered_json p;
+  p["method"] = "merge of clusters A (accelerometers) and G (gyroscopes), seed script V";
+  p["tool_version"] = SHCT_VERSION;
+  p["accelerometer_cluster"] = accel.provenance;
+  p["gyroscope_cluster"] = gyro.provenance;
+  nlohmann::ordered_json ignored = nlohmann::ordered_json::array();
+  for (const GyroscopeCalibration& g : accel.gyroscopes)
+    ignored.push_back(g.channel + " (in A)");
+  for (const AccelerometerCalibration& a : gyro.accelerometers) {
+    ignored.push_back(a.channel + " (in G)");
+  }
+  if (!ignored.empty()) p["ignored_channels"] = ignored;
+  // Channels the clusters were made without (health/channel_selection.h).
+  std::vector<std::string> excluded;
+  for (const Calibration* cluster : {&accel, &gyro}) {
+    for (const std::string& ch : ExcludedChannels(*cluster)) {
+      if (c.FindAccelerometer(ch) || c.FindGyroscope(ch)) continue;
+      if (std::find(excluded.begin(), excluded.end(), ch) == excluded.end())
+        excluded.push_back(ch);
+    }
+  }
+  if (!excluded.empty()) p[kExcludedChannelsKey] = excluded;
+  if (accel.gravity_mm_s2 != gyro.gravity_mm_s2) {
+    p["gyroscope_cluster_gravity_mm_s2"] = gyro.gravity_mm_s2;
+  }
+  c.provenance = std::move(p);
+  return c;
+}
+
+Status SaveClusterFiles(const std::string& accel_path,
+                        const std::string& gyro_path,
+                        const std::string& out_path,
+                        const std::string& mat_path,
+                        const std::vector<std::string>& exclude_channels,
+                        Warnings* warnings) {
+  StatusOr<Calibration> accel = ReadCalibrationJson(accel_path);
+  if (!accel.ok()) return accel.status();
+  StatusOr<Calibration> gyro = ReadCalibrationJson(gyro_path);
+  if (!gyro.ok()) return gyro.status();
+  StatusOr<Calibration> merged = MergeClusters(*accel, *gyro);
+  if (!merged.ok()) {
+    return Status::Error(merged.status().message() + " (" + accel_path + ", " +
+                         gyro_path + ")");
+  }
+  merged->provenance["accelerometer_cluster_file"] = accel_path;
+  merged->provenance["gyroscope_cluster_file"] = gyro_path;
+  SHCT_RETURN_IF_ERROR(
+      ExcludeChannels(exclude_channels, &*merged, accel_path + " + " + gyro_path));
+  // Health marks travel with their channels (header); say so.
+  if (warnings != nullptr) {
+    for (const auto& [channel, h] : merged->MarkedChannels()) {
+      const std::string& from =
+          merged->FindAccelerometer(channel) ? accel_path : gyro_path;
+      warnings->push_back({MarkedChannelLine(from, channel, h) +
+                           "; the mark is carried into " + out_path +
+                           (mat_path.empty() ? ""
+                                             : " (not into " + mat_path +
+                                                   ", which has no field for it)") +
+                           ", which kinematics refuses until the channel is excluded "
+                           "(--exclude_channels=" +
+                           channel + ")"});
+    }
+  }
+  // Both temporaries written, fsynced and closed before either is renamed: the JSON
+  // and the .mat are committed together or not at all.
+  StatusOr<std::string> text = FormatCalibrationJson(out_path, *merged);
+  if (!text.ok()) return text.status();
+  AtomicOutputFile json;
+  SHCT_RETURN_IF_ERROR(json.Open(out_path));
+  json.stream().write(text->data(), static_cast<std::streamsize>(text->size()));
+  if (mat_path.empty()) return json.Commit();
+  AtomicOutputFile mat;
+  SHCT_RETURN_IF_ERROR(mat.Open(mat_path));
+  SHCT_RETURN_IF_ERROR(PrepareCalibrationMat(&mat, *merged));
+  return CommitTogether({&json, &mat});
+}
+
+}  // namespace shct

@@ -1,0 +1,217 @@
+// `shct impact` orchestration; see impact_batch/impact_batch.h.
+#include "impact_batch/impact_batch.h"
+
+#include <glog/logging.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cstdio>
+#include <limits>
+#include <memory>
+#include <mutex>
+#include <thread>
+
+#include "health/channel_health.h"
+#include "io/atomic_file.h"
+#include "io/kinematics_csv.h"
+#include "io/trial_reader.h"
+#include "kinematics/kinematics.h"
+#include "kinematics/kinematics_ml.h"
+
+namespace shct {
+namespace {
+
+std::vector<std::string> ChannelsOf(const HelmetKinematics& k) {
+  std::vector<std::string> used = k.accelerometer_channels();
+  used.insert(used.end(), k.gyroscope_channels().begin(), k.gyroscope_channels().end());
+  return used;
+}
+
+// Dead or railed channels refuse the trial (as ComputeKinematicsFile does).
+Status RefuseBroken(const std::string& trial, const std::vector<ChannelFinding>& found) {
+  return RefuseBrokenChannels(trial, found, "no impact metrics");
+}
+
+std::string WithTrial(const std::string& trial, const std::string& message) {
+  return message.compare(0, trial.size(), trial) == 0 ? message : trial + ": " + message;
+}
+
+}  // namespace
+
+ImpactKinematicsSource KinematicsFileSource() {
+  return [](const std::string& trial, Warnings*) -> StatusOr<ImpactKinematics> {
+    KinematicsSeries sigma;
+    StatusOr<KinematicsSeries> k = ReadKinematicsCsv(
+        trial, std::numeric_limits<double>::infinity(), nullptr, &sigma);
+    if (!k.ok()) return k.status();
+    ImpactKinematics out;
+    out.series = std::move(*k);
+    if (!sigma.empty()) {
+      out.draw = MakeIndependentFrameDraw(out.series, std::move(sigma));
+      out.sigma_source = "per-frame sigma columns, independent between frames";
+    }
+    return out;
+  };
+}
+
+StatusOr<ImpactKinematicsSource> CalibratedTrialSource(
+    const Calibration& c,
+    const std::string& rest_path,
+    const Eigen::Vector3d& rest_gravity_in_helmet,
+    double max_time_jitter,
+    const RestCheckOptions& rest_check,
+    Warnings* warnings,
+    const CalibratedSourceOptions& source_options) {
+  TrialReadOptions options;
+  for (const AccelerometerCalibration& a : c.accelerometers)
+    options.required_columns.push_back(a.channel);
+  for (const GyroscopeCalibration& g : c.gyroscopes)
+    options.required_columns.push_back(g.channel);
+  options.wanted_columns = options.required_columns;
+  options.warn_ignored_columns = false;
+  options.max_time_jitter = max_time_jitter;
+  Warnings local;
+  Warnings* w = warnings != nullptr ? warnings : &local;
+  StatusOr<Trial> rest = ReadTrial(rest_path, options, w);
+  if (!rest.ok()) return rest.status();
+  SHCT_RETURN_IF_ERROR(CheckRestTrial(*rest, options.required_columns, rest_check));
+  StatusOr<HelmetKinematics> kin =
+      HelmetKinematics::Create(c, *rest, rest_gravity_in_helmet);
+  if (!kin.ok()) return kin.status();
+  const std::vector<std::string> used = ChannelsOf(*kin);
+  SHCT_RETURN_IF_ERROR(RefuseBroken(
+      rest_path, CheckTrialChannels(*rest, used, rest_path, /*moving=*/false)));
+  if (kin->ill_conditioned()) {
+    w->push_back(
+        {"impact: ill-conditioned sensor layout (kinematics/kinematics.h): noise is "
+         "strongly amplified in some direction"});
+  }
+  const bool seed_path = source_options.method == KinematicsMethod::kPinv &&
+                         !source_options.point_mm && !source_options.sigma;
+  if (!seed_path) {
+    // The estimator of kinematics/kinematics_ml.h (its pinv equals HelmetKinematics'
+    // to rounding), with its draws for the σ.
+    StatusOr<KinematicsPerturbation> p = KinematicsPerturbation::Create(
+        c, *rest, rest_gravity_in_helmet, source_options.method, source_options.point_mm);
+    if (!p.ok()) return p.status();
+    auto perturbation = std::make_shared<const KinematicsPerturbation>(std::move(*p));
+    const bool sigma = source_options.sigma;
+    const std::string method =
+        source_options.method == KinematicsMethod::kMl ? "ml" : "pinv";
+    return ImpactKinematicsSource(
+        [perturbation, options, used, sigma, method](
+            const std::string& trial,
+            Warnings* trial_warnings) -> StatusOr<ImpactKinematics> {
+          StatusOr<Trial> t = ReadTrial(trial, options, trial_warnings);
+          if (!t.ok()) return t.status();
+          SHCT_RETURN_IF_ERROR(
+              RefuseBroken(trial, CheckTrialChannels(*t, used, trial, /*moving=*/false)));
+          SHCT_RETURN_IF_ERROR(perturbation->CheckTrial(*t));
+          auto voltages = std::make_shared<const Trial>(std::move(*t));
+          ImpactKinematics out;
+          out.series = perturbation->Nominal(*voltages);
+          if (sigma) {
+            out.draw = [perturbation, voltages](std::mt19937_64& rng) {
+              return perturbation->Draw(*voltages, rng);
+            };
+            out.sigma_source =
+                "method " + method +
+                "; calibration covariance drawn once per trial (common to its frames) "
+                "and each channel's rest-trial noise per frame";
+          }
+          return out;
+        });
+  }
+  auto shared = std::make_shared<const HelmetKinematics>(std::move(*kin));
+  return ImpactKinematicsSource(
+      [shared, options, used](const std::string& trial,
+                              Warnings* trial_warnings) -> StatusOr<ImpactKinematics> {
+        StatusOr<Trial> t = ReadTrial(trial, options, trial_warnings);
+        if (!t.ok()) return t.status();
+        SHCT_RETURN_IF_ERROR(
+            RefuseBroken(trial, CheckTrialChannels(*t, used, trial, /*moving=*/false)));
+        const size_t n = shared->accelerometer_channels().size();
+        const size_t ng = shared->gyroscope_channels().size();
+        std::vector<const double*> acc_col(n), gyro_col(ng);
+        for (size_t i = 0; i < n; ++i)
+          acc_col[i] = t->Column(shared->accelerometer_channels()[i]).data();
+        for (size_t j = 0; j < ng; ++j)
+          gyro_col[j] = t->Column(shared->gyroscope_channels()[j]).data();
+        const std::vector<double>& time = t->Column("t");
+        std::vector<double> acc(n), gyro(ng);
+        ImpactKinematics out;
+        out.series.reserve(t->frames());
+        for (size_t f = 0; f < t->frames(); ++f) {
+          for (size_t i = 0; i < n; ++i) acc[i] = acc_col[i][f];
+          for (size_t j = 0; j < ng; ++j) gyro[j] = gyro_col[j][f];
+          out.series.push_back(shared->Apply(time[f], acc.data(), gyro.data()));
+        }
+        return out;
+      });
+}
+
+StatusOr<std::vector<ImpactTrialResult>> RunImpactBatch(
+    const std::vector<std::string>& trials,
+    const ImpactKinematicsSource& source,
+    const ImpactBatchOptions& options) {
+  SHCT_RETURN_IF_ERROR(options.impact.Check());
+  if (trials.empty()) return Status::Error("no trials");
+  const size_t count = trials.size();
+  std::vector<ImpactTrialResult> results(count);
+  std::vector<Status> errors(count);
+  std::atomic<size_t> next{0};
+  std::atomic<bool> failed{false};
+
+  const auto process = [&](size_t k) -> Status {
+    ImpactTrialResult& r = results[k];
+    r.trial = trials[k];
+    StatusOr<ImpactKinematics> kin = source(trials[k], &r.warnings);
+    if (!kin.ok()) return kin.status();
+    StatusOr<KinematicsSeries> filtered =
+        FilterImpactKinematics(kin->series, options.impact, &r.warnings);
+    if (!filtered.ok()) return filtered.status();
+    r.metrics = ComputeMetricsOfFiltered(*filtered, options.impact);
+    if (options.keep_curves) r.curves = CurvesOf(*filtered);
+    if (kin->draw && options.monte_carlo.draws > 0) {  // --sigma_draws=0: no σ
+      StatusOr<std::vector<double>> sigma =
+          MonteCarloImpactSigma(kin->draw, options.impact, options.monte_carlo,
+                                options.keep_curves ? &r.curves_sigma : nullptr);
+      if (!sigma.ok()) return sigma.status();
+      r.sigma = std::move(*sigma);
+      r.sigma_source = kin->sigma_source;
+      r.sigma_draws = options.monte_carlo.draws;
+    }
+    return Status::Ok();
+  };
+  const auto worker = [&] {
+    for (;;) {
+      const size_t k = next.fetch_add(1);
+      if (k >= count || failed.load()) return;
+      errors[k] = process(k);
+      // Every warning names its trial (the readers' already do).
+      for (Warning& w : results[k].warnings) w.message = WithTrial(trials[k], w.message);
+      if (!errors[k].ok()) failed.store(true);
+    }
+  };
+  size_t threads = options.threads > 0
+                       ? static_cast<size_t>(options.threads)
+                       : std::max(1u, std::thread::hardware_concurrency());
+  threads = std::min(threads, count);
+  std::vector<std::thread> pool;
+  for (size_t i = 1; i < threads; ++i) pool.emplace_back(worker);
+  worker();
+  for (std::thread& t : pool) t.join();
+  // Trials are taken in input order, so every trial before a failing one was taken
+  // and finished: the first error in input order is the same whatever the scheduling.
+  for (size_t k = 0; k < count; ++k) {
+    if (!errors[k].ok()) return Status::Error(WithTrial(trials[k], errors[k].message()));
+  }
+  return results;
+}
+
+Status WriteImpactCsv(const std::string& path,
+                      const std::vector<ImpactTrialResult>& results) {
+  return WriteFileAtomically(path, FormatImpactCsv(results));
+}
+
+}  // namespace shct

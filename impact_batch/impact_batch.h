@@ -1,0 +1,105 @@
+#pragma once
+// `shct impact` (issue 12): the impact criteria of impact/impact_metrics.h for a batch
+// of trials, each with its 1-σ where one is available, in one CSV row per trial.
+//
+// Where a trial's kinematics come from is a source (ImpactKinematicsSource), so that
+// other estimators and uncertainty models plug in without touching the batch:
+//   KinematicsFileSource      a kinematics CSV (SPEC §5.5) as written by `kinematics`;
+//                             σ from its per-frame sigma_* columns when present
+//                             (io/kinematics_csv.h), drawn INDEPENDENTLY per frame and
+//                             component (MakeIndependentFrameDraw) — which leaves out
+//                             any error common to the frames (the calibration's);
+//                             without those columns: no σ.
+//   CalibratedTrialSource     the voltages of a trial through HelmetKinematics
+//                             (kinematics/kinematics.h: the seed's pseudo-inverse) or the
+//                             ML estimator (kinematics_ml.h), in memory, offsets
+//                             from one rest trial read once; with
+//                             CalibratedSourceOptions::sigma a draw over the
+//                             calibration covariance (common to the trial's frames)
+//                             and the channels' noise (per frame).
+// A source returns the unfiltered series and optionally a draw (one perturbed
+// realisation per call) and a one-line description of what the σ covers.
+//
+// Batch. Trials are independent: RunImpactBatch runs them on a pool of threads
+// (ImpactBatchOptions::threads, 0 = std::thread::hardware_concurrency()), each worker
+// taking the next trial; results are stored by trial index, so the output order is the
+// input order whatever the scheduling, and so are the σ (each trial's Monte Carlo has
+// its own fixed seed). An error stops the batch; the one reported is that of the first
+// failing trial in input order, its message naming the trial ("T2.csv: ...").
+//
+// Output (WriteImpactCsv, atomic): the CSV of impact/impact_results.h FormatImpactCsv.
+
+#include <Eigen/Core>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/calibration.h"
+#include "core/kinematics.h"
+#include "core/status.h"
+#include "core/trial.h"
+#include "health/rest_check.h"
+#include "impact/impact_metrics.h"
+#include "impact/impact_results.h"
+#include "kinematics/kinematics.h"
+
+namespace shct {
+
+struct ImpactKinematics {
+  KinematicsSeries series;   // unfiltered, SPEC §5.5 units
+  KinematicsDraw draw;       // empty: no σ
+  std::string sigma_source;  // what the draw's σ covers (one line); empty with no draw
+};
+
+// (trial path, warnings) → its kinematics. Called from several threads at once: must
+// be safe to call concurrently (the sources below are). Messages name the trial.
+using ImpactKinematicsSource =
+    std::function<StatusOr<ImpactKinematics>(const std::string& trial, Warnings*)>;
+
+ImpactKinematicsSource KinematicsFileSource();
+
+// Reads and checks `rest_path` (CheckRestTrial with `rest_check`, broken channels) and
+// builds HelmetKinematics once; errors are those of ComputeKinematicsFile
+// (kinematics/kinematics.h). The source then reads each trial whole (any format), refuses
+// dead or railed channels (naming the trial and --exclude_channels) and applies the
+// kinematics per frame. `warnings` gets the rest trial's reader warnings.
+// How CalibratedTrialSource estimates (kinematics/kinematics_ml.h): the estimator, the
+// point of {H} whose a_p − g is reported, and whether each trial gets a draw for the
+// σ: one realisation = the calibration's parameters drawn ONCE from their covariance
+// (the same error in every frame of the trial, as it is in reality) plus white noise
+// of each channel's rest-trial σ in every frame (KinematicsPerturbation::Draw).
+struct CalibratedSourceOptions {
+  KinematicsMethod method = KinematicsMethod::kPinv;
+  std::optional<Eigen::Vector3d> point_mm;
+  bool sigma = false;
+};
+StatusOr<ImpactKinematicsSource> CalibratedTrialSource(
+    const Calibration& c,
+    const std::string& rest_path,
+    const Eigen::Vector3d& rest_gravity_in_helmet,
+    double max_time_jitter,
+    const RestCheckOptions& rest_check,
+    Warnings* warnings,
+    const CalibratedSourceOptions& source_options = CalibratedSourceOptions());
+
+struct ImpactBatchOptions {
+  ImpactOptions impact;
+  MonteCarloOptions monte_carlo;
+  int threads = 0;           // 0 = hardware_concurrency (at least 1)
+  bool keep_curves = false;  // fill ImpactTrialResult::curves (for plots)
+};
+
+// Every trial through `source`, then ComputeImpactMetrics and (with a draw)
+// MonteCarloImpactSigma. Errors: ImpactOptions::Check, no trials, the first failing
+// trial's (prefixed with its path unless the message already starts with it).
+StatusOr<std::vector<ImpactTrialResult>> RunImpactBatch(
+    const std::vector<std::string>& trials,
+    const ImpactKinematicsSource& source,
+    const ImpactBatchOptions& options);
+
+// The CSV of FormatImpactCsv written atomically (nothing at `path` on error).
+Status WriteImpactCsv(const std::string& path,
+                      const std::vector<ImpactTrialResult>& results);
+
+}  // namespace shct

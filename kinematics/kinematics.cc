@@ -1,0 +1,574 @@
+// Head kinematics from the calibrated helmet; see kinematics/kinematics.h.
+#include "kinematics/kinematics.h"
+
+#include <glog/logging.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <sstream>
+
+#include "estimators/linear_least_squares.h"
+#include "health/channel_health.h"
+#include "health/channel_selection.h"
+#include "io/kinematics_csv.h"
+#include "io/trial_csv.h"
+#include "io/trial_reader.h"
+#include "io/trial_source.h"
+#include "kinematics/kinematics_ml.h"
+#include "models/geometry.h"
+#include "models/sensor_model.h"
+
+namespace shct {
+namespace {
+
+std::string Num(double v) {
+  std::ostringstream s;
+  s.precision(4);
+  s << v;
+  return s.str();
+}
+
+// Every channel of the calibration, accelerometers first.
+std::vector<std::string> CalibrationChannels(const Calibration& c) {
+  std::vector<std::string> names;
+  for (const AccelerometerCalibration& a : c.accelerometers) names.push_back(a.channel);
+  for (const GyroscopeCalibration& g : c.gyroscopes) names.push_back(g.channel);
+  return names;
+}
+
+// Column indices of `channels` in `names` (all present: required columns).
+std::vector<int> Indices(const std::vector<std::string>& names,
+                         const std::vector<std::string>& channels) {
+  std::vector<int> index;
+  index.reserve(channels.size());
+  for (const std::string& ch : channels) {
+    index.push_back(
+        static_cast<int>(std::find(names.begin(), names.end(), ch) - names.begin()));
+  }
+  return index;
+}
+
+// Broken channels in the rest and test trials (health/channel_health.h): dead or
+// railed channels refuse the kinematics, naming the trial and the channels.
+Status RefuseBrokenTrialChannels(const std::string& trial,
+                                 const std::vector<ChannelFinding>& findings) {
+  return RefuseBrokenChannels(trial, findings, "no kinematics written");
+}
+
+}  // namespace
+
+namespace {
+
+// P = M⁺ S⁻¹ and G = (S_g N_gᵀ)⁺ of a calibration, with their conditioning: the part of
+// HelmetKinematics that depends on the calibration alone (PredictExclusionNoiseGrowth
+// also builds it for the full calibration, whose excluded columns the rest may lack).
+struct Projection {
+  std::vector<std::string> acc_channels, gyro_channels;
+  Eigen::Matrix<double, kKinematicsUnknowns, Eigen::Dynamic> p;
+  Eigen::Matrix<double, 3, Eigen::Dynamic> g;
+  double acc_condition = 0.0, gyro_condition = 0.0;
+  bool ill_conditioned = false;
+};
+
+StatusOr<Projection> BuildProjection(const Calibration& c) {
+  const int n = static_cast<int>(c.accelerometers.size());
+  const int ng = static_cast<int>(c.gyroscopes.size());
+  if (n == 0) {
+    return Status::Error("kinematics: the calibration has no accelerometers");
+  }
+  if (n < kKinematicsUnknowns) {
+    return Status::Error(
+        "kinematics: the calibration has " + std::to_string(n) +
+        " accelerometers; at least 12 well-spread channels are needed (rank of "
+        "M = [K Nᵀ] must be 12: 9 entries of W and 3 of a₀ − g, SPEC §4)");
+  }
+  if (ng == 0) {
+    return Status::Error(
+        "kinematics: the calibration has no gyroscopes (ω needs 3 non-coplanar gyro "
+        "axes)");
+  }
+
+  Projection k;
+  // ---- M = [K Nᵀ] (eq. 21–24), P = M⁺ S⁻¹ (eq. 25).
+  Eigen::MatrixXd M(n, kKinematicsUnknowns);
+  for (int i = 0; i < n; ++i) {
+    const AccelerometerCalibration& a = c.accelerometers[i];
+    if (!(a.sensitivity > 0.0) || !std::isfinite(a.sensitivity)) {
+      return Status::Error("kinematics: " + a.channel + " has sensitivity " +
+                           Num(a.sensitivity) + " V/(mm/s²); expected > 0");
+    }
+    const Eigen::Vector3d axis = a.axis.normalized();
+    const Eigen::Matrix3d kmat = axis * a.position_mm.transpose();  // k = n rᵀ (eq. 21)
+    for (int l = 0; l < 3; ++l) {
+      for (int m = 0; m < 3; ++m) M(i, 3 * l + m) = kmat(l, m);  // row-major k*
+    }
+    M.block<1, 3>(i, 9) = axis.transpose();
+    k.acc_channels.push_back(a.channel);
+  }
+  static const std::vector<std::string> kUnknowns = {
+      "W11", "W12", "W13", "W21",      "W22",      "W23",
+      "W31", "W32", "W33", "(a0-g)_x", "(a0-g)_y", "(a0-g)_z"};
+  StatusOr<LinearLeastSquares> m_ls = LinearLeastSquares::Factor(M, kUnknowns);
+  if (!m_ls.ok()) {
+    return Status::Error(
+        "kinematics: the accelerometer positions and axes do not determine ω̇ and "
+        "a₀ − g (M = [K Nᵀ] of SPEC §4 needs rank 12; the channels must not lie on one "
+        "line or share too few directions): " +
+        m_ls.status().message());
+  }
+  k.acc_condition = m_ls->condition_number();
+  k.p = m_ls->PseudoInverse();
+  for (int i = 0; i < n; ++i) k.p.col(i) /= c.accelerometers[i].sensitivity;
+
+  // ---- Gyros: G = (S_g N_gᵀ)⁺ (eq. 28).
+  Eigen::MatrixXd SN(ng, 3);
+  for (int j = 0; j < ng; ++j) {
+    const GyroscopeCalibration& g = c.gyroscopes[j];
+    if (!(g.sensitivity > 0.0) || !std::isfinite(g.sensitivity)) {
+      return Status::Error("kinematics: " + g.channel + " has sensitivity " +
+                           Num(g.sensitivity) + " V/(rad/s); expected > 0");
+    }
+    SN.row(j) = g.sensitivity * g.axis.normalized().transpose();
+    k.gyro_channels.push_back(g.channel);
+  }
+  StatusOr<LinearLeastSquares> g_ls =
+      LinearLeastSquares::Factor(SN, {"w_x", "w_y", "w_z"});
+  if (!g_ls.ok()) {
+    return Status::Error(
+        "kinematics: the gyroscope axes do not determine ω (S Nᵀ of "
+        "the gyros needs rank 3): " +
+        g_ls.status().message());
+  }
+  k.gyro_condition = g_ls->condition_number();
+  k.g = g_ls->PseudoInverse();
+  k.ill_conditioned = m_ls->ill_conditioned() || g_ls->ill_conditioned();
+  return k;
+}
+
+}  // namespace
+
+StatusOr<HelmetKinematics> HelmetKinematics::Create(
+    const Calibration& c,
+    const Trial& rest,
+    const Eigen::Vector3d& gravity_direction_in_helmet) {
+  const std::string rest_name = rest.path.empty() ? "rest trial" : rest.path;
+  // ---- Broken channels (health/channel_health.h): a channel a calibration command
+  // marked unusable is never used; this sees the channels actually used (after any
+  // exclusion removed some from `c`).
+  SHCT_RETURN_IF_ERROR(RefuseMarkedChannels(c));
+  const int n = static_cast<int>(c.accelerometers.size());
+  const int ng = static_cast<int>(c.gyroscopes.size());
+  StatusOr<Projection> projection = BuildProjection(c);
+  if (!projection.ok()) return projection.status();
+  if (!gravity_direction_in_helmet.allFinite() ||
+      std::abs(gravity_direction_in_helmet.norm() - 1.0) > kGravityDirectionTolerance) {
+    return Status::Error(rest_name +
+                         ": the direction of gravity in {H} must be a unit "
+                         "vector, got norm " +
+                         Num(gravity_direction_in_helmet.norm()));
+  }
+  const Eigen::Vector3d minus_g =
+      -c.gravity_mm_s2 * gravity_direction_in_helmet.normalized();  // −g in {H}, mm/s²
+
+  HelmetKinematics k;
+  k.acc_channels_ = std::move(projection->acc_channels);
+  k.gyro_channels_ = std::move(projection->gyro_channels);
+  k.p_ = std::move(projection->p);
+  k.g_ = std::move(projection->g);
+  k.acc_condition_ = projection->acc_condition;
+  k.gyro_condition_ = projection->gyro_condition;
+  k.ill_conditioned_ = projection->ill_conditioned;
+
+  // ---- Offsets from the rest trial (eq. 27, 29).
+  if (rest.frames() == 0)
+    return Status::Error(rest_name + ": the rest trial has no frames");
+  k.acc_offsets_.resize(n);
+  k.gyro_offsets_.resize(ng);
+  const auto mean_of = [&](const std::string& channel, double* mean) -> Status {
+    if (!rest.Has(channel)) {
+      return Status::Error(
+          rest_name + ": no column '" + channel +
+          "' (the rest trial must hold every channel of the calibration)");
+    }
+    const std::vector<double>& v = rest.Column(channel);
+    double sum = 0.0;
+    for (double x : v) sum += x;
+    *mean = sum / static_cast<double>(v.size());
+    if (!std::isfinite(*mean)) {
+      return Status::Error(rest_name + ": column '" + channel + "' is not finite");
+    }
+    return Status::Ok();
+  };
+  for (int i = 0; i < n; ++i) {
+    const AccelerometerCalibration& a = c.accelerometers[i];
+    double mean = 0.0;
+    SHCT_RETURN_IF_ERROR(mean_of(a.channel, &mean));
+    // (M1) solved for O at rest (a₀ = 0, W = 0): O = V − S nᵀ(−g).
+    k.acc_offsets_[i] =
+        mean - SingleAxisVoltage(a.sensitivity, a.axis.normalized(), 0.0, minus_g);
+  }
+  for (int j = 0; j < ng; ++j) {
+    double mean = 0.0;
+    SHCT_RETURN_IF_ERROR(mean_of(c.gyroscopes[j].channel, &mean));
+    k.gyro_offsets_[j] = mean;
+  }
+  k.p_offsets_ = k.p_ * k.acc_offsets_;
+  k.g_offsets_ = k.g_ * k.gyro_offsets_;
+  return k;
+}
+
+KinematicsSample HelmetKinematics::ApplyWithW(double t,
+                                              const double* acc_v,
+                                              const double* gyro_v,
+                                              Eigen::Matrix3d* W) const {
+  const Eigen::Map<const Eigen::VectorXd> v(acc_v, acc_offsets_.size());
+  const Eigen::Map<const Eigen::VectorXd> vg(gyro_v, gyro_offsets_.size());
+  // P (V − O) as P V − (P O): no per-frame temporary of dynamic size (no allocation).
+  // The cancellation costs ~1e-16·|V|/|V − O| relative, < 1e-12 even at rest.
+  const Eigen::Matrix<double, kKinematicsUnknowns, 1> x = p_ * v - p_offsets_;
+  KinematicsSample s;
+  s.t = t;
+  // axial(W) = ½ (W₃₂ − W₂₃, W₁₃ − W₃₁, W₂₁ − W₁₂) with W_lm = x[3(l−1) + (m−1)].
+  s.wdot = 0.5 * Eigen::Vector3d(x[7] - x[5], x[2] - x[6], x[3] - x[1]);
+  s.a = x.segment<3>(9);
+  s.w = g_ * vg - g_offsets_;
+  if (W != nullptr) {
+    for (int l = 0; l < 3; ++l) {
+      for (int m = 0; m < 3; ++m) (*W)(l, m) = x[3 * l + m];
+    }
+  }
+  return s;
+}
+
+KinematicsSample HelmetKinematics::Apply(double t,
+                                         const double* acc_v,
+                                         const double* gyro_v) const {
+  return ApplyWithW(t, acc_v, gyro_v, nullptr);
+}
+
+Status ComputeKinematicsFile(const Calibration& c,
+                             const std::string& rest_path,
+                             const Eigen::Vector3d& rest_gravity_in_helmet,
+                             const std::string& trial_path,
+                             const std::string& out_path,
+                             Warnings* warnings,
+                             ProgressMeter* progress,
+                             double max_time_jitter,
+                             const RestCheckOptions& rest_check,
+                             const KinematicsFileOptions& output) {
+  Warnings local;
+  Warnings* w = warnings != nullptr ? warnings : &local;
+  TrialReadOptions options;
+  options.required_columns = CalibrationChannels(c);
+  options.wanted_columns = options.required_columns;
+  options.warn_ignored_columns = false;
+  options.max_time_jitter = max_time_jitter;
+  options.progress = progress;
+
+  StatusOr<Trial> rest = ReadTrial(rest_path, options, w);
+  if (!rest.ok()) return rest.status();
+  // Still and long enough for the offsets (health/rest_check.h).
+  SHCT_RETURN_IF_ERROR(CheckRestTrial(*rest, options.required_columns, rest_check));
+  StatusOr<HelmetKinematics> kin =
+      HelmetKinematics::Create(c, *rest, rest_gravity_in_helmet);
+  if (!kin.ok()) return kin.status();
+  // ---- Broken channels: the rest trial (read whole), then the test trial (streamed,
+  // below: `watch`, which also counts the channels at a rail per frame).
+  std::vector<std::string> used = kin->accelerometer_channels();
+  used.insert(used.end(), kin->gyroscope_channels().begin(),
+              kin->gyroscope_channels().end());
+  SHCT_RETURN_IF_ERROR(RefuseBrokenTrialChannels(
+      rest_path, CheckTrialChannels(*rest, used, rest_path, /*moving=*/false)));
+  TrialChannelCheck watch(used);
+  if (kin->ill_conditioned()) {
+    w->push_back({"kinematics: ill-conditioned sensor layout (condition number of M " +
+                  Num(kin->accelerometer_condition_number()) + ", of the gyros " +
+                  Num(kin->gyroscope_condition_number()) +
+                  "): noise is strongly amplified in some direction"});
+  }
+
+  // Beyond the seed's output (KinematicsFileOptions): the estimator of the method, σ,
+  // the point. The default keeps the seed's path exactly.
+  std::optional<KinematicsEstimator> estimator;
+  if (output.method != KinematicsMethod::kPinv || output.sigma || output.point_mm) {
+    KinematicsEstimatorOptions eo;
+    eo.method = output.method;
+    StatusOr<KinematicsEstimator> e =
+        KinematicsEstimator::Create(c, *rest, rest_gravity_in_helmet, eo);
+    if (!e.ok()) return e.status();
+    estimator.emplace(std::move(*e));
+    const std::vector<std::string>& missing = estimator->uncertainty().missing;
+    if (output.sigma && !missing.empty()) {
+      const bool all = missing.size() == c.accelerometers.size() + c.gyroscopes.size();
+      w->push_back({"kinematics: " +
+                    (all ? std::string("the calibration has no covariance or std")
+                         : JoinChannels(missing) + ": no covariance or std in the "
+                                                   "calibration") +
+                    "; the calibration part of the σ columns is 0 " +
+                    (all ? "" : "for them ") +
+                    "(the sensor noise and the rest offsets' error remain)"});
+    }
+    if (output.sigma && estimator->uncertainty().joint_ignored) {
+      w->push_back(
+          {"kinematics: the calibration's joint covariance (rig parameters) "
+           "is not used: the σ columns take the channels as uncorrelated"});
+    }
+    if (output.sigma && estimator->noise().assumed) {
+      w->push_back(
+          {"kinematics: the rest trial shows no noise on some kind of channel; "
+           "a common 1 mV is assumed for it in the σ columns"});
+    }
+  }
+  KinematicsWorkspace workspace;
+  KinematicsLinearisation lin;
+  KinematicsVector sigma = KinematicsVector::Zero();
+
+  const size_t n = kin->accelerometer_channels().size();
+  const size_t ng = kin->gyroscope_channels().size();
+  std::vector<double> acc(n), gyro(ng);
+  KinematicsCsvWriter writer;
+  SHCT_RETURN_IF_ERROR(writer.Open(out_path, KinematicsNumberFormat::kFixed,
+                                   /*saturated_column=*/true, output.sigma));
+  size_t done = 0;  // frames written
+  // Frames [begin, end) of a chunk (or of a whole trial) → rows.
+  const auto process = [&](const Trial& chunk, size_t begin, size_t end) {
+    const std::vector<int> acc_index =
+        Indices(chunk.names, kin->accelerometer_channels());
+    const std::vector<int> gyro_index = Indices(chunk.names, kin->gyroscope_channels());
+    const std::vector<double>& t = chunk.Column("t");
+    std::vector<const double*> acc_col(n), gyro_col(ng);
+    for (size_t i = 0; i < n; ++i) acc_col[i] = chunk.columns[acc_index[i]].data();
+    for (size_t j = 0; j < ng; ++j) gyro_col[j] = chunk.columns[gyro_index[j]].data();
+    for (size_t f = begin; f < end; ++f) {
+      for (size_t i = 0; i < n; ++i) acc[i] = acc_col[i][f];
+      for (size_t j = 0; j < ng; ++j) gyro[j] = gyro_col[j][f];
+      const int saturated = watch.Add(0, acc.data(), n) + watch.Add(n, gyro.data(), ng);
+      if (!estimator) {
+        writer.Append(kin->Apply(t[f], acc.data(), gyro.data()), saturated);
+        continue;
+      }
+      KinematicsSample s = estimator->Apply(t[f], acc.data(), gyro.data(), &workspace,
+                                            output.sigma ? &lin : nullptr);
+      if (output.sigma) sigma = estimator->Sigma(s, lin, output.point_mm);
+      if (output.point_mm) s = MoveToPoint(s, *output.point_mm);
+      writer.Append(s, saturated, output.sigma ? sigma.data() : nullptr);
+    }
+    done += end - begin;
+  };
+
+  // Any trial format (io/trial_source.h): CSV and C3D stream in chunks, .mat is held.
+  StatusOr<std::unique_ptr<TrialSource>> source = OpenTrialSource(trial_path, options);
+  if (!source.ok()) return source.status();
+  if (progress != nullptr)
+    progress->Start("kinematics", (*source)->EstimatedFrames(), "frames");
+  Trial chunk;
+  for (;;) {
+    StatusOr<size_t> frames = (*source)->Next(kKinematicsChunkFrames, &chunk);
+    if (!frames.ok()) return frames.status();
+    if (*frames == 0) break;
+    process(chunk, 0, *frames);
+    if (progress != nullptr) {
+      progress->SetTotal((*source)->EstimatedFrames());
+      progress->Update(done);
+    }
+  }
+  for (Warning& warning : (*source)->TakeWarnings()) w->push_back(std::move(warning));
+  if (progress != nullptr) {
+    progress->SetTotal(done);  // the estimate becomes the count
+    progress->Finish();
+  }
+  // Broken channels over the whole test trial: refused before anything is committed
+  // (the writer's temporary file is removed).
+  SHCT_RETURN_IF_ERROR(RefuseBrokenTrialChannels(
+      trial_path, watch.Findings(trial_path, /*moving=*/false)));
+  return writer.Commit();
+}
+
+// ---- Channels left out (issue 9); see the header. ----
+namespace {
+
+// A (3×12): ω̇ = axial(W) = ½ (w*₇ − w*₅, w*₂ − w*₆, w*₃ − w*₁) (0-based, eq. 26).
+Eigen::Matrix<double, 3, kKinematicsUnknowns> AxialOfW() {
+  Eigen::Matrix<double, 3, kKinematicsUnknowns> a =
+      Eigen::Matrix<double, 3, kKinematicsUnknowns>::Zero();
+  a(0, 7) = 0.5;
+  a(0, 5) = -0.5;
+  a(1, 2) = 0.5;
+  a(1, 6) = -0.5;
+  a(2, 3) = 0.5;
+  a(2, 1) = -0.5;
+  return a;
+}
+
+// sqrt(diag(X diag(σ²) Xᵀ)) = the row norms of X diag(σ).
+template <typename Matrix>
+Eigen::Vector3d RowNoise(const Matrix& x, const Eigen::VectorXd& sigma) {
+  return (x * sigma.asDiagonal()).rowwise().norm();
+}
+
+KinematicsNoise NoiseOf(
+    const Eigen::Matrix<double, kKinematicsUnknowns, Eigen::Dynamic>& p,
+    const Eigen::Matrix<double, 3, Eigen::Dynamic>& g,
+    const Eigen::VectorXd& acc_sigma_v,
+    const Eigen::VectorXd& gyro_sigma_v) {
+  KinematicsNoise out;
+  out.wdot_rad_s2 = RowNoise(AxialOfW() * p, acc_sigma_v);
+  out.a_mm_s2 = RowNoise(p.bottomRows<3>(), acc_sigma_v);
+  out.w_rad_s = RowNoise(g, gyro_sigma_v);
+  return out;
+}
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const size_t m = v.size() / 2;
+  return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
+}
+
+// The noise-free fallback of the header: a common σ, V.
+constexpr double kAssumedSigmaV = 1e-3;
+
+// Σ of `channels` (V): the measured σ_n of the remaining ones, the median of those for
+// the excluded ones and for remaining ones without noise.
+Eigen::VectorXd SigmaOf(const std::vector<std::string>& channels,
+                        const std::vector<RestChannelStats>& measured,
+                        bool* assumed) {
+  std::vector<double> positive;
+  for (const RestChannelStats& s : measured)
+    if (s.noise_v > 0.0) positive.push_back(s.noise_v);
+  double fill = Median(positive);
+  if (!(fill > 0.0)) {
+    fill = kAssumedSigmaV;
+    *assumed = true;
+  }
+  Eigen::VectorXd sigma(channels.size());
+  for (size_t i = 0; i < channels.size(); ++i) {
+    sigma[i] = fill;
+    for (const RestChannelStats& s : measured)
+      if (s.channel == channels[i] && s.noise_v > 0.0) sigma[i] = s.noise_v;
+  }
+  return sigma;
+}
+
+std::string Sig3(double x) {
+  if (!std::isfinite(x) || x == 0.0) return x == 0.0 ? "0" : Num(x);
+  const int decimals =
+      std::max(0, 2 - static_cast<int>(std::floor(std::log10(std::abs(x)))));
+  char b[64];
+  std::snprintf(b, sizeof b, "%.*f", decimals, x);
+  return b;
+}
+
+}  // namespace
+
+KinematicsNoise PredictKinematicsNoise(const HelmetKinematics& k,
+                                       const Eigen::VectorXd& acc_sigma_v,
+                                       const Eigen::VectorXd& gyro_sigma_v) {
+  CHECK_EQ(acc_sigma_v.size(),
+           static_cast<Eigen::Index>(k.accelerometer_channels().size()));
+  CHECK_EQ(gyro_sigma_v.size(), static_cast<Eigen::Index>(k.gyroscope_channels().size()));
+  return NoiseOf(k.P(), k.G(), acc_sigma_v, gyro_sigma_v);
+}
+
+StatusOr<ExclusionNoiseGrowth> PredictExclusionNoiseGrowth(
+    const Calibration& full,
+    const std::vector<std::string>& excluded,
+    const Trial& rest) {
+  ExclusionNoiseGrowth out;
+  Calibration reduced = full;
+  for (const std::string& ch : excluded)
+    if (full.FindAccelerometer(ch) || full.FindGyroscope(ch)) out.excluded.push_back(ch);
+  SHCT_RETURN_IF_ERROR(ExcludeChannels(out.excluded, &reduced, "calibration"));
+  out.all_accelerometers = full.accelerometers.size();
+  out.all_gyroscopes = full.gyroscopes.size();
+  out.accelerometers = reduced.accelerometers.size();
+  out.gyroscopes = reduced.gyroscopes.size();
+
+  StatusOr<Projection> all = BuildProjection(full);
+  if (!all.ok()) return all.status();
+  StatusOr<Projection> remaining = BuildProjection(reduced);
+  if (!remaining.ok()) {
+    std::string why = remaining.status().message();
+    const std::string prefix = "kinematics: ";
+    if (why.rfind(prefix, 0) == 0) why = why.substr(prefix.size());
+    return Status::Error(prefix + "without " + JoinChannels(out.excluded) + ", " +
+                         std::to_string(out.accelerometers) + " of " +
+                         std::to_string(out.all_accelerometers) + " accelerometers and " +
+                         std::to_string(out.gyroscopes) + " of " +
+                         std::to_string(out.all_gyroscopes) +
+                         " gyroscopes remain, too few for the kinematics: " + why);
+  }
+
+  std::vector<std::string> kept = remaining->acc_channels;
+  StatusOr<std::vector<RestChannelStats>> acc_stats = MeasureRestTrial(rest, kept);
+  if (!acc_stats.ok()) return acc_stats.status();
+  StatusOr<std::vector<RestChannelStats>> gyro_stats =
+      MeasureRestTrial(rest, remaining->gyro_channels);
+  if (!gyro_stats.ok()) return gyro_stats.status();
+  const Eigen::VectorXd sa_all =
+      SigmaOf(all->acc_channels, *acc_stats, &out.assumed_sigma);
+  const Eigen::VectorXd sg_all =
+      SigmaOf(all->gyro_channels, *gyro_stats, &out.assumed_sigma);
+  const Eigen::VectorXd sa =
+      SigmaOf(remaining->acc_channels, *acc_stats, &out.assumed_sigma);
+  const Eigen::VectorXd sg =
+      SigmaOf(remaining->gyro_channels, *gyro_stats, &out.assumed_sigma);
+  out.all = NoiseOf(all->p, all->g, sa_all, sg_all);
+  out.remaining = NoiseOf(remaining->p, remaining->g, sa, sg);
+  return out;
+}
+
+StatusOr<ExclusionNoiseGrowth> PredictExclusionNoiseGrowthFile(
+    const Calibration& full,
+    const std::vector<std::string>& excluded,
+    const std::string& rest_path,
+    const RestCheckOptions& rest_check,
+    Warnings* warnings,
+    double max_time_jitter) {
+  TrialReadOptions options;
+  options.max_time_jitter = max_time_jitter;
+  for (const std::string& ch : CalibrationChannels(full)) {
+    options.wanted_columns.push_back(ch);
+    if (std::find(excluded.begin(), excluded.end(), ch) == excluded.end())
+      options.required_columns.push_back(ch);
+  }
+  options.warn_ignored_columns = false;
+  StatusOr<Trial> rest = ReadTrial(rest_path, options, warnings);
+  if (!rest.ok()) return rest.status();
+  SHCT_RETURN_IF_ERROR(CheckRestTrial(*rest, options.required_columns, rest_check));
+  return PredictExclusionNoiseGrowth(full, excluded, *rest);
+}
+
+std::string ExclusionNoiseGrowth::Format() const {
+  std::ostringstream os;
+  os << "without " << JoinChannels(excluded) << ": " << accelerometers << " of "
+     << all_accelerometers << " accelerometers and " << gyroscopes << " of "
+     << all_gyroscopes << " gyroscopes remain\n";
+  os << "predicted per-frame noise (1σ; channel noise from the rest trial"
+     << (assumed_sigma ? ", a common 1 mV where it shows none" : "") << "):\n";
+  char line[160];
+  std::snprintf(line, sizeof line, "  %-10s %-8s %12s %12s %8s\n", "output", "unit",
+                "all", "remaining", "ratio");
+  os << line;
+  const auto row = [&](const char* name, const char* unit, double a, double r) {
+    const std::string ratio = a > 0.0 ? Sig3(r / a) : std::string("-");
+    std::snprintf(line, sizeof line, "  %-10s %-8s %12s %12s %8s\n", name, unit,
+                  Sig3(a).c_str(), Sig3(r).c_str(), ratio.c_str());
+    os << line;
+  };
+  static const char* kAxis[3] = {"x", "y", "z"};
+  for (int k = 0; k < 3; ++k)
+    row((std::string("wdot_") + kAxis[k]).c_str(), "rad/s²", all.wdot_rad_s2[k],
+        remaining.wdot_rad_s2[k]);
+  for (int k = 0; k < 3; ++k)
+    row((std::string("a_") + kAxis[k]).c_str(), "mm/s²", all.a_mm_s2[k],
+        remaining.a_mm_s2[k]);
+  for (int k = 0; k < 3; ++k)
+    row((std::string("w_") + kAxis[k]).c_str(), "rad/s", all.w_rad_s[k],
+        remaining.w_rad_s[k]);
+  return os.str();
+}
+
+}  // namespace shct

@@ -1,0 +1,328 @@
+// `shct refine` (refine/refine.h): the pass and the outer loop of the rig parameters;
+// the rooms it calls: refine/refine_data.h (trials), refine/refine_init.h (start),
+// refine/refine_problem.h (problem, solve, fit), refine/refine_covariance.h,
+// refine/refine_report.h (provenance, text).
+#include "refine/refine.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "refine/refine_covariance.h"
+#include "refine/refine_init.h"
+#include "refine/refine_problem.h"
+#include "refine/refine_report.h"
+#include "rig/rig_regression.h"
+#include "session/provenance.h"
+
+namespace shct {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double Since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+void Warn(Warnings* warnings, Provenance* p, const std::string& w) {
+  if (p) p->AddWarning(w);
+  if (warnings) warnings->push_back({w});
+}
+
+// (S, n) and (−S, −n) are the same model (refine/refine.h "Gauge"). A well-excited
+// channel stays at S > 0 from its start; one the trials barely excite can wander across
+// S = 0 (a gyro seeing only the residual rates of the DP holds). Reported with S > 0,
+// as the data contract requires (SPEC §5.4), before the covariance is taken.
+void FlipNegativeSensitivities(const RefineData& data,
+                               RefineStart* start,
+                               Provenance* provenance,
+                               Warnings* warnings) {
+  auto flip = [&](const std::string& channel, double* S, Eigen::Vector3d* n) {
+    if (!(*S < 0.0)) return;
+    *S = -*S;
+    *n = -*n;
+    Warn(warnings, provenance,
+         "refine: " + channel +
+             ": the solve crossed S = 0 (barely excited by these trials); reported as "
+             "(−S, −n), the same model");
+  };
+  for (RefineAccParams& a : start->acc) a.n.normalize();  // on the sphere; rounding only
+  for (RefineGyroParams& g : start->gyr) g.n.normalize();
+  for (size_t i = 0; i < start->acc.size(); ++i)
+    flip(data.accelerometers[i], &start->acc[i].s, &start->acc[i].n);
+  for (size_t j = 0; j < start->gyr.size(); ++j)
+    flip(data.gyroscopes[j], &start->gyr[j].s, &start->gyr[j].n);
+}
+
+// Implausible channels of the solution (health/channel_health.h), per sensor type.
+void CheckSolutionHealth(const RefineData& data,
+                         const RefineStart& solved,
+                         const RefineFit& fit,
+                         const RefineOptions& options,
+                         ChannelHealthLog* health) {
+  std::vector<ChannelFitSummary> af, gf;
+  for (size_t i = 0; i < solved.acc.size(); ++i)
+    af.push_back(
+        {data.accelerometers[i], solved.acc[i].s * kRefineAccUnit, fit.AccRms(i)});
+  for (size_t j = 0; j < solved.gyr.size(); ++j)
+    gf.push_back({data.gyroscopes[j], solved.gyr[j].s * kRefineGyroUnit, fit.GyroRms(j)});
+  health->Add(CheckFitPlausibility(af, "refined solution", "V/(mm/s²)", health->Marked(),
+                                   options.health));
+  health->Add(CheckFitPlausibility(gf, "refined solution", "V/(rad/s)", health->Marked(),
+                                   options.health));
+}
+
+// Rig parameters: unobservable slots held (first pass), the rest free.
+void SetUpRigParameters(const RefineData& data,
+                        const RefineOptions& options,
+                        bool first_pass,
+                        RefineStart* start,
+                        RefineProblem* problem,
+                        std::vector<RigParameters>* rigs,
+                        RefineResult* result,
+                        Provenance* provenance,
+                        Warnings* warnings) {
+  if (first_pass) {
+    const size_t ns = data.sessions.size();
+    std::vector<ChannelResidualBlocks> channels;
+    for (size_t i = 0; i < start->acc.size(); ++i) {
+      RefineAccParams& a = start->acc[i];
+      ChannelResidualBlocks c{{&a.s, a.n.data(), a.r.data()}, problem->acc_blocks[i]};
+      for (size_t k = 0; k < ns; ++k) c.blocks.push_back(&a.offset[k]);
+      channels.push_back(std::move(c));
+    }
+    for (size_t j = 0; j < start->gyr.size(); ++j) {
+      RefineGyroParams& g = start->gyr[j];
+      ChannelResidualBlocks c{{&g.s, g.n.data()}, problem->gyro_blocks[j]};
+      for (size_t k = 0; k < ns; ++k) c.blocks.push_back(&g.offset[k]);
+      channels.push_back(std::move(c));
+    }
+    // The normal matrices as ceres::Covariance's corrector makes them
+    // (refine/refine_costs.h).
+    problem->robust->mode = RefineRobust::Mode::kCorrected;
+    const std::vector<std::string> held = HoldUnobservableRigParameters(
+        problem->problem.get(), channels, options.rig.min_information_fraction,
+        options.num_threads, rigs);
+    problem->robust->mode = RefineRobust::Mode::kSolve;
+    for (const std::string& m : held) {
+      result->unobservable.push_back(m);
+      Warn(warnings, provenance, "refine: " + m);
+    }
+  }  // later passes: the slots held on the first (Refine reports them)
+  SetRigManifolds(problem->problem.get(), rigs);
+}
+
+// One solve of the refinement (the whole of it without rig parameters) on the data
+// collected by Refine (collect_s: the time that took). With `rigs`: one pass of the
+// outer loop of refine/rig_parameters.h (rigs[k].delta is the solver's δp, reset here;
+// the observability check runs on the first pass).
+StatusOr<RefineResult> RefinePass(const std::vector<SessionManifest>& sessions,
+                                  const RefineData& data,
+                                  double collect_s,
+                                  const std::optional<Calibration>& init,
+                                  const RefineOptions& options,
+                                  std::vector<RigParameters>* rigs,
+                                  bool first_pass,
+                                  bool last_pass,
+                                  Warnings* warnings,
+                                  RigTrialCache* start_trials = nullptr) {
+  const Clock::time_point t_start = Clock::now();
+  RefineResult result;
+  RefineResult::Timing& timing = result.timing;
+  timing.collect = collect_s;
+  Clock::time_point t_phase = Clock::now();
+  Provenance provenance("refine (joint nonlinear least squares, Ceres; SO, MP, DP, rest)",
+                        data.sessions.size() == 1 ? &sessions.front() : nullptr);
+  // Broken channels (RefineOptions::health): the trials' findings now, the solution's
+  // below; a calibration given as init that holds marks is said once.
+  ChannelHealthLog health("refine");
+  health.Add(data.channel_health);
+  if (init && first_pass)
+    for (const std::string& line : MarkedChannelLines(*init))
+      Warn(warnings, &provenance,
+           "refine --init: " + line + "; used as initial values only");
+  // Channels left out (health/channel_selection.h): every session's helmet lost the same.
+  if (data.sessions.size() > 1 &&
+      !sessions.front().helmet_description.excluded_channels.empty())
+    provenance.extra()["excluded_channels"] =
+        sessions.front().helmet_description.excluded_channels;
+
+  StatusOr<RefineStart> started =
+      StartValues(sessions, data, init, options, warnings, start_trials);
+  if (!started.ok()) return started.status();
+  RefineStart& start = *started;
+  timing.init = Since(t_phase);
+  t_phase = Clock::now();
+  result.initial = RefineCalibration(data, start.acc, start.gyr);
+  result.acc_sigma_v = data.acc_sigma_v;
+  result.gyro_sigma_v = data.gyro_sigma_v;
+
+  RefineProblem problem;
+  SHCT_RETURN_IF_ERROR(BuildRefineProblem(data, options, rigs, &start, &problem));
+  if (rigs)
+    SetUpRigParameters(data, options, first_pass, &start, &problem, rigs, &result,
+                       &provenance, warnings);
+  timing.build = Since(t_phase);
+  t_phase = Clock::now();
+  ceres::Solver::Summary summary;
+  const Status solved = SolveRefineProblem(options, &problem, &result, &summary);
+  result.solve_seconds = Since(t_phase);
+  timing.solve = result.solve_seconds;
+  if (!solved.ok()) return solved;
+  FlipNegativeSensitivities(data, &start, &provenance, warnings);
+
+  const RefineFit fit = FitStatistics(data, options, problem);
+  result.residuals = fit.per_trial;
+  Calibration cal = RefineCalibration(data, start.acc, start.gyr);
+  CheckSolutionHealth(data, start, fit, options, &health);
+
+  RefineCovariance covariance(
+      data, options, &start, &problem, rigs,
+      [&](const std::string& w) { Warn(warnings, &provenance, w); },
+      &result.unobservable);
+  covariance.HoldUnturned();
+  t_phase = Clock::now();
+  // A pass whose rig update is far from converged is followed by another: its
+  // covariance would be thrown away (refine/rig_parameters.h).
+  if (options.compute_covariance &&
+      !(rigs && !last_pass && RigUpdateIsLarge(*rigs, options.rig))) {
+    if (options.progress != nullptr) options.progress->Start("refine: covariance", 0, "");
+    result.covariance_computed = covariance.Compute();
+    if (options.progress != nullptr) options.progress->Finish();
+  }
+  timing.covariance = Since(t_phase);
+  if (result.covariance_computed) covariance.Write(&cal);
+
+  AddRefineProvenance(data, options, init, start, fit, summary, &result, &provenance);
+  timing.total = collect_s + Since(t_start);
+  provenance.extra()["timing_s"] = TimingJson(timing);
+  health.Apply(&cal, &provenance, warnings);
+  cal.provenance = provenance.ToJson();
+  result.calibration = std::move(cal);
+  return result;
+}
+
+}  // namespace
+
+StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
+                              const std::optional<Calibration>& init,
+                              const RefineOptions& options,
+                              Warnings* warnings) {
+  SHCT_RETURN_IF_ERROR(options.Check());
+  Clock::time_point t_collect = Clock::now();
+  // Each trial read once: the start values' linear calibrations get the trials they
+  // share with the refinement from the collection (refine/refine_init.h).
+  RigTrialCache start_trials;
+  MarkStartTrials(sessions, init, &start_trials);
+  if (!options.rig.Any()) {
+    StatusOr<RefineData> data = internal::CollectRefineDataChecked(
+        sessions, options, nullptr, warnings, &start_trials);
+    if (!data.ok()) return data.status();
+    return RefinePass(sessions, *data, Since(t_collect), init, options, nullptr, true,
+                      true, warnings, &start_trials);
+  }
+  // The outer loop of refine/rig_parameters.h: every trial read once, the rig trials
+  // re-linearised at the updated parameters between passes.
+  StatusOr<std::vector<RigParameters>> collected =
+      CollectRigParameters(sessions, options.use_mp, options.use_dp_static,
+                           options.use_dp_dynamic, options.rig);
+  if (!collected.ok()) return collected.status();
+  std::vector<RigParameters> rigs = std::move(collected).value();
+  Warnings read_warnings;
+  StatusOr<RefineData> data = internal::CollectRefineDataChecked(
+      sessions, options, &rigs, &read_warnings, &start_trials);
+  if (!data.ok()) return data.status();
+  double collect_s = Since(t_collect);
+  std::optional<Calibration> start = init;
+  std::vector<std::string> warning_texts, rig_messages;
+  // One of each warning: the readers' (once), then the passes' (which repeat some).
+  auto keep = [&](const Warnings& ws) {
+    for (const Warning& x : ws)
+      if (std::find(warning_texts.begin(), warning_texts.end(), x.message) ==
+          warning_texts.end())
+        warning_texts.push_back(x.message);
+  };
+  keep(read_warnings);
+  std::optional<RefineResult> result;
+  std::optional<Calibration> first_initial;
+  nlohmann::ordered_json first_initialisation, first_warnings;
+  bool converged = false;
+  int passes = 0;
+  RefineResult::Timing timing;
+  while (passes < options.rig.max_passes && !converged) {
+    if (passes > 0) {  // the rig trials at the updated p (refine/rig_parameters.h)
+      t_collect = Clock::now();
+      SHCT_RETURN_IF_ERROR(RelineariseRigTrials(sessions, options, rigs, &*data));
+      collect_s = Since(t_collect);
+    }
+    Warnings w;
+    StatusOr<RefineResult> r =
+        RefinePass(sessions, *data, collect_s, start, options, &rigs, passes == 0,
+                   passes + 1 == options.rig.max_passes, &w, &start_trials);
+    if (!r.ok()) return r.status();
+    keep(w);
+    if (passes == 0) {
+      rig_messages = r->unobservable;
+      first_initial = r->initial;
+      first_initialisation = r->calibration.provenance["initialisation"];
+      first_warnings = r->calibration.provenance["warnings"];
+    }
+    converged = true;
+    for (RigParameters& rig : rigs) {
+      for (int k = 0; k < kMaxRigParameters; ++k) {
+        const double tol = RigSlotIsAngle(k) ? options.rig.angle_tolerance_deg
+                                             : options.rig.length_tolerance_mm;
+        const double sd = rig.Free(k) && rig.has_covariance
+                              ? std::sqrt(std::max(0.0, rig.covariance(k, k)))
+                              : 0.0;
+        if (std::abs(rig.delta[k]) >= std::max(tol, options.rig.relative_tolerance * sd))
+          converged = false;
+        rig.p[k] += rig.delta[k];
+        rig.delta[k] = 0.0;
+      }
+    }
+    ++passes;
+    start = r->calibration;
+    timing.collect += r->timing.collect;
+    timing.init += r->timing.init;
+    timing.build += r->timing.build;
+    timing.solve += r->timing.solve;
+    timing.covariance += r->timing.covariance;
+    timing.total += r->timing.total;
+    result = std::move(r).value();
+  }
+  RefineResult& out = *result;
+  // Every pass's time (the calibration's other figures are the last pass's).
+  out.timing = timing;
+  out.calibration.provenance["timing_s"] = TimingJson(timing);
+  out.initial = *first_initial;
+  if (passes > 1) {  // the rig slots held on the first pass, then this pass's own
+    std::vector<std::string> u = rig_messages;
+    for (const std::string& m : out.unobservable)
+      if (std::find(u.begin(), u.end(), m) == u.end()) u.push_back(m);
+    out.unobservable = u;
+  }
+  nlohmann::ordered_json& prov = out.calibration.provenance;
+  if (!converged) {
+    const std::string w = "refine: rig parameters not converged after " +
+                          std::to_string(passes) +
+                          " passes (the last update exceeds the tolerance)";
+    warning_texts.push_back(w);
+    prov["warnings"].push_back(w);
+  }
+  if (passes > 1)  // the first pass's (initialisation, held slots) and the last's
+    for (const auto& w : first_warnings)
+      if (std::find(prov["warnings"].begin(), prov["warnings"].end(), w) ==
+          prov["warnings"].end())
+        prov["warnings"].push_back(w);
+  prov["unobservable"] = out.unobservable;
+  prov["initialisation"] = first_initialisation;
+  prov["rig_parameters"] = RigParametersProvenance(options, rigs, passes, converged);
+  out.rigs = rigs;
+  out.rig_passes = passes;
+  out.rig_converged = converged;
+  if (warnings)
+    for (const std::string& m : warning_texts) warnings->push_back({m});
+  return std::move(out);
+}
+
+}  // namespace shct

@@ -1,0 +1,151 @@
+#include "rig/gyro_calibration.h"
+
+#include <cmath>
+
+#include "core/units.h"
+#include "estimators/channel_fit.h"
+#include "estimators/linear_least_squares.h"
+#include "health/channel_health.h"
+#include "models/sensor_model.h"
+#include "rig/rig_regression.h"
+#include "session/provenance.h"
+#include "session/session_trials.h"
+
+namespace shct {
+namespace {
+
+Status Bad(const std::string& what) { return Status::Error("gyro options: " + what); }
+
+const std::vector<std::string> kNames = {"Sn_x", "Sn_y", "Sn_z", "O"};
+
+}  // namespace
+
+Status GyroOptions::Check() const {
+  const std::string shared = RigTrialOptionsProblem(lowpass, edge_trim_s, min_frames);
+  if (!shared.empty()) return Bad(shared);
+  if (!std::isfinite(min_rate_excitation_deg_s) || !(min_rate_excitation_deg_s > 0))
+    return Bad("min_rate_excitation_deg_s must be > 0");
+  if (!std::isfinite(warn_rate_excitation_deg_s) ||
+      warn_rate_excitation_deg_s < min_rate_excitation_deg_s)
+    return Bad("warn_rate_excitation_deg_s must be >= min_rate_excitation_deg_s");
+  return health.Check();
+}
+
+StatusOr<GyroResult> CalibrateGyro(const SessionManifest& session,
+                                   const GyroOptions& options,
+                                   Warnings* warnings) {
+  SHCT_RETURN_IF_ERROR(options.Check());
+  StatusOr<std::vector<const TrialEntry*>> entries =
+      RequireTrials(session, TrialKind::kDpDynamic, "calibrate-gyro");
+  if (!entries.ok()) return entries.status();
+  const std::vector<std::string>& gyros = session.helmet_description.gyroscopes;
+  if (gyros.empty())
+    return InputError(session.helmet_path, "the helmet has no gyroscopes");
+  const std::string files = TrialFiles(*entries);
+
+  GyroResult result;
+  Calibration& cal = result.calibration;
+  Provenance provenance(
+      "DP gyro (regression of the gyro outputs on the encoder-derived "
+      "angular velocity)",
+      &session);
+  // Broken gyros (health/channel_health.h): dead or railed in a trial, implausible S or
+  // residual; marked in the output, the others calibrated as usual.
+  ChannelHealthLog health("calibrate-gyro");
+  // The dp_dynamic kind does not require gyro columns (health/inspect.h: calibrate-dp
+  // and refine use such a trial without them); this regression does.
+  auto has_gyros = [&](const TrialEntry& e, const Trial& trial) {
+    std::string missing;
+    for (const std::string& g : gyros)
+      if (!trial.Has(g)) missing += (missing.empty() ? "" : ", ") + g;
+    if (missing.empty()) return Status::Ok();
+    return InputError(e.file_path,
+                      "no gyro column " + missing +
+                          " (this dp_dynamic trial holds no output of those gyros; "
+                          "calibrate-gyro regresses every gyro on the encoder rate of "
+                          "the session's dp_dynamic trials)");
+  };
+  StatusOr<TrimmedRigTrials> loaded = LoadTrimmedRigTrials(
+      session, *entries, {}, gyros, options.lowpass, options.edge_trim_s,
+      static_cast<size_t>(options.min_frames), options.health, &health, warnings,
+      options.progress, has_gyros, options.trial_cache);
+  if (!loaded.ok()) return loaded.status();
+  const std::vector<RigTrial>& trials = loaded->trials;
+  const std::vector<std::pair<size_t, size_t>>& ranges = loaded->ranges;
+  const size_t total = loaded->total;
+  for (size_t k = 0; k < trials.size(); ++k) {
+    const size_t used = ranges[k].second - ranges[k].first;
+    result.frames_used_per_trial.push_back(used);
+    provenance.AddTrial(*trials[k].entry, used);
+    cal.gravity_mm_s2 = trials[k].entry->rig_description->gravity_mm_s2;
+  }
+
+  // V = [ωᵀ 1] [S n; O] (models/sensor_model.h L1).
+  Eigen::MatrixXd A(total, 4);
+  size_t row = 0;
+  for (size_t k = 0; k < trials.size(); ++k)
+    for (size_t t = ranges[k].first; t < ranges[k].second; ++t, ++row)
+      A.row(row) = AxisOffsetDesignRow(trials[k].states[t].omega_in_helmet);
+
+  const Excitation ex = CentredExcitation(A.leftCols<3>());
+  for (int j = 0; j < 3; ++j)
+    result.rate_excitation_deg_s.push_back(ex.rms[j] * kRadToDeg);
+  const double weakest_deg_s = ex.min() * kRadToDeg;
+  if (weakest_deg_s < options.min_rate_excitation_deg_s) {
+    std::string lost;
+    for (int j = 0; j < 3; ++j) {
+      if (ex.rms[j] * kRadToDeg >= options.min_rate_excitation_deg_s) continue;
+      lost += (lost.empty() ? "" : "; ") + DirectionText(ex.directions.col(j), kNames);
+    }
+    return Status::Error(files +
+                         ": the angular velocity does not excite every direction of {H}"
+                         " (rms variation " +
+                         Number(weakest_deg_s) + " deg/s < " +
+                         Number(options.min_rate_excitation_deg_s) + " along " +
+                         VectorText(ex.directions.col(2)) + "): " + lost +
+                         " not excited; move both DP axes");
+  }
+  if (weakest_deg_s < options.warn_rate_excitation_deg_s) {
+    std::string weak;
+    for (int j = 0; j < 3; ++j) {
+      if (ex.rms[j] * kRadToDeg >= options.warn_rate_excitation_deg_s) continue;
+      weak += (weak.empty() ? "" : "; ") + DirectionText(ex.directions.col(j), kNames) +
+              " (" + Number(ex.rms[j] * kRadToDeg) + " deg/s)";
+    }
+    const std::string w = files +
+                          ": ill-conditioned: the angular velocity varies by less than " +
+                          Number(options.warn_rate_excitation_deg_s) +
+                          " deg/s rms along some direction; poorly determined: " + weak;
+    provenance.AddWarning(w);
+    if (warnings) warnings->push_back({w});
+  }
+
+  StatusOr<LinearLeastSquares> ls = LinearLeastSquares::Factor(A, kNames);
+  if (!ls.ok()) return Status::Error(files + ": " + ls.status().message());
+  std::vector<ChannelFitSummary> fits;
+  for (const std::string& g : gyros) {
+    const LinearFit fit = ls->Solve(StackColumn(trials, ranges, g));
+    const AxisFit axis =
+        AxisFitFromRegression(fit.x.head<4>(), fit.covariance.topLeftCorner<4, 4>());
+    GyroscopeCalibration c;
+    c.channel = g;
+    c.sensitivity = axis.sensitivity;
+    c.axis = axis.axis;
+    c.offset = axis.offset;
+    c.std = GyroscopeStd{axis.sensitivity_std, axis.axis_std_deg, axis.offset_std};
+    cal.gyroscopes.push_back(c);
+    provenance.AddResidualRms(g, fit.residual_rms);
+    fits.push_back({g, axis.sensitivity, fit.residual_rms});
+  }
+  health.Add(CheckFitPlausibility(fits, "gyro fit", "V/(rad/s)", health.Marked(),
+                                  options.health));
+  health.Apply(&cal, &provenance, warnings);
+  provenance.extra()["rate_excitation_deg_s"] = result.rate_excitation_deg_s;
+  provenance.extra()["filter"] = {{"order", options.lowpass.order},
+                                  {"cutoff_hz", options.lowpass.cutoff_hz},
+                                  {"edge_trim_s", options.edge_trim_s}};
+  cal.provenance = provenance.ToJson();
+  return result;
+}
+
+}  // namespace shct

@@ -1,0 +1,174 @@
+#pragma once
+// Pieces shared by the rig calibrations (seed scripts II–IV: MP, DP, gyro; SPEC §4):
+// a session's rig trial with its encoder kinematics, the trimming of the filter edges,
+// and the excitation of a regression design measured in physical units.
+//
+// Why an excitation measure of our own. estimators/linear_least_squares.h scales every
+// column of a design to unit norm before judging its rank. That makes the verdict
+// independent of units, but it also blows a column that is zero up to rounding (e.g.
+// the specific force along the axis of a single pendulum, 1e-13 mm/s² from the
+// trigonometry of a 90° mount) into a unit column of noise, and it hides a design that
+// is merely weak in absolute terms (a free pendulum swing). So the rig procedures first
+// look at the regressors themselves, in their physical unit:
+//     X (m × k), one row per frame,   X̄ = its column means,
+//     excitation σⱼ = j-th singular value of (X − 1 X̄ᵀ) / √m,
+// i.e. the rms variation of the regressors along their j-th principal direction
+// (centred, because a constant part is absorbed by the channel offset). A parameter
+// combination along a direction with σ = 0 is not excited at all (refused); a small σ
+// makes its estimate noisy: for white output noise of σ_V volts and regressor rows
+// multiplied by the fitted row p, the predicted std along that direction is ≈
+// σ_V / (σ √m) (the regression's own std is reported too).
+
+#include <Eigen/Core>
+#include <cstddef>
+#include <functional>
+#include <map>
+#include <set>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "core/calibration.h"
+#include "core/format.h"
+#include "core/progress.h"
+#include "core/session.h"
+#include "core/status.h"
+#include "core/trial.h"
+#include "estimators/channel_fit.h"
+#include "health/channel_health.h"
+#include "models/filters.h"
+#include "models/rig_kinematics.h"
+
+namespace shct {
+
+// One mp / dp_* trial of a session with the encoder kinematics of every frame.
+struct RigTrial {
+  const TrialEntry* entry = nullptr;
+  Trial trial;
+  std::vector<RigState> states;  // one per frame (models/rig_kinematics.h)
+};
+
+// Rig trials kept for a second reader, so that one procedure reads each file once:
+// refine collects the first session's dp trials, then its linear start values
+// (calibrate-dp, calibrate-gyro) need the same trials again. A file marked with Keep
+// is kept as LoadRigTrial read it (the trial, its encoder kinematics and the reader's
+// warnings); a later LoadRigTrial of the same file with the same filter is served from
+// memory, with the same warnings. Only the manifest's own rig description is cached:
+// pass no cache where the entry carries other rig parameters (a re-linearised trial).
+class RigTrialCache {
+ public:
+  void Keep(const std::string& file_path) { keep_.insert(file_path); }
+  bool Keeps(const std::string& file_path) const { return keep_.count(file_path) > 0; }
+  // Frees the kept trials (the marks stay).
+  void Clear() { kept_.clear(); }
+
+  struct Kept {
+    RigTrial trial;
+    LowPassOptions lowpass;
+    Warnings warnings;  // the reader's, given again to each later reader
+  };
+  // The trial kept for `file_path` read with `lowpass`, or null.
+  const Kept* Find(const std::string& file_path, const LowPassOptions& lowpass) const;
+  void Store(const std::string& file_path, Kept kept) {
+    kept_[file_path] = std::move(kept);
+  }
+
+ private:
+  std::set<std::string> keep_;
+  std::map<std::string, Kept> kept_;
+};
+
+// Reads `entry` (session/session_trials.h LoadSessionTrial), checks that it names a rig
+// and holds the session's channels `channels`, and computes RigStatesFromTrial with
+// `lowpass`. Errors name the trial file. `progress` (may be null) shows the reading.
+// `cache` (may be null): served from it when it holds the file, kept in it when it
+// marks the file (RigTrialCache).
+StatusOr<RigTrial> LoadRigTrial(const SessionManifest& session,
+                                const TrialEntry& entry,
+                                const std::vector<std::string>& channels,
+                                const LowPassOptions& lowpass,
+                                Warnings* warnings,
+                                ProgressMeter* progress = nullptr,
+                                RigTrialCache* cache = nullptr);
+
+// Frames [first, last) left after dropping round(trim_s · f_s) frames at each end of
+// `trial`. Error naming the trial when fewer than `min_frames` remain.
+StatusOr<std::pair<size_t, size_t>> TrimmedRange(const Trial& trial,
+                                                 double trim_s,
+                                                 size_t min_frames);
+
+// The load–trim–count loop of the rig-trial procedures (MP, DP step 3, gyro): every
+// entry read (LoadRigTrial with `channels` required), its `checked` channels examined
+// for dead and railed ones (health/channel_health.h, into `health`), `check` (may be
+// empty) run on it, and the frames left after trimming edge_trim_s at each end
+// counted. Errors: those of the reads and checks, and fewer than min_frames frames in
+// all ("<files>: only N frames after trimming the filter edges; need M"). `cache` as
+// for LoadRigTrial.
+struct TrimmedRigTrials {
+  std::vector<RigTrial> trials;                   // in the entries' order
+  std::vector<std::pair<size_t, size_t>> ranges;  // kept frames [first, last)
+  size_t total = 0;                               // Σ kept frames
+};
+StatusOr<TrimmedRigTrials> LoadTrimmedRigTrials(
+    const SessionManifest& session,
+    const std::vector<const TrialEntry*>& entries,
+    const std::vector<std::string>& channels,
+    const std::vector<std::string>& checked,
+    const LowPassOptions& lowpass,
+    double edge_trim_s,
+    size_t min_frames,
+    const ChannelHealthOptions& health_options,
+    ChannelHealthLog* health,
+    Warnings* warnings,
+    ProgressMeter* progress,
+    const std::function<Status(const TrialEntry&, const Trial&)>& check = {},
+    RigTrialCache* cache = nullptr);
+
+// The options every rig-trial procedure (MP, DP, gyro) shares: the encoder filter, the
+// edge trim (s) and the frames needed for four parameters per channel. Returns what is
+// wrong, or an empty string.
+std::string RigTrialOptionsProblem(const LowPassOptions& lowpass,
+                                   double edge_trim_s,
+                                   size_t min_frames);
+
+// Per kept frame of `trials` (frames [ranges[k].first, ranges[k].second) of trial k, in
+// order): (a₀ − g) in {H} and W = F(ω̇) + F(ω)² (SPEC §3), the kinematics every
+// accelerometer channel of MP and DP shares.
+struct StackedKinematics {
+  std::vector<Eigen::Vector3d> a0_minus_g;  // mm/s²
+  std::vector<Eigen::Matrix3d> W;           // s⁻²
+};
+StackedKinematics StackKinematics(const std::vector<RigTrial>& trials,
+                                  const std::vector<std::pair<size_t, size_t>>& ranges);
+
+// The voltages (V) of `channel` at the same kept frames in the same order: the
+// regression's left-hand side, one entry per row of StackKinematics.
+Eigen::VectorXd StackColumn(const std::vector<RigTrial>& trials,
+                            const std::vector<std::pair<size_t, size_t>>& ranges,
+                            const std::string& channel);
+
+// The excitation of X described above: `rms` descending (the unit of X), `directions`
+// the matching unit right singular vectors (columns, k × k).
+struct Excitation {
+  Eigen::VectorXd rms;
+  Eigen::MatrixXd directions;
+  double min() const { return rms[rms.size() - 1]; }
+};
+Excitation CentredExcitation(const Eigen::MatrixXd& X);
+
+// "0.99·Sn_x + 0.12·Sn_y": the terms of v with |weight| ≥ 0.1·max|v|, the largest
+// reading positive.
+std::string DirectionText(const Eigen::VectorXd& v,
+                          const std::vector<std::string>& names);
+// "(0.99, 0.12, 0.00)".
+std::string VectorText(const Eigen::Vector3d& v, int decimals = 2);
+// A computed value in the rig procedures' messages: 3 significant digits (%.3g).
+inline std::string Number(double v) { return internal::FormatG(v, 3); }
+
+// Comma-separated files of the trials, for messages: "mp_x.csv, mp_y.csv".
+std::string TrialFiles(const std::vector<const TrialEntry*>& entries);
+
+// The std block of a channel from an axis fit (no position).
+AccelerometerStd StdFromAxisFit(const AxisFit& fit);
+
+}  // namespace shct
