@@ -21,16 +21,19 @@
 //               (calib/rig_regression.h TrimmedRange).
 //   so_motion   (accelerometers only) the helmet pose R₀ₕ(t), o₀ₕ(t) from the rigid fit
 //               of the so_reference marker model (calib/so_calibration.h, step 1) to the
-//               helmet markers; frames without a fit or with fit rms > so.max_fit_rms_mm
-//               are dropped (marker outliers), the pose bridged over them linearly, and
+//               helmet markers, and
 //                   (a₀ − g) = R₀ₕᵀ (ö₀ₕ − g),   W = R₀ₕᵀ R̈₀ₕ
-//               with ö, R̈ by the filtered second derivative (so.differentiation; the
-//               first/last ceil(f_s/f_c) frames dropped). (W = RᵀR̈ is exact: Ṙ = R F(ω),
-//               R̈ = R(F(ω̇) + F(ω)²).) This is the quasi-static gravity of the linear SO
-//               method plus its inertial compensation, in the form of the rig model.
-//               Frames with |ö| + ‖R̈‖_F · so_inertial_radius_mm above
-//               so.max_inertial_acceleration_mm_s2 are dropped (bumps). Gyros are not
-//               fitted on SO trials (ω from marker poses is far noisier than the gyro).
+//               with ö, R̈ by the filtered second derivative (so.differentiation). (W =
+//               RᵀR̈ is exact: Ṙ = R F(ω), R̈ = R(F(ω̇) + F(ω)²).) This is the
+//               quasi-static gravity of the linear SO method plus its inertial
+//               compensation, in the form of the rig model. The frames are calibrate-so's
+//               (the SO-motion frame pipeline, calib/so_poses.h MotionFrames, with the
+//               so options): frames without a fit or with fit rms > so.max_fit_rms_mm
+//               dropped (marker outliers), the pose bridged over them linearly, the
+//               first/last ceil(f_s/f_c) frames dropped, and the bumps: frames with
+//               |ö| + ‖R̈‖₂ · so.inertial_radius_mm above
+//               so.max_inertial_acceleration_mm_s2. Gyros are not fitted on SO trials
+//               (ω from marker poses is far noisier than the gyro).
 //   so_reference, so_wand, dp_verify: not used (no sensor model; dp_verify is kept for
 //               verification). Wand positions are not a prior on rᵢ: the wand touches
 //               the site, not the element (calib/so_calibration.h step 2).

@@ -150,68 +150,31 @@ Status AppendSoMotion(const SessionManifest& session,
   for (const std::string& c : data->accelerometers)
     if (!trial->Has(c))
       return InputError(e.file_path, "missing channel column `" + c + "`");
-  const size_t n = trial->frames();
-  const double rate = trial->sample_rate_hz;
-  out->sample_rate_hz = rate;
-  const LowPassOptions& diff = options.so.differentiation;
-  const Status filter_ok = diff.Check(rate);
-  if (!filter_ok.ok())
-    return InputError(e.file_path, "differentiation filter: " + filter_ok.message());
-  std::vector<RigidTransform> pose(n);
-  std::vector<bool> valid(n, false);
-  size_t n_valid = 0;
-  so::FrameCounts dropped;  // (calibrate-so's own counts; refine needs n_valid only)
-  const std::vector<std::optional<RigidTransform>> fitted =
-      so::FitPoses(*trial, markers, model, options.so.max_fit_rms_mm, &dropped);
-  for (size_t f = 0; f < n; ++f) {
-    if (!fitted[f]) continue;
-    pose[f] = *fitted[f];
-    valid[f] = true;
-    ++n_valid;
-  }
-  if (n_valid < static_cast<size_t>(options.so.min_frames))
-    return InputError(e.file_path, "only " + std::to_string(n_valid) +
-                                       " frames have a good helmet pose");
-  // Twelve pose signals (o, R row-major), bridged and differentiated twice.
-  std::vector<std::vector<double>> dd(12);
-  for (int c = 0; c < 12; ++c) {
-    std::vector<double> x(n, 0.0);
-    for (size_t f = 0; f < n; ++f)
-      if (valid[f]) x[f] = c < 3 ? pose[f].t[c] : pose[f].R((c - 3) / 3, (c - 3) % 3);
-    BridgeGaps(valid, &x);
-    dd[c] = SecondDerivative(x, rate, diff);
-  }
-  const size_t edge =
-      diff.Enabled() ? static_cast<size_t>(std::ceil(rate / diff.cutoff_hz)) : 0;
+  out->sample_rate_hz = trial->sample_rate_hz;
+  // The SO-motion frame pipeline, calibrate-so's (calib/so_poses.h MotionFrames): the
+  // same frames from the same data. Refine's model reads ö and R̈ whatever
+  // so.inertial_compensation says.
+  so::MotionFrameRules rules = options.so.MotionFrames();
+  rules.inertial_compensation = true;
+  so::FrameCounts counts;
+  StatusOr<std::vector<so::MotionFrame>> frames =
+      so::MotionFrames(*trial, e.file_path, markers, model, rules, &counts);
+  if (!frames.ok()) return frames.status();
   const Eigen::Vector3d g(0, 0, -session.gravity_mm_s2);
-  size_t bumps = 0;
-  for (size_t f = edge; f + edge < n; ++f) {
-    if (!valid[f]) continue;
-    const Eigen::Vector3d odd(dd[0][f], dd[1][f], dd[2][f]);
-    Eigen::Matrix3d Rdd;
-    for (int c = 0; c < 9; ++c) Rdd(c / 3, c % 3) = dd[3 + c][f];
-    if (odd.norm() + Rdd.norm() * options.so_inertial_radius_mm >
-        options.so.max_inertial_acceleration_mm_s2) {
-      ++bumps;
-      continue;
-    }
-    const Eigen::Matrix3d Rt = pose[f].R.transpose();
+  const std::vector<double>& t = trial->Column("t");
+  for (const so::MotionFrame& m : *frames) {
+    const Eigen::Matrix3d Rt = m.world_from_helmet.R.transpose();
     AccelerometerFrame fr;
-    fr.a0_minus_g = Rt * (odd - g);
-    fr.W = Rt * Rdd;
+    fr.a0_minus_g = Rt * (m.acceleration.origin_mm_s2 - g);
+    fr.W = Rt * m.acceleration.rotation_s2;
     out->frames.push_back(fr);
-    out->t_s.push_back(trial->Column("t")[f]);
-    out->source_frame.push_back(f);
+    out->t_s.push_back(t[m.frame]);
+    out->source_frame.push_back(m.frame);
     for (size_t i = 0; i < data->accelerometers.size(); ++i)
-      out->acc_v[i].push_back(trial->Column(data->accelerometers[i])[f]);
+      out->acc_v[i].push_back(trial->Column(data->accelerometers[i])[m.frame]);
   }
-  if (bumps > n / 20)
-    if (warnings)
-      warnings->push_back({e.file_path + ": " + std::to_string(bumps) +
-                           " frames dropped as bumps (inertial acceleration too large)"});
-  if (out->frames.size() < static_cast<size_t>(options.so.min_frames))
-    return InputError(e.file_path,
-                      "only " + std::to_string(out->frames.size()) + " usable frames");
+  if (warnings && so::DropsWorthAWarning(counts))
+    warnings->push_back({e.file_path + ": " + so::DroppedSummary(counts)});
   return Status::Ok();
 }
 

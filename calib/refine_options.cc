@@ -43,7 +43,6 @@ Status RefineOptions::Check() const {
   SHCT_RETURN_IF_ERROR(so.Check());
   SHCT_RETURN_IF_ERROR(rig.Check());
   SHCT_RETURN_IF_ERROR(health.Check());
-  if (!(so_inertial_radius_mm >= 0.0)) return Bad("so_inertial_radius_mm must be >= 0");
   SHCT_RETURN_IF_ERROR(rest_check.Check());
   if (!(min_sigma_v > 0.0)) return Bad("min_sigma_v must be > 0 V");
   if (max_iterations < 1) return Bad("max_iterations must be >= 1");

@@ -40,10 +40,9 @@ struct RefineOptions {
   double edge_trim_s = 0.3;
   // dp_static rest detection and the linear DP initialisation.
   DpOptions dp;
-  // so_motion: marker model, pose fit, differentiation and bump thresholds.
+  // so_motion: marker model, pose fit, differentiation and bump thresholds (the
+  // SO-motion frame pipeline, calib/so_poses.h MotionFrames, as calibrate-so's).
   SoOptions so;
-  // Radius (mm) at which ‖R̈‖ is turned into an acceleration for the bump check.
-  double so_inertial_radius_mm = 200.0;
 
   // Every rest trial must be still and long enough (its σ whitens, its median gives
   // the offsets' start): calib/rest_check.h, checked on every channel of the helmet.

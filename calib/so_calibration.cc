@@ -26,6 +26,8 @@ Status SoOptions::Check() const {
   if (min_frames < 4) return bad("min_frames must be ≥ 4 (4 parameters per channel)");
   if (!(max_inertial_acceleration_mm_s2 > 0.0))
     return bad("max_inertial_acceleration_mm_s2 must be > 0 mm/s²");
+  if (!(inertial_radius_mm >= 0.0) || !std::isfinite(inertial_radius_mm))
+    return bad("inertial_radius_mm must be a finite number ≥ 0 mm");
   if (!(min_gravity_spread >= 0.0) || min_gravity_spread >= 1.0)
     return bad("min_gravity_spread must be in [0, 1)");
   if (differentiation.order < 0 || differentiation.cutoff_hz < 0.0)
@@ -35,6 +37,17 @@ Status SoOptions::Check() const {
     return bad(
         "least_squares: min_reciprocal_condition > 0 and warn_condition_number > 1");
   return health.Check();
+}
+
+so::MotionFrameRules SoOptions::MotionFrames() const {
+  so::MotionFrameRules r;
+  r.max_fit_rms_mm = max_fit_rms_mm;
+  r.differentiation = differentiation;
+  r.max_inertial_acceleration_mm_s2 = max_inertial_acceleration_mm_s2;
+  r.inertial_radius_mm = inertial_radius_mm;
+  r.inertial_compensation = inertial_compensation;
+  r.min_frames = static_cast<size_t>(min_frames);
+  return r;
 }
 
 namespace internal {
@@ -68,6 +81,7 @@ double EffectiveSampleSize(const std::vector<double>& x) {
 
 namespace {
 
+using so::DroppedSummary;
 using so::FrameCounts;
 using so::Mean;
 
@@ -124,25 +138,6 @@ nlohmann::ordered_json FramesJson(const FrameCounts& c, const std::string& file)
   return j;
 }
 
-std::string DroppedSummary(const FrameCounts& c) {
-  std::ostringstream s;
-  s << (c.frames - c.used) << " of " << c.frames << " frames not used (";
-  const char* sep = "";
-  auto add = [&](size_t n, const char* what) {
-    if (n == 0) return;
-    s << sep << n << " " << what;
-    sep = ", ";
-  };
-  add(c.no_fit, "without a rigid fit");
-  add(c.fit_rms, "fit rms too large");
-  add(c.point_gap, "marker gaps");
-  add(c.outliers, "point outliers");
-  add(c.edges, "filter edges");
-  add(c.inertial, "inertial acceleration too large");
-  s << ")";
-  return s.str();
-}
-
 struct Context {
   const SessionManifest& session;
   const SoOptions& options;
@@ -165,13 +160,8 @@ struct Context {
   void Report(const TrialEntry& entry, const FrameCounts& counts) {
     provenance->AddTrial(entry, counts.used);
     frame_report.push_back(FramesJson(counts, entry.file));
-    // Marker gaps are normal (and the readers warn about long ones); outliers, bad
-    // frames and bumps are worth telling when they are more than 5 % of the frames, and
-    // so is a trial of which less than half could be used.
-    const size_t bad = counts.fit_rms + counts.outliers + counts.inertial;
-    if (bad > counts.frames / 20 || counts.used < counts.frames / 2) {
+    if (so::DropsWorthAWarning(counts))
       Warn(FileOf(entry) + ": " + DroppedSummary(counts));
-    }
   }
 };
 
@@ -306,66 +296,18 @@ Status CollectMotion(Context* ctx,
     }
     ctx->health.Add(CheckTrialChannels(*trial, helmet.accelerometers, entry->file,
                                        /*moving=*/true, ctx->options.health));
-    const size_t n = trial->frames();
-    const double rate_hz = trial->sample_rate_hz;
-    const Status filter_ok = opt.differentiation.Check(rate_hz);
-    if (!filter_ok.ok()) {
-      return InputError(FileOf(*entry), "differentiation filter at " +
-                                            std::to_string(rate_hz) +
-                                            " Hz: " + filter_ok.message());
-    }
+    // The SO-motion frame pipeline (calib/so_poses.h MotionFrames; header, step 3).
     FrameCounts counts;
-    counts.frames = n;
-    const std::vector<std::optional<RigidTransform>> poses =
-        so::FitPoses(*trial, helmet.markers, model, opt.max_fit_rms_mm, &counts);
-    std::vector<bool> valid(n);
-    size_t n_valid = 0;
-    for (size_t f = 0; f < n; ++f) n_valid += (valid[f] = poses[f].has_value());
-    if (n_valid < static_cast<size_t>(opt.min_frames)) {
-      return InputError(FileOf(*entry), "only " + std::to_string(n_valid) + " of " +
-                                            std::to_string(n) +
-                                            " frames have a good helmet pose (need ≥ " +
-                                            std::to_string(opt.min_frames) + ")");
-    }
-    // Site trajectories in {0}, bridged over dropped frames, differentiated twice.
-    std::vector<Eigen::Vector3d> sites_mm;
-    for (const SitePosition& s : sites) sites_mm.push_back(s.position_mm);
-    const std::vector<std::vector<Eigen::Vector3d>> accel =
-        so::SiteAccelerations(poses, valid, sites_mm, rate_hz, opt.differentiation);
-    // Frames where the filter's edge handling biases p̈ (header, step 3).
-    // Only the compensated model uses p̈ itself; the bump check is not fooled by the
-    // edges (the odd extension takes p̈ towards 0 there).
-    const size_t edge =
-        opt.inertial_compensation && opt.differentiation.Enabled()
-            ? static_cast<size_t>(std::ceil(rate_hz / opt.differentiation.cutoff_hz))
-            : 0;
-    for (size_t f = 0; f < n; ++f) {
-      if (!valid[f]) continue;
-      if (f < edge || f + edge >= n) {
-        ++counts.edges;
-        continue;
-      }
-      bool bump = false;
-      for (size_t s = 0; s < sites.size(); ++s) {
-        bump = bump || !(accel[s][f].norm() <= opt.max_inertial_acceleration_mm_s2);
-      }
-      if (bump) {
-        ++counts.inertial;
-        continue;
-      }
-      data->helmet_from_world.push_back(poses[f]->R.transpose());
+    StatusOr<std::vector<so::MotionFrame>> frames = so::MotionFrames(
+        *trial, FileOf(*entry), helmet.markers, model, opt.MotionFrames(), &counts);
+    if (!frames.ok()) return frames.status();
+    for (const so::MotionFrame& m : *frames) {
+      data->helmet_from_world.push_back(m.world_from_helmet.R.transpose());
       for (size_t s = 0; s < sites.size(); ++s)
-        data->accel_mm_s2[s].push_back(accel[s][f]);
+        data->accel_mm_s2[s].push_back(m.acceleration.At(sites[s].position_mm));
       for (size_t i = 0; i < helmet.accelerometers.size(); ++i) {
-        data->volts[i].push_back((*volts[i])[f]);
+        data->volts[i].push_back((*volts[i])[m.frame]);
       }
-      ++counts.used;
-    }
-    if (counts.used < static_cast<size_t>(opt.min_frames)) {
-      return InputError(FileOf(*entry), "only " + std::to_string(counts.used) +
-                                            " usable frames (need ≥ " +
-                                            std::to_string(opt.min_frames) + "; " +
-                                            DroppedSummary(counts) + ")");
     }
     ctx->Report(*entry, counts);
   }
@@ -532,6 +474,7 @@ StatusOr<SoResult> CalibrateSo(const SessionManifest& session,
        {{"order", options.differentiation.order},
         {"cutoff_hz", options.differentiation.cutoff_hz}}},
       {"max_inertial_acceleration_mm_s2", options.max_inertial_acceleration_mm_s2},
+      {"inertial_radius_mm", options.inertial_radius_mm},
       {"min_gravity_spread", options.min_gravity_spread}};
   nlohmann::ordered_json markers = nlohmann::ordered_json::object();
   for (const auto& [name, p] : result.markers_in_helmet_mm)

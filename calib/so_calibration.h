@@ -33,14 +33,18 @@
 //        f_i(t) = R₀ₕᵀ(t) (p̈_i(t) − g),   p_i(t) = R₀ₕ(t) r_i + o₀ₕ(t)   (SPEC §3),
 //    and the seed's quasi-static model takes p̈_i = 0, f = R₀ₕᵀ (0, 0, g₀) (SPEC §4,
 //    seed SCD §1.1 eq. 2–4). With inertial_compensation (default) p̈_i is the
-//    marker-derived acceleration of the site: p_i(t) is differentiated twice with the
-//    zero-phase Butterworth filter and central differences of models/filters.h
-//    (SPEC §4.1; pose gaps are bridged linearly before filtering, and the first/last
-//    ceil(f_s/f_c) frames, where the filter's edge handling biases p̈, are dropped).
-//    This removes the bias a hand-held tumble puts on S and n (centripetal and
-//    tangential accelerations of 10–100 mm/s², i.e. up to ~1 % of g₀). Frames where
-//    |p̈| at any site exceeds max_inertial_acceleration_mm_s2 are dropped in both modes
-//    (bumps; the quasi-static model does not hold there). Then per channel
+//    marker-derived acceleration of the site, p̈_i = R̈₀ₕ r_i + ö₀ₕ, with ö₀ₕ and R̈₀ₕ
+//    from the pose differentiated twice with the zero-phase Butterworth filter and
+//    central differences of models/filters.h (SPEC §4.1). This removes the bias a
+//    hand-held tumble puts on S and n (centripetal and tangential accelerations of
+//    10–100 mm/s², i.e. up to ~1 % of g₀). The frames are those of the SO-motion frame
+//    pipeline (calib/so_poses.h MotionFrames, which refine's so_motion input uses too):
+//    pose gaps bridged linearly before filtering; the first/last ceil(f_s/f_c) frames,
+//    where the filter's edge handling biases p̈, dropped whenever p̈ is read (the
+//    compensation, or the bump test); and, in both modes, the bumps (the quasi-static
+//    model does not hold there): frames in which a point within inertial_radius_mm of
+//    the origin of {H} may accelerate by more than max_inertial_acceleration_mm_s2,
+//    |ö₀ₕ| + ‖R̈₀ₕ‖₂ · inertial_radius_mm above it. Then per channel
 //        [S_i n_iᵀ, O_i] = argmin Σ_t (V_i(t) − [S_i n_iᵀ, O_i]·[f_i(t); 1])²,
 //        S_i = |S_i n_iᵀ|, n_i = S_i n_iᵀ / S_i,
 //    by estimators/linear_least_squares.h (column scaling, QR + SVD; one factorisation
@@ -65,6 +69,7 @@
 #include <vector>
 
 #include "calib/channel_health.h"
+#include "calib/so_poses.h"
 #include "core/calibration.h"
 #include "core/progress.h"
 #include "core/session.h"
@@ -91,9 +96,13 @@ struct SoOptions {
   // Hand-held tumbling has its content below ~1 Hz; at f_c = 2 Hz, 200 Hz and ~0.3 mm
   // per-frame site position noise the filtered p̈ has a few mm/s² of noise.
   LowPassOptions differentiation{/*order=*/4, /*cutoff_hz=*/2.0};
-  // so_motion frames with a marker-derived |p̈| above this at any site (mm/s²) are
-  // dropped and counted. Default ≈ 5 % of g₀: a bump, not a slow tumble.
+  // so_motion frames in which a point within inertial_radius_mm of the origin of {H}
+  // may have a marker-derived |p̈| above this (mm/s²) are dropped and counted (step 3).
+  // Default ≈ 5 % of g₀: a bump, not a slow tumble.
   double max_inertial_acceleration_mm_s2 = 500.0;
+  // Radius of the ball about the origin of {H} that holds every sensor, mm (the bump
+  // test's, step 3; the simulated helmet's sites lie 100–120 mm from the origin).
+  double inertial_radius_mm = 200.0;
   // Smallest accepted rms spread of the unit gravity direction in {H} along its least
   // excited direction, sqrt(λ_min) of its 3×3 covariance (dimensionless; a uniform
   // tumble over the sphere gives 1/√3 ≈ 0.58, the upper hemisphere only 0.29, a single
@@ -111,6 +120,8 @@ struct SoOptions {
   ProgressMeter* progress = nullptr;
 
   Status Check() const;
+  // The rules of the SO-motion frame pipeline (step 3) these options set.
+  so::MotionFrameRules MotionFrames() const;
 };
 
 struct SoResult {

@@ -1,6 +1,10 @@
 // The geometry of calibrate-so per trial (calib/so_poses.h).
 #include "calib/so_poses.h"
 
+#include <Eigen/Eigenvalues>  // operatorNorm()
+#include <cmath>
+#include <sstream>
+
 #include "estimators/robust_statistics.h"
 
 namespace shct::so {
@@ -118,27 +122,118 @@ std::vector<Eigen::Vector3d> WandTipsInHelmet(const Trial& trial,
   return kept;
 }
 
-std::vector<std::vector<Eigen::Vector3d>> SiteAccelerations(
+std::vector<PoseAcceleration> PoseAccelerations(
     const std::vector<std::optional<RigidTransform>>& poses,
     const std::vector<bool>& valid,
-    const std::vector<Eigen::Vector3d>& sites_mm,
     double rate_hz,
     const LowPassOptions& differentiation) {
   const size_t n = poses.size();
-  std::vector<std::vector<Eigen::Vector3d>> accel(sites_mm.size(),
-                                                  std::vector<Eigen::Vector3d>(n));
-  for (size_t s = 0; s < sites_mm.size(); ++s) {
-    for (int c = 0; c < 3; ++c) {
-      std::vector<double> p(n, 0.0);
-      for (size_t f = 0; f < n; ++f) {
-        if (valid[f]) p[f] = ((*poses[f]) * sites_mm[s])[c];
+  std::vector<PoseAcceleration> out(n);
+  // Signal c: o₀ₕ[c] for c < 3, else R₀ₕ(row, col) row-major.
+  for (int c = 0; c < 12; ++c) {
+    std::vector<double> x(n, 0.0);
+    for (size_t f = 0; f < n; ++f) {
+      if (valid[f]) x[f] = c < 3 ? poses[f]->t[c] : poses[f]->R((c - 3) / 3, (c - 3) % 3);
+    }
+    BridgeGaps(valid, &x);
+    const std::vector<double> xdd = SecondDerivative(x, rate_hz, differentiation);
+    for (size_t f = 0; f < n; ++f) {
+      if (c < 3) {
+        out[f].origin_mm_s2[c] = xdd[f];
+      } else {
+        out[f].rotation_s2((c - 3) / 3, (c - 3) % 3) = xdd[f];
       }
-      BridgeGaps(valid, &p);
-      const std::vector<double> pdd = SecondDerivative(p, rate_hz, differentiation);
-      for (size_t f = 0; f < n; ++f) accel[s][f][c] = pdd[f];
     }
   }
-  return accel;
+  return out;
+}
+
+StatusOr<std::vector<MotionFrame>> MotionFrames(const Trial& trial,
+                                                const std::string& file,
+                                                const std::vector<std::string>& names,
+                                                const Eigen::Matrix3Xd& model,
+                                                const MotionFrameRules& rules,
+                                                FrameCounts* counts) {
+  const size_t n = trial.frames();
+  const double rate_hz = trial.sample_rate_hz;
+  const Status filter_ok = rules.differentiation.Check(rate_hz);
+  if (!filter_ok.ok()) {
+    return InputError(file, "differentiation filter at " + std::to_string(rate_hz) +
+                                " Hz: " + filter_ok.message());
+  }
+  counts->frames = n;
+  // 1. Poses.
+  const std::vector<std::optional<RigidTransform>> poses =
+      FitPoses(trial, names, model, rules.max_fit_rms_mm, counts);
+  std::vector<bool> valid(n);
+  size_t n_valid = 0;
+  for (size_t f = 0; f < n; ++f) n_valid += (valid[f] = poses[f].has_value());
+  if (n_valid < rules.min_frames) {
+    return InputError(file, "only " + std::to_string(n_valid) + " of " +
+                                std::to_string(n) +
+                                " frames have a good helmet pose (need ≥ " +
+                                std::to_string(rules.min_frames) + ")");
+  }
+  // 2. ö₀ₕ, R̈₀ₕ, bridged over the frames without a pose.
+  const std::vector<PoseAcceleration> accel =
+      PoseAccelerations(poses, valid, rate_hz, rules.differentiation);
+  // 3. Edges, where p̈ is read (header).
+  const bool reads_acceleration =
+      rules.inertial_compensation || std::isfinite(rules.max_inertial_acceleration_mm_s2);
+  const size_t edge =
+      reads_acceleration && rules.differentiation.Enabled()
+          ? static_cast<size_t>(std::ceil(rate_hz / rules.differentiation.cutoff_hz))
+          : 0;
+  std::vector<MotionFrame> kept;
+  kept.reserve(n_valid);
+  for (size_t f = 0; f < n; ++f) {
+    if (!valid[f]) continue;
+    if (f < edge || f + edge >= n) {
+      ++counts->edges;
+      continue;
+    }
+    // 4. Bumps: the bound of |p̈| over the ball of inertial_radius_mm (header).
+    const PoseAcceleration& a = accel[f];
+    const double bound =
+        a.origin_mm_s2.norm() + a.rotation_s2.operatorNorm() * rules.inertial_radius_mm;
+    if (!(bound <= rules.max_inertial_acceleration_mm_s2)) {
+      ++counts->inertial;
+      continue;
+    }
+    kept.push_back({f, *poses[f], a});
+  }
+  counts->used = kept.size();
+  if (kept.size() < rules.min_frames) {
+    return InputError(file, "only " + std::to_string(kept.size()) +
+                                " usable frames (need ≥ " +
+                                std::to_string(rules.min_frames) + "; " +
+                                DroppedSummary(*counts) + ")");
+  }
+  return kept;
+}
+
+std::string DroppedSummary(const FrameCounts& c) {
+  std::ostringstream s;
+  s << (c.frames - c.used) << " of " << c.frames << " frames not used (";
+  const char* sep = "";
+  auto add = [&](size_t n, const char* what) {
+    if (n == 0) return;
+    s << sep << n << " " << what;
+    sep = ", ";
+  };
+  add(c.no_fit, "without a rigid fit");
+  add(c.fit_rms, "fit rms too large");
+  add(c.point_gap, "marker gaps");
+  add(c.outliers, "point outliers");
+  add(c.edges, "filter edges");
+  add(c.inertial, "inertial acceleration too large");
+  s << ")";
+  return s.str();
+}
+
+bool DropsWorthAWarning(const FrameCounts& c) {
+  const size_t bad = c.fit_rms + c.outliers + c.inertial;
+  return bad > c.frames / 20 || c.used < c.frames / 2;
 }
 
 }  // namespace shct::so

@@ -1,16 +1,18 @@
 #pragma once
 // The geometry of `shct calibrate-so` (calib/so_calibration.h, steps 1–3), per trial:
 // the helmet markers in {H} from the reference cross (step 1), the helmet pose per
-// frame by the rigid fit of the marker model, the wand tip in {H} (step 2), the sites'
-// accelerations in {0} (step 3), and the robust mean of a cloud of points. Frames, units
-// and rules are those of calib/so_calibration.h; what is read, refused and reported is
-// calib/so_calibration.cc's. Internal to calibrate-so.
+// frame by the rigid fit of the marker model, the wand tip in {H} (step 2), the SO-motion
+// frame pipeline (step 3: poses, ö and R̈, edges, bumps; also refine's so_motion input,
+// calib/refine_data.cc), and the robust mean of a cloud of points. Frames, units and
+// rules are those of calib/so_calibration.h; what is read, refused and reported is
+// calib/so_calibration.cc's.
 
 #include <Eigen/Core>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "core/status.h"
 #include "core/trial.h"
 #include "models/filters.h"
 #include "models/geometry.h"
@@ -33,8 +35,8 @@ struct FrameCounts {
   size_t fit_rms = 0;    // fit rms > max_fit_rms_mm
   size_t point_gap = 0;  // the measured point (cross/wand marker) is a gap
   size_t outliers = 0;   // point far from the median
-  size_t edges = 0;      // filter edge frames (so_motion)
-  size_t inertial = 0;   // |p̈| too large (so_motion)
+  size_t edges = 0;      // filter edge frames (so_motion, MotionFrames)
+  size_t inertial = 0;   // bumps: p̈ too large (so_motion, MotionFrames)
 };
 
 // Points farther than max_dev (mm) from the coordinate-wise median are dropped (and
@@ -76,15 +78,83 @@ std::vector<Eigen::Vector3d> WandTipsInHelmet(const Trial& trial,
                                               double max_point_deviation_mm,
                                               FrameCounts* counts);
 
-// Step 3: p̈ in {0} (mm/s²) of every site [site][frame], from its trajectory
-// p = R₀ₕ r + o₀ₕ (r = sites_mm[site], {H}) over the frames with a pose, bridged
-// linearly over the others (valid[f] = poses[f] has a value), differentiated twice
-// (models/filters.h SecondDerivative at rate_hz).
-std::vector<std::vector<Eigen::Vector3d>> SiteAccelerations(
+// The acceleration of the helmet's pose in one frame, in {0}: every point r of {H} (mm)
+// moves as p = R₀ₕ r + o₀ₕ, so p̈ = R̈₀ₕ r + ö₀ₕ.
+struct PoseAcceleration {
+  Eigen::Vector3d origin_mm_s2 = Eigen::Vector3d::Zero();  // ö₀ₕ, mm/s²
+  Eigen::Matrix3d rotation_s2 = Eigen::Matrix3d::Zero();   // R̈₀ₕ, s⁻²
+  // p̈ in {0} (mm/s²) of the point r_mm of {H}.
+  Eigen::Vector3d At(const Eigen::Vector3d& r_mm) const {
+    return rotation_s2 * r_mm + origin_mm_s2;
+  }
+};
+
+// Step 3: ö₀ₕ and R̈₀ₕ per frame from the twelve pose signals (o₀ₕ, and R₀ₕ row-major)
+// over the frames with a pose, bridged linearly over the others (valid[f] = poses[f]
+// has a value), differentiated twice (models/filters.h SecondDerivative at rate_hz).
+// Bridging, filter and differences are all linear, so PoseAcceleration::At(r) is the
+// very p̈ that differentiating the trajectory p = R₀ₕ r + o₀ₕ itself would give.
+std::vector<PoseAcceleration> PoseAccelerations(
     const std::vector<std::optional<RigidTransform>>& poses,
     const std::vector<bool>& valid,
-    const std::vector<Eigen::Vector3d>& sites_mm,
     double rate_hz,
     const LowPassOptions& differentiation);
+
+// The rules of the SO-motion frame pipeline (MotionFrames), one set for calibrate-so
+// and refine (SoOptions::MotionFrames() gives them; calib/so_calibration.h step 3).
+struct MotionFrameRules {
+  double max_fit_rms_mm = 3.0;  // pose fit (FitPoses)
+  LowPassOptions differentiation{/*order=*/4, /*cutoff_hz=*/2.0};
+  // Bump: a frame in which some point within inertial_radius_mm of the origin of {H}
+  // may accelerate by more than this, mm/s² (see MotionFrames).
+  double max_inertial_acceleration_mm_s2 = 500.0;
+  double inertial_radius_mm = 200.0;
+  // Whether the caller's model uses p̈ itself (calibrate-so's inertial compensation;
+  // always for refine, whose so_motion input is ö and R̈).
+  bool inertial_compensation = true;
+  size_t min_frames = 10;  // good poses, and frames kept, per trial
+};
+
+// One frame kept by MotionFrames.
+struct MotionFrame {
+  size_t frame = 0;                  // index in the trial
+  RigidTransform world_from_helmet;  // R₀ₕ, o₀ₕ (FitPoses)
+  PoseAcceleration acceleration;     // ö₀ₕ, R̈₀ₕ (PoseAccelerations)
+};
+
+// The SO-motion frame pipeline, the one calibrate-so (step 3) and refine (so_motion)
+// both read a so_motion trial with:
+//  1. poses: FitPoses of the helmet markers `names` to `model` (counted no_fit,
+//     fit_rms); fewer than min_frames good poses is an error;
+//  2. ö₀ₕ, R̈₀ₕ: PoseAccelerations, gaps bridged linearly (the filter check of
+//     `differentiation` at the trial's rate is an error when it fails);
+//  3. edges: where p̈ is read at all (inertial_compensation, or a finite bump
+//     threshold), the first and last ceil(f_s/f_c) frames are dropped (counted edges).
+//     The odd extension of the filter (models/filters.h) takes p̈ towards 0 there: it
+//     would bias the compensated model AND hide a bump from the test below, so no use
+//     of p̈ may read them; a caller that reads no p̈ (quasi-static model, no bump test)
+//     keeps them;
+//  4. bumps: a frame is dropped (counted inertial) when
+//         |ö₀ₕ| + ‖R̈₀ₕ‖₂ · inertial_radius_mm > max_inertial_acceleration_mm_s2,
+//     the exact bound of |p̈| = |R̈ r + ö| over every point |r| ≤ inertial_radius_mm
+//     (‖·‖₂ the spectral norm: max |R̈ r| over |r| = 1): no element inside that ball,
+//     wherever it is, feels more than the threshold. A rule of the ball, not of the
+//     sites, because refine reads the trial before any position is known (positions
+//     are its unknowns) and the same data must give the same frames to both.
+// Frames kept (counted used) in order; fewer than min_frames is an error naming `file`
+// with the counts (DroppedSummary).
+StatusOr<std::vector<MotionFrame>> MotionFrames(const Trial& trial,
+                                                const std::string& file,
+                                                const std::vector<std::string>& names,
+                                                const Eigen::Matrix3Xd& model,
+                                                const MotionFrameRules& rules,
+                                                FrameCounts* counts);
+
+// "N of M frames not used (a without a rigid fit, b fit rms too large, ...)".
+std::string DroppedSummary(const FrameCounts& counts);
+// Whether a trial's drops are worth a warning: outliers, bad fits and bumps more than
+// 5 % of its frames (marker gaps are normal, and the readers warn about long ones), or
+// less than half of its frames used.
+bool DropsWorthAWarning(const FrameCounts& counts);
 
 }  // namespace shct::so

@@ -29,6 +29,9 @@
 #include <vector>
 
 #include "calib/channel_fit.h"
+#include "calib/refine_data.h"
+#include "calib/session_trials.h"
+#include "calib/so_poses.h"
 #include "core/units.h"
 #include "io/trial_csv.h"
 #include "models/geometry.h"
@@ -627,6 +630,75 @@ TEST(SoCalibration, RefusesAReferenceWithoutCrossMarkers) {
       << so.status().message();
   EXPECT_NE(so.status().message().find("CROSS_"), std::string::npos)
       << so.status().message();
+}
+
+// One SO-motion frame pipeline (calib/so_poses.h MotionFrames): calibrate-so and
+// refine keep the very same so_motion frames of the same data. The short campaign's
+// faster tumble, whose ball bound |ö| + ‖R̈‖₂ · 200 mm is 130–230 mm/s² (measured on
+// this seed), with the bump threshold at 200 mm/s², so that it drops a share of the
+// frames (about a fifth), and calibrate-so in
+// the seed's quasi-static mode, where it used to keep the filter edges and test the
+// sites' own |p̈| (refine trimmed the edges and tested |ö| + ‖R̈‖_F ρ): the frames
+// refine keeps (unbinned) are those the pipeline keeps, and calibrate-so's provenance
+// counts the same frames, edges and bumps.
+TEST(SoCalibration, CalibrateSoAndRefineKeepTheSameMotionFrames) {
+  ScopedDir dir("so_same_frames");
+  const sim::CampaignOptions options = ShortCampaign(14);
+  SimulatedSo sim = SimulateSo(options, dir.path());
+  {  // refine needs the rest trial (its noise σ) too
+    StatusOr<sim::Campaign> campaign = sim::Campaign::Create(options);
+    ASSERT_TRUE(campaign.ok());
+    for (const sim::PlannedTrial& planned : campaign->Plan(0)) {
+      if (planned.entry.kind != TrialKind::kRest) continue;
+      TrialEntry entry = planned.entry;
+      entry.file_path = dir.path() + "/" + entry.file;
+      ASSERT_TRUE(WriteTrialCsv(entry.file_path, campaign->Simulate(planned).trial).ok());
+      sim.session.trials.push_back(entry);
+    }
+  }
+  SoOptions so_options;
+  so_options.inertial_compensation = false;
+  so_options.max_inertial_acceleration_mm_s2 = 200.0;
+  StatusOr<SoResult> so = CalibrateSo(sim.session, so_options, nullptr);
+  ASSERT_TRUE(so.ok()) << so.status().message();
+
+  const TrialEntry* motion = sim.session.TrialsOfKind(TrialKind::kSoMotion).front();
+  StatusOr<Trial> trial = LoadSessionTrial(sim.session, *motion, nullptr);
+  ASSERT_TRUE(trial.ok()) << trial.status().message();
+  StatusOr<Eigen::Matrix3Xd> model = HelmetMarkerModel(sim.session, so_options, nullptr);
+  ASSERT_TRUE(model.ok()) << model.status().message();
+  so::FrameCounts counts;
+  StatusOr<std::vector<so::MotionFrame>> frames =
+      so::MotionFrames(*trial, motion->file_path, sim.session.helmet_description.markers,
+                       *model, so_options.MotionFrames(), &counts);
+  ASSERT_TRUE(frames.ok()) << frames.status().message();
+  EXPECT_GT(counts.edges, 0u);
+  EXPECT_GT(counts.inertial, counts.frames / 20);  // the bump test acts
+  EXPECT_GT(frames->size(), counts.frames / 2);    // on a share
+  size_t reported = 0;
+  for (const auto& t : so->calibration.provenance["frames"]) {
+    if (t["file"] != motion->file) continue;
+    ++reported;
+    EXPECT_EQ(t["used"].get<size_t>(), frames->size());
+    EXPECT_EQ(t["dropped"]["filter_edges"].get<size_t>(), counts.edges);
+    EXPECT_EQ(t["dropped"]["inertial_acceleration"].get<size_t>(), counts.inertial);
+  }
+  EXPECT_EQ(reported, 1u);
+
+  RefineOptions refine_options;
+  refine_options.so = so_options;  // (refine reads p̈ whatever the compensation says)
+  refine_options.use_dp_static = refine_options.use_dp_dynamic = false;
+  refine_options.use_mp = false;
+  refine_options.bin_frames = 1;
+  StatusOr<RefineData> data = CollectRefineData({sim.session}, refine_options, nullptr);
+  ASSERT_TRUE(data.ok()) << data.status().message();
+  const RefineTrial* refined = nullptr;
+  for (const RefineTrial& t : data->trials)
+    if (t.kind == TrialKind::kSoMotion) refined = &t;
+  ASSERT_NE(refined, nullptr);
+  ASSERT_EQ(refined->source_frame.size(), frames->size());
+  for (size_t k = 0; k < frames->size(); ++k)
+    EXPECT_EQ(refined->source_frame[k], (*frames)[k].frame) << k;
 }
 
 TEST(SoCalibration, EffectiveSampleSize) {

@@ -4,7 +4,10 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Eigenvalues>  // operatorNorm()
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <optional>
 #include <string>
@@ -87,13 +90,13 @@ TEST(SoPoses, SiteAccelerationsOfAUniformRotation) {
   const std::vector<bool> valid(n, true);
   const Eigen::Vector3d r(100.0, 0.0, 0.0);
   const LowPassOptions no_filter{/*order=*/0, /*cutoff_hz=*/0.0};
-  const auto accel = so::SiteAccelerations(poses, valid, {r}, rate_hz, no_filter);
-  ASSERT_EQ(accel.size(), 1u);
+  const auto accel = so::PoseAccelerations(poses, valid, rate_hz, no_filter);
+  ASSERT_EQ(accel.size(), n);
   const double gain = (2.0 - 2.0 * std::cos(w * h)) / (h * h);
   for (size_t f = 1; f + 1 < n; ++f) {
     const Eigen::Vector3d p = poses[f]->R * r;  // about the fixed origin
     // Rounding: ~1e-16 of 100 mm over h² = 2.5e-5 s², times a few terms: ~1e-8 mm/s².
-    EXPECT_LT((accel[0][f] + gain * p).norm(), 1e-6) << f;
+    EXPECT_LT((accel[f].At(r) + gain * p).norm(), 1e-6) << f;
   }
 }
 
@@ -115,10 +118,163 @@ TEST(SoPoses, SiteAccelerationsBridgeAPoseGap) {
     poses[f] = T;
   }
   const LowPassOptions no_filter{/*order=*/0, /*cutoff_hz=*/0.0};
-  const auto accel = so::SiteAccelerations(
-      poses, valid, {Eigen::Vector3d(0.0, 80.0, 40.0)}, rate_hz, no_filter);
+  const auto accel = so::PoseAccelerations(poses, valid, rate_hz, no_filter);
   // Rounding: positions ~100 mm over h² = 2.5e-5 s²: ~1e-8 mm/s².
-  for (size_t f = 1; f + 1 < n; ++f) EXPECT_LT(accel[0][f].norm(), 1e-6) << f;
+  for (size_t f = 1; f + 1 < n; ++f)
+    EXPECT_LT(accel[f].At(Eigen::Vector3d(0.0, 80.0, 40.0)).norm(), 1e-6) << f;
+}
+
+// ---- The SO-motion frame pipeline (so::MotionFrames) ----
+
+// A helmet of four markers (mm, {H}; not coplanar) and a so_motion trial of its poses.
+const std::vector<std::string> kNames = {"H1", "H2", "H3", "H4"};
+Eigen::Matrix3Xd MarkerModel() {
+  Eigen::Matrix3Xd m(3, 4);
+  m << 100.0, 0.0, 0.0, 60.0,  //
+      0.0, 100.0, 0.0, 60.0,   //
+      0.0, 0.0, 100.0, 60.0;
+  return m;
+}
+Trial MotionTrial(const std::vector<RigidTransform>& poses, double rate_hz) {
+  const Eigen::Matrix3Xd model = MarkerModel();
+  Trial trial;
+  std::vector<double> t(poses.size());
+  for (size_t f = 0; f < poses.size(); ++f) t[f] = f / rate_hz;
+  trial.SetColumn("t", t);
+  trial.sample_rate_hz = rate_hz;
+  for (size_t k = 0; k < kNames.size(); ++k) {
+    std::vector<Eigen::Vector3d> p(poses.size());
+    for (size_t f = 0; f < poses.size(); ++f) p[f] = poses[f] * model.col(k);
+    SetMarker(&trial, kNames[k], p);
+  }
+  return trial;
+}
+
+// A steady rotation about z of {0} at ω with the origin of {H} fixed: ö = 0 and
+// R̈ = R F(ω ẑ)², whose spectral norm is ω² (F(ω ẑ)² = −ω² diag(1, 1, 0)); a point of
+// the ball on its rim in the plane of rotation has the centripetal ω² ρ, so the ball's
+// bound |ö| + ‖R̈‖₂ ρ is attained: with ω² ρ = 500 mm/s² (ρ = 200 mm, 0.25 Hz at
+// 200 Hz, 10 s) every interior frame is a bump at a threshold of 450 and none at 550.
+// (The Frobenius norm, √2 ω², would have dropped them all at 550 too: refine's old rule.)
+// What the filter and the differences change: the 4th-order 2 Hz low-pass passes
+// 0.25 Hz to 1 − 6e-8 and the central second difference gives ω²(1 − ω²h²/12 =
+// 1 − 5e-6), and the filter's edge handling biases R̈ by up to 5.6 % at the first and
+// last frames kept (measured; models/filters.h: within 1 % only from ≈ 2 f_s/f_c
+// samples on): all inside the ±10 % margins. Edges: ceil(f_s/f_c) = 100 frames at each
+// end, dropped whenever p̈ is read (compensation or a finite bump threshold), kept
+// when neither.
+TEST(SoMotionFrames, EdgesAndBumpsByTheBallBound) {
+  const double rate_hz = 200.0, rho = 200.0;
+  const double w = std::sqrt(500.0 / rho);
+  const size_t n = 2000;
+  std::vector<RigidTransform> poses(n);
+  for (size_t f = 0; f < n; ++f) {
+    poses[f].R = RotationAboutAxis(Eigen::Vector3d::UnitZ(), w * f / rate_hz);
+    poses[f].t = Eigen::Vector3d(0.0, 0.0, 1000.0);
+  }
+  const Trial trial = MotionTrial(poses, rate_hz);
+  so::MotionFrameRules rules;  // 4th order, 2 Hz; fit rms 3 mm; min 10 frames
+  rules.inertial_radius_mm = rho;
+
+  rules.max_inertial_acceleration_mm_s2 = 550.0;
+  so::FrameCounts counts;
+  StatusOr<std::vector<so::MotionFrame>> kept =
+      so::MotionFrames(trial, "so_motion.csv", kNames, MarkerModel(), rules, &counts);
+  ASSERT_TRUE(kept.ok()) << kept.status().message();
+  EXPECT_EQ(counts.frames, n);
+  EXPECT_EQ(counts.edges, 200u);
+  EXPECT_EQ(counts.inertial, 0u);
+  EXPECT_EQ(counts.used, n - 200);
+  ASSERT_EQ(kept->size(), n - 200);
+  EXPECT_EQ(kept->front().frame, 100u);
+  EXPECT_EQ(kept->back().frame, n - 101);
+  std::printf("  ball bound at the middle frame: %.4f mm/s² (ω² ρ = 500)\n",
+              (*kept)[kept->size() / 2].acceleration.rotation_s2.operatorNorm() * rho);
+  Eigen::Matrix3d F2 = Eigen::Matrix3d::Zero();
+  F2(0, 0) = F2(1, 1) = -w * w;
+  for (const so::MotionFrame& m : *kept) {
+    // The pose is the fit's (noise-free: rounding of ~1000 mm coordinates); ö = 0 (a
+    // constant passes the filter exactly); R̈ is R F(ω)² to the edge bias (measured,
+    // the largest of each 100 frames: 5.6 % of ω² from f_s/f_c = 100 frames from an
+    // end, 0.43 % from 200, 0.031 % from 300, 2.4e-5 from 400), and from 500 on to the
+    // differences' 5.2e-6 and the filter's (7.5e-6 measured).
+    EXPECT_LT((m.world_from_helmet.R - poses[m.frame].R).norm(), 1e-9);
+    EXPECT_LT(m.acceleration.origin_mm_s2.norm(), 1e-6);
+    const size_t from_end = std::min(m.frame, n - 1 - m.frame);
+    // The measured profile, by 100 frames from the end, with 1.5× of room.
+    const double tolerance = from_end < 200   ? 0.06
+                             : from_end < 300 ? 6.5e-3
+                             : from_end < 400 ? 5e-4
+                             : from_end < 500 ? 4e-5
+                                              : 1.2e-5;
+    EXPECT_LT((m.acceleration.rotation_s2 - poses[m.frame].R * F2).norm(),
+              tolerance * w * w)
+        << m.frame;
+  }
+
+  rules.max_inertial_acceleration_mm_s2 = 450.0;
+  counts = so::FrameCounts();
+  kept = so::MotionFrames(trial, "so_motion.csv", kNames, MarkerModel(), rules, &counts);
+  ASSERT_FALSE(kept.ok());  // nothing left: every interior frame is a bump
+  EXPECT_EQ(counts.inertial, n - 200);
+  EXPECT_NE(kept.status().message().find("so_motion.csv"), std::string::npos);
+  EXPECT_NE(kept.status().message().find("1800 inertial acceleration too large"),
+            std::string::npos)
+      << kept.status().message();
+
+  // The quasi-static model without a bump test reads no p̈: the edges are kept. With a
+  // bump test they are not (the odd extension would hide a bump there).
+  rules.inertial_compensation = false;
+  rules.max_inertial_acceleration_mm_s2 = INFINITY;
+  counts = so::FrameCounts();
+  kept = so::MotionFrames(trial, "so_motion.csv", kNames, MarkerModel(), rules, &counts);
+  ASSERT_TRUE(kept.ok()) << kept.status().message();
+  EXPECT_EQ(kept->size(), n);
+  EXPECT_EQ(counts.edges, 0u);
+  rules.max_inertial_acceleration_mm_s2 = 550.0;
+  counts = so::FrameCounts();
+  kept = so::MotionFrames(trial, "so_motion.csv", kNames, MarkerModel(), rules, &counts);
+  ASSERT_TRUE(kept.ok()) << kept.status().message();
+  EXPECT_EQ(counts.edges, 200u);
+}
+
+// Constant-velocity translation at a fixed attitude, unfiltered, with every marker
+// occluded for 10 frames and one marker jumped 30 mm in one frame (fit rms ≈ 11 mm >
+// 3 mm): those 11 frames are counted (no_fit, fit_rms) and not kept, the pose is bridged
+// linearly over them, which is exact for this motion, so p̈ = 0 at every kept frame and
+// no frame is a bump even at a threshold of 1 mm/s² (rounding: ~1e-8 mm/s²).
+TEST(SoMotionFrames, GapsAndBadFitsAreCountedAndBridged) {
+  const double rate_hz = 200.0;
+  const size_t n = 100;
+  std::vector<RigidTransform> poses(n);
+  for (size_t f = 0; f < n; ++f) {
+    poses[f].R = RotationAboutAxis(Eigen::Vector3d(1, 2, 3).normalized(), 0.4);
+    poses[f].t = Eigen::Vector3d(5.0, -3.0, 1000.0) +
+                 Eigen::Vector3d(40.0, 20.0, -10.0) * (static_cast<double>(f) / rate_hz);
+  }
+  Trial trial = MotionTrial(poses, rate_hz);
+  for (const std::string& m : kNames)
+    for (const char* c : {"_x", "_y", "_z"})
+      for (size_t f = 40; f < 50; ++f) trial.MutableColumn(m + c)[f] = kNaN;
+  trial.MutableColumn("H2_z")[70] += 30.0;
+  so::MotionFrameRules rules;
+  rules.differentiation = LowPassOptions{/*order=*/0, /*cutoff_hz=*/0.0};
+  rules.max_inertial_acceleration_mm_s2 = 1.0;
+  so::FrameCounts counts;
+  StatusOr<std::vector<so::MotionFrame>> kept =
+      so::MotionFrames(trial, "so_motion.csv", kNames, MarkerModel(), rules, &counts);
+  ASSERT_TRUE(kept.ok()) << kept.status().message();
+  EXPECT_EQ(counts.no_fit, 10u);
+  EXPECT_EQ(counts.fit_rms, 1u);
+  EXPECT_EQ(counts.edges, 0u);  // no filter, no edge
+  EXPECT_EQ(counts.inertial, 0u);
+  ASSERT_EQ(kept->size(), n - 11);
+  for (const so::MotionFrame& m : *kept) {
+    EXPECT_FALSE((m.frame >= 40 && m.frame < 50) || m.frame == 70) << m.frame;
+    EXPECT_LT((m.world_from_helmet.t - poses[m.frame].t).norm(), 1e-9);
+    EXPECT_LT(m.acceleration.At(Eigen::Vector3d(80.0, 0.0, 40.0)).norm(), 1e-6)
+        << m.frame;
+  }
 }
 
 }  // namespace
