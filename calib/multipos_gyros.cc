@@ -227,7 +227,7 @@ std::vector<GyroscopeCalibration> AssembleGyros(const Trial& trial,
       st.sensitivity = std::sqrt(g.axis.dot(C * g.axis));
       st.axis_deg =
           std::sqrt(std::max(0.0, (P * C * P).trace())) / g.sensitivity * kRadToDeg;
-      st.offset = HoldStd(trial.Column(gyros[j]), rest) /
+      st.offset = HoldNoiseSigma(trial.Column(gyros[j]), rest) /
                   std::sqrt(static_cast<double>(rest.frames()));
       g.std = st;
     }

@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "core/format.h"
+#include "estimators/noise_statistics.h"
 
 namespace shct {
 namespace {
@@ -28,13 +29,11 @@ struct Prefix {
   }
 };
 
-double StdOver(const std::vector<double>& v, size_t a, size_t b) {
-  double m = 0.0;
-  for (size_t i = a; i < b; ++i) m += v[i];
-  m /= static_cast<double>(b - a);
-  double s = 0.0;
-  for (size_t i = a; i < b; ++i) s += (v[i] - m) * (v[i] - m);
-  return std::sqrt(s / static_cast<double>(b - a - 1));
+// The rest-noise estimator (estimators/noise_statistics.h RestNoiseSigma) of frames
+// [a, b) of v.
+double NoiseOver(const std::vector<double>& v, size_t a, size_t b) {
+  return RestNoiseSigma(
+      Eigen::Map<const Eigen::VectorXd>(v.data() + a, static_cast<Eigen::Index>(b - a)));
 }
 
 // m(t) of the header at the window centres c in [w/2, frames − (w − w/2)], NaN
@@ -127,7 +126,7 @@ StatusOr<std::vector<Hold>> DetectHolds(const Trial& trial,
     prefixes.emplace_back(v);
     // A noise-free channel (σ = 0) would make every window "moving": floor at 1e-9 of
     // its level (far below any real ADC's step).
-    noise.push_back(std::max(StdOver(v, 0, n0), 1e-9 * (std::abs(v[0]) + 1e-9)));
+    noise.push_back(std::max(NoiseOver(v, 0, n0), 1e-9 * (std::abs(v[0]) + 1e-9)));
   }
   std::vector<const Prefix*> p;
   for (const Prefix& x : prefixes) p.push_back(&x);
@@ -144,7 +143,7 @@ StatusOr<std::vector<Hold>> DetectHolds(const Trial& trial,
       // σ over the whole rest period (the first hold) for the final detection.
       for (size_t i = 0; i < channels.size(); ++i) {
         const std::vector<double>& v = trial.Column(channels[i]);
-        noise[i] = std::max(StdOver(v, holds[0].start, holds[0].end),
+        noise[i] = std::max(NoiseOver(v, holds[0].start, holds[0].end),
                             1e-9 * (std::abs(v[0]) + 1e-9));
       }
     }
@@ -183,8 +182,8 @@ double HoldMean(const std::vector<double>& v, const Hold& hold) {
   return m / hold.frames();
 }
 
-double HoldStd(const std::vector<double>& v, const Hold& hold) {
-  return StdOver(v, hold.start, hold.end);
+double HoldNoiseSigma(const std::vector<double>& v, const Hold& hold) {
+  return NoiseOver(v, hold.start, hold.end);
 }
 
 }  // namespace shct

@@ -2,8 +2,11 @@
 // Static holds of a multi-position trial (`shct calibrate-static`, issue 11): the
 // periods in which the helmet is still in one attitude.
 //
-// σ_i = std of accelerometer channel i over the first noise_init_s of the trial (the
-// trial must start at rest). For every frame t the centred window of window_s gives
+// σ_i = the noise σ of accelerometer channel i over the first noise_init_s of the trial
+// (the trial must start at rest), by the one rest-noise estimator
+// (estimators/noise_statistics.h RestNoiseSigma: the robust std about the median, blind
+// to spikes). For every frame t the centred window of
+// window_s gives
 //     m(t) = (1/N) Σ_i var_window,i(t) / σ_i²,
 // ≈ 1 at rest (a mean of χ²/(w−1) variables). Frame t is static when m(t) < threshold.
 // A hold is a run of static frames at least min_hold_s long (the frames used are the
@@ -65,7 +68,8 @@ StatusOr<std::vector<double>> HoldStatistic(const Trial& trial,
 // The mean of `v` over the frames of `hold`.
 double HoldMean(const std::vector<double>& v, const Hold& hold);
 
-// The sample standard deviation (n − 1) of `v` over the frames of `hold`.
-double HoldStd(const std::vector<double>& v, const Hold& hold);
+// The noise σ of `v` over the frames of `hold` (the rest-noise estimator,
+// estimators/noise_statistics.h RestNoiseSigma; σ_i of the header for the first hold).
+double HoldNoiseSigma(const std::vector<double>& v, const Hold& hold);
 
 }  // namespace shct

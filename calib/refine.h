@@ -74,9 +74,10 @@
 // motions (5 frames = 5 ms at 1 kHz; 5 frames = 25 ms for SO at 200 Hz). That cuts the
 // residual blocks (and the memory and time of the problem and its covariance) by m.
 //
-// Whitening. Every residual is divided by its channel's noise σ for ONE BIN. The robust
-// std of a set of deviations is the plain std of those within 5 σ₀, σ₀ = 1.4826 ·
-// median absolute deviation (so spikes do not inflate it). σ₁, per sample: the robust
+// Whitening. Every residual is divided by its channel's noise σ for ONE BIN, measured by
+// the one rest-noise estimator (estimators/noise_statistics.h RestNoiseSigma): the
+// robust std of a set of deviations is the plain std of those within 5 σ₀, σ₀ = 1.4826
+// · median absolute deviation (so spikes do not inflate it). σ₁, per sample: the robust
 // std of the channel's voltages over the rest trials of all sessions (each trial about
 // its own median), floored at min_sigma_v. For bins of m: the rest deviations binned by
 // the same m (so that noise correlated over < m samples is counted as it is), their

@@ -17,7 +17,6 @@
 #include "calib/session_trials.h"
 #include "calib/so_calibration.h"
 #include "calib/so_poses.h"
-#include "estimators/robust_statistics.h"
 #include "models/geometry.h"
 
 namespace shct {
@@ -236,14 +235,14 @@ class ReadProgress {
   size_t read_ = 0;
 };
 
-// The rest trials of one session: their deviations about each trial's median per
-// channel (rest_dev, the whitening σ) and, with use_rest, their frames (known attitude).
+// The rest trials of one session: their voltages per channel (rest_v, for the whitening
+// σ) and, with use_rest, their frames (known attitude).
 Status CollectRestTrials(const SessionManifest& session,
                          int sk,
                          const RefineOptions& options,
                          const std::vector<std::string>& channels,
                          RefineData* data,
-                         std::vector<std::vector<std::vector<double>>>* rest_dev,
+                         std::vector<std::vector<Eigen::VectorXd>>* rest_v,
                          ReadProgress* progress,
                          Warnings* warnings) {
   const std::vector<const TrialEntry*> rests = session.TrialsOfKind(TrialKind::kRest);
@@ -260,9 +259,8 @@ Status CollectRestTrials(const SessionManifest& session,
       if (!trial->Has(channels[c]))
         return InputError(e->file_path, "missing channel column `" + channels[c] + "`");
       const std::vector<double>& v = trial->Column(channels[c]);
-      const double m = Median(v);
-      (*rest_dev)[c].emplace_back();
-      for (double x : v) (*rest_dev)[c].back().push_back(x - m);
+      (*rest_v)[c].push_back(Eigen::Map<const Eigen::VectorXd>(
+          v.data(), static_cast<Eigen::Index>(v.size())));
     }
     for (ChannelFinding& f : CheckTrialChannels(*trial, channels, e->file,
                                                 /*moving=*/false, options.health))
@@ -429,14 +427,14 @@ StatusOr<RefineData> CollectRefineDataChecked(
   SHCT_RETURN_IF_ERROR(StartData(sessions, options, &data));
   std::vector<std::string> channels = data.accelerometers;
   channels.insert(channels.end(), data.gyroscopes.begin(), data.gyroscopes.end());
-  // Rest deviations about each trial's median, per channel and rest trial (whitening σ).
-  std::vector<std::vector<std::vector<double>>> rest_dev(channels.size());
+  // Rest voltages per channel and rest trial (whitening σ).
+  std::vector<std::vector<Eigen::VectorXd>> rest_v(channels.size());
   ReadProgress progress(sessions, options, !data.accelerometers.empty());
   for (size_t si = 0; si < sessions.size(); ++si) {
     const SessionManifest& session = sessions[si];
     const int sk = static_cast<int>(si);
-    SHCT_RETURN_IF_ERROR(CollectRestTrials(session, sk, options, channels, &data,
-                                           &rest_dev, &progress, warnings));
+    SHCT_RETURN_IF_ERROR(CollectRestTrials(session, sk, options, channels, &data, &rest_v,
+                                           &progress, warnings));
     for (const TrialEntry& e : session.trials) {
       if (!UsedRigTrial(e, options)) continue;
       StatusOr<RefineTrial> t =
@@ -450,7 +448,7 @@ StatusOr<RefineData> CollectRefineDataChecked(
         CollectSoMotionTrials(session, sk, options, &data, &progress, warnings));
   }
   progress.Finish();
-  RefineNoise noise(std::move(rest_dev), data.accelerometers.size(), options.min_sigma_v);
+  RefineNoise noise(std::move(rest_v), data.accelerometers.size(), options.min_sigma_v);
   const std::vector<double>& sigma1 = noise.BinSigma(1);
   data.acc_sigma_v.assign(sigma1.begin(), sigma1.begin() + data.accelerometers.size());
   data.gyro_sigma_v.assign(sigma1.begin() + data.accelerometers.size(), sigma1.end());

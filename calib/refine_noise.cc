@@ -4,33 +4,22 @@
 #include <cmath>
 #include <string>
 
-#include "estimators/robust_statistics.h"
+#include "estimators/noise_statistics.h"
 
 namespace shct {
 
-RefineNoise::RefineNoise(std::vector<std::vector<std::vector<double>>> rest_deviations,
+RefineNoise::RefineNoise(std::vector<std::vector<Eigen::VectorXd>> rest_voltages,
                          size_t accelerometers,
                          double min_sigma_v)
-    : rest_dev_(std::move(rest_deviations)),
+    : rest_v_(std::move(rest_voltages)),
       accelerometers_(accelerometers),
       min_sigma_v_(min_sigma_v) {}
 
-// σ₀ = 1.4826 · MAD, then the plain std of the deviations within 5 σ₀
-// (estimators/robust_statistics.h RobustStd), of the rest deviations binned by m like
-// the data (calib/refine.h "Binning").
-double RefineNoise::RobustSigma(size_t c, int m) const {
-  std::vector<double> dev;
-  for (const std::vector<double>& d : rest_dev_[c]) {
-    std::vector<size_t> idx(d.size());
-    for (size_t k = 0; k < d.size(); ++k) idx[k] = k;
-    for (const auto& [first, last] : BinRanges(idx, m)) {
-      double sum = 0.0;
-      for (size_t k = first; k < last; ++k) sum += d[k];
-      dev.push_back(sum / static_cast<double>(last - first));
-    }
-  }
-  if (dev.empty()) return min_sigma_v_;
-  return std::max(min_sigma_v_, RobustStd(dev));
+// The one rest-noise estimator (robust std about each trial's median, floored at the
+// ADC step's q/(2√m)) of the rest voltages binned by m like the data (calib/refine.h
+// "Binning"), floored at min_sigma_v.
+double RefineNoise::RestSigma(size_t c, int m) const {
+  return std::max(min_sigma_v_, RestNoiseSigma(rest_v_[c], m));
 }
 
 // σ of a bin of m: the channel's per-sample σ₁ times sqrt(κ/m), κ = m σ_m²/σ₁² the
@@ -39,16 +28,16 @@ double RefineNoise::RobustSigma(size_t c, int m) const {
 const std::vector<double>& RefineNoise::BinSigma(int m) {
   auto it = by_bin_.find(m);
   if (it != by_bin_.end()) return it->second;
-  const size_t nc = rest_dev_.size();
+  const size_t nc = rest_v_.size();
   std::vector<double> sig(nc);
-  for (size_t c = 0; c < nc; ++c) sig[c] = RobustSigma(c, 1);
+  for (size_t c = 0; c < nc; ++c) sig[c] = RestSigma(c, 1);
   if (m > 1) {
     for (auto [first, last] : {std::make_pair(size_t{0}, accelerometers_),
                                std::make_pair(accelerometers_, nc)}) {
       if (first == last) continue;
       double kappa = 0.0;
       for (size_t c = first; c < last; ++c) {
-        const double sm = RobustSigma(c, m);
+        const double sm = RestSigma(c, m);
         kappa += m * sm * sm / (sig[c] * sig[c]) / static_cast<double>(last - first);
       }
       for (size_t c = first; c < last; ++c)
@@ -60,7 +49,8 @@ const std::vector<double>& RefineNoise::BinSigma(int m) {
 
 size_t RefineNoise::RestBins(int m) const {
   size_t bins = 0;
-  for (const std::vector<double>& d : rest_dev_.front()) bins += d.size() / m;
+  for (const Eigen::VectorXd& v : rest_v_.front())
+    bins += static_cast<size_t>(v.size()) / m;
   return bins;
 }
 

@@ -5,7 +5,7 @@
 // filtered gyro voltages of rig trials.
 //
 // Example usage:
-//   RefineNoise noise(std::move(rest_dev), accelerometers.size(), options.min_sigma_v);
+//   RefineNoise noise(std::move(rest_v), accelerometers.size(), options.min_sigma_v);
 //   const std::vector<double>& sigma5 = noise.BinSigma(5);  // per channel, V
 
 #include <map>
@@ -19,9 +19,9 @@ namespace shct {
 
 class RefineNoise {
  public:
-  // rest_deviations[c][k]: the voltages of channel c (accelerometers first, then gyros)
-  // in rest trial k about that trial's median; min_sigma_v the floor of every σ.
-  RefineNoise(std::vector<std::vector<std::vector<double>>> rest_deviations,
+  // rest_voltages[c][k]: the voltages of channel c (accelerometers first, then gyros)
+  // in rest trial k; min_sigma_v the floor of every σ.
+  RefineNoise(std::vector<std::vector<Eigen::VectorXd>> rest_voltages,
               size_t accelerometers,
               double min_sigma_v);
 
@@ -31,10 +31,11 @@ class RefineNoise {
   size_t RestBins(int m) const;
 
  private:
-  // The robust std of channel c's rest deviations binned by m, floored.
-  double RobustSigma(size_t c, int m) const;
+  // The rest-noise estimator (estimators/noise_statistics.h RestNoiseSigma) of the mean
+  // of m samples of channel c over its rest trials, floored at min_sigma_v.
+  double RestSigma(size_t c, int m) const;
 
-  std::vector<std::vector<std::vector<double>>> rest_dev_;
+  std::vector<std::vector<Eigen::VectorXd>> rest_v_;
   size_t accelerometers_;
   double min_sigma_v_;
   std::map<int, std::vector<double>> by_bin_;

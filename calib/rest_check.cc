@@ -6,6 +6,8 @@
 #include <cstdio>
 #include <limits>
 
+#include "estimators/noise_statistics.h"
+
 namespace shct {
 namespace {
 
@@ -71,41 +73,19 @@ StatusOr<std::vector<RestChannelStats>> MeasureRestTrial(
       return Status::Error(Name(rest) + ": no column '" + ch +
                            "' (the rest trial must hold every channel used)");
     }
-    const std::vector<double>& v = rest.Column(ch);
+    const std::vector<double>& column = rest.Column(ch);
+    const Eigen::Map<const Eigen::VectorXd> v(column.data(),
+                                              static_cast<Eigen::Index>(column.size()));
     RestChannelStats s;
     s.channel = ch;
-    const size_t n = v.size();
-    if (n >= 2) {
-      double mean = 0.0;
-      for (double x : v) mean += x;
-      mean /= static_cast<double>(n);
-      double ss = 0.0;
-      for (double x : v) ss += (x - mean) * (x - mean);
-      s.std_v = std::sqrt(ss / static_cast<double>(n));
-      double dmean = 0.0;
-      double qmin = std::numeric_limits<double>::infinity();
-      for (size_t k = 1; k < n; ++k) {
-        const double d = v[k] - v[k - 1];
-        dmean += d;
-        if (d != 0.0) qmin = std::min(qmin, std::abs(d));
-      }
-      dmean /= static_cast<double>(n - 1);
-      double dss = 0.0;
-      for (size_t k = 1; k < n; ++k) {
-        const double d = v[k] - v[k - 1] - dmean;
-        dss += d * d;
-      }
-      const double sigma_d = std::sqrt(dss / static_cast<double>(n - 1)) / std::sqrt(2.0);
-      if (!std::isfinite(qmin)) {
-        // No Δv ≠ 0: the channel never varies (its computed std is round-off of the
-        // mean, ~1e-16 V).
-        s.std_v = 0.0;
-        s.noise_v = 0.0;
-        s.ratio = 0.0;
-      } else {
-        s.noise_v = std::max(sigma_d, 0.5 * qmin);  // q/2 floor, header
-        s.ratio = s.std_v / s.noise_v;
-      }
+    const double q = SmallestStep(v);
+    // No Δv ≠ 0: the channel never varies (its computed std would be round-off of the
+    // mean, ~1e-16 V); all stay 0.
+    if (std::isfinite(q)) {
+      s.std_v = SpreadSigma(v);
+      s.difference_v = std::max(DifferenceSpreadSigma(v), 0.5 * q);  // q/2 floor, header
+      s.ratio = s.std_v / s.difference_v;
+      s.noise_v = RestNoiseSigma(v);
     }
     out.push_back(s);
   }
@@ -143,7 +123,7 @@ Status CheckRestTrial(const Trial& rest,
   const RestChannelStats& w = *moving.front();
   std::string msg = Name(rest) + ": not at rest: " + w.channel + " varies " +
                     Sig3(1e3 * w.std_v) + " mV rms, " + Ratio(w.ratio) +
-                    " its noise of " + Sig3(1e3 * w.noise_v) +
+                    " its noise of " + Sig3(1e3 * w.difference_v) +
                     " mV (std(Δv)/√2 from frame to frame; a still channel stays below " +
                     Ratio(limit) + " at " + std::to_string(n) + " frames)";
   const size_t named = std::min<size_t>(moving.size(), 4);

@@ -5,12 +5,14 @@
 // in refine and report, each channel's noise σ (calib/refine.h "Whitening"); both
 // assume the helmet still, so both commands and `kinematics --rest` check it first.
 //
-// Stationarity, per channel, over the trial's N frames:
-//   s   = std(v) about the mean: what the offset averages;
-//   σ_d = std(Δv)/√2, Δv_t = v_{t+1} − v_t: the sample-to-sample noise. For white noise
-//         of σ, var(Δv) = 2σ², so σ_d ≈ σ; motion that is slow next to the sample rate
-//         (a sway, a swing, a drift) hardly changes Δv, so σ_d stays the noise while s
-//         grows with the motion;
+// Stationarity, per channel, over the trial's N frames (the spreads side by side in
+// estimators/noise_statistics.h):
+//   s   = std(v) about the mean (SpreadSigma): what the offset averages;
+//   σ_d = std(Δv)/√2, Δv_t = v_{t+1} − v_t (DifferenceSpreadSigma): the sample-to-sample
+//         spread. For white noise of σ, var(Δv) = 2σ², so σ_d ≈ σ; motion that is slow
+//         next to the sample rate (a sway, a swing, a drift) hardly changes Δv, so σ_d
+//         stays the noise while s grows with the motion. Both are plain (not robust):
+//         a spike raises them alike, so the ratio below sees motion, not spikes;
 //   r   = s / σ_n with σ_n = max(σ_d, q/2), q the smallest non-zero |Δv| (the ADC step
 //         of a quantised channel): a channel that only toggles between two adjacent
 //         codes has s ≤ q/2 whatever the pattern (e.g. one code for a while, then the
@@ -28,6 +30,13 @@
 // shared/data/xsens/xsens_multipos.csv). So r_max = 1.58 at N = 100, 1.5 from N = 120
 // on. A moving helmet gives r ≫ 10 (dp_verify given as the rest trial: hundreds).
 // What can pass is motion of rms at most √(r_max² − 1) ≈ 1.1 σ on every channel.
+//
+// The noise σ of each channel given to the trial's consumers (noise_v: the ML
+// kinematics' weights and σ, calib/kinematics_ml.h and calib/kinematics.h) is not σ_d
+// but the one rest-noise estimator, RestNoiseSigma of estimators/noise_statistics.h:
+// the robust std about the median (spikes cut at 5 σ₀ of the MAD), with the same q/2
+// floor. On a still trial both estimate the noise; that one with 1.5× less variance
+// (2.2 % instead of 2.7 % at 1000 frames), and blind to spikes, which raise σ_d with s.
 //
 // Length: the offsets are means of N frames, standard error σ/√N for white noise (the
 // stationarity test bounds how far from white the noise may be). It must be at most
@@ -64,9 +73,10 @@ struct RestCheckOptions {
 // One channel's statistics over a rest trial (header), V.
 struct RestChannelStats {
   std::string channel;
-  double std_v = 0.0;    // s, about the mean
-  double noise_v = 0.0;  // σ_n = max(σ_d, q/2)
-  double ratio = 0.0;    // r = s / σ_n (0 when s = 0)
+  double std_v = 0.0;         // s, about the mean
+  double difference_v = 0.0;  // σ_n = max(σ_d, q/2), the ratio's denominator
+  double ratio = 0.0;         // r = s / σ_n (0 when s = 0)
+  double noise_v = 0.0;       // the channel's noise σ (RestNoiseSigma; header)
 };
 
 // The statistics of `channels` (every one a column of `rest`; an absent one is an error

@@ -6,6 +6,7 @@
 
 #include "calib/channel_selection.h"
 #include "calib/multipos_calibration.h"
+#include "calib/multipos_holds.h"
 #include "calib/session_trials.h"
 #include "report/decimate.h"
 #include "report/report_json.h"
@@ -39,16 +40,6 @@ const Json* Find(const Json& obj, const char* key) {
   if (!obj.is_object()) return nullptr;
   auto it = obj.find(key);
   return it == obj.end() || it->is_null() ? nullptr : &*it;
-}
-
-double StdOver(const std::vector<double>& v, size_t a, size_t b) {
-  if (b < a + 2) return 0.0;
-  double m = 0.0;
-  for (size_t i = a; i < b; ++i) m += v[i];
-  m /= static_cast<double>(b - a);
-  double s = 0.0;
-  for (size_t i = a; i < b; ++i) s += (v[i] - m) * (v[i] - m);
-  return std::sqrt(s / static_cast<double>(b - a - 1));
 }
 
 struct ProvenanceHold {
@@ -182,10 +173,14 @@ StatusOr<MultiposSection> BuildMultiposSection(const SessionManifest& session,
     index.push_back(static_cast<size_t>(it - prov_channels.begin()));
     out.acc_noise.push_back(prov_noise[index.back()]);
   }
+  // The gyros' noise over the rest period (the first hold), as calibrate-static's
+  // (calib/multipos_holds.h HoldNoiseSigma).
+  Hold rest;
+  rest.start = holds[0].start;
+  rest.end = holds[0].end;
   for (const std::string& ch : helmet.gyroscopes)
-    out.gyro_noise.push_back(trial.Has(ch)
-                                 ? StdOver(trial.Column(ch), holds[0].start, holds[0].end)
-                                 : std::numeric_limits<double>::quiet_NaN());
+    out.gyro_noise.push_back(trial.Has(ch) ? HoldNoiseSigma(trial.Column(ch), rest)
+                                           : std::numeric_limits<double>::quiet_NaN());
   const size_t N = index.size();
 
   // Signal over time, the holds drawn over it by the page.

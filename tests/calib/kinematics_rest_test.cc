@@ -141,6 +141,40 @@ TEST(RestCheckTest, ProperRestsPassOnSeeds1To20) {
   EXPECT_EQ(alarms, 0);
 }
 
+// Spikes are neither motion nor noise: a rest trial with 1 % of its accelerometer
+// samples spiked by ±0.5 V (≈ 1000 σ) passes the check (its two plain spreads rise
+// alike: a spiked channel's std and frame-to-frame spread agree), and the noise σ given
+// to the consumers (noise_v, the rest-noise estimator) is the simulator's truth,
+// sqrt(σ² + q²/12), to 4 sampling σ of that estimator (sqrt(1/(2N)) = 2.2 % at
+// N = 1001: 9 %) for every channel, spiked or not.
+TEST(RestCheckTest, SpikesAreNeitherMotionNorNoise) {
+  sim::CampaignOptions options = ShortCampaign(3);
+  options.noise.acc_spike_fraction = 0.01;
+  StatusOr<sim::Campaign> campaign = sim::Campaign::Create(options);
+  ASSERT_TRUE(campaign.ok());
+  const sim::SimulatedTrial rest = campaign->Simulate(campaign->FindTrial(0, "rest.csv"));
+  const Calibration truth = campaign->TrueCalibration();
+  std::vector<RestChannelStats> stats;
+  const Status st =
+      CheckRestTrial(rest.trial, Channels(truth), RestCheckOptions(), &stats);
+  ASSERT_TRUE(st.ok()) << st.message();
+  const double q = options.noise.AdcStepV() / std::sqrt(12.0);
+  const double tolerance = 4.0 * std::sqrt(1.0 / (2.0 * rest.trial.frames()));
+  size_t spiked = 0;
+  for (const RestChannelStats& s : stats) {
+    const bool gyro = s.channel.rfind("gyro_", 0) == 0;
+    const double sigma =
+        std::hypot(gyro ? options.noise.gyro_noise_v : options.noise.acc_noise_v, q);
+    EXPECT_NEAR(s.noise_v / sigma, 1.0, tolerance) << s.channel;
+    if (s.difference_v > 10.0 * sigma) {
+      ++spiked;
+      EXPECT_NEAR(s.ratio, 1.0, 0.1) << s.channel;  // spikes raise both spreads alike
+    }
+  }
+  // 1 % of 1001 samples: ~10 spikes per accelerometer; every one of the 20 is spiked.
+  EXPECT_EQ(spiked, truth.accelerometers.size());
+}
+
 // Noise-free and quantised rests: nothing divides by zero; a channel that never moves
 // (or moves by one ADC step once) is at rest, a perfectly smooth ramp (σ_d = 0 exactly
 // but a std) is not.
