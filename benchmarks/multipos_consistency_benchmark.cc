@@ -43,6 +43,7 @@
 #include "core/units.h"
 #include "io/calibration_json.h"
 #include "io/session_yaml.h"
+#include "models/geometry.h"
 #include "sim/campaign.h"
 #include "sim/options.h"
 
@@ -73,10 +74,6 @@ int EnvInt(const char* name, int fallback) {
 double EnvDouble(const char* name, double fallback) {
   const char* v = std::getenv(name);
   return v && *v ? std::atof(v) : fallback;
-}
-
-double AngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  return std::atan2(a.cross(b).norm(), a.dot(b)) * kRadToDeg;
 }
 
 int Run() {
@@ -149,7 +146,7 @@ int Run() {
       }
       stats[kAccS].Add(100.0 * (a.sensitivity - t->sensitivity) / t->sensitivity,
                        100.0 * a.std->sensitivity / t->sensitivity);
-      stats[kAccN].Add(AngleDeg(a.axis, t->axis), a.std->axis_deg);
+      stats[kAccN].Add(AngleBetweenDeg(a.axis, t->axis), a.std->axis_deg);
       stats[kAccO].Add(1e3 * (a.offset - t->offset), 1e3 * a.std->offset);
     }
     for (const auto& g : c.gyroscopes) {
@@ -161,7 +158,7 @@ int Run() {
       }
       stats[kGyroS].Add(100.0 * (g.sensitivity - t->sensitivity) / t->sensitivity,
                         100.0 * g.std->sensitivity / t->sensitivity);
-      stats[kGyroN].Add(AngleDeg(g.axis, t->axis), g.std->axis_deg);
+      stats[kGyroN].Add(AngleBetweenDeg(g.axis, t->axis), g.std->axis_deg);
       stats[kGyroO].Add(1e3 * (g.offset - t->offset), 1e3 * g.std->offset);
     }
     std::fprintf(stderr, "seed %d/%d: %zu holds, gyro angle rms %.3f deg\n", seed, seeds,

@@ -1,7 +1,6 @@
 #include "calib/channel_fit.h"
 
 #include <Eigen/Eigenvalues>
-#include <Eigen/Geometry>  // cross()
 #include <algorithm>
 #include <cmath>
 
@@ -25,9 +24,12 @@ AxisFit AxisFitFromRegression(const Eigen::Vector4d& x, const Eigen::Matrix4d& c
   return f;
 }
 
-double AngleBetweenDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  // atan2 of |a×b| and a·b: accurate for small angles, unlike acos.
-  return std::atan2(a.cross(b).norm(), a.dot(b)) * kRadToDeg;
+AccelerometerStd StdFromAxisFit(const AxisFit& fit) {
+  AccelerometerStd s;
+  s.sensitivity = fit.sensitivity_std;
+  s.axis_deg = fit.axis_std_deg;
+  s.offset = fit.offset_std;
+  return s;
 }
 
 std::pair<double, Eigen::Vector3d> DirectionSpread(

@@ -31,8 +31,8 @@ struct AxisFit {
 AxisFit AxisFitFromRegression(const Eigen::Vector4d& x,
                               const Eigen::Matrix4d& covariance);
 
-// Angle between two axes, degrees (for comparisons with truth and nominal axes).
-double AngleBetweenDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b);
+// The std block of an accelerometer channel from its axis fit (no position).
+AccelerometerStd StdFromAxisFit(const AxisFit& fit);
 
 // How well the attitudes of a gravity fit (SO, DP static) excite the axes: for unit
 // directions u (gravity in {H}, one per frame), sqrt(λ_min) of their 3×3 covariance

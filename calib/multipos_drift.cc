@@ -6,6 +6,7 @@
 
 #include "core/format.h"
 #include "core/units.h"
+#include "models/geometry.h"
 
 namespace shct {
 namespace {
@@ -31,8 +32,7 @@ ChannelDrift Drift(const Channel& now, const Channel& ref, bool gyro, double max
   d.relative_sensitivity = ref.sensitivity != 0.0
                                ? (now.sensitivity - ref.sensitivity) / ref.sensitivity
                                : std::nan("");
-  d.d_axis_deg =
-      std::atan2(now.axis.cross(ref.axis).norm(), now.axis.dot(ref.axis)) * kRadToDeg;
+  d.d_axis_deg = AngleBetweenDeg(now.axis, ref.axis);
   d.d_offset = now.offset - ref.offset;
   d.z_sensitivity = Z(d.d_sensitivity, s.sensitivity, s0.sensitivity);
   d.z_axis = Z(d.d_axis_deg, s.axis_deg, s0.axis_deg);

@@ -10,6 +10,7 @@
 #include <memory>
 
 #include "core/units.h"
+#include "models/geometry.h"
 #include "models/multipos.h"
 
 namespace shct {
@@ -119,8 +120,7 @@ double MoveAngles(const std::vector<GyroMove>& moves,
   double ss = 0.0;
   for (const GyroMove& mv : moves) {
     const Eigen::Vector3d pred = PredictGravityAfterMove(mv, Am);
-    const double ang =
-        std::atan2(pred.cross(mv.u_to).norm(), pred.dot(mv.u_to)) * kRadToDeg;
+    const double ang = AngleBetweenDeg(pred, mv.u_to);
     if (out) out->push_back(ang);
     ss += ang * ang;
   }

@@ -178,14 +178,6 @@ std::string TrialFiles(const std::vector<const TrialEntry*>& entries) {
   return s;
 }
 
-AccelerometerStd StdFromAxisFit(const AxisFit& fit) {
-  AccelerometerStd s;
-  s.sensitivity = fit.sensitivity_std;
-  s.axis_deg = fit.axis_std_deg;
-  s.offset = fit.offset_std;
-  return s;
-}
-
 StackedKinematics StackKinematics(const std::vector<RigTrial>& trials,
                                   const std::vector<std::pair<size_t, size_t>>& ranges) {
   StackedKinematics out;

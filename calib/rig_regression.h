@@ -168,7 +168,4 @@ inline std::string Number(double v) { return internal::FormatG(v, 3); }
 // Comma-separated files of the trials, for messages: "mp_x.csv, mp_y.csv".
 std::string TrialFiles(const std::vector<const TrialEntry*>& entries);
 
-// The std block of a channel from an axis fit (no position).
-AccelerometerStd StdFromAxisFit(const AxisFit& fit);
-
 }  // namespace shct

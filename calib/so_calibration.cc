@@ -448,10 +448,7 @@ StatusOr<SoResult> CalibrateSo(const SessionManifest& session,
     a.axis = axis.axis;
     a.offset = axis.offset;
     a.position_mm = (*sites)[site].position_mm;
-    AccelerometerStd std;
-    std.sensitivity = axis.sensitivity_std;
-    std.axis_deg = axis.axis_std_deg;
-    std.offset = axis.offset_std;
+    AccelerometerStd std = StdFromAxisFit(axis);
     std.position_mm = (*sites)[site].std_mm;
     a.std = std;
     result.calibration.accelerometers.push_back(std::move(a));

@@ -7,6 +7,8 @@
 #include <limits>
 #include <vector>
 
+#include "core/units.h"
+
 namespace shct {
 namespace {
 
@@ -47,6 +49,10 @@ Eigen::Matrix3d RotationAboutAxis(const Eigen::Vector3d& unit_axis, double angle
   const Eigen::Matrix3d f = Skew(unit_axis);
   return Eigen::Matrix3d::Identity() + std::sin(angle_rad) * f +
          (1.0 - std::cos(angle_rad)) * (f * f);
+}
+
+double AngleBetweenDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return std::atan2(a.cross(b).norm(), a.dot(b)) * kRadToDeg;
 }
 
 Eigen::Vector3d RigidTransform::operator*(const Eigen::Vector3d& x) const {

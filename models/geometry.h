@@ -38,6 +38,10 @@ Eigen::Vector3d Axial(const Eigen::Matrix3d& W);
 // unit norm (it is not renormalised).
 Eigen::Matrix3d RotationAboutAxis(const Eigen::Vector3d& unit_axis, double angle_rad);
 
+// The angle between two vectors, degrees in [0, 180]: atan2(|a × b|, a · b), accurate
+// for small angles (where acos of the dot product loses half the digits).
+double AngleBetweenDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b);
+
 // A rigid transform target_from_source: x_target = R x_source + t (t in mm).
 // R is assumed to be a proper rotation (orthonormal, det +1); nothing here re-projects
 // it.

@@ -19,6 +19,7 @@
 #include "io/kinematics_csv.h"
 #include "io/session_yaml.h"
 #include "models/filters.h"
+#include "models/geometry.h"
 #include "models/sensor_model.h"
 #include "report/assets.h"
 #include "report/decimate.h"

@@ -10,6 +10,7 @@
 #include <utility>
 
 #include "core/units.h"
+#include "models/geometry.h"
 #include "sim/random.h"
 
 namespace shct::sim {
@@ -21,10 +22,6 @@ constexpr double kMinSpread = 0.3;
 // Draws of one direction before the turn window is given up (never reached with the
 // windows options.cc accepts: ≥ 30° wide, min ≤ 90°, i.e. ≥ 6 % of the sphere).
 constexpr int kMaxDirectionDraws = 100000;
-
-double AngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  return std::atan2(a.cross(b).norm(), a.dot(b)) * kRadToDeg;
-}
 
 double Spread(const std::vector<Eigen::Vector3d>& d) {
   Eigen::MatrixXd m(d.size(), 3);
@@ -60,7 +57,7 @@ MultiposMotion MakeMultiposMotion(const TruthOptions& truth,
     for (int k = 1; k <= n; ++k) {
       Eigen::Vector3d c = rng.UnitVector();
       for (int tries = 1; tries < kMaxDirectionDraws; ++tries) {
-        const double turn = AngleDeg(d.back(), c);
+        const double turn = AngleBetweenDeg(d.back(), c);
         if (turn >= truth.multipos_min_turn_deg && turn <= truth.multipos_max_turn_deg)
           break;
         c = rng.UnitVector();

@@ -20,6 +20,7 @@
 #include "io/calibration_json.h"
 #include "io/session_yaml.h"
 #include "models/cost_functions.h"
+#include "models/geometry.h"
 #include "sim/campaign.h"
 #include "tests/calib/rig_campaign.h"
 

@@ -26,6 +26,7 @@
 #include "io/session_yaml.h"
 #include "io/trial_csv.h"
 #include "io/trial_reader.h"
+#include "models/geometry.h"
 #include "tests/calib/rig_campaign.h"
 
 namespace shct {

@@ -9,6 +9,7 @@
 
 #include "calib/channel_fit.h"
 #include "io/session_yaml.h"
+#include "models/geometry.h"
 #include "sim/campaign.h"
 
 namespace shct::testing_util {

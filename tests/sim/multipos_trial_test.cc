@@ -17,6 +17,7 @@
 #include "core/units.h"
 #include "io/session_yaml.h"
 #include "io/trial_reader.h"
+#include "models/geometry.h"
 #include "sim/campaign.h"
 
 namespace shct::sim {
@@ -42,10 +43,6 @@ CampaignOptions MultiposOptions() {
 std::pair<size_t, size_t> InnerFrames(std::pair<double, double> hold, double rate) {
   return {static_cast<size_t>(std::ceil((hold.first + 0.01) * rate)),
           static_cast<size_t>(std::floor((hold.second - 0.01) * rate))};
-}
-
-double AngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  return std::atan2(a.cross(b).norm(), a.dot(b)) * kRadToDeg;
 }
 
 TEST(MultiposTrialTest, RestIsExactlyStillAndTheHoldsSwayWithinTheStatedBounds) {
@@ -90,7 +87,8 @@ TEST(MultiposTrialTest, RestIsExactlyStillAndTheHoldsSwayWithinTheStatedBounds) 
       const Eigen::Vector3d g_h = R.transpose() * Eigen::Vector3d(0, 0, -kG);
       // a = R₀ₕᵀ(a₀ − g), so |a₀| = |a + R₀ₕᵀ g|.
       ASSERT_LE((s.a + g_h).norm(), a_max * (1 + 1e-3) + 1e-6) << "hold " << h;
-      ASSERT_LE(AngleDeg(g_h, m.gravity_in_helmet[h]), tr.multipos_sway_deg * (1 + 1e-6))
+      ASSERT_LE(AngleBetweenDeg(g_h, m.gravity_in_helmet[h]),
+                tr.multipos_sway_deg * (1 + 1e-6))
           << "hold " << h;
     }
   }
@@ -147,9 +145,10 @@ TEST(MultiposTrialTest, GravityDirectionsSpanTheSphere) {
           std::llround(0.5 * (m.holds[h].first + m.holds[h].second) * 100.0));
       d.row(h) = -sim.truth_kinematics[k].a.normalized().transpose();
       // The sway moves gravity by ≤ 0.03°: the drawn direction to that.
-      EXPECT_LT(AngleDeg(d.row(h).transpose(), m.gravity_in_helmet[h]), 0.031);
+      EXPECT_LT(AngleBetweenDeg(d.row(h).transpose(), m.gravity_in_helmet[h]), 0.031);
       if (h > 0) {
-        const double turn = AngleDeg(d.row(h).transpose(), d.row(h - 1).transpose());
+        const double turn =
+            AngleBetweenDeg(d.row(h).transpose(), d.row(h - 1).transpose());
         EXPECT_GT(turn, 45.0 - 0.07) << "seed " << seed << " hold " << h;
         EXPECT_LT(turn, 150.0 + 0.07) << "seed " << seed << " hold " << h;
       }
@@ -162,8 +161,8 @@ TEST(MultiposTrialTest, GravityDirectionsSpanTheSphere) {
     // Different seeds, different attitudes.
     if (seed == 2) {
       CampaignOptions o1 = MultiposOptions();
-      EXPECT_GT(AngleDeg(MustCreate(o1).Multipos(0).gravity_in_helmet[1],
-                         m.gravity_in_helmet[1]),
+      EXPECT_GT(AngleBetweenDeg(MustCreate(o1).Multipos(0).gravity_in_helmet[1],
+                                m.gravity_in_helmet[1]),
                 1e-3);
     }
   }
