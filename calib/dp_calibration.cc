@@ -258,7 +258,7 @@ Status FitPosition(const std::string& channel,
         ": a position error along {H} " + VectorText(ex.directions.col(2)) +
         " changes its specific force by only " + Number(ex.min()) +
         " mm/s² rms per mm (< " + Number(options.min_position_excitation_s2) + "), so " +
-        DirectionText(ex.directions.col(2), kPositionNames) +
+        DirectionsBelow(ex, options.min_position_excitation_s2, kPositionNames) +
         " is not excited (amplitudes too small, or a motion about one axis only); "
         "move both axes, with larger and faster swings");
   }

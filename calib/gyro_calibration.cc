@@ -23,11 +23,10 @@ const std::vector<std::string> kNames = {"Sn_x", "Sn_y", "Sn_z", "O"};
 Status GyroOptions::Check() const {
   const std::string shared = RigTrialOptionsProblem(lowpass, edge_trim_s, min_frames);
   if (!shared.empty()) return Bad(shared);
-  if (!std::isfinite(min_rate_excitation_deg_s) || !(min_rate_excitation_deg_s > 0))
-    return Bad("min_rate_excitation_deg_s must be > 0");
-  if (!std::isfinite(warn_rate_excitation_deg_s) ||
-      warn_rate_excitation_deg_s < min_rate_excitation_deg_s)
-    return Bad("warn_rate_excitation_deg_s must be >= min_rate_excitation_deg_s");
+  const std::string levels =
+      ExcitationLevelsProblem(min_rate_excitation_deg_s, warn_rate_excitation_deg_s,
+                              "min_rate_excitation_deg_s", "warn_rate_excitation_deg_s");
+  if (!levels.empty()) return Bad(levels);
   return health.Check();
 }
 
@@ -92,11 +91,8 @@ StatusOr<GyroResult> CalibrateGyro(const SessionManifest& session,
     result.rate_excitation_deg_s.push_back(ex.rms[j] * kRadToDeg);
   const double weakest_deg_s = ex.min() * kRadToDeg;
   if (weakest_deg_s < options.min_rate_excitation_deg_s) {
-    std::string lost;
-    for (int j = 0; j < 3; ++j) {
-      if (ex.rms[j] * kRadToDeg >= options.min_rate_excitation_deg_s) continue;
-      lost += (lost.empty() ? "" : "; ") + DirectionText(ex.directions.col(j), kNames);
-    }
+    const std::string lost =
+        DirectionsBelow(ex, options.min_rate_excitation_deg_s, kNames, "", kRadToDeg);
     return Status::Error(files +
                          ": the angular velocity does not excite every direction of {H}"
                          " (rms variation " +
@@ -106,12 +102,8 @@ StatusOr<GyroResult> CalibrateGyro(const SessionManifest& session,
                          " not excited; move both DP axes");
   }
   if (weakest_deg_s < options.warn_rate_excitation_deg_s) {
-    std::string weak;
-    for (int j = 0; j < 3; ++j) {
-      if (ex.rms[j] * kRadToDeg >= options.warn_rate_excitation_deg_s) continue;
-      weak += (weak.empty() ? "" : "; ") + DirectionText(ex.directions.col(j), kNames) +
-              " (" + Number(ex.rms[j] * kRadToDeg) + " deg/s)";
-    }
+    const std::string weak = DirectionsBelow(ex, options.warn_rate_excitation_deg_s,
+                                             kNames, "deg/s", kRadToDeg);
     const std::string w = files +
                           ": ill-conditioned: the angular velocity varies by less than " +
                           Number(options.warn_rate_excitation_deg_s) +

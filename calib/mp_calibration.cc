@@ -24,11 +24,10 @@ const std::vector<std::string> kNames = {"Sn_x", "Sn_y", "Sn_z", "O"};
 Status MpOptions::Check() const {
   const std::string shared = RigTrialOptionsProblem(lowpass, edge_trim_s, min_frames);
   if (!shared.empty()) return Bad(shared);
-  if (!std::isfinite(min_excitation_mm_s2) || !(min_excitation_mm_s2 > 0))
-    return Bad("min_excitation_mm_s2 must be > 0");
-  if (!std::isfinite(warn_excitation_mm_s2) ||
-      warn_excitation_mm_s2 < min_excitation_mm_s2)
-    return Bad("warn_excitation_mm_s2 must be >= min_excitation_mm_s2");
+  const std::string levels =
+      ExcitationLevelsProblem(min_excitation_mm_s2, warn_excitation_mm_s2,
+                              "min_excitation_mm_s2", "warn_excitation_mm_s2");
+  if (!levels.empty()) return Bad(levels);
   return health.Check();
 }
 
@@ -107,7 +106,8 @@ StatusOr<MpResult> CalibrateMp(const SessionManifest& session,
           files + ": the specific force of " + channels[i] + " along {H} " +
           VectorText(weak) + " is not excited (rms variation " + Number(ex.min()) +
           " mm/s² < " + Number(options.min_excitation_mm_s2) + "), so " +
-          DirectionText(weak, kNames) + " cannot be estimated: " +
+          DirectionsBelow(ex, options.min_excitation_mm_s2, kNames) +
+          " cannot be estimated: " +
           (trials.size() == 1
                ? "a single MP mounting swings about one axis only; add the second "
                  "mounting (helmet remounted rotated 90°)"
@@ -117,14 +117,8 @@ StatusOr<MpResult> CalibrateMp(const SessionManifest& session,
       weak_channels.push_back(channels[i]);
       if (ex.min() < worst) {
         worst = ex.min();
-        // Every direction below the warning level, e.g. "Sn_x, 0.98·Sn_y + 0.2·Sn_z".
-        worst_text.clear();
-        for (int j = 0; j < 3; ++j) {
-          if (ex.rms[j] >= options.warn_excitation_mm_s2) continue;
-          worst_text += (worst_text.empty() ? "" : "; ") +
-                        DirectionText(ex.directions.col(j), kNames) + " (" +
-                        Number(ex.rms[j]) + " mm/s²)";
-        }
+        // Every direction below the warning level, e.g. "Sn_x (12 mm/s²); ...".
+        worst_text = DirectionsBelow(ex, options.warn_excitation_mm_s2, kNames, "mm/s²");
       }
     }
     StatusOr<LinearLeastSquares> ls = LinearLeastSquares::Factor(A, kNames);

@@ -125,6 +125,29 @@ std::string DirectionText(const Eigen::VectorXd& v,
   return s;
 }
 
+std::string DirectionsBelow(const Excitation& ex,
+                            double level,
+                            const std::vector<std::string>& names,
+                            const std::string& unit,
+                            double scale) {
+  std::string s;
+  for (Eigen::Index j = 0; j < ex.rms.size(); ++j) {
+    if (ex.rms[j] * scale >= level) continue;
+    s += (s.empty() ? "" : "; ") + DirectionText(ex.directions.col(j), names);
+    if (!unit.empty()) s += " (" + Number(ex.rms[j] * scale) + " " + unit + ")";
+  }
+  return s;
+}
+
+std::string ExcitationLevelsProblem(double min,
+                                    double warn,
+                                    const std::string& min_name,
+                                    const std::string& warn_name) {
+  if (!std::isfinite(min) || !(min > 0)) return min_name + " must be > 0";
+  if (!std::isfinite(warn) || warn < min) return warn_name + " must be >= " + min_name;
+  return "";
+}
+
 std::string VectorText(const Eigen::Vector3d& v, int decimals) {
   // Components that round to zero print as 0.00, not −0.00.
   const double zero = 0.5 * std::pow(10.0, -decimals);

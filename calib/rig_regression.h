@@ -160,6 +160,21 @@ Excitation CentredExcitation(const Eigen::MatrixXd& X);
 // reading positive.
 std::string DirectionText(const Eigen::VectorXd& v,
                           const std::vector<std::string>& names);
+// The directions of `ex` whose rms (times `scale`) is below `level`, weakest last, each
+// as DirectionText of `names` followed by its rms in `unit` when a unit is given, "; "
+// between them: "Sn_x (0.12 deg/s); 0.98·Sn_y + 0.20·Sn_z (3.4 deg/s)". The text of the
+// rig procedures' refusals and ill-conditioning warnings (MP, DP, gyro).
+std::string DirectionsBelow(const Excitation& ex,
+                            double level,
+                            const std::vector<std::string>& names,
+                            const std::string& unit = "",
+                            double scale = 1.0);
+// The check of a procedure's refusal and warning levels of excitation: `min` finite and
+// > 0, `warn` finite and ≥ `min`; what is wrong (naming the options), or "".
+std::string ExcitationLevelsProblem(double min,
+                                    double warn,
+                                    const std::string& min_name,
+                                    const std::string& warn_name);
 // "(0.99, 0.12, 0.00)".
 std::string VectorText(const Eigen::Vector3d& v, int decimals = 2);
 // A computed value in the rig procedures' messages: 3 significant digits (%.3g).
