@@ -32,12 +32,6 @@ LowPassOptions EncoderFilterFromFlags() {
   return o;
 }
 
-void PrintWarnings(const char* name, const Warnings& warnings) {
-  if (FLAGS_quiet) return;
-  for (const Warning& w : warnings)
-    std::cerr << "shct " << name << ": warning: " << w.message << "\n";
-}
-
 // Common tail: write, print the table and the warnings.
 int Finish(const char* name, const Calibration& c, const Warnings& warnings) {
   const Status s = WriteCalibrationJson(FLAGS_out, c);

@@ -6,11 +6,13 @@
 // lists the flags it accepts; `shct <cmd> --help` shows exactly those, and a flag that
 // belongs to another command is refused with a one-line error.
 
+#include <Eigen/Core>
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "core/progress.h"
+#include "core/status.h"
 
 namespace shct::apps {
 
@@ -42,6 +44,15 @@ constexpr double kProgressDelaySeconds = 1.0;
 
 // The sentence every command's --help ends with.
 extern const char kProgressHelp[];
+
+// "shct <cmd>: warning: <message>" on stderr for each warning, unless --quiet.
+void PrintWarnings(const std::string& command, const Warnings& warnings);
+
+// A direction flag --<flag>=x,y,z (core/format.h ParseXyzFlag): non-zero, returned
+// normalised; else "--<flag>=<value>: expected three numbers x,y,z of a non-zero
+// direction".
+StatusOr<Eigen::Vector3d> ParseDirectionFlag(const std::string& flag,
+                                             const std::string& value);
 
 }  // namespace shct::apps
 

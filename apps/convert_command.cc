@@ -53,9 +53,8 @@ int RunConvert() {
   comments.push_back(units + "; empty field = marker gap");
   const Status s = WriteTrialCsv(FLAGS_out, *trial, comments);
   if (!s.ok()) return Fail(kName, s.message());
+  PrintWarnings(kName, warnings);
   if (!FLAGS_quiet) {
-    for (const Warning& w : warnings)
-      std::cerr << "shct " << kName << ": warning: " << w.message << "\n";
     std::cout << "wrote " << FLAGS_out << ": " << trial->frames() << " frames at "
               << trial->sample_rate_hz << " Hz, " << trial->names.size() << " columns\n";
   }

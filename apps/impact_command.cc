@@ -16,6 +16,7 @@
 #include "calib/channel_selection.h"
 #include "calib/impact.h"
 #include "calib/kinematics_ml.h"
+#include "core/format.h"
 #include "core/version.h"
 #include "io/atomic_file.h"
 #include "io/calibration_json.h"
@@ -33,17 +34,6 @@ std::vector<std::string> SplitList(const std::string& list) {
   for (std::string item; std::getline(in, item, ',');)
     if (!item.empty()) out.push_back(item);
   return out;
-}
-
-StatusOr<Eigen::Vector3d> ParseVector(const std::string& flag, const std::string& s) {
-  Eigen::Vector3d v;
-  std::istringstream in(s);
-  char c1 = 0, c2 = 0;
-  if (!(in >> v.x() >> c1 >> v.y() >> c2 >> v.z()) || c1 != ',' || c2 != ',' ||
-      !(in >> std::ws).eof() || !v.allFinite()) {
-    return Status::Error("--" + flag + "=" + s + ": expected three numbers x,y,z");
-  }
-  return v;
 }
 
 std::string Fixed(double v, int decimals) {
@@ -251,7 +241,7 @@ int RunImpact() {
   options.impact.w_cfc = FLAGS_w_cfc;
   options.impact.wdot_cfc = FLAGS_wdot_cfc;
   StatusOr<Eigen::Vector3d> critical =
-      ParseVector("bric_critical_rad_s", FLAGS_bric_critical_rad_s);
+      internal::ParseXyzFlag("bric_critical_rad_s", FLAGS_bric_critical_rad_s);
   if (!critical.ok()) return Fail(kName, critical.status().message());
   options.impact.bric_critical_rad_s = *critical;
   SHCT_CHECK_OPTIONS(kName, options.impact);
@@ -271,10 +261,8 @@ int RunImpact() {
     source = KinematicsFileSource();
   } else {
     StatusOr<Eigen::Vector3d> g =
-        ParseVector("rest_gravity_in_helmet", FLAGS_rest_gravity_in_helmet);
+        ParseDirectionFlag("rest_gravity_in_helmet", FLAGS_rest_gravity_in_helmet);
     if (!g.ok()) return Fail(kName, g.status().message());
-    if (g->norm() == 0.0)
-      return Fail(kName, "--rest_gravity_in_helmet: expected a non-zero direction");
     StatusOr<std::vector<std::string>> excluded =
         ParseChannelList("exclude_channels", FLAGS_exclude_channels);
     if (!excluded.ok()) return Fail(kName, excluded.status().message());
@@ -295,9 +283,8 @@ int RunImpact() {
       source_options.point_mm = *p;
     }
     source_options.sigma = FLAGS_sigma_draws > 0;
-    StatusOr<ImpactKinematicsSource> s =
-        CalibratedTrialSource(*c, FLAGS_rest, g->normalized(), FLAGS_max_time_jitter,
-                              rest_check, &warnings, source_options);
+    StatusOr<ImpactKinematicsSource> s = CalibratedTrialSource(
+        *c, FLAGS_rest, *g, FLAGS_max_time_jitter, rest_check, &warnings, source_options);
     if (!s.ok()) return Fail(kName, s.status().message());
     source = std::move(*s);
   }
@@ -332,9 +319,8 @@ int RunImpact() {
   }
   for (const ImpactTrialResult& r : *results)
     for (const Warning& w : r.warnings) warnings.push_back(w);
+  PrintWarnings(kName, warnings);
   if (!FLAGS_quiet) {
-    for (const Warning& w : warnings)
-      std::cerr << "shct " << kName << ": warning: " << w.message << "\n";
     for (const ImpactTrialResult& r : *results) std::cout << Summary(r) << "\n";
     const auto with_sigma =
         std::find_if(results->begin(), results->end(),

@@ -19,29 +19,10 @@
 namespace shct::apps {
 namespace {
 
-// "x,y,z" → a non-zero vector, normalised.
-StatusOr<Eigen::Vector3d> ParseDirection(const std::string& flag, const std::string& s) {
-  Eigen::Vector3d v;
-  std::istringstream in(s);
-  char c1 = 0, c2 = 0;
-  if (!(in >> v.x() >> c1 >> v.y() >> c2 >> v.z()) || c1 != ',' || c2 != ',' ||
-      !(in >> std::ws).eof() || !v.allFinite() || v.norm() == 0.0) {
-    return Status::Error("--" + flag + "=" + s +
-                         ": expected three numbers x,y,z of a non-zero direction");
-  }
-  return Eigen::Vector3d(v.normalized());
-}
-
 // --out: writable, not a folder, not one of `inputs` (io/output_path.h).
 Status CheckOutput(const std::vector<NamedInput>& inputs) {
   SHCT_RETURN_IF_ERROR(CheckOutputFile("out", FLAGS_out));
   return CheckOutputIsNotAnInput("out", FLAGS_out, inputs);
-}
-
-void PrintWarnings(const char* name, const Warnings& warnings) {
-  if (FLAGS_quiet) return;
-  for (const Warning& w : warnings)
-    std::cerr << "shct " << name << ": warning: " << w.message << "\n";
 }
 
 }  // namespace
@@ -65,7 +46,7 @@ int RunKinematics() {
     if (!s.ok()) return Fail(kName, s.message());
   }
   StatusOr<Eigen::Vector3d> g =
-      ParseDirection("rest_gravity_in_helmet", FLAGS_rest_gravity_in_helmet);
+      ParseDirectionFlag("rest_gravity_in_helmet", FLAGS_rest_gravity_in_helmet);
   if (!g.ok()) return Fail(kName, g.status().message());
   StatusOr<std::vector<std::string>> excluded =
       ParseChannelList("exclude_channels", FLAGS_exclude_channels);

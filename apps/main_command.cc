@@ -15,6 +15,7 @@
 #include "apps/command.h"
 #include "apps/commands.h"
 #include "apps/flags.h"
+#include "core/format.h"
 #include "core/version.h"
 
 namespace shct::apps {
@@ -61,6 +62,23 @@ int Fail(const std::string& command, const std::string& message) {
 }
 
 bool ShowProgress() { return !FLAGS_quiet && ::isatty(STDERR_FILENO) == 1; }
+
+void PrintWarnings(const std::string& command, const Warnings& warnings) {
+  if (FLAGS_quiet) return;
+  for (const Warning& w : warnings)
+    std::cerr << "shct " << command << ": warning: " << w.message << "\n";
+}
+
+StatusOr<Eigen::Vector3d> ParseDirectionFlag(const std::string& flag,
+                                             const std::string& value) {
+  const std::string meaning = "of a non-zero direction";
+  StatusOr<Eigen::Vector3d> v = internal::ParseXyzFlag(flag, value, meaning);
+  if (v.ok() && v->norm() == 0.0)
+    return Status::Error("--" + flag + "=" + value + ": expected three numbers x,y,z " +
+                         meaning);
+  if (!v.ok()) return v.status();
+  return Eigen::Vector3d(v->normalized());
+}
 
 std::unique_ptr<ProgressMeter> MakeProgressMeter() {
   if (!ShowProgress()) return nullptr;

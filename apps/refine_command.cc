@@ -68,9 +68,8 @@ int RunRefine() {
   if (!r.ok()) return Fail(kName, r.status().message());
   const Status s = WriteCalibrationJson(FLAGS_out, r->calibration);
   if (!s.ok()) return Fail(kName, s.message());
+  PrintWarnings(kName, warnings);
   if (!FLAGS_quiet) {
-    for (const Warning& w : warnings)
-      std::cerr << "shct refine: warning: " << w.message << "\n";
     std::cout << FormatRefineReport(*r) << "written " << FLAGS_out << "\n";
   }
   return 0;

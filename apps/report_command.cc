@@ -68,9 +68,8 @@ int RunReport() {
   const Status s = WriteReport(in, options, FLAGS_out, &stats, &warnings);
   progress.reset();
   if (!s.ok()) return Fail(kName, s.message());
+  PrintWarnings(kName, warnings);
   if (!FLAGS_quiet) {
-    for (const Warning& w : warnings)
-      std::cerr << "shct report: warning: " << w.message << "\n";
     std::printf("written %s (%.1f MB, %zu plots, %zu trials, %.2f s)\n",
                 FLAGS_out.c_str(), stats.html_bytes / 1e6, stats.plots, stats.trials,
                 stats.seconds);

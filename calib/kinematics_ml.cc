@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "calib/rest_check.h"
+#include "core/format.h"
 #include "estimators/linear_least_squares.h"
 #include "models/geometry.h"
 
@@ -492,15 +493,7 @@ KinematicsSample MoveToPoint(const KinematicsSample& s, const Eigen::Vector3d& p
 }
 
 StatusOr<Eigen::Vector3d> ParsePointMm(const std::string& s) {
-  Eigen::Vector3d v;
-  std::istringstream in(s);
-  char c1 = 0, c2 = 0;
-  if (!(in >> v.x() >> c1 >> v.y() >> c2 >> v.z()) || c1 != ',' || c2 != ',' ||
-      !(in >> std::ws).eof() || !v.allFinite()) {
-    return Status::Error("--point_mm=" + s +
-                         ": expected three numbers x,y,z (mm, in {H}), e.g. 0,0,-60");
-  }
-  return v;
+  return internal::ParseXyzFlag("point_mm", s, "(mm, in {H}), e.g. 0,0,-60");
 }
 
 // ---- KinematicsPerturbation ----
