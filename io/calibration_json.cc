@@ -22,16 +22,8 @@ std::string Index(const std::string& path, size_t i) {
   return path + "[" + std::to_string(i) + "]";
 }
 
-Status NonNegative(const std::string& file,
-                   const JsonObject& o,
-                   const std::string& key,
-                   double* out) {
-  SHCT_RETURN_IF_ERROR(o.Number(key, out));
-  if (*out < 0.0) {
-    return PathError(file, o.PathOf(key),
-                     "expected a standard deviation >= 0, got " + Json(*out).dump());
-  }
-  return Status::Ok();
+Status NonNegative(const JsonObject& o, const std::string& key, double* out) {
+  return o.NonNegativeNumber(key, "a standard deviation", out);
 }
 
 // Fields shared by accelerometers and gyroscopes.
@@ -152,9 +144,9 @@ Status ReadAccelerometers(const std::string& file,
       StatusOr<JsonObject> s = JsonObject::Of(file, *std_json, o->PathOf("std"));
       if (!s.ok()) return s.status();
       AccelerometerStd sd;
-      SHCT_RETURN_IF_ERROR(NonNegative(file, *s, "sensitivity", &sd.sensitivity));
-      SHCT_RETURN_IF_ERROR(NonNegative(file, *s, "axis_deg", &sd.axis_deg));
-      SHCT_RETURN_IF_ERROR(NonNegative(file, *s, "offset", &sd.offset));
+      SHCT_RETURN_IF_ERROR(NonNegative(*s, "sensitivity", &sd.sensitivity));
+      SHCT_RETURN_IF_ERROR(NonNegative(*s, "axis_deg", &sd.axis_deg));
+      SHCT_RETURN_IF_ERROR(NonNegative(*s, "offset", &sd.offset));
       if (s->Find("position_mm") != nullptr) {
         Eigen::Vector3d p;
         SHCT_RETURN_IF_ERROR(s->Vector3("position_mm", &p));
@@ -191,9 +183,9 @@ Status ReadGyroscopes(const std::string& file,
       StatusOr<JsonObject> s = JsonObject::Of(file, *std_json, o->PathOf("std"));
       if (!s.ok()) return s.status();
       GyroscopeStd sd;
-      SHCT_RETURN_IF_ERROR(NonNegative(file, *s, "sensitivity", &sd.sensitivity));
-      SHCT_RETURN_IF_ERROR(NonNegative(file, *s, "axis_deg", &sd.axis_deg));
-      SHCT_RETURN_IF_ERROR(NonNegative(file, *s, "offset", &sd.offset));
+      SHCT_RETURN_IF_ERROR(NonNegative(*s, "sensitivity", &sd.sensitivity));
+      SHCT_RETURN_IF_ERROR(NonNegative(*s, "axis_deg", &sd.axis_deg));
+      SHCT_RETURN_IF_ERROR(NonNegative(*s, "offset", &sd.offset));
       g.std = sd;
     }
     SHCT_RETURN_IF_ERROR(ReadHealth(file, *o, &g.health));
@@ -228,7 +220,7 @@ Status ReadSessionOffsets(const std::string& file,
       SHCT_RETURN_IF_ERROR(entry->Number("offset", &offset.offset));
       if (entry->Find("std") != nullptr) {
         double sd = 0.0;
-        SHCT_RETURN_IF_ERROR(NonNegative(file, *entry, "std", &sd));
+        SHCT_RETURN_IF_ERROR(NonNegative(*entry, "std", &sd));
         offset.std = sd;
       }
       so.channels.emplace_back(ch.key(), offset);

@@ -198,14 +198,8 @@ StatusOr<HelmetDescription> ParseImpl(std::string_view text, const std::string& 
 
 StatusOr<HelmetDescription> ParseHelmetYaml(std::string_view text,
                                             const std::string& name) {
-  try {
-    return ParseImpl(text, name);
-  } catch (const YAML::Exception& e) {
-    return InputError(name, e.mark.line + 1, e.mark.column + 1,
-                      yaml_io::OneLine("malformed YAML: " + e.msg));
-  } catch (const std::exception& e) {
-    return InputError(name, std::string("cannot read helmet description: ") + e.what());
-  }
+  return yaml_io::Guarded<HelmetDescription>(name, "helmet description",
+                                             [&] { return ParseImpl(text, name); });
 }
 
 StatusOr<HelmetDescription> ReadHelmetYaml(const std::string& path) {

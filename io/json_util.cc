@@ -244,6 +244,16 @@ Status JsonObject::Number(const std::string& key, double* out) const {
   return ToNumber(*file_, PathOf(key), **v, out);
 }
 
+Status JsonObject::NonNegativeNumber(const std::string& key,
+                                     const std::string& what,
+                                     double* out) const {
+  SHCT_RETURN_IF_ERROR(Number(key, out));
+  if (*out < 0.0)
+    return PathError(*file_, PathOf(key),
+                     "expected " + what + " >= 0, got " + Json(*out).dump());
+  return Status::Ok();
+}
+
 Status JsonObject::Vector3(const std::string& key, Eigen::Vector3d* out) const {
   StatusOr<const Json*> v = Require(key);
   if (!v.ok()) return v.status();

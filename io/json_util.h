@@ -71,6 +71,10 @@ class JsonObject {
 
   // Required members of a given type.
   Status Number(const std::string& key, double* out) const;
+  // A number >= 0, else "expected <what> >= 0, got ..." (e.g. what = "an RMSE").
+  Status NonNegativeNumber(const std::string& key,
+                           const std::string& what,
+                           double* out) const;
   Status Vector3(const std::string& key, Eigen::Vector3d* out) const;
   Status String(const std::string& key, std::string* out) const;
 

@@ -130,14 +130,8 @@ StatusOr<RigDescription> ParseImpl(std::string_view text, const std::string& fil
 }  // namespace
 
 StatusOr<RigDescription> ParseRigYaml(std::string_view text, const std::string& name) {
-  try {
-    return ParseImpl(text, name);
-  } catch (const YAML::Exception& e) {
-    return InputError(name, e.mark.line + 1, e.mark.column + 1,
-                      yaml_io::OneLine("malformed YAML: " + e.msg));
-  } catch (const std::exception& e) {
-    return InputError(name, std::string("cannot read rig description: ") + e.what());
-  }
+  return yaml_io::Guarded<RigDescription>(name, "rig description",
+                                          [&] { return ParseImpl(text, name); });
 }
 
 StatusOr<RigDescription> ReadRigYaml(const std::string& path) {

@@ -170,14 +170,8 @@ StatusOr<ParsedManifest> ParseStructure(const std::string& text,
 }
 
 StatusOr<ParsedManifest> ParseGuarded(const std::string& text, const std::string& file) {
-  try {
-    return ParseStructure(text, file);
-  } catch (const YAML::Exception& e) {
-    return InputError(file, e.mark.line + 1, e.mark.column + 1,
-                      yaml_io::OneLine("malformed YAML: " + e.msg));
-  } catch (const std::exception& e) {
-    return InputError(file, std::string("cannot read session manifest: ") + e.what());
-  }
+  return yaml_io::Guarded<ParsedManifest>(file, "session manifest",
+                                          [&] { return ParseStructure(text, file); });
 }
 
 std::string Resolve(const std::string& manifest, const std::string& relative) {

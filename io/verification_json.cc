@@ -14,16 +14,8 @@ using json_io::Json;
 using json_io::JsonObject;
 using json_io::PathError;
 
-Status Rms(const std::string& file,
-           const JsonObject& o,
-           const std::string& key,
-           double* out) {
-  SHCT_RETURN_IF_ERROR(o.Number(key, out));
-  if (*out < 0.0) {
-    return PathError(file, o.PathOf(key),
-                     "expected an RMSE >= 0, got " + Json(*out).dump());
-  }
-  return Status::Ok();
+Status Rms(const JsonObject& o, const std::string& key, double* out) {
+  return o.NonNegativeNumber(key, "an RMSE", out);
 }
 
 Status Rms3(const std::string& file,
@@ -53,9 +45,9 @@ StatusOr<VerificationResult> FromJson(const Json& json, const std::string& file)
   if (!rmse_json.ok()) return rmse_json.status();
   StatusOr<JsonObject> rmse = JsonObject::Of(file, **rmse_json, "rmse");
   if (!rmse.ok()) return rmse.status();
-  SHCT_RETURN_IF_ERROR(Rms(file, *rmse, "wdot_norm", &r.wdot_norm));
-  SHCT_RETURN_IF_ERROR(Rms(file, *rmse, "a_norm", &r.a_norm));
-  SHCT_RETURN_IF_ERROR(Rms(file, *rmse, "w_norm", &r.w_norm));
+  SHCT_RETURN_IF_ERROR(Rms(*rmse, "wdot_norm", &r.wdot_norm));
+  SHCT_RETURN_IF_ERROR(Rms(*rmse, "a_norm", &r.a_norm));
+  SHCT_RETURN_IF_ERROR(Rms(*rmse, "w_norm", &r.w_norm));
   SHCT_RETURN_IF_ERROR(Rms3(file, *rmse, "wdot_xyz", &r.wdot_xyz));
   SHCT_RETURN_IF_ERROR(Rms3(file, *rmse, "a_xyz", &r.a_xyz));
   SHCT_RETURN_IF_ERROR(Rms3(file, *rmse, "w_xyz", &r.w_xyz));

@@ -37,6 +37,21 @@ std::string OneLine(std::string text);
 // A short description of what a node holds, for "got ..." in messages.
 std::string Describe(const YAML::Node& node);
 
+// parse(), a reader's walk of the document `file`, with whatever it throws turned into
+// the reader's error: a yaml-cpp exception "file:line:col: malformed YAML: ...", any
+// other "file: cannot read <what>: ..." (what: "helmet description", ...).
+template <class T, class Parse>
+StatusOr<T> Guarded(const std::string& file, const std::string& what, Parse parse) {
+  try {
+    return parse();
+  } catch (const YAML::Exception& e) {
+    return InputError(file, e.mark.line + 1, e.mark.column + 1,
+                      OneLine("malformed YAML: " + e.msg));
+  } catch (const std::exception& e) {
+    return InputError(file, "cannot read " + what + ": " + e.what());
+  }
+}
+
 // Parses `text` (yaml-cpp exceptions become "file:line:col: malformed YAML: ...").
 // An empty document is returned as a Null node.
 StatusOr<Field> LoadDocument(std::string_view text, const std::string& file);
