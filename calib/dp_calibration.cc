@@ -21,7 +21,6 @@ Status Bad(const std::string& what) { return Status::Error("DP options: " + what
 bool NonNegative(double v) { return std::isfinite(v) && v >= 0.0; }
 bool Positive(double v) { return std::isfinite(v) && v > 0.0; }
 
-const std::vector<std::string> kStaticNames = {"Sn_x", "Sn_y", "Sn_z", "O"};
 const std::vector<std::string> kPositionNames = {"r_x", "r_y", "r_z", "O"};
 
 struct StaticFit {
@@ -183,7 +182,8 @@ Status CheckStaticExcitation(const std::vector<Eigen::Vector3d>& minus_g,
         static_files + ": the gravity directions of the " +
         std::to_string(result->distinct_attitudes) + " attitudes are coplanar (spread " +
         Number(spread) + " < " + Number(options.min_gravity_spread) + " along {H} " +
-        VectorText(weak) + "): the axis component " + DirectionText(weak, kStaticNames) +
+        VectorText(weak) + "): the axis component " +
+        DirectionText(weak, kAxisOffsetNames) +
         " is not excited (confounded with the offset); hold attitudes that also "
         "rotate about the other axis");
   }
@@ -198,7 +198,7 @@ Status FitStatic(const StaticHolds& holds,
   Eigen::MatrixXd A(m, 4);
   // At rest a₀ = 0 and W = 0: V = [(−g)ᵀ 1] [S n; O] (models/sensor_model.h L1).
   for (size_t f = 0; f < m; ++f) A.row(f) = AxisOffsetDesignRow(holds.minus_g[f]);
-  StatusOr<LinearLeastSquares> ls = LinearLeastSquares::Factor(A, kStaticNames);
+  StatusOr<LinearLeastSquares> ls = LinearLeastSquares::Factor(A, kAxisOffsetNames);
   if (!ls.ok()) return Status::Error(static_files + ": " + ls.status().message());
   for (const std::vector<double>& v : holds.volts) {
     const LinearFit fit = ls->Solve(

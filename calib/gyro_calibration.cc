@@ -12,22 +12,12 @@
 #include "models/sensor_model.h"
 
 namespace shct {
-namespace {
-
-Status Bad(const std::string& what) { return Status::Error("gyro options: " + what); }
-
-const std::vector<std::string> kNames = {"Sn_x", "Sn_y", "Sn_z", "O"};
-
-}  // namespace
 
 Status GyroOptions::Check() const {
-  const std::string shared = RigTrialOptionsProblem(lowpass, edge_trim_s, min_frames);
-  if (!shared.empty()) return Bad(shared);
-  const std::string levels =
-      ExcitationLevelsProblem(min_rate_excitation_deg_s, warn_rate_excitation_deg_s,
-                              "min_rate_excitation_deg_s", "warn_rate_excitation_deg_s");
-  if (!levels.empty()) return Bad(levels);
-  return health.Check();
+  return CheckRigRegressionOptions("gyro", lowpass, edge_trim_s, min_frames,
+                                   min_rate_excitation_deg_s, warn_rate_excitation_deg_s,
+                                   "min_rate_excitation_deg_s",
+                                   "warn_rate_excitation_deg_s", health);
 }
 
 StatusOr<GyroResult> CalibrateGyro(const SessionManifest& session,
@@ -91,8 +81,8 @@ StatusOr<GyroResult> CalibrateGyro(const SessionManifest& session,
     result.rate_excitation_deg_s.push_back(ex.rms[j] * kRadToDeg);
   const double weakest_deg_s = ex.min() * kRadToDeg;
   if (weakest_deg_s < options.min_rate_excitation_deg_s) {
-    const std::string lost =
-        DirectionsBelow(ex, options.min_rate_excitation_deg_s, kNames, "", kRadToDeg);
+    const std::string lost = DirectionsBelow(ex, options.min_rate_excitation_deg_s,
+                                             kAxisOffsetNames, "", kRadToDeg);
     return Status::Error(files +
                          ": the angular velocity does not excite every direction of {H}"
                          " (rms variation " +
@@ -103,7 +93,7 @@ StatusOr<GyroResult> CalibrateGyro(const SessionManifest& session,
   }
   if (weakest_deg_s < options.warn_rate_excitation_deg_s) {
     const std::string weak = DirectionsBelow(ex, options.warn_rate_excitation_deg_s,
-                                             kNames, "deg/s", kRadToDeg);
+                                             kAxisOffsetNames, "deg/s", kRadToDeg);
     const std::string w = files +
                           ": ill-conditioned: the angular velocity varies by less than " +
                           Number(options.warn_rate_excitation_deg_s) +
@@ -112,7 +102,7 @@ StatusOr<GyroResult> CalibrateGyro(const SessionManifest& session,
     if (warnings) warnings->push_back({w});
   }
 
-  StatusOr<LinearLeastSquares> ls = LinearLeastSquares::Factor(A, kNames);
+  StatusOr<LinearLeastSquares> ls = LinearLeastSquares::Factor(A, kAxisOffsetNames);
   if (!ls.ok()) return Status::Error(files + ": " + ls.status().message());
   std::vector<ChannelFitSummary> fits;
   for (const std::string& g : gyros) {

@@ -13,22 +13,11 @@
 #include "models/sensor_model.h"
 
 namespace shct {
-namespace {
-
-Status Bad(const std::string& what) { return Status::Error("MP options: " + what); }
-
-const std::vector<std::string> kNames = {"Sn_x", "Sn_y", "Sn_z", "O"};
-
-}  // namespace
 
 Status MpOptions::Check() const {
-  const std::string shared = RigTrialOptionsProblem(lowpass, edge_trim_s, min_frames);
-  if (!shared.empty()) return Bad(shared);
-  const std::string levels =
-      ExcitationLevelsProblem(min_excitation_mm_s2, warn_excitation_mm_s2,
-                              "min_excitation_mm_s2", "warn_excitation_mm_s2");
-  if (!levels.empty()) return Bad(levels);
-  return health.Check();
+  return CheckRigRegressionOptions(
+      "MP", lowpass, edge_trim_s, min_frames, min_excitation_mm_s2, warn_excitation_mm_s2,
+      "min_excitation_mm_s2", "warn_excitation_mm_s2", health);
 }
 
 StatusOr<MpResult> CalibrateMp(const SessionManifest& session,
@@ -106,7 +95,7 @@ StatusOr<MpResult> CalibrateMp(const SessionManifest& session,
           files + ": the specific force of " + channels[i] + " along {H} " +
           VectorText(weak) + " is not excited (rms variation " + Number(ex.min()) +
           " mm/s² < " + Number(options.min_excitation_mm_s2) + "), so " +
-          DirectionsBelow(ex, options.min_excitation_mm_s2, kNames) +
+          DirectionsBelow(ex, options.min_excitation_mm_s2, kAxisOffsetNames) +
           " cannot be estimated: " +
           (trials.size() == 1
                ? "a single MP mounting swings about one axis only; add the second "
@@ -118,10 +107,11 @@ StatusOr<MpResult> CalibrateMp(const SessionManifest& session,
       if (ex.min() < worst) {
         worst = ex.min();
         // Every direction below the warning level, e.g. "Sn_x (12 mm/s²); ...".
-        worst_text = DirectionsBelow(ex, options.warn_excitation_mm_s2, kNames, "mm/s²");
+        worst_text =
+            DirectionsBelow(ex, options.warn_excitation_mm_s2, kAxisOffsetNames, "mm/s²");
       }
     }
-    StatusOr<LinearLeastSquares> ls = LinearLeastSquares::Factor(A, kNames);
+    StatusOr<LinearLeastSquares> ls = LinearLeastSquares::Factor(A, kAxisOffsetNames);
     if (!ls.ok())
       return Status::Error(files + ": " + channels[i] + ": " + ls.status().message());
     const LinearFit fit = ls->Solve(StackColumn(trials, ranges, channels[i]));

@@ -139,14 +139,28 @@ std::string DirectionsBelow(const Excitation& ex,
   return s;
 }
 
-std::string ExcitationLevelsProblem(double min,
-                                    double warn,
-                                    const std::string& min_name,
-                                    const std::string& warn_name) {
-  if (!std::isfinite(min) || !(min > 0)) return min_name + " must be > 0";
-  if (!std::isfinite(warn) || warn < min) return warn_name + " must be >= " + min_name;
-  return "";
+Status CheckRigRegressionOptions(const std::string& procedure,
+                                 const LowPassOptions& lowpass,
+                                 double edge_trim_s,
+                                 size_t min_frames,
+                                 double min_level,
+                                 double warn_level,
+                                 const std::string& min_name,
+                                 const std::string& warn_name,
+                                 const ChannelHealthOptions& health) {
+  auto bad = [&](const std::string& what) {
+    return Status::Error(procedure + " options: " + what);
+  };
+  const std::string shared = RigTrialOptionsProblem(lowpass, edge_trim_s, min_frames);
+  if (!shared.empty()) return bad(shared);
+  if (!std::isfinite(min_level) || !(min_level > 0))
+    return bad(min_name + " must be > 0");
+  if (!std::isfinite(warn_level) || warn_level < min_level)
+    return bad(warn_name + " must be >= " + min_name);
+  return health.Check();
 }
+
+const std::vector<std::string> kAxisOffsetNames = {"Sn_x", "Sn_y", "Sn_z", "O"};
 
 std::string VectorText(const Eigen::Vector3d& v, int decimals) {
   // Components that round to zero print as 0.00, not −0.00.

@@ -169,12 +169,21 @@ std::string DirectionsBelow(const Excitation& ex,
                             const std::vector<std::string>& names,
                             const std::string& unit = "",
                             double scale = 1.0);
-// The check of a procedure's refusal and warning levels of excitation: `min` finite and
-// > 0, `warn` finite and ≥ `min`; what is wrong (naming the options), or "".
-std::string ExcitationLevelsProblem(double min,
-                                    double warn,
-                                    const std::string& min_name,
-                                    const std::string& warn_name);
+// The options check of the rig regressions with a refusal and a warning level of
+// excitation (MP, gyro): RigTrialOptionsProblem, `min_level` finite and > 0,
+// `warn_level` finite and ≥ `min_level` (named min_name, warn_name), and `health`.
+// Errors read "<procedure> options: <what is wrong>".
+Status CheckRigRegressionOptions(const std::string& procedure,
+                                 const LowPassOptions& lowpass,
+                                 double edge_trim_s,
+                                 size_t min_frames,
+                                 double min_level,
+                                 double warn_level,
+                                 const std::string& min_name,
+                                 const std::string& warn_name,
+                                 const ChannelHealthOptions& health);
+// The columns of the regression V = [xᵀ 1] [S n; O] (MP, DP static, gyro).
+extern const std::vector<std::string> kAxisOffsetNames;  // Sn_x, Sn_y, Sn_z, O
 // "(0.99, 0.12, 0.00)".
 std::string VectorText(const Eigen::Vector3d& v, int decimals = 2);
 // A computed value in the rig procedures' messages: 3 significant digits (%.3g).
