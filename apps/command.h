@@ -48,7 +48,7 @@ extern const char kProgressHelp[];
 // "shct <cmd>: warning: <message>" on stderr for each warning, unless --quiet.
 void PrintWarnings(const std::string& command, const Warnings& warnings);
 
-// A direction flag --<flag>=x,y,z (core/format.h ParseXyzFlag): non-zero, returned
+// A direction flag --<flag>=x,y,z (core/parse.h ParseXyzFlag): non-zero, returned
 // normalised; else "--<flag>=<value>: expected three numbers x,y,z of a non-zero
 // direction".
 StatusOr<Eigen::Vector3d> ParseDirectionFlag(const std::string& flag,

@@ -16,7 +16,7 @@
 #include "calib/channel_selection.h"
 #include "calib/impact.h"
 #include "calib/kinematics_ml.h"
-#include "core/format.h"
+#include "core/parse.h"
 #include "core/version.h"
 #include "io/atomic_file.h"
 #include "io/calibration_json.h"

@@ -15,7 +15,7 @@
 #include "apps/command.h"
 #include "apps/commands.h"
 #include "apps/flags.h"
-#include "core/format.h"
+#include "core/parse.h"
 #include "core/version.h"
 
 namespace shct::apps {

@@ -10,7 +10,7 @@
 #include <sstream>
 
 #include "calib/rest_check.h"
-#include "core/format.h"
+#include "core/parse.h"
 #include "estimators/linear_least_squares.h"
 #include "models/geometry.h"
 

@@ -6,7 +6,6 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <sstream>
 
 namespace shct::internal {
 
@@ -83,20 +82,6 @@ std::string FormatPercent(double fraction) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.1f %%", 100.0 * fraction);
   return buf;
-}
-
-StatusOr<Eigen::Vector3d> ParseXyzFlag(const std::string& flag,
-                                       const std::string& value,
-                                       const std::string& meaning) {
-  Eigen::Vector3d v;
-  std::istringstream in(value);
-  char c1 = 0, c2 = 0;
-  if (!(in >> v.x() >> c1 >> v.y() >> c2 >> v.z()) || c1 != ',' || c2 != ',' ||
-      !(in >> std::ws).eof() || !v.allFinite()) {
-    return Status::Error("--" + flag + "=" + value + ": expected three numbers x,y,z" +
-                         (meaning.empty() ? "" : " " + meaning));
-  }
-  return v;
 }
 
 }  // namespace shct::internal

@@ -8,12 +8,8 @@
 //   FormatSignificant(100.0099, 6)    "100.010"    fixed notation, sig digits
 //   FormatDuration(0.0099)            "9.90 ms"
 //   FormatPercent(0.01)               "1.0 %"
-// and the one parser of a vector given as text, a flag's "x,y,z" (ParseXyzFlag).
 
-#include <Eigen/Core>
 #include <string>
-
-#include "core/status.h"
 
 namespace shct::internal {
 
@@ -35,12 +31,5 @@ std::string FormatDurationLike(double seconds, double like_s, int sig = 3);
 std::string FormatDurationRange(double from_s, double to_s);
 // A fraction as a percentage with 1 decimal: "1.0 %".
 std::string FormatPercent(double fraction);
-
-// The value of a flag --<flag>=x,y,z: three finite numbers, comma-separated (blanks
-// around them allowed); else "--<flag>=<value>: expected three numbers x,y,z" followed
-// by `meaning` when given (e.g. "(mm, in {H}), e.g. 0,0,-60").
-StatusOr<Eigen::Vector3d> ParseXyzFlag(const std::string& flag,
-                                       const std::string& value,
-                                       const std::string& meaning = "");
 
 }  // namespace shct::internal
