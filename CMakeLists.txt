@@ -88,7 +88,7 @@ shct_room(session DEPS shct_core shct_io)
 shct_room(health DEPS shct_core shct_io shct_estimators shct_session)
 shct_room(so DEPS shct_core shct_models shct_estimators shct_session shct_health)
 shct_room(rig DEPS shct_core shct_models shct_estimators shct_session shct_health)
-shct_room(multipos DEPS shct_core shct_models shct_session Ceres::ceres)
+shct_room(multipos DEPS shct_core shct_models shct_estimators shct_session Ceres::ceres)
 shct_room(kinematics DEPS shct_core shct_io shct_models shct_estimators shct_health)
 shct_room(verify DEPS shct_core shct_io shct_records shct_models shct_estimators)
 shct_room(cluster DEPS shct_core shct_io shct_records shct_health)
@@ -173,6 +173,8 @@ if(SHCT_BUILD_TESTS)
   set(SHCT_TEST_LINKS_kinematics shct_verify shct_sim)
   # refine_test compares with the linear methods against the truth (verify/summary.h).
   set(SHCT_TEST_LINKS_refine shct_verify shct_sim shct_test_support)
+  # impact_threads_test runs the batch on simulated impacts written to files.
+  set(SHCT_TEST_LINKS_impact_batch shct_records shct_sim)
   # channel_health_test also runs the procedures that find broken channels on them.
   set(SHCT_TEST_LINKS_health shct_rig shct_refine shct_kinematics shct_sim shct_test_support)
   foreach(room core io records models estimators impact sim session health so rig multipos

@@ -125,6 +125,43 @@ std::string DirectionText(const Eigen::VectorXd& v,
   return s;
 }
 
+std::string DirectionsBelow(const Excitation& ex,
+                            double level,
+                            const std::vector<std::string>& names,
+                            const std::string& unit,
+                            double scale) {
+  std::string s;
+  for (Eigen::Index j = 0; j < ex.rms.size(); ++j) {
+    if (ex.rms[j] * scale >= level) continue;
+    s += (s.empty() ? "" : "; ") + DirectionText(ex.directions.col(j), names);
+    if (!unit.empty()) s += " (" + Number(ex.rms[j] * scale) + " " + unit + ")";
+  }
+  return s;
+}
+
+Status CheckRigRegressionOptions(const std::string& procedure,
+                                 const LowPassOptions& lowpass,
+                                 double edge_trim_s,
+                                 size_t min_frames,
+                                 double min_level,
+                                 double warn_level,
+                                 const std::string& min_name,
+                                 const std::string& warn_name,
+                                 const ChannelHealthOptions& health) {
+  auto bad = [&](const std::string& what) {
+    return Status::Error(procedure + " options: " + what);
+  };
+  const std::string shared = RigTrialOptionsProblem(lowpass, edge_trim_s, min_frames);
+  if (!shared.empty()) return bad(shared);
+  if (!std::isfinite(min_level) || !(min_level > 0))
+    return bad(min_name + " must be > 0");
+  if (!std::isfinite(warn_level) || warn_level < min_level)
+    return bad(warn_name + " must be >= " + min_name);
+  return health.Check();
+}
+
+const std::vector<std::string> kAxisOffsetNames = {"Sn_x", "Sn_y", "Sn_z", "O"};
+
 std::string VectorText(const Eigen::Vector3d& v, int decimals) {
   // Components that round to zero print as 0.00, not −0.00.
   const double zero = 0.5 * std::pow(10.0, -decimals);
@@ -175,14 +212,6 @@ StatusOr<TrimmedRigTrials> LoadTrimmedRigTrials(
 std::string TrialFiles(const std::vector<const TrialEntry*>& entries) {
   std::string s;
   for (const TrialEntry* e : entries) s += (s.empty() ? "" : ", ") + e->file;
-  return s;
-}
-
-AccelerometerStd StdFromAxisFit(const AxisFit& fit) {
-  AccelerometerStd s;
-  s.sensitivity = fit.sensitivity_std;
-  s.axis_deg = fit.axis_std_deg;
-  s.offset = fit.offset_std;
   return s;
 }
 

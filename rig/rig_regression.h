@@ -160,6 +160,30 @@ Excitation CentredExcitation(const Eigen::MatrixXd& X);
 // reading positive.
 std::string DirectionText(const Eigen::VectorXd& v,
                           const std::vector<std::string>& names);
+// The directions of `ex` whose rms (times `scale`) is below `level`, weakest last, each
+// as DirectionText of `names` followed by its rms in `unit` when a unit is given, "; "
+// between them: "Sn_x (0.12 deg/s); 0.98·Sn_y + 0.20·Sn_z (3.4 deg/s)". The text of the
+// rig procedures' refusals and ill-conditioning warnings (MP, DP, gyro).
+std::string DirectionsBelow(const Excitation& ex,
+                            double level,
+                            const std::vector<std::string>& names,
+                            const std::string& unit = "",
+                            double scale = 1.0);
+// The options check of the rig regressions with a refusal and a warning level of
+// excitation (MP, gyro): RigTrialOptionsProblem, `min_level` finite and > 0,
+// `warn_level` finite and ≥ `min_level` (named min_name, warn_name), and `health`.
+// Errors read "<procedure> options: <what is wrong>".
+Status CheckRigRegressionOptions(const std::string& procedure,
+                                 const LowPassOptions& lowpass,
+                                 double edge_trim_s,
+                                 size_t min_frames,
+                                 double min_level,
+                                 double warn_level,
+                                 const std::string& min_name,
+                                 const std::string& warn_name,
+                                 const ChannelHealthOptions& health);
+// The columns of the regression V = [xᵀ 1] [S n; O] (MP, DP static, gyro).
+extern const std::vector<std::string> kAxisOffsetNames;  // Sn_x, Sn_y, Sn_z, O
 // "(0.99, 0.12, 0.00)".
 std::string VectorText(const Eigen::Vector3d& v, int decimals = 2);
 // A computed value in the rig procedures' messages: 3 significant digits (%.3g).
@@ -167,8 +191,5 @@ inline std::string Number(double v) { return internal::FormatG(v, 3); }
 
 // Comma-separated files of the trials, for messages: "mp_x.csv, mp_y.csv".
 std::string TrialFiles(const std::vector<const TrialEntry*>& entries);
-
-// The std block of a channel from an axis fit (no position).
-AccelerometerStd StdFromAxisFit(const AxisFit& fit);
 
 }  // namespace shct
