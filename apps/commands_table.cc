@@ -53,7 +53,13 @@ const std::vector<Command>& Commands() {
        true},
       {"calibrate-gyro",
        "IV: gyro sensitivity, axis, offset from the DP dynamic trial",
-       "shct calibrate-gyro --session=S.yaml --out=G.json",
+       "shct calibrate-gyro --session=S.yaml --out=G.json\n\n"
+       "Per gyro, S n and O by least squares of the raw voltages on the DP's angular "
+       "velocity in {H} from the encoders. That rate is differentiated with a known, "
+       "flat response (a 6th-order 15 Hz zero-phase low-pass, then the 5-point "
+       "difference: < 5e-9 of gain lost up to 3 Hz), not with --encoder_cutoff_hz / "
+       "--encoder_filter_order, which set the trials' kinematics filter and the edges "
+       "trimmed.",
        {"session", "out", "encoder_cutoff_hz", "encoder_filter_order", "max_time_jitter",
         "exclude_channels", "quiet"},
        RunCalibrateGyro,

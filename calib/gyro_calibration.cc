@@ -9,6 +9,7 @@
 #include "calib/session_trials.h"
 #include "core/units.h"
 #include "estimators/linear_least_squares.h"
+#include "models/rig_kinematics.h"
 #include "models/sensor_model.h"
 
 namespace shct {
@@ -23,6 +24,9 @@ const std::vector<std::string> kNames = {"Sn_x", "Sn_y", "Sn_z", "O"};
 Status GyroOptions::Check() const {
   const std::string shared = RigTrialOptionsProblem(lowpass, edge_trim_s, min_frames);
   if (!shared.empty()) return Bad(shared);
+  if (rate_lowpass.order < 0 || !std::isfinite(rate_lowpass.cutoff_hz) ||
+      rate_lowpass.cutoff_hz < 0)
+    return Bad("rate_lowpass order and cutoff_hz must be >= 0");
   if (!std::isfinite(min_rate_excitation_deg_s) || !(min_rate_excitation_deg_s > 0))
     return Bad("min_rate_excitation_deg_s must be > 0");
   if (!std::isfinite(warn_rate_excitation_deg_s) ||
@@ -80,12 +84,22 @@ StatusOr<GyroResult> CalibrateGyro(const SessionManifest& session,
     cal.gravity_mm_s2 = trials[k].entry->rig_description->gravity_mm_s2;
   }
 
-  // V = [ωᵀ 1] [S n; O] (models/sensor_model.h L1).
+  // V = [ωᵀ 1] [S n; O] (models/sensor_model.h L1), ω from the flat encoder rate.
+  const bool flat = options.flat_rate;
   Eigen::MatrixXd A(total, 4);
   size_t row = 0;
-  for (size_t k = 0; k < trials.size(); ++k)
+  for (size_t k = 0; k < trials.size(); ++k) {
+    std::vector<Eigen::Vector3d> omega;
+    if (flat) {
+      StatusOr<std::vector<Eigen::Vector3d>> w = RigRatesFromTrial(
+          *trials[k].entry->rig_description, trials[k].trial, options.rate_lowpass);
+      if (!w.ok()) return w.status();
+      omega = std::move(w).value();
+    }
     for (size_t t = ranges[k].first; t < ranges[k].second; ++t, ++row)
-      A.row(row) = AxisOffsetDesignRow(trials[k].states[t].omega_in_helmet);
+      A.row(row) =
+          AxisOffsetDesignRow(flat ? omega[t] : trials[k].states[t].omega_in_helmet);
+  }
 
   const Excitation ex = CentredExcitation(A.leftCols<3>());
   for (int j = 0; j < 3; ++j)
@@ -144,6 +158,10 @@ StatusOr<GyroResult> CalibrateGyro(const SessionManifest& session,
   provenance.extra()["filter"] = {{"order", options.lowpass.order},
                                   {"cutoff_hz", options.lowpass.cutoff_hz},
                                   {"edge_trim_s", options.edge_trim_s}};
+  if (flat)
+    provenance.extra()["rate_filter"] = {{"order", options.rate_lowpass.order},
+                                         {"cutoff_hz", options.rate_lowpass.cutoff_hz},
+                                         {"difference", "5-point"}};
   cal.provenance = provenance.ToJson();
   return result;
 }

@@ -5,10 +5,13 @@
 // Frames and units (SPEC §2, §3): {H} fixed by the rig mount; rad, s, V.
 //
 // Method. For every dp_dynamic trial, θ = rad(enc − zero), θ̇ by the zero-phase
-// Butterworth low-pass and central differences (SPEC §4.1), and the absolute angular
-// velocity in {H}, ω_H = R₀ₕᵀ Σₖ aₖ θ̇ₖ (models/rig_kinematics.h). The first and last
-// edge_trim_s of each trial are dropped (filter edges). Then per gyro j, over the frames
-// of every trial stacked,
+// Butterworth low-pass rate_lowpass and the 5-point central difference (SPEC §4.1;
+// models/filters.h RateDerivative: flat to < 5e-9 up to 3 Hz — the 3-point difference
+// after the 4th-order 10 Hz low-pass lost 11 ppm of θ̇ at 1.3 Hz and 76 ppm at 2.7 Hz,
+// which came out as S too large by as much, issue 18), and the absolute angular
+// velocity in {H}, ω_H = R₀ₕᵀ Σₖ aₖ θ̇ₖ (models/rig_kinematics.h RigRatesFromTrial). The
+// first and last edge_trim_s of each trial are dropped (filter edges). Then per gyro j,
+// over the frames of every trial stacked,
 //     [Sⱼ nⱼᵀ, Oⱼ] = argmin Σ_t (Vⱼ(t) − [Sⱼ nⱼᵀ, Oⱼ]·[ω_H(t); 1])²,
 //     Sⱼ = |Sⱼ nⱼᵀ|, nⱼ = Sⱼ nⱼᵀ / Sⱼ,
 // one factorisation for all gyros (the design is shared; estimators/
@@ -49,6 +52,14 @@ struct GyroOptions {
   // Encoder differentiation (SPEC §4.1): as DpOptions (the DP moves below ~3 Hz; a
   // 4th-order 10 Hz cut-off passes it to within 3e-5 in amplitude).
   LowPassOptions lowpass{/*order=*/4, /*cutoff_hz=*/10.0};
+  // The encoder rate regressed on (models/filters.h RateDerivative, models/
+  // rig_kinematics.h RigRatesFromTrial): a low-pass flat in the DP's band (order 6,
+  // 15 Hz: |H|² > 1 − 5e-9 up to 3 Hz, 1 − 2e-6 at 5 Hz; its edges are inside
+  // edge_trim_s) and the 5-point difference, so that ω_H is the true rate to ~1e-8 and
+  // the raw gyro voltages are regressed on it unfiltered (`lowpass` above is still the
+  // filter the trials are read with, shared with refine's trial cache).
+  LowPassOptions rate_lowpass{/*order=*/6, /*cutoff_hz=*/15.0};
+  bool flat_rate = true;  // false: the old route (ω_H from Derivative with `lowpass`)
   // Dropped at each end of every trial, s (filter edges: three times 1/f_c).
   double edge_trim_s = 0.3;
   // Refusal: smallest rms variation of ω_H along any direction, deg/s.

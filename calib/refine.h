@@ -84,36 +84,32 @@
 // of a type, while its level is per channel.) σ₁ is reported per channel (RefineResult,
 // provenance "noise_sigma_v"). A rest trial is therefore required.
 //
-// Gyro voltages of rig trials (match_gyro_transfer). The encoder rate is D H θ: the
-// zero-phase low-pass H (SPEC §4.1), then the central difference D, whose gain on a
-// sinusoid of frequency f is |H(f)|² · sin(2πf/f_s)/(2πf/f_s) — 1 − 2.8e-5 − 4.8e-5 at
-// 2.7 Hz (order 4, 10 Hz, 1 kHz) — while the gyro measures the true ω. Regressing the
-// raw V on that rate inflates S by the attenuation averaged over the motion's spectrum
-// as the axis sees it (≈ +1e-5 relative, about half a σ of the default campaign's S:
-// tests/calib/refine_test.cc; benchmarks/README.md holds the consistency figures with
-// and without the matching). Since D H = H D
-// (both linear, shift-invariant) and D θ at sample k is the mean of ω over ±1 sample,
-// which the Simpson weights (ω_{k−1} + 4ω_k + ω_{k+1})/6 give to (2πf/f_s)⁴/180
-// (5e-10 at 2.7 Hz), the gyro voltages of every rig trial are passed through H and then
-// Simpson (MatchEncoderRateTransfer) before frames are picked and binned: then V_f =
-// S nᵀ(D H θ) + O + (filtered noise) holds exactly to that order (O passes with H's
-// unit DC gain), and both sides of the regression share one transfer function.
-// (The encoders' quantisation, 0.01° in the simulation, stays in D H θ; the benchmark
-// with and without it gives the same consistency: ~3e-4 rad/s in the 10 Hz band vs the
-// gyro's ~4e-3 rad/s noise.) The filtered noise is coloured (bandwidth ≈ f_c ≪ f_s/m),
-// so its bins are correlated and their own std (≈ 0.3 σ_bin) is NOT their weight. For
-// regressors X whose content lies in H's pass band (the rig motions, ≤ 3 Hz ≪ f_c), the
-// least-squares covariance (XᵀX)⁻¹ Xᵀ Cov(H e) X (XᵀX)⁻¹ = σ_bin² (XᵀX)⁻¹, because H
-// is symmetric (zero phase) and HX ≈ X: the filtered rows carry exactly the
-// information of the unfiltered ones, and the effective number of independent samples
-// per bin is that of the unfiltered noise, m. They are therefore whitened by the same
-// σ_bin (the rest trials, unfiltered, binned alike). ResidualStats::rms_sigma of these
-// rows is in units of the filtered noise's own σ per bin, σ₁ · sqrt(Σₖ gₖ²) with g the
-// bin mean of MatchEncoderRateTransfer's impulse response (RefineTrial::
-// gyro_noise_sigma_v), so that it stays ≈ 1 where the model holds (its sampling spread
-// is larger: ≈ 2 f_c independent samples per second); the robust loss and its
-// down-weighted count act in σ_bin units, where these rows' noise is ≈ 0.3: on them the
-// loss starts at ≈ 10× their noise (it is there for spikes, which H spreads).
+// Gyro rows of rig trials (flat_gyro_rate, issue 18). The gyro measures the true ω_H;
+// its rows compare the RAW voltages with ω_H = Rᵀ Σ aₖ(θ) θ̇ₖ at the encoders' θ, θ̇ by
+// RateDerivative (models/filters.h: the rate low-pass rate_lowpass, order 6 at 15 Hz,
+// then the 5-point difference), whose loss 1 − |H|²(8 sin ωh − sin 2ωh)/(6ωh) is
+// < 5e-9 up to 3 Hz (models/rig_kinematics.h RigRatesFromTrial). Nothing is filtered
+// after the map, so the voltages need no matching and their noise is white: the rows
+// are whitened by σ_bin like every other row. (The accelerometer rows keep the
+// kinematics of `lowpass`.)
+// Why not the transfer function on the voltages (match_gyro_transfer, the route before
+// issue 18, kept for measurements with flat_gyro_rate = false): the encoder rate of
+// that route is D H θ (central difference D after the low-pass H, gain |H(f)|²
+// sin(2πf/f_s)/(2πf/f_s): −11 ppm at 1.3 Hz, −76 ppm at 2.7 Hz), and H, then Simpson
+// [1,4,1]/6, applied to the voltages gives them the same response only where ω_H is
+// LINEAR in θ (an MP, the last DP joint: ω_z = θ̇₂). ω_x = θ̇₁ cos θ₂ and ω_y = −θ̇₁ sin θ₂
+// are not: the filter acts on θ̇ before the map on the encoder side, and on the product
+// after it on the voltage side, where cos θ₂ puts the motion's harmonics (2f₂ ± f₁,
+// 4f₂ ± f₁, …: up to ~5 Hz for θ₂ = 110° at 1.3 Hz) that H and Simpson attenuate
+// (1 − (f/f_c)⁸ and (2πf/f_s)²/6). Measured against the simulator's truth, noise-free,
+// loss none: −108.5, −51.0, 0.0 ppm for the x, y, z gyros on 35° at 0.55 Hz / 110° at
+// 1.3 Hz (σ there 2–40 ppm); −0.58 % and −0.24 % on a 2 Hz swing of 90°.
+// (The encoders' quantisation, 0.01° in the simulation, leaves a random error in the
+// rate (~3e-4 rad/s in a 10 Hz band): on S it is 6.0, 2.6, 0.3 ppm rms for the x, y, z
+// gyros of that motion, over random phases; not yet in σ.)
+// On the legacy route the filtered voltages' noise is coloured; those rows are whitened
+// by the same σ_bin (HX ≈ X for regressors in H's pass band) and their ResidualStats::
+// rms_sigma is in units of the filtered noise's own σ (RefineTrial::gyro_noise_sigma_v).
 //
 // Robust loss (loss, loss_scale_sigma): ρ applied to each whitened residual (one per
 // bin and channel): Huber (default), Cauchy or none, with scale a in units of σ. A

@@ -19,6 +19,7 @@
 #include "calib/so_poses.h"
 #include "estimators/robust_statistics.h"
 #include "models/geometry.h"
+#include "models/rig_kinematics.h"
 
 namespace shct {
 namespace {
@@ -96,7 +97,8 @@ void AppendRigFrames(const RigTrial& t,
                      const RefineData& data,
                      const std::vector<std::vector<double>>& gyro_columns,
                      const RigTrialJacobians* jacobians,
-                     RefineTrial* out) {
+                     RefineTrial* out,
+                     const std::vector<Eigen::Vector3d>* gyro_omega = nullptr) {
   bool gyros = false;
   for (const std::vector<double>& c : gyro_columns) gyros = gyros || !c.empty();
   for (size_t f = first; f < last; ++f) {
@@ -111,7 +113,8 @@ void AppendRigFrames(const RigTrial& t,
     out->frames.push_back(fr);
     out->t_s.push_back(t.trial.Column("t")[f]);
     out->source_frame.push_back(f);
-    if (gyros) out->omega_rad_s.push_back(s.omega_in_helmet);
+    if (gyros)
+      out->omega_rad_s.push_back(gyro_omega ? (*gyro_omega)[f] : s.omega_in_helmet);
     for (size_t i = 0; i < data.accelerometers.size(); ++i)
       out->acc_v[i].push_back(t.trial.Column(data.accelerometers[i])[f]);
     for (size_t j = 0; j < gyro_columns.size(); ++j)
@@ -380,7 +383,10 @@ StatusOr<RefineTrial> CollectRigTrial(const SessionManifest& session,
   if (linearised) t.rig = rig;
   const RigTrialJacobians* jp = jac ? &*jac : nullptr;
   t.sample_rate_hz = rt->trial.sample_rate_hz;
-  // Gyro voltages with the encoder rate's transfer function (calib/refine.h).
+  // Gyro rows: raw voltages against the flat encoder rate (flat_gyro_rate), or the
+  // voltages with the encoder rate's transfer function (calib/refine.h).
+  const bool flat = options.flat_gyro_rate;
+  const bool match = options.match_gyro_transfer && !flat;
   std::vector<std::vector<double>> gyro_columns;
   bool any_gyro = false;
   for (const std::string& g : data.gyroscopes) {
@@ -389,23 +395,30 @@ StatusOr<RefineTrial> CollectRigTrial(const SessionManifest& session,
       continue;
     }
     any_gyro = true;
-    gyro_columns.push_back(options.match_gyro_transfer
-                               ? MatchEncoderRateTransfer(rt->trial.Column(g),
-                                                          t.sample_rate_hz,
-                                                          options.lowpass)
-                               : rt->trial.Column(g));
+    gyro_columns.push_back(match ? MatchEncoderRateTransfer(rt->trial.Column(g),
+                                                            t.sample_rate_hz,
+                                                            options.lowpass)
+                                 : rt->trial.Column(g));
   }
-  t.gyro_filtered = any_gyro && options.match_gyro_transfer;
+  t.gyro_filtered = any_gyro && match;
+  std::vector<Eigen::Vector3d> flat_omega;
+  if (any_gyro && flat) {
+    StatusOr<std::vector<Eigen::Vector3d>> w = RigRatesFromTrial(
+        *(linearised ? at_p : e).rig_description, rt->trial, options.rate_lowpass);
+    if (!w.ok()) return w.status();
+    flat_omega = std::move(w).value();
+  }
+  const std::vector<Eigen::Vector3d>* gw = flat_omega.empty() ? nullptr : &flat_omega;
   if (dyn) {
     StatusOr<std::pair<size_t, size_t>> range =
         TrimmedRange(rt->trial, options.edge_trim_s, 1);
     if (!range.ok()) return range.status();
-    AppendRigFrames(*rt, range->first, range->second, data, gyro_columns, jp, &t);
+    AppendRigFrames(*rt, range->first, range->second, data, gyro_columns, jp, &t, gw);
   } else {
     const std::vector<RestHold> holds =
         DetectRestHolds(rt->states, rt->trial.sample_rate_hz, options.dp);
     for (const RestHold& h : holds)
-      AppendRigFrames(*rt, h.first, h.last, data, gyro_columns, jp, &t);
+      AppendRigFrames(*rt, h.first, h.last, data, gyro_columns, jp, &t, gw);
     if (t.frames.empty())
       return InputError(e.file_path, "no attitude held at rest (DP rest detection)");
   }

@@ -69,9 +69,15 @@ struct RefineOptions {
   // Frame binning (header "Binning"): frames averaged per residual; 0 = automatic
   // (AutoBinFrames per trial), 1 = no binning.
   int bin_frames = 0;
-  // Pass the gyro voltages of rig trials through the transfer function of the encoder
-  // rate (header "Gyro voltages of rig trials"). false only to measure its effect.
+  // With flat_gyro_rate false only (the route before issue 18, to measure it): pass the
+  // gyro voltages of rig trials through the transfer function of the encoder rate
+  // (header "Gyro rows of rig trials": exact only where ω_H is linear in θ).
   bool match_gyro_transfer = true;
+  // The gyro rows of rig trials (header "Gyro rows of rig trials"): the RAW gyro voltages
+  // against ω_H from the flat encoder rate (models/rig_kinematics.h RigRatesFromTrial
+  // with rate_lowpass). When true, match_gyro_transfer is ignored.
+  bool flat_gyro_rate = true;
+  LowPassOptions rate_lowpass{/*order=*/6, /*cutoff_hz=*/15.0};
   // Optional rig parameters (header "Rig parameters"; all off by default).
   RigParameterOptions rig;
   // Broken channels (calib/channel_health.h): every trial read is checked for dead and

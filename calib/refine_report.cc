@@ -84,10 +84,17 @@ void AddRefineProvenance(const RefineData& data,
                  {"cutoff_hz", options.lowpass.cutoff_hz},
                  {"edge_trim_s", options.edge_trim_s}};
   x["gyro_rig_voltages"] =
-      options.match_gyro_transfer
+      options.flat_gyro_rate
+          ? "unfiltered, against the flat encoder rate (5-point difference after the "
+            "rate low-pass, rate_filter)"
+      : options.match_gyro_transfer
           ? "passed through the encoder rate's transfer function (the encoder "
             "low-pass, then Simpson [1,4,1]/6)"
           : "unfiltered";
+  if (options.flat_gyro_rate)
+    x["rate_filter"] = {{"order", options.rate_lowpass.order},
+                        {"cutoff_hz", options.rate_lowpass.cutoff_hz},
+                        {"difference", "5-point"}};
   nlohmann::ordered_json bins = nlohmann::ordered_json::object();
   std::map<std::string, int> kind_bins;
   std::vector<std::string> kind_order;

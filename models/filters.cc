@@ -233,6 +233,17 @@ std::vector<double> Derivative(const std::vector<double>& x,
                            1.0 / sample_rate_hz);
 }
 
+std::vector<double> RateDerivative(const std::vector<double>& x,
+                                   double sample_rate_hz,
+                                   const LowPassOptions& options) {
+  const double h = 1.0 / sample_rate_hz;
+  const std::vector<double> y = LowPassZeroPhase(x, sample_rate_hz, options);
+  std::vector<double> d = CentralDifference(y, h);
+  for (size_t i = 2; i + 2 < y.size(); ++i)
+    d[i] = (8.0 * (y[i + 1] - y[i - 1]) - (y[i + 2] - y[i - 2])) / (12.0 * h);
+  return d;
+}
+
 std::vector<double> SecondDerivative(const std::vector<double>& x,
                                      double sample_rate_hz,
                                      const LowPassOptions& options) {

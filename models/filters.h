@@ -126,4 +126,17 @@ std::vector<double> SecondDerivative(const std::vector<double>& x,
                                      double sample_rate_hz,
                                      const LowPassOptions& options);
 
+// A rate whose response is known to be flat where the motion is: LowPassZeroPhase, then
+// the 5-point first difference x'ᵢ = [8(xᵢ₊₁ − xᵢ₋₁) − (xᵢ₊₂ − xᵢ₋₂)]/(12h), whose gain
+// on a sinusoid is (8 sin ωh − sin 2ωh)/(6ωh) = 1 − (ωh)⁴/30 + … (1e-8 at 3 Hz, 1 kHz;
+// the central difference's sin(ωh)/(ωh) = 1 − (ωh)²/6 loses 11 ppm at 1.3 Hz, 48 ppm at
+// 2.7 Hz). The total loss is 1 − |H(f)|² (8 sin ωh − sin 2ωh)/(6ωh): with order 6 and
+// 15 Hz it is < 5e-9 up to 3 Hz (order 4 at 10 Hz: 2.8e-5 at 2.7 Hz). The two samples
+// next to each end take the central difference, the end samples the 3-point one-sided one
+// (as Derivative): they lie in the filter edges that every rig procedure trims. This is
+// the encoder rate the gyro regressions use (calib/gyro_calibration.h, calib/refine.h).
+std::vector<double> RateDerivative(const std::vector<double>& x,
+                                   double sample_rate_hz,
+                                   const LowPassOptions& options);
+
 }  // namespace shct

@@ -78,9 +78,15 @@ RigState RigKinematics::Evaluate(const double* theta,
   return state;
 }
 
-StatusOr<std::vector<RigState>> RigStatesFromTrial(const RigDescription& rig,
-                                                   const Trial& trial,
-                                                   const LowPassOptions& options) {
+namespace {
+
+// θ of every joint per frame from the trial's encoder columns (RigKinematics::
+// JointAngle), after the checks both RigStatesFromTrial and RigRatesFromTrial make.
+StatusOr<std::vector<std::vector<double>>> JointAnglesFromTrial(
+    const RigDescription& rig,
+    const Trial& trial,
+    const LowPassOptions& options,
+    const RigKinematics& kinematics) {
   if (rig.joints.empty()) {
     return InputError(trial.path, "rig " + rig.path +
                                       " has no joints: no encoder kinematics to compute");
@@ -97,11 +103,8 @@ StatusOr<std::vector<RigState>> RigStatesFromTrial(const RigDescription& rig,
                       "has " + std::to_string(frames) +
                           " frames; differentiating encoders needs at least 3");
   }
-  const RigKinematics kinematics(rig);
-  const size_t n_joints = rig.joints.size();
-  std::vector<std::vector<double>> theta(n_joints), theta_dot(n_joints),
-      theta_ddot(n_joints);
-  for (size_t k = 0; k < n_joints; ++k) {
+  std::vector<std::vector<double>> theta(rig.joints.size());
+  for (size_t k = 0; k < rig.joints.size(); ++k) {
     const std::string& column = rig.joints[k].encoder;
     if (!trial.Has(column)) {
       return InputError(trial.path, "missing encoder column `" + column + "` of joint " +
@@ -116,20 +119,61 @@ StatusOr<std::vector<RigState>> RigStatesFromTrial(const RigDescription& rig,
       }
       theta[k][i] = kinematics.JointAngle(k, enc[i]);
     }
-    theta_dot[k] = Derivative(theta[k], trial.sample_rate_hz, options);
-    theta_ddot[k] = SecondDerivative(theta[k], trial.sample_rate_hz, options);
   }
+  return theta;
+}
+
+// The rig's state at every frame from θ and its first and second derivatives per joint
+// (an empty second derivative: θ̈ = 0).
+std::vector<RigState> EvaluateFrames(const RigKinematics& kinematics,
+                                     const std::vector<std::vector<double>>& theta,
+                                     const std::vector<std::vector<double>>& theta_dot,
+                                     const std::vector<std::vector<double>>& theta_ddot) {
+  const size_t n_joints = theta.size(), frames = theta.front().size();
   std::vector<RigState> states(frames);
-  std::vector<double> th(n_joints), thd(n_joints), thdd(n_joints);
+  std::vector<double> th(n_joints), thd(n_joints), thdd(n_joints, 0.0);
   for (size_t i = 0; i < frames; ++i) {
     for (size_t k = 0; k < n_joints; ++k) {
       th[k] = theta[k][i];
       thd[k] = theta_dot[k][i];
-      thdd[k] = theta_ddot[k][i];
+      if (!theta_ddot.empty()) thdd[k] = theta_ddot[k][i];
     }
     states[i] = kinematics.Evaluate(th.data(), thd.data(), thdd.data());
   }
   return states;
+}
+
+}  // namespace
+
+StatusOr<std::vector<RigState>> RigStatesFromTrial(const RigDescription& rig,
+                                                   const Trial& trial,
+                                                   const LowPassOptions& options) {
+  const RigKinematics kinematics(rig);
+  StatusOr<std::vector<std::vector<double>>> theta =
+      JointAnglesFromTrial(rig, trial, options, kinematics);
+  if (!theta.ok()) return theta.status();
+  std::vector<std::vector<double>> theta_dot, theta_ddot;
+  for (const std::vector<double>& th : *theta) {
+    theta_dot.push_back(Derivative(th, trial.sample_rate_hz, options));
+    theta_ddot.push_back(SecondDerivative(th, trial.sample_rate_hz, options));
+  }
+  return EvaluateFrames(kinematics, *theta, theta_dot, theta_ddot);
+}
+
+StatusOr<std::vector<Eigen::Vector3d>> RigRatesFromTrial(const RigDescription& rig,
+                                                         const Trial& trial,
+                                                         const LowPassOptions& options) {
+  const RigKinematics kinematics(rig);
+  StatusOr<std::vector<std::vector<double>>> theta =
+      JointAnglesFromTrial(rig, trial, options, kinematics);
+  if (!theta.ok()) return theta.status();
+  std::vector<std::vector<double>> theta_dot;
+  for (const std::vector<double>& th : *theta)
+    theta_dot.push_back(RateDerivative(th, trial.sample_rate_hz, options));
+  const std::vector<RigState> states = EvaluateFrames(kinematics, *theta, theta_dot, {});
+  std::vector<Eigen::Vector3d> omega(states.size());
+  for (size_t i = 0; i < states.size(); ++i) omega[i] = states[i].omega_in_helmet;
+  return omega;
 }
 
 }  // namespace shct

@@ -83,4 +83,13 @@ StatusOr<std::vector<RigState>> RigStatesFromTrial(const RigDescription& rig,
                                                    const Trial& trial,
                                                    const LowPassOptions& options);
 
+// ω_H per frame of a trial (as RigStatesFromTrial, same errors), with θ̇ from
+// RateDerivative (flat in the motion's band) instead of Derivative: the angular velocity
+// the gyro regressions compare the raw gyro voltages with. θ is the encoders' own (as
+// RigStatesFromTrial): ω_H = Rᵀ Σ aₖ(θ) θ̇ₖ is nonlinear in θ, so no filter may act on
+// the rates after this map unless it acts on the voltages too.
+StatusOr<std::vector<Eigen::Vector3d>> RigRatesFromTrial(const RigDescription& rig,
+                                                         const Trial& trial,
+                                                         const LowPassOptions& options);
+
 }  // namespace shct

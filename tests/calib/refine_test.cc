@@ -229,6 +229,8 @@ TEST(Refine, MatchedGyroTransferRemovesTheSensitivityBias) {
   double worst[2] = {0.0, 0.0}, mean[2] = {0.0, 0.0};
   for (int matched = 0; matched < 2; ++matched) {
     RefineOptions ro;
+    ro.flat_gyro_rate =
+        false;  // the route before issue 18 (tests/calib/gyro_rate_test.cc)
     ro.match_gyro_transfer = matched == 1;
     ro.compute_covariance = false;
     StatusOr<RefineResult> r = Refine({s->session}, std::nullopt, ro, nullptr);
