@@ -6,10 +6,11 @@
 //
 // RestNoiseSigma — THE rest-noise estimator, for every consumer that weights, whitens
 // or propagates a channel's noise: the ML kinematics' weights and per-frame σ
-// (kinematics/kinematics_ml.h, kinematics/kinematics.h, via health/rest_check.h noise_v), refine's
-// whitening σ₁ and the σ of its bins (refine/refine_noise.h), the multipos hold
-// statistic, hold weights and gyro offset std (multipos/multipos_holds.h), and the report's
-// noise column. Per record, the deviations from its median d = v − median(v); then
+// (kinematics/kinematics_ml.h, kinematics/kinematics.h, via health/rest_check.h noise_v),
+// refine's whitening σ₁ and the σ of its bins (refine/refine_noise.h), the multipos hold
+// statistic, hold weights and gyro offset std (multipos/multipos_holds.h), and the
+// report's noise column. Per record, the deviations from its median d = v − median(v);
+// then
 //     σ₀ = 1.4826 · median |d|   (the σ of Gaussian noise from the MAD),
 //     σ  = std (about their mean, n − 1) of the d with |d| ≤ 5 σ₀,
 // (estimators/robust_statistics.h RobustStd), floored at q/2, q the smallest non-zero

@@ -32,11 +32,12 @@
 // What can pass is motion of rms at most √(r_max² − 1) ≈ 1.1 σ on every channel.
 //
 // The noise σ of each channel given to the trial's consumers (noise_v: the ML
-// kinematics' weights and σ, kinematics/kinematics_ml.h and kinematics/kinematics.h) is not σ_d
-// but the one rest-noise estimator, RestNoiseSigma of estimators/noise_statistics.h:
-// the robust std about the median (spikes cut at 5 σ₀ of the MAD), with the same q/2
-// floor. On a still trial both estimate the noise; that one with 1.5× less variance
-// (2.2 % instead of 2.7 % at 1000 frames), and blind to spikes, which raise σ_d with s.
+// kinematics' weights and σ, kinematics/kinematics_ml.h and kinematics/kinematics.h) is
+// not σ_d but the one rest-noise estimator, RestNoiseSigma of
+// estimators/noise_statistics.h: the robust std about the median (spikes cut at 5 σ₀ of
+// the MAD), with the same q/2 floor. On a still trial both estimate the noise; that one
+// with 1.5× less variance (2.2 % instead of 2.7 % at 1000 frames), and blind to spikes,
+// which raise σ_d with s.
 //
 // Length: the offsets are means of N frames, standard error σ/√N for white noise (the
 // stationarity test bounds how far from white the noise may be). It must be at most
