@@ -165,7 +165,8 @@ if(SHCT_BUILD_TESTS)
   # helpers for the procedures tested end to end on simulated campaigns, and the rooms
   # a test checks its room against.
   set(SHCT_TEST_LINKS_report shct_sim)
-  set(SHCT_TEST_LINKS_so shct_sim shct_test_support)
+  # so_calibration_test checks that calibrate-so and refine keep the same motion frames.
+  set(SHCT_TEST_LINKS_so shct_refine shct_sim shct_test_support)
   set(SHCT_TEST_LINKS_rig shct_sim shct_test_support)
   set(SHCT_TEST_LINKS_multipos shct_sim)
   # kinematics_end_to_end_test and kinematics_exclusion_test compare with the encoder

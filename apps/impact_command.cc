@@ -9,6 +9,7 @@
 #include "apps/command.h"
 #include "apps/flags.h"
 #include "apps/output_checks.h"
+#include "core/parse.h"
 #include "health/channel_selection.h"
 #include "impact_batch/impact_batch.h"
 #include "io/atomic_file.h"

@@ -40,6 +40,7 @@
 #include "core/calibration.h"
 #include "core/session.h"
 #include "core/units.h"
+#include "models/geometry.h"
 #include "multipos/multipos_calibration.h"
 #include "records/calibration_json.h"
 #include "records/session_yaml.h"

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "core/parse.h"
 #include "estimators/linear_least_squares.h"
 #include "health/rest_check.h"
 #include "models/geometry.h"

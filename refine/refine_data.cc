@@ -13,6 +13,7 @@
 #include "estimators/robust_statistics.h"
 #include "health/rest_check.h"
 #include "models/geometry.h"
+#include "models/rig_kinematics.h"
 #include "refine/refine_noise.h"
 #include "rig/dp_calibration.h"
 #include "rig/rig_regression.h"

@@ -10,6 +10,7 @@
 #include "estimators/channel_fit.h"
 #include "health/channel_health.h"
 #include "health/channel_selection.h"
+#include "models/geometry.h"
 #include "models/sensor_model.h"
 #include "records/calibration_json.h"
 #include "records/session_yaml.h"

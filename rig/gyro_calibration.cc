@@ -6,6 +6,7 @@
 #include "estimators/channel_fit.h"
 #include "estimators/linear_least_squares.h"
 #include "health/channel_health.h"
+#include "models/rig_kinematics.h"
 #include "models/sensor_model.h"
 #include "rig/rig_regression.h"
 #include "session/provenance.h"

@@ -4,6 +4,7 @@
 #include <cstdio>
 
 #include "estimators/channel_fit.h"
+#include "models/geometry.h"
 
 namespace shct {
 namespace {

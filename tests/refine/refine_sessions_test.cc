@@ -17,6 +17,7 @@
 #include "core/units.h"
 #include "estimators/channel_fit.h"
 #include "models/cost_functions.h"
+#include "models/geometry.h"
 #include "records/calibration_json.h"
 #include "records/session_yaml.h"
 #include "refine/refine.h"

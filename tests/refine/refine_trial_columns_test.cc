@@ -20,6 +20,7 @@
 #include "health/inspect.h"
 #include "io/trial_csv.h"
 #include "io/trial_reader.h"
+#include "models/geometry.h"
 #include "records/session_yaml.h"
 #include "refine/refine.h"
 #include "rig/dp_calibration.h"

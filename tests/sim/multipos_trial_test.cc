@@ -16,6 +16,7 @@
 
 #include "core/units.h"
 #include "io/trial_reader.h"
+#include "models/geometry.h"
 #include "records/session_yaml.h"
 #include "sim/campaign.h"
 

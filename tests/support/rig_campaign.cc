@@ -8,6 +8,7 @@
 #include <filesystem>
 
 #include "estimators/channel_fit.h"
+#include "models/geometry.h"
 #include "records/session_yaml.h"
 #include "sim/campaign.h"
 
