@@ -48,6 +48,10 @@ extern const char kProgressHelp[];
 // "shct <cmd>: warning: <message>" on stderr for each warning, unless --quiet.
 void PrintWarnings(const std::string& command, const Warnings& warnings);
 
+// --threads: 0 = one per core (std::thread::hardware_concurrency, at least 1), else the
+// count given; a negative value is "--threads=-1: expected 0 (one per core) or more".
+StatusOr<int> ThreadsFlag();
+
 // A direction flag --<flag>=x,y,z (core/parse.h ParseXyzFlag): non-zero, returned
 // normalised; else "--<flag>=<value>: expected three numbers x,y,z of a non-zero
 // direction".

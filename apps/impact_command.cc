@@ -77,10 +77,9 @@ int RunImpact() {
     return Fail(kName, "--sigma_draws=" + std::to_string(FLAGS_sigma_draws) +
                            ": expected 0 (no σ) or at least 2");
   options.monte_carlo.draws = FLAGS_sigma_draws;
-  if (FLAGS_threads < 0)
-    return Fail(kName, "--threads=" + std::to_string(FLAGS_threads) +
-                           ": expected 0 (one per core) or more");
-  options.threads = FLAGS_threads;
+  StatusOr<int> threads = ThreadsFlag();
+  if (!threads.ok()) return Fail(kName, threads.status().message());
+  options.threads = *threads;
   options.keep_curves = !FLAGS_plots.empty();
 
   Warnings warnings;

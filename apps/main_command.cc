@@ -10,6 +10,7 @@
 #include <cstring>
 #include <iostream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "apps/command.h"
@@ -67,6 +68,14 @@ void PrintWarnings(const std::string& command, const Warnings& warnings) {
   if (FLAGS_quiet) return;
   for (const Warning& w : warnings)
     std::cerr << "shct " << command << ": warning: " << w.message << "\n";
+}
+
+StatusOr<int> ThreadsFlag() {
+  if (FLAGS_threads < 0)
+    return Status::Error("--threads=" + std::to_string(FLAGS_threads) +
+                         ": expected 0 (one per core) or more");
+  if (FLAGS_threads > 0) return FLAGS_threads;
+  return static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
 }
 
 StatusOr<Eigen::Vector3d> ParseDirectionFlag(const std::string& flag,

@@ -1,11 +1,9 @@
 // shct refine --session=S1.yaml[,S2.yaml ...] [--init=helmet.json] --out=helmet.json
 
-#include <algorithm>
 #include <iostream>
 #include <optional>
 #include <sstream>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "apps/command.h"
@@ -62,13 +60,9 @@ int RunRefine() {
   options.rig.dp_slider = FLAGS_refine_dp_slider;
   options.rig.max_passes = FLAGS_rig_max_passes;
   options.rest_check.max_noise_ratio = FLAGS_rest_max_noise_ratio;
-  if (FLAGS_threads < 0)
-    return Fail(kName, "--threads=" + std::to_string(FLAGS_threads) +
-                           ": expected 0 (one per core) or more");
-  options.num_threads =
-      FLAGS_threads > 0
-          ? FLAGS_threads
-          : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  StatusOr<int> threads = ThreadsFlag();
+  if (!threads.ok()) return Fail(kName, threads.status().message());
+  options.num_threads = *threads;
   SHCT_CHECK_OPTIONS(kName, options);
   std::unique_ptr<ProgressMeter> progress = MakeProgressMeter();
   options.progress = progress.get();

@@ -219,6 +219,14 @@ TEST_F(CommandLine, RefineWritesUncertaintiesAndRefusesAnUnknownLoss) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(ReadFile(out + "/binned.json").find("\"bin_frames_option\": 2"),
             std::string::npos);
+  // --threads (issue 23): a negative count is refused, naming the flag, writing nothing.
+  r = RunShct("refine --threads=-2 --session=" + *dir_ + "/session.yaml --out=" + out +
+              "/threads.json");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("--threads=-2: expected 0 (one per core) or more"),
+            std::string::npos)
+      << r.err;
+  EXPECT_FALSE(FileExists(out + "/threads.json"));
   r = RunShct("refine --bin_frames=-1 --session=" + *dir_ + "/session.yaml --out=" + out +
               "/bad.json");
   EXPECT_NE(r.exit_code, 0);
