@@ -1,0 +1,88 @@
+#include "core/uncertainty_budget.h"
+
+#include <cmath>
+
+namespace shct {
+
+void QuantityBudget::Add(const std::string& name, double sigma) {
+  for (auto& [n, s] : components) {
+    if (n == name) {
+      s = std::hypot(s, sigma);
+      return;
+    }
+  }
+  components.emplace_back(name, std::abs(sigma));
+}
+
+double QuantityBudget::Sigma() const {
+  double v = 0.0;
+  for (const auto& c : components) v += c.second * c.second;
+  return std::sqrt(v);
+}
+
+std::string QuantityBudget::Dominant() const {
+  std::string best;
+  double largest = -1.0;
+  for (const auto& [n, s] : components) {
+    if (s > largest) {
+      largest = s;
+      best = n;
+    }
+  }
+  return best;
+}
+
+double QuantityBudget::Of(const std::string& name) const {
+  for (const auto& [n, s] : components)
+    if (n == name) return s;
+  return 0.0;
+}
+
+QuantityBudget& ChannelBudget::operator[](const std::string& quantity) {
+  for (auto& q : quantities)
+    if (q.first == quantity) return q.second;
+  quantities.emplace_back(quantity, QuantityBudget());
+  return quantities.back().second;
+}
+
+const QuantityBudget* ChannelBudget::Find(const std::string& quantity) const {
+  for (const auto& q : quantities)
+    if (q.first == quantity) return &q.second;
+  return nullptr;
+}
+
+nlohmann::ordered_json BudgetJson(const std::vector<ChannelBudget>& budgets) {
+  nlohmann::ordered_json j = nlohmann::ordered_json::object();
+  for (const ChannelBudget& b : budgets) {
+    nlohmann::ordered_json& ch = j[b.channel];
+    ch = nlohmann::ordered_json::object();
+    for (const auto& [quantity, q] : b.quantities) {
+      nlohmann::ordered_json& e = ch[quantity];
+      e = nlohmann::ordered_json::object();
+      for (const auto& [name, sigma] : q.components) e[name] = sigma;
+    }
+  }
+  return j;
+}
+
+std::vector<ChannelBudget> BudgetFromJson(const nlohmann::ordered_json& j) {
+  std::vector<ChannelBudget> out;
+  if (!j.is_object()) return out;
+  for (const auto& [channel, quantities] : j.items()) {
+    if (!quantities.is_object()) continue;
+    ChannelBudget b;
+    b.channel = channel;
+    for (const auto& [quantity, components] : quantities.items()) {
+      if (!components.is_object()) continue;
+      QuantityBudget& q = b[quantity];
+      for (const auto& [name, sigma] : components.items())
+        if (sigma.is_number() && std::isfinite(sigma.get<double>()) &&
+            sigma.get<double>() >= 0)
+          q.Add(name, sigma.get<double>());
+    }
+    out.push_back(std::move(b));
+  }
+  return out;
+}
+
+}  // namespace shct
