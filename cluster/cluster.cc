@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <utility>
 
+#include "core/uncertainty_budget.h"
 #include "core/version.h"
 #include "health/channel_health.h"
 #include "health/channel_selection.h"
@@ -81,6 +82,16 @@ StatusOr<Calibration> MergeClusters(const Calibration& accel, const Calibration&
   p["tool_version"] = SHCT_VERSION;
   p["accelerometer_cluster"] = accel.provenance;
   p["gyroscope_cluster"] = gyro.provenance;
+  // The merged channels' uncertainty budgets at the top level, where a single cluster
+  // has them (core/uncertainty_budget.h): each channel's from the cluster it comes from.
+  std::vector<ChannelBudget> budgets;
+  const std::vector<ChannelBudget> from_a = ProvenanceBudgets(accel.provenance),
+                                   from_g = ProvenanceBudgets(gyro.provenance);
+  for (const AccelerometerCalibration& a : c.accelerometers)
+    if (const ChannelBudget* b = FindBudget(from_a, a.channel)) budgets.push_back(*b);
+  for (const GyroscopeCalibration& g : c.gyroscopes)
+    if (const ChannelBudget* b = FindBudget(from_g, g.channel)) budgets.push_back(*b);
+  if (!budgets.empty()) p[kUncertaintyBudgetKey] = BudgetJson(budgets);
   nlohmann::ordered_json ignored = nlohmann::ordered_json::array();
   for (const GyroscopeCalibration& g : accel.gyroscopes)
     ignored.push_back(g.channel + " (in A)");

@@ -85,4 +85,16 @@ std::vector<ChannelBudget> BudgetFromJson(const nlohmann::ordered_json& j) {
   return out;
 }
 
+std::vector<ChannelBudget> ProvenanceBudgets(const nlohmann::ordered_json& provenance) {
+  if (!provenance.is_object() || !provenance.contains(kUncertaintyBudgetKey)) return {};
+  return BudgetFromJson(provenance[kUncertaintyBudgetKey]);
+}
+
+const ChannelBudget* FindBudget(const std::vector<ChannelBudget>& budgets,
+                                const std::string& channel) {
+  for (const ChannelBudget& b : budgets)
+    if (b.channel == channel) return &b;
+  return nullptr;
+}
+
 }  // namespace shct

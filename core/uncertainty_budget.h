@@ -76,4 +76,13 @@ nlohmann::ordered_json BudgetJson(const std::vector<ChannelBudget>& budgets);
 // entries are skipped (the provenance is informative).
 std::vector<ChannelBudget> BudgetFromJson(const nlohmann::ordered_json& j);
 
+// The provenance key the budgets are under (SPEC §5.4).
+constexpr const char* kUncertaintyBudgetKey = "uncertainty_budget";
+// The budgets of a calibration's provenance (empty when it has none: a file written
+// before issue 18, or a calibration without σ).
+std::vector<ChannelBudget> ProvenanceBudgets(const nlohmann::ordered_json& provenance);
+// The budget of `channel` in `budgets`, or null.
+const ChannelBudget* FindBudget(const std::vector<ChannelBudget>& budgets,
+                                const std::string& channel);
+
 }  // namespace shct

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <optional>
 
+#include "core/uncertainty_budget.h"
 #include "core/version.h"
 #include "estimators/channel_fit.h"
 #include "health/channel_health.h"
@@ -408,12 +409,21 @@ void TrialResiduals(const Calibration& cal,
 }
 
 // The channels' rows: S, axis and its angle to the nominal axis (the nominal
-// calibration's, else the nearest axis of {H}), offset, position, std, noise σ.
+// calibration's, else the nearest axis of {H}), offset, position, std, noise σ, and the
+// uncertainty budget of each std (core/uncertainty_budget.h; null when the calibration
+// has none): {"sensitivity": {"statistical": σ, ...}, ...}, σ in the std's unit.
+Json BudgetOf(const std::vector<ChannelBudget>& budgets, const std::string& channel) {
+  const ChannelBudget* b = FindBudget(budgets, channel);
+  if (b == nullptr) return nullptr;
+  return BudgetJson({*b})[channel];
+}
+
 Json ChannelsJson(const Calibration& cal,
                   const RefineData& data,
                   const std::optional<Calibration>& nominal,
                   const HelmetDescription& helmet) {
   Json acc_json = Json::array(), gyro_json = Json::array();
+  const std::vector<ChannelBudget> budgets = ProvenanceBudgets(cal.provenance);
   for (size_t i = 0; i < data.accelerometers.size(); ++i) {
     const AccelerometerCalibration& a = *cal.FindAccelerometer(data.accelerometers[i]);
     const Eigen::Vector3d nominal_axis =
@@ -437,6 +447,7 @@ Json ChannelsJson(const Calibration& cal,
          {"offset", a.offset},
          {"position_mm", Vec3(a.position_mm)},
          {"std", sd},
+         {"budget", BudgetOf(budgets, a.channel)},
          {"noise_sigma_v", data.acc_sigma_v[i]}});
   }
   for (size_t j = 0; j < data.gyroscopes.size(); ++j) {
@@ -456,6 +467,7 @@ Json ChannelsJson(const Calibration& cal,
                          {"angle_deg", AngleBetweenDeg(g.axis, nominal_axis)},
                          {"offset", g.offset},
                          {"std", sd},
+                         {"budget", BudgetOf(budgets, g.channel)},
                          {"noise_sigma_v", data.gyro_sigma_v[j]}});
   }
   return {{"accelerometers", acc_json}, {"gyroscopes", gyro_json}};

@@ -281,6 +281,28 @@
           fmt(c.noise_sigma_v * GU.n, 3)];
       }), 'grid channels-gyro'));
   }
+  // Uncertainty budget (issue 18): per channel and quantity, each named component's
+  // share of σ² (core/uncertainty_budget.h), largest first, so that what dominates shows.
+  var budgetRows = [];
+  A.concat(G).forEach(function (c) {
+    if (!c.budget) return;
+    Object.keys(c.budget).forEach(function (q) {
+      var comps = c.budget[q], names = Object.keys(comps), total = 0;
+      names.forEach(function (n) { total += comps[n] * comps[n]; });
+      if (!(total > 0)) return;
+      names.sort(function (x, y) { return comps[y] - comps[x]; });
+      budgetRows.push([c.channel, q, names.map(function (n) {
+        return n + ' ' + fmt(100 * comps[n] * comps[n] / total, 3) + ' %';
+      }).join(', ')]);
+    });
+  });
+  if (budgetRows.length) {
+    ch.appendChild(el('h3', { text: 'Uncertainty budget' }));
+    ch.appendChild(el('p', { cls: 'note', text: 'Each σ above is the root sum of squares of these ' +
+      'independent components; the share of each in σ², largest first (data contract: provenance ' +
+      'uncertainty_budget).' }));
+    ch.appendChild(table(['channel', 'quantity', 'components (share of σ²)'], budgetRows, 'grid channels-budget'));
+  }
   // One chart per parameter: value per channel with ±1σ whiskers.
   function channelChart(parent, name, title, unit, list, value, sigma) {
     var xs = list.map(function (_, i) { return i + 1; });

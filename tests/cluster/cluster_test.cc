@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <string>
 
+#include "core/uncertainty_budget.h"
 #include "records/calibration_json.h"
 #include "records/calibration_mat.h"
 
@@ -80,6 +81,28 @@ TEST(ClusterTest, MergesAccelerometersFromAAndGyrosFromG) {
   // The merged calibration is a valid calibration file.
   StatusOr<Calibration> back = CalibrationFromJson(CalibrationToJson(*c), "merged");
   EXPECT_TRUE(back.ok()) << back.status().message();
+}
+
+TEST(ClusterTest, CarriesEachChannelsUncertaintyBudgetFromItsCluster) {
+  Calibration a = ClusterA();
+  Calibration g = ClusterG();
+  ChannelBudget acc, gyro, stray;
+  acc.channel = a.accelerometers[0].channel;
+  acc[budget::kSensitivity].Add(budget::kSoPositions, 2e-9);
+  gyro.channel = g.gyroscopes[0].channel;
+  gyro[budget::kSensitivity].Add(budget::kEncoderResolution, 3e-5);
+  stray.channel = g.gyroscopes[1].channel;  // a gyro budget in A: not G's, not carried
+  stray[budget::kSensitivity].Add(budget::kStatistical, 1.0);
+  a.provenance[kUncertaintyBudgetKey] = BudgetJson({acc, stray});
+  g.provenance[kUncertaintyBudgetKey] = BudgetJson({gyro});
+  StatusOr<Calibration> c = MergeClusters(a, g);
+  ASSERT_TRUE(c.ok()) << c.status().message();
+  const std::vector<ChannelBudget> merged = ProvenanceBudgets(c->provenance);
+  ASSERT_EQ(merged.size(), 2u);
+  EXPECT_EQ(merged[0].channel, acc.channel);
+  EXPECT_DOUBLE_EQ(merged[0].Find(budget::kSensitivity)->Of(budget::kSoPositions), 2e-9);
+  EXPECT_EQ(merged[1].channel, gyro.channel);
+  EXPECT_DOUBLE_EQ(merged[1].Find(budget::kSensitivity)->Sigma(), 3e-5);
 }
 
 TEST(ClusterTest, RefusesEmptyClusters) {

@@ -161,7 +161,12 @@ async function checkPage(browser, html, png, made, failures) {
              holds: mp ? mp.holds.length : 0, gyros: data.channels.gyroscopes.length, shaded: window.shctReport ? window.shctReport.holdsShaded : null,
              accHeaders: headers('table.channels-acc'), gyroHeaders: headers('table.channels-gyro'),
              drawnMs: window.shctReport ? window.shctReport.ms : NaN,
-             trials: data.trials.length, rmseRows: document.querySelectorAll('table.rmse tbody tr').length };
+             trials: data.trials.length, rmseRows: document.querySelectorAll('table.rmse tbody tr').length,
+             // One budget row per channel and quantity with a non-zero budget in the data.
+             budgetRows: document.querySelectorAll('table.channels-budget tbody tr').length,
+             budgetExpected: data.channels.accelerometers.concat(data.channels.gyroscopes)
+               .reduce((n, c) => n + (c.budget ? Object.values(c.budget).filter((q) =>
+                 Object.values(q).some((v) => v > 0)).length : 0), 0) };
   });
   if (info.multipos) {
     for (const id of ['summary', 'channels', 'multipos', 'verification'])
@@ -182,6 +187,8 @@ async function checkPage(browser, html, png, made, failures) {
     if (!info.verification) fails.push('the demo report has no verification');
     if (info.rmseRows !== 3) fails.push(`RMSE table has ${info.rmseRows} rows, expected 3`);
   }
+  if (info.budgetRows !== info.budgetExpected)
+    fails.push(`uncertainty budget table has ${info.budgetRows} rows, the data have ${info.budgetExpected}`);
   if (info.plots.length !== info.expected)
     fails.push(`${info.plots.length} plots, expected ${info.expected}`);
   for (const p of info.plots) {

@@ -10,6 +10,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "core/uncertainty_budget.h"
 #include "io/kinematics_csv.h"
 #include "records/calibration_json.h"
 #include "sim/campaign.h"
@@ -132,6 +133,30 @@ TEST(Report, EachSessionIsModelledWithItsOwnOffsets) {
               std::string::npos)
         << s["offsets"];
   std::filesystem::remove_all(dir);
+}
+
+TEST_F(ReportOnCampaign, ChannelRowsCarryTheCalibrationsUncertaintyBudget) {
+  StatusOr<Calibration> truth = ReadCalibrationJson(*dir_ + "/truth.json");
+  ASSERT_TRUE(truth.ok());
+  Calibration with = *truth;
+  ChannelBudget b;
+  b.channel = "acc_2";
+  b[budget::kPositionMm[0]].Add(budget::kStatistical, 0.03);
+  b[budget::kPositionMm[0]].Add(budget::kElementLocation, 2.0);
+  with.provenance[kUncertaintyBudgetKey] = BudgetJson({b});
+  const std::string path = *dir_ + "/with_budget.json";
+  ASSERT_TRUE(WriteCalibrationJson(path, with).ok());
+  StatusOr<Json> data = BuildReportData(Inputs(path), ReportOptions(), nullptr);
+  ASSERT_TRUE(data.ok()) << data.status().message();
+  for (const Json& c : (*data)["channels"]["accelerometers"]) {
+    if (c["channel"] == "acc_2") {
+      EXPECT_DOUBLE_EQ(c["budget"]["position_x_mm"]["element_location"].get<double>(),
+                       2.0);
+      EXPECT_DOUBLE_EQ(c["budget"]["position_x_mm"]["statistical"].get<double>(), 0.03);
+    } else {
+      EXPECT_TRUE(c["budget"].is_null()) << c["channel"];
+    }
+  }
 }
 
 TEST_F(ReportOnCampaign, AnOffsetErrorIsTheResidualMeanAndIsWarnedAbout) {
