@@ -260,6 +260,8 @@ if(SHCT_BUILD_BENCHMARKS)
   file(GLOB bench_srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/benchmarks/*_benchmark.cc)
   # Each benchmark links the rooms it includes.
   set(SHCT_BENCH_LINKS_c3d_reader_benchmark shct_io)
+  set(SHCT_BENCH_LINKS_consistency_benchmark shct_so shct_rig shct_refine shct_multipos
+      shct_cluster shct_kinematics shct_impact_batch shct_records shct_sim)
   set(SHCT_BENCH_LINKS_trial_reader_benchmark shct_io)
   set(SHCT_BENCH_LINKS_impact_simulation_benchmark shct_sim)
   set(SHCT_BENCH_LINKS_impact_benchmark shct_impact_batch shct_sim)
