@@ -16,14 +16,11 @@
 //                   sqrt(trace of the axis covariance), so that E[e²] = σ² when
 //                   consistent
 //   acc O, gyro O   e = O − O_true, mV;                   σ = std.offset
-// Columns of the table (as benchmarks/refine_consistency_benchmark.cc):
-//   n         number of (seed, channel) samples
-//   rms_e     sqrt(mean e²)
-//   mean_σ    mean reported σ
-//   bias_z    mean e/σ (scalars; "-" for the axis angle)
-//   ratio     spread/σ = rms_e / sqrt(mean σ²)                target 0.75 – 1.33
-//   mean_z²   mean (e/σ)²                                     target 0.7 – 1.4
-//   max|z|    largest |e/σ|
+// The table and its columns are benchmarks/consistency_table.h's (shared with
+// consistency_benchmark.cc, which measures calibrate-static among every other command,
+// on a trial simulated with that campaign's duration_scale): n, seeds, rms_e, rms_s,
+// ratio = rms_e / rms_s (target 0.8 – 1.25), mean_z2 (target 0.7 – 1.4), its +- from
+// the seeds, bias_z, max|z|, verdict.
 #include <glog/logging.h>
 #include <unistd.h>
 
@@ -37,6 +34,7 @@
 #include <string>
 #include <vector>
 
+#include "benchmarks/consistency_table.h"
 #include "core/calibration.h"
 #include "core/session.h"
 #include "core/units.h"
@@ -50,31 +48,8 @@
 namespace shct {
 namespace {
 
-struct ClassStats {
-  const char* name;
-  const char* unit;
-  bool angle = false;
-  size_t n = 0;
-  double e2 = 0.0, s = 0.0, s2 = 0.0, z = 0.0, z2 = 0.0, zmax = 0.0;
-  void Add(double e, double sigma) {
-    ++n;
-    e2 += e * e;
-    s += sigma;
-    s2 += sigma * sigma;
-    z += e / sigma;
-    z2 += (e / sigma) * (e / sigma);
-    zmax = std::max(zmax, std::abs(e / sigma));
-  }
-};
-
-int EnvInt(const char* name, int fallback) {
-  const char* v = std::getenv(name);
-  return v && *v ? std::atoi(v) : fallback;
-}
-double EnvDouble(const char* name, double fallback) {
-  const char* v = std::getenv(name);
-  return v && *v ? std::atof(v) : fallback;
-}
+using bench::EnvDouble;
+using bench::EnvInt;
 
 int Run() {
   const int seeds = EnvInt("SHCT_MULTIPOS_CAMPAIGNS", 100);
@@ -91,10 +66,7 @@ int Run() {
   const std::string root = "/tmp/shct_multipos_consistency_" + std::to_string(::getpid());
   std::filesystem::create_directories(root);
 
-  enum { kAccS, kAccN, kAccO, kGyroS, kGyroN, kGyroO, kCount };
-  std::vector<ClassStats> stats = {{"acc S", "%"},          {"acc n", "deg", true},
-                                   {"acc O", "mV"},         {"gyro S", "%"},
-                                   {"gyro n", "deg", true}, {"gyro O", "mV"}};
+  bench::ConsistencyTable table;
   int failed = 0, no_std = 0, holds_mismatch = 0;
   double sim_seconds = 0.0, calib_seconds = 0.0, gyro_angle2 = 0.0;
   const auto t0 = std::chrono::steady_clock::now();
@@ -136,31 +108,9 @@ int Run() {
     }
     if (r->holds.size() != static_cast<size_t>(attitudes + 1)) ++holds_mismatch;
     gyro_angle2 += r->gyro_angle_rms_deg * r->gyro_angle_rms_deg;
-    const Calibration& c = r->calibration;
-    for (const auto& a : c.accelerometers) {
-      const AccelerometerCalibration* t = truth.FindAccelerometer(a.channel);
-      CHECK(t != nullptr) << a.channel;
-      if (!a.std) {
-        ++no_std;
-        continue;
-      }
-      stats[kAccS].Add(100.0 * (a.sensitivity - t->sensitivity) / t->sensitivity,
-                       100.0 * a.std->sensitivity / t->sensitivity);
-      stats[kAccN].Add(AngleBetweenDeg(a.axis, t->axis), a.std->axis_deg);
-      stats[kAccO].Add(1e3 * (a.offset - t->offset), 1e3 * a.std->offset);
-    }
-    for (const auto& g : c.gyroscopes) {
-      const GyroscopeCalibration* t = truth.FindGyroscope(g.channel);
-      CHECK(t != nullptr) << g.channel;
-      if (!g.std) {
-        ++no_std;
-        continue;
-      }
-      stats[kGyroS].Add(100.0 * (g.sensitivity - t->sensitivity) / t->sensitivity,
-                        100.0 * g.std->sensitivity / t->sensitivity);
-      stats[kGyroN].Add(AngleBetweenDeg(g.axis, t->axis), g.std->axis_deg);
-      stats[kGyroO].Add(1e3 * (g.offset - t->offset), 1e3 * g.std->offset);
-    }
+    no_std += bench::AddAccelerometerSamples(&table, "acc", seed, r->calibration, truth,
+                                             bench::kNoPosition);
+    no_std += bench::AddGyroscopeSamples(&table, "gyro", seed, r->calibration, truth);
     std::fprintf(stderr, "seed %d/%d: %zu holds, gyro angle rms %.3f deg\n", seed, seeds,
                  r->holds.size(), r->gyro_angle_rms_deg);
   }
@@ -184,28 +134,7 @@ int Run() {
       failed, no_std, attitudes + 1, holds_mismatch,
       std::sqrt(gyro_angle2 / std::max(1, seeds - failed)), sim_seconds, calib_seconds,
       total);
-  std::printf("%-8s %-4s %5s %12s %12s %8s %7s %8s %7s  %s\n", "class", "unit", "n",
-              "rms_e", "mean_σ", "bias_z", "ratio", "mean_z²", "max|z|", "verdict");
-  bool all_ok = true;
-  for (const ClassStats& s : stats) {
-    if (s.n == 0) continue;
-    const double nn = static_cast<double>(s.n);
-    const double rms_e = std::sqrt(s.e2 / nn), mean_s = s.s / nn,
-                 rms_s = std::sqrt(s.s2 / nn);
-    const double ratio = rms_e / rms_s, mz2 = s.z2 / nn;
-    const bool ok = ratio >= 0.75 && ratio <= 1.33 && mz2 >= 0.7 && mz2 <= 1.4;
-    all_ok = all_ok && ok;
-    char bias[32];
-    if (s.angle)
-      std::snprintf(bias, sizeof bias, "%8s", "-");
-    else
-      std::snprintf(bias, sizeof bias, "%+8.3f", s.z / nn);
-    std::printf("%-8s %-4s %5zu %12.4g %12.4g %s %7.3f %8.3f %7.2f  %s\n", s.name, s.unit,
-                s.n, rms_e, mean_s, bias, ratio, mz2, s.zmax,
-                ok ? "ok" : "OUT OF TARGET");
-  }
-  std::printf("targets: ratio 0.75 – 1.33, mean_z² 0.7 – 1.4: %s\n",
-              all_ok ? "all met" : "NOT all met");
+  table.Print(stdout);
   return 0;
 }
 

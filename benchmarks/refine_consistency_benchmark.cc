@@ -19,14 +19,11 @@
 //                   E[e²] = σ² when consistent
 //   acc r_x/y/z     e = r − r_true per coordinate, mm;    σ = std.position_mm
 //   acc O, gyro O   e = O − O_true, mV;                   σ = std.offset
-// Columns of the table:
-//   n         number of (campaign, channel) samples
-//   rms_e     sqrt(mean e²)
-//   mean_σ    mean reported σ
-//   bias_z    mean e/σ (scalars; "-" for the axis angle)
-//   ratio     spread/σ = rms_e / sqrt(mean σ²) (pooled over channels of different σ, so
-//             the comparison is with the rms σ)               target 0.75 – 1.33
-//   mean_z²   mean (e/σ)²                                     target 0.7 – 1.4
+// The table and its columns are benchmarks/consistency_table.h's (shared with
+// consistency_benchmark.cc, which measures refine among every other command, with the
+// same comparison): n, seeds, rms_e, rms_s, ratio = rms_e / rms_s (target 0.8 – 1.25),
+// mean_z2 (target 0.7 – 1.4), its +- from the seeds, bias_z, max|z|, verdict. The
+// per-gyro z of S and O go to stderr, one line per seed and gyro.
 #include <glog/logging.h>
 #include <unistd.h>
 
@@ -39,9 +36,9 @@
 #include <string>
 #include <vector>
 
+#include "benchmarks/consistency_table.h"
 #include "core/calibration.h"
 #include "core/session.h"
-#include "estimators/channel_fit.h"
 #include "records/session_yaml.h"
 #include "refine/refine.h"
 #include "sim/campaign.h"
@@ -50,30 +47,8 @@
 namespace shct {
 namespace {
 
-struct ClassStats {
-  const char* name;
-  const char* unit;
-  bool angle = false;
-  size_t n = 0;
-  double e2 = 0.0, s = 0.0, s2 = 0.0, z = 0.0, z2 = 0.0;
-  void Add(double e, double sigma) {
-    ++n;
-    e2 += e * e;
-    s += sigma;
-    s2 += sigma * sigma;
-    z += e / sigma;
-    z2 += (e / sigma) * (e / sigma);
-  }
-};
-
-int EnvInt(const char* name, int fallback) {
-  const char* v = std::getenv(name);
-  return v && *v ? std::atoi(v) : fallback;
-}
-double EnvDouble(const char* name, double fallback) {
-  const char* v = std::getenv(name);
-  return v && *v ? std::atof(v) : fallback;
-}
+using bench::EnvDouble;
+using bench::EnvInt;
 
 int Run() {
   const int campaigns = EnvInt("SHCT_CONSISTENCY_CAMPAIGNS", 30);
@@ -86,11 +61,7 @@ int Run() {
   const std::string root = "/tmp/shct_refine_consistency_" + std::to_string(::getpid());
   std::filesystem::create_directories(root);
 
-  enum { kAccS, kAccN, kAccRx, kAccRy, kAccRz, kAccO, kGyroS, kGyroN, kGyroO, kCount };
-  std::vector<ClassStats> stats = {
-      {"acc S", "%"},    {"acc n", "deg", true},  {"acc r_x", "mm"},
-      {"acc r_y", "mm"}, {"acc r_z", "mm"},       {"acc O", "mV"},
-      {"gyro S", "%"},   {"gyro n", "deg", true}, {"gyro O", "mV"}};
+  bench::ConsistencyTable table;
   int failed = 0, no_std = 0, unobservable = 0;
   double refine_seconds = 0.0, solve_seconds = 0.0, sim_seconds = 0.0;
   const auto t0 = std::chrono::steady_clock::now();
@@ -131,36 +102,15 @@ int Run() {
     solve_seconds += r->solve_seconds;
     unobservable += static_cast<int>(r->unobservable.size());
     const Calibration& c = r->calibration;
-    for (const auto& a : c.accelerometers) {
-      const AccelerometerCalibration* t = truth.FindAccelerometer(a.channel);
-      CHECK(t != nullptr) << a.channel;
-      if (!a.std || !a.std->position_mm) {
-        ++no_std;
-        continue;
-      }
-      const AccelerometerStd& s = *a.std;
-      stats[kAccS].Add(100.0 * (a.sensitivity - t->sensitivity) / t->sensitivity,
-                       100.0 * s.sensitivity / t->sensitivity);
-      stats[kAccN].Add(AngleBetweenDeg(a.axis, t->axis), s.axis_deg);
-      for (int k = 0; k < 3; ++k)
-        stats[kAccRx + k].Add(a.position_mm[k] - t->position_mm[k], (*s.position_mm)[k]);
-      stats[kAccO].Add(1e3 * (a.offset - t->offset), 1e3 * s.offset);
-    }
+    no_std += bench::AddAccelerometerSamples(&table, "acc", seed, c, truth);
+    no_std += bench::AddGyroscopeSamples(&table, "gyro", seed, c, truth);
     for (const auto& g : c.gyroscopes) {
       const GyroscopeCalibration* t = truth.FindGyroscope(g.channel);
       CHECK(t != nullptr) << g.channel;
-      if (!g.std) {
-        ++no_std;
-        continue;
-      }
-      const GyroscopeStd& s = *g.std;
-      stats[kGyroS].Add(100.0 * (g.sensitivity - t->sensitivity) / t->sensitivity,
-                        100.0 * s.sensitivity / t->sensitivity);
-      stats[kGyroN].Add(AngleBetweenDeg(g.axis, t->axis), s.axis_deg);
-      stats[kGyroO].Add(1e3 * (g.offset - t->offset), 1e3 * s.offset);
+      if (!g.std) continue;
       std::fprintf(stderr, "seed %d %s: z(S) %+.2f z(O) %+.2f\n", seed, g.channel.c_str(),
-                   (g.sensitivity - t->sensitivity) / s.sensitivity,
-                   (g.offset - t->offset) / s.offset);
+                   (g.sensitivity - t->sensitivity) / g.std->sensitivity,
+                   (g.offset - t->offset) / g.std->offset);
     }
     std::fprintf(
         stderr, "seed %d/%d: %zu residuals, %d iterations, refine %.2f s\n", seed,
@@ -180,27 +130,7 @@ int Run() {
       "failed %d, channels without std %d, unobservable reports %d; "
       "simulate %.1f s, refine %.1f s (solve %.1f s), total %.1f s\n",
       failed, no_std, unobservable, sim_seconds, refine_seconds, solve_seconds, total);
-  std::printf("%-8s %-4s %5s %12s %12s %8s %7s %8s  %s\n", "class", "unit", "n", "rms_e",
-              "mean_σ", "bias_z", "ratio", "mean_z²", "verdict");
-  bool all_ok = true;
-  for (const ClassStats& s : stats) {
-    if (s.n == 0) continue;
-    const double nn = static_cast<double>(s.n);
-    const double rms_e = std::sqrt(s.e2 / nn), mean_s = s.s / nn,
-                 rms_s = std::sqrt(s.s2 / nn);
-    const double ratio = rms_e / rms_s, mz2 = s.z2 / nn;
-    const bool ok = ratio >= 0.75 && ratio <= 1.33 && mz2 >= 0.7 && mz2 <= 1.4;
-    all_ok = all_ok && ok;
-    char bias[32];
-    if (s.angle)
-      std::snprintf(bias, sizeof bias, "%8s", "-");
-    else
-      std::snprintf(bias, sizeof bias, "%+8.3f", s.z / nn);
-    std::printf("%-8s %-4s %5zu %12.4g %12.4g %s %7.3f %8.3f  %s\n", s.name, s.unit, s.n,
-                rms_e, mean_s, bias, ratio, mz2, ok ? "ok" : "OUT OF TARGET");
-  }
-  std::printf("targets: ratio 0.75 – 1.33, mean_z² 0.7 – 1.4: %s\n",
-              all_ok ? "all met" : "NOT all met");
+  table.Print(stdout);
   return 0;
 }
 
