@@ -6,15 +6,18 @@
 #include <cstdio>
 #include <filesystem>
 #include <map>
+#include <utility>
 
 #include "estimators/channel_fit.h"
 #include "models/filters.h"
+#include "models/geometry.h"
 #include "records/session_yaml.h"
 #include "rig/dp_calibration.h"
 #include "rig/gyro_calibration.h"
 #include "rig/mp_calibration.h"
 #include "sim/campaign.h"
 #include "so/so_calibration.h"
+#include "tests/support/consistency.h"
 #include "tests/support/rig_campaign.h"
 #include "verify/summary.h"
 
@@ -391,35 +394,34 @@ TEST(Refine, CleanCampaignIsAtLeastAsAccurateAsTheLinearMethods) {
   EXPECT_EQ(p["loss"]["type"], "huber");
 }
 
-// Normalised errors (error / reported σ) of every parameter against the truth.
-struct Normalised {
-  std::vector<double> s, axis, offset, position;
-};
-void AddNormalised(const Calibration& est, const Calibration& truth, Normalised* z) {
-  for (const AccelerometerCalibration& a : est.accelerometers) {
-    const AccelerometerCalibration* t = truth.FindAccelerometer(a.channel);
-    if (!t || !a.std) continue;
-    z->s.push_back((a.sensitivity - t->sensitivity) / a.std->sensitivity);
-    z->axis.push_back(AngleBetweenDeg(a.axis, t->axis) / a.std->axis_deg);
-    z->offset.push_back((a.offset - t->offset) / a.std->offset);
-    for (int k = 0; k < 3; ++k)
-      z->position.push_back((a.position_mm[k] - t->position_mm[k]) /
-                            (*a.std->position_mm)[k]);
-  }
-}
-double Rms(const std::vector<double>& v) {
-  double ss = 0.0;
-  for (double x : v) ss += x * x;
-  return std::sqrt(ss / std::max<size_t>(1, v.size()));
-}
-
 TEST(Refine, ReportedStdMatchesTheErrorSpread) {
-  // Three campaigns × 20 channels: rms of error/σ should be 1 (60 samples for S, O and
-  // the axis angle, 180 for positions). Its sampling spread is ≈ 1/√(2·60) ≈ 0.09; the
-  // bounds [0.65, 1.4] are ~4 of those, plus the small model errors the filtered
-  // kinematics leave (above). The axis angle is a 2-D magnitude: E[α²] = trace Σ_n.
-  Normalised z;
-  AddNormalised(Clean().refined.calibration, Clean().truth, &z);
+  // Three campaigns × 20 accelerometers, the σ from both sides (issue 18): Σ (error/σ)²
+  // of S, axis, offset and position in the two-sided 99.9 % χ² band of
+  // tests/support/consistency.h, and out of it with every σ ×3 or ÷3. The samples are
+  // pooled over the three seeds; within a seed the channels share the refined rig
+  // parameters, whose error is small next to each channel's own (the rig's σ, from the
+  // same fit, is in each channel's σ through the joint covariance). A position sample
+  // is one channel's mean of its three coordinates' z² (E 1, variance at most one
+  // χ²₁'s: the band is conservative), the axis sample the angle (2-D, E[angle²] = σ²).
+  testing_util::ZStatistics s_z, axis_z, offset_z, position_z;
+  auto add = [&](const Calibration& est, const Calibration& truth) {
+    for (const AccelerometerCalibration& a : est.accelerometers) {
+      const AccelerometerCalibration* t = truth.FindAccelerometer(a.channel);
+      ASSERT_NE(t, nullptr) << a.channel;
+      ASSERT_TRUE(a.std && a.std->position_mm) << a.channel;
+      s_z.Add(a.sensitivity - t->sensitivity, a.std->sensitivity);
+      axis_z.Add(AngleBetweenDeg(a.axis, t->axis), a.std->axis_deg);
+      offset_z.Add(a.offset - t->offset, a.std->offset);
+      double z2 = 0.0;
+      for (int k = 0; k < 3; ++k) {
+        const double z =
+            (a.position_mm[k] - t->position_mm[k]) / (*a.std->position_mm)[k];
+        z2 += z * z / 3.0;
+      }
+      position_z.Add(std::sqrt(z2), 1.0);
+    }
+  };
+  add(Clean().refined.calibration, Clean().truth);
   for (uint64_t seed : {33, 34}) {
     StatusOr<SimulatedSession> s =
         SimulateSession(ShortCampaign(kScale, seed), "refine_consistency");
@@ -427,13 +429,17 @@ TEST(Refine, ReportedStdMatchesTheErrorSpread) {
     StatusOr<RefineResult> r =
         Refine({s->session}, std::nullopt, RefineOptions(), nullptr);
     ASSERT_TRUE(r.ok()) << r.status().message();
-    AddNormalised(r->calibration, s->truth, &z);
+    add(r->calibration, s->truth);
   }
-  std::printf("rms(error/σ): S %.2f  axis %.2f  offset %.2f  position %.2f\n", Rms(z.s),
-              Rms(z.axis), Rms(z.offset), Rms(z.position));
-  for (const auto* v : {&z.s, &z.axis, &z.offset, &z.position}) {
-    EXPECT_GT(Rms(*v), 0.65);
-    EXPECT_LT(Rms(*v), 1.4);
+  for (const auto& [name, z] :
+       {std::pair<const char*, const testing_util::ZStatistics*>{"S", &s_z},
+        {"axis", &axis_z},
+        {"offset", &offset_z},
+        {"position", &position_z}}) {
+    ASSERT_EQ(z->n(), 60u) << name;
+    EXPECT_TRUE(z->InBand(1e-3)) << name << ": " << z->Text();
+    EXPECT_TRUE(z->BandFailsWhenScaled(1e-3)) << name << ": " << z->Text();
+    std::printf("refine acc over 3 campaigns, %s: %s\n", name, z->Text().c_str());
   }
 }
 

@@ -5,10 +5,13 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <utility>
 
 #include "core/units.h"
 #include "estimators/channel_fit.h"
+#include "models/geometry.h"
 #include "sim/campaign.h"
+#include "tests/support/consistency.h"
 #include "tests/support/rig_campaign.h"
 
 namespace shct {
@@ -116,6 +119,48 @@ TEST(CalibrateDp, DefaultCampaignMeetsTheAccuracyTargets) {
   EXPECT_EQ(p["distinct_attitudes"], 14);
   EXPECT_EQ(p["frames_kept_per_attitude"].size(), 14u);
   EXPECT_TRUE(p.contains("rest_detection"));
+}
+
+// The σ of S, axis and position from both sides over a few short campaigns (issue 18):
+// Σ (error/σ)² in the two-sided 99.9 % χ² band (tests/support/consistency.h), and out
+// of it with every σ ×3 or ÷3. The simulated DP has no error common to the channels of
+// a campaign (the rig description and g₀ are the truth; only each channel's noise and
+// the encoders' quantisation differ), so the 20 channels of a seed are independent
+// samples. A position sample is one channel's mean of its three coordinates' z², so
+// that the three (correlated) coordinates count once: its E is 1 and its variance at
+// most that of one χ²₁, so the χ²ₙ band is conservative. The axis sample is the angle
+// (a 2-D error, E[angle²] = σ²; variance between χ²₂/2's and χ²₁'s): conservative too.
+TEST(CalibrateDp, ReportedStdPassesTheChiSquareBandOverSeeds) {
+  testing_util::ZStatistics s_z, axis_z, position_z;
+  for (uint64_t seed : {41, 42, 43}) {
+    StatusOr<SimulatedSession> s = SimulateSession(ShortCampaign(0.25, seed), "dp_chi2");
+    ASSERT_TRUE(s.ok()) << s.status().message();
+    StatusOr<DpResult> dp = CalibrateDp(s->session, DpOptions(), nullptr);
+    ASSERT_TRUE(dp.ok()) << dp.status().message();
+    for (const AccelerometerCalibration& a : dp->calibration.accelerometers) {
+      const AccelerometerCalibration* t = s->truth.FindAccelerometer(a.channel);
+      ASSERT_NE(t, nullptr) << a.channel;
+      ASSERT_TRUE(a.std && a.std->position_mm) << a.channel;
+      s_z.Add(a.sensitivity - t->sensitivity, a.std->sensitivity);
+      axis_z.Add(AngleBetweenDeg(a.axis, t->axis), a.std->axis_deg);
+      double z2 = 0.0;
+      for (int k = 0; k < 3; ++k) {
+        const double z =
+            (a.position_mm[k] - t->position_mm[k]) / (*a.std->position_mm)[k];
+        z2 += z * z / 3.0;
+      }
+      position_z.Add(std::sqrt(z2), 1.0);
+    }
+  }
+  for (const auto& [name, z] :
+       {std::pair<const char*, const testing_util::ZStatistics*>{"S", &s_z},
+        {"axis", &axis_z},
+        {"position", &position_z}}) {
+    ASSERT_EQ(z->n(), 60u) << name;
+    EXPECT_TRUE(z->InBand(1e-3)) << name << ": " << z->Text();
+    EXPECT_TRUE(z->BandFailsWhenScaled(1e-3)) << name << ": " << z->Text();
+    std::printf("DP over 3 seeds, %s: %s\n", name, z->Text().c_str());
+  }
 }
 
 // SVVP (the seed's verification plan): with noise-free sensors and encoders the DP
