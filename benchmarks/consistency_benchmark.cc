@@ -5,10 +5,11 @@
 //
 // Run (from the build folder; everything by environment variable):
 //   SHCT_CONSISTENCY_SEEDS=200 nice ./consistency_benchmark > table.txt 2> seeds.log
-//   SHCT_CONSISTENCY_SEEDS=20 SHCT_CONSISTENCY_COMMANDS=gyro,refine
-//   ./consistency_benchmark
+//   SHCT_CONSISTENCY_COMMANDS=gyro,refine ./consistency_benchmark      (a subset)
 // Variables (default):
 //   SHCT_CONSISTENCY_SEEDS       campaigns (10); seeds FIRST_SEED … FIRST_SEED + N − 1
+//                                (SHCT_CONSISTENCY_CAMPAIGNS, refine_consistency_
+//                                benchmark's name, is read when this one is unset)
 //   SHCT_CONSISTENCY_FIRST_SEED  (1)
 //   SHCT_CONSISTENCY_SCALE       duration_scale of the campaign (0.25; the floors of
 //                                sim/campaign.h keep every trial usable)
@@ -19,9 +20,8 @@
 //   SHCT_CONSISTENCY_IMPACTS     impact trials per campaign (2)
 //   SHCT_CONSISTENCY_DRAWS       Monte Carlo draws of each impact's σ (200, `impact`'s)
 //   SHCT_CONSISTENCY_METHODS     kinematics estimators, comma-separated (pinv,ml)
-//   SHCT_CONSISTENCY_FRAME_STEP  every k-th frame of dp_verify is a kinematics sample
-//   (10) SHCT_CONSISTENCY_SAMPLES     a CSV path: every sample as class,seed,e,sigma
-//   (none)
+//   SHCT_CONSISTENCY_FRAME_STEP  k: every k-th frame of dp_verify is a sample (10)
+//   SHCT_CONSISTENCY_SAMPLES     a CSV path: every sample as class,seed,e,sigma (none)
 //
 // Per seed s, the default campaign (sim::CampaignOptions, seed s, duration_scale above,
 // impact_trials above when impacts are measured) is simulated into a temporary folder
@@ -149,7 +149,8 @@ constexpr ImpactMetricClass kImpactMetrics[] = {
     {"bric", "bric", "-"}};
 
 int Run() {
-  const int seeds = bench::EnvInt("SHCT_CONSISTENCY_SEEDS", 10);
+  const int seeds = bench::EnvInt("SHCT_CONSISTENCY_SEEDS",
+                                  bench::EnvInt("SHCT_CONSISTENCY_CAMPAIGNS", 10));
   const int first_seed = bench::EnvInt("SHCT_CONSISTENCY_FIRST_SEED", 1);
   const double scale = bench::EnvDouble("SHCT_CONSISTENCY_SCALE", 0.25);
   const std::set<std::string> all = {"so",     "mp",     "dp",         "gyro",
