@@ -228,7 +228,9 @@ std::vector<Command> ToolCommands() {
        "differentiating each sensor's own world trajectory. With --impact_trials=N, "
        "also N head impacts (kind impact) in session 1 with their truth kinematics "
        "impact_k_truth.csv and impacts_truth.json (pulse, contact, axes, whether a draw "
-       "was scaled to fit the ADC range).",
+       "was scaled to fit the ADC range). With --fault, channels of the chosen trials "
+       "go wrong (gain, offset step, drift, extra noise, stuck, swapped), recorded in "
+       "truth.json and impacts_truth.json.",
        {"out",
         "seed",
         "sessions",
@@ -249,6 +251,7 @@ std::vector<Command> ToolCommands() {
         "sensitivity_change",
         "impact_trials",
         "impact_helmet",
+        "fault",
         "quiet"},
        RunSimulate,
        true},

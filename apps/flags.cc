@@ -91,6 +91,18 @@ DEFINE_int32(impact_trials,
              "100 ms, a 50–150 g, 2–8 krad/s², 5–15 ms contact pulse each) in session 1, "
              "with impact_k_truth.csv and impacts_truth.json; draws that would clip the "
              "helmet's ADC range are redrawn (0 = none)");
+DEFINE_string(fault,
+              "",
+              "inject a channel fault (repeatable; or several joined by ';'): "
+              "[TRIALS:]CHANNELS:FAULT[@T], FAULT one of gain=K (the sensor's gain ×K "
+              "about its offset), step=DV (offset step, V), drift=R (V/s), noise=K "
+              "(extra white noise, K × the channel's σ), stuck (the ADC channel holds "
+              "its code), swap (two channels' cables swapped); from T s into the trial "
+              "(default 0: all of it); TRIALS a trial kind (dp_verify, rest, impact, "
+              "...) or path without extension (impact_3, session_2/dp_verify), default "
+              "dp_verify. E.g. acc_7:gain=1.05, acc_3,acc_4:swap, acc_7:stuck@5.0, "
+              "rest:acc_2:step=0.01. Recorded in truth.json (provenance \"faults\") and "
+              "impacts_truth.json; empty = none (docs/data-contract.md)");
 DEFINE_bool(impact_helmet,
             false,
             "simulate an impact-grade helmet: accelerometers 2.5 mV/g (±1000 g), gyros "

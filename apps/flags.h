@@ -35,6 +35,7 @@ DECLARE_uint64(helmet_seed);
 DECLARE_string(sensitivity_change);
 DECLARE_int32(impact_trials);
 DECLARE_bool(impact_helmet);
+DECLARE_string(fault);
 // calibrate-* / save-cluster / kinematics / dp-reference / verify
 DECLARE_string(positions);
 DECLARE_string(accel);

@@ -115,6 +115,51 @@ const char kProgressHelp[] =
     "for work lasting over 1 s (SHCT_PROGRESS_DELAY=seconds changes that); nothing in "
     "pipes, files or with --quiet.";
 
+// For each name in `names`: every "--name=V" / "-name=V" / "--name V" of args[1..]
+// is removed and one "--name=V1;V2;..." put in place of the first (the texts live in
+// *storage). Other arguments keep their order.
+namespace {
+void MergeRepeatedFlags(const std::vector<std::string>& names,
+                        std::vector<char*>* args,
+                        std::vector<std::string>* storage) {
+  storage->reserve(names.size());
+  for (const std::string& name : names) {
+    std::vector<char*> out;
+    std::string joined;
+    size_t first = 0, count = 0;
+    for (size_t i = 0; i < args->size(); ++i) {
+      const std::string arg = (*args)[i];
+      std::string value;
+      bool match = false;
+      if (i > 0)
+        for (const std::string& prefix : {"--" + name, "-" + name}) {
+          if (arg.rfind(prefix + "=", 0) == 0) {
+            value = arg.substr(prefix.size() + 1);
+            match = true;
+          } else if (arg == prefix && i + 1 < args->size()) {
+            value = (*args)[++i];
+            match = true;
+          }
+          if (match) break;
+        }
+      if (!match) {
+        out.push_back((*args)[i]);
+        continue;
+      }
+      if (count++ == 0) {
+        first = out.size();
+        out.push_back(nullptr);
+      }
+      joined += (joined.empty() || value.empty() ? "" : ";") + value;
+    }
+    if (count == 0) continue;
+    storage->push_back("--" + name + "=" + joined);
+    out[first] = storage->back().data();
+    *args = std::move(out);
+  }
+}
+}  // namespace
+
 int Main(int argc, char** argv) {
   if (argc < 2 || !strcmp(argv[1], "help") || !strcmp(argv[1], "--help") ||
       !strcmp(argv[1], "-h")) {
@@ -147,6 +192,12 @@ int Main(int argc, char** argv) {
       return EXIT_SUCCESS;
     }
   }
+  // Repeatable flags (gflags keeps only the last of a repeated flag): every
+  // occurrence's value, joined by ';' into one, in the order given.
+  std::vector<std::string> merged_storage;
+  MergeRepeatedFlags({"fault"}, &args, &merged_storage);
+  n = static_cast<int>(args.size());
+  a = args.data();
   gflags::SetUsageMessage(command->usage);
   gflags::SetVersionString(SHCT_VERSION);
   // Unknown flags make gflags print "ERROR: unknown command line flag 'x'" and exit 1.

@@ -104,6 +104,9 @@ StatusOr<sim::CampaignOptions> CampaignOptionsFromFlags() {
   o.truth.seed = FLAGS_helmet_seed;
   SHCT_RETURN_IF_ERROR(ParseSensitivityChange(
       "sensitivity_change", FLAGS_sensitivity_change, &o.sensitivity_change));
+  StatusOr<std::vector<sim::ChannelFault>> faults = sim::ParseFaults(FLAGS_fault);
+  if (!faults.ok()) return Status::Error("--fault: " + faults.status().message());
+  o.faults = *faults;
   return o;
 }
 

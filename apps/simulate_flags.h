@@ -10,7 +10,8 @@
 namespace shct::apps {
 
 // Errors: a --accelerometer_only_sessions list that is not comma-separated positive
-// session numbers (the range is checked by CampaignOptions::Check).
+// session numbers (the range is checked by CampaignOptions::Check); a --fault that
+// sim::ParseFaults refuses (its channels and times are checked by Campaign::Create).
 StatusOr<sim::CampaignOptions> CampaignOptionsFromFlags();
 
 // The truth metrics of one simulated impact (impacts_truth.json "metrics"): the impact

@@ -84,6 +84,7 @@ StatusOr<Campaign> Campaign::Create(const CampaignOptions& options) {
           DrawImpactWithinRange(rng, options.impact, setup, options.noise));
     }
   }
+  SHCT_RETURN_IF_ERROR(c.CheckFaults());
   return c;
 }
 
@@ -91,7 +92,9 @@ std::vector<ImpactTruthEntry> Campaign::ImpactTruth() const {
   std::vector<ImpactTruthEntry> out;
   for (size_t k = 0; k < impacts_.size(); ++k)
     out.push_back({ImpactFile(static_cast<int>(k)), ImpactTruthFile(static_cast<int>(k)),
-                   impacts_[k], nlohmann::ordered_json::object()});
+                   impacts_[k], nlohmann::ordered_json::object(), nullptr});
+  if (!options_.faults.empty())
+    for (ImpactTruthEntry& e : out) e.faults = FaultRecords(e.file);
   return out;
 }
 
@@ -132,9 +135,18 @@ SimulatedTrial Campaign::Simulate(const PlannedTrial& planned,
   setup.offsets = offsets_.at(planned.session);
   setup.gravity_mm_s2 = options_.truth.gravity_mm_s2;
   setup.diff_step_s = options_.truth.diff_step_s;
-  SimulatedTrial out = SimulateTrial(
-      planned.plan, setup, noise ? *noise : options_.noise,
-      StreamSeed(options_.seed, TrialStream(planned.session, planned.index)));
+  const NoiseOptions& trial_noise = noise ? *noise : options_.noise;
+  const uint64_t seed =
+      StreamSeed(options_.seed, TrialStream(planned.session, planned.index));
+  std::vector<ChannelFault> faults = FaultsOf(planned);
+  SimulatedTrial out;
+  if (faults.empty()) {
+    out = SimulateTrial(planned.plan, setup, trial_noise, seed);
+  } else {
+    TrialPlan plan = planned.plan;
+    plan.faults = std::move(faults);
+    out = SimulateTrial(plan, setup, trial_noise, seed);
+  }
   InterpolateMarkersBetweenCameraFrames(planned.analog_per_frame, &out.trial);
   out.trial.path = SessionFolder(planned.session) + planned.entry.file;
   return out;
@@ -159,6 +171,7 @@ Calibration Campaign::TrueCalibration() const {
         no_gyros.push_back(SessionFolder(s) + p.entry.file);
   provenance["trials_without_gyro_columns"] = no_gyros;
   provenance["options"] = options_.ToJson();
+  if (!options_.faults.empty()) provenance["faults"] = FaultRecords();
   c.provenance = std::move(provenance);
   return c;
 }

@@ -65,6 +65,10 @@
 // With sensitivity_change (options.h) one channel's sensitivity is changed in the
 // helmet itself: every trial and truth.json have the changed value.
 //
+// With faults (options.h, sim/faults.h) the selected trials' sensor columns are faulted
+// as they are simulated (Campaign::Simulate); truth.json's provenance "faults" lists
+// every (fault, trial) record and impacts_truth.json each impact's own under "faults".
+//
 // Example usage:
 //   CampaignOptions options;
 //   CampaignSummary summary;
@@ -143,7 +147,10 @@ struct CampaignSummary {
 // and the plan of every trial. Cheap to build; simulating a trial is the work.
 class Campaign {
  public:
-  // Fails (with the message of CampaignOptions::Check) on invalid options.
+  // Fails (with the message of CampaignOptions::Check) on invalid options, and on a
+  // fault whose channel the helmet or a selected trial lacks, whose TRIALS selects no
+  // trial with sensor columns, or whose start time is beyond a selected trial's last
+  // frame (sim/faults.h).
   static StatusOr<Campaign> Create(const CampaignOptions& options);
 
   const CampaignOptions& options() const { return options_; }
@@ -166,7 +173,10 @@ class Campaign {
   // The trial of session s whose file is `file` (e.g. "dp_dynamic.csv"); CHECK-fails if
   // there is none.
   PlannedTrial FindTrial(int session, const std::string& file) const;
-  // Simulates one planned trial with the campaign's noise (or `noise` if given).
+  // The faults of options().faults that apply to this trial (sim/faults.h), in order.
+  std::vector<ChannelFault> FaultsOf(const PlannedTrial& planned) const;
+  // Simulates one planned trial with the campaign's noise (or `noise` if given) and its
+  // faults (FaultsOf).
   SimulatedTrial Simulate(const PlannedTrial& planned,
                           const std::optional<NoiseOptions>& noise = std::nullopt) const;
   // What truth.json holds (SPEC §5.4).
@@ -185,6 +195,9 @@ class Campaign {
 
  private:
   Campaign() = default;
+  Status CheckFaults() const;
+  // Every (fault, trial) record of the campaign, or of the trials whose path is `only`.
+  nlohmann::ordered_json FaultRecords(const std::string& only = "") const;
   CampaignOptions options_;
   HelmetTruth helmet_;
   RigDescription mp_x_, mp_y_, dp_;

@@ -284,6 +284,7 @@ Status WriteImpactTruth(const std::string& path,
     const nlohmann::ordered_json spec = ImpactSpecJson(e.spec);
     for (auto it = spec.begin(); it != spec.end(); ++it) t[it.key()] = it.value();
     t["metrics"] = e.metrics.is_null() ? nlohmann::ordered_json::object() : e.metrics;
+    if (!e.faults.is_null()) t["faults"] = e.faults;
     trials.push_back(std::move(t));
   }
   doc["trials"] = std::move(trials);

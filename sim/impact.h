@@ -151,6 +151,10 @@ struct ImpactTruthEntry {
   // Truth metrics (HIC, BrIC, peaks, ...) computed from the truth kinematics by the
   // impact room; written as given under "metrics" ({} when empty).
   nlohmann::ordered_json metrics = nlohmann::ordered_json::object();
+  // The channel faults of this trial (sim/faults.h FaultRecordJson records), written
+  // under "faults" when not null (a campaign with faults gives every entry its list,
+  // [] for a clean one); null: absent.
+  nlohmann::ordered_json faults;
 };
 
 // The spec as JSON: peak_g, peak_wdot_krad_s2, duration_ms, start_s, head_cg_mm,
@@ -161,7 +165,8 @@ nlohmann::ordered_json ImpactSpecJson(const ImpactSpec& spec);
 
 // Writes impacts_truth.json atomically:
 //   {"format": "shct impacts truth 1", "units": {...}, "pulse": "haversine ...",
-//    "trials": [{"file", "truth", <ImpactSpecJson>, "metrics": {...}}, ...]}
+//    "trials": [{"file", "truth", <ImpactSpecJson>, "metrics": {...}
+//                [, "faults": [...]]}, ...]}
 Status WriteImpactTruth(const std::string& path,
                         const std::vector<ImpactTruthEntry>& entries);
 

@@ -238,6 +238,8 @@ Status CampaignOptions::Check() const {
   if (impact_trials < 0 || impact_trials > 100000)
     return Bad("impact_trials must be in [0, 100000]");
   if (impact_trials > 0) SHCT_RETURN_IF_ERROR(impact.Check());
+  for (const ChannelFault& f : faults)
+    if (const Status s = f.Check(); !s.ok()) return Bad(s.message());
   if (!Positive(duration_scale) || duration_scale > 10.0)
     return Bad("duration_scale must be in (0, 10]");
   if (!NonNegative(offset_drift_v)) return Bad("offset_drift_v must be >= 0 V");
@@ -460,6 +462,10 @@ nlohmann::ordered_json CampaignOptions::ToJson() const {
   if (!sensitivity_change.channel.empty())
     j["sensitivity_change"] = {{"channel", sensitivity_change.channel},
                                {"fraction", sensitivity_change.fraction}};
+  if (!faults.empty()) {
+    nlohmann::ordered_json& fj = j["faults"];
+    for (const ChannelFault& f : faults) fj.push_back(f.Text());
+  }
   return j;
 }
 

@@ -20,6 +20,7 @@
 
 #include "core/status.h"
 #include "core/units.h"
+#include "sim/faults.h"
 
 namespace shct::sim {
 
@@ -289,6 +290,12 @@ struct CampaignOptions {
   // file is byte-identical to a campaign without this field.
   int impact_trials = 0;
   ImpactOptions impact;
+  // Channel faults injected into the selected trials (sim/faults.h, `simulate
+  // --fault`), recorded in truth.json's provenance "faults" and in impacts_truth.json;
+  // empty (default): none, and every file is byte-identical to a campaign without this
+  // field. Check() checks each one's fields; the channels and times are checked against
+  // the helmet and the trials by Campaign::Create.
+  std::vector<ChannelFault> faults;
 
   Status Check() const;
   // The options as JSON (provenance of truth.json); impact_trials and impact only when

@@ -21,6 +21,7 @@ enum Stream : uint64_t {
   kMarkerNoise = 4,
   kMarkerGaps = 5,
   kMarkerOutliers = 6,
+  kFaultNoise = 7,  // the extra noise of noise=K faults (sim/faults.h)
 };
 
 double Quantise(double v, double step) {
@@ -105,7 +106,8 @@ SimulatedTrial SimulateTrial(const TrialPlan& plan,
       gyro[j][k] = GyroscopeVoltage(helmet.gyroscopes[j], setup.offsets.gyro_v[j], s.w_h);
   }
 
-  // The ADC: noise (and spikes), then clipping and quantisation.
+  // The ADC: noise (and spikes), the faults before the ADC, clipping and quantisation,
+  // the faults after it.
   if (plan.sensors) {
     Rng acc_rng(StreamSeed(noise_seed, kAccNoise));
     Rng spike_rng(StreamSeed(noise_seed, kAccSpikes));
@@ -115,13 +117,27 @@ SimulatedTrial SimulateTrial(const TrialPlan& plan,
         if (noise.acc_spike_fraction > 0.0 &&
             spike_rng.Uniform() < noise.acc_spike_fraction)
           v += spike_rng.Uniform() < 0.5 ? -noise.acc_spike_v : noise.acc_spike_v;
-        v = Digitise(v, noise);
       }
     }
     Rng gyro_rng(StreamSeed(noise_seed, kGyroNoise));
     for (auto& column : gyro)
-      for (double& v : column)
-        v = Digitise(v + noise.gyro_noise_v * gyro_rng.Gaussian(), noise);
+      for (double& v : column) v += noise.gyro_noise_v * gyro_rng.Gaussian();
+    std::vector<FaultColumn> fault_columns;
+    if (!plan.faults.empty()) {
+      for (size_t i = 0; i < acc.size(); ++i)
+        fault_columns.push_back({helmet.accelerometers[i].channel, &acc[i],
+                                 setup.offsets.acc_v[i], noise.acc_noise_v});
+      for (size_t j = 0; j < gyro.size(); ++j)
+        fault_columns.push_back({helmet.gyroscopes[j].channel, &gyro[j],
+                                 setup.offsets.gyro_v[j], noise.gyro_noise_v});
+      ApplyFaultsBeforeAdc(plan.faults, fault_columns, plan.rate_hz,
+                           StreamSeed(noise_seed, kFaultNoise));
+    }
+    for (auto* columns : {&acc, &gyro})
+      for (auto& column : *columns)
+        for (double& v : column) v = Digitise(v, noise);
+    if (!plan.faults.empty())
+      ApplyFaultsAfterAdc(plan.faults, fault_columns, plan.rate_hz);
   }
 
   Trial& trial = out.trial;

@@ -15,6 +15,9 @@
 // and quantisation to adc_bits over [adc_min_v, adc_max_v]: code = round((V − min)/q),
 // clamped to [0, 2^bits − 1], V = min + code·q, q = (max − min)/2^bits.
 //
+// Channel faults (TrialPlan::faults, sim/faults.h) act on the noisy voltages before the
+// ADC (gain, step, drift, extra noise, swap) and on the digitised ones after it (stuck).
+//
 // Random draws come from independent streams of `noise_seed` (one per kind of noise),
 // so e.g. the accelerometer noise of a trial does not change when the marker gaps do.
 
@@ -27,6 +30,7 @@
 #include "core/kinematics.h"
 #include "core/trial.h"
 #include "models/geometry.h"
+#include "sim/faults.h"
 #include "sim/helmet_truth.h"
 #include "sim/motions.h"
 #include "sim/options.h"
@@ -56,6 +60,10 @@ struct TrialPlan {
   // > 0: the step h of the differentiation stencils for this trial, s, instead of
   // SensorSetup::diff_step_s (impact trials: a 5 ms pulse needs h ≪ 1 ms).
   double diff_step_s = 0.0;
+  // Faults of this trial's sensor channels (sim/faults.h; their `trials` selector is not
+  // looked at here: every one listed applies). Their channels must be columns of the
+  // trial. Empty: the clean trial.
+  std::vector<ChannelFault> faults;
 };
 
 // What the sensors of one session have: the helmet and that session's offsets.
