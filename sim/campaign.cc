@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <system_error>
 #include <utility>
 
@@ -93,8 +94,18 @@ std::vector<ImpactTruthEntry> Campaign::ImpactTruth() const {
   for (size_t k = 0; k < impacts_.size(); ++k)
     out.push_back({ImpactFile(static_cast<int>(k)), ImpactTruthFile(static_cast<int>(k)),
                    impacts_[k], nlohmann::ordered_json::object(), nullptr});
-  if (!options_.faults.empty())
-    for (ImpactTruthEntry& e : out) e.faults = FaultRecords(e.file);
+  if (!options_.faults.empty()) {
+    // Each impact's own records (impacts are in session 1, at the campaign folder).
+    std::map<std::string, size_t> entry_of;
+    for (size_t k = 0; k < out.size(); ++k) {
+      out[k].faults = nlohmann::ordered_json::array();
+      entry_of[out[k].file] = k;
+    }
+    for (const nlohmann::ordered_json& r : FaultRecords())
+      if (const auto it = entry_of.find(r["trial"].get<std::string>());
+          it != entry_of.end())
+        out[it->second].faults.push_back(r);
+  }
   return out;
 }
 

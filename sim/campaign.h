@@ -196,8 +196,8 @@ class Campaign {
  private:
   Campaign() = default;
   Status CheckFaults() const;
-  // Every (fault, trial) record of the campaign, or of the trials whose path is `only`.
-  nlohmann::ordered_json FaultRecords(const std::string& only = "") const;
+  // Every (fault, trial) record of the campaign, in manifest order.
+  nlohmann::ordered_json FaultRecords() const;
   CampaignOptions options_;
   HelmetTruth helmet_;
   RigDescription mp_x_, mp_y_, dp_;

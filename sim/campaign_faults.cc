@@ -61,12 +61,11 @@ std::vector<ChannelFault> Campaign::FaultsOf(const PlannedTrial& planned) const 
   return out;
 }
 
-nlohmann::ordered_json Campaign::FaultRecords(const std::string& only) const {
+nlohmann::ordered_json Campaign::FaultRecords() const {
   nlohmann::ordered_json records = nlohmann::ordered_json::array();
   for (int s = 0; s < options_.sessions; ++s) {
     for (const PlannedTrial& p : Plan(s)) {
       const std::string path = SessionFolder(s) + p.entry.file;
-      if (!only.empty() && path != only) continue;
       for (const ChannelFault& f : FaultsOf(p))
         records.push_back(
             FaultRecordJson(f, path, TrialKindName(p.entry.kind), p.plan.rate_hz));
