@@ -80,33 +80,48 @@ StatusOr<VerificationSeries> PairAndFilter(const KinematicsSeries& measured,
   SHCT_RETURN_IF_ERROR(CheckSeries(measured, "measured"));
   SHCT_RETURN_IF_ERROR(CheckSeries(reference, "reference"));
 
-  // ---- Same sampling.
+  // ---- One time base (verify.h): rate, start and length.
   const double dt = MeanInterval(reference);
   const double dt_m = MeanInterval(measured);
-  if (std::abs(dt_m - dt) > options.max_rate_mismatch * dt) {
-    return Status::Error("verify: the series are not sampled alike: measured at " +
-                         Num(1.0 / dt_m) + " Hz, reference at " + Num(1.0 / dt) +
-                         " Hz (resample one of them first)");
-  }
-  // ---- Pair frames by t.
   const double half = 0.5 * dt;
-  size_t i = 0, j = 0;
-  while (i < measured.size() && j < reference.size() &&
-         std::abs(measured[i].t - reference[j].t) > half) {
-    if (measured[i].t < reference[j].t) {
-      ++i;
-    } else {
-      ++j;
+  {
+    const double ddt = std::abs(dt_m - dt);
+    const bool rate_ok = ddt <= options.max_rate_mismatch * dt ||
+                         ddt * static_cast<double>(reference.size() - 1) <= 0.01 * dt;
+    const bool start_ok = std::abs(measured.front().t - reference.front().t) <= half;
+    const bool length_ok = measured.size() == reference.size();
+    if (!rate_ok || !start_ok || !length_ok) {
+      std::string what;
+      const auto add = [&what](const std::string& s) {
+        what += (what.empty() ? "" : ", ") + s;
+      };
+      if (!rate_ok)
+        add("not sampled alike (rates differ by " + Num(ddt / dt) +
+            " relative, more than " + Num(options.max_rate_mismatch) + ")");
+      if (!start_ok)
+        add("starts " + Num(measured.front().t - reference.front().t) +
+            " s apart (more than half a sample, " + Num(half) + " s)");
+      if (!length_ok)
+        add("lengths differ (" + std::to_string(measured.size()) + " vs " +
+            std::to_string(reference.size()) + " frames)");
+      const auto base = [](const std::string& label, const KinematicsSeries& s) {
+        const double span = s.back().t - s.front().t;
+        return label + ": " + Num(1.0 / MeanInterval(s)) +
+               " Hz from t = " + Num(s.front().t) + " s, " + std::to_string(s.size()) +
+               " frames (" + Num(span) + " s)";
+      };
+      return Status::Error(
+          "verify: the two series do not share one time base: " + what + "; " +
+          base(options.measured_label, measured) + "; " +
+          base(options.reference_label, reference) +
+          " (verify compares kinematics of the same trial: the same rate within " +
+          Num(options.max_rate_mismatch) +
+          ", the same start within half a sample, the same number of frames)");
     }
   }
-  if (i == measured.size() || j == reference.size()) {
-    return Status::Error(
-        "verify: no common frames: measured covers t = " + Num(measured.front().t) +
-        " … " + Num(measured.back().t) + " s, reference t = " + Num(reference.front().t) +
-        " … " + Num(reference.back().t) + " s");
-  }
-  const size_t i0 = i, j0 = j;
-  const size_t n = std::min(measured.size() - i0, reference.size() - j0);
+  // ---- Pair frame k with frame k.
+  const size_t i0 = 0, j0 = 0;
+  const size_t n = measured.size();
   for (size_t k = 0; k < n; ++k) {
     const double tm = measured[i0 + k].t, tr = reference[j0 + k].t;
     if (std::abs(tm - tr) > half) {
@@ -267,12 +282,17 @@ Status ComputeVerificationFile(const std::string& measured_path,
   StatusOr<KinematicsSeries> reference =
       ReadKinematicsCsv(reference_path, options.max_time_jitter);
   if (!reference.ok()) return reference.status();
+  VerifyOptions named = options;
+  named.measured_label = "measured " + measured_path;
+  named.reference_label = "reference " + reference_path;
   VerificationResult reference_rms;
   StatusOr<VerificationResult> result =
-      Verify(*measured, *reference, options, &reference_rms);
+      Verify(*measured, *reference, named, &reference_rms);
   if (!result.ok()) {
-    return Status::Error(result.status().message() + " (" + measured_path + " vs " +
-                         reference_path + ")");
+    const std::string& m = result.status().message();
+    // The time-base refusal names both files already.
+    if (m.find(named.measured_label) != std::string::npos) return result.status();
+    return Status::Error(m + " (" + measured_path + " vs " + reference_path + ")");
   }
   SHCT_RETURN_IF_ERROR(WriteVerificationJson(out_path, *result));
   if (table != nullptr) *table = FormatVerification(*result, &reference_rms);

@@ -31,10 +31,25 @@
 // reference's derivative edges (≈ 50 ms at 20 Hz, models/filters.h) are both inside the
 // default 0.5 s.
 //
-// Matching frames. Frames are paired by t: the two series must be sampled alike (mean
-// intervals within 0.1 %), and, from the first pair of frames whose times agree within
-// half a sample, every following pair must too (else an error naming both frames); the
-// comparison covers the span both series share.
+// One time base (issue 19). Both series must be the same trial's: verify compares
+// frame k of one with frame k of the other, so their time bases must agree before
+// anything is compared. Each series' time base is its rate (1 / the mean interval,
+// (t_last − t_first)/(n − 1)), its start t_first and its length n (frames). Accepted
+// when all three agree:
+//   rate    |Δ_m − Δ_r| ≤ max_rate_mismatch · Δ_r (default 1e-6 relative), or the
+//           drift it implies over the series, |Δ_m − Δ_r|·(n − 1), is below 1 % of a
+//           sample (what timestamps written to 0.1 µs resolve on a short series: an
+//           impact's 2000 frames at 20 kHz);
+//   start   |t_m,first − t_r,first| ≤ half a sample (Δ_r / 2);
+//   length  n_m = n_r: the trims (trim_s at each end, below) drop the same frames from
+//           both, so equal lengths before them are equal lengths after; kinematics and
+//           dp-reference write every frame of the trial (none dropped at the edges).
+// Otherwise the pair is refused with one line naming both series (file, rate, start,
+// length, span) and what differs: a helmet series of one trial against the reference
+// of another (20 s against 40 s) used to give an RMSE over the frames they happened to
+// share, as if the comparison meant something. Then frame k of one is paired with frame
+// k of the other, and every pair's times must agree within half a sample (else an
+// error naming both frames: a jittered or re-stamped series).
 
 #include <array>
 #include <string>
@@ -53,11 +68,16 @@ struct VerifyOptions {
   int filter_order = 4;
   // Dropped at each end of the shared span after filtering, s.
   double trim_s = 0.5;
-  // Largest relative difference of the two series' mean sampling intervals.
-  double max_rate_mismatch = 1e-3;
+  // Largest relative difference of the two series' mean sampling intervals (the rate
+  // test of "One time base" above).
+  double max_rate_mismatch = 1e-6;
   // ComputeVerificationFile: the timestamp tolerance of the kinematics CSVs it reads
   // (TrialReadOptions::max_time_jitter); Verify on series does not use it.
   double max_time_jitter = kDefaultMaxTimeJitter;
+  // How the two series are named in the time-base refusal ("measured K1.csv");
+  // ComputeVerificationFile names them by their files.
+  std::string measured_label = "measured";
+  std::string reference_label = "reference";
 
   Status Check() const;
 };
@@ -66,16 +86,16 @@ struct VerifyOptions {
 // not null, receives in the same shape the rms of the reference over those frames:
 // sqrt(mean |x_e|²) in the *_norm fields and sqrt(mean x_e,k²) per axis, the scale the
 // errors are judged against (FormatVerification prints the ratio in %).
-// Errors: fewer than 2 frames, t not strictly increasing, non-finite values, different
-// sampling, frames that do not match in t, invalid options, nothing left after
-// trimming.
+// Errors: fewer than 2 frames, t not strictly increasing, non-finite values, time bases
+// that differ (rate, start or length: "One time base" above), frames that do not match
+// in t, invalid options, nothing left after trimming.
 StatusOr<VerificationResult> Verify(const KinematicsSeries& measured,
                                     const KinematicsSeries& reference,
                                     const VerifyOptions& options,
                                     VerificationResult* reference_rms = nullptr);
 
-// The frames Verify compares, as it compares them: paired by t (measured frames
-// measured_first …, reference frames reference_first …, t the measured times), the 9
+// The frames Verify compares, as it compares them: paired frame by frame (one time
+// base: measured_first = reference_first = 0, t the measured times), the 9
 // components ω̇ (0–2), a₀ − g (3–5), ω (6–8) as read (raw_*) and after the low-pass
 // (measured, reference: what the RMSE is taken of, over [trim, n − trim)). Errors:
 // those of Verify.

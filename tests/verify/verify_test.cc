@@ -91,10 +91,10 @@ TEST(VerifyTest, FilterRemovesWhiteNoiseButNotASlowError) {
   EXPECT_NEAR(r->a_xyz.x(), std::sqrt(1.5), 1e-2);  // both, uncorrelated: √(½ + 1)
 }
 
-TEST(VerifyTest, MatchesFramesByTimeOverTheSharedSpan) {
-  // The reference starts 1 s earlier and ends later; times agree within a quarter
-  // sample (jitter). Only the 200 shared frames are compared.
-  KinematicsSeries ref = Constant(500, -1.0, {1, 0, 0}, {0, 0, 0}, {0, 0, 0});
+TEST(VerifyTest, PairsFrameByFrameWithinHalfASample) {
+  // The measured times are a quarter sample late throughout (a re-stamped series of
+  // the same trial): accepted, every frame compared with its own.
+  KinematicsSeries ref = Constant(200, 0.0, {1, 0, 0}, {0, 0, 0}, {0, 0, 0});
   KinematicsSeries meas = Constant(200, 0.0025, {2, 0, 0}, {0, 0, 0}, {0, 0, 0});
   VerifyOptions options;
   options.trim_s = 0.0;
@@ -102,6 +102,27 @@ TEST(VerifyTest, MatchesFramesByTimeOverTheSharedSpan) {
   ASSERT_TRUE(r.ok()) << r.status().message();
   EXPECT_EQ(r->frames, 200u);
   EXPECT_NEAR(r->wdot_norm, 1.0, 1e-9);
+}
+
+TEST(VerifyTest, RefusesASeriesThatOnlyOverlapsTheOther) {
+  // The reference starts 1 s earlier and ends later: another trial, or a cut of one.
+  // It used to be compared over the 200 frames both cover; now it is refused.
+  KinematicsSeries ref = Constant(500, -1.0, {1, 0, 0}, {0, 0, 0}, {0, 0, 0});
+  KinematicsSeries meas = Constant(200, 0.0025, {2, 0, 0}, {0, 0, 0}, {0, 0, 0});
+  VerifyOptions options;
+  options.trim_s = 0.0;
+  StatusOr<VerificationResult> r = Verify(meas, ref, options);
+  ASSERT_FALSE(r.ok());
+  const std::string& m = r.status().message();
+  EXPECT_NE(m.find("do not share one time base"), std::string::npos) << m;
+  EXPECT_NE(m.find("starts 1.0025 s apart"), std::string::npos) << m;
+  EXPECT_NE(m.find("lengths differ (200 vs 500 frames)"), std::string::npos) << m;
+  EXPECT_NE(m.find("measured: 100 Hz from t = 0.0025 s, 200 frames (1.99 s)"),
+            std::string::npos)
+      << m;
+  EXPECT_NE(m.find("reference: 100 Hz from t = -1 s, 500 frames (4.99 s)"),
+            std::string::npos)
+      << m;
 }
 
 TEST(VerifyTest, RefusesMismatchedSeries) {
@@ -126,7 +147,8 @@ TEST(VerifyTest, RefusesMismatchedSeries) {
     const KinematicsSeries meas = Constant(300, 10.0, {1, 0, 0}, {0, 0, 0}, {0, 0, 0});
     StatusOr<VerificationResult> r = Verify(meas, ref, options);
     ASSERT_FALSE(r.ok());
-    EXPECT_NE(r.status().message().find("no common frames"), std::string::npos);
+    EXPECT_NE(r.status().message().find("starts 10 s apart"), std::string::npos)
+        << r.status().message();
   }
   {  // trimmed away
     VerifyOptions o;
