@@ -168,7 +168,9 @@ std::vector<Command> KinematicsCommands() {
       {"verify",
        "VIII: RMSE between helmet and reference kinematics",
        "shct verify --measured=K1.csv --reference=K2.csv --out=rmse.json\n\n"
-       "Both series are low-passed by the same zero-phase filter, the edges trimmed, "
+       "Both series must be of the same trial (one time base: rate within 1e-6, start "
+       "within half a sample, the same number of frames; else refused, naming both "
+       "files). Both are low-passed by the same zero-phase filter, the edges trimmed, "
        "then the RMSE of the magnitudes (seed eq. 30–32) and per axis.",
        {"measured", "reference", "out", "verify_cutoff_hz", "verify_filter_order",
         "trim_s", "max_time_jitter", "quiet"},
