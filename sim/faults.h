@@ -22,7 +22,9 @@
 // Each acts on the frames with t_k ≥ t₀ (the first frame at or after t₀: k ≥
 // ceil(t₀·rate − 1e-9)); before them the trial is untouched. Order within a trial:
 // the sensor faults (gain, step, drift, noise) in the order given, then the swaps in
-// the order given, then the ADC, then stuck. Nothing else of the trial changes: with
+// the order given, then the ADC, then stuck. So a sensor fault names the sensor (its
+// signal carries it through a swap into the other column), stuck names the column (the
+// ADC channel). Nothing else of the trial changes: with
 // the same seed, every other column and every frame before t₀ is bit-identical to the
 // clean simulation (the extra noise has its own stream), and the clean trial's noise
 // is the same draw. Rails still apply: a faulted voltage beyond the ADC range is

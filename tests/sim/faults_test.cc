@@ -243,6 +243,22 @@ TEST(FaultEffectTest, SwapExchangesTheColumnsFromT) {
   }
 }
 
+TEST(FaultEffectTest, SensorFaultsFollowTheSensorThroughASwapStuckTheColumn) {
+  // acc_3's sensor steps by 10 mV, the cables of acc_3 and acc_4 are swapped, and the
+  // ADC channel acc_3 sticks at t = 1 s: column acc_4 carries sensor 3 with its step;
+  // column acc_3 carries sensor 4 until it sticks at sensor 4's code of frame 1000.
+  const Trial clean = WrittenTrial({});
+  const Trial faulty =
+      WrittenTrial({"acc_3,acc_4:swap", "acc_3:stuck@1", "acc_3:step=0.01"});
+  ExpectUntouchedElsewhere(clean, faulty, {"acc_3", "acc_4"}, 0);
+  for (size_t k = 0; k < clean.frames(); ++k) {
+    ASSERT_NEAR(faulty.Column("acc_4")[k], clean.Column("acc_3")[k] + 0.01, kQ + 1e-12)
+        << k;
+    ASSERT_EQ(faulty.Column("acc_3")[k], clean.Column("acc_4")[std::min<size_t>(k, 1000)])
+        << k;
+  }
+}
+
 TEST(FaultEffectTest, ExtraNoiseHasKTimesTheChannelsSigma) {
   const Trial clean = WrittenTrial({});
   const Trial faulty = WrittenTrial({"acc_9:noise=5"});
