@@ -168,7 +168,9 @@ std::vector<Command> KinematicsCommands() {
       {"verify",
        "VIII: RMSE between helmet and reference kinematics",
        "shct verify --measured=K1.csv --reference=K2.csv --out=rmse.json\n\n"
-       "Both series are low-passed by the same zero-phase filter, the edges trimmed, "
+       "Both series must be of the same trial (one time base: rate within 1e-6, start "
+       "within half a sample, the same number of frames; else refused, naming both "
+       "files). Both are low-passed by the same zero-phase filter, the edges trimmed, "
        "then the RMSE of the magnitudes (seed eq. 30–32) and per axis.",
        {"measured", "reference", "out", "verify_cutoff_hz", "verify_filter_order",
         "trim_s", "max_time_jitter", "quiet"},
@@ -228,7 +230,9 @@ std::vector<Command> ToolCommands() {
        "differentiating each sensor's own world trajectory. With --impact_trials=N, "
        "also N head impacts (kind impact) in session 1 with their truth kinematics "
        "impact_k_truth.csv and impacts_truth.json (pulse, contact, axes, whether a draw "
-       "was scaled to fit the ADC range).",
+       "was scaled to fit the ADC range). With --fault, channels of the chosen trials "
+       "go wrong (gain, offset step, drift, extra noise, stuck, swapped), recorded in "
+       "truth.json and impacts_truth.json.",
        {"out",
         "seed",
         "sessions",
@@ -249,6 +253,7 @@ std::vector<Command> ToolCommands() {
         "sensitivity_change",
         "impact_trials",
         "impact_helmet",
+        "fault",
         "quiet"},
        RunSimulate,
        true},
