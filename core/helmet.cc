@@ -18,4 +18,18 @@ const Site* HelmetDescription::FindSite(const std::string& name) const {
   return nullptr;
 }
 
+Eigen::Vector3d HelmetDescription::ElementLocationTolerance(size_t site) const {
+  if (site < sites.size() && sites[site].element_location_tolerance_mm)
+    return *sites[site].element_location_tolerance_mm;
+  return element_location_tolerance_mm;
+}
+
+bool HelmetDescription::UsesDefaultElementLocationTolerance() const {
+  if (!element_location_tolerance_is_default) return false;
+  if (sites.empty()) return true;
+  for (const Site& s : sites)
+    if (!s.element_location_tolerance_mm) return true;
+  return false;
+}
+
 }  // namespace shct

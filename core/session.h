@@ -32,6 +32,14 @@ bool ParseTrialKind(const std::string& name, TrialKind* kind);
 // Whether trials of this kind need a `rig`.
 bool TrialKindNeedsRig(TrialKind kind);
 
+// The default 1-σ of an so_wand trial's tip_mm when the entry states no tip_std_mm
+// (issue 18), mm. Reason: tip_mm is the distance from the centre of the WAND_2 marker
+// to the tip's contact point, usually measured with a caliper against a retro-
+// reflective ball whose optical centre the cameras see only to a few tenths of a mm,
+// plus the tip's own wear and seating; 0.5 mm is the cautious common case. A wand
+// calibrated by pivoting (its tip length fitted) merits a smaller stated value.
+constexpr double kDefaultTipStdMm = 0.5;
+
 struct TrialEntry {
   TrialKind kind = TrialKind::kRest;
   std::string file;       // as written in the manifest
@@ -40,6 +48,10 @@ struct TrialEntry {
   // so_wand
   std::string site;
   double tip_mm = 0.0;  // distance from WAND_2 to the tip, mm
+  // 1-σ of tip_mm, mm (≥ 0; `tip_std_mm` in the manifest); absent: kDefaultTipStdMm
+  // applies (calibrate-so's provenance and inspect say so). TipStdMm() gives the value.
+  std::optional<double> tip_std_mm;
+  double TipStdMm() const { return tip_std_mm.value_or(kDefaultTipStdMm); }
   // mp, dp_*
   std::string rig;       // as written
   std::string rig_path;  // resolved

@@ -46,6 +46,17 @@ Status ReadChannels(const std::string& file,
   return Status::Ok();
 }
 
+// element_location_tolerance_mm: 3 finite numbers ≥ 0 (1-σ, mm per axis of {H}).
+Status ReadTolerance(const std::string& file, const Field& field, Eigen::Vector3d* out) {
+  SHCT_RETURN_IF_ERROR(yaml_io::ToVector3(file, field, out));
+  if (!(out->minCoeff() >= 0.0)) {
+    return FieldError(file, field,
+                      "expected 3 tolerances >= 0 (1-sigma, mm per axis of {H}), got a "
+                      "negative one");
+  }
+  return Status::Ok();
+}
+
 bool IsUsableMarkerName(const std::string& name) {
   for (char c : name) {
     const unsigned char u = static_cast<unsigned char>(c);
@@ -137,8 +148,19 @@ StatusOr<HelmetDescription> ParseImpl(std::string_view text, const std::string& 
                                 "' (a channel has one location)");
         }
       }
+      if (std::optional<Field> tol = m->Get("element_location_tolerance_mm")) {
+        Eigen::Vector3d v;
+        SHCT_RETURN_IF_ERROR(ReadTolerance(file, *tol, &v));
+        site.element_location_tolerance_mm = v;
+      }
       helmet.sites.push_back(std::move(site));
     }
+  }
+
+  if (std::optional<Field> tol = top->Get("element_location_tolerance_mm")) {
+    SHCT_RETURN_IF_ERROR(
+        ReadTolerance(file, *tol, &helmet.element_location_tolerance_mm));
+    helmet.element_location_tolerance_is_default = false;
   }
 
   if (std::optional<Field> markers = top->Get("markers")) {
@@ -223,9 +245,19 @@ Status WriteHelmetYaml(const std::string& path, const HelmetDescription& helmet)
     out << YAML::Key << "name" << YAML::Value << site.name;
     out << YAML::Key << "channels" << YAML::Value;
     yaml_io::EmitStringList(out, site.channels);
+    if (site.element_location_tolerance_mm) {
+      out << YAML::Key << "element_location_tolerance_mm" << YAML::Value;
+      yaml_io::EmitVector3(out, *site.element_location_tolerance_mm);
+    }
     out << YAML::EndMap;
   }
   out << YAML::EndSeq;
+  // Only when stated: a helmet read without it is written without it (the default
+  // still applies, and is still said).
+  if (!helmet.element_location_tolerance_is_default) {
+    out << YAML::Key << "element_location_tolerance_mm" << YAML::Value;
+    yaml_io::EmitVector3(out, helmet.element_location_tolerance_mm);
+  }
   out << YAML::Key << "markers" << YAML::Value;
   if (helmet.marker_labels.empty()) {
     yaml_io::EmitStringList(out, helmet.markers);

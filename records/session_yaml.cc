@@ -81,6 +81,16 @@ Status ReadTrial(const std::string& file, const Field& field, ParsedTrial* out) 
                         "expected a positive distance from WAND_2 to the tip (mm), got " +
                             internal::FormatNumber(t.tip_mm));
     }
+    if (std::optional<Field> tip_std = m->Get("tip_std_mm")) {
+      double v = 0.0;
+      SHCT_RETURN_IF_ERROR(yaml_io::ToNumber(file, *tip_std, &v));
+      if (!(v >= 0.0)) {
+        return FieldError(
+            file, *tip_std,
+            "expected the 1-sigma of tip_mm, >= 0 mm, got " + internal::FormatNumber(v));
+      }
+      t.tip_std_mm = v;
+    }
   }
   if (TrialKindNeedsRig(t.kind)) {
     StatusOr<Field> rig = m->Require("rig");
@@ -272,6 +282,9 @@ Status WriteSessionYaml(const std::string& path, const SessionManifest& session)
     if (t.kind == TrialKind::kSoWand) {
       out << YAML::Key << "site" << YAML::Value << t.site;
       out << YAML::Key << "tip_mm" << YAML::Value << internal::FormatNumber(t.tip_mm);
+      if (t.tip_std_mm)
+        out << YAML::Key << "tip_std_mm" << YAML::Value
+            << internal::FormatNumber(*t.tip_std_mm);
     }
     if (TrialKindNeedsRig(t.kind)) out << YAML::Key << "rig" << YAML::Value << t.rig;
     if (t.kind == TrialKind::kRest) {

@@ -5,16 +5,17 @@
 //   helmet: helmet.yaml          # required; path relative to the manifest's folder
 //   gravity_mm_s2: 9810          # optional, default 9810, > 0
 //   trials:                      # required (may be empty)
-//     - {kind: so_wand, file: wand_s1.csv, site: s1, tip_mm: 100}
+//     - {kind: so_wand, file: wand_s1.csv, site: s1, tip_mm: 100, tip_std_mm: 0.2}
 //     - {kind: mp, file: mp_x.csv, rig: mp_x.yaml}
 //     - {kind: rest, file: rest.csv, gravity_in_helmet: [0, 0, -1]}
 //
 // Every trial needs `kind` (one of so_reference, so_wand, so_motion, mp, dp_static,
 // dp_dynamic, dp_verify, rest) and `file`. so_wand needs `site` (a site of the helmet)
-// and `tip_mm` (> 0); mp and dp_* need `rig`. rest takes `gravity_in_helmet`, the
-// direction of g in {H}: any non-zero 3-vector, normalised on reading (so [0, 0, -9.81]
-// is accepted and means upright); default [0, 0, -1]. Keys a kind does not use, and
-// unknown keys, are ignored (extend, never break).
+// and `tip_mm` (> 0), and takes `tip_std_mm`, the 1-σ of tip_mm in mm (≥ 0; default
+// core/session.h kDefaultTipStdMm = 0.5 mm, reasoned there); mp and dp_* need `rig`. rest
+// takes `gravity_in_helmet`, the direction of g in {H}: any non-zero 3-vector, normalised
+// on reading (so [0, 0, -9.81] is accepted and means upright); default [0, 0, -1]. Keys a
+// kind does not use, and unknown keys, are ignored (extend, never break).
 //
 // Relative paths (trial files, helmet, rigs) are resolved against the manifest's
 // folder; absolute ones are kept. A referenced file that does not exist is reported at

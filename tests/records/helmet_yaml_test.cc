@@ -285,3 +285,120 @@ TEST_F(HelmetYamlTest, WriteReplacesAnExistingFile) {
 
 }  // namespace
 }  // namespace shct
+
+// ---- element_location_tolerance_mm (issue 18; core/helmet.h).
+
+namespace shct {
+namespace {
+
+TEST(HelmetElementLocationTolerance, AbsentMeansTheDocumentedDefaultAndSaysSo) {
+  StatusOr<HelmetDescription> h = ParseHelmetYaml(
+      "accelerometers: [acc_1, acc_2]\nsites:\n  - {name: s1, channels: [acc_1, "
+      "acc_2]}\n",
+      "h.yaml");
+  ASSERT_TRUE(h.ok()) << h.status().message();
+  EXPECT_TRUE(h->element_location_tolerance_is_default);
+  EXPECT_TRUE(h->UsesDefaultElementLocationTolerance());
+  EXPECT_EQ(h->ElementLocationTolerance(0), Eigen::Vector3d(2.0, 2.0, 2.0));
+}
+
+TEST(HelmetElementLocationTolerance, TopLevelAndPerSiteOverride) {
+  StatusOr<HelmetDescription> h = ParseHelmetYaml(
+      "accelerometers: [acc_1, acc_2]\n"
+      "element_location_tolerance_mm: [1.5, 1, 0.5]\n"
+      "sites:\n"
+      "  - {name: s1, channels: [acc_1]}\n"
+      "  - {name: s2, channels: [acc_2], element_location_tolerance_mm: [0, 0.25, 3]}\n",
+      "h.yaml");
+  ASSERT_TRUE(h.ok()) << h.status().message();
+  EXPECT_FALSE(h->element_location_tolerance_is_default);
+  EXPECT_FALSE(h->UsesDefaultElementLocationTolerance());
+  EXPECT_EQ(h->ElementLocationTolerance(0), Eigen::Vector3d(1.5, 1.0, 0.5));
+  EXPECT_EQ(h->ElementLocationTolerance(1), Eigen::Vector3d(0.0, 0.25, 3.0));
+}
+
+TEST(HelmetElementLocationTolerance, EverySiteStatedMeansNoDefault) {
+  StatusOr<HelmetDescription> h = ParseHelmetYaml(
+      "accelerometers: [acc_1]\n"
+      "sites: [{name: s1, channels: [acc_1], element_location_tolerance_mm: [1, 1, "
+      "1]}]\n",
+      "h.yaml");
+  ASSERT_TRUE(h.ok()) << h.status().message();
+  EXPECT_TRUE(h->element_location_tolerance_is_default);   // no top-level key
+  EXPECT_FALSE(h->UsesDefaultElementLocationTolerance());  // but no site uses it
+}
+
+TEST(HelmetElementLocationTolerance, RoundTripKeepsWhatWasStatedAndOnlyThat) {
+  const std::string dir = ::testing::TempDir();
+  const std::string path = dir + "/shct_tol_" + std::to_string(::getpid()) + ".yaml";
+  HelmetDescription helmet;
+  helmet.accelerometers = {"acc_1", "acc_2"};
+  helmet.sites = {{"s1", {"acc_1"}}, {"s2", {"acc_2"}}};
+  helmet.sites[1].element_location_tolerance_mm = Eigen::Vector3d(0.5, 0.75, 1.0);
+  ASSERT_TRUE(WriteHelmetYaml(path, helmet).ok());
+  StatusOr<HelmetDescription> back = ReadHelmetYaml(path);
+  ASSERT_TRUE(back.ok()) << back.status().message();
+  EXPECT_TRUE(back->element_location_tolerance_is_default);  // not written: default
+  EXPECT_FALSE(back->sites[0].element_location_tolerance_mm.has_value());
+  EXPECT_EQ(back->ElementLocationTolerance(1), Eigen::Vector3d(0.5, 0.75, 1.0));
+
+  helmet.element_location_tolerance_mm = Eigen::Vector3d(2.5, 2.5, 1.25);
+  helmet.element_location_tolerance_is_default = false;
+  ASSERT_TRUE(WriteHelmetYaml(path, helmet).ok());
+  back = ReadHelmetYaml(path);
+  ASSERT_TRUE(back.ok()) << back.status().message();
+  EXPECT_FALSE(back->element_location_tolerance_is_default);
+  EXPECT_EQ(back->ElementLocationTolerance(0), Eigen::Vector3d(2.5, 2.5, 1.25));
+  std::filesystem::remove(path);
+}
+
+std::string ToleranceError(const std::string& text) {
+  StatusOr<HelmetDescription> h = ParseHelmetYaml(text, "h.yaml");
+  return h.ok() ? "" : h.status().message();
+}
+
+TEST(HelmetElementLocationTolerance, NegativeIsRefusedWithFileLine) {
+  EXPECT_THAT(ToleranceError("accelerometers: [acc_1]\n"
+                             "element_location_tolerance_mm: [1, -0.5, 1]\n"),
+              ::testing::AllOf(::testing::StartsWith("h.yaml:2:"),
+                               ::testing::HasSubstr("element_location_tolerance_mm"),
+                               ::testing::HasSubstr(">= 0")));
+}
+
+TEST(HelmetElementLocationTolerance, NanAndInfinityAreRefusedWithFileLine) {
+  EXPECT_THAT(ToleranceError("accelerometers: [acc_1]\n"
+                             "element_location_tolerance_mm: [1, .nan, 1]\n"),
+              ::testing::AllOf(::testing::StartsWith("h.yaml:2:"),
+                               ::testing::HasSubstr("expected a number")));
+  EXPECT_THAT(ToleranceError("accelerometers: [acc_1]\n"
+                             "element_location_tolerance_mm: [1, nan, 1]\n"),
+              ::testing::AllOf(::testing::StartsWith("h.yaml:2:"),
+                               ::testing::HasSubstr("finite")));
+  EXPECT_THAT(ToleranceError("accelerometers: [acc_1]\n"
+                             "element_location_tolerance_mm: [1, 1, .inf]\n"),
+              ::testing::StartsWith("h.yaml:2:"));
+}
+
+TEST(HelmetElementLocationTolerance, WrongLengthOrTypeIsRefusedWithFileLine) {
+  EXPECT_THAT(ToleranceError("accelerometers: [acc_1]\n"
+                             "element_location_tolerance_mm: [1, 1]\n"),
+              ::testing::AllOf(::testing::StartsWith("h.yaml:2:"),
+                               ::testing::HasSubstr("expected 3 numbers")));
+  EXPECT_THAT(ToleranceError("accelerometers: [acc_1]\n"
+                             "element_location_tolerance_mm: 2\n"),
+              ::testing::AllOf(::testing::StartsWith("h.yaml:2:"),
+                               ::testing::HasSubstr("expected 3 numbers")));
+}
+
+TEST(HelmetElementLocationTolerance, PerSiteRefusalNamesItsLine) {
+  EXPECT_THAT(ToleranceError("accelerometers: [acc_1, acc_2]\n"
+                             "sites:\n"
+                             "  - {name: s1, channels: [acc_1]}\n"
+                             "  - {name: s2, channels: [acc_2], "
+                             "element_location_tolerance_mm: [1, 1, -1]}\n"),
+              ::testing::AllOf(::testing::StartsWith("h.yaml:4:"),
+                               ::testing::HasSubstr("sites[1]")));
+}
+
+}  // namespace
+}  // namespace shct

@@ -217,6 +217,44 @@ TEST_F(SessionYamlTest, UnknownTrialKindListsTheValidOnes) {
                 "rest, multipos, impact");
 }
 
+// issue 18: so_wand's optional tip_std_mm, its default and its refusals.
+TEST_F(SessionYamlTest, TipStdIsOptionalWithTheDocumentedDefault) {
+  const std::string path =
+      Put("S.yaml",
+          "session: d\nhelmet: helmet.yaml\ntrials:\n"
+          "  - {kind: so_wand, file: wand_s1.csv, site: s1, tip_mm: 100}\n"
+          "  - {kind: so_wand, file: wand_s1.csv, site: s2, tip_mm: 100, "
+          "tip_std_mm: 0.125}\n"
+          "  - {kind: so_wand, file: wand_s1.csv, site: s2, tip_mm: 100, "
+          "tip_std_mm: 0}\n");
+  StatusOr<SessionManifest> s = ReadSessionYaml(path);
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  EXPECT_FALSE(s->trials[0].tip_std_mm.has_value());
+  EXPECT_EQ(s->trials[0].TipStdMm(), kDefaultTipStdMm);
+  EXPECT_EQ(kDefaultTipStdMm, 0.5);  // the value docs/data-contract.md states
+  EXPECT_EQ(s->trials[1].TipStdMm(), 0.125);
+  EXPECT_EQ(s->trials[2].TipStdMm(), 0.0);  // an exact tip is allowed
+  ASSERT_TRUE(WriteSessionYaml(Path("S2.yaml"), *s).ok());
+  StatusOr<SessionManifest> back = ReadSessionYaml(Path("S2.yaml"));
+  ASSERT_TRUE(back.ok()) << back.status().message();
+  EXPECT_FALSE(back->trials[0].tip_std_mm.has_value());  // still the default
+  EXPECT_EQ(back->trials[1].tip_std_mm, std::optional<double>(0.125));
+}
+
+TEST_F(SessionYamlTest, NegativeOrNanTipStdIsRefusedWithFileLine) {
+  EXPECT_THAT(ErrorOfTrials("  - {kind: so_wand, file: wand_s1.csv, site: s1, "
+                            "tip_mm: 100, tip_std_mm: -0.1}\n"),
+              ::testing::AllOf(StartsWith(Path("S.yaml") + ":5:"),
+                               HasSubstr("tip_std_mm"), HasSubstr(">= 0")));
+  EXPECT_THAT(ErrorOfTrials("  - {kind: so_wand, file: wand_s1.csv, site: s1, "
+                            "tip_mm: 100, tip_std_mm: nan}\n"),
+              ::testing::AllOf(StartsWith(Path("S.yaml") + ":5:"), HasSubstr("finite")));
+  EXPECT_THAT(ErrorOfTrials("  - {kind: so_wand, file: wand_s1.csv, site: s1, "
+                            "tip_mm: 100, tip_std_mm: [1]}\n"),
+              ::testing::AllOf(StartsWith(Path("S.yaml") + ":5:"),
+                               HasSubstr("expected a number")));
+}
+
 // issue 11: the multipos kind, its channel unit (default V) and its round trip.
 TEST_F(SessionYamlTest, MultiposTrialKeepsItsChannelUnit) {
   const std::string path = Put("S.yaml",
