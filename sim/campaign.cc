@@ -33,6 +33,11 @@ uint64_t ImpactDrawStream(int k) {
   return (uint64_t{2} << 40) + static_cast<uint64_t>(k);
 }
 
+// Stream of the true tip length of session s's wand.
+uint64_t WandTipStream(int session) {
+  return (uint64_t{3} << 40) + static_cast<uint64_t>(session);
+}
+
 std::string ImpactFile(int k) { return "impact_" + std::to_string(k + 1) + ".csv"; }
 std::string ImpactTruthFile(int k) {
   return "impact_" + std::to_string(k + 1) + "_truth.csv";
@@ -71,8 +76,12 @@ StatusOr<Campaign> Campaign::Create(const CampaignOptions& options) {
   }
   c.offsets_ = MakeSessionOffsets(c.helmet_, options.sessions, options.offset_drift_v,
                                   options.seed);
-  for (int s = 0; s < options.sessions; ++s)
+  for (int s = 0; s < options.sessions; ++s) {
     c.session_names_.push_back("session_" + std::to_string(s + 1));
+    Rng rng(StreamSeed(options.seed, WandTipStream(s)));
+    c.true_tip_mm_.push_back(options.truth.tip_mm +
+                             options.truth.tip_std_mm * rng.Gaussian());
+  }
   if (options.impact_trials > 0) {
     SensorSetup setup;
     setup.helmet = &c.helmet_;
@@ -108,6 +117,11 @@ PlannedTrial Campaign::FindTrial(int session, const std::string& file) const {
 
 HelmetDescription Campaign::HelmetFile() const {
   HelmetDescription d = helmet_.Description();
+  // What the helmet's elements were drawn with (MakeHelmetTruth: N(0, σ²) per
+  // coordinate about the site centre the wand touches).
+  d.element_location_tolerance_mm =
+      Eigen::Vector3d::Constant(options_.truth.element_offset_mm);
+  d.element_location_tolerance_is_default = false;
   if (options_.so_format != SoTrialFormat::kCsv) {
     d.channel_labels = MotionCaptureChannelLabels(helmet_);
     d.marker_labels = MotionCaptureMarkerLabels(helmet_);
@@ -158,6 +172,10 @@ Calibration Campaign::TrueCalibration() const {
       if (p.plan.sensors && !p.plan.gyros)
         no_gyros.push_back(SessionFolder(s) + p.entry.file);
   provenance["trials_without_gyro_columns"] = no_gyros;
+  // The wand's tip length: as the sessions state it, and as each session's truly is.
+  provenance["wand_tip_mm"] = {{"stated", options_.truth.tip_mm},
+                               {"std", options_.truth.tip_std_mm},
+                               {"true", true_tip_mm_}};
   provenance["options"] = options_.ToJson();
   c.provenance = std::move(provenance);
   return c;

@@ -153,6 +153,9 @@ class Campaign {
   const RigDescription& dp_rig() const { return dp_; }
   const std::vector<SessionOffsetsTruth>& session_offsets() const { return offsets_; }
   const std::vector<std::string>& session_names() const { return session_names_; }
+  // The true WAND_2 → tip distance of session s's wand (0-based), mm: the stated
+  // TruthOptions::tip_mm plus its N(0, tip_std_mm²) draw (sim/options.h).
+  double true_tip_mm(int session) const { return true_tip_mm_.at(session); }
   // Folder of session s (0-based) relative to DIR: "" for the first, "session_k/" else.
   std::string SessionFolder(int session) const;
 
@@ -190,6 +193,7 @@ class Campaign {
   RigDescription mp_x_, mp_y_, dp_;
   std::vector<SessionOffsetsTruth> offsets_;
   std::vector<std::string> session_names_;
+  std::vector<double> true_tip_mm_;  // per session
   std::vector<ImpactSpec> impacts_;
 };
 

@@ -103,9 +103,11 @@ void AddHelmetMarkers(const HelmetTruth& h, TrialPlan* plan) {
 }
 
 // The SO trials (so_reference, one so_wand per site, so_motion), in C3D or CSV
-// (sim/motion_capture.h); `gyros`: so_motion holds the gyro columns.
+// (sim/motion_capture.h); `gyros`: so_motion holds the gyro columns; `true_tip_mm`:
+// the session's wand (Campaign::true_tip_mm).
 void AddSoTrials(const HelmetTruth& h,
                  const TruthOptions& tr,
+                 double true_tip_mm,
                  double scale,
                  SoTrialFormat format,
                  bool gyros,
@@ -140,7 +142,8 @@ void AddSoTrials(const HelmetTruth& h,
                  kWandSwayMm, kWandSwayDeg);
     const PoseFunction pose = plan.world_from_helmet;
     const Eigen::Vector3d centre = h.site_centres_mm[i];
-    const double tip = tr.tip_mm, length = tr.wand_length_mm;
+    // The markers follow the wand's true tip length; the entry states the nominal one.
+    const double tip = true_tip_mm, length = tr.wand_length_mm;
     const double cone = tr.wand_cone_deg * kDegToRad, f = tr.wand_precession_hz;
     plan.markers.push_back(
         {"WAND_1", [=](double t) {
@@ -155,6 +158,7 @@ void AddSoTrials(const HelmetTruth& h,
                                 std::move(plan));
     p.entry.site = h.sites[i].name;
     p.entry.tip_mm = tr.tip_mm;
+    p.entry.tip_std_mm = tr.tip_std_mm;
   }
   // so_motion: quasi-static tumbling, markers + sensors.
   {
@@ -254,8 +258,8 @@ std::vector<PlannedTrial> Campaign::Plan(int session) const {
   const std::string up = session == 0 ? "" : "../";
   const HelmetTruth& h = helmet_;
   TrialList list(session);
-  AddSoTrials(h, tr, scale, options_.so_format, !options_.AccelerometerOnly(session),
-              &list);
+  AddSoTrials(h, tr, true_tip_mm_.at(session), scale, options_.so_format,
+              !options_.AccelerometerOnly(session), &list);
   // mp_x, mp_y.
   {
     const double duration = Scaled(scale, tr.mp_s, kMinMpS);

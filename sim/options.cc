@@ -289,6 +289,8 @@ Status CampaignOptions::Check() const {
   for (double d : {t.so_reference_s, t.so_wand_s, t.so_motion_s, t.mp_s, t.dp_dynamic_s,
                    t.dp_verify_s, t.rest_s, t.dp_static_hold_s, t.dp_static_move_s})
     if (!Positive(d) || d > 3600.0) return Bad("durations must be in (0, 3600] s");
+  if (!NonNegative(t.tip_std_mm) || t.tip_std_mm > 0.1 * t.tip_mm)
+    return Bad("wand: tip_std_mm must be in [0, tip_mm / 10] mm");
   if (!Positive(t.tip_mm) || !Positive(t.wand_length_mm) ||
       !NonNegative(t.wand_cone_deg) || t.wand_cone_deg >= 80.0 ||
       !NonNegative(t.wand_precession_hz))
@@ -413,6 +415,7 @@ nlohmann::ordered_json CampaignOptions::ToJson() const {
                        {"dp_static_hold", t.dp_static_hold_s},
                        {"dp_static_move", t.dp_static_move_s}};
   tj["tip_mm"] = t.tip_mm;
+  tj["tip_std_mm"] = t.tip_std_mm;
   tj["wand_length_mm"] = t.wand_length_mm;
   tj["wand_cone_deg"] = t.wand_cone_deg;
   tj["wand_precession_hz"] = t.wand_precession_hz;

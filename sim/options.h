@@ -89,6 +89,8 @@ struct TruthOptions {
   double acc_misalignment_min_deg = 1.0;  // angle of n from its nominal axis, uniform
   double acc_misalignment_max_deg = 2.0;  //   in [min, max], random direction
   double element_offset_mm = 2.0;  // element position − site centre, rms per axis
+                                   //   (N(0, σ²) per coordinate; helmet.yaml states
+                                   //   element_location_tolerance_mm = σ per axis)
   // Gyros: nominal axes x, y, z of {H}.
   int gyroscopes = 3;
   double gyro_sensitivity = 0.076;        // V/(rad/s), nominal
@@ -130,7 +132,12 @@ struct TruthOptions {
   double dp_static_move_s = 0.8;  // smooth move between attitudes (NOT scaled)
 
   // ---- Motions.
-  double tip_mm = 100.0;            // WAND_2 → tip distance, mm
+  double tip_mm = 100.0;  // WAND_2 → tip distance as stated, mm
+  // 1-σ of the stated tip_mm, mm: each session's wand truly measures tip_mm + N(0,
+  // tip_std_mm²) (one draw per session, its own stream of the campaign seed; truth.json
+  // provenance "wand_tip_mm"), and the session's so_wand entries state tip_mm and
+  // tip_std_mm. 0.5 = core/session.h kDefaultTipStdMm, the documented default.
+  double tip_std_mm = 0.5;
   double wand_length_mm = 250.0;    // WAND_1 → WAND_2, mm
   double wand_cone_deg = 25.0;      // half-angle of the wand's pivoting cone about the
                                     //   site's outward normal, deg
