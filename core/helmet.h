@@ -32,7 +32,7 @@ struct Site {
   std::vector<std::string> channels;  // accelerometer channels sharing this location
   // Per-site override of the helmet's element_location_tolerance_mm (1-σ, mm per axis
   // of {H}); absent: the helmet's.
-  std::optional<Eigen::Vector3d> element_location_tolerance_mm;
+  std::optional<Eigen::Vector3d> element_location_tolerance_mm = std::nullopt;
 };
 
 struct HelmetDescription {

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "core/trial.h"
+#include "core/uncertainty_budget.h"
 #include "estimators/channel_fit.h"
 #include "health/channel_health.h"
 #include "models/sensor_model.h"
@@ -166,7 +167,14 @@ struct Context {
 };
 
 // Step 1: helmet markers in {H} from the so_reference trial(s).
-StatusOr<Eigen::Matrix3Xd> ReferenceMarkers(Context* ctx) {
+// Step 1's result: the helmet markers in {H} and the standard error of each (mm per
+// coordinate; the marker model's own error, common to every frame fitted with it).
+struct MarkerModel {
+  Eigen::Matrix3Xd model;
+  Eigen::Matrix3Xd std_mm;
+};
+
+StatusOr<MarkerModel> ReferenceMarkers(Context* ctx) {
   StatusOr<std::vector<const TrialEntry*>> entries =
       RequireTrials(ctx->session, TrialKind::kSoReference, "calibrate-so");
   if (!entries.ok()) return entries.status();
@@ -196,7 +204,7 @@ StatusOr<Eigen::Matrix3Xd> ReferenceMarkers(Context* ctx) {
     }
     ctx->Report(*entry, counts);
   }
-  Eigen::Matrix3Xd model(3, names.size());
+  MarkerModel out{Eigen::Matrix3Xd(3, names.size()), Eigen::Matrix3Xd(3, names.size())};
   for (size_t k = 0; k < names.size(); ++k) {
     if (samples[k].size() < static_cast<size_t>(ctx->options.min_frames)) {
       return InputError(FileOf(*entries->front()),
@@ -205,24 +213,40 @@ StatusOr<Eigen::Matrix3Xd> ReferenceMarkers(Context* ctx) {
                             " good frames of the reference trial(s) (need ≥ " +
                             std::to_string(ctx->options.min_frames) + ")");
     }
-    model.col(k) = Mean(samples[k]);
+    out.model.col(k) = Mean(samples[k]);
+    out.std_mm.col(k) = MeanStd(samples[k]);
   }
-  return model;
+  return out;
 }
 
+// A site's position (the point the wand touched) and the components of its std, mm
+// per coordinate of {H} (header, step 2). The element_location component is added per
+// channel (each element sits apart from the touched point), not here.
 struct SitePosition {
   Eigen::Vector3d position_mm;
-  Eigen::Vector3d std_mm;
+  Eigen::Vector3d statistical_mm;   // standard error of the mean of the tip frames
+  Eigen::Vector3d tip_length_mm;    // σ_d·|mean u_H| (weighted over the site's trials)
+  Eigen::Vector3d marker_model_mm;  // sqrt(diag) of MarkerModelPointCovariance
+  // The touched point's std: the root sum of squares of the three.
+  Eigen::Vector3d std_mm() const {
+    return (statistical_mm.cwiseAbs2() + tip_length_mm.cwiseAbs2() +
+            marker_model_mm.cwiseAbs2())
+        .cwiseSqrt();
+  }
 };
 
 // Step 2: the position of every site from its so_wand trial(s).
 StatusOr<std::vector<SitePosition>> SitePositions(Context* ctx,
-                                                  const Eigen::Matrix3Xd& model) {
+                                                  const MarkerModel& markers) {
+  const Eigen::Matrix3Xd& model = markers.model;
   const HelmetDescription& helmet = ctx->session.helmet_description;
   std::vector<const TrialEntry*> wands = ctx->session.TrialsOfKind(TrialKind::kSoWand);
   std::vector<SitePosition> out;
   for (const Site& site : helmet.sites) {
     std::vector<Eigen::Vector3d> tips;
+    // Σ over the site's trials of n_k σ_d,k ū_k (component-wise |ū|): one wand, so
+    // the tip errors of a site's trials are taken as one (fully correlated).
+    Eigen::Vector3d tip_sum = Eigen::Vector3d::Zero();
     const TrialEntry* first = nullptr;
     for (const TrialEntry* entry : wands) {
       if (entry->site != site.name) continue;
@@ -237,9 +261,10 @@ StatusOr<std::vector<SitePosition>> SitePositions(Context* ctx,
       SHCT_RETURN_IF_ERROR(RequireMarkers(*trial, *entry, helmet.markers,
                                           "(helmet markers, for the helmet pose)"));
       FrameCounts counts;
+      std::vector<Eigen::Vector3d> directions;
       const std::vector<Eigen::Vector3d> kept = so::WandTipsInHelmet(
           *trial, helmet.markers, model, entry->tip_mm, ctx->options.max_fit_rms_mm,
-          ctx->options.max_point_deviation_mm, &counts);
+          ctx->options.max_point_deviation_mm, &counts, &directions);
       if (counts.used < static_cast<size_t>(ctx->options.min_frames)) {
         return InputError(FileOf(*entry),
                           "only " + std::to_string(counts.used) + " of " +
@@ -250,15 +275,53 @@ StatusOr<std::vector<SitePosition>> SitePositions(Context* ctx,
       }
       ctx->Report(*entry, counts);
       tips.insert(tips.end(), kept.begin(), kept.end());
+      Eigen::Vector3d u_sum = Eigen::Vector3d::Zero();
+      for (const Eigen::Vector3d& u : directions) u_sum += u;
+      tip_sum += entry->TipStdMm() * u_sum.cwiseAbs();
     }
     if (!first) {
       return InputError(ctx->session.path, "site " + site.name +
                                                " has no so_wand trial (its position is "
                                                "needed by calibrate-so)");
     }
-    out.push_back({Mean(tips), MeanStd(tips)});
+    SitePosition p;
+    p.position_mm = Mean(tips);
+    p.statistical_mm = MeanStd(tips);
+    p.tip_length_mm = tip_sum / static_cast<double>(tips.size());
+    p.marker_model_mm =
+        so::MarkerModelPointCovariance(model, markers.std_mm, p.position_mm)
+            .diagonal()
+            .cwiseMax(0.0)
+            .cwiseSqrt();
+    out.push_back(p);
   }
   return out;
+}
+
+// What the position budget took as given (provenance "uncertainty_inputs"): the
+// helmet's element-location tolerance (and whether it is the default) and each wand
+// trial's tip σ (and whether it is the default).
+nlohmann::ordered_json UncertaintyInputs(const SessionManifest& session) {
+  const HelmetDescription& helmet = session.helmet_description;
+  auto vec = [](const Eigen::Vector3d& v) {
+    return nlohmann::ordered_json::array({v.x(), v.y(), v.z()});
+  };
+  nlohmann::ordered_json j;
+  nlohmann::ordered_json& e = j["element_location_tolerance_mm"];
+  e["helmet"] = vec(helmet.element_location_tolerance_mm);
+  e["default"] = helmet.element_location_tolerance_is_default;
+  nlohmann::ordered_json sites = nlohmann::ordered_json::object();
+  for (const Site& site : helmet.sites)
+    if (site.element_location_tolerance_mm)
+      sites[site.name] = vec(*site.element_location_tolerance_mm);
+  e["sites"] = sites;
+  nlohmann::ordered_json tips = nlohmann::ordered_json::array();
+  for (const TrialEntry* entry : session.TrialsOfKind(TrialKind::kSoWand))
+    tips.push_back({{"file", entry->file},
+                    {"tip_std_mm", entry->TipStdMm()},
+                    {"default", !entry->tip_std_mm.has_value()}});
+  j["tip_std_mm"] = tips;
+  return j;
 }
 
 // Rows of the so_motion regression, pooled over trials.
@@ -341,7 +404,9 @@ StatusOr<Eigen::Matrix3Xd> HelmetMarkerModel(const SessionManifest& session,
   SHCT_RETURN_IF_ERROR(options.Check());
   Provenance provenance("SO step 1 (helmet markers in {H})", &session);
   Context ctx{session, options, &provenance, warnings};
-  return ReferenceMarkers(&ctx);
+  StatusOr<MarkerModel> markers = ReferenceMarkers(&ctx);
+  if (!markers.ok()) return markers.status();
+  return markers->model;
 }
 
 StatusOr<SoResult> CalibrateSo(const SessionManifest& session,
@@ -369,9 +434,10 @@ StatusOr<SoResult> CalibrateSo(const SessionManifest& session,
                         &session);
   Context ctx{session, options, &provenance, warnings};
 
-  StatusOr<Eigen::Matrix3Xd> model = ReferenceMarkers(&ctx);
-  if (!model.ok()) return model.status();
-  StatusOr<std::vector<SitePosition>> sites = SitePositions(&ctx, *model);
+  StatusOr<MarkerModel> markers = ReferenceMarkers(&ctx);
+  if (!markers.ok()) return markers.status();
+  const Eigen::Matrix3Xd* model = &markers->model;
+  StatusOr<std::vector<SitePosition>> sites = SitePositions(&ctx, *markers);
   if (!sites.ok()) return sites.status();
   MotionData data;
   SHCT_RETURN_IF_ERROR(CollectMotion(&ctx, *model, *sites, &data));
@@ -423,9 +489,10 @@ StatusOr<SoResult> CalibrateSo(const SessionManifest& session,
   }
   for (size_t s = 0; s < helmet.sites.size(); ++s) {
     result.site_positions_mm.emplace_back(helmet.sites[s].name, (*sites)[s].position_mm);
-    result.site_position_std_mm.emplace_back(helmet.sites[s].name, (*sites)[s].std_mm);
+    result.site_position_std_mm.emplace_back(helmet.sites[s].name, (*sites)[s].std_mm());
   }
   std::vector<ChannelFitSummary> fits;
+  std::vector<ChannelBudget> budgets;
   for (size_t i = 0; i < helmet.accelerometers.size(); ++i) {
     const std::string& channel = helmet.accelerometers[i];
     const size_t site = static_cast<size_t>(helmet.SiteOfChannel(channel));
@@ -449,7 +516,24 @@ StatusOr<SoResult> CalibrateSo(const SessionManifest& session,
     a.offset = axis.offset;
     a.position_mm = (*sites)[site].position_mm;
     AccelerometerStd std = StdFromAxisFit(axis);
-    std.position_mm = (*sites)[site].std_mm;
+    // The budget (header, step 2): std.position_mm is its total per coordinate.
+    ChannelBudget& budget = budgets.emplace_back();
+    budget.channel = channel;
+    budget[budget::kSensitivity].Add(budget::kStatistical, axis.sensitivity_std);
+    budget[budget::kAxisDeg].Add(budget::kStatistical, axis.axis_std_deg);
+    budget[budget::kOffset].Add(budget::kStatistical, axis.offset_std);
+    const SitePosition& sp = (*sites)[site];
+    const Eigen::Vector3d element = helmet.ElementLocationTolerance(site);
+    Eigen::Vector3d position_std;
+    for (int c = 0; c < 3; ++c) {
+      QuantityBudget& q = budget[budget::kPositionMm[c]];
+      q.Add(budget::kStatistical, sp.statistical_mm[c]);
+      q.Add(budget::kElementLocation, element[c]);
+      q.Add(budget::kTipLength, sp.tip_length_mm[c]);
+      q.Add(budget::kMarkerModel, sp.marker_model_mm[c]);
+      position_std[c] = q.Sigma();
+    }
+    std.position_mm = position_std;
     a.std = std;
     result.calibration.accelerometers.push_back(std::move(a));
     provenance.AddResidualRms(channel, fit.residual_rms);
@@ -473,10 +557,12 @@ StatusOr<SoResult> CalibrateSo(const SessionManifest& session,
       {"max_inertial_acceleration_mm_s2", options.max_inertial_acceleration_mm_s2},
       {"inertial_radius_mm", options.inertial_radius_mm},
       {"min_gravity_spread", options.min_gravity_spread}};
-  nlohmann::ordered_json markers = nlohmann::ordered_json::object();
+  nlohmann::ordered_json markers_json = nlohmann::ordered_json::object();
   for (const auto& [name, p] : result.markers_in_helmet_mm)
-    markers[name] = {p.x(), p.y(), p.z()};
-  extra["markers_in_helmet_mm"] = markers;
+    markers_json[name] = {p.x(), p.y(), p.z()};
+  extra["markers_in_helmet_mm"] = markers_json;
+  extra["uncertainty_inputs"] = UncertaintyInputs(session);
+  extra["uncertainty_budget"] = BudgetJson(budgets);
   result.calibration.provenance = provenance.ToJson();
   return result;
 }

@@ -20,13 +20,31 @@
 //    is mapped into {H}, tip_H = R₀ₕᵀ (tip₀ − o₀ₕ); tip samples farther than
 //    max_point_deviation_mm from their median are dropped, the rest averaged: that is
 //    the site position r, given to every channel of the site.
-//    Its std (per coordinate) is the standard error of that mean computed honestly for
-//    correlated frames: s / sqrt(N_eff), s the frame spread, N_eff = N / τ with τ = 1 +
-//    2 Σ_k ρ_k the integrated autocorrelation time of the coordinate's frame series
-//    (ρ_k summed while positive, Geyer's initial positive sequence), N_eff ∈ [1, N].
-//    It covers marker noise and frame-to-frame wobble only, not a wrong tip_mm or a
-//    wand that does not touch the element itself (an element sits a few mm from the
-//    point the wand touches, which no SO measurement sees).
+//    Each channel's std.position_mm (per coordinate c of {H}) is the root sum of squares
+//    of its uncertainty budget (core/uncertainty_budget.h; provenance
+//    "uncertainty_budget", and the inputs taken as given in "uncertainty_inputs"):
+//    - statistical: the standard error of the mean of the tip frames, computed
+//      honestly for correlated frames: s / sqrt(N_eff), s the frame spread, N_eff =
+//      N / τ with τ = 1 + 2 Σ_k ρ_k the integrated autocorrelation time of the
+//      coordinate's frame series (ρ_k summed while positive, Geyer's initial positive
+//      sequence), N_eff ∈ [1, N]: marker noise and frame-to-frame wobble;
+//    - element_location: the helmet's element_location_tolerance_mm for the site
+//      (core/helmet.h; its documented default when the file states none): where the
+//      element sits relative to the point the wand touches, which no SO trial sees;
+//    - tip_length: a tip error δd moves every tip sample along its wand direction u_H,
+//      so the mean by δd·ū_H: σ_d·|ū_H[c]|, σ_d = TrialEntry::TipStdMm() (the so_wand
+//      entry's tip_std_mm, or its default), ū_H the mean over the used frames; the
+//      trials of one site are taken to share one wand (their terms add, weighted by
+//      frames, rather than average);
+//    - marker_model: the helmet-marker model of step 1 is common to every frame, so
+//      its error does not average out; the std of each model marker (its standard error
+//      over the so_reference frames, as above) is propagated to the site position by
+//      the linearised rigid fit (so/so_poses.h MarkerModelPointCovariance: Fitzpatrick's
+//      target registration error for isotropic equal σ), sqrt of its diagonal.
+//    The components are independent of each other; the tip and marker-model errors are
+//    common to every channel of a site (and the tip's to every site of one wand), the
+//    element's is the channel's own. SoResult::site_position_std_mm is the touched
+//    point's std: statistical, tip_length and marker_model (no element_location).
 // 3. Sensitivity, axis, offset (so_motion; several are pooled). Per frame R₀ₕ, o₀ₕ
 //    from the marker fit (frames dropped as in 2). The specific force of channel i in
 //    {H} is
@@ -129,7 +147,9 @@ struct SoResult {
   // site's position) with std; gravity; provenance (method, trials, frames used, frames
   // dropped and why, residual RMS per channel, warnings).
   Calibration calibration;
-  // Per site (helmet order), {H}, mm; std per coordinate as described in step 2.
+  // Per site (helmet order), {H}, mm; std per coordinate of the touched point as
+  // described in step 2 (statistical, tip_length, marker_model; each channel's
+  // std.position_mm adds its element_location).
   std::vector<std::pair<std::string, Eigen::Vector3d>> site_positions_mm;
   std::vector<std::pair<std::string, Eigen::Vector3d>> site_position_std_mm;
   // Helmet markers in {H} (mm), from so_reference (step 1), helmet order.

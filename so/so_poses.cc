@@ -1,6 +1,7 @@
 // The geometry of calibrate-so per trial (so/so_poses.h).
 #include "so/so_poses.h"
 
+#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>  // operatorNorm()
 #include <cmath>
 #include <sstream>
@@ -95,31 +96,76 @@ std::vector<std::optional<RigidTransform>> FitPoses(const Trial& trial,
   return poses;
 }
 
-std::vector<Eigen::Vector3d> WandTipsInHelmet(const Trial& trial,
-                                              const std::vector<std::string>& names,
-                                              const Eigen::Matrix3Xd& model,
-                                              double tip_mm,
-                                              double max_fit_rms_mm,
-                                              double max_point_deviation_mm,
-                                              FrameCounts* counts) {
+std::vector<Eigen::Vector3d> WandTipsInHelmet(
+    const Trial& trial,
+    const std::vector<std::string>& names,
+    const Eigen::Matrix3Xd& model,
+    double tip_mm,
+    double max_fit_rms_mm,
+    double max_point_deviation_mm,
+    FrameCounts* counts,
+    std::vector<Eigen::Vector3d>* directions_in_helmet) {
   counts->frames = trial.frames();
   const std::vector<std::optional<RigidTransform>> poses =
       FitPoses(trial, names, model, max_fit_rms_mm, counts);
-  std::vector<Eigen::Vector3d> tips;
+  std::vector<Eigen::Vector3d> tips, directions;
   for (size_t f = 0; f < trial.frames(); ++f) {
     if (!poses[f]) continue;
-    const Eigen::Vector3d tip =
-        WandTip(trial.Marker(kWand1, f), trial.Marker(kWand2, f), tip_mm);
+    const Eigen::Vector3d w1 = trial.Marker(kWand1, f), w2 = trial.Marker(kWand2, f);
+    const Eigen::Vector3d tip = WandTip(w1, w2, tip_mm);
     if (!tip.allFinite()) {
       ++counts->point_gap;
       continue;
     }
     tips.push_back(poses[f]->Inverse() * tip);
+    directions.push_back(poses[f]->R.transpose() * (w2 - w1).normalized());
   }
+  size_t dropped = 0;
   std::vector<Eigen::Vector3d> kept =
-      DropFarFromMedian(tips, max_point_deviation_mm, &counts->outliers);
+      DropFarFromMedian(tips, max_point_deviation_mm, &dropped);
+  counts->outliers += dropped;
+  if (directions_in_helmet) {
+    // The same test as DropFarFromMedian's, to keep the directions of the kept tips.
+    directions_in_helmet->clear();
+    if (dropped == 0) {
+      *directions_in_helmet = directions;
+    } else {
+      Eigen::Vector3d median;
+      for (int c = 0; c < 3; ++c) {
+        std::vector<double> v(tips.size());
+        for (size_t k = 0; k < tips.size(); ++k) v[k] = tips[k][c];
+        median[c] = Median(std::move(v));
+      }
+      for (size_t k = 0; k < tips.size(); ++k)
+        if ((tips[k] - median).norm() <= max_point_deviation_mm)
+          directions_in_helmet->push_back(directions[k]);
+    }
+  }
   counts->used = kept.size();
   return kept;
+}
+
+Eigen::Matrix3d MarkerModelPointCovariance(const Eigen::Matrix3Xd& model,
+                                           const Eigen::Matrix3Xd& model_std_mm,
+                                           const Eigen::Vector3d& p_mm) {
+  const Eigen::Index n = model.cols();
+  // Centred on the markers' centroid for conditioning (the result does not depend on
+  // the origin: a shift of origin is absorbed by δt).
+  const Eigen::Vector3d c = model.rowwise().mean();
+  Eigen::MatrixXd A(3 * n, 6);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    A.block<3, 3>(3 * k, 0) = -Skew(model.col(k) - c);
+    A.block<3, 3>(3 * k, 3).setIdentity();
+  }
+  Eigen::Matrix<double, 3, 6> P;
+  P.leftCols<3>() = -Skew(p_mm - c);
+  P.rightCols<3>().setIdentity();
+  const Eigen::Matrix<double, 6, 6> AtA = A.transpose() * A;
+  const Eigen::MatrixXd L = P * AtA.ldlt().solve(A.transpose());  // 3 × 3N
+  Eigen::VectorXd var(3 * n);
+  for (Eigen::Index k = 0; k < n; ++k)
+    var.segment<3>(3 * k) = model_std_mm.col(k).cwiseAbs2();
+  return L * var.asDiagonal() * L.transpose();
 }
 
 std::vector<PoseAcceleration> PoseAccelerations(

@@ -69,14 +69,35 @@ std::vector<std::optional<RigidTransform>> FitPoses(const Trial& trial,
 // Step 2 on one so_wand trial: the wand tip (tip_mm beyond WAND_2) in {H} per frame
 // with a helmet pose, samples farther than max_point_deviation_mm from their median
 // dropped. Counts frames, the pose drops (FitPoses), point_gap (wand marker gap),
-// outliers, and used (the samples returned).
-std::vector<Eigen::Vector3d> WandTipsInHelmet(const Trial& trial,
-                                              const std::vector<std::string>& names,
-                                              const Eigen::Matrix3Xd& model,
-                                              double tip_mm,
-                                              double max_fit_rms_mm,
-                                              double max_point_deviation_mm,
-                                              FrameCounts* counts);
+// outliers, and used (the samples returned). `directions_in_helmet` (may be null)
+// receives, for each sample returned, the unit wand direction u_H = R₀ₕᵀ (W₂ − W₁)/
+// |W₂ − W₁| in {H}: a tip length error δd moves that sample by δd·u_H.
+std::vector<Eigen::Vector3d> WandTipsInHelmet(
+    const Trial& trial,
+    const std::vector<std::string>& names,
+    const Eigen::Matrix3Xd& model,
+    double tip_mm,
+    double max_fit_rms_mm,
+    double max_point_deviation_mm,
+    FrameCounts* counts,
+    std::vector<Eigen::Vector3d>* directions_in_helmet = nullptr);
+
+// The covariance (mm², {H}) of a point p_mm of {H} located through the rigid fit of
+// the marker model `model` (3 × markers, {H}), caused by the model's own errors
+// (`model_std_mm`, 3 × markers, 1-σ per coordinate, independent), which are common to
+// every frame fitted with that model and so do not average out (calibrate-so step 2,
+// budget component "marker_model"). First order, by the linearised rigid fit: a model
+// error δm_k makes the fit of observations y_k = T m_k return T' with T'⁻¹T ≈ the
+// small motion (δθ, δt) of {H} that best moves m_k to m_k + δm_k,
+//     min Σ_k |δθ × m_k + δt − δm_k|²,
+// and the point mapped back into {H} moves by δp = δθ × p + δt. So δp = L δm with
+//     L = [−[p]ₓ  I] (AᵀA)⁻¹ Aᵀ,   A = rows [−[m_k]ₓ  I] (3N × 6),
+// and Cov(p) = L diag(σ²) Lᵀ. For isotropic, equal σ this is Fitzpatrick's target
+// registration error, σ²/N I + σ² [p−c]ₓ (Σ_k [m_k−c]ₓᵀ [m_k−c]ₓ)⁻¹ [p−c]ₓᵀ (c the
+// markers' centroid); the form above also takes each marker's own σ per coordinate.
+Eigen::Matrix3d MarkerModelPointCovariance(const Eigen::Matrix3Xd& model,
+                                           const Eigen::Matrix3Xd& model_std_mm,
+                                           const Eigen::Vector3d& p_mm);
 
 // The acceleration of the helmet's pose in one frame, in {0}: every point r of {H} (mm)
 // moves as p = R₀ₕ r + o₀ₕ, so p̈ = R̈₀ₕ r + ö₀ₕ.

@@ -208,16 +208,18 @@ TEST(SoCalibration, DefaultNoiseMeetsTheAccuracyTargets) {
   // Elements are ≈ 3.5 mm (3-D rms) from the site centre the wand touches: the SO
   // method cannot see that, so only a loose bound (≈ 2σ of the draw over 20 elements).
   EXPECT_LE(e.element_rms_mm, 6.0);
-  // The site positions' std against their actual error (centres): z ≈ 1 (seeds 11–51
-  // gave 1.0–1.7 with the outliers); the same loose factor as above, on the high side
-  // 3, since the std leaves out the reference marker model's own error (≈ 0.03 mm).
-  EXPECT_GT(e.site_z_rms, 0.5);
+  // The site positions' std against their actual error (centres): z ≈ 1; a loose
+  // band (the tip error, 0.5 mm σ, is one draw for all 12 sites of the campaign, so
+  // their z's are not independent: tests/so/so_position_budget_test.cc checks the σ
+  // over seeds).
+  EXPECT_GT(e.site_z_rms, 0.2);
   EXPECT_LT(e.site_z_rms, 3.0);
-  // The positions' std (marker noise only) is small but not zero, and the frames used
-  // and residuals are in the provenance.
+  // The touched points' std (marker noise, the tip's 0.5 mm σ along the mean wand
+  // direction, the marker model) is small but not zero, and the frames used and
+  // residuals are in the provenance.
   for (const auto& [site, std] : so->site_position_std_mm) {
     EXPECT_GT(std.minCoeff(), 0.0) << site;
-    EXPECT_LT(std.maxCoeff(), 0.5) << site;
+    EXPECT_LT(std.maxCoeff(), 0.6) << site;
   }
   const nlohmann::ordered_json& p = so->calibration.provenance;
   EXPECT_EQ(p["residual_rms_v"].size(), sim.truth.accelerometers.size());
@@ -239,6 +241,7 @@ TEST(SoCalibration, DefaultNoiseMeetsTheAccuracyTargets) {
 TEST(SoCalibration, NoiseFreeCampaignIsNearExact) {
   sim::CampaignOptions options = ShortCampaign(12);
   options.noise = sim::NoiseOptions::NoiseFree();
+  options.truth.tip_std_mm = 0.0;  // the wand exactly as long as stated
   {
     // Elements exactly at the site centres: the compensated model is then the
     // simulator's physics, up to the 2 Hz differentiation filter (the tumble's content
