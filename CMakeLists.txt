@@ -167,7 +167,8 @@ if(SHCT_BUILD_TESTS)
   set(SHCT_TEST_LINKS_report shct_sim)
   # so_calibration_test checks that calibrate-so and refine keep the same motion frames.
   set(SHCT_TEST_LINKS_so shct_refine shct_sim shct_test_support)
-  set(SHCT_TEST_LINKS_rig shct_sim shct_test_support)
+  # mp_position_budget_test gives calibrate-mp the positions calibrate-so measured.
+  set(SHCT_TEST_LINKS_rig shct_so shct_sim shct_test_support)
   set(SHCT_TEST_LINKS_multipos shct_sim)
   # kinematics_end_to_end_test and kinematics_exclusion_test compare with the encoder
   # reference (verify/).

@@ -70,6 +70,23 @@ LinearFit LinearLeastSquares::Solve(const Eigen::VectorXd& b) const {
   return fit;
 }
 
+Eigen::MatrixXd LinearLeastSquares::SolveColumns(const Eigen::MatrixXd& B) const {
+  const Eigen::Index n = cols();
+  const Eigen::MatrixXd qtb = (qr_.householderQ().transpose() * B).topRows(n);
+  return scale_.cwiseInverse().asDiagonal() * v_ *
+         (singular_values_.cwiseInverse().asDiagonal() * (u_.transpose() * qtb));
+}
+
+Eigen::MatrixXd InputJacobian(const LinearLeastSquares& ls, const Eigen::MatrixXd& E) {
+  return -ls.SolveColumns(E);
+}
+
+Eigen::MatrixXd PropagatedCovariance(const Eigen::MatrixXd& J,
+                                     const Eigen::MatrixXd& input_covariance) {
+  const Eigen::MatrixXd c = J * input_covariance * J.transpose();
+  return 0.5 * (c + c.transpose());  // symmetric to rounding
+}
+
 Eigen::MatrixXd LinearLeastSquares::PseudoInverse() const {
   const Eigen::Index m = qr_.rows(), n = cols();
   // A⁺ = D⁻¹ V Σ⁻¹ Uᵀ [I_n 0] Qᵀ.

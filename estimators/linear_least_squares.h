@@ -58,6 +58,9 @@ class LinearLeastSquares {
       const LinearLeastSquaresOptions& options = LinearLeastSquaresOptions());
 
   LinearFit Solve(const Eigen::VectorXd& b) const;
+  // A⁺ B (n × k) for the k columns of B (m × k) at once: the solutions alone, without
+  // residuals or covariance (InputJacobian below).
+  Eigen::MatrixXd SolveColumns(const Eigen::MatrixXd& B) const;
   // x = P b for every b: P = A⁺ (n×m), for designs applied to many frames (SPEC §4
   // kinematics, M⁺).
   Eigen::MatrixXd PseudoInverse() const;
@@ -85,5 +88,17 @@ class LinearLeastSquares {
   Eigen::MatrixXd u_, v_;  // SVD of R
   Eigen::VectorXd singular_values_;
 };
+
+// First-order propagation of an input error common to every row of a regression (an
+// "error in the variables": the positions an MP design was built with, the static S n
+// that DP subtracts from its data), issue 18. With residuals e(x, u) = A(u) x − b(u)
+// and E = ∂e/∂u (m × k) at the solution x̂, the normal equations AᵀA x = Aᵀb give
+//     dx̂ = −A⁺ E du            (the term (∂A/∂u)ᵀ e, residuals times a design change,
+//                                has zero mean and is dropped: first order),
+// so an input of covariance C_u adds J C_u Jᵀ to the fit's covariance, J = −A⁺ E.
+// InputJacobian returns J (n × k); PropagatedCovariance returns J C_u Jᵀ (n × n).
+Eigen::MatrixXd InputJacobian(const LinearLeastSquares& ls, const Eigen::MatrixXd& E);
+Eigen::MatrixXd PropagatedCovariance(const Eigen::MatrixXd& J,
+                                     const Eigen::MatrixXd& input_covariance);
 
 }  // namespace shct

@@ -275,15 +275,15 @@ Status FitPosition(const std::string& channel,
   // Propagate the static uncertainty of p (see the header): x = A(p)⁺ (V − F₀ p) with
   // F₀ the rows (a₀ − g)ᵀ and A(p) = [pᵀW, 1] gives, to first order,
   // dx = −A⁺ F dp, F the rows fᵢ(t)ᵀ = ((a₀ − g) + W rᵢ)ᵀ at the fitted rᵢ.
-  Eigen::Matrix<double, 4, 3> J;
+  // (estimators/linear_least_squares.h InputJacobian, the code MP's positions use too.)
+  Eigen::MatrixXd F(total, 3);
   {
     const Eigen::Vector3d r = fit.x.head<3>();
-    Eigen::MatrixXd F(total, 3);
     for (size_t t = 0; t < total; ++t)
       F.row(t) = SpecificForceAtSensor(a0g[t], W[t], r).transpose();
-    for (int k = 0; k < 3; ++k) J.col(k) = -ls->Solve(F.col(k)).x;
   }
-  const Eigen::Matrix4d cov = fit.covariance + J * p_covariance * J.transpose();
+  const Eigen::Matrix4d cov =
+      fit.covariance + PropagatedCovariance(InputJacobian(*ls, F), p_covariance);
   const Eigen::Vector4d std4 = cov.diagonal().cwiseMax(0.0).cwiseSqrt();
   a.position_mm = fit.x.head<3>();
   a.offset = fit.x[3];

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/uncertainty_budget.h"
 #include "estimators/channel_fit.h"
 #include "estimators/linear_least_squares.h"
 #include "health/channel_health.h"
@@ -33,8 +34,14 @@ StatusOr<MpResult> CalibrateMp(const SessionManifest& session,
     return InputError(session.helmet_path, "the helmet has no accelerometers");
   const std::string files = TrialFiles(*entries);
 
-  // Positions r_i of every channel, from the previous calibration.
+  // Positions r_i of every channel, from the previous calibration, and their
+  // covariance C_r: diagonal, std.position_mm² (the positions' file gives no
+  // correlations; see the header, step 5).
   std::vector<Eigen::Vector3d> r(channels.size());
+  std::vector<Eigen::Matrix3d> position_covariance(channels.size(),
+                                                   Eigen::Matrix3d::Zero());
+  std::vector<bool> has_position_std(channels.size(), false);
+  std::vector<std::string> without_std;
   for (size_t i = 0; i < channels.size(); ++i) {
     const AccelerometerCalibration* a = positions.FindAccelerometer(channels[i]);
     if (a == nullptr || !a->position_mm.allFinite()) {
@@ -42,7 +49,18 @@ StatusOr<MpResult> CalibrateMp(const SessionManifest& session,
                            channels[i] + "` (needed by calibrate-mp for " + files + ")");
     }
     r[i] = a->position_mm;
+    if (a->std && a->std->position_mm && a->std->position_mm->allFinite()) {
+      position_covariance[i] = a->std->position_mm->cwiseAbs2().asDiagonal();
+      has_position_std[i] = true;
+    } else {
+      without_std.push_back(channels[i]);
+    }
   }
+  const std::vector<ChannelBudget> given_budgets =
+      positions.provenance.is_object() &&
+              positions.provenance.contains("uncertainty_budget")
+          ? BudgetFromJson(positions.provenance["uncertainty_budget"])
+          : std::vector<ChannelBudget>();
   for (const std::string& line : MarkedChannelLines(positions)) {
     if (warnings) warnings->push_back({line + "; its position is used as given"});
   }
@@ -82,6 +100,7 @@ StatusOr<MpResult> CalibrateMp(const SessionManifest& session,
   nlohmann::ordered_json excitation_json = nlohmann::ordered_json::object();
   Eigen::MatrixXd A(total, 4);
   std::vector<ChannelFitSummary> fits;
+  std::vector<ChannelBudget> budgets;
   for (size_t i = 0; i < channels.size(); ++i) {
     // V = [fᵀ 1] [S n; O] with f the specific force at r_i (models/sensor_model.h L1).
     for (size_t t = 0; t < total; ++t)
@@ -115,8 +134,38 @@ StatusOr<MpResult> CalibrateMp(const SessionManifest& session,
     if (!ls.ok())
       return Status::Error(files + ": " + channels[i] + ": " + ls.status().message());
     const LinearFit fit = ls->Solve(StackColumn(trials, ranges, channels[i]));
-    const AxisFit axis =
-        AxisFitFromRegression(fit.x.head<4>(), fit.covariance.topLeftCorner<4, 4>());
+    // The positions' error, common to every frame (header, step 5): residuals
+    // e_t = θ·x_t − V_t, x_t = [(a₀ − g)_H + W_t r; 1], so ∂e_t/∂r = (S n)ᵀ W_t and
+    // dθ = −X⁺ E dr (estimators/linear_least_squares.h InputJacobian, DP's code too).
+    const Eigen::Vector3d p = fit.x.head<3>();
+    Eigen::MatrixXd E(total, 3);
+    for (size_t t = 0; t < total; ++t) E.row(t) = (W[t].transpose() * p).transpose();
+    const Eigen::Matrix4d position_cov =
+        PropagatedCovariance(InputJacobian(*ls, E), position_covariance[i]);
+    const Eigen::Matrix4d stat_cov = fit.covariance.topLeftCorner<4, 4>();
+    const AxisFit axis = AxisFitFromRegression(fit.x.head<4>(), stat_cov + position_cov);
+    // The budget: each component through the same (linear in Σ) map to S, n, O, so
+    // the components add in quadrature to the total exactly.
+    const AxisFit stat = AxisFitFromRegression(fit.x.head<4>(), stat_cov);
+    const AxisFit from_positions = AxisFitFromRegression(fit.x.head<4>(), position_cov);
+    ChannelBudget& budget = budgets.emplace_back();
+    budget.channel = channels[i];
+    budget[budget::kSensitivity].Add(budget::kStatistical, stat.sensitivity_std);
+    budget[budget::kAxisDeg].Add(budget::kStatistical, stat.axis_std_deg);
+    budget[budget::kOffset].Add(budget::kStatistical, stat.offset_std);
+    if (has_position_std[i]) {
+      budget[budget::kSensitivity].Add(budget::kSoPositions,
+                                       from_positions.sensitivity_std);
+      budget[budget::kAxisDeg].Add(budget::kSoPositions, from_positions.axis_std_deg);
+      budget[budget::kOffset].Add(budget::kSoPositions, from_positions.offset_std);
+    }
+    // The position itself is the given one: its budget as the positions' provenance
+    // gives it, when it does.
+    for (const ChannelBudget& given : given_budgets) {
+      if (given.channel != channels[i]) continue;
+      for (const char* q : budget::kPositionMm)
+        if (const QuantityBudget* b = given.Find(q)) budget[q] = *b;
+    }
     AccelerometerCalibration a;
     a.channel = channels[i];
     a.sensitivity = axis.sensitivity;
@@ -149,6 +198,17 @@ StatusOr<MpResult> CalibrateMp(const SessionManifest& session,
     provenance.AddWarning(w);
     if (warnings) warnings->push_back({w});
   }
+  if (!without_std.empty()) {
+    std::string list;
+    for (const std::string& c : without_std) list += (list.empty() ? "" : ", ") + c;
+    const std::string w =
+        "positions calibration: no std.position_mm for " + list +
+        ": their position error is not propagated into S, n, O (the std is the "
+        "regression's alone)";
+    provenance.AddWarning(w);
+    if (warnings) warnings->push_back({w});
+  }
+  provenance.extra()["uncertainty_budget"] = BudgetJson(budgets);
   provenance.extra()["min_excitation_mm_s2"] = excitation_json;
   provenance.extra()["filter"] = {{"order", options.lowpass.order},
                                   {"cutoff_hz", options.lowpass.cutoff_hz},

@@ -22,9 +22,25 @@
 //         [Sᵢ nᵢᵀ, Oᵢ] = argmin Σ_t (Vᵢ(t) − [Sᵢ nᵢᵀ, Oᵢ]·[fᵢ(t); 1])²,
 //         Sᵢ = |Sᵢ nᵢᵀ|, nᵢ = Sᵢ nᵢᵀ / Sᵢ,
 //     by estimators/linear_least_squares.h (column-scaled QR + SVD), with the
-//     regression's predicted std propagated to S, n, O (estimators/channel_fit.h). The
-//     position errors of `positions` are not propagated (they bias S and n by about
-//     |W| δr / |f|: ~0.3 % for 2 mm on the default rig).
+//     regression's predicted covariance C_stat.
+//  5. The positions' own error (issue 18), common to every frame: it biases S and n
+//     by about |W| δr / |f| (~0.3 % for 2 mm on the default rig), far above C_stat. With
+//     θ = [Sᵢnᵢᵀ, Oᵢ], residuals e_t = θ·x_t − V_t, x_t = [fᵢ(t); 1], a position error
+//     δr moves x_t by [W_t δr; 0], so ∂e_t/∂r = (Sᵢnᵢ)ᵀ W_t and, to first order
+//     (estimators/linear_least_squares.h InputJacobian, the code DP uses for its static
+//     term),
+//         G = ∂θ̂/∂r = −(XᵀX)⁻¹ Σ_t x_t (Sᵢnᵢ)ᵀ W_t = −X⁺ E,   C_θ = C_stat + G C_r Gᵀ,
+//     C_r = diag(std.position_mm²) of `positions` (diagonal: the file carries no
+//     correlations, and the dominant component, element location, is independent per
+//     coordinate; SO's tip and marker-model parts are correlated across coordinates and
+//     channels of a site, and that is left out). C_θ goes through
+//     estimators/channel_fit.h to S, n, O. A channel whose position has no std (e.g. a
+//     truth file) gets C_stat alone, with a warning.
+//     Provenance "uncertainty_budget" (core/uncertainty_budget.h), per channel:
+//     sensitivity, axis_deg, offset as statistical (C_stat) and so_positions (G C_r Gᵀ),
+//     each mapped through channel_fit alone: both maps are linear in the covariance,
+//     so the two add in quadrature to the reported std exactly; position_x/y/z_mm as
+//     the positions' own provenance gives them (copied when present).
 //
 // Excitation (rig/rig_regression.h). A pendulum swinging about one axis u keeps every
 // specific force in the plane ⟂ u (gravity, tangential and centripetal terms all are),
