@@ -31,7 +31,13 @@ std::vector<Command> CalibrationCommands() {
        "shct calibrate-so --session=S.yaml --out=A_so.json\n\n"
        "Site positions from the so_wand trials (helmet pose from the markers by an "
        "optimal rigid fit, wand tip mapped into {H}, averaged) and per-channel "
-       "sensitivity, axis and offset from the quasi-static so_motion trial.",
+       "sensitivity, axis and offset from the quasi-static so_motion trial. Each "
+       "std.position_mm is the root sum of squares of its uncertainty budget "
+       "(provenance uncertainty_budget, mm per coordinate): statistical (the tip "
+       "frames' mean), element_location (helmet.yaml element_location_tolerance_mm, "
+       "default 2 mm per axis when absent), tip_length (the so_wand entry's "
+       "tip_std_mm, default 0.5 mm, along the mean wand direction) and marker_model "
+       "(the so_reference marker model, common to every frame).",
        {"session", "out", "max_fit_rms_mm", "max_time_jitter", "exclude_channels",
         "quiet"},
        RunCalibrateSo,
@@ -40,7 +46,11 @@ std::vector<Command> CalibrationCommands() {
        "II: sensitivity, axis, offset from the single pendulum",
        "shct calibrate-mp --session=S.yaml --positions=A_so.json --out=A_mp.json\n\n"
        "Regresses each accelerometer on the specific force at its position (positions "
-       "from --positions) over both mp trials (the two mountings).",
+       "from --positions) over both mp trials (the two mountings). The positions' "
+       "std.position_mm is propagated into S, n, O (C += G C_r G^T, C_r diagonal): "
+       "provenance uncertainty_budget gives each channel's statistical and "
+       "so_positions components; a position without std is warned about and not "
+       "propagated.",
        {"session", "positions", "out", "encoder_cutoff_hz", "encoder_filter_order",
         "max_time_jitter", "exclude_channels", "quiet"},
        RunCalibrateMp,

@@ -140,10 +140,49 @@ TrialInspection InspectTrial(const std::string& path,
   return out;
 }
 
+namespace {
+
+std::string Mm(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+// The documented defaults a session relies on (SessionInspection::defaults_used).
+std::vector<std::string> DefaultsUsed(const SessionManifest& session) {
+  std::vector<std::string> out;
+  const HelmetDescription& h = session.helmet_description;
+  if (h.UsesDefaultElementLocationTolerance()) {
+    const std::string d = Mm(kDefaultElementLocationToleranceMm);
+    out.push_back(h.path + ": element_location_tolerance_mm not given: the default [" +
+                  d + ", " + d + ", " + d +
+                  "] mm (1-sigma per axis of {H}, where an element may sit relative to "
+                  "the point the SO wand touches; docs/data-contract.md §4) is used" +
+                  (h.sites.empty() ? std::string() : " for the sites without their own"));
+  }
+  size_t wands = 0;
+  std::string files;
+  for (const TrialEntry* e : session.TrialsOfKind(TrialKind::kSoWand)) {
+    if (e->tip_std_mm) continue;
+    ++wands;
+    if (wands <= 3) files += (files.empty() ? "" : ", ") + e->file;
+  }
+  if (wands > 0) {
+    out.push_back(session.path + ": " + std::to_string(wands) +
+                  " so_wand trial(s) without tip_std_mm (" + files +
+                  (wands > 3 ? ", ..." : "") + "): the default " + Mm(kDefaultTipStdMm) +
+                  " mm (1-sigma of tip_mm) is used");
+  }
+  return out;
+}
+
+}  // namespace
+
 SessionInspection InspectSession(const SessionManifest& session,
                                  ProgressMeter* progress,
                                  const RestCheckOptions& rest_check) {
   SessionInspection out;
+  out.defaults_used = DefaultsUsed(session);
   for (const TrialEntry& e : session.trials) {
     TrialInspection ti;
     ti.file = e.file_path;
@@ -183,6 +222,8 @@ SessionInspection InspectSession(const SessionManifest& session,
 std::string FormatInspection(const SessionInspection& in) {
   std::ostringstream os;
   char buf[256];
+  for (const std::string& d : in.defaults_used) os << "default used: " << d << "\n";
+  if (!in.defaults_used.empty()) os << "\n";
   for (const TrialInspection& t : in.trials) {
     os << t.kind << "  " << t.file << "\n";
     if (!t.ok) {

@@ -36,6 +36,10 @@ struct TrialInspection {
 };
 
 struct SessionInspection {
+  // What the session's files leave to documented defaults (issue 18): the helmet's
+  // element_location_tolerance_mm, so_wand entries without tip_std_mm. One line each,
+  // printed before the trials; not problems.
+  std::vector<std::string> defaults_used;
   std::vector<TrialInspection> trials;
   std::vector<std::string> problems;  // every error found, one line each
   bool ok() const { return problems.empty(); }
