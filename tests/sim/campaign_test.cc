@@ -200,8 +200,9 @@ TEST(CampaignTest, ReferenceCrossReproducesTheHelmetFrame) {
   }
 }
 
-// Wand (SPEC §4): tip = W₂ + 100 mm (W₂ − W₁)/|W₂ − W₁| is the site centre in {H} in
-// every frame, while the wand direction changes (pivoting about the tip).
+// Wand (SPEC §4): tip = W₂ + d (W₂ − W₁)/|W₂ − W₁| is the site centre in {H} in every
+// frame, while the wand direction changes (pivoting about the tip), with d the wand's
+// TRUE length (Campaign::true_tip_mm); the entry states the nominal 100 mm and its σ.
 TEST(CampaignTest, WandTipIsTheSiteCentre) {
   CampaignOptions options = QuickOptions();
   options.noise = NoiseOptions::NoiseFree();
@@ -211,6 +212,8 @@ TEST(CampaignTest, WandTipIsTheSiteCentre) {
     const PlannedTrial planned = c.FindTrial(0, "wand_" + h.sites[s].name + ".csv");
     EXPECT_EQ(planned.entry.site, h.sites[s].name);
     EXPECT_EQ(planned.entry.tip_mm, 100.0);
+    EXPECT_EQ(planned.entry.tip_std_mm, std::optional<double>(0.5));
+    const double d = c.true_tip_mm(0);
     const SimulatedTrial sim = c.Simulate(planned);
     Eigen::Vector3d first_dir = Eigen::Vector3d::Zero();
     double max_angle = 0.0;
@@ -218,7 +221,7 @@ TEST(CampaignTest, WandTipIsTheSiteCentre) {
       const Eigen::Vector3d w1 = sim.trial.Marker("WAND_1", k);
       const Eigen::Vector3d w2 = sim.trial.Marker("WAND_2", k);
       const Eigen::Vector3d dir = (w2 - w1).normalized();
-      const Eigen::Vector3d tip = w2 + 100.0 * dir;
+      const Eigen::Vector3d tip = w2 + d * dir;
       const RigidTransform& pose = sim.world_from_helmet[k];
       ASSERT_NEAR((pose.R.transpose() * (tip - pose.t) - h.site_centres_mm[s]).norm(),
                   0.0, 1e-9);
@@ -554,6 +557,38 @@ TEST(SimulateCampaignTest, AccelerometerOnlySessionsWriteMpAndSoMotionWithoutGyr
   StatusOr<Calibration> truth_with = ReadCalibrationJson(with.path() + "/truth.json");
   ASSERT_TRUE(truth_with.ok());
   EXPECT_TRUE(truth_with->provenance["trials_without_gyro_columns"].empty());
+}
+
+// issue 18: the wand's true length is drawn per session within the stated σ (its own
+// stream: the other draws are unchanged), recorded in truth.json's provenance; the
+// helmet file states the element-location tolerance the elements were drawn with.
+TEST(CampaignTest, WandTipDrawAndElementToleranceAreStatedAndRecorded) {
+  CampaignOptions options = QuickOptions();
+  options.sessions = 2;
+  const Campaign c = MustCreate(options);
+  for (int s = 0; s < 2; ++s) {
+    // |N(0, 0.5²)| < 2.5 mm (5σ) for any seed; two sessions, two draws.
+    EXPECT_LT(std::abs(c.true_tip_mm(s) - 100.0), 2.5) << s;
+    EXPECT_NE(c.true_tip_mm(s), 100.0) << s;
+  }
+  EXPECT_NE(c.true_tip_mm(0), c.true_tip_mm(1));
+  const Calibration truth = c.TrueCalibration();
+  const nlohmann::ordered_json& w = truth.provenance["wand_tip_mm"];
+  EXPECT_EQ(w["stated"].get<double>(), 100.0);
+  EXPECT_EQ(w["std"].get<double>(), 0.5);
+  ASSERT_EQ(w["true"].size(), 2u);
+  EXPECT_EQ(w["true"][1].get<double>(), c.true_tip_mm(1));
+  const HelmetDescription h = c.HelmetFile();
+  EXPECT_FALSE(h.element_location_tolerance_is_default);
+  EXPECT_EQ(h.element_location_tolerance_mm,
+            Eigen::Vector3d::Constant(options.truth.element_offset_mm));
+  // The helmet's own draw does not depend on the tip's.
+  CampaignOptions exact = options;
+  exact.truth.tip_std_mm = 0.0;
+  const Campaign e = MustCreate(exact);
+  EXPECT_EQ(e.true_tip_mm(0), 100.0);
+  EXPECT_EQ(e.helmet().accelerometers[5].position_mm,
+            c.helmet().accelerometers[5].position_mm);
 }
 
 }  // namespace
