@@ -201,6 +201,7 @@ StatusOr<MpResult> CalibrateMp(const SessionManifest& session,
   if (!without_std.empty()) {
     std::string list;
     for (const std::string& c : without_std) list += (list.empty() ? "" : ", ") + c;
+    if (without_std.size() == channels.size()) list = "any channel";
     const std::string w =
         "positions calibration: no std.position_mm for " + list +
         ": their position error is not propagated into S, n, O (the std is the "
