@@ -7,6 +7,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdint>
+#include <fstream>
 #include <limits>
 #include <memory>
 
@@ -66,14 +67,28 @@ const std::array<const char*, 9> kKinematicsSigmaColumns = {
     "sigma_wdot_x", "sigma_wdot_y", "sigma_wdot_z", "sigma_a_x", "sigma_a_y",
     "sigma_a_z",    "sigma_w_x",    "sigma_w_y",    "sigma_w_z"};
 
+const std::array<const char*, 27> kKinematicsSigmaSplitColumns = {
+    "sigma_cal_wdot_x", "sigma_cal_wdot_y",   "sigma_cal_wdot_z",   "sigma_cal_a_x",
+    "sigma_cal_a_y",    "sigma_cal_a_z",      "sigma_cal_w_x",      "sigma_cal_w_y",
+    "sigma_cal_w_z",    "sigma_noise_wdot_x", "sigma_noise_wdot_y", "sigma_noise_wdot_z",
+    "sigma_noise_a_x",  "sigma_noise_a_y",    "sigma_noise_a_z",    "sigma_noise_w_x",
+    "sigma_noise_w_y",  "sigma_noise_w_z",    "corr_cal_wdot_xy",   "corr_cal_wdot_xz",
+    "corr_cal_wdot_yz", "corr_cal_a_xy",      "corr_cal_a_xz",      "corr_cal_a_yz",
+    "corr_cal_w_xy",    "corr_cal_w_xz",      "corr_cal_w_yz"};
+
 Status KinematicsCsvWriter::Open(const std::string& path,
                                  KinematicsNumberFormat format,
                                  bool saturated_column,
-                                 bool sigma_columns) {
+                                 bool sigma_columns,
+                                 bool sigma_split_columns,
+                                 const std::vector<std::string>& comments) {
+  CHECK(sigma_columns || !sigma_split_columns)
+      << "KinematicsCsvWriter: split columns without the σ columns";
   path_ = path;
   format_ = format;
   saturated_column_ = saturated_column;
   sigma_columns_ = sigma_columns;
+  sigma_split_columns_ = sigma_split_columns;
   buffer_.clear();
   problem_.clear();
   rows_ = 0;
@@ -81,6 +96,11 @@ Status KinematicsCsvWriter::Open(const std::string& path,
   SHCT_RETURN_IF_ERROR(out_.Open(path));
   open_ = true;
   buffer_.reserve(kFlushBytes + 1024);
+  for (std::string line : comments) {
+    std::replace(line.begin(), line.end(), '\n', ' ');
+    std::replace(line.begin(), line.end(), '\r', ' ');
+    buffer_ += "# " + line + "\n";
+  }
   for (size_t i = 0; i < kKinematicsColumns.size(); ++i) {
     if (i > 0) buffer_ += ',';
     buffer_ += kKinematicsColumns[i];
@@ -95,13 +115,20 @@ Status KinematicsCsvWriter::Open(const std::string& path,
       buffer_ += name;
     }
   }
+  if (sigma_split_columns_) {
+    for (const char* name : kKinematicsSigmaSplitColumns) {
+      buffer_ += ',';
+      buffer_ += name;
+    }
+  }
   buffer_ += '\n';
   return Status::Ok();
 }
 
 void KinematicsCsvWriter::Append(const KinematicsSample& s,
                                  int saturated,
-                                 const double* sigma) {
+                                 const double* sigma,
+                                 const double* split) {
   CHECK(open_) << "KinematicsCsvWriter::Append before a successful Open";
   const double v[10] = {s.t,     s.wdot.x(), s.wdot.y(), s.wdot.z(), s.a.x(),
                         s.a.y(), s.a.z(),    s.w.x(),    s.w.y(),    s.w.z()};
@@ -120,6 +147,16 @@ void KinematicsCsvWriter::Append(const KinematicsSample& s,
                    kKinematicsSigmaColumns[i] + " = " + internal::FormatNumber(sigma[i]);
       }
     }
+    for (int i = 0; sigma_split_columns_ && problem_.empty() && i < 27; ++i) {
+      CHECK(split != nullptr) << "KinematicsCsvWriter: split columns opened, none given";
+      const bool ok = std::isfinite(split[i]) &&
+                      (i < 18 ? split[i] >= 0.0 : std::abs(split[i]) <= 1.0);
+      if (!ok) {
+        problem_ = "frame " + std::to_string(rows_) + " has " +
+                   kKinematicsSigmaSplitColumns[i] + " = " +
+                   internal::FormatNumber(split[i]);
+      }
+    }
     if (problem_.empty() && rows_ > 0 && !(s.t > last_t_)) {
       problem_ = "frame " + std::to_string(rows_) +
                  " has t = " + internal::FormatNumber(s.t) + " s, not after " +
@@ -127,7 +164,7 @@ void KinematicsCsvWriter::Append(const KinematicsSample& s,
     }
   }
   last_t_ = s.t;
-  char row[20 * 32 + 1];
+  char row[47 * 32 + 1];
   char* p = row;
   for (int i = 0; i < 10; ++i) {
     if (i > 0) *p++ = ',';
@@ -145,6 +182,16 @@ void KinematicsCsvWriter::Append(const KinematicsSample& s,
       p = format_ == KinematicsNumberFormat::kFixed
               ? WriteFixed(p, p + 32, sigma[i], kFixedDecimals[i + 1])
               : std::to_chars(p, p + 32, sigma[i]).ptr;
+    }
+  }
+  if (sigma_split_columns_) {
+    for (int i = 0; i < 27; ++i) {
+      *p++ = ',';
+      // σ as their quantity's column; correlations to 1e-6.
+      const int decimals = i < 18 ? kFixedDecimals[1 + i % 9] : 6;
+      p = format_ == KinematicsNumberFormat::kFixed
+              ? WriteFixed(p, p + 32, split[i], decimals)
+              : std::to_chars(p, p + 32, split[i]).ptr;
     }
   }
   *p++ = '\n';
@@ -187,12 +234,32 @@ Status WriteKinematicsCsv(const std::string& path,
   return writer.Commit();
 }
 
+StatusOr<std::vector<std::string>> ReadKinematicsCsvComments(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return Status::Error(path + ": cannot open");
+  std::vector<std::string> out;
+  bool first = true;
+  for (std::string line; std::getline(in, line);) {
+    if (first && line.compare(0, 3, "\xEF\xBB\xBF") == 0) line.erase(0, 3);  // BOM
+    first = false;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.find_first_not_of(" \t") == std::string::npos) continue;  // blank
+    if (line[0] != '#') break;                                         // the header
+    size_t from = 1;
+    if (from < line.size() && line[from] == ' ') ++from;
+    out.push_back(line.substr(from));
+  }
+  return out;
+}
+
 StatusOr<KinematicsSeries> ReadKinematicsCsv(const std::string& path,
                                              double max_time_jitter,
                                              std::vector<int>* saturated,
-                                             KinematicsSeries* sigma) {
+                                             KinematicsSeries* sigma,
+                                             KinematicsSigmaSplit* split) {
   if (saturated != nullptr) saturated->clear();
   if (sigma != nullptr) sigma->clear();
+  if (split != nullptr) *split = KinematicsSigmaSplit();
   TrialReadOptions options;
   options.required_columns.assign(kKinematicsColumns.begin(), kKinematicsColumns.end());
   options.wanted_columns = options.required_columns;
@@ -202,6 +269,11 @@ StatusOr<KinematicsSeries> ReadKinematicsCsv(const std::string& path,
     options.wanted_columns.insert(options.wanted_columns.end(),
                                   kKinematicsSigmaColumns.begin(),
                                   kKinematicsSigmaColumns.end());
+  }
+  if (split != nullptr) {
+    options.wanted_columns.insert(options.wanted_columns.end(),
+                                  kKinematicsSigmaSplitColumns.begin(),
+                                  kKinematicsSigmaSplitColumns.end());
   }
   // wdot_x, a_x, ... look like marker coordinates to ClassifyColumn: no gaps here.
   options.finite_columns = options.required_columns;
@@ -238,6 +310,27 @@ StatusOr<KinematicsSeries> ReadKinematicsCsv(const std::string& path,
                            " (the per-frame sigma columns come all nine or none)");
     }
     with_sigma = missing.empty();
+  }
+  // The split columns: all 27 or none.
+  int split_index[27];
+  bool with_split = false;
+  if (split != nullptr) {
+    const auto& names = (*stream)->names();
+    std::string present, missing;
+    for (int i = 0; i < 27; ++i) {
+      const auto it =
+          std::find(names.begin(), names.end(), kKinematicsSigmaSplitColumns[i]);
+      split_index[i] = static_cast<int>(it - names.begin());
+      std::string& list = it != names.end() ? present : missing;
+      if (list.size() < 200)
+        list += (list.empty() ? "" : ", ") + std::string(kKinematicsSigmaSplitColumns[i]);
+    }
+    if (!present.empty() && !missing.empty()) {
+      return Status::Error(path + ": has " + present + " but not " + missing +
+                           " (the sigma_cal_*, sigma_noise_*, corr_cal_* columns come "
+                           "all 27 or none)");
+    }
+    with_split = missing.empty();
   }
   KinematicsSeries series;
   Trial chunk;
@@ -280,6 +373,31 @@ StatusOr<KinematicsSeries> ReadKinematicsCsv(const std::string& path,
         e.a = Eigen::Vector3d(v[3], v[4], v[5]);
         e.w = Eigen::Vector3d(v[6], v[7], v[8]);
         sigma->push_back(e);
+      }
+      if (with_split) {
+        double v[27];
+        for (int i = 0; i < 27; ++i) {
+          v[i] = chunk.columns[split_index[i]][f];
+          const bool ok =
+              std::isfinite(v[i]) && (i < 18 ? v[i] >= 0.0 : std::abs(v[i]) <= 1.0);
+          if (!ok) {
+            return Status::Error(
+                path + ": frame " + std::to_string(series.size()) + ": " +
+                kKinematicsSigmaSplitColumns[i] + " = " + internal::FormatNumber(v[i]) +
+                (i < 18 ? ", expected a standard deviation (finite, >= 0)"
+                        : ", expected a correlation coefficient (in [-1, 1])"));
+          }
+        }
+        KinematicsSeries* parts[3] = {&split->calibration, &split->noise,
+                                      &split->correlation};
+        for (int k = 0; k < 3; ++k) {
+          KinematicsSample e;
+          e.t = s.t;
+          e.wdot = Eigen::Vector3d(v[9 * k], v[9 * k + 1], v[9 * k + 2]);
+          e.a = Eigen::Vector3d(v[9 * k + 3], v[9 * k + 4], v[9 * k + 5]);
+          e.w = Eigen::Vector3d(v[9 * k + 6], v[9 * k + 7], v[9 * k + 8]);
+          parts[k]->push_back(e);
+        }
       }
       series.push_back(s);
     }

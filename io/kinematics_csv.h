@@ -17,6 +17,24 @@
 //               calibration part is common to all frames of a trial (it does not
 //               average over frames). All nine or none; the reader returns them
 //               (ReadKinematicsCsv's `sigma`) when present, values finite and >= 0.
+// Twenty-seven more, after those, with `kinematics --sigma` since issue 18 (the
+// writer's sigma_split_columns): the two parts of that σ apart, so that a consumer
+// (`impact --kinematics`) can draw the common part once per trial:
+//   sigma_cal_wdot_x … sigma_cal_w_z (9)     the calibration part, each output's unit:
+//               the calibration's parameters and the rest offsets' error — the SAME
+//               error in every frame of the trial (fully correlated between frames);
+//   sigma_noise_wdot_x … sigma_noise_w_z (9) the noise part: independent frame to
+//               frame; sigma_*² = sigma_cal_*² + sigma_noise_*² (to the decimals);
+//   corr_cal_wdot_xy, corr_cal_wdot_xz, corr_cal_wdot_yz, corr_cal_a_xy, …,
+//   corr_cal_w_yz (9)  the correlation coefficients (in [−1, 1]) of the calibration
+//               part between the axes of each output in that frame (0 where an axis'
+//               sigma_cal is 0); between outputs (ω̇ with a, …) it is not given.
+// All twenty-seven or none (ReadKinematicsCsv's `split`); a file with the nine sigma_*
+// only is a file written before the split (its σ does not say what is common).
+// Leading comment lines ("# ...", SPEC §5.1, which the parser already skips): with
+// --sigma, `kinematics` writes there each warning about its σ (no covariance, assumed
+// noise: kinematics/kinematics_ml.h SigmaWarnings), one per line, so that `impact`
+// can repeat them (ReadKinematicsCsvComments); a file without warnings has none.
 //
 // Reading goes through the trial CSV parser (io/trial_csv.h): the same comments, line
 // endings, error locations ("file:line:col: what was expected"). Checked: the ten
@@ -55,6 +73,15 @@ enum class KinematicsNumberFormat { kRoundTrip, kFixed };
 // The SPEC §5.5 header, in order.
 extern const std::array<const char*, 10> kKinematicsColumns;
 
+// The split columns as read, one sample per frame each (t the frame's t): the σ of
+// the calibration part and of the noise part in wdot, a, w; and the calibration
+// part's correlations, with wdot = (xy, xz, yz) of ω̇, a = those of a₀ − g, w those
+// of ω.
+struct KinematicsSigmaSplit {
+  KinematicsSeries calibration, noise, correlation;
+  bool empty() const { return calibration.empty(); }
+};
+
 // With `progress`, the frames written are counted in the caller's open phase (every
 // 4096 frames and at the end).
 Status WriteKinematicsCsv(const std::string& path,
@@ -65,17 +92,28 @@ Status WriteKinematicsCsv(const std::string& path,
 // it (else it is left empty); each value must be a count (an integer >= 0).
 // `sigma` (may be null) receives, when the file has the nine σ columns, one sample per
 // frame whose wdot, a, w hold those σ (t the frame's t); left empty when it has none;
-// an error when it has only some of them.
+// an error when it has only some of them. `split` (may be null): the 27 split columns
+// when the file has them all (left empty when it has none; an error when it has only
+// some, a σ < 0 or a correlation outside [−1, 1]).
 StatusOr<KinematicsSeries> ReadKinematicsCsv(
     const std::string& path,
     double max_time_jitter = std::numeric_limits<double>::infinity(),
     std::vector<int>* saturated = nullptr,
-    KinematicsSeries* sigma = nullptr);
+    KinematicsSeries* sigma = nullptr,
+    KinematicsSigmaSplit* split = nullptr);
 
 // The name of the optional extra column (header).
 extern const char* const kSaturatedColumn;
 // The nine optional σ columns (header), in the order of kKinematicsColumns[1..9].
 extern const std::array<const char*, 9> kKinematicsSigmaColumns;
+// The twenty-seven optional split columns (header): sigma_cal_* (9, the order of
+// kKinematicsColumns[1..9]), sigma_noise_* (9), corr_cal_* (9: ω̇ xy, xz, yz, a xy,
+// xz, yz, ω xy, xz, yz).
+extern const std::array<const char*, 27> kKinematicsSigmaSplitColumns;
+
+// The text of the file's leading comment lines (before the header; "# " or "#"
+// stripped), in order. Errors: the file cannot be opened.
+StatusOr<std::vector<std::string>> ReadKinematicsCsvComments(const std::string& path);
 
 // Component i of a sample in the column order of kKinematicsColumns[1..9] (ω̇ x, y, z,
 // a₀ − g x, y, z, ω x, y, z): of a value or, for the `sigma` series, of its σ.
@@ -93,19 +131,25 @@ class KinematicsCsvWriter {
 
   // Creates the temporary file and writes the header; with saturated_column, the
   // header and every row end with the `saturated` column (header), then with
-  // sigma_columns the nine σ columns.
+  // sigma_columns the nine σ columns, then with sigma_split_columns (only with
+  // sigma_columns) the 27 split columns. `comments` go before the header, one "# "
+  // line each (a line break inside one is written as a space).
   Status Open(const std::string& path,
               KinematicsNumberFormat format = KinematicsNumberFormat::kRoundTrip,
               bool saturated_column = false,
-              bool sigma_columns = false);
+              bool sigma_columns = false,
+              bool sigma_split_columns = false,
+              const std::vector<std::string>& comments = {});
   // One row; `saturated` (channels at a rail in the frame) is written only when the
   // column was opened; `sigma` (9 values, the σ columns' order) must be given when the
-  // σ columns were opened. A non-finite value (or a negative σ) or a t not after the
-  // previous one makes Commit fail (the file would not be readable), naming the first
-  // such sample.
+  // σ columns were opened, `split` (27 values, kKinematicsSigmaSplitColumns' order)
+  // when the split columns were. A non-finite value (or a negative σ, a correlation
+  // outside [−1, 1]) or a t not after the previous one makes Commit fail (the file
+  // would not be readable), naming the first such sample.
   void Append(const KinematicsSample& s,
               int saturated = 0,
-              const double* sigma = nullptr);
+              const double* sigma = nullptr,
+              const double* split = nullptr);
   // Writes what is buffered and renames; fails (and writes nothing) after a bad sample.
   Status Commit();
   size_t rows() const { return rows_; }
@@ -121,6 +165,7 @@ class KinematicsCsvWriter {
   KinematicsNumberFormat format_ = KinematicsNumberFormat::kRoundTrip;
   bool saturated_column_ = false;
   bool sigma_columns_ = false;
+  bool sigma_split_columns_ = false;
   bool open_ = false;
 };
 

@@ -292,6 +292,7 @@ Status ComputeKinematicsFile(const Calibration& c,
   // Beyond the seed's output (KinematicsFileOptions): the estimator of the method, σ,
   // the point. The default keeps the seed's path exactly.
   std::optional<KinematicsEstimator> estimator;
+  std::vector<std::string> sigma_warnings;
   if (output.method != KinematicsMethod::kPinv || output.sigma || output.point_mm) {
     KinematicsEstimatorOptions eo;
     eo.method = output.method;
@@ -299,38 +300,24 @@ Status ComputeKinematicsFile(const Calibration& c,
         KinematicsEstimator::Create(c, *rest, rest_gravity_in_helmet, eo);
     if (!e.ok()) return e.status();
     estimator.emplace(std::move(*e));
-    const std::vector<std::string>& missing = estimator->uncertainty().missing;
-    if (output.sigma && !missing.empty()) {
-      const bool all = missing.size() == c.accelerometers.size() + c.gyroscopes.size();
-      w->push_back({"kinematics: " +
-                    (all ? std::string("the calibration has no covariance or std")
-                         : JoinChannels(missing) + ": no covariance or std in the "
-                                                   "calibration") +
-                    "; the calibration part of the σ columns is 0 " +
-                    (all ? "" : "for them ") +
-                    "(the sensor noise and the rest offsets' error remain)"});
-    }
-    if (output.sigma && estimator->uncertainty().joint_ignored) {
-      w->push_back(
-          {"kinematics: the calibration's joint covariance (rig parameters) "
-           "is not used: the σ columns take the channels as uncorrelated"});
-    }
-    if (output.sigma && estimator->noise().assumed) {
-      w->push_back(
-          {"kinematics: the rest trial shows no noise on some kind of channel; "
-           "a common 1 mV is assumed for it in the σ columns"});
+    if (output.sigma) {
+      // Printed, and kept in the σ file for `impact` (io/kinematics_csv.h).
+      sigma_warnings = SigmaWarnings(*estimator, c, "kinematics");
+      for (const std::string& m : sigma_warnings) w->push_back({m});
     }
   }
   KinematicsWorkspace workspace;
   KinematicsLinearisation lin;
-  KinematicsVector sigma = KinematicsVector::Zero();
+  // The σ columns of a frame: the total (9), then its two parts (27; SigmaColumns).
+  double sigma[kKinematicsOutputs], sigma_split[kKinematicsSigmaSplitColumns.size()];
 
   const size_t n = kin->accelerometer_channels().size();
   const size_t ng = kin->gyroscope_channels().size();
   std::vector<double> acc(n), gyro(ng);
   KinematicsCsvWriter writer;
   SHCT_RETURN_IF_ERROR(writer.Open(out_path, KinematicsNumberFormat::kFixed,
-                                   /*saturated_column=*/true, output.sigma));
+                                   /*saturated_column=*/true, output.sigma,
+                                   /*sigma_split_columns=*/output.sigma, sigma_warnings));
   size_t done = 0;  // frames written
   // Frames [begin, end) of a chunk (or of a whole trial) → rows.
   const auto process = [&](const Trial& chunk, size_t begin, size_t end) {
@@ -351,9 +338,11 @@ Status ComputeKinematicsFile(const Calibration& c,
       }
       KinematicsSample s = estimator->Apply(t[f], acc.data(), gyro.data(), &workspace,
                                             output.sigma ? &lin : nullptr);
-      if (output.sigma) sigma = estimator->Sigma(s, lin, output.point_mm);
+      if (output.sigma)
+        SigmaColumns(estimator->SigmaParts(s, lin, output.point_mm), sigma, sigma_split);
       if (output.point_mm) s = MoveToPoint(s, *output.point_mm);
-      writer.Append(s, saturated, output.sigma ? sigma.data() : nullptr);
+      writer.Append(s, saturated, output.sigma ? sigma : nullptr,
+                    output.sigma ? sigma_split : nullptr);
     }
     done += end - begin;
   };

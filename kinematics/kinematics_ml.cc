@@ -11,6 +11,7 @@
 
 #include "core/parse.h"
 #include "estimators/linear_least_squares.h"
+#include "health/channel_selection.h"
 #include "health/rest_check.h"
 #include "models/geometry.h"
 
@@ -483,6 +484,69 @@ KinematicsVector KinematicsEstimator::Sigma(
   Eigen::Matrix<double, kKinematicsOutputs, Eigen::Dynamic> l = lin.L;
   if (point_mm) l.middleRows<3>(3) = PointJacobian(s.w, *point_mm) * lin.L;
   return (l * root.asDiagonal()).rowwise().norm();
+}
+
+KinematicsEstimator::SigmaPartsResult KinematicsEstimator::SigmaParts(
+    const KinematicsSample& s,
+    const KinematicsLinearisation& lin,
+    const std::optional<Eigen::Vector3d>& point_mm) const {
+  Eigen::Matrix<double, kKinematicsOutputs, Eigen::Dynamic> l = lin.L;
+  if (point_mm) l.middleRows<3>(3) = PointJacobian(s.w, *point_mm) * lin.L;
+  Eigen::VectorXd noise(l.cols());
+  noise << noise_.acc_v.cwiseAbs2(), noise_.gyro_v.cwiseAbs2();
+  SigmaPartsResult out;
+  out.calibration = l * CalibrationVariance(s).asDiagonal() * l.transpose();
+  out.noise = l * noise.asDiagonal() * l.transpose();
+  return out;
+}
+
+void SigmaColumns(const KinematicsEstimator::SigmaPartsResult& parts,
+                  double* total,
+                  double* split) {
+  for (int a = 0; a < kKinematicsOutputs; ++a) {
+    const double c = std::max(0.0, parts.calibration(a, a));
+    const double n = std::max(0.0, parts.noise(a, a));
+    total[a] = std::sqrt(c + n);
+    split[a] = std::sqrt(c);
+    split[kKinematicsOutputs + a] = std::sqrt(n);
+  }
+  // Within each output (ω̇ 0–2, a 3–5, ω 6–8): xy, xz, yz.
+  static const int kPairs[3][2] = {{0, 1}, {0, 2}, {1, 2}};
+  for (int q = 0; q < 3; ++q) {
+    for (int k = 0; k < 3; ++k) {
+      const int i = 3 * q + kPairs[k][0], j = 3 * q + kPairs[k][1];
+      const double d = split[i] * split[j];
+      const double r = d > 0.0 ? parts.calibration(i, j) / d : 0.0;
+      split[2 * kKinematicsOutputs + 3 * q + k] = std::clamp(r, -1.0, 1.0);
+    }
+  }
+}
+
+std::vector<std::string> SigmaWarnings(const KinematicsEstimator& e,
+                                       const Calibration& c,
+                                       const std::string& who) {
+  std::vector<std::string> out;
+  const std::vector<std::string>& missing = e.uncertainty().missing;
+  if (!missing.empty()) {
+    const bool all = missing.size() == c.accelerometers.size() + c.gyroscopes.size();
+    out.push_back(who + ": " +
+                  (all ? std::string("the calibration has no covariance or std")
+                       : JoinChannels(missing) + ": no covariance or std in the "
+                                                 "calibration") +
+                  "; the calibration part of the σ is 0 " + (all ? "" : "for them ") +
+                  "(the sensor noise and the rest offsets' error remain)");
+  }
+  if (e.uncertainty().joint_ignored) {
+    out.push_back(who +
+                  ": the calibration's joint covariance (rig parameters) is not used: "
+                  "the σ takes the channels as uncorrelated");
+  }
+  if (e.noise().assumed) {
+    out.push_back(who +
+                  ": the rest trial shows no noise on some kind of channel; a common 1 "
+                  "mV is assumed for it in the σ");
+  }
+  return out;
 }
 
 KinematicsSample MoveToPoint(const KinematicsSample& s, const Eigen::Vector3d& p_mm) {

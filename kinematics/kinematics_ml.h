@@ -64,6 +64,15 @@
 // calibration part is the SAME error in every frame of a trial (fully correlated across
 // frames, and across trials of a day): it does not average out by filtering or by
 // averaging frames — only the noise part does.
+// The two parts apart (SigmaParts, issue 18; the σ file's sigma_cal_*, corr_cal_*,
+// sigma_noise_* columns, io/kinematics_csv.h):
+//   noise (independent frame to frame):   Cov_n = L Σ Lᵀ,
+//   calibration (common to the frames):   Cov_c = L diag(v) Lᵀ, v as in (b) — the
+//     calibration's parameters AND the rest offsets' error σ²/N (one rest trial, one
+//     mean, the same in every frame).
+// Of Cov_c the file keeps, per frame, each axis' σ and the correlations within each
+// output (ω̇, a₀ − g, ω: xy, xz, yz), what a metric of one output's components (|a|,
+// HIC, |ω|, BrIC) needs; the correlations between outputs are left out.
 //
 // ---- Another point of the head (`--point_mm`, SPEC §3) ----
 //   a_p − g = (a₀ − g) + W p,   W = F(ω̇) + F(ω)²,
@@ -196,6 +205,15 @@ class KinematicsEstimator {
   KinematicsCovariance NoiseCovariance(const KinematicsLinearisation& lin) const;
   KinematicsCovariance CalibrationCovariance(const KinematicsSample& s,
                                              const KinematicsLinearisation& lin) const;
+  // Both parts (full 9×9), moved to `point_mm` if given: Sigma's two terms
+  // (√diag(calibration + noise) = Sigma to rounding). `lin` from the same Apply.
+  struct SigmaPartsResult {
+    KinematicsCovariance calibration;  // common to every frame of the trial (header)
+    KinematicsCovariance noise;        // independent frame to frame
+  };
+  SigmaPartsResult SigmaParts(const KinematicsSample& s,
+                              const KinematicsLinearisation& lin,
+                              const std::optional<Eigen::Vector3d>& point_mm) const;
 
   KinematicsMethod method() const { return method_; }
   const HelmetKinematics& pinv() const { return pinv_; }
@@ -234,6 +252,25 @@ class KinematicsEstimator {
   Eigen::Matrix<double, kKinematicsOutputs, Eigen::Dynamic> pinv_l_;  // pinv's L
   // No per-frame scratch here: it is the caller's (KinematicsWorkspace).
 };
+
+// One frame's σ columns from SigmaParts, in the σ file's order (io/kinematics_csv.h):
+// `total` (9) the sigma_* columns √diag(calibration + noise); `split` (27)
+// sigma_cal_* (9, √diag(calibration)), sigma_noise_* (9, √diag(noise)), corr_cal_* (9:
+// per output ω̇, a₀ − g, ω the calibration part's correlations xy, xz, yz; 0 where an
+// axis' calibration σ is 0).
+void SigmaColumns(const KinematicsEstimator::SigmaPartsResult& parts,
+                  double* total,
+                  double* split);
+
+// The warnings of a σ that leaves something out or assumes it (`who`: "kinematics",
+// "impact"), one per case: channels without any covariance or std in the calibration
+// (named; the calibration part is 0 for them), a "joint" covariance block not used,
+// a kind of channel without noise on the rest trial (a common 1 mV assumed). Empty
+// when none applies. `kinematics --sigma` prints them and writes them into the σ file
+// (io/kinematics_csv.h, comment lines), `impact` repeats them (both routes).
+std::vector<std::string> SigmaWarnings(const KinematicsEstimator& e,
+                                       const Calibration& c,
+                                       const std::string& who);
 
 // The sample moved to point p of {H} (mm): a ← a + W p (header); ω̇, ω unchanged.
 KinematicsSample MoveToPoint(const KinematicsSample& s, const Eigen::Vector3d& p_mm);

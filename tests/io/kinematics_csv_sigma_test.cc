@@ -122,5 +122,105 @@ TEST(KinematicsCsvSigmaTest, WriterRefusesANegativeSigma) {
   EXPECT_FALSE(std::ifstream(path).good());
 }
 
+// The split columns (issue 18): after the nine σ, the calibration part, the noise part
+// and the calibration part's correlations; the σ file's comments before the header.
+TEST(KinematicsCsvSigmaTest, SplitColumnsAndCommentsRoundTrip) {
+  const std::string path = TestPath();
+  KinematicsCsvWriter w;
+  ASSERT_TRUE(w.Open(path, KinematicsNumberFormat::kFixed, true, true, true,
+                     {"kinematics: a warning", "two\nlines"})
+                  .ok());
+  const double sigma[9] = {5, 5, 5, 5, 5, 5, 5, 5, 5};
+  double split[27];
+  for (int i = 0; i < 18; ++i) split[i] = i < 9 ? 3.0 + 0.25 * i : 4.0;
+  for (int i = 18; i < 27; ++i) split[i] = -0.5 + 0.125 * (i - 18);
+  w.Append(Sample(0.0), 1, sigma, split);
+  w.Append(Sample(0.001), 0, sigma, split);
+  ASSERT_TRUE(w.Commit().ok());
+  const std::string text = Slurp(path);
+  EXPECT_EQ(text.rfind("# kinematics: a warning\n# two lines\nt,wdot_x,", 0), 0u) << text;
+  const size_t h = text.find("t,wdot_x,");
+  const std::string header = text.substr(h, text.find('\n', h) - h);
+  EXPECT_NE(header.find(",sigma_w_z,sigma_cal_wdot_x,"), std::string::npos) << header;
+  EXPECT_NE(header.find(",sigma_cal_w_z,sigma_noise_wdot_x,"), std::string::npos);
+  EXPECT_NE(header.find(",sigma_noise_w_z,corr_cal_wdot_xy,corr_cal_wdot_xz,"
+                        "corr_cal_wdot_yz,corr_cal_a_xy,"),
+            std::string::npos);
+  EXPECT_EQ(header.substr(header.size() - 14), ",corr_cal_w_yz");
+
+  KinematicsSeries back;
+  KinematicsSigmaSplit parts;
+  StatusOr<KinematicsSeries> k = ReadKinematicsCsv(path, kInf, nullptr, &back, &parts);
+  ASSERT_TRUE(k.ok()) << k.status().message();
+  ASSERT_EQ(parts.calibration.size(), 2u);
+  ASSERT_EQ(parts.noise.size(), 2u);
+  ASSERT_EQ(parts.correlation.size(), 2u);
+  for (int i = 0; i < 9; ++i) {
+    EXPECT_DOUBLE_EQ(KinematicsComponent(parts.calibration[1], i), split[i]) << i;
+    EXPECT_DOUBLE_EQ(KinematicsComponent(parts.noise[1], i), split[9 + i]) << i;
+    EXPECT_DOUBLE_EQ(KinematicsComponent(parts.correlation[1], i), split[18 + i]) << i;
+  }
+  StatusOr<std::vector<std::string>> comments = ReadKinematicsCsvComments(path);
+  ASSERT_TRUE(comments.ok());
+  EXPECT_EQ(*comments, (std::vector<std::string>{"kinematics: a warning", "two lines"}));
+  // Readers that do not ask for the split (verify, report) read the file as before.
+  EXPECT_TRUE(ReadKinematicsCsv(path).ok());
+  // A file without the split leaves it empty.
+  std::ofstream(path) << "t,wdot_x,wdot_y,wdot_z,a_x,a_y,a_z,w_x,w_y,w_z\n"
+                         "0,0,0,0,0,0,9810,0,0,0\n0.001,0,0,0,0,0,9810,0,0,0\n";
+  ASSERT_TRUE(ReadKinematicsCsv(path, kInf, nullptr, nullptr, &parts).ok());
+  EXPECT_TRUE(parts.empty());
+  ASSERT_TRUE(ReadKinematicsCsvComments(path).ok());
+  EXPECT_TRUE(ReadKinematicsCsvComments(path)->empty());
+  std::remove(path.c_str());
+}
+
+TEST(KinematicsCsvSigmaTest, RefusesSomeSplitColumnsOrBadValues) {
+  const std::string path = TestPath();
+  std::ofstream(path) << "t,wdot_x,wdot_y,wdot_z,a_x,a_y,a_z,w_x,w_y,w_z,sigma_cal_a_x\n"
+                         "0,0,0,0,0,0,9810,0,0,0,1\n0.001,0,0,0,0,0,9810,0,0,0,1\n";
+  KinematicsSigmaSplit parts;
+  StatusOr<KinematicsSeries> k = ReadKinematicsCsv(path, kInf, nullptr, nullptr, &parts);
+  ASSERT_FALSE(k.ok());
+  EXPECT_EQ(k.status().message().rfind(path + ": has sigma_cal_a_x but not "
+                                              "sigma_cal_wdot_x, sigma_cal_wdot_y",
+                                       0),
+            0u)
+      << k.status().message();
+  EXPECT_NE(k.status().message().find("(the sigma_cal_*, sigma_noise_*, corr_cal_* "
+                                      "columns come all 27 or none)"),
+            std::string::npos);
+  // A correlation outside [−1, 1] (written by hand: the writer refuses it too).
+  {
+    std::ofstream out(path);
+    out << "t,wdot_x,wdot_y,wdot_z,a_x,a_y,a_z,w_x,w_y,w_z";
+    for (const char* c : kKinematicsSigmaSplitColumns) out << "," << c;
+    out << "\n";
+    for (int f = 0; f < 2; ++f) {
+      out << f * 0.001 << ",0,0,0,0,0,9810,0,0,0";
+      for (int i = 0; i < 27; ++i) out << "," << (f == 1 && i == 22 ? "1.5" : "0.5");
+      out << "\n";
+    }
+  }
+  k = ReadKinematicsCsv(path, kInf, nullptr, nullptr, &parts);
+  ASSERT_FALSE(k.ok());
+  EXPECT_EQ(k.status().message(),
+            path +
+                ": frame 1: corr_cal_a_xz = 1.5, expected a correlation coefficient "
+                "(in [-1, 1])");
+  KinematicsCsvWriter w;
+  ASSERT_TRUE(w.Open(path, KinematicsNumberFormat::kRoundTrip, false, true, true).ok());
+  const double sigma[9] = {1, 1, 1, 1, 1, 1, 1, 1, 1};
+  double split[27];
+  for (double& v : split) v = 0.5;
+  w.Append(Sample(0.0), 0, sigma, split);
+  split[19] = -1.25;
+  w.Append(Sample(0.001), 0, sigma, split);
+  const Status s = w.Commit();
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.message(), path + ": not written: frame 1 has corr_cal_wdot_xz = -1.25");
+  std::remove(path.c_str());
+}
+
 }  // namespace
 }  // namespace shct

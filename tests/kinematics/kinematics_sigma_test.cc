@@ -6,7 +6,9 @@
 #include <glog/logging.h>
 #include <gtest/gtest.h>
 
+#include <Eigen/Cholesky>
 #include <Eigen/Geometry>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -20,6 +22,7 @@
 #include "sim/campaign.h"
 #include "sim/motions.h"
 #include "sim/trial_simulation.h"
+#include "tests/support/consistency.h"
 
 namespace shct {
 namespace {
@@ -313,6 +316,147 @@ TEST(KinematicsSigmaTest, PerturbationDrawsSpreadAsPredicted) {
   const double corr = cross / std::sqrt(a2 * b2);
   std::printf("correlation of a_x errors 1 ms apart at the peak: %.2f\n", corr);
   EXPECT_GT(corr, 0.5);
+}
+
+// ---- The two parts of σ apart (issue 18: SigmaParts, the σ file's split columns) ----
+
+using testing_util::ZStatistics;
+
+// e whitened by the lower Cholesky factor of the 3×3 block `c` (output q's axes), into
+// `z`: if c is e's covariance, the three whitened errors are independent N(0, 1). A
+// wrong σ or a wrong correlation both show in Σ z².
+void AddWhitened(const Eigen::Vector3d& e, const Eigen::Matrix3d& c, ZStatistics* z) {
+  const Eigen::Vector3d w = c.llt().matrixL().solve(e);
+  for (int k = 0; k < 3; ++k) z->Add(w[k], 1.0);
+}
+
+// The calibration part against the spread of the kinematics error over calibrations:
+// per realisation a calibration drawn from the stated covariance about the truth
+// (DrawCalibration) and the rest trial's noise (its offsets' error), the impact trial
+// itself NOISE-FREE, so the error against the simulator's truth is the calibration
+// part alone. Its covariance (each output's 3×3 block: σ and correlations, as the file
+// keeps them) whitens the errors: Σ z² over 300 realisations × 3 axes is χ²₉₀₀ when
+// the part is right, per method, frame and output (p = 1e-3 each side: mean z² within
+// [0.86, 1.16]); the same errors with σ ×3 or ÷3 must fall outside. Frame 20 is before
+// the pulse: only the rest offsets' error is left there.
+TEST(KinematicsSigmaSplitTest, CalibrationPartIsTheSpreadOverCalibrations) {
+  const ImpactSetup& s = Simulated();
+  const int kRealisations = 300;
+  const std::vector<Case> cases = {
+      {KinematicsMethod::kPinv, std::nullopt, "pinv"},
+      {KinematicsMethod::kMl, std::nullopt, "ml"},
+      {KinematicsMethod::kMl, Eigen::Vector3d(10, -5, -70), "ml at (10,-5,-70) mm"}};
+  std::mt19937_64 rng(1818);
+  // [case][frame][output]
+  std::vector<std::vector<std::array<ZStatistics, 3>>> z(
+      cases.size(), std::vector<std::array<ZStatistics, 3>>(kFrames.size()));
+  auto z_uncorrelated = z;  // the same, correlations dropped (printed only)
+  const auto& ac = s.truth.accelerometers;
+  const auto& gc = s.truth.gyroscopes;
+  for (int r = 0; r < kRealisations; ++r) {
+    const Calibration c = DrawCalibration(s.truth, rng);
+    const Trial rest = Noisy(s.rest.trial, c, rng);
+    for (size_t k = 0; k < cases.size(); ++k) {
+      KinematicsEstimatorOptions o;
+      o.method = cases[k].method;
+      StatusOr<KinematicsEstimator> est =
+          KinematicsEstimator::Create(c, rest, {0, 0, -1}, o);
+      ASSERT_TRUE(est.ok()) << est.status().message();
+      KinematicsWorkspace ws;
+      KinematicsLinearisation lin;
+      std::vector<double> va(ac.size()), vg(gc.size());
+      for (size_t i = 0; i < kFrames.size(); ++i) {
+        const size_t f = kFrames[i];
+        const Trial& t = s.impact.trial;
+        for (size_t a = 0; a < ac.size(); ++a) va[a] = t.Column(ac[a].channel)[f];
+        for (size_t g = 0; g < gc.size(); ++g) vg[g] = t.Column(gc[g].channel)[f];
+        KinematicsSample x =
+            est->Apply(t.Column("t")[f], va.data(), vg.data(), &ws, &lin);
+        const auto parts = est->SigmaParts(x, lin, cases[k].point);
+        if (cases[k].point) x = MoveToPoint(x, *cases[k].point);
+        const KinematicsVector e =
+            ToVector(x) - TruthAt(s.impact, f, cases[k].point, s.truth.gravity_mm_s2);
+        for (int q = 0; q < 3; ++q) {
+          const Eigen::Matrix3d block = parts.calibration.block<3, 3>(3 * q, 3 * q);
+          AddWhitened(e.segment<3>(3 * q), block, &z[k][i][q]);
+          AddWhitened(e.segment<3>(3 * q), Eigen::Matrix3d(block.diagonal().asDiagonal()),
+                      &z_uncorrelated[k][i][q]);
+        }
+      }
+    }
+  }
+  const char* kOutput[3] = {"wdot", "a", "w"};
+  for (size_t k = 0; k < cases.size(); ++k) {
+    for (size_t i = 0; i < kFrames.size(); ++i) {
+      for (int q = 0; q < 3; ++q) {
+        const ZStatistics& zs = z[k][i][q];
+        std::printf(
+            "%-22s frame %3zu %-4s calibration part: mean z² %.3f (%.3f "
+            "without its correlations)\n",
+            cases[k].name, kFrames[i], kOutput[q], zs.MeanZ2(),
+            z_uncorrelated[k][i][q].MeanZ2());
+        EXPECT_TRUE(zs.InBand(1e-3)) << cases[k].name << " frame " << kFrames[i] << " "
+                                     << kOutput[q] << ": " << zs.Text();
+        EXPECT_TRUE(zs.BandFailsWhenScaled(1e-3))
+            << cases[k].name << " frame " << kFrames[i] << " " << kOutput[q];
+      }
+    }
+  }
+}
+
+// The noise part against the frame-to-frame spread: one calibration and one rest trial
+// (so the calibration part is the same in both), two noise realisations of the impact
+// trial; their difference at each frame is the noise alone, of variance 2 σ_noise²
+// (the calibration part, common, cancels). 400 frames per axis, independent: χ²₄₀₀
+// band (p = 1e-3: mean z² within [0.78, 1.25]) and its ×3/÷3 power check. The total σ
+// (the sigma_* columns) is √(calibration² + noise²) = Sigma.
+TEST(KinematicsSigmaSplitTest, NoisePartIsTheFrameToFrameSpread) {
+  const ImpactSetup& s = Simulated();
+  std::mt19937_64 rng(1819);
+  const Calibration c = DrawCalibration(s.truth, rng);
+  const Trial rest = Noisy(s.rest.trial, c, rng);
+  const Trial t1 = Noisy(s.impact.trial, c, rng), t2 = Noisy(s.impact.trial, c, rng);
+  const std::optional<Eigen::Vector3d> point = Eigen::Vector3d(10, -5, -70);
+  for (KinematicsMethod method : {KinematicsMethod::kPinv, KinematicsMethod::kMl}) {
+    KinematicsEstimatorOptions o;
+    o.method = method;
+    StatusOr<KinematicsEstimator> est =
+        KinematicsEstimator::Create(c, rest, {0, 0, -1}, o);
+    ASSERT_TRUE(est.ok()) << est.status().message();
+    std::vector<KinematicsVector> x1, x2, var;
+    RunSeries(*est, t1, point, &x1, &var);
+    RunSeries(*est, t2, point, &x2, &var);
+    std::array<ZStatistics, kKinematicsOutputs> z;
+    KinematicsWorkspace ws;
+    KinematicsLinearisation lin;
+    std::vector<double> va(c.accelerometers.size()), vg(c.gyroscopes.size());
+    for (size_t f = 0; f < t1.frames(); ++f) {
+      for (size_t a = 0; a < va.size(); ++a)
+        va[a] = t1.Column(c.accelerometers[a].channel)[f];
+      for (size_t g = 0; g < vg.size(); ++g)
+        vg[g] = t1.Column(c.gyroscopes[g].channel)[f];
+      const KinematicsSample x =
+          est->Apply(t1.Column("t")[f], va.data(), vg.data(), &ws, &lin);
+      const auto parts = est->SigmaParts(x, lin, point);
+      double total[kKinematicsOutputs], split[27];
+      SigmaColumns(parts, total, split);
+      const KinematicsVector sigma = est->Sigma(x, lin, point);
+      for (int a = 0; a < kKinematicsOutputs; ++a) {
+        ASSERT_NEAR(total[a], sigma[a], 1e-9 * sigma[a]) << f << " " << a;
+        ASSERT_NEAR(total[a] * total[a],
+                    split[a] * split[a] + split[9 + a] * split[9 + a],
+                    1e-9 * total[a] * total[a]);
+        z[a].Add(x1[f][a] - x2[f][a], std::sqrt(2.0) * split[9 + a]);
+      }
+    }
+    for (int a = 0; a < kKinematicsOutputs; ++a) {
+      std::printf("%s axis %d noise part: %s\n", KinematicsMethodName(method), a,
+                  z[a].Text().c_str());
+      EXPECT_TRUE(z[a].InBand(1e-3))
+          << KinematicsMethodName(method) << " axis " << a << ": " << z[a].Text();
+      EXPECT_TRUE(z[a].BandFailsWhenScaled(1e-3));
+    }
+  }
 }
 
 // --point_mm on noise-free data: a at the point against the truth differentiated at
