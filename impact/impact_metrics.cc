@@ -378,4 +378,68 @@ KinematicsDraw MakeIndependentFrameDraw(KinematicsSeries nominal,
   };
 }
 
+namespace {
+
+// Lower Cholesky factor of the 3×3 covariance with axis σ `sd` and correlations
+// r = (xy, xz, yz); a pivot ≤ 0 (a zero σ, rounding of a singular matrix) gives a zero
+// column from there, so the factor stays real and continuous in the inputs.
+Eigen::Matrix3d CommonFactor(const Eigen::Vector3d& sd, const Eigen::Vector3d& r) {
+  Eigen::Matrix3d c;
+  c << sd[0] * sd[0], r[0] * sd[0] * sd[1], r[1] * sd[0] * sd[2],  //
+      r[0] * sd[0] * sd[1], sd[1] * sd[1], r[2] * sd[1] * sd[2],   //
+      r[1] * sd[0] * sd[2], r[2] * sd[1] * sd[2], sd[2] * sd[2];
+  Eigen::Matrix3d l = Eigen::Matrix3d::Zero();
+  for (int j = 0; j < 3; ++j) {
+    double d = c(j, j);
+    for (int k = 0; k < j; ++k) d -= l(j, k) * l(j, k);
+    if (!(d > 1e-12 * c(j, j))) continue;  // column j stays 0
+    l(j, j) = std::sqrt(d);
+    for (int i = j + 1; i < 3; ++i) {
+      double v = c(i, j);
+      for (int k = 0; k < j; ++k) v -= l(i, k) * l(j, k);
+      l(i, j) = v / l(j, j);
+    }
+  }
+  return l;
+}
+
+}  // namespace
+
+KinematicsDraw MakeCommonAndFrameDraw(KinematicsSeries nominal,
+                                      const KinematicsSeries& common_sigma,
+                                      const KinematicsSeries& common_correlation,
+                                      KinematicsSeries frame_sigma) {
+  CHECK(nominal.size() == common_sigma.size() &&
+        nominal.size() == common_correlation.size() &&
+        nominal.size() == frame_sigma.size())
+      << "MakeCommonAndFrameDraw: lengths differ";
+  // Per frame the three factors (ω̇, a, ω), built once.
+  std::vector<std::array<Eigen::Matrix3d, 3>> factor(nominal.size());
+  for (size_t f = 0; f < nominal.size(); ++f) {
+    factor[f][0] = CommonFactor(common_sigma[f].wdot, common_correlation[f].wdot);
+    factor[f][1] = CommonFactor(common_sigma[f].a, common_correlation[f].a);
+    factor[f][2] = CommonFactor(common_sigma[f].w, common_correlation[f].w);
+  }
+  return [nominal = std::move(nominal), factor = std::move(factor),
+          frame_sigma = std::move(frame_sigma)](std::mt19937_64& rng) {
+    std::normal_distribution<double> normal(0.0, 1.0);
+    // The common part: one z per output and axis for the whole draw.
+    Eigen::Vector3d z[3];
+    for (Eigen::Vector3d& v : z)
+      v = Eigen::Vector3d(normal(rng), normal(rng), normal(rng));
+    KinematicsSeries out = nominal;
+    for (size_t f = 0; f < out.size(); ++f) {
+      out[f].wdot += factor[f][0] * z[0];
+      out[f].a += factor[f][1] * z[1];
+      out[f].w += factor[f][2] * z[2];
+      for (int i = 0; i < 3; ++i) {
+        out[f].wdot(i) += frame_sigma[f].wdot(i) * normal(rng);
+        out[f].a(i) += frame_sigma[f].a(i) * normal(rng);
+        out[f].w(i) += frame_sigma[f].w(i) * normal(rng);
+      }
+    }
+    return out;
+  };
+}
+
 }  // namespace shct

@@ -43,10 +43,16 @@
 //      42.87 rad/s (the average of the CSDM- and MPS-based values of that paper).
 //
 // Uncertainty (MonteCarloImpactSigma): the std of every metric over `draws`
-// realisations of the kinematics from a caller's draw (e.g. MakeIndependentFrameDraw:
-// each frame's σ, independent between frames and components). Default 200 draws and a
-// fixed seed (so the same input gives the same σ): a std from 200 draws is itself
-// uncertain by 1/√(2·199) = 5 %.
+// realisations of the kinematics from a caller's draw. Which errors a draw holds
+// decides what the σ means: an error common to every frame (a calibration's) is not
+// averaged by a HIC window or missed at a peak as frame-to-frame noise is, so it must
+// be drawn once per realisation (MakeCommonAndFrameDraw, or a calibration drawn once:
+// kinematics/kinematics_ml.h KinematicsPerturbation); MakeIndependentFrameDraw holds
+// independent frame errors only, and understates any metric's σ when a common error
+// exists (issue 18: ~0.1 of HIC's σ on a simulated impact,
+// tests/impact_batch/impact_sigma_test.cc). Default 200 draws and a fixed seed (so the
+// same input gives the same σ): a std from 200 draws is itself uncertain by
+// 1/√(2·199) = 5 %.
 
 #include <Eigen/Core>
 #include <array>
@@ -174,7 +180,28 @@ StatusOr<std::vector<double>> MonteCarloImpactSigma(const KinematicsDraw& draw,
 // A draw that adds to every frame of `nominal` independent N(0, σ²) noise per
 // component, σ from `sigma` (frame by frame: its wdot, a, w hold the 1-σ of the same
 // frame; t ignored). Independent between frames: a calibration error common to all
-// frames is NOT in it. CHECK: same length.
+// frames is NOT in it, and its σ of a metric is not that metric's σ when such an
+// error exists (a window or a peak does not average it out). CHECK: same length.
 KinematicsDraw MakeIndependentFrameDraw(KinematicsSeries nominal, KinematicsSeries sigma);
+
+// A draw with an error common to every frame and one independent between frames (the
+// split of a kinematics σ file, io/kinematics_csv.h; kinematics/kinematics_ml.h
+// "Per-frame uncertainty"). Per draw ONE standard-normal 3-vector z_q per output q (ω̇,
+// a₀ − g, ω), and per frame f
+//   δx_q(f) = C_q(f) z_q + diag(σn_q(f)) ε_q(f),   ε ~ N(0, I) fresh per frame,
+// C_q(f) the lower Cholesky factor of the frame's common covariance of q, from
+// `common_sigma` (each axis' σ, in wdot, a, w) and `common_correlation` (the
+// correlations xy, xz, yz within each output, in wdot, a, w), σn from `frame_sigma`.
+// Each frame's covariance is then exactly common + frame; between frames the common
+// part moves with C_q(f) on the same z_q: fully correlated where the frames' common
+// covariance keeps its shape (a pulse keeping its direction: a sensitivity, axis or
+// position error scales with it). What it cannot follow: an output whose direction
+// turns over the trial (a true sensitivity error changes sign with a component that
+// does, this draw keeps it), and the correlations between outputs (no metric here
+// combines two outputs). CHECK: same lengths.
+KinematicsDraw MakeCommonAndFrameDraw(KinematicsSeries nominal,
+                                      const KinematicsSeries& common_sigma,
+                                      const KinematicsSeries& common_correlation,
+                                      KinematicsSeries frame_sigma);
 
 }  // namespace shct

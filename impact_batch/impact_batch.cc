@@ -19,6 +19,11 @@
 #include "kinematics/kinematics_ml.h"
 
 namespace shct {
+
+const char* const kKinematicsFileSigmaSource =
+    "kinematics file: its calibration part (sigma_cal_*, corr_cal_*) drawn once per "
+    "trial, common to its frames, and its noise part (sigma_noise_*) per frame";
+
 namespace {
 
 std::vector<std::string> ChannelsOf(const HelmetKinematics& k) {
@@ -39,16 +44,31 @@ std::string WithTrial(const std::string& trial, const std::string& message) {
 }  // namespace
 
 ImpactKinematicsSource KinematicsFileSource() {
-  return [](const std::string& trial, Warnings*) -> StatusOr<ImpactKinematics> {
+  return [](const std::string& trial, Warnings* warnings) -> StatusOr<ImpactKinematics> {
     KinematicsSeries sigma;
+    KinematicsSigmaSplit split;
     StatusOr<KinematicsSeries> k = ReadKinematicsCsv(
-        trial, std::numeric_limits<double>::infinity(), nullptr, &sigma);
+        trial, std::numeric_limits<double>::infinity(), nullptr, &sigma, &split);
     if (!k.ok()) return k.status();
     ImpactKinematics out;
     out.series = std::move(*k);
-    if (!sigma.empty()) {
-      out.draw = MakeIndependentFrameDraw(out.series, std::move(sigma));
-      out.sigma_source = "per-frame sigma columns, independent between frames";
+    if (!split.empty()) {
+      out.draw = MakeCommonAndFrameDraw(out.series, split.calibration, split.correlation,
+                                        std::move(split.noise));
+      out.sigma_source = kKinematicsFileSigmaSource;
+      // What `kinematics` said of this σ (no covariance, assumed noise), kept in the
+      // file's comments (io/kinematics_csv.h).
+      StatusOr<std::vector<std::string>> said = ReadKinematicsCsvComments(trial);
+      if (!said.ok()) return said.status();
+      if (warnings != nullptr)
+        for (const std::string& m : *said) warnings->push_back({"from " + m});
+    } else if (!sigma.empty() && warnings != nullptr) {
+      warnings->push_back(
+          {"impact: the file's sigma_* columns do not say which part of the σ is "
+           "common to its frames (no sigma_cal_*, sigma_noise_*, corr_cal_* columns: "
+           "written before they existed); drawn independently between frames they "
+           "would understate the metrics' σ, so no σ is given: rerun `shct "
+           "kinematics --sigma`"});
     }
     return out;
   };
@@ -94,6 +114,10 @@ StatusOr<ImpactKinematicsSource> CalibratedTrialSource(
     StatusOr<KinematicsPerturbation> p = KinematicsPerturbation::Create(
         c, *rest, rest_gravity_in_helmet, source_options.method, source_options.point_mm);
     if (!p.ok()) return p.status();
+    // What `kinematics --sigma` warns of the same σ (no covariance, assumed noise).
+    if (source_options.sigma)
+      for (const std::string& m : SigmaWarnings(p->estimator(), c, "impact"))
+        w->push_back({m});
     auto perturbation = std::make_shared<const KinematicsPerturbation>(std::move(*p));
     const bool sigma = source_options.sigma;
     const std::string method =

@@ -5,18 +5,28 @@
 // Where a trial's kinematics come from is a source (ImpactKinematicsSource), so that
 // other estimators and uncertainty models plug in without touching the batch:
 //   KinematicsFileSource      a kinematics CSV (SPEC §5.5) as written by `kinematics`;
-//                             σ from its per-frame sigma_* columns when present
-//                             (io/kinematics_csv.h), drawn INDEPENDENTLY per frame and
-//                             component (MakeIndependentFrameDraw) — which leaves out
-//                             any error common to the frames (the calibration's);
-//                             without those columns: no σ.
+//                             σ from its split columns (io/kinematics_csv.h) when
+//                             present: the calibration part (sigma_cal_*, corr_cal_*)
+//                             drawn ONCE per trial and applied to all its frames, the
+//                             noise part (sigma_noise_*) drawn per frame
+//                             (MakeCommonAndFrameDraw) — the same model as
+//                             CalibratedTrialSource's draws, to first order. The
+//                             warnings `kinematics` wrote into the file's comments
+//                             (no covariance, assumed noise) are repeated. A file
+//                             with the nine sigma_* only (written before the split)
+//                             gets no σ and a warning: drawn independently between
+//                             frames that σ would leave the common part out and
+//                             understate every metric's σ (issue 18).
 //   CalibratedTrialSource     the voltages of a trial through HelmetKinematics
 //                             (kinematics/kinematics.h: the seed's pseudo-inverse) or the
 //                             ML estimator (kinematics_ml.h), in memory, offsets
 //                             from one rest trial read once; with
 //                             CalibratedSourceOptions::sigma a draw over the
 //                             calibration covariance (common to the trial's frames)
-//                             and the channels' noise (per frame).
+//                             and the channels' noise (per frame); the warnings of
+//                             `kinematics --sigma` about that σ (SigmaWarnings:
+//                             channels without covariance, assumed noise) go to the
+//                             source's warnings.
 // A source returns the unfiltered series and optionally a draw (one perturbed
 // realisation per call) and a one-line description of what the σ covers.
 //
@@ -58,6 +68,8 @@ using ImpactKinematicsSource =
     std::function<StatusOr<ImpactKinematics>(const std::string& trial, Warnings*)>;
 
 ImpactKinematicsSource KinematicsFileSource();
+// KinematicsFileSource's sigma_source (the impact CSV's sigma_source column).
+extern const char* const kKinematicsFileSigmaSource;
 
 // Reads and checks `rest_path` (CheckRestTrial with `rest_check`, broken channels) and
 // builds HelmetKinematics once; errors are those of ComputeKinematicsFile

@@ -224,5 +224,55 @@ TEST(ImpactMetricsTest, MonteCarloSigmaOfALinearMetric) {
   EXPECT_FALSE(MonteCarloImpactSigma(draw, off, one).ok());
 }
 
+// MakeCommonAndFrameDraw against its definition by hand: the common part of a frame
+// is C(f) z with the SAME z in every frame, so with frame σ 0 and a common σ that scales
+// with the frame (s(f) times a fixed 3×3 shape), every frame's error divided by s(f) is
+// one vector per draw; its covariance over 4000 draws is the shape (σ 2, 1, 0.5 mm/s²,
+// correlations 0.6, −0.3, 0.2): sample variances within ±2.2 % (1σ) and correlations
+// within ±0.016 (1σ), so 10 % and 0.07 are > 4σ. With the frame part only, two frames'
+// errors are uncorrelated (0 ± 0.016) and each has its σ.
+TEST(ImpactMetricsTest, CommonAndFrameDrawHoldsOneCommonErrorPerDraw) {
+  const size_t n = 50;
+  KinematicsSeries nominal(n), common(n), corr(n), frame(n), zero(n);
+  const Eigen::Vector3d sd(2.0, 1.0, 0.5), rho(0.6, -0.3, 0.2);  // xy, xz, yz
+  for (size_t f = 0; f < n; ++f) {
+    nominal[f].t = common[f].t = corr[f].t = frame[f].t = zero[f].t = f * 1e-4;
+    const double scale = 1.0 + 0.1 * static_cast<double>(f);
+    common[f].a = scale * sd;
+    corr[f].a = rho;
+    frame[f].w = Eigen::Vector3d(0.1, 0.2, 0.3);
+  }
+  const KinematicsDraw draw = MakeCommonAndFrameDraw(nominal, common, corr, zero);
+  std::mt19937_64 rng(5);
+  Eigen::Matrix3d m2 = Eigen::Matrix3d::Zero();
+  const int kDraws = 4000;
+  for (int d = 0; d < kDraws; ++d) {
+    const KinematicsSeries x = draw(rng);
+    const Eigen::Vector3d e0 = x[0].a;  // scale 1
+    for (size_t f = 1; f < n; ++f)
+      ASSERT_LT((x[f].a / (1.0 + 0.1 * static_cast<double>(f)) - e0).norm(), 1e-12);
+    EXPECT_EQ(x[7].w, Eigen::Vector3d::Zero());
+    m2 += e0 * e0.transpose();
+  }
+  m2 /= kDraws;
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(std::sqrt(m2(i, i)) / sd[i], 1.0, 0.1) << i;
+  const auto r = [&](int i, int j) { return m2(i, j) / std::sqrt(m2(i, i) * m2(j, j)); };
+  EXPECT_NEAR(r(0, 1), rho[0], 0.07);
+  EXPECT_NEAR(r(0, 2), rho[1], 0.07);
+  EXPECT_NEAR(r(1, 2), rho[2], 0.07);
+
+  const KinematicsDraw noise = MakeCommonAndFrameDraw(nominal, zero, zero, frame);
+  double s3 = 0.0, s4 = 0.0, cross = 0.0;
+  for (int d = 0; d < kDraws; ++d) {
+    const KinematicsSeries x = noise(rng);
+    EXPECT_EQ(x[3].a, Eigen::Vector3d::Zero());
+    s3 += x[3].w.z() * x[3].w.z();
+    s4 += x[4].w.z() * x[4].w.z();
+    cross += x[3].w.z() * x[4].w.z();
+  }
+  EXPECT_NEAR(std::sqrt(s3 / kDraws), 0.3, 0.03);
+  EXPECT_NEAR(cross / std::sqrt(s3 * s4), 0.0, 0.07);
+}
+
 }  // namespace
 }  // namespace shct
