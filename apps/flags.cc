@@ -127,7 +127,11 @@ DEFINE_bool(sigma,
             "the noise part from the rest trial's channel noise, the calibration part "
             "from the calibration's covariance (or std) and the rest offsets' error. "
             "The calibration part is the same error in every frame of a trial (fully "
-            "correlated): it does not average out over frames");
+            "correlated): it does not average out over frames. The two parts follow "
+            "apart: sigma_cal_* with corr_cal_* (its correlations between the axes of "
+            "each output) and sigma_noise_*, for impact --kinematics "
+            "(docs/data-contract.md §8); warnings about the σ also go into the file as "
+            "'# ' comment lines before the header");
 DEFINE_string(
     point_mm,
     "",
@@ -203,8 +207,11 @@ DEFINE_string(kinematics,
               "",
               "impact: kinematics CSV file(s) (SPEC §5.5, from `kinematics`), "
               "comma-separated, instead of --calibration, --rest and --trial; σ from "
-              "their per-frame sigma_* columns when present (drawn independently per "
-              "frame: the calibration's common error is not in it), else none");
+              "the split columns of `kinematics --sigma` when present: the calibration "
+              "part (sigma_cal_*, corr_cal_*) drawn once per trial, common to its "
+              "frames, the noise part (sigma_noise_*) per frame; the warnings the file "
+              "carries are repeated. Without them (no σ, or an older file with the "
+              "nine sigma_* only: a warning says so) no σ");
 DEFINE_string(plots,
               "",
               "impact: also write one self-contained HTML page per trial into this "
@@ -236,7 +243,8 @@ DEFINE_int32(sigma_draws,
              "σ is itself uncertain by 1/√(2(n − 1)): 5 % at 200); 0 = no σ. With "
              "--calibration each draw takes the calibration's parameters once from "
              "their covariance (common to the trial's frames) and every frame's "
-             "channel noise from the rest trial");
+             "channel noise from the rest trial; with --kinematics a σ file's "
+             "calibration part once per trial and its noise part per frame");
 DEFINE_int32(threads,
              0,
              "impact: trials processed at once; refine: Ceres' threads for the "

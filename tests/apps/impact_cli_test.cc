@@ -1,6 +1,7 @@
 // `shct impact`: simulated impacts at 20 kHz (sim/, the independent witness: the
 // truth kinematics), the metrics against the same definitions applied to the truth, σ
-// from per-frame sigma columns, output order, plots, errors naming the trial and
+// from the σ file's parts (common, per frame), output order, plots, errors naming the
+// trial and
 // --out left alone.
 
 #include <gtest/gtest.h>
@@ -16,6 +17,7 @@
 
 #include "core/units.h"
 #include "impact/impact_metrics.h"
+#include "impact_batch/impact_batch.h"
 #include "io/kinematics_csv.h"
 #include "io/trial_csv.h"
 #include "kinematics/kinematics.h"
@@ -280,20 +282,34 @@ TEST_F(ImpactCli, CalibratedTrialsGetTheirSigmaFromTheNoiseModel) {
 }
 
 TEST_F(ImpactCli, KinematicsWithPerFrameSigmaGiveSigmaColumns) {
-  // The truth kinematics of impact 1 with σ columns: 0.5 g on each a axis, 20 rad/s²
-  // on ω̇, 0.05 rad/s on ω per frame.
-  const std::string k = *dir_ + "/k_sigma.csv";
-  {
-    std::ofstream f(k);
+  // The truth kinematics of impact 1 with the σ columns of `kinematics --sigma`: noise
+  // 0.5 g on each a axis, 20 rad/s² on ω̇, 0.05 rad/s on ω per frame, and a
+  // calibration part on a of 1 % of |a| on each axis, uncorrelated between axes — the
+  // same error in every frame: δa = 0.01 |a| z with one z ∈ R³ per draw, so
+  // δ|a| = 0.01 |a| (â·z) has σ 0.01 |a| at the peak.
+  const std::string k = *dir_ + "/k_sigma.csv", old = *dir_ + "/k_sigma_old.csv";
+  for (const std::string& path : {k, old}) {
+    std::ofstream f(path);
     f << "t,wdot_x,wdot_y,wdot_z,a_x,a_y,a_z,w_x,w_y,w_z";
     for (const char* c : kKinematicsSigmaColumns) f << "," << c;
+    if (path == k)
+      for (const char* c : kKinematicsSigmaSplitColumns) f << "," << c;
     f << "\n";
     f.precision(17);
     for (const KinematicsSample& s : (*truth_)[0]) {
+      const double noise_a = 0.5 * 9806.65, cal_a = 0.01 * s.a.norm();
+      const double total_a = std::hypot(noise_a, cal_a);
       f << s.t << "," << s.wdot.x() << "," << s.wdot.y() << "," << s.wdot.z() << ","
         << s.a.x() << "," << s.a.y() << "," << s.a.z() << "," << s.w.x() << "," << s.w.y()
-        << "," << s.w.z() << ",20,20,20," << 0.5 * 9806.65 << "," << 0.5 * 9806.65 << ","
-        << 0.5 * 9806.65 << ",0.05,0.05,0.05\n";
+        << "," << s.w.z() << ",20,20,20," << total_a << "," << total_a << "," << total_a
+        << ",0.05,0.05,0.05";
+      if (path == k) {
+        f << ",0,0,0," << cal_a << "," << cal_a << "," << cal_a << ",0,0,0";  // cal
+        f << ",20,20,20," << noise_a << "," << noise_a << "," << noise_a
+          << ",0.05,0.05,0.05";     // noise
+        f << ",0,0,0,0,0,0,0,0,0";  // correlations
+      }
+      f << "\n";
     }
   }
   const std::string out = *dir_ + "/k_sigma_impacts.csv";
@@ -304,20 +320,33 @@ TEST_F(ImpactCli, KinematicsWithPerFrameSigmaGiveSigmaColumns) {
   EXPECT_FALSE(FileExists(out));
   r = RunShct("impact --kinematics=" + k + " --out=" + out);
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_TRUE(Has(r.out,
-                  "σ: per-frame sigma columns, independent between frames, 200 "
-                  "Monte Carlo draws"))
+  EXPECT_TRUE(Has(
+      r.out, std::string("σ: ") + kKinematicsFileSigmaSource + ", 200 Monte Carlo draws"))
       << r.out;
   const auto rows = ParseCsv(ReadFile(out));
   ASSERT_EQ(rows.size(), 1u);
   EXPECT_EQ(rows[0].at("sigma_draws"), "200");
-  // Peak |a| at 60 g ≫ the noise: its σ is the filtered noise along a, σ_a √ratio
-  // (CFC 1000 at 20 kHz); 200 draws: 5 % standard error, the peak's argmax wander
-  // adds a little: 25 %.
-  const double expected = 0.5 * std::sqrt(NoiseRatio(1000, 20000));
+  // The source holds commas: quoted in the file (ParseCsv here does not unquote).
+  EXPECT_TRUE(
+      Has(ReadFile(out), std::string(",200,\"") + kKinematicsFileSigmaSource + "\"\n"));
+  // Peak |a| at 60 g ≫ the noise: its σ² is the common part's (0.01 · peak)² plus the
+  // filtered noise along a, (0.5 g)² · ratio (CFC 1000 at 20 kHz); 200 draws: 5 %
+  // standard error, the peak's argmax wander adds a little: 25 %.
+  const double peak = Value(rows[0], "peak_a_g");
+  const double expected =
+      std::hypot(0.01 * peak, 0.5 * std::sqrt(NoiseRatio(1000, 20000)));
   EXPECT_NEAR(Value(rows[0], "peak_a_g_sigma"), expected, 0.25 * expected);
   EXPECT_GT(Value(rows[0], "hic15_sigma"), 0.0);
   EXPECT_GT(Value(rows[0], "bric_sigma"), 0.0);
+  // A file with the nine sigma_* only (before issue 18's split): no σ, and why.
+  r = RunShct("impact --kinematics=" + old + " --out=" + out);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(Has(r.err, "do not say which part of the σ is common to its frames"))
+      << r.err;
+  const auto old_rows = ParseCsv(ReadFile(out));
+  ASSERT_EQ(old_rows.size(), 1u);
+  EXPECT_EQ(old_rows[0].at("sigma_source"), "none");
+  EXPECT_EQ(old_rows[0].count("hic15_sigma"), 0u);
 }
 
 TEST_F(ImpactCli, ErrorsNameTheTrialAndLeaveOutAlone) {

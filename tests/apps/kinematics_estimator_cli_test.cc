@@ -87,6 +87,20 @@ TEST_F(KinematicsEstimatorCli, MlSigmaColumnsPredictTheError) {
     const double ratio = std::sqrt(err2[i] / sig2[i]);
     EXPECT_NEAR(ratio, 1.0, 0.15) << kKinematicsSigmaColumns[i];
   }
+  // The warning is kept in the file and reaches `impact` by both routes (issue 18);
+  // dp_verify is sampled at 1 kHz, below what the default CFC classes need: no filters.
+  const std::string said = "the calibration has no covariance or std";
+  EXPECT_TRUE(Has(ReadFile(out + "/K.csv"), "# kinematics: " + said));
+  const std::string filters = " --a_cfc=0 --w_cfc=0 --wdot_cfc=0 --sigma_draws=20";
+  auto i =
+      RunShct("impact --kinematics=" + out + "/K.csv --out=" + out + "/I1.csv" + filters);
+  ASSERT_EQ(i.exit_code, 0) << i.err;
+  EXPECT_TRUE(Has(i.err, out + "/K.csv: from kinematics: " + said)) << i.err;
+  i = RunShct("impact --calibration=" + *dir_ + "/truth.json --rest=" + *dir_ +
+              "/rest.csv --trial=" + *dir_ + "/dp_verify.csv --out=" + out + "/I2.csv" +
+              filters);
+  ASSERT_EQ(i.exit_code, 0) << i.err;
+  EXPECT_TRUE(Has(i.err, "impact: " + said)) << i.err;
 }
 
 // --point_mm moves a_* by W p (SPEC §3) and leaves ω̇, ω as they are.
