@@ -269,6 +269,8 @@ if(SHCT_BUILD_BENCHMARKS)
   set(SHCT_BENCH_LINKS_kinematics_estimator_benchmark shct_kinematics shct_pipeline
       shct_verify shct_sim)
   set(SHCT_BENCH_LINKS_multipos_consistency_benchmark shct_multipos shct_sim)
+  set(SHCT_BENCH_LINKS_kinematics_impact_consistency_benchmark shct_impact_batch
+      shct_kinematics shct_sim)
   set(SHCT_BENCH_LINKS_refine_benchmark shct_refine shct_sim)
   set(SHCT_BENCH_LINKS_refine_consistency_benchmark shct_refine shct_sim)
   foreach(src ${bench_srcs})

@@ -141,7 +141,8 @@ StatusOr<ImpactKinematicsSource> CalibratedTrialSource(
             out.sigma_source =
                 "method " + method +
                 "; calibration covariance drawn once per trial (common to its frames) "
-                "and each channel's rest-trial noise per frame";
+                "and each channel's rest-trial noise per frame; the rest offsets' error "
+                "once per trial";
           }
           return out;
         });
