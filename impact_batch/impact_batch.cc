@@ -57,11 +57,13 @@ ImpactKinematicsSource KinematicsFileSource() {
                                         std::move(split.noise));
       out.sigma_source = kKinematicsFileSigmaSource;
       // What `kinematics` said of this σ (no covariance, assumed noise), kept in the
-      // file's comments (io/kinematics_csv.h).
+      // file's comments (io/kinematics_csv.h) as "kinematics: …"; other comments a
+      // user may have added are not warnings.
       StatusOr<std::vector<std::string>> said = ReadKinematicsCsvComments(trial);
       if (!said.ok()) return said.status();
       if (warnings != nullptr)
-        for (const std::string& m : *said) warnings->push_back({"from " + m});
+        for (const std::string& m : *said)
+          if (m.rfind("kinematics: ", 0) == 0) warnings->push_back({"from " + m});
     } else if (!sigma.empty() && warnings != nullptr) {
       warnings->push_back(
           {"impact: the file's sigma_* columns do not say which part of the σ is "

@@ -12,7 +12,8 @@
 //                             (MakeCommonAndFrameDraw) — the same model as
 //                             CalibratedTrialSource's draws, to first order. The
 //                             warnings `kinematics` wrote into the file's comments
-//                             (no covariance, assumed noise) are repeated. A file
+//                             ("# kinematics: …": no covariance, assumed noise) are
+//                             repeated (other comment lines are not). A file
 //                             with the nine sigma_* only (written before the split)
 //                             gets no σ and a warning: drawn independently between
 //                             frames that σ would leave the common part out and

@@ -123,8 +123,9 @@ enum class KinematicsMethod {
 // (pinv, no σ, the origin) writes exactly what it always wrote.
 struct KinematicsFileOptions {
   KinematicsMethod method = KinematicsMethod::kPinv;
-  // Append the 9 σ columns (io/kinematics_csv.h; kinematics/kinematics_ml.h "Per-frame
-  // uncertainty").
+  // Append the σ columns: the 9 totals and their 27 split columns (calibration part,
+  // noise part, the calibration part's correlations; io/kinematics_csv.h;
+  // kinematics/kinematics_ml.h "Per-frame uncertainty").
   bool sigma = false;
   // Outputs at this point of {H} (mm) instead of the origin: a_* = a_p − g.
   std::optional<Eigen::Vector3d> point_mm;
@@ -148,8 +149,11 @@ struct KinematicsFileOptions {
 // channels and --exclude_channels; nothing is written. The output has the SPEC §5.5
 // columns and `saturated` (io/kinematics_csv.h): per frame, the number of channels
 // used that are at an ADC rail (rails of TrialReadOptions), 0 = none. `output`: the
-// method, the σ columns after `saturated`, the point (KinematicsFileOptions); with
-// σ, a warning names the channels without any calibration uncertainty.
+// method, the σ columns after `saturated` (the nine totals, then their calibration
+// and noise parts apart: io/kinematics_csv.h, kinematics_ml.h SigmaParts), the point
+// (KinematicsFileOptions); with σ, the warnings of SigmaWarnings (channels without
+// any calibration uncertainty, assumed noise) go to `warnings` and into the file's
+// leading comment lines.
 Status ComputeKinematicsFile(
     const Calibration& c,
     const std::string& rest_path,
