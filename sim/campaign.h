@@ -28,6 +28,7 @@
 //     dp_static.csv      enc_1, enc_2 + sensors: the attitudes held, smooth moves
 //     dp_dynamic.csv     enc_1, enc_2 + sensors: multi-sine on both axes
 //     rest.csv           sensors: helmet upright and still (gravity_in_helmet [0,0,−1])
+//                        (with TruthOptions::rest_tilt_deg truly tilted from it)
 //     dp_verify.csv      enc_1, enc_2 + sensors: another multi-sine
 //     multipos.csv       acc_* + gyro_* (in every session), with CampaignOptions::
 //                        multipos_trial (kind multipos, unit V; last in the manifest

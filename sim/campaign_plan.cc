@@ -304,12 +304,17 @@ std::vector<PlannedTrial> Campaign::Plan(int session) const {
     p.entry.rig = up + "dp.yaml";
     p.entry.rig_description = dp_;
   }
-  // rest: upright (z of {H} up), still, sensors only.
+  // rest: upright (z of {H} up), still, sensors only; with rest_tilt_deg the true
+  // attitude is turned about rest_tilt_axis of {H} while the entry still states upright
+  // (R₀ₕ = Rz(20°) · Rot(axis, tilt): g in {H} = Rot(axis, tilt)ᵀ (0, 0, −1)).
   {
+    const Eigen::Matrix3d tilt =
+        Eigen::AngleAxisd(tr.rest_tilt_deg * kDegToRad, tr.rest_tilt_axis.normalized())
+            .toRotationMatrix();
     PlannedTrial& p =
         list.Add(TrialKind::kRest, "rest.csv",
-                 StillPlan(Pose(Rz(20.0), Eigen::Vector3d(100, 50, 900)), tr.rig_rate_hz,
-                           Scaled(scale, tr.rest_s, kMinShortTrialS)));
+                 StillPlan(Pose(Rz(20.0) * tilt, Eigen::Vector3d(100, 50, 900)),
+                           tr.rig_rate_hz, Scaled(scale, tr.rest_s, kMinShortTrialS)));
     p.entry.gravity_in_helmet = Eigen::Vector3d(0, 0, -1);
   }
   // dp_verify.

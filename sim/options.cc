@@ -1,5 +1,6 @@
 #include "sim/options.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -289,6 +290,14 @@ Status CampaignOptions::Check() const {
   for (double d : {t.so_reference_s, t.so_wand_s, t.so_motion_s, t.mp_s, t.dp_dynamic_s,
                    t.dp_verify_s, t.rest_s, t.dp_static_hold_s, t.dp_static_move_s})
     if (!Positive(d) || d > 3600.0) return Bad("durations must be in (0, 3600] s");
+  if (!std::isfinite(t.rest_tilt_deg) || std::fabs(t.rest_tilt_deg) > 180.0 ||
+      !t.rest_tilt_axis.allFinite() ||
+      t.rest_tilt_axis.cross(Eigen::Vector3d::UnitZ()).norm() <
+          1e-6 * t.rest_tilt_axis.norm() ||
+      t.rest_tilt_axis.norm() == 0.0)
+    return Bad(
+        "rest_tilt_deg must be in [-180, 180] and rest_tilt_axis a finite direction "
+        "not along z of {H}");
   if (!Positive(t.tip_mm) || !Positive(t.wand_length_mm) ||
       !NonNegative(t.wand_cone_deg) || t.wand_cone_deg >= 80.0 ||
       !NonNegative(t.wand_precession_hz))
@@ -412,6 +421,12 @@ nlohmann::ordered_json CampaignOptions::ToJson() const {
                        {"rest", t.rest_s},
                        {"dp_static_hold", t.dp_static_hold_s},
                        {"dp_static_move", t.dp_static_move_s}};
+  // Only when set: the default campaign's truth.json is unchanged.
+  if (t.rest_tilt_deg != 0.0) {
+    tj["rest_tilt_deg"] = t.rest_tilt_deg;
+    tj["rest_tilt_axis"] = {t.rest_tilt_axis.x(), t.rest_tilt_axis.y(),
+                            t.rest_tilt_axis.z()};
+  }
   tj["tip_mm"] = t.tip_mm;
   tj["wand_length_mm"] = t.wand_length_mm;
   tj["wand_cone_deg"] = t.wand_cone_deg;

@@ -126,6 +126,13 @@ struct TruthOptions {
   double dp_dynamic_s = 16.0;
   double dp_verify_s = 10.0;
   double rest_s = 4.0;
+  // The rest trial's true attitude off the one its manifest entry states
+  // (gravity_in_helmet [0, 0, −1], upright): the helmet is turned by rest_tilt_deg about
+  // rest_tilt_axis (a direction in {H}, normalised; must not be parallel to z of {H},
+  // about which a turn leaves gravity in {H} unchanged). 0 (default): upright, as
+  // stated. For the attitude check of rest trials (health/rest_attitude.h).
+  double rest_tilt_deg = 0.0;
+  Eigen::Vector3d rest_tilt_axis = Eigen::Vector3d::UnitX();
   double dp_static_hold_s = 1.0;  // each attitude held this long (scaled)
   double dp_static_move_s = 0.8;  // smooth move between attitudes (NOT scaled)
 
