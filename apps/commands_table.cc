@@ -103,7 +103,16 @@ std::vector<Command> KinematicsCommands() {
        "(mm/s²), w_* (rad/s).\n\n"
        "The rest trial is refused if it is shorter than 100 frames (the offsets' "
        "standard error σ/√N must be ≤ 0.1 σ) or moves (a channel's std about its mean "
-       "above --rest_max_noise_ratio times its frame-to-frame noise). "
+       "above --rest_max_noise_ratio times its frame-to-frame noise), or if it is not "
+       "in its stated attitude: the accelerometers' rest voltages, with the "
+       "calibration's S, n and offsets, give the direction of gravity in {H} (2 "
+       "angles fitted over the channels, weighted by the offsets' day-to-day drift "
+       "--rest_offset_tolerance_mm_s2, default 500 mm/s², or the spread of the "
+       "calibration's sessions' offsets); a tilt from --rest_gravity_in_helmet beyond "
+       "that drift (χ²₂ above −2 ln --rest_attitude_false_alarm) is refused naming "
+       "the angle and axis; the smallest tilt it can detect (≈ 5° at the default "
+       "drift with the 20-channel helmet) is printed on stderr with the fitted tilt, "
+       "and channels that disagree on one attitude are warned about. "
        "--exclude_channels runs on the remaining channels if they still determine the "
        "kinematics (rank 12 of M = [K Nᵀ], 3 non-coplanar gyros; refused with the "
        "reason otherwise) and prints on stderr the predicted per-frame noise of ω̇, "
@@ -114,7 +123,8 @@ std::vector<Command> KinematicsCommands() {
        "common to all frames of the trial, so it does not average over frames. "
        "--point_mm=x,y,z moves a_* to that point of {H}.",
        {"calibration", "rest", "rest_gravity_in_helmet", "trial", "out",
-        "max_time_jitter", "exclude_channels", "rest_max_noise_ratio", "method", "sigma",
+        "max_time_jitter", "exclude_channels", "rest_max_noise_ratio",
+        "rest_offset_tolerance_mm_s2", "rest_attitude_false_alarm", "method", "sigma",
         "point_mm", "quiet"},
        RunKinematics,
        true},
@@ -156,6 +166,8 @@ std::vector<Command> KinematicsCommands() {
         "max_time_jitter",
         "exclude_channels",
         "rest_max_noise_ratio",
+        "rest_offset_tolerance_mm_s2",
+        "rest_attitude_false_alarm",
         "quiet"},
        RunImpact},
       {"dp-reference",
@@ -199,7 +211,8 @@ std::vector<Command> ToolCommands() {
        {"session", "init", "out", "loss", "loss_scale_sigma", "refine_encoder_zeros",
         "refine_mount_rotation", "refine_mount_origin", "refine_dp_slider",
         "rig_max_passes", "bin_frames", "max_time_jitter", "exclude_channels",
-        "rest_max_noise_ratio", "threads", "quiet"},
+        "rest_max_noise_ratio", "rest_offset_tolerance_mm_s2",
+        "rest_attitude_false_alarm", "threads", "quiet"},
        RunRefine,
        true},
       {"report",
@@ -216,7 +229,8 @@ std::vector<Command> ToolCommands() {
        "else from the nearest axis of {H}.",
        {"session", "calibration", "measured", "reference", "nominal", "out",
         "verify_cutoff_hz", "verify_filter_order", "trim_s", "report_buckets",
-        "max_time_jitter", "exclude_channels", "rest_max_noise_ratio", "quiet"},
+        "max_time_jitter", "exclude_channels", "rest_max_noise_ratio",
+        "rest_offset_tolerance_mm_s2", "rest_attitude_false_alarm", "quiet"},
        RunReport,
        true},
       {"simulate",

@@ -30,6 +30,23 @@ DEFINE_double(rest_max_noise_ratio,
               "its frame-to-frame noise std(Δv)/√2 (still: ≈ 1; white noise stays below "
               "max(this, 1/√(1 − 6/√N)) for N frames); a rest trial also needs ≥ 100 "
               "frames");
+DEFINE_double(rest_offset_tolerance_mm_s2,
+              500.0,
+              "rest trials, attitude check (health/rest_attitude.h): the day-to-day "
+              "spread of an accelerometer's offset, as the acceleration it reads, mm/s² "
+              "(1σ of a day's offset about the calibration's); used when the "
+              "calibration holds fewer than 2 sessions' offsets (else their spread is "
+              "used). Default 500 ≈ 0.05 g, a typical zero drift. The rest's voltages "
+              "are fitted with the calibration's S, n and offsets for the direction of "
+              "gravity; a rest whose fitted attitude is off the stated one "
+              "(--rest_gravity_in_helmet or the session's gravity_in_helmet) beyond "
+              "this drift is refused, naming the angle; the summary line says the "
+              "smallest tilt it can detect (≈ 5° at the default with 20 channels)");
+DEFINE_double(rest_attitude_false_alarm,
+              1e-4,
+              "rest trials, attitude check: the probability that a rest in its stated "
+              "attitude is refused (χ²₂ of the tilt above −2 ln α; default 1e-4: above "
+              "18.4) and that a consistent fit of the channels is warned about");
 
 // inspect
 DEFINE_string(trial,

@@ -11,6 +11,8 @@ DECLARE_bool(quiet);
 DECLARE_double(max_time_jitter);
 DECLARE_string(exclude_channels);
 DECLARE_double(rest_max_noise_ratio);
+DECLARE_double(rest_offset_tolerance_mm_s2);
+DECLARE_double(rest_attitude_false_alarm);
 // inspect
 DECLARE_string(trial);
 DECLARE_string(helmet);

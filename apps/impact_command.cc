@@ -11,6 +11,7 @@
 #include "apps/output_checks.h"
 #include "core/parse.h"
 #include "health/channel_selection.h"
+#include "health/rest_attitude.h"
 #include "impact_batch/impact_batch.h"
 #include "io/atomic_file.h"
 #include "kinematics/kinematics_ml.h"
@@ -95,6 +96,8 @@ int RunImpact() {
     if (!excluded.ok()) return Fail(kName, excluded.status().message());
     RestCheckOptions rest_check;
     rest_check.max_noise_ratio = FLAGS_rest_max_noise_ratio;
+    rest_check.attitude.offset_tolerance_mm_s2 = FLAGS_rest_offset_tolerance_mm_s2;
+    rest_check.attitude.false_alarm = FLAGS_rest_attitude_false_alarm;
     SHCT_CHECK_OPTIONS(kName, rest_check);
     StatusOr<Calibration> c = ReadCalibrationJson(FLAGS_calibration);
     if (!c.ok()) return Fail(kName, c.status().message());
@@ -110,9 +113,13 @@ int RunImpact() {
       source_options.point_mm = *p;
     }
     source_options.sigma = FLAGS_sigma_draws > 0;
-    StatusOr<ImpactKinematicsSource> s = CalibratedTrialSource(
-        *c, FLAGS_rest, *g, FLAGS_max_time_jitter, rest_check, &warnings, source_options);
+    RestAttitudeFit attitude;
+    StatusOr<ImpactKinematicsSource> s =
+        CalibratedTrialSource(*c, FLAGS_rest, *g, FLAGS_max_time_jitter, rest_check,
+                              &warnings, source_options, &attitude);
     if (!s.ok()) return Fail(kName, s.status().message());
+    // The rest's attitude check (health/rest_attitude.h).
+    if (!FLAGS_quiet) std::cerr << "shct " << kName << ": " << attitude.Summary() << "\n";
     source = std::move(*s);
   }
   StatusOr<std::vector<ImpactTrialResult>> results =

@@ -10,6 +10,7 @@
 #include "apps/flags.h"
 #include "apps/output_checks.h"
 #include "health/channel_selection.h"
+#include "health/rest_attitude.h"
 #include "kinematics/kinematics.h"
 #include "kinematics/kinematics_ml.h"
 #include "records/calibration_json.h"
@@ -65,6 +66,8 @@ int RunKinematics() {
   }
   RestCheckOptions rest_check;
   rest_check.max_noise_ratio = FLAGS_rest_max_noise_ratio;
+  rest_check.attitude.offset_tolerance_mm_s2 = FLAGS_rest_offset_tolerance_mm_s2;
+  rest_check.attitude.false_alarm = FLAGS_rest_attitude_false_alarm;
   SHCT_CHECK_OPTIONS(kName, rest_check);
   StatusOr<Calibration> c = ReadCalibrationJson(FLAGS_calibration);
   if (!c.ok()) return Fail(kName, c.status().message());
@@ -87,11 +90,14 @@ int RunKinematics() {
                   " (provenance excluded_channels)\n";
   }
   std::unique_ptr<ProgressMeter> progress = MakeProgressMeter();
-  const Status s =
-      ComputeKinematicsFile(remaining, FLAGS_rest, *g, FLAGS_trial, FLAGS_out, &warnings,
-                            progress.get(), FLAGS_max_time_jitter, rest_check, output);
+  RestAttitudeFit attitude;
+  const Status s = ComputeKinematicsFile(
+      remaining, FLAGS_rest, *g, FLAGS_trial, FLAGS_out, &warnings, progress.get(),
+      FLAGS_max_time_jitter, rest_check, output, &attitude);
   progress.reset();
   if (!s.ok()) return Fail(kName, s.message());
+  // The rest's attitude check (health/rest_attitude.h): what it found and can detect.
+  if (!FLAGS_quiet) std::cerr << "shct " << kName << ": " << attitude.Summary() << "\n";
   if (!FLAGS_quiet && !noise_table.empty()) {
     std::stringstream lines(noise_table);
     for (std::string line; std::getline(lines, line);)

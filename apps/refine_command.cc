@@ -60,6 +60,8 @@ int RunRefine() {
   options.rig.dp_slider = FLAGS_refine_dp_slider;
   options.rig.max_passes = FLAGS_rig_max_passes;
   options.rest_check.max_noise_ratio = FLAGS_rest_max_noise_ratio;
+  options.rest_check.attitude.offset_tolerance_mm_s2 = FLAGS_rest_offset_tolerance_mm_s2;
+  options.rest_check.attitude.false_alarm = FLAGS_rest_attitude_false_alarm;
   StatusOr<int> threads = ThreadsFlag();
   if (!threads.ok()) return Fail(kName, threads.status().message());
   options.num_threads = *threads;

@@ -60,6 +60,8 @@ int RunReport() {
   options.verify.max_time_jitter = FLAGS_max_time_jitter;
   options.max_time_jitter = FLAGS_max_time_jitter;
   options.rest_check.max_noise_ratio = FLAGS_rest_max_noise_ratio;
+  options.rest_check.attitude.offset_tolerance_mm_s2 = FLAGS_rest_offset_tolerance_mm_s2;
+  options.rest_check.attitude.false_alarm = FLAGS_rest_attitude_false_alarm;
   SHCT_CHECK_OPTIONS(kName, options);
   std::unique_ptr<ProgressMeter> progress = MakeProgressMeter();
   options.progress = progress.get();

@@ -46,6 +46,7 @@ Status RestCheckOptions::Check() const {
         "(a still channel gives about 1)");
   if (!(false_alarm_sigmas > 0.0) || !std::isfinite(false_alarm_sigmas))
     return Bad("false_alarm_sigmas must be > 0");
+  SHCT_RETURN_IF_ERROR(attitude.Check());
   return Status::Ok();
 }
 

@@ -52,6 +52,7 @@
 
 #include "core/status.h"
 #include "core/trial.h"
+#include "health/rest_attitude.h"
 
 namespace shct {
 
@@ -64,6 +65,10 @@ struct RestCheckOptions {
   double max_noise_ratio = 1.5;
   // White-noise margin of the ratio test, in standard deviations of ρ̂ (header).
   double false_alarm_sigmas = 6.0;
+  // The attitude check against the calibration's offsets (health/rest_attitude.h),
+  // where a calibration is at hand: kinematics, impact, refine with --init, report.
+  // CheckRestTrial itself does not apply it (it has no calibration).
+  RestAttitudeOptions attitude;
 
   Status Check() const;
   size_t MinFrames() const;

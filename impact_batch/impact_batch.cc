@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "health/channel_health.h"
+#include "health/rest_attitude.h"
 #include "io/atomic_file.h"
 #include "io/kinematics_csv.h"
 #include "io/trial_reader.h"
@@ -61,7 +62,8 @@ StatusOr<ImpactKinematicsSource> CalibratedTrialSource(
     double max_time_jitter,
     const RestCheckOptions& rest_check,
     Warnings* warnings,
-    const CalibratedSourceOptions& source_options) {
+    const CalibratedSourceOptions& source_options,
+    RestAttitudeFit* rest_attitude) {
   TrialReadOptions options;
   for (const AccelerometerCalibration& a : c.accelerometers)
     options.required_columns.push_back(a.channel);
@@ -74,10 +76,15 @@ StatusOr<ImpactKinematicsSource> CalibratedTrialSource(
   Warnings* w = warnings != nullptr ? warnings : &local;
   StatusOr<Trial> rest = ReadTrial(rest_path, options, w);
   if (!rest.ok()) return rest.status();
-  SHCT_RETURN_IF_ERROR(CheckRestTrial(*rest, options.required_columns, rest_check));
+  std::vector<RestChannelStats> rest_stats;
+  SHCT_RETURN_IF_ERROR(
+      CheckRestTrial(*rest, options.required_columns, rest_check, &rest_stats));
   StatusOr<HelmetKinematics> kin =
       HelmetKinematics::Create(c, *rest, rest_gravity_in_helmet);
   if (!kin.ok()) return kin.status();
+  // In its stated attitude (health/rest_attitude.h), as kinematics checks it.
+  SHCT_RETURN_IF_ERROR(CheckRestAttitude(c, *rest, rest_stats, rest_gravity_in_helmet,
+                                         rest_check.attitude, rest_attitude, w));
   const std::vector<std::string> used = ChannelsOf(*kin);
   SHCT_RETURN_IF_ERROR(RefuseBroken(
       rest_path, CheckTrialChannels(*rest, used, rest_path, /*moving=*/false)));

@@ -59,8 +59,9 @@ using ImpactKinematicsSource =
 
 ImpactKinematicsSource KinematicsFileSource();
 
-// Reads and checks `rest_path` (CheckRestTrial with `rest_check`, broken channels) and
-// builds HelmetKinematics once; errors are those of ComputeKinematicsFile
+// Reads and checks `rest_path` (CheckRestTrial with `rest_check`, broken channels, the
+// attitude: CheckRestAttitude with `rest_check.attitude`, its fit in `rest_attitude` if
+// not null) and builds HelmetKinematics once; errors are those of ComputeKinematicsFile
 // (kinematics/kinematics.h). The source then reads each trial whole (any format), refuses
 // dead or railed channels (naming the trial and --exclude_channels) and applies the
 // kinematics per frame. `warnings` gets the rest trial's reader warnings.
@@ -81,7 +82,8 @@ StatusOr<ImpactKinematicsSource> CalibratedTrialSource(
     double max_time_jitter,
     const RestCheckOptions& rest_check,
     Warnings* warnings,
-    const CalibratedSourceOptions& source_options = CalibratedSourceOptions());
+    const CalibratedSourceOptions& source_options = CalibratedSourceOptions(),
+    RestAttitudeFit* rest_attitude = nullptr);
 
 struct ImpactBatchOptions {
   ImpactOptions impact;

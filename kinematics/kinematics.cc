@@ -12,6 +12,7 @@
 #include "estimators/linear_least_squares.h"
 #include "health/channel_health.h"
 #include "health/channel_selection.h"
+#include "health/rest_attitude.h"
 #include "io/kinematics_csv.h"
 #include "io/trial_csv.h"
 #include "io/trial_reader.h"
@@ -257,7 +258,8 @@ Status ComputeKinematicsFile(const Calibration& c,
                              ProgressMeter* progress,
                              double max_time_jitter,
                              const RestCheckOptions& rest_check,
-                             const KinematicsFileOptions& output) {
+                             const KinematicsFileOptions& output,
+                             RestAttitudeFit* rest_attitude) {
   Warnings local;
   Warnings* w = warnings != nullptr ? warnings : &local;
   TrialReadOptions options;
@@ -270,10 +272,16 @@ Status ComputeKinematicsFile(const Calibration& c,
   StatusOr<Trial> rest = ReadTrial(rest_path, options, w);
   if (!rest.ok()) return rest.status();
   // Still and long enough for the offsets (health/rest_check.h).
-  SHCT_RETURN_IF_ERROR(CheckRestTrial(*rest, options.required_columns, rest_check));
+  std::vector<RestChannelStats> rest_stats;
+  SHCT_RETURN_IF_ERROR(
+      CheckRestTrial(*rest, options.required_columns, rest_check, &rest_stats));
   StatusOr<HelmetKinematics> kin =
       HelmetKinematics::Create(c, *rest, rest_gravity_in_helmet);
   if (!kin.ok()) return kin.status();
+  // In the stated attitude (health/rest_attitude.h), after Create's own checks of the
+  // calibration and the direction.
+  SHCT_RETURN_IF_ERROR(CheckRestAttitude(c, *rest, rest_stats, rest_gravity_in_helmet,
+                                         rest_check.attitude, rest_attitude, w));
   // ---- Broken channels: the rest trial (read whole), then the test trial (streamed,
   // below: `watch`, which also counts the channels at a rail per frame).
   std::vector<std::string> used = kin->accelerometer_channels();

@@ -141,7 +141,11 @@ struct KinematicsFileOptions {
 // the bytes read so far, exact at the end; a .mat trial's reading is shown first).
 // `max_time_jitter`: the readers' timestamp tolerance (TrialReadOptions, both trials).
 // The rest trial is refused, before anything is written, if it moves or is too short
-// for the offsets (CheckRestTrial with `rest_check`, health/rest_check.h).
+// for the offsets (CheckRestTrial with `rest_check`, health/rest_check.h), or if its
+// voltages put the helmet in another attitude than `rest_gravity_in_helmet` beyond what
+// the offsets' drift explains (CheckRestAttitude with `rest_check.attitude`,
+// health/rest_attitude.h: the implied angle and axis named; a residual inconsistency
+// is a warning). `rest_attitude` (may be null) receives that fit, for the summary.
 // Broken channels (health/channel_health.h) among those used: a calibration mark
 // (Create), a dead or railed channel in the rest trial, or in the test trial (detected
 // while streaming, O(1) per channel) refuse with one line naming the trial, the
@@ -160,7 +164,8 @@ Status ComputeKinematicsFile(
     ProgressMeter* progress = nullptr,
     double max_time_jitter = kDefaultMaxTimeJitter,
     const RestCheckOptions& rest_check = RestCheckOptions(),
-    const KinematicsFileOptions& output = KinematicsFileOptions());
+    const KinematicsFileOptions& output = KinematicsFileOptions(),
+    RestAttitudeFit* rest_attitude = nullptr);
 
 // ---- Channels left out (issue 9: --exclude_channels, health/channel_selection.h) ----
 //
