@@ -28,6 +28,9 @@ struct RigMount {
 struct RigDescription {
   std::string path;  // file it was read from (for messages)
   double gravity_mm_s2 = kDefaultGravityMmS2;
+  // Line (1-based) of gravity_mm_s2 in `path`; 0: not stated, the default applies (a
+  // session then gives it its own, records/session_yaml.h "One g₀").
+  int gravity_line = 0;
   std::vector<RevoluteJoint> joints;  // empty for SO; one for MP, two for DP
   RigMount mount;
 };

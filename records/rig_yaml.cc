@@ -103,6 +103,7 @@ StatusOr<RigDescription> ParseImpl(std::string_view text, const std::string& fil
   rig.path = file;
   if (std::optional<Field> g = top->Get("gravity_mm_s2")) {
     SHCT_RETURN_IF_ERROR(yaml_io::ToNumber(file, *g, &rig.gravity_mm_s2));
+    rig.gravity_line = g->mark.line + 1;
     if (!(rig.gravity_mm_s2 > 0.0)) {
       return FieldError(file, *g,
                         "expected a positive magnitude of gravity (mm/s^2), got " +

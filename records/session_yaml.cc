@@ -2,6 +2,7 @@
 
 #include "records/session_yaml.h"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <map>
@@ -44,6 +45,7 @@ struct ParsedTrial {
 struct ParsedManifest {
   SessionManifest manifest;
   Field helmet;
+  std::optional<Field> gravity;  // gravity_mm_s2, when the manifest states it
   std::vector<ParsedTrial> trials;
 };
 
@@ -130,6 +132,7 @@ StatusOr<ParsedManifest> ParseStructure(const std::string& text,
 
   if (std::optional<Field> g = top->Get("gravity_mm_s2")) {
     SHCT_RETURN_IF_ERROR(yaml_io::ToNumber(file, *g, &s.gravity_mm_s2));
+    parsed.gravity = g;
     if (!(s.gravity_mm_s2 > 0.0)) {
       return FieldError(file, *g,
                         "expected a positive magnitude of gravity (mm/s^2), got " +
@@ -197,6 +200,55 @@ Status CheckExists(const std::string& manifest,
   return Status::Ok();
 }
 
+// One g₀ (header): |a − b| ≤ kGravityAgreement · max(a, b) agrees.
+constexpr double kGravityAgreement = 1e-5;
+
+bool SameGravity(double a, double b) {
+  return std::abs(a - b) <= kGravityAgreement * std::max(a, b);
+}
+
+// "dp.yaml:1 (gravity_mm_s2 9806.65, trial dp_static.csv)"
+std::string RigGravity(const TrialEntry& t) {
+  const RigDescription& r = *t.rig_description;
+  return r.path + ":" + std::to_string(r.gravity_line) + " (gravity_mm_s2 " +
+         internal::FormatNumber(r.gravity_mm_s2) + ", trial " + t.file + ")";
+}
+
+// The manifest's g₀ against its rigs' (header "One g₀"): refused when two stated values
+// disagree; then the session's (stated, else the first stating rig's, else the
+// default) is every rig's.
+Status ReconcileGravity(const std::string& path,
+                        const std::optional<Field>& stated,
+                        SessionManifest* s) {
+  constexpr const char* kFix =
+      "; one g₀ per session: state the same value in both, or in one only (the stated "
+      "one then applies to the session and all its rigs)";
+  const TrialEntry* first = nullptr;  // the first trial whose rig states g₀
+  for (const TrialEntry& t : s->trials) {
+    if (!t.rig_description || t.rig_description->gravity_line == 0) continue;
+    const double rig = t.rig_description->gravity_mm_s2;
+    if (stated) {
+      if (!SameGravity(s->gravity_mm_s2, rig))
+        return FieldError(path, *stated,
+                          internal::FormatNumber(s->gravity_mm_s2) +
+                              " mm/s² disagrees with the rig file " + RigGravity(t) +
+                              kFix);
+    } else if (first == nullptr) {
+      first = &t;
+    } else if (!SameGravity(first->rig_description->gravity_mm_s2, rig)) {
+      return InputError(t.rig_description->path, t.rig_description->gravity_line, 1,
+                        "gravity_mm_s2: " + internal::FormatNumber(rig) +
+                            " mm/s² disagrees with the rig file " + RigGravity(*first) +
+                            ", both in the session " + path + kFix);
+    }
+  }
+  if (!stated && first != nullptr)
+    s->gravity_mm_s2 = first->rig_description->gravity_mm_s2;
+  for (TrialEntry& t : s->trials)
+    if (t.rig_description) t.rig_description->gravity_mm_s2 = s->gravity_mm_s2;
+  return Status::Ok();
+}
+
 std::string SiteList(const HelmetDescription& helmet) {
   if (helmet.sites.empty()) return "it has no sites";
   std::string s = "its sites: ";
@@ -244,6 +296,7 @@ StatusOr<SessionManifest> ReadSessionYaml(const std::string& path) {
     }
     s.trials.push_back(t);
   }
+  SHCT_RETURN_IF_ERROR(ReconcileGravity(path, parsed->gravity, &s));
   return std::move(parsed->manifest);
 }
 

@@ -21,6 +21,16 @@
 // the manifest's line:col with the resolved path. The helmet and every rig are read and
 // validated (their own errors name their own file); a rig shared by several trials is
 // read once.
+//
+// One g₀ (issue 18). The manifest's gravity_mm_s2 and its rigs' (records/rig_yaml.h)
+// must agree: a stated value that differs from another stated one by more than 1e-5 of
+// it (0.1 mm/s² at 9810: room for rounding, e.g. 9806.65 written as 9806.7, not for
+// 9810 against 9806.65) is refused, naming both values and files ("session.yaml:3:16:
+// gravity_mm_s2: 9810 mm/s² disagrees with the rig file dp.yaml:1 (gravity_mm_s2
+// 9806.65, trial dp_static.csv); ..."; two rigs that disagree: the second rig's
+// file:line). A value not stated is not a disagreement: the stated one wins — the
+// manifest's if it states one, else the first rig's that does, else the default 9810 —
+// and after reading the session and every rig_description carry that one value.
 
 #include <string>
 

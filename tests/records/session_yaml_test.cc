@@ -27,9 +27,10 @@ constexpr const char* kHelmet =
     "  - {name: s2, channels: [acc_3, acc_4]}\n"
     "markers: [H1, H2, H3]\n";
 
-std::string Rig(int joints, double gravity) {
+// A rig of `joints` joints; `gravity` the text of its gravity_mm_s2 (empty: not stated).
+std::string Rig(int joints, const std::string& gravity) {
   std::string s =
-      "gravity_mm_s2: " + std::to_string(static_cast<int>(gravity)) + "\njoints:\n";
+      (gravity.empty() ? "" : "gravity_mm_s2: " + gravity + "\n") + "joints:\n";
   for (int k = 1; k <= joints; ++k) {
     s += "  - {axis: [1, 0, 0], point_mm: [0, 0, " + std::to_string(-100 * k) +
          "], encoder: enc_" + std::to_string(k) + "}\n";
@@ -63,9 +64,10 @@ class SessionYamlTest : public ::testing::Test {
     fs::remove_all(dir_);
     fs::create_directories(dir_);
     Put("helmet.yaml", kHelmet);
-    Put("mp_x.yaml", Rig(1, 9810));
-    Put("mp_y.yaml", Rig(1, 9811));
-    Put("dp.yaml", Rig(2, 9812));
+    // One g₀ (records/session_yaml.h): mp_y does not state it, the others agree.
+    Put("mp_x.yaml", Rig(1, "9810"));
+    Put("mp_y.yaml", Rig(1, ""));
+    Put("dp.yaml", Rig(2, "9810.0"));
     for (const char* trial :
          {"so_reference.csv", "wand_s1.csv", "so_motion.csv", "mp_x.csv", "mp_y.csv",
           "dp_static.csv", "dp_dynamic.csv", "rest.csv", "dp_verify.csv"}) {
@@ -125,13 +127,15 @@ TEST_F(SessionYamlTest, SpecExampleReadsWithEverythingResolved) {
   EXPECT_EQ(mp_y.rig, "mp_y.yaml");
   EXPECT_EQ(mp_y.rig_path, Path("mp_y.yaml"));
   ASSERT_TRUE(mp_y.rig_description.has_value());
-  EXPECT_EQ(mp_y.rig_description->gravity_mm_s2, 9811.0);  // mp_y's, not mp_x's
+  EXPECT_EQ(mp_y.rig_description->gravity_mm_s2, 9810.0);  // the session's (not stated)
+  EXPECT_EQ(mp_y.rig_description->gravity_line, 0);
   EXPECT_EQ(mp_y.rig_description->joints.size(), 1u);
+  EXPECT_EQ(s->trials[3].rig_description->gravity_line, 1);  // mp_x states it
 
   for (size_t i : {5, 6, 8}) {  // the three dp trials share dp.yaml
     ASSERT_TRUE(s->trials[i].rig_description.has_value()) << i;
     EXPECT_EQ(s->trials[i].rig_path, Path("dp.yaml"));
-    EXPECT_EQ(s->trials[i].rig_description->gravity_mm_s2, 9812.0);
+    EXPECT_EQ(s->trials[i].rig_description->gravity_mm_s2, 9810.0);
     EXPECT_EQ(s->trials[i].rig_description->joints.size(), 2u);
     EXPECT_EQ(s->trials[i].rig_description->joints[1].point_mm,
               Eigen::Vector3d(0, 0, -200));
@@ -180,6 +184,9 @@ TEST_F(SessionYamlTest, RoundTrip) {
   s->trials[7].gravity_in_helmet = Eigen::Vector3d(0, -1, 0);
   const std::string out = Path("S2.yaml");
   ASSERT_TRUE(WriteSessionYaml(out, *s).ok());
+  // The rigs state 9810: one g₀ (records/session_yaml.h) needs them to state none now.
+  Put("mp_x.yaml", Rig(1, ""));
+  Put("dp.yaml", Rig(2, ""));
 
   StatusOr<SessionManifest> back = ReadSessionYaml(out);
   ASSERT_TRUE(back.ok()) << back.status().message();
@@ -317,6 +324,86 @@ TEST_F(SessionYamlTest, MalformedYaml) {
   ASSERT_FALSE(s.ok());
   EXPECT_THAT(s.status().message(),
               ::testing::MatchesRegex(".*S\\.yaml:[0-9]+:[0-9]+: malformed YAML: .*"));
+}
+
+// One g₀ (records/session_yaml.h): a session and a rig that state different values are
+// refused with both values and files; a value not stated takes the stated one; rounding
+// within 1e-5 (0.1 mm/s²) is agreement.
+TEST_F(SessionYamlTest, SessionAndRigThatDisagreeOnGravityAreRefused) {
+  Put("mp_x.yaml", Rig(1, "9806.65"));
+  EXPECT_EQ(ErrorOfTrials("  - {kind: mp, file: mp_x.csv, rig: mp_x.yaml}\n"),
+            Path("S.yaml") +
+                ":3:16: gravity_mm_s2: 9810 mm/s² disagrees with the rig file " +
+                Path("mp_x.yaml") +
+                ":1 (gravity_mm_s2 9806.65, trial mp_x.csv); one g₀ per session: state "
+                "the same value in both, or in one only (the stated one then applies to "
+                "the session and all its rigs)");
+}
+
+TEST_F(SessionYamlTest, TwoRigsThatDisagreeOnGravityAreRefused) {
+  Put("mp_x.yaml", Rig(1, "9806.65"));
+  Put("dp.yaml", Rig(2, "9810"));
+  const std::string path =
+      Put("S.yaml",
+          "session: d1\nhelmet: helmet.yaml\ntrials:\n"
+          "  - {kind: mp, file: mp_x.csv, rig: mp_x.yaml}\n"
+          "  - {kind: dp_static, file: dp_static.csv, rig: dp.yaml}\n");
+  StatusOr<SessionManifest> s = ReadSessionYaml(path);
+  ASSERT_FALSE(s.ok());
+  EXPECT_THAT(s.status().message(),
+              StartsWith(Path("dp.yaml") +
+                         ":1:1: gravity_mm_s2: 9810 mm/s² disagrees with "
+                         "the rig file " +
+                         Path("mp_x.yaml") +
+                         ":1 (gravity_mm_s2 9806.65, trial mp_x.csv), "
+                         "both in the session " +
+                         path));
+}
+
+TEST_F(SessionYamlTest, TheStatedGravityWins) {
+  // The session states it, the rig does not: the rig takes the session's.
+  Put("mp_x.yaml", Rig(1, ""));
+  std::string path = Put("S.yaml",
+                         "session: d1\nhelmet: helmet.yaml\ngravity_mm_s2: 9806.65\n"
+                         "trials:\n  - {kind: mp, file: mp_x.csv, rig: mp_x.yaml}\n");
+  StatusOr<SessionManifest> s = ReadSessionYaml(path);
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  EXPECT_EQ(s->trials[0].rig_description->gravity_mm_s2, 9806.65);
+  // The rig states it, the session does not: the session (and every rig) takes the
+  // rig's.
+  Put("mp_x.yaml", Rig(1, "9806.65"));
+  Put("mp_y.yaml", Rig(1, ""));
+  path = Put("S.yaml",
+             "session: d1\nhelmet: helmet.yaml\ntrials:\n"
+             "  - {kind: so_motion, file: so_motion.csv}\n"
+             "  - {kind: mp, file: mp_y.csv, rig: mp_y.yaml}\n"
+             "  - {kind: mp, file: mp_x.csv, rig: mp_x.yaml}\n");
+  s = ReadSessionYaml(path);
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  EXPECT_EQ(s->gravity_mm_s2, 9806.65);
+  EXPECT_EQ(s->trials[1].rig_description->gravity_mm_s2, 9806.65);
+  // Neither: the default.
+  Put("mp_x.yaml", Rig(1, ""));
+  s = ReadSessionYaml(path);
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  EXPECT_EQ(s->gravity_mm_s2, kDefaultGravityMmS2);
+  EXPECT_EQ(s->trials[2].rig_description->gravity_mm_s2, kDefaultGravityMmS2);
+}
+
+TEST_F(SessionYamlTest, GravityRoundedWithinATenthOfAMmPerS2Agrees) {
+  const std::string manifest =
+      "session: d1\nhelmet: helmet.yaml\ngravity_mm_s2: 9806.65\n"
+      "trials:\n  - {kind: mp, file: mp_x.csv, rig: mp_x.yaml}\n";
+  Put("mp_x.yaml", Rig(1, "9806.7"));  // 0.05 mm/s² off: rounding
+  StatusOr<SessionManifest> s = ReadSessionYaml(Put("S.yaml", manifest));
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  EXPECT_EQ(s->trials[0].rig_description->gravity_mm_s2,
+            9806.65);                  // one g₀: the session's
+  Put("mp_x.yaml", Rig(1, "9806.8"));  // 0.15 mm/s² off: beyond 1e-5 · 9806.8 = 0.098
+  s = ReadSessionYaml(Put("S.yaml", manifest));
+  ASSERT_FALSE(s.ok());
+  EXPECT_THAT(s.status().message(), HasSubstr("gravity_mm_s2: 9806.65 mm/s² disagrees"));
+  EXPECT_THAT(s.status().message(), HasSubstr("(gravity_mm_s2 9806.8, trial mp_x.csv)"));
 }
 
 TEST_F(SessionYamlTest, ErrorInARigNamesTheRigFile) {
