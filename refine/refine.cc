@@ -208,6 +208,11 @@ StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
                               const RefineOptions& options,
                               Warnings* warnings) {
   SHCT_RETURN_IF_ERROR(options.Check());
+  // The rest trials' attitude is checked against `init` unless told otherwise
+  // (RefineOptions::rest_attitude_reference).
+  RefineOptions collect = options;
+  if (collect.rest_attitude_reference == nullptr && init)
+    collect.rest_attitude_reference = &*init;
   Clock::time_point t_collect = Clock::now();
   // Each trial read once: the start values' linear calibrations get the trials they
   // share with the refinement from the collection (refine/refine_init.h).
@@ -215,7 +220,7 @@ StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
   MarkStartTrials(sessions, init, &start_trials);
   if (!options.rig.Any()) {
     StatusOr<RefineData> data = internal::CollectRefineDataChecked(
-        sessions, options, nullptr, warnings, &start_trials);
+        sessions, collect, nullptr, warnings, &start_trials);
     if (!data.ok()) return data.status();
     return RefinePass(sessions, *data, Since(t_collect), init, options, nullptr, true,
                       true, warnings, &start_trials);
@@ -229,7 +234,7 @@ StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
   std::vector<RigParameters> rigs = std::move(collected).value();
   Warnings read_warnings;
   StatusOr<RefineData> data = internal::CollectRefineDataChecked(
-      sessions, options, &rigs, &read_warnings, &start_trials);
+      sessions, collect, &rigs, &read_warnings, &start_trials);
   if (!data.ok()) return data.status();
   double collect_s = Since(t_collect);
   std::optional<Calibration> start = init;

@@ -87,6 +87,9 @@
 // binned by 5; the colouring of the noise is the ADC chain's, shared by the channels
 // of a type, while its level is per channel.) σ₁ is reported per channel (RefineResult,
 // provenance "noise_sigma_v"). A rest trial is therefore required.
+// With `init` (or RefineOptions::rest_attitude_reference) each rest trial is first
+// checked to be in its stated attitude against that calibration's offsets
+// (health/rest_attitude.h; refused naming the angle); without either it cannot be.
 //
 // Gyro rows of rig trials (flat_gyro_rate, issue 18). The gyro measures the true ω_H;
 // its rows compare the RAW voltages with ω_H = Rᵀ Σ aₖ(θ) θ̇ₖ at the encoders' θ, θ̇ by

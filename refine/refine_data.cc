@@ -11,6 +11,7 @@
 #include <optional>
 
 #include "estimators/robust_statistics.h"
+#include "health/rest_attitude.h"
 #include "health/rest_check.h"
 #include "models/geometry.h"
 #include "models/rig_kinematics.h"
@@ -239,6 +240,27 @@ class ReadProgress {
   size_t read_ = 0;
 };
 
+// The rest's attitude against RefineOptions::rest_attitude_reference (when set): its
+// accelerometers among the helmet's used ones (exclusions apply), at least 3.
+Status CheckRestAttitudeAgainst(const RefineOptions& options,
+                                const RefineData& data,
+                                const Trial& rest,
+                                const Eigen::Vector3d& gravity_in_helmet,
+                                const std::vector<RestChannelStats>& stats,
+                                Warnings* warnings) {
+  if (options.rest_attitude_reference == nullptr) return Status::Ok();
+  Calibration reference = *options.rest_attitude_reference;
+  reference.accelerometers.clear();
+  for (const AccelerometerCalibration& a :
+       options.rest_attitude_reference->accelerometers)
+    if (std::find(data.accelerometers.begin(), data.accelerometers.end(), a.channel) !=
+        data.accelerometers.end())
+      reference.accelerometers.push_back(a);
+  if (reference.accelerometers.size() < 3) return Status::Ok();
+  return CheckRestAttitude(reference, rest, stats, gravity_in_helmet,
+                           options.rest_check.attitude, nullptr, warnings);
+}
+
 // The rest trials of one session: their voltages per channel (rest_v, for the whitening
 // σ) and, with use_rest, their frames (known attitude).
 Status CollectRestTrials(const SessionManifest& session,
@@ -258,7 +280,10 @@ Status CollectRestTrials(const SessionManifest& session,
   for (const TrialEntry* e : rests) {
     StatusOr<Trial> trial = LoadSessionTrial(session, *e, warnings);
     if (!trial.ok()) return trial.status();
-    SHCT_RETURN_IF_ERROR(CheckRestTrial(*trial, channels, options.rest_check));
+    std::vector<RestChannelStats> stats;
+    SHCT_RETURN_IF_ERROR(CheckRestTrial(*trial, channels, options.rest_check, &stats));
+    SHCT_RETURN_IF_ERROR(CheckRestAttitudeAgainst(options, *data, *trial,
+                                                  e->gravity_in_helmet, stats, warnings));
     for (size_t c = 0; c < channels.size(); ++c) {
       if (!trial->Has(channels[c]))
         return InputError(e->file_path, "missing channel column `" + channels[c] + "`");

@@ -51,6 +51,13 @@ struct RefineOptions {
   // Every rest trial must be still and long enough (its σ whitens, its median gives
   // the offsets' start): health/rest_check.h, checked on every channel of the helmet.
   RestCheckOptions rest_check;
+  // The calibration each rest trial's attitude is checked against (health/
+  // rest_attitude.h with rest_check.attitude: a rest whose voltages put the helmet in
+  // another attitude than its entry's gravity_in_helmet, beyond the offsets' drift, is
+  // refused). Refine uses `init` when this is null and init is given; report sets the
+  // calibration it reports. Null and no init: not checked (the rest's offsets are then
+  // the session's only reference).
+  const Calibration* rest_attitude_reference = nullptr;
   // Floor of the whitening σ, V (noise-free simulations; ~ a 16-bit ADC step over 5 V
   // is 76 µV, its quantisation noise 22 µV).
   double min_sigma_v = 1e-6;

@@ -210,6 +210,9 @@ StatusOr<RefineData> CollectReportTrials(const ReportInputs& in,
   collect.match_gyro_transfer = false;
   collect.progress = options.progress;
   collect.rest_check = options.rest_check;
+  // Each rest in its stated attitude against the calibration reported
+  // (health/rest_attitude.h).
+  collect.rest_attitude_reference = &src->cal;
   // A multi-position calibration (report/multipos_section.h) has no rig trials: its
   // section replaces the residuals per trial, and its channels' noise is in their unit.
   const std::vector<SessionManifest>& sessions = src->sessions;

@@ -114,7 +114,9 @@ struct ReportOptions {
   // The timestamp tolerance of every trial and kinematics CSV read
   // (TrialReadOptions::max_time_jitter; SessionManifest::max_time_jitter).
   double max_time_jitter = kDefaultMaxTimeJitter;
-  // The sessions' rest trials must be still and long enough (health/rest_check.h).
+  // The sessions' rest trials must be still and long enough (health/rest_check.h),
+  // and in their stated attitude against the calibration reported (rest_check.attitude,
+  // health/rest_attitude.h; refused naming the angle).
   RestCheckOptions rest_check;
   // Not owned; null = silent. Shows the reading of the sessions' trials ("reading
   // trials", CollectRefineData in refine/refine.h; core/progress.h).
