@@ -85,6 +85,7 @@ int RunImpact() {
 
   Warnings warnings;
   ImpactKinematicsSource source;
+  std::string rest_attitude;  // the attitude check's summary (with --calibration)
   if (from_kinematics) {
     source = KinematicsFileSource();
   } else {
@@ -118,8 +119,8 @@ int RunImpact() {
         CalibratedTrialSource(*c, FLAGS_rest, *g, FLAGS_max_time_jitter, rest_check,
                               &warnings, source_options, &attitude);
     if (!s.ok()) return Fail(kName, s.status().message());
-    // The rest's attitude check (health/rest_attitude.h).
-    if (!FLAGS_quiet) std::cerr << "shct " << kName << ": " << attitude.Summary() << "\n";
+    // The rest's attitude check (health/rest_attitude.h), printed with the results.
+    rest_attitude = attitude.Summary();
     source = std::move(*s);
   }
   StatusOr<std::vector<ImpactTrialResult>> results =
@@ -157,6 +158,7 @@ int RunImpact() {
   if (!FLAGS_quiet) {
     for (const ImpactTrialResult& r : *results)
       std::cout << FormatImpactSummary(r) << "\n";
+    if (!rest_attitude.empty()) std::cout << rest_attitude << "\n";
     std::cout << DescribeImpactSigma(*results) << "\nwritten " << FLAGS_out << "\n";
     if (!FLAGS_plots.empty()) std::cout << "plots in " << FLAGS_plots << "\n";
   }

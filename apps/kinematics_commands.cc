@@ -96,15 +96,17 @@ int RunKinematics() {
       FLAGS_max_time_jitter, rest_check, output, &attitude);
   progress.reset();
   if (!s.ok()) return Fail(kName, s.message());
-  // The rest's attitude check (health/rest_attitude.h): what it found and can detect.
-  if (!FLAGS_quiet) std::cerr << "shct " << kName << ": " << attitude.Summary() << "\n";
   if (!FLAGS_quiet && !noise_table.empty()) {
     std::stringstream lines(noise_table);
     for (std::string line; std::getline(lines, line);)
       std::cerr << "shct " << kName << ": " << line << "\n";
   }
   PrintWarnings(kName, warnings);
-  if (!FLAGS_quiet) std::cout << "written " << FLAGS_out << "\n";
+  // The rest's attitude check (health/rest_attitude.h): what it found and the smallest
+  // tilt it can detect, with the result (stdout: short work leaves stderr silent).
+  if (!FLAGS_quiet)
+    std::cout << attitude.Summary() << "\n"
+              << "written " << FLAGS_out << "\n";
   return 0;
 }
 
