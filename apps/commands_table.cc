@@ -257,6 +257,7 @@ std::vector<Command> ToolCommands() {
         "marker_outlier_fraction",
         "acc_spike_fraction",
         "offset_drift_v",
+        "rest_tilt_deg",
         "accelerometer_only_sessions",
         "c3d",
         "multipos",

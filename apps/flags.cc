@@ -77,6 +77,12 @@ DEFINE_double(marker_outlier_fraction,
               "fraction of SO marker frames with one marker jumped by tens of mm");
 DEFINE_double(acc_spike_fraction, 0.0, "fraction of accelerometer samples spiked");
 DEFINE_double(offset_drift_v, 0.02, "rms drift of the offsets between sessions, V");
+DEFINE_double(rest_tilt_deg,
+              0.0,
+              "simulate: the rest trials' true attitude turned this many degrees about x "
+              "of {H} from the upright one their manifest entries state (default 0: as "
+              "stated); what the rest attitude check of kinematics, impact, refine "
+              "--init and report refuses beyond its detectable tilt");
 DEFINE_string(accelerometer_only_sessions,
               "",
               "comma-separated session numbers (1 = the first, at most --sessions) whose "

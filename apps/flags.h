@@ -30,6 +30,7 @@ DECLARE_int32(adc_bits);
 DECLARE_double(marker_outlier_fraction);
 DECLARE_double(acc_spike_fraction);
 DECLARE_double(offset_drift_v);
+DECLARE_double(rest_tilt_deg);
 DECLARE_string(accelerometer_only_sessions);
 DECLARE_bool(c3d);
 DECLARE_bool(multipos);

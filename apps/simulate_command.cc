@@ -83,6 +83,7 @@ StatusOr<sim::CampaignOptions> CampaignOptionsFromFlags() {
   o.duration_scale = FLAGS_duration_scale;
   o.mp_free_swing = FLAGS_mp_free_swing;
   o.offset_drift_v = FLAGS_offset_drift_v;
+  o.truth.rest_tilt_deg = FLAGS_rest_tilt_deg;
   // The impact helmet keeps its own noise unless the flags are given.
   if (!FLAGS_impact_helmet ||
       !gflags::GetCommandLineFlagInfoOrDie("acc_noise_mv").is_default)
