@@ -11,6 +11,8 @@ DECLARE_bool(quiet);
 DECLARE_double(max_time_jitter);
 DECLARE_string(exclude_channels);
 DECLARE_double(rest_max_noise_ratio);
+DECLARE_double(rest_offset_tolerance_mm_s2);
+DECLARE_double(rest_attitude_false_alarm);
 // inspect
 DECLARE_string(trial);
 DECLARE_string(helmet);
@@ -28,6 +30,7 @@ DECLARE_int32(adc_bits);
 DECLARE_double(marker_outlier_fraction);
 DECLARE_double(acc_spike_fraction);
 DECLARE_double(offset_drift_v);
+DECLARE_double(rest_tilt_deg);
 DECLARE_string(accelerometer_only_sessions);
 DECLARE_bool(c3d);
 DECLARE_bool(multipos);

@@ -1,5 +1,6 @@
 #include "sim/options.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -293,6 +294,14 @@ Status CampaignOptions::Check() const {
     if (!Positive(d) || d > 3600.0) return Bad("durations must be in (0, 3600] s");
   if (!NonNegative(t.tip_std_mm) || t.tip_std_mm > 0.1 * t.tip_mm)
     return Bad("wand: tip_std_mm must be in [0, tip_mm / 10] mm");
+  if (!std::isfinite(t.rest_tilt_deg) || std::fabs(t.rest_tilt_deg) > 180.0 ||
+      !t.rest_tilt_axis.allFinite() ||
+      t.rest_tilt_axis.cross(Eigen::Vector3d::UnitZ()).norm() <
+          1e-6 * t.rest_tilt_axis.norm() ||
+      t.rest_tilt_axis.norm() == 0.0)
+    return Bad(
+        "rest_tilt_deg must be in [-180, 180] and rest_tilt_axis a finite direction "
+        "not along z of {H}");
   if (!Positive(t.tip_mm) || !Positive(t.wand_length_mm) ||
       !NonNegative(t.wand_cone_deg) || t.wand_cone_deg >= 80.0 ||
       !NonNegative(t.wand_precession_hz))
@@ -416,6 +425,12 @@ nlohmann::ordered_json CampaignOptions::ToJson() const {
                        {"rest", t.rest_s},
                        {"dp_static_hold", t.dp_static_hold_s},
                        {"dp_static_move", t.dp_static_move_s}};
+  // Only when set: the default campaign's truth.json is unchanged.
+  if (t.rest_tilt_deg != 0.0) {
+    tj["rest_tilt_deg"] = t.rest_tilt_deg;
+    tj["rest_tilt_axis"] = {t.rest_tilt_axis.x(), t.rest_tilt_axis.y(),
+                            t.rest_tilt_axis.z()};
+  }
   tj["tip_mm"] = t.tip_mm;
   tj["tip_std_mm"] = t.tip_std_mm;
   tj["wand_length_mm"] = t.wand_length_mm;
