@@ -170,6 +170,8 @@ if(SHCT_BUILD_TESTS)
   # mp_position_budget_test gives calibrate-mp the positions calibrate-so measured.
   set(SHCT_TEST_LINKS_rig shct_so shct_sim shct_test_support)
   set(SHCT_TEST_LINKS_multipos shct_sim)
+  # faults_test checks the extra noise's σ in the χ² band (tests/support/consistency.h).
+  set(SHCT_TEST_LINKS_sim shct_estimators)
   # kinematics_end_to_end_test and kinematics_exclusion_test compare with the encoder
   # reference (verify/).
   set(SHCT_TEST_LINKS_kinematics shct_verify shct_sim)

@@ -8,7 +8,7 @@
 //     normal approximation χ²ₙ(1 − α) ≈ n (1 − 2/(9n) + z √(2/(9n)))³, z = Φ⁻¹(1 − α):
 //     relative error < 1 % of the quantile for n ≥ 10 and α ≥ 1e-6, a few % for n ≥ 3
 //     (far below what a stated tolerance is known to).
-// (tests/support/consistency.h writes the same two by hand for the tests' bands.)
+// (tests/support/consistency.h builds the tests' two-sided σ bands on them.)
 //
 // Example usage:
 //   if (chi2 > ChiSquareUpperQuantile(dof, 1e-4)) ... refuse ...

@@ -1,5 +1,5 @@
-// The χ² band of tests/support/consistency.h against values from tables (Abramowitz &
-// Stegun 26.4 / any χ² table) and against draws of known σ.
+// The χ² band of tests/support/consistency.h (both tails) against values from tables
+// (Abramowitz & Stegun 26.4 / any χ² table) and against draws of known σ.
 #include <gtest/gtest.h>
 
 #include <random>
@@ -9,9 +9,7 @@
 namespace shct::testing_util {
 namespace {
 
-TEST(ConsistencySupport, QuantilesMatchTables) {
-  EXPECT_NEAR(NormalQuantile(0.975), 1.959964, 1e-6);
-  EXPECT_NEAR(NormalQuantile(1e-3), -3.090232, 1e-6);
+TEST(ConsistencySupport, TwoSidedQuantilesMatchTables) {
   // χ² table: n = 30: 0.001 → 11.588 (lower tail 0.1 %: 11.59), 0.999 → 59.703.
   EXPECT_NEAR(ChiSquareQuantile(30, 0.999), 59.703, 0.6);
   EXPECT_NEAR(ChiSquareQuantile(30, 0.001), 11.588, 0.3);
