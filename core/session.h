@@ -58,6 +58,11 @@ struct SessionManifest {
   std::string helmet_path;
   HelmetDescription helmet_description;
   double gravity_mm_s2 = kDefaultGravityMmS2;
+  // 1-σ of the relative error of every trial's sample rate (the DAQ clock: the rate the
+  // `t` column states against the true one), ppm (≥ 0). Manifest key
+  // `sample_rate_std_ppm`; 0 (default) = the time base is exact. A component of the
+  // rig procedures' uncertainty budget (core/uncertainty_budget.h time_base).
+  double sample_rate_std_ppm = 0.0;
   std::vector<TrialEntry> trials;
   // Not in the manifest: the reader's tolerance for this session's trials
   // (TrialReadOptions::max_time_jitter), set by the commands from --max_time_jitter

@@ -20,6 +20,26 @@ using yaml_io::MapFields;
 
 std::string Num(double v) { return internal::FormatNumber(v); }
 
+// An optional 1-σ of the description (issue 18): absent = `fallback`; present, a
+// finite number >= 0 (> 0 with `positive`), else "file:line:col: key: expected ...".
+Status ReadStd(const std::string& file,
+               const MapFields& m,
+               const std::string& key,
+               const std::string& unit,
+               double* out,
+               bool positive = false) {
+  std::optional<Field> f = m.Get(key);
+  if (!f) return Status::Ok();
+  SHCT_RETURN_IF_ERROR(yaml_io::ToNumber(file, *f, out));
+  if (positive ? !(*out > 0.0) : !(*out >= 0.0)) {
+    return FieldError(file, *f,
+                      std::string("expected ") +
+                          (positive ? "a value > 0" : "a 1-sigma >= 0") + " (" + unit +
+                          "), got " + Num(*out));
+  }
+  return Status::Ok();
+}
+
 Status ReadJoint(const std::string& file,
                  const Field& entry,
                  std::map<std::string, int>* encoder_lines,
@@ -63,6 +83,15 @@ Status ReadJoint(const std::string& file,
   if (std::optional<Field> zero = m->Get("zero_deg")) {
     SHCT_RETURN_IF_ERROR(yaml_io::ToNumber(file, *zero, &joint->zero_deg));
   }
+  SHCT_RETURN_IF_ERROR(ReadStd(file, *m, "axis_std_deg", "deg", &joint->axis_std_deg));
+  SHCT_RETURN_IF_ERROR(ReadStd(file, *m, "point_std_mm", "mm", &joint->point_std_mm));
+  SHCT_RETURN_IF_ERROR(ReadStd(file, *m, "zero_std_deg", "deg", &joint->zero_std_deg));
+  if (m->Get("resolution_deg")) {
+    double q = 0.0;
+    SHCT_RETURN_IF_ERROR(
+        ReadStd(file, *m, "resolution_deg", "deg per count", &q, /*positive=*/true));
+    joint->resolution_deg = q;
+  }
   return Status::Ok();
 }
 
@@ -90,7 +119,10 @@ Status ReadMount(const std::string& file, const Field& field, RigMount* mount) {
   }
   StatusOr<Field> origin = m->Require("origin_mm");
   if (!origin.ok()) return origin.status();
-  return yaml_io::ToVector3(file, *origin, &mount->origin_mm);
+  SHCT_RETURN_IF_ERROR(yaml_io::ToVector3(file, *origin, &mount->origin_mm));
+  SHCT_RETURN_IF_ERROR(
+      ReadStd(file, *m, "rotation_std_deg", "deg", &mount->rotation_std_deg));
+  return ReadStd(file, *m, "origin_std_mm", "mm", &mount->origin_std_mm);
 }
 
 StatusOr<RigDescription> ParseImpl(std::string_view text, const std::string& file) {
@@ -109,6 +141,9 @@ StatusOr<RigDescription> ParseImpl(std::string_view text, const std::string& fil
                             Num(rig.gravity_mm_s2));
     }
   }
+
+  SHCT_RETURN_IF_ERROR(
+      ReadStd(file, *top, "gravity_std_mm_s2", "mm/s^2", &rig.gravity_std_mm_s2));
 
   StatusOr<Field> joints = top->Require("joints");
   if (!joints.ok()) return joints.status();
@@ -144,6 +179,8 @@ Status WriteRigYaml(const std::string& path, const RigDescription& rig) {
   YAML::Emitter out;
   out << YAML::BeginMap;
   out << YAML::Key << "gravity_mm_s2" << YAML::Value << Num(rig.gravity_mm_s2);
+  if (rig.gravity_std_mm_s2 != 0.0)
+    out << YAML::Key << "gravity_std_mm_s2" << YAML::Value << Num(rig.gravity_std_mm_s2);
   out << YAML::Key << "joints" << YAML::Value;
   if (rig.joints.empty()) out << YAML::Flow;
   out << YAML::BeginSeq;
@@ -155,6 +192,15 @@ Status WriteRigYaml(const std::string& path, const RigDescription& rig) {
     yaml_io::EmitVector3(out, j.point_mm);
     out << YAML::Key << "encoder" << YAML::Value << j.encoder;
     out << YAML::Key << "zero_deg" << YAML::Value << Num(j.zero_deg);
+    // The 1-σ only when stated (a file without them reads back the same).
+    if (j.axis_std_deg != 0.0)
+      out << YAML::Key << "axis_std_deg" << YAML::Value << Num(j.axis_std_deg);
+    if (j.point_std_mm != 0.0)
+      out << YAML::Key << "point_std_mm" << YAML::Value << Num(j.point_std_mm);
+    if (j.zero_std_deg != 0.0)
+      out << YAML::Key << "zero_std_deg" << YAML::Value << Num(j.zero_std_deg);
+    if (j.resolution_deg)
+      out << YAML::Key << "resolution_deg" << YAML::Value << Num(*j.resolution_deg);
     out << YAML::EndMap;
   }
   out << YAML::EndSeq;
@@ -163,6 +209,11 @@ Status WriteRigYaml(const std::string& path, const RigDescription& rig) {
   yaml_io::EmitMatrix3(out, rig.mount.rotation);
   out << YAML::Key << "origin_mm" << YAML::Value;
   yaml_io::EmitVector3(out, rig.mount.origin_mm);
+  if (rig.mount.rotation_std_deg != 0.0)
+    out << YAML::Key << "rotation_std_deg" << YAML::Value
+        << Num(rig.mount.rotation_std_deg);
+  if (rig.mount.origin_std_mm != 0.0)
+    out << YAML::Key << "origin_std_mm" << YAML::Value << Num(rig.mount.origin_std_mm);
   out << YAML::EndMap;
   out << YAML::EndMap;
 

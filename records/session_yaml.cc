@@ -136,6 +136,14 @@ StatusOr<ParsedManifest> ParseStructure(const std::string& text,
                             internal::FormatNumber(s.gravity_mm_s2));
     }
   }
+  if (std::optional<Field> ppm = top->Get("sample_rate_std_ppm")) {
+    SHCT_RETURN_IF_ERROR(yaml_io::ToNumber(file, *ppm, &s.sample_rate_std_ppm));
+    if (!(s.sample_rate_std_ppm >= 0.0)) {
+      return FieldError(file, *ppm,
+                        "expected a 1-sigma of the sample rate >= 0 (ppm), got " +
+                            internal::FormatNumber(s.sample_rate_std_ppm));
+    }
+  }
 
   // Name mappings (SPEC §5.1): our channel (acc_N, gyro_N, enc_N) or marker → the
   // trial files' label.
@@ -254,6 +262,9 @@ Status WriteSessionYaml(const std::string& path, const SessionManifest& session)
   out << YAML::Key << "helmet" << YAML::Value << session.helmet;
   out << YAML::Key << "gravity_mm_s2" << YAML::Value
       << internal::FormatNumber(session.gravity_mm_s2);
+  if (session.sample_rate_std_ppm != 0.0)
+    out << YAML::Key << "sample_rate_std_ppm" << YAML::Value
+        << internal::FormatNumber(session.sample_rate_std_ppm);
   if (!session.channel_labels.empty()) {
     out << YAML::Key << "channels" << YAML::Value;
     yaml_io::EmitStringMap(out, session.channel_labels);

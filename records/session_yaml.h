@@ -4,6 +4,8 @@
 //   session: 2026-12-01          # required; kept as the text written (not a date)
 //   helmet: helmet.yaml          # required; path relative to the manifest's folder
 //   gravity_mm_s2: 9810          # optional, default 9810, > 0
+//   sample_rate_std_ppm: 20      # optional, default 0 (the time base exact), >= 0:
+//                                #   1-σ of every trial's sample rate, ppm (issue 18)
 //   trials:                      # required (may be empty)
 //     - {kind: so_wand, file: wand_s1.csv, site: s1, tip_mm: 100}
 //     - {kind: mp, file: mp_x.csv, rig: mp_x.yaml}

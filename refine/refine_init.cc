@@ -108,6 +108,7 @@ StatusOr<Calibration> LinearGyroStart(const std::vector<SessionManifest>& sessio
   go.lowpass = options.lowpass;
   go.edge_trim_s = options.edge_trim_s;
   go.trial_cache = start_trials;
+  go.budget.enabled = false;  // start values: their σ is not used
   std::optional<Status> first_error;
   for (size_t k = 0; k < sessions.size(); ++k) {
     StatusOr<GyroResult> gr = CalibrateGyro(sessions[k], go, warnings);
@@ -148,6 +149,7 @@ StatusOr<RefineStart> StartValues(const std::vector<SessionManifest>& sessions,
   if (!init && na > 0) {
     DpOptions dp_options = options.dp;
     dp_options.trial_cache = start_trials;
+    dp_options.budget.enabled = false;  // start values: their σ is not used
     StatusOr<DpResult> dp = CalibrateDp(sessions.front(), dp_options, warnings);
     if (!dp.ok())
       return Status::Error("refine: initial values (linear DP calibration): " +

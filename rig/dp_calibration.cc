@@ -88,6 +88,10 @@ struct StaticHolds {
   std::vector<Eigen::Vector3d> minus_g;    // −g_H per kept frame, mm/s²
   std::vector<std::vector<double>> volts;  // [channel][frame], helmet order
   nlohmann::ordered_json attitudes = nlohmann::ordered_json::array();  // provenance
+  // The trials read and, per kept frame, (trial, frame): the uncertainty budget's
+  // re-fits recompute −g_H at the same frames (rig/rig_regression.h AddRigBudget).
+  std::vector<RigTrial> trials;
+  std::vector<std::pair<size_t, size_t>> frames;
 };
 
 // Step 1: the rest holds of every dp_static trial (DetectRestHolds), read with the
@@ -124,6 +128,7 @@ Status CollectStaticHolds(const SessionManifest& session,
         const Eigen::Vector3d mg =
             R.transpose() * Eigen::Vector3d(0, 0, rig.gravity_mm_s2);
         data->minus_g.push_back(mg);
+        data->frames.emplace_back(data->trials.size(), f);
         mean_dir -= mg.normalized();
         for (size_t i = 0; i < nc; ++i)
           data->volts[i].push_back(t->trial.Column(channels[i])[f]);
@@ -140,6 +145,7 @@ Status CollectStaticHolds(const SessionManifest& session,
       used += h.frames();
     }
     provenance->AddTrial(*e, used);
+    data->trials.push_back(std::move(t).value());
   }
   return Status::Ok();
 }
@@ -190,14 +196,16 @@ Status CheckStaticExcitation(const std::vector<Eigen::Vector3d>& minus_g,
   return Status::Ok();
 }
 
-// Step 2: per channel [S n; O] from the held frames, one factorisation for all.
-Status FitStatic(const StaticHolds& holds,
+// Step 2: per channel [S n; O] from the held frames (−g_H `minus_g`, the voltages of
+// `holds`), one factorisation for all.
+Status FitStatic(const std::vector<Eigen::Vector3d>& minus_g,
+                 const StaticHolds& holds,
                  const std::string& static_files,
                  StaticFit* st) {
-  const size_t m = holds.minus_g.size();
+  const size_t m = minus_g.size();
   Eigen::MatrixXd A(m, 4);
   // At rest a₀ = 0 and W = 0: V = [(−g)ᵀ 1] [S n; O] (models/sensor_model.h L1).
-  for (size_t f = 0; f < m; ++f) A.row(f) = AxisOffsetDesignRow(holds.minus_g[f]);
+  for (size_t f = 0; f < m; ++f) A.row(f) = AxisOffsetDesignRow(minus_g[f]);
   StatusOr<LinearLeastSquares> ls = LinearLeastSquares::Factor(A, kAxisOffsetNames);
   if (!ls.ok()) return Status::Error(static_files + ": " + ls.status().message());
   for (const std::vector<double>& v : holds.volts) {
@@ -319,6 +327,67 @@ void AddDpProvenance(const DpOptions& options,
                      {"edge_trim_s", options.edge_trim_s}};
 }
 
+// The rig description's components of the budget (rig/rig_regression.h AddRigBudget):
+// steps 2 and 3 on the kinematics of a moved description or time base, or of
+// re-quantised encoders, at the same held frames and trimmed ranges. The re-fit's
+// inputs: the static trials, then the dynamic ones.
+Status AddDpRigBudget(const SessionManifest& session,
+                      const StaticHolds& holds,
+                      const TrimmedRigTrials& dynamic,
+                      const ChannelHealthLog& health,
+                      const DpOptions& options,
+                      const std::string& static_files,
+                      const std::string& dynamic_files,
+                      Calibration* cal,
+                      Provenance* provenance,
+                      Warnings* warnings) {
+  if (!options.budget.enabled) return Status::Ok();
+  const std::vector<std::string>& channels = session.helmet_description.accelerometers;
+  const size_t ns = holds.trials.size();
+  const RigRefit refit =
+      [&](const RigRefitInput& in) -> StatusOr<std::vector<RigChannelEstimate>> {
+    std::vector<std::vector<RigState>> states(in.rigs.size());
+    for (size_t k = 0; k < in.rigs.size(); ++k) {
+      StatusOr<std::vector<RigState>> s =
+          RigStatesFromTrial(in.rigs[k], in.encoders[k], options.lowpass);
+      if (!s.ok()) return s.status();
+      states[k] = std::move(s).value();
+    }
+    std::vector<Eigen::Vector3d> minus_g(holds.frames.size());
+    for (size_t f = 0; f < holds.frames.size(); ++f) {
+      const auto [k, frame] = holds.frames[f];
+      minus_g[f] = states[k][frame].world_from_helmet.R.transpose() *
+                   Eigen::Vector3d(0, 0, in.rigs[k].gravity_mm_s2);
+    }
+    StaticFit st;
+    SHCT_RETURN_IF_ERROR(FitStatic(minus_g, holds, static_files, &st));
+    StackedKinematics stacked;
+    for (size_t k = 0; k < dynamic.trials.size(); ++k) {
+      for (size_t t = dynamic.ranges[k].first; t < dynamic.ranges[k].second; ++t) {
+        const RigState& s = states[ns + k][t];
+        stacked.a0_minus_g.push_back(s.a0_minus_g_in_helmet);
+        stacked.W.push_back(
+            AngularAccelerationMatrix(s.omega_in_helmet, s.omegadot_in_helmet));
+      }
+    }
+    std::vector<RigChannelEstimate> out;
+    for (size_t i = 0; i < channels.size(); ++i) {
+      PositionFit fit;
+      SHCT_RETURN_IF_ERROR(FitPosition(channels[i], st.axes[i], st.p_covariance[i],
+                                       health.IsMarked(channels[i]), dynamic, stacked,
+                                       options, dynamic_files, &fit));
+      const AccelerometerCalibration& a = fit.calibration;
+      out.push_back(
+          {channels[i], a.sensitivity, a.axis, a.offset, fit.fitted, a.position_mm});
+    }
+    return out;
+  };
+  std::vector<const RigTrial*> used;
+  for (const RigTrial& t : holds.trials) used.push_back(&t);
+  for (const RigTrial& t : dynamic.trials) used.push_back(&t);
+  return AddRigBudget(session, used, refit, options.budget, cal, provenance, warnings);
+}
+
 }  // namespace
 
 StatusOr<DpResult> CalibrateDp(const SessionManifest& session,
@@ -356,7 +425,7 @@ StatusOr<DpResult> CalibrateDp(const SessionManifest& session,
   SHCT_RETURN_IF_ERROR(
       CheckStaticExcitation(holds.minus_g, options, static_files, &result));
   StaticFit st;
-  SHCT_RETURN_IF_ERROR(FitStatic(holds, static_files, &st));
+  SHCT_RETURN_IF_ERROR(FitStatic(holds.minus_g, holds, static_files, &st));
   {
     std::vector<ChannelFitSummary> fits;
     for (size_t i = 0; i < nc; ++i)
@@ -415,6 +484,9 @@ StatusOr<DpResult> CalibrateDp(const SessionManifest& session,
   AddDpProvenance(options, result, holds.attitudes, static_rms_json, excitation_json,
                   &provenance);
   health.Apply(&cal, &provenance, warnings);
+  SHCT_RETURN_IF_ERROR(AddDpRigBudget(session, holds, *loaded, health, options,
+                                      static_files, dynamic_files, &cal, &provenance,
+                                      warnings));
   cal.provenance = provenance.ToJson();
   return result;
 }

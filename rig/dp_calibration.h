@@ -69,6 +69,7 @@
 #include "health/channel_health.h"
 #include "models/filters.h"
 #include "models/rig_kinematics.h"
+#include "rig/rig_budget_options.h"
 
 namespace shct {
 
@@ -115,6 +116,9 @@ struct DpOptions {
   // Broken channels (health/channel_health.h), checked on every dp_static and
   // dp_dynamic trial and on both fits.
   ChannelHealthOptions health;
+  // The rig description's components of the uncertainty budget (rig/rig_regression.h
+  // AddRigBudget): the rig files' and the session's stated σ, re-fitted.
+  RigBudgetOptions budget;
 
   // Not owned; null = silent. Shows the reading of each trial (core/progress.h).
   ProgressMeter* progress = nullptr;

@@ -144,6 +144,46 @@ StatusOr<GyroResult> CalibrateGyro(const SessionManifest& session,
     provenance.extra()["rate_filter"] = {{"order", options.rate_lowpass.order},
                                          {"cutoff_hz", options.rate_lowpass.cutoff_hz},
                                          {"difference", "5-point"}};
+  // The rig description's components of the budget (rig/rig_regression.h AddRigBudget):
+  // the same regression on ω_H from a moved description or time base, or re-quantised
+  // encoders.
+  std::vector<Eigen::VectorXd> volts;
+  for (const std::string& g : gyros) volts.push_back(StackColumn(trials, ranges, g));
+  const RigRefit refit =
+      [&](const RigRefitInput& in) -> StatusOr<std::vector<RigChannelEstimate>> {
+    Eigen::MatrixXd X(total, 4);
+    size_t r = 0;
+    for (size_t k = 0; k < trials.size(); ++k) {
+      std::vector<Eigen::Vector3d> w;
+      if (flat) {
+        StatusOr<std::vector<Eigen::Vector3d>> rates =
+            RigRatesFromTrial(in.rigs[k], in.encoders[k], options.rate_lowpass);
+        if (!rates.ok()) return rates.status();
+        w = std::move(rates).value();
+      } else {
+        StatusOr<std::vector<RigState>> states =
+            RigStatesFromTrial(in.rigs[k], in.encoders[k], options.lowpass);
+        if (!states.ok()) return states.status();
+        for (const RigState& st : *states) w.push_back(st.omega_in_helmet);
+      }
+      for (size_t t = ranges[k].first; t < ranges[k].second; ++t)
+        X.row(r++) = AxisOffsetDesignRow(w[t]);
+    }
+    StatusOr<LinearLeastSquares> f = LinearLeastSquares::Factor(X, kAxisOffsetNames);
+    if (!f.ok()) return f.status();
+    std::vector<RigChannelEstimate> out;
+    for (size_t j = 0; j < gyros.size(); ++j) {
+      const LinearFit fit = f->Solve(volts[j]);
+      const AxisFit a =
+          AxisFitFromRegression(fit.x.head<4>(), fit.covariance.topLeftCorner<4, 4>());
+      out.push_back({gyros[j], a.sensitivity, a.axis, a.offset});
+    }
+    return out;
+  };
+  std::vector<const RigTrial*> used;
+  for (const RigTrial& t : trials) used.push_back(&t);
+  SHCT_RETURN_IF_ERROR(
+      AddRigBudget(session, used, refit, options.budget, &cal, &provenance, warnings));
   cal.provenance = provenance.ToJson();
   return result;
 }

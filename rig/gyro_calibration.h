@@ -43,6 +43,7 @@
 #include "core/status.h"
 #include "health/channel_health.h"
 #include "models/filters.h"
+#include "rig/rig_budget_options.h"
 
 namespace shct {
 
@@ -72,6 +73,9 @@ struct GyroOptions {
   size_t min_frames = 100;
   // Broken gyros (health/channel_health.h), checked on every trial and on the fit.
   ChannelHealthOptions health;
+  // The rig description's components of the uncertainty budget (rig/rig_regression.h
+  // AddRigBudget): the rig files' and the session's stated σ, re-fitted.
+  RigBudgetOptions budget;
 
   // Not owned; null = silent. Shows the reading of each trial (core/progress.h).
   ProgressMeter* progress = nullptr;

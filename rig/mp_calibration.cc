@@ -20,6 +20,58 @@ Status MpOptions::Check() const {
       "min_excitation_mm_s2", "warn_excitation_mm_s2", health);
 }
 
+namespace {
+
+// The rig description's components of the budget (rig/rig_regression.h AddRigBudget):
+// step 4's regression at the same positions on the kinematics of a moved description
+// or time base, or of re-quantised encoders.
+Status AddMpRigBudget(const SessionManifest& session,
+                      const std::vector<RigTrial>& trials,
+                      const std::vector<std::pair<size_t, size_t>>& ranges,
+                      const std::vector<std::string>& channels,
+                      const std::vector<Eigen::Vector3d>& r,
+                      const MpOptions& options,
+                      Calibration* cal,
+                      Provenance* provenance,
+                      Warnings* warnings) {
+  if (!options.budget.enabled) return Status::Ok();
+  std::vector<Eigen::VectorXd> volts;
+  for (const std::string& c : channels) volts.push_back(StackColumn(trials, ranges, c));
+  const RigRefit refit =
+      [&](const RigRefitInput& in) -> StatusOr<std::vector<RigChannelEstimate>> {
+    std::vector<Eigen::Vector3d> a0g;
+    std::vector<Eigen::Matrix3d> W;
+    for (size_t k = 0; k < trials.size(); ++k) {
+      StatusOr<std::vector<RigState>> states =
+          RigStatesFromTrial(in.rigs[k], in.encoders[k], options.lowpass);
+      if (!states.ok()) return states.status();
+      for (size_t t = ranges[k].first; t < ranges[k].second; ++t) {
+        const RigState& st = (*states)[t];
+        a0g.push_back(st.a0_minus_g_in_helmet);
+        W.push_back(AngularAccelerationMatrix(st.omega_in_helmet, st.omegadot_in_helmet));
+      }
+    }
+    std::vector<RigChannelEstimate> out;
+    Eigen::MatrixXd A(a0g.size(), 4);
+    for (size_t i = 0; i < channels.size(); ++i) {
+      for (size_t t = 0; t < a0g.size(); ++t)
+        A.row(t) = AxisOffsetDesignRow(SpecificForceAtSensor(a0g[t], W[t], r[i]));
+      StatusOr<LinearLeastSquares> ls = LinearLeastSquares::Factor(A, kAxisOffsetNames);
+      if (!ls.ok()) return ls.status();
+      const LinearFit fit = ls->Solve(volts[i]);
+      const AxisFit a =
+          AxisFitFromRegression(fit.x.head<4>(), fit.covariance.topLeftCorner<4, 4>());
+      out.push_back({channels[i], a.sensitivity, a.axis, a.offset});
+    }
+    return out;
+  };
+  std::vector<const RigTrial*> used;
+  for (const RigTrial& t : trials) used.push_back(&t);
+  return AddRigBudget(session, used, refit, options.budget, cal, provenance, warnings);
+}
+
+}  // namespace
+
 StatusOr<MpResult> CalibrateMp(const SessionManifest& session,
                                const Calibration& positions,
                                const MpOptions& options,
@@ -153,6 +205,8 @@ StatusOr<MpResult> CalibrateMp(const SessionManifest& session,
   provenance.extra()["filter"] = {{"order", options.lowpass.order},
                                   {"cutoff_hz", options.lowpass.cutoff_hz},
                                   {"edge_trim_s", options.edge_trim_s}};
+  SHCT_RETURN_IF_ERROR(AddMpRigBudget(session, trials, ranges, channels, r, options, &cal,
+                                      &provenance, warnings));
   cal.provenance = provenance.ToJson();
   return result;
 }

@@ -54,6 +54,7 @@
 #include "core/status.h"
 #include "health/channel_health.h"
 #include "models/filters.h"
+#include "rig/rig_budget_options.h"
 
 namespace shct {
 
@@ -77,6 +78,9 @@ struct MpOptions {
   // output (estimate kept); the others are calibrated as usual. A channel marked in
   // `positions` is warned about (its position is used as given).
   ChannelHealthOptions health;
+  // The rig description's components of the uncertainty budget (rig/rig_regression.h
+  // AddRigBudget): the rig files' and the session's stated σ, re-fitted.
+  RigBudgetOptions budget;
 
   // Not owned; null = silent. Shows the reading of each trial (core/progress.h).
   ProgressMeter* progress = nullptr;

@@ -1,11 +1,17 @@
 #include "rig/rig_regression.h"
 
+#include <Eigen/Geometry>
 #include <Eigen/QR>
 #include <Eigen/SVD>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <random>
 
+#include "core/uncertainty_budget.h"
+#include "core/units.h"
 #include "models/cost_functions.h"
+#include "models/geometry.h"
 #include "session/session_trials.h"
 
 namespace shct {
@@ -254,6 +260,436 @@ std::string RigTrialOptionsProblem(const LowPassOptions& lowpass,
   if (!std::isfinite(edge_trim_s) || edge_trim_s < 0) return "edge_trim_s must be >= 0";
   if (min_frames < 4) return "min_frames must be >= 4 (four parameters per channel)";
   return "";
+}
+
+}  // namespace shct
+
+// ---- The rig description's part of the uncertainty budget (header) ------------------
+
+namespace shct {
+namespace {
+
+// One deterministic parameter of the description: its component, a label for the
+// provenance, its σ, and how to move it by a signed step (in its own unit).
+struct RigParameter {
+  const char* component;
+  std::string label;
+  double sigma;
+  std::function<void(RigRefitInput*, double)> move;
+};
+
+// The trials that share one rig file (one set of parameters).
+struct RigGroup {
+  std::string name;            // the rig file as the manifest names it
+  std::vector<size_t> trials;  // indices into the procedure's trials
+};
+
+// The rig file of a trial: resolved, else as the manifest names it (an in-memory
+// manifest), else the description's own path, else the trial (a rig of its own).
+std::string RigKey(const RigTrial& t) {
+  if (!t.entry->rig_path.empty()) return t.entry->rig_path;
+  if (!t.entry->rig.empty()) return t.entry->rig;
+  if (!t.entry->rig_description->path.empty()) return t.entry->rig_description->path;
+  return t.entry->file;
+}
+
+Trial EncoderColumns(const Trial& trial, const RigDescription& rig) {
+  Trial e;
+  e.path = trial.path;
+  e.sample_rate_hz = trial.sample_rate_hz;
+  e.timing = trial.timing;
+  for (const RevoluteJoint& j : rig.joints)
+    if (trial.Has(j.encoder)) e.SetColumn(j.encoder, trial.Column(j.encoder));
+  return e;
+}
+
+// Two unit vectors ⟂ u (and to each other).
+std::pair<Eigen::Vector3d, Eigen::Vector3d> Tangents(const Eigen::Vector3d& u) {
+  const Eigen::Vector3d n = u.normalized();
+  const Eigen::Vector3d seed =
+      std::abs(n.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
+  const Eigen::Vector3d e1 = (seed - seed.dot(n) * n).normalized();
+  return {e1, n.cross(e1)};
+}
+
+std::vector<RigParameter> RigParameters(const std::vector<RigGroup>& groups,
+                                        const RigRefitInput& nominal,
+                                        double sample_rate_std_ppm) {
+  std::vector<RigParameter> out;
+  double gravity_std = 0.0;
+  for (const RigGroup& g : groups) {
+    const RigDescription& rig = nominal.rigs[g.trials.front()];
+    gravity_std = std::max(gravity_std, rig.gravity_std_mm_s2);
+    const std::vector<size_t> members = g.trials;
+    for (size_t j = 0; j < rig.joints.size(); ++j) {
+      const RevoluteJoint& joint = rig.joints[j];
+      const std::string jl = g.name + " joint " + std::to_string(j + 1);
+      if (joint.axis_std_deg > 0) {
+        const auto [e1, e2] = Tangents(joint.axis);
+        for (int k = 0; k < 2; ++k) {
+          const Eigen::Vector3d e = k == 0 ? e1 : e2;
+          out.push_back({budget::kRigGeometry, jl + " axis tilt " + std::to_string(k + 1),
+                         joint.axis_std_deg,
+                         [members, j, e](RigRefitInput* in, double d) {
+                           for (size_t t : members) {
+                             Eigen::Vector3d& u = in->rigs[t].joints[j].axis;
+                             u = RotationAboutAxis(e, d * kDegToRad) * u;
+                           }
+                         }});
+        }
+      }
+      if (joint.point_std_mm > 0) {
+        for (int c = 0; c < 3; ++c)
+          out.push_back({budget::kRigGeometry, jl + " point " + "xyz"[c],
+                         joint.point_std_mm,
+                         [members, j, c](RigRefitInput* in, double d) {
+                           for (size_t t : members)
+                             in->rigs[t].joints[j].point_mm[c] += d;
+                         }});
+      }
+      if (joint.zero_std_deg > 0) {
+        out.push_back({budget::kEncoderZero, jl + " zero", joint.zero_std_deg,
+                       [members, j](RigRefitInput* in, double d) {
+                         for (size_t t : members) in->rigs[t].joints[j].zero_deg += d;
+                       }});
+      }
+    }
+    if (rig.mount.rotation_std_deg > 0) {
+      for (int c = 0; c < 3; ++c)
+        out.push_back(
+            {budget::kRigGeometry, g.name + " mount rotation " + std::string(1, "xyz"[c]),
+             rig.mount.rotation_std_deg, [members, c](RigRefitInput* in, double d) {
+               for (size_t t : members) {
+                 Eigen::Matrix3d& R = in->rigs[t].mount.rotation;
+                 R = RotationAboutAxis(Eigen::Vector3d::Unit(c), d * kDegToRad) * R;
+               }
+             }});
+    }
+    if (rig.mount.origin_std_mm > 0) {
+      for (int c = 0; c < 3; ++c)
+        out.push_back(
+            {budget::kRigGeometry, g.name + " mount origin " + std::string(1, "xyz"[c]),
+             rig.mount.origin_std_mm, [members, c](RigRefitInput* in, double d) {
+               for (size_t t : members) in->rigs[t].mount.origin_mm[c] += d;
+             }});
+    }
+  }
+  if (gravity_std > 0) {
+    out.push_back({budget::kGravity, "g0", gravity_std, [](RigRefitInput* in, double d) {
+                     for (RigDescription& r : in->rigs) r.gravity_mm_s2 += d;
+                   }});
+  }
+  if (sample_rate_std_ppm > 0) {
+    out.push_back({budget::kTimeBase, "sample rate (ppm)", sample_rate_std_ppm,
+                   [](RigRefitInput* in, double d) {
+                     for (Trial& e : in->encoders) e.sample_rate_hz *= 1.0 + d * 1e-6;
+                   }});
+  }
+  return out;
+}
+
+// Per channel (by name) and quantity, the sum of squared effects of one component.
+struct Effects {
+  std::map<std::string, std::map<std::string, std::map<std::string, double>>> v2;
+  void Add(const std::string& ch,
+           const std::string& q,
+           const std::string& comp,
+           double effect) {
+    v2[ch][q][comp] += effect * effect;
+  }
+};
+
+const RigChannelEstimate* FindEstimate(const std::vector<RigChannelEstimate>& e,
+                                       const std::string& channel) {
+  for (const RigChannelEstimate& x : e)
+    if (x.channel == channel) return &x;
+  return nullptr;
+}
+
+// The differences a − b of every channel both estimate, times `scale` (½ for a central
+// pair; 1/√M for a draw against its base, so that the squares sum to the mean square),
+// into `effects` under `component`.
+void AddDifferences(const std::vector<RigChannelEstimate>& a,
+                    const std::vector<RigChannelEstimate>& b,
+                    const std::string& component,
+                    double scale,
+                    Effects* effects) {
+  for (const RigChannelEstimate& x : a) {
+    const RigChannelEstimate* y = FindEstimate(b, x.channel);
+    if (y == nullptr) continue;
+    effects->Add(x.channel, budget::kSensitivity, component,
+                 scale * (x.sensitivity - y->sensitivity));
+    effects->Add(x.channel, budget::kAxisDeg, component,
+                 scale * AngleBetweenDeg(x.axis, y->axis));
+    effects->Add(x.channel, budget::kOffset, component, scale * (x.offset - y->offset));
+    if (x.has_position && y->has_position)
+      for (int c = 0; c < 3; ++c)
+        effects->Add(x.channel, budget::kPositionMm[c], component,
+                     scale * (x.position_mm[c] - y->position_mm[c]));
+  }
+}
+
+// The calibration's std as the statistical component of a new budget.
+std::vector<ChannelBudget> StatisticalBudgets(const Calibration& cal,
+                                              const std::vector<RigChannelEstimate>& e) {
+  std::vector<ChannelBudget> out;
+  for (const AccelerometerCalibration& a : cal.accelerometers) {
+    if (!a.std) continue;
+    ChannelBudget b;
+    b.channel = a.channel;
+    b[budget::kSensitivity].Add(budget::kStatistical, a.std->sensitivity);
+    b[budget::kAxisDeg].Add(budget::kStatistical, a.std->axis_deg);
+    b[budget::kOffset].Add(budget::kStatistical, a.std->offset);
+    const RigChannelEstimate* x = FindEstimate(e, a.channel);
+    if (x && x->has_position && a.std->position_mm)
+      for (int c = 0; c < 3; ++c)
+        b[budget::kPositionMm[c]].Add(budget::kStatistical, (*a.std->position_mm)[c]);
+    out.push_back(std::move(b));
+  }
+  for (const GyroscopeCalibration& g : cal.gyroscopes) {
+    if (!g.std) continue;
+    ChannelBudget b;
+    b.channel = g.channel;
+    b[budget::kSensitivity].Add(budget::kStatistical, g.std->sensitivity);
+    b[budget::kAxisDeg].Add(budget::kStatistical, g.std->axis_deg);
+    b[budget::kOffset].Add(budget::kStatistical, g.std->offset);
+    out.push_back(std::move(b));
+  }
+  return out;
+}
+
+// The std of `cal` set to the totals of `budgets` (the quantities a budget holds).
+void StdFromBudgets(const std::vector<ChannelBudget>& budgets, Calibration* cal) {
+  auto total = [](const ChannelBudget& b, const char* q, double* out) {
+    if (const QuantityBudget* x = b.Find(q)) *out = x->Sigma();
+  };
+  for (const ChannelBudget& b : budgets) {
+    for (AccelerometerCalibration& a : cal->accelerometers) {
+      if (a.channel != b.channel || !a.std) continue;
+      total(b, budget::kSensitivity, &a.std->sensitivity);
+      total(b, budget::kAxisDeg, &a.std->axis_deg);
+      total(b, budget::kOffset, &a.std->offset);
+      if (a.std->position_mm)
+        for (int c = 0; c < 3; ++c)
+          total(b, budget::kPositionMm[c], &(*a.std->position_mm)[c]);
+    }
+    for (GyroscopeCalibration& g : cal->gyroscopes) {
+      if (g.channel != b.channel || !g.std) continue;
+      total(b, budget::kSensitivity, &g.std->sensitivity);
+      total(b, budget::kAxisDeg, &g.std->axis_deg);
+      total(b, budget::kOffset, &g.std->offset);
+    }
+  }
+}
+
+}  // namespace
+
+Status RigBudgetOptions::Check() const {
+  if (resolution_draws < 0)
+    return Status::Error("rig budget: resolution_draws must be >= 0");
+  if (smoothing.order < 0 || !std::isfinite(smoothing.cutoff_hz) ||
+      smoothing.cutoff_hz < 0)
+    return Status::Error("rig budget: smoothing order and cutoff_hz must be >= 0");
+  return Status::Ok();
+}
+
+double EncoderResolutionFromColumn(const std::vector<double>& deg) {
+  std::vector<double> steps;
+  for (size_t i = 1; i < deg.size(); ++i) {
+    const double d = std::abs(deg[i] - deg[i - 1]);
+    if (std::isfinite(d) && d > 1e-9) steps.push_back(d);
+  }
+  if (steps.empty()) return 0.0;
+  const double smallest = *std::min_element(steps.begin(), steps.end());
+  for (int divisor = 1; divisor <= 4; ++divisor) {
+    const double q = smallest / divisor;
+    size_t on_grid = 0;
+    for (double d : steps) {
+      const double k = d / q;
+      if (std::abs(k - std::round(k)) <= 1e-3) ++on_grid;
+    }
+    if (on_grid >= 0.99 * static_cast<double>(steps.size())) return q;
+  }
+  return 0.0;
+}
+
+Status AddRigBudget(const SessionManifest& session,
+                    const std::vector<const RigTrial*>& trials,
+                    const RigRefit& refit,
+                    const RigBudgetOptions& options,
+                    Calibration* cal,
+                    Provenance* provenance,
+                    Warnings* warnings) {
+  if (!options.enabled || trials.empty()) return Status::Ok();
+  SHCT_RETURN_IF_ERROR(options.Check());
+  // The nominal inputs and the rigs (files) they share.
+  RigRefitInput nominal;
+  std::vector<RigGroup> groups;
+  for (size_t k = 0; k < trials.size(); ++k) {
+    const RigTrial& t = *trials[k];
+    nominal.rigs.push_back(*t.entry->rig_description);
+    nominal.encoders.push_back(EncoderColumns(t.trial, nominal.rigs.back()));
+    const std::string key = RigKey(t);
+    auto it = std::find_if(groups.begin(), groups.end(),
+                           [&](const RigGroup& g) { return g.name == key; });
+    if (it == groups.end()) {
+      groups.push_back({key, {}});
+      it = groups.end() - 1;
+    }
+    it->trials.push_back(k);
+  }
+  // Names in the provenance: the rig file as the manifest writes it.
+  std::map<std::string, std::string> shown;
+  for (const RigTrial* t : trials)
+    shown[RigKey(*t)] = t->entry->rig.empty() ? RigKey(*t) : t->entry->rig;
+
+  StatusOr<std::vector<RigChannelEstimate>> base = refit(nominal);
+  if (!base.ok()) return base.status();
+
+  Effects effects;
+  Warnings budget_warnings;
+  auto failed = [&](const std::string& what, const Status& st) {
+    budget_warnings.push_back({"uncertainty budget: " + what +
+                               " left out (the re-fit failed: " + st.message() + ")"});
+  };
+  std::vector<RigParameter> parameters =
+      RigParameters(groups, nominal, session.sample_rate_std_ppm);
+  for (RigParameter& p : parameters) {
+    RigRefitInput plus = nominal, minus = nominal;
+    p.move(&plus, p.sigma);
+    p.move(&minus, -p.sigma);
+    StatusOr<std::vector<RigChannelEstimate>> ep = refit(plus);
+    StatusOr<std::vector<RigChannelEstimate>> em = refit(minus);
+    if (!ep.ok() || !em.ok()) {
+      failed(p.label, ep.ok() ? em.status() : ep.status());
+      continue;
+    }
+    AddDifferences(*ep, *em, p.component, 0.5, &effects);
+  }
+
+  // Encoder quantisation: per trial and joint its step q (stated, else from the
+  // columns of that rig's encoder), then the dither draws.
+  nlohmann::ordered_json rigs_json = nlohmann::ordered_json::object();
+  std::vector<std::vector<double>> q(trials.size());
+  bool any_q = false;
+  for (const RigGroup& g : groups) {
+    const RigDescription& rig = nominal.rigs[g.trials.front()];
+    nlohmann::ordered_json joints = nlohmann::ordered_json::array();
+    for (size_t j = 0; j < rig.joints.size(); ++j) {
+      const RevoluteJoint& joint = rig.joints[j];
+      double step = 0.0;
+      std::string from = "rig file";
+      if (joint.resolution_deg) {
+        step = *joint.resolution_deg;
+      } else {
+        from = "trial";
+        double smallest = INFINITY;
+        for (size_t t : g.trials) {
+          const Trial& e = nominal.encoders[t];
+          if (!e.Has(joint.encoder)) continue;
+          const double found = EncoderResolutionFromColumn(e.Column(joint.encoder));
+          if (found > 0) smallest = std::min(smallest, found);
+        }
+        if (std::isfinite(smallest))
+          step = smallest;
+        else
+          from = "trial (no quantisation step seen)";
+      }
+      for (size_t t : g.trials) {
+        q[t].resize(rig.joints.size(), 0.0);
+        q[t][j] = step;
+      }
+      any_q = any_q || step > 0;
+      joints.push_back({{"encoder", joint.encoder},
+                        {"axis_std_deg", joint.axis_std_deg},
+                        {"point_std_mm", joint.point_std_mm},
+                        {"zero_std_deg", joint.zero_std_deg},
+                        {"resolution_deg", step},
+                        {"resolution_from", from}});
+    }
+    rigs_json[shown[g.name]] = {{"joints", joints},
+                                {"mount_rotation_std_deg", rig.mount.rotation_std_deg},
+                                {"mount_origin_std_mm", rig.mount.origin_std_mm},
+                                {"gravity_std_mm_s2", rig.gravity_std_mm_s2}};
+  }
+  int draws_done = 0;
+  if (any_q && options.resolution_draws > 0) {
+    RigRefitInput smooth = nominal;
+    for (size_t t = 0; t < trials.size(); ++t) {
+      Trial& e = smooth.encoders[t];
+      const bool filter =
+          options.smoothing.Enabled() && options.smoothing.Check(e.sample_rate_hz).ok();
+      for (size_t j = 0; j < smooth.rigs[t].joints.size(); ++j) {
+        const std::string& c = smooth.rigs[t].joints[j].encoder;
+        if (!e.Has(c) || q[t][j] <= 0 || !filter) continue;
+        e.MutableColumn(c) =
+            LowPassZeroPhase(e.Column(c), e.sample_rate_hz, options.smoothing);
+      }
+    }
+    StatusOr<std::vector<RigChannelEstimate>> es = refit(smooth);
+    if (!es.ok()) {
+      failed("encoder_resolution", es.status());
+    } else {
+      std::mt19937_64 rng(options.seed);
+      std::uniform_real_distribution<double> unit(-0.5, 0.5);
+      const double scale = 1.0 / std::sqrt(static_cast<double>(options.resolution_draws));
+      for (int m = 0; m < options.resolution_draws; ++m) {
+        RigRefitInput draw = smooth;
+        for (size_t t = 0; t < trials.size(); ++t) {
+          Trial& e = draw.encoders[t];
+          for (size_t j = 0; j < draw.rigs[t].joints.size(); ++j) {
+            const std::string& c = draw.rigs[t].joints[j].encoder;
+            const double step = q[t][j];
+            if (!e.Has(c) || step <= 0) continue;
+            const double u = step * unit(rng);
+            for (double& v : e.MutableColumn(c))
+              v = step * std::round((v + u) / step) - u;
+          }
+        }
+        StatusOr<std::vector<RigChannelEstimate>> ed = refit(draw);
+        if (!ed.ok()) {
+          failed("encoder_resolution", ed.status());
+          break;
+        }
+        AddDifferences(*ed, *es, budget::kEncoderResolution, scale, &effects);
+        ++draws_done;
+      }
+      if (draws_done < options.resolution_draws) effects.v2.clear();  // all or nothing
+    }
+  }
+
+  // The budget: the one already there, or the statistical std; then the components.
+  nlohmann::ordered_json& extra = provenance->extra();
+  std::vector<ChannelBudget> budgets = extra.contains("uncertainty_budget")
+                                           ? BudgetFromJson(extra["uncertainty_budget"])
+                                           : StatisticalBudgets(*cal, *base);
+  const char* components[] = {budget::kRigGeometry, budget::kEncoderZero,
+                              budget::kEncoderResolution, budget::kGravity,
+                              budget::kTimeBase};
+  for (ChannelBudget& b : budgets) {
+    auto ch = effects.v2.find(b.channel);
+    if (ch == effects.v2.end()) continue;
+    for (auto& [quantity, q_budget] : b.quantities) {
+      auto qe = ch->second.find(quantity);
+      if (qe == ch->second.end()) continue;
+      for (const char* comp : components) {
+        auto ce = qe->second.find(comp);
+        if (ce != qe->second.end()) q_budget.Add(comp, std::sqrt(ce->second));
+      }
+    }
+  }
+  StdFromBudgets(budgets, cal);
+  extra["uncertainty_budget"] = BudgetJson(budgets);
+  extra["rig_uncertainty"] = {{"rigs", rigs_json},
+                              {"sample_rate_std_ppm", session.sample_rate_std_ppm},
+                              {"differences", "central, ±1σ per parameter"},
+                              {"resolution_draws", draws_done},
+                              {"resolution_seed", options.seed}};
+  for (const Warning& w : budget_warnings) {
+    provenance->AddWarning(w.message);
+    if (warnings) warnings->push_back(w);
+  }
+  return Status::Ok();
 }
 
 }  // namespace shct

@@ -38,6 +38,8 @@
 #include "health/channel_health.h"
 #include "models/filters.h"
 #include "models/rig_kinematics.h"
+#include "rig/rig_budget_options.h"
+#include "session/provenance.h"
 
 namespace shct {
 
@@ -191,5 +193,95 @@ inline std::string Number(double v) { return internal::FormatG(v, 3); }
 
 // Comma-separated files of the trials, for messages: "mp_x.csv, mp_y.csv".
 std::string TrialFiles(const std::vector<const TrialEntry*>& entries);
+
+// ---- The rig description's part of the uncertainty budget (issue 18) ----------------
+//
+// What the rig procedures (MP, DP, gyro) regress on is computed from the rig
+// description (core/rig.h: joint axes and points, encoder zeros, mount, g₀) and from
+// the trials' encoders and time base; none of that is exact. The rig file states the
+// 1-σ of each parameter (records/rig_yaml.h; 0 = exact as described), the session the
+// 1-σ of the sample rate (core/session.h sample_rate_std_ppm). AddRigBudget turns them
+// into components of every channel's budget (core/uncertainty_budget.h), by re-fitting:
+//
+//  • Deterministic parameters (rig_geometry: axis tilts ×2, point ×3 per joint, mount
+//    rotation ×3 and origin ×3; encoder_zero: each joint's zero; gravity: g₀, one
+//    parameter for every rig of the call, σ the largest stated — the rigs are in one
+//    lab; time_base: one relative rate error for every trial). Each is moved by ±σ,
+//    the procedure's own re-fit (`refit`: the rig kinematics from the moved
+//    description, then the same regression) is run, and the central difference
+//    (E₊ − E₋)/2 is that parameter's effect on S, O and each position coordinate; on
+//    the axis its angle ∠(n₊, n₋)/2. The effects of one component are added in
+//    quadrature (independent parameters; each rig file is its own). Central
+//    differences: the even (nonlinear) part of the response cancels, so a large stated
+//    σ is still propagated to first order with an error O(σ³) instead of O(σ²). The
+//    hold frames of DP's static fit and every trimmed range stay those of the nominal
+//    fit: a σ moves the estimate, not the choice of data.
+//  • Encoder quantisation (encoder_resolution): random, not a bias (its error depends
+//    on where the true angle falls between codes). A Monte Carlo of dither draws: with
+//    s the encoder column low-passed (`smoothing`, a proxy for the true angle, within a
+//    fraction of a step), each draw m re-quantises s + uₘ on the encoder's grid and
+//    subtracts uₘ, uₘ ~ U(−q/2, q/2) per trial and encoder, which is a new realisation
+//    of the quantisation error with its real structure (constant over a hold, a
+//    staircase at the turning points, where the linearised white-noise model q/√12
+//    falls 20 % short on the gyros' S); the component is the rms over the draws of
+//    E(draw) − E(s). Precision: with M draws the σ found is within ≈ 1/√(2M) of the
+//    true one (M = 32: 12.5 %); the draws come from a fixed seed, so the output is
+//    reproducible. q: the rig file's resolution_deg, else EncoderResolutionFromColumn
+//    of the encoder's columns in the trials (the smallest step found; 0 = no grid seen:
+//    no component).
+//
+// Cost: 2 re-fits per parameter with a σ > 0 (MP: 2 rigs × 12 + g₀ + time base; DP:
+// 20) and M + 1 for the quantisation; a re-fit is the procedure's regression without
+// its checks (rig kinematics and least squares).
+
+// One channel's estimate of a re-fit (the quantities its budget covers).
+struct RigChannelEstimate {
+  std::string channel;
+  double sensitivity = 0.0;
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitX();
+  double offset = 0.0;
+  bool has_position = false;  // DP: positions fitted
+  Eigen::Vector3d position_mm = Eigen::Vector3d::Zero();
+};
+
+// What a re-fit gets: per trial of the procedure, in the order given to AddRigBudget,
+// the rig description and the encoder columns (a Trial with only the rig's enc_*
+// columns, sample_rate_hz and path), either of them moved.
+struct RigRefitInput {
+  std::vector<RigDescription> rigs;
+  std::vector<Trial> encoders;
+};
+// The procedure's regression on moved inputs: the estimate of every channel it fits
+// (a channel absent from a result is left out of the budget).
+using RigRefit =
+    std::function<StatusOr<std::vector<RigChannelEstimate>>(const RigRefitInput&)>;
+
+// The options: rig/rig_budget_options.h RigBudgetOptions.
+
+// The encoder's step, deg per count, from a column of encoder angles: the smallest
+// |difference| of consecutive values above 1e-9 deg, divided by the smallest d in 1..4
+// such that ≥ 99 % of the non-zero differences lie within 1e-3 step of a whole multiple
+// of it (a fast motion may never move by one count); 0 when no difference or no such
+// grid is seen (an unquantised or noisy encoder, or one that never moved).
+double EncoderResolutionFromColumn(const std::vector<double>& deg);
+
+// Computes the rig components (above) of every channel of `cal` that `refit` estimates
+// and adds them to its budget: the budget already in provenance->extra()
+// ["uncertainty_budget"] when there is one (core/uncertainty_budget.h BudgetFromJson),
+// else one made of the calibration's std as its "statistical" component (sensitivity,
+// axis_deg, offset, and the position coordinates of a channel whose estimate has them).
+// The channel's std is then set to the budget's totals, and the provenance gets the
+// budget ("uncertainty_budget") and what it was made of ("rig_uncertainty": per rig
+// file the σ used, per encoder its resolution and where it came from, the sample-rate
+// σ, the draws). `trials`: the procedure's rig trials (entry with its rig description,
+// the trial read). A re-fit that fails (a moved description the design refuses) leaves
+// that parameter out with a warning (also in the provenance).
+Status AddRigBudget(const SessionManifest& session,
+                    const std::vector<const RigTrial*>& trials,
+                    const RigRefit& refit,
+                    const RigBudgetOptions& options,
+                    Calibration* cal,
+                    Provenance* provenance,
+                    Warnings* warnings);
 
 }  // namespace shct

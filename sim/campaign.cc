@@ -28,6 +28,8 @@ uint64_t TrialStream(int session, int index) {
   return (uint64_t{1} << 40) + (static_cast<uint64_t>(session) << 16) +
          static_cast<uint64_t>(index);
 }
+// Stream of the rig descriptions' errors, g₀ and the clock (sim/campaign.h).
+constexpr uint64_t kRigDescriptionStream = (uint64_t{3} << 40);
 // Stream of the draw of impact k (0-based): apart from the trials' noise streams.
 uint64_t ImpactDrawStream(int k) {
   return (uint64_t{2} << 40) + static_cast<uint64_t>(k);
@@ -51,9 +53,22 @@ StatusOr<Campaign> Campaign::Create(const CampaignOptions& options) {
   const uint64_t helmet_seed =
       options.truth.seed != 0 ? options.truth.seed : options.seed;
   c.helmet_ = MakeHelmetTruth(options.truth, helmet_seed);
-  c.mp_x_ = MakeMpRig(options.truth, MpMounting::kX);
-  c.mp_y_ = MakeMpRig(options.truth, MpMounting::kY);
-  c.dp_ = MakeDpRig(options.truth);
+  // The rig files (nominal and σ) and the rigs simulated (sim/campaign.h "Rig
+  // descriptions"), g₀ and the clock, from their own stream.
+  c.mp_x_file_ = StatedRig(MakeMpRig(options.truth, MpMounting::kX), options.noise);
+  c.mp_y_file_ = StatedRig(MakeMpRig(options.truth, MpMounting::kY), options.noise);
+  c.dp_file_ = StatedRig(MakeDpRig(options.truth), options.noise);
+  {
+    Rng rng(StreamSeed(options.seed, kRigDescriptionStream));
+    c.mp_x_ = DrawTrueRig(c.mp_x_file_, &rng);
+    c.mp_y_ = DrawTrueRig(c.mp_y_file_, &rng);
+    c.dp_ = DrawTrueRig(c.dp_file_, &rng);
+    c.gravity_mm_s2_ =
+        options.truth.gravity_mm_s2 + options.noise.gravity_std_mm_s2 * rng.Gaussian();
+    c.clock_error_ = 1e-6 * options.noise.sample_rate_std_ppm * rng.Gaussian();
+    for (RigDescription* r : {&c.mp_x_, &c.mp_y_, &c.dp_})
+      r->gravity_mm_s2 = c.gravity_mm_s2_;
+  }
   if (const auto& change = options.sensitivity_change; !change.channel.empty()) {
     double* sensitivity = nullptr;
     for (AccelerometerTruth& a : c.helmet_.accelerometers)
@@ -77,7 +92,7 @@ StatusOr<Campaign> Campaign::Create(const CampaignOptions& options) {
     SensorSetup setup;
     setup.helmet = &c.helmet_;
     setup.offsets = c.offsets_.front();
-    setup.gravity_mm_s2 = options.truth.gravity_mm_s2;
+    setup.gravity_mm_s2 = c.gravity_mm_s2_;
     for (int k = 0; k < options.impact_trials; ++k) {
       std::mt19937_64 rng(StreamSeed(options.seed, ImpactDrawStream(k)));
       c.impacts_.push_back(
@@ -120,7 +135,8 @@ SessionManifest Campaign::Manifest(int session) const {
   m.session = session_names_.at(session);
   m.helmet = session == 0 ? "helmet.yaml" : "../helmet.yaml";
   m.helmet_description = HelmetFile();
-  m.gravity_mm_s2 = options_.truth.gravity_mm_s2;
+  m.gravity_mm_s2 = options_.truth.gravity_mm_s2;  // as stated (the true one: truth.json)
+  m.sample_rate_std_ppm = options_.noise.sample_rate_std_ppm;
   for (const PlannedTrial& p : Plan(session)) m.trials.push_back(p.entry);
   return m;
 }
@@ -130,8 +146,12 @@ SimulatedTrial Campaign::Simulate(const PlannedTrial& planned,
   SensorSetup setup;
   setup.helmet = &helmet_;
   setup.offsets = offsets_.at(planned.session);
-  setup.gravity_mm_s2 = options_.truth.gravity_mm_s2;
+  setup.gravity_mm_s2 = gravity_mm_s2_;
   setup.diff_step_s = options_.truth.diff_step_s;
+  // One DAQ clock for every trial; the impacts keep their stated rate (their pulse is
+  // closed-form in the stated time, sim/impact.h).
+  if (planned.entry.kind != TrialKind::kImpact)
+    setup.clock_rate_scale = 1.0 + clock_error_;
   SimulatedTrial out = SimulateTrial(
       planned.plan, setup, noise ? *noise : options_.noise,
       StreamSeed(options_.seed, TrialStream(planned.session, planned.index)));
@@ -141,8 +161,7 @@ SimulatedTrial Campaign::Simulate(const PlannedTrial& planned,
 }
 
 Calibration Campaign::TrueCalibration() const {
-  Calibration c =
-      TruthCalibration(helmet_, offsets_, session_names_, options_.truth.gravity_mm_s2);
+  Calibration c = TruthCalibration(helmet_, offsets_, session_names_, gravity_mm_s2_);
   nlohmann::ordered_json provenance;
   provenance["method"] = "simulator truth";
   provenance["seed"] = options_.seed;
@@ -158,6 +177,30 @@ Calibration Campaign::TrueCalibration() const {
       if (p.plan.sensors && !p.plan.gyros)
         no_gyros.push_back(SessionFolder(s) + p.entry.file);
   provenance["trials_without_gyro_columns"] = no_gyros;
+  // The true rigs, g₀ and clock error (sim/campaign.h "Rig descriptions").
+  auto vec = [](const Eigen::Vector3d& v) {
+    return nlohmann::ordered_json::array({v.x(), v.y(), v.z()});
+  };
+  nlohmann::ordered_json rigs = nlohmann::ordered_json::object();
+  for (const auto& [file, rig] :
+       {std::pair<const char*, const RigDescription*>{"mp_x.yaml", &mp_x_},
+        {"mp_y.yaml", &mp_y_},
+        {"dp.yaml", &dp_}}) {
+    nlohmann::ordered_json joints = nlohmann::ordered_json::array();
+    for (const RevoluteJoint& j : rig->joints)
+      joints.push_back({{"axis", vec(j.axis)},
+                        {"point_mm", vec(j.point_mm)},
+                        {"encoder", j.encoder},
+                        {"zero_deg", j.zero_deg}});
+    nlohmann::ordered_json R = nlohmann::ordered_json::array();
+    for (int r = 0; r < 3; ++r) R.push_back(vec(rig->mount.rotation.row(r).transpose()));
+    rigs[file] = {{"gravity_mm_s2", rig->gravity_mm_s2},
+                  {"joints", joints},
+                  {"mount", {{"rotation", R}, {"origin_mm", vec(rig->mount.origin_mm)}}}};
+  }
+  provenance["rigs"] = rigs;
+  provenance["gravity_mm_s2"] = gravity_mm_s2_;
+  provenance["sample_rate_error_ppm"] = 1e6 * clock_error_;
   provenance["options"] = options_.ToJson();
   c.provenance = std::move(provenance);
   return c;
@@ -195,10 +238,10 @@ Status SimulateCampaign(const CampaignOptions& options,
     SHCT_RETURN_IF_ERROR(WriteHelmetYaml(path, campaign.HelmetFile()));
     wrote(path);
   }
-  for (const auto& [file, rig] :
-       {std::pair<std::string, const RigDescription*>{"mp_x.yaml", &campaign.mp_x_rig()},
-        {"mp_y.yaml", &campaign.mp_y_rig()},
-        {"dp.yaml", &campaign.dp_rig()}}) {
+  for (const auto& [file, rig] : {std::pair<std::string, const RigDescription*>{
+                                      "mp_x.yaml", &campaign.mp_x_rig_file()},
+                                  {"mp_y.yaml", &campaign.mp_y_rig_file()},
+                                  {"dp.yaml", &campaign.dp_rig_file()}}) {
     const std::string path = Join(out_dir, file);
     SHCT_RETURN_IF_ERROR(WriteRigYaml(path, *rig));
     wrote(path);

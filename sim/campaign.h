@@ -88,14 +88,32 @@
 #include "sim/impact.h"
 #include "sim/multipos_trial.h"
 #include "sim/options.h"
+#include "sim/random.h"
 #include "sim/trial_simulation.h"
 
 namespace shct::sim {
 
-// The rigs of the campaign (plain descriptions, as written to the rig YAMLs).
+// The rigs of the campaign as designed (nominal descriptions, without σ).
 enum class MpMounting { kX, kY };  // kY: helmet rotated 90° about the vertical
 RigDescription MakeMpRig(const TruthOptions& truth, MpMounting mounting);
 RigDescription MakeDpRig(const TruthOptions& truth);
+
+// Rig descriptions (issue 18). What a rig file states: the nominal rig (MakeMpRig,
+// MakeDpRig), the 1-σ of NoiseOptions (rig_*_std, gravity_std_mm_s2) and, with
+// state_encoder_resolution, resolution_deg = encoder_resolution_deg (when > 0). The
+// rig simulated differs from it by one N(0, σ²) draw per parameter and rig file (each
+// of the two tilts of every joint axis, about two directions ⟂ it; each coordinate of
+// every joint point; every encoder zero, i.e. the true zero is the stated one plus the
+// draw; the mount's rotation R ← Exp(φ) R, φ per component; each coordinate of its
+// origin), from a stream of the campaign seed apart from the trials' noise; g₀ is one
+// draw for the campaign (the gravity of every trial; the files state the nominal g₀
+// and its σ), and so is the clock error ε (SensorSetup::clock_rate_scale = 1 + ε, every
+// trial but the impacts; the manifests state sample_rate_std_ppm). truth.json's
+// provenance records them: "rigs" (per rig file its true joints, mount and g₀),
+// "gravity_mm_s2" (true; also the calibration's top-level gravity) and
+// "sample_rate_error_ppm" (ε).
+RigDescription StatedRig(const RigDescription& nominal, const NoiseOptions& noise);
+RigDescription DrawTrueRig(const RigDescription& stated, Rng* rng);
 
 // Plans of single trials (truth only; noise is applied by SimulateTrial).
 // A rig driven by one angle function per joint, sensors on, one encoder per joint.
@@ -148,9 +166,17 @@ class Campaign {
 
   const CampaignOptions& options() const { return options_; }
   const HelmetTruth& helmet() const { return helmet_; }
+  // The rigs the trials were simulated with (true: DrawTrueRig of the stated ones).
   const RigDescription& mp_x_rig() const { return mp_x_; }
   const RigDescription& mp_y_rig() const { return mp_y_; }
   const RigDescription& dp_rig() const { return dp_; }
+  // The rigs as their files state them (nominal values and σ): mp_x.yaml, ...
+  const RigDescription& mp_x_rig_file() const { return mp_x_file_; }
+  const RigDescription& mp_y_rig_file() const { return mp_y_file_; }
+  const RigDescription& dp_rig_file() const { return dp_file_; }
+  // True g₀ (mm/s²) and clock error ε (relative) of the campaign.
+  double true_gravity_mm_s2() const { return gravity_mm_s2_; }
+  double clock_error() const { return clock_error_; }
   const std::vector<SessionOffsetsTruth>& session_offsets() const { return offsets_; }
   const std::vector<std::string>& session_names() const { return session_names_; }
   // Folder of session s (0-based) relative to DIR: "" for the first, "session_k/" else.
@@ -187,7 +213,10 @@ class Campaign {
   Campaign() = default;
   CampaignOptions options_;
   HelmetTruth helmet_;
-  RigDescription mp_x_, mp_y_, dp_;
+  RigDescription mp_x_, mp_y_, dp_;                 // true
+  RigDescription mp_x_file_, mp_y_file_, dp_file_;  // stated
+  double gravity_mm_s2_ = kDefaultGravityMmS2;      // true
+  double clock_error_ = 0.0;                        // ε
   std::vector<SessionOffsetsTruth> offsets_;
   std::vector<std::string> session_names_;
   std::vector<ImpactSpec> impacts_;

@@ -212,6 +212,50 @@ RigDescription MakeDpRig(const TruthOptions& truth) {
   return rig;
 }
 
+RigDescription StatedRig(const RigDescription& nominal, const NoiseOptions& noise) {
+  RigDescription rig = nominal;
+  rig.gravity_std_mm_s2 = noise.gravity_std_mm_s2;
+  for (RevoluteJoint& j : rig.joints) {
+    j.axis_std_deg = noise.rig_axis_std_deg;
+    j.point_std_mm = noise.rig_point_std_mm;
+    j.zero_std_deg = noise.rig_zero_std_deg;
+    if (noise.state_encoder_resolution && noise.encoder_resolution_deg > 0)
+      j.resolution_deg = noise.encoder_resolution_deg;
+  }
+  rig.mount.rotation_std_deg = noise.rig_mount_rotation_std_deg;
+  rig.mount.origin_std_mm = noise.rig_mount_origin_std_mm;
+  return rig;
+}
+
+RigDescription DrawTrueRig(const RigDescription& stated, Rng* rng) {
+  RigDescription rig = stated;
+  for (RevoluteJoint& j : rig.joints) {
+    // Two directions ⟂ the axis (the same construction as the budget's, though any
+    // orthonormal pair gives the same distribution).
+    const Eigen::Vector3d u = j.axis.normalized();
+    const Eigen::Vector3d seed =
+        std::abs(u.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
+    const Eigen::Vector3d e1 = (seed - seed.dot(u) * u).normalized(), e2 = u.cross(e1);
+    const double a1 = j.axis_std_deg * rng->Gaussian(),
+                 a2 = j.axis_std_deg * rng->Gaussian();
+    j.axis = (Eigen::AngleAxisd(a1 * kDegToRad, e1) *
+              Eigen::AngleAxisd(a2 * kDegToRad, e2) * u)
+                 .normalized();
+    for (int c = 0; c < 3; ++c) j.point_mm[c] += j.point_std_mm * rng->Gaussian();
+    j.zero_deg += j.zero_std_deg * rng->Gaussian();
+  }
+  Eigen::Vector3d phi;
+  for (int c = 0; c < 3; ++c)
+    phi[c] = rig.mount.rotation_std_deg * rng->Gaussian() * kDegToRad;
+  if (phi.norm() > 0)
+    rig.mount.rotation =
+        Eigen::AngleAxisd(phi.norm(), phi.normalized()).toRotationMatrix() *
+        rig.mount.rotation;
+  for (int c = 0; c < 3; ++c)
+    rig.mount.origin_mm[c] += rig.mount.origin_std_mm * rng->Gaussian();
+  return rig;
+}
+
 TrialPlan RigTrialPlan(const RigDescription& rig,
                        std::vector<AngleFunction> angles,
                        double rate_hz,
@@ -260,12 +304,13 @@ std::vector<PlannedTrial> Campaign::Plan(int session) const {
   {
     const double duration = Scaled(scale, tr.mp_s, kMinMpS);
     for (MpMounting mounting : {MpMounting::kX, MpMounting::kY}) {
-      const RigDescription& rig = mounting == MpMounting::kX ? mp_x_ : mp_y_;
+      const RigDescription& rig = mounting == MpMounting::kX ? mp_x_ : mp_y_;  // true
+      const RigDescription& file = mounting == MpMounting::kX ? mp_x_file_ : mp_y_file_;
       const std::string name = mounting == MpMounting::kX ? "mp_x" : "mp_y";
       AngleFunction angle;
       if (options_.mp_free_swing) {
         angle = FreeSwingAngle(tr.mp_free_swing_amplitude_deg * kDegToRad,
-                               tr.mp_length_mm, tr.gravity_mm_s2);
+                               tr.mp_length_mm, gravity_mm_s2_);
       } else {
         MultiSine driven{0.0, {{tr.mp_amplitude_deg, tr.mp_frequency_hz, 0.0}}, 1.0};
         angle = MultiSineAngle(WithFadeAtMost(driven, duration), duration);
@@ -274,7 +319,7 @@ std::vector<PlannedTrial> Campaign::Plan(int session) const {
       plan.gyros = !options_.AccelerometerOnly(session);
       PlannedTrial& p = list.Add(TrialKind::kMp, name + ".csv", std::move(plan));
       p.entry.rig = up + name + ".yaml";
-      p.entry.rig_description = rig;
+      p.entry.rig_description = file;
     }
   }
   // dp_static: attitudes held, smooth moves.
@@ -293,7 +338,7 @@ std::vector<PlannedTrial> Campaign::Plan(int session) const {
                                HoldAndMoveAngle(a2, hold, tr.dp_static_move_s)},
                               tr.rig_rate_hz, duration));
     p.entry.rig = up + "dp.yaml";
-    p.entry.rig_description = dp_;
+    p.entry.rig_description = dp_file_;
   }
   // dp_dynamic.
   {
@@ -302,7 +347,7 @@ std::vector<PlannedTrial> Campaign::Plan(int session) const {
                  DpMotionPlan(dp_, tr.dp_dynamic, tr.rig_rate_hz,
                               Scaled(scale, tr.dp_dynamic_s, kMinDpDynamicS)));
     p.entry.rig = up + "dp.yaml";
-    p.entry.rig_description = dp_;
+    p.entry.rig_description = dp_file_;
   }
   // rest: upright (z of {H} up), still, sensors only.
   {
@@ -319,7 +364,7 @@ std::vector<PlannedTrial> Campaign::Plan(int session) const {
                  DpMotionPlan(dp_, tr.dp_verify, tr.rig_rate_hz,
                               Scaled(scale, tr.dp_verify_s, kMinDpVerifyS)));
     p.entry.rig = up + "dp.yaml";
-    p.entry.rig_description = dp_;
+    p.entry.rig_description = dp_file_;
   }
   // multipos (after the calibration trials, so that each of them keeps its index and
   // noise stream; only session 1's impacts come after it).

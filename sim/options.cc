@@ -124,6 +124,13 @@ NoiseOptions NoiseOptions::NoiseFree() {
   n.marker_noise_mm = 0.0;
   n.marker_gaps_per_trial = 0;
   n.encoder_resolution_deg = 0.0;
+  n.rig_axis_std_deg = 0.0;
+  n.rig_point_std_mm = 0.0;
+  n.rig_zero_std_deg = 0.0;
+  n.rig_mount_rotation_std_deg = 0.0;
+  n.rig_mount_origin_std_mm = 0.0;
+  n.gravity_std_mm_s2 = 0.0;
+  n.sample_rate_std_ppm = 0.0;
   n.marker_outlier_fraction = 0.0;
   n.acc_spike_fraction = 0.0;
   return n;
@@ -335,6 +342,17 @@ Status CampaignOptions::Check() const {
   if (!NonNegative(n.acc_noise_v) || !NonNegative(n.gyro_noise_v) ||
       !NonNegative(n.marker_noise_mm) || !NonNegative(n.encoder_resolution_deg))
     return Bad("noise levels must be >= 0");
+  if (!NonNegative(n.rig_axis_std_deg) || !NonNegative(n.rig_point_std_mm) ||
+      !NonNegative(n.rig_zero_std_deg) || !NonNegative(n.rig_mount_rotation_std_deg) ||
+      !NonNegative(n.rig_mount_origin_std_mm) || !NonNegative(n.gravity_std_mm_s2) ||
+      !NonNegative(n.sample_rate_std_ppm))
+    return Bad("rig description, gravity and sample-rate sigmas must be >= 0");
+  if (n.rig_axis_std_deg > 5.0 || n.rig_zero_std_deg > 5.0 ||
+      n.rig_mount_rotation_std_deg > 5.0 || n.sample_rate_std_ppm > 1e4 ||
+      n.gravity_std_mm_s2 > 100.0)
+    return Bad(
+        "rig description sigmas: angles <= 5 deg, sample rate <= 1e4 ppm, gravity <= "
+        "100 mm/s^2");
   if (n.adc_bits < 0 || n.adc_bits > 32) return Bad("adc_bits must be in [0, 32]");
   if (!std::isfinite(n.adc_min_v) || !std::isfinite(n.adc_max_v) ||
       n.adc_max_v <= n.adc_min_v)
@@ -437,6 +455,14 @@ nlohmann::ordered_json CampaignOptions::ToJson() const {
   nj["marker_gaps_per_trial"] = n.marker_gaps_per_trial;
   nj["marker_gap_frames"] = {n.marker_gap_min_frames, n.marker_gap_max_frames};
   nj["encoder_resolution_deg"] = n.encoder_resolution_deg;
+  nj["rig_axis_std_deg"] = n.rig_axis_std_deg;
+  nj["rig_point_std_mm"] = n.rig_point_std_mm;
+  nj["rig_zero_std_deg"] = n.rig_zero_std_deg;
+  nj["rig_mount_rotation_std_deg"] = n.rig_mount_rotation_std_deg;
+  nj["rig_mount_origin_std_mm"] = n.rig_mount_origin_std_mm;
+  nj["gravity_std_mm_s2"] = n.gravity_std_mm_s2;
+  nj["sample_rate_std_ppm"] = n.sample_rate_std_ppm;
+  nj["state_encoder_resolution"] = n.state_encoder_resolution;
   nj["marker_outlier_fraction"] = n.marker_outlier_fraction;
   nj["marker_outlier_mm"] = n.marker_outlier_mm;
   nj["acc_spike_fraction"] = n.acc_spike_fraction;

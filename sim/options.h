@@ -187,6 +187,22 @@ struct NoiseOptions {
   int marker_gap_min_frames = 2;         // length of an occlusion, frames, uniform
   int marker_gap_max_frames = 15;        //   in [min, max]
   double encoder_resolution_deg = 0.01;  // encoder quantisation, deg; 0 = none
+  // The rig descriptions' errors (issue 18; sim/campaign.h "Rig descriptions"): each
+  // rig file states the nominal value and these 1-σ, the rig simulated differs from it
+  // by N(0, σ²) per parameter (one draw per rig file and campaign), truth.json records
+  // the true values. Small by default (each below the statistical σ it adds to) but not
+  // zero, so that Monte Carlo sees every component; 0 = the description is exact.
+  double rig_axis_std_deg = 0.005;            // each tilt of each joint axis, deg
+  double rig_point_std_mm = 0.05;             // each coordinate of each joint point, mm
+  double rig_zero_std_deg = 0.005;            // each encoder zero, deg
+  double rig_mount_rotation_std_deg = 0.005;  // about each axis of the last link, deg
+  double rig_mount_origin_std_mm = 0.05;      // each coordinate of the mount origin, mm
+  double gravity_std_mm_s2 = 0.5;  // g₀: one true value for the campaign, mm/s²
+  // The DAQ clock: every trial but the impacts is sampled at rate (1 + ε), ε ~ N(0,
+  // σ²) once per campaign, while its `t` column states the nominal rate; the session
+  // files state the σ (sample_rate_std_ppm), ppm.
+  double sample_rate_std_ppm = 2.0;
+  bool state_encoder_resolution = true;  // rig files state resolution_deg (when > 0)
   // Outliers (default off).
   double marker_outlier_fraction = 0.0;  // fraction of SO frames with one marker jumped
   double marker_outlier_mm = 30.0;       //   by this distance (random direction), mm

@@ -84,9 +84,14 @@ SimulatedTrial SimulateTrial(const TrialPlan& plan,
   std::vector<std::vector<double>> gyro(gyro_columns ? n_gyro : 0,
                                         std::vector<double>(n));
 
+  // True times of the frames (the physics) and their stamps (the `t` column).
+  std::vector<double> t_true(n);
+  const double true_rate_hz = plan.rate_hz * setup.clock_rate_scale;
   for (size_t k = 0; k < n; ++k) {
     t[k] = static_cast<double>(k) / plan.rate_hz;
-    const MotionSample s = DifferentiateMotion(plan.world_from_helmet, t[k], h);
+    t_true[k] =
+        setup.clock_rate_scale == 1.0 ? t[k] : static_cast<double>(k) / true_rate_hz;
+    const MotionSample s = DifferentiateMotion(plan.world_from_helmet, t_true[k], h);
     const Eigen::Matrix3d helmet_from_world = s.world_from_helmet.R.transpose();
     KinematicsSample& kin = out.truth_kinematics[k];
     kin.t = t[k];
@@ -135,8 +140,8 @@ SimulatedTrial SimulateTrial(const TrialPlan& plan,
   for (const EncoderTrack& e : plan.encoders) {
     std::vector<double> deg(n);
     for (size_t k = 0; k < n; ++k)
-      deg[k] =
-          Quantise(e.angle(t[k]) * kRadToDeg + e.zero_deg, noise.encoder_resolution_deg);
+      deg[k] = Quantise(e.angle(t_true[k]) * kRadToDeg + e.zero_deg,
+                        noise.encoder_resolution_deg);
     trial.SetColumn(e.column, std::move(deg));
   }
 
@@ -147,7 +152,7 @@ SimulatedTrial SimulateTrial(const TrialPlan& plan,
   Rng marker_rng(StreamSeed(noise_seed, kMarkerNoise));
   for (size_t m = 0; m < n_markers; ++m) {
     for (size_t k = 0; k < n; ++k) {
-      pos[m][k] = plan.markers[m].position_mm(t[k]);
+      pos[m][k] = plan.markers[m].position_mm(t_true[k]);
       if (noise.marker_noise_mm > 0.0)
         pos[m][k] += noise.marker_noise_mm * Eigen::Vector3d(marker_rng.Gaussian(),
                                                              marker_rng.Gaussian(),

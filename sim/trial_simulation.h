@@ -64,6 +64,10 @@ struct SensorSetup {
   SessionOffsetsTruth offsets;  // V, channel order (acc, gyro)
   double gravity_mm_s2 = kDefaultGravityMmS2;
   double diff_step_s = 1e-3;  // h of the stencils, s
+  // The DAQ clock: the true sample rate over the rate the `t` column states (1 + ε,
+  // NoiseOptions::sample_rate_std_ppm). Frame k is simulated at the true time
+  // k / (rate_hz · clock_rate_scale) and stamped t = k / rate_hz.
+  double clock_rate_scale = 1.0;
 };
 
 struct SimulatedTrial {

@@ -27,8 +27,10 @@ using testing_util::SimulateSession;
 
 TEST(CalibrateDp, DefaultCampaignMeetsTheAccuracyTargets) {
   // The default campaign (duration_scale 1): the 14 attitudes are held 1 s each, the
-  // dynamic trial lasts 16 s (15400 frames kept).
-  const sim::CampaignOptions options = ShortCampaign(1.0, /*seed=*/21);
+  // dynamic trial lasts 16 s (15400 frames kept). The rig descriptions exact: the
+  // accuracy budget below is the sensor noise's (the rig's part: rig_budget_test.cc).
+  const sim::CampaignOptions options =
+      testing_util::ExactRigs(ShortCampaign(1.0, /*seed=*/21));
   StatusOr<SimulatedSession> s = SimulateSession(options, "dp_default");
   ASSERT_TRUE(s.ok()) << s.status().message();
   Warnings warnings;

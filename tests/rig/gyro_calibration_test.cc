@@ -58,9 +58,11 @@ SimulatedSession SimulateDpDynamicOnly(const sim::CampaignOptions& options,
 }
 
 TEST(CalibrateGyro, DefaultCampaignMeetsTheAccuracyTargets) {
-  // duration_scale 0.3: a 4.8 s dynamic trial, 4200 frames kept.
-  StatusOr<SimulatedSession> s =
-      SimulateSession(ShortCampaign(0.3, /*seed=*/31), "gyro_default");
+  // duration_scale 0.3: a 4.8 s dynamic trial, 4200 frames kept. The rig descriptions
+  // exact: the accuracy budget below is the sensor noise's (the rig's part:
+  // rig_budget_test.cc).
+  StatusOr<SimulatedSession> s = SimulateSession(
+      testing_util::ExactRigs(ShortCampaign(0.3, /*seed=*/31)), "gyro_default");
   ASSERT_TRUE(s.ok()) << s.status().message();
   Warnings warnings;
   StatusOr<GyroResult> gyro = CalibrateGyro(s->session, GyroOptions(), &warnings);
@@ -85,8 +87,8 @@ TEST(CalibrateGyro, DefaultCampaignMeetsTheAccuracyTargets) {
   NormalisedErrors z;
   AddNormalisedErrors(gyro->calibration, s->truth, &z);
   for (uint64_t seed : {35, 36, 37}) {
-    const SimulatedSession extra =
-        SimulateDpDynamicOnly(ShortCampaign(0.3, seed), "gyro_seed");
+    const SimulatedSession extra = SimulateDpDynamicOnly(
+        testing_util::ExactRigs(ShortCampaign(0.3, seed)), "gyro_seed");
     StatusOr<GyroResult> g = CalibrateGyro(extra.session, GyroOptions(), nullptr);
     ASSERT_TRUE(g.ok()) << g.status().message();
     AddNormalisedErrors(g->calibration, extra.truth, &z);

@@ -45,6 +45,17 @@ sim::CampaignOptions ShortCampaign(double duration_scale, uint64_t seed) {
   return o;
 }
 
+sim::CampaignOptions ExactRigs(sim::CampaignOptions o) {
+  o.noise.rig_axis_std_deg = 0.0;
+  o.noise.rig_point_std_mm = 0.0;
+  o.noise.rig_zero_std_deg = 0.0;
+  o.noise.rig_mount_rotation_std_deg = 0.0;
+  o.noise.rig_mount_origin_std_mm = 0.0;
+  o.noise.gravity_std_mm_s2 = 0.0;
+  o.noise.sample_rate_std_ppm = 0.0;
+  return o;
+}
+
 namespace {
 
 void Accumulate(double error, double std, ChannelErrors* e) {

@@ -30,6 +30,10 @@ StatusOr<SimulatedSession> SimulateSession(const sim::CampaignOptions& options,
 // by the simulator, sim/campaign.h).
 sim::CampaignOptions ShortCampaign(double duration_scale, uint64_t seed = 1);
 
+// `options` with the rig descriptions exact (issue 18: no rig, g₀ or clock error
+// drawn, none stated): for the accuracy checks derived from the sensor noise alone.
+sim::CampaignOptions ExactRigs(sim::CampaignOptions options);
+
 // Errors of an estimate against the truth, rms over channels.
 struct ChannelErrors {
   double sensitivity_rel_rms = 0.0;  // |S − S_true| / S_true

@@ -1,0 +1,26 @@
+#pragma once
+// Options of the rig description's part of the uncertainty budget of calibrate-mp,
+// -dp and -gyro (issue 18; the method: rig/rig_regression.h AddRigBudget). In its own
+// header because the procedures' public options (MpOptions, DpOptions, GyroOptions)
+// hold it.
+
+#include <cstdint>
+
+#include "core/status.h"
+#include "models/filters.h"
+
+namespace shct {
+
+struct RigBudgetOptions {
+  bool enabled = true;  // false: no rig component (refine's start values)
+  // Dither draws of the encoder quantisation (0: no encoder_resolution component).
+  // With M draws the component is within ≈ 1/√(2M) of its value (32: 12.5 %).
+  int resolution_draws = 32;
+  uint64_t seed = 18;  // of the dither draws (fixed: the output is reproducible)
+  // The proxy of the true angle for the dither draws (a 4th-order 10 Hz low-pass: the
+  // rigs move below 3 Hz).
+  LowPassOptions smoothing{/*order=*/4, /*cutoff_hz=*/10.0};
+  Status Check() const;
+};
+
+}  // namespace shct
