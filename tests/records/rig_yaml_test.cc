@@ -283,3 +283,86 @@ TEST_F(RigYamlTest, InvalidRigIsNotWritten) {
 
 }  // namespace
 }  // namespace shct
+
+namespace shct {
+namespace {
+
+// Issue 18: the optional 1-σ of the description.
+TEST_F(RigYamlTest, UncertaintiesDefaultToExactAndRoundTrip) {
+  StatusOr<RigDescription> plain = ParseRigYaml(
+      OneJoint("  - {axis: [1, 0, 0], point_mm: [0, 0, 0], encoder: enc_1}"), "rig.yaml");
+  ASSERT_TRUE(plain.ok()) << plain.status().message();
+  EXPECT_EQ(plain->gravity_std_mm_s2, 0.0);
+  EXPECT_EQ(plain->joints[0].axis_std_deg, 0.0);
+  EXPECT_EQ(plain->joints[0].point_std_mm, 0.0);
+  EXPECT_EQ(plain->joints[0].zero_std_deg, 0.0);
+  EXPECT_FALSE(plain->joints[0].resolution_deg.has_value());
+  EXPECT_EQ(plain->mount.rotation_std_deg, 0.0);
+  EXPECT_EQ(plain->mount.origin_std_mm, 0.0);
+
+  StatusOr<RigDescription> r = ParseRigYaml(
+      "gravity_std_mm_s2: 0.5\n"
+      "joints:\n"
+      "  - {axis: [1, 0, 0], point_mm: [0, 0, 0], encoder: enc_1, axis_std_deg: 0.01,\n"
+      "     point_std_mm: 0.2, zero_std_deg: 0.02, resolution_deg: 0.005}\n"
+      "mount:\n  rotation: [[1, 0, 0], [0, 1, 0], [0, 0, 1]]\n  origin_mm: [0, 0, 0]\n"
+      "  rotation_std_deg: 0.03\n  origin_std_mm: 0.4\n",
+      "rig.yaml");
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_EQ(r->gravity_std_mm_s2, 0.5);
+  EXPECT_EQ(r->joints[0].axis_std_deg, 0.01);
+  EXPECT_EQ(r->joints[0].point_std_mm, 0.2);
+  EXPECT_EQ(r->joints[0].zero_std_deg, 0.02);
+  ASSERT_TRUE(r->joints[0].resolution_deg.has_value());
+  EXPECT_EQ(*r->joints[0].resolution_deg, 0.005);
+  EXPECT_EQ(r->mount.rotation_std_deg, 0.03);
+  EXPECT_EQ(r->mount.origin_std_mm, 0.4);
+
+  const std::string path = (dir_ / "rig.yaml").string();
+  ASSERT_TRUE(WriteRigYaml(path, *r).ok());
+  StatusOr<RigDescription> back = ReadRigYaml(path);
+  ASSERT_TRUE(back.ok()) << back.status().message();
+  EXPECT_EQ(back->gravity_std_mm_s2, 0.5);
+  EXPECT_EQ(back->joints[0].zero_std_deg, 0.02);
+  EXPECT_EQ(*back->joints[0].resolution_deg, 0.005);
+  EXPECT_EQ(back->mount.origin_std_mm, 0.4);
+  // A rig without them is written without them (old readers see the old file).
+  const std::string plain_path = (dir_ / "plain.yaml").string();
+  ASSERT_TRUE(WriteRigYaml(plain_path, *plain).ok());
+  std::ifstream in(plain_path);
+  const std::string text((std::istreambuf_iterator<char>(in)), {});
+  EXPECT_THAT(text, ::testing::Not(HasSubstr("_std")));
+  EXPECT_THAT(text, ::testing::Not(HasSubstr("resolution")));
+}
+
+TEST_F(RigYamlTest, NegativeOrNonFiniteUncertaintiesAreRefusedNamingTheLine) {
+  // "  - {axis: [1, 0, 0], point_mm: [0, 0, 0], encoder: enc_1, axis_std_deg: " is
+  // 73 characters: the value is at column 74.
+  EXPECT_THAT(ErrorOf(OneJoint("  - {axis: [1, 0, 0], point_mm: [0, 0, 0], encoder: "
+                               "enc_1, axis_std_deg: -0.1}")),
+              StartsWith("rig.yaml:2:74: joints[0].axis_std_deg: expected a 1-sigma >= 0 "
+                         "(deg), got -0.1"));
+  EXPECT_THAT(
+      ErrorOf(OneJoint("  - {axis: [1, 0, 0], point_mm: [0, 0, 0], encoder: "
+                       "enc_1, point_std_mm: .nan}")),
+      StartsWith("rig.yaml:2:74: joints[0].point_std_mm: expected a number, got '.nan'"));
+  EXPECT_THAT(ErrorOf(OneJoint("  - {axis: [1, 0, 0], point_mm: [0, 0, 0], encoder: "
+                               "enc_1, zero_std_deg: -1}")),
+              StartsWith("rig.yaml:2:74: joints[0].zero_std_deg: expected a 1-sigma"));
+  EXPECT_THAT(ErrorOf(OneJoint("  - {axis: [1, 0, 0], point_mm: [0, 0, 0], encoder: "
+                               "enc_1, resolution_deg: 0}")),
+              StartsWith("rig.yaml:2:76: joints[0].resolution_deg: expected a value > 0 "
+                         "(deg per count), got 0"));
+  EXPECT_THAT(ErrorOf("gravity_std_mm_s2: -2\njoints: []\n"),
+              StartsWith("rig.yaml:1:20: gravity_std_mm_s2: expected a 1-sigma >= 0"));
+  EXPECT_THAT(ErrorOf("joints: []\nmount:\n  rotation: [[1, 0, 0], [0, 1, 0], [0, 0, "
+                      "1]]\n  origin_mm: [0, 0, 0]\n  rotation_std_deg: -0.01\n"),
+              StartsWith("rig.yaml:5:21: mount.rotation_std_deg: expected a 1-sigma"));
+  EXPECT_THAT(
+      ErrorOf("joints: []\nmount:\n  rotation: [[1, 0, 0], [0, 1, 0], [0, 0, "
+              "1]]\n  origin_mm: [0, 0, 0]\n  origin_std_mm: .inf\n"),
+      StartsWith("rig.yaml:5:18: mount.origin_std_mm: expected a number, got '.inf'"));
+}
+
+}  // namespace
+}  // namespace shct

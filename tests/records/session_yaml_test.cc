@@ -361,3 +361,41 @@ TEST_F(SessionYamlTest, InvalidManifestIsNotWritten) {
 
 }  // namespace
 }  // namespace shct
+
+namespace shct {
+namespace {
+
+// Issue 18: the time base's σ, optional (default 0: exact), refused when negative.
+TEST_F(SessionYamlTest, SampleRateSigmaDefaultsToExactAndIsRefusedWhenNegative) {
+  {
+    const std::string path =
+        Put("S.yaml", "session: d1\nhelmet: helmet.yaml\ntrials: []\n");
+    StatusOr<SessionManifest> s = ReadSessionYaml(path);
+    ASSERT_TRUE(s.ok()) << s.status().message();
+    EXPECT_EQ(s->sample_rate_std_ppm, 0.0);
+  }
+  {
+    const std::string path =
+        Put("S.yaml",
+            "session: d1\nhelmet: helmet.yaml\nsample_rate_std_ppm: 20\ntrials: []\n");
+    StatusOr<SessionManifest> s = ReadSessionYaml(path);
+    ASSERT_TRUE(s.ok()) << s.status().message();
+    EXPECT_EQ(s->sample_rate_std_ppm, 20.0);
+    const std::string out = Path("S2.yaml");
+    ASSERT_TRUE(WriteSessionYaml(out, *s).ok());
+    StatusOr<SessionManifest> back = ReadSessionYaml(out);
+    ASSERT_TRUE(back.ok()) << back.status().message();
+    EXPECT_EQ(back->sample_rate_std_ppm, 20.0);
+  }
+  const std::string path =
+      Put("S.yaml",
+          "session: d1\nhelmet: helmet.yaml\nsample_rate_std_ppm: -5\ntrials: []\n");
+  StatusOr<SessionManifest> s = ReadSessionYaml(path);
+  ASSERT_FALSE(s.ok());
+  EXPECT_THAT(s.status().message(),
+              StartsWith(path + ":3:22: sample_rate_std_ppm: expected a 1-sigma of the "
+                                "sample rate >= 0 (ppm), got -5"));
+}
+
+}  // namespace
+}  // namespace shct
