@@ -380,7 +380,10 @@ TEST(RefineUnobservable, StaticHoldsAloneLeaveEveryPositionUnobservable) {
   // the filter's settling on the holds (the rest detection admits |ω| ≤ 0.5 °/s,
   // |ω̇| ≤ 20 °/s²), so no accelerometer's position r is determined (a few of them
   // fail the scaled rank check, the others only ceres::Covariance's own test; refine.h).
-  StatusOr<SimulatedSession> s = SimulateSession(Short(43), "refine_unobservable_dp");
+  // The rig descriptions exact (issue 18): which test catches a channel is decided at
+  // the rounding level, and a drawn rig error moves that verdict for a few channels.
+  StatusOr<SimulatedSession> s =
+      SimulateSession(testing_util::ExactRigs(Short(43)), "refine_unobservable_dp");
   ASSERT_TRUE(s.ok()) << s.status().message();
   Warnings warnings;
   StatusOr<RefineResult> r =
