@@ -346,18 +346,28 @@ Status AddDpRigBudget(const SessionManifest& session,
   const size_t ns = holds.trials.size();
   const RigRefit refit =
       [&](const RigRefitInput& in) -> StatusOr<std::vector<RigChannelEstimate>> {
+    // Static: only the pose at the held frames, from the raw angles (as step 2).
+    std::vector<Eigen::Vector3d> minus_g(holds.frames.size());
+    for (size_t k = 0; k < ns; ++k) {
+      const RigKinematics kinematics(in.rigs[k]);
+      const std::vector<RevoluteJoint>& joints = in.rigs[k].joints;
+      std::vector<double> theta(joints.size());
+      for (size_t f = 0; f < holds.frames.size(); ++f) {
+        const auto [trial, frame] = holds.frames[f];
+        if (trial != k) continue;
+        for (size_t j = 0; j < joints.size(); ++j)
+          theta[j] =
+              kinematics.JointAngle(j, in.encoders[k].Column(joints[j].encoder)[frame]);
+        minus_g[f] = kinematics.Pose(theta.data()).R.transpose() *
+                     Eigen::Vector3d(0, 0, in.rigs[k].gravity_mm_s2);
+      }
+    }
     std::vector<std::vector<RigState>> states(in.rigs.size());
-    for (size_t k = 0; k < in.rigs.size(); ++k) {
+    for (size_t k = ns; k < in.rigs.size(); ++k) {
       StatusOr<std::vector<RigState>> s =
           RigStatesFromTrial(in.rigs[k], in.encoders[k], options.lowpass);
       if (!s.ok()) return s.status();
       states[k] = std::move(s).value();
-    }
-    std::vector<Eigen::Vector3d> minus_g(holds.frames.size());
-    for (size_t f = 0; f < holds.frames.size(); ++f) {
-      const auto [k, frame] = holds.frames[f];
-      minus_g[f] = states[k][frame].world_from_helmet.R.transpose() *
-                   Eigen::Vector3d(0, 0, in.rigs[k].gravity_mm_s2);
     }
     StaticFit st;
     SHCT_RETURN_IF_ERROR(FitStatic(minus_g, holds, static_files, &st));

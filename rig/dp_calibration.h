@@ -51,6 +51,12 @@
 //    position 0 without std); its own excitation or rank refusal does not stop the
 //    others, which are calibrated as usual.
 //
+// 5. Uncertainty budget (issue 18, core/uncertainty_budget.h): the std reported is the
+//    root sum of squares of the regression's ("statistical") and the rig description's
+//    components (rig_geometry, encoder_zero, encoder_resolution, gravity, time_base),
+//    each channel's listed in provenance "uncertainty_budget": the rig files' and the
+//    session's stated σ re-fitted by rig/rig_regression.h AddRigBudget (options.budget).
+//
 // Example usage:
 //   Warnings warnings;
 //   StatusOr<DpResult> dp = CalibrateDp(*session, DpOptions(), &warnings);

@@ -18,6 +18,12 @@
 // linear_least_squares.h), with the regression's predicted std propagated
 // (estimators/channel_fit.h).
 //
+// Uncertainty budget (issue 18, core/uncertainty_budget.h): the std reported is the
+// root sum of squares of the regression's ("statistical") and the rig description's
+// components (rig_geometry, encoder_zero, encoder_resolution, gravity, time_base), each
+// channel's listed in provenance "uncertainty_budget": the rig files' and the session's
+// stated σ re-fitted by rig/rig_regression.h AddRigBudget (options.budget).
+//
 // Excitation (rig/rig_regression.h): the centred ω_H(t) must vary by at least
 // min_rate_excitation_deg_s rms along every direction of {H}, else the trial is refused
 // naming the direction not excited (e.g. a motion about one DP axis only keeps ω along

@@ -26,6 +26,12 @@
 //     position errors of `positions` are not propagated (they bias S and n by about
 //     |W| δr / |f|: ~0.3 % for 2 mm on the default rig).
 //
+// Uncertainty budget (issue 18, core/uncertainty_budget.h): the std reported is the
+// root sum of squares of the regression's ("statistical") and the rig description's
+// components (rig_geometry, encoder_zero, encoder_resolution, gravity, time_base), each
+// channel's listed in provenance "uncertainty_budget": the rig files' and the session's
+// stated σ re-fitted by rig/rig_regression.h AddRigBudget (options.budget).
+//
 // Excitation (rig/rig_regression.h). A pendulum swinging about one axis u keeps every
 // specific force in the plane ⟂ u (gravity, tangential and centripetal terms all are),
 // so Sᵢnᵢ·u is not excited by one mounting: the second mounting (another axis in {H})

@@ -276,6 +276,7 @@ struct RigParameter {
   std::string label;
   double sigma;
   std::function<void(RigRefitInput*, double)> move;
+  bool moves_rates = true;  // false: ω_H does not depend on it (points, origin, g₀)
 };
 
 // The trials that share one rig file (one set of parameters).
@@ -345,7 +346,8 @@ std::vector<RigParameter> RigParameters(const std::vector<RigGroup>& groups,
                          [members, j, c](RigRefitInput* in, double d) {
                            for (size_t t : members)
                              in->rigs[t].joints[j].point_mm[c] += d;
-                         }});
+                         },
+                         /*moves_rates=*/false});
       }
       if (joint.zero_std_deg > 0) {
         out.push_back({budget::kEncoderZero, jl + " zero", joint.zero_std_deg,
@@ -367,17 +369,21 @@ std::vector<RigParameter> RigParameters(const std::vector<RigGroup>& groups,
     }
     if (rig.mount.origin_std_mm > 0) {
       for (int c = 0; c < 3; ++c)
-        out.push_back(
-            {budget::kRigGeometry, g.name + " mount origin " + std::string(1, "xyz"[c]),
-             rig.mount.origin_std_mm, [members, c](RigRefitInput* in, double d) {
-               for (size_t t : members) in->rigs[t].mount.origin_mm[c] += d;
-             }});
+        out.push_back({budget::kRigGeometry,
+                       g.name + " mount origin " + std::string(1, "xyz"[c]),
+                       rig.mount.origin_std_mm,
+                       [members, c](RigRefitInput* in, double d) {
+                         for (size_t t : members) in->rigs[t].mount.origin_mm[c] += d;
+                       },
+                       /*moves_rates=*/false});
     }
   }
   if (gravity_std > 0) {
-    out.push_back({budget::kGravity, "g0", gravity_std, [](RigRefitInput* in, double d) {
+    out.push_back({budget::kGravity, "g0", gravity_std,
+                   [](RigRefitInput* in, double d) {
                      for (RigDescription& r : in->rigs) r.gravity_mm_s2 += d;
-                   }});
+                   },
+                   /*moves_rates=*/false});
   }
   if (sample_rate_std_ppm > 0) {
     out.push_back({budget::kTimeBase, "sample rate (ppm)", sample_rate_std_ppm,
@@ -519,7 +525,8 @@ Status AddRigBudget(const SessionManifest& session,
                     const RigBudgetOptions& options,
                     Calibration* cal,
                     Provenance* provenance,
-                    Warnings* warnings) {
+                    Warnings* warnings,
+                    bool rates_only) {
   if (!options.enabled || trials.empty()) return Status::Ok();
   SHCT_RETURN_IF_ERROR(options.Check());
   // The nominal inputs and the rigs (files) they share.
@@ -555,6 +562,7 @@ Status AddRigBudget(const SessionManifest& session,
   std::vector<RigParameter> parameters =
       RigParameters(groups, nominal, session.sample_rate_std_ppm);
   for (RigParameter& p : parameters) {
+    if (rates_only && !p.moves_rates) continue;
     RigRefitInput plus = nominal, minus = nominal;
     p.move(&plus, p.sigma);
     p.move(&minus, -p.sigma);

@@ -230,9 +230,10 @@ std::string TrialFiles(const std::vector<const TrialEntry*>& entries);
 //    of the encoder's columns in the trials (the smallest step found; 0 = no grid seen:
 //    no component).
 //
-// Cost: 2 re-fits per parameter with a σ > 0 (MP: 2 rigs × 12 + g₀ + time base; DP:
-// 20) and M + 1 for the quantisation; a re-fit is the procedure's regression without
-// its checks (rig kinematics and least squares).
+// Cost: 2 re-fits per parameter with a σ > 0 (MP: 2 rigs × 12 + g₀ + time base = 26;
+// DP: 20; gyro: 11, its ω_H not depending on points, origin or g₀) and M + 1 for the
+// quantisation; a re-fit is the procedure's regression without its checks (the rig
+// kinematics and the least squares). Measured: rig/README.md.
 
 // One channel's estimate of a re-fit (the quantities its budget covers).
 struct RigChannelEstimate {
@@ -275,13 +276,16 @@ double EncoderResolutionFromColumn(const std::vector<double>& deg);
 // file the σ used, per encoder its resolution and where it came from, the sample-rate
 // σ, the draws). `trials`: the procedure's rig trials (entry with its rig description,
 // the trial read). A re-fit that fails (a moved description the design refuses) leaves
-// that parameter out with a warning (also in the provenance).
+// that parameter out with a warning (also in the provenance). `rates_only`: the re-fit
+// sees ω_H only (calibrate-gyro), which the joint points, the mount origin and g₀ do
+// not move (ω = Σ aₖ θ̇ₖ): those parameters are skipped (their effect is exactly 0).
 Status AddRigBudget(const SessionManifest& session,
                     const std::vector<const RigTrial*>& trials,
                     const RigRefit& refit,
                     const RigBudgetOptions& options,
                     Calibration* cal,
                     Provenance* provenance,
-                    Warnings* warnings);
+                    Warnings* warnings,
+                    bool rates_only = false);
 
 }  // namespace shct
