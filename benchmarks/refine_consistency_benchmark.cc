@@ -10,9 +10,13 @@
 // $SHCT_CONSISTENCY_MATCH_GYRO=0 turns match_gyro_transfer off;
 // $SHCT_CONSISTENCY_ENCODER_RES_DEG overrides the simulated encoder quantisation, deg,
 // and $SHCT_CONSISTENCY_ADC_BITS the ADC resolution (0 = none), to measure their
-// share) and compared with
-// sim::TrueCalibration. For every channel, error e
-// against the truth and reported σ, per parameter class:
+// share; $SHCT_CONSISTENCY_EXACT_RIGS=1 simulates exact rig descriptions, g₀ and
+// clock (issue 18: no rig error drawn, none stated), $SHCT_CONSISTENCY_RIG_BUDGET=0
+// leaves the rig components out of calibrate-gyro's σ; with both the linear gyro is
+// the code before issue 18's rig budget) and compared with
+// sim::TrueCalibration. The same campaign is also calibrated by the linear
+// `calibrate-gyro` (rig/gyro_calibration.h): classes "lin gS" and "lin gn". For every
+// channel, error e against the truth and reported σ, per parameter class:
 //   acc S, gyro S   e = S − S_true, as % of S_true;      σ = std.sensitivity (same unit)
 //   acc n, gyro n   e = angle(n, n_true), deg (≥ 0, a 2-D error); σ = std.axis_deg =
 //                   sqrt(trace of the 2×2 tangent covariance) (SPEC §5.4), so that
@@ -44,6 +48,7 @@
 #include "estimators/channel_fit.h"
 #include "records/session_yaml.h"
 #include "refine/refine.h"
+#include "rig/gyro_calibration.h"
 #include "sim/campaign.h"
 #include "sim/options.h"
 
@@ -82,15 +87,32 @@ int Run() {
   const bool match_gyro = EnvInt("SHCT_CONSISTENCY_MATCH_GYRO", 1) != 0;
   const double encoder_res = EnvDouble("SHCT_CONSISTENCY_ENCODER_RES_DEG", -1.0);
   const int adc_bits = EnvInt("SHCT_CONSISTENCY_ADC_BITS", -1);
+  const bool exact_rigs = EnvInt("SHCT_CONSISTENCY_EXACT_RIGS", 0) != 0;
+  const bool rig_budget = EnvInt("SHCT_CONSISTENCY_RIG_BUDGET", 1) != 0;
   CHECK_GT(campaigns, 0);
   const std::string root = "/tmp/shct_refine_consistency_" + std::to_string(::getpid());
   std::filesystem::create_directories(root);
 
-  enum { kAccS, kAccN, kAccRx, kAccRy, kAccRz, kAccO, kGyroS, kGyroN, kGyroO, kCount };
+  enum {
+    kAccS,
+    kAccN,
+    kAccRx,
+    kAccRy,
+    kAccRz,
+    kAccO,
+    kGyroS,
+    kGyroN,
+    kGyroO,
+    kLinGyroS,
+    kLinGyroN,
+    kCount
+  };
   std::vector<ClassStats> stats = {
       {"acc S", "%"},    {"acc n", "deg", true},  {"acc r_x", "mm"},
       {"acc r_y", "mm"}, {"acc r_z", "mm"},       {"acc O", "mV"},
-      {"gyro S", "%"},   {"gyro n", "deg", true}, {"gyro O", "mV"}};
+      {"gyro S", "%"},   {"gyro n", "deg", true}, {"gyro O", "mV"},
+      {"lin gS", "%"},   {"lin gn", "deg", true}};
+  double gyro_seconds = 0.0;
   int failed = 0, no_std = 0, unobservable = 0;
   double refine_seconds = 0.0, solve_seconds = 0.0, sim_seconds = 0.0;
   const auto t0 = std::chrono::steady_clock::now();
@@ -101,6 +123,12 @@ int Run() {
     options.duration_scale = scale;
     if (encoder_res >= 0.0) options.noise.encoder_resolution_deg = encoder_res;
     if (adc_bits >= 0) options.noise.adc_bits = adc_bits;
+    if (exact_rigs) {
+      sim::NoiseOptions& n = options.noise;
+      n.rig_axis_std_deg = n.rig_point_std_mm = n.rig_zero_std_deg = 0.0;
+      n.rig_mount_rotation_std_deg = n.rig_mount_origin_std_mm = 0.0;
+      n.gravity_std_mm_s2 = n.sample_rate_std_ppm = 0.0;
+    }
     const std::string dir = root + "/seed_" + std::to_string(seed);
     sim::CampaignSummary summary;
     auto start = std::chrono::steady_clock::now();
@@ -112,6 +140,23 @@ int Run() {
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     const Calibration truth = sim::TrueCalibration(options);
 
+    // The linear calibrate-gyro on the same campaign.
+    start = std::chrono::steady_clock::now();
+    {
+      GyroOptions go;
+      go.budget.enabled = rig_budget;
+      StatusOr<GyroResult> lin = CalibrateGyro(*m, go, nullptr);
+      CHECK(lin.ok()) << lin.status().message();
+      for (const auto& g : lin->calibration.gyroscopes) {
+        const GyroscopeCalibration* t = truth.FindGyroscope(g.channel);
+        CHECK(t != nullptr && g.std) << g.channel;
+        stats[kLinGyroS].Add(100.0 * (g.sensitivity - t->sensitivity) / t->sensitivity,
+                             100.0 * g.std->sensitivity / t->sensitivity);
+        stats[kLinGyroN].Add(AngleBetweenDeg(g.axis, t->axis), g.std->axis_deg);
+      }
+    }
+    gyro_seconds +=
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     start = std::chrono::steady_clock::now();
     Warnings warnings;
     RefineOptions ro;
@@ -174,8 +219,10 @@ int Run() {
 
   std::printf(
       "refine consistency: %d campaigns (seeds 1..%d), duration_scale %g, "
-      "default RefineOptions but bin_frames %d, match_gyro_transfer %d\n",
-      campaigns, campaigns, scale, bin_frames, match_gyro ? 1 : 0);
+      "default RefineOptions but bin_frames %d, match_gyro_transfer %d; exact rigs %d, "
+      "calibrate-gyro rig budget %d (%.1f s)\n",
+      campaigns, campaigns, scale, bin_frames, match_gyro ? 1 : 0, exact_rigs ? 1 : 0,
+      rig_budget ? 1 : 0, gyro_seconds);
   std::printf(
       "failed %d, channels without std %d, unobservable reports %d; "
       "simulate %.1f s, refine %.1f s (solve %.1f s), total %.1f s\n",
