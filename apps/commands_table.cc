@@ -23,6 +23,15 @@ int RunImpact();
 
 namespace {
 
+// What the rig commands' std is (issue 18; docs/data-contract.md §5, §6, §7).
+#define SHCT_RIG_BUDGET_HELP                                                         \
+  " The std written is the uncertainty budget: the regression's own plus the rig "   \
+  "description's components, each channel's in provenance uncertainty_budget. They " \
+  "come from the rig files' optional 1-sigma (joints: axis_std_deg, point_std_mm, "  \
+  "zero_std_deg, resolution_deg; mount: rotation_std_deg, origin_std_mm; "           \
+  "gravity_std_mm_s2) and the session's sample_rate_std_ppm; absent = exact as "     \
+  "described, the encoder resolution then read from the trial (its smallest step)."
+
 // The calibration procedures (seed scripts I–V) and the field check.
 std::vector<Command> CalibrationCommands() {
   return {
@@ -40,7 +49,7 @@ std::vector<Command> CalibrationCommands() {
        "II: sensitivity, axis, offset from the single pendulum",
        "shct calibrate-mp --session=S.yaml --positions=A_so.json --out=A_mp.json\n\n"
        "Regresses each accelerometer on the specific force at its position (positions "
-       "from --positions) over both mp trials (the two mountings).",
+       "from --positions) over both mp trials (the two mountings)." SHCT_RIG_BUDGET_HELP,
        {"session", "positions", "out", "encoder_cutoff_hz", "encoder_filter_order",
         "max_time_jitter", "exclude_channels", "quiet"},
        RunCalibrateMp,
@@ -49,7 +58,8 @@ std::vector<Command> CalibrationCommands() {
        "III: sensitivity, axis (static) + positions, offset (dynamic) on DP",
        "shct calibrate-dp --session=S.yaml --out=A_dp.json\n\n"
        "Sensitivity and axis from the frames at rest of the dp_static trial, then "
-       "positions and offsets from the dp_dynamic trial (seed eq. 15).",
+       "positions and offsets from the dp_dynamic trial (seed eq. "
+       "15)." SHCT_RIG_BUDGET_HELP,
        {"session", "out", "encoder_cutoff_hz", "encoder_filter_order", "max_time_jitter",
         "exclude_channels", "quiet"},
        RunCalibrateDp,
@@ -62,7 +72,7 @@ std::vector<Command> CalibrationCommands() {
        "flat response (a 6th-order 15 Hz zero-phase low-pass, then the 5-point "
        "difference: < 5e-9 of gain lost up to 3 Hz), not with --encoder_cutoff_hz / "
        "--encoder_filter_order, which set the trials' kinematics filter and the edges "
-       "trimmed.",
+       "trimmed." SHCT_RIG_BUDGET_HELP,
        {"session", "out", "encoder_cutoff_hz", "encoder_filter_order", "max_time_jitter",
         "exclude_channels", "quiet"},
        RunCalibrateGyro,
