@@ -275,7 +275,7 @@ if(SHCT_BUILD_BENCHMARKS)
   set(SHCT_BENCH_LINKS_kinematics_impact_consistency_benchmark shct_impact_batch
       shct_kinematics shct_sim)
   set(SHCT_BENCH_LINKS_refine_benchmark shct_refine shct_sim)
-  set(SHCT_BENCH_LINKS_refine_consistency_benchmark shct_refine shct_sim)
+  set(SHCT_BENCH_LINKS_refine_consistency_benchmark shct_refine shct_rig shct_sim)
   foreach(src ${bench_srcs})
     get_filename_component(name ${src} NAME_WE)
     if(NOT DEFINED SHCT_BENCH_LINKS_${name})

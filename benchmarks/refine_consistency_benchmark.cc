@@ -10,8 +10,10 @@
 // $SHCT_CONSISTENCY_MATCH_GYRO=0 turns match_gyro_transfer off;
 // $SHCT_CONSISTENCY_ENCODER_RES_DEG overrides the simulated encoder quantisation, deg,
 // and $SHCT_CONSISTENCY_ADC_BITS the ADC resolution (0 = none), to measure their
-// share) and compared with
-// sim::TrueCalibration. For every channel, error e
+// share; $SHCT_CONSISTENCY_EXACT_RIGS=1 simulates exact rig descriptions, g₀ and
+// clock: no rig error drawn, none stated, issue 18) and compared with
+// sim::TrueCalibration. (The linear calibrate-gyro of the same campaigns is measured by
+// consistency_benchmark.cc, SHCT_CONSISTENCY_COMMANDS=gyro.) For every channel, error e
 // against the truth and reported σ, per parameter class:
 //   acc S, gyro S   e = S − S_true, as % of S_true;      σ = std.sensitivity (same unit)
 //   acc n, gyro n   e = angle(n, n_true), deg (≥ 0, a 2-D error); σ = std.axis_deg =
@@ -61,6 +63,7 @@ int Run() {
   const std::string root = "/tmp/shct_refine_consistency_" + std::to_string(::getpid());
   std::filesystem::create_directories(root);
 
+  const bool exact_rigs = EnvInt("SHCT_CONSISTENCY_EXACT_RIGS", 0) != 0;
   bench::ConsistencyTable table;
   int failed = 0, no_std = 0, unobservable = 0;
   double refine_seconds = 0.0, solve_seconds = 0.0, sim_seconds = 0.0;
@@ -72,6 +75,12 @@ int Run() {
     options.duration_scale = scale;
     if (encoder_res >= 0.0) options.noise.encoder_resolution_deg = encoder_res;
     if (adc_bits >= 0) options.noise.adc_bits = adc_bits;
+    if (exact_rigs) {
+      sim::NoiseOptions& n = options.noise;
+      n.rig_axis_std_deg = n.rig_point_std_mm = n.rig_zero_std_deg = 0.0;
+      n.rig_mount_rotation_std_deg = n.rig_mount_origin_std_mm = 0.0;
+      n.gravity_std_mm_s2 = n.sample_rate_std_ppm = 0.0;
+    }
     const std::string dir = root + "/seed_" + std::to_string(seed);
     sim::CampaignSummary summary;
     auto start = std::chrono::steady_clock::now();
@@ -124,8 +133,8 @@ int Run() {
 
   std::printf(
       "refine consistency: %d campaigns (seeds 1..%d), duration_scale %g, "
-      "default RefineOptions but bin_frames %d, match_gyro_transfer %d\n",
-      campaigns, campaigns, scale, bin_frames, match_gyro ? 1 : 0);
+      "default RefineOptions but bin_frames %d, match_gyro_transfer %d; exact rigs %d\n",
+      campaigns, campaigns, scale, bin_frames, match_gyro ? 1 : 0, exact_rigs ? 1 : 0);
   std::printf(
       "failed %d, channels without std %d, unobservable reports %d; "
       "simulate %.1f s, refine %.1f s (solve %.1f s), total %.1f s\n",

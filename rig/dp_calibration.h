@@ -51,6 +51,12 @@
 //    position 0 without std); its own excitation or rank refusal does not stop the
 //    others, which are calibrated as usual.
 //
+// 5. Uncertainty budget (issue 18, core/uncertainty_budget.h): the std reported is the
+//    root sum of squares of the regression's ("statistical") and the rig description's
+//    components (rig_geometry, encoder_zero, encoder_resolution, gravity, time_base),
+//    each channel's listed in provenance "uncertainty_budget": the rig files' and the
+//    session's stated σ re-fitted by rig/rig_regression.h AddRigBudget (options.budget).
+//
 // Example usage:
 //   Warnings warnings;
 //   StatusOr<DpResult> dp = CalibrateDp(*session, DpOptions(), &warnings);
@@ -69,6 +75,7 @@
 #include "health/channel_health.h"
 #include "models/filters.h"
 #include "models/rig_kinematics.h"
+#include "rig/rig_budget_options.h"
 
 namespace shct {
 
@@ -115,6 +122,9 @@ struct DpOptions {
   // Broken channels (health/channel_health.h), checked on every dp_static and
   // dp_dynamic trial and on both fits.
   ChannelHealthOptions health;
+  // The rig description's components of the uncertainty budget (rig/rig_regression.h
+  // AddRigBudget): the rig files' and the session's stated σ, re-fitted.
+  RigBudgetOptions budget;
 
   // Not owned; null = silent. Shows the reading of each trial (core/progress.h).
   ProgressMeter* progress = nullptr;

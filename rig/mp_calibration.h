@@ -42,6 +42,12 @@
 //     so the two add in quadrature to the reported std exactly; position_x/y/z_mm as
 //     the positions' own provenance gives them (copied when present).
 //
+// Uncertainty budget (issue 18, core/uncertainty_budget.h): the std reported is the
+// root sum of squares of the regression's ("statistical") and the rig description's
+// components (rig_geometry, encoder_zero, encoder_resolution, gravity, time_base), each
+// channel's listed in provenance "uncertainty_budget": the rig files' and the session's
+// stated σ re-fitted by rig/rig_regression.h AddRigBudget (options.budget).
+//
 // Excitation (rig/rig_regression.h). A pendulum swinging about one axis u keeps every
 // specific force in the plane ⟂ u (gravity, tangential and centripetal terms all are),
 // so Sᵢnᵢ·u is not excited by one mounting: the second mounting (another axis in {H})
@@ -70,6 +76,7 @@
 #include "core/status.h"
 #include "health/channel_health.h"
 #include "models/filters.h"
+#include "rig/rig_budget_options.h"
 
 namespace shct {
 
@@ -93,6 +100,9 @@ struct MpOptions {
   // output (estimate kept); the others are calibrated as usual. A channel marked in
   // `positions` is warned about (its position is used as given).
   ChannelHealthOptions health;
+  // The rig description's components of the uncertainty budget (rig/rig_regression.h
+  // AddRigBudget): the rig files' and the session's stated σ, re-fitted.
+  RigBudgetOptions budget;
 
   // Not owned; null = silent. Shows the reading of each trial (core/progress.h).
   ProgressMeter* progress = nullptr;
