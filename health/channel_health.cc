@@ -1,9 +1,12 @@
 // Broken channels; see health/channel_health.h.
 #include "health/channel_health.h"
 
+#include <glog/logging.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <map>
 #include <utility>
 
@@ -95,6 +98,88 @@ Status RefuseBrokenChannels(const std::string& trial,
   }
   return Status::Error(trial + ": " + parts + "; " + consequence + "; " +
                        ExcludeHint(names));
+}
+
+void ChannelActivity::AddColumn(const double* v, size_t n, int* at_rail) {
+  if (n == 0) return;
+  size_t f = 0;
+  if (frames_ == 0) {
+    at_rail[0] += Add(v[0]);
+    f = 1;
+  }
+  const size_t added = n - f;
+  // Add's summary without branches, in two interleaved sets (even, odd samples) so that
+  // the min/max chains do not wait on each other; min and max do not depend on the
+  // order of the samples, so the result is Add's exactly. |x − last| is Add's d (IEEE
+  // subtraction is symmetric); a zero step is no step (+inf).
+  constexpr double kNone = std::numeric_limits<double>::infinity();
+  double min0 = min_, max0 = max_, step0 = step_;
+  double min1 = min_, max1 = max_, step1 = step_;
+  double last = last_;
+  size_t at_low = 0, at_high = 0;
+  const auto rail = [&](double x, int* count) {
+    const bool low = x <= low_;
+    const bool high = !low & (x >= high_);
+    at_low += low;
+    at_high += high;
+    *count += low | high;
+  };
+  for (; f + 1 < n; f += 2) {
+    const double a = v[f], b = v[f + 1];
+    const double da = std::abs(a - last), db = std::abs(b - a);
+    step0 = std::min(step0, da > 0.0 ? da : kNone);
+    step1 = std::min(step1, db > 0.0 ? db : kNone);
+    min0 = std::min(min0, a);
+    min1 = std::min(min1, b);
+    max0 = std::max(max0, a);
+    max1 = std::max(max1, b);
+    last = b;
+    rail(a, at_rail + f);
+    rail(b, at_rail + f + 1);
+  }
+  if (f < n) {
+    const double a = v[f];
+    const double da = std::abs(a - last);
+    step0 = std::min(step0, da > 0.0 ? da : kNone);
+    min0 = std::min(min0, a);
+    max0 = std::max(max0, a);
+    last = a;
+    rail(a, at_rail + f);
+  }
+  min_ = std::min(min0, min1);
+  max_ = std::max(max0, max1);
+  step_ = std::min(step0, step1);
+  last_ = last;
+  at_low_ += at_low;
+  at_high_ += at_high;
+  frames_ += added;
+}
+
+void ChannelActivity::Append(const ChannelActivity& later) {
+  if (later.frames_ == 0) return;
+  if (frames_ == 0) {
+    *this = later;
+    return;
+  }
+  // The step across the seam, as Add would have seen it, then the later steps.
+  const double d = later.first_ > last_ ? later.first_ - last_ : last_ - later.first_;
+  if (d > 0.0 && d < step_) step_ = d;
+  if (later.step_ < step_) step_ = later.step_;
+  if (later.min_ < min_) min_ = later.min_;
+  if (later.max_ > max_) max_ = later.max_;
+  last_ = later.last_;
+  frames_ += later.frames_;
+  at_low_ += later.at_low_;
+  at_high_ += later.at_high_;
+}
+
+void TrialChannelCheck::Append(const TrialChannelCheck& later) {
+  CHECK_EQ(later.activity_.size(), activity_.size());
+  for (size_t k = 0; k < activity_.size(); ++k) activity_[k].Append(later.activity_[k]);
+}
+
+void TrialChannelCheck::Reset() {
+  activity_.assign(channels_.size(), ChannelActivity(options_));
 }
 
 TrialChannelCheck::TrialChannelCheck(std::vector<std::string> channels,

@@ -26,8 +26,10 @@
 //
 // Streaming (kinematics): ChannelActivity holds O(1) per channel (min, max, smallest
 // non-zero step, frames at each rail); TrialChannelCheck runs it over the channels of
-// a trial frame by frame and also counts the channels at a rail in each frame (the
-// kinematics output's `saturated` column, io/kinematics_csv.h).
+// a trial frame by frame, or chunk by chunk column-wise (AddChunk), and also counts the
+// channels at a rail in each frame (the kinematics output's `saturated` column,
+// io/kinematics_csv.h). Chunks checked apart combine exactly (Append), so the chunks of
+// one trial may be checked on several threads.
 //
 // Marking (ChannelHealthLog): a calibration command collects the findings of the
 // trials it uses and of its results, then marks every channel found with its first
@@ -140,6 +142,15 @@ class ChannelActivity {
     }
     return false;
   }
+  // The samples v[0, n) in order: the same summary as n calls of Add, channel by
+  // channel over a chunk's column (contiguous, no per-frame dispatch); at_rail[f] is
+  // incremented for each sample at a rail.
+  void AddColumn(const double* v, size_t n, int* at_rail);
+  // `later` summarises the samples that came after this one's (stretches of one
+  // channel, in order): this becomes the summary of both, exactly as if every sample
+  // had gone through Add (min, max and rail counts combine; the smallest step also
+  // looks at the step across the seam).
+  void Append(const ChannelActivity& later);
   size_t frames() const { return frames_; }
   double peak_to_peak() const { return frames_ ? max_ - min_ : 0.0; }
   // The smallest non-zero change between consecutive samples; +inf if none.
@@ -168,6 +179,19 @@ class TrialChannelCheck {
     for (size_t k = 0; k < count; ++k) railed += activity_[first + k].Add(v[k]);
     return railed;
   }
+  // A chunk column by column (the streaming kinematics): columns[k][0, frames) are
+  // channel k's samples; the same summary as `frames` frames of Add, and saturated[f]
+  // is incremented by the number of channels at a rail in frame f.
+  void AddChunk(const double* const* columns, size_t frames, int* saturated) {
+    for (size_t k = 0; k < activity_.size(); ++k)
+      activity_[k].AddColumn(columns[k], frames, saturated);
+  }
+  // `later` (the same channels) summarises the frames after this one's (chunks of a
+  // trial checked apart, e.g. on other threads, appended in order): this becomes the
+  // check of both, the same as one check fed every frame.
+  void Append(const TrialChannelCheck& later);
+  // Back to no frames (the channels and options kept).
+  void Reset();
   // The findings (dead, railed) for the trial named `trial`; `moving`: the trial moves
   // the helmet, so that a channel without siblings can be judged alone (header).
   std::vector<ChannelFinding> Findings(const std::string& trial, bool moving) const;
