@@ -7,6 +7,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <memory>
 
@@ -25,34 +26,122 @@ constexpr size_t kChunkFrames = size_t{1} << 16;
 constexpr int kFixedDecimals[10] = {7, 4, 4, 4, 3, 3, 3, 7, 7, 7};
 constexpr double kPow10[10] = {1, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9};
 
+// "00" "01" … "99": two decimal digits at a time.
+constexpr char kDigitPairs[201] =
+    "0001020304050607080910111213141516171819202122232425262728293031323334353637383940"
+    "4142434445464748495051525354555657585960616263646566676869707172737475767778798081"
+    "828384858687888990919293949596979899";
+
 // Hand-written (no library formats a double to fixed decimals this fast): the value
-// rounded to `decimals` fraction digits as a scaled integer, printed with std::to_chars
-// on integers, trailing zeros of the fraction dropped. Values too large for the scaled
-// integer fall back to the shortest round-trip form.
+// rounded to `decimals` fraction digits as a scaled integer, its digits printed two at
+// a time, trailing zeros of the fraction dropped, no sign for a value that rounds to 0.
+// Values too large for the scaled integer fall back to the shortest round-trip form.
+// (Before issue 19 the same digits came from std::llround, std::to_chars on the whole
+// part and a digit loop on the fraction; tests/io/kinematics_csv_test.cc holds the two
+// to the same bytes.)
 char* WriteFixed(char* p, char* end, double v, int decimals) {
   const double scaled = v * kPow10[decimals];
   if (!(std::abs(scaled) < 9.0e18)) return std::to_chars(p, end, v).ptr;
-  int64_t n = std::llround(scaled);
+  // std::llround (half away from zero) without the library call: truncate, then step
+  // by one where the dropped fraction is at least ½. `scaled − n` is exact: below 2⁵³
+  // n and scaled share their binade's leading bits (Sterbenz), above it scaled is an
+  // integer and n equals it.
+  int64_t n = static_cast<int64_t>(scaled);
+  const double rest = scaled - static_cast<double>(n);
+  n += static_cast<int64_t>(rest >= 0.5) - static_cast<int64_t>(rest <= -0.5);
   if (n < 0) {
     *p++ = '-';
     n = -n;
   }
-  const uint64_t unit = static_cast<uint64_t>(kPow10[decimals]);
-  const uint64_t whole = static_cast<uint64_t>(n) / unit;
-  uint64_t frac = static_cast<uint64_t>(n) % unit;
-  p = std::to_chars(p, end, whole).ptr;
-  if (frac == 0) return p;
-  int digits = decimals;
-  while (frac % 10 == 0) {
-    frac /= 10;
-    --digits;
+  uint64_t u = static_cast<uint64_t>(n);
+  // The digits of u, right-aligned in `digits`, at least decimals + 1 of them.
+  char digits[24];
+  char* q = digits + sizeof digits;
+  while (u >= 100) {
+    q -= 2;
+    std::memcpy(q, kDigitPairs + 2 * (u % 100), 2);
+    u /= 100;
   }
-  *p++ = '.';
-  for (int i = digits - 1; i >= 0; --i) {
-    p[i] = static_cast<char>('0' + frac % 10);
-    frac /= 10;
+  if (u >= 10) {
+    q -= 2;
+    std::memcpy(q, kDigitPairs + 2 * u, 2);
+  } else {
+    *--q = static_cast<char>('0' + u);
   }
-  return p + digits;
+  while (digits + sizeof digits - q < decimals + 1) *--q = '0';
+  const int whole = static_cast<int>(digits + sizeof digits - q) - decimals;
+  std::memcpy(p, q, whole);
+  p += whole;
+  const char* fraction = q + whole;
+  int kept = decimals;
+  while (kept > 0 && fraction[kept - 1] == '0') --kept;
+  if (kept > 0) {
+    *p++ = '.';
+    std::memcpy(p, fraction, kept);
+    p += kept;
+  }
+  return p;
+}
+
+// The row's ten values in kKinematicsColumns' order.
+struct RowValues {
+  double v[10];
+  explicit RowValues(const KinematicsSample& s)
+      : v{s.t,     s.wdot.x(), s.wdot.y(), s.wdot.z(), s.a.x(),
+          s.a.y(), s.a.z(),    s.w.x(),    s.w.y(),    s.w.z()} {}
+};
+
+// What makes a row unreadable, after "frame N" ("" if nothing): a non-finite value, a
+// negative or non-finite σ; the t order is checked by the callers.
+std::string RowValueProblem(const RowValues& r, bool sigma_columns, const double* sigma) {
+  for (int i = 0; i < 10; ++i) {
+    if (!std::isfinite(r.v[i]))
+      return std::string(" has ") + kKinematicsColumns[i] + " = " +
+             internal::FormatNumber(r.v[i]);
+  }
+  for (int i = 0; sigma_columns && i < 9; ++i) {
+    CHECK(sigma != nullptr) << "KinematicsCsvWriter: σ columns opened, none given";
+    if (!(std::isfinite(sigma[i]) && sigma[i] >= 0.0))
+      return std::string(" has ") + kKinematicsSigmaColumns[i] + " = " +
+             internal::FormatNumber(sigma[i]);
+  }
+  return "";
+}
+
+std::string TimeProblem(double t, double last_t) {
+  return " has t = " + internal::FormatNumber(t) + " s, not after " +
+         internal::FormatNumber(last_t) + " s";
+}
+
+// One row's text at p (at most kMaxRowBytes), its end returned.
+constexpr size_t kMaxRowBytes = 20 * 32 + 1;
+char* FormatRow(char* p,
+                KinematicsNumberFormat format,
+                bool saturated_column,
+                bool sigma_columns,
+                const RowValues& r,
+                int saturated,
+                const double* sigma) {
+  for (int i = 0; i < 10; ++i) {
+    if (i > 0) *p++ = ',';
+    p = format == KinematicsNumberFormat::kFixed
+            ? WriteFixed(p, p + 32, r.v[i], kFixedDecimals[i])
+            : std::to_chars(p, p + 32, r.v[i]).ptr;
+  }
+  if (saturated_column) {
+    *p++ = ',';
+    p = std::to_chars(p, p + 32, saturated).ptr;
+  }
+  if (sigma_columns) {
+    for (int i = 0; i < 9; ++i) {
+      *p++ = ',';
+      p = format == KinematicsNumberFormat::kFixed
+              ? WriteFixed(p, p + 32, sigma[i], kFixedDecimals[i + 1])
+              : std::to_chars(p, p + 32, sigma[i]).ptr;
+    }
+  }
+  *p++ = '\n';
+  return p;
 }
 
 }  // namespace
@@ -103,54 +192,83 @@ void KinematicsCsvWriter::Append(const KinematicsSample& s,
                                  int saturated,
                                  const double* sigma) {
   CHECK(open_) << "KinematicsCsvWriter::Append before a successful Open";
-  const double v[10] = {s.t,     s.wdot.x(), s.wdot.y(), s.wdot.z(), s.a.x(),
-                        s.a.y(), s.a.z(),    s.w.x(),    s.w.y(),    s.w.z()};
+  const RowValues r(s);
   if (problem_.empty()) {
-    for (int i = 0; i < 10; ++i) {
-      if (!std::isfinite(v[i])) {
-        problem_ = "frame " + std::to_string(rows_) + " has " + kKinematicsColumns[i] +
-                   " = " + internal::FormatNumber(v[i]);
-        break;
-      }
-    }
-    for (int i = 0; sigma_columns_ && problem_.empty() && i < 9; ++i) {
-      CHECK(sigma != nullptr) << "KinematicsCsvWriter: σ columns opened, none given";
-      if (!(std::isfinite(sigma[i]) && sigma[i] >= 0.0)) {
-        problem_ = "frame " + std::to_string(rows_) + " has " +
-                   kKinematicsSigmaColumns[i] + " = " + internal::FormatNumber(sigma[i]);
-      }
-    }
-    if (problem_.empty() && rows_ > 0 && !(s.t > last_t_)) {
-      problem_ = "frame " + std::to_string(rows_) +
-                 " has t = " + internal::FormatNumber(s.t) + " s, not after " +
-                 internal::FormatNumber(last_t_) + " s";
-    }
+    std::string what = RowValueProblem(r, sigma_columns_, sigma);
+    if (what.empty() && rows_ > 0 && !(s.t > last_t_)) what = TimeProblem(s.t, last_t_);
+    if (!what.empty()) problem_ = "frame " + std::to_string(rows_) + what;
   }
   last_t_ = s.t;
-  char row[20 * 32 + 1];
-  char* p = row;
-  for (int i = 0; i < 10; ++i) {
-    if (i > 0) *p++ = ',';
-    p = format_ == KinematicsNumberFormat::kFixed
-            ? WriteFixed(p, p + 32, v[i], kFixedDecimals[i])
-            : std::to_chars(p, p + 32, v[i]).ptr;
-  }
-  if (saturated_column_) {
-    *p++ = ',';
-    p = std::to_chars(p, p + 32, saturated).ptr;
-  }
-  if (sigma_columns_) {
-    for (int i = 0; i < 9; ++i) {
-      *p++ = ',';
-      p = format_ == KinematicsNumberFormat::kFixed
-              ? WriteFixed(p, p + 32, sigma[i], kFixedDecimals[i + 1])
-              : std::to_chars(p, p + 32, sigma[i]).ptr;
-    }
-  }
-  *p++ = '\n';
+  char row[kMaxRowBytes];
+  char* p =
+      FormatRow(row, format_, saturated_column_, sigma_columns_, r, saturated, sigma);
   buffer_.append(row, p);
   ++rows_;
   if (buffer_.size() >= kFlushBytes) Flush();
+}
+
+void KinematicsCsvRows::Reset(KinematicsNumberFormat format,
+                              bool saturated_column,
+                              bool sigma_columns) {
+  format_ = format;
+  saturated_column_ = saturated_column;
+  sigma_columns_ = sigma_columns;
+  text_.clear();
+  rows_ = 0;
+  first_t_ = last_t_ = 0.0;
+  problem_row_ = kNoProblem;
+  problem_.clear();
+}
+
+void KinematicsCsvRows::Append(const KinematicsSample& s,
+                               int saturated,
+                               const double* sigma) {
+  const RowValues r(s);
+  if (problem_row_ == kNoProblem) {
+    // The first row's t is checked against the row before it by the writer.
+    std::string what = RowValueProblem(r, sigma_columns_, sigma);
+    if (what.empty() && rows_ > 0 && !(s.t > last_t_)) what = TimeProblem(s.t, last_t_);
+    if (!what.empty()) {
+      problem_row_ = rows_;
+      problem_ = std::move(what);
+    }
+  }
+  if (rows_ == 0) first_t_ = s.t;
+  last_t_ = s.t;
+  const size_t at = text_.size();
+  if (text_.capacity() < at + kMaxRowBytes)
+    text_.reserve(std::max(2 * text_.capacity(), at + kMaxRowBytes));
+  text_.resize(at + kMaxRowBytes);
+  char* p = FormatRow(&text_[at], format_, saturated_column_, sigma_columns_, r,
+                      saturated, sigma);
+  text_.resize(static_cast<size_t>(p - text_.data()));
+  ++rows_;
+}
+
+void KinematicsCsvWriter::Append(const KinematicsCsvRows& rows) {
+  CHECK(open_) << "KinematicsCsvWriter::Append before a successful Open";
+  CHECK(rows.format_ == format_ && rows.saturated_column_ == saturated_column_ &&
+        rows.sigma_columns_ == sigma_columns_)
+      << "KinematicsCsvWriter: rows formatted for other columns";
+  if (rows.rows_ == 0) return;
+  // The first problem in row order, as Append row by row would have found it.
+  if (problem_.empty()) {
+    if (rows.problem_row_ == 0) {
+      problem_ = "frame " + std::to_string(rows_) + rows.problem_;
+    } else if (rows_ > 0 && !(rows.first_t_ > last_t_)) {
+      problem_ = "frame " + std::to_string(rows_) + TimeProblem(rows.first_t_, last_t_);
+    } else if (rows.problem_row_ != KinematicsCsvRows::kNoProblem) {
+      problem_ = "frame " + std::to_string(rows_ + rows.problem_row_) + rows.problem_;
+    }
+  }
+  last_t_ = rows.last_t_;
+  rows_ += rows.rows_;
+  if (buffer_.size() + rows.text_.size() < kFlushBytes) {
+    buffer_ += rows.text_;
+    return;
+  }
+  Flush();
+  out_.stream().write(rows.text_.data(), static_cast<std::streamsize>(rows.text_.size()));
 }
 
 void KinematicsCsvWriter::Flush() {

@@ -83,6 +83,34 @@ inline double KinematicsComponent(const KinematicsSample& s, int i) {
   return i < 3 ? s.wdot[i] : i < 6 ? s.a[i - 3] : s.w[i - 6];
 }
 
+// Rows formatted away from the writer — on another thread, a chunk of a streamed
+// trial at a time — and handed to it in order (KinematicsCsvWriter::Append(rows)): the
+// same bytes and the same checks as the writer's row-by-row Append. Reset with the
+// writer's Open arguments; the text's capacity is kept from one chunk to the next.
+class KinematicsCsvRows {
+ public:
+  void Reset(KinematicsNumberFormat format, bool saturated_column, bool sigma_columns);
+  // As KinematicsCsvWriter::Append (the same arguments, the same row).
+  void Append(const KinematicsSample& s,
+              int saturated = 0,
+              const double* sigma = nullptr);
+  size_t rows() const { return rows_; }
+
+ private:
+  friend class KinematicsCsvWriter;
+  static constexpr size_t kNoProblem = static_cast<size_t>(-1);
+  std::string text_;
+  size_t rows_ = 0;
+  double first_t_ = 0.0, last_t_ = 0.0;
+  // The first unreadable row (the first row's t order is the writer's to check) and
+  // what is wrong with it, after "frame N".
+  size_t problem_row_ = kNoProblem;
+  std::string problem_;
+  KinematicsNumberFormat format_ = KinematicsNumberFormat::kRoundTrip;
+  bool saturated_column_ = false;
+  bool sigma_columns_ = false;
+};
+
 // Streaming, atomic: rows go to a temporary file, Commit() renames it onto the path.
 // Destroying the writer without a successful Commit leaves nothing behind.
 class KinematicsCsvWriter {
@@ -106,6 +134,10 @@ class KinematicsCsvWriter {
   void Append(const KinematicsSample& s,
               int saturated = 0,
               const double* sigma = nullptr);
+  // Rows formatted apart (KinematicsCsvRows, Reset with this writer's format and
+  // columns, CHECKed), after those appended so far: the same file, and the same
+  // problem named at Commit, as their samples appended one by one.
+  void Append(const KinematicsCsvRows& rows);
   // Writes what is buffered and renames; fails (and writes nothing) after a bad sample.
   Status Commit();
   size_t rows() const { return rows_; }
