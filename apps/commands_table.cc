@@ -112,10 +112,12 @@ std::vector<Command> KinematicsCommands() {
        "bound; default pinv, the seed's). --sigma appends sigma_wdot_x … sigma_w_z: "
        "per frame the marginal √(noise² + calibration²); the calibration part is "
        "common to all frames of the trial, so it does not average over frames. "
-       "--point_mm=x,y,z moves a_* to that point of {H}.",
+       "--point_mm=x,y,z moves a_* to that point of {H}. The trial is read on one "
+       "thread while the others check, estimate and format it (--threads, default one "
+       "per core); the output does not depend on their number.",
        {"calibration", "rest", "rest_gravity_in_helmet", "trial", "out",
         "max_time_jitter", "exclude_channels", "rest_max_noise_ratio", "method", "sigma",
-        "point_mm", "quiet"},
+        "point_mm", "threads", "quiet"},
        RunKinematics,
        true},
       {"impact",

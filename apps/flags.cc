@@ -240,7 +240,9 @@ DEFINE_int32(sigma_draws,
 DEFINE_int32(threads,
              0,
              "impact: trials processed at once; refine: Ceres' threads for the "
-             "covariance's Jacobians (the solve runs on one) (0 = one per core, "
+             "covariance's Jacobians (the solve runs on one); kinematics: one reads "
+             "the trial, the others check, estimate and format it chunk by chunk, "
+             "1 = all on one thread (0 = one per core, "
              "std::thread::hardware_concurrency). The outputs do not depend on it");
 
 // report

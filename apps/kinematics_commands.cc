@@ -57,6 +57,9 @@ int RunKinematics() {
     if (!method.ok()) return Fail(kName, method.status().message());
     output.method = *method;
     output.sigma = FLAGS_sigma;
+    StatusOr<int> threads = ThreadsFlag();
+    if (!threads.ok()) return Fail(kName, threads.status().message());
+    output.threads = *threads;
     if (!FLAGS_point_mm.empty()) {
       StatusOr<Eigen::Vector3d> p = ParsePointMm(FLAGS_point_mm);
       if (!p.ok()) return Fail(kName, p.status().message());

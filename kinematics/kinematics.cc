@@ -8,12 +8,14 @@
 #include <cstdio>
 #include <memory>
 #include <sstream>
+#include <thread>
 
 #include "estimators/linear_least_squares.h"
 #include "health/channel_health.h"
 #include "health/channel_selection.h"
 #include "io/kinematics_csv.h"
 #include "io/trial_csv.h"
+#include "io/trial_pipeline.h"
 #include "io/trial_reader.h"
 #include "io/trial_source.h"
 #include "kinematics/kinematics_ml.h"
@@ -321,41 +323,85 @@ Status ComputeKinematicsFile(const Calibration& c,
            "a common 1 mV is assumed for it in the σ columns"});
     }
   }
-  KinematicsWorkspace workspace;
-  KinematicsLinearisation lin;
-  KinematicsVector sigma = KinematicsVector::Zero();
-
   const size_t n = kin->accelerometer_channels().size();
   const size_t ng = kin->gyroscope_channels().size();
-  std::vector<double> acc(n), gyro(ng);
   KinematicsCsvWriter writer;
   SHCT_RETURN_IF_ERROR(writer.Open(out_path, KinematicsNumberFormat::kFixed,
                                    /*saturated_column=*/true, output.sigma));
-  size_t done = 0;  // frames written
-  // Frames [begin, end) of a chunk (or of a whole trial) → rows.
-  const auto process = [&](const Trial& chunk, size_t begin, size_t end) {
-    const std::vector<int> acc_index =
-        Indices(chunk.names, kin->accelerometer_channels());
-    const std::vector<int> gyro_index = Indices(chunk.names, kin->gyroscope_channels());
+
+  // ---- The test trial, streamed through io/trial_pipeline.h: one thread reads (the
+  // parse is the floor of the cost), the others check, estimate and format chunk by
+  // chunk, and the rows are written in order — the same bytes on any thread count.
+  // Per chunk (ChunkRows, on any thread): the channels' summary and the per-frame
+  // count at a rail (column-wise), then per frame the estimate and its row.
+  struct ChunkRows {
+    std::optional<TrialChannelCheck> watch;  // this chunk's frames only
+    std::vector<int> saturated;              // per frame
+    KinematicsCsvRows rows;
+  };
+  // A thread's scratch: the frame's voltages in calibration order, the estimator's.
+  struct Scratch {
+    std::vector<double> acc, gyro;
+    std::vector<const double*> columns;  // the used channels' columns of a chunk
+    KinematicsWorkspace workspace;
+    KinematicsLinearisation lin;
+  };
+  const KinematicsEstimator* est = estimator ? &*estimator : nullptr;
+  const HelmetKinematics& pinv = *kin;
+  const auto make_scratch = [&] {
+    Scratch sc;
+    sc.acc.resize(n);
+    sc.gyro.resize(ng);
+    return sc;
+  };
+  const auto process = [&](Scratch* sc, const Trial& chunk, size_t frames,
+                           ChunkRows* out) {
+    // The channel checks, column by column (health/channel_health.h AddChunk).
+    sc->columns.clear();
+    for (const std::vector<int>& index :
+         {Indices(chunk.names, pinv.accelerometer_channels()),
+          Indices(chunk.names, pinv.gyroscope_channels())}) {
+      for (int k : index) sc->columns.push_back(chunk.columns[k].data());
+    }
+    if (!out->watch) out->watch.emplace(used);
+    out->watch->Reset();
+    out->saturated.assign(frames, 0);
+    out->watch->AddChunk(sc->columns.data(), frames, out->saturated.data());
+    out->rows.Reset(KinematicsNumberFormat::kFixed, /*saturated_column=*/true,
+                    output.sigma);
+    const double* const* acc_col = sc->columns.data();
+    const double* const* gyro_col = acc_col + n;
     const std::vector<double>& t = chunk.Column("t");
-    std::vector<const double*> acc_col(n), gyro_col(ng);
-    for (size_t i = 0; i < n; ++i) acc_col[i] = chunk.columns[acc_index[i]].data();
-    for (size_t j = 0; j < ng; ++j) gyro_col[j] = chunk.columns[gyro_index[j]].data();
-    for (size_t f = begin; f < end; ++f) {
-      for (size_t i = 0; i < n; ++i) acc[i] = acc_col[i][f];
-      for (size_t j = 0; j < ng; ++j) gyro[j] = gyro_col[j][f];
-      const int saturated = watch.Add(0, acc.data(), n) + watch.Add(n, gyro.data(), ng);
-      if (!estimator) {
-        writer.Append(kin->Apply(t[f], acc.data(), gyro.data()), saturated);
+    KinematicsVector sigma = KinematicsVector::Zero();
+    for (size_t f = 0; f < frames; ++f) {
+      for (size_t i = 0; i < n; ++i) sc->acc[i] = acc_col[i][f];
+      for (size_t j = 0; j < ng; ++j) sc->gyro[j] = gyro_col[j][f];
+      // The frame's estimate (the method's), then, with --sigma, its σ.
+      // (Issue 19's per-frame consistency χ² — the whitened residual of the
+      // accelerometer fit at this estimate — belongs here, after the estimate and
+      // before the row: one more value per frame for its column.)
+      if (est == nullptr) {
+        out->rows.Append(pinv.Apply(t[f], sc->acc.data(), sc->gyro.data()),
+                         out->saturated[f]);
         continue;
       }
-      KinematicsSample s = estimator->Apply(t[f], acc.data(), gyro.data(), &workspace,
-                                            output.sigma ? &lin : nullptr);
-      if (output.sigma) sigma = estimator->Sigma(s, lin, output.point_mm);
+      KinematicsSample s = est->Apply(t[f], sc->acc.data(), sc->gyro.data(),
+                                      &sc->workspace, output.sigma ? &sc->lin : nullptr);
+      if (output.sigma) sigma = est->Sigma(s, sc->lin, output.point_mm);
       if (output.point_mm) s = MoveToPoint(s, *output.point_mm);
-      writer.Append(s, saturated, output.sigma ? sigma.data() : nullptr);
+      out->rows.Append(s, out->saturated[f], output.sigma ? sigma.data() : nullptr);
     }
-    done += end - begin;
+  };
+  size_t done = 0;  // frames written
+  const auto commit = [&](const ChunkRows& rows, size_t frames, size_t estimated) {
+    watch.Append(*rows.watch);
+    writer.Append(rows.rows);
+    done += frames;
+    if (progress != nullptr) {
+      progress->SetTotal(estimated);
+      progress->Update(done);
+    }
+    return Status::Ok();
   };
 
   // Any trial format (io/trial_source.h): CSV and C3D stream in chunks, .mat is held.
@@ -363,17 +409,12 @@ Status ComputeKinematicsFile(const Calibration& c,
   if (!source.ok()) return source.status();
   if (progress != nullptr)
     progress->Start("kinematics", (*source)->EstimatedFrames(), "frames");
-  Trial chunk;
-  for (;;) {
-    StatusOr<size_t> frames = (*source)->Next(kKinematicsChunkFrames, &chunk);
-    if (!frames.ok()) return frames.status();
-    if (*frames == 0) break;
-    process(chunk, 0, *frames);
-    if (progress != nullptr) {
-      progress->SetTotal((*source)->EstimatedFrames());
-      progress->Update(done);
-    }
-  }
+  const int threads =
+      output.threads > 0
+          ? output.threads
+          : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  SHCT_RETURN_IF_ERROR((RunTrialPipeline<Scratch, ChunkRows>(
+      source->get(), kKinematicsChunkFrames, threads, make_scratch, process, commit)));
   for (Warning& warning : (*source)->TakeWarnings()) w->push_back(std::move(warning));
   if (progress != nullptr) {
     progress->SetTotal(done);  // the estimate becomes the count

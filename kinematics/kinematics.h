@@ -110,8 +110,10 @@ class HelmetKinematics {
   bool ill_conditioned_ = false;
 };
 
-// Frames per chunk of ComputeKinematicsFile (a few MB of columns at most).
-constexpr size_t kKinematicsChunkFrames = size_t{1} << 15;
+// Frames per chunk of ComputeKinematicsFile: ~1.6 MB of columns for 24 channels (and
+// ~1 MB of rows), so that the pipeline's slots stay a few MB each and the last chunk,
+// which no other thread can share, is a small part of a long trial.
+constexpr size_t kKinematicsChunkFrames = size_t{1} << 13;
 
 // The estimators of `shct kinematics --method` (kinematics/kinematics_ml.h documents ml).
 enum class KinematicsMethod {
@@ -128,6 +130,10 @@ struct KinematicsFileOptions {
   bool sigma = false;
   // Outputs at this point of {H} (mm) instead of the origin: a_* = a_p − g.
   std::optional<Eigen::Vector3d> point_mm;
+  // Threads of the streamed trial (io/trial_pipeline.h: one reads, all check, estimate
+  // and format): 0 = one per core (std::thread::hardware_concurrency), 1 = everything
+  // on the calling thread. The output does not depend on it, byte for byte.
+  int threads = 0;
 };
 
 // Seed script VI on files: the rest trial (read whole; `rest_gravity_in_helmet` as in
@@ -139,6 +145,10 @@ struct KinematicsFileOptions {
 // warning for M. `progress` (may be null) shows the reading of the rest trial (bytes)
 // and then "kinematics" in frames written / frames in the trial (for CSV estimated from
 // the bytes read so far, exact at the end; a .mat trial's reading is shown first).
+// The trial is read on one thread while the others (output.threads) check the
+// channels, estimate and format chunk by chunk (io/trial_pipeline.h); the rows are
+// written in order, the same bytes whatever the thread count. Memory: a few chunks of
+// kKinematicsChunkFrames frames in flight, independent of the trial's length.
 // `max_time_jitter`: the readers' timestamp tolerance (TrialReadOptions, both trials).
 // The rest trial is refused, before anything is written, if it moves or is too short
 // for the offsets (CheckRestTrial with `rest_check`, health/rest_check.h).
