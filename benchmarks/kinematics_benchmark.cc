@@ -3,9 +3,14 @@
 //
 //   BM_ParseOnly/<frames>           TrialCsvStream over the whole file, chunks discarded
 //   BM_KinematicsEndToEnd/<frames>  ComputeKinematicsFile (rest + stream + M⁺ per frame +
-//                                   kinematics CSV written atomically)
+//                                   kinematics CSV written atomically), default options
+//                                   (pinv, the seed's estimator)
+//   BM_KinematicsEndToEndMl/<frames> the same with --method=ml (kinematics_ml.h)
 // for two trial lengths (500k and 2M frames of t + 20 acc + 3 gyro at 1 kHz). Counters:
-//   ratio      E2E time / ParseOnly time for the same file (target ≤ 1.5)
+//   ratio      E2E wall time / ParseOnly wall time for the same file (issue 19's target
+//              for pinv: ≤ 1.3; E2E runs on every core, ParseOnly on one)
+//   cpu_s      CPU seconds of the process per iteration, all threads (the work done,
+//              which the machine's load inflates less than the wall time)
 //   maxrss_MB  peak resident memory of the process so far (ru_maxrss): it must not grow
 //              from the short trial to the long one.
 // The trials are synthetic voltages of the simulator's true calibration for a known
@@ -122,6 +127,14 @@ const std::string& TrialFile(size_t frames) {
   return it->second;
 }
 
+// CPU seconds of the whole process so far (every thread, user + system).
+double ProcessCpuSeconds() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
 double MaxRssMb() {
   rusage u{};
   getrusage(RUSAGE_SELF, &u);
@@ -137,6 +150,7 @@ void BM_ParseOnly(benchmark::State& state) {
   const size_t frames = static_cast<size_t>(state.range(0));
   const std::string& path = TrialFile(frames);
   double seconds = 0.0;
+  const double cpu0 = ProcessCpuSeconds();
   for (auto _ : state) {
     const auto start = std::chrono::steady_clock::now();
     auto stream = TrialCsvStream::Open(path, TrialReadOptions());
@@ -156,20 +170,26 @@ void BM_ParseOnly(benchmark::State& state) {
   }
   ParseSeconds()[frames] = seconds / static_cast<double>(state.iterations());
   state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * frames));
+  state.counters["cpu_s"] =
+      (ProcessCpuSeconds() - cpu0) / static_cast<double>(state.iterations());
   state.counters["maxrss_MB"] = MaxRssMb();
 }
 
-void BM_KinematicsEndToEnd(benchmark::State& state) {
+void EndToEnd(benchmark::State& state, KinematicsMethod method) {
   const size_t frames = static_cast<size_t>(state.range(0));
+  KinematicsFileOptions options;
+  options.method = method;
   const std::string& path = TrialFile(frames);
   const std::string& rest = RestFile();
   const std::string out = Dir() + "/K_" + std::to_string(frames) + ".csv";
   double seconds = 0.0;
+  const double cpu0 = ProcessCpuSeconds();
   for (auto _ : state) {
     const auto start = std::chrono::steady_clock::now();
     Warnings warnings;
     const Status st = ComputeKinematicsFile(
-        TrueCalibration(), rest, Eigen::Vector3d(0, 0, -1), path, out, &warnings);
+        TrueCalibration(), rest, Eigen::Vector3d(0, 0, -1), path, out, &warnings,
+        /*progress=*/nullptr, kDefaultMaxTimeJitter, RestCheckOptions(), options);
     CHECK(st.ok()) << st.message();
     seconds +=
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -178,7 +198,16 @@ void BM_KinematicsEndToEnd(benchmark::State& state) {
   state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * frames));
   const auto parse = ParseSeconds().find(frames);
   if (parse != ParseSeconds().end()) state.counters["ratio"] = seconds / parse->second;
+  state.counters["cpu_s"] =
+      (ProcessCpuSeconds() - cpu0) / static_cast<double>(state.iterations());
   state.counters["maxrss_MB"] = MaxRssMb();
+}
+
+void BM_KinematicsEndToEnd(benchmark::State& state) {
+  EndToEnd(state, KinematicsMethod::kPinv);
+}
+void BM_KinematicsEndToEndMl(benchmark::State& state) {
+  EndToEnd(state, KinematicsMethod::kMl);
 }
 
 // Short trial first, then the long one: maxrss after the long runs shows any growth.
@@ -192,12 +221,22 @@ BENCHMARK(BM_KinematicsEndToEnd)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(3)
     ->UseRealTime();
+BENCHMARK(BM_KinematicsEndToEndMl)
+    ->Arg(500000)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3)
+    ->UseRealTime();
 BENCHMARK(BM_ParseOnly)
     ->Arg(2000000)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(3)
     ->UseRealTime();
 BENCHMARK(BM_KinematicsEndToEnd)
+    ->Arg(2000000)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3)
+    ->UseRealTime();
+BENCHMARK(BM_KinematicsEndToEndMl)
     ->Arg(2000000)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(3)
