@@ -3,7 +3,7 @@
 // trial as a .mat file, the seed's native format, on the same trial in the same run.
 //
 //   seed_octave_benchmark [--frames=600000] [--runs=3] [--shct=PATH] [--octave=octave]
-//                         [--script=PATH/seed_kinematics.m] [--keep]
+//                         [--script=PATH/seed_kinematics.m] [--one_thread=1] [--keep]
 //
 // Writes one synthetic trial (t + 20 acc + 3 gyro at 1 kHz, the voltages of the
 // simulator's true calibration for a known rigid motion + white noise, 6-decimal volts as
@@ -14,7 +14,8 @@
 // times, interleaved:
 //   shct pinv      `shct kinematics` (default: pinv) on the CSV trial
 //   shct ml        the same with --method=ml
-//   shct 1 thread  the default with --threads=1
+//   shct 1 thread  the default with --threads=1 (--one_thread=0: not run, for a shct
+//                  from before the flag)
 //   octave         `octave --eval ... run(seed_kinematics.m)`: load, eq. 25–28, save
 // each a child process: wall time (start-up included) and its peak RSS (wait4). Octave's
 // own "octave_seconds" (load to save, without its start-up) is printed too. Printed: the
@@ -225,6 +226,7 @@ int main(int argc, char** argv) {
   const int runs = std::stoi(Flag(argc, argv, "runs", "3"));
   const std::string shct = Flag(argc, argv, "shct", here + "shct");
   const std::string octave = Flag(argc, argv, "octave", "octave");
+  const bool one_thread = Flag(argc, argv, "one_thread", "1") != "0";
   std::string source = __FILE__;
   const std::string script =
       Flag(argc, argv, "script",
@@ -284,9 +286,12 @@ int main(int argc, char** argv) {
     const Run m = Spawn(with(kin, "--method=ml", "K_ml.csv"), dir + "/stdout");
     best_ml = std::min(best_ml, m.seconds);
     rss_ml = std::max(rss_ml, m.maxrss_mb);
-    const Run one = Spawn(with(kin, "--threads=1", "K_one.csv"), dir + "/stdout");
-    best_one = std::min(best_one, one.seconds);
-    rss_one = std::max(rss_one, one.maxrss_mb);
+    Run one;
+    if (one_thread) {
+      one = Spawn(with(kin, "--threads=1", "K_one.csv"), dir + "/stdout");
+      best_one = std::min(best_one, one.seconds);
+      rss_one = std::max(rss_one, one.maxrss_mb);
+    }
     std::printf(
         "run %d: pinv %.3f s, ml %.3f s, 1 thread %.3f s%s (load %s)\n", r + 1, p.seconds,
         m.seconds, one.seconds,
