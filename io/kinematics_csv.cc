@@ -213,7 +213,7 @@ void KinematicsCsvRows::Reset(KinematicsNumberFormat format,
   format_ = format;
   saturated_column_ = saturated_column;
   sigma_columns_ = sigma_columns;
-  text_.clear();
+  used_ = 0;
   rows_ = 0;
   first_t_ = last_t_ = 0.0;
   problem_row_ = kNoProblem;
@@ -235,13 +235,12 @@ void KinematicsCsvRows::Append(const KinematicsSample& s,
   }
   if (rows_ == 0) first_t_ = s.t;
   last_t_ = s.t;
-  const size_t at = text_.size();
-  if (text_.capacity() < at + kMaxRowBytes)
-    text_.reserve(std::max(2 * text_.capacity(), at + kMaxRowBytes));
-  text_.resize(at + kMaxRowBytes);
-  char* p = FormatRow(&text_[at], format_, saturated_column_, sigma_columns_, r,
+  // Formatted in place: text_ only grows (zero-filled once), used_ is the rows' end.
+  if (text_.size() < used_ + kMaxRowBytes)
+    text_.resize(std::max(2 * text_.size(), used_ + kMaxRowBytes));
+  char* p = FormatRow(&text_[used_], format_, saturated_column_, sigma_columns_, r,
                       saturated, sigma);
-  text_.resize(static_cast<size_t>(p - text_.data()));
+  used_ = static_cast<size_t>(p - text_.data());
   ++rows_;
 }
 
@@ -263,12 +262,15 @@ void KinematicsCsvWriter::Append(const KinematicsCsvRows& rows) {
   }
   last_t_ = rows.last_t_;
   rows_ += rows.rows_;
-  if (buffer_.size() + rows.text_.size() < kFlushBytes) {
-    buffer_ += rows.text_;
+  // A chunk's rows (~1 MB) go to the file as they are, after what is buffered; a few
+  // rows are buffered.
+  if (rows.used_ < kFlushBytes / 16) {
+    buffer_.append(rows.text_.data(), rows.used_);
+    if (buffer_.size() >= kFlushBytes) Flush();
     return;
   }
-  Flush();
-  out_.stream().write(rows.text_.data(), static_cast<std::streamsize>(rows.text_.size()));
+  if (!buffer_.empty()) Flush();
+  out_.stream().write(rows.text_.data(), static_cast<std::streamsize>(rows.used_));
 }
 
 void KinematicsCsvWriter::Flush() {

@@ -99,7 +99,8 @@ class KinematicsCsvRows {
  private:
   friend class KinematicsCsvWriter;
   static constexpr size_t kNoProblem = static_cast<size_t>(-1);
-  std::string text_;
+  std::string text_;  // the rows are text_[0, used_)
+  size_t used_ = 0;
   size_t rows_ = 0;
   double first_t_ = 0.0, last_t_ = 0.0;
   // The first unreadable row (the first row's t order is the writer's to check) and
