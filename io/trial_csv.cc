@@ -3,9 +3,10 @@
 //
 // The parser works on lines handed out by a LineSource, which is either text in memory
 // (no copy) or a file read in 1 MiB blocks (a line longer than the block grows the
-// buffer). A row is parsed in a single pass: std::from_chars reads each kept field
-// straight from the line and stops at the ',' that ends it; skipped fields are jumped
-// over with memchr. No std::string is made per field; the slow paths (errors, gaps)
+// buffer). A row is parsed in a single pass: each kept field is read straight from the
+// line up to the ',' that ends it — a plain decimal by ParsePlainDecimal (the same
+// double, issue 19), anything else by std::from_chars; skipped fields are jumped over
+// with memchr. No std::string is made per field; the slow paths (errors, gaps)
 // are out of line.
 
 #include "io/trial_csv.h"
@@ -64,6 +65,45 @@ void AdviseHugePages(const std::vector<double>& v) {
   const uintptr_t last = end & ~(kHuge - 1);
   if (last > first)
     ::madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);
+}
+
+constexpr double kExactPow10[23] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
+                                    1e8,  1e9,  1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
+                                    1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
+
+// A plain decimal — an optional '-', digits, optionally '.' and digits, 19 digits at
+// most, no exponent: the form trial files hold ("2.512345") — read without
+// std::from_chars, to the same double: its digits as an integer m with k fraction
+// digits; m ≤ 2⁵³ and 10^k (k ≤ 22) are exact doubles, so m / 10^k is one correctly
+// rounded division of exact operands, the correctly rounded value from_chars returns
+// (Clinger's fast path). Anything else (an exponent, more digits, ".5", "5.", nan, inf,
+// no digit) returns false and is left to std::from_chars, errors included. *stop: the
+// first character after the number, where from_chars would stop.
+inline bool ParsePlainDecimal(const char* p,
+                              const char* end,
+                              double* v,
+                              const char** stop) {
+  const bool negative = p != end && *p == '-';
+  if (negative) ++p;
+  uint64_t m = 0;
+  const char* const first = p;
+  while (p != end && static_cast<unsigned>(*p - '0') < 10) m = 10 * m + (*p++ - '0');
+  const long whole = p - first;
+  if (whole == 0) return false;
+  long fraction = 0;
+  if (p != end && *p == '.') {
+    const char* const f = ++p;
+    while (p != end && static_cast<unsigned>(*p - '0') < 10) m = 10 * m + (*p++ - '0');
+    fraction = p - f;
+    if (fraction == 0) return false;
+  }
+  // 19 digits cannot overflow m (< 10¹⁹ < 2⁶⁴); more may have: from_chars decides.
+  if (whole + fraction > 19 || m > (uint64_t{1} << 53) || fraction > 22) return false;
+  if (p != end && (*p == 'e' || *p == 'E')) return false;
+  const double x = static_cast<double>(m) / kExactPow10[fraction];
+  *v = negative ? -x : x;
+  *stop = p;
+  return true;
 }
 
 }  // namespace
@@ -266,16 +306,23 @@ bool TrialCsvParser::ParseRow(std::string_view line,
       const char* num = p;
       if (num != end && *num == '+' && num + 1 != end && num[1] != '-') ++num;
       double v;
-      const std::from_chars_result r = std::from_chars(num, end, v);
-      if (__builtin_expect(r.ec != std::errc(), 0)) {
-        if (r.ec == std::errc::result_out_of_range)
-          return BadField(line, field, f, "expected a number within the range of double");
-        if (p != end && *p != ',') return BadField(line, field, f, "expected a number");
-        if (!spec.may_gap) return NotFinite(line, field, f, /*empty=*/true);
-        v = std::numeric_limits<double>::quiet_NaN();
-      } else {
-        p = r.ptr;
+      const char* stop;
+      if (__builtin_expect(ParsePlainDecimal(num, end, &v, &stop), 1)) {
+        p = stop;
         while (p != end && (*p == ' ' || *p == '\t')) ++p;
+      } else {
+        const std::from_chars_result r = std::from_chars(num, end, v);
+        if (__builtin_expect(r.ec != std::errc(), 0)) {
+          if (r.ec == std::errc::result_out_of_range)
+            return BadField(line, field, f,
+                            "expected a number within the range of double");
+          if (p != end && *p != ',') return BadField(line, field, f, "expected a number");
+          if (!spec.may_gap) return NotFinite(line, field, f, /*empty=*/true);
+          v = std::numeric_limits<double>::quiet_NaN();
+        } else {
+          p = r.ptr;
+          while (p != end && (*p == ' ' || *p == '\t')) ++p;
+        }
       }
       if (__builtin_expect(!std::isfinite(v), 0)) {
         if (!spec.may_gap || !std::isnan(v)) return NotFinite(line, field, f, false);
