@@ -242,7 +242,7 @@ DEFINE_int32(threads,
              "impact: trials processed at once; refine: Ceres' threads for the "
              "covariance's Jacobians (the solve runs on one); kinematics: one reads "
              "the trial, the others check, estimate and format it chunk by chunk, "
-             "1 = all on one thread (0 = one per core, "
+             "1 = all on one thread, 0 = one per core up to 4 (0 = one per core, "
              "std::thread::hardware_concurrency). The outputs do not depend on it");
 
 // report

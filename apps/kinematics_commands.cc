@@ -57,9 +57,10 @@ int RunKinematics() {
     if (!method.ok()) return Fail(kName, method.status().message());
     output.method = *method;
     output.sigma = FLAGS_sigma;
+    // 0 stays 0: the library's one per core, at most kKinematicsDefaultMaxThreads.
     StatusOr<int> threads = ThreadsFlag();
     if (!threads.ok()) return Fail(kName, threads.status().message());
-    output.threads = *threads;
+    output.threads = FLAGS_threads;
     if (!FLAGS_point_mm.empty()) {
       StatusOr<Eigen::Vector3d> p = ParsePointMm(FLAGS_point_mm);
       if (!p.ok()) return Fail(kName, p.status().message());

@@ -54,9 +54,14 @@ char* WriteFixed(char* p, char* end, double v, int decimals) {
     n = -n;
   }
   uint64_t u = static_cast<uint64_t>(n);
-  // The digits of u, right-aligned in `digits`, at least decimals + 1 of them.
-  char digits[24];
-  char* q = digits + sizeof digits;
+  // The digits of u, right-aligned at digits + 24, at least decimals + 1 of them; then
+  // copied in fixed-size moves (no library call for a variable length): the bytes past
+  // a part's end are garbage that the next part, or the next value, overwrites. At most
+  // 1 + 24 or 1 + 19 − decimals + 1 + 12 bytes are touched: within the 32 the caller
+  // leaves a value (FormatRow; kFixedDecimals ≥ 3), and digits has 24 more to read.
+  char digits[48];
+  char* const right = digits + 24;
+  char* q = right;
   while (u >= 100) {
     q -= 2;
     std::memcpy(q, kDigitPairs + 2 * (u % 100), 2);
@@ -68,17 +73,17 @@ char* WriteFixed(char* p, char* end, double v, int decimals) {
   } else {
     *--q = static_cast<char>('0' + u);
   }
-  while (digits + sizeof digits - q < decimals + 1) *--q = '0';
-  const int whole = static_cast<int>(digits + sizeof digits - q) - decimals;
-  std::memcpy(p, q, whole);
+  while (right - q < decimals + 1) *--q = '0';
+  const int whole = static_cast<int>(right - q) - decimals;
+  std::memcpy(p, q, 24);
   p += whole;
   const char* fraction = q + whole;
   int kept = decimals;
   while (kept > 0 && fraction[kept - 1] == '0') --kept;
   if (kept > 0) {
-    *p++ = '.';
-    std::memcpy(p, fraction, kept);
-    p += kept;
+    *p = '.';
+    std::memcpy(p + 1, fraction, 12);  // decimals ≤ 12: within the value's 32 bytes
+    p += kept + 1;
   }
   return p;
 }
@@ -235,9 +240,9 @@ void KinematicsCsvRows::Append(const KinematicsSample& s,
   }
   if (rows_ == 0) first_t_ = s.t;
   last_t_ = s.t;
-  // Formatted in place: text_ only grows (zero-filled once), used_ is the rows' end.
-  if (text_.size() < used_ + kMaxRowBytes)
-    text_.resize(std::max(2 * text_.size(), used_ + kMaxRowBytes));
+  // Formatted in place: text_ only grows (zero-filled once, by 256 rows at most, so
+  // that its size stays near what a chunk needs), used_ is the rows' end.
+  if (text_.size() < used_ + kMaxRowBytes) text_.resize(used_ + 256 * kMaxRowBytes);
   char* p = FormatRow(&text_[used_], format_, saturated_column_, sigma_columns_, r,
                       saturated, sigma);
   used_ = static_cast<size_t>(p - text_.data());

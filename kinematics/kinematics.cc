@@ -412,7 +412,8 @@ Status ComputeKinematicsFile(const Calibration& c,
   const int threads =
       output.threads > 0
           ? output.threads
-          : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+          : std::clamp(static_cast<int>(std::thread::hardware_concurrency()), 1,
+                       kKinematicsDefaultMaxThreads);
   SHCT_RETURN_IF_ERROR((RunTrialPipeline<Scratch, ChunkRows>(
       source->get(), kKinematicsChunkFrames, threads, make_scratch, process, commit)));
   for (Warning& warning : (*source)->TakeWarnings()) w->push_back(std::move(warning));

@@ -115,6 +115,12 @@ class HelmetKinematics {
 // which no other thread can share, is a small part of a long trial.
 constexpr size_t kKinematicsChunkFrames = size_t{1} << 13;
 
+// The most threads KinematicsFileOptions::threads = 0 takes: the chunks in flight
+// (threads + 2 slots of ~4 MB: kKinematicsChunkFrames frames of columns and of rows)
+// then keep the peak memory under 50 MB on any machine. The read bounds pinv beyond 2
+// threads; ml (~2 µs a frame against the read's ~0.25 µs) would use ~8.
+constexpr int kKinematicsDefaultMaxThreads = 4;
+
 // The estimators of `shct kinematics --method` (kinematics/kinematics_ml.h documents ml).
 enum class KinematicsMethod {
   kPinv,  // the seed's 12-unknown pseudo-inverse (HelmetKinematics, eq. 25–28)
@@ -131,8 +137,9 @@ struct KinematicsFileOptions {
   // Outputs at this point of {H} (mm) instead of the origin: a_* = a_p − g.
   std::optional<Eigen::Vector3d> point_mm;
   // Threads of the streamed trial (io/trial_pipeline.h: one reads, all check, estimate
-  // and format): 0 = one per core (std::thread::hardware_concurrency), 1 = everything
-  // on the calling thread. The output does not depend on it, byte for byte.
+  // and format): 0 = one per core (std::thread::hardware_concurrency), at most
+  // kKinematicsDefaultMaxThreads; 1 = everything on the calling thread. The output
+  // does not depend on it, byte for byte. Each thread keeps ~4 MB of chunks in flight.
   int threads = 0;
 };
 
