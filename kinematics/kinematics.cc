@@ -329,9 +329,10 @@ Status ComputeKinematicsFile(const Calibration& c,
   SHCT_RETURN_IF_ERROR(writer.Open(out_path, KinematicsNumberFormat::kFixed,
                                    /*saturated_column=*/true, output.sigma));
 
-  // ---- The test trial, streamed through io/trial_pipeline.h: one thread reads (the
-  // parse is the floor of the cost), the others check, estimate and format chunk by
-  // chunk, and the rows are written in order — the same bytes on any thread count.
+  // ---- The test trial, streamed through io/trial_pipeline.h: one thread at a time
+  // reads (the parse is the floor of the cost) while the others check, estimate and
+  // format chunk by chunk, and the rows are written in order — the same bytes on any
+  // thread count.
   // Per chunk (ChunkRows, on any thread): the channels' summary and the per-frame
   // count at a rail (column-wise), then per frame the estimate and its row.
   struct ChunkRows {
