@@ -20,6 +20,13 @@ struct RigBudgetOptions {
   // The proxy of the true angle for the dither draws (a 4th-order 10 Hz low-pass: the
   // rigs move below 3 Hz).
   LowPassOptions smoothing{/*order=*/4, /*cutoff_hz=*/10.0};
+  // Parameters the caller estimates itself (refine --refine_encoder_zeros,
+  // --refine_mount_rotation, --refine_mount_origin; refine/refine.h "Uncertainty
+  // budget"): left out of the re-fits, their σ is in the caller's own covariance. All
+  // false: every stated σ (calibrate-mp, -dp, -gyro).
+  bool skip_encoder_zeros = false;
+  bool skip_mount_rotation = false;
+  bool skip_mount_origin = false;
   Status Check() const;
 };
 

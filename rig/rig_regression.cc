@@ -277,6 +277,8 @@ struct RigParameter {
   double sigma;
   std::function<void(RigRefitInput*, double)> move;
   bool moves_rates = true;  // false: ω_H does not depend on it (points, origin, g₀)
+  // Which RigBudgetOptions::skip_* leaves it out (kOther: none).
+  enum Kind { kOther, kZero, kMountRotation, kMountOrigin } kind = kOther;
 };
 
 // The trials that share one rig file (one set of parameters).
@@ -354,10 +356,11 @@ std::vector<RigParameter> RigParameters(const std::vector<RigGroup>& groups,
                        [members, j](RigRefitInput* in, double d) {
                          for (size_t t : members) in->rigs[t].joints[j].zero_deg += d;
                        }});
+        out.back().kind = RigParameter::kZero;
       }
     }
     if (rig.mount.rotation_std_deg > 0) {
-      for (int c = 0; c < 3; ++c)
+      for (int c = 0; c < 3; ++c) {
         out.push_back(
             {budget::kRigGeometry, g.name + " mount rotation " + std::string(1, "xyz"[c]),
              rig.mount.rotation_std_deg, [members, c](RigRefitInput* in, double d) {
@@ -366,9 +369,11 @@ std::vector<RigParameter> RigParameters(const std::vector<RigGroup>& groups,
                  R = RotationAboutAxis(Eigen::Vector3d::Unit(c), d * kDegToRad) * R;
                }
              }});
+        out.back().kind = RigParameter::kMountRotation;
+      }
     }
     if (rig.mount.origin_std_mm > 0) {
-      for (int c = 0; c < 3; ++c)
+      for (int c = 0; c < 3; ++c) {
         out.push_back({budget::kRigGeometry,
                        g.name + " mount origin " + std::string(1, "xyz"[c]),
                        rig.mount.origin_std_mm,
@@ -376,6 +381,8 @@ std::vector<RigParameter> RigParameters(const std::vector<RigGroup>& groups,
                          for (size_t t : members) in->rigs[t].mount.origin_mm[c] += d;
                        },
                        /*moves_rates=*/false});
+        out.back().kind = RigParameter::kMountOrigin;
+      }
     }
   }
   if (gravity_std > 0) {
@@ -563,6 +570,10 @@ Status AddRigBudget(const SessionManifest& session,
       RigParameters(groups, nominal, session.sample_rate_std_ppm);
   for (RigParameter& p : parameters) {
     if (rates_only && !p.moves_rates) continue;
+    if ((p.kind == RigParameter::kZero && options.skip_encoder_zeros) ||
+        (p.kind == RigParameter::kMountRotation && options.skip_mount_rotation) ||
+        (p.kind == RigParameter::kMountOrigin && options.skip_mount_origin))
+      continue;  // the caller estimates it (RigBudgetOptions)
     RigRefitInput plus = nominal, minus = nominal;
     p.move(&plus, p.sigma);
     p.move(&minus, -p.sigma);

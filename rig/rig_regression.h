@@ -279,6 +279,9 @@ double EncoderResolutionFromColumn(const std::vector<double>& deg);
 // that parameter out with a warning (also in the provenance). `rates_only`: the re-fit
 // sees ω_H only (calibrate-gyro), which the joint points, the mount origin and g₀ do
 // not move (ω = Σ aₖ θ̇ₖ): those parameters are skipped (their effect is exactly 0).
+// options.skip_*: the encoder zeros / mount rotations / mount origins are skipped too
+// (a caller that estimates them itself: refine's start values, refine/refine.h
+// "Uncertainty budget").
 Status AddRigBudget(const SessionManifest& session,
                     const std::vector<const RigTrial*>& trials,
                     const RigRefit& refit,
