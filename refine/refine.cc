@@ -53,6 +53,50 @@ void FlipNegativeSensitivities(const RefineData& data,
     flip(data.gyroscopes[j], &start->gyr[j].s, &start->gyr[j].n);
 }
 
+// The uncertainty budget (refine/refine.h "Uncertainty budget"): every channel's
+// covariance σ as its "statistical" component; the gyros' S and axis also get the rig
+// components of the linear gyro calibration (`gyro_rig`, RefineStart::gyro_rig_budgets),
+// and their std becomes the budget's total. To first order that is right: the rig
+// description refine does not estimate moves its gyro estimate by A δp with A the
+// sensitivity of the estimate to p; the linear calibration measures its own A by
+// re-fits (rig/rig_regression.h AddRigBudget), and refine's gyro S and n rest on the
+// same ω_H from the same encoders and rig files, so A C_p Aᵀ is taken from there (on
+// the large side: refine also averages over the MP rig's independent errors; validated
+// against the simulator's drawn rigs by refine_consistency_benchmark:
+// benchmarks/README.md). The covariance JSON stays the statistical one.
+void AddRefineBudget(const std::vector<ChannelBudget>& gyro_rig,
+                     Calibration* cal,
+                     Provenance* provenance) {
+  std::vector<ChannelBudget> budgets;
+  for (const AccelerometerCalibration& a : cal->accelerometers) {
+    if (!a.std) continue;
+    ChannelBudget b;
+    b.channel = a.channel;
+    b[budget::kSensitivity].Add(budget::kStatistical, a.std->sensitivity);
+    b[budget::kAxisDeg].Add(budget::kStatistical, a.std->axis_deg);
+    b[budget::kOffset].Add(budget::kStatistical, a.std->offset);
+    if (a.std->position_mm)
+      for (int c = 0; c < 3; ++c)
+        b[budget::kPositionMm[c]].Add(budget::kStatistical, (*a.std->position_mm)[c]);
+    budgets.push_back(std::move(b));
+  }
+  for (GyroscopeCalibration& g : cal->gyroscopes) {
+    if (!g.std) continue;
+    ChannelBudget b;
+    b.channel = g.channel;
+    b[budget::kSensitivity].Add(budget::kStatistical, g.std->sensitivity);
+    b[budget::kAxisDeg].Add(budget::kStatistical, g.std->axis_deg);
+    b[budget::kOffset].Add(budget::kStatistical, g.std->offset);
+    if (const ChannelBudget* rig = FindBudget(gyro_rig, g.channel))
+      for (const auto& [quantity, q] : rig->quantities)
+        for (const auto& [name, sigma] : q.components) b[quantity].Add(name, sigma);
+    g.std->sensitivity = b[budget::kSensitivity].Sigma();
+    g.std->axis_deg = b[budget::kAxisDeg].Sigma();
+    budgets.push_back(std::move(b));
+  }
+  if (!budgets.empty()) provenance->extra()[kUncertaintyBudgetKey] = BudgetJson(budgets);
+}
+
 // Implausible channels of the solution (health/channel_health.h), per sensor type.
 void CheckSolutionHealth(const RefineData& data,
                          const RefineStart& solved,
@@ -124,6 +168,7 @@ StatusOr<RefineResult> RefinePass(const std::vector<SessionManifest>& sessions,
                                   bool first_pass,
                                   bool last_pass,
                                   Warnings* warnings,
+                                  std::vector<ChannelBudget>* gyro_rig,
                                   RigTrialCache* start_trials = nullptr) {
   const Clock::time_point t_start = Clock::now();
   RefineResult result;
@@ -150,6 +195,8 @@ StatusOr<RefineResult> RefinePass(const std::vector<SessionManifest>& sessions,
       StartValues(sessions, data, init, options, warnings, start_trials);
   if (!started.ok()) return started.status();
   RefineStart& start = *started;
+  // The first pass's (later passes start from its calibration: no linear calibration).
+  if (!start.gyro_rig_budgets.empty()) *gyro_rig = start.gyro_rig_budgets;
   timing.init = Since(t_phase);
   t_phase = Clock::now();
   result.initial = RefineCalibration(data, start.acc, start.gyr);
@@ -190,7 +237,10 @@ StatusOr<RefineResult> RefinePass(const std::vector<SessionManifest>& sessions,
     if (options.progress != nullptr) options.progress->Finish();
   }
   timing.covariance = Since(t_phase);
-  if (result.covariance_computed) covariance.Write(&cal);
+  if (result.covariance_computed) {
+    covariance.Write(&cal);
+    AddRefineBudget(*gyro_rig, &cal, &provenance);
+  }
 
   AddRefineProvenance(data, options, init, start, fit, summary, &result, &provenance);
   timing.total = collect_s + Since(t_start);
@@ -222,8 +272,9 @@ StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
     StatusOr<RefineData> data = internal::CollectRefineDataChecked(
         sessions, collect, nullptr, warnings, &start_trials);
     if (!data.ok()) return data.status();
+    std::vector<ChannelBudget> gyro_rig;
     return RefinePass(sessions, *data, Since(t_collect), init, options, nullptr, true,
-                      true, warnings, &start_trials);
+                      true, warnings, &gyro_rig, &start_trials);
   }
   // The outer loop of refine/rig_parameters.h: every trial read once, the rig trials
   // re-linearised at the updated parameters between passes.
@@ -253,6 +304,7 @@ StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
   bool converged = false;
   int passes = 0;
   RefineResult::Timing timing;
+  std::vector<ChannelBudget> gyro_rig;  // the first pass's, for every pass
   while (passes < options.rig.max_passes && !converged) {
     if (passes > 0) {  // the rig trials at the updated p (refine/rig_parameters.h)
       t_collect = Clock::now();
@@ -262,7 +314,7 @@ StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
     Warnings w;
     StatusOr<RefineResult> r =
         RefinePass(sessions, *data, collect_s, start, options, &rigs, passes == 0,
-                   passes + 1 == options.rig.max_passes, &w, &start_trials);
+                   passes + 1 == options.rig.max_passes, &w, &gyro_rig, &start_trials);
     if (!r.ok()) return r.status();
     keep(w);
     if (passes == 0) {

@@ -169,7 +169,30 @@
 // from the ambient 3×3 block: Ceres' SphereManifold<3> tangent coordinate turns the
 // axis by HALF its norm, so its raw tangent covariance is 4× the angle's),
 // std.position_mm, and std.offset / session_offsets[k].std. The top-level offset is the
-// last session's. Rank: a channel whose column-scaled whitened normal matrix has a
+// last session's.
+//
+// Uncertainty budget (core/uncertainty_budget.h; provenance "uncertainty_budget"): the
+// covariance treats the rig descriptions as exact except the parameters refined
+// (RefineOptions::rig). The simulator draws the rigs within their stated σ, and over
+// 100 campaigns the gyro axes' z² came out 15× too large. So the gyros' std.sensitivity
+// and std.axis_deg are the root sum of squares of the covariance's σ ("statistical")
+// and the rig components (rig_geometry, encoder_zero, encoder_resolution, time_base) of
+// the linear gyro calibration it starts from (rig/rig_regression.h AddRigBudget, run in
+// the start values, refine/refine_init.h), less the parameters refined
+// (RigBudgetOptions::skip_*). To first order this is the consider-parameter covariance
+// A C_p Aᵀ with A the estimate's sensitivity to the rig parameters, A taken from the
+// linear calibration on the same ω_H from the same rig files instead of refine's own
+// Jacobians (cheap: no rig Jacobian for the axis tilts is needed). The linear
+// calibration sees the DP rig only; refine's axes also rest on the MP trials, whose rig
+// errors are independent and partly average out, so this is on the large side: over
+// 100 simulated campaigns refine's gyro axis ratio e/σ came out 0.84, mean z² 0.70, S
+// 1.08 / 1.17 (refine_consistency_benchmark, benchmarks/README.md). Every other std (the
+// gyros' offsets: fixed by the rest trials, where no rig enters; the accelerometers:
+// their rig effect stays within their σ, measured there) is the statistical one, listed
+// as such. No rig component without the linear gyro calibration (an init with gyros).
+// Calibration::covariance stays the statistical covariance (the ML kinematics reads it).
+//
+// Rank: a channel whose column-scaled whitened normal matrix has a
 // reciprocal condition below min_reciprocal_condition (eigen-decomposition) is
 // reported with every parameter combination below it, held constant, and the
 // covariance of the others computed; so is a gyro no trial turns. A held

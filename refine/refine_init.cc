@@ -108,12 +108,31 @@ StatusOr<Calibration> LinearGyroStart(const std::vector<SessionManifest>& sessio
   go.lowpass = options.lowpass;
   go.edge_trim_s = options.edge_trim_s;
   go.trial_cache = start_trials;
-  go.budget.enabled = false;  // start values: their σ is not used
+  // The rig description's part of refine's gyro budget (refine/refine.h "Uncertainty
+  // budget"): the linear calibration's rig components, without the rig parameters
+  // refine estimates itself. Not wanted without a covariance.
+  go.budget.enabled = options.compute_covariance;
+  go.budget.skip_encoder_zeros = options.rig.encoder_zeros;
+  go.budget.skip_mount_rotation = options.rig.mount_rotation;
+  go.budget.skip_mount_origin = options.rig.mount_origin;
   std::optional<Status> first_error;
   for (size_t k = 0; k < sessions.size(); ++k) {
     StatusOr<GyroResult> gr = CalibrateGyro(sessions[k], go, warnings);
     if (gr.ok()) {
       start->gyro_init_session = data.sessions[k];
+      // Only the rig components of S and axis: refine's offsets are fixed by the rest
+      // trials (ω = 0, no rig term), and its statistical σ is its own covariance's.
+      for (const ChannelBudget& b : ProvenanceBudgets(gr->calibration.provenance)) {
+        ChannelBudget rig;
+        rig.channel = b.channel;
+        for (const char* q : {budget::kSensitivity, budget::kAxisDeg}) {
+          const QuantityBudget* x = b.Find(q);
+          if (!x) continue;
+          for (const auto& [name, sigma] : x->components)
+            if (name != budget::kStatistical) rig[q].Add(name, sigma);
+        }
+        start->gyro_rig_budgets.push_back(std::move(rig));
+      }
       return gr->calibration;
     }
     if (!first_error) first_error = gr.status();

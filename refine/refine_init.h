@@ -11,6 +11,7 @@
 #include "core/calibration.h"
 #include "core/session.h"
 #include "core/status.h"
+#include "core/uncertainty_budget.h"
 #include "refine/refine_data.h"
 #include "refine/refine_options.h"
 
@@ -44,6 +45,11 @@ struct RefineStart {
   // The session whose linear gyro calibration gave the gyros' start ("" if none).
   std::string gyro_init_session;
   bool init_has_gyros = false;  // init given with gyros
+  // The rig description's components (rig_geometry, encoder_zero, encoder_resolution,
+  // time_base; no statistical) of the linear gyro calibration's sensitivity and
+  // axis_deg, per gyro: refine/refine.h "Uncertainty budget". Empty when the linear gyro
+  // calibration did not run (an init with gyros) or the covariance is not computed.
+  std::vector<ChannelBudget> gyro_rig_budgets;
 };
 
 // The start values (refine/refine.h "Initial values"); errors: a gyro no trial turns

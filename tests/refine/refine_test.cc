@@ -8,6 +8,7 @@
 #include <map>
 #include <utility>
 
+#include "core/uncertainty_budget.h"
 #include "estimators/channel_fit.h"
 #include "models/filters.h"
 #include "models/geometry.h"
@@ -440,6 +441,76 @@ TEST(Refine, ReportedStdMatchesTheErrorSpread) {
     EXPECT_TRUE(z->InBand(1e-3)) << name << ": " << z->Text();
     EXPECT_TRUE(z->BandFailsWhenScaled(1e-3)) << name << ": " << z->Text();
     std::printf("refine acc over 3 campaigns, %s: %s\n", name, z->Text().c_str());
+  }
+}
+
+TEST(Refine, GyroStdHoldsTheRigDescription) {
+  // The simulator draws every rig description, encoder zero and the clock within the
+  // σ the rig and session files state (issue 18); refine does not refine them by
+  // default, and its covariance alone gave the gyro axes a mean z² ≈ 15 (100
+  // campaigns). Its gyro std of S and axis now includes the rig components of the
+  // linear gyro calibration (refine/refine.h "Uncertainty budget"). Checked against the
+  // simulator's truth: Σ z² of S and of the axis angle (2-D, E[angle²] = σ²) over 8
+  // campaigns × 3 gyros in the two-sided 99.9 % χ² band, and out of it with σ ×3 or
+  // ÷3. Pooled over seeds: the rig errors are common to the gyros of one campaign, so
+  // the 24 samples are not all independent; the band is still the right one for the
+  // mean (E z² = 1 either way), only its width is optimistic by the correlation.
+  testing_util::ZStatistics s_z, axis_z;
+  for (uint64_t seed = 51; seed <= 58; ++seed) {
+    StatusOr<SimulatedSession> s =
+        SimulateSession(ShortCampaign(kScale, seed), "refine_gyro_rig");
+    ASSERT_TRUE(s.ok()) << s.status().message();
+    StatusOr<RefineResult> r =
+        Refine({s->session}, std::nullopt, RefineOptions(), nullptr);
+    ASSERT_TRUE(r.ok()) << r.status().message();
+    const std::vector<ChannelBudget> budgets =
+        ProvenanceBudgets(r->calibration.provenance);
+    for (const GyroscopeCalibration& g : r->calibration.gyroscopes) {
+      const GyroscopeCalibration* t = s->truth.FindGyroscope(g.channel);
+      ASSERT_NE(t, nullptr) << g.channel;
+      ASSERT_TRUE(g.std.has_value()) << g.channel;
+      s_z.Add(g.sensitivity - t->sensitivity, g.std->sensitivity);
+      axis_z.Add(AngleBetweenDeg(g.axis, t->axis), g.std->axis_deg);
+      // The std is the budget's total, and the budget names the rig's part.
+      const ChannelBudget* b = FindBudget(budgets, g.channel);
+      ASSERT_NE(b, nullptr) << g.channel;
+      ASSERT_NE(b->Find(budget::kAxisDeg), nullptr);
+      EXPECT_NEAR(b->Find(budget::kAxisDeg)->Sigma(), g.std->axis_deg,
+                  1e-9 * g.std->axis_deg);
+      EXPECT_GT(b->Find(budget::kAxisDeg)->Of(budget::kRigGeometry), 0.0) << g.channel;
+      EXPECT_GT(b->Find(budget::kSensitivity)->Of(budget::kStatistical), 0.0);
+    }
+  }
+  for (const auto& [name, z] :
+       {std::pair<const char*, const testing_util::ZStatistics*>{"S", &s_z},
+        {"axis", &axis_z}}) {
+    ASSERT_EQ(z->n(), 24u) << name;
+    EXPECT_TRUE(z->InBand(1e-3)) << name << ": " << z->Text();
+    EXPECT_TRUE(z->BandFailsWhenScaled(1e-3)) << name << ": " << z->Text();
+    std::printf("refine gyro over 8 campaigns, %s: %s\n", name, z->Text().c_str());
+  }
+}
+
+TEST(Refine, GyroBudgetLeavesOutTheRigParametersRefined) {
+  // With --refine_encoder_zeros the encoder zeros are refine's own parameters (their
+  // σ in its covariance): the gyros' budget has no encoder_zero component; without,
+  // it has one (the simulated rig files state zero_std_deg > 0).
+  StatusOr<SimulatedSession> s =
+      SimulateSession(ShortCampaign(kScale, 59), "refine_gyro_rig_zeros");
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  for (bool refine_zeros : {false, true}) {
+    RefineOptions o;
+    o.rig.encoder_zeros = refine_zeros;
+    StatusOr<RefineResult> r = Refine({s->session}, std::nullopt, o, nullptr);
+    ASSERT_TRUE(r.ok()) << r.status().message();
+    const std::vector<ChannelBudget> budgets =
+        ProvenanceBudgets(r->calibration.provenance);
+    const ChannelBudget* b = FindBudget(budgets, "gyro_1");
+    ASSERT_NE(b, nullptr);
+    ASSERT_NE(b->Find(budget::kSensitivity), nullptr);
+    EXPECT_EQ(b->Find(budget::kSensitivity)->Of(budget::kEncoderZero) > 0.0,
+              !refine_zeros);
+    EXPECT_GT(b->Find(budget::kSensitivity)->Of(budget::kTimeBase), 0.0);
   }
 }
 
