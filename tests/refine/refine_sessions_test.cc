@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "core/uncertainty_budget.h"
 #include "core/units.h"
 #include "estimators/channel_fit.h"
 #include "models/cost_functions.h"
@@ -93,9 +94,19 @@ std::vector<double> SharedStd(const Calibration& c) {
     s.insert(s.end(), {a.std->sensitivity, a.std->axis_deg, a.std->position_mm->x(),
                        a.std->position_mm->y(), a.std->position_mm->z()});
   }
+  // The gyros' statistical component (refine/refine.h "Uncertainty budget"): their std
+  // also holds the rig description's, which every session shares (the same rig files)
+  // and no number of sessions reduces.
+  const std::vector<ChannelBudget> budgets = ProvenanceBudgets(c.provenance);
   for (const GyroscopeCalibration& g : c.gyroscopes) {
     EXPECT_TRUE(g.std.has_value()) << g.channel;
-    if (g.std) s.insert(s.end(), {g.std->sensitivity, g.std->axis_deg});
+    const ChannelBudget* b = FindBudget(budgets, g.channel);
+    EXPECT_TRUE(b && b->Find(budget::kSensitivity) && b->Find(budget::kAxisDeg))
+        << g.channel;
+    if (!g.std || !b || !b->Find(budget::kSensitivity) || !b->Find(budget::kAxisDeg))
+      continue;
+    s.insert(s.end(), {b->Find(budget::kSensitivity)->Of(budget::kStatistical),
+                       b->Find(budget::kAxisDeg)->Of(budget::kStatistical)});
   }
   return s;
 }
