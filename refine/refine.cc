@@ -63,7 +63,33 @@ void FlipNegativeSensitivities(const RefineData& data,
 // same ω_H from the same encoders and rig files, so A C_p Aᵀ is taken from there (on
 // the large side: refine also averages over the MP rig's independent errors; validated
 // against the simulator's drawn rigs by refine_consistency_benchmark:
-// benchmarks/README.md). The covariance JSON stays the statistical one.
+// benchmarks/README.md). The gyros' blocks of the covariance JSON get the same rig
+// part (RigPartInCovariance), so that `kinematics` and `impact` draw it: S's variance
+// += σ_S,rig², and the axis' ambient block += (α²/2)(I − n nᵀ), α the rig part of
+// axis_deg in rad (isotropic in the tangent plane: its trace is α², as axis_deg's
+// definition asks). It is drawn per gyro, although a rig's error turns the three gyros
+// together (a rotation of the triad): the right size for every gyro, not its
+// correlation across gyros (which a metric of |ω| does not see, and BrIC's components
+// see as three errors of that size).
+void RigPartInCovariance(const GyroscopeCalibration& g,
+                         double sensitivity_rig,
+                         double axis_rig_deg,
+                         Calibration* cal) {
+  if (!cal->covariance.is_object() || !cal->covariance.contains("channels")) return;
+  nlohmann::ordered_json& channels = cal->covariance["channels"];
+  if (!channels.contains(g.channel)) return;
+  nlohmann::ordered_json& m = channels[g.channel]["matrix"];
+  if (!m.is_array() || m.size() < 4) return;
+  m[0][0] = m[0][0].get<double>() + sensitivity_rig * sensitivity_rig;
+  const double a = axis_rig_deg * kDegToRad;
+  const Eigen::Vector3d n = g.axis.normalized();
+  const Eigen::Matrix3d add =
+      0.5 * a * a * (Eigen::Matrix3d::Identity() - n * n.transpose());
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c)
+      m[1 + r][1 + c] = m[1 + r][1 + c].get<double>() + add(r, c);
+}
+
 void AddRefineBudget(const std::vector<ChannelBudget>& gyro_rig,
                      Calibration* cal,
                      Provenance* provenance) {
@@ -87,9 +113,17 @@ void AddRefineBudget(const std::vector<ChannelBudget>& gyro_rig,
     b[budget::kSensitivity].Add(budget::kStatistical, g.std->sensitivity);
     b[budget::kAxisDeg].Add(budget::kStatistical, g.std->axis_deg);
     b[budget::kOffset].Add(budget::kStatistical, g.std->offset);
-    if (const ChannelBudget* rig = FindBudget(gyro_rig, g.channel))
-      for (const auto& [quantity, q] : rig->quantities)
-        for (const auto& [name, sigma] : q.components) b[quantity].Add(name, sigma);
+    if (const ChannelBudget* rig = FindBudget(gyro_rig, g.channel)) {
+      QuantityBudget rig_s, rig_n;
+      for (const auto& [quantity, q] : rig->quantities) {
+        for (const auto& [name, sigma] : q.components) {
+          b[quantity].Add(name, sigma);
+          if (quantity == budget::kSensitivity) rig_s.Add(name, sigma);
+          if (quantity == budget::kAxisDeg) rig_n.Add(name, sigma);
+        }
+      }
+      RigPartInCovariance(g, rig_s.Sigma(), rig_n.Sigma(), cal);
+    }
     g.std->sensitivity = b[budget::kSensitivity].Sigma();
     g.std->axis_deg = b[budget::kAxisDeg].Sigma();
     budgets.push_back(std::move(b));

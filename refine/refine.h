@@ -190,7 +190,9 @@
 // gyros' offsets: fixed by the rest trials, where no rig enters; the accelerometers:
 // their rig effect stays within their σ, measured there) is the statistical one, listed
 // as such. No rig component without the linear gyro calibration (an init with gyros).
-// Calibration::covariance stays the statistical covariance (the ML kinematics reads it).
+// Calibration::covariance: the gyros' blocks get the same rig part (S's variance, an
+// isotropic tangent term of the axis; refine.cc RigPartInCovariance), so that the ML
+// kinematics and impact draw it; every other block is the statistical covariance.
 //
 // Rank: a channel whose column-scaled whitened normal matrix has a
 // reciprocal condition below min_reciprocal_condition (eigen-decomposition) is

@@ -43,8 +43,14 @@ std::string Slurp(const std::string& path) {
 
 bool Exists(const std::string& path) { return std::ifstream(path).good(); }
 
+// The simulated helmet in this test's own world, g₀ = 9810 mm/s² exactly (the voltages
+// below are written with it; the campaign's truth carries its drawn g₀ instead).
 const Calibration& Helmet() {
-  static const Calibration c = sim::TrueCalibration(sim::CampaignOptions());
+  static const Calibration c = [] {
+    Calibration h = sim::TrueCalibration(sim::CampaignOptions());
+    h.gravity_mm_s2 = 9810.0;
+    return h;
+  }();
   return c;
 }
 

@@ -479,6 +479,16 @@ TEST(Refine, GyroStdHoldsTheRigDescription) {
                   1e-9 * g.std->axis_deg);
       EXPECT_GT(b->Find(budget::kAxisDeg)->Of(budget::kRigGeometry), 0.0) << g.channel;
       EXPECT_GT(b->Find(budget::kSensitivity)->Of(budget::kStatistical), 0.0);
+      // The covariance JSON, which `kinematics` and `impact` draw from, holds the same
+      // σ: its S variance and the trace of its ambient axis block (in rad²).
+      const nlohmann::ordered_json& m =
+          r->calibration.covariance["channels"][g.channel]["matrix"];
+      EXPECT_NEAR(std::sqrt(m[0][0].get<double>()), g.std->sensitivity,
+                  1e-9 * g.std->sensitivity);
+      const double trace =
+          m[1][1].get<double>() + m[2][2].get<double>() + m[3][3].get<double>();
+      EXPECT_NEAR(std::sqrt(trace) * 180.0 / M_PI, g.std->axis_deg,
+                  1e-9 * g.std->axis_deg);
     }
   }
   for (const auto& [name, z] :

@@ -80,10 +80,10 @@ Calibration TruePositions(const Calibration& truth) {
 // errors drawn with them).
 sim::CampaignOptions ScaledRigSigma(sim::CampaignOptions o, double k) {
   o.noise.rig_axis_std_deg *= k;
-  o.noise.rig_point_std_mm *= k;
+  o.noise.rig_point_std_mm = k * sim::kRigLengthStdMm;  // 0 by default (sim/options.h)
   o.noise.rig_zero_std_deg *= k;
   o.noise.rig_mount_rotation_std_deg *= k;
-  o.noise.rig_mount_origin_std_mm *= k;
+  o.noise.rig_mount_origin_std_mm = k * sim::kRigLengthStdMm;
   o.noise.gravity_std_mm_s2 *= k;
   o.noise.sample_rate_std_ppm *= k;
   return o;

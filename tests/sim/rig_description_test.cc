@@ -89,6 +89,7 @@ TEST(SimRigDescription, ErrorsAreDrawnWithTheStatedSigma) {
   for (uint64_t seed = 1; seed <= 150; ++seed) {
     CampaignOptions o;
     o.seed = seed;
+    o.noise.rig_point_std_mm = o.noise.rig_mount_origin_std_mm = kRigLengthStdMm;
     const Campaign c = MustCreate(o);
     const NoiseOptions& n = o.noise;
     for (const auto& [file, rig] : {std::pair{&c.mp_x_rig_file(), &c.mp_x_rig()},
