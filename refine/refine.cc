@@ -69,8 +69,11 @@ void FlipNegativeSensitivities(const RefineData& data,
 // axis_deg in rad (isotropic in the tangent plane: its trace is α², as axis_deg's
 // definition asks). It is drawn per gyro, although a rig's error turns the three gyros
 // together (a rotation of the triad): the right size for every gyro, not its
-// correlation across gyros (which a metric of |ω| does not see, and BrIC's components
-// see as three errors of that size).
+// correlation across gyros, so a metric of the three together gets too large a σ (|ω|
+// is unchanged by a rotation: impact peak |ω| and BrIC mean z² 0.44–0.65 over 200
+// seeds, benchmarks/README.md), though never too small as it was without it (the
+// demo's BrIC 5.4σ off). The cross-channel rig modes that would fix both are issue 18's
+// open part.
 void RigPartInCovariance(const GyroscopeCalibration& g,
                          double sensitivity_rig,
                          double axis_rig_deg,
