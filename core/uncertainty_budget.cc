@@ -51,6 +51,30 @@ const QuantityBudget* ChannelBudget::Find(const std::string& quantity) const {
   return nullptr;
 }
 
+namespace {
+template <typename Std>
+ChannelBudget StdBudget(const std::string& channel, const Std& s) {
+  ChannelBudget b;
+  b.channel = channel;
+  b[budget::kSensitivity].Add(budget::kStatistical, s.sensitivity);
+  b[budget::kAxisDeg].Add(budget::kStatistical, s.axis_deg);
+  b[budget::kOffset].Add(budget::kStatistical, s.offset);
+  return b;
+}
+}  // namespace
+
+ChannelBudget StatisticalBudget(const AccelerometerCalibration& a, bool with_position) {
+  ChannelBudget b = StdBudget(a.channel, *a.std);
+  if (with_position && a.std->position_mm)
+    for (int c = 0; c < 3; ++c)
+      b[budget::kPositionMm[c]].Add(budget::kStatistical, (*a.std->position_mm)[c]);
+  return b;
+}
+
+ChannelBudget StatisticalBudget(const GyroscopeCalibration& g) {
+  return StdBudget(g.channel, *g.std);
+}
+
 nlohmann::ordered_json BudgetJson(const std::vector<ChannelBudget>& budgets) {
   nlohmann::ordered_json j = nlohmann::ordered_json::object();
   for (const ChannelBudget& b : budgets) {

@@ -29,6 +29,8 @@
 #include <utility>
 #include <vector>
 
+#include "core/calibration.h"
+
 namespace shct {
 
 namespace budget {
@@ -69,6 +71,12 @@ struct ChannelBudget {
   QuantityBudget& operator[](const std::string& quantity);  // adds when absent
   const QuantityBudget* Find(const std::string& quantity) const;
 };
+
+// A channel's reported std as the "statistical" component of a new budget: S, axis_deg,
+// offset, and (with_position and std.position_mm present) the three positions. The
+// channel must have a std.
+ChannelBudget StatisticalBudget(const AccelerometerCalibration& a, bool with_position);
+ChannelBudget StatisticalBudget(const GyroscopeCalibration& g);
 
 // {"acc_1": {"sensitivity": {"statistical": σ, ...}, ...}, ...}
 nlohmann::ordered_json BudgetJson(const std::vector<ChannelBudget>& budgets);

@@ -24,6 +24,14 @@ AxisFit AxisFitFromRegression(const Eigen::Vector4d& x, const Eigen::Matrix4d& c
   return f;
 }
 
+void AddAxisFitToBudget(const AxisFit& fit,
+                        const std::string& component,
+                        ChannelBudget* budget) {
+  (*budget)[budget::kSensitivity].Add(component, fit.sensitivity_std);
+  (*budget)[budget::kAxisDeg].Add(component, fit.axis_std_deg);
+  (*budget)[budget::kOffset].Add(component, fit.offset_std);
+}
+
 AccelerometerStd StdFromAxisFit(const AxisFit& fit) {
   AccelerometerStd s;
   s.sensitivity = fit.sensitivity_std;

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "core/calibration.h"
+#include "core/uncertainty_budget.h"
 
 namespace shct {
 
@@ -33,6 +34,11 @@ AxisFit AxisFitFromRegression(const Eigen::Vector4d& x,
 
 // The std block of an accelerometer channel from its axis fit (no position).
 AccelerometerStd StdFromAxisFit(const AxisFit& fit);
+// The fit's σ of S, axis and offset added to `budget` as its `component`
+// (core/uncertainty_budget.h).
+void AddAxisFitToBudget(const AxisFit& fit,
+                        const std::string& component,
+                        ChannelBudget* budget);
 
 // How well the attitudes of a gravity fit (SO, DP static) excite the axes: for unit
 // directions u (gravity in {H}, one per frame), sqrt(λ_min) of their 3×3 covariance

@@ -97,35 +97,20 @@ void AddRefineBudget(const std::vector<ChannelBudget>& gyro_rig,
                      Calibration* cal,
                      Provenance* provenance) {
   std::vector<ChannelBudget> budgets;
-  for (const AccelerometerCalibration& a : cal->accelerometers) {
-    if (!a.std) continue;
-    ChannelBudget b;
-    b.channel = a.channel;
-    b[budget::kSensitivity].Add(budget::kStatistical, a.std->sensitivity);
-    b[budget::kAxisDeg].Add(budget::kStatistical, a.std->axis_deg);
-    b[budget::kOffset].Add(budget::kStatistical, a.std->offset);
-    if (a.std->position_mm)
-      for (int c = 0; c < 3; ++c)
-        b[budget::kPositionMm[c]].Add(budget::kStatistical, (*a.std->position_mm)[c]);
-    budgets.push_back(std::move(b));
-  }
+  for (const AccelerometerCalibration& a : cal->accelerometers)
+    if (a.std) budgets.push_back(StatisticalBudget(a, /*with_position=*/true));
   for (GyroscopeCalibration& g : cal->gyroscopes) {
     if (!g.std) continue;
-    ChannelBudget b;
-    b.channel = g.channel;
-    b[budget::kSensitivity].Add(budget::kStatistical, g.std->sensitivity);
-    b[budget::kAxisDeg].Add(budget::kStatistical, g.std->axis_deg);
-    b[budget::kOffset].Add(budget::kStatistical, g.std->offset);
+    ChannelBudget b = StatisticalBudget(g);
     if (const ChannelBudget* rig = FindBudget(gyro_rig, g.channel)) {
-      QuantityBudget rig_s, rig_n;
-      for (const auto& [quantity, q] : rig->quantities) {
-        for (const auto& [name, sigma] : q.components) {
-          b[quantity].Add(name, sigma);
-          if (quantity == budget::kSensitivity) rig_s.Add(name, sigma);
-          if (quantity == budget::kAxisDeg) rig_n.Add(name, sigma);
-        }
-      }
-      RigPartInCovariance(g, rig_s.Sigma(), rig_n.Sigma(), cal);
+      for (const auto& [quantity, q] : rig->quantities)
+        for (const auto& [name, sigma] : q.components) b[quantity].Add(name, sigma);
+      const auto rig_sigma = [&](const char* quantity) {
+        const QuantityBudget* q = rig->Find(quantity);
+        return q != nullptr ? q->Sigma() : 0.0;
+      };
+      RigPartInCovariance(g, rig_sigma(budget::kSensitivity), rig_sigma(budget::kAxisDeg),
+                          cal);
     }
     g.std->sensitivity = b[budget::kSensitivity].Sigma();
     g.std->axis_deg = b[budget::kAxisDeg].Sigma();

@@ -202,15 +202,9 @@ StatusOr<MpResult> CalibrateMp(const SessionManifest& session,
     const AxisFit from_positions = AxisFitFromRegression(fit.x.head<4>(), position_cov);
     ChannelBudget& budget = budgets.emplace_back();
     budget.channel = channels[i];
-    budget[budget::kSensitivity].Add(budget::kStatistical, stat.sensitivity_std);
-    budget[budget::kAxisDeg].Add(budget::kStatistical, stat.axis_std_deg);
-    budget[budget::kOffset].Add(budget::kStatistical, stat.offset_std);
-    if (has_position_std[i]) {
-      budget[budget::kSensitivity].Add(budget::kSoPositions,
-                                       from_positions.sensitivity_std);
-      budget[budget::kAxisDeg].Add(budget::kSoPositions, from_positions.axis_std_deg);
-      budget[budget::kOffset].Add(budget::kSoPositions, from_positions.offset_std);
-    }
+    AddAxisFitToBudget(stat, budget::kStatistical, &budget);
+    if (has_position_std[i])
+      AddAxisFitToBudget(from_positions, budget::kSoPositions, &budget);
     // The position itself is the given one: its budget as the positions' provenance
     // gives it, when it does.
     for (const ChannelBudget& given : given_budgets) {

@@ -448,26 +448,11 @@ std::vector<ChannelBudget> StatisticalBudgets(const Calibration& cal,
   std::vector<ChannelBudget> out;
   for (const AccelerometerCalibration& a : cal.accelerometers) {
     if (!a.std) continue;
-    ChannelBudget b;
-    b.channel = a.channel;
-    b[budget::kSensitivity].Add(budget::kStatistical, a.std->sensitivity);
-    b[budget::kAxisDeg].Add(budget::kStatistical, a.std->axis_deg);
-    b[budget::kOffset].Add(budget::kStatistical, a.std->offset);
     const RigChannelEstimate* x = FindEstimate(e, a.channel);
-    if (x && x->has_position && a.std->position_mm)
-      for (int c = 0; c < 3; ++c)
-        b[budget::kPositionMm[c]].Add(budget::kStatistical, (*a.std->position_mm)[c]);
-    out.push_back(std::move(b));
+    out.push_back(StatisticalBudget(a, /*with_position=*/x && x->has_position));
   }
-  for (const GyroscopeCalibration& g : cal.gyroscopes) {
-    if (!g.std) continue;
-    ChannelBudget b;
-    b.channel = g.channel;
-    b[budget::kSensitivity].Add(budget::kStatistical, g.std->sensitivity);
-    b[budget::kAxisDeg].Add(budget::kStatistical, g.std->axis_deg);
-    b[budget::kOffset].Add(budget::kStatistical, g.std->offset);
-    out.push_back(std::move(b));
-  }
+  for (const GyroscopeCalibration& g : cal.gyroscopes)
+    if (g.std) out.push_back(StatisticalBudget(g));
   return out;
 }
 

@@ -519,9 +519,7 @@ StatusOr<SoResult> CalibrateSo(const SessionManifest& session,
     // The budget (header, step 2): std.position_mm is its total per coordinate.
     ChannelBudget& budget = budgets.emplace_back();
     budget.channel = channel;
-    budget[budget::kSensitivity].Add(budget::kStatistical, axis.sensitivity_std);
-    budget[budget::kAxisDeg].Add(budget::kStatistical, axis.axis_std_deg);
-    budget[budget::kOffset].Add(budget::kStatistical, axis.offset_std);
+    AddAxisFitToBudget(axis, budget::kStatistical, &budget);
     const SitePosition& sp = (*sites)[site];
     const Eigen::Vector3d element = helmet.ElementLocationTolerance(site);
     Eigen::Vector3d position_std;
