@@ -69,12 +69,19 @@ configure_file(core/version.h.in ${CMAKE_BINARY_DIR}/generated/core/version.h @O
 #   refine                                 (uses the linear rig and SO procedures)
 #   impact_batch, pipeline                 batches over files of the procedures above
 #   report, apps                           pages; the shct command
+# Installed (cmake/install.cmake, docs/cpp-package.md), a room is the target shct::<room>
+# and its headers are found under include/shct, as `#include "<room>/<file>.h"`.
+include(GNUInstallDirs)
 function(shct_room name)
   cmake_parse_arguments(ARG "" "" "DEPS" ${ARGN})
   file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/${name}/*.cc)
   add_library(shct_${name} STATIC ${srcs})
-  target_include_directories(shct_${name} PUBLIC ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated)
+  target_include_directories(shct_${name} PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}>
+                             $<BUILD_INTERFACE:${CMAKE_BINARY_DIR}/generated>
+                             $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/shct>)
+  target_compile_features(shct_${name} PUBLIC cxx_std_17)
   target_link_libraries(shct_${name} PUBLIC ${ARG_DEPS})
+  set_target_properties(shct_${name} PROPERTIES EXPORT_NAME ${name})
 endfunction()
 
 shct_room(core DEPS Eigen3::Eigen nlohmann_json::nlohmann_json glog::glog)
@@ -135,6 +142,10 @@ shct_room(apps DEPS shct_core shct_io shct_records shct_sim shct_session shct_he
 
 add_executable(shct apps/main.cpp)
 target_link_libraries(shct PRIVATE shct_apps)
+
+# `cmake --install build [--prefix P]`: the public headers, the rooms' libraries, the
+# `shct` binary and the CMake package shct (find_package(shct 0.1), target shct::shct).
+include(cmake/install.cmake)
 
 if(SHCT_BUILD_TESTS)
   enable_testing()
@@ -234,6 +245,14 @@ if(SHCT_BUILD_TESTS)
   # a git checkout, fails without clang-format, which scripts/setup.sh --test installs).
   add_test(NAME clang_format COMMAND bash ${CMAKE_SOURCE_DIR}/scripts/format_check.sh)
   set_tests_properties(clang_format PROPERTIES TIMEOUT 120 SKIP_RETURN_CODE 77)
+  # The installed package from outside: `cmake --install` into a temporary prefix, every
+  # installed header compiled alone, the headers the same set as docs/architecture.md
+  # "What is public", and a consumer project (tests/install/consumer) found with
+  # find_package(shct 0.1), built and run; 0.2 and 1.0 refused (tests/install/).
+  add_test(NAME install_consumer
+           COMMAND bash ${CMAKE_SOURCE_DIR}/tests/install/install_consumer_test.sh
+                   ${CMAKE_COMMAND} ${CMAKE_BINARY_DIR} ${CMAKE_BINARY_DIR}/install_consumer)
+  set_tests_properties(install_consumer PROPERTIES TIMEOUT 600)
   # The map of the rooms stays true: each room includes exactly the rooms of its DEPS,
   # and docs/architecture.md says the same (scripts/check_rooms.sh).
   add_test(NAME rooms COMMAND bash ${CMAKE_SOURCE_DIR}/scripts/check_rooms.sh)
