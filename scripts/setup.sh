@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Installs the Debian packages SHCT needs when they are missing, then configures and
 # builds it (Release) in build/. Run as root, or as a user with sudo.
-#   bash scripts/setup.sh            # library, shct, tests, benchmarks
+#   bash scripts/setup.sh            # library, shct, tests, benchmarks; then installs
+#                                    # shct, its headers, libraries and CMake package
+#                                    # into /usr/local (cmake --install build)
 #   bash scripts/setup.sh --test     # also the tools the test suite uses (clang for the
 #                                    # fuzz smoke, Chromium for the report's browser test,
 #                                    # clang-format for the sources' format check);
@@ -47,4 +49,8 @@ if [[ "${1:-}" == "--test" ]]; then
   cmake --build build -j"$(nproc)" --target shct_tests
 else
   cmake --build build -j"$(nproc)"
+  # shct installed (docs/cpp-package.md): the command, the public headers, the libraries
+  # and the CMake package (find_package(shct 0.1)) into /usr/local, as root.
+  echo "setup: cmake --install build (prefix /usr/local)" >&2
+  if [[ "$(id -u)" -eq 0 ]]; then cmake --install build >/dev/null; else sudo cmake --install build >/dev/null; fi
 fi
