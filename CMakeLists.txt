@@ -252,7 +252,9 @@ if(SHCT_BUILD_TESTS)
   add_test(NAME install_consumer
            COMMAND bash ${CMAKE_SOURCE_DIR}/tests/install/install_consumer_test.sh
                    ${CMAKE_COMMAND} ${CMAKE_BINARY_DIR} ${CMAKE_BINARY_DIR}/install_consumer)
-  set_tests_properties(install_consumer PROPERTIES TIMEOUT 600)
+  # ~2 min of CPU, most of it the header check (docs/cpp-package.md "The test"); ~8 min
+  # of wall time on a loaded machine, which the timeout allows for.
+  set_tests_properties(install_consumer PROPERTIES TIMEOUT 1200)
   # The map of the rooms stays true: each room includes exactly the rooms of its DEPS,
   # and docs/architecture.md says the same (scripts/check_rooms.sh).
   add_test(NAME rooms COMMAND bash ${CMAKE_SOURCE_DIR}/scripts/check_rooms.sh)

@@ -14,7 +14,7 @@
 #    its checks against hand-derived values (consumer/app.cc) must pass.
 # 4. find_package(shct 0.2 | 1.0 | 0.1.1 | 0.0) refused by the version file
 #    (tests/install/version_check).
-# Prints each step's wall time. Exits 1 naming the first failed step (its log is shown).
+# Prints each step's wall and CPU time. Exits 1 naming the first failed step (its log is shown).
 set -euo pipefail
 cmake="$1"
 build="$(cd "$2" && pwd)"
@@ -29,14 +29,29 @@ fail() {
   echo "install_consumer: FAILED: $*" >&2
   exit 1
 }
+# A step's wall time, and its CPU (user + system of the processes it ran: on a loaded
+# machine the wall time says little).
+# (`times` into a file and cpu_now set: in a pipe or $(...) it would run in a subshell,
+# which has no children.)
+cpu() {
+  times >"$work/times"
+  cpu_now=$(awk 'NR == 2 { split($1, u, /[ms]/); split($2, s, /[ms]/);
+    print u[1] * 60 + u[2] + s[1] * 60 + s[2] }' "$work/times")
+}
 start=$(date +%s.%N)
+cpu
+start_cpu=$cpu_now
 step_start=$start
+step_cpu=$start_cpu
 lap() {
-  local now
+  local now now_cpu
   now=$(date +%s.%N)
-  awk -v a="$step_start" -v b="$now" -v what="$1" \
-    'BEGIN { printf "install_consumer: %-52s %6.1f s\n", what, b - a }'
+  cpu
+  now_cpu=$cpu_now
+  awk -v a="$step_start" -v b="$now" -v c="$step_cpu" -v d="$now_cpu" -v what="$1" \
+    'BEGIN { printf "install_consumer: %-50s %6.1f s (CPU %6.1f s)\n", what, b - a, d - c }'
   step_start=$now
+  step_cpu=$now_cpu
 }
 # Runs a step's command with its output in WORK_DIR/<log>; shows the log on failure.
 run() {
@@ -47,6 +62,10 @@ run() {
     fail "$* (log: $log)"
   fi
 }
+
+# The install's library folder (GNUInstallDirs: lib, or lib/<multiarch> for prefix /usr).
+libdir="$(sed -n 's/^CMAKE_INSTALL_LIBDIR:[A-Z]*=//p' "$build/CMakeCache.txt")"
+[[ -n $libdir && $libdir != /* ]] || fail "CMAKE_INSTALL_LIBDIR '$libdir' in $build/CMakeCache.txt"
 
 # ---- 1. Install.
 run install.log "$cmake" --install "$build" --prefix "$prefix" --component cpp
@@ -68,11 +87,11 @@ if [[ $installed != "$documented" ]]; then
     grep -v '^[0-9]' >&2 || true
   fail "the installed headers are not docs/architecture.md's \"What is public\""
 fi
-libs="$(cd "$prefix/lib" && ls libshct_*.a | sed 's/^libshct_//; s/\.a$//' | sort)"
+libs="$(cd "$prefix/$libdir" && ls libshct_*.a | sed 's/^libshct_//; s/\.a$//' | sort)"
 [[ $libs == "$rooms" ]] || fail "installed libraries [$(echo $libs)], expected [$(echo $rooms)]"
 [[ $libs != *apps* ]] || fail "libshct_apps.a installed (apps/ is private)"
 for f in shctConfig.cmake shctConfigVersion.cmake shctTargets.cmake; do
-  [[ -f $prefix/lib/cmake/shct/$f ]] || fail "no lib/cmake/shct/$f"
+  [[ -f $prefix/$libdir/cmake/shct/$f ]] || fail "no lib/cmake/shct/$f"
 done
 run shct_help.log "$prefix/bin/shct" help
 lap "$(wc -l <<<"$installed") headers, $(wc -l <<<"$libs") libraries, bin/shct"
@@ -84,8 +103,8 @@ run consumer_configure.log "$cmake" -S "$src/tests/install/consumer" -B "$work/c
   -DCMAKE_PREFIX_PATH="$prefix" -DCMAKE_CXX_COMPILER="$cxx" \
   -DSHCT_CHECK_HEADERS="$prefix/include/shct"
 found="$(sed -n 's/^shct_DIR:[A-Z]*=//p' "$work/consumer/CMakeCache.txt")"
-[[ $found == "$prefix/lib/cmake/shct" ]] ||
-  fail "find_package(shct) found $found, not the temporary install $prefix/lib/cmake/shct"
+[[ $found == "$prefix/$libdir/cmake/shct" ]] ||
+  fail "find_package(shct) found $found, not the temporary install $prefix/$libdir/cmake/shct"
 lap "consumer: find_package(shct 0.1) (configure)"
 run headers_build.log "$cmake" --build "$work/consumer" --target headers -j2
 lap "consumer: each installed header compiled alone"
@@ -108,11 +127,12 @@ for request in "${requests[@]}"; do
     fail "find_package(shct $request) configured (log: $log)"
   fi
   # The refusal names the install's config and its version (not "not found").
-  if ! tr '\n' ' ' <"$log" | grep -q "considered but not accepted: *$prefix/lib/cmake/shct/shctConfig.cmake, *version: ${version//./\\.}"; then
+  if ! tr '\n' ' ' <"$log" | grep -q "considered but not accepted: *$prefix/$libdir/cmake/shct/shctConfig.cmake, *version: ${version//./\\.}"; then
     tail -n 20 "$log" >&2
     fail "find_package(shct $request): not refused for its version (log: $log)"
   fi
 done
 lap "find_package(shct ${requests[*]}) refused ($version)"
 step_start=$start
+step_cpu=$start_cpu
 lap "total"
