@@ -52,5 +52,6 @@ else
   # shct installed (docs/cpp-package.md): the command, the public headers, the libraries
   # and the CMake package (find_package(shct 0.1)) into /usr/local, as root.
   echo "setup: cmake --install build (prefix /usr/local)" >&2
-  if [[ "$(id -u)" -eq 0 ]]; then cmake --install build >/dev/null; else sudo cmake --install build >/dev/null; fi
+  sudo=""; [[ "$(id -u)" -eq 0 ]] || sudo=sudo
+  $sudo cmake --install build >/dev/null
 fi
