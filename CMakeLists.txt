@@ -95,6 +95,10 @@ shct_room(cluster DEPS shct_core shct_io shct_records shct_health)
 shct_room(refine DEPS shct_core shct_models shct_estimators shct_session shct_health
                       shct_so shct_rig Ceres::ceres)
 shct_room(impact_batch DEPS shct_core shct_io shct_impact shct_health shct_kinematics)
+# plan/: `shct plan`, the predicted σ of a campaign plan from refine's Jacobians along the
+# plan's noise-free trajectories (the simulator's), and the kinematics σ it implies.
+shct_room(plan DEPS shct_core shct_io shct_records shct_models shct_estimators shct_sim
+                    shct_rig shct_kinematics shct_refine Ceres::ceres)
 shct_room(pipeline DEPS shct_core shct_io shct_records shct_so shct_rig shct_kinematics shct_verify
                         shct_cluster)
 # report/: `shct report`, an offline HTML page, and the impact pages of `shct impact
@@ -130,7 +134,8 @@ shct_room(report DEPS shct_core shct_io shct_records shct_models shct_estimators
 target_sources(shct_report PRIVATE ${SHCT_REPORT_ASSETS_CC})
 shct_room(apps DEPS shct_core shct_io shct_records shct_sim shct_session shct_health shct_so
                     shct_rig shct_multipos shct_kinematics shct_verify shct_cluster
-                    shct_refine shct_impact shct_impact_batch shct_pipeline shct_report
+                    shct_refine shct_impact shct_impact_batch shct_pipeline shct_plan
+                    shct_report
                     gflags glog::glog)
 
 add_executable(shct apps/main.cpp)
@@ -179,10 +184,13 @@ if(SHCT_BUILD_TESTS)
   set(SHCT_TEST_LINKS_refine shct_verify shct_sim shct_test_support)
   # impact_threads_test runs the batch on simulated impacts written to files.
   set(SHCT_TEST_LINKS_impact_batch shct_records shct_sim)
+  # plan_validation_test simulates the plan with noise and refines it (the prediction's
+  # witness), with the consistency band of tests/support/.
+  set(SHCT_TEST_LINKS_plan shct_sim shct_test_support)
   # channel_health_test also runs the procedures that find broken channels on them.
   set(SHCT_TEST_LINKS_health shct_rig shct_refine shct_kinematics shct_sim shct_test_support)
   foreach(room core io records models estimators impact sim session health so rig multipos
-               kinematics verify cluster refine impact_batch pipeline report apps)
+               kinematics verify cluster refine impact_batch pipeline plan report apps)
     file(GLOB test_srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/${room}/*.cc)
     if(test_srcs)
       add_executable(test_${room} ${test_srcs})

@@ -20,6 +20,7 @@ int RunReport();
 int RunDemo();
 int RunConvert();
 int RunImpact();
+int RunPlan();
 
 namespace {
 
@@ -244,6 +245,25 @@ std::vector<Command> ToolCommands() {
         "rest_attitude_false_alarm", "threads", "quiet"},
        RunRefine,
        true},
+      {"plan",
+       "predicted σ of every parameter for a campaign plan, before recording",
+       "shct plan --plan=P.yaml [--out=prediction.json]\n"
+       "shct plan --write_default=plan.yaml\n\n"
+       "Reads a campaign plan (docs/data-contract.md \"Campaign plan\": the helmet's "
+       "nominal geometry, the rigs and their range, the trials of every session with "
+       "durations, rates and motions, the channel and encoder noise) and predicts the "
+       "1-σ refine will report as its statistical part on data recorded to it: refine's "
+       "own Jacobians at the nominal helmet along the plan's noise-free motions, "
+       "weighted by the stated noise, inverted as refine's covariance (no noise drawn, "
+       "nothing fitted). Prints a table (per channel S relative, axis deg, offset V, "
+       "position mm; the worst channel and median of each class; the UNOBSERVABLE "
+       "combinations the plan leaves, named; the ML kinematics σ at the plan's "
+       "reference_motion) and with --out writes it as JSON (format "
+       "shct-plan-prediction/1). --write_default writes the default campaign's plan "
+       "(every key, the simulator's defaults) to edit. A motion beyond the rig's "
+       "stated range is refused naming the trial.",
+       {"plan", "out", "write_default", "null_tolerance", "threads", "quiet"},
+       RunPlan},
       {"report",
        "a self-contained offline HTML report of a calibration and its verification",
        "shct report --session=S.yaml[,S2.yaml ...] --calibration=helmet.json "

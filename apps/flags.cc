@@ -303,3 +303,19 @@ DEFINE_int32(bin_frames,
              "bins never straddle a gap); 0 = automatic per trial: the largest m with "
              "sample rate / m >= 20 x the cut-off of the trial's kinematics filter "
              "(5 at 1000 Hz and 10 Hz); 1 = no binning");
+
+// plan
+DEFINE_string(plan,
+              "",
+              "plan: the campaign plan (YAML, docs/data-contract.md \"Campaign plan\"); "
+              "no default");
+DEFINE_string(write_default,
+              "",
+              "plan: write the default campaign's plan (every key at the simulator's "
+              "default) to this file and stop; empty (default): do not");
+DEFINE_double(null_tolerance,
+              1e-6,
+              "plan: a combination of a channel's parameters is UNOBSERVABLE when its "
+              "eigenvalue in the column-scaled information is below this fraction of "
+              "the largest (1e-6: known 1000x worse in σ than the best-determined "
+              "combination, refine's threshold for naming weak directions)");

@@ -82,3 +82,7 @@ DECLARE_int32(threads);
 DECLARE_int32(report_buckets);
 DECLARE_string(nominal);
 DECLARE_int32(bin_frames);
+// plan
+DECLARE_string(plan);
+DECLARE_string(write_default);
+DECLARE_double(null_tolerance);

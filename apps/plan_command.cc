@@ -1,0 +1,60 @@
+// shct plan --plan=P.yaml [--out=prediction.json] | --write_default=plan.yaml
+
+#include <cstdio>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "apps/command.h"
+#include "apps/flags.h"
+#include "apps/output_checks.h"
+#include "io/atomic_file.h"
+#include "plan/plan_file.h"
+#include "plan/plan_prediction.h"
+
+namespace shct::apps {
+
+int RunPlan() {
+  const char* kName = "plan";
+  if (!FLAGS_write_default.empty()) {
+    if (!FLAGS_plan.empty())
+      return Fail(kName, "--write_default writes the default plan; not with --plan");
+    if (const Status s = CheckOutputFile("write_default", FLAGS_write_default); !s.ok())
+      return Fail(kName, s.message());
+    if (const Status s = plan::WritePlanYaml(plan::DefaultPlan(), FLAGS_write_default);
+        !s.ok())
+      return Fail(kName, s.message());
+    if (!FLAGS_quiet)
+      std::printf("default campaign plan written to %s\n", FLAGS_write_default.c_str());
+    return 0;
+  }
+  if (FLAGS_plan.empty())
+    return Fail(kName, "--plan=P.yaml is required (or --write_default=plan.yaml)");
+  if (!FLAGS_out.empty()) {
+    std::vector<NamedInput> inputs;
+    AddFlagInput("plan", FLAGS_plan, &inputs);
+    Status s = CheckOutputFile("out", FLAGS_out);
+    if (s.ok()) s = CheckOutputIsNotAnInput("out", FLAGS_out, inputs);
+    if (!s.ok()) return Fail(kName, s.message());
+  }
+  StatusOr<plan::Plan> p = plan::ReadPlanYaml(FLAGS_plan);
+  if (!p.ok()) return Fail(kName, p.status().message());
+  StatusOr<int> threads = ThreadsFlag();
+  if (!threads.ok()) return Fail(kName, threads.status().message());
+  plan::PredictOptions options;
+  options.num_threads = *threads;
+  if (!(FLAGS_null_tolerance > 0.0 && FLAGS_null_tolerance < 1.0))
+    return Fail(kName, "--null_tolerance: expected a fraction in (0, 1)");
+  options.null_tolerance = FLAGS_null_tolerance;
+  StatusOr<plan::PlanPrediction> prediction = plan::PredictPlan(*p, options);
+  if (!prediction.ok()) return Fail(kName, prediction.status().message());
+  std::cout << plan::FormatPrediction(*prediction);
+  if (!FLAGS_out.empty()) {
+    const Status s =
+        WriteFileAtomically(FLAGS_out, plan::PredictionJson(*prediction).dump(2) + "\n");
+    if (!s.ok()) return Fail(kName, s.message());
+  }
+  return 0;
+}
+
+}  // namespace shct::apps

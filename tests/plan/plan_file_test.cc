@@ -1,0 +1,130 @@
+// The campaign plan's file (plan/plan_file.h): the default plan round-trips, a hand-
+// written plan reads, bad input is refused with file:line:col, impossible motions are
+// refused naming the trial.
+#include "plan/plan_file.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+namespace shct::plan {
+namespace {
+
+std::string Temp(const std::string& name) {
+  return (std::filesystem::temp_directory_path() /
+          ("shct_plan_" + name + "_" + std::to_string(::getpid()) + ".yaml"))
+      .string();
+}
+
+TEST(PlanFile, DefaultPlanRoundTrips) {
+  const Plan d = DefaultPlan();
+  const std::string path = Temp("default");
+  ASSERT_TRUE(WritePlanYaml(d, path).ok());
+  StatusOr<Plan> back = ReadPlanYaml(path);
+  ASSERT_TRUE(back.ok()) << back.status().message();
+  // Every field the simulator takes reads back as written (the campaign's JSON, which
+  // lists every option, is the same).
+  EXPECT_EQ(back->campaign.ToJson().dump(), d.campaign.ToJson().dump());
+  EXPECT_EQ(back->range.dp_axis2_max_deg, d.range.dp_axis2_max_deg);
+  EXPECT_EQ(PlanYamlText(*back), PlanYamlText(d));
+  std::filesystem::remove(path);
+}
+
+TEST(PlanFile, EmptyPlanIsTheDefaultCampaign) {
+  StatusOr<Plan> p = ParsePlanYaml("format: shct-plan/1\n", "p.yaml");
+  ASSERT_TRUE(p.ok()) << p.status().message();
+  EXPECT_EQ(p->campaign.ToJson().dump(), sim::CampaignOptions().ToJson().dump());
+}
+
+// A plan written by hand from the data contract's example.
+TEST(PlanFile, HandWrittenPlanReads) {
+  const char* text =
+      "format: shct-plan/1\n"
+      "sessions: 2\n"
+      "noise: {acc_noise_v: 0.8e-3, encoder_resolution_deg: 0.02}\n"
+      "rigs:\n"
+      "  range: {dp_axis1_max_deg: 120}\n"
+      "trials:\n"
+      "  mp: {duration_s: 20, amplitude_deg: 40, frequency_hz: 0.8}\n"
+      "  dp_static:\n"
+      "    hold_s: 2\n"
+      "    attitudes: [[0, 0], [90, 0], [-90, 90], [45, 180]]\n"
+      "  dp_dynamic:\n"
+      "    duration_s: 30\n"
+      "    axis1: {components: [{amplitude_deg: 30, frequency_hz: 0.6}]}\n"
+      "    axis2: {offset_deg: 10, components: [{amplitude_deg: 60, frequency_hz: 0.4},"
+      " {amplitude_deg: 10, frequency_hz: 1.7, phase_rad: 1}]}\n"
+      "reference_motion: {omega_rad_s: [5, 0, 0], point_mm: [0, 0, -50]}\n";
+  StatusOr<Plan> p = ParsePlanYaml(text, "lab.yaml");
+  ASSERT_TRUE(p.ok()) << p.status().message();
+  EXPECT_EQ(p->campaign.sessions, 2);
+  EXPECT_DOUBLE_EQ(p->campaign.noise.acc_noise_v, 0.8e-3);
+  EXPECT_DOUBLE_EQ(p->campaign.noise.gyro_noise_v, sim::NoiseOptions().gyro_noise_v);
+  EXPECT_DOUBLE_EQ(p->campaign.truth.mp_s, 20.0);
+  ASSERT_EQ(p->campaign.truth.dp_static_attitudes.size(), 4u);
+  EXPECT_DOUBLE_EQ(p->campaign.truth.dp_static_attitudes[3].theta2_deg, 180.0);
+  ASSERT_EQ(p->campaign.truth.dp_dynamic.second.components.size(), 2u);
+  EXPECT_DOUBLE_EQ(p->campaign.truth.dp_dynamic.second.components[1].phase_rad, 1.0);
+  EXPECT_DOUBLE_EQ(p->campaign.truth.dp_dynamic.second.offset_deg, 10.0);
+  EXPECT_DOUBLE_EQ(p->range.dp_axis1_max_deg, 120.0);
+  ASSERT_TRUE(p->reference.point_mm.has_value());
+  EXPECT_DOUBLE_EQ(p->reference.point_mm->z(), -50.0);
+  // 2 mountings of 20 s, the holds 4 × 2 s + 0.8 s moves, 30 s dynamic, ...: the
+  // recording time counts them.
+  EXPECT_GT(SessionRecordingSeconds(*p), 2 * 20.0 + 4 * 2.0 + 30.0);
+}
+
+TEST(PlanFile, BadInputNamesLineAndColumn) {
+  struct Case {
+    const char* text;
+    const char* expected;
+  };
+  const Case cases[] = {
+      {"sessions: 1\n", "p.yaml:1:1: missing required key 'format'"},
+      {"format: shct-plan/2\n", "p.yaml:1:9: format: expected shct-plan/1"},
+      {"format: shct-plan/1\nnoise: {acc_noise_v: -1}\n",
+       "p.yaml:2:22: noise.acc_noise_v: expected a value > 0"},
+      {"format: shct-plan/1\ntrials:\n  mp: {duration: 3}\n",
+       "p.yaml:3:18: trials.mp.duration: unknown key 'duration'"},
+      {"format: shct-plan/1\ntrials:\n  dp_static: {attitudes: [[0, 0], [1]]}\n",
+       "p.yaml:3:35: trials.dp_static.attitudes[1]: expected [theta1_deg, theta2_deg]"},
+      {"format: shct-plan/1\nsessions: 1.5\n",
+       "p.yaml:2:11: sessions: expected a whole number"},
+      {"format: shct-plan/1\nnoise: [1\n", "p.yaml:"},
+  };
+  for (const Case& c : cases) {
+    StatusOr<Plan> p = ParsePlanYaml(c.text, "p.yaml");
+    ASSERT_FALSE(p.ok()) << c.text;
+    EXPECT_EQ(p.status().message().rfind(c.expected, 0), 0u)
+        << "got: " << p.status().message() << "\nexpected: " << c.expected;
+    EXPECT_EQ(p.status().message().find('\n'), std::string::npos);
+  }
+}
+
+TEST(PlanFile, ImpossibleMotionRefusedNamingTheTrial) {
+  const char* text =
+      "format: shct-plan/1\n"
+      "rigs: {range: {dp_axis2_max_deg: 90, max_rate_deg_s: 200}}\n"
+      "trials:\n"
+      "  dp_static: {attitudes: [[0, 0], [90, 0], [0, 90]]}\n"
+      "  dp_dynamic:\n"
+      "    axis2: {components: [{amplitude_deg: 80, frequency_hz: 0.3},"
+      " {amplitude_deg: 20, frequency_hz: 0.5}]}\n";
+  StatusOr<Plan> p = ParsePlanYaml(text, "lab.yaml");
+  ASSERT_FALSE(p.ok());
+  EXPECT_EQ(p.status().message(),
+            "lab.yaml:6:5: trial dp_dynamic: axis 2 reaches 100 deg, beyond the rig's "
+            "dp_axis2_max_deg 90");
+  // A rate beyond the range: 2π · 2 Hz · 35° = 440 deg/s.
+  StatusOr<Plan> q = ParsePlanYaml(
+      "format: shct-plan/1\ntrials:\n  mp: {frequency_hz: 2}\n", "lab.yaml");
+  ASSERT_FALSE(q.ok());
+  EXPECT_NE(q.status().message().find("lab.yaml:3:7: trial mp: reaches 439.8"),
+            std::string::npos)
+      << q.status().message();
+  EXPECT_NE(q.status().message().find("max_rate_deg_s 360"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace shct::plan

@@ -1,0 +1,181 @@
+// The prediction of a plan (plan/plan_prediction.h) against its witness: the plan
+// simulated WITH noise (sim/, the independent truth) and refined. The prediction must
+// equal the statistical σ refine reports (within 5 % per channel and class) and the
+// spread of refine's errors against the simulator's truth (χ² band of
+// tests/support/consistency.h).
+#include "plan/plan_prediction.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "core/uncertainty_budget.h"
+#include "refine/refine.h"
+#include "sim/campaign.h"
+#include "tests/support/consistency.h"
+#include "tests/support/rig_campaign.h"
+
+namespace shct::plan {
+namespace {
+
+using testing_util::ZStatistics;
+
+// A short default campaign (duration_scale 0.25, floored by the simulator) with a long
+// rest: refine measures each channel's σ on the rest trial, and a 20 s rest keeps that
+// estimate within ±0.7 % (1/√(2N), N = 20000 frames: the robust std's efficiency puts
+// it nearer ±1 %), well inside the 5 % asked of the prediction; with the 1 s rest of
+// the scaled default the estimate alone is ±2–3 % per channel, and the worst of 23
+// channels exceeds 5 % often.
+Plan ShortPlan(uint64_t seed) {
+  Plan p = DefaultPlan();
+  p.campaign.seed = seed;
+  p.campaign.duration_scale = 0.25;
+  p.campaign.truth.rest_s = 80.0;  // 20 s once scaled
+  return p;
+}
+
+// refine's statistical σ of channel `ch`, class `k` (provenance uncertainty_budget).
+double RefineStatistical(const Calibration& c, const std::string& ch, ParameterClass k) {
+  const std::vector<ChannelBudget> budgets = ProvenanceBudgets(c.provenance);
+  const ChannelBudget* b = FindBudget(budgets, ch);
+  if (b == nullptr) return NAN;
+  auto stat = [&](const char* q) {
+    const QuantityBudget* x = b->Find(q);
+    return x ? x->Of(budget::kStatistical) : NAN;
+  };
+  switch (k) {
+    case ParameterClass::kAccSensitivity:
+      return stat(budget::kSensitivity) / c.FindAccelerometer(ch)->sensitivity;
+    case ParameterClass::kGyroSensitivity:
+      return stat(budget::kSensitivity) / c.FindGyroscope(ch)->sensitivity;
+    case ParameterClass::kAccAxis:
+    case ParameterClass::kGyroAxis:
+      return stat(budget::kAxisDeg);
+    case ParameterClass::kAccPosition:
+      return std::max({stat(budget::kPositionMm[0]), stat(budget::kPositionMm[1]),
+                       stat(budget::kPositionMm[2])});
+    default:
+      return stat(budget::kOffset);
+  }
+}
+
+TEST(PlanPrediction, EqualsRefinesStatisticalSigmaAndTheErrorSpread) {
+  ZStatistics z;
+  for (uint64_t seed : {1u, 2u}) {
+    const Plan plan = ShortPlan(seed);
+    StatusOr<PlanPrediction> p = PredictPlan(plan, PredictOptions());
+    ASSERT_TRUE(p.ok()) << p.status().message();
+    EXPECT_TRUE(p->unobservable.empty());
+    // The witness: the same plan recorded with noise (the default helmet's spread,
+    // the rig descriptions exact so that refine's errors are its statistical part).
+    StatusOr<testing_util::SimulatedSession> s = testing_util::SimulateSession(
+        testing_util::ExactRigs(plan.campaign), "plan_" + std::to_string(seed));
+    ASSERT_TRUE(s.ok()) << s.status().message();
+    Warnings w;
+    StatusOr<RefineResult> r = Refine({s->session}, std::nullopt, RefineOptions(), &w);
+    ASSERT_TRUE(r.ok()) << r.status().message();
+    const Calibration& c = r->calibration;
+    for (int k = 0; k < kParameterClasses; ++k) {
+      const ParameterClass pc = static_cast<ParameterClass>(k);
+      double worst = 0.0;
+      std::string at;
+      const bool gyro = pc == ParameterClass::kGyroSensitivity ||
+                        pc == ParameterClass::kGyroAxis ||
+                        pc == ParameterClass::kGyroOffset;
+      std::vector<std::string> names;
+      if (gyro)
+        for (const GyroscopeCalibration& g : c.gyroscopes) names.push_back(g.channel);
+      else
+        for (const AccelerometerCalibration& a : c.accelerometers)
+          names.push_back(a.channel);
+      for (const std::string& ch : names) {
+        const double pred = ClassSigma(p->calibration, ch, pc);
+        const double got = RefineStatistical(c, ch, pc);
+        ASSERT_TRUE(std::isfinite(pred) && std::isfinite(got)) << ch;
+        if (std::abs(pred / got - 1.0) > std::abs(worst)) {
+          worst = pred / got - 1.0;
+          at = ch;
+        }
+      }
+      EXPECT_LT(std::abs(worst), 0.05)
+          << "seed " << seed << " " << ParameterClassName(pc) << ": " << at;
+    }
+    // The errors against the simulator's truth in units of the PREDICTED σ.
+    for (const AccelerometerCalibration& a : c.accelerometers) {
+      const AccelerometerCalibration* t = s->truth.FindAccelerometer(a.channel);
+      const AccelerometerCalibration* q = p->calibration.FindAccelerometer(a.channel);
+      z.Add(a.sensitivity - t->sensitivity, q->std->sensitivity);
+      z.Add(a.offset - t->offset, q->std->offset);
+      for (int i = 0; i < 3; ++i)
+        z.Add(a.position_mm[i] - t->position_mm[i], (*q->std->position_mm)[i]);
+    }
+    for (const GyroscopeCalibration& g : c.gyroscopes) {
+      const GyroscopeCalibration* t = s->truth.FindGyroscope(g.channel);
+      const GyroscopeCalibration* q = p->calibration.FindGyroscope(g.channel);
+      z.Add(g.sensitivity - t->sensitivity, q->std->sensitivity);
+      z.Add(g.offset - t->offset, q->std->offset);
+    }
+  }
+  EXPECT_TRUE(z.InBand(1e-3)) << z.Text();
+  EXPECT_TRUE(z.BandFailsWhenScaled(1e-3)) << z.Text();
+}
+
+// A plan whose DP never turns its second axis: every turn of the helmet (the MP about
+// x and, remounted, y of {H}; the DP's first joint about x) leaves ω in the x–y plane
+// of {H}, so the z gyro's S and the x and y gyros' tilts towards z are not observable
+// (hand-derived: V = S nᵀω + O with ω_z = 0 moves neither with S of n = z nor with the
+// z component of n = x, y). The prediction names them in the scales' test (2) of
+// plan_prediction.h, and writes no NaN (refine still reports a std for them: above its
+// rcond 1e-10, the channel is not held).
+TEST(PlanPrediction, UnobservableCombinationIsNamed) {
+  Plan plan = ShortPlan(1);
+  plan.campaign.truth.rest_s = 4.0;
+  plan.campaign.truth.dp_dynamic.second.components.clear();
+  StatusOr<PlanPrediction> p = PredictPlan(plan, PredictOptions());
+  ASSERT_TRUE(p.ok()) << p.status().message();
+  std::map<std::string, std::string> named;
+  for (const UnobservableDirection& u : p->unobservable) named[u.channel] = u.combination;
+  EXPECT_EQ(named["gyro_3"], "1.00·S");
+  EXPECT_EQ(named["gyro_1"], "1.00·n_z");
+  EXPECT_EQ(named["gyro_2"], "1.00·n_z");
+  const std::string json = PredictionJson(*p).dump();
+  EXPECT_EQ(json.find("null"), std::string::npos);  // nlohmann writes NaN as null
+  EXPECT_NE(FormatPrediction(*p).find("UNOBSERVABLE gyro_3: 1.00·S"), std::string::npos);
+  // The default plan leaves nothing unobservable.
+  Plan d = ShortPlan(1);
+  d.campaign.truth.rest_s = 4.0;
+  StatusOr<PlanPrediction> pd = PredictPlan(d, PredictOptions());
+  ASSERT_TRUE(pd.ok());
+  EXPECT_TRUE(pd->unobservable.empty())
+      << pd->unobservable[0].channel << ": " << pd->unobservable[0].combination;
+}
+
+// The kinematics σ at the reference frame: its calibration part is the calibration's
+// covariance carried through (every σ of a plan twice as long is 1/√2 of the plan's, to
+// the floors' and the fades' few %), its noise part the stated noise (the same in
+// both).
+TEST(PlanPrediction, KinematicsSigmaScalesWithTheCalibration) {
+  Plan a = ShortPlan(1);
+  a.campaign.truth.rest_s = 4.0;
+  a.campaign.duration_scale = 1.0;
+  a.reference.omega_rad_s = Eigen::Vector3d(0, 0, 10);
+  a.reference.omegadot_rad_s2 = Eigen::Vector3d(500, 0, 0);
+  Plan b = a;
+  b.campaign.sessions = 2;  // the shared parameters: twice the information
+  StatusOr<PlanPrediction> pa = PredictPlan(a, PredictOptions());
+  StatusOr<PlanPrediction> pb = PredictPlan(b, PredictOptions());
+  ASSERT_TRUE(pa.ok() && pb.ok());
+  ASSERT_TRUE(pa->kinematics_ok) << pa->kinematics_error;
+  for (int k = 0; k < 9; ++k) {
+    EXPECT_GT(pa->kinematics_calibration[k], 0.0);
+    EXPECT_NEAR(pb->kinematics_noise[k] / pa->kinematics_noise[k], 1.0, 1e-9);
+  }
+  // S, n, r shared by the two sessions: their σ fall by √2 (the offsets, per session,
+  // do not).
+  const double s1 = ClassSigma(pa->calibration, "acc_1", ParameterClass::kAccSensitivity);
+  const double s2 = ClassSigma(pb->calibration, "acc_1", ParameterClass::kAccSensitivity);
+  EXPECT_NEAR(s2 / s1, 1.0 / std::sqrt(2.0), 0.01);
+}
+
+}  // namespace
+}  // namespace shct::plan
