@@ -282,6 +282,7 @@ if(SHCT_BUILD_BENCHMARKS)
   set(SHCT_BENCH_LINKS_multipos_consistency_benchmark shct_multipos shct_sim)
   set(SHCT_BENCH_LINKS_kinematics_impact_consistency_benchmark shct_impact_batch
       shct_kinematics shct_sim)
+  set(SHCT_BENCH_LINKS_plan_benchmark shct_plan shct_refine shct_sim)
   set(SHCT_BENCH_LINKS_refine_benchmark shct_refine shct_sim)
   set(SHCT_BENCH_LINKS_refine_consistency_benchmark shct_refine shct_rig shct_sim)
   set(SHCT_BENCH_LINKS_seed_octave_benchmark shct_io shct_models shct_records shct_sim)

@@ -2,6 +2,7 @@
 #include "plan/plan_file.h"
 
 #include <cmath>
+#include <cstdio>
 #include <functional>
 #include <sstream>
 
@@ -402,6 +403,11 @@ StatusOr<Plan> ReadPlanYaml(const std::string& path) {
 }
 
 Status CheckPlanMotions(const Plan& plan) {
+  const auto Num = [](double v) {  // 4 significant digits in messages
+    char b[32];
+    std::snprintf(b, sizeof(b), "%.4g", v);
+    return std::string(b);
+  };
   const sim::TruthOptions& t = plan.campaign.truth;
   const RigRange& r = plan.range;
   const auto refuse = [&](const std::string& kind, const std::string& what) {

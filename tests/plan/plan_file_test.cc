@@ -120,7 +120,7 @@ TEST(PlanFile, ImpossibleMotionRefusedNamingTheTrial) {
   StatusOr<Plan> q = ParsePlanYaml(
       "format: shct-plan/1\ntrials:\n  mp: {frequency_hz: 2}\n", "lab.yaml");
   ASSERT_FALSE(q.ok());
-  EXPECT_NE(q.status().message().find("lab.yaml:3:7: trial mp: reaches 439.8"),
+  EXPECT_NE(q.status().message().find("lab.yaml:3:7: trial mp: reaches 439.8 deg/s"),
             std::string::npos)
       << q.status().message();
   EXPECT_NE(q.status().message().find("max_rate_deg_s 360"), std::string::npos);
