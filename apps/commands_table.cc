@@ -248,6 +248,8 @@ std::vector<Command> ToolCommands() {
       {"plan",
        "predicted σ of every parameter for a campaign plan, before recording",
        "shct plan --plan=P.yaml [--out=prediction.json]\n"
+       "shct plan --plan=P.yaml --optimize=d|worst:<class>|kinematics [--budget_s=T] "
+       "--out_plan=P2.yaml [--out=prediction.json]\n"
        "shct plan --write_default=plan.yaml\n\n"
        "Reads a campaign plan (docs/data-contract.md \"Campaign plan\": the helmet's "
        "nominal geometry, the rigs and their range, the trials of every session with "
@@ -261,8 +263,16 @@ std::vector<Command> ToolCommands() {
        "reference_motion) and with --out writes it as JSON (format "
        "shct-plan-prediction/1). --write_default writes the default campaign's plan "
        "(every key, the simulator's defaults) to edit. A motion beyond the rig's "
-       "stated range is refused naming the trial.",
-       {"plan", "out", "write_default", "null_tolerance", "threads", "quiet"},
+       "stated range is refused naming the trial.\n\n"
+       "--optimize searches, at the same recording time per session (or --budget_s), "
+       "the DP's dynamic amplitudes, the time given to each trial kind (rest, so_motion, "
+       "mp, dp_static holds, dp_dynamic) and exchanges of DP static attitudes, each "
+       "candidate judged by its full prediction (at most 40), and writes the optimised "
+       "plan (--out_plan), its prediction (--out) and the gain per class over the input "
+       "plan (worst channel's σ, input / optimised). The MP mountings and the SO wand "
+       "poses are not searched (the simulator's campaign fixes them).",
+       {"plan", "out", "write_default", "null_tolerance", "optimize", "budget_s",
+        "out_plan", "threads", "quiet"},
        RunPlan},
       {"report",
        "a self-contained offline HTML report of a calibration and its verification",

@@ -319,3 +319,19 @@ DEFINE_double(null_tolerance,
               "eigenvalue in the column-scaled information is below this fraction of "
               "the largest (1e-6: known 1000x worse in σ than the best-determined "
               "combination, refine's threshold for naming weak directions)");
+DEFINE_string(optimize,
+              "",
+              "plan: optimise the plan under its recording time (or --budget_s) by the "
+              "criterion d (D-optimal, log det of the information), worst:<class> (the "
+              "worst channel's σ of a class: acc_sensitivity_rel, acc_axis_deg, "
+              "acc_position_mm, acc_offset_v, gyro_sensitivity_rel, gyro_axis_deg, "
+              "gyro_offset_v) or kinematics (the ML kinematics σ at the plan's "
+              "reference_motion); empty (default): predict only");
+DEFINE_double(budget_s,
+              0.0,
+              "plan --optimize: recording time per session, s; 0 (default): the input "
+              "plan's");
+DEFINE_string(out_plan,
+              "",
+              "plan --optimize: write the optimised plan (a plan file `shct plan` reads) "
+              "here; empty (default): not written");

@@ -86,3 +86,6 @@ DECLARE_int32(bin_frames);
 DECLARE_string(plan);
 DECLARE_string(write_default);
 DECLARE_double(null_tolerance);
+DECLARE_string(optimize);
+DECLARE_double(budget_s);
+DECLARE_string(out_plan);

@@ -10,6 +10,7 @@
 #include "apps/output_checks.h"
 #include "io/atomic_file.h"
 #include "plan/plan_file.h"
+#include "plan/plan_optimize.h"
 #include "plan/plan_prediction.h"
 
 namespace shct::apps {
@@ -46,6 +47,35 @@ int RunPlan() {
   if (!(FLAGS_null_tolerance > 0.0 && FLAGS_null_tolerance < 1.0))
     return Fail(kName, "--null_tolerance: expected a fraction in (0, 1)");
   options.null_tolerance = FLAGS_null_tolerance;
+  if (!FLAGS_optimize.empty()) {
+    plan::OptimizeOptions o;
+    const Status c =
+        plan::ParseOptimizeCriterion(FLAGS_optimize, &o.criterion, &o.worst_class);
+    if (!c.ok()) return Fail(kName, c.message());
+    if (!(FLAGS_budget_s >= 0.0)) return Fail(kName, "--budget_s: expected seconds >= 0");
+    if (FLAGS_out_plan.empty())
+      return Fail(kName, "--optimize needs --out_plan=P2.yaml (the optimised plan)");
+    std::vector<NamedInput> inputs;
+    AddFlagInput("plan", FLAGS_plan, &inputs);
+    Status s = CheckOutputFile("out_plan", FLAGS_out_plan);
+    if (s.ok()) s = CheckOutputIsNotAnInput("out_plan", FLAGS_out_plan, inputs);
+    if (!s.ok()) return Fail(kName, s.message());
+    o.budget_s = FLAGS_budget_s;
+    o.predict = options;
+    StatusOr<plan::OptimizeResult> r = plan::OptimizePlan(*p, o);
+    if (!r.ok()) return Fail(kName, r.status().message());
+    r->optimised.plan_path = FLAGS_out_plan;
+    std::cout << plan::FormatPrediction(r->optimised) << plan::FormatOptimizeGain(*r);
+    if (const Status w = plan::WritePlanYaml(r->plan, FLAGS_out_plan); !w.ok())
+      return Fail(kName, w.message());
+    if (!FLAGS_out.empty()) {
+      nlohmann::ordered_json j = plan::PredictionJson(r->optimised);
+      j["optimize"] = plan::OptimizeJson(*r);
+      const Status w = WriteFileAtomically(FLAGS_out, j.dump(2) + "\n");
+      if (!w.ok()) return Fail(kName, w.message());
+    }
+    return 0;
+  }
   StatusOr<plan::PlanPrediction> prediction = plan::PredictPlan(*p, options);
   if (!prediction.ok()) return Fail(kName, prediction.status().message());
   std::cout << plan::FormatPrediction(*prediction);

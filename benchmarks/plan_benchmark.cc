@@ -10,6 +10,7 @@
 //   lab      a different lab: duration_scale 0.5, noise 0.8 mV (acc) and 0.5 mV (gyro),
 //            8 of the 14 DP attitudes, the MP at 45° and 0.7 Hz, the DP's dynamic
 //            amplitudes ×1.3 (its rig stated to 500 deg/s)
+//   file:P   the plan file P (e.g. one `shct plan --optimize` wrote)
 // For seeds 1..N (N = $SHCT_PLAN_SEEDS, default 100): the plan's prediction at that
 // seed (the SO tumble is the seed's), the plan simulated WITH noise (rig descriptions
 // exact unless $SHCT_PLAN_RIG_ERRORS=1: the errors are then the statistical part
@@ -50,6 +51,11 @@ using plan::ParameterClass;
 
 plan::Plan MakePlan(const std::string& name) {
   plan::Plan p = plan::DefaultPlan();
+  if (name.rfind("file:", 0) == 0) {
+    StatusOr<plan::Plan> f = plan::ReadPlanYaml(name.substr(5));
+    CHECK(f.ok()) << f.status().message();
+    return *f;
+  }
   if (name == "short2") {
     p.campaign.duration_scale = 0.25;
     p.campaign.sessions = 2;

@@ -140,7 +140,8 @@ void NullSpace(const RefineData& data,
                RefineStart* start,
                RefineProblem* problem,
                const PredictOptions& options,
-               std::vector<UnobservableDirection>* out) {
+               std::vector<UnobservableDirection>* out,
+               double* log_det) {
   problem->robust->mode = RefineRobust::Mode::kCorrected;
   const auto analyse = [&](const std::string& channel, std::vector<double*> blocks,
                            const std::vector<ceres::ResidualBlockId>& residuals,
@@ -189,6 +190,9 @@ void NullSpace(const RefineData& data,
     if (!gyro) scale.segment<3>(3).setConstant(kPositionScaleMm);
     const Eigen::MatrixXd phys = scale.asDiagonal() * JtJ * scale.asDiagonal();
     Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> pe(phys);
+    // The D-optimal criterion's term (PlanPrediction::log_det_information).
+    for (Eigen::Index k = 0; k < pe.eigenvalues().size(); ++k)
+      *log_det += std::log(std::max(pe.eigenvalues()[k], 1e-300));
     for (Eigen::Index k = 0; k < pe.eigenvalues().size(); ++k) {
       const double lambda = std::max(0.0, pe.eigenvalues()[k]);
       const double sigma = lambda > 0 ? 1.0 / std::sqrt(lambda) : HUGE_VAL;
@@ -395,7 +399,7 @@ StatusOr<PlanPrediction> PredictPlan(const Plan& plan, const PredictOptions& opt
   p.collect_seconds = Since(t1);
 
   Clock::time_point t2 = Clock::now();
-  NullSpace(data, &start, &problem, options, &p.unobservable);
+  NullSpace(data, &start, &problem, options, &p.unobservable, &p.log_det_information);
   p.calibration = RefineCalibration(data, start.acc, start.gyr);
   p.calibration.gravity_mm_s2 = data.gravity_mm_s2;
   std::vector<std::string> cov_warnings;
@@ -446,6 +450,7 @@ nlohmann::ordered_json PredictionJson(const PlanPrediction& p) {
       "\"statistical\") on data recorded to the plan: (J^T W J)^-1 at the nominal "
       "helmet, no noise drawn";
   j["recording_s_per_session"] = p.recording_s_per_session;
+  j["log_det_information"] = p.log_det_information;
   j["noise_sigma_v"] = {{"accelerometers", p.sigma_acc_v},
                         {"gyroscopes", p.sigma_gyro_v}};
   J ch = J::object();

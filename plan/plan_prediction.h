@@ -132,6 +132,10 @@ struct PlanPrediction {
   // Per trial kind: the residual entries (bins) and the frames they hold.
   std::vector<std::pair<std::string, size_t>> bins_per_kind, frames_per_kind;
   double recording_s_per_session = 0.0;
+  // Σ over the channels of log det of the information in the parameters' own scales
+  // (the unobservability test (2) of the header): the D-optimal criterion, larger is
+  // better (+2 = the product of the σ of one channel's eigen-combinations divided by e).
+  double log_det_information = 0.0;
   double sigma_acc_v = 0.0, sigma_gyro_v = 0.0;  // per sample, as used for W
   double seconds = 0.0;                          // wall time of the prediction
   double simulate_seconds = 0.0, collect_seconds = 0.0, covariance_seconds = 0.0;

@@ -1,0 +1,79 @@
+#pragma once
+// `shct plan --optimize` (issue 22): a better plan at the same recording time, by
+// local search over candidate changes of the plan, each judged by its full prediction
+// (plan/plan_prediction.h; no surrogate, so the optimised plan's prediction is the
+// one `shct plan` gives for the plan written).
+//
+// The candidates (each kept only when the rigs' range allows it and the session's
+// recording time, SessionRecordingSeconds, stays within the budget):
+//   - the DP's dynamic amplitudes: every component of both axes scaled by 0.7 … 1.5;
+//   - the time of each trial kind that informs the parameters (rest, so_motion, mp,
+//     dp_static holds, dp_dynamic): one lengthened by kTimeStepS (per session; the
+//     holds by kTimeStepS over all attitudes), paid for by the one whose shortening
+//     loses least (a pair of moves, evaluated together);
+//   - the DP static attitudes: each of kCandidateAttitudes not yet held added in place
+//     of the held attitude whose removal loses least (the count, hence the time, kept).
+// Greedy: each round evaluates the candidates of one kind and keeps the best that
+// improves the criterion; rounds cycle until none improves or max_evaluations is spent.
+// Not optimised (the simulator fixes them): the MP mountings (always x and y) and the
+// SO wand poses (refine does not use the wand trials).
+//
+// The criterion (lower is better):
+//   kDOptimal     −log_det_information (D-optimal);
+//   kWorstClass   the worst channel's σ of a named class (ParameterClass);
+//   kKinematics   Σ over the 9 outputs of (σ / the input plan's σ)² at the plan's
+//                 reference frame (the kinematics σ at a point).
+//
+// Example usage:
+//   OptimizeOptions o;
+//   o.criterion = OptimizeCriterion::kWorstClass;
+//   o.worst_class = ParameterClass::kAccSensitivity;
+//   StatusOr<OptimizeResult> r = OptimizePlan(plan, o);
+//   WritePlanYaml(r->plan, "optimised.yaml");
+
+#include <string>
+#include <vector>
+
+#include "core/status.h"
+#include "plan/plan_file.h"
+#include "plan/plan_prediction.h"
+
+namespace shct::plan {
+
+enum class OptimizeCriterion { kDOptimal, kWorstClass, kKinematics };
+
+// "d" (D-optimal), "worst:<class>" (e.g. worst:acc_sensitivity_rel), "kinematics";
+// else an error naming the choices.
+Status ParseOptimizeCriterion(const std::string& text,
+                              OptimizeCriterion* criterion,
+                              ParameterClass* worst_class);
+
+constexpr double kTimeStepS = 4.0;
+
+struct OptimizeOptions {
+  OptimizeCriterion criterion = OptimizeCriterion::kDOptimal;
+  ParameterClass worst_class = ParameterClass::kAccSensitivity;
+  double budget_s = 0.0;  // per session, s; 0: the input plan's recording time
+  int max_evaluations = 40;
+  PredictOptions predict;
+};
+
+struct OptimizeResult {
+  Plan plan;  // the optimised plan
+  PlanPrediction input, optimised;
+  double input_criterion = 0.0, optimised_criterion = 0.0;
+  int evaluations = 0;
+  double seconds = 0.0;
+  std::vector<std::string> steps;  // one line per accepted change
+};
+
+// Errors: the input plan's own prediction failing; a budget below the input plan's
+// floors.
+StatusOr<OptimizeResult> OptimizePlan(const Plan& input, const OptimizeOptions& options);
+
+// Per class: worst σ of the input, of the optimised plan, and the gain (input /
+// optimised: > 1 is better), as a table; and as JSON.
+std::string FormatOptimizeGain(const OptimizeResult& r);
+nlohmann::ordered_json OptimizeJson(const OptimizeResult& r);
+
+}  // namespace shct::plan
