@@ -278,15 +278,18 @@ std::vector<Command> ToolCommands() {
        "a self-contained offline HTML report of a calibration and its verification",
        "shct report --session=S.yaml[,S2.yaml ...] --calibration=helmet.json "
        "[--measured=K_helmet.csv --reference=K_reference.csv] [--nominal=N.json] "
-       "--out=report.html\n\n"
+       "[--plan=prediction.json] --out=report.html\n\n"
        "One HTML file that opens offline in any browser (uPlot and the data inlined, no "
        "network request): summary (helmet, sessions, trials, method, residual RMS, "
        "verification RMSE, warnings), every channel's S, axis, offset and position with "
        "their σ, per-trial residuals over time (min/max envelopes, zoomable) and their "
        "histograms, and — with --measured and --reference (as `shct verify`) — helmet "
        "vs reference kinematics and their error. Axis angles are from --nominal's axes, "
-       "else from the nearest axis of {H}.",
-       {"session", "calibration", "measured", "reference", "nominal", "out",
+       "else from the nearest axis of {H}. With --plan=prediction.json (what `shct plan "
+       "--out` wrote for the plan the session was recorded to), a section compares the "
+       "predicted σ with the obtained (the calibration's uncertainty_budget "
+       "\"statistical\" component, else its std), per channel and class.",
+       {"session", "calibration", "measured", "reference", "nominal", "plan", "out",
         "verify_cutoff_hz", "verify_filter_order", "trim_s", "report_buckets",
         "max_time_jitter", "exclude_channels", "rest_max_noise_ratio",
         "rest_offset_tolerance_mm_s2", "rest_attitude_false_alarm", "quiet"},

@@ -307,8 +307,9 @@ DEFINE_int32(bin_frames,
 // plan
 DEFINE_string(plan,
               "",
-              "plan: the campaign plan (YAML, docs/data-contract.md \"Campaign plan\"); "
-              "no default");
+              "plan: the campaign plan (YAML, docs/data-contract.md §15); report: the "
+              "prediction JSON `shct plan --out` wrote for the plan the session was "
+              "recorded to (a section compares its σ with the obtained); no default");
 DEFINE_string(write_default,
               "",
               "plan: write the default campaign's plan (every key at the simulator's "

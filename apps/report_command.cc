@@ -28,6 +28,7 @@ int RunReport() {
     AddFlagInput("measured", FLAGS_measured, &inputs);
     AddFlagInput("reference", FLAGS_reference, &inputs);
     AddFlagInput("nominal", FLAGS_nominal, &inputs);
+    AddFlagInput("plan", FLAGS_plan, &inputs);
     Status s = CheckOutputFile("out", FLAGS_out);
     if (s.ok()) s = CheckOutputIsNotAnInput("out", FLAGS_out, inputs);
     if (!s.ok()) return Fail(kName, s.message());
@@ -42,6 +43,7 @@ int RunReport() {
   in.measured_path = FLAGS_measured;
   in.reference_path = FLAGS_reference;
   in.nominal_path = FLAGS_nominal;
+  in.plan_path = FLAGS_plan;
   StatusOr<std::vector<std::string>> excluded =
       ParseChannelList("exclude_channels", FLAGS_exclude_channels);
   if (!excluded.ok()) return Fail(kName, excluded.status().message());

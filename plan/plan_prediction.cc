@@ -600,38 +600,4 @@ std::string FormatPrediction(const PlanPrediction& p) {
   return o.str();
 }
 
-StatusOr<PredictedSigmas> PredictedSigmasFromJson(const nlohmann::ordered_json& j,
-                                                  const std::string& path) {
-  if (!j.is_object() || !j.contains("format") || j["format"] != kPredictionFormat)
-    return InputError(path, std::string("not a plan prediction (expected format ") +
-                                kPredictionFormat + ")");
-  if (!j.contains("channels") || !j["channels"].is_object())
-    return InputError(path, "no \"channels\" object");
-  PredictedSigmas out;
-  for (const auto& [name, c] : j["channels"].items()) {
-    std::array<double, kParameterClasses> v;
-    v.fill(kNaN);
-    const bool gyro = name.rfind("gyro", 0) == 0;
-    auto get = [&](const char* key) {
-      return c.contains(key) && c[key].is_number() ? c[key].get<double>() : kNaN;
-    };
-    if (gyro) {
-      v[static_cast<int>(ParameterClass::kGyroSensitivity)] = get("sensitivity_rel");
-      v[static_cast<int>(ParameterClass::kGyroAxis)] = get("axis_deg");
-      v[static_cast<int>(ParameterClass::kGyroOffset)] = get("offset");
-    } else {
-      v[static_cast<int>(ParameterClass::kAccSensitivity)] = get("sensitivity_rel");
-      v[static_cast<int>(ParameterClass::kAccAxis)] = get("axis_deg");
-      v[static_cast<int>(ParameterClass::kAccOffset)] = get("offset");
-      if (c.contains("position_mm") && c["position_mm"].is_array()) {
-        double m = 0.0;
-        for (const auto& x : c["position_mm"]) m = std::max(m, x.get<double>());
-        v[static_cast<int>(ParameterClass::kAccPosition)] = m;
-      }
-    }
-    out.channels.push_back({name, v});
-  }
-  return out;
-}
-
 }  // namespace shct::plan

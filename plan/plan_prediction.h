@@ -48,7 +48,6 @@
 //   WriteFileAtomically("prediction.json", PredictionJson(*p).dump(2));
 
 #include <Eigen/Core>
-#include <array>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
@@ -152,12 +151,5 @@ StatusOr<PlanPrediction> PredictPlan(const Plan& plan, const PredictOptions& opt
 nlohmann::ordered_json PredictionJson(const PlanPrediction& p);
 // The table of stdout: per channel σ, the classes, unobservable, kinematics.
 std::string FormatPrediction(const PlanPrediction& p);
-
-// The channel σ of a prediction JSON (PredictionJson), by class: for the report.
-struct PredictedSigmas {
-  std::vector<std::pair<std::string, std::array<double, kParameterClasses>>> channels;
-};
-StatusOr<PredictedSigmas> PredictedSigmasFromJson(const nlohmann::ordered_json& j,
-                                                  const std::string& path);
 
 }  // namespace shct::plan

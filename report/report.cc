@@ -18,6 +18,7 @@
 #include "refine/refine.h"
 #include "report/decimate.h"
 #include "report/multipos_section.h"
+#include "report/plan_section.h"
 #include "report/report_json.h"
 #include "report/verification_section.h"
 
@@ -565,6 +566,12 @@ StatusOr<Json> BuildReportData(const ReportInputs& in,
       {"channels", channels_json},
       {"trials", trials_json},
       {"verification", verification}};
+  // Predicted σ (the plan) against the obtained.
+  if (!in.plan_path.empty()) {
+    StatusOr<Json> plan = PlanSection(in.plan_path, *cal);
+    if (!plan.ok()) return plan.status();
+    result["plan"] = std::move(*plan);
+  }
   if (!multipos) return result;
   // Its trial in the summary, the channels' unit, the section.
   result["summary"]["trials"] = Json::array({multipos->trial});

@@ -100,6 +100,9 @@ struct ReportInputs {
   // in neither the calibration nor a helmet is an error. The summary's warnings say
   // which channels were left out.
   std::vector<std::string> exclude_channels;
+  // Optional: the prediction `shct plan --out` wrote for the plan the session was
+  // recorded to (report/plan_section.h): a section compares its σ with the obtained.
+  std::string plan_path;
 };
 
 struct ReportOptions {

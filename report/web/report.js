@@ -154,6 +154,7 @@
     ? [['summary', 'Summary'], ['channels', 'Channels'], ['multipos', 'Multi-position'], ['verification', 'Verification']]
     : [['summary', 'Summary'], ['channels', 'Channels'], ['positions', 'Positions'],
        ['trials', 'Residuals per trial'], ['verification', 'Verification']];
+  if (data.plan) navItems.splice(2, 0, ['plan', 'Planned vs obtained']);
   var nav = el('nav', null, navItems.map(function (p) {
     return el('a', { href: '#' + p[0], text: p[1] });
   }));
@@ -630,6 +631,25 @@
           return [m.from_hold, m.to_hold, fmt(m.mid_s, 6), fmt(m.angle_deg, 4)];
         }), 'grid mp-moves')]));
     }
+  }
+
+  // ---- Predicted (the plan, `shct plan`) against obtained σ (report/plan_section.h).
+  if (data.plan) {
+    var PL = data.plan;
+    var ps = section('plan', 'Planned vs obtained σ',
+      'The σ predicted before recording (' + PL.file + (PL.plan ? ', plan ' + PL.plan : '') +
+      ') against the σ obtained (' + (PL.obtained === 'statistical'
+        ? 'the calibration\'s uncertainty_budget "statistical" component'
+        : 'the calibration\'s std: it has no uncertainty budget, so rig parts may be in it') +
+      '). Ratio = obtained / predicted: 1 when the session went as planned.');
+    ps.appendChild(table(['class', 'n', 'median ratio', 'worst ratio', 'worst channel'],
+      PL.classes.map(function (c) {
+        return [c['class'], c.n, fmt(c.median_ratio, 4), fmt(c.worst_ratio, 4), c.worst_channel];
+      })));
+    ps.appendChild(table(['channel', 'quantity', 'unit', 'predicted', 'obtained', 'ratio'],
+      PL.rows.map(function (r) {
+        return [r.channel, r.quantity, r.unit, fmt(r.predicted, 4), fmt(r.obtained, 4), fmt(r.ratio, 4)];
+      })));
   }
 
   // ---- Verification.
