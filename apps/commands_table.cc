@@ -267,7 +267,7 @@ std::vector<Command> ToolCommands() {
        "--optimize searches, at the same recording time per session (or --budget_s), "
        "the DP's dynamic amplitudes, the time given to each trial kind (rest, so_motion, "
        "mp, dp_static holds, dp_dynamic) and exchanges of DP static attitudes, each "
-       "candidate judged by its full prediction (at most 40), and writes the optimised "
+       "candidate judged by its full prediction (at most 32), and writes the optimised "
        "plan (--out_plan), its prediction (--out) and the gain per class over the input "
        "plan (worst channel's σ, input / optimised). The MP mountings and the SO wand "
        "poses are not searched (the simulator's campaign fixes them).",

@@ -22,7 +22,10 @@
 //       the noise from the rest trial (±1–3 % per channel) is taken out;
 //   (2) the errors against the truth in units of the PREDICTED σ: the consistency
 //       table of benchmarks/consistency_table.h (ratio rms_e / rms_σ, mean z²);
-//   (3) the prediction's wall time (mean, and the default's first, the < 1 s target).
+//   (3) per class (S and O), the channel with the largest predicted σ: its predicted σ,
+//       refine's statistical σ and the rms of its error over the seeds (the measured
+//       worst-class σ of an optimised plan);
+//   (4) the prediction's wall time (mean, and the default's first, the < 1 s target).
 #include <glog/logging.h>
 #include <unistd.h>
 
@@ -125,6 +128,14 @@ void RunPlan(const std::string& name, int seeds, bool rig_errors) {
   std::filesystem::create_directories(root);
   std::map<std::string, RatioStats> ratios, conditional;
   bench::ConsistencyTable table;
+  // (3) per class, the channel with the largest predicted σ at seed 1: its error
+  // (relative for S), predicted σ and refine's statistical σ, per seed.
+  struct Worst {
+    std::string channel;
+    double e2 = 0.0, pred = 0.0, got = 0.0;
+    int n = 0;
+  };
+  std::map<std::string, Worst> worst;
   double predict_s = 0.0, predict_cpu_first = 0.0, first_s = 0.0;
   int failed = 0;
   for (int seed = 1; seed <= seeds; ++seed) {
@@ -202,6 +213,42 @@ void RunPlan(const std::string& name, int seeds, bool rig_errors) {
       }
     }
     const Calibration truth = campaign->TrueCalibration();
+    for (int k = 0; k < plan::kParameterClasses; ++k) {
+      const ParameterClass pc = static_cast<ParameterClass>(k);
+      if (pc != ParameterClass::kAccSensitivity &&
+          pc != ParameterClass::kGyroSensitivity && pc != ParameterClass::kAccOffset &&
+          pc != ParameterClass::kGyroOffset)
+        continue;  // the scalar errors (the axis' and the position's are not one number)
+      Worst& w = worst[plan::ParameterClassName(pc)];
+      if (w.channel.empty())
+        for (const plan::ClassSummary& cs : pred->classes)
+          if (cs.parameter_class == pc) w.channel = cs.worst_channel;
+      const bool gyro =
+          pc == ParameterClass::kGyroSensitivity || pc == ParameterClass::kGyroOffset;
+      const bool sens =
+          pc == ParameterClass::kAccSensitivity || pc == ParameterClass::kGyroSensitivity;
+      double e = 0.0, s_true = 1.0;
+      if (gyro) {
+        const GyroscopeCalibration* a = c.FindGyroscope(w.channel);
+        const GyroscopeCalibration* t = truth.FindGyroscope(w.channel);
+        if (!a || !t) continue;
+        e = sens ? a->sensitivity - t->sensitivity : a->offset - t->offset;
+        s_true = sens ? t->sensitivity : 1.0;
+      } else {
+        const AccelerometerCalibration* a = c.FindAccelerometer(w.channel);
+        const AccelerometerCalibration* t = truth.FindAccelerometer(w.channel);
+        if (!a || !t) continue;
+        e = sens ? a->sensitivity - t->sensitivity : a->offset - t->offset;
+        s_true = sens ? t->sensitivity : 1.0;
+      }
+      w.e2 += (e / s_true) * (e / s_true);
+      w.pred += plan::ClassSigma(q, w.channel, pc);
+      w.got += Statistical(c, w.channel, sens ? budget::kSensitivity : budget::kOffset) /
+               (sens ? (gyro ? c.FindGyroscope(w.channel)->sensitivity
+                             : c.FindAccelerometer(w.channel)->sensitivity)
+                     : 1.0);
+      ++w.n;
+    }
     const Calibration with_pred = WithPredictedStd(c, q);
     bench::AddAccelerometerSamples(&table, "acc", seed, with_pred, truth);
     bench::AddGyroscopeSamples(&table, "gyro", seed, with_pred, truth);
@@ -225,6 +272,19 @@ void RunPlan(const std::string& name, int seeds, bool rig_errors) {
   for (const auto& [k, s] : conditional)
     std::printf("  %-8s %6d %10.4f %+12.4f\n", k.c_str(), s.n, s.sum / std::max(1, s.n),
                 s.worst);
+  std::printf(
+      "(3) the worst channel of each class (largest predicted σ at seed 1): predicted σ, "
+      "refine's statistical σ and the rms error over the seeds (±%.0f %% from %d "
+      "seeds)\n",
+      100.0 / std::sqrt(2.0 * seeds), seeds);
+  std::printf("  %-22s %-8s %12s %12s %12s %8s %8s\n", "class", "channel", "predicted",
+              "refine", "rms error", "ref/pred", "err/pred");
+  for (const auto& [k, w] : worst) {
+    if (w.n == 0) continue;
+    const double pred = w.pred / w.n, got = w.got / w.n, rms = std::sqrt(w.e2 / w.n);
+    std::printf("  %-22s %-8s %12.4g %12.4g %12.4g %8.3f %8.3f\n", k.c_str(),
+                w.channel.c_str(), pred, got, rms, got / pred, rms / pred);
+  }
   std::printf("(2) errors against the truth in units of the PREDICTED sigma\n");
   table.Print(stdout);
   std::fflush(stdout);

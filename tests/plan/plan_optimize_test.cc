@@ -14,7 +14,7 @@ TEST(PlanOptimize, BetterOrEqualWithinTheBudgetAndReadsBack) {
   OptimizeOptions o;
   o.criterion = OptimizeCriterion::kWorstClass;
   o.worst_class = ParameterClass::kAccSensitivity;
-  o.max_evaluations = 12;  // one round of amplitudes and times (a short test)
+  o.max_evaluations = 6;  // the amplitudes and one time move (a short test)
   StatusOr<OptimizeResult> r = OptimizePlan(plan, o);
   ASSERT_TRUE(r.ok()) << r.status().message();
   EXPECT_LE(r->optimised_criterion, r->input_criterion);

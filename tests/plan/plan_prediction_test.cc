@@ -157,7 +157,6 @@ TEST(PlanPrediction, UnobservableCombinationIsNamed) {
 TEST(PlanPrediction, KinematicsSigmaScalesWithTheCalibration) {
   Plan a = ShortPlan(1);
   a.campaign.truth.rest_s = 4.0;
-  a.campaign.duration_scale = 1.0;
   a.reference.omega_rad_s = Eigen::Vector3d(0, 0, 10);
   a.reference.omegadot_rad_s2 = Eigen::Vector3d(500, 0, 0);
   Plan b = a;
