@@ -53,7 +53,7 @@ constexpr double kTimeStepS = 4.0;
 struct OptimizeOptions {
   OptimizeCriterion criterion = OptimizeCriterion::kDOptimal;
   ParameterClass worst_class = ParameterClass::kAccSensitivity;
-  double budget_s = 0.0;  // per session, s; 0: the input plan's recording time
+  double budget_s = 0.0;     // per session, s; 0: the input plan's recording time
   int max_evaluations = 32;  // ~30 s of CPU for the default campaign
   PredictOptions predict;
 };
