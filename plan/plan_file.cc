@@ -101,7 +101,7 @@ class Section {
         return FieldError(file_, f,
                           "unknown key '" + key +
                               "' (docs/data-contract.md "
-                              "\"Campaign plan\" lists the keys)");
+                              "§15 lists the keys)");
     }
     return Status::Ok();
   }
@@ -465,7 +465,7 @@ std::string PlanYamlText(const Plan& plan) {
   const sim::TruthOptions& t = c.truth;
   const sim::NoiseOptions& n = c.noise;
   std::ostringstream o;
-  o << "# Campaign plan (docs/data-contract.md \"Campaign plan\"); `shct plan "
+  o << "# Campaign plan (docs/data-contract.md §15); `shct plan "
        "--plan=THIS` predicts its sigma.\n";
   o << "format: " << kPlanFormat << "\n";
   o << "sessions: " << c.sessions << "\n";

@@ -1,5 +1,5 @@
 #pragma once
-// The campaign plan (issue 22; docs/data-contract.md "Campaign plan"): what a lab
+// The campaign plan (issue 22; docs/data-contract.md §15 "Campaign plan"): what a lab
 // decides before it records — the helmet's nominal geometry, the rigs and their stated
 // range, the trials of every session with their durations, rates and motions, and the
 // noise of the channels and encoders. `shct plan` predicts from it the σ every
