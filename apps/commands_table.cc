@@ -251,7 +251,7 @@ std::vector<Command> ToolCommands() {
        "shct plan --plan=P.yaml --optimize=d|worst:<class>|kinematics [--budget_s=T] "
        "--out_plan=P2.yaml [--out=prediction.json]\n"
        "shct plan --write_default=plan.yaml\n\n"
-       "Reads a campaign plan (docs/data-contract.md \"Campaign plan\": the helmet's "
+       "Reads a campaign plan (docs/data-contract.md §15: the helmet's "
        "nominal geometry, the rigs and their range, the trials of every session with "
        "durations, rates and motions, the channel and encoder noise) and predicts the "
        "1-σ refine will report as its statistical part on data recorded to it: refine's "

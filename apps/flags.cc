@@ -282,7 +282,7 @@ DEFINE_int32(sigma_draws,
              "calibration part once per trial and its noise part per frame");
 DEFINE_int32(threads,
              0,
-             "impact: trials processed at once; refine: Ceres' threads for the "
+             "impact: trials processed at once; refine and plan: Ceres' threads for the "
              "covariance's Jacobians (the solve runs on one); kinematics: one reads "
              "the trial, the others check, estimate and format it chunk by chunk, "
              "1 = all on one thread, 0 = one per core up to 4 (0 = one per core, "
@@ -314,12 +314,15 @@ DEFINE_string(write_default,
               "",
               "plan: write the default campaign's plan (every key at the simulator's "
               "default) to this file and stop; empty (default): do not");
-DEFINE_double(null_tolerance,
-              1e-6,
-              "plan: a combination of a channel's parameters is UNOBSERVABLE when its "
-              "eigenvalue in the column-scaled information is below this fraction of "
-              "the largest (1e-6: known 1000x worse in σ than the best-determined "
-              "combination, refine's threshold for naming weak directions)");
+DEFINE_double(
+    null_tolerance,
+    1e-6,
+    "plan: a combination of a channel's parameters is UNOBSERVABLE when its "
+    "eigenvalue in the column-scaled information is below this fraction of "
+    "the largest (1e-6: known 1000x worse in σ than the best-determined "
+    "combination, refine's threshold for naming weak directions); a combination "
+    "whose σ exceeds 0.1 of the parameters' own scales (S its value, the axis "
+    "1 rad, positions 100 mm, offsets 1 V) is UNOBSERVABLE too");
 DEFINE_string(optimize,
               "",
               "plan: optimise the plan under its recording time (or --budget_s) by the "
