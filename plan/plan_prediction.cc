@@ -53,6 +53,10 @@ sim::CampaignOptions NominalNoiseFree(const sim::CampaignOptions& planned) {
   t.gyro_misalignment_min_deg = t.gyro_misalignment_max_deg = 0.0;
   t.tip_std_mm = 0.0;
   t.rest_tilt_deg = 0.0;
+  // Trials refine does not use (refine/refine.h "Kinematic input"), at the simulator's
+  // shortest (sim/campaign.h floors): less to write and read, the same σ.
+  t.so_wand_s = 1e-3;
+  t.dp_verify_s = 1e-3;
   c.noise = sim::NoiseOptions::NoiseFree();
   c.offset_drift_v = 0.0;
   c.impact_trials = 0;
