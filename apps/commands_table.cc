@@ -20,6 +20,7 @@ int RunReport();
 int RunDemo();
 int RunConvert();
 int RunImpact();
+int RunPlan();
 
 namespace {
 
@@ -244,19 +245,51 @@ std::vector<Command> ToolCommands() {
         "rest_attitude_false_alarm", "threads", "quiet"},
        RunRefine,
        true},
+      {"plan",
+       "predicted σ of every parameter for a campaign plan, before recording",
+       "shct plan --plan=P.yaml [--out=prediction.json]\n"
+       "shct plan --plan=P.yaml --optimize=d|worst:<class>|kinematics [--budget_s=T] "
+       "--out_plan=P2.yaml [--out=prediction.json]\n"
+       "shct plan --write_default=plan.yaml\n\n"
+       "Reads a campaign plan (docs/data-contract.md §15: the helmet's "
+       "nominal geometry, the rigs and their range, the trials of every session with "
+       "durations, rates and motions, the channel and encoder noise) and predicts the "
+       "1-σ refine will report as its statistical part on data recorded to it: refine's "
+       "own Jacobians at the nominal helmet along the plan's noise-free motions, "
+       "weighted by the stated noise, inverted as refine's covariance (no noise drawn, "
+       "nothing fitted). Prints a table (per channel S relative, axis deg, offset V, "
+       "position mm; the worst channel and median of each class; the UNOBSERVABLE "
+       "combinations the plan leaves, named; the ML kinematics σ at the plan's "
+       "reference_motion) and with --out writes it as JSON (format "
+       "shct-plan-prediction/1). --write_default writes the default campaign's plan "
+       "(every key, the simulator's defaults) to edit. A motion beyond the rig's "
+       "stated range is refused naming the trial.\n\n"
+       "--optimize searches, at the same recording time per session (or --budget_s), "
+       "the DP's dynamic amplitudes, the time given to each trial kind (rest, so_motion, "
+       "mp, dp_static holds, dp_dynamic) and exchanges of DP static attitudes, each "
+       "candidate judged by its full prediction (at most 32), and writes the optimised "
+       "plan (--out_plan), its prediction (--out) and the gain per class over the input "
+       "plan (worst channel's σ, input / optimised). The MP mountings and the SO wand "
+       "poses are not searched (the simulator's campaign fixes them).",
+       {"plan", "out", "write_default", "null_tolerance", "optimize", "budget_s",
+        "out_plan", "threads", "quiet"},
+       RunPlan},
       {"report",
        "a self-contained offline HTML report of a calibration and its verification",
        "shct report --session=S.yaml[,S2.yaml ...] --calibration=helmet.json "
        "[--measured=K_helmet.csv --reference=K_reference.csv] [--nominal=N.json] "
-       "--out=report.html\n\n"
+       "[--plan=prediction.json] --out=report.html\n\n"
        "One HTML file that opens offline in any browser (uPlot and the data inlined, no "
        "network request): summary (helmet, sessions, trials, method, residual RMS, "
        "verification RMSE, warnings), every channel's S, axis, offset and position with "
        "their σ, per-trial residuals over time (min/max envelopes, zoomable) and their "
        "histograms, and — with --measured and --reference (as `shct verify`) — helmet "
        "vs reference kinematics and their error. Axis angles are from --nominal's axes, "
-       "else from the nearest axis of {H}.",
-       {"session", "calibration", "measured", "reference", "nominal", "out",
+       "else from the nearest axis of {H}. With --plan=prediction.json (what `shct plan "
+       "--out` wrote for the plan the session was recorded to), a section compares the "
+       "predicted σ with the obtained (the calibration's uncertainty_budget "
+       "\"statistical\" component, else its std), per channel and class.",
+       {"session", "calibration", "measured", "reference", "nominal", "plan", "out",
         "verify_cutoff_hz", "verify_filter_order", "trim_s", "report_buckets",
         "max_time_jitter", "exclude_channels", "rest_max_noise_ratio",
         "rest_offset_tolerance_mm_s2", "rest_attitude_false_alarm", "quiet"},

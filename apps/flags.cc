@@ -282,7 +282,7 @@ DEFINE_int32(sigma_draws,
              "calibration part once per trial and its noise part per frame");
 DEFINE_int32(threads,
              0,
-             "impact: trials processed at once; refine: Ceres' threads for the "
+             "impact: trials processed at once; refine and plan: Ceres' threads for the "
              "covariance's Jacobians (the solve runs on one); kinematics: one reads "
              "the trial, the others check, estimate and format it chunk by chunk, "
              "1 = all on one thread, 0 = one per core up to 4 (0 = one per core, "
@@ -303,3 +303,39 @@ DEFINE_int32(bin_frames,
              "bins never straddle a gap); 0 = automatic per trial: the largest m with "
              "sample rate / m >= 20 x the cut-off of the trial's kinematics filter "
              "(5 at 1000 Hz and 10 Hz); 1 = no binning");
+
+// plan
+DEFINE_string(plan,
+              "",
+              "plan: the campaign plan (YAML, docs/data-contract.md §15); report: the "
+              "prediction JSON `shct plan --out` wrote for the plan the session was "
+              "recorded to (a section compares its σ with the obtained); no default");
+DEFINE_string(write_default,
+              "",
+              "plan: write the default campaign's plan (every key at the simulator's "
+              "default) to this file and stop; empty (default): do not");
+DEFINE_double(
+    null_tolerance,
+    1e-6,
+    "plan: a combination of a channel's parameters is UNOBSERVABLE when its "
+    "eigenvalue in the column-scaled information is below this fraction of "
+    "the largest (1e-6: known 1000x worse in σ than the best-determined "
+    "combination, refine's threshold for naming weak directions); a combination "
+    "whose σ exceeds 0.1 of the parameters' own scales (S its value, the axis "
+    "1 rad, positions 100 mm, offsets 1 V) is UNOBSERVABLE too");
+DEFINE_string(optimize,
+              "",
+              "plan: optimise the plan under its recording time (or --budget_s) by the "
+              "criterion d (D-optimal, log det of the information), worst:<class> (the "
+              "worst channel's σ of a class: acc_sensitivity_rel, acc_axis_deg, "
+              "acc_position_mm, acc_offset_v, gyro_sensitivity_rel, gyro_axis_deg, "
+              "gyro_offset_v) or kinematics (the ML kinematics σ at the plan's "
+              "reference_motion); empty (default): predict only");
+DEFINE_double(budget_s,
+              0.0,
+              "plan --optimize: recording time per session, s; 0 (default): the input "
+              "plan's");
+DEFINE_string(out_plan,
+              "",
+              "plan --optimize: write the optimised plan (a plan file `shct plan` reads) "
+              "here; empty (default): not written");

@@ -82,3 +82,10 @@ DECLARE_int32(threads);
 DECLARE_int32(report_buckets);
 DECLARE_string(nominal);
 DECLARE_int32(bin_frames);
+// plan
+DECLARE_string(plan);
+DECLARE_string(write_default);
+DECLARE_double(null_tolerance);
+DECLARE_string(optimize);
+DECLARE_double(budget_s);
+DECLARE_string(out_plan);
