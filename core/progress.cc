@@ -218,6 +218,7 @@ std::string ProgressMeter::FinalLine(size_t done, double elapsed_s) const {
 }
 
 void ProgressMeter::Draw(const std::string& text, bool final_line) {
+  if (observer_ && !observer_(text, final_line)) cancelled_ = true;
   if (out_ == nullptr) return;
   std::string line = "\r" + text;
   if (text.size() < last_length_) line += std::string(last_length_ - text.size(), ' ');

@@ -31,6 +31,16 @@
 //     unless a delay is set (set_delay_seconds: short phases then leave no line; apps/
 //     uses one so that reading a small file does not print a line, as git does).
 //
+// Observer and cancellation (the Python module: a progress callback, and Ctrl-C): an
+// observer set with set_observer() is called with every line drawn (the same text,
+// without '\r', padding or newline; `final_line` for Finish's), whether or not the meter
+// has a stream, at most every kRedrawSeconds while a phase runs. It returns false to
+// ask the work to stop: cancelled() is then true for good, and the long loops that take
+// a meter (kinematics, reading a trial, the simulator, refine's solver) end at their
+// next report with the error kCancelledMessage, writing nothing. Draws come from one
+// thread at a time (the callers' contract: a meter is never updated concurrently), not
+// necessarily the thread that started the work.
+//
 // Example usage (library side):
 //   void Work(size_t n, ProgressMeter* progress) {       // progress may be null
 //     if (progress) progress->Start("work", n, "frames");
@@ -45,6 +55,9 @@
 #include <string>
 
 namespace shct {
+
+// The message of work stopped by a cancelled meter (set_observer).
+inline constexpr char kCancelledMessage[] = "cancelled";
 
 // Monotonic time in seconds (any origin).
 using ProgressClock = std::function<double()>;
@@ -94,6 +107,13 @@ class ProgressMeter {
   // line was drawn or the phase lasted that long. 0 (the default) draws at once.
   void set_delay_seconds(double seconds) { delay_s_ = seconds; }
 
+  // Called with every line drawn (see the header comment); returns false to cancel.
+  using Observer = std::function<bool(const std::string& line, bool final_line)>;
+  void set_observer(Observer observer) { observer_ = std::move(observer); }
+  // An observer asked to stop. The work checks it at its reports and returns
+  // Status::Error(kCancelledMessage).
+  bool cancelled() const { return cancelled_; }
+
   bool active() const { return active_; }
   size_t done() const { return done_; }
 
@@ -116,7 +136,15 @@ class ProgressMeter {
   bool total_is_maximum_ = false;
   double delay_s_ = 0.0;
   bool drawn_ = false;  // a line of this phase is on screen
+  Observer observer_;
+  bool cancelled_ = false;
 };
+
+// Whether `progress` (may be null) was cancelled: the check the long loops make at
+// their reports.
+inline bool Cancelled(const ProgressMeter* progress) {
+  return progress != nullptr && progress->cancelled();
+}
 
 // The file name of a path without its folders ("a/b/dp.csv" → "dp.csv"), for labels.
 std::string ProgressFileLabel(const std::string& path);

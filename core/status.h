@@ -9,6 +9,11 @@
 //
 // Messages are one line, "file:line:col: what was expected" when they concern input
 // (see InputError), so a user can jump to the spot in an editor.
+//
+// Two kinds of error, for callers that map them apart (the Python module: OSError and
+// ValueError): a file the system could not open, read, create or write (FileError: the
+// message carries strerror's reason) and everything else, bad input or options (Error).
+// The CLI prints both the same way.
 
 #include <optional>
 #include <string>
@@ -23,6 +28,12 @@ class Status {
   Status() = default;  // OK
   static Status Ok() { return Status(); }
   static Status Error(std::string message) { return Status(std::move(message)); }
+  // The system refused a file (open, read, create, write): see the header comment.
+  static Status FileError(std::string message) {
+    Status s(std::move(message));
+    s.file_error_ = true;
+    return s;
+  }
 
   bool ok() const { return !message_.has_value(); }
   // The one-line message; empty for OK.
@@ -30,10 +41,12 @@ class Status {
     static const std::string kEmpty;
     return message_ ? *message_ : kEmpty;
   }
+  bool is_file_error() const { return file_error_; }
 
  private:
   explicit Status(std::string message) : message_(std::move(message)) {}
   std::optional<std::string> message_;
+  bool file_error_ = false;
 };
 
 // "file:line:col: what". line/col are 1-based; 0 omits them (file-level problems).

@@ -238,7 +238,10 @@ StatusOr<std::vector<ImpactTrialResult>> RunImpactBatch(
   // Trials are taken in input order, so every trial before a failing one was taken
   // and finished: the first error in input order is the same whatever the scheduling.
   for (size_t k = 0; k < count; ++k) {
-    if (!errors[k].ok()) return Status::Error(WithTrial(trials[k], errors[k].message()));
+    if (!errors[k].ok()) {  // the kind (a file the system refused, or bad input) kept
+      const std::string m = WithTrial(trials[k], errors[k].message());
+      return errors[k].is_file_error() ? Status::FileError(m) : Status::Error(m);
+    }
   }
   return results;
 }

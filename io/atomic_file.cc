@@ -172,16 +172,16 @@ Status SyncFolder(const std::string& target) {
   const int fd =
       ::open(dir.empty() ? "." : dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
   if (fd < 0) {
-    return Status::Error(target +
-                         ": written, but its folder cannot be opened to sync it (" +
-                         Errno(errno) + ")");
+    return Status::FileError(target +
+                             ": written, but its folder cannot be opened to sync it (" +
+                             Errno(errno) + ")");
   }
   const int rc = ::fsync(fd);
   const int e = errno;
   ::close(fd);
   if (rc != 0 && e != EINVAL) {
-    return Status::Error(target + ": written, but syncing its folder failed (" +
-                         Errno(e) + ")");
+    return Status::FileError(target + ": written, but syncing its folder failed (" +
+                             Errno(e) + ")");
   }
   return Status::Ok();
 }
@@ -284,7 +284,7 @@ Status AtomicOutputFile::Open(const std::string& path) {
   if (fd_ < 0) {
     const int e = errno;
     UnregisterTemporary(&slot_);
-    return Status::Error(path + ": cannot create output file (" + Errno(e) + ")");
+    return Status::FileError(path + ": cannot create output file (" + Errno(e) + ")");
   }
   buffer_ = std::make_unique<Buffer>(fd_);
   out_ = std::make_unique<std::ostream>(buffer_.get());
@@ -313,7 +313,8 @@ Status AtomicOutputFile::Finish() {
   if (error == 0 && rc != 0) error = errno;
   if (error != 0) {
     Abandon();
-    return Status::Error(path_ + ": write failed (" + Errno(error) + "); not written");
+    return Status::FileError(path_ + ": write failed (" + Errno(error) +
+                             "); not written");
   }
   finished_ = true;
   return Status::Ok();
@@ -324,8 +325,8 @@ Status AtomicOutputFile::Commit() {
   if (std::rename(tmp_path_.c_str(), path_.c_str()) != 0) {
     const std::string why = Errno(errno);
     Abandon();
-    return Status::Error(path_ + ": cannot rename temporary file into place (" + why +
-                         ")");
+    return Status::FileError(path_ + ": cannot rename temporary file into place (" + why +
+                             ")");
   }
   UnregisterTemporary(&slot_);
   open_ = false;
@@ -398,9 +399,9 @@ Status CommitTogether(const std::vector<AtomicOutputFile*>& files) {
     }
     for (AtomicOutputFile* g : files) g->Abandon();
     drop_backups();
-    return Status::Error(f.path_ + ": cannot rename temporary file into place (" + why +
-                         "); none of " + std::to_string(files.size()) +
-                         " outputs written");
+    return Status::FileError(f.path_ + ": cannot rename temporary file into place (" +
+                             why + "); none of " + std::to_string(files.size()) +
+                             " outputs written");
   }
   drop_backups();
   for (AtomicOutputFile* f : files) {
@@ -428,10 +429,11 @@ Status WriteFileAtomically(const std::string& path, const std::string& contents)
 
 StatusOr<std::string> ReadWholeFile(const std::string& path) {
   std::ifstream in(path, std::ios::in | std::ios::binary);
-  if (!in) return Status::Error(path + ": cannot open (" + std::strerror(errno) + ")");
+  if (!in)
+    return Status::FileError(path + ": cannot open (" + std::strerror(errno) + ")");
   std::ostringstream ss;
   ss << in.rdbuf();
-  if (in.bad()) return Status::Error(path + ": read failed");
+  if (in.bad()) return Status::FileError(path + ": read failed");
   return ss.str();
 }
 

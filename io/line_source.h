@@ -72,6 +72,10 @@ class LineSource {
     end_ = pos_ + keep + got;
     read_ += got;
     if (progress_ != nullptr) progress_->Update(read_);
+    if (Cancelled(progress_)) {  // core/progress.h: stop at this block
+      error_ = kCancelledMessage;
+      return false;
+    }
     if (got == 0) {
       file_done_ = true;
       if (std::ferror(file_)) {

@@ -39,7 +39,7 @@ Status CheckOutputFile(const std::string& flag, const std::string& path) {
   struct stat st {};
   const bool exists = ::stat(path.c_str(), &st) == 0;
   if (path.back() == '/' || (exists && S_ISDIR(st.st_mode))) {
-    return Status::Error(Flag(flag, path) + "is a folder, expected a file");
+    return Status::FileError(Flag(flag, path) + "is a folder, expected a file");
   }
   if (exists && !S_ISREG(st.st_mode)) {  // the rename would replace /dev/null itself
     return Status::Error(Flag(flag, path) +
@@ -50,7 +50,7 @@ Status CheckOutputFile(const std::string& flag, const std::string& path) {
   const std::string dir =
       slash == std::string::npos ? "." : (slash == 0 ? "/" : path.substr(0, slash));
   const std::string problem = FolderProblem(dir, dir);
-  if (!problem.empty()) return Status::Error(Flag(flag, path) + problem);
+  if (!problem.empty()) return Status::FileError(Flag(flag, path) + problem);
   return Status::Ok();
 }
 
@@ -59,10 +59,10 @@ Status CheckOutputFolder(const std::string& flag, const std::string& path) {
   struct stat st {};
   if (::stat(path.c_str(), &st) == 0) {
     if (!S_ISDIR(st.st_mode)) {
-      return Status::Error(Flag(flag, path) + "is a file, expected a folder");
+      return Status::FileError(Flag(flag, path) + "is a file, expected a folder");
     }
     const std::string problem = FolderProblem(path, path);
-    if (!problem.empty()) return Status::Error(Flag(flag, path) + problem);
+    if (!problem.empty()) return Status::FileError(Flag(flag, path) + problem);
     return Status::Ok();
   }
   // Missing: it will be created under its nearest existing ancestor (shown as given).

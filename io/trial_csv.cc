@@ -446,7 +446,7 @@ namespace {
 StatusOr<FILE*> OpenForReading(const std::string& path, size_t* size) {
   FILE* file = std::fopen(path.c_str(), "rb");
   if (file == nullptr)
-    return Status::Error(path + ": cannot open (" + std::strerror(errno) + ")");
+    return Status::FileError(path + ": cannot open (" + std::strerror(errno) + ")");
   struct stat st;
   *size = (::fstat(::fileno(file), &st) == 0 && S_ISREG(st.st_mode))
               ? static_cast<size_t>(st.st_size)

@@ -275,7 +275,8 @@ Status PrepareCalibrationMat(AtomicOutputFile* out, const Calibration& c) {
     if (raw == nullptr) {
       const std::string why = std::strerror(errno);
       out->Abandon();
-      return Status::Error(out->path() + ": cannot create the output file (" + why + ")");
+      return Status::FileError(out->path() + ": cannot create the output file (" + why +
+                               ")");
     }
     VarPtr va = ClusterStruct("A", a, true);
     VarPtr vg = ClusterStruct("G", g, false);
@@ -350,7 +351,7 @@ StatusOr<Calibration> ReadCalibrationMat(const std::string& path) {
   {
     FILE* f = std::fopen(path.c_str(), "rb");
     if (f == nullptr)
-      return Status::Error(path + ": cannot open (" + std::strerror(errno) + ")");
+      return Status::FileError(path + ": cannot open (" + std::strerror(errno) + ")");
     std::fclose(f);
   }
   SHCT_RETURN_IF_ERROR(CheckMatFileNotTruncated(path));

@@ -24,7 +24,8 @@ class ProgressCallback : public ceres::IterationCallback {
                   it.gradient_max_norm);
     meter_->SetNote(note);
     meter_->Update(static_cast<size_t>(std::max(0, it.iteration)));
-    return ceres::SOLVER_CONTINUE;
+    // A cancelled meter (core/progress.h) stops the solver; Refine then fails.
+    return meter_->cancelled() ? ceres::SOLVER_ABORT : ceres::SOLVER_CONTINUE;
   }
 
  private:

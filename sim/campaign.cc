@@ -269,7 +269,7 @@ Status SimulateCampaign(const CampaignOptions& options,
   auto make_dir = [](const std::string& dir) -> Status {
     std::error_code ec;
     std::filesystem::create_directories(dir, ec);
-    if (ec) return Status::Error(dir + ": cannot create folder: " + ec.message());
+    if (ec) return Status::FileError(dir + ": cannot create folder: " + ec.message());
     return Status::Ok();
   };
   auto wrote = [&sum](const std::string& path) { sum.files_written.push_back(path); };
@@ -355,6 +355,7 @@ Status SimulateCampaign(const CampaignOptions& options,
         if (impact_metrics) entry.metrics = impact_metrics(sim.truth_kinematics);
       }
       if (progress != nullptr) progress->Update(++trials_written);
+      if (Cancelled(progress)) return Status::Error(kCancelledMessage);
     }
     if (s == 0 && !impact_truth.empty()) {
       const std::string path = Join(dir, "impacts_truth.json");
@@ -382,7 +383,7 @@ Status SimulateMultiposSession(const CampaignOptions& options,
   const Campaign& campaign = *created;
   std::error_code ec;
   std::filesystem::create_directories(out_dir, ec);
-  if (ec) return Status::Error(out_dir + ": cannot create folder: " + ec.message());
+  if (ec) return Status::FileError(out_dir + ": cannot create folder: " + ec.message());
   SHCT_RETURN_IF_ERROR(
       WriteHelmetYaml(Join(out_dir, "helmet.yaml"), campaign.HelmetFile()));
   const PlannedTrial planned = campaign.FindTrial(0, "multipos.csv");
