@@ -59,13 +59,9 @@ int RunImpact() {
     if (!s.ok()) return Fail(kName, s.message());
   }
   ImpactBatchOptions options;
-  if (FLAGS_cfc_standard == "sae") {
-    options.impact.standard = CfcStandard::kSaeJ211;
-  } else if (FLAGS_cfc_standard == "iso") {
-    options.impact.standard = CfcStandard::kIso6487;
-  } else {
-    return Fail(kName, "--cfc_standard=" + FLAGS_cfc_standard + ": expected sae or iso");
-  }
+  StatusOr<CfcStandard> standard = ParseCfcStandard(FLAGS_cfc_standard);
+  if (!standard.ok()) return Fail(kName, standard.status().message());
+  options.impact.standard = *standard;
   options.impact.a_cfc = FLAGS_a_cfc;
   options.impact.w_cfc = FLAGS_w_cfc;
   options.impact.wdot_cfc = FLAGS_wdot_cfc;
@@ -74,10 +70,8 @@ int RunImpact() {
   if (!critical.ok()) return Fail(kName, critical.status().message());
   options.impact.bric_critical_rad_s = *critical;
   SHCT_CHECK_OPTIONS(kName, options.impact);
-  if (FLAGS_sigma_draws < 0 || FLAGS_sigma_draws == 1)
-    return Fail(kName, "--sigma_draws=" + std::to_string(FLAGS_sigma_draws) +
-                           ": expected 0 (no σ) or at least 2");
   options.monte_carlo.draws = FLAGS_sigma_draws;
+  SHCT_CHECK_OPTIONS(kName, options.monte_carlo);
   StatusOr<int> threads = ThreadsFlag();
   if (!threads.ok()) return Fail(kName, threads.status().message());
   options.threads = *threads;

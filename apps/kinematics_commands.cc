@@ -77,22 +77,12 @@ int RunKinematics() {
   if (!c.ok()) return Fail(kName, c.status().message());
   // Channels left out (health/channel_selection.h): the kinematics run on the others,
   // and the noise they cost is said with the result.
-  Calibration remaining = *c;
-  const Status ex = ExcludeChannels(*excluded, &remaining, FLAGS_calibration);
-  if (!ex.ok()) return Fail(kName, ex.message());
   Warnings warnings;
-  std::string noise_table;
-  if (remaining.accelerometers.size() != c->accelerometers.size() ||
-      remaining.gyroscopes.size() != c->gyroscopes.size()) {
-    StatusOr<ExclusionNoiseGrowth> growth = PredictExclusionNoiseGrowthFile(
-        *c, *excluded, FLAGS_rest, rest_check, &warnings, FLAGS_max_time_jitter);
-    if (!growth.ok()) return Fail(kName, growth.status().message());
-    noise_table = growth->Format();
-  } else if (const std::vector<std::string> made_without = ExcludedChannels(*c);
-             !made_without.empty()) {
-    noise_table = "the calibration was made without " + JoinChannels(made_without) +
-                  " (provenance excluded_channels)\n";
-  }
+  StatusOr<KinematicsExclusion> exclusion = ExcludeKinematicsChannels(
+      *c, *excluded, {FLAGS_rest}, rest_check, &warnings, FLAGS_max_time_jitter);
+  if (!exclusion.ok()) return Fail(kName, exclusion.status().message());
+  const Calibration& remaining = exclusion->remaining;
+  const std::string& noise_table = exclusion->note;
   std::unique_ptr<ProgressMeter> progress = MakeProgressMeter();
   RestAttitudeFit attitude;
   const Status s = ComputeKinematicsFile(

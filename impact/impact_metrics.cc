@@ -39,6 +39,19 @@ std::string Num(double v, const char* format) {
 
 }  // namespace
 
+Status MonteCarloOptions::Check() const {
+  if (draws < 0 || draws == 1)
+    return Status::Error("--sigma_draws=" + std::to_string(draws) +
+                         ": expected 0 (no σ) or at least 2");
+  return Status::Ok();
+}
+
+StatusOr<CfcStandard> ParseCfcStandard(const std::string& name) {
+  if (name == "sae") return CfcStandard::kSaeJ211;
+  if (name == "iso") return CfcStandard::kIso6487;
+  return Status::Error("--cfc_standard=" + name + ": expected sae or iso");
+}
+
 Status ImpactOptions::Check() const {
   const std::pair<const char*, double> cfcs[] = {{"linear acceleration", a_cfc},
                                                  {"angular velocity", w_cfc},

@@ -155,9 +155,16 @@ std::vector<double> FlattenImpactMetrics(const ImpactMetrics& m);
 using KinematicsDraw = std::function<KinematicsSeries(std::mt19937_64&)>;
 
 struct MonteCarloOptions {
-  int draws = 200;           // > 1
+  int draws = 200;           // > 1 (0: no σ, the caller runs no Monte Carlo)
   uint64_t seed = 20130101;  // fixed: the same input gives the same σ
+  // OK: draws 0 or at least 2; else "--sigma_draws=1: expected 0 (no σ) or at least 2"
+  // (the message of `shct impact` and of shct.impact_metrics).
+  Status Check() const;
 };
+
+// "sae" (SAE J211-1) or "iso" (ISO 6487), the values of `shct impact --cfc_standard`;
+// else "--cfc_standard=<name>: expected sae or iso".
+StatusOr<CfcStandard> ParseCfcStandard(const std::string& name);
 
 // What the plots of an impact show, from a filtered series: time (ms), the resultant
 // |a| (g) and the three axes of ω (rad/s) and ω̇ (rad/s²).

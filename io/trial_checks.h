@@ -47,6 +47,19 @@ Status PlanColumns(const std::vector<std::string>& names,
                    const std::string& header_where,
                    ColumnPlan* plan);
 
+// The checks and warnings of a trial whose kept columns (plan.names) are all in
+// `trial`, each of `frames` values (io/trial_mat.cc; ReadTrialMat and TrialFromColumns):
+// finite values (NaN only in marker coordinates), the time axis, saturation and marker
+// gap warnings, the ignored columns, the timing (trial->timing, sample_rate_hz).
+// Locations read "<path>: <kind> '<name>' element N (frame N−1)".
+Status CheckColumnsInMemory(const std::string& path,
+                            const char* kind,
+                            const ColumnPlan& plan,
+                            const TrialReadOptions& options,
+                            size_t frames,
+                            Trial* trial,
+                            Warnings* warnings);
+
 // The "ignoring unknown column(s)" warning, if any column was skipped.
 void AppendIgnoredWarning(const std::string& file,
                           const ColumnPlan& plan,

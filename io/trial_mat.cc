@@ -117,10 +117,80 @@ bool ToDoubles(const matvar_t& v, std::vector<double>* out) {
   }
 }
 
-std::string At(const std::string& path, const std::string& name, size_t frame) {
-  return path + ": variable '" + name + "' element " + std::to_string(frame + 1) +
+// "<path>: variable 'acc_1' element 5 (frame 4)" (kind "variable": a .mat file's;
+// "column": a trial from arrays).
+std::string At(const std::string& path,
+               const char* kind,
+               const std::string& name,
+               size_t frame) {
+  return path + ": " + kind + " '" + name + "' element " + std::to_string(frame + 1) +
          " (frame " + std::to_string(frame) + ")";
 }
+
+}  // namespace
+
+namespace internal {
+
+// The checks and warnings of a trial whose columns are all in memory, of equal length
+// `frames` (ReadTrialMat, TrialFromColumns): values finite (NaN only in marker
+// coordinates), the time axis, saturation and marker gaps, ignored columns, timing.
+Status CheckColumnsInMemory(const std::string& path,
+                            const char* kind,
+                            const ColumnPlan& plan,
+                            const TrialReadOptions& options,
+                            size_t frames,
+                            Trial* trial,
+                            Warnings* warnings) {
+  // Values: finite, or NaN in marker coordinates.
+  for (size_t k = 0; k < plan.names.size(); ++k) {
+    const std::vector<double>& c = trial->columns[k];
+    for (size_t i = 0; i < c.size(); ++i) {
+      if (std::isfinite(c[i]) || (plan.may_gap[k] && std::isnan(c[i]))) continue;
+      return Status::Error(
+          At(path, kind, plan.names[k], i) + ": expected a finite number" +
+          (plan.may_gap[k] ? " or a gap (NaN)" : "") + ", found " +
+          internal::FormatNumber(c[i]) +
+          (plan.may_gap[k] ? "" : " (only marker coordinates may have gaps)"));
+    }
+  }
+  // Time axis.
+  const std::vector<double>& t = trial->columns[plan.time];
+  internal::TimeChecker time(options.max_time_jitter);
+  internal::TimeIssue issue;
+  bool ok = true;
+  for (size_t i = 0; i < t.size() && ok; ++i) ok = time.Add(t[i], &issue);
+  if (ok) ok = time.Finish(&issue);
+  if (!ok) return Status::Error(At(path, kind, "t", issue.frame) + ": " + issue.what);
+  // Warnings: saturation, marker gaps.
+  internal::Trackers trackers(plan, options);
+  for (size_t k = 0; k < plan.names.size(); ++k) {
+    if (plan.rail[k] < 0) continue;
+    internal::SaturationTracker& s = trackers.saturation[plan.rail[k]];
+    const std::vector<double>& c = trial->columns[k];
+    for (size_t i = 0; i < c.size(); ++i) s.Add(i, c[i]);
+  }
+  if (!plan.marker_names.empty()) {
+    std::vector<char> gap(plan.marker_names.size());
+    for (size_t i = 0; i < frames; ++i) {
+      std::fill(gap.begin(), gap.end(), 0);
+      for (size_t k = 0; k < plan.names.size(); ++k)
+        if (plan.marker[k] >= 0 && std::isnan(trial->columns[k][i]))
+          gap[plan.marker[k]] = 1;
+      for (size_t g = 0; g < gap.size(); ++g) trackers.gaps[g].Add(i, t[i], gap[g] != 0);
+    }
+  }
+  trackers.Finish(frames, t.back());
+  if (options.warn_ignored_columns) internal::AppendIgnoredWarning(path, plan, warnings);
+  trackers.TakeWarnings(path, plan, options, warnings);
+  trial->timing = time.Timing();
+  trial->sample_rate_hz = trial->timing.nominal_rate_hz;
+  internal::AppendTimingWarning(path, trial->timing, warnings);
+  return Status::Ok();
+}
+
+}  // namespace internal
+
+namespace {
 
 // ReadTrialMat; `progress` (may be null) counts the kept columns read.
 StatusOr<Trial> ReadMat(const std::string& path,
@@ -131,7 +201,7 @@ StatusOr<Trial> ReadMat(const std::string& path,
   {
     FILE* f = std::fopen(path.c_str(), "rb");
     if (f == nullptr)
-      return Status::Error(path + ": cannot open (" + std::strerror(errno) + ")");
+      return Status::FileError(path + ": cannot open (" + std::strerror(errno) + ")");
     std::fclose(f);
   }
   // Before matio: it stops quietly at a cut element, and the trial would then look
@@ -205,50 +275,8 @@ StatusOr<Trial> ReadMat(const std::string& path,
     }
   }
 
-  // Values: finite, or NaN in marker coordinates.
-  for (size_t k = 0; k < plan.names.size(); ++k) {
-    const std::vector<double>& c = trial.columns[k];
-    for (size_t i = 0; i < c.size(); ++i) {
-      if (std::isfinite(c[i]) || (plan.may_gap[k] && std::isnan(c[i]))) continue;
-      return Status::Error(
-          At(path, plan.names[k], i) + ": expected a finite number" +
-          (plan.may_gap[k] ? " or a gap (NaN)" : "") + ", found " +
-          internal::FormatNumber(c[i]) +
-          (plan.may_gap[k] ? "" : " (only marker coordinates may have gaps)"));
-    }
-  }
-  // Time axis.
-  const std::vector<double>& t = trial.columns[plan.time];
-  internal::TimeChecker time(options.max_time_jitter);
-  internal::TimeIssue issue;
-  bool ok = true;
-  for (size_t i = 0; i < t.size() && ok; ++i) ok = time.Add(t[i], &issue);
-  if (ok) ok = time.Finish(&issue);
-  if (!ok) return Status::Error(At(path, "t", issue.frame) + ": " + issue.what);
-  // Warnings: saturation, marker gaps.
-  internal::Trackers trackers(plan, options);
-  for (size_t k = 0; k < plan.names.size(); ++k) {
-    if (plan.rail[k] < 0) continue;
-    internal::SaturationTracker& s = trackers.saturation[plan.rail[k]];
-    const std::vector<double>& c = trial.columns[k];
-    for (size_t i = 0; i < c.size(); ++i) s.Add(i, c[i]);
-  }
-  if (!plan.marker_names.empty()) {
-    std::vector<char> gap(plan.marker_names.size());
-    for (size_t i = 0; i < frames; ++i) {
-      std::fill(gap.begin(), gap.end(), 0);
-      for (size_t k = 0; k < plan.names.size(); ++k)
-        if (plan.marker[k] >= 0 && std::isnan(trial.columns[k][i]))
-          gap[plan.marker[k]] = 1;
-      for (size_t g = 0; g < gap.size(); ++g) trackers.gaps[g].Add(i, t[i], gap[g] != 0);
-    }
-  }
-  trackers.Finish(frames, t.back());
-  if (options.warn_ignored_columns) internal::AppendIgnoredWarning(path, plan, warnings);
-  trackers.TakeWarnings(path, plan, options, warnings);
-  trial.timing = time.Timing();
-  trial.sample_rate_hz = trial.timing.nominal_rate_hz;
-  internal::AppendTimingWarning(path, trial.timing, warnings);
+  SHCT_RETURN_IF_ERROR(internal::CheckColumnsInMemory(path, "variable", plan, options,
+                                                      frames, &trial, warnings));
   if (progress != nullptr) progress->Update(plan.names.size());
   return trial;
 }

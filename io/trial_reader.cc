@@ -52,4 +52,46 @@ StatusOr<Trial> ReadTrial(const std::string& path,
   return InputError(path, "unknown trial format");
 }
 
+StatusOr<Trial> TrialFromColumns(const std::string& name,
+                                 const std::vector<std::string>& names,
+                                 std::vector<std::vector<double>> columns,
+                                 const TrialReadOptions& options,
+                                 Warnings* warnings) {
+  SHCT_RETURN_IF_ERROR(ValidateTrialReadOptions(options));
+  if (names.size() != columns.size())
+    return InputError(name, std::to_string(names.size()) + " names for " +
+                                std::to_string(columns.size()) + " columns");
+  std::vector<std::string> where;
+  for (const std::string& n : names) where.push_back(name + ": column '" + n + "'");
+  internal::ColumnPlan plan;
+  SHCT_RETURN_IF_ERROR(internal::PlanColumns(names, options, where, name, &plan));
+  Trial trial;
+  trial.path = name;
+  trial.names = plan.names;
+  trial.columns.resize(plan.names.size());
+  size_t frames = 0;
+  std::string first_name;
+  for (size_t i = 0; i < names.size(); ++i) {
+    const int k = plan.kept_of_source[i];
+    if (k < 0) continue;
+    const size_t n = columns[i].size();
+    if (first_name.empty()) {
+      frames = n;
+      first_name = names[i];
+    } else if (n != frames) {
+      return InputError(name, "column '" + names[i] + "' has " + std::to_string(n) +
+                                  " elements, expected " + std::to_string(frames) +
+                                  " as '" + first_name + "'");
+    }
+    trial.columns[k] = std::move(columns[i]);
+  }
+  if (frames < 2)
+    return InputError(
+        name, "expected at least 2 frames to derive the sample rate from t, found " +
+                  std::to_string(frames));
+  SHCT_RETURN_IF_ERROR(internal::CheckColumnsInMemory(name, "column", plan, options,
+                                                      frames, &trial, warnings));
+  return trial;
+}
+
 }  // namespace shct

@@ -95,4 +95,15 @@ StatusOr<Trial> ReadTrial(const std::string& path,
                           const TrialReadOptions& options,
                           Warnings* warnings);
 
+// A trial from columns already in memory (the Python module's arrays), checked and
+// warned about as a file's (the .mat reader's checks: io/trial_checks.h): `names[k]`
+// names `columns[k]`, mapped, required and kept per `options` as a reader does; every
+// column of the same length. `name` stands for the file in messages ("<name>: column
+// 't' element 7 (frame 6): ..."). Errors as ReadTrial's.
+StatusOr<Trial> TrialFromColumns(const std::string& name,
+                                 const std::vector<std::string>& names,
+                                 std::vector<std::vector<double>> columns,
+                                 const TrialReadOptions& options,
+                                 Warnings* warnings);
+
 }  // namespace shct

@@ -74,7 +74,38 @@ class InMemorySource : public TrialSource {
   size_t pos_ = 0;
 };
 
+// A trial in memory, not owned, handed out in chunks.
+class TrialViewSource : public TrialSource {
+ public:
+  explicit TrialViewSource(const Trial& trial) : trial_(trial) {}
+  TrialFormat format() const override { return TrialFormat::kCsv; }
+  const std::vector<std::string>& names() const override { return trial_.names; }
+  double sample_rate_hz() const override { return trial_.sample_rate_hz; }
+  StatusOr<size_t> Next(size_t n, Trial* chunk) override {
+    const size_t begin = pos_, end = std::min(trial_.frames(), pos_ + n);
+    chunk->path = trial_.path;
+    chunk->names = trial_.names;
+    chunk->sample_rate_hz = trial_.sample_rate_hz;
+    chunk->columns.resize(trial_.columns.size());
+    for (size_t c = 0; c < trial_.columns.size(); ++c)
+      chunk->columns[c].assign(trial_.columns[c].begin() + begin,
+                               trial_.columns[c].begin() + end);
+    pos_ = end;
+    return end - begin;
+  }
+  Warnings TakeWarnings() override { return {}; }
+  size_t EstimatedFrames() const override { return trial_.frames(); }
+
+ private:
+  const Trial& trial_;
+  size_t pos_ = 0;
+};
+
 }  // namespace
+
+std::unique_ptr<TrialSource> TrialSourceOf(const Trial& trial) {
+  return std::make_unique<TrialViewSource>(trial);
+}
 
 const char* TrialFormatName(TrialFormat format) {
   switch (format) {
@@ -91,7 +122,7 @@ const char* TrialFormatName(TrialFormat format) {
 StatusOr<TrialFormat> DetectTrialFormat(const std::string& path) {
   std::FILE* f = std::fopen(path.c_str(), "rb");
   if (f == nullptr)
-    return Status::Error(path + ": cannot open (" + std::strerror(errno) + ")");
+    return Status::FileError(path + ": cannot open (" + std::strerror(errno) + ")");
   uint8_t head[c3d::kBlockBytes];
   const size_t n = std::fread(head, 1, sizeof head, f);
   bool c3d = false;

@@ -63,4 +63,8 @@ class TrialSource {
 StatusOr<std::unique_ptr<TrialSource>> OpenTrialSource(const std::string& path,
                                                        const TrialReadOptions& options);
 
+// A trial already in memory (read and checked by a reader), handed out in chunks of
+// all its columns; not owned: `trial` must outlive the source. Format CSV, no warnings.
+std::unique_ptr<TrialSource> TrialSourceOf(const Trial& trial);
+
 }  // namespace shct

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <memory>
 #include <sstream>
 #include <thread>
@@ -251,38 +252,130 @@ KinematicsSample HelmetKinematics::Apply(double t,
   return ApplyWithW(t, acc_v, gyro_v, nullptr);
 }
 
-Status ComputeKinematicsFile(const Calibration& c,
-                             const std::string& rest_path,
-                             const Eigen::Vector3d& rest_gravity_in_helmet,
-                             const std::string& trial_path,
-                             const std::string& out_path,
-                             Warnings* warnings,
-                             ProgressMeter* progress,
-                             double max_time_jitter,
-                             const RestCheckOptions& rest_check,
-                             const KinematicsFileOptions& output,
-                             RestAttitudeFit* rest_attitude) {
-  Warnings local;
-  Warnings* w = warnings != nullptr ? warnings : &local;
+namespace {
+
+// Where ComputeKinematicsFile's and ComputeKinematics' frames go: a Sink has a per-chunk
+// Rows (formatted or stored on any thread: Reset(frames) then Append per frame, the
+// arguments of KinematicsCsvRows::Append), Open(sigma warnings) before the trial is
+// opened, Commit(rows) in chunk order, and Close() at the end. One pipeline for both:
+// the same values, frame by frame.
+class FileSink {
+ public:
+  FileSink(const std::string& path, const KinematicsFileOptions& output)
+      : path_(path), output_(output) {}
+  struct Rows {
+    KinematicsCsvRows rows;
+    void Reset(size_t /*frames*/, const KinematicsFileOptions& output) {
+      rows.Reset(KinematicsNumberFormat::kFixed, /*saturated_column=*/true, output.sigma,
+                 /*sigma_split_columns=*/output.sigma);
+    }
+    void Append(const KinematicsSample& s,
+                int saturated,
+                const double* sigma,
+                const double* split) {
+      rows.Append(s, saturated, sigma, split);
+    }
+  };
+  Status Open(const std::vector<std::string>& sigma_warnings) {
+    return writer_.Open(path_, KinematicsNumberFormat::kFixed,
+                        /*saturated_column=*/true, output_.sigma,
+                        /*sigma_split_columns=*/output_.sigma, sigma_warnings);
+  }
+  void Commit(const Rows& rows) { writer_.Append(rows.rows); }
+  Status Close() { return writer_.Commit(); }
+
+ private:
+  std::string path_;
+  KinematicsFileOptions output_;
+  KinematicsCsvWriter writer_;
+};
+
+// The file's columns in memory (KinematicsColumnNames), one std::vector each.
+class MemorySink {
+ public:
+  explicit MemorySink(const KinematicsFileOptions& output)
+      : names_(KinematicsColumnNames(output.sigma)) {
+    result_.names = names_;
+    result_.columns.resize(names_.size());
+  }
+  struct Rows {
+    // values[k] holds column k for every frame of the chunk.
+    std::vector<std::vector<double>> values;
+    void Reset(size_t frames, const KinematicsFileOptions& output) {
+      values.resize(KinematicsColumnNames(output.sigma).size());
+      for (std::vector<double>& v : values) {
+        v.clear();
+        v.reserve(frames);
+      }
+    }
+    void Append(const KinematicsSample& s,
+                int saturated,
+                const double* sigma,
+                const double* split) {
+      size_t k = 0;
+      values[k++].push_back(s.t);
+      for (int i = 0; i < kKinematicsOutputs; ++i)
+        values[k++].push_back(KinematicsComponent(s, i));
+      values[k++].push_back(saturated);
+      if (sigma == nullptr) return;
+      for (int i = 0; i < kKinematicsOutputs; ++i) values[k++].push_back(sigma[i]);
+      for (size_t i = 0; i < kKinematicsSigmaSplitColumns.size(); ++i)
+        values[k++].push_back(split[i]);
+    }
+  };
+  Status Open(const std::vector<std::string>& /*sigma_warnings*/) { return Status::Ok(); }
+  void Commit(const Rows& rows) {
+    for (size_t k = 0; k < rows.values.size(); ++k) {
+      result_.columns[k].insert(result_.columns[k].end(), rows.values[k].begin(),
+                                rows.values[k].end());
+    }
+  }
+  Status Close() { return Status::Ok(); }
+  Trial Take() { return std::move(result_); }
+
+ private:
+  std::vector<std::string> names_;
+  Trial result_;
+};
+
+// The rest trial read as ComputeKinematicsFile reads it: the calibration's channels.
+TrialReadOptions KinematicsReadOptions(const Calibration& c,
+                                       double max_time_jitter,
+                                       ProgressMeter* progress) {
   TrialReadOptions options;
   options.required_columns = CalibrationChannels(c);
   options.wanted_columns = options.required_columns;
   options.warn_ignored_columns = false;
   options.max_time_jitter = max_time_jitter;
   options.progress = progress;
+  return options;
+}
 
-  StatusOr<Trial> rest = ReadTrial(rest_path, options, w);
-  if (!rest.ok()) return rest.status();
+using OpenSource = std::function<StatusOr<std::unique_ptr<TrialSource>>()>;
+
+template <typename Sink>
+Status RunKinematics(const Calibration& c,
+                     const Trial& rest,
+                     const std::string& rest_path,
+                     const Eigen::Vector3d& rest_gravity_in_helmet,
+                     const OpenSource& open_trial,
+                     const std::string& trial_path,
+                     Warnings* w,
+                     ProgressMeter* progress,
+                     const RestCheckOptions& rest_check,
+                     const KinematicsFileOptions& output,
+                     RestAttitudeFit* rest_attitude,
+                     Sink* sink) {
+  const std::vector<std::string> channels = CalibrationChannels(c);
   // Still and long enough for the offsets (health/rest_check.h).
   std::vector<RestChannelStats> rest_stats;
-  SHCT_RETURN_IF_ERROR(
-      CheckRestTrial(*rest, options.required_columns, rest_check, &rest_stats));
+  SHCT_RETURN_IF_ERROR(CheckRestTrial(rest, channels, rest_check, &rest_stats));
   StatusOr<HelmetKinematics> kin =
-      HelmetKinematics::Create(c, *rest, rest_gravity_in_helmet);
+      HelmetKinematics::Create(c, rest, rest_gravity_in_helmet);
   if (!kin.ok()) return kin.status();
   // In the stated attitude (health/rest_attitude.h), after Create's own checks of the
   // calibration and the direction.
-  SHCT_RETURN_IF_ERROR(CheckRestAttitude(c, *rest, rest_stats, rest_gravity_in_helmet,
+  SHCT_RETURN_IF_ERROR(CheckRestAttitude(c, rest, rest_stats, rest_gravity_in_helmet,
                                          rest_check.attitude, rest_attitude, w));
   // ---- Broken channels: the rest trial (read whole), then the test trial (streamed,
   // below: `watch`, which also counts the channels at a rail per frame).
@@ -290,7 +383,7 @@ Status ComputeKinematicsFile(const Calibration& c,
   used.insert(used.end(), kin->gyroscope_channels().begin(),
               kin->gyroscope_channels().end());
   SHCT_RETURN_IF_ERROR(RefuseBrokenTrialChannels(
-      rest_path, CheckTrialChannels(*rest, used, rest_path, /*moving=*/false)));
+      rest_path, CheckTrialChannels(rest, used, rest_path, /*moving=*/false)));
   TrialChannelCheck watch(used);
   if (kin->ill_conditioned()) {
     w->push_back({"kinematics: ill-conditioned sensor layout (condition number of M " +
@@ -307,7 +400,7 @@ Status ComputeKinematicsFile(const Calibration& c,
     KinematicsEstimatorOptions eo;
     eo.method = output.method;
     StatusOr<KinematicsEstimator> e =
-        KinematicsEstimator::Create(c, *rest, rest_gravity_in_helmet, eo);
+        KinematicsEstimator::Create(c, rest, rest_gravity_in_helmet, eo);
     if (!e.ok()) return e.status();
     estimator.emplace(std::move(*e));
     if (output.sigma) {
@@ -318,10 +411,7 @@ Status ComputeKinematicsFile(const Calibration& c,
   }
   const size_t n = kin->accelerometer_channels().size();
   const size_t ng = kin->gyroscope_channels().size();
-  KinematicsCsvWriter writer;
-  SHCT_RETURN_IF_ERROR(writer.Open(out_path, KinematicsNumberFormat::kFixed,
-                                   /*saturated_column=*/true, output.sigma,
-                                   /*sigma_split_columns=*/output.sigma, sigma_warnings));
+  SHCT_RETURN_IF_ERROR(sink->Open(sigma_warnings));
 
   // ---- The test trial, streamed through io/trial_pipeline.h: one thread at a time
   // reads (the parse is the floor of the cost) while the others check, estimate and
@@ -332,7 +422,7 @@ Status ComputeKinematicsFile(const Calibration& c,
   struct ChunkRows {
     std::optional<TrialChannelCheck> watch;  // this chunk's frames only
     std::vector<int> saturated;              // per frame
-    KinematicsCsvRows rows;
+    typename Sink::Rows rows;
   };
   // A thread's scratch: the frame's voltages in calibration order, the estimator's.
   struct Scratch {
@@ -362,8 +452,7 @@ Status ComputeKinematicsFile(const Calibration& c,
     out->watch->Reset();
     out->saturated.assign(frames, 0);
     out->watch->AddChunk(sc->columns.data(), frames, out->saturated.data());
-    out->rows.Reset(KinematicsNumberFormat::kFixed, /*saturated_column=*/true,
-                    output.sigma, /*sigma_split_columns=*/output.sigma);
+    out->rows.Reset(frames, output);
     const double* const* acc_col = sc->columns.data();
     const double* const* gyro_col = acc_col + n;
     const std::vector<double>& t = chunk.Column("t");
@@ -378,7 +467,7 @@ Status ComputeKinematicsFile(const Calibration& c,
       // before the row: one more value per frame for its column.)
       if (est == nullptr) {
         out->rows.Append(pinv.Apply(t[f], sc->acc.data(), sc->gyro.data()),
-                         out->saturated[f]);
+                         out->saturated[f], nullptr, nullptr);
         continue;
       }
       KinematicsSample s = est->Apply(t[f], sc->acc.data(), sc->gyro.data(),
@@ -393,17 +482,18 @@ Status ComputeKinematicsFile(const Calibration& c,
   size_t done = 0;  // frames written
   const auto commit = [&](const ChunkRows& rows, size_t frames, size_t estimated) {
     watch.Append(*rows.watch);
-    writer.Append(rows.rows);
+    sink->Commit(rows.rows);
     done += frames;
     if (progress != nullptr) {
       progress->SetTotal(estimated);
       progress->Update(done);
     }
-    return Status::Ok();
+    // A cancelled meter (core/progress.h) stops the pipeline: nothing is committed.
+    return Cancelled(progress) ? Status::Error(kCancelledMessage) : Status::Ok();
   };
 
   // Any trial format (io/trial_source.h): CSV and C3D stream in chunks, .mat is held.
-  StatusOr<std::unique_ptr<TrialSource>> source = OpenTrialSource(trial_path, options);
+  StatusOr<std::unique_ptr<TrialSource>> source = open_trial();
   if (!source.ok()) return source.status();
   if (progress != nullptr)
     progress->Start("kinematics", (*source)->EstimatedFrames(), "frames");
@@ -423,7 +513,90 @@ Status ComputeKinematicsFile(const Calibration& c,
   // (the writer's temporary file is removed).
   SHCT_RETURN_IF_ERROR(RefuseBrokenTrialChannels(
       trial_path, watch.Findings(trial_path, /*moving=*/false)));
-  return writer.Commit();
+  return sink->Close();
+}
+
+}  // namespace
+
+std::vector<std::string> KinematicsColumnNames(bool sigma) {
+  std::vector<std::string> names(kKinematicsColumns.begin(), kKinematicsColumns.end());
+  names.push_back(kSaturatedColumn);
+  if (sigma) {
+    names.insert(names.end(), kKinematicsSigmaColumns.begin(),
+                 kKinematicsSigmaColumns.end());
+    names.insert(names.end(), kKinematicsSigmaSplitColumns.begin(),
+                 kKinematicsSigmaSplitColumns.end());
+  }
+  return names;
+}
+
+Status ComputeKinematicsFile(const Calibration& c,
+                             const std::string& rest_path,
+                             const Eigen::Vector3d& rest_gravity_in_helmet,
+                             const std::string& trial_path,
+                             const std::string& out_path,
+                             Warnings* warnings,
+                             ProgressMeter* progress,
+                             double max_time_jitter,
+                             const RestCheckOptions& rest_check,
+                             const KinematicsFileOptions& output,
+                             RestAttitudeFit* rest_attitude) {
+  Warnings local;
+  Warnings* w = warnings != nullptr ? warnings : &local;
+  const TrialReadOptions options = KinematicsReadOptions(c, max_time_jitter, progress);
+  StatusOr<Trial> rest = ReadTrial(rest_path, options, w);
+  if (!rest.ok()) return rest.status();
+  FileSink sink(out_path, output);
+  return RunKinematics(
+      c, *rest, rest_path, rest_gravity_in_helmet,
+      [&] { return OpenTrialSource(trial_path, options); }, trial_path, w, progress,
+      rest_check, output, rest_attitude, &sink);
+}
+
+StatusOr<Trial> ComputeKinematics(const Calibration& c,
+                                  const KinematicsTrialInput& rest,
+                                  const Eigen::Vector3d& rest_gravity_in_helmet,
+                                  const KinematicsTrialInput& trial,
+                                  Warnings* warnings,
+                                  ProgressMeter* progress,
+                                  double max_time_jitter,
+                                  const RestCheckOptions& rest_check,
+                                  const KinematicsFileOptions& output,
+                                  RestAttitudeFit* rest_attitude) {
+  Warnings local;
+  Warnings* w = warnings != nullptr ? warnings : &local;
+  const TrialReadOptions options = KinematicsReadOptions(c, max_time_jitter, progress);
+  // A trial in memory holds the calibration's channels (as the readers require them).
+  const auto check_columns = [&](const Trial& t) -> Status {
+    std::vector<std::string> missing;
+    for (const std::string& ch : options.required_columns)
+      if (!t.Has(ch)) missing.push_back(ch);
+    if (missing.empty()) return Status::Ok();
+    return InputError(t.path, "missing required column(s) " + JoinChannels(missing));
+  };
+  std::optional<Trial> rest_read;
+  const Trial* rest_trial = rest.trial;
+  if (rest_trial == nullptr) {
+    StatusOr<Trial> r = ReadTrial(rest.path, options, w);
+    if (!r.ok()) return r.status();
+    rest_read.emplace(std::move(*r));
+    rest_trial = &*rest_read;
+  } else {
+    SHCT_RETURN_IF_ERROR(check_columns(*rest_trial));
+  }
+  const std::string rest_path = rest.trial != nullptr ? rest.trial->path : rest.path;
+  const std::string trial_path = trial.trial != nullptr ? trial.trial->path : trial.path;
+  MemorySink sink(output);
+  const Status s = RunKinematics(
+      c, *rest_trial, rest_path, rest_gravity_in_helmet,
+      [&]() -> StatusOr<std::unique_ptr<TrialSource>> {
+        if (trial.trial == nullptr) return OpenTrialSource(trial.path, options);
+        SHCT_RETURN_IF_ERROR(check_columns(*trial.trial));
+        return TrialSourceOf(*trial.trial);
+      },
+      trial_path, w, progress, rest_check, output, rest_attitude, &sink);
+  if (!s.ok()) return s;
+  return sink.Take();
 }
 
 // ---- Channels left out (issue 9); see the header. ----
@@ -609,6 +782,37 @@ std::string ExclusionNoiseGrowth::Format() const {
     row((std::string("w_") + kAxis[k]).c_str(), "rad/s", all.w_rad_s[k],
         remaining.w_rad_s[k]);
   return os.str();
+}
+
+StatusOr<KinematicsExclusion> ExcludeKinematicsChannels(
+    const Calibration& c,
+    const std::vector<std::string>& excluded,
+    const KinematicsTrialInput& rest,
+    const RestCheckOptions& rest_check,
+    Warnings* warnings,
+    double max_time_jitter) {
+  KinematicsExclusion out;
+  out.remaining = c;
+  SHCT_RETURN_IF_ERROR(ExcludeChannels(excluded, &out.remaining, c.path));
+  if (out.remaining.accelerometers.size() != c.accelerometers.size() ||
+      out.remaining.gyroscopes.size() != c.gyroscopes.size()) {
+    if (rest.trial != nullptr) {  // as PredictExclusionNoiseGrowthFile checks a file
+      SHCT_RETURN_IF_ERROR(
+          CheckRestTrial(*rest.trial, CalibrationChannels(out.remaining), rest_check));
+    }
+    StatusOr<ExclusionNoiseGrowth> growth =
+        rest.trial != nullptr
+            ? PredictExclusionNoiseGrowth(c, excluded, *rest.trial)
+            : PredictExclusionNoiseGrowthFile(c, excluded, rest.path, rest_check,
+                                              warnings, max_time_jitter);
+    if (!growth.ok()) return growth.status();
+    out.note = growth->Format();
+  } else if (const std::vector<std::string> made_without = ExcludedChannels(c);
+             !made_without.empty()) {
+    out.note = "the calibration was made without " + JoinChannels(made_without) +
+               " (provenance excluded_channels)\n";
+  }
+  return out;
 }
 
 }  // namespace shct

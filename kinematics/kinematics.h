@@ -188,6 +188,35 @@ Status ComputeKinematicsFile(
     const KinematicsFileOptions& output = KinematicsFileOptions(),
     RestAttitudeFit* rest_attitude = nullptr);
 
+// The columns ComputeKinematicsFile writes, in order: SPEC §5.5's ten, `saturated`,
+// then with `sigma` the nine sigma_* and the 27 split columns (io/kinematics_csv.h).
+std::vector<std::string> KinematicsColumnNames(bool sigma);
+
+// A trial for ComputeKinematics: a file (`path`, read as ComputeKinematicsFile reads
+// it) or a trial already in memory (`trial`, not owned; checked by the reader that made
+// it; it must hold the calibration's channels). `trial` wins when both are set.
+struct KinematicsTrialInput {
+  std::string path;
+  const Trial* trial = nullptr;
+};
+
+// ComputeKinematicsFile in memory (the Python module's shct.kinematics): the same
+// checks, errors, warnings and progress, the same values frame by frame (one pipeline:
+// the file's numbers are these, formatted), returned as a Trial whose names are
+// KinematicsColumnNames(output.sigma) and whose columns hold the values (saturated as
+// a count in a double). Nothing of the trial is copied whole beyond the result.
+StatusOr<Trial> ComputeKinematics(
+    const Calibration& c,
+    const KinematicsTrialInput& rest,
+    const Eigen::Vector3d& rest_gravity_in_helmet,
+    const KinematicsTrialInput& trial,
+    Warnings* warnings,
+    ProgressMeter* progress = nullptr,
+    double max_time_jitter = kDefaultMaxTimeJitter,
+    const RestCheckOptions& rest_check = RestCheckOptions(),
+    const KinematicsFileOptions& output = KinematicsFileOptions(),
+    RestAttitudeFit* rest_attitude = nullptr);
+
 // ---- Channels left out (issue 9: --exclude_channels, health/channel_selection.h) ----
 //
 // Kinematics run on the channels that remain when the geometry allows it: rank(M) = 12
@@ -243,6 +272,26 @@ StatusOr<ExclusionNoiseGrowth> PredictExclusionNoiseGrowthFile(
     const Calibration& full,
     const std::vector<std::string>& excluded,
     const std::string& rest_path,
+    const RestCheckOptions& rest_check,
+    Warnings* warnings,
+    double max_time_jitter = kDefaultMaxTimeJitter);
+
+// What `shct kinematics --exclude_channels` does before the kinematics (and
+// shct.kinematics(exclude_channels=...)): the calibration without `excluded`
+// (health/channel_selection.h ExcludeChannels: names checked, "excluded_channels" in
+// the provenance) and the note printed with the result: the noise growth table
+// (ExclusionNoiseGrowth::Format, on the rest trial: `rest` a file read as
+// PredictExclusionNoiseGrowthFile reads it, or a trial in memory) when channels were
+// left out, else, for a calibration made without some channels, "the calibration was
+// made without acc_7 (provenance excluded_channels)\n"; empty otherwise.
+struct KinematicsExclusion {
+  Calibration remaining;
+  std::string note;  // lines ending in "\n"
+};
+StatusOr<KinematicsExclusion> ExcludeKinematicsChannels(
+    const Calibration& c,
+    const std::vector<std::string>& excluded,
+    const KinematicsTrialInput& rest,
     const RestCheckOptions& rest_check,
     Warnings* warnings,
     double max_time_jitter = kDefaultMaxTimeJitter);
