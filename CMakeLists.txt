@@ -54,6 +54,39 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
 
+# The Python module `shct` (python/, docs/python.md): pybind11 bindings of the public
+# headers (docs/architecture.md "What is public") for ONE interpreter, Debian's
+# /usr/bin/python3 unless SHCT_PYTHON_EXECUTABLE names another (another python3 may come
+# first on PATH: the module is built for, tested with and installed for this one).
+# SHCT_PYTHON: AUTO (default: on when python3-dev, python3-numpy and pybind11-dev are
+# found for it, else off with a message naming the packages), ON (missing packages are
+# an error) or OFF. With the module on, the rooms' static libraries are compiled as
+# position-independent code (they are linked into the module's shared object).
+set(SHCT_PYTHON AUTO CACHE STRING "Python module shct: AUTO, ON or OFF")
+set(SHCT_PYTHON_EXECUTABLE /usr/bin/python3 CACHE FILEPATH
+    "the interpreter the Python module shct is built, tested and installed for")
+set(SHCT_PYTHON_ENABLED OFF)
+if(NOT SHCT_PYTHON STREQUAL "OFF")
+  set(Python3_EXECUTABLE ${SHCT_PYTHON_EXECUTABLE} CACHE FILEPATH "" FORCE)
+  find_package(Python3 COMPONENTS Interpreter Development.Module NumPy)
+  if(Python3_FOUND AND Python3_NumPy_FOUND)
+    find_package(pybind11 2.6 CONFIG)
+  endif()
+  if(Python3_FOUND AND Python3_NumPy_FOUND AND pybind11_FOUND)
+    set(SHCT_PYTHON_ENABLED ON)
+    message(STATUS "Python module shct: for ${Python3_EXECUTABLE} (Python "
+                   "${Python3_VERSION}, numpy ${Python3_NumPy_VERSION}, pybind11 "
+                   "${pybind11_VERSION})")
+  elseif(SHCT_PYTHON STREQUAL "ON")
+    message(FATAL_ERROR "SHCT_PYTHON=ON but ${SHCT_PYTHON_EXECUTABLE} lacks its headers, "
+                        "numpy or pybind11: apt-get install python3-dev python3-numpy "
+                        "pybind11-dev (or -DSHCT_PYTHON_EXECUTABLE=...)")
+  else()
+    message(STATUS "Python module shct: off (${SHCT_PYTHON_EXECUTABLE} needs python3-dev, "
+                   "python3-numpy and pybind11-dev: scripts/setup.sh installs them)")
+  endif()
+endif()
+
 configure_file(core/version.h.in ${CMAKE_BINARY_DIR}/generated/core/version.h @ONLY)
 
 # One static library per room (docs/architecture.md): a folder per idea, and its DEPS
@@ -75,6 +108,9 @@ function(shct_room name)
   add_library(shct_${name} STATIC ${srcs})
   target_include_directories(shct_${name} PUBLIC ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated)
   target_link_libraries(shct_${name} PUBLIC ${ARG_DEPS})
+  if(SHCT_PYTHON_ENABLED)
+    set_target_properties(shct_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  endif()
 endfunction()
 
 shct_room(core DEPS Eigen3::Eigen nlohmann_json::nlohmann_json glog::glog)
@@ -238,6 +274,12 @@ if(SHCT_BUILD_TESTS)
   # and docs/architecture.md says the same (scripts/check_rooms.sh).
   add_test(NAME rooms COMMAND bash ${CMAKE_SOURCE_DIR}/scripts/check_rooms.sh)
   set_tests_properties(rooms PROPERTIES TIMEOUT 60)
+endif()
+
+# The Python module (python/CMakeLists.txt): after the tests, so that its pytest suite
+# joins ctest and the shct_tests target builds it.
+if(SHCT_PYTHON_ENABLED)
+  add_subdirectory(python)
 endif()
 
 if(SHCT_SANITIZE_THREAD)

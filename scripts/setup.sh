@@ -14,7 +14,8 @@ cd "$(dirname "$0")/.."
 
 pkgs=(build-essential cmake pkg-config libceres-dev libeigen3-dev libgflags-dev
       libgoogle-glog-dev libyaml-cpp-dev nlohmann-json3-dev libmatio-dev
-      libgtest-dev libbenchmark-dev)
+      libgtest-dev libbenchmark-dev
+      python3-dev pybind11-dev python3-numpy python3-pytest)
 if [[ "${1:-}" == "--test" ]]; then
   pkgs+=(clang libclang-rt-14-dev chromium clang-format)
 fi
