@@ -257,7 +257,8 @@ namespace {
 // Where ComputeKinematicsFile's and ComputeKinematics' frames go: a Sink has a per-chunk
 // Rows (formatted or stored on any thread: Reset(frames) then Append per frame, the
 // arguments of KinematicsCsvRows::Append), Open(sigma warnings) before the trial is
-// opened, Commit(rows) in chunk order, and Close() at the end. One pipeline for both:
+// opened, Reserve(estimated frames) at the first chunk, Commit(rows) in chunk order, and
+// Close() at the end. One pipeline for both:
 // the same values, frame by frame.
 class FileSink {
  public:
@@ -281,6 +282,7 @@ class FileSink {
                         /*saturated_column=*/true, output_.sigma,
                         /*sigma_split_columns=*/output_.sigma, sigma_warnings);
   }
+  void Reserve(size_t /*frames*/) {}
   void Commit(const Rows& rows) { writer_.Append(rows.rows); }
   Status Close() { return writer_.Commit(); }
 
@@ -324,6 +326,11 @@ class MemorySink {
     }
   };
   Status Open(const std::vector<std::string>& /*sigma_warnings*/) { return Status::Ok(); }
+  // The trial's frames as the source estimates them (a CSV's from its size): the
+  // columns grow once instead of doubling.
+  void Reserve(size_t frames) {
+    for (std::vector<double>& c : result_.columns) c.reserve(frames + frames / 64);
+  }
   void Commit(const Rows& rows) {
     for (size_t k = 0; k < rows.values.size(); ++k) {
       result_.columns[k].insert(result_.columns[k].end(), rows.values[k].begin(),
@@ -482,6 +489,7 @@ Status RunKinematics(const Calibration& c,
   size_t done = 0;  // frames written
   const auto commit = [&](const ChunkRows& rows, size_t frames, size_t estimated) {
     watch.Append(*rows.watch);
+    if (done == 0) sink->Reserve(estimated);  // known once the first chunk is read
     sink->Commit(rows.rows);
     done += frames;
     if (progress != nullptr) {

@@ -72,7 +72,7 @@ def test_mat_and_c3d_as_convert(campaign, tmp_path):
     rest = shct.read_trial(campaign / "rest.csv")
     mat = tmp_path / "rest.mat"
     write_mat_v5(mat, {n: rest[n] for n in rest.names})
-    for source in [str(mat), os.path.join(SOURCE, "tests/data/c3d/Vicon.c3d")]:
+    for source in [str(mat), os.path.join(SOURCE, "tests/data/c3d/Optotrak.c3d")]:
         trial = shct.read_trial(source)
         converted = tmp_path / (os.path.basename(source) + ".csv")
         run_cli("convert", "--trial=" + source, "--out=%s" % converted)
