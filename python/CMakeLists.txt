@@ -52,6 +52,7 @@ if(SHCT_BUILD_TESTS)
   add_test(NAME python
            COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${CMAKE_BINARY_DIR}/python
                    SHCT_BINARY=$<TARGET_FILE:shct> SHCT_SOURCE_DIR=${CMAKE_SOURCE_DIR}
+                   SHCT_BUILD_DIR=${CMAKE_BINARY_DIR}
                    PYTHONDONTWRITEBYTECODE=1
                    ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider
                    ${CMAKE_CURRENT_SOURCE_DIR}/tests)
