@@ -8,6 +8,9 @@
 #include <algorithm>
 #include <regex>
 #include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
 
 namespace shct {
 namespace {
@@ -236,6 +239,36 @@ TEST(ProgressMeter, NullStreamDrawsNothing) {
   m.Update(5);
   m.Finish();
   EXPECT_FALSE(m.active());
+}
+
+// The observer (the Python module's callback and Ctrl-C) sees every line drawn, with or
+// without a stream, and cancels for good by returning false.
+TEST(ProgressMeter, ObserverSeesTheLinesAndCancels) {
+  FakeClock c;
+  std::vector<std::pair<std::string, bool>> seen;
+  bool keep_going = true;
+  ProgressMeter m(nullptr, c.clock());
+  m.set_observer([&](const std::string& line, bool final_line) {
+    seen.emplace_back(line, final_line);
+    return keep_going;
+  });
+  m.Start("kinematics", 1000, "frames");
+  c.now += 1.0;
+  m.Update(500);
+  ASSERT_EQ(seen.size(), 2u);
+  EXPECT_EQ(seen[1].first, m.Line(500, 1.0));
+  EXPECT_FALSE(seen[1].second);
+  EXPECT_FALSE(m.cancelled());
+  EXPECT_FALSE(Cancelled(&m));
+  keep_going = false;
+  c.now += 1.0;
+  m.Update(800);
+  EXPECT_TRUE(m.cancelled());
+  keep_going = true;  // cancelled stays
+  m.Finish();
+  EXPECT_TRUE(m.cancelled());
+  EXPECT_TRUE(seen.back().second);  // the final line
+  EXPECT_FALSE(Cancelled(nullptr));
 }
 
 }  // namespace
