@@ -55,3 +55,19 @@ def test_errors_carry_the_cli_message(campaign, tmp_path):
         assert str(e.value) == expected
     with pytest.raises(OSError):
         shct.calibrate_dp(tmp_path / "missing.yaml")
+
+
+def test_static_as_the_cli(tmp_path):
+    d = tmp_path / "mp"
+    run_cli("simulate", "--out=%s" % d, "--seed=5", "--duration_scale=0.1", "--multipos")
+    s, ref = d / "session.yaml", d / "truth.json"
+    _, out, _ = run_cli("calibrate-static", "--session=%s" % s, "--reference=%s" % ref,
+                        "--out=%s" % (tmp_path / "c.json"))
+    c = shct.calibrate_static(s, reference=str(ref))
+    same_json(c, tmp_path, tmp_path / "c.json")
+    assert c.summary.splitlines()[-1] in out  # the drift table's verdict
+    expected = cli_error("calibrate-static", "--session=%s" % s,
+                         "--out=%s" % (tmp_path / "o.json"), "--drift_sigmas=0")
+    with pytest.raises(ValueError) as e:
+        shct.calibrate_static(s, drift_sigmas=0)
+    assert str(e.value) == expected
