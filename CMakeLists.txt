@@ -82,9 +82,12 @@ if(NOT SHCT_PYTHON STREQUAL "OFF")
                         "numpy or pybind11: apt-get install python3-dev python3-numpy "
                         "pybind11-dev (or -DSHCT_PYTHON_EXECUTABLE=...)")
   else()
-    message(STATUS "Python module shct: off (${SHCT_PYTHON_EXECUTABLE} needs python3-dev, "
-                   "python3-numpy and pybind11-dev: scripts/setup.sh installs them)")
+    message(STATUS "Python module shct: off (${SHCT_PYTHON_EXECUTABLE} lacks its headers, "
+                   "numpy or pybind11; for Debian's python3: apt-get install python3-dev "
+                   "python3-numpy pybind11-dev, which scripts/setup.sh installs)")
   endif()
+else()
+  message(STATUS "Python module shct: off (SHCT_PYTHON=OFF)")
 endif()
 
 configure_file(core/version.h.in ${CMAKE_BINARY_DIR}/generated/core/version.h @ONLY)
