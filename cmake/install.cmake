@@ -41,7 +41,7 @@ set(SHCT_API_HEADERS
     verify/verify.h verify/dp_reference.h verify/summary.h
     impact/impact_metrics.h impact/hic.h impact/cfc_filter.h impact/impact_results.h
     impact_batch/impact_batch.h
-    sim/campaign.h sim/options.h
+    sim/campaign.h sim/options.h sim/simulate_settings.h
     report/report.h report/impact_page.h)
 # Installed because the API headers include them (docs/architecture.md: not API, they may
 # change without notice). The ctest install_consumer compiles every installed header
