@@ -6,6 +6,12 @@ bool IsChannelHealthState(const std::string& state) {
   return state == kChannelDead || state == kChannelRailed || state == kChannelImplausible;
 }
 
+const ChannelModeDelta* CalibrationMode::Find(const std::string& channel) const {
+  for (const auto& [name, d] : channels)
+    if (name == channel) return &d;
+  return nullptr;
+}
+
 const AccelerometerCalibration* Calibration::FindAccelerometer(
     const std::string& channel) const {
   for (const auto& a : accelerometers)

@@ -78,13 +78,34 @@ struct SessionOffsets {
   std::vector<std::pair<std::string, ChannelOffset>> channels;  // channel → offset
 };
 
+// A cross-channel mode of the calibration's covariance (issue 18): the change of every
+// channel's parameters for a 1-σ move of one stated parameter common to them (a rig
+// file's joint point or axis tilt, its mount, an encoder zero, g₀, the time base). A draw
+// of the calibration is θ += Σ_m z_m d_m with ONE z_m ~ N(0, 1) per mode shared by all
+// the channels it lists (records/calibration_json.h "covariance.modes"). The per-channel
+// std (the budget's total) includes the modes; what is independent between channels is
+// the rest (kinematics/kinematics_ml.h CalibrationUncertainty).
+struct ChannelModeDelta {
+  double sensitivity = 0.0;                               // δS, the channel's S unit
+  Eigen::Vector3d axis = Eigen::Vector3d::Zero();         // δn (⟂ n to first order)
+  double offset = 0.0;                                    // δO, V
+  Eigen::Vector3d position_mm = Eigen::Vector3d::Zero();  // δr, mm (accelerometers)
+};
+struct CalibrationMode {
+  std::string name;       // the parameter, e.g. "dp_rig.yaml mount origin y"; unique
+  std::string component;  // its budget component (core/uncertainty_budget.h budget::k*)
+  std::vector<std::pair<std::string, ChannelModeDelta>> channels;  // file order
+  const ChannelModeDelta* Find(const std::string& channel) const;
+};
+
 struct Calibration {
   double gravity_mm_s2 = kDefaultGravityMmS2;
   std::vector<AccelerometerCalibration> accelerometers;
   std::vector<GyroscopeCalibration> gyroscopes;
   // Order as listed in the file; the top-level offsets are those of the last session.
   std::vector<SessionOffsets> session_offsets;
-  nlohmann::ordered_json covariance;  // null when absent
+  nlohmann::ordered_json covariance;   // null when absent; without its "modes":
+  std::vector<CalibrationMode> modes;  // covariance.modes (above); empty when absent
   nlohmann::ordered_json
       provenance;  // null when absent: method, trials, residuals, version
   // The file it was read from (records/calibration_json.h), for messages; empty if built

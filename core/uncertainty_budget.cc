@@ -4,6 +4,24 @@
 
 namespace shct {
 
+namespace budget {
+namespace {
+constexpr const char* kComponents[] = {
+    kStatistical, kElementLocation, kTipLength,         kMarkerModel, kSoPositions,
+    kRigGeometry, kEncoderZero,     kEncoderResolution, kGravity,     kTimeBase};
+}  // namespace
+bool IsComponent(const std::string& name) {
+  for (const char* c : kComponents)
+    if (name == c) return true;
+  return false;
+}
+std::string ComponentList() {
+  std::string out;
+  for (const char* c : kComponents) out += (out.empty() ? "" : ", ") + std::string(c);
+  return out;
+}
+}  // namespace budget
+
 void QuantityBudget::Add(const std::string& name, double sigma) {
   for (auto& [n, s] : components) {
     if (n == name) {

@@ -44,6 +44,10 @@ constexpr const char* kEncoderZero = "encoder_zero";
 constexpr const char* kEncoderResolution = "encoder_resolution";
 constexpr const char* kGravity = "gravity";
 constexpr const char* kTimeBase = "time_base";
+// True for one of the component names above (records/calibration_json.h checks a
+// mode's "component" with it); ComponentList: them, comma-separated, for messages.
+bool IsComponent(const std::string& name);
+std::string ComponentList();
 // The quantities, as in AccelerometerStd / GyroscopeStd.
 constexpr const char* kSensitivity = "sensitivity";
 constexpr const char* kAxisDeg = "axis_deg";

@@ -8,6 +8,7 @@
 #include <utility>
 
 #include "core/trial.h"
+#include "core/uncertainty_budget.h"
 #include "io/atomic_file.h"
 #include "records/json_util.h"
 
@@ -230,7 +231,85 @@ Status ReadSessionOffsets(const std::string& file,
   return Status::Ok();
 }
 
+// "covariance.modes" (header; core/calibration.h CalibrationMode), after the channels.
+Status ReadModes(const std::string& file,
+                 const Json& list,
+                 const Calibration& c,
+                 std::vector<CalibrationMode>* out) {
+  const std::string path = "covariance.modes";
+  if (!list.is_array())
+    return PathError(file, path, "expected an array, got " + json_io::Describe(list));
+  std::map<std::string, std::string> names;
+  for (size_t i = 0; i < list.size(); ++i) {
+    StatusOr<JsonObject> o = JsonObject::Of(file, list[i], Index(path, i));
+    if (!o.ok()) return o.status();
+    CalibrationMode m;
+    SHCT_RETURN_IF_ERROR(o->String("name", &m.name));
+    auto [it, inserted] = names.emplace(m.name, o->path());
+    if (!inserted)
+      return PathError(file, o->PathOf("name"),
+                       "duplicate mode \"" + m.name + "\" (also " + it->second + ")");
+    SHCT_RETURN_IF_ERROR(o->String("component", &m.component));
+    if (!budget::IsComponent(m.component))
+      return PathError(file, o->PathOf("component"),
+                       "expected a budget component (" + budget::ComponentList() +
+                           "), got \"" + m.component + "\"");
+    StatusOr<const Json*> ch = o->Require("channels");
+    if (!ch.ok()) return ch.status();
+    StatusOr<JsonObject> per_channel = JsonObject::Of(file, **ch, o->PathOf("channels"));
+    if (!per_channel.ok()) return per_channel.status();
+    for (auto e = (*ch)->begin(); e != (*ch)->end(); ++e) {
+      const std::string cpath = per_channel->PathOf(e.key());
+      const bool acc = c.FindAccelerometer(e.key()) != nullptr;
+      if (!acc && c.FindGyroscope(e.key()) == nullptr)
+        return PathError(
+            file, cpath,
+            "channel \"" + e.key() + "\" is not among the accelerometers and gyroscopes");
+      if (m.Find(e.key()) != nullptr)
+        return PathError(file, cpath, "channel \"" + e.key() + "\" listed twice");
+      StatusOr<JsonObject> d = JsonObject::Of(file, e.value(), cpath);
+      if (!d.ok()) return d.status();
+      ChannelModeDelta delta;
+      if (d->Find("sensitivity") != nullptr)
+        SHCT_RETURN_IF_ERROR(d->Number("sensitivity", &delta.sensitivity));
+      if (d->Find("axis") != nullptr)
+        SHCT_RETURN_IF_ERROR(d->Vector3("axis", &delta.axis));
+      if (d->Find("offset") != nullptr)
+        SHCT_RETURN_IF_ERROR(d->Number("offset", &delta.offset));
+      if (d->Find("position_mm") != nullptr) {
+        if (!acc)
+          return PathError(file, d->PathOf("position_mm"),
+                           "a gyroscope has no position (expected sensitivity, axis, "
+                           "offset)");
+        SHCT_RETURN_IF_ERROR(d->Vector3("position_mm", &delta.position_mm));
+      }
+      m.channels.emplace_back(e.key(), delta);
+    }
+    out->push_back(std::move(m));
+  }
+  return Status::Ok();
+}
+
 Json Vector(const Eigen::Vector3d& v) { return Json::array({v.x(), v.y(), v.z()}); }
+
+Json ModesJson(const Calibration& c) {
+  Json list = Json::array();
+  for (const CalibrationMode& m : c.modes) {
+    Json channels = Json::object();
+    for (const auto& [channel, d] : m.channels) {
+      Json e = Json::object();
+      e["sensitivity"] = d.sensitivity;
+      e["axis"] = Vector(d.axis);
+      e["offset"] = d.offset;
+      if (c.FindAccelerometer(channel) != nullptr)
+        e["position_mm"] = Vector(d.position_mm);
+      channels[channel] = e;
+    }
+    list.push_back(
+        {{"name", m.name}, {"component", m.component}, {"channels", channels}});
+  }
+  return list;
+}
 
 }  // namespace
 
@@ -279,7 +358,13 @@ StatusOr<Calibration> CalibrationFromJson(const nlohmann::ordered_json& json,
     if (const Json* so = top->Find("session_offsets")) {
       SHCT_RETURN_IF_ERROR(ReadSessionOffsets(name, *so, channels, &c.session_offsets));
     }
-    if (const Json* cov = top->Find("covariance")) c.covariance = *cov;
+    if (const Json* cov = top->Find("covariance")) {
+      c.covariance = *cov;
+      if (cov->is_object() && cov->contains("modes")) {
+        SHCT_RETURN_IF_ERROR(ReadModes(name, (*cov)["modes"], c, &c.modes));
+        c.covariance.erase("modes");  // held in c.modes
+      }
+    }
     if (const Json* prov = top->Find("provenance")) c.provenance = *prov;
     c.path = name;
     return c;
@@ -358,6 +443,11 @@ nlohmann::ordered_json CalibrationToJson(const Calibration& c) {
     j["session_offsets"] = sessions;
   }
   if (!c.covariance.is_null()) j["covariance"] = c.covariance;
+  if (!c.modes.empty()) {
+    if (!j.contains("covariance") || !j["covariance"].is_object())
+      j["covariance"] = Json::object();
+    j["covariance"]["modes"] = ModesJson(c);
+  }
   if (!c.provenance.is_null()) j["provenance"] = c.provenance;
   return j;
 }
