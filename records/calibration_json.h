@@ -33,6 +33,13 @@
 // readers that do not know the key still read every channel. The reader keeps it
 // (Calibration::MarkedChannels) and the writer writes it back; Calibration::path is
 // set to the file read.
+// "covariance.modes" (optional; core/calibration.h CalibrationMode, docs/data-contract.md
+// §7) is read into Calibration::modes and removed from Calibration::covariance (the rest
+// of the covariance stays free-form); the writer puts it back (creating the covariance
+// object if needed). Each entry: {"name": unique non-empty string, "component": a
+// budget component (core/uncertainty_budget.h), "channels": {"<channel of this
+// calibration>": {"sensitivity": δS, "axis": [3], "offset": δO, "position_mm": [3]
+// (accelerometers only)}}}, every key of a channel optional (0), numbers finite.
 // Errors: "file:line:col: malformed JSON: ..." for syntax, "file: <path>: what" for
 // content, e.g. "A.json: accelerometers[3].axis: expected 3 numbers [x, y, z], ...",
 // with 0-based indices.
