@@ -168,7 +168,8 @@ if(SHCT_BUILD_TESTS)
   # so_calibration_test checks that calibrate-so and refine keep the same motion frames.
   set(SHCT_TEST_LINKS_so shct_refine shct_sim shct_test_support)
   # mp_position_budget_test gives calibrate-mp the positions calibrate-so measured.
-  set(SHCT_TEST_LINKS_rig shct_so shct_sim shct_test_support)
+  # rig_modes_test checks the modes through save-cluster and the kinematics' σ.
+  set(SHCT_TEST_LINKS_rig shct_so shct_cluster shct_kinematics shct_sim shct_test_support)
   set(SHCT_TEST_LINKS_multipos shct_sim)
   # faults_test checks the extra noise's σ in the χ² band (tests/support/consistency.h).
   set(SHCT_TEST_LINKS_sim shct_estimators)

@@ -70,6 +70,28 @@ StatusOr<Calibration> MergeClusters(const Calibration& accel, const Calibration&
     if (!merged.channels.empty()) c.session_offsets.push_back(std::move(merged));
   }
 
+  // Cross-channel modes merged by name (core/calibration.h CalibrationMode): A's modes
+  // on its accelerometers, G's on its gyros; one stated parameter (the same rig file's,
+  // g₀, the same session's time base) that moved both is one mode, drawn once.
+  const auto merge_modes = [&](const Calibration& from, bool accelerometers) {
+    for (const CalibrationMode& m : from.modes) {
+      auto it = std::find_if(c.modes.begin(), c.modes.end(),
+                             [&](const CalibrationMode& x) { return x.name == m.name; });
+      for (const auto& entry : m.channels) {
+        const bool kept = accelerometers ? is_acc(entry.first) != nullptr
+                                         : is_gyro(entry.first) != nullptr;
+        if (!kept) continue;
+        if (it == c.modes.end()) {
+          c.modes.push_back({m.name, m.component, {}});
+          it = c.modes.end() - 1;
+        }
+        if (it->Find(entry.first) == nullptr) it->channels.push_back(entry);
+      }
+    }
+  };
+  merge_modes(accel, true);
+  merge_modes(gyro, false);
+
   if (!accel.covariance.is_null() || !gyro.covariance.is_null()) {
     c.covariance = nlohmann::ordered_json::object();
     if (!accel.covariance.is_null())

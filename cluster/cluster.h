@@ -12,6 +12,11 @@
 //     offset is the channel's top-level one, SPEC §5.4);
 //   covariance: {"accelerometer_cluster": A's, "gyroscope_cluster": G's} (those present;
 //     the clusters were estimated from different data, so no cross terms);
+//   covariance.modes (core/calibration.h CalibrationMode): A's modes on A's
+//     accelerometers and G's on G's gyros, merged by name: a mode of the same stated
+//     parameter (the same rig file's joint, mount, g₀, the same session's time base;
+//     rig/rig_regression.h AddRigBudget names them) in both is one mode, so that the
+//     accelerometers and gyros it moves are drawn together;
 //   provenance: {"method": ..., "tool_version", "accelerometer_cluster": A's,
 //     "gyroscope_cluster": G's}, plus the source files when merged from files, and
 //     "excluded_channels": the channels A or G list as excluded that the merge lacks

@@ -173,6 +173,18 @@ Status ExcludeChannels(const std::vector<std::string>& channels,
                      [](const SessionOffsets& s) { return s.channels.empty(); }),
       c->session_offsets.end());
   for (const std::string& ch : channels) PruneCovariance(ch, &c->covariance);
+  // The cross-channel modes keep the channels left (a mode left with none is dropped).
+  for (CalibrationMode& m : c->modes)
+    m.channels.erase(
+        std::remove_if(m.channels.begin(), m.channels.end(),
+                       [&](const std::pair<std::string, ChannelModeDelta>& e) {
+                         return drop.count(e.first) > 0;
+                       }),
+        m.channels.end());
+  c->modes.erase(
+      std::remove_if(c->modes.begin(), c->modes.end(),
+                     [](const CalibrationMode& m) { return m.channels.empty(); }),
+      c->modes.end());
   if (!c->provenance.is_object()) c->provenance = nlohmann::ordered_json::object();
   std::vector<std::string> listed = already;
   for (const std::string& ch : channels) Append(&listed, ch);

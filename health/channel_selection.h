@@ -12,7 +12,8 @@
 //     "excluded_channels" (session/provenance.h);
 //   - from a calibration (SPEC §5.4) before it is used (save-cluster, kinematics,
 //     report): its accelerometer or gyroscope entry, its session_offsets entries and its
-//     covariance rows and columns (the marginal covariance of the rest) go, and
+//     covariance rows and columns (the marginal covariance of the rest) and its entries
+//     in the cross-channel modes (a mode left with no channel goes too) go, and
 //     provenance "excluded_channels" gains it. A channel a calibration already lists
 //     there (it was excluded when the calibration was made) is accepted and nothing
 //     more is removed.

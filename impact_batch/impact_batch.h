@@ -81,7 +81,8 @@ extern const char* const kKinematicsFileSigmaSource;
 // How CalibratedTrialSource estimates (kinematics/kinematics_ml.h): the estimator, the
 // point of {H} whose a_p − g is reported, and whether each trial gets a draw for the
 // σ: one realisation = the calibration's parameters drawn ONCE from their covariance
-// (the same error in every frame of the trial, as it is in reality) plus white noise
+// (the same error in every frame of the trial, as it is in reality; each cross-channel
+// mode, core/calibration.h CalibrationMode, one z for all its channels) plus white noise
 // of each channel's rest-trial σ in every frame (KinematicsPerturbation::Draw).
 struct CalibratedSourceOptions {
   KinematicsMethod method = KinematicsMethod::kPinv;

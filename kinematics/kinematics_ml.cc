@@ -18,7 +18,6 @@
 namespace shct {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 // The noise-free fallback (as PredictExclusionNoiseGrowth): a common σ, V.
 constexpr double kAssumedSigmaV = 1e-3;
 
@@ -252,39 +251,93 @@ StatusOr<CalibrationUncertainty> CalibrationUncertainty::FromCalibration(
     if (!any_block && !any_std) out.missing.push_back(channel);
     return Status::Ok();
   };
-  for (const AccelerometerCalibration& a : c.accelerometers) {
+  // The modes, per channel in the calibration's order (zero where a mode lists none).
+  for (const CalibrationMode& cm : c.modes) {
+    Mode m;
+    m.name = cm.name;
+    m.acc.assign(c.accelerometers.size(), Eigen::Matrix<double, 7, 1>::Zero());
+    m.gyro.assign(c.gyroscopes.size(), Eigen::Vector4d::Zero());
+    for (size_t i = 0; i < c.accelerometers.size(); ++i)
+      if (const ChannelModeDelta* d = cm.Find(c.accelerometers[i].channel))
+        m.acc[i] << d->sensitivity, d->axis, d->position_mm;
+    for (size_t j = 0; j < c.gyroscopes.size(); ++j)
+      if (const ChannelModeDelta* d = cm.Find(c.gyroscopes[j].channel))
+        m.gyro[j] << d->sensitivity, d->axis;
+    out.modes.push_back(std::move(m));
+  }
+  // Σ_m d², per parameter of one channel: what a std-derived variance leaves to the
+  // independent part (header).
+  const auto mode_square = [&](bool acc, size_t i) {
+    Eigen::VectorXd v = Eigen::VectorXd::Zero(acc ? 7 : 4);
+    for (const Mode& m : out.modes) {
+      if (acc)
+        v += m.acc[i].cwiseAbs2();
+      else
+        v += m.gyro[i].cwiseAbs2();
+    }
+    return v;
+  };
+  const auto less = [](double total, double common) {
+    return std::max(0.0, total - common);
+  };
+  const auto axis_rad2 = [](double axis_deg) {
+    const double a = axis_deg * kPi / 180.0;
+    return a * a;
+  };
+  for (size_t i = 0; i < c.accelerometers.size(); ++i) {
+    const AccelerometerCalibration& a = c.accelerometers[i];
+    const Eigen::VectorXd common = mode_square(true, i);
     Eigen::MatrixXd m;
     SHCT_RETURN_IF_ERROR(fill(
         a.channel, kAcc, &m, [&](Eigen::MatrixXd* m, const std::vector<bool>& found) {
           if (!a.std) return false;
           bool any = false;
           if (!found[0]) {
-            (*m)(0, 0) = a.std->sensitivity * a.std->sensitivity;
+            (*m)(0, 0) = less(a.std->sensitivity * a.std->sensitivity, common[0]);
             any = true;
           }
           if (!found[1]) {
-            m->block<3, 3>(1, 1) = AxisCovariance(a.axis, a.std->axis_deg);
+            const double rest =
+                less(axis_rad2(a.std->axis_deg), common.segment<3>(1).sum());
+            m->block<3, 3>(1, 1) = AxisCovariance(a.axis, std::sqrt(rest) * 180.0 / kPi);
             any = true;
           }
           if (!found[4] && a.std->position_mm) {
-            m->block<3, 3>(4, 4) = a.std->position_mm->cwiseAbs2().asDiagonal();
+            for (int k = 0; k < 3; ++k)
+              (*m)(4 + k, 4 + k) = less(
+                  (*a.std->position_mm)[k] * (*a.std->position_mm)[k], common[4 + k]);
             any = true;
           }
           return any;
         }));
     out.acc.push_back(m);
   }
-  for (const GyroscopeCalibration& g : c.gyroscopes) {
+  for (size_t j = 0; j < c.gyroscopes.size(); ++j) {
+    const GyroscopeCalibration& g = c.gyroscopes[j];
+    const Eigen::VectorXd common = mode_square(false, j);
     Eigen::MatrixXd m;
     SHCT_RETURN_IF_ERROR(fill(
         g.channel, kGyro, &m, [&](Eigen::MatrixXd* m, const std::vector<bool>& found) {
           if (!g.std) return false;
-          if (!found[0]) (*m)(0, 0) = g.std->sensitivity * g.std->sensitivity;
-          if (!found[1]) m->block<3, 3>(1, 1) = AxisCovariance(g.axis, g.std->axis_deg);
+          if (!found[0])
+            (*m)(0, 0) = less(g.std->sensitivity * g.std->sensitivity, common[0]);
+          if (!found[1]) {
+            const double rest =
+                less(axis_rad2(g.std->axis_deg), common.segment<3>(1).sum());
+            m->block<3, 3>(1, 1) = AxisCovariance(g.axis, std::sqrt(rest) * 180.0 / kPi);
+          }
           return !found[0] || !found[1];
         }));
     out.gyro.push_back(m);
   }
+  // A channel a mode moves has an uncertainty even without a std.
+  std::vector<std::string> missing;
+  for (const std::string& ch : out.missing) {
+    bool moved = false;
+    for (const CalibrationMode& cm : c.modes) moved = moved || cm.Find(ch) != nullptr;
+    if (!moved) missing.push_back(ch);
+  }
+  out.missing = std::move(missing);
   return out;
 }
 
@@ -435,10 +488,13 @@ KinematicsSample KinematicsEstimator::Apply(double t,
   return s;
 }
 
-Eigen::VectorXd KinematicsEstimator::CalibrationVariance(
-    const KinematicsSample& s) const {
+void KinematicsEstimator::CalibrationErrors(const KinematicsSample& s,
+                                            Eigen::VectorXd* v,
+                                            Eigen::MatrixXd* E) const {
   const Eigen::Index n = s_.size(), ng = sg_.size();
-  Eigen::VectorXd v(n + ng);
+  const Eigen::Index nm = static_cast<Eigen::Index>(uncertainty_.modes.size());
+  v->resize(n + ng);
+  E->resize(n + ng, nm);
   const Eigen::Matrix3d W = Skew(s.wdot) + Skew(s.w) * Skew(s.w);
   const double rest_n = std::max<double>(1.0, static_cast<double>(noise_.rest_frames));
   for (Eigen::Index i = 0; i < n; ++i) {
@@ -448,17 +504,20 @@ Eigen::VectorXd KinematicsEstimator::CalibrationVariance(
     j(0) = -ni.dot(df);
     j.segment<3>(1) = -s_[i] * df.transpose();
     j.segment<3>(4) = -s_[i] * ni.transpose() * W;
-    v[i] = (j * uncertainty_.acc[i] * j.transpose())(0, 0) +
-           noise_.acc_v[i] * noise_.acc_v[i] / rest_n;
+    (*v)[i] = (j * uncertainty_.acc[i] * j.transpose())(0, 0) +
+              noise_.acc_v[i] * noise_.acc_v[i] / rest_n;
+    for (Eigen::Index m = 0; m < nm; ++m)
+      (*E)(i, m) = j.dot(uncertainty_.modes[m].acc[i]);
   }
   for (Eigen::Index j = 0; j < ng; ++j) {
     Eigen::Matrix<double, 1, 4> jc;
     jc(0) = -ng_.row(j).dot(s.w);
     jc.segment<3>(1) = -sg_[j] * s.w.transpose();
-    v[n + j] = (jc * uncertainty_.gyro[j] * jc.transpose())(0, 0) +
-               noise_.gyro_v[j] * noise_.gyro_v[j] / rest_n;
+    (*v)[n + j] = (jc * uncertainty_.gyro[j] * jc.transpose())(0, 0) +
+                  noise_.gyro_v[j] * noise_.gyro_v[j] / rest_n;
+    for (Eigen::Index m = 0; m < nm; ++m)
+      (*E)(n + j, m) = jc.dot(uncertainty_.modes[m].gyro[j]);
   }
-  return v;
 }
 
 KinematicsCovariance KinematicsEstimator::NoiseCovariance(
@@ -470,20 +529,28 @@ KinematicsCovariance KinematicsEstimator::NoiseCovariance(
 
 KinematicsCovariance KinematicsEstimator::CalibrationCovariance(
     const KinematicsSample& s, const KinematicsLinearisation& lin) const {
-  return lin.L * CalibrationVariance(s).asDiagonal() * lin.L.transpose();
+  Eigen::VectorXd v;
+  Eigen::MatrixXd E;
+  CalibrationErrors(s, &v, &E);
+  const Eigen::Matrix<double, kKinematicsOutputs, Eigen::Dynamic> le = lin.L * E;
+  return lin.L * v.asDiagonal() * lin.L.transpose() + le * le.transpose();
 }
 
 KinematicsVector KinematicsEstimator::Sigma(
     const KinematicsSample& s,
     const KinematicsLinearisation& lin,
     const std::optional<Eigen::Vector3d>& point_mm) const {
-  Eigen::VectorXd var = CalibrationVariance(s);
+  Eigen::VectorXd var;
+  Eigen::MatrixXd E;
+  CalibrationErrors(s, &var, &E);
   var.head(s_.size()) += noise_.acc_v.cwiseAbs2();
   var.tail(sg_.size()) += noise_.gyro_v.cwiseAbs2();
   const Eigen::VectorXd root = var.cwiseSqrt();
   Eigen::Matrix<double, kKinematicsOutputs, Eigen::Dynamic> l = lin.L;
   if (point_mm) l.middleRows<3>(3) = PointJacobian(s.w, *point_mm) * lin.L;
-  return (l * root.asDiagonal()).rowwise().norm();
+  return ((l * root.asDiagonal()).rowwise().squaredNorm() +
+          (l * E).rowwise().squaredNorm())
+      .cwiseSqrt();
 }
 
 KinematicsEstimator::SigmaPartsResult KinematicsEstimator::SigmaParts(
@@ -494,8 +561,12 @@ KinematicsEstimator::SigmaPartsResult KinematicsEstimator::SigmaParts(
   if (point_mm) l.middleRows<3>(3) = PointJacobian(s.w, *point_mm) * lin.L;
   Eigen::VectorXd noise(l.cols());
   noise << noise_.acc_v.cwiseAbs2(), noise_.gyro_v.cwiseAbs2();
+  Eigen::VectorXd v;
+  Eigen::MatrixXd E;
+  CalibrationErrors(s, &v, &E);
+  const Eigen::Matrix<double, kKinematicsOutputs, Eigen::Dynamic> le = l * E;
   SigmaPartsResult out;
-  out.calibration = l * CalibrationVariance(s).asDiagonal() * l.transpose();
+  out.calibration = l * v.asDiagonal() * l.transpose() + le * le.transpose();
   out.noise = l * noise.asDiagonal() * l.transpose();
   return out;
 }
@@ -650,6 +721,22 @@ KinematicsSeries KinematicsPerturbation::Draw(const Trial& trial,
     GyroscopeCalibration& g = c.gyroscopes[j];
     g.sensitivity += d[0];
     g.axis = (g.axis.normalized() + d.segment<3>(1)).normalized();
+  }
+  // The cross-channel modes: one z per mode, the same for every channel it moves (the
+  // axes, already drawn unit, take the mode's δn and are renormalised again).
+  for (const CalibrationUncertainty::Mode& m : nominal_->uncertainty().modes) {
+    const double zm = z(rng);
+    for (size_t i = 0; i < c.accelerometers.size(); ++i) {
+      AccelerometerCalibration& a = c.accelerometers[i];
+      a.sensitivity += zm * m.acc[i][0];
+      a.axis = (a.axis + zm * m.acc[i].segment<3>(1)).normalized();
+      a.position_mm += zm * m.acc[i].segment<3>(4);
+    }
+    for (size_t j = 0; j < c.gyroscopes.size(); ++j) {
+      GyroscopeCalibration& g = c.gyroscopes[j];
+      g.sensitivity += zm * m.gyro[j][0];
+      g.axis = (g.axis + zm * m.gyro[j].segment<3>(1)).normalized();
+    }
   }
   KinematicsEstimatorOptions options;
   options.method = method_;

@@ -56,10 +56,13 @@
 //   gyroscope:     δyⱼ = −δ(Sⱼnⱼ)ᵀ ω;
 // with the channel's parameter covariance Cᵢ (S, n_x, n_y, n_z, r_x, r_y, r_z; gyro S, n)
 // from the calibration (CalibrationUncertainty), plus the rest offsets' own error σᵢ²/N
-// (mean of N rest frames): v = diag(Jcᵢ Cᵢ Jcᵢᵀ) + σ²/N, Cov = L diag(v) Lᵀ.
-// Channels are taken as uncorrelated (the per-channel blocks of the covariance JSON; a
-// "joint" block, present when rig parameters were refined, is not used — its
-// cross-channel terms are left out, and CalibrationUncertainty says so).
+// (mean of N rest frames): v = diag(Jcᵢ Cᵢ Jcᵢᵀ) + σ²/N, and the cross-channel modes
+// (issue 18: a stated rig parameter moves every channel at once), Eₘ = (Jcᵢ dₘ,ᵢ)ᵢ per
+// mode m: Cov = L (diag(v) + Σₘ Eₘ Eₘᵀ) Lᵀ. Cᵢ is the part independent between
+// channels; besides the modes, channels are taken as uncorrelated (a "joint" block,
+// present when rig parameters were refined, is not used — its cross-channel terms are
+// left out, and CalibrationUncertainty says so). Both estimators (pinv and ML) take
+// the same calibration part through their own L.
 // The σ columns are the per-frame marginal √(noise² + calibration²) per axis. The
 // calibration part is the SAME error in every frame of a trial (fully correlated across
 // frames, and across trials of a day): it does not average out by filtering or by
@@ -67,9 +70,9 @@
 // The two parts apart (SigmaParts, issue 18; the σ file's sigma_cal_*, corr_cal_*,
 // sigma_noise_* columns, io/kinematics_csv.h):
 //   noise (independent frame to frame):   Cov_n = L Σ Lᵀ,
-//   calibration (common to the frames):   Cov_c = L diag(v) Lᵀ, v as in (b) — the
-//     calibration's parameters AND the rest offsets' error σ²/N (one rest trial, one
-//     mean, the same in every frame).
+//   calibration (common to the frames):   Cov_c = L (diag(v) + Σₘ Eₘ Eₘᵀ) Lᵀ as in
+//     (b) — the calibration's parameters (modes included) AND the rest offsets' error
+//     σ²/N (one rest trial, one mean, the same in every frame).
 // Of Cov_c the file keeps, per frame, each axis' σ and the correlations within each
 // output (ω̇, a₀ − g, ω: xy, xz, yz), what a metric of one output's components (|a|,
 // HIC, |ω|, BrIC) needs; the correlations between outputs are left out.
@@ -143,9 +146,24 @@ StatusOr<KinematicsCovariance> KinematicsCrb(const Calibration& c,
 // isotropic tangent variance (rad(axis_deg))²/2 in each of the 2 directions ⟂ n,
 // position_mm² per coordinate); else zero (listed in `missing`). A parameter that is
 // in neither (e.g. positions in calibrate-static's covariance) takes its `std` if any.
+// With cross-channel modes (core/calibration.h CalibrationMode, issue 18): a block is
+// the part independent between channels as written (refine writes its H⁻¹ there); a
+// parameter taken from `std` gets std² less Σ_m d² of the modes (S and each position
+// coordinate; the axis' isotropic tangent variance from axis_rad² less Σ_m |δn|²; never
+// below 0), so that block + Σ_m d dᵀ holds the std's variances. The modes themselves
+// are in `modes`, per channel in the calibration's order (zero where a mode does not
+// list the channel); the σ adds Σ_m (J d_m)(J d_m)ᵀ (header (b)), a draw one z per
+// mode shared by every channel. A channel without std that a mode moves is not
+// `missing`.
 struct CalibrationUncertainty {
-  std::vector<Eigen::Matrix<double, 7, 7>> acc;
+  std::vector<Eigen::Matrix<double, 7, 7>> acc;  // independent part, per channel
   std::vector<Eigen::Matrix4d> gyro;
+  struct Mode {
+    std::string name;
+    std::vector<Eigen::Matrix<double, 7, 1>> acc;  // δ(S, n_x, n_y, n_z, r_x, r_y, r_z)
+    std::vector<Eigen::Vector4d> gyro;             // δ(S, n_x, n_y, n_z)
+  };
+  std::vector<Mode> modes;
   std::vector<std::string> missing;  // channels without any uncertainty
   bool joint_ignored = false;        // a "joint" block was present and not used
   // Errors: a malformed block ("helmet.json: covariance of acc_3: expected a 7×7
@@ -227,9 +245,12 @@ class KinematicsEstimator {
   void Model(const Eigen::Vector3d& w,
              Eigen::VectorXd* h,
              Eigen::Matrix<double, Eigen::Dynamic, 3>* D) const;
-  // Per-channel variance of the voltage-equivalent error of the calibration and rest
-  // offsets for the frame `s` (header (b)).
-  Eigen::VectorXd CalibrationVariance(const KinematicsSample& s) const;
+  // For the frame `s` (header (b)): `v` the per-channel variance of the
+  // voltage-equivalent error of the calibration's independent part and the rest
+  // offsets; `E` ((N + N_g) × modes) each mode's voltage-equivalent error per channel.
+  void CalibrationErrors(const KinematicsSample& s,
+                         Eigen::VectorXd* v,
+                         Eigen::MatrixXd* E) const;
 
   HelmetKinematics pinv_;
   KinematicsMethod method_ = KinematicsMethod::kPinv;
@@ -280,7 +301,8 @@ StatusOr<Eigen::Vector3d> ParsePointMm(const std::string& s);
 
 // Random kinematics series of a trial for Monte Carlo of derived metrics (the impact
 // room): each Draw perturbs the calibration ONCE (every channel's parameters drawn from
-// N(c, Cᵢ) of CalibrationUncertainty, axes renormalised), re-measures the offsets on the
+// N(c, Cᵢ) of CalibrationUncertainty, axes renormalised, then every mode m added with
+// one zₘ ~ N(0, 1) for all channels), re-measures the offsets on the
 // rest trial with it and adds N(0, σᵢ²/N_rest) to them (the rest mean's error), then
 // runs the estimator on every frame of `trial` with fresh white noise N(0, σᵢ²) added
 // to each channel's voltage (ChannelNoise). The spread of many draws about the

@@ -27,6 +27,9 @@ struct RigBudgetOptions {
   bool skip_encoder_zeros = false;
   bool skip_mount_rotation = false;
   bool skip_mount_origin = false;
+  // Only the rig lengths (joint points, mount origins): refine's accelerometer modes
+  // from its linear DP start (refine/refine.h "Uncertainty budget").
+  bool lengths_only = false;
   Status Check() const;
 };
 

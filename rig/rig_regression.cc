@@ -278,7 +278,7 @@ struct RigParameter {
   std::function<void(RigRefitInput*, double)> move;
   bool moves_rates = true;  // false: ω_H does not depend on it (points, origin, g₀)
   // Which RigBudgetOptions::skip_* leaves it out (kOther: none).
-  enum Kind { kOther, kZero, kMountRotation, kMountOrigin } kind = kOther;
+  enum Kind { kOther, kZero, kMountRotation, kMountOrigin, kPoint } kind = kOther;
 };
 
 // The trials that share one rig file (one set of parameters).
@@ -317,7 +317,8 @@ std::pair<Eigen::Vector3d, Eigen::Vector3d> Tangents(const Eigen::Vector3d& u) {
 
 std::vector<RigParameter> RigParameters(const std::vector<RigGroup>& groups,
                                         const RigRefitInput& nominal,
-                                        double sample_rate_std_ppm) {
+                                        double sample_rate_std_ppm,
+                                        const std::string& time_base_label) {
   std::vector<RigParameter> out;
   double gravity_std = 0.0;
   for (const RigGroup& g : groups) {
@@ -350,6 +351,7 @@ std::vector<RigParameter> RigParameters(const std::vector<RigGroup>& groups,
                              in->rigs[t].joints[j].point_mm[c] += d;
                          },
                          /*moves_rates=*/false});
+        for (int c = 0; c < 3; ++c) out[out.size() - 1 - c].kind = RigParameter::kPoint;
       }
       if (joint.zero_std_deg > 0) {
         out.push_back({budget::kEncoderZero, jl + " zero", joint.zero_std_deg,
@@ -393,7 +395,7 @@ std::vector<RigParameter> RigParameters(const std::vector<RigGroup>& groups,
                    /*moves_rates=*/false});
   }
   if (sample_rate_std_ppm > 0) {
-    out.push_back({budget::kTimeBase, "sample rate (ppm)", sample_rate_std_ppm,
+    out.push_back({budget::kTimeBase, time_base_label, sample_rate_std_ppm,
                    [](RigRefitInput* in, double d) {
                      for (Trial& e : in->encoders) e.sample_rate_hz *= 1.0 + d * 1e-6;
                    }});
@@ -440,6 +442,36 @@ void AddDifferences(const std::vector<RigChannelEstimate>& a,
         effects->Add(x.channel, budget::kPositionMm[c], component,
                      scale * (x.position_mm[c] - y->position_mm[c]));
   }
+}
+
+// The cross-channel mode of parameter `p` (core/calibration.h CalibrationMode): every
+// channel of `cal` with a std that both re-fits estimate, (E₊ − E₋)/2 of S, n, O and
+// (fitted) r. A mode of the same name already in `cal` gets the channels it lacks.
+void AddMode(const std::vector<RigChannelEstimate>& plus,
+             const std::vector<RigChannelEstimate>& minus,
+             const RigParameter& p,
+             Calibration* cal) {
+  auto it = std::find_if(cal->modes.begin(), cal->modes.end(),
+                         [&](const CalibrationMode& m) { return m.name == p.label; });
+  if (it == cal->modes.end()) {
+    cal->modes.push_back({p.label, p.component, {}});
+    it = cal->modes.end() - 1;
+  }
+  for (const RigChannelEstimate& x : plus) {
+    const RigChannelEstimate* y = FindEstimate(minus, x.channel);
+    if (y == nullptr || it->Find(x.channel) != nullptr) continue;
+    const AccelerometerCalibration* a = cal->FindAccelerometer(x.channel);
+    const GyroscopeCalibration* g = cal->FindGyroscope(x.channel);
+    if (!((a && a->std) || (g && g->std))) continue;
+    ChannelModeDelta d;
+    d.sensitivity = 0.5 * (x.sensitivity - y->sensitivity);
+    d.axis = 0.5 * (x.axis.normalized() - y->axis.normalized());
+    d.offset = 0.5 * (x.offset - y->offset);
+    if (x.has_position && y->has_position)
+      d.position_mm = 0.5 * (x.position_mm - y->position_mm);
+    it->channels.emplace_back(x.channel, d);
+  }
+  if (it->channels.empty()) cal->modes.erase(it);
 }
 
 // The calibration's std as the statistical component of a new budget.
@@ -551,14 +583,18 @@ Status AddRigBudget(const SessionManifest& session,
     budget_warnings.push_back({"uncertainty budget: " + what +
                                " left out (the re-fit failed: " + st.message() + ")"});
   };
-  std::vector<RigParameter> parameters =
-      RigParameters(groups, nominal, session.sample_rate_std_ppm);
+  std::vector<RigParameter> parameters = RigParameters(
+      groups, nominal, session.sample_rate_std_ppm,
+      "sample rate (ppm) of " + (session.path.empty() ? session.session : session.path));
   for (RigParameter& p : parameters) {
     if (rates_only && !p.moves_rates) continue;
     if ((p.kind == RigParameter::kZero && options.skip_encoder_zeros) ||
         (p.kind == RigParameter::kMountRotation && options.skip_mount_rotation) ||
         (p.kind == RigParameter::kMountOrigin && options.skip_mount_origin))
       continue;  // the caller estimates it (RigBudgetOptions)
+    if (options.lengths_only && p.kind != RigParameter::kPoint &&
+        p.kind != RigParameter::kMountOrigin)
+      continue;
     RigRefitInput plus = nominal, minus = nominal;
     p.move(&plus, p.sigma);
     p.move(&minus, -p.sigma);
@@ -569,6 +605,7 @@ Status AddRigBudget(const SessionManifest& session,
       continue;
     }
     AddDifferences(*ep, *em, p.component, 0.5, &effects);
+    AddMode(*ep, *em, p, cal);
   }
 
   // Encoder quantisation: per trial and joint its step q (stated, else from the

@@ -271,6 +271,13 @@ double EncoderResolutionFromColumn(const std::vector<double>& deg);
 // ["uncertainty_budget"] when there is one (core/uncertainty_budget.h BudgetFromJson),
 // else one made of the calibration's std as its "statistical" component (sensitivity,
 // axis_deg, offset, and the position coordinates of a channel whose estimate has them).
+// Each deterministic parameter also becomes a cross-channel mode of `cal`
+// (core/calibration.h CalibrationMode, named by its label, e.g. "<rig file> joint 2
+// point x", "g0", "sample rate (ppm) of <session>"): the central difference of every
+// channel's S, n, O and fitted r, so that `kinematics` and `impact` draw it ONCE for all
+// the channels (the budget's component is √Σ of the same differences, the axis' as the
+// angle). The quantisation stays per channel (its effect is random, not a common bias,
+// and it is small: taken as independent between channels).
 // The channel's std is then set to the budget's totals, and the provenance gets the
 // budget ("uncertainty_budget") and what it was made of ("rig_uncertainty": per rig
 // file the σ used, per encoder its resolution and where it came from, the sample-rate
@@ -281,7 +288,7 @@ double EncoderResolutionFromColumn(const std::vector<double>& deg);
 // not move (ω = Σ aₖ θ̇ₖ): those parameters are skipped (their effect is exactly 0).
 // options.skip_*: the encoder zeros / mount rotations / mount origins are skipped too
 // (a caller that estimates them itself: refine's start values, refine/refine.h
-// "Uncertainty budget").
+// "Uncertainty budget"); options.lengths_only: only the joint points and mount origins.
 Status AddRigBudget(const SessionManifest& session,
                     const std::vector<const RigTrial*>& trials,
                     const RigRefit& refit,

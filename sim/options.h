@@ -191,8 +191,8 @@ struct TruthOptions {
   double multipos_sway_deg = 0.03;
 };
 
-// The σ of the rig lengths that tests and benchmarks draw
-// (NoiseOptions::rig_point_std_mm, rig_mount_origin_std_mm; 0 by default, see there), mm.
+// The σ of the rig lengths drawn by default (NoiseOptions::rig_point_std_mm,
+// rig_mount_origin_std_mm), mm.
 constexpr double kRigLengthStdMm = 0.05;
 
 struct NoiseOptions {
@@ -211,18 +211,15 @@ struct NoiseOptions {
   // by N(0, σ²) per parameter (one draw per rig file and campaign), truth.json records
   // the true values. Small by default (each below the statistical σ it adds to) but not
   // zero, so that Monte Carlo sees every component; 0 = the description is exact.
-  // The lengths (joint points, mount origin) are exact by default: their error is
-  // common to every channel's position (a DP mount origin 0.13 mm off shifts all 20
-  // refined positions by 0.13 mm), and that cross-channel part is not yet in the
-  // covariance that `kinematics` and `impact` draw from (refine's is per channel), so
-  // with kRigLengthStdMm drawn the demo's impact metrics err by up to 5.7 of their σ
-  // (issue 18, left open). The procedures' budgets do cover them: tests and benchmarks
-  // set kRigLengthStdMm to confirm it.
+  // The lengths (joint points, mount origin) are common to every channel's position (a
+  // DP mount origin 0.13 mm off shifts all 20 positions by 0.13 mm): the calibrations
+  // carry that as cross-channel modes (core/calibration.h CalibrationMode), which
+  // `kinematics` and `impact` draw once for all channels (issue 18).
   double rig_axis_std_deg = 0.005;            // each tilt of each joint axis, deg
-  double rig_point_std_mm = 0.0;              // each coordinate of each joint point, mm
+  double rig_point_std_mm = kRigLengthStdMm;  // each coordinate of each joint point
   double rig_zero_std_deg = 0.005;            // each encoder zero, deg
   double rig_mount_rotation_std_deg = 0.005;  // about each axis of the last link, deg
-  double rig_mount_origin_std_mm = 0.0;       // each coordinate of the mount origin, mm
+  double rig_mount_origin_std_mm = kRigLengthStdMm;  // each coordinate of the origin, mm
   double gravity_std_mm_s2 = 0.5;  // g₀: one true value for the campaign, mm/s²
   // The DAQ clock: every trial but the impacts is sampled at rate (1 + ε), ε ~ N(0,
   // σ²) once per campaign, while its `t` column states the nominal rate; the session

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "core/uncertainty_budget.h"
+#include "health/channel_selection.h"
 #include "records/calibration_json.h"
 #include "records/calibration_mat.h"
 
@@ -103,6 +104,50 @@ TEST(ClusterTest, CarriesEachChannelsUncertaintyBudgetFromItsCluster) {
   EXPECT_DOUBLE_EQ(merged[0].Find(budget::kSensitivity)->Of(budget::kSoPositions), 2e-9);
   EXPECT_EQ(merged[1].channel, gyro.channel);
   EXPECT_DOUBLE_EQ(merged[1].Find(budget::kSensitivity)->Sigma(), 3e-5);
+}
+
+TEST(ClusterTest, MergesTheCrossChannelModesByName) {
+  // A (DP) and G (gyro) both moved by the same rig parameter: one mode over A's
+  // accelerometers and G's gyros (issue 18); a mode of one cluster only stays; the
+  // stray gyro of A does not enter the merged mode.
+  Calibration a = ClusterA();
+  Calibration g = ClusterG();
+  GyroscopeCalibration stray;
+  stray.channel = "gyro_9";
+  stray.sensitivity = 0.07;
+  a.gyroscopes.push_back(stray);
+  ChannelModeDelta da, dg;
+  da.position_mm = Eigen::Vector3d(0, 0.05, 0);
+  dg.axis = Eigen::Vector3d(0, 1e-4, 0);
+  a.modes = {{"dp.yaml mount rotation x",
+              "rig_geometry",
+              {{"acc_1", da}, {"acc_2", da}, {"gyro_9", dg}}},
+             {"g0", "gravity", {{"acc_1", da}}}};
+  g.modes = {
+      {"dp.yaml mount rotation x", "rig_geometry", {{"gyro_1", dg}, {"gyro_2", dg}}},
+      {"sample rate (ppm) of s.yaml", "time_base", {{"gyro_3", dg}}}};
+  StatusOr<Calibration> c = MergeClusters(a, g);
+  ASSERT_TRUE(c.ok()) << c.status().message();
+  ASSERT_EQ(c->modes.size(), 3u);
+  const CalibrationMode& rot = c->modes[0];
+  EXPECT_EQ(rot.name, "dp.yaml mount rotation x");
+  ASSERT_EQ(rot.channels.size(), 4u);
+  EXPECT_NE(rot.Find("acc_2"), nullptr);
+  EXPECT_NE(rot.Find("gyro_2"), nullptr);
+  EXPECT_EQ(rot.Find("gyro_9"), nullptr);
+  EXPECT_EQ(rot.Find("acc_1")->position_mm, da.position_mm);
+  EXPECT_EQ(rot.Find("gyro_1")->axis, dg.axis);
+  EXPECT_EQ(c->modes[1].name, "g0");
+  EXPECT_EQ(c->modes[2].component, "time_base");
+  // Written and read back (every channel of a mode is in the merged calibration).
+  StatusOr<Calibration> back = CalibrationFromJson(CalibrationToJson(*c), "m.json");
+  ASSERT_TRUE(back.ok()) << back.status().message();
+  EXPECT_EQ(back->modes.size(), 3u);
+  // --exclude_channels takes the channels out of the modes, and a mode left empty.
+  ASSERT_TRUE(ExcludeChannels({"acc_1", "acc_2"}, &*c, "m.json").ok());
+  ASSERT_EQ(c->modes.size(), 2u);
+  EXPECT_EQ(c->modes[0].channels.size(), 2u);
+  EXPECT_EQ(c->modes[1].component, "time_base");
 }
 
 TEST(ClusterTest, RefusesEmptyClusters) {

@@ -318,6 +318,77 @@ TEST(KinematicsSigmaTest, PerturbationDrawsSpreadAsPredicted) {
   EXPECT_GT(corr, 0.5);
 }
 
+// ---- Cross-channel modes (issue 18; core/calibration.h CalibrationMode) ----
+
+// The stated covariance with half of each position's and gyro axis' variance moved into
+// modes common to all channels: a shift of every position by √½ kPosMm along y, and a
+// turn of the whole sensor array by √½ kGyroAxisDeg about z (every gyro's and
+// accelerometer's axis and every position rotated together) — what a rig's length and
+// mount errors do. The std then holds the total (block + modes), as the writers do.
+Calibration WithModes(Calibration c) {
+  c = WithCovariance(c);
+  const double half = std::sqrt(0.5);
+  const double turn = half * kGyroAxisDeg * M_PI / 180.0;
+  CalibrationMode shift{"shift y", "rig_geometry", {}},
+      rotation{"turn z", "rig_geometry", {}};
+  const Eigen::Vector3d z = Eigen::Vector3d::UnitZ();
+  for (AccelerometerCalibration& a : c.accelerometers) {
+    ChannelModeDelta d;
+    d.position_mm = Eigen::Vector3d(0, half * kPosMm, 0);
+    shift.channels.emplace_back(a.channel, d);
+    ChannelModeDelta r;
+    r.axis = turn * z.cross(a.axis.normalized());
+    r.position_mm = turn * z.cross(a.position_mm);
+    rotation.channels.emplace_back(a.channel, r);
+    nlohmann::ordered_json& m = c.covariance["channels"][a.channel]["matrix"];
+    m[5][5] = m[5][5].get<double>() * 0.5;  // r_y: the other half is the shift
+  }
+  for (GyroscopeCalibration& g : c.gyroscopes) {
+    ChannelModeDelta r;
+    r.axis = turn * z.cross(g.axis.normalized());
+    rotation.channels.emplace_back(g.channel, r);
+  }
+  c.modes = {shift, rotation};
+  return c;
+}
+
+TEST(KinematicsSigmaTest, PerturbationDrawsTheModesOnceForAllChannels) {
+  // Draws (one z per mode for every channel) against Sigma (block + Σ_m (L E_m)²), per
+  // frame and axis, both estimators: 400 draws, each σ within ±3.5 % (1/√(2·400)); 12 %
+  // is 3.4σ. (The modes' effect on the metrics against the truth: tests/rig/
+  // rig_modes_test.cc.)
+  const ImpactSetup& s = Simulated();
+  std::mt19937_64 rng(78);
+  const Calibration c = WithModes(s.truth);
+  const Trial rest = Noisy(s.rest.trial, c, rng);
+  const Trial trial = Noisy(s.impact.trial, c, rng);
+  for (KinematicsMethod method : {KinematicsMethod::kMl, KinematicsMethod::kPinv}) {
+    StatusOr<KinematicsPerturbation> p =
+        KinematicsPerturbation::Create(c, rest, {0, 0, -1}, method);
+    ASSERT_TRUE(p.ok()) << p.status().message();
+    ASSERT_EQ(p->estimator().uncertainty().modes.size(), 2u);
+    const KinematicsSeries nominal = p->Nominal(trial);
+    std::vector<KinematicsVector> x, var;
+    RunSeries(p->estimator(), trial, std::nullopt, &x, &var);
+    const int kDraws = 400;
+    std::vector<KinematicsVector> ss(kFrames.size(), KinematicsVector::Zero());
+    for (int d = 0; d < kDraws; ++d) {
+      const KinematicsSeries draw = p->Draw(trial, rng);
+      for (size_t i = 0; i < kFrames.size(); ++i) {
+        const size_t f = kFrames[i];
+        ss[i] += (ToVector(draw[f]) - ToVector(nominal[f])).cwiseAbs2();
+      }
+    }
+    for (size_t i = 1; i < kFrames.size(); ++i) {  // frame 20: no motion, no mode
+      const KinematicsVector ratio =
+          (ss[i] / kDraws).cwiseSqrt().cwiseQuotient(var[kFrames[i]].cwiseSqrt());
+      for (int a = 0; a < kKinematicsOutputs; ++a)
+        EXPECT_NEAR(ratio[a], 1.0, 0.12)
+            << KinematicsMethodName(method) << " frame " << kFrames[i] << " axis " << a;
+    }
+  }
+}
+
 // ---- The two parts of σ apart (issue 18: SigmaParts, the σ file's split columns) ----
 
 using testing_util::ZStatistics;
