@@ -24,13 +24,16 @@ int RunImpact();
 namespace {
 
 // What the rig commands' std is (issue 18; docs/data-contract.md §5, §6, §7).
-#define SHCT_RIG_BUDGET_HELP                                                         \
-  " The std written is the uncertainty budget: the regression's own plus the rig "   \
-  "description's components, each channel's in provenance uncertainty_budget. They " \
-  "come from the rig files' optional 1-sigma (joints: axis_std_deg, point_std_mm, "  \
-  "zero_std_deg, resolution_deg; mount: rotation_std_deg, origin_std_mm; "           \
-  "gravity_std_mm_s2) and the session's sample_rate_std_ppm; absent = exact as "     \
-  "described, the encoder resolution then read from the trial (its smallest step)."
+#define SHCT_RIG_BUDGET_HELP                                                          \
+  " The std written is the uncertainty budget: the regression's own plus the rig "    \
+  "description's components, each channel's in provenance uncertainty_budget. They "  \
+  "come from the rig files' optional 1-sigma (joints: axis_std_deg, point_std_mm, "   \
+  "zero_std_deg, resolution_deg; mount: rotation_std_deg, origin_std_mm; "            \
+  "gravity_std_mm_s2) and the session's sample_rate_std_ppm; absent = exact as "      \
+  "described, the encoder resolution then read from the trial (its smallest step). "  \
+  "Each stated parameter is also written as a cross-channel mode (covariance.modes: " \
+  "every channel's change for a 1-sigma move), drawn once for all channels by "       \
+  "kinematics and impact."
 
 // The calibration procedures (seed scripts I–V) and the field check.
 std::vector<Command> CalibrationCommands() {
@@ -105,7 +108,9 @@ std::vector<Command> CalibrationCommands() {
        "shct save-cluster --accel=A_dp.json --gyro=G.json --out=helmet.json "
        "[--mat=helmet.mat]\n\n"
        "--mat also writes structs A (S, Svers, Smod, pacc1, O) and G (S, Svers, Smod, "
-       "O) for the original MATLAB scripts.",
+       "O) for the original MATLAB scripts. The cross-channel modes of A and G "
+       "(covariance.modes) are merged by name: one rig parameter that moved both is one "
+       "mode.",
        {"accel", "gyro", "out", "mat", "exclude_channels", "quiet"},
        RunSaveCluster},
   };
@@ -225,9 +230,11 @@ std::vector<Command> ToolCommands() {
        "residuals whitened by each channel's noise (from the rest trial), robust loss, "
        "every parameter's standard deviation from the covariance; the gyros' std of S "
        "and axis also holds the rig description's part (the rig files' and session's "
-       "stated σ, as calibrate-gyro's budget, less the parameters refined), listed in "
-       "provenance \"uncertainty_budget\", and in the gyros' blocks of the "
-       "covariance (which kinematics and impact draw from).\n\n"
+       "stated σ, as calibrate-gyro's budget, less the parameters refined), and the "
+       "positions the rig lengths' part (as calibrate-dp's), listed in provenance "
+       "\"uncertainty_budget\" and written as the covariance's cross-channel modes "
+       "(covariance.modes: one error shared by every channel, which kinematics and "
+       "impact draw once for all of them).\n\n"
        "Optionally (--refine_encoder_zeros, --refine_mount_rotation, "
        "--refine_mount_origin, --refine_dp_slider; off by default) the rig "
        "descriptions' encoder zeros and mounts are refined too, one block per rig file "

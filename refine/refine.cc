@@ -55,36 +55,44 @@ void FlipNegativeSensitivities(const RefineData& data,
 
 // The uncertainty budget (refine/refine.h "Uncertainty budget"): every channel's
 // covariance σ as its "statistical" component; the gyros' S and axis also get the rig
-// components of the linear gyro calibration (`gyro_rig`, RefineStart::gyro_rig_budgets),
-// and their std becomes the budget's total. To first order that is right: the rig
-// description refine does not estimate moves its gyro estimate by A δp with A the
-// sensitivity of the estimate to p; the linear calibration measures its own A by
-// re-fits (rig/rig_regression.h AddRigBudget), and refine's gyro S and n rest on the
-// same ω_H from the same encoders and rig files, so A C_p Aᵀ is taken from there (on
-// the large side: refine also averages over the MP rig's independent errors; validated
-// against the simulator's drawn rigs by refine_consistency_benchmark:
-// benchmarks/README.md). The gyros' blocks of the covariance JSON get the same rig
-// part (RigPartInCovariance), so that `kinematics` and `impact` draw it: S's variance
-// += σ_S,rig², and the axis' ambient block += (α²/2)(I − n nᵀ), α the rig part of
-// axis_deg in rad (isotropic in the tangent plane: its trace is α², as axis_deg's
-// definition asks). It is drawn per gyro, although a rig's error turns the three gyros
-// together (a rotation of the triad): the right size for every gyro, not its
-// correlation across gyros, so a metric of the three together gets too large a σ (|ω|
-// is unchanged by a rotation: impact peak |ω| and BrIC mean z² 0.44–0.65 over 200
-// seeds, benchmarks/README.md), though never too small as it was without it (the
-// demo's BrIC 5.4σ off). The cross-channel rig modes that would fix both are issue 18's
-// open part.
-void RigPartInCovariance(const GyroscopeCalibration& g,
-                         double sensitivity_rig,
-                         double axis_rig_deg,
-                         Calibration* cal) {
+// description refine does not estimate, as cross-channel modes (core/calibration.h
+// CalibrationMode) taken from the linear gyro calibration it starts from
+// (`gyro_rig`: RefineStart::gyro_rig_modes, and gyro_rig_budgets for what is not a mode,
+// the encoders' quantisation). To first order the rig parameter p moves refine's gyro
+// estimate by A δp with A the estimate's sensitivity to p; the linear calibration
+// measures its own A by re-fits (rig/rig_regression.h AddRigBudget), and refine's gyro
+// S and n rest on the same ω_H from the same encoders and rig files, so Aσ_p is taken
+// from there, per parameter and gyro (on the large side: refine also averages over the
+// MP rig's independent errors; benchmarks/README.md). The modes keep what a rig error
+// does to the three gyros together (a rotation of the triad, which leaves |ω|
+// unchanged): `kinematics` and `impact` draw one z per mode for all of them. The
+// budget's rig components are √Σ_m of the modes' |δS| and angle |δn| per component;
+// the std the budget's total; the gyros' covariance blocks hold the part independent
+// between channels, the statistical covariance and the quantisation's σ
+// (IndependentPartInCovariance; the modes are added to them,
+// kinematics/kinematics_ml.h CalibrationUncertainty).
+// The accelerometers likewise get the modes of the rig LENGTHS (joint points, mount
+// origin; `acc_modes`, RefineStart::acc_rig_modes) of the linear DP calibration it starts
+// from: a length error is common to every position (a DP mount origin 0.137 mm off
+// shifted all 20 refined positions of the demo by 0.128 mm: refine's positions rest on
+// the DP trials, DP's sensitivity is 1:1, slightly on the large side), and drawn per
+// channel it would average out (the demo's impacts 5.7σ off). The other rig parameters'
+// effect on refine's accelerometers stays within their statistical σ (measured,
+// benchmarks/README.md) and is not added.
+// Adds an independent σ of S and of the axis angle (deg) to the gyro's block of the
+// covariance JSON: S's variance += σ_S², the axis' ambient block += (α²/2)(I − n nᵀ)
+// (isotropic in the tangent plane: its trace is α², as axis_deg's definition asks).
+void IndependentPartInCovariance(const GyroscopeCalibration& g,
+                                 double sensitivity_sigma,
+                                 double axis_sigma_deg,
+                                 Calibration* cal) {
   if (!cal->covariance.is_object() || !cal->covariance.contains("channels")) return;
   nlohmann::ordered_json& channels = cal->covariance["channels"];
   if (!channels.contains(g.channel)) return;
   nlohmann::ordered_json& m = channels[g.channel]["matrix"];
   if (!m.is_array() || m.size() < 4) return;
-  m[0][0] = m[0][0].get<double>() + sensitivity_rig * sensitivity_rig;
-  const double a = axis_rig_deg * kDegToRad;
+  m[0][0] = m[0][0].get<double>() + sensitivity_sigma * sensitivity_sigma;
+  const double a = axis_sigma_deg * kDegToRad;
   const Eigen::Vector3d n = g.axis.normalized();
   const Eigen::Matrix3d add =
       0.5 * a * a * (Eigen::Matrix3d::Identity() - n * n.transpose());
@@ -93,24 +101,80 @@ void RigPartInCovariance(const GyroscopeCalibration& g,
       m[1 + r][1 + c] = m[1 + r][1 + c].get<double>() + add(r, c);
 }
 
-void AddRefineBudget(const std::vector<ChannelBudget>& gyro_rig,
+struct GyroRigPart {
+  std::vector<ChannelBudget> budgets;
+  std::vector<CalibrationMode> modes;
+  std::vector<CalibrationMode> acc_modes;
+};
+
+void AddRefineBudget(const GyroRigPart& gyro_rig,
                      Calibration* cal,
                      Provenance* provenance) {
   std::vector<ChannelBudget> budgets;
-  for (const AccelerometerCalibration& a : cal->accelerometers)
-    if (a.std) budgets.push_back(StatisticalBudget(a, /*with_position=*/true));
+  cal->modes.clear();
+  // `from`'s channels of `cal` with a std (gyros: δS, δn; accelerometers also δr; the
+  // offsets are fixed by the rest trials, where no rig enters), merged by name.
+  const auto take = [&](const std::vector<CalibrationMode>& from) {
+    for (const CalibrationMode& m : from) {
+      auto it = std::find_if(cal->modes.begin(), cal->modes.end(),
+                             [&](const CalibrationMode& x) { return x.name == m.name; });
+      for (const auto& [channel, d] : m.channels) {
+        const AccelerometerCalibration* a = cal->FindAccelerometer(channel);
+        const GyroscopeCalibration* g = cal->FindGyroscope(channel);
+        if (!((a && a->std && a->std->position_mm) || (g && g->std))) continue;
+        ChannelModeDelta kept;
+        kept.sensitivity = d.sensitivity;
+        kept.axis = d.axis;
+        if (a) kept.position_mm = d.position_mm;
+        if (it == cal->modes.end()) {
+          cal->modes.push_back({m.name, m.component, {}});
+          it = cal->modes.end() - 1;
+        }
+        if (it->Find(channel) == nullptr) it->channels.emplace_back(channel, kept);
+      }
+    }
+  };
+  take(gyro_rig.acc_modes);
+  take(gyro_rig.modes);
+  for (AccelerometerCalibration& a : cal->accelerometers) {
+    if (!a.std) continue;
+    ChannelBudget b = StatisticalBudget(a, /*with_position=*/true);
+    if (a.std->position_mm) {
+      for (const CalibrationMode& m : cal->modes) {
+        const ChannelModeDelta* d = m.Find(a.channel);
+        if (d == nullptr) continue;
+        b[budget::kSensitivity].Add(m.component, d->sensitivity);
+        b[budget::kAxisDeg].Add(m.component, d->axis.norm() * kRadToDeg);
+        for (int k = 0; k < 3; ++k)
+          b[budget::kPositionMm[k]].Add(m.component, d->position_mm[k]);
+      }
+      a.std->sensitivity = b[budget::kSensitivity].Sigma();
+      a.std->axis_deg = b[budget::kAxisDeg].Sigma();
+      for (int k = 0; k < 3; ++k)
+        (*a.std->position_mm)[k] = b[budget::kPositionMm[k]].Sigma();
+    }
+    budgets.push_back(std::move(b));
+  }
   for (GyroscopeCalibration& g : cal->gyroscopes) {
     if (!g.std) continue;
     ChannelBudget b = StatisticalBudget(g);
-    if (const ChannelBudget* rig = FindBudget(gyro_rig, g.channel)) {
+    if (const ChannelBudget* rig = FindBudget(gyro_rig.budgets, g.channel)) {
+      // What is not a mode: the quantisation (per channel), also in the channel's
+      // block (the part independent between channels).
       for (const auto& [quantity, q] : rig->quantities)
-        for (const auto& [name, sigma] : q.components) b[quantity].Add(name, sigma);
-      const auto rig_sigma = [&](const char* quantity) {
+        for (const auto& [name, sigma] : q.components)
+          if (name == budget::kEncoderResolution) b[quantity].Add(name, sigma);
+      const auto of = [&](const char* quantity) {
         const QuantityBudget* q = rig->Find(quantity);
-        return q != nullptr ? q->Sigma() : 0.0;
+        return q != nullptr ? q->Of(budget::kEncoderResolution) : 0.0;
       };
-      RigPartInCovariance(g, rig_sigma(budget::kSensitivity), rig_sigma(budget::kAxisDeg),
-                          cal);
+      IndependentPartInCovariance(g, of(budget::kSensitivity), of(budget::kAxisDeg), cal);
+    }
+    for (const CalibrationMode& m : cal->modes) {
+      const ChannelModeDelta* d = m.Find(g.channel);
+      if (d == nullptr) continue;
+      b[budget::kSensitivity].Add(m.component, d->sensitivity);
+      b[budget::kAxisDeg].Add(m.component, d->axis.norm() * kRadToDeg);
     }
     g.std->sensitivity = b[budget::kSensitivity].Sigma();
     g.std->axis_deg = b[budget::kAxisDeg].Sigma();
@@ -190,7 +254,7 @@ StatusOr<RefineResult> RefinePass(const std::vector<SessionManifest>& sessions,
                                   bool first_pass,
                                   bool last_pass,
                                   Warnings* warnings,
-                                  std::vector<ChannelBudget>* gyro_rig,
+                                  GyroRigPart* gyro_rig,
                                   RigTrialCache* start_trials = nullptr) {
   const Clock::time_point t_start = Clock::now();
   RefineResult result;
@@ -218,7 +282,9 @@ StatusOr<RefineResult> RefinePass(const std::vector<SessionManifest>& sessions,
   if (!started.ok()) return started.status();
   RefineStart& start = *started;
   // The first pass's (later passes start from its calibration: no linear calibration).
-  if (!start.gyro_rig_budgets.empty()) *gyro_rig = start.gyro_rig_budgets;
+  if (!start.gyro_rig_budgets.empty() || !start.gyro_rig_modes.empty() ||
+      !start.acc_rig_modes.empty())
+    *gyro_rig = {start.gyro_rig_budgets, start.gyro_rig_modes, start.acc_rig_modes};
   timing.init = Since(t_phase);
   t_phase = Clock::now();
   result.initial = RefineCalibration(data, start.acc, start.gyr);
@@ -294,7 +360,7 @@ StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
     StatusOr<RefineData> data = internal::CollectRefineDataChecked(
         sessions, collect, nullptr, warnings, &start_trials);
     if (!data.ok()) return data.status();
-    std::vector<ChannelBudget> gyro_rig;
+    GyroRigPart gyro_rig;
     return RefinePass(sessions, *data, Since(t_collect), init, options, nullptr, true,
                       true, warnings, &gyro_rig, &start_trials);
   }
@@ -326,7 +392,7 @@ StatusOr<RefineResult> Refine(const std::vector<SessionManifest>& sessions,
   bool converged = false;
   int passes = 0;
   RefineResult::Timing timing;
-  std::vector<ChannelBudget> gyro_rig;  // the first pass's, for every pass
+  GyroRigPart gyro_rig;  // the first pass's, for every pass
   while (passes < options.rig.max_passes && !converged) {
     if (passes > 0) {  // the rig trials at the updated p (refine/rig_parameters.h)
       t_collect = Clock::now();

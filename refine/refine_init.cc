@@ -133,6 +133,7 @@ StatusOr<Calibration> LinearGyroStart(const std::vector<SessionManifest>& sessio
         }
         start->gyro_rig_budgets.push_back(std::move(rig));
       }
+      start->gyro_rig_modes = gr->calibration.modes;
       return gr->calibration;
     }
     if (!first_error) first_error = gr.status();
@@ -168,12 +169,19 @@ StatusOr<RefineStart> StartValues(const std::vector<SessionManifest>& sessions,
   if (!init && na > 0) {
     DpOptions dp_options = options.dp;
     dp_options.trial_cache = start_trials;
-    dp_options.budget.enabled = false;  // start values: their σ is not used
+    // Start values: their σ is not used, but the modes of the rig lengths are (refine's
+    // accelerometer modes, refine/refine.h "Uncertainty budget"; no dither draws).
+    dp_options.budget.enabled = options.compute_covariance;
+    dp_options.budget.lengths_only = true;
+    dp_options.budget.resolution_draws = 0;
+    dp_options.budget.skip_mount_origin =
+        options.rig.mount_origin || options.rig.dp_slider;
     StatusOr<DpResult> dp = CalibrateDp(sessions.front(), dp_options, warnings);
     if (!dp.ok())
       return Status::Error("refine: initial values (linear DP calibration): " +
                            dp.status().message());
     dp_init = dp->calibration;
+    start.acc_rig_modes = dp->calibration.modes;
   }
   start.init_has_gyros = init && !init->gyroscopes.empty();
   const std::string unturned_names = FindUnturnedGyros(data, &start);

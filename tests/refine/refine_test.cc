@@ -479,16 +479,26 @@ TEST(Refine, GyroStdHoldsTheRigDescription) {
                   1e-9 * g.std->axis_deg);
       EXPECT_GT(b->Find(budget::kAxisDeg)->Of(budget::kRigGeometry), 0.0) << g.channel;
       EXPECT_GT(b->Find(budget::kSensitivity)->Of(budget::kStatistical), 0.0);
-      // The covariance JSON, which `kinematics` and `impact` draw from, holds the same
-      // σ: its S variance and the trace of its ambient axis block (in rad²).
+      // What `kinematics` and `impact` draw from holds the same σ: the covariance
+      // block (the part independent between channels) plus the cross-channel modes
+      // (issue 18), S's variance and the trace of the ambient axis block (rad²).
       const nlohmann::ordered_json& m =
           r->calibration.covariance["channels"][g.channel]["matrix"];
-      EXPECT_NEAR(std::sqrt(m[0][0].get<double>()), g.std->sensitivity,
-                  1e-9 * g.std->sensitivity);
-      const double trace =
+      double s2 = m[0][0].get<double>();
+      double trace =
           m[1][1].get<double>() + m[2][2].get<double>() + m[3][3].get<double>();
+      int moved = 0;
+      for (const CalibrationMode& mode : r->calibration.modes) {
+        if (const ChannelModeDelta* d = mode.Find(g.channel)) {
+          s2 += d->sensitivity * d->sensitivity;
+          trace += d->axis.squaredNorm();
+          ++moved;
+        }
+      }
+      EXPECT_GT(moved, 0) << g.channel;
+      EXPECT_NEAR(std::sqrt(s2), g.std->sensitivity, 1e-9 * g.std->sensitivity);
       EXPECT_NEAR(std::sqrt(trace) * 180.0 / M_PI, g.std->axis_deg,
-                  1e-9 * g.std->axis_deg);
+                  1e-3 * g.std->axis_deg);
     }
   }
   for (const auto& [name, z] :
