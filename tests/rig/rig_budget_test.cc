@@ -80,7 +80,7 @@ Calibration TruePositions(const Calibration& truth) {
 // errors drawn with them).
 sim::CampaignOptions ScaledRigSigma(sim::CampaignOptions o, double k) {
   o.noise.rig_axis_std_deg *= k;
-  o.noise.rig_point_std_mm = k * sim::kRigLengthStdMm;  // 0 by default (sim/options.h)
+  o.noise.rig_point_std_mm = k * sim::kRigLengthStdMm;
   o.noise.rig_zero_std_deg *= k;
   o.noise.rig_mount_rotation_std_deg *= k;
   o.noise.rig_mount_origin_std_mm = k * sim::kRigLengthStdMm;
