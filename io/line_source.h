@@ -54,6 +54,19 @@ class LineSource {
   size_t consumed() const { return consumed_; }
   // Reports the bytes read from the file after each block (null = silent).
   void set_progress(ProgressMeter* progress) { progress_ = progress; }
+  // Hands the rest over (the trial's blocks, io/trial_block.h): the bytes read and not
+  // yet handed out are appended to *rest; returns the file, positioned after them, now
+  // the caller's to read and close (null for text in memory: *rest is then the rest of
+  // the text), and *at_end = whether the file's end has been read. The source is then
+  // empty (Next returns false).
+  FILE* Detach(std::vector<char>* rest, bool* at_end) {
+    rest->insert(rest->end(), pos_, end_);
+    pos_ = end_;
+    *at_end = file_ == nullptr || file_done_;
+    FILE* file = file_;
+    file_ = nullptr;
+    return file;
+  }
 
  private:
   void Emit(const char* stop, const char* next, std::string_view* line) {

@@ -239,6 +239,23 @@ class SaturationTracker {
     const int s = v <= low_ ? 1 : (v >= high_ ? 2 : 0);
     if (s != state_) Transition(frame, s);
   }
+  // Add for the n samples v of frames first, first + 1, …: the same runs, looked at 16
+  // samples together where no run is open (a branch-free test; most samples of most
+  // trials are at no rail).
+  void AddColumn(size_t first, const double* v, size_t n) {
+    constexpr size_t kGroup = 16;
+    size_t f = 0;
+    for (; f + kGroup <= n; f += kGroup) {
+      if (state_ == 0) {
+        bool any = false;
+        for (size_t i = 0; i < kGroup; ++i)
+          any |= (v[f + i] <= low_) | (v[f + i] >= high_);
+        if (!any) continue;
+      }
+      for (size_t i = 0; i < kGroup; ++i) Add(first + f + i, v[f + i]);
+    }
+    for (; f < n; ++f) Add(first + f, v[f]);
+  }
   // Closes an open run at the end of the data (frames = number of frames).
   void Finish(size_t frames) { Transition(frames, 0); }
   RunList& low() { return low_runs_; }

@@ -8,6 +8,14 @@
 // double, issue 19), anything else by std::from_chars; skipped fields are jumped over
 // with memchr. No std::string is made per field; the slow paths (errors, gaps)
 // are out of line.
+//
+// The stream's blocks (io/trial_block.h, issue 19): after the head, the line source
+// hands over its bytes and the file (LineSource::Detach); ReadBlock cuts reads of
+// block_bytes after their last line end; DecodeBlock runs the same field parser
+// (ParseFields<false>: the row's own checks, none of the running state) on a block's
+// lines; CheckBlock feeds the running checks (TimeChecker, the saturation and gap
+// trackers) column by column in file order, and names a refused timestamp's line and
+// column by walking its block's lines again (the slow path).
 
 #include "io/trial_csv.h"
 
@@ -26,6 +34,7 @@
 #include <utility>
 
 #include "io/line_source.h"
+#include "io/trial_block.h"
 #include "io/trial_checks.h"
 
 namespace shct {
@@ -126,8 +135,26 @@ class TrialCsvParser {
   // Everything: header, rows, final checks. size_hint (bytes) sizes the columns.
   StatusOr<Trial> ReadAll(size_t size_hint, Warnings* warnings);
 
+  ~TrialCsvParser() {
+    if (block_file_ != nullptr) std::fclose(block_file_);
+  }
+  TrialCsvParser(const TrialCsvParser&) = delete;
+  TrialCsvParser& operator=(const TrialCsvParser&) = delete;
+
+  // The rest of the file in blocks (io/trial_block.h), after ReadHeader and some rows:
+  // the line source hands over what it holds and the file.
+  // header_bytes: the bytes before the first row (for the bytes per row).
+  void StartBlocks(size_t block_bytes, size_t header_bytes);
+  // TrialBlockReader's calls (the head block is the stream's): Read (the reader's
+  // state only), Decode (const), Check and FinishBlocks (the checks' state).
+  StatusOr<bool> ReadBlock(TrialBlock* block);
+  size_t DecodeBlock(TrialBlock* block, std::vector<std::vector<double>>* columns) const;
+  Status CheckBlock(const TrialBlock& block, const Trial& chunk);
+  Status FinishBlocks();
+
   const ColumnPlan& plan() const { return plan_; }
-  size_t consumed() const { return source_->consumed(); }
+  // Bytes of the file read and parsed or checked so far.
+  size_t consumed() const { return source_->consumed() + checked_bytes_; }
   const std::string& name() const { return name_; }
   const TimeChecker& time() const { return time_; }
   bool finished() const { return finished_; }
@@ -152,24 +179,49 @@ class TrialCsvParser {
     bool is_time = false;
   };
 
+  // A bad row's finding: where in the line (1-based column) and what was expected.
+  struct RowError {
+    int col = 0;
+    std::string what;
+  };
   bool ParseRow(std::string_view line, std::vector<std::vector<double>>* columns);
+  // The fields of one row appended to `columns`, with the checks of a single row (a
+  // number, the field count, finite values). kTrack: also the running checks of the
+  // row-by-row reader (the rails at frame `frame`, the row's marker gaps in row_gap_,
+  // `t` and where its field starts); without, const (Decode, on any thread). False and
+  // *error on a bad row (the columns may then hold part of it).
+  template <bool kTrack>
+  bool ParseFields(std::string_view line,
+                   std::vector<std::vector<double>>* columns,
+                   SaturationTracker* saturation,
+                   char* row_gap,
+                   size_t frame,
+                   double* t,
+                   const char** t_at,
+                   RowError* error) const;
   Status Finish();
   std::string Where(int line, int col) const { return FormatLocation(name_, line, col); }
   bool Fail(int line, int col, const std::string& what) {
     status_ = InputError(name_, line, col, what);
     return false;
   }
-  // Slow paths of ParseRow.
+  // Slow paths of ParseFields.
   __attribute__((noinline)) bool BadField(std::string_view line,
                                           const char* field,
                                           size_t f,
-                                          const char* why);
-  __attribute__((noinline)) bool TooFew(std::string_view line, size_t found);
-  __attribute__((noinline)) bool TooMany(std::string_view line, const char* comma);
+                                          const char* why,
+                                          RowError* error) const;
+  __attribute__((noinline)) bool TooFew(std::string_view line,
+                                        size_t found,
+                                        RowError* error) const;
+  __attribute__((noinline)) bool TooMany(std::string_view line,
+                                         const char* comma,
+                                         RowError* error) const;
   __attribute__((noinline)) bool NotFinite(std::string_view line,
                                            const char* field,
                                            size_t f,
-                                           bool empty);
+                                           bool empty,
+                                           RowError* error) const;
   __attribute__((noinline)) bool TimeFailed(const TimeIssue& issue, int line, int col);
 
   std::string name_;
@@ -187,6 +239,17 @@ class TrialCsvParser {
   bool ignored_reported_ = false;
   bool timing_reported_ = false;  // the jitter warning, once at the end
   Status status_;
+  // The blocks (StartBlocks): the reader's file, its line cut off at the end of the
+  // last read, the checks' marker columns (per marker, its kept coordinates).
+  size_t time_field_ = 0;  // source field of `t`
+  FILE* block_file_ = nullptr;
+  bool block_eof_ = false, blocks_done_ = false;
+  size_t block_bytes_ = kTrialBlockBytes;
+  double block_row_bytes_ = 1.0;  // the head's bytes per row
+  std::vector<char> carry_;       // bytes known, not handed out: [carry_pos_, size)
+  size_t carry_pos_ = 0;
+  std::vector<std::vector<int>> marker_columns_;
+  size_t checked_bytes_ = 0;
 };
 
 Status TrialCsvParser::ReadHeader() {
@@ -228,6 +291,7 @@ Status TrialCsvParser::ReadHeader() {
     f.marker = plan_.marker[f.kept];
     f.may_gap = plan_.may_gap[f.kept] != 0;
     f.is_time = f.kept == plan_.time;
+    if (f.is_time) time_field_ = i;
   }
   trackers_ = std::make_unique<Trackers>(plan_, options_);
   row_gap_.assign(plan_.marker_names.size(), 0);
@@ -237,45 +301,53 @@ Status TrialCsvParser::ReadHeader() {
 bool TrialCsvParser::BadField(std::string_view line,
                               const char* field,
                               size_t f,
-                              const char* why) {
+                              const char* why,
+                              RowError* error) const {
   const int kept = fields_[f].kept;
-  return Fail(line_, static_cast<int>(field - line.data()) + 1,
-              std::string(why) + " in column '" + Printable(plan_.names[kept]) +
-                  "' (field " + std::to_string(f + 1) + "), found '" +
-                  Quote(field, line.data() + line.size()) + "'");
+  error->col = static_cast<int>(field - line.data()) + 1;
+  error->what = std::string(why) + " in column '" + Printable(plan_.names[kept]) +
+                "' (field " + std::to_string(f + 1) + "), found '" +
+                Quote(field, line.data() + line.size()) + "'";
+  return false;
 }
 
-bool TrialCsvParser::TooFew(std::string_view line, size_t found) {
-  return Fail(line_, static_cast<int>(line.size()) + 1,
-              "expected " + std::to_string(fields_.size()) +
-                  " fields as in the header, found " + std::to_string(found));
+bool TrialCsvParser::TooFew(std::string_view line, size_t found, RowError* error) const {
+  error->col = static_cast<int>(line.size()) + 1;
+  error->what = "expected " + std::to_string(fields_.size()) +
+                " fields as in the header, found " + std::to_string(found);
+  return false;
 }
 
-bool TrialCsvParser::TooMany(std::string_view line, const char* comma) {
+bool TrialCsvParser::TooMany(std::string_view line,
+                             const char* comma,
+                             RowError* error) const {
   const size_t found = 1 + std::count(line.begin(), line.end(), ',');
-  return Fail(line_, static_cast<int>(comma - line.data()) + 1,
-              "expected " + std::to_string(fields_.size()) +
-                  " fields as in the header, found " + std::to_string(found));
+  error->col = static_cast<int>(comma - line.data()) + 1;
+  error->what = "expected " + std::to_string(fields_.size()) +
+                " fields as in the header, found " + std::to_string(found);
+  return false;
 }
 
 bool TrialCsvParser::NotFinite(std::string_view line,
                                const char* field,
                                size_t f,
-                               bool empty) {
+                               bool empty,
+                               RowError* error) const {
   const Field& spec = fields_[f];
   const std::string col = Printable(plan_.names[spec.kept]);
-  const int c = static_cast<int>(field - line.data()) + 1;
+  error->col = static_cast<int>(field - line.data()) + 1;
   const std::string where_from =
       " in column '" + col + "' (field " + std::to_string(f + 1) + ")";
-  if (spec.may_gap)  // a marker coordinate: only ±inf gets here
-    return Fail(line_, c,
-                "expected a finite number or a gap (empty or NaN)" + where_from +
-                    ", found '" + Quote(field, line.data() + line.size()) + "'");
-  return Fail(line_, c,
-              "expected a finite number" + where_from + ", found " +
-                  (empty ? std::string("an empty field")
-                         : "'" + Quote(field, line.data() + line.size()) + "'") +
-                  " (only marker coordinates may have gaps)");
+  if (spec.may_gap) {  // a marker coordinate: only ±inf gets here
+    error->what = "expected a finite number or a gap (empty or NaN)" + where_from +
+                  ", found '" + Quote(field, line.data() + line.size()) + "'";
+    return false;
+  }
+  error->what = "expected a finite number" + where_from + ", found " +
+                (empty ? std::string("an empty field")
+                       : "'" + Quote(field, line.data() + line.size()) + "'") +
+                " (only marker coordinates may have gaps)";
+  return false;
 }
 
 bool TrialCsvParser::TimeFailed(const TimeIssue& issue, int line, int col) {
@@ -286,15 +358,18 @@ bool TrialCsvParser::TimeFailed(const TimeIssue& issue, int line, int col) {
   return Fail(line, col, issue.what);
 }
 
-bool TrialCsvParser::ParseRow(std::string_view line,
-                              std::vector<std::vector<double>>* columns) {
+template <bool kTrack>
+bool TrialCsvParser::ParseFields(std::string_view line,
+                                 std::vector<std::vector<double>>* columns,
+                                 SaturationTracker* saturation,
+                                 char* row_gap,
+                                 size_t frame,
+                                 double* t,
+                                 const char** t_at,
+                                 RowError* error) const {
   const char* p = line.data();
   const char* const end = p + line.size();
   const size_t nf = fields_.size();
-  const size_t frame = time_.frames();
-  double t = 0.0;
-  const char* t_at = p;
-  std::vector<SaturationTracker>& saturation = trackers_->saturation;
   for (size_t f = 0; f < nf; ++f) {
     const Field& spec = fields_[f];
     const char* const field = p;
@@ -315,9 +390,10 @@ bool TrialCsvParser::ParseRow(std::string_view line,
         if (__builtin_expect(r.ec != std::errc(), 0)) {
           if (r.ec == std::errc::result_out_of_range)
             return BadField(line, field, f,
-                            "expected a number within the range of double");
-          if (p != end && *p != ',') return BadField(line, field, f, "expected a number");
-          if (!spec.may_gap) return NotFinite(line, field, f, /*empty=*/true);
+                            "expected a number within the range of double", error);
+          if (p != end && *p != ',')
+            return BadField(line, field, f, "expected a number", error);
+          if (!spec.may_gap) return NotFinite(line, field, f, /*empty=*/true, error);
           v = std::numeric_limits<double>::quiet_NaN();
         } else {
           p = r.ptr;
@@ -325,28 +401,44 @@ bool TrialCsvParser::ParseRow(std::string_view line,
         }
       }
       if (__builtin_expect(!std::isfinite(v), 0)) {
-        if (!spec.may_gap || !std::isnan(v)) return NotFinite(line, field, f, false);
-        row_gap_[spec.marker] = 1;
+        if (!spec.may_gap || !std::isnan(v))
+          return NotFinite(line, field, f, false, error);
+        if constexpr (kTrack) row_gap[spec.marker] = 1;
       }
-      if (spec.rail >= 0) saturation[spec.rail].Add(frame, v);
-      if (spec.is_time) {
-        t = v;
-        t_at = field;
+      if constexpr (kTrack) {
+        if (spec.rail >= 0) saturation[spec.rail].Add(frame, v);
+        if (spec.is_time) {
+          *t = v;
+          *t_at = field;
+        }
       }
       (*columns)[spec.kept].push_back(v);
     }
     if (f + 1 < nf) {
-      if (__builtin_expect(p == end, 0)) return TooFew(line, f + 1);
+      if (__builtin_expect(p == end, 0)) return TooFew(line, f + 1, error);
       if (__builtin_expect(*p != ',', 0)) {
-        return spec.kept < 0 ? TooFew(line, f + 1)  // unreachable: memchr stops at ','
-                             : BadField(line, field, f, "expected a number");
+        return spec.kept < 0 ? TooFew(line, f + 1, error)  // unreachable: memchr stops
+                             : BadField(line, field, f, "expected a number", error);
       }
       ++p;
     } else if (__builtin_expect(p != end, 0)) {
-      if (*p == ',') return TooMany(line, p);
-      return BadField(line, field, f, "expected a number");
+      if (*p == ',') return TooMany(line, p, error);
+      return BadField(line, field, f, "expected a number", error);
     }
   }
+  return true;
+}
+
+bool TrialCsvParser::ParseRow(std::string_view line,
+                              std::vector<std::vector<double>>* columns) {
+  const size_t frame = time_.frames();
+  double t = 0.0;
+  const char* t_at = line.data();
+  RowError error;
+  if (__builtin_expect(!ParseFields<true>(line, columns, trackers_->saturation.data(),
+                                          row_gap_.data(), frame, &t, &t_at, &error),
+                       0))
+    return Fail(line_, error.col, error.what);
   const int t_col = static_cast<int>(t_at - line.data()) + 1;
   if (!time_.has_nominal()) head_where_.emplace_back(line_, t_col);
   TimeIssue issue;
@@ -438,6 +530,192 @@ StatusOr<Trial> TrialCsvParser::ReadAll(size_t size_hint, Warnings* warnings) {
   return trial;
 }
 
+// ---- Blocks (io/trial_block.h) ----
+
+void TrialCsvParser::StartBlocks(size_t block_bytes, size_t header_bytes) {
+  block_bytes_ = std::max<size_t>(block_bytes, 1);
+  if (time_.frames() > 0 && source_->consumed() > header_bytes) {
+    block_row_bytes_ = static_cast<double>(source_->consumed() - header_bytes) /
+                       static_cast<double>(time_.frames());
+  }
+  carry_.clear();
+  carry_pos_ = 0;
+  block_file_ = source_->Detach(&carry_, &block_eof_);
+  marker_columns_.assign(plan_.marker_names.size(), {});
+  for (size_t k = 0; k < plan_.marker.size(); ++k)
+    if (plan_.marker[k] >= 0)
+      marker_columns_[plan_.marker[k]].push_back(static_cast<int>(k));
+}
+
+StatusOr<bool> TrialCsvParser::ReadBlock(TrialBlock* block) {
+  block->head = false;
+  block->read_error.clear();
+  block->size = 0;
+  if (blocks_done_) return false;
+  // block_bytes_ from the bytes known and not handed out (carry_: what the line source
+  // held, then the line cut off at the end of the previous block), then from the file;
+  // cut after the last line end (twice as many bytes while there is none).
+  size_t size = 0, cut = 0, target = block_bytes_;
+  for (;;) {
+    block->Grow(target, size);
+    char* const b = block->bytes.get();
+    const size_t take = std::min(carry_.size() - carry_pos_, target - size);
+    std::memcpy(b + size, carry_.data() + carry_pos_, take);
+    carry_pos_ += take;
+    size += take;
+    if (size < target && !block_eof_) {
+      const size_t want = target - size;
+      const size_t got = std::fread(b + size, 1, want, block_file_);
+      size += got;
+      if (got < want) {
+        block_eof_ = true;
+        if (std::ferror(block_file_))
+          block->read_error = std::string("read failed (") + std::strerror(errno) + ")";
+      }
+    }
+    const void* nl = size > 0 ? ::memrchr(b, '\n', size) : nullptr;
+    if (nl != nullptr) {
+      cut = static_cast<size_t>(static_cast<const char*>(nl) - b) + 1;
+      break;
+    }
+    if (block_eof_ && carry_pos_ == carry_.size()) {  // the last line, without its end
+      cut = size;
+      break;
+    }
+    target *= 2;  // a line longer than the block
+  }
+  // The bytes after the cut go back in front of those not handed out yet.
+  carry_.erase(carry_.begin(), carry_.begin() + static_cast<std::ptrdiff_t>(carry_pos_));
+  carry_.insert(carry_.begin(), block->bytes.get() + cut, block->bytes.get() + size);
+  carry_pos_ = 0;
+  block->size = cut;
+  if (block_eof_ && carry_.empty()) blocks_done_ = true;
+  return cut > 0 || !block->read_error.empty();
+}
+
+size_t TrialCsvParser::DecodeBlock(TrialBlock* block,
+                                   std::vector<std::vector<double>>* columns) const {
+  block->frames = block->lines = 0;
+  block->bad = false;
+  const char* p = block->bytes.get();
+  const char* const end = p + block->size;
+  // Room for the block's rows at the head's bytes per row (+10 %): no column grows
+  // while it is filled, and a slot's columns keep their capacity from block to block.
+  const size_t rows =
+      static_cast<size_t>(static_cast<double>(block->size) / block_row_bytes_ * 1.1) + 16;
+  for (std::vector<double>& c : *columns) c.reserve(rows);
+  RowError error;
+  size_t line = 0, frames = 0;
+  while (p != end) {
+    const char* nl = static_cast<const char*>(std::memchr(p, '\n', end - p));
+    const char* const next = nl != nullptr ? nl + 1 : end;
+    size_t n = (nl != nullptr ? nl : end) - p;
+    if (n > 0 && p[n - 1] == '\r') --n;
+    const std::string_view row(p, n);
+    p = next;
+    if (!row.empty() && !((row.front() == ' ' || row.front() == '\t') && IsBlank(row))) {
+      if (__builtin_expect(!ParseFields<false>(row, columns, nullptr, nullptr, 0, nullptr,
+                                               nullptr, &error),
+                           0)) {
+        block->bad = true;
+        block->bad_line = line;
+        block->bad_col = error.col;
+        block->bad_what = std::move(error.what);
+        // The bad row's fields already appended are dropped: every column holds the
+        // good rows only.
+        for (std::vector<double>& c : *columns) c.resize(frames);
+        ++line;
+        break;
+      }
+      ++frames;
+    }
+    ++line;
+  }
+  block->frames = frames;
+  block->lines = line;
+  return frames;
+}
+
+Status TrialCsvParser::CheckBlock(const TrialBlock& block, const Trial& chunk) {
+  if (!status_.ok()) return status_;
+  if (block.head) return Status::Ok();  // parsed and checked by the stream's Open
+  const size_t n = block.frames;
+  const size_t base = time_.frames();
+  const double* const t = chunk.columns[plan_.time].data();
+  // t on its grid, frame by frame; the rails and gaps up to the first frame refused.
+  size_t good = n;
+  TimeIssue issue;
+  for (size_t f = 0; f < n; ++f) {
+    if (__builtin_expect(!time_.Add(t[f], &issue), 0)) {
+      good = f;
+      break;
+    }
+  }
+  for (size_t k = 0; k < plan_.rail.size(); ++k) {
+    if (plan_.rail[k] < 0) continue;
+    trackers_->saturation[plan_.rail[k]].AddColumn(base, chunk.columns[k].data(), good);
+  }
+  for (size_t m = 0; m < marker_columns_.size(); ++m) {
+    GapTracker& gaps = trackers_->gaps[m];
+    const std::vector<int>& coords = marker_columns_[m];
+    for (size_t f = 0; f < good; ++f) {
+      bool gap = false;
+      for (int k : coords) gap |= std::isnan(chunk.columns[k][f]);
+      gaps.Add(base + f, t[f], gap);
+    }
+  }
+  if (good > 0) last_t_ = t[good - 1];
+  if (good < n) {
+    // Where the refused frame's row and its t field are (the slow path: the block's
+    // lines walked again).
+    const char* p = block.bytes.get();
+    const char* const end = p + block.size;
+    size_t line = 0, frame = 0;
+    for (;; ++line) {
+      const char* nl = static_cast<const char*>(std::memchr(p, '\n', end - p));
+      const char* const next = nl != nullptr ? nl + 1 : end;
+      size_t len = (nl != nullptr ? nl : end) - p;
+      if (len > 0 && p[len - 1] == '\r') --len;
+      const std::string_view row(p, len);
+      if (!row.empty() &&
+          !((row.front() == ' ' || row.front() == '\t') && IsBlank(row))) {
+        if (frame == good) break;
+        ++frame;
+      }
+      p = next;
+    }
+    const char* field = p;
+    for (size_t i = 0; i < time_field_; ++i)
+      field = static_cast<const char*>(std::memchr(field, ',', end - field)) + 1;
+    finished_ = true;
+    TimeFailed(issue, line_ + static_cast<int>(line) + 1,
+               static_cast<int>(field - p) + 1);
+    return status_;
+  }
+  if (block.bad) {
+    finished_ = true;
+    Fail(line_ + static_cast<int>(block.bad_line) + 1, block.bad_col, block.bad_what);
+    return status_;
+  }
+  line_ += static_cast<int>(block.lines);
+  checked_bytes_ += block.size;
+  if (!block.read_error.empty()) {
+    finished_ = true;
+    return status_ = InputError(name_, block.read_error);
+  }
+  return Status::Ok();
+}
+
+Status TrialCsvParser::FinishBlocks() {
+  if (!status_.ok()) return status_;
+  if (finished_) return Status::Ok();
+  finished_ = true;
+  // The head has at least 2 frames (else the stream's Open finished), so time_ has
+  // its nominal: only the runs still open remain.
+  trackers_->Finish(time_.frames(), last_t_);
+  return Status::Ok();
+}
+
 }  // namespace internal
 
 namespace {
@@ -491,6 +769,49 @@ StatusOr<Trial> ParseTrialCsv(std::string_view text,
 
 // ---------------------------------------------------------------------------------
 // TrialCsvStream
+
+// The stream as a TrialBlockReader: its head first, then the parser's blocks.
+class TrialCsvStream::BlockReader : public TrialBlockReader {
+ public:
+  explicit BlockReader(TrialCsvStream* s) : s_(s) {}
+  StatusOr<bool> Read(TrialBlock* block) override {
+    if (!head_read_) {
+      head_read_ = true;
+      block->head = true;
+      block->size = 0;
+      block->read_error.clear();
+      block->ready = std::move(s_->pending_.columns);
+      s_->pending_.columns.clear();
+      return true;
+    }
+    return s_->parser_->ReadBlock(block);
+  }
+  size_t Decode(TrialBlock* block, Trial* chunk) const override {
+    const Trial& head = s_->pending_;  // its path, names, rate, timing: set by Open
+    chunk->path = head.path;
+    chunk->names = head.names;
+    chunk->sample_rate_hz = head.sample_rate_hz;
+    chunk->timing = head.timing;
+    if (block->head) {
+      chunk->columns.swap(block->ready);
+      block->frames = chunk->frames();
+      block->lines = 0;
+      block->bad = false;
+      return block->frames;
+    }
+    chunk->columns.resize(head.names.size());
+    for (std::vector<double>& c : chunk->columns) c.clear();
+    return s_->parser_->DecodeBlock(block, &chunk->columns);
+  }
+  Status Check(const TrialBlock& block, const Trial& chunk) override {
+    return s_->parser_->CheckBlock(block, chunk);
+  }
+  Status Finish() override { return s_->parser_->FinishBlocks(); }
+
+ private:
+  TrialCsvStream* s_;
+  bool head_read_ = false;
+};
 
 TrialCsvStream::TrialCsvStream() = default;
 TrialCsvStream::~TrialCsvStream() = default;
@@ -576,6 +897,14 @@ size_t TrialCsvStream::EstimatedFrames() const {
   const double all_bytes =
       static_cast<double>(std::max(file_bytes_, consumed) - header_bytes_);
   return static_cast<size_t>(static_cast<double>(frames) * all_bytes / rows_bytes + 0.5);
+}
+
+TrialBlockReader* TrialCsvStream::Blocks(size_t block_bytes) {
+  CHECK(blocks_ == nullptr && pending_pos_ == 0 && pending_.frames() > 0)
+      << "TrialCsvStream::Blocks: once, before any Next";
+  parser_->StartBlocks(block_bytes, header_bytes_);
+  blocks_ = std::make_unique<BlockReader>(this);
+  return blocks_.get();
 }
 
 Warnings TrialCsvStream::TakeWarnings() {

@@ -42,6 +42,7 @@
 
 #include "core/status.h"
 #include "core/trial.h"
+#include "io/trial_block.h"
 #include "io/trial_reader.h"
 
 namespace shct {
@@ -91,13 +92,21 @@ class TrialCsvStream {
   // (jitter) warning once the end of file has been read.
   Warnings TakeWarnings();
   // The frame count of the whole file estimated from the bytes read so far (the rows
-  // still to come as long, on average, as those read): exact once Next() returned 0;
-  // 0 when unknown (not a regular file, or no row read yet). For progress displays.
+  // still to come as long, on average, as those read): exact once Next() returned 0
+  // (with blocks: once Finish succeeded); 0 when unknown (not a regular file, or no row
+  // read yet). For progress displays. With blocks: the bytes of the blocks checked.
   size_t EstimatedFrames() const;
+  // The rest of the trial read in blocks (io/trial_block.h: parsed on any thread, the
+  // same trial, warnings and first error as Next), instead of Next: call it before any
+  // Next (CHECKed), once; the reader lives as long as the stream. block_bytes: the size
+  // of a read (a block is its whole lines; the first block, the head Open parsed).
+  TrialBlockReader* Blocks(size_t block_bytes = kTrialBlockBytes);
 
  private:
+  class BlockReader;
   TrialCsvStream();
   std::unique_ptr<internal::TrialCsvParser> parser_;
+  std::unique_ptr<BlockReader> blocks_;
   Trial pending_;  // frames read by Open() and not yet handed out
   size_t pending_pos_ = 0;
   size_t file_bytes_ = 0, header_bytes_ = 0;

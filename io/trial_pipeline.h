@@ -1,33 +1,45 @@
 #pragma once
-// A streamed trial read on one thread while others work on its chunks (issue 19
+// A streamed trial read, checked, processed and committed on several threads (issue 19
 // "Speed"): the ordered pipeline of `shct kinematics`, which keeps the cost of the
 // per-frame work off the time a user sees.
 //
 // Three stages per chunk:
-//   read     TrialSource::Next (io/trial_source.h) into a free slot: one chunk at a
-//            time, in file order (a reader is sequential);
+//   read     one chunk at a time, in file order (a reader is sequential), into a free
+//            slot;
 //   process  process(&worker, chunk, frames, &result): on any thread, chunks in
 //            parallel, each thread with its own Worker (scratch) made by make_worker();
 //   commit   commit(result, frames, estimated_frames) -> Status: one at a time, in
 //            chunk order (estimated_frames: the source's EstimatedFrames after the
 //            chunk was read, for progress displays).
-// Chunk boundaries depend only on `chunk_frames` (the reader's), never on the threads
-// or their timing, and a chunk's result only on its own frames: whatever the thread
-// count, commit sees the same results in the same order — a caller whose commit only
-// appends gets the same bytes on 1 thread as on 8. threads = 1 runs the stages in
-// turn on the caller's thread (read, process, commit, one slot: the one-thread path).
+// How a chunk is read depends on the source:
+//   - with threads > 1 and a source that offers blocks (TrialSource::blocks(), CSV):
+//     parsing is spread over the threads too (io/trial_block.h). `read` only cuts the
+//     file into blocks of whole lines (Read: a large read, no row looked at); the
+//     block is decoded into its chunk (Decode) on the thread that processes it, just
+//     before process; the checks across rows (Check: t's grid, the rails, the gaps)
+//     run in chunk order just before commit, and a block's error stops the pipeline
+//     there — so the error returned is the first of the file, whichever block was
+//     decoded first. A chunk is then a block's rows (~kTrialBlockBytes of text).
+//   - else TrialSource::Next(chunk_frames) reads and checks the chunk in `read`.
+// Chunk boundaries depend only on the file and on `chunk_frames` or the block size,
+// never on the threads or their timing, and a chunk's result only on its own frames:
+// whatever the thread count, commit sees the same frames in the same order — a caller
+// whose results do not depend on where a chunk ends and whose commit only appends gets
+// the same bytes on 1 thread as on 8. threads = 1 runs the stages in turn on the
+// caller's thread (Next, process, commit, one slot: the one-thread path).
 //
 // A free thread reads if the reader is idle and a slot is free (reading bounds a
 // pipeline whose processing is cheaper than parsing), else commits the next chunk if it
-// is processed, else processes the oldest chunk read, else waits. The caller's thread
-// is one of the `threads`.
+// is processed, else processes (decodes, then processes) the oldest chunk read, else
+// waits. The caller's thread is one of the `threads`.
 //
-// Memory: `threads` + 2 slots (one for threads = 1), each a chunk and its result; a slot
-// is reused once its chunk is committed, so memory does not grow with the trial.
+// Memory: `threads` + 2 slots (one for threads = 1), each a chunk (and its block) and
+// its result; a slot is reused once its chunk is committed, so memory does not grow
+// with the trial.
 //
-// Errors: the first reader error, or the first commit error, stops the pipeline: the
-// work in flight finishes, nothing after it is committed, and the error is returned
-// (a reader's error names file:line; the caller then writes nothing).
+// Errors: the first reader error (in file order), or the first commit error, stops the
+// pipeline: the work in flight finishes, nothing after it is committed, and the error
+// is returned (a reader's error names file:line:col; the caller then writes nothing).
 //
 // Example usage:
 //   struct Scratch { ... };  struct Rows { std::string text; };
@@ -46,6 +58,7 @@
 
 #include "core/status.h"
 #include "core/trial.h"
+#include "io/trial_block.h"
 #include "io/trial_source.h"
 
 namespace shct {
@@ -63,8 +76,10 @@ Status RunTrialPipeline(TrialSource* source,
                         Commit commit) {
   const int n = threads < 1 ? 1 : threads;
   const size_t slots = n == 1 ? 1 : static_cast<size_t>(n) + 2;
+  TrialBlockReader* const blocks = n > 1 ? source->blocks() : nullptr;
   enum class State { kFree, kRead, kProcessing, kProcessed };
   struct Slot {
+    TrialBlock block;  // with blocks
     Trial chunk;
     size_t frames = 0, estimated = 0;
     Result result;
@@ -87,8 +102,19 @@ Status RunTrialPipeline(TrialSource* source,
         reading = true;
         Slot& s = ring[read % slots];
         lock.unlock();
-        StatusOr<size_t> got = source->Next(chunk_frames, &s.chunk);
-        const size_t estimated = source->EstimatedFrames();
+        StatusOr<size_t> got = size_t{0};
+        size_t estimated = 0;
+        if (blocks != nullptr) {
+          const StatusOr<bool> more = blocks->Read(&s.block);
+          if (!more.ok()) {
+            got = more.status();
+          } else {
+            got = *more ? size_t{1} : size_t{0};  // frames known once decoded
+          }
+        } else {
+          got = source->Next(chunk_frames, &s.chunk);
+          estimated = source->EstimatedFrames();
+        }
         lock.lock();
         reading = false;
         if (!got.ok()) {
@@ -109,7 +135,13 @@ Status RunTrialPipeline(TrialSource* source,
         committing = true;
         Slot& s = ring[committed % slots];
         lock.unlock();
-        Status st = commit(static_cast<const Result&>(s.result), s.frames, s.estimated);
+        Status st;
+        if (blocks != nullptr) {
+          st = blocks->Check(s.block, static_cast<const Trial&>(s.chunk));
+          s.estimated = source->EstimatedFrames();
+        }
+        if (st.ok())
+          st = commit(static_cast<const Result&>(s.result), s.frames, s.estimated);
         lock.lock();
         committing = false;
         if (!st.ok() && error.ok()) error = std::move(st);
@@ -123,6 +155,7 @@ Status RunTrialPipeline(TrialSource* source,
         ++processing;
         s.state = State::kProcessing;
         lock.unlock();
+        if (blocks != nullptr) s.frames = blocks->Decode(&s.block, &s.chunk);
         process(worker, static_cast<const Trial&>(s.chunk), s.frames, &s.result);
         lock.lock();
         s.state = State::kProcessed;
@@ -146,6 +179,7 @@ Status RunTrialPipeline(TrialSource* source,
     changed.notify_all();
   }
   for (std::thread& t : helpers) t.join();
+  if (error.ok() && blocks != nullptr) error = blocks->Finish();
   return error;
 }
 

@@ -38,10 +38,18 @@ class StreamSource : public TrialSource {
   Warnings TakeWarnings() override { return s_->TakeWarnings(); }
   size_t EstimatedFrames() const override { return s_->EstimatedFrames(); }
 
+ protected:
+  Stream* stream() { return s_.get(); }
+
  private:
   std::unique_ptr<Stream> s_;
 };
-using CsvSource = StreamSource<TrialCsvStream, TrialFormat::kCsv>;
+// CSV: the stream's blocks too.
+class CsvSource : public StreamSource<TrialCsvStream, TrialFormat::kCsv> {
+ public:
+  using StreamSource::StreamSource;
+  TrialBlockReader* blocks() override { return stream()->Blocks(); }
+};
 using C3dSource = StreamSource<C3dTrialStream, TrialFormat::kC3d>;
 
 // The whole trial, handed out in chunks.

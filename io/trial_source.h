@@ -10,7 +10,8 @@
 //
 // Streaming stays streaming: CSV and C3D sources read chunk by chunk in bounded
 // memory; a .mat source holds the file (libmatio reads whole variables) and hands it
-// out in chunks.
+// out in chunks. A CSV source can also hand out its rows as blocks of text to parse on
+// several threads (blocks(), io/trial_block.h; io/trial_pipeline.h uses it).
 //
 // Example usage:
 //   StatusOr<std::unique_ptr<TrialSource>> source = OpenTrialSource(path, options);
@@ -31,6 +32,7 @@
 
 #include "core/status.h"
 #include "core/trial.h"
+#include "io/trial_block.h"
 #include "io/trial_reader.h"
 
 namespace shct {
@@ -56,6 +58,10 @@ class TrialSource {
   virtual Warnings TakeWarnings() = 0;
   // Frames of the whole trial (CSV: estimated from the bytes read; exact at the end).
   virtual size_t EstimatedFrames() const = 0;
+  // The rest of the trial as blocks parsed on any thread (io/trial_block.h), instead of
+  // Next: CSV only (null for the others: .mat is read whole, C3D frames are binary).
+  // At most once, before any Next; the reader lives as long as the source.
+  virtual TrialBlockReader* blocks() { return nullptr; }
 };
 
 // Opens `path` with the reader of its format. options.progress: a .mat source reports

@@ -1,9 +1,11 @@
 // Tests of the trial CSV reader, stream and writer (SPEC §5.1, io/trial_csv.h).
 //
-// Every validation test reads the same text three ways — ReadTrialCsv on a file,
-// ParseTrialCsv in memory, TrialCsvStream in chunks of 3 frames — and requires them to
-// agree exactly (message, values, warnings), then checks the message against the
-// file:line:col worked out by hand from the text of the test.
+// Every validation test reads the same text four ways — ReadTrialCsv on a file,
+// ParseTrialCsv in memory, TrialCsvStream in chunks of 3 frames, and TrialCsvStream's
+// blocks (io/trial_block.h: reads of 1 byte, 64 bytes and the default, the blocks
+// decoded last first, checked in file order) — and requires them to agree exactly
+// (message, values, warnings, rate), then checks the message against the file:line:col
+// worked out by hand from the text of the test.
 
 #include "io/trial_csv.h"
 
@@ -80,7 +82,55 @@ struct Result {
   std::string message() const { return trial.ok() ? "" : trial.status().message(); }
 };
 
-// Reads `content` three ways and checks they agree; returns the ReadTrialCsv result.
+// The trial at `path` read through TrialCsvStream::Blocks(block_bytes): every block
+// read first, then decoded from the last to the first (as threads may, a later block
+// before an earlier one), then checked in file order up to the first error; the
+// decoded rows concatenated. *rate: the stream's rate at the end; *count: the blocks.
+StatusOr<Trial> ReadInBlocks(const std::string& path,
+                             const TrialReadOptions& options,
+                             size_t block_bytes,
+                             Warnings* warnings,
+                             double* rate,
+                             size_t* count) {
+  StatusOr<std::unique_ptr<TrialCsvStream>> stream = TrialCsvStream::Open(path, options);
+  if (!stream.ok()) return stream.status();
+  TrialBlockReader* blocks = (*stream)->Blocks(block_bytes);
+  std::vector<TrialBlock> read;
+  for (;;) {
+    read.emplace_back();
+    StatusOr<bool> more = blocks->Read(&read.back());
+    if (!more.ok()) return more.status();
+    if (!*more) {
+      read.pop_back();
+      break;
+    }
+  }
+  EXPECT_TRUE(!read.empty() && read.front().head) << path;
+  *count = read.size();
+  std::vector<Trial> chunks(read.size());
+  std::vector<size_t> frames(read.size());
+  for (size_t i = read.size(); i-- > 0;) {
+    frames[i] = blocks->Decode(&read[i], &chunks[i]);
+    EXPECT_EQ(frames[i], read[i].frames);
+    EXPECT_EQ(chunks[i].frames(), frames[i]);
+  }
+  Trial all;
+  all.names = (*stream)->names();
+  all.columns.resize(all.names.size());
+  for (size_t i = 0; i < read.size(); ++i) {
+    SHCT_RETURN_IF_ERROR(blocks->Check(read[i], chunks[i]));
+    EXPECT_EQ(chunks[i].names, all.names);
+    for (size_t k = 0; k < all.columns.size(); ++k)
+      all.columns[k].insert(all.columns[k].end(), chunks[i].columns[k].begin(),
+                            chunks[i].columns[k].begin() + frames[i]);
+  }
+  SHCT_RETURN_IF_ERROR(blocks->Finish());
+  *warnings = (*stream)->TakeWarnings();
+  *rate = (*stream)->sample_rate_hz();
+  return all;
+}
+
+// Reads `content` four ways and checks they agree; returns the ReadTrialCsv result.
 Result ReadAllWays(const std::string& content, const TrialReadOptions& options = {}) {
   Result r;
   r.path = WriteTemp(content);
@@ -124,6 +174,25 @@ Result ReadAllWays(const std::string& content, const TrialReadOptions& options =
   }
   EXPECT_EQ(stream_status.message(), r.trial.status().message());
   if (stream_status.ok() && r.trial.ok()) ExpectSameTrial(streamed, *r.trial, "stream");
+
+  for (size_t block_bytes : {size_t{1}, size_t{64}, kTrialBlockBytes}) {
+    const std::string what = "blocks of " + std::to_string(block_bytes) + " bytes";
+    Warnings block_warnings;
+    double rate = 0.0;
+    size_t count = 0;
+    StatusOr<Trial> blocks =
+        ReadInBlocks(r.path, options, block_bytes, &block_warnings, &rate, &count);
+    EXPECT_EQ(blocks.status().message(), r.trial.status().message()) << what;
+    if (blocks.ok() && r.trial.ok()) {
+      // Reads of 1 byte grow to the first line end: a block is a few rows at most.
+      const size_t after_head =
+          r.trial->frames() - std::min<size_t>(r.trial->frames(), 65);
+      if (block_bytes == 1) EXPECT_GE(count, 1 + after_head / 8) << what;
+      ExpectSameTrial(*blocks, *r.trial, what);
+      EXPECT_EQ(Messages(block_warnings), Messages(r.warnings)) << what;
+      EXPECT_EQ(rate, r.trial->sample_rate_hz) << what;
+    }
+  }
   return r;
 }
 
@@ -661,6 +730,102 @@ TEST(TrialCsvStreamTest, WarningsAsTheyAreFound) {
   EXPECT_EQ(*(*stream)->Next(1000, &chunk), 0u);
   EXPECT_EQ(chunk.frames(), 0u);
   EXPECT_TRUE((*stream)->TakeWarnings().empty());
+}
+
+// ---------------------------------------------------------------------------------
+// Blocks (io/trial_block.h): ReadAllWays reads every text in blocks too; these trials
+// are long enough for many blocks (of 1 byte, 64 bytes) and hold what a block boundary
+// could break.
+
+// 3000 frames at 1 kHz (line k + 3 holds frame k: a comment, the header) with CRLF on
+// odd frames, a blank line (spaces) after every 97th, spaces and '+' around numbers,
+// acc_1 at the 5 V rail in frames 300–420, marker H1 missing (NaN, or empty fields) in
+// frames 500–899 (0.4 s), a skipped column, and no line end after the last row.
+std::string AwkwardTrial() {
+  std::string s = "# an awkward trial\r\nt,acc_1,skip,H1_x,H1_y,H1_z\n";
+  for (size_t k = 0; k < 3000; ++k) {
+    const std::string acc = k >= 300 && k <= 420 ? " 5 " : "+" + Num(1.0 + 1e-4 * k);
+    const bool gap = k >= 500 && k < 900;
+    const std::string h1 = !gap ? Num(0.5 * k) + ", 2,3" : k % 2 ? "NaN,,1" : ",,";
+    s += Num(k * 0.001) + "," + acc + ",x y," + h1;
+    if (k + 1 < 3000) s += k % 2 ? "\r\n" : "\n";
+    if (k % 97 == 96) s += "  \t \n";
+  }
+  return s;
+}
+
+TEST(TrialCsvBlocksTest, AwkwardTextReadsAsRowByRow) {
+  TrialReadOptions options;
+  options.wanted_columns = {"acc_1", "H1_x", "H1_y", "H1_z"};
+  const Result r = ReadAllWays(AwkwardTrial(), options);
+  ASSERT_TRUE(r.trial.ok()) << r.message();
+  ASSERT_EQ(r.trial->frames(), 3000u);
+  EXPECT_EQ(r.trial->Column("acc_1")[2999], 1.0 + 1e-4 * 2999);
+  EXPECT_TRUE(std::isnan(r.trial->Column("H1_y")[700]));
+  EXPECT_THAT(Messages(r.warnings),
+              ElementsAre(r.path + ": ignoring unknown column(s) skip",
+                          r.path + ": acc_1 saturated at 5 V in frames 300\u2013420",
+                          r.path + ": marker H1 missing for longer than 0.1 s in frames "
+                                   "500\u2013899"));
+}
+
+TEST(TrialCsvBlocksTest, ALineLongerThanTheReadGrowsTheBlock) {
+  // Rows of ~2.4 kB (200 columns) read 64 bytes and 1 byte at a time (ReadAllWays).
+  std::string header = "t";
+  for (int c = 0; c < 200; ++c) header += ",acc_" + std::to_string(c + 1);
+  const Result r = ReadAllWays(header + "\n" + Rows(150, 0.01, [](size_t k) {
+                                 std::string row = Num(1.0 + 1e-3 * k);
+                                 for (int c = 1; c < 200; ++c) row += ",1.234567890";
+                                 return row;
+                               }));
+  ASSERT_TRUE(r.trial.ok()) << r.message();
+  EXPECT_EQ(r.trial->frames(), 150u);
+  EXPECT_EQ(r.trial->Column("acc_1")[149], 1.0 + 1e-3 * 149);
+}
+
+TEST(TrialCsvBlocksTest, TheFirstBadRowOfTheFileIsReportedWhicheverIsDecodedFirst) {
+  // Two bad rows: frame 1200 (line 1203) and frame 2500; ReadAllWays decodes the blocks
+  // last first, so with small blocks the later one is found first and must wait.
+  const std::string text = "# c\nt,acc_1\n" + Rows(3000, 0.001, [](size_t k) {
+                             return k == 1200   ? std::string("1.2.3")
+                                    : k == 2500 ? std::string("zz")
+                                                : Num(0.5 + 1e-4 * k);
+                           });
+  const Result r = ReadAllWays(text);
+  EXPECT_EQ(r.message(), r.path + ":1203:" + std::to_string(Num(1.2).size() + 2) +
+                             ": expected a number in column 'acc_1' (field 2), found "
+                             "'1.2.3'");
+}
+
+TEST(TrialCsvBlocksTest, ATimestampOffItsGridBeforeABadRowIsReportedFirst) {
+  // Frame 2000 repeats frame 1999's t (line 2002), frame 2001 has too few fields: the
+  // row-by-row reader refuses the timestamp first, and so must the blocks, which find
+  // the bad row when decoding but check the timestamps of its block before it.
+  const std::string text = "t,acc_1\n" + Rows(3000, 0.001, [](size_t k) {
+                             return k == 2001 ? std::string("") : Num(0.5);
+                           });
+  std::string repeated = text;
+  const std::string from = "\n" + Num(2.0) + ",", to = "\n" + Num(1.999) + ",";
+  ASSERT_NE(repeated.find(from), std::string::npos);
+  repeated.replace(repeated.find(from), from.size(), to);
+  const Result r = ReadAllWays(repeated);
+  EXPECT_THAT(r.message(), HasSubstr(r.path + ":2002:1: repeated timestamp"));
+  // And without the repeat, the bad row (empty acc_1) is the first error.
+  const Result bad = ReadAllWays(text);
+  EXPECT_THAT(bad.message(), HasSubstr(bad.path + ":2003:"));
+}
+
+TEST(TrialCsvBlocksTest, TimestampErrorsInLaterBlocksKeepTheirColumn) {
+  // `t` as the third column: a timestamp going backwards at frame 2600 (line 2602) is
+  // located at the start of its field, after two others.
+  const std::string text = "acc_1,acc_2,t\n" + [] {
+    std::string s;
+    for (size_t k = 0; k < 3000; ++k)
+      s += "1.5,2.25," + Num((k == 2600 ? 2.0 : static_cast<double>(k)) * 0.001) + "\n";
+    return s;
+  }();
+  const Result r = ReadAllWays(text);
+  EXPECT_THAT(r.message(), HasSubstr(r.path + ":2602:10: timestamps go backwards"));
 }
 
 // ---------------------------------------------------------------------------------

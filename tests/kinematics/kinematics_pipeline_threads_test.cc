@@ -1,9 +1,12 @@
 // kinematics/kinematics.cc ComputeKinematicsFile on threads (io/trial_pipeline.h, issue
-// 19 "Speed"): one thread reads the trial while others check, estimate and format its
-// chunks. On a trial of many chunks the output is, byte for byte, the one-thread
-// path's (pinv; ml with σ and a point), the values are those of the known motion, bad
-// input mid-file gives the reader's one-line file:line error with nothing written, and
-// a dead channel is found over the whole trial (the chunks' checks combined).
+// 19 "Speed"): on one thread the trial is read row by row (TrialCsvStream::Next); on
+// several its text is cut into blocks parsed on every thread (io/trial_block.h) while
+// the threads also check, estimate and format the chunks. On a trial of many chunks
+// the output is, byte for byte, the one-thread path's (pinv; ml with σ and a point;
+// CRLF and blank lines), the values are those of the known motion, bad input mid-file
+// gives the reader's one-line file:line error with nothing written — the first of the
+// file whichever block was parsed first, a bad timestamp before a bad row of its block
+// — and a dead channel is found over the whole trial (the chunks' checks combined).
 // Part of the ThreadSanitizer program too (a *_threads_test.cc, scripts/tsan.sh).
 #include <glog/logging.h>
 #include <gtest/gtest.h>
@@ -189,6 +192,80 @@ TEST(KinematicsPipelineTest, BadRowMidFileNamesTheLineAndWritesNothing) {
     EXPECT_EQ(st.message().rfind(where, 0), 0u) << st.message();
     EXPECT_EQ(st.message().find('\n'), std::string::npos) << st.message();
     EXPECT_FALSE(Exists(out)) << threads << " threads";
+  }
+}
+
+// Field `field` of file line `line` of `text`.
+std::string FieldAt(const std::string& text, size_t line, int field) {
+  size_t at = 0;
+  for (size_t l = 1; l < line; ++l) at = text.find('\n', at) + 1;
+  for (int k = 0; k < field; ++k) at = text.find(',', at) + 1;
+  return text.substr(at, text.find_first_of(",\n", at) - at);
+}
+
+TEST(KinematicsPipelineTest, TheFirstErrorOfTheFileWhicheverBlockIsParsedFirst) {
+  // With threads, the trial's blocks (~1 MB, ~2400 rows here) are parsed on any thread
+  // (io/trial_block.h): two bad rows ~6 blocks apart, the later one may be parsed
+  // first; the message must be the first one's, as on one thread.
+  const std::string text = Slurp(Written().trial);
+  const size_t first = 2 * kKinematicsChunkFrames + 7, later = 4 * kKinematicsChunkFrames;
+  const std::string bad = Dir() + "/bad2.csv";
+  {
+    std::ofstream out(bad, std::ios::binary);
+    out << Corrupt(Corrupt(text, later, 3, "x"), first, 9, "");
+  }
+  // And a timestamp repeated on the row before a bad one (one block): the timestamp
+  // is refused first, as the row-by-row reader does.
+  const size_t repeat = 3 * kKinematicsChunkFrames + 11;
+  const std::string timed = Dir() + "/timed.csv";
+  {
+    std::ofstream out(timed, std::ios::binary);
+    out << Corrupt(Corrupt(text, repeat + 1, 2, "1e999"), repeat, 0,
+                   FieldAt(text, repeat - 1, 0));
+  }
+  for (int threads : {1, 2, 3}) {
+    const std::string out = Dir() + "/Kbad2.csv";
+    Status st = Kinematics(bad, out, {}, threads);
+    ASSERT_FALSE(st.ok());
+    EXPECT_EQ(st.message().rfind(bad + ":" + std::to_string(first) + ":", 0), 0u)
+        << threads << " threads: " << st.message();
+    EXPECT_NE(st.message().find("expected a finite number in column"), std::string::npos)
+        << st.message();
+    EXPECT_FALSE(Exists(out));
+    st = Kinematics(timed, out, {}, threads);
+    ASSERT_FALSE(st.ok());
+    EXPECT_EQ(
+        st.message().rfind(timed + ":" + std::to_string(repeat) + ":1: repeated", 0), 0u)
+        << threads << " threads: " << st.message();
+    EXPECT_FALSE(Exists(out));
+  }
+}
+
+TEST(KinematicsPipelineTest, BlankLinesAndCrlfSameBytesOnThreads) {
+  // The trial's rows with CRLF line ends and a blank line every 1000 rows: a block
+  // boundary may fall anywhere; the output is still the one-thread path's, and the
+  // clean file's.
+  const std::string text = Slurp(Written().trial);
+  std::string awkward;
+  size_t line = 0;
+  for (size_t at = 0; at < text.size();) {
+    const size_t nl = text.find('\n', at);
+    awkward += text.substr(at, nl - at) + "\r\n";
+    if (++line % 1000 == 0) awkward += "\r\n";
+    at = nl + 1;
+  }
+  const std::string path = Dir() + "/awkward.csv";
+  {
+    std::ofstream out(path, std::ios::binary);
+    out << awkward;
+  }
+  const std::string clean = Dir() + "/Kclean.csv";
+  ASSERT_TRUE(Kinematics(Written().trial, clean, {}, 1).ok());
+  for (int threads : {1, 2}) {
+    const std::string out = Dir() + "/Kawk" + std::to_string(threads) + ".csv";
+    const Status st = Kinematics(path, out, {}, threads);
+    ASSERT_TRUE(st.ok()) << st.message();
+    EXPECT_TRUE(Slurp(out) == Slurp(clean)) << threads << " threads";
   }
 }
 
