@@ -33,33 +33,30 @@ constexpr char kDigitPairs[201] =
     "4142434445464748495051525354555657585960616263646566676869707172737475767778798081"
     "828384858687888990919293949596979899";
 
-// Hand-written (no library formats a double to fixed decimals this fast): the value
-// rounded to `decimals` fraction digits as a scaled integer, its digits printed two at
-// a time, trailing zeros of the fraction dropped, no sign for a value that rounds to 0.
-// Values too large for the scaled integer fall back to the shortest round-trip form.
-// (Before issue 19 the same digits came from std::llround, std::to_chars on the whole
-// part and a digit loop on the fraction; tests/io/kinematics_csv_test.cc holds the two
-// to the same bytes.)
-char* WriteFixed(char* p, char* end, double v, int decimals) {
-  const double scaled = v * kPow10[decimals];
-  if (!(std::abs(scaled) < 9.0e18)) return std::to_chars(p, end, v).ptr;
-  // std::llround (half away from zero) without the library call: truncate, then step
-  // by one where the dropped fraction is at least ½. `scaled − n` is exact: below 2⁵³
-  // n and scaled share their binade's leading bits (Sterbenz), above it scaled is an
-  // integer and n equals it.
-  int64_t n = static_cast<int64_t>(scaled);
-  const double rest = scaled - static_cast<double>(n);
-  n += static_cast<int64_t>(rest >= 0.5) - static_cast<int64_t>(rest <= -0.5);
-  if (n < 0) {
-    *p++ = '-';
-    n = -n;
-  }
-  uint64_t u = static_cast<uint64_t>(n);
-  // The digits of u, right-aligned at digits + 24, at least decimals + 1 of them; then
-  // copied in fixed-size moves (no library call for a variable length): the bytes past
-  // a part's end are garbage that the next part, or the next value, overwrites. At most
-  // 1 + 24 or 1 + 19 − decimals + 1 + 12 bytes are touched: within the 32 the caller
-  // leaves a value (FormatRow; kFixedDecimals ≥ 3), and digits has 24 more to read.
+// The 8 decimal digits of x < 10⁸, most significant first, as the bytes of a
+// little-endian uint64 (SWAR: two 4-digit halves in 32-bit lanes, each split into
+// 2-digit pairs in 16-bit lanes, each into digits in bytes; every split a multiply and
+// a shift, exact over its lane's range: ⌊x·10486 / 2²⁰⌋ = ⌊x / 100⌋ for x < 10⁴,
+// ⌊x·103 / 2¹⁰⌋ = ⌊x / 10⌋ for x < 100; no lane overflows into the next).
+inline uint64_t EightDigits(uint64_t x) {
+  uint64_t v = (x / 10000) | ((x % 10000) << 32);
+  uint64_t q = ((v * 10486) >> 20) & 0x0000007F0000007FULL;
+  v = q | ((v - q * 100) << 16);
+  q = ((v * 103) >> 10) & 0x000F000F000F000FULL;
+  v = q | ((v - q * 10) << 8);
+  return v | 0x3030303030303030ULL;
+}
+
+constexpr uint64_t kDigitZeros = 0x3030303030303030ULL;  // "00000000"
+
+// The general case of WriteFixed (any whole part; before the fast path below, the
+// whole formatter): the digits of u, right-aligned at digits + 24, at least decimals +
+// 1 of them; then copied in fixed-size moves (no library call for a variable length):
+// the bytes past a part's end are garbage that the next part, or the next value,
+// overwrites. At most 1 + 24 or 1 + 19 − decimals + 1 + 12 bytes are touched: within
+// the 32 the caller leaves a value (FormatRow; kFixedDecimals ≥ 3), and digits has 24
+// more to read.
+__attribute__((noinline)) char* WriteFixedDigits(char* p, uint64_t u, int decimals) {
   char digits[48];
   char* const right = digits + 24;
   char* q = right;
@@ -88,6 +85,120 @@ char* WriteFixed(char* p, char* end, double v, int decimals) {
   }
   return p;
 }
+
+// The fast path for kDecimals ≤ 8 and a whole part below 10⁸ (every value of a
+// helmet's kinematics): whole and fraction by a division by a constant, each as 8
+// digits at once (EightDigits), the whole part's leading zeros and the fraction's
+// trailing ones counted from the digits' bits, and both moved 8 bytes at a time (at
+// most 1 + 8 + 1 + 8 bytes touched, within the value's 32).
+template <int kDecimals>
+inline char* WriteFixedFast(char* p, uint64_t u) {
+  static_assert(kDecimals >= 1 && kDecimals <= 8, "8 fraction digits at most");
+  constexpr uint64_t kUnit = static_cast<uint64_t>(kPow10[kDecimals]);
+  constexpr uint64_t kLeft = static_cast<uint64_t>(kPow10[8 - kDecimals]);
+  const uint64_t whole = u / kUnit, frac = u % kUnit;
+  if (__builtin_expect(whole >= 100000000, 0)) return WriteFixedDigits(p, u, kDecimals);
+  // Leading zero digits (low bytes) of the whole part; "0" keeps one (the bit at 56).
+  const uint64_t w = EightDigits(whole);
+  const int lead = __builtin_ctzll((w - kDigitZeros) | (uint64_t{1} << 56)) >> 3;
+  const uint64_t shown = w >> (8 * lead);
+  std::memcpy(p, &shown, 8);
+  p += 8 - lead;
+  if (frac == 0) return p;
+  // The fraction left-aligned in 8 digits; its trailing zeros are the high bytes.
+  const uint64_t f = EightDigits(frac * kLeft);
+  const int trail = __builtin_clzll(f - kDigitZeros) >> 3;
+  *p = '.';
+  std::memcpy(p + 1, &f, 8);
+  return p + 1 + (8 - trail);
+}
+
+// Hand-written (no library formats a double to fixed decimals this fast): the value
+// rounded to kDecimals fraction digits as a scaled integer, its digits printed (8 at
+// a time on the fast path), trailing zeros of the fraction dropped, no sign for a value
+// that rounds to 0. Values too large for the scaled integer fall back to the shortest
+// round-trip form. Inlined with its decimals known (FormatRow): no call, no branch on
+// the sign. (Before issue 19 the same digits came from std::llround, std::to_chars on
+// the whole part and a digit loop on the fraction; tests/io/kinematics_csv_rows_test.cc
+// holds the two to the same bytes.)
+template <int kDecimals>
+inline __attribute__((always_inline)) char* WriteFixedAt(char* p, double v) {
+  const double scaled = v * kPow10[kDecimals];
+  if (__builtin_expect(!(std::abs(scaled) < 9.0e18), 0))
+    return std::to_chars(p, p + 32, v).ptr;
+  // std::llround (half away from zero) without the library call: truncate, then step
+  // by one where the dropped fraction is at least ½. `scaled − n` is exact: below 2⁵³
+  // n and scaled share their binade's leading bits (Sterbenz), above it scaled is an
+  // integer and n equals it.
+  int64_t n = static_cast<int64_t>(scaled);
+  const double rest = scaled - static_cast<double>(n);
+  n += static_cast<int64_t>(rest >= 0.5) - static_cast<int64_t>(rest <= -0.5);
+  // The sign without a branch (signs of kinematics are random): '-' always written,
+  // kept only for n < 0.
+  *p = '-';
+  p += n < 0;
+  const uint64_t u = n < 0 ? static_cast<uint64_t>(-n) : static_cast<uint64_t>(n);
+#if __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+  if constexpr (kDecimals <= 8) return WriteFixedFast<kDecimals>(p, u);
+#endif
+  return WriteFixedDigits(p, u, kDecimals);  // EightDigits' bytes are little-endian
+}
+
+// The same for decimals known at run time (the σ and split columns).
+char* WriteFixed(char* p, double v, int decimals) {
+  switch (decimals) {
+    case 3:
+      return WriteFixedAt<3>(p, v);
+    case 4:
+      return WriteFixedAt<4>(p, v);
+    case 6:
+      return WriteFixedAt<6>(p, v);
+    case 7:
+      return WriteFixedAt<7>(p, v);
+    default:
+      break;
+  }
+  const double scaled = v * kPow10[decimals];
+  if (!(std::abs(scaled) < 9.0e18)) return std::to_chars(p, p + 32, v).ptr;
+  int64_t n = static_cast<int64_t>(scaled);
+  const double rest = scaled - static_cast<double>(n);
+  n += static_cast<int64_t>(rest >= 0.5) - static_cast<int64_t>(rest <= -0.5);
+  if (n < 0) {
+    *p++ = '-';
+    n = -n;
+  }
+  return WriteFixedDigits(p, static_cast<uint64_t>(n), decimals);
+}
+
+// The ten values of a kFixed row, each with its column's decimals (kFixedDecimals),
+// comma-separated.
+inline char* WriteFixedValues(char* p, const double* v) {
+  p = WriteFixedAt<7>(p, v[0]);
+  *p++ = ',';
+  p = WriteFixedAt<4>(p, v[1]);
+  *p++ = ',';
+  p = WriteFixedAt<4>(p, v[2]);
+  *p++ = ',';
+  p = WriteFixedAt<4>(p, v[3]);
+  *p++ = ',';
+  p = WriteFixedAt<3>(p, v[4]);
+  *p++ = ',';
+  p = WriteFixedAt<3>(p, v[5]);
+  *p++ = ',';
+  p = WriteFixedAt<3>(p, v[6]);
+  *p++ = ',';
+  p = WriteFixedAt<7>(p, v[7]);
+  *p++ = ',';
+  p = WriteFixedAt<7>(p, v[8]);
+  *p++ = ',';
+  return WriteFixedAt<7>(p, v[9]);
+}
+static_assert(kFixedDecimals[0] == 7 && kFixedDecimals[1] == 4 &&
+                  kFixedDecimals[2] == 4 && kFixedDecimals[3] == 4 &&
+                  kFixedDecimals[4] == 3 && kFixedDecimals[5] == 3 &&
+                  kFixedDecimals[6] == 3 && kFixedDecimals[7] == 7 &&
+                  kFixedDecimals[8] == 7 && kFixedDecimals[9] == 7,
+              "WriteFixedValues: the decimals of kFixedDecimals");
 
 // The row's ten values in kKinematicsColumns' order.
 struct RowValues {
@@ -143,21 +254,27 @@ char* FormatRow(char* p,
                 int saturated,
                 const double* sigma,
                 const double* split) {
-  for (int i = 0; i < 10; ++i) {
-    if (i > 0) *p++ = ',';
-    p = format == KinematicsNumberFormat::kFixed
-            ? WriteFixed(p, p + 32, r.v[i], kFixedDecimals[i])
-            : std::to_chars(p, p + 32, r.v[i]).ptr;
+  if (format == KinematicsNumberFormat::kFixed) {
+    p = WriteFixedValues(p, r.v);
+  } else {
+    for (int i = 0; i < 10; ++i) {
+      if (i > 0) *p++ = ',';
+      p = std::to_chars(p, p + 32, r.v[i]).ptr;
+    }
   }
   if (saturated_column) {
     *p++ = ',';
-    p = std::to_chars(p, p + 32, saturated).ptr;
+    if (static_cast<unsigned>(saturated) < 10) {  // a count of channels: one digit
+      *p++ = static_cast<char>('0' + saturated);
+    } else {
+      p = std::to_chars(p, p + 32, saturated).ptr;
+    }
   }
   if (sigma_columns) {
     for (int i = 0; i < 9; ++i) {
       *p++ = ',';
       p = format == KinematicsNumberFormat::kFixed
-              ? WriteFixed(p, p + 32, sigma[i], kFixedDecimals[i + 1])
+              ? WriteFixed(p, sigma[i], kFixedDecimals[i + 1])
               : std::to_chars(p, p + 32, sigma[i]).ptr;
     }
   }
@@ -167,7 +284,7 @@ char* FormatRow(char* p,
       // σ as their quantity's column; correlations to 1e-6.
       const int decimals = i < 18 ? kFixedDecimals[1 + i % 9] : 6;
       p = format == KinematicsNumberFormat::kFixed
-              ? WriteFixed(p, p + 32, split[i], decimals)
+              ? WriteFixed(p, split[i], decimals)
               : std::to_chars(p, p + 32, split[i]).ptr;
     }
   }

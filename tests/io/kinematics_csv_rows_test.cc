@@ -116,6 +116,48 @@ TEST(KinematicsCsvRowsTest, FixedDigitsAreTheBytesOfBefore) {
   EXPECT_TRUE(got == expected);
 }
 
+TEST(KinematicsCsvRowsTest, FixedDigitsOfTheSigmaAndSplitColumnsAreTheBytesOfBefore) {
+  // The σ columns (their quantity's decimals), the split σ (the same) and the
+  // correlations (6 decimals, in [−1, 1]), and the saturated count (0…23).
+  std::mt19937_64 rng(23);
+  std::uniform_real_distribution<double> corr(-1.0, 1.0);
+  const size_t n = 5000;
+  KinematicsCsvWriter writer;
+  const std::string path = TestPath("sigma_digits");
+  ASSERT_TRUE(writer.Open(path, KinematicsNumberFormat::kFixed, true, true, true).ok());
+  std::string expected;
+  for (size_t k = 0; k < n; ++k) {
+    KinematicsSample x;
+    x.t = 0.5 + 1e-3 * static_cast<double>(k);
+    x.wdot = {Probe(rng, 4), Probe(rng, 4), Probe(rng, 4)};
+    x.a = {Probe(rng, 3), Probe(rng, 3), Probe(rng, 3)};
+    x.w = {Probe(rng, 7), Probe(rng, 7), Probe(rng, 7)};
+    double sigma[9], split[27];
+    for (int i = 0; i < 9; ++i) sigma[i] = std::abs(Probe(rng, kDecimals[1 + i]));
+    for (int i = 0; i < 18; ++i) split[i] = std::abs(Probe(rng, kDecimals[1 + i % 9]));
+    for (int i = 18; i < 27; ++i)
+      split[i] = k % 3 == 0 ? (std::round(corr(rng) * 2e6) + 1.0) / 2e6 : corr(rng);
+    const int saturated = static_cast<int>(k % 24);
+    writer.Append(x, saturated, sigma, split);
+    const double v[10] = {x.t,     x.wdot.x(), x.wdot.y(), x.wdot.z(), x.a.x(),
+                          x.a.y(), x.a.z(),    x.w.x(),    x.w.y(),    x.w.z()};
+    for (int i = 0; i < 10; ++i) {
+      if (i > 0) expected += ',';
+      expected += FixedBefore(v[i], kDecimals[i]);
+    }
+    expected += "," + std::to_string(saturated);
+    for (int i = 0; i < 9; ++i) expected += "," + FixedBefore(sigma[i], kDecimals[1 + i]);
+    for (int i = 0; i < 27; ++i)
+      expected += "," + FixedBefore(split[i], i < 18 ? kDecimals[1 + i % 9] : 6);
+    expected += '\n';
+  }
+  ASSERT_TRUE(writer.Commit().ok());
+  const std::string got = Slurp(path);
+  const std::string rows = got.substr(got.find('\n') + 1);  // after the header
+  ASSERT_EQ(rows.size(), expected.size());
+  EXPECT_TRUE(rows == expected);
+}
+
 KinematicsSeries Series(size_t n, unsigned seed) {
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> wdot(0, 500), a(0, 2e4), w(0, 10);
