@@ -87,15 +87,35 @@ __attribute__((noinline)) char* WriteFixedDigits(char* p, uint64_t u, int decima
 }
 
 // The fast path for kDecimals ≤ 8 and a whole part below 10⁸ (every value of a
-// helmet's kinematics): whole and fraction by a division by a constant, each as 8
-// digits at once (EightDigits), the whole part's leading zeros and the fraction's
-// trailing ones counted from the digits' bits, and both moved 8 bytes at a time (at
-// most 1 + 8 + 1 + 8 bytes touched, within the value's 32).
+// helmet's kinematics): below 10⁸ scaled (ω̇ below 10⁴ rad/s², a₀ − g below 10⁵ mm/s²,
+// ω below 10 rad/s) all the digits as 8 at once (EightDigits), else whole and fraction
+// apart by a division by a constant, each as 8 digits; the whole part's leading zeros
+// and the fraction's trailing ones counted from the digits' bits, and both moved 8
+// bytes at a time (at most 1 + 8 + 1 + 8 bytes touched, within the value's 32).
 template <int kDecimals>
 inline char* WriteFixedFast(char* p, uint64_t u) {
   static_assert(kDecimals >= 1 && kDecimals <= 8, "8 fraction digits at most");
   constexpr uint64_t kUnit = static_cast<uint64_t>(kPow10[kDecimals]);
   constexpr uint64_t kLeft = static_cast<uint64_t>(kPow10[8 - kDecimals]);
+  if (kDecimals < 8 && u < 100000000) {
+    // All the digits in one EightDigits: the whole part is bytes [0, kWhole), the
+    // fraction bytes [kWhole, 8). Leading zeros of the whole part (keeping its last
+    // digit: the bit in its byte kWhole − 1), trailing ones of the fraction.
+    constexpr int kWhole = 8 - kDecimals;
+    const uint64_t w = EightDigits(u);
+    const uint64_t z = w - kDigitZeros;
+    const int lead = __builtin_ctzll(z | (uint64_t{1} << (8 * kWhole - 8))) >> 3;
+    const uint64_t shown = w >> (8 * lead);
+    std::memcpy(p, &shown, 8);
+    p += kWhole - lead;
+    const uint64_t fz = z >> (8 * kWhole);  // the fraction's digits, low bytes
+    if (fz == 0) return p;
+    const int trail = (__builtin_clzll(fz) >> 3) - kWhole;
+    const uint64_t f = w >> (8 * kWhole);
+    *p = '.';
+    std::memcpy(p + 1, &f, 8);
+    return p + 1 + (kDecimals - trail);
+  }
   const uint64_t whole = u / kUnit, frac = u % kUnit;
   if (__builtin_expect(whole >= 100000000, 0)) return WriteFixedDigits(p, u, kDecimals);
   // Leading zero digits (low bytes) of the whole part; "0" keeps one (the bit at 56).
