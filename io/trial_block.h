@@ -62,8 +62,9 @@ struct TrialBlock {
   std::vector<std::vector<double>> ready;  // the head's columns (head only)
   std::string read_error;                  // the file could not be read after `size`
   // Set by Decode.
-  size_t frames = 0;    // rows decoded (up to the first bad one)
-  size_t lines = 0;     // lines of the block (blank ones included)
+  size_t frames = 0;           // rows decoded (up to the first bad one)
+  size_t lines = 0;            // lines of the block (blank ones included)
+  std::vector<char> rail_hit;  // per rail-checked column: a sample at a rail
   bool bad = false;     // a bad row: the error below, at line `bad_line` of the block
   size_t bad_line = 0;  // 0-based
   int bad_col = 0;      // 1-based

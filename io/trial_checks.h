@@ -258,6 +258,10 @@ class SaturationTracker {
   }
   // Closes an open run at the end of the data (frames = number of frames).
   void Finish(size_t frames) { Transition(frames, 0); }
+  // A run is open (the last sample added was at a rail).
+  bool open() const { return state_ != 0; }
+  // Whether Add would see v at a rail (the thresholds of the constructor).
+  bool AtRail(double v) const { return (v <= low_) | (v >= high_); }
   RunList& low() { return low_runs_; }
   RunList& high() { return high_runs_; }
 

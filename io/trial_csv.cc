@@ -187,9 +187,11 @@ class TrialCsvParser {
   bool ParseRow(std::string_view line, std::vector<std::vector<double>>* columns);
   // The fields of one row appended to `columns`, with the checks of a single row (a
   // number, the field count, finite values). kTrack: also the running checks of the
-  // row-by-row reader (the rails at frame `frame`, the row's marker gaps in row_gap_,
-  // `t` and where its field starts); without, const (Decode, on any thread). False and
-  // *error on a bad row (the columns may then hold part of it).
+  // row-by-row reader (the rails at frame `frame`, the row's marker gaps in row_gap,
+  // `t` and where its field starts); without, const (Decode, on any thread): only
+  // row_gap[r] set where rail tracker r would see a sample at a rail (saturation's
+  // thresholds, not its state). False and *error on a bad row (the columns may then
+  // hold part of it).
   template <bool kTrack>
   bool ParseFields(std::string_view line,
                    std::vector<std::vector<double>>* columns,
@@ -411,6 +413,9 @@ bool TrialCsvParser::ParseFields(std::string_view line,
           *t = v;
           *t_at = field;
         }
+      } else {
+        // Decode: only whether the block has a sample at a rail (row_gap: the flags).
+        if (spec.rail >= 0) row_gap[spec.rail] |= saturation[spec.rail].AtRail(v);
       }
       (*columns)[spec.kept].push_back(v);
     }
@@ -605,6 +610,10 @@ size_t TrialCsvParser::DecodeBlock(TrialBlock* block,
       static_cast<size_t>(static_cast<double>(block->size) / block_row_bytes_ * 1.1) + 16;
   for (std::vector<double>& c : *columns) c.reserve(rows);
   RowError error;
+  // The trackers' thresholds only (read, never changed, by Decode; Check changes
+  // their state on another thread: AtRail reads the thresholds alone).
+  SaturationTracker* const rails = trackers_->saturation.data();
+  block->rail_hit.assign(trackers_->saturation.size(), 0);
   size_t line = 0, frames = 0;
   while (p != end) {
     const char* nl = static_cast<const char*>(std::memchr(p, '\n', end - p));
@@ -614,9 +623,10 @@ size_t TrialCsvParser::DecodeBlock(TrialBlock* block,
     const std::string_view row(p, n);
     p = next;
     if (!row.empty() && !((row.front() == ' ' || row.front() == '\t') && IsBlank(row))) {
-      if (__builtin_expect(!ParseFields<false>(row, columns, nullptr, nullptr, 0, nullptr,
-                                               nullptr, &error),
-                           0)) {
+      if (__builtin_expect(
+              !ParseFields<false>(row, columns, rails, block->rail_hit.data(), 0, nullptr,
+                                  nullptr, &error),
+              0)) {
         block->bad = true;
         block->bad_line = line;
         block->bad_col = error.col;
@@ -651,9 +661,13 @@ Status TrialCsvParser::CheckBlock(const TrialBlock& block, const Trial& chunk) {
       break;
     }
   }
+  // A column with no sample at a rail in the block (Decode's flags) and no run open
+  // changes no tracker: not read again here (on another thread than Decode's).
   for (size_t k = 0; k < plan_.rail.size(); ++k) {
     if (plan_.rail[k] < 0) continue;
-    trackers_->saturation[plan_.rail[k]].AddColumn(base, chunk.columns[k].data(), good);
+    SaturationTracker& rail = trackers_->saturation[plan_.rail[k]];
+    if (block.rail_hit[plan_.rail[k]] || rail.open())
+      rail.AddColumn(base, chunk.columns[k].data(), good);
   }
   for (size_t m = 0; m < marker_columns_.size(); ++m) {
     GapTracker& gaps = trackers_->gaps[m];
