@@ -3,7 +3,8 @@
 // trial as a .mat file, the seed's native format, on the same trial in the same run.
 //
 //   seed_octave_benchmark [--frames=600000] [--runs=3] [--shct=PATH] [--octave=octave]
-//                         [--script=PATH/seed_kinematics.m] [--one_thread=1] [--keep]
+//                         [--script=PATH/seed_kinematics.m] [--one_thread=1] [--mat=1]
+//                         [--keep]
 //
 // Writes one synthetic trial (t + 20 acc + 3 gyro at 1 kHz, the voltages of the
 // simulator's true calibration for a known rigid motion + white noise, 6-decimal volts as
@@ -13,6 +14,9 @@
 // into a temporary folder removed at exit (kept, and named, with --keep). Then, `runs`
 // times, interleaved:
 //   shct pinv      `shct kinematics` (default: pinv) on the CSV trial
+//   shct pinv .mat the same on the .mat trial and rest, the files Octave reads
+//                  (--mat=0: not run, for a shct from before this line); its output
+//                  must be the CSV run's, byte for byte (the same volts)
 //   shct ml        the same with --method=ml
 //   shct 1 thread  the default with --threads=1 (--one_thread=0: not run, for a shct
 //                  from before the flag)
@@ -270,11 +274,22 @@ int main(int argc, char** argv) {
   const double inf = std::numeric_limits<double>::infinity();
   double best_pinv = inf, best_ml = inf, best_one = inf, best_oct = inf, best_inner = inf;
   double rss_pinv = 0, rss_ml = 0, rss_one = 0, rss_oct = 0;
+  double best_mat = inf, rss_mat = 0;
+  const bool mat_input = Flag(argc, argv, "mat", "1") != "0";
+  std::vector<std::string> kin_mat = kin;
+  kin_mat[3] = "--rest=" + dir + "/rest.mat";
+  kin_mat[4] = "--trial=" + dir + "/trial.mat";
   std::printf("frames %zu, runs %d, load before: %s\n", frames, runs, Load().c_str());
   for (int r = 0; r < runs; ++r) {
     const Run p = Spawn(with(kin, "", "K.csv"), dir + "/stdout");
     best_pinv = std::min(best_pinv, p.seconds);
     rss_pinv = std::max(rss_pinv, p.maxrss_mb);
+    if (mat_input) {
+      const Run pm = Spawn(with(kin_mat, "", "K_mat.csv"), dir + "/stdout");
+      best_mat = std::min(best_mat, pm.seconds);
+      rss_mat = std::max(rss_mat, pm.maxrss_mb);
+      std::printf("run %d: pinv on the .mat %.3f s\n", r + 1, pm.seconds);
+    }
     if (with_octave) {
       const Run o = Spawn(octave_argv, dir + "/stdout");
       best_oct = std::min(best_oct, o.seconds);
@@ -301,6 +316,14 @@ int main(int argc, char** argv) {
   std::printf("minimum over %d runs (wall, process start-up included; peak RSS):\n",
               runs);
   std::printf("  shct kinematics (pinv)       %8.3f s  %6.1f MB\n", best_pinv, rss_pinv);
+  if (mat_input) {
+    std::printf(
+        "  shct kinematics (pinv) .mat  %8.3f s  %6.1f MB  (output %s)\n", best_mat,
+        rss_mat,
+        std::system(("cmp -s " + dir + "/K.csv " + dir + "/K_mat.csv").c_str()) == 0
+            ? "the CSV run's bytes"
+            : "DIFFERS from the CSV run's");
+  }
   std::printf("  shct kinematics --method=ml  %8.3f s  %6.1f MB\n", best_ml, rss_ml);
   std::printf("  shct kinematics --threads=1  %8.3f s  %6.1f MB\n", best_one, rss_one);
   if (with_octave) {
@@ -308,6 +331,10 @@ int main(int argc, char** argv) {
                 best_oct, rss_oct, best_inner);
     std::printf("ratio octave / shct pinv: %.2f (load..save only: %.2f)\n",
                 best_oct / best_pinv, best_inner / best_pinv);
+    if (mat_input) {
+      std::printf("ratio octave / shct pinv on the .mat: %.2f (load..save only: %.2f)\n",
+                  best_oct / best_mat, best_inner / best_mat);
+    }
     Compare(dir + "/K.csv", dir + "/K_octave.mat");
   } else {
     std::printf("%s not found: no Octave baseline (apt-get install octave)\n",
