@@ -283,9 +283,11 @@ DEFINE_int32(sigma_draws,
 DEFINE_int32(threads,
              0,
              "impact: trials processed at once; refine: Ceres' threads for the "
-             "covariance's Jacobians (the solve runs on one); kinematics: one reads "
-             "the trial, the others check, estimate and format it chunk by chunk, "
-             "1 = all on one thread, 0 = one per core up to 4 (0 = one per core, "
+             "covariance's Jacobians (the solve runs on one); kinematics: every "
+             "thread parses a CSV trial's blocks of rows (the first error of the "
+             "file still named at its file:line:col), checks, estimates and formats "
+             "them, written in order; 1 = all on one thread, row by row; 0 = one per "
+             "core up to 4 (0 = one per core, "
              "std::thread::hardware_concurrency). The outputs do not depend on it");
 
 // report

@@ -137,8 +137,9 @@ struct KinematicsFileOptions {
   bool sigma = false;
   // Outputs at this point of {H} (mm) instead of the origin: a_* = a_p − g.
   std::optional<Eigen::Vector3d> point_mm;
-  // Threads of the streamed trial (io/trial_pipeline.h: one reads, all check, estimate
-  // and format): 0 = one per core (std::thread::hardware_concurrency), at most
+  // Threads of the streamed trial (io/trial_pipeline.h: all parse a CSV trial's blocks
+  // of rows, check, estimate and format): 0 = one per core
+  // (std::thread::hardware_concurrency), at most
   // kKinematicsDefaultMaxThreads; 1 = everything on the calling thread. The output
   // does not depend on it, byte for byte. Each thread keeps ~4 MB of chunks in flight.
   int threads = 0;
@@ -153,10 +154,13 @@ struct KinematicsFileOptions {
 // warning for M. `progress` (may be null) shows the reading of the rest trial (bytes)
 // and then "kinematics" in frames written / frames in the trial (for CSV estimated from
 // the bytes read so far, exact at the end; a .mat trial's reading is shown first).
-// The trial is read on one thread while the others (output.threads) check the
-// channels, estimate and format chunk by chunk (io/trial_pipeline.h); the rows are
-// written in order, the same bytes whatever the thread count. Memory: a few chunks of
-// kKinematicsChunkFrames frames in flight, independent of the trial's length.
+// On several threads (output.threads) a CSV trial is cut into blocks of rows that every
+// thread parses (io/trial_block.h: the checks across rows in file order, the first
+// error of the file as the row-by-row reader names it), then checks the channels,
+// estimates and formats; other formats are read in chunks on one thread at a time
+// (io/trial_pipeline.h). The rows are written in order, the same bytes whatever the
+// thread count. Memory: a few chunks (~1 MB blocks of text, or kKinematicsChunkFrames
+// frames) in flight, independent of the trial's length.
 // `max_time_jitter`: the readers' timestamp tolerance (TrialReadOptions, both trials).
 // The rest trial is refused, before anything is written, if it moves or is too short
 // for the offsets (CheckRestTrial with `rest_check`, health/rest_check.h), or if its
