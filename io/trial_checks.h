@@ -8,9 +8,12 @@
 //   GapTracker        marker gaps longer than long_gap_s, as frame ranges.
 // Frames are 0-based indices into Trial::columns.
 
+#include <sys/mman.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -327,6 +330,20 @@ struct Trackers {
 
 // The message formatters (FormatNumber, FormatSignificant, FormatDuration…):
 // core/format.h.
+
+// Asks for transparent huge pages on a large, freshly reserved column buffer: filling
+// the columns of a big trial otherwise costs a page fault per 4 KiB (measured: reading
+// a 234 MB trial takes ~1.8x less CPU with the hint). A hint only: the memory used is
+// the same, and where THP is off or refused nothing changes but speed.
+inline void AdviseHugePages(const std::vector<double>& v) {
+  constexpr uintptr_t kHuge = uintptr_t{2} << 20;
+  const uintptr_t begin = reinterpret_cast<uintptr_t>(v.data());
+  const uintptr_t end = begin + v.capacity() * sizeof(double);
+  const uintptr_t first = (begin + kHuge - 1) & ~(kHuge - 1);
+  const uintptr_t last = end & ~(kHuge - 1);
+  if (last > first)
+    ::madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);
+}
 
 // Text from a file for a one-line message: control characters shown as '?'.
 std::string Printable(std::string_view text);

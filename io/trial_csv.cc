@@ -62,20 +62,6 @@ std::string Quote(const char* field, const char* end) {
   return s;
 }
 
-// Asks for transparent huge pages on a large, freshly reserved column buffer: filling
-// the columns of a big trial otherwise costs a page fault per 4 KiB (measured: reading
-// a 234 MB trial takes ~1.8x less CPU with the hint). A hint only: the memory used is
-// the same, and where THP is off or refused nothing changes but speed.
-void AdviseHugePages(const std::vector<double>& v) {
-  constexpr uintptr_t kHuge = uintptr_t{2} << 20;
-  const uintptr_t begin = reinterpret_cast<uintptr_t>(v.data());
-  const uintptr_t end = begin + v.capacity() * sizeof(double);
-  const uintptr_t first = (begin + kHuge - 1) & ~(kHuge - 1);
-  const uintptr_t last = end & ~(kHuge - 1);
-  if (last > first)
-    ::madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);
-}
-
 constexpr double kExactPow10[23] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
                                     1e8,  1e9,  1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
                                     1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};

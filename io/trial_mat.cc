@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <memory>
 #include <unordered_set>
 
@@ -191,9 +192,28 @@ StatusOr<Trial> ReadMat(const std::string& path,
     const int k = plan.kept_of_source[i];
     if (k < 0) continue;
     if (progress != nullptr) progress->Update(columns_read++);
-    VarPtr var(Mat_VarRead(mat.get(), names[i].c_str()));
-    if (var == nullptr || !ToDoubles(*var, &trial.columns[k]))
-      return InputError(path, "variable '" + names[i] + "': cannot read its data");
+    // An uncompressed v5 column of doubles is read straight into the trial's column
+    // (reserved in huge pages where the kernel gives them: io/trial_checks.h), not
+    // through matio's own buffer and a copy (issue 19: twice the memory, and a page
+    // fault per 4 KiB of each, most of the time of a long trial).
+    VarPtr info(Mat_VarReadInfo(mat.get(), names[i].c_str()));
+    if (info != nullptr && Mat_GetVersion(mat.get()) == MAT_FT_MAT5 &&
+        info->class_type == MAT_C_DOUBLE && info->data_type == MAT_T_DOUBLE &&
+        info->compression == MAT_COMPRESSION_NONE && info->isComplex == 0 &&
+        Elements(*info) < static_cast<size_t>(std::numeric_limits<int>::max())) {
+      std::vector<double>& c = trial.columns[k];
+      const size_t n = Elements(*info);
+      c.reserve(n);
+      internal::AdviseHugePages(c);
+      c.resize(n);
+      if (Mat_VarReadDataLinear(mat.get(), info.get(), c.data(), 0, 1,
+                                static_cast<int>(n)) != 0)
+        return InputError(path, "variable '" + names[i] + "': cannot read its data");
+    } else {
+      VarPtr var(Mat_VarRead(mat.get(), names[i].c_str()));
+      if (var == nullptr || !ToDoubles(*var, &trial.columns[k]))
+        return InputError(path, "variable '" + names[i] + "': cannot read its data");
+    }
     const size_t n = trial.columns[k].size();
     if (first_name.empty()) {
       frames = n;
