@@ -144,11 +144,21 @@ std::vector<Command> KinematicsCommands() {
        "common to all frames of the trial, so it does not average over frames. "
        "--point_mm=x,y,z moves a_* to that point of {H}. The trial is read on one "
        "thread while the others check, estimate and format it (--threads, default one "
-       "per core); the output does not depend on their number.",
+       "per core); the output does not depend on their number.\n\n"
+       "Consistency (kinematics/consistency.h): every frame's χ² of the accelerometer "
+       "fit (noise from the rest trial, plus the calibration's uncertainty at the "
+       "frame's kinematics; N − 12 dof for pinv, N − 6 for ml) is the last column, "
+       "consistency_chi2; windows of --consistency_window_s are tested at a false-alarm "
+       "rate of --consistency_false_alarm per trial, and an inconsistent trial's fault "
+       "is isolated (gain, offset, stuck, dead, swap, noise: channels and span). The "
+       "verdict goes to stderr and is the output's first line ('# kinematics: "
+       "consistency: ...'); --on_inconsistent=warn|refuse|exclude says what an "
+       "inconsistent trial does.",
        {"calibration", "rest", "rest_gravity_in_helmet", "trial", "out",
         "max_time_jitter", "exclude_channels", "rest_max_noise_ratio",
         "rest_offset_tolerance_mm_s2", "rest_attitude_false_alarm", "method", "sigma",
-        "point_mm", "threads", "quiet"},
+        "point_mm", "threads", "on_inconsistent", "consistency_false_alarm",
+        "consistency_window_s", "quiet"},
        RunKinematics,
        true},
       {"impact",

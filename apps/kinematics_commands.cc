@@ -11,6 +11,7 @@
 #include "apps/output_checks.h"
 #include "health/channel_selection.h"
 #include "health/rest_attitude.h"
+#include "kinematics/consistency.h"
 #include "kinematics/kinematics.h"
 #include "kinematics/kinematics_ml.h"
 #include "records/calibration_json.h"
@@ -58,6 +59,14 @@ int RunKinematics() {
     if (!method.ok()) return Fail(kName, method.status().message());
     output.method = *method;
     output.sigma = FLAGS_sigma;
+    StatusOr<InconsistencyPolicy> policy =
+        ParseInconsistencyPolicy(FLAGS_on_inconsistent);
+    if (!policy.ok()) return Fail(kName, policy.status().message());
+    output.on_inconsistent = *policy;
+    output.consistency.false_alarm = FLAGS_consistency_false_alarm;
+    output.consistency.window_s = FLAGS_consistency_window_s;
+    const Status cs = output.consistency.Check();
+    if (!cs.ok()) return Fail(kName, cs.message());
     // 0 stays 0: the library's one per core, at most kKinematicsDefaultMaxThreads.
     StatusOr<int> threads = ThreadsFlag();
     if (!threads.ok()) return Fail(kName, threads.status().message());
@@ -95,11 +104,17 @@ int RunKinematics() {
   }
   std::unique_ptr<ProgressMeter> progress = MakeProgressMeter();
   RestAttitudeFit attitude;
+  ConsistencyVerdict verdict;
   const Status s = ComputeKinematicsFile(
       remaining, FLAGS_rest, *g, FLAGS_trial, FLAGS_out, &warnings, progress.get(),
-      FLAGS_max_time_jitter, rest_check, output, &attitude);
+      FLAGS_max_time_jitter, rest_check, output, &attitude, &verdict);
   progress.reset();
   if (!s.ok()) return Fail(kName, s.message());
+  // The consistency verdict (kinematics/consistency.h), one line on stderr — also
+  // with --quiet when the trial is inconsistent (never silent); the same line is the
+  // output's first comment.
+  if (!FLAGS_quiet || (verdict.checked && !verdict.consistent))
+    std::cerr << "shct " << kName << ": " << verdict.Summary() << "\n";
   if (!FLAGS_quiet && !noise_table.empty()) {
     std::stringstream lines(noise_table);
     for (std::string line; std::getline(lines, line);)

@@ -1,9 +1,12 @@
 // Kinematics CSV (SPEC §5.5); see io/kinematics_csv.h.
 #include "io/kinematics_csv.h"
 
+#include <fcntl.h>
 #include <glog/logging.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstdint>
@@ -25,6 +28,8 @@ constexpr size_t kChunkFrames = size_t{1} << 16;
 // rad/s², a₀ − g 1e-3 mm/s², ω 1e-7 rad/s — each at least 10⁴ below what a helmet
 // resolves (the simulated default helmet: ~0.1 rad/s², ~20 mm/s², ~4e-4 rad/s rms).
 constexpr int kFixedDecimals[10] = {7, 4, 4, 4, 3, 3, 3, 7, 7, 7};
+// The consistency χ² to 1e-3 (its values are a few to ~100 per frame).
+constexpr int kConsistencyDecimals = 3;
 constexpr double kPow10[10] = {1, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9};
 
 // "00" "01" … "99": two decimal digits at a time.
@@ -103,7 +108,9 @@ std::string RowValueProblem(const RowValues& r,
                             bool sigma_columns,
                             const double* sigma,
                             bool split_columns,
-                            const double* split) {
+                            const double* split,
+                            bool consistency_column,
+                            double chi2) {
   for (int i = 0; i < 10; ++i) {
     if (!std::isfinite(r.v[i]))
       return std::string(" has ") + kKinematicsColumns[i] + " = " +
@@ -124,6 +131,9 @@ std::string RowValueProblem(const RowValues& r,
       return std::string(" has ") + kKinematicsSigmaSplitColumns[i] + " = " +
              internal::FormatNumber(split[i]);
   }
+  if (consistency_column && !(std::isfinite(chi2) && chi2 >= 0.0))
+    return std::string(" has ") + kConsistencyColumn + " = " +
+           internal::FormatNumber(chi2);
   return "";
 }
 
@@ -133,16 +143,18 @@ std::string TimeProblem(double t, double last_t) {
 }
 
 // One row's text at p (at most kMaxRowBytes), its end returned.
-constexpr size_t kMaxRowBytes = 47 * 32 + 1;
+constexpr size_t kMaxRowBytes = 48 * 32 + 1;
 char* FormatRow(char* p,
                 KinematicsNumberFormat format,
                 bool saturated_column,
                 bool sigma_columns,
                 bool split_columns,
+                bool consistency_column,
                 const RowValues& r,
                 int saturated,
                 const double* sigma,
-                const double* split) {
+                const double* split,
+                double chi2) {
   for (int i = 0; i < 10; ++i) {
     if (i > 0) *p++ = ',';
     p = format == KinematicsNumberFormat::kFixed
@@ -171,6 +183,12 @@ char* FormatRow(char* p,
               : std::to_chars(p, p + 32, split[i]).ptr;
     }
   }
+  if (consistency_column) {
+    *p++ = ',';
+    p = format == KinematicsNumberFormat::kFixed
+            ? WriteFixed(p, p + 32, chi2, kConsistencyDecimals)
+            : std::to_chars(p, p + 32, chi2).ptr;
+  }
   *p++ = '\n';
   return p;
 }
@@ -181,6 +199,8 @@ const std::array<const char*, 10> kKinematicsColumns = {
     "t", "wdot_x", "wdot_y", "wdot_z", "a_x", "a_y", "a_z", "w_x", "w_y", "w_z"};
 
 const char* const kSaturatedColumn = "saturated";
+
+const char* const kConsistencyColumn = "consistency_chi2";
 
 const std::array<const char*, 9> kKinematicsSigmaColumns = {
     "sigma_wdot_x", "sigma_wdot_y", "sigma_wdot_z", "sigma_a_x", "sigma_a_y",
@@ -200,7 +220,9 @@ Status KinematicsCsvWriter::Open(const std::string& path,
                                  bool saturated_column,
                                  bool sigma_columns,
                                  bool sigma_split_columns,
-                                 const std::vector<std::string>& comments) {
+                                 const std::vector<std::string>& comments,
+                                 bool consistency_column,
+                                 size_t reserved_comment_bytes) {
   CHECK(sigma_columns || !sigma_split_columns)
       << "KinematicsCsvWriter: split columns without the σ columns";
   path_ = path;
@@ -208,6 +230,11 @@ Status KinematicsCsvWriter::Open(const std::string& path,
   saturated_column_ = saturated_column;
   sigma_columns_ = sigma_columns;
   sigma_split_columns_ = sigma_split_columns;
+  consistency_column_ = consistency_column;
+  CHECK(reserved_comment_bytes == 0 || reserved_comment_bytes >= 3)
+      << "KinematicsCsvWriter: a reserved comment line holds at least \"#\\n\"";
+  reserved_bytes_ = reserved_comment_bytes;
+  reserved_text_.clear();
   buffer_.clear();
   problem_.clear();
   rows_ = 0;
@@ -215,6 +242,8 @@ Status KinematicsCsvWriter::Open(const std::string& path,
   SHCT_RETURN_IF_ERROR(out_.Open(path));
   open_ = true;
   buffer_.reserve(kFlushBytes + 1024);
+  // The reserved line: '#', spaces, '\n' until SetReservedComment's text replaces them.
+  if (reserved_bytes_ > 0) buffer_ += "#" + std::string(reserved_bytes_ - 2, ' ') + "\n";
   for (std::string line : comments) {
     std::replace(line.begin(), line.end(), '\n', ' ');
     std::replace(line.begin(), line.end(), '\r', ' ');
@@ -240,6 +269,10 @@ Status KinematicsCsvWriter::Open(const std::string& path,
       buffer_ += name;
     }
   }
+  if (consistency_column_) {
+    buffer_ += ',';
+    buffer_ += kConsistencyColumn;
+  }
   buffer_ += '\n';
   return Status::Ok();
 }
@@ -247,19 +280,21 @@ Status KinematicsCsvWriter::Open(const std::string& path,
 void KinematicsCsvWriter::Append(const KinematicsSample& s,
                                  int saturated,
                                  const double* sigma,
-                                 const double* split) {
+                                 const double* split,
+                                 double chi2) {
   CHECK(open_) << "KinematicsCsvWriter::Append before a successful Open";
   const RowValues r(s);
   if (problem_.empty()) {
-    std::string what =
-        RowValueProblem(r, sigma_columns_, sigma, sigma_split_columns_, split);
+    std::string what = RowValueProblem(r, sigma_columns_, sigma, sigma_split_columns_,
+                                       split, consistency_column_, chi2);
     if (what.empty() && rows_ > 0 && !(s.t > last_t_)) what = TimeProblem(s.t, last_t_);
     if (!what.empty()) problem_ = "frame " + std::to_string(rows_) + what;
   }
   last_t_ = s.t;
   char row[kMaxRowBytes];
-  char* p = FormatRow(row, format_, saturated_column_, sigma_columns_,
-                      sigma_split_columns_, r, saturated, sigma, split);
+  char* p =
+      FormatRow(row, format_, saturated_column_, sigma_columns_, sigma_split_columns_,
+                consistency_column_, r, saturated, sigma, split, chi2);
   buffer_.append(row, p);
   ++rows_;
   if (buffer_.size() >= kFlushBytes) Flush();
@@ -268,11 +303,13 @@ void KinematicsCsvWriter::Append(const KinematicsSample& s,
 void KinematicsCsvRows::Reset(KinematicsNumberFormat format,
                               bool saturated_column,
                               bool sigma_columns,
-                              bool sigma_split_columns) {
+                              bool sigma_split_columns,
+                              bool consistency_column) {
   format_ = format;
   saturated_column_ = saturated_column;
   sigma_columns_ = sigma_columns;
   sigma_split_columns_ = sigma_split_columns;
+  consistency_column_ = consistency_column;
   used_ = 0;
   rows_ = 0;
   first_t_ = last_t_ = 0.0;
@@ -283,12 +320,13 @@ void KinematicsCsvRows::Reset(KinematicsNumberFormat format,
 void KinematicsCsvRows::Append(const KinematicsSample& s,
                                int saturated,
                                const double* sigma,
-                               const double* split) {
+                               const double* split,
+                               double chi2) {
   const RowValues r(s);
   if (problem_row_ == kNoProblem) {
     // The first row's t is checked against the row before it by the writer.
-    std::string what =
-        RowValueProblem(r, sigma_columns_, sigma, sigma_split_columns_, split);
+    std::string what = RowValueProblem(r, sigma_columns_, sigma, sigma_split_columns_,
+                                       split, consistency_column_, chi2);
     if (what.empty() && rows_ > 0 && !(s.t > last_t_)) what = TimeProblem(s.t, last_t_);
     if (!what.empty()) {
       problem_row_ = rows_;
@@ -301,7 +339,8 @@ void KinematicsCsvRows::Append(const KinematicsSample& s,
   // that its size stays near what a chunk needs), used_ is the rows' end.
   if (text_.size() < used_ + kMaxRowBytes) text_.resize(used_ + 256 * kMaxRowBytes);
   char* p = FormatRow(&text_[used_], format_, saturated_column_, sigma_columns_,
-                      sigma_split_columns_, r, saturated, sigma, split);
+                      sigma_split_columns_, consistency_column_, r, saturated, sigma,
+                      split, chi2);
   used_ = static_cast<size_t>(p - text_.data());
   ++rows_;
 }
@@ -310,7 +349,8 @@ void KinematicsCsvWriter::Append(const KinematicsCsvRows& rows) {
   CHECK(open_) << "KinematicsCsvWriter::Append before a successful Open";
   CHECK(rows.format_ == format_ && rows.saturated_column_ == saturated_column_ &&
         rows.sigma_columns_ == sigma_columns_ &&
-        rows.sigma_split_columns_ == sigma_split_columns_)
+        rows.sigma_split_columns_ == sigma_split_columns_ &&
+        rows.consistency_column_ == consistency_column_)
       << "KinematicsCsvWriter: rows formatted for other columns";
   if (rows.rows_ == 0) return;
   // The first problem in row order, as Append row by row would have found it.
@@ -354,7 +394,32 @@ Status KinematicsCsvWriter::Commit() {
                          " frame(s), a kinematics file needs at least 2");
   }
   Flush();
+  if (reserved_bytes_ > 0 && !reserved_text_.empty()) {
+    // The reserved first line, overwritten in place in the finished temporary.
+    SHCT_RETURN_IF_ERROR(out_.Finish());
+    std::string line = "# " + reserved_text_;
+    std::replace(line.begin(), line.end(), '\n', ' ');
+    std::replace(line.begin(), line.end(), '\r', ' ');
+    line.resize(reserved_bytes_ - 1, ' ');
+    line += '\n';
+    const int fd = ::open(out_.temp_path().c_str(), O_WRONLY);
+    bool ok = fd >= 0;
+    ok = ok &&
+         ::pwrite(fd, line.data(), line.size(), 0) == static_cast<ssize_t>(line.size());
+    ok = ok && ::fsync(fd) == 0;
+    if (fd >= 0) ok = (::close(fd) == 0) && ok;
+    if (!ok) {
+      const std::string why = std::strerror(errno);
+      out_.Abandon();
+      return Status::Error(path_ + ": write failed (" + why + "); not written");
+    }
+  }
   return out_.Commit();
+}
+
+void KinematicsCsvWriter::SetReservedComment(const std::string& text) {
+  CHECK(reserved_bytes_ > 0) << "KinematicsCsvWriter: no reserved comment line opened";
+  reserved_text_ = text;
 }
 
 Status WriteKinematicsCsv(const std::string& path,

@@ -31,6 +31,18 @@
 //               sigma_cal is 0); between outputs (ω̇ with a, …) it is not given.
 // All twenty-seven or none (ReadKinematicsCsv's `split`); a file with the nine sigma_*
 // only is a file written before the split (its σ does not say what is common).
+// One more, the last, written by `kinematics` (issue 19; the writer's
+// consistency_column):
+//   consistency_chi2 — the frame's consistency χ² (dimensionless,
+//               kinematics/consistency.h): the whitened residual of the accelerometer
+//               fit at the frame's estimate, χ² with N − 12 (pinv) or N − 6 (ml)
+//               degrees of freedom for N accelerometers, the dof written in the
+//               file's first comment line; 3 decimals.
+// Readers ignore it (an extra column); files with or without it read the same.
+// The first comment line of a `kinematics` output is reserved (Open's
+// reserved_comment_bytes: '#' and spaces of a fixed width) and overwritten in place
+// before the rename (SetReservedComment) with the consistency verdict,
+// "kinematics: consistency ..." (kinematics/consistency.h FormatVerdict).
 // Leading comment lines ("# ...", SPEC §5.1, which the parser already skips): with
 // --sigma, `kinematics` writes there each warning about its σ (no covariance, assumed
 // noise: kinematics/kinematics_ml.h SigmaWarnings), one per line, so that `impact`
@@ -104,6 +116,8 @@ StatusOr<KinematicsSeries> ReadKinematicsCsv(
 
 // The name of the optional extra column (header).
 extern const char* const kSaturatedColumn;
+// The consistency column's name (header): "consistency_chi2".
+extern const char* const kConsistencyColumn;
 // The nine optional σ columns (header), in the order of kKinematicsColumns[1..9].
 extern const std::array<const char*, 9> kKinematicsSigmaColumns;
 // The twenty-seven optional split columns (header): sigma_cal_* (9, the order of
@@ -130,12 +144,14 @@ class KinematicsCsvRows {
   void Reset(KinematicsNumberFormat format,
              bool saturated_column,
              bool sigma_columns,
-             bool sigma_split_columns = false);
+             bool sigma_split_columns = false,
+             bool consistency_column = false);
   // As KinematicsCsvWriter::Append (the same arguments, the same row).
   void Append(const KinematicsSample& s,
               int saturated = 0,
               const double* sigma = nullptr,
-              const double* split = nullptr);
+              const double* split = nullptr,
+              double chi2 = 0.0);
   size_t rows() const { return rows_; }
 
  private:
@@ -153,6 +169,7 @@ class KinematicsCsvRows {
   bool saturated_column_ = false;
   bool sigma_columns_ = false;
   bool sigma_split_columns_ = false;
+  bool consistency_column_ = false;
 };
 
 // Streaming, atomic: rows go to a temporary file, Commit() renames it onto the path.
@@ -166,24 +183,36 @@ class KinematicsCsvWriter {
   // Creates the temporary file and writes the header; with saturated_column, the
   // header and every row end with the `saturated` column (header), then with
   // sigma_columns the nine σ columns, then with sigma_split_columns (only with
-  // sigma_columns) the 27 split columns. `comments` go before the header, one "# "
-  // line each (a line break inside one is written as a space).
+  // sigma_columns) the 27 split columns, then with consistency_column the
+  // consistency_chi2 column (header). `comments` go before the header, one "# "
+  // line each (a line break inside one is written as a space). With
+  // reserved_comment_bytes (≥ 3; 0 = none) the file starts with a comment line of
+  // exactly that many bytes ('#', spaces, '\n'), before `comments`, which
+  // SetReservedComment fills at Commit.
   Status Open(const std::string& path,
               KinematicsNumberFormat format = KinematicsNumberFormat::kRoundTrip,
               bool saturated_column = false,
               bool sigma_columns = false,
               bool sigma_split_columns = false,
-              const std::vector<std::string>& comments = {});
+              const std::vector<std::string>& comments = {},
+              bool consistency_column = false,
+              size_t reserved_comment_bytes = 0);
   // One row; `saturated` (channels at a rail in the frame) is written only when the
   // column was opened; `sigma` (9 values, the σ columns' order) must be given when the
   // σ columns were opened, `split` (27 values, kKinematicsSigmaSplitColumns' order)
-  // when the split columns were. A non-finite value (or a negative σ, a correlation
+  // when the split columns were, `chi2` (finite, ≥ 0) is written when the consistency
+  // column was opened. A non-finite value (or a negative σ, a correlation
   // outside [−1, 1]) or a t not after the previous one makes Commit fail (the file
   // would not be readable), naming the first such sample.
   void Append(const KinematicsSample& s,
               int saturated = 0,
               const double* sigma = nullptr,
-              const double* split = nullptr);
+              const double* split = nullptr,
+              double chi2 = 0.0);
+  // The text of the reserved first line ("# " + text, cut or padded with spaces to
+  // the reserved width), written in place into the finished temporary by Commit,
+  // before the rename. CHECK: Open reserved a line.
+  void SetReservedComment(const std::string& text);
   // Rows formatted apart (KinematicsCsvRows, Reset with this writer's format and
   // columns, CHECKed), after those appended so far: the same file, and the same
   // problem named at Commit, as their samples appended one by one.
@@ -204,6 +233,9 @@ class KinematicsCsvWriter {
   bool saturated_column_ = false;
   bool sigma_columns_ = false;
   bool sigma_split_columns_ = false;
+  bool consistency_column_ = false;
+  size_t reserved_bytes_ = 0;
+  std::string reserved_text_;
   bool open_ = false;
 };
 

@@ -19,6 +19,7 @@
 #include "io/trial_pipeline.h"
 #include "io/trial_reader.h"
 #include "io/trial_source.h"
+#include "kinematics/consistency.h"
 #include "kinematics/kinematics_ml.h"
 #include "models/geometry.h"
 #include "models/sensor_model.h"
@@ -251,17 +252,25 @@ KinematicsSample HelmetKinematics::Apply(double t,
   return ApplyWithW(t, acc_v, gyro_v, nullptr);
 }
 
-Status ComputeKinematicsFile(const Calibration& c,
-                             const std::string& rest_path,
-                             const Eigen::Vector3d& rest_gravity_in_helmet,
-                             const std::string& trial_path,
-                             const std::string& out_path,
-                             Warnings* warnings,
-                             ProgressMeter* progress,
-                             double max_time_jitter,
-                             const RestCheckOptions& rest_check,
-                             const KinematicsFileOptions& output,
-                             RestAttitudeFit* rest_attitude) {
+namespace {
+
+// One run of ComputeKinematicsFile (below) with the policy warn or refuse; with
+// exclude, an inconsistent and isolated trial is not committed and *needs_exclusion
+// is set. `before`: the first run's verdict when this run is the exclusion's.
+Status ComputeKinematicsFileOnce(const Calibration& c,
+                                 const std::string& rest_path,
+                                 const Eigen::Vector3d& rest_gravity_in_helmet,
+                                 const std::string& trial_path,
+                                 const std::string& out_path,
+                                 Warnings* warnings,
+                                 ProgressMeter* progress,
+                                 double max_time_jitter,
+                                 const RestCheckOptions& rest_check,
+                                 const KinematicsFileOptions& output,
+                                 RestAttitudeFit* rest_attitude,
+                                 ConsistencyVerdict* verdict,
+                                 const ConsistencyVerdict* before,
+                                 bool* needs_exclusion) {
   Warnings local;
   Warnings* w = warnings != nullptr ? warnings : &local;
   TrialReadOptions options;
@@ -301,9 +310,10 @@ Status ComputeKinematicsFile(const Calibration& c,
 
   // Beyond the seed's output (KinematicsFileOptions): the estimator of the method, σ,
   // the point. The default keeps the seed's path exactly.
+  // The estimator is also the consistency check's (noise, calibration uncertainty).
   std::optional<KinematicsEstimator> estimator;
   std::vector<std::string> sigma_warnings;
-  if (output.method != KinematicsMethod::kPinv || output.sigma || output.point_mm) {
+  {
     KinematicsEstimatorOptions eo;
     eo.method = output.method;
     StatusOr<KinematicsEstimator> e =
@@ -316,12 +326,18 @@ Status ComputeKinematicsFile(const Calibration& c,
       for (const std::string& m : sigma_warnings) w->push_back({m});
     }
   }
+  SHCT_RETURN_IF_ERROR(output.consistency.Check());
+  StatusOr<ConsistencyModel> consistency = ConsistencyModel::Create(c, *estimator);
+  if (!consistency.ok()) return consistency.status();
+  const ConsistencyModel& model = *consistency;
   const size_t n = kin->accelerometer_channels().size();
   const size_t ng = kin->gyroscope_channels().size();
   KinematicsCsvWriter writer;
   SHCT_RETURN_IF_ERROR(writer.Open(out_path, KinematicsNumberFormat::kFixed,
                                    /*saturated_column=*/true, output.sigma,
-                                   /*sigma_split_columns=*/output.sigma, sigma_warnings));
+                                   /*sigma_split_columns=*/output.sigma, sigma_warnings,
+                                   /*consistency_column=*/true,
+                                   kConsistencyCommentBytes));
 
   // ---- The test trial, streamed through io/trial_pipeline.h: one thread at a time
   // reads (the parse is the floor of the cost) while the others check, estimate and
@@ -332,6 +348,8 @@ Status ComputeKinematicsFile(const Calibration& c,
   struct ChunkRows {
     std::optional<TrialChannelCheck> watch;  // this chunk's frames only
     std::vector<int> saturated;              // per frame
+    std::vector<double> chi2, cal;           // per frame: χ², c (consistency.h)
+    std::vector<double> t;                   // per frame
     KinematicsCsvRows rows;
   };
   // A thread's scratch: the frame's voltages in calibration order, the estimator's.
@@ -340,8 +358,13 @@ Status ComputeKinematicsFile(const Calibration& c,
     std::vector<const double*> columns;  // the used channels' columns of a chunk
     KinematicsWorkspace workspace;
     KinematicsLinearisation lin;
+    ConsistencyScratch consistency;
   };
-  const KinematicsEstimator* est = estimator ? &*estimator : nullptr;
+  // The seed's path (no estimator) unless the method, σ or the point need it.
+  const KinematicsEstimator* est =
+      output.method != KinematicsMethod::kPinv || output.sigma || output.point_mm
+          ? &*estimator
+          : nullptr;
   const HelmetKinematics& pinv = *kin;
   const auto make_scratch = [&] {
     Scratch sc;
@@ -363,7 +386,11 @@ Status ComputeKinematicsFile(const Calibration& c,
     out->saturated.assign(frames, 0);
     out->watch->AddChunk(sc->columns.data(), frames, out->saturated.data());
     out->rows.Reset(KinematicsNumberFormat::kFixed, /*saturated_column=*/true,
-                    output.sigma, /*sigma_split_columns=*/output.sigma);
+                    output.sigma, /*sigma_split_columns=*/output.sigma,
+                    /*consistency_column=*/true);
+    out->chi2.resize(frames);
+    out->cal.resize(frames);
+    out->t.assign(chunk.Column("t").begin(), chunk.Column("t").begin() + frames);
     const double* const* acc_col = sc->columns.data();
     const double* const* gyro_col = acc_col + n;
     const std::vector<double>& t = chunk.Column("t");
@@ -372,28 +399,32 @@ Status ComputeKinematicsFile(const Calibration& c,
     for (size_t f = 0; f < frames; ++f) {
       for (size_t i = 0; i < n; ++i) sc->acc[i] = acc_col[i][f];
       for (size_t j = 0; j < ng; ++j) sc->gyro[j] = gyro_col[j][f];
-      // The frame's estimate (the method's), then, with --sigma, its σ.
-      // (Issue 19's per-frame consistency χ² — the whitened residual of the
-      // accelerometer fit at this estimate — belongs here, after the estimate and
-      // before the row: one more value per frame for its column.)
+      // The frame's estimate (the method's), its consistency χ² (at the estimate, at
+      // the origin), then, with --sigma, its σ.
       if (est == nullptr) {
-        out->rows.Append(pinv.Apply(t[f], sc->acc.data(), sc->gyro.data()),
-                         out->saturated[f]);
+        const KinematicsSample s = pinv.Apply(t[f], sc->acc.data(), sc->gyro.data());
+        out->chi2[f] = model.Chi2(sc->acc.data(), s, &sc->consistency, &out->cal[f]);
+        out->rows.Append(s, out->saturated[f], nullptr, nullptr, out->chi2[f]);
         continue;
       }
       KinematicsSample s = est->Apply(t[f], sc->acc.data(), sc->gyro.data(),
                                       &sc->workspace, output.sigma ? &sc->lin : nullptr);
+      out->chi2[f] = model.Chi2(sc->acc.data(), s, &sc->consistency, &out->cal[f]);
       if (output.sigma)
         SigmaColumns(est->SigmaParts(s, sc->lin, output.point_mm), sigma, sigma_split);
       if (output.point_mm) s = MoveToPoint(s, *output.point_mm);
       out->rows.Append(s, out->saturated[f], output.sigma ? sigma : nullptr,
-                       output.sigma ? sigma_split : nullptr);
+                       output.sigma ? sigma_split : nullptr, out->chi2[f]);
     }
   };
   size_t done = 0;  // frames written
+  // The trial's windows (consistency.h), fed in frame order; the rate is the source's.
+  std::optional<ConsistencyWindows> windows;
   const auto commit = [&](const ChunkRows& rows, size_t frames, size_t estimated) {
     watch.Append(*rows.watch);
     writer.Append(rows.rows);
+    for (size_t f = 0; f < frames; ++f)
+      windows->Add(rows.t[f], rows.chi2[f], rows.cal[f]);
     done += frames;
     if (progress != nullptr) {
       progress->SetTotal(estimated);
@@ -405,6 +436,8 @@ Status ComputeKinematicsFile(const Calibration& c,
   // Any trial format (io/trial_source.h): CSV and C3D stream in chunks, .mat is held.
   StatusOr<std::unique_ptr<TrialSource>> source = OpenTrialSource(trial_path, options);
   if (!source.ok()) return source.status();
+  windows.emplace(model.dof(), (*source)->sample_rate_hz(), output.consistency,
+                  output.method);
   if (progress != nullptr)
     progress->Start("kinematics", (*source)->EstimatedFrames(), "frames");
   const int threads =
@@ -423,7 +456,99 @@ Status ComputeKinematicsFile(const Calibration& c,
   // (the writer's temporary file is removed).
   SHCT_RETURN_IF_ERROR(RefuseBrokenTrialChannels(
       trial_path, watch.Findings(trial_path, /*moving=*/false)));
+
+  // ---- The consistency verdict (kinematics/consistency.h); an inconsistent trial's
+  // span is read again for the isolation.
+  ConsistencyVerdict v = windows->Decide();
+  if (v.checked && !v.consistent) {
+    StatusOr<std::unique_ptr<TrialSource>> again = OpenTrialSource(trial_path, options);
+    if (!again.ok()) return again.status();
+    ConsistencyIsolation iso(model);
+    Scratch sc = make_scratch();
+    Trial chunk;
+    size_t first = 0;  // of the chunk
+    while (first < v.end_frame) {
+      StatusOr<size_t> got = (*again)->Next(kKinematicsChunkFrames, &chunk);
+      if (!got.ok()) return got.status();
+      if (*got == 0) break;
+      const std::vector<int> ai = Indices(chunk.names, pinv.accelerometer_channels());
+      const std::vector<int> gi = Indices(chunk.names, pinv.gyroscope_channels());
+      const std::vector<double>& t = chunk.Column("t");
+      for (size_t f = 0; f < *got; ++f) {
+        const size_t k = first + f;
+        if (k < v.first_frame || k >= v.end_frame) continue;
+        for (size_t i = 0; i < n; ++i) sc.acc[i] = chunk.columns[ai[i]][f];
+        for (size_t j = 0; j < ng; ++j) sc.gyro[j] = chunk.columns[gi[j]][f];
+        const KinematicsSample s =
+            est == nullptr
+                ? pinv.Apply(t[f], sc.acc.data(), sc.gyro.data())
+                : est->Apply(t[f], sc.acc.data(), sc.gyro.data(), &sc.workspace);
+        const double x = model.Residual(sc.acc.data(), s, &sc.consistency);
+        iso.Add(t[f], sc.acc.data(), sc.consistency, x);
+      }
+      first += *got;
+    }
+    iso.Decide(&v);
+  }
+  if (verdict != nullptr) *verdict = v;
+  std::string line = "kinematics: " + v.Summary();
+  if (before != nullptr) {
+    ConsistencyVerdict with = *before;
+    with.after_exclusion = v.AfterExclusion();
+    line = "kinematics: " + with.Summary();
+  }
+  if (v.checked && !v.consistent) {
+    if (output.on_inconsistent == InconsistencyPolicy::kRefuse)
+      return Status::Error(trial_path + ": " + v.Summary() +
+                           "; nothing written (--on_inconsistent=refuse)");
+    if (output.on_inconsistent == InconsistencyPolicy::kExclude && before == nullptr &&
+        !v.channels.empty()) {
+      *needs_exclusion = true;
+      return Status::Ok();  // the writer's temporary is removed
+    }
+  }
+  writer.SetReservedComment(line);
   return writer.Commit();
+}
+
+}  // namespace
+
+Status ComputeKinematicsFile(const Calibration& c,
+                             const std::string& rest_path,
+                             const Eigen::Vector3d& rest_gravity_in_helmet,
+                             const std::string& trial_path,
+                             const std::string& out_path,
+                             Warnings* warnings,
+                             ProgressMeter* progress,
+                             double max_time_jitter,
+                             const RestCheckOptions& rest_check,
+                             const KinematicsFileOptions& output,
+                             RestAttitudeFit* rest_attitude,
+                             ConsistencyVerdict* verdict) {
+  ConsistencyVerdict first;
+  bool needs_exclusion = false;
+  SHCT_RETURN_IF_ERROR(ComputeKinematicsFileOnce(
+      c, rest_path, rest_gravity_in_helmet, trial_path, out_path, warnings, progress,
+      max_time_jitter, rest_check, output, rest_attitude, &first, nullptr,
+      &needs_exclusion));
+  if (needs_exclusion) {
+    // --on_inconsistent=exclude: as --exclude_channels (health/channel_selection.h).
+    Calibration reduced = c;
+    SHCT_RETURN_IF_ERROR(ExcludeChannels(first.channels, &reduced,
+                                         c.path.empty() ? "calibration" : c.path));
+    first.excluded = first.channels;
+    ConsistencyVerdict second;
+    const Status s = ComputeKinematicsFileOnce(
+        reduced, rest_path, rest_gravity_in_helmet, trial_path, out_path, warnings,
+        progress, max_time_jitter, rest_check, output, rest_attitude, &second, &first,
+        &needs_exclusion);
+    if (!s.ok())
+      return Status::Error(trial_path + ": --on_inconsistent=exclude: without " +
+                           JoinChannels(first.excluded) + ": " + s.message());
+    first.after_exclusion = second.AfterExclusion();
+  }
+  if (verdict != nullptr) *verdict = first;
+  return Status::Ok();
 }
 
 // ---- Channels left out (issue 9); see the header. ----

@@ -45,8 +45,11 @@
 #include "core/status.h"
 #include "core/trial.h"
 #include "health/rest_check.h"
+#include "kinematics/consistency_options.h"
 
 namespace shct {
+
+struct ConsistencyVerdict;  // kinematics/consistency.h
 
 // The rank of M the kinematics needs: 9 entries of W and 3 of a₀ − g.
 constexpr int kKinematicsUnknowns = 12;
@@ -142,6 +145,10 @@ struct KinematicsFileOptions {
   // kKinematicsDefaultMaxThreads; 1 = everything on the calling thread. The output
   // does not depend on it, byte for byte. Each thread keeps ~4 MB of chunks in flight.
   int threads = 0;
+  // The consistency check (issue 19, kinematics/consistency.h): always on; its
+  // detector's settings, and what an inconsistent trial does (`--on_inconsistent`).
+  ConsistencyOptions consistency;
+  InconsistencyPolicy on_inconsistent = InconsistencyPolicy::kWarn;
 };
 
 // Seed script VI on files: the rest trial (read whole; `rest_gravity_in_helmet` as in
@@ -175,6 +182,17 @@ struct KinematicsFileOptions {
 // (KinematicsFileOptions); with σ, the warnings of SigmaWarnings (channels without
 // any calibration uncertainty, assumed noise) go to `warnings` and into the file's
 // leading comment lines.
+// Consistency (issue 19, kinematics/consistency.h): every frame's χ² is the last column,
+// `consistency_chi2`; the verdict (ConsistencyVerdict::Summary, "consistency: ...") is
+// the file's first comment line, "# kinematics: consistency: ...", fixed-width,
+// written in place before the rename, and goes to `verdict` (may be null). An
+// inconsistent trial is isolated on a second read of the span's frames, then
+// output.on_inconsistent: warn writes as usual; refuse writes nothing and fails with
+// one line naming the trial, the channel(s), the kind and the span; exclude writes the
+// kinematics re-estimated without the isolated channel(s), exactly as
+// --exclude_channels would (health/channel_selection.h), the line saying so and what
+// the check finds without them (`verdict`: the first run's, with `excluded` set);
+// nothing isolated, exclude writes as warn.
 Status ComputeKinematicsFile(
     const Calibration& c,
     const std::string& rest_path,
@@ -186,7 +204,11 @@ Status ComputeKinematicsFile(
     double max_time_jitter = kDefaultMaxTimeJitter,
     const RestCheckOptions& rest_check = RestCheckOptions(),
     const KinematicsFileOptions& output = KinematicsFileOptions(),
-    RestAttitudeFit* rest_attitude = nullptr);
+    RestAttitudeFit* rest_attitude = nullptr,
+    ConsistencyVerdict* verdict = nullptr);
+
+// The width of the reserved first comment line of a kinematics output, bytes.
+constexpr size_t kConsistencyCommentBytes = 640;
 
 // ---- Channels left out (issue 9: --exclude_channels, health/channel_selection.h) ----
 //

@@ -1,0 +1,515 @@
+// Kinematics that checks itself; see kinematics/consistency.h.
+#include "kinematics/consistency.h"
+
+#include <glog/logging.h>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Geometry>
+#include <Eigen/QR>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+#include "estimators/chi_square.h"
+#include "health/channel_selection.h"
+#include "models/geometry.h"
+
+namespace shct {
+namespace {
+
+constexpr int kX = 12;  // x̃ = (W row-major, a₀ − g − (−g_rest))
+constexpr int kXX = kX * (kX + 1) / 2;
+// The header's thresholds on c.
+constexpr double kSkipCalibration = 1e-3, kFirstOrderCalibration = 0.02;
+
+std::string Fixed(double v, int decimals) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.*f", decimals, v);
+  return b;
+}
+
+std::string Sig(double v) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.4g", v);
+  return b;
+}
+
+// x̃ of a frame.
+Eigen::Matrix<double, kX, 1> StateOf(const KinematicsSample& s,
+                                     const Eigen::Vector3d& minus_g) {
+  const Eigen::Matrix3d W = Skew(s.wdot) + Skew(s.w) * Skew(s.w);
+  Eigen::Matrix<double, kX, 1> x;
+  for (int l = 0; l < 3; ++l)
+    for (int m = 0; m < 3; ++m) x[3 * l + m] = W(l, m);
+  x.tail<3>() = s.a - minus_g;
+  return x;
+}
+
+}  // namespace
+
+Status ConsistencyOptions::Check() const {
+  if (!(false_alarm > 0.0 && false_alarm < 0.5))
+    return Status::Error("--consistency_false_alarm=" + Sig(false_alarm) +
+                         ": expected a probability in (0, 0.5)");
+  if (!(window_s > 0.0) || !std::isfinite(window_s))
+    return Status::Error("--consistency_window_s=" + Sig(window_s) +
+                         ": expected a duration > 0 s");
+  if (!(calibration_allowance >= 0.0) || !std::isfinite(calibration_allowance))
+    return Status::Error("consistency calibration allowance " +
+                         Sig(calibration_allowance) + ": expected >= 0");
+  return Status::Ok();
+}
+
+StatusOr<ConsistencyModel> ConsistencyModel::Create(const Calibration& c,
+                                                    const KinematicsEstimator& e) {
+  ConsistencyModel m;
+  m.method_ = e.method();
+  const int n = static_cast<int>(c.accelerometers.size());
+  const int k = m.method_ == KinematicsMethod::kPinv ? kKinematicsUnknowns : 6;
+  m.dof_ = std::max(0, n - k);
+  m.channels_ = e.pinv().accelerometer_channels();
+  m.offsets_ = e.pinv().accelerometer_offsets();
+  m.minus_g_ = e.rest_specific_force();
+  CHECK_EQ(static_cast<int>(m.channels_.size()), n);
+  if (m.dof_ == 0) return m;
+
+  // The design A in volts per unknown, and the geometry of h(ω).
+  Eigen::MatrixXd A(n, k);
+  m.s_.resize(n);
+  m.nr_.resize(n);
+  m.n_.resize(n, 3);
+  m.rpos_.resize(n, 3);
+  for (int i = 0; i < n; ++i) {
+    const AccelerometerCalibration& a = c.accelerometers[i];
+    const Eigen::Vector3d axis = a.axis.normalized();
+    const Eigen::Vector3d& r = a.position_mm;
+    m.s_[i] = a.sensitivity;
+    m.n_.row(i) = axis.transpose();
+    m.rpos_.row(i) = r.transpose();
+    m.nr_[i] = axis.dot(r);
+    if (k == kKinematicsUnknowns) {
+      const Eigen::Matrix3d kmat = axis * r.transpose();
+      for (int l = 0; l < 3; ++l)
+        for (int q = 0; q < 3; ++q) A(i, 3 * l + q) = a.sensitivity * kmat(l, q);
+      A.block<1, 3>(i, 9) = a.sensitivity * axis.transpose();
+    } else {
+      A.block<1, 3>(i, 0) = a.sensitivity * r.cross(axis).transpose();
+      A.block<1, 3>(i, 3) = a.sensitivity * axis.transpose();
+    }
+  }
+  // Σb = σ² (1 + 1/N_rest) (header).
+  const double rest_n = std::max<double>(1.0, static_cast<double>(e.noise().rest_frames));
+  const Eigen::VectorXd sigma_b = e.noise().acc_v * std::sqrt(1.0 + 1.0 / rest_n);
+  const Eigen::VectorXd w = sigma_b.cwiseInverse();
+  // Column-scaled, pivoted QR of Σb^{-½} A: the last N − k columns of its Q span the
+  // whitened residual space.
+  Eigen::MatrixXd aw = w.asDiagonal() * A;
+  const Eigen::VectorXd scale = aw.colwise().norm().cwiseMax(1e-300).cwiseInverse();
+  aw = aw * scale.asDiagonal();
+  Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(aw);
+  if (qr.rank() < k)
+    return Status::Error(
+        "kinematics: consistency: the accelerometers do not determine the " +
+        std::to_string(k) + " unknowns (rank " + std::to_string(qr.rank()) + ")");
+  const Eigen::MatrixXd qfull = qr.householderQ();
+  m.u_ = qfull.rightCols(n - k).transpose() * w.asDiagonal();
+  m.q_ = m.u_.transpose() * m.u_;
+
+  // Tᵢ = Jᵢᵀ Cᵢ Jᵢ (header): j = (−n·df, −S df, −S nᵀW), df = E x̃.
+  m.t_all_.setZero(n, kXX);
+  m.t_bar_.setZero();
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector3d axis = m.n_.row(i).transpose();
+    const Eigen::Vector3d r = m.rpos_.row(i).transpose();
+    Eigen::Matrix<double, 3, kX> E = Eigen::Matrix<double, 3, kX>::Zero();
+    for (int l = 0; l < 3; ++l) {
+      for (int q = 0; q < 3; ++q) E(l, 3 * l + q) = r[q];
+      E(l, 9 + l) = 1.0;
+    }
+    Eigen::Matrix<double, 7, kX> J = Eigen::Matrix<double, 7, kX>::Zero();
+    J.row(0) = -axis.transpose() * E;
+    J.middleRows<3>(1) = -m.s_[i] * E;
+    for (int q = 0; q < 3; ++q)
+      for (int l = 0; l < 3; ++l) J(4 + q, 3 * l + q) = -m.s_[i] * axis[l];
+    const Eigen::Matrix<double, kX, kX> T = J.transpose() * e.uncertainty().acc[i] * J;
+    m.t_bar_ += m.q_(i, i) * T;
+    int idx = 0;
+    for (int a = 0; a < kX; ++a)
+      for (int b = a; b < kX; ++b) m.t_all_(i, idx++) = a == b ? T(a, a) : 2.0 * T(a, b);
+  }
+  return m;
+}
+
+void ConsistencyModel::Whitened(const double* acc_v,
+                                const KinematicsSample& s,
+                                ConsistencyScratch* ws) const {
+  const Eigen::Index n = offsets_.size();
+  const Eigen::Map<const Eigen::VectorXd> v(acc_v, n);
+  ws->y = v - offsets_;
+  if (method_ == KinematicsMethod::kMl) {
+    // r = y − h(ω̂).
+    ws->r.resize(n);
+    const double ww = s.w.squaredNorm();
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const double nw = n_.row(i).dot(s.w), rw = rpos_.row(i).dot(s.w);
+      ws->r[i] = ws->y[i] - s_[i] * (nw * rw - ww * nr_[i]);
+    }
+    ws->z.noalias() = u_ * ws->r;
+  } else {
+    ws->z.noalias() = u_ * ws->y;
+  }
+}
+
+double ConsistencyModel::Chi2(const double* acc_v,
+                              const KinematicsSample& s,
+                              ConsistencyScratch* ws,
+                              double* calibration_part) const {
+  if (calibration_part != nullptr) *calibration_part = 0.0;
+  if (dof_ == 0) return 0.0;
+  Whitened(acc_v, s, ws);
+  const double chi2n = ws->z.squaredNorm();
+  const Eigen::Matrix<double, kX, 1> x = StateOf(s, minus_g_);
+  const double c = std::max(0.0, x.dot(t_bar_ * x));
+  if (calibration_part != nullptr) *calibration_part = c;
+  if (c <= kSkipCalibration) return chi2n;
+  ws->xx.resize(kXX);
+  int idx = 0;
+  for (int a = 0; a < kX; ++a)
+    for (int b = a; b < kX; ++b) ws->xx[idx++] = x[a] * x[b];
+  ws->v.noalias() = t_all_ * ws->xx;
+  ws->v = ws->v.cwiseMax(0.0);
+  if (c <= kFirstOrderCalibration) {
+    ws->p.noalias() = u_.transpose() * ws->z;
+    return std::max(0.0, chi2n - ws->v.dot(ws->p.cwiseAbs2()));
+  }
+  ws->cz.noalias() = u_ * ws->v.asDiagonal() * u_.transpose();
+  ws->cz.diagonal().array() += 1.0;
+  Eigen::LLT<Eigen::MatrixXd> llt(ws->cz);
+  return std::max(0.0, ws->z.dot(llt.solve(ws->z)));
+}
+
+double ConsistencyModel::Residual(const double* acc_v,
+                                  const KinematicsSample& s,
+                                  ConsistencyScratch* ws) const {
+  if (dof_ == 0) return 0.0;
+  Whitened(acc_v, s, ws);
+  ws->p.noalias() = u_.transpose() * ws->z;
+  return ws->z.squaredNorm();
+}
+
+// ---- The detector ----
+
+ConsistencyWindows::ConsistencyWindows(int dof,
+                                       double rate_hz,
+                                       const ConsistencyOptions& options,
+                                       KinematicsMethod method)
+    : dof_(dof), options_(options), method_(method) {
+  const double frames = options.window_s * (rate_hz > 0.0 ? rate_hz : 0.0);
+  window_frames_ = std::max(kMinConsistencyWindowFrames,
+                            static_cast<size_t>(std::llround(std::max(0.0, frames))));
+}
+
+void ConsistencyWindows::Add(double t, double chi2, double calibration_part) {
+  if (windows_.empty() || windows_.back().n == window_frames_) {
+    Window w;
+    w.first = frames_;
+    w.t_first = t;
+    windows_.push_back(w);
+  }
+  Window& w = windows_.back();
+  w.t_last = t;
+  w.chi2 += chi2;
+  w.cal += calibration_part;
+  ++w.n;
+  ++frames_;
+}
+
+ConsistencyVerdict ConsistencyWindows::Decide() const {
+  ConsistencyVerdict v;
+  v.dof = dof_;
+  v.method = method_;
+  v.frames = frames_;
+  v.window_frames = window_frames_;
+  v.false_alarm = options_.false_alarm;
+  // A short last window joins the one before it (its test would be weak and its
+  // quantile less exact).
+  std::vector<Window> windows = windows_;
+  if (windows.size() >= 2 && windows.back().n < window_frames_ / 2) {
+    Window last = windows.back();
+    windows.pop_back();
+    windows.back().t_last = last.t_last;
+    windows.back().chi2 += last.chi2;
+    windows.back().cal += last.cal;
+    windows.back().n += last.n;
+  }
+  v.windows = windows.size();
+  double cal = 0.0;
+  for (const Window& w : windows) {
+    v.chi2_sum += w.chi2;
+    cal += w.cal;
+  }
+  v.checked = dof_ > 0 && frames_ > 0;
+  if (!v.checked) return v;
+  const double a = options_.calibration_allowance;
+  const double alpha = options_.false_alarm;
+  v.trial_threshold =
+      ChiSquareUpperQuantile(static_cast<double>(frames_) * dof_, alpha / 2.0) + a * cal;
+  v.trial_flagged = v.chi2_sum > v.trial_threshold;
+  const double alpha_w = alpha / (2.0 * static_cast<double>(windows.size()));
+  bool any = false;
+  for (const Window& w : windows) {
+    const double thr =
+        ChiSquareUpperQuantile(static_cast<double>(w.n) * dof_, alpha_w) + a * w.cal;
+    if (!(w.chi2 > thr)) continue;
+    ++v.flagged_windows;
+    if (!any) {
+      v.first_frame = w.first;
+      v.t_start = w.t_first;
+      any = true;
+    }
+    v.end_frame = w.first + w.n;
+    v.t_end = w.t_last;
+  }
+  v.consistent = !any && !v.trial_flagged;
+  if (!any && v.trial_flagged) {
+    v.first_frame = 0;
+    v.end_frame = frames_;
+    v.t_start = windows.front().t_first;
+    v.t_end = windows.back().t_last;
+  }
+  return v;
+}
+
+// ---- Isolation ----
+
+ConsistencyIsolation::ConsistencyIsolation(const ConsistencyModel& m) : m_(&m) {
+  const Eigen::Index n = static_cast<Eigen::Index>(m.channels().size());
+  se_.setZero(n);
+  see_.setZero(n);
+  ss_.setZero(n);
+  sss_.setZero(n);
+  sse_.setZero(n);
+  swap_.setZero(n, n);
+  last_v_.setConstant(n, std::numeric_limits<double>::quiet_NaN());
+  run_t_.setZero(n);
+  run_n_.assign(n, 0);
+}
+
+void ConsistencyIsolation::Add(double t,
+                               const double* acc_v,
+                               const ConsistencyScratch& ws,
+                               double chi2n) {
+  const Eigen::MatrixXd& Q = m_->Q();
+  const Eigen::Index n = se_.size();
+  ++n_;
+  chi2n_ += chi2n;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double qi = Q(i, i);
+    const double e = qi > 0.0 ? ws.p[i] / qi : 0.0;  // êᵢ
+    const double s = ws.y[i] - e;                    // ŝᵢ
+    se_[i] += e;
+    see_[i] += e * e;
+    ss_[i] += s;
+    sss_[i] += s * s;
+    sse_[i] += s * e;
+    // The column's constant run (a stuck ADC channel repeats its code exactly).
+    if (acc_v[i] == last_v_[i]) {
+      ++run_n_[i];
+    } else {
+      last_v_[i] = acc_v[i];
+      run_t_[i] = t;
+      run_n_[i] = 1;
+    }
+  }
+  for (Eigen::Index i = 0; i < n; ++i) {
+    for (Eigen::Index j = i + 1; j < n; ++j) {
+      const double d = acc_v[j] - acc_v[i];
+      swap_(i, j) +=
+          2.0 * d * (ws.p[i] - ws.p[j]) + d * d * (Q(i, i) + Q(j, j) - 2.0 * Q(i, j));
+    }
+  }
+}
+
+void ConsistencyIsolation::Decide(ConsistencyVerdict* v) const {
+  v->kind.clear();
+  v->channels.clear();
+  if (n_ == 0 || m_->dof() == 0) return;
+  const Eigen::MatrixXd& Q = m_->Q();
+  const std::vector<std::string>& names = m_->channels();
+  const double n = static_cast<double>(n_);
+  const double excess = std::max(1e-12, chi2n_ - n * m_->dof());
+  double best = 0.0;
+  const auto consider = [&](double drop, const char* kind, std::vector<std::string> ch,
+                            double value, double t_fault) {
+    if (!(drop > best)) return;
+    best = drop;
+    v->kind = kind;
+    v->channels = std::move(ch);
+    v->value = value;
+    v->t_fault = t_fault;
+  };
+  for (Eigen::Index i = 0; i < se_.size(); ++i) {
+    const double qi = Q(i, i);
+    if (!(qi > 0.0)) continue;
+    // Scale/offset: êᵢ = α ŝᵢ + β, weight Qᵢᵢ.
+    Eigen::Matrix2d normal;
+    normal << sss_[i], ss_[i], ss_[i], n;
+    normal *= qi;
+    const Eigen::Vector2d b = qi * Eigen::Vector2d(sse_[i], se_[i]);
+    const Eigen::LDLT<Eigen::Matrix2d> ldlt(normal);
+    Eigen::Vector2d theta = ldlt.solve(b);
+    double drop = b.dot(theta);
+    double sigma_alpha = std::sqrt(std::max(0.0, ldlt.solve(Eigen::Vector2d(1, 0))[0]));
+    if (!std::isfinite(drop) ||
+        !(normal(0, 0) * normal(1, 1) - normal(0, 1) * normal(1, 0) >
+          1e-12 * normal(0, 0) * normal(1, 1))) {
+      // ŝ constant (the span shows no signal on it): an offset only.
+      theta = Eigen::Vector2d(0.0, se_[i] / n);
+      drop = qi * se_[i] * se_[i] / n;
+      sigma_alpha = std::numeric_limits<double>::infinity();
+    }
+    const double alpha = theta[0], beta = theta[1];
+    const bool stuck = static_cast<double>(run_n_[i]) >= 0.5 * n && run_n_[i] >= 3;
+    if (stuck) {
+      consider(drop, "stuck", {names[i]}, last_v_[i], run_t_[i]);
+    } else if (std::abs(alpha + 1.0) < 0.25) {
+      consider(drop, "dead", {names[i]}, 1.0 + alpha, 0.0);
+    } else if (std::abs(alpha) > 4.0 * sigma_alpha) {
+      consider(drop, "gain", {names[i]}, 1.0 + alpha, 0.0);
+    } else {
+      consider(drop, "offset", {names[i]}, beta, 0.0);
+    }
+    // Noisy: variance ×m.
+    const double mm = qi * see_[i] / n;
+    if (mm > 1.0)
+      consider(n * (mm - 1.0 - std::log(mm)), "noise", {names[i]}, std::sqrt(mm), 0.0);
+  }
+  for (Eigen::Index i = 0; i < se_.size(); ++i)
+    for (Eigen::Index j = i + 1; j < se_.size(); ++j)
+      consider(-swap_(i, j), "swap", {names[i], names[j]}, 0.0, 0.0);
+  v->explained = std::clamp(best / excess, 0.0, 10.0);
+}
+
+// ---- The verdict in text ----
+
+std::string ConsistencyVerdict::Summary() const {
+  std::string s = "consistency: ";
+  if (!checked)
+    return s + "not checked (" + std::to_string(dof) +
+           " degrees of freedom: the accelerometers have no redundancy to check)";
+  const std::string stats =
+      "mean χ² " + Fixed(mean_chi2(), 2) + " for " + std::to_string(dof) + " dof (" +
+      KinematicsMethodName(method) + "), " + std::to_string(frames) + " frames, " +
+      std::to_string(windows) + " windows of " + std::to_string(window_frames) +
+      " frames, false-alarm rate " + Sig(100.0 * false_alarm) + " % per trial";
+  if (consistent) return s + "consistent (" + stats + ")";
+  s += "inconsistent (" + stats + "; " + std::to_string(flagged_windows) +
+       " windows flagged" + (trial_flagged ? ", the trial's sum too" : "") + ") over t " +
+       Fixed(t_start, 3) + "–" + Fixed(t_end, 3) + " s: ";
+  if (kind.empty()) {
+    s += "not isolated";
+  } else {
+    s += JoinChannels(channels) + " ";
+    if (kind == "gain") {
+      s += "gain ×" + Fixed(value, 4);
+    } else if (kind == "offset") {
+      s += "offset " + Sig(value) + " V";
+    } else if (kind == "stuck") {
+      s += "stuck from t = " + Fixed(t_fault, 3) + " s";
+    } else if (kind == "dead") {
+      s += "dead (no signal)";
+    } else if (kind == "noise") {
+      s += "noise ×" + Fixed(value, 2);
+    } else {
+      s += kind;
+    }
+    s += " (explains " + Fixed(100.0 * std::min(1.0, explained), 0) + " % of the excess)";
+  }
+  if (!excluded.empty())
+    s += "; re-estimated without " + JoinChannels(excluded) + " (as --exclude_channels=" +
+         [&] {
+           std::string l;
+           for (const std::string& c : excluded) l += (l.empty() ? "" : ",") + c;
+           return l;
+         }() +
+         ")";
+  if (!after_exclusion.empty()) s += "; without them: " + after_exclusion;
+  return s;
+}
+
+std::string ConsistencyVerdict::AfterExclusion() const {
+  if (checked && consistent)
+    return "consistent (mean χ² " + Fixed(mean_chi2(), 2) + " for " +
+           std::to_string(dof) + " dof)";
+  return Summary().substr(std::string("consistency: ").size());
+}
+
+std::string ConsistencyVerdict::Short() const {
+  if (!checked) return "not checked";
+  if (consistent) return "ok";
+  std::string s;
+  for (const std::string& c : channels) s += (s.empty() ? "" : "+") + c;
+  if (s.empty()) s = "unisolated";
+  s += " " + (kind.empty() ? std::string("inconsistent") : kind) + " " +
+       Fixed(t_start, 3) + "-" + Fixed(t_end, 3) + "s";
+  if (!excluded.empty()) s += " excluded";
+  return s;
+}
+
+ConsistencyVerdict CheckTrialConsistency(const ConsistencyModel& m,
+                                         const KinematicsEstimator& e,
+                                         const Trial& trial,
+                                         const ConsistencyOptions& options,
+                                         std::vector<double>* chi2) {
+  const auto& acc_ch = e.pinv().accelerometer_channels();
+  const auto& gyro_ch = e.pinv().gyroscope_channels();
+  const size_t n = acc_ch.size(), ng = gyro_ch.size();
+  std::vector<const double*> acc(n), gyro(ng);
+  for (size_t i = 0; i < n; ++i) acc[i] = trial.Column(acc_ch[i]).data();
+  for (size_t j = 0; j < ng; ++j) gyro[j] = trial.Column(gyro_ch[j]).data();
+  const std::vector<double>& t = trial.Column("t");
+  std::vector<double> va(n), vg(ng);
+  KinematicsWorkspace kw;
+  ConsistencyScratch ws;
+  ConsistencyWindows windows(m.dof(), trial.sample_rate_hz, options, m.method());
+  KinematicsSeries samples(trial.frames());
+  if (chi2 != nullptr) chi2->resize(trial.frames());
+  for (size_t f = 0; f < trial.frames(); ++f) {
+    for (size_t i = 0; i < n; ++i) va[i] = acc[i][f];
+    for (size_t j = 0; j < ng; ++j) vg[j] = gyro[j][f];
+    samples[f] = e.Apply(t[f], va.data(), vg.data(), &kw);
+    double c = 0.0;
+    const double x = m.Chi2(va.data(), samples[f], &ws, &c);
+    if (chi2 != nullptr) (*chi2)[f] = x;
+    windows.Add(t[f], x, c);
+  }
+  ConsistencyVerdict v = windows.Decide();
+  if (v.checked && !v.consistent) {
+    ConsistencyIsolation iso(m);
+    for (size_t f = v.first_frame; f < v.end_frame; ++f) {
+      for (size_t i = 0; i < n; ++i) va[i] = acc[i][f];
+      const double x = m.Residual(va.data(), samples[f], &ws);
+      iso.Add(t[f], va.data(), ws, x);
+    }
+    iso.Decide(&v);
+  }
+  return v;
+}
+
+const char* InconsistencyPolicyName(InconsistencyPolicy p) {
+  return p == InconsistencyPolicy::kRefuse    ? "refuse"
+         : p == InconsistencyPolicy::kExclude ? "exclude"
+                                              : "warn";
+}
+
+StatusOr<InconsistencyPolicy> ParseInconsistencyPolicy(const std::string& s) {
+  if (s == "warn") return InconsistencyPolicy::kWarn;
+  if (s == "refuse") return InconsistencyPolicy::kRefuse;
+  if (s == "exclude") return InconsistencyPolicy::kExclude;
+  return Status::Error("--on_inconsistent=" + s +
+                       ": expected warn (write, and record the verdict), refuse (write "
+                       "nothing) or exclude (re-estimate without the isolated channels)");
+}
+
+}  // namespace shct

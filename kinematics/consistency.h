@@ -1,0 +1,240 @@
+#pragma once
+// Kinematics that checks itself (issue 19): the accelerometer array's redundancy, frame
+// by frame, as a χ²; a detector over windows with a stated false-alarm rate per trial;
+// and, when a trial is inconsistent, the channel fault that best explains it.
+//
+// ---- The per-frame statistic (the `consistency_chi2` column, io/kinematics_csv.h) ----
+// With y = V − O (the accelerometers' voltages less the rest trial's offsets,
+// kinematics/kinematics.h) the fit of a frame is linear in its unknowns θ:
+//   pinv: y = A θ + e,  A = S M (N×12, M = [K Nᵀ] of eq. 23–24), θ = [w*; a₀ − g];
+//   ml:   y − h(ω̂) = H φ + e,  A = H (N×6, kinematics_ml.h), φ = (ω̇, a₀ − g), with
+//         the frame's ω̂ (the gyros fix it; the accelerometers' share of ω's
+//         information, 1–3 % at |ω| ≈ 35 rad/s, costs < 0.1 dof and is neglected).
+// Its residual whitened by the channels' variance D,
+//   χ² = min_θ (y − Aθ)ᵀ D⁻¹ (y − Aθ)  ~  χ²(N − 12) (pinv) or χ²(N − 6) (ml),
+// is the same number whatever linear estimate of θ the frame used (the pinv's
+// unweighted P y included): any residual map L with L A = 0 of rank N − k gives
+// (L y)ᵀ (L D Lᵀ)⁺ (L y) = the above. It is computed in a parity space: U ((N−k)×N,
+// U Σb Uᵀ = I, U A = 0, built once per calibration by a column-pivoted QR of Σb^{-½} A),
+// z = U y, and χ² = zᵀ (I + U V Uᵀ)⁻¹ z.
+// D = Σb + V, per channel:
+//   Σb = σᵢ² (1 + 1/N_rest): the channel's white noise (kinematics_ml.h ChannelNoise,
+//        measured on the rest trial) and the error of its rest offset (the mean of
+//        N_rest frames);
+//   V  = the variance of the channel's predicted voltage from the calibration's
+//        uncertainty (CalibrationUncertainty: S, axis, position per channel) at the
+//        frame's kinematics — kinematics_ml.h's part (b), vᵢ = jᵢ Cᵢ jᵢᵀ with jᵢ linear
+//        in x̃ = (W row-major, a₀ − g − (−g_rest)), so vᵢ = x̃ᵀ Tᵢ x̃ (Tᵢ 12×12, once).
+//   V vanishes at rest and grows with ω², ω̇, a: a good calibration raises no alarm at
+//   high ω² because its own error is in D.
+// Cost per frame: z (N(N−k) flops) and c = Σᵢ vᵢ (Uᵀ U)ᵢᵢ = x̃ᵀ T̄ x̃ (144 flops, T̄ once),
+// the calibration's share of E[zᵀz]. Then, as ‖Uᵀz‖-weighted corrections are bounded by
+// c ‖z‖² (λmax(U V Uᵀ) ≤ its trace c):
+//   c ≤ 1e-3:   χ² = zᵀz (relative error ≤ c ≤ 0.1 %);
+//   c ≤ 0.02:   χ² = zᵀz − Σᵢ vᵢ (Uᵀz)ᵢ² (first order; error ≤ c² zᵀz ≤ 0.04 %);
+//   otherwise:  exact, an (N−k)² Cholesky.
+// Frames are independent under white noise: each frame's χ² depends on that frame's
+// noise only (the estimate is per frame), so a window's sum of n frames is χ²(n·dof)
+// (the rest offsets' error, the same in every frame, is in Σb: its 1/N_rest share).
+//
+// ---- The detector ----
+// Windows of ConsistencyOptions::window_s (at least kMinConsistencyWindowFrames
+// frames), K of them in a trial, and the trial itself. Inconsistent when
+//   the trial's Σχ² > χ²-quantile(F·dof, 1 − α/2) + a·Σc,   or
+//   any window's Σχ² > χ²-quantile(n·dof, 1 − α/(2K)) + a·Σc over the window,
+// α = false_alarm per trial (Bonferroni: P(any alarm on a clean trial) ≤ α), a =
+// calibration_allowance: the calibration's error is one draw, common to the frames, so
+// its share does not average out as the noise's does; a = 8 (= 3² − 1) lets a
+// calibration error up to 3σ of its stated covariance (along the mode that dominates
+// the frame) pass. Quantiles: estimators/chi_square.h (Wilson–Hilferty, < 1 %).
+// The span: from the first flagged window's first frame to the last flagged window's
+// last (the whole trial when only the trial's test fired).
+//
+// ---- Isolation: which hypothesis explains it ----
+// Over the span's frames, with the noise-only metric (p = Uᵀ z = Q y, Q = UᵀU; for
+// channel i the leave-one-out residual êᵢ = pᵢ/Qᵢᵢ — what channel i shows beyond what
+// the others predict, ŝᵢ = yᵢ − êᵢ), each hypothesis is fitted and its χ² drop
+// (−2 log likelihood ratio) compared; the largest wins:
+//   scale/offset of channel i: êᵢ = α ŝᵢ + β (2 parameters, drop Qᵢᵢ·(explained sum
+//     of squares)); named `gain` (×(1 + α)) when α is > 4σ from 0, `stuck` when the
+//     column is exactly constant over most of the span (from the first frame of that
+//     run) or `dead` when α ≈ −1 (|α + 1| < 0.25: no signal), else `offset` (β, V);
+//   swapped pair i, j: the columns exchanged back (no parameter): with d = Vⱼ − Vᵢ,
+//     Δχ² = 2d(pᵢ − pⱼ) + d²(Qᵢᵢ + Qⱼⱼ − 2Qᵢⱼ) per frame;
+//   noisy channel i: its variance ×(1 + κ), κ fitted: drop = n (m − 1 − ln m),
+//     m = Qᵢᵢ·mean(êᵢ²) (its noise ×√m).
+// A railed channel is health/channel_health.h's. Gyros are not in the accelerometer
+// fit: a gyro fault shows only through ω̂ (ml) and is not isolated here.
+// `explained` = the drop over the span's excess (Σχ² − n·dof, noise-only metric).
+//
+// Example usage:
+//   StatusOr<ConsistencyModel> m = ConsistencyModel::Create(calibration, estimator);
+//   ConsistencyScratch ws;
+//   double c = 0.0;
+//   double chi2 = m->Chi2(acc_v, sample, &ws, &c);        // per frame
+//   ConsistencyWindows windows(m->dof(), rate_hz, ConsistencyOptions());
+//   windows.Add(t, chi2, c);                               // in frame order
+//   ConsistencyVerdict v = windows.Decide();
+//   if (!v.consistent) { ConsistencyIsolation iso(*m); ... iso.Add(...); iso.Decide(&v);
+//   }
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "core/calibration.h"
+#include "core/kinematics.h"
+#include "core/status.h"
+#include "core/trial.h"
+#include "kinematics/consistency_options.h"
+#include "kinematics/kinematics_ml.h"
+
+namespace shct {
+
+// The fewest frames in a detector window.
+constexpr size_t kMinConsistencyWindowFrames = 20;
+
+// The per-thread scratch of ConsistencyModel (sized on first use).
+struct ConsistencyScratch {
+  Eigen::VectorXd y, r, z, p, v, xx;
+  Eigen::MatrixXd cz;
+};
+
+class ConsistencyModel {
+ public:
+  // From the calibration and the estimator made from it (its method, offsets, noise,
+  // uncertainty). With fewer accelerometers than unknowns + 1 the model has dof 0 and
+  // Chi2 returns 0 (nothing to check; the verdict says so).
+  static StatusOr<ConsistencyModel> Create(const Calibration& c,
+                                           const KinematicsEstimator& e);
+
+  int dof() const { return dof_; }
+  KinematicsMethod method() const { return method_; }
+  const std::vector<std::string>& channels() const { return channels_; }
+  // The frame's χ² (header) from the accelerometers' voltages (calibration order) and
+  // the frame's estimate `s` (at the origin, as Apply returned it). `calibration_part`
+  // (may be null): c, the calibration's share of E[zᵀz].
+  double Chi2(const double* acc_v,
+              const KinematicsSample& s,
+              ConsistencyScratch* ws,
+              double* calibration_part = nullptr) const;
+  // For isolation: ws->y = V − O, ws->p = Q (y − h) (noise-only metric, header);
+  // returns zᵀz.
+  double Residual(const double* acc_v,
+                  const KinematicsSample& s,
+                  ConsistencyScratch* ws) const;
+  const Eigen::MatrixXd& Q() const { return q_; }
+  const Eigen::VectorXd& offsets() const { return offsets_; }
+
+ private:
+  ConsistencyModel() = default;
+  void Whitened(const double* acc_v,
+                const KinematicsSample& s,
+                ConsistencyScratch* ws) const;  // ws->y, ws->r, ws->z
+  KinematicsMethod method_ = KinematicsMethod::kPinv;
+  int dof_ = 0;
+  std::vector<std::string> channels_;
+  Eigen::VectorXd offsets_;              // O (V)
+  Eigen::MatrixXd u_;                    // (N−k)×N
+  Eigen::MatrixXd q_;                    // UᵀU
+  Eigen::MatrixXd t_all_;                // N×78: vᵢ = t_all_.row(i)·xx
+  Eigen::Matrix<double, 12, 12> t_bar_;  // Σ Qᵢᵢ Tᵢ
+  Eigen::Vector3d minus_g_ = Eigen::Vector3d::Zero();
+  // ml's h(ω): S, n, r, n·r per accelerometer.
+  Eigen::VectorXd s_, nr_;
+  Eigen::MatrixXd n_, rpos_;
+};
+
+// The detector's and the isolation's result for one trial.
+struct ConsistencyVerdict {
+  bool checked = false;  // dof > 0 and at least one frame
+  bool consistent = true;
+  int dof = 0;
+  KinematicsMethod method = KinematicsMethod::kPinv;
+  size_t frames = 0, windows = 0, window_frames = 0, flagged_windows = 0;
+  double false_alarm = 0.01;
+  double chi2_sum = 0.0;         // Σχ² over the trial
+  double trial_threshold = 0.0;  // the trial's test
+  bool trial_flagged = false;
+  // The span (inconsistent only): frames [first_frame, end_frame), t of both ends.
+  size_t first_frame = 0, end_frame = 0;
+  double t_start = 0.0, t_end = 0.0;
+  // Isolation (inconsistent only): "gain", "offset", "stuck", "dead", "swap", "noise";
+  // empty when not isolated.
+  std::string kind;
+  std::vector<std::string> channels;
+  double value = 0.0;      // gain: the factor; offset: V; noise: the σ ratio
+  double t_fault = 0.0;    // stuck: the first frame of the constant run (s)
+  double explained = 0.0;  // fraction of the span's excess χ² the hypothesis explains
+  // What the exclusion policy did (ComputeKinematicsFile): channels excluded, if any.
+  std::vector<std::string> excluded;
+  // And what the check found without them (AfterExclusion of the re-estimate).
+  std::string after_exclusion;
+  // "consistent (mean χ² 7.98 for 7 dof)" or this verdict's Summary without its
+  // "consistency: " prefix.
+  std::string AfterExclusion() const;
+
+  double mean_chi2() const { return frames > 0 ? chi2_sum / frames : 0.0; }
+  // The one line of stderr and of the output's first comment, starting
+  // "consistency: " (e.g. "consistency: inconsistent (...): acc_7 stuck from t = 5 s
+  // over t 5–10 s, explains 99 % of the excess").
+  std::string Summary() const;
+  // The short form of impact's `consistency` column: "ok", "not checked", or e.g.
+  // "acc_3+acc_4 swap 0.000-0.050s" (no comma).
+  std::string Short() const;
+};
+
+// Window sums in frame order (streamed: O(windows) memory, 40 bytes a window).
+class ConsistencyWindows {
+ public:
+  ConsistencyWindows(int dof,
+                     double rate_hz,
+                     const ConsistencyOptions& options,
+                     KinematicsMethod method = KinematicsMethod::kPinv);
+  void Add(double t, double chi2, double calibration_part);
+  ConsistencyVerdict Decide() const;
+  size_t window_frames() const { return window_frames_; }
+
+ private:
+  struct Window {
+    double t_first = 0.0, t_last = 0.0, chi2 = 0.0, cal = 0.0;
+    size_t first = 0, n = 0;
+  };
+  int dof_;
+  ConsistencyOptions options_;
+  KinematicsMethod method_;
+  size_t window_frames_;
+  size_t frames_ = 0;
+  std::vector<Window> windows_;
+};
+
+// The hypotheses' sufficient statistics over the span's frames (header "Isolation").
+class ConsistencyIsolation {
+ public:
+  explicit ConsistencyIsolation(const ConsistencyModel& m);
+  // One frame of the span, in order: `acc_v` its voltages, `ws` after
+  // m.Residual(acc_v, s, ws) with `chi2n` its return.
+  void Add(double t, const double* acc_v, const ConsistencyScratch& ws, double chi2n);
+  // Fills v's isolation fields.
+  void Decide(ConsistencyVerdict* v) const;
+
+ private:
+  const ConsistencyModel* m_;
+  size_t n_ = 0;
+  double chi2n_ = 0.0;
+  Eigen::VectorXd se_, see_, ss_, sss_, sse_;  // Σê, Σê², Σŝ, Σŝ², Σŝê per channel
+  Eigen::MatrixXd swap_;                       // Σ Δχ² of unswapping i < j
+  Eigen::VectorXd last_v_, run_t_;             // the constant run of each column
+  std::vector<size_t> run_n_;
+};
+
+// A trial in memory (impact, tests, benchmarks): every frame's estimate by `e`, its
+// χ² (to `chi2` if not null), the windows, and, when inconsistent, the isolation over
+// the span. CHECK: `trial` holds the calibration's channels and `t`.
+ConsistencyVerdict CheckTrialConsistency(const ConsistencyModel& m,
+                                         const KinematicsEstimator& e,
+                                         const Trial& trial,
+                                         const ConsistencyOptions& options,
+                                         std::vector<double>* chi2 = nullptr);
+
+}  // namespace shct
