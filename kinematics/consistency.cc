@@ -100,8 +100,8 @@ StatusOr<ConsistencyModel> ConsistencyModel::Create(const Calibration& c,
   }
   // Σb = σ² (1 + 1/N_rest) (header).
   const double rest_n = std::max<double>(1.0, static_cast<double>(e.noise().rest_frames));
-  const Eigen::VectorXd sigma_b = e.noise().acc_v * std::sqrt(1.0 + 1.0 / rest_n);
-  const Eigen::VectorXd w = sigma_b.cwiseInverse();
+  m.sigma_b_ = e.noise().acc_v * std::sqrt(1.0 + 1.0 / rest_n);
+  const Eigen::VectorXd w = m.sigma_b_.cwiseInverse();
   // Column-scaled, pivoted QR of Σb^{-½} A: the last N − k columns of its Q span the
   // whitened residual space.
   Eigen::MatrixXd aw = w.asDiagonal() * A;
@@ -380,10 +380,12 @@ void ConsistencyIsolation::Decide(ConsistencyVerdict* v) const {
     } else {
       consider(drop, "offset", {names[i]}, beta, 0.0);
     }
-    // Noisy: variance ×m.
+    // Noisy: Var êᵢ = 1/Qᵢᵢ + κ σb²: the channel's σ ×√(1 + (m − 1)/(Qᵢᵢ σb²)).
     const double mm = qi * see_[i] / n;
+    const double qs = qi * m_->sigma_b()[i] * m_->sigma_b()[i];
     if (mm > 1.0)
-      consider(n * (mm - 1.0 - std::log(mm)), "noise", {names[i]}, std::sqrt(mm), 0.0);
+      consider(n * (mm - 1.0 - std::log(mm)), "noise", {names[i]},
+               std::sqrt(1.0 + (mm - 1.0) / qs), 0.0);
   }
   for (Eigen::Index i = 0; i < se_.size(); ++i)
     for (Eigen::Index j = i + 1; j < se_.size(); ++j)

@@ -62,7 +62,7 @@
 //   swapped pair i, j: the columns exchanged back (no parameter): with d = Vⱼ − Vᵢ,
 //     Δχ² = 2d(pᵢ − pⱼ) + d²(Qᵢᵢ + Qⱼⱼ − 2Qᵢⱼ) per frame;
 //   noisy channel i: its variance ×(1 + κ), κ fitted: drop = n (m − 1 − ln m),
-//     m = Qᵢᵢ·mean(êᵢ²) (its noise ×√m).
+//     m = Qᵢᵢ·mean(êᵢ²) (Var êᵢ = 1/Qᵢᵢ + κσb²: its σ ×√(1 + (m − 1)/(Qᵢᵢσb²))).
 // A railed channel is health/channel_health.h's. Gyros are not in the accelerometer
 // fit: a gyro fault shows only through ω̂ (ml) and is not isolated here.
 // `explained` = the drop over the span's excess (Σχ² − n·dof, noise-only metric).
@@ -125,6 +125,7 @@ class ConsistencyModel {
                   ConsistencyScratch* ws) const;
   const Eigen::MatrixXd& Q() const { return q_; }
   const Eigen::VectorXd& offsets() const { return offsets_; }
+  const Eigen::VectorXd& sigma_b() const { return sigma_b_; }  // √Σb, V
 
  private:
   ConsistencyModel() = default;
@@ -134,6 +135,7 @@ class ConsistencyModel {
   KinematicsMethod method_ = KinematicsMethod::kPinv;
   int dof_ = 0;
   std::vector<std::string> channels_;
+  Eigen::VectorXd sigma_b_;              // √Σb (V)
   Eigen::VectorXd offsets_;              // O (V)
   Eigen::MatrixXd u_;                    // (N−k)×N
   Eigen::MatrixXd q_;                    // UᵀU

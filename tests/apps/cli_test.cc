@@ -158,10 +158,13 @@ TEST_F(CommandLine, PipelineCommandsChain) {
   }
   EXPECT_NE(ReadFile(out + "/helmet.json").find("\"format\": \"shct-calibration/1\""),
             std::string::npos);
-  // SPEC §5.5's columns, then kinematics' extra `saturated` (io/kinematics_csv.h).
-  EXPECT_EQ(ReadFile(out + "/K.csv")
-                .rfind("t,wdot_x,wdot_y,wdot_z,a_x,a_y,a_z,w_x,w_y,w_z,saturated\n", 0),
-            0u);
+  // The consistency verdict's line, SPEC §5.5's columns, then kinematics' extra
+  // `saturated` and `consistency_chi2` (io/kinematics_csv.h).
+  EXPECT_EQ(ReadFile(out + "/K.csv").rfind("# kinematics: consistency: ", 0), 0u);
+  EXPECT_NE(ReadFile(out + "/K.csv")
+                .find("\nt,wdot_x,wdot_y,wdot_z,a_x,a_y,a_z,w_x,w_y,w_z,saturated,"
+                      "consistency_chi2\n"),
+            std::string::npos);
   EXPECT_EQ(ReadFile(out + "/R.csv")
                 .rfind("t,wdot_x,wdot_y,wdot_z,a_x,a_y,a_z,w_x,w_y,w_z\n", 0),
             0u);

@@ -170,11 +170,13 @@ TEST_F(ExcludeChannelsCli, KinematicsWithoutABrokenAccelerometer) {
   EXPECT_TRUE(Has(r.err, "wdot_z")) << r.err;
   EXPECT_TRUE(Has(r.err, "ratio")) << r.err;
   EXPECT_TRUE(FileExists(out + "/K.csv"));
-  // SPEC §5.5 columns, then the extra `saturated` column of kinematics
-  // (io/kinematics_csv.h).
-  EXPECT_EQ(ReadFile(out + "/K.csv")
-                .rfind("t,wdot_x,wdot_y,wdot_z,a_x,a_y,a_z,w_x,w_y,w_z,saturated\n", 0),
-            0u);
+  // The consistency verdict's line, then SPEC §5.5 columns, then the extra
+  // `saturated` and `consistency_chi2` columns of kinematics (io/kinematics_csv.h).
+  EXPECT_EQ(ReadFile(out + "/K.csv").rfind("# kinematics: consistency: ", 0), 0u);
+  EXPECT_NE(ReadFile(out + "/K.csv")
+                .find("\nt,wdot_x,wdot_y,wdot_z,a_x,a_y,a_z,w_x,w_y,w_z,saturated,"
+                      "consistency_chi2\n"),
+            std::string::npos);
   // --quiet: the table is chatter.
   r = RunShct(args + " --quiet --exclude_channels=acc_7");
   ASSERT_EQ(r.exit_code, 0) << r.err;

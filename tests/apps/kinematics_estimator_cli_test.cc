@@ -50,8 +50,10 @@ TEST_F(KinematicsEstimatorCli, DefaultIsThePinvUnchanged) {
   ASSERT_EQ(RunShct(Args(out + "/K1.csv") + " --quiet --method=pinv").exit_code, 0);
   const std::string k0 = ReadFile(out + "/K0.csv");
   EXPECT_EQ(k0, ReadFile(out + "/K1.csv"));
-  EXPECT_EQ(k0.rfind("t,wdot_x,wdot_y,wdot_z,a_x,a_y,a_z,w_x,w_y,w_z,saturated\n", 0),
-            0u);
+  EXPECT_EQ(k0.rfind("# kinematics: consistency: ", 0), 0u);
+  EXPECT_NE(k0.find("\nt,wdot_x,wdot_y,wdot_z,a_x,a_y,a_z,w_x,w_y,w_z,saturated,"
+                    "consistency_chi2\n"),
+            std::string::npos);
 }
 
 // The σ columns of the ML against its actual error: truth.json is the true calibration
