@@ -179,7 +179,12 @@ std::vector<Command> KinematicsCommands() {
        "--kinematics files with per-frame sigma_* columns (frames independent: no "
        "common calibration error); otherwise no σ (sigma_source \"none\"). "
        "--method and --point_mm as for `kinematics`. Trials run on all cores "
-       "(--threads).",
+       "(--threads).\n\n"
+       "With --calibration every trial's consistency is checked as `kinematics` "
+       "checks it (kinematics/consistency.h): the `consistency` column holds \"ok\" or "
+       "the fault found (channel(s), kind, span), an inconsistent trial is a warning "
+       "naming it, and --on_inconsistent=refuse writes nothing, exclude re-estimates "
+       "that trial without the isolated channel(s).",
        {"calibration",
         "rest",
         "rest_gravity_in_helmet",
@@ -198,6 +203,9 @@ std::vector<Command> KinematicsCommands() {
         "threads",
         "max_time_jitter",
         "exclude_channels",
+        "on_inconsistent",
+        "consistency_false_alarm",
+        "consistency_window_s",
         "rest_max_noise_ratio",
         "rest_offset_tolerance_mm_s2",
         "rest_attitude_false_alarm",

@@ -14,6 +14,7 @@
 #include "health/rest_attitude.h"
 #include "impact_batch/impact_batch.h"
 #include "io/atomic_file.h"
+#include "kinematics/consistency.h"
 #include "kinematics/kinematics_ml.h"
 #include "records/calibration_json.h"
 #include "report/impact_page.h"
@@ -114,6 +115,14 @@ int RunImpact() {
       source_options.point_mm = *p;
     }
     source_options.sigma = FLAGS_sigma_draws > 0;
+    StatusOr<InconsistencyPolicy> policy =
+        ParseInconsistencyPolicy(FLAGS_on_inconsistent);
+    if (!policy.ok()) return Fail(kName, policy.status().message());
+    source_options.on_inconsistent = *policy;
+    source_options.consistency.false_alarm = FLAGS_consistency_false_alarm;
+    source_options.consistency.window_s = FLAGS_consistency_window_s;
+    const Status cs = source_options.consistency.Check();
+    if (!cs.ok()) return Fail(kName, cs.message());
     RestAttitudeFit attitude;
     StatusOr<ImpactKinematicsSource> s =
         CalibratedTrialSource(*c, FLAGS_rest, *g, FLAGS_max_time_jitter, rest_check,

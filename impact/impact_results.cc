@@ -63,7 +63,11 @@ std::string FormatImpactCsv(const std::vector<ImpactTrialResult>& results) {
     text += "," + n;
     if (any_sigma) text += "," + n + "_sigma";
   }
-  text += ",sigma_draws,sigma_source\n";
+  const bool any_consistency =
+      std::any_of(results.begin(), results.end(),
+                  [](const ImpactTrialResult& r) { return !r.consistency.empty(); });
+  text += ",sigma_draws,sigma_source";
+  text += any_consistency ? ",consistency\n" : "\n";
   for (const ImpactTrialResult& r : results) {
     text += CsvField(r.trial);
     const std::vector<double> v = FlattenImpactMetrics(r.metrics);
@@ -72,7 +76,10 @@ std::string FormatImpactCsv(const std::vector<ImpactTrialResult>& results) {
       if (any_sigma) text += "," + (r.sigma.empty() ? std::string() : Number(r.sigma[i]));
     }
     text += "," + std::to_string(r.sigma.empty() ? 0 : r.sigma_draws) + "," +
-            CsvField(r.sigma.empty() ? "none" : r.sigma_source) + "\n";
+            CsvField(r.sigma.empty() ? "none" : r.sigma_source);
+    if (any_consistency)
+      text += "," + CsvField(r.consistency.empty() ? "not checked" : r.consistency);
+    text += "\n";
   }
   return text;
 }

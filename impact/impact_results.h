@@ -8,7 +8,11 @@
 // (units in the names: hic15, hic15_t1_ms, ..., peak_a_g, dwell_150g_ms,
 // peak_w_rad_s, ..., bric), each followed by `<name>_sigma` when any trial has σ
 // (empty for a trial without), then `sigma_draws` and `sigma_source` (the source's
-// description, or "none"). Numbers with 7 significant digits; a trial name holding a
+// description, or "none"), then, when any trial was checked (the voltages route,
+// `--calibration`), `consistency`: the trial's verdict, "ok" or the channel(s), kind
+// and span of its fault, e.g. "acc_3+acc_4 swap 0.000-0.100s" (with " excluded" when
+// --on_inconsistent=exclude re-estimated without them; "not checked" for a trial
+// without). Numbers with 7 significant digits; a trial name holding a
 // comma or a quote is quoted (RFC 4180).
 
 #include <nlohmann/json.hpp>
@@ -27,6 +31,9 @@ struct ImpactTrialResult {
   std::vector<double> sigma;  // per ImpactMetricNames(); empty: no σ
   std::string sigma_source;   // empty: no σ
   int sigma_draws = 0;
+  // The trial's consistency verdict (kinematics/consistency.h ConsistencyVerdict::
+  // Short), empty when not checked (kinematics files).
+  std::string consistency;
   // With ImpactBatchOptions::keep_curves (curves_sigma only with σ).
   ImpactCurves curves, curves_sigma;
   Warnings warnings;  // the trial's (reader, filter sample rate), each naming it

@@ -12,10 +12,12 @@
 #include <thread>
 
 #include "health/channel_health.h"
+#include "health/channel_selection.h"
 #include "health/rest_attitude.h"
 #include "io/atomic_file.h"
 #include "io/kinematics_csv.h"
 #include "io/trial_reader.h"
+#include "kinematics/consistency.h"
 #include "kinematics/kinematics.h"
 #include "kinematics/kinematics_ml.h"
 
@@ -117,33 +119,106 @@ StatusOr<ImpactKinematicsSource> CalibratedTrialSource(
   }
   const bool seed_path = source_options.method == KinematicsMethod::kPinv &&
                          !source_options.point_mm && !source_options.sigma;
-  if (!seed_path) {
-    // The estimator of kinematics/kinematics_ml.h (its pinv equals HelmetKinematics'
-    // to rounding), with its draws for the σ.
-    StatusOr<KinematicsPerturbation> p = KinematicsPerturbation::Create(
-        c, *rest, rest_gravity_in_helmet, source_options.method, source_options.point_mm);
+  // One calibration's estimators: HelmetKinematics on the seed's path, else the
+  // estimator of kinematics/kinematics_ml.h (its pinv equals HelmetKinematics' to
+  // rounding) with its draws for the σ. Made once here, and again per trial for the
+  // channels --on_inconsistent=exclude leaves out.
+  struct Core {
+    std::shared_ptr<const HelmetKinematics> pinv;
+    std::shared_ptr<const KinematicsPerturbation> perturbation;
+  };
+  auto shared_rest = std::make_shared<const Trial>(std::move(*rest));
+  const auto make_core = [shared_rest, rest_gravity_in_helmet, source_options,
+                          seed_path](const Calibration& cal) -> StatusOr<Core> {
+    Core core;
+    if (seed_path) {
+      StatusOr<HelmetKinematics> k =
+          HelmetKinematics::Create(cal, *shared_rest, rest_gravity_in_helmet);
+      if (!k.ok()) return k.status();
+      core.pinv = std::make_shared<const HelmetKinematics>(std::move(*k));
+      return core;
+    }
+    StatusOr<KinematicsPerturbation> p =
+        KinematicsPerturbation::Create(cal, *shared_rest, rest_gravity_in_helmet,
+                                       source_options.method, source_options.point_mm);
     if (!p.ok()) return p.status();
-    // What `kinematics --sigma` warns of the same σ (no covariance, assumed noise).
-    if (source_options.sigma)
-      for (const std::string& m : SigmaWarnings(p->estimator(), c, "impact"))
-        w->push_back({m});
-    auto perturbation = std::make_shared<const KinematicsPerturbation>(std::move(*p));
-    const bool sigma = source_options.sigma;
-    const std::string method =
-        source_options.method == KinematicsMethod::kMl ? "ml" : "pinv";
-    return ImpactKinematicsSource(
-        [perturbation, options, used, sigma, method](
-            const std::string& trial,
-            Warnings* trial_warnings) -> StatusOr<ImpactKinematics> {
-          StatusOr<Trial> t = ReadTrial(trial, options, trial_warnings);
-          if (!t.ok()) return t.status();
-          SHCT_RETURN_IF_ERROR(
-              RefuseBroken(trial, CheckTrialChannels(*t, used, trial, /*moving=*/false)));
-          SHCT_RETURN_IF_ERROR(perturbation->CheckTrial(*t));
-          auto voltages = std::make_shared<const Trial>(std::move(*t));
-          ImpactKinematics out;
-          out.series = perturbation->Nominal(*voltages);
+    core.perturbation = std::make_shared<const KinematicsPerturbation>(std::move(*p));
+    return core;
+  };
+  StatusOr<Core> core = make_core(c);
+  if (!core.ok()) return core.status();
+  // What `kinematics --sigma` warns of the same σ (no covariance, assumed noise).
+  if (source_options.sigma)
+    for (const std::string& m :
+         SigmaWarnings(core->perturbation->estimator(), c, "impact"))
+      w->push_back({m});
+  // The consistency check (kinematics/consistency.h), as `kinematics` makes it.
+  SHCT_RETURN_IF_ERROR(source_options.consistency.Check());
+  KinematicsEstimatorOptions eo;
+  eo.method = source_options.method;
+  StatusOr<KinematicsEstimator> checker =
+      KinematicsEstimator::Create(c, *shared_rest, rest_gravity_in_helmet, eo);
+  if (!checker.ok()) return checker.status();
+  auto estimator = std::make_shared<const KinematicsEstimator>(std::move(*checker));
+  StatusOr<ConsistencyModel> model = ConsistencyModel::Create(c, *estimator);
+  if (!model.ok()) return model.status();
+  auto shared_model = std::make_shared<const ConsistencyModel>(std::move(*model));
+  const bool sigma = source_options.sigma;
+  const std::string method =
+      source_options.method == KinematicsMethod::kMl ? "ml" : "pinv";
+  const Core first = *core;
+  return ImpactKinematicsSource(
+      [first, make_core, c, estimator, shared_model, options, used, sigma, method,
+       source_options, shared_rest, gravity = rest_gravity_in_helmet](
+          const std::string& trial,
+          Warnings* trial_warnings) -> StatusOr<ImpactKinematics> {
+        StatusOr<Trial> t = ReadTrial(trial, options, trial_warnings);
+        if (!t.ok()) return t.status();
+        SHCT_RETURN_IF_ERROR(
+            RefuseBroken(trial, CheckTrialChannels(*t, used, trial, /*moving=*/false)));
+        if (first.perturbation) SHCT_RETURN_IF_ERROR(first.perturbation->CheckTrial(*t));
+        auto voltages = std::make_shared<const Trial>(std::move(*t));
+        ConsistencyVerdict verdict = CheckTrialConsistency(
+            *shared_model, *estimator, *voltages, source_options.consistency);
+        Core use = first;
+        if (verdict.checked && !verdict.consistent) {
+          if (source_options.on_inconsistent == InconsistencyPolicy::kRefuse)
+            return Status::Error(
+                trial + ": " + verdict.Summary() +
+                "; no impact metrics written (--on_inconsistent=refuse)");
+          if (source_options.on_inconsistent == InconsistencyPolicy::kExclude &&
+              !verdict.channels.empty()) {
+            // As --exclude_channels (health/channel_selection.h), for this trial.
+            Calibration reduced = c;
+            SHCT_RETURN_IF_ERROR(ExcludeChannels(
+                verdict.channels, &reduced, c.path.empty() ? "calibration" : c.path));
+            StatusOr<Core> without = make_core(reduced);
+            if (!without.ok())
+              return Status::Error(trial + ": --on_inconsistent=exclude: without " +
+                                   JoinChannels(verdict.channels) + ": " +
+                                   without.status().message());
+            use = *without;
+            verdict.excluded = verdict.channels;
+            // What the check finds without them.
+            KinematicsEstimatorOptions ro;
+            ro.method = source_options.method;
+            StatusOr<KinematicsEstimator> re =
+                KinematicsEstimator::Create(reduced, *shared_rest, gravity, ro);
+            if (!re.ok()) return re.status();
+            StatusOr<ConsistencyModel> rm = ConsistencyModel::Create(reduced, *re);
+            if (!rm.ok()) return rm.status();
+            verdict.after_exclusion =
+                CheckTrialConsistency(*rm, *re, *voltages, source_options.consistency)
+                    .AfterExclusion();
+          }
+          trial_warnings->push_back({"impact: " + verdict.Summary()});
+        }
+        ImpactKinematics out;
+        out.consistency = verdict.Short();
+        if (use.perturbation) {
+          out.series = use.perturbation->Nominal(*voltages);
           if (sigma) {
+            auto perturbation = use.perturbation;
             out.draw = [perturbation, voltages](std::mt19937_64& rng) {
               return perturbation->Draw(*voltages, rng);
             };
@@ -154,31 +229,22 @@ StatusOr<ImpactKinematicsSource> CalibratedTrialSource(
                 "once per trial";
           }
           return out;
-        });
-  }
-  auto shared = std::make_shared<const HelmetKinematics>(std::move(*kin));
-  return ImpactKinematicsSource(
-      [shared, options, used](const std::string& trial,
-                              Warnings* trial_warnings) -> StatusOr<ImpactKinematics> {
-        StatusOr<Trial> t = ReadTrial(trial, options, trial_warnings);
-        if (!t.ok()) return t.status();
-        SHCT_RETURN_IF_ERROR(
-            RefuseBroken(trial, CheckTrialChannels(*t, used, trial, /*moving=*/false)));
-        const size_t n = shared->accelerometer_channels().size();
-        const size_t ng = shared->gyroscope_channels().size();
+        }
+        const HelmetKinematics& k = *use.pinv;
+        const size_t n = k.accelerometer_channels().size();
+        const size_t ng = k.gyroscope_channels().size();
         std::vector<const double*> acc_col(n), gyro_col(ng);
         for (size_t i = 0; i < n; ++i)
-          acc_col[i] = t->Column(shared->accelerometer_channels()[i]).data();
+          acc_col[i] = voltages->Column(k.accelerometer_channels()[i]).data();
         for (size_t j = 0; j < ng; ++j)
-          gyro_col[j] = t->Column(shared->gyroscope_channels()[j]).data();
-        const std::vector<double>& time = t->Column("t");
+          gyro_col[j] = voltages->Column(k.gyroscope_channels()[j]).data();
+        const std::vector<double>& time = voltages->Column("t");
         std::vector<double> acc(n), gyro(ng);
-        ImpactKinematics out;
-        out.series.reserve(t->frames());
-        for (size_t f = 0; f < t->frames(); ++f) {
+        out.series.reserve(voltages->frames());
+        for (size_t f = 0; f < voltages->frames(); ++f) {
           for (size_t i = 0; i < n; ++i) acc[i] = acc_col[i][f];
           for (size_t j = 0; j < ng; ++j) gyro[j] = gyro_col[j][f];
-          out.series.push_back(shared->Apply(time[f], acc.data(), gyro.data()));
+          out.series.push_back(k.Apply(time[f], acc.data(), gyro.data()));
         }
         return out;
       });
@@ -215,6 +281,7 @@ StatusOr<std::vector<ImpactTrialResult>> RunImpactBatch(
       r.sigma_source = kin->sigma_source;
       r.sigma_draws = options.monte_carlo.draws;
     }
+    r.consistency = kin->consistency;
     return Status::Ok();
   };
   const auto worker = [&] {

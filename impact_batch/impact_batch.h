@@ -61,6 +61,10 @@ struct ImpactKinematics {
   KinematicsSeries series;   // unfiltered, SPEC §5.5 units
   KinematicsDraw draw;       // empty: no σ
   std::string sigma_source;  // what the draw's σ covers (one line); empty with no draw
+  // The consistency verdict's short form (ConsistencyVerdict::Short: "ok", or the
+  // channel(s), kind and span); empty when the source does not check (a kinematics
+  // file).
+  std::string consistency;
 };
 
 // (trial path, warnings) → its kinematics. Called from several threads at once: must
@@ -87,6 +91,14 @@ struct CalibratedSourceOptions {
   KinematicsMethod method = KinematicsMethod::kPinv;
   std::optional<Eigen::Vector3d> point_mm;
   bool sigma = false;
+  // The consistency check of every trial (kinematics/consistency.h: windows, the
+  // false-alarm rate per trial, isolation), as `kinematics` makes it, and what an
+  // inconsistent trial does: warn (its verdict in ImpactKinematics::consistency and a
+  // warning naming the trial), refuse (the trial's error: the batch writes nothing),
+  // exclude (its kinematics re-estimated without the isolated channel(s), as
+  // --exclude_channels; the verdict says so and what the check finds without them).
+  ConsistencyOptions consistency;
+  InconsistencyPolicy on_inconsistent = InconsistencyPolicy::kWarn;
 };
 StatusOr<ImpactKinematicsSource> CalibratedTrialSource(
     const Calibration& c,
