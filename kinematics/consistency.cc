@@ -113,6 +113,8 @@ StatusOr<ConsistencyModel> ConsistencyModel::Create(const Calibration& c,
         "kinematics: consistency: the accelerometers do not determine the " +
         std::to_string(k) + " unknowns (rank " + std::to_string(qr.rank()) + ")");
   const Eigen::MatrixXd qfull = qr.householderQ();
+  m.k_ = k;
+  m.a_ = A * (A.colwise().norm().cwiseMax(1e-300).cwiseInverse().asDiagonal());
   m.u_ = qfull.rightCols(n - k).transpose() * w.asDiagonal();
   m.q_ = m.u_.transpose() * m.u_;
 
@@ -183,10 +185,34 @@ double ConsistencyModel::Chi2(const double* acc_v,
     ws->p.noalias() = u_.transpose() * ws->z;
     return std::max(0.0, chi2n - ws->v.dot(ws->p.cwiseAbs2()));
   }
-  ws->cz.noalias() = u_ * ws->v.asDiagonal() * u_.transpose();
-  ws->cz.diagonal().array() += 1.0;
-  Eigen::LLT<Eigen::MatrixXd> llt(ws->cz);
-  return std::max(0.0, ws->z.dot(llt.solve(ws->z)));
+  const Eigen::Index n = offsets_.size();
+  if (k_ > dof_) {
+    // Parity space: zᵀ (I + U V Uᵀ)⁻¹ z, a dof × dof Cholesky (pinv: 8 < 12).
+    ws->cz.setIdentity(dof_, dof_);
+    for (Eigen::Index i = 0; i < n; ++i)
+      ws->cz.selfadjointView<Eigen::Lower>().rankUpdate(u_.col(i), ws->v[i]);
+    ws->llt.compute(ws->cz);
+    ws->b = ws->llt.solve(ws->z);
+    return std::max(0.0, ws->z.dot(ws->b));
+  }
+  // The weighted fit itself, k × k (ml: 6 < 14), on the noise-weighted residual
+  // e₀ = Σb Uᵀ z (the same minimum: A θ̂₀ is in A's range; small numbers, no
+  // cancellation): χ² = Σ eᵢ²/Dᵢ − bᵀ (Aᵀ D⁻¹ A)⁻¹ b, b = Aᵀ D⁻¹ e₀.
+  ws->p.noalias() = u_.transpose() * ws->z;
+  ws->cz.setZero(k_, k_);
+  ws->b.setZero(k_);
+  double sum = 0.0;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double sb2 = sigma_b_[i] * sigma_b_[i];
+    const double e = sb2 * ws->p[i];
+    const double wi = 1.0 / (sb2 + ws->v[i]);
+    sum += wi * e * e;
+    ws->cz.selfadjointView<Eigen::Lower>().rankUpdate(a_.row(i).transpose(), wi);
+    ws->b += (wi * e) * a_.row(i).transpose();
+  }
+  ws->llt.compute(ws->cz);
+  const double explained = ws->b.dot(ws->llt.solve(ws->b));
+  return std::max(0.0, sum - explained);
 }
 
 double ConsistencyModel::Residual(const double* acc_v,

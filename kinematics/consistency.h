@@ -32,7 +32,9 @@
 // c ‖z‖² (λmax(U V Uᵀ) ≤ its trace c):
 //   c ≤ 1e-3:   χ² = zᵀz (relative error ≤ c ≤ 0.1 %);
 //   c ≤ 0.02:   χ² = zᵀz − Σᵢ vᵢ (Uᵀz)ᵢ² (first order; error ≤ c² zᵀz ≤ 0.04 %);
-//   otherwise:  exact, an (N−k)² Cholesky.
+//   otherwise:  exact: a (N−k)×(N−k) Cholesky in the parity space when N − k < k
+//               (pinv: 8 < 12), else the weighted fit itself, k × k (ml: 6 < 14), on
+//               the noise-weighted residual (no cancellation of large numbers).
 // Frames are independent under white noise: each frame's χ² depends on that frame's
 // noise only (the estimate is per frame), so a window's sum of n frames is χ²(n·dof)
 // (the rest offsets' error, the same in every frame, is in Σb: its 1/N_rest share).
@@ -78,6 +80,7 @@
 //   if (!v.consistent) { ConsistencyIsolation iso(*m); ... iso.Add(...); iso.Decide(&v);
 //   }
 
+#include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <string>
 #include <vector>
@@ -96,8 +99,9 @@ constexpr size_t kMinConsistencyWindowFrames = 20;
 
 // The per-thread scratch of ConsistencyModel (sized on first use).
 struct ConsistencyScratch {
-  Eigen::VectorXd y, r, z, p, v, xx;
+  Eigen::VectorXd y, r, z, p, v, xx, b;
   Eigen::MatrixXd cz;
+  Eigen::LLT<Eigen::MatrixXd> llt;
 };
 
 class ConsistencyModel {
@@ -133,8 +137,9 @@ class ConsistencyModel {
                 const KinematicsSample& s,
                 ConsistencyScratch* ws) const;  // ws->y, ws->r, ws->z
   KinematicsMethod method_ = KinematicsMethod::kPinv;
-  int dof_ = 0;
+  int dof_ = 0, k_ = 0;  // N − k, k
   std::vector<std::string> channels_;
+  Eigen::MatrixXd a_;                    // A (N×k), columns scaled to unit norm
   Eigen::VectorXd sigma_b_;              // √Σb (V)
   Eigen::VectorXd offsets_;              // O (V)
   Eigen::MatrixXd u_;                    // (N−k)×N
