@@ -148,7 +148,8 @@ std::vector<Command> KinematicsCommands() {
        "Consistency (kinematics/consistency.h): every frame's χ² of the accelerometer "
        "fit (noise from the rest trial, plus the calibration's uncertainty at the "
        "frame's kinematics; N − 12 dof for pinv, N − 6 for ml) is the last column, "
-       "consistency_chi2; windows of --consistency_window_s are tested at a false-alarm "
+       "consistency_chi2; windows of --consistency_window_frames are tested at a "
+       "false-alarm "
        "rate of --consistency_false_alarm per trial, and an inconsistent trial's fault "
        "is isolated (gain, offset, stuck, dead, swap, noise: channels and span). The "
        "verdict goes to stderr and is the output's first line ('# kinematics: "
@@ -158,7 +159,7 @@ std::vector<Command> KinematicsCommands() {
         "max_time_jitter", "exclude_channels", "rest_max_noise_ratio",
         "rest_offset_tolerance_mm_s2", "rest_attitude_false_alarm", "method", "sigma",
         "point_mm", "threads", "on_inconsistent", "consistency_false_alarm",
-        "consistency_window_s", "quiet"},
+        "consistency_window_frames", "quiet"},
        RunKinematics,
        true},
       {"impact",
@@ -205,7 +206,7 @@ std::vector<Command> KinematicsCommands() {
         "exclude_channels",
         "on_inconsistent",
         "consistency_false_alarm",
-        "consistency_window_s",
+        "consistency_window_frames",
         "rest_max_noise_ratio",
         "rest_offset_tolerance_mm_s2",
         "rest_attitude_false_alarm",

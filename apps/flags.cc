@@ -155,30 +155,31 @@ DEFINE_string(method,
               "least squares given ω, ω from the gyros and the accelerometers' ω² "
               "information, each channel weighted by its noise σ from the rest trial; "
               "kinematics/kinematics_ml.h)");
-DEFINE_string(on_inconsistent,
-              "warn",
-              "kinematics, impact (--calibration): what an inconsistent trial does "
-              "(issue 19: the accelerometers' per-frame consistency χ² against their "
-              "noise and the calibration's uncertainty, windows of "
-              "--consistency_window_s, a false-alarm rate of --consistency_false_alarm "
-              "per trial; kinematics/consistency.h). warn (default): write the result "
-              "as usual; the verdict, naming the channel(s), the kind of fault (gain, "
-              "offset, stuck, dead, swap, noise) and its span, goes to stderr and into "
-              "the output (kinematics: its first '# kinematics: consistency: ...' "
-              "line; impact: the `consistency` column). refuse: write nothing and exit "
-              "non-zero with one line naming the channel(s), kind and span. exclude: "
-              "re-estimate without the isolated channel(s), exactly as "
-              "--exclude_channels would, and say so in the verdict");
+DEFINE_string(
+    on_inconsistent,
+    "warn",
+    "kinematics, impact (--calibration): what an inconsistent trial does "
+    "(issue 19: the accelerometers' per-frame consistency χ² against their "
+    "noise and the calibration's uncertainty, windows of "
+    "--consistency_window_frames, a false-alarm rate of --consistency_false_alarm "
+    "per trial; kinematics/consistency.h). warn (default): write the result "
+    "as usual; the verdict, naming the channel(s), the kind of fault (gain, "
+    "offset, stuck, dead, swap, noise) and its span, goes to stderr and into "
+    "the output (kinematics: its first '# kinematics: consistency: ...' "
+    "line; impact: the `consistency` column). refuse: write nothing and exit "
+    "non-zero with one line naming the channel(s), kind and span. exclude: "
+    "re-estimate without the isolated channel(s), exactly as "
+    "--exclude_channels would, and say so in the verdict");
 DEFINE_double(consistency_false_alarm,
               0.01,
               "kinematics, impact: the consistency check's false-alarm rate per trial "
               "(the probability that a clean trial is called inconsistent), in (0, "
               "0.5); default 0.01 = 1 %");
-DEFINE_double(consistency_window_s,
-              0.1,
-              "kinematics, impact: the consistency check's window, s (at least 20 "
-              "frames); default 0.1 s = 100 frames at 1 kHz, 2000 at 20 kHz: the "
-              "resolution of the fault's span");
+DEFINE_int32(consistency_window_frames,
+             100,
+             "kinematics, impact: the consistency check's window, frames (at least "
+             "20); default 100 = 0.1 s at 1 kHz, 5 ms at 20 kHz: the resolution of the "
+             "fault's span");
 DEFINE_bool(sigma,
             false,
             "kinematics: append the per-frame 1-σ of every output (sigma_wdot_x ... "

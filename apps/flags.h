@@ -52,7 +52,7 @@ DECLARE_string(method);
 DECLARE_bool(sigma);
 DECLARE_string(on_inconsistent);
 DECLARE_double(consistency_false_alarm);
-DECLARE_double(consistency_window_s);
+DECLARE_int32(consistency_window_frames);
 DECLARE_string(point_mm);
 DECLARE_string(reference);
 DECLARE_double(drift_sigmas);

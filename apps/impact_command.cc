@@ -120,7 +120,7 @@ int RunImpact() {
     if (!policy.ok()) return Fail(kName, policy.status().message());
     source_options.on_inconsistent = *policy;
     source_options.consistency.false_alarm = FLAGS_consistency_false_alarm;
-    source_options.consistency.window_s = FLAGS_consistency_window_s;
+    source_options.consistency.window_frames = FLAGS_consistency_window_frames;
     const Status cs = source_options.consistency.Check();
     if (!cs.ok()) return Fail(kName, cs.message());
     RestAttitudeFit attitude;

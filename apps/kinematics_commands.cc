@@ -64,7 +64,7 @@ int RunKinematics() {
     if (!policy.ok()) return Fail(kName, policy.status().message());
     output.on_inconsistent = *policy;
     output.consistency.false_alarm = FLAGS_consistency_false_alarm;
-    output.consistency.window_s = FLAGS_consistency_window_s;
+    output.consistency.window_frames = FLAGS_consistency_window_frames;
     const Status cs = output.consistency.Check();
     if (!cs.ok()) return Fail(kName, cs.message());
     // 0 stays 0: the library's one per core, at most kKinematicsDefaultMaxThreads.

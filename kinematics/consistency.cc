@@ -22,6 +22,9 @@ constexpr int kX = 12;  // x̃ = (W row-major, a₀ − g − (−g_rest))
 constexpr int kXX = kX * (kX + 1) / 2;
 // The header's thresholds on c.
 constexpr double kSkipCalibration = 1e-3, kFirstOrderCalibration = 0.02;
+// An offset is named instead of a gain only when it explains more by this much (χ²,
+// 3σ of a 1-dof difference): a span where ŝ barely varies cannot tell them apart.
+constexpr double kGainOffsetMargin = 9.0;
 
 std::string Fixed(double v, int decimals) {
   char b[64];
@@ -52,9 +55,10 @@ Status ConsistencyOptions::Check() const {
   if (!(false_alarm > 0.0 && false_alarm < 0.5))
     return Status::Error("--consistency_false_alarm=" + Sig(false_alarm) +
                          ": expected a probability in (0, 0.5)");
-  if (!(window_s > 0.0) || !std::isfinite(window_s))
-    return Status::Error("--consistency_window_s=" + Sig(window_s) +
-                         ": expected a duration > 0 s");
+  if (window_frames < static_cast<int>(kMinConsistencyWindowFrames))
+    return Status::Error("--consistency_window_frames=" + std::to_string(window_frames) +
+                         ": expected at least " +
+                         std::to_string(kMinConsistencyWindowFrames) + " frames");
   if (!(calibration_allowance >= 0.0) || !std::isfinite(calibration_allowance))
     return Status::Error("consistency calibration allowance " +
                          Sig(calibration_allowance) + ": expected >= 0");
@@ -231,9 +235,9 @@ ConsistencyWindows::ConsistencyWindows(int dof,
                                        const ConsistencyOptions& options,
                                        KinematicsMethod method)
     : dof_(dof), options_(options), method_(method) {
-  const double frames = options.window_s * (rate_hz > 0.0 ? rate_hz : 0.0);
+  (void)rate_hz;
   window_frames_ = std::max(kMinConsistencyWindowFrames,
-                            static_cast<size_t>(std::llround(std::max(0.0, frames))));
+                            static_cast<size_t>(std::max(0, options.window_frames)));
 }
 
 void ConsistencyWindows::Add(double t, double chi2, double calibration_part) {
@@ -378,33 +382,25 @@ void ConsistencyIsolation::Decide(ConsistencyVerdict* v) const {
   for (Eigen::Index i = 0; i < se_.size(); ++i) {
     const double qi = Q(i, i);
     if (!(qi > 0.0)) continue;
-    // Scale/offset: êᵢ = α ŝᵢ + β, weight Qᵢᵢ.
-    Eigen::Matrix2d normal;
-    normal << sss_[i], ss_[i], ss_[i], n;
-    normal *= qi;
-    const Eigen::Vector2d b = qi * Eigen::Vector2d(sse_[i], se_[i]);
-    const Eigen::LDLT<Eigen::Matrix2d> ldlt(normal);
-    Eigen::Vector2d theta = ldlt.solve(b);
-    double drop = b.dot(theta);
-    double sigma_alpha = std::sqrt(std::max(0.0, ldlt.solve(Eigen::Vector2d(1, 0))[0]));
-    if (!std::isfinite(drop) ||
-        !(normal(0, 0) * normal(1, 1) - normal(0, 1) * normal(1, 0) >
-          1e-12 * normal(0, 0) * normal(1, 1))) {
-      // ŝ constant (the span shows no signal on it): an offset only.
-      theta = Eigen::Vector2d(0.0, se_[i] / n);
-      drop = qi * se_[i] * se_[i] / n;
-      sigma_alpha = std::numeric_limits<double>::infinity();
-    }
-    const double alpha = theta[0], beta = theta[1];
+    // One parameter each, weight Qᵢᵢ (header): gain êᵢ = α ŝᵢ (the offset is the
+    // rest's), offset êᵢ = β, no signal êᵢ = −ŝᵢ + β (yᵢ = β: stuck or dead). A span
+    // whose ŝᵢ barely varies cannot tell a gain from an offset: gain, unless the
+    // offset explains kGainOffsetMargin more.
+    const double drop_gain = sss_[i] > 0.0 ? qi * sse_[i] * sse_[i] / sss_[i] : 0.0;
+    const double drop_offset = qi * se_[i] * se_[i] / n;
+    const double sy = ss_[i] + se_[i];                     // Σ y
+    const double syy = sss_[i] + 2.0 * sse_[i] + see_[i];  // Σ y²
+    const double drop_flat = qi * (see_[i] - (syy - sy * sy / n));
     const bool stuck = static_cast<double>(run_n_[i]) >= 0.5 * n && run_n_[i] >= 3;
-    if (stuck) {
-      consider(drop, "stuck", {names[i]}, last_v_[i], run_t_[i]);
-    } else if (std::abs(alpha + 1.0) < 0.25) {
-      consider(drop, "dead", {names[i]}, 1.0 + alpha, 0.0);
-    } else if (std::abs(alpha) > 4.0 * sigma_alpha) {
-      consider(drop, "gain", {names[i]}, 1.0 + alpha, 0.0);
+    const double alpha = sss_[i] > 0.0 ? sse_[i] / sss_[i] : 0.0;
+    if (stuck && drop_flat > drop_gain && drop_flat > drop_offset) {
+      consider(drop_flat, "stuck", {names[i]}, last_v_[i], run_t_[i]);
+    } else if (drop_gain + kGainOffsetMargin >= drop_offset) {
+      // A gain of ≈ 0 (α ≈ −1) is a dead channel at its offset.
+      consider(drop_gain, std::abs(alpha + 1.0) < 0.25 ? "dead" : "gain", {names[i]},
+               1.0 + alpha, 0.0);
     } else {
-      consider(drop, "offset", {names[i]}, beta, 0.0);
+      consider(drop_offset, "offset", {names[i]}, se_[i] / n, 0.0);
     }
     // Noisy: Var êᵢ = 1/Qᵢᵢ + κ σb²: the channel's σ ×√(1 + (m − 1)/(Qᵢᵢ σb²)).
     const double mm = qi * see_[i] / n;

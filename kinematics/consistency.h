@@ -40,15 +40,18 @@
 // (the rest offsets' error, the same in every frame, is in Σb: its 1/N_rest share).
 //
 // ---- The detector ----
-// Windows of ConsistencyOptions::window_s (at least kMinConsistencyWindowFrames
-// frames), K of them in a trial, and the trial itself. Inconsistent when
+// Windows of ConsistencyOptions::window_frames (at least kMinConsistencyWindowFrames),
+// K of them in a trial, and the trial itself. Inconsistent when
 //   the trial's Σχ² > χ²-quantile(F·dof, 1 − α/2) + a·Σc,   or
 //   any window's Σχ² > χ²-quantile(n·dof, 1 − α/(2K)) + a·Σc over the window,
 // α = false_alarm per trial (Bonferroni: P(any alarm on a clean trial) ≤ α), a =
 // calibration_allowance: the calibration's error is one draw, common to the frames, so
-// its share does not average out as the noise's does; a = 8 (= 3² − 1) lets a
-// calibration error up to 3σ of its stated covariance (along the mode that dominates
-// the frame) pass. Quantiles: estimators/chi_square.h (Wilson–Hilferty, < 1 %).
+// its share does not average out as the noise's does; with a = 1 a window whose
+// calibration part is twice its expectation passes (the part sums many independent
+// parameter errors — S, axis, position of 20 channels — so its ratio to its
+// expectation spreads little; benchmarks/consistency_detection_benchmark.cc measures
+// the false alarms with calibrations drawn from their covariance). Quantiles:
+// estimators/chi_square.h (Wilson–Hilferty, < 1 %).
 // The span: from the first flagged window's first frame to the last flagged window's
 // last (the whole trial when only the trial's test fired).
 //
@@ -57,10 +60,13 @@
 // channel i the leave-one-out residual êᵢ = pᵢ/Qᵢᵢ — what channel i shows beyond what
 // the others predict, ŝᵢ = yᵢ − êᵢ), each hypothesis is fitted and its χ² drop
 // (−2 log likelihood ratio) compared; the largest wins:
-//   scale/offset of channel i: êᵢ = α ŝᵢ + β (2 parameters, drop Qᵢᵢ·(explained sum
-//     of squares)); named `gain` (×(1 + α)) when α is > 4σ from 0, `stuck` when the
-//     column is exactly constant over most of the span (from the first frame of that
-//     run) or `dead` when α ≈ −1 (|α + 1| < 0.25: no signal), else `offset` (β, V);
+//   gain of channel i: êᵢ = α ŝᵢ (the offset is the rest's; ×(1 + α)), offset: êᵢ =
+//     β (V), no signal: yᵢ = β (êᵢ = −ŝᵢ + β), each one parameter, drop Qᵢᵢ·(the
+//     explained sum of squares); no signal is taken only when the column is exactly
+//     constant over most of the span, `stuck` (from the first frame of that run: at
+//     rest every channel looks flat); a gain with α ≈ −1 (|α + 1| < 0.25) is `dead`;
+//     a span whose ŝᵢ barely varies cannot tell a gain from an offset: gain unless
+//     the offset's drop is larger by 9 (3σ of a 1-dof difference);
 //   swapped pair i, j: the columns exchanged back (no parameter): with d = Vⱼ − Vᵢ,
 //     Δχ² = 2d(pᵢ − pⱼ) + d²(Qᵢᵢ + Qⱼⱼ − 2Qᵢⱼ) per frame;
 //   noisy channel i: its variance ×(1 + κ), κ fitted: drop = n (m − 1 − ln m),

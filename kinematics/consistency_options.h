@@ -13,12 +13,13 @@ namespace shct {
 struct ConsistencyOptions {
   // P(a clean trial is called inconsistent), per trial.
   double false_alarm = 0.01;
-  // Window length, s: 0.1 s = 100 frames at 1 kHz, 2000 at 20 kHz (at least
-  // kMinConsistencyWindowFrames).
-  double window_s = 0.1;
-  // a: the calibration's share of E[χ²] allowed beyond its expectation (3² − 1: a
-  // calibration error up to 3σ passes).
-  double calibration_allowance = 8.0;
+  // Window length, frames (at least kMinConsistencyWindowFrames): 100 = 0.1 s at
+  // 1 kHz, 5 ms at 20 kHz — short enough that an impact's quiet frames, where the
+  // calibration's share is small, are tested apart from its peak.
+  int window_frames = 100;
+  // a: the calibration's share of E[χ²] allowed beyond its expectation (1: a window
+  // whose calibration part is twice what its covariance predicts passes).
+  double calibration_allowance = 1.0;
   // Errors naming the option and the expected range.
   Status Check() const;
 };
