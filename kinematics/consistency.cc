@@ -118,7 +118,8 @@ StatusOr<ConsistencyModel> ConsistencyModel::Create(const Calibration& c,
         std::to_string(k) + " unknowns (rank " + std::to_string(qr.rank()) + ")");
   const Eigen::MatrixXd qfull = qr.householderQ();
   m.k_ = k;
-  m.a_ = A * (A.colwise().norm().cwiseMax(1e-300).cwiseInverse().asDiagonal());
+  if (k == 6)
+    m.a6_ = A * (A.colwise().norm().cwiseMax(1e-300).cwiseInverse().asDiagonal());
   m.u_ = qfull.rightCols(n - k).transpose() * w.asDiagonal();
   m.q_ = m.u_.transpose() * m.u_;
 
@@ -190,7 +191,7 @@ double ConsistencyModel::Chi2(const double* acc_v,
     return std::max(0.0, chi2n - ws->v.dot(ws->p.cwiseAbs2()));
   }
   const Eigen::Index n = offsets_.size();
-  if (k_ > dof_) {
+  if (k_ > dof_ || k_ != 6) {
     // Parity space: zᵀ (I + U V Uᵀ)⁻¹ z, a dof × dof Cholesky (pinv: 8 < 12).
     ws->cz.setIdentity(dof_, dof_);
     for (Eigen::Index i = 0; i < n; ++i)
@@ -203,20 +204,22 @@ double ConsistencyModel::Chi2(const double* acc_v,
   // e₀ = Σb Uᵀ z (the same minimum: A θ̂₀ is in A's range; small numbers, no
   // cancellation): χ² = Σ eᵢ²/Dᵢ − bᵀ (Aᵀ D⁻¹ A)⁻¹ b, b = Aᵀ D⁻¹ e₀.
   ws->p.noalias() = u_.transpose() * ws->z;
-  ws->cz.setZero(k_, k_);
-  ws->b.setZero(k_);
+  // Fixed 6×6 (ml's k): no per-call overhead of dynamic sizes.
+  CHECK_EQ(k_, 6);
+  Eigen::Matrix<double, 6, 6> normal = Eigen::Matrix<double, 6, 6>::Zero();
+  Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
   double sum = 0.0;
   for (Eigen::Index i = 0; i < n; ++i) {
     const double sb2 = sigma_b_[i] * sigma_b_[i];
     const double e = sb2 * ws->p[i];
     const double wi = 1.0 / (sb2 + ws->v[i]);
     sum += wi * e * e;
-    ws->cz.selfadjointView<Eigen::Lower>().rankUpdate(a_.row(i).transpose(), wi);
-    ws->b += (wi * e) * a_.row(i).transpose();
+    const Eigen::Matrix<double, 6, 1> ai = a6_.row(i).transpose();
+    normal.noalias() += (wi * ai) * ai.transpose();
+    b += (wi * e) * ai;
   }
-  ws->llt.compute(ws->cz);
-  const double explained = ws->b.dot(ws->llt.solve(ws->b));
-  return std::max(0.0, sum - explained);
+  const Eigen::LLT<Eigen::Matrix<double, 6, 6>> llt(normal);
+  return std::max(0.0, sum - b.dot(llt.solve(b)));
 }
 
 double ConsistencyModel::Residual(const double* acc_v,

@@ -32,9 +32,9 @@
 // c ‖z‖² (λmax(U V Uᵀ) ≤ its trace c):
 //   c ≤ 1e-3:   χ² = zᵀz (relative error ≤ c ≤ 0.1 %);
 //   c ≤ 0.02:   χ² = zᵀz − Σᵢ vᵢ (Uᵀz)ᵢ² (first order; error ≤ c² zᵀz ≤ 0.04 %);
-//   otherwise:  exact: a (N−k)×(N−k) Cholesky in the parity space when N − k < k
-//               (pinv: 8 < 12), else the weighted fit itself, k × k (ml: 6 < 14), on
-//               the noise-weighted residual (no cancellation of large numbers).
+//   otherwise:  exact: the weighted fit itself for ml when 6 < N − 6 (a fixed 6 × 6,
+//               on the noise-weighted residual: no cancellation of large numbers),
+//               else a (N−k)×(N−k) Cholesky in the parity space (pinv: 8 < 12).
 // Frames are independent under white noise: each frame's χ² depends on that frame's
 // noise only (the estimate is per frame), so a window's sum of n frames is χ²(n·dof)
 // (the rest offsets' error, the same in every frame, is in Σb: its 1/N_rest share).
@@ -145,13 +145,13 @@ class ConsistencyModel {
   KinematicsMethod method_ = KinematicsMethod::kPinv;
   int dof_ = 0, k_ = 0;  // N − k, k
   std::vector<std::string> channels_;
-  Eigen::MatrixXd a_;                    // A (N×k), columns scaled to unit norm
-  Eigen::VectorXd sigma_b_;              // √Σb (V)
-  Eigen::VectorXd offsets_;              // O (V)
-  Eigen::MatrixXd u_;                    // (N−k)×N
-  Eigen::MatrixXd q_;                    // UᵀU
-  Eigen::MatrixXd t_all_;                // N×78: vᵢ = t_all_.row(i)·xx
-  Eigen::Matrix<double, 12, 12> t_bar_;  // Σ Qᵢᵢ Tᵢ
+  Eigen::Matrix<double, Eigen::Dynamic, 6> a6_;  // ml's A (N×6), unit columns
+  Eigen::VectorXd sigma_b_;                      // √Σb (V)
+  Eigen::VectorXd offsets_;                      // O (V)
+  Eigen::MatrixXd u_;                            // (N−k)×N
+  Eigen::MatrixXd q_;                            // UᵀU
+  Eigen::MatrixXd t_all_;                        // N×78: vᵢ = t_all_.row(i)·xx
+  Eigen::Matrix<double, 12, 12> t_bar_;          // Σ Qᵢᵢ Tᵢ
   Eigen::Vector3d minus_g_ = Eigen::Vector3d::Zero();
   // ml's h(ω): S, n, r, n·r per accelerometer.
   Eigen::VectorXd s_, nr_;
