@@ -11,6 +11,7 @@
 
 #include "core/units.h"
 #include "estimators/chi_square.h"
+#include "health/channel_selection.h"
 #include "health/rest_check.h"
 
 namespace shct {
@@ -306,6 +307,60 @@ Status CheckRestAttitude(const Calibration& c,
       "; tilts ≥ " + Deg(fit->detectable_deg) + " are told from drift, " + tau +
       "). State the attitude the rest was recorded in (--rest_gravity_in_helmet, or "
       "the session's gravity_in_helmet) or record the rest in the stated one");
+}
+
+std::string RestSwap::Summary(const std::string& rest_name) const {
+  char b[200];
+  std::snprintf(b, sizeof b,
+                " swapped in %s (exchanged back, the channels agree on one attitude: "
+                "residual χ² %.4g → %.4g, threshold %.4g)",
+                rest_name.c_str(), chi2_before, chi2_after, threshold);
+  return JoinChannels(channels) + b;
+}
+
+StatusOr<std::optional<RestSwap>> FindRestSwap(
+    const Calibration& c,
+    const Trial& rest,
+    const std::vector<RestChannelStats>& stats,
+    const Eigen::Vector3d& gravity_direction_in_helmet,
+    const RestAttitudeOptions& options,
+    const RestAttitudeFit& fit,
+    size_t candidates) {
+  std::optional<RestSwap> best;
+  if (fit.residual_consistent) return best;
+  const size_t k = std::min(candidates, fit.worst_channels.size());
+  for (size_t a = 0; a < k; ++a) {
+    for (size_t b = a + 1; b < k; ++b) {
+      const std::string& ca = fit.worst_channels[a];
+      const std::string& cb = fit.worst_channels[b];
+      if (!rest.Has(ca) || !rest.Has(cb)) continue;
+      Trial swapped = rest;
+      std::swap(swapped.MutableColumn(ca), swapped.MutableColumn(cb));
+      std::vector<RestChannelStats> s2 = stats;
+      for (RestChannelStats& st : s2) {
+        if (st.channel == ca)
+          st.channel = cb;
+        else if (st.channel == cb)
+          st.channel = ca;
+      }
+      StatusOr<RestAttitudeFit> f =
+          FitRestAttitude(c, swapped, s2, gravity_direction_in_helmet, options);
+      if (!f.ok()) return f.status();
+      if (!f->residual_consistent) continue;
+      if (best && !(f->chi2_residual < best->chi2_after)) continue;
+      RestSwap r;
+      r.channels = {ca, cb};
+      std::sort(r.channels.begin(), r.channels.end(),
+                [](const std::string& x, const std::string& y) {
+                  return x.size() != y.size() ? x.size() < y.size() : x < y;
+                });
+      r.chi2_before = fit.chi2_residual;
+      r.chi2_after = f->chi2_residual;
+      r.threshold = f->residual_threshold;
+      best = r;
+    }
+  }
+  return best;
 }
 
 }  // namespace shct

@@ -67,6 +67,7 @@
 //   std::cerr << fit.Summary() << "\n";
 
 #include <Eigen/Core>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -150,5 +151,27 @@ Status CheckRestAttitude(const Calibration& c,
                          const RestAttitudeOptions& options,
                          RestAttitudeFit* fit,
                          Warnings* warnings);
+
+// A swap in the rest (issue 19): when the residual test fails, the pair among the
+// `candidates` worst accelerometers of `fit` (worst_channels) whose columns, exchanged
+// in the rest, make the channels agree on one attitude (the residual test passes) with
+// the smallest residual χ²; nullopt when no pair does. A gain or an offset of one
+// channel in the rest cannot be told apart at one attitude: the residual test names it
+// as its worst channel. Errors: FitRestAttitude's.
+struct RestSwap {
+  std::vector<std::string> channels;  // the two, as named in `c`
+  double chi2_before = 0.0, chi2_after = 0.0, threshold = 0.0;
+  // "acc_3, acc_4 swapped in rest.csv (exchanged back, the channels agree on one
+  // attitude: residual χ² 4512 → 15.2, threshold 18.0)".
+  std::string Summary(const std::string& rest_name) const;
+};
+StatusOr<std::optional<RestSwap>> FindRestSwap(
+    const Calibration& c,
+    const Trial& rest,
+    const std::vector<RestChannelStats>& stats,
+    const Eigen::Vector3d& gravity_direction_in_helmet,
+    const RestAttitudeOptions& options,
+    const RestAttitudeFit& fit,
+    size_t candidates = 4);
 
 }  // namespace shct

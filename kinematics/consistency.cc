@@ -422,15 +422,28 @@ void ConsistencyIsolation::Decide(ConsistencyVerdict* v) const {
 
 std::string ConsistencyVerdict::Summary() const {
   std::string s = "consistency: ";
+  std::string tail;  // the exclusion, if any
+  if (!excluded.empty()) {
+    std::string list;
+    for (const std::string& c : excluded) list += (list.empty() ? "" : ",") + c;
+    tail = "; re-estimated without " + JoinChannels(excluded) +
+           " (as --exclude_channels=" + list + ")";
+  }
+  if (!after_exclusion.empty()) tail += "; without them: " + after_exclusion;
+  if (!rest_finding.empty()) {
+    s += rest_finding;
+    if (frames == 0) return s + tail;  // the trial was not read (exclude)
+    s += "; the trial: ";
+  }
   if (!checked)
     return s + "not checked (" + std::to_string(dof) +
-           " degrees of freedom: the accelerometers have no redundancy to check)";
+           " degrees of freedom: the accelerometers have no redundancy to check)" + tail;
   const std::string stats =
       "mean χ² " + Fixed(mean_chi2(), 2) + " for " + std::to_string(dof) + " dof (" +
       KinematicsMethodName(method) + "), " + std::to_string(frames) + " frames, " +
       std::to_string(windows) + " windows of " + std::to_string(window_frames) +
       " frames, false-alarm rate " + Sig(100.0 * false_alarm) + " % per trial";
-  if (consistent) return s + "consistent (" + stats + ")";
+  if (consistent) return s + "consistent (" + stats + ")" + tail;
   s += "inconsistent (" + stats + "; " + std::to_string(flagged_windows) +
        " windows flagged" + (trial_flagged ? ", the trial's sum too" : "") + ") over t " +
        Fixed(t_start, 3) + "–" + Fixed(t_end, 3) + " s: ";
@@ -453,15 +466,7 @@ std::string ConsistencyVerdict::Summary() const {
     }
     s += " (explains " + Fixed(100.0 * std::min(1.0, explained), 0) + " % of the excess)";
   }
-  if (!excluded.empty())
-    s += "; re-estimated without " + JoinChannels(excluded) + " (as --exclude_channels=" +
-         [&] {
-           std::string l;
-           for (const std::string& c : excluded) l += (l.empty() ? "" : ",") + c;
-           return l;
-         }() +
-         ")";
-  if (!after_exclusion.empty()) s += "; without them: " + after_exclusion;
+  s += tail;
   return s;
 }
 

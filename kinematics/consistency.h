@@ -181,6 +181,9 @@ struct ConsistencyVerdict {
   double explained = 0.0;  // fraction of the span's excess χ² the hypothesis explains
   // What the exclusion policy did (ComputeKinematicsFile): channels excluded, if any.
   std::vector<std::string> excluded;
+  // A swap found in the rest trial (health/rest_attitude.h FindRestSwap), "rest: ...";
+  // Summary starts with it. Empty: none.
+  std::string rest_finding;
   // And what the check found without them (AfterExclusion of the re-estimate).
   std::string after_exclusion;
   // "consistent (mean χ² 7.98 for 7 dof)" or this verdict's Summary without its

@@ -291,8 +291,34 @@ Status ComputeKinematicsFileOnce(const Calibration& c,
   if (!kin.ok()) return kin.status();
   // In the stated attitude (health/rest_attitude.h), after Create's own checks of the
   // calibration and the direction.
+  RestAttitudeFit attitude_fit;
   SHCT_RETURN_IF_ERROR(CheckRestAttitude(c, *rest, rest_stats, rest_gravity_in_helmet,
-                                         rest_check.attitude, rest_attitude, w));
+                                         rest_check.attitude, &attitude_fit, w));
+  if (rest_attitude != nullptr) *rest_attitude = attitude_fit;
+  // A swap in the rest corrupts every offset (issue 19): named as such, and the same
+  // policy as an inconsistent trial (refuse; exclude the pair).
+  std::string rest_finding;
+  std::vector<std::string> rest_channels;
+  if (rest_check.attitude.enabled && !attitude_fit.residual_consistent) {
+    StatusOr<std::optional<RestSwap>> swap = FindRestSwap(
+        c, *rest, rest_stats, rest_gravity_in_helmet, rest_check.attitude, attitude_fit);
+    if (!swap.ok()) return swap.status();
+    if (*swap) {
+      rest_finding = "rest: " + (*swap)->Summary(rest_path);
+      rest_channels = (*swap)->channels;
+      if (output.on_inconsistent == InconsistencyPolicy::kRefuse)
+        return Status::Error(rest_path + ": consistency: " + rest_finding +
+                             "; nothing written (--on_inconsistent=refuse)");
+      if (output.on_inconsistent == InconsistencyPolicy::kExclude && before == nullptr) {
+        verdict->rest_finding = rest_finding;
+        verdict->channels = rest_channels;
+        verdict->kind = "swap";
+        *needs_exclusion = true;
+        return Status::Ok();
+      }
+      w->push_back({"kinematics: " + rest_finding});
+    }
+  }
   // ---- Broken channels: the rest trial (read whole), then the test trial (streamed,
   // below: `watch`, which also counts the channels at a rail per frame).
   std::vector<std::string> used = kin->accelerometer_channels();
@@ -460,6 +486,7 @@ Status ComputeKinematicsFileOnce(const Calibration& c,
   // ---- The consistency verdict (kinematics/consistency.h); an inconsistent trial's
   // span is read again for the isolation.
   ConsistencyVerdict v = windows->Decide();
+  v.rest_finding = rest_finding;
   if (v.checked && !v.consistent) {
     StatusOr<std::unique_ptr<TrialSource>> again = OpenTrialSource(trial_path, options);
     if (!again.ok()) return again.status();

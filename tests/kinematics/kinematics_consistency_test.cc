@@ -303,3 +303,42 @@ TEST_F(ConsistencyFileTest, WarnRecordsRefuseWritesNothingExcludeIsCloser) {
 
 }  // namespace
 }  // namespace shct
+
+namespace shct {
+namespace {
+
+// A swap in the REST trial (sim/faults.h "rest:acc_3,acc_4:swap") corrupts both
+// offsets: the rest's attitude fit (health/rest_attitude.h) sees the two channels
+// disagree, FindRestSwap names the pair (exchanged back, the channels agree), and the
+// policy applies: refuse writes nothing, exclude re-estimates without the pair.
+TEST_F(ConsistencyFileTest, SwapInTheRestNamedAndThePolicyObeyed) {
+  const Case c = MakeCase({"rest:acc_3,acc_4:swap"});
+  const std::string rest = dir_ + "/rest.csv", trial = dir_ + "/dp_verify.csv";
+  ASSERT_TRUE(WriteTrialCsv(rest, c.rest.trial).ok());
+  ASSERT_TRUE(WriteTrialCsv(trial, c.trial.trial).ok());
+  KinematicsFileOptions o;
+  o.on_inconsistent = InconsistencyPolicy::kRefuse;
+  ConsistencyVerdict v;
+  Warnings w;
+  const Status refused = ComputeKinematicsFile(
+      c.truth, rest, Eigen::Vector3d(0, 0, -1), trial, dir_ + "/R.csv", &w, nullptr,
+      kDefaultMaxTimeJitter, RestCheckOptions(), o, nullptr, &v);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.message().find("rest: acc_3, acc_4 swapped"), std::string::npos)
+      << refused.message();
+  EXPECT_NE(std::system(("test -e " + dir_ + "/R.csv").c_str()), 0);
+  o.on_inconsistent = InconsistencyPolicy::kExclude;
+  ASSERT_TRUE(ComputeKinematicsFile(c.truth, rest, Eigen::Vector3d(0, 0, -1), trial,
+                                    dir_ + "/E.csv", &w, nullptr, kDefaultMaxTimeJitter,
+                                    RestCheckOptions(), o, nullptr, &v)
+                  .ok());
+  EXPECT_EQ(v.excluded, (std::vector<std::string>{"acc_3", "acc_4"}));
+  EXPECT_EQ(v.after_exclusion.rfind("consistent", 0), 0u) << v.Summary();
+  StatusOr<KinematicsSeries> k = ReadKinematicsCsv(dir_ + "/E.csv");
+  ASSERT_TRUE(k.ok()) << k.status().message();
+  std::printf("rest swap, excluded: rms ω̇ error %.3g rad/s²\n",
+              RmsWdotError(*k, c.trial.truth_kinematics));
+}
+
+}  // namespace
+}  // namespace shct
