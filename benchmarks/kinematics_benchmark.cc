@@ -32,6 +32,7 @@
 #include <string>
 
 #include "io/trial_csv.h"
+#include "kinematics/consistency.h"
 #include "kinematics/kinematics.h"
 #include "models/geometry.h"
 #include "sim/campaign.h"
@@ -187,10 +188,16 @@ void EndToEnd(benchmark::State& state, KinematicsMethod method) {
   for (auto _ : state) {
     const auto start = std::chrono::steady_clock::now();
     Warnings warnings;
+    ConsistencyVerdict verdict;
     const Status st = ComputeKinematicsFile(
         TrueCalibration(), rest, Eigen::Vector3d(0, 0, -1), path, out, &warnings,
-        /*progress=*/nullptr, kDefaultMaxTimeJitter, RestCheckOptions(), options);
+        /*progress=*/nullptr, kDefaultMaxTimeJitter, RestCheckOptions(), options,
+        /*rest_attitude=*/nullptr, &verdict);
     CHECK(st.ok()) << st.message();
+    // The consistency verdict (issue 19): an inconsistent trial is read twice.
+    static bool said = false;
+    if (!said) std::fprintf(stderr, "%s\n", verdict.Summary().c_str());
+    said = true;
     seconds +=
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   }

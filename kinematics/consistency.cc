@@ -105,6 +105,7 @@ StatusOr<ConsistencyModel> ConsistencyModel::Create(const Calibration& c,
   // Σb = σ² (1 + 1/N_rest) (header).
   const double rest_n = std::max<double>(1.0, static_cast<double>(e.noise().rest_frames));
   m.sigma_b_ = e.noise().acc_v * std::sqrt(1.0 + 1.0 / rest_n);
+  m.noise_scale_sd_ = std::sqrt(3.0 / rest_n) / std::sqrt(static_cast<double>(n));
   const Eigen::VectorXd w = m.sigma_b_.cwiseInverse();
   // Column-scaled, pivoted QR of Σb^{-½} A: the last N − k columns of its Q span the
   // whitened residual space.
@@ -236,8 +237,9 @@ double ConsistencyModel::Residual(const double* acc_v,
 ConsistencyWindows::ConsistencyWindows(int dof,
                                        double rate_hz,
                                        const ConsistencyOptions& options,
-                                       KinematicsMethod method)
-    : dof_(dof), options_(options), method_(method) {
+                                       KinematicsMethod method,
+                                       double noise_scale_sd)
+    : dof_(dof), noise_scale_sd_(noise_scale_sd), options_(options), method_(method) {
   (void)rate_hz;
   window_frames_ = std::max(kMinConsistencyWindowFrames,
                             static_cast<size_t>(std::max(0, options.window_frames)));
@@ -286,14 +288,16 @@ ConsistencyVerdict ConsistencyWindows::Decide() const {
   if (!v.checked) return v;
   const double a = options_.calibration_allowance;
   const double alpha = options_.false_alarm;
-  v.trial_threshold =
-      ChiSquareUpperQuantile(static_cast<double>(frames_) * dof_, alpha / 2.0) + a * cal;
+  const double nd = static_cast<double>(frames_) * dof_;
+  v.trial_threshold = ChiSquareUpperQuantile(nd, alpha / 2.0) + a * cal +
+                      NormalQuantile(1.0 - alpha / 2.0) * noise_scale_sd_ * nd;
   v.trial_flagged = v.chi2_sum > v.trial_threshold;
   const double alpha_w = alpha / (2.0 * static_cast<double>(windows.size()));
   bool any = false;
   for (const Window& w : windows) {
-    const double thr =
-        ChiSquareUpperQuantile(static_cast<double>(w.n) * dof_, alpha_w) + a * w.cal;
+    const double wd = static_cast<double>(w.n) * dof_;
+    const double thr = ChiSquareUpperQuantile(wd, alpha_w) + a * w.cal +
+                       NormalQuantile(1.0 - alpha_w) * noise_scale_sd_ * wd;
     if (!(w.chi2 > thr)) continue;
     ++v.flagged_windows;
     if (!any) {
@@ -504,7 +508,8 @@ ConsistencyVerdict CheckTrialConsistency(const ConsistencyModel& m,
   std::vector<double> va(n), vg(ng);
   KinematicsWorkspace kw;
   ConsistencyScratch ws;
-  ConsistencyWindows windows(m.dof(), trial.sample_rate_hz, options, m.method());
+  ConsistencyWindows windows(m.dof(), trial.sample_rate_hz, options, m.method(),
+                             m.noise_scale_sd());
   KinematicsSeries samples(trial.frames());
   if (chi2 != nullptr) chi2->resize(trial.frames());
   for (size_t f = 0; f < trial.frames(); ++f) {

@@ -42,8 +42,13 @@
 // ---- The detector ----
 // Windows of ConsistencyOptions::window_frames (at least kMinConsistencyWindowFrames),
 // K of them in a trial, and the trial itself. Inconsistent when
-//   the trial's Σχ² > χ²-quantile(F·dof, 1 − α/2) + a·Σc,   or
-//   any window's Σχ² > χ²-quantile(n·dof, 1 − α/(2K)) + a·Σc over the window,
+//   the trial's Σχ² > χ²-quantile(F·dof, 1 − α/2) + a·Σc + z δ F·dof,   or
+//   any window's Σχ² > χ²-quantile(n·dof, 1 − α/(2K)) + a·Σc + z_w δ n·dof,
+// δ = √(3/N_rest)/√N: each channel's σ is estimated on the rest (frame-to-frame
+// differences of N_rest frames: its σ² to ≈ √(3/N_rest) relative), which scales every
+// frame's χ² alike — over a long trial that scale, not the noise, is what the sum
+// measures (500 k frames: the noise's 0.14 % against δ ≈ 0.6 %); z, z_w the normal
+// quantiles of the two tests' levels;
 // α = false_alarm per trial (Bonferroni: P(any alarm on a clean trial) ≤ α), a =
 // calibration_allowance: the calibration's error is one draw, common to the frames, so
 // its share does not average out as the noise's does; with a = 1 a window whose
@@ -136,6 +141,9 @@ class ConsistencyModel {
   const Eigen::MatrixXd& Q() const { return q_; }
   const Eigen::VectorXd& offsets() const { return offsets_; }
   const Eigen::VectorXd& sigma_b() const { return sigma_b_; }  // √Σb, V
+  // δ of the header's detector: the relative sd of the χ²'s scale from the rest's σ
+  // estimates, √(3/N_rest)/√N.
+  double noise_scale_sd() const { return noise_scale_sd_; }
 
  private:
   ConsistencyModel() = default;
@@ -144,6 +152,7 @@ class ConsistencyModel {
                 ConsistencyScratch* ws) const;  // ws->y, ws->r, ws->z
   KinematicsMethod method_ = KinematicsMethod::kPinv;
   int dof_ = 0, k_ = 0;  // N − k, k
+  double noise_scale_sd_ = 0.0;
   std::vector<std::string> channels_;
   Eigen::Matrix<double, Eigen::Dynamic, 6> a6_;  // ml's A (N×6), unit columns
   Eigen::VectorXd sigma_b_;                      // √Σb (V)
@@ -203,10 +212,12 @@ struct ConsistencyVerdict {
 // Window sums in frame order (streamed: O(windows) memory, 40 bytes a window).
 class ConsistencyWindows {
  public:
+  // `noise_scale_sd`: ConsistencyModel::noise_scale_sd (0: σ known exactly).
   ConsistencyWindows(int dof,
                      double rate_hz,
                      const ConsistencyOptions& options,
-                     KinematicsMethod method = KinematicsMethod::kPinv);
+                     KinematicsMethod method = KinematicsMethod::kPinv,
+                     double noise_scale_sd = 0.0);
   void Add(double t, double chi2, double calibration_part);
   ConsistencyVerdict Decide() const;
   size_t window_frames() const { return window_frames_; }
@@ -217,6 +228,7 @@ class ConsistencyWindows {
     size_t first = 0, n = 0;
   };
   int dof_;
+  double noise_scale_sd_;
   ConsistencyOptions options_;
   KinematicsMethod method_;
   size_t window_frames_;

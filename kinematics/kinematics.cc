@@ -463,7 +463,7 @@ Status ComputeKinematicsFileOnce(const Calibration& c,
   StatusOr<std::unique_ptr<TrialSource>> source = OpenTrialSource(trial_path, options);
   if (!source.ok()) return source.status();
   windows.emplace(model.dof(), (*source)->sample_rate_hz(), output.consistency,
-                  output.method);
+                  output.method, model.noise_scale_sd());
   if (progress != nullptr)
     progress->Start("kinematics", (*source)->EstimatedFrames(), "frames");
   const int threads =
