@@ -65,8 +65,13 @@ ImpactKinematicsSource KinematicsFileSource() {
       StatusOr<std::vector<std::string>> said = ReadKinematicsCsvComments(trial);
       if (!said.ok()) return said.status();
       if (warnings != nullptr)
-        for (const std::string& m : *said)
+        for (std::string m : *said) {
+          // The consistency verdict's line (kinematics/consistency.h): a consistent
+          // trial is no warning; an inconsistent one is repeated.
+          while (!m.empty() && m.back() == ' ') m.pop_back();
+          if (m.rfind("kinematics: consistency: consistent", 0) == 0) continue;
           if (m.rfind("kinematics: ", 0) == 0) warnings->push_back({"from " + m});
+        }
     } else if (!sigma.empty() && warnings != nullptr) {
       warnings->push_back(
           {"impact: the file's sigma_* columns do not say which part of the σ is "
