@@ -110,11 +110,13 @@ int RunKinematics() {
       FLAGS_max_time_jitter, rest_check, output, &attitude, &verdict);
   progress.reset();
   if (!s.ok()) return Fail(kName, s.message());
-  // The consistency verdict (kinematics/consistency.h), one line on stderr — also
-  // with --quiet when the trial is inconsistent (never silent); the same line is the
-  // output's first comment.
-  if (!FLAGS_quiet || (verdict.checked && !verdict.consistent))
+  // The consistency verdict (kinematics/consistency.h), one line, the output's first
+  // comment too: an inconsistent trial on stderr (also with --quiet: never silent), a
+  // consistent one on stdout with the result (short work leaves stderr silent).
+  if (verdict.checked && !verdict.consistent)
     std::cerr << "shct " << kName << ": " << verdict.Summary() << "\n";
+  else if (!FLAGS_quiet)
+    std::cout << verdict.Summary() << "\n";
   if (!FLAGS_quiet && !noise_table.empty()) {
     std::stringstream lines(noise_table);
     for (std::string line; std::getline(lines, line);)
