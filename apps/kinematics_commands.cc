@@ -11,6 +11,7 @@
 #include "apps/output_checks.h"
 #include "health/channel_selection.h"
 #include "health/rest_attitude.h"
+#include "kinematics/consistency.h"
 #include "kinematics/kinematics.h"
 #include "kinematics/kinematics_ml.h"
 #include "records/calibration_json.h"
@@ -58,6 +59,14 @@ int RunKinematics() {
     if (!method.ok()) return Fail(kName, method.status().message());
     output.method = *method;
     output.sigma = FLAGS_sigma;
+    StatusOr<InconsistencyPolicy> policy =
+        ParseInconsistencyPolicy(FLAGS_on_inconsistent);
+    if (!policy.ok()) return Fail(kName, policy.status().message());
+    output.on_inconsistent = *policy;
+    output.consistency.false_alarm = FLAGS_consistency_false_alarm;
+    output.consistency.window_frames = FLAGS_consistency_window_frames;
+    const Status cs = output.consistency.Check();
+    if (!cs.ok()) return Fail(kName, cs.message());
     // 0 stays 0: the library's one per core, at most kKinematicsDefaultMaxThreads.
     StatusOr<int> threads = ThreadsFlag();
     if (!threads.ok()) return Fail(kName, threads.status().message());
@@ -85,11 +94,19 @@ int RunKinematics() {
   const std::string& noise_table = exclusion->note;
   std::unique_ptr<ProgressMeter> progress = MakeProgressMeter();
   RestAttitudeFit attitude;
+  ConsistencyVerdict verdict;
   const Status s = ComputeKinematicsFile(
       remaining, FLAGS_rest, *g, FLAGS_trial, FLAGS_out, &warnings, progress.get(),
-      FLAGS_max_time_jitter, rest_check, output, &attitude);
+      FLAGS_max_time_jitter, rest_check, output, &attitude, &verdict);
   progress.reset();
   if (!s.ok()) return Fail(kName, s.message());
+  // The consistency verdict (kinematics/consistency.h), one line, the output's first
+  // comment too: an inconsistent trial on stderr (also with --quiet: never silent), a
+  // consistent one on stdout with the result (short work leaves stderr silent).
+  if (verdict.checked && !verdict.consistent)
+    std::cerr << "shct " << kName << ": " << verdict.Summary() << "\n";
+  else if (!FLAGS_quiet)
+    std::cout << verdict.Summary() << "\n";
   if (!FLAGS_quiet && !noise_table.empty()) {
     std::stringstream lines(noise_table);
     for (std::string line; std::getline(lines, line);)

@@ -20,6 +20,7 @@
 #include "io/trial_pipeline.h"
 #include "io/trial_reader.h"
 #include "io/trial_source.h"
+#include "kinematics/consistency.h"
 #include "kinematics/kinematics_ml.h"
 #include "models/geometry.h"
 #include "models/sensor_model.h"
@@ -268,22 +269,26 @@ class FileSink {
     KinematicsCsvRows rows;
     void Reset(size_t /*frames*/, const KinematicsFileOptions& output) {
       rows.Reset(KinematicsNumberFormat::kFixed, /*saturated_column=*/true, output.sigma,
-                 /*sigma_split_columns=*/output.sigma);
+                 /*sigma_split_columns=*/output.sigma, /*consistency_column=*/true);
     }
     void Append(const KinematicsSample& s,
                 int saturated,
                 const double* sigma,
-                const double* split) {
-      rows.Append(s, saturated, sigma, split);
+                const double* split,
+                double chi2) {
+      rows.Append(s, saturated, sigma, split, chi2);
     }
   };
   Status Open(const std::vector<std::string>& sigma_warnings) {
     return writer_.Open(path_, KinematicsNumberFormat::kFixed,
                         /*saturated_column=*/true, output_.sigma,
-                        /*sigma_split_columns=*/output_.sigma, sigma_warnings);
+                        /*sigma_split_columns=*/output_.sigma, sigma_warnings,
+                        /*consistency_column=*/true, kConsistencyCommentBytes);
   }
   void Reserve(size_t /*frames*/) {}
   void Commit(const Rows& rows) { writer_.Append(rows.rows); }
+  // The verdict line, written in place of the reserved first comment line.
+  void SetVerdict(const std::string& line) { writer_.SetReservedComment(line); }
   Status Close() { return writer_.Commit(); }
 
  private:
@@ -313,16 +318,19 @@ class MemorySink {
     void Append(const KinematicsSample& s,
                 int saturated,
                 const double* sigma,
-                const double* split) {
+                const double* split,
+                double chi2) {
       size_t k = 0;
       values[k++].push_back(s.t);
       for (int i = 0; i < kKinematicsOutputs; ++i)
         values[k++].push_back(KinematicsComponent(s, i));
       values[k++].push_back(saturated);
-      if (sigma == nullptr) return;
-      for (int i = 0; i < kKinematicsOutputs; ++i) values[k++].push_back(sigma[i]);
-      for (size_t i = 0; i < kKinematicsSigmaSplitColumns.size(); ++i)
-        values[k++].push_back(split[i]);
+      if (sigma != nullptr) {
+        for (int i = 0; i < kKinematicsOutputs; ++i) values[k++].push_back(sigma[i]);
+        for (size_t i = 0; i < kKinematicsSigmaSplitColumns.size(); ++i)
+          values[k++].push_back(split[i]);
+      }
+      values[k++].push_back(chi2);
     }
   };
   Status Open(const std::vector<std::string>& /*sigma_warnings*/) { return Status::Ok(); }
@@ -337,6 +345,7 @@ class MemorySink {
                                 rows.values[k].end());
     }
   }
+  void SetVerdict(const std::string& /*line*/) {}  // the caller gets the verdict itself
   Status Close() { return Status::Ok(); }
   Trial Take() { return std::move(result_); }
 
@@ -372,6 +381,9 @@ Status RunKinematics(const Calibration& c,
                      const RestCheckOptions& rest_check,
                      const KinematicsFileOptions& output,
                      RestAttitudeFit* rest_attitude,
+                     ConsistencyVerdict* verdict,
+                     const ConsistencyVerdict* before,
+                     bool* needs_exclusion,
                      Sink* sink) {
   const std::vector<std::string> channels = CalibrationChannels(c);
   // Still and long enough for the offsets (health/rest_check.h).
@@ -382,8 +394,34 @@ Status RunKinematics(const Calibration& c,
   if (!kin.ok()) return kin.status();
   // In the stated attitude (health/rest_attitude.h), after Create's own checks of the
   // calibration and the direction.
+  RestAttitudeFit attitude_fit;
   SHCT_RETURN_IF_ERROR(CheckRestAttitude(c, rest, rest_stats, rest_gravity_in_helmet,
-                                         rest_check.attitude, rest_attitude, w));
+                                         rest_check.attitude, &attitude_fit, w));
+  if (rest_attitude != nullptr) *rest_attitude = attitude_fit;
+  // A swap in the rest corrupts every offset (issue 19): named as such, and the same
+  // policy as an inconsistent trial (refuse; exclude the pair).
+  std::string rest_finding;
+  std::vector<std::string> rest_channels;
+  if (rest_check.attitude.enabled && !attitude_fit.residual_consistent) {
+    StatusOr<std::optional<RestSwap>> swap = FindRestSwap(
+        c, rest, rest_stats, rest_gravity_in_helmet, rest_check.attitude, attitude_fit);
+    if (!swap.ok()) return swap.status();
+    if (*swap) {
+      rest_finding = "rest: " + (*swap)->Summary(rest_path);
+      rest_channels = (*swap)->channels;
+      if (output.on_inconsistent == InconsistencyPolicy::kRefuse)
+        return Status::Error(rest_path + ": consistency: " + rest_finding +
+                             "; nothing written (--on_inconsistent=refuse)");
+      if (output.on_inconsistent == InconsistencyPolicy::kExclude && before == nullptr) {
+        verdict->rest_finding = rest_finding;
+        verdict->channels = rest_channels;
+        verdict->kind = "swap";
+        *needs_exclusion = true;
+        return Status::Ok();
+      }
+      w->push_back({"kinematics: " + rest_finding});
+    }
+  }
   // ---- Broken channels: the rest trial (read whole), then the test trial (streamed,
   // below: `watch`, which also counts the channels at a rail per frame).
   std::vector<std::string> used = kin->accelerometer_channels();
@@ -401,9 +439,10 @@ Status RunKinematics(const Calibration& c,
 
   // Beyond the seed's output (KinematicsFileOptions): the estimator of the method, σ,
   // the point. The default keeps the seed's path exactly.
+  // The estimator is also the consistency check's (noise, calibration uncertainty).
   std::optional<KinematicsEstimator> estimator;
   std::vector<std::string> sigma_warnings;
-  if (output.method != KinematicsMethod::kPinv || output.sigma || output.point_mm) {
+  {
     KinematicsEstimatorOptions eo;
     eo.method = output.method;
     StatusOr<KinematicsEstimator> e =
@@ -416,6 +455,10 @@ Status RunKinematics(const Calibration& c,
       for (const std::string& m : sigma_warnings) w->push_back({m});
     }
   }
+  SHCT_RETURN_IF_ERROR(output.consistency.Check());
+  StatusOr<ConsistencyModel> consistency = ConsistencyModel::Create(c, *estimator);
+  if (!consistency.ok()) return consistency.status();
+  const ConsistencyModel& model = *consistency;
   const size_t n = kin->accelerometer_channels().size();
   const size_t ng = kin->gyroscope_channels().size();
   SHCT_RETURN_IF_ERROR(sink->Open(sigma_warnings));
@@ -429,6 +472,8 @@ Status RunKinematics(const Calibration& c,
   struct ChunkRows {
     std::optional<TrialChannelCheck> watch;  // this chunk's frames only
     std::vector<int> saturated;              // per frame
+    std::vector<double> chi2, cal;           // per frame: χ², c (consistency.h)
+    std::vector<double> t;                   // per frame
     typename Sink::Rows rows;
   };
   // A thread's scratch: the frame's voltages in calibration order, the estimator's.
@@ -437,8 +482,13 @@ Status RunKinematics(const Calibration& c,
     std::vector<const double*> columns;  // the used channels' columns of a chunk
     KinematicsWorkspace workspace;
     KinematicsLinearisation lin;
+    ConsistencyScratch consistency;
   };
-  const KinematicsEstimator* est = estimator ? &*estimator : nullptr;
+  // The seed's path (no estimator) unless the method, σ or the point need it.
+  const KinematicsEstimator* est =
+      output.method != KinematicsMethod::kPinv || output.sigma || output.point_mm
+          ? &*estimator
+          : nullptr;
   const HelmetKinematics& pinv = *kin;
   const auto make_scratch = [&] {
     Scratch sc;
@@ -460,6 +510,9 @@ Status RunKinematics(const Calibration& c,
     out->saturated.assign(frames, 0);
     out->watch->AddChunk(sc->columns.data(), frames, out->saturated.data());
     out->rows.Reset(frames, output);
+    out->chi2.resize(frames);
+    out->cal.resize(frames);
+    out->t.assign(chunk.Column("t").begin(), chunk.Column("t").begin() + frames);
     const double* const* acc_col = sc->columns.data();
     const double* const* gyro_col = acc_col + n;
     const std::vector<double>& t = chunk.Column("t");
@@ -468,29 +521,33 @@ Status RunKinematics(const Calibration& c,
     for (size_t f = 0; f < frames; ++f) {
       for (size_t i = 0; i < n; ++i) sc->acc[i] = acc_col[i][f];
       for (size_t j = 0; j < ng; ++j) sc->gyro[j] = gyro_col[j][f];
-      // The frame's estimate (the method's), then, with --sigma, its σ.
-      // (Issue 19's per-frame consistency χ² — the whitened residual of the
-      // accelerometer fit at this estimate — belongs here, after the estimate and
-      // before the row: one more value per frame for its column.)
+      // The frame's estimate (the method's), its consistency χ² (at the estimate, at
+      // the origin), then, with --sigma, its σ.
       if (est == nullptr) {
-        out->rows.Append(pinv.Apply(t[f], sc->acc.data(), sc->gyro.data()),
-                         out->saturated[f], nullptr, nullptr);
+        const KinematicsSample s = pinv.Apply(t[f], sc->acc.data(), sc->gyro.data());
+        out->chi2[f] = model.Chi2(sc->acc.data(), s, &sc->consistency, &out->cal[f]);
+        out->rows.Append(s, out->saturated[f], nullptr, nullptr, out->chi2[f]);
         continue;
       }
       KinematicsSample s = est->Apply(t[f], sc->acc.data(), sc->gyro.data(),
                                       &sc->workspace, output.sigma ? &sc->lin : nullptr);
+      out->chi2[f] = model.Chi2(sc->acc.data(), s, &sc->consistency, &out->cal[f]);
       if (output.sigma)
         SigmaColumns(est->SigmaParts(s, sc->lin, output.point_mm), sigma, sigma_split);
       if (output.point_mm) s = MoveToPoint(s, *output.point_mm);
       out->rows.Append(s, out->saturated[f], output.sigma ? sigma : nullptr,
-                       output.sigma ? sigma_split : nullptr);
+                       output.sigma ? sigma_split : nullptr, out->chi2[f]);
     }
   };
   size_t done = 0;  // frames written
+  // The trial's windows (consistency.h), fed in frame order; the rate is the source's.
+  std::optional<ConsistencyWindows> windows;
   const auto commit = [&](const ChunkRows& rows, size_t frames, size_t estimated) {
     watch.Append(*rows.watch);
     if (done == 0) sink->Reserve(estimated);  // known once the first chunk is read
     sink->Commit(rows.rows);
+    for (size_t f = 0; f < frames; ++f)
+      windows->Add(rows.t[f], rows.chi2[f], rows.cal[f]);
     done += frames;
     if (progress != nullptr) {
       progress->SetTotal(estimated);
@@ -503,6 +560,8 @@ Status RunKinematics(const Calibration& c,
   // Any trial format (io/trial_source.h): CSV and C3D stream in chunks, .mat is held.
   StatusOr<std::unique_ptr<TrialSource>> source = open_trial();
   if (!source.ok()) return source.status();
+  windows.emplace(model.dof(), (*source)->sample_rate_hz(), output.consistency,
+                  output.method, model.noise_scale_sd());
   if (progress != nullptr)
     progress->Start("kinematics", (*source)->EstimatedFrames(), "frames");
   const int threads =
@@ -521,7 +580,90 @@ Status RunKinematics(const Calibration& c,
   // (the writer's temporary file is removed).
   SHCT_RETURN_IF_ERROR(RefuseBrokenTrialChannels(
       trial_path, watch.Findings(trial_path, /*moving=*/false)));
+
+  // ---- The consistency verdict (kinematics/consistency.h); an inconsistent trial's
+  // span is read again for the isolation.
+  ConsistencyVerdict v = windows->Decide();
+  v.rest_finding = rest_finding;
+  if (v.checked && !v.consistent) {
+    StatusOr<std::unique_ptr<TrialSource>> again = open_trial();
+    if (!again.ok()) return again.status();
+    ConsistencyIsolation iso(model);
+    Scratch sc = make_scratch();
+    Trial chunk;
+    size_t first = 0;  // of the chunk
+    while (first < v.end_frame) {
+      StatusOr<size_t> got = (*again)->Next(kKinematicsChunkFrames, &chunk);
+      if (!got.ok()) return got.status();
+      if (*got == 0) break;
+      const std::vector<int> ai = Indices(chunk.names, pinv.accelerometer_channels());
+      const std::vector<int> gi = Indices(chunk.names, pinv.gyroscope_channels());
+      const std::vector<double>& t = chunk.Column("t");
+      for (size_t f = 0; f < *got; ++f) {
+        const size_t k = first + f;
+        if (k < v.first_frame || k >= v.end_frame) continue;
+        for (size_t i = 0; i < n; ++i) sc.acc[i] = chunk.columns[ai[i]][f];
+        for (size_t j = 0; j < ng; ++j) sc.gyro[j] = chunk.columns[gi[j]][f];
+        const KinematicsSample s =
+            est == nullptr
+                ? pinv.Apply(t[f], sc.acc.data(), sc.gyro.data())
+                : est->Apply(t[f], sc.acc.data(), sc.gyro.data(), &sc.workspace);
+        const double x = model.Residual(sc.acc.data(), s, &sc.consistency);
+        iso.Add(t[f], sc.acc.data(), sc.consistency, x);
+      }
+      first += *got;
+    }
+    iso.Decide(&v);
+  }
+  if (verdict != nullptr) *verdict = v;
+  std::string line = "kinematics: " + v.Summary();
+  if (before != nullptr) {
+    ConsistencyVerdict with = *before;
+    with.after_exclusion = v.AfterExclusion();
+    line = "kinematics: " + with.Summary();
+  }
+  if (v.checked && !v.consistent) {
+    if (output.on_inconsistent == InconsistencyPolicy::kRefuse)
+      return Status::Error(trial_path + ": " + v.Summary() +
+                           "; nothing written (--on_inconsistent=refuse)");
+    if (output.on_inconsistent == InconsistencyPolicy::kExclude && before == nullptr &&
+        !v.channels.empty()) {
+      *needs_exclusion = true;
+      return Status::Ok();  // a file sink's temporary is removed
+    }
+  }
+  sink->SetVerdict(line);
   return sink->Close();
+}
+
+// The policy around one run (KinematicsFileOptions::on_inconsistent): `run(c, verdict,
+// before, needs_exclusion)` is RunKinematics on a fresh sink. With exclude, an
+// inconsistent and isolated trial is run again without the isolated channel(s), as
+// --exclude_channels would (health/channel_selection.h).
+using RunOnce = std::function<Status(
+    const Calibration&, ConsistencyVerdict*, const ConsistencyVerdict*, bool*)>;
+Status RunWithConsistencyPolicy(const Calibration& c,
+                                const std::string& trial_path,
+                                ConsistencyVerdict* verdict,
+                                const RunOnce& run) {
+  ConsistencyVerdict first;
+  bool needs_exclusion = false;
+  SHCT_RETURN_IF_ERROR(run(c, &first, nullptr, &needs_exclusion));
+  if (needs_exclusion) {
+    Calibration reduced = c;
+    SHCT_RETURN_IF_ERROR(ExcludeChannels(first.channels, &reduced,
+                                         c.path.empty() ? "calibration" : c.path));
+    first.excluded = first.channels;
+    ConsistencyVerdict second;
+    needs_exclusion = false;  // the second run never asks again (before is set)
+    const Status s = run(reduced, &second, &first, &needs_exclusion);
+    if (!s.ok())
+      return Status::Error(trial_path + ": --on_inconsistent=exclude: without " +
+                           JoinChannels(first.excluded) + ": " + s.message());
+    first.after_exclusion = second.AfterExclusion();
+  }
+  if (verdict != nullptr) *verdict = first;
+  return Status::Ok();
 }
 
 }  // namespace
@@ -535,6 +677,7 @@ std::vector<std::string> KinematicsColumnNames(bool sigma) {
     names.insert(names.end(), kKinematicsSigmaSplitColumns.begin(),
                  kKinematicsSigmaSplitColumns.end());
   }
+  names.push_back(kConsistencyColumn);
   return names;
 }
 
@@ -548,17 +691,23 @@ Status ComputeKinematicsFile(const Calibration& c,
                              double max_time_jitter,
                              const RestCheckOptions& rest_check,
                              const KinematicsFileOptions& output,
-                             RestAttitudeFit* rest_attitude) {
+                             RestAttitudeFit* rest_attitude,
+                             ConsistencyVerdict* verdict) {
   Warnings local;
   Warnings* w = warnings != nullptr ? warnings : &local;
   const TrialReadOptions options = KinematicsReadOptions(c, max_time_jitter, progress);
   StatusOr<Trial> rest = ReadTrial(rest_path, options, w);
   if (!rest.ok()) return rest.status();
-  FileSink sink(out_path, output);
-  return RunKinematics(
-      c, *rest, rest_path, rest_gravity_in_helmet,
-      [&] { return OpenTrialSource(trial_path, options); }, trial_path, w, progress,
-      rest_check, output, rest_attitude, &sink);
+  return RunWithConsistencyPolicy(
+      c, trial_path, verdict,
+      [&](const Calibration& cal, ConsistencyVerdict* v, const ConsistencyVerdict* before,
+          bool* needs_exclusion) {
+        FileSink sink(out_path, output);
+        return RunKinematics(
+            cal, *rest, rest_path, rest_gravity_in_helmet,
+            [&] { return OpenTrialSource(trial_path, options); }, trial_path, w, progress,
+            rest_check, output, rest_attitude, v, before, needs_exclusion, &sink);
+      });
 }
 
 StatusOr<Trial> ComputeKinematics(const Calibration& c,
@@ -570,7 +719,8 @@ StatusOr<Trial> ComputeKinematics(const Calibration& c,
                                   double max_time_jitter,
                                   const RestCheckOptions& rest_check,
                                   const KinematicsFileOptions& output,
-                                  RestAttitudeFit* rest_attitude) {
+                                  RestAttitudeFit* rest_attitude,
+                                  ConsistencyVerdict* verdict) {
   Warnings local;
   Warnings* w = warnings != nullptr ? warnings : &local;
   const TrialReadOptions options = KinematicsReadOptions(c, max_time_jitter, progress);
@@ -594,17 +744,26 @@ StatusOr<Trial> ComputeKinematics(const Calibration& c,
   }
   const std::string rest_path = rest.trial != nullptr ? rest.trial->path : rest.path;
   const std::string trial_path = trial.trial != nullptr ? trial.trial->path : trial.path;
-  MemorySink sink(output);
-  const Status s = RunKinematics(
-      c, *rest_trial, rest_path, rest_gravity_in_helmet,
-      [&]() -> StatusOr<std::unique_ptr<TrialSource>> {
-        if (trial.trial == nullptr) return OpenTrialSource(trial.path, options);
-        SHCT_RETURN_IF_ERROR(check_columns(*trial.trial));
-        return TrialSourceOf(*trial.trial);
-      },
-      trial_path, w, progress, rest_check, output, rest_attitude, &sink);
+  std::optional<Trial> result;
+  const Status s = RunWithConsistencyPolicy(
+      c, trial_path, verdict,
+      [&](const Calibration& cal, ConsistencyVerdict* v, const ConsistencyVerdict* before,
+          bool* needs_exclusion) {
+        MemorySink sink(output);
+        SHCT_RETURN_IF_ERROR(RunKinematics(
+            cal, *rest_trial, rest_path, rest_gravity_in_helmet,
+            [&]() -> StatusOr<std::unique_ptr<TrialSource>> {
+              if (trial.trial == nullptr) return OpenTrialSource(trial.path, options);
+              SHCT_RETURN_IF_ERROR(check_columns(*trial.trial));
+              return TrialSourceOf(*trial.trial);
+            },
+            trial_path, w, progress, rest_check, output, rest_attitude, v, before,
+            needs_exclusion, &sink));
+        if (!*needs_exclusion) result.emplace(sink.Take());
+        return Status::Ok();
+      });
   if (!s.ok()) return s;
-  return sink.Take();
+  return std::move(*result);
 }
 
 // ---- Channels left out (issue 9); see the header. ----
