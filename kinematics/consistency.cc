@@ -140,7 +140,13 @@ StatusOr<ConsistencyModel> ConsistencyModel::Create(const Calibration& c,
     J.middleRows<3>(1) = -m.s_[i] * E;
     for (int q = 0; q < 3; ++q)
       for (int l = 0; l < 3; ++l) J(4 + q, 3 * l + q) = -m.s_[i] * axis[l];
-    const Eigen::Matrix<double, kX, kX> T = J.transpose() * e.uncertainty().acc[i] * J;
+    // The channel's whole calibration variance: its independent part and its share of
+    // the cross-channel modes (issue 18; the check weighs each channel on its own, so
+    // the modes' correlation between channels is left out, which is conservative).
+    Eigen::Matrix<double, 7, 7> C = e.uncertainty().acc[i];
+    for (const CalibrationUncertainty::Mode& mode : e.uncertainty().modes)
+      C += mode.acc[i] * mode.acc[i].transpose();
+    const Eigen::Matrix<double, kX, kX> T = J.transpose() * C * J;
     m.t_bar_ += m.q_(i, i) * T;
     int idx = 0;
     for (int a = 0; a < kX; ++a)
