@@ -219,7 +219,9 @@ if(SHCT_BUILD_TESTS)
   # What a room's tests link besides the room itself: the simulator and the campaign
   # helpers for the procedures tested end to end on simulated campaigns, and the rooms
   # a test checks its room against.
-  set(SHCT_TEST_LINKS_report shct_sim)
+  # consistency_section_test writes the verdict line with kinematics/ (as `shct
+  # kinematics` does) for the report to read back.
+  set(SHCT_TEST_LINKS_report shct_sim shct_kinematics)
   # so_calibration_test checks that calibrate-so and refine keep the same motion frames.
   set(SHCT_TEST_LINKS_so shct_refine shct_sim shct_test_support)
   # mp_position_budget_test gives calibrate-mp the positions calibrate-so measured.

@@ -146,7 +146,10 @@ DEFINE_string(rest,
 DEFINE_string(rest_gravity_in_helmet,
               "0,0,-1",
               "unit direction of gravity in {H} during the rest trial (upright: 0,0,-1)");
-DEFINE_string(measured, "", "kinematics CSV of the helmet (from `kinematics`)");
+DEFINE_string(measured,
+              "",
+              "kinematics CSV of the helmet (from `kinematics`; `report` shows its "
+              "consistency verdict, the file's first line)");
 DEFINE_string(method,
               "pinv",
               "kinematics estimator (kinematics, impact): pinv (the seed's 12-unknown "

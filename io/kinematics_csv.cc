@@ -10,6 +10,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <limits>
@@ -590,11 +591,153 @@ StatusOr<std::vector<std::string>> ReadKinematicsCsvComments(const std::string& 
   return out;
 }
 
+namespace {
+
+// The number at the start of `s` (strtod), NaN if none.
+double NumberAt(const std::string& s, size_t at) {
+  if (at >= s.size()) return std::nan("");
+  const char* b = s.c_str() + at;
+  char* e = nullptr;
+  const double v = std::strtod(b, &e);
+  return e == b ? std::nan("") : v;
+}
+
+bool StartsWith(const std::string& s, const std::string& prefix) {
+  return s.compare(0, prefix.size(), prefix) == 0;
+}
+
+std::vector<std::string> SplitChannels(const std::string& list, const std::string& sep) {
+  std::vector<std::string> out;
+  size_t from = 0;
+  while (from <= list.size()) {
+    const size_t to = std::min(list.find(sep, from), list.size());
+    if (to > from) out.push_back(list.substr(from, to - from));
+    from = to + sep.size();
+  }
+  return out;
+}
+
+// STATE of the header's grammar (after any rest finding, before the tail).
+void ParseTrialVerdict(const std::string& w, KinematicsConsistency* v) {
+  using State = KinematicsConsistency::State;
+  if (StartsWith(w, "consistent (")) {
+    v->state = State::kConsistent;
+  } else if (StartsWith(w, "inconsistent (")) {
+    v->state = State::kInconsistent;
+  } else if (StartsWith(w, "not checked (")) {
+    v->state = State::kNotChecked;
+    v->dof = 0;
+    return;
+  } else {
+    v->state = State::kNotChecked;  // unreadable: say what the line says (text)
+    return;
+  }
+  const std::string mean = "mean χ² ";
+  const size_t m = w.find(mean);
+  if (m != std::string::npos) {
+    v->mean_chi2 = NumberAt(w, m + mean.size());
+    const size_t f = w.find(" for ", m);
+    if (f != std::string::npos) {
+      const double dof = NumberAt(w, f + 5);
+      if (std::isfinite(dof)) v->dof = static_cast<int>(dof);
+      const size_t open = w.find(" dof (", f);
+      const size_t close = open == std::string::npos ? open : w.find(')', open);
+      if (close != std::string::npos) v->method = w.substr(open + 6, close - open - 6);
+    }
+  }
+  if (v->state != State::kInconsistent) return;
+  const std::string over = ") over t ";
+  const size_t o = w.find(over);
+  if (o == std::string::npos) return;
+  v->t_start = NumberAt(w, o + over.size());
+  const std::string dash = "–";
+  const size_t d = w.find(dash, o + over.size());
+  if (d != std::string::npos) v->t_end = NumberAt(w, d + dash.size());
+  const size_t colon = w.find(" s: ", o);
+  if (colon == std::string::npos) return;
+  v->finding = w.substr(colon + 4);
+  if (v->finding == "not isolated") return;
+  // "acc_3, acc_4 swap (...)": channels end with ',' but the last; then the kind.
+  size_t at = 0;
+  while (at < v->finding.size()) {
+    const size_t sp = v->finding.find(' ', at);
+    if (sp == std::string::npos) break;
+    std::string token = v->finding.substr(at, sp - at);
+    const bool more = !token.empty() && token.back() == ',';
+    if (more) token.pop_back();
+    v->channels.push_back(token);
+    at = sp + 1;
+    if (!more) break;
+  }
+  const size_t sp = v->finding.find_first_of(" (", at);
+  v->kind = v->finding.substr(at, sp == std::string::npos ? std::string::npos : sp - at);
+}
+
+}  // namespace
+
+const char* KinematicsConsistencyStateName(KinematicsConsistency::State s) {
+  switch (s) {
+    case KinematicsConsistency::State::kConsistent:
+      return "consistent";
+    case KinematicsConsistency::State::kInconsistent:
+      return "inconsistent";
+    case KinematicsConsistency::State::kNotChecked:
+      return "not checked";
+    case KinematicsConsistency::State::kAbsent:
+      break;
+  }
+  return "absent";
+}
+
+KinematicsConsistency ParseKinematicsConsistency(const std::string& first_comment) {
+  KinematicsConsistency v;
+  const std::string prefix = "kinematics: consistency: ";
+  if (!StartsWith(first_comment, prefix)) return v;
+  std::string w = first_comment.substr(prefix.size());
+  while (!w.empty() && (w.back() == ' ' || w.back() == '\t')) w.pop_back();
+  v.text = w;
+  // The tail: "; re-estimated without X (as --exclude_channels=L)", "; without them: A".
+  const std::string re = "; re-estimated without ",
+                    as = "(as --exclude_channels=", without = "; without them: ";
+  const size_t r = w.find(re);
+  const size_t wo = w.find(without, r == std::string::npos ? 0 : r);
+  if (wo != std::string::npos) v.after_exclusion = w.substr(wo + without.size());
+  if (r != std::string::npos) {
+    const size_t a = w.find(as, r);
+    const size_t close = a == std::string::npos ? a : w.find(')', a);
+    if (close != std::string::npos)
+      v.excluded = SplitChannels(w.substr(a + as.size(), close - a - as.size()), ",");
+  }
+  w = w.substr(0, std::min(r, wo));
+  const std::string rest = "rest: ", trial = "; the trial: ";
+  if (StartsWith(w, rest)) {
+    const size_t t = w.find(trial);
+    v.rest_finding = w.substr(rest.size(), t == std::string::npos ? t : t - rest.size());
+    if (t == std::string::npos) {  // the trial was not read: the rest's finding it is
+      v.state = KinematicsConsistency::State::kInconsistent;
+      v.finding = "rest: " + v.rest_finding;
+      return v;
+    }
+    w = w.substr(t + trial.size());
+  }
+  ParseTrialVerdict(w, &v);
+  return v;
+}
+
+StatusOr<KinematicsConsistency> ReadKinematicsConsistency(const std::string& path) {
+  StatusOr<std::vector<std::string>> comments = ReadKinematicsCsvComments(path);
+  if (!comments.ok()) return comments.status();
+  if (comments->empty()) return KinematicsConsistency();
+  return ParseKinematicsConsistency(comments->front());
+}
+
 StatusOr<KinematicsSeries> ReadKinematicsCsv(const std::string& path,
                                              double max_time_jitter,
                                              std::vector<int>* saturated,
                                              KinematicsSeries* sigma,
-                                             KinematicsSigmaSplit* split) {
+                                             KinematicsSigmaSplit* split,
+                                             std::vector<double>* consistency_chi2) {
+  if (consistency_chi2 != nullptr) consistency_chi2->clear();
   if (saturated != nullptr) saturated->clear();
   if (sigma != nullptr) sigma->clear();
   if (split != nullptr) *split = KinematicsSigmaSplit();
@@ -603,6 +746,7 @@ StatusOr<KinematicsSeries> ReadKinematicsCsv(const std::string& path,
   options.wanted_columns = options.required_columns;
   // The optional extra column (header), kept when asked for and present.
   if (saturated != nullptr) options.wanted_columns.push_back(kSaturatedColumn);
+  if (consistency_chi2 != nullptr) options.wanted_columns.push_back(kConsistencyColumn);
   if (sigma != nullptr) {
     options.wanted_columns.insert(options.wanted_columns.end(),
                                   kKinematicsSigmaColumns.begin(),
@@ -630,6 +774,12 @@ StatusOr<KinematicsSeries> ReadKinematicsCsv(const std::string& path,
     const auto& names = (*stream)->names();
     const auto it = std::find(names.begin(), names.end(), kSaturatedColumn);
     if (it != names.end()) saturated_index = static_cast<int>(it - names.begin());
+  }
+  int chi2_index = -1;
+  if (consistency_chi2 != nullptr) {
+    const auto& names = (*stream)->names();
+    const auto it = std::find(names.begin(), names.end(), kConsistencyColumn);
+    if (it != names.end()) chi2_index = static_cast<int>(it - names.begin());
   }
   // The σ columns: all nine or none.
   int sigma_index[9];
@@ -693,6 +843,15 @@ StatusOr<KinematicsSeries> ReadKinematicsCsv(const std::string& path,
                                ", expected a count of channels (an integer >= 0)");
         }
         saturated->push_back(static_cast<int>(n));
+      }
+      if (chi2_index >= 0) {
+        const double x = chunk.columns[chi2_index][f];
+        if (!(std::isfinite(x) && x >= 0.0)) {
+          return Status::Error(path + ": frame " + std::to_string(series.size()) + ": " +
+                               kConsistencyColumn + " = " + internal::FormatNumber(x) +
+                               ", expected a chi-square (finite, >= 0)");
+        }
+        consistency_chi2->push_back(x);
       }
       if (with_sigma) {
         double v[9];

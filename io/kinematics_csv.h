@@ -42,7 +42,8 @@
 // The first comment line of a `kinematics` output is reserved (Open's
 // reserved_comment_bytes: '#' and spaces of a fixed width) and overwritten in place
 // before the rename (SetReservedComment) with the consistency verdict,
-// "kinematics: consistency ..." (kinematics/consistency.h FormatVerdict).
+// "kinematics: consistency: ..." (kinematics/consistency.h ConsistencyVerdict::Summary);
+// ParseKinematicsConsistency below reads it back (for `report`), in this one place.
 // Leading comment lines ("# ...", SPEC §5.1, which the parser already skips): with
 // --sigma, `kinematics` writes there each warning about its σ (no covariance, assumed
 // noise: kinematics/kinematics_ml.h SigmaWarnings), one per line, so that `impact`
@@ -106,13 +107,16 @@ Status WriteKinematicsCsv(const std::string& path,
 // frame whose wdot, a, w hold those σ (t the frame's t); left empty when it has none;
 // an error when it has only some of them. `split` (may be null): the 27 split columns
 // when the file has them all (left empty when it has none; an error when it has only
-// some, a σ < 0 or a correlation outside [−1, 1]).
+// some, a σ < 0 or a correlation outside [−1, 1]). `consistency_chi2` (may be null):
+// the consistency_chi2 column per frame when the file has it (finite, >= 0), else
+// left empty.
 StatusOr<KinematicsSeries> ReadKinematicsCsv(
     const std::string& path,
     double max_time_jitter = std::numeric_limits<double>::infinity(),
     std::vector<int>* saturated = nullptr,
     KinematicsSeries* sigma = nullptr,
-    KinematicsSigmaSplit* split = nullptr);
+    KinematicsSigmaSplit* split = nullptr,
+    std::vector<double>* consistency_chi2 = nullptr);
 
 // The name of the optional extra column (header).
 extern const char* const kSaturatedColumn;
@@ -128,6 +132,43 @@ extern const std::array<const char*, 27> kKinematicsSigmaSplitColumns;
 // The text of the file's leading comment lines (before the header; "# " or "#"
 // stripped), in order. Errors: the file cannot be opened.
 StatusOr<std::vector<std::string>> ReadKinematicsCsvComments(const std::string& path);
+
+// The consistency verdict of a `kinematics` output, read back from its first comment
+// line (the text ConsistencyVerdict::Summary wrote, kinematics/consistency.h):
+//   "kinematics: consistency: [rest: FINDING; the trial: ]STATE[; re-estimated without
+//    CHANNELS (as --exclude_channels=LIST)][; without them: AFTER]"
+// with STATE "consistent (mean χ² M for D dof (METHOD), ...)", "not checked (...)"
+// or "inconsistent (...) over t A–B s: FINDING", FINDING "not isolated" or "CHANNELS
+// KIND ... (explains E % of the excess)". A file without that line (written before
+// issue 19, or by `dp-reference`) is kAbsent.
+struct KinematicsConsistency {
+  enum class State { kAbsent, kNotChecked, kConsistent, kInconsistent };
+  State state = State::kAbsent;
+  std::string text;          // the verdict as written, after "kinematics: consistency: "
+  std::string rest_finding;  // the rest trial's ("acc_3, acc_4 swapped in ..."), or ""
+  int dof = 0;               // 0 when not stated
+  std::string method;        // "pinv" / "ml", "" when not stated
+  double mean_chi2 = 0.0;
+  // kInconsistent: the span (s), the finding ("acc_3, acc_4 swap (explains 99 % of the
+  // excess)" or "not isolated"), its kind ("gain", "offset", "stuck", "dead", "swap",
+  // "noise"; "" when not isolated) and channels.
+  double t_start = 0.0, t_end = 0.0;
+  std::string finding, kind;
+  std::vector<std::string> channels;
+  // The exclusion policy's (--on_inconsistent=exclude): the channels left out of the
+  // kinematics written, and what the check found without them; empty when none.
+  std::vector<std::string> excluded;
+  std::string after_exclusion;
+};
+// From the text of a file's first comment line ("# " stripped, as
+// ReadKinematicsCsvComments returns it; trailing spaces ignored). A line that does not
+// start with "kinematics: consistency: " is kAbsent; parts that cannot be read are left
+// at their defaults (`text` always holds the line).
+KinematicsConsistency ParseKinematicsConsistency(const std::string& first_comment);
+// The file's verdict (its first comment line). Errors: the file cannot be opened.
+StatusOr<KinematicsConsistency> ReadKinematicsConsistency(const std::string& path);
+// "consistent", "inconsistent", "not checked", "absent".
+const char* KinematicsConsistencyStateName(KinematicsConsistency::State s);
 
 // Component i of a sample in the column order of kKinematicsColumns[1..9] (ω̇ x, y, z,
 // a₀ − g x, y, z, ω x, y, z): of a value or, for the `sigma` series, of its σ.

@@ -53,7 +53,11 @@
 //   verification  with measured and reference kinematics (SPEC §5.5): helmet and
 //                 reference ω̇, a₀ − g, ω over time (decimated like the residuals), and
 //                 the error helmet − reference after the verification's low-pass over
-//                 the compared frames (exactly what the RMSE table measures).
+//                 the compared frames (exactly what the RMSE table measures); and the
+//                 measured file's consistency verdict (issue 19: its first comment
+//                 line, the channel(s), kind, span and policy; χ²/dof over time from
+//                 its consistency_chi2 column; "not checked (written before the
+//                 consistency check)" without the line; report/verification_section.h).
 //
 // Numbers are rounded for display to 5 significant digits of each series' largest
 // magnitude (times to 1 µs), far below what a plot or a table shows.

@@ -2,6 +2,7 @@
 #include "report/verification_section.h"
 
 #include <array>
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -32,15 +33,109 @@ constexpr QuantityInfo kQuantities[3] = {{"wdot", "angular acceleration ω̇", "
                                          {"a", "linear acceleration a₀ − g", "mm/s²"},
                                          {"w", "angular velocity ω", "rad/s"}};
 
+std::string Fixed(double x, int decimals) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.*f", decimals, x);
+  return b;
+}
+
+std::string Join(const std::vector<std::string>& v, const char* sep) {
+  std::string s;
+  for (const std::string& x : v) s += (s.empty() ? "" : sep) + x;
+  return s;
+}
+
+// The helmet's consistency verdict (header "Consistency"), from its file's first
+// comment line (io/kinematics_csv.h ReadKinematicsConsistency) and its
+// consistency_chi2 column (χ²/dof, decimated as the other series).
+Json ConsistencyJson(const KinematicsConsistency& c,
+                     const KinematicsSeries& measured,
+                     const std::vector<double>& chi2,
+                     const ReportOptions& options,
+                     size_t* points) {
+  using State = KinematicsConsistency::State;
+  std::string verdict, policy;
+  switch (c.state) {
+    case State::kAbsent:
+      verdict = "not checked (written before the consistency check)";
+      break;
+    case State::kNotChecked:
+      verdict = c.text.empty() ? "not checked" : c.text;
+      break;
+    case State::kConsistent:
+      verdict = "consistent";
+      if (c.dof > 0)
+        verdict += " (mean χ²/dof " + Fixed(c.mean_chi2 / c.dof, 3) + ", " +
+                   std::to_string(c.dof) + " dof, " + c.method + ")";
+      policy = "none needed";
+      break;
+    case State::kInconsistent: {
+      verdict = "inconsistent: ";
+      if (c.kind.empty()) {
+        verdict += c.finding.empty() ? "not isolated" : c.finding;
+      } else {
+        verdict += Join(c.channels, ", ") + " " + c.kind;
+      }
+      if (c.t_end > c.t_start)
+        verdict += " over t " + Fixed(c.t_start, 3) + "–" + Fixed(c.t_end, 3) + " s";
+      if (!c.excluded.empty()) {
+        policy = "exclude: re-estimated without " + Join(c.excluded, ", ") +
+                 " (as --exclude_channels=" + Join(c.excluded, ",") + ")";
+        if (!c.after_exclusion.empty()) policy += "; without them: " + c.after_exclusion;
+      } else if (!c.channels.empty()) {
+        policy = "warn: estimated with every channel, the verdict recorded in the file";
+      } else {
+        policy =
+            "nothing isolated: estimated with every channel (warn, or exclude with "
+            "nothing to exclude)";
+      }
+      break;
+    }
+  }
+  Json chi2_json = nullptr;
+  if (!chi2.empty() && chi2.size() == measured.size()) {
+    std::vector<double> t(measured.size()), y(chi2.size());
+    const double dof = c.dof > 0 ? c.dof : 1.0;
+    for (size_t f = 0; f < measured.size(); ++f) {
+      t[f] = measured[f].t;
+      y[f] = chi2[f] / dof;
+    }
+    const Envelope env = MinMaxEnvelope(t, {&y}, options.max_buckets);
+    *points += env.x.size() * 2;
+    chi2_json = {{"per_dof", c.dof > 0},
+                 {"t", TimeArray(env.x)},
+                 {"decimated", env.decimated},
+                 {"series", Json::array({RoundedArray(env.y[0])})}};
+  }
+  return {{"state", KinematicsConsistencyStateName(c.state)},
+          {"verdict", verdict},
+          {"line", c.text},
+          {"channels", c.channels},
+          {"kind", c.kind},
+          {"t_start", c.t_start},
+          {"t_end", c.t_end},
+          {"finding", c.finding},
+          {"policy", policy},
+          {"rest_finding", c.rest_finding},
+          {"dof", c.dof},
+          {"method", c.method},
+          {"mean_chi2", c.mean_chi2},
+          {"chi2", chi2_json}};
+}
+
 }  // namespace
 
 StatusOr<Json> VerificationSection(const ReportInputs& in,
                                    const ReportOptions& options,
                                    Json* summary,
                                    size_t* points) {
-  StatusOr<KinematicsSeries> measured =
-      ReadKinematicsCsv(in.measured_path, options.max_time_jitter);
+  std::vector<double> chi2;
+  StatusOr<KinematicsSeries> measured = ReadKinematicsCsv(
+      in.measured_path, options.max_time_jitter, nullptr, nullptr, nullptr, &chi2);
   if (!measured.ok()) return measured.status();
+  StatusOr<KinematicsConsistency> consistency =
+      ReadKinematicsConsistency(in.measured_path);
+  if (!consistency.ok()) return consistency.status();
   StatusOr<KinematicsSeries> reference =
       ReadKinematicsCsv(in.reference_path, options.max_time_jitter);
   if (!reference.ok()) return reference.status();
@@ -77,6 +172,10 @@ StatusOr<Json> VerificationSection(const ReportInputs& in,
                      : std::string("no low-pass")},
       {"trim_s", options.verify.trim_s},
       {"rows", rows}};
+  const Json consistency_json =
+      ConsistencyJson(*consistency, *measured, chi2, options, points);
+  (*summary)["consistency"] = {{"state", consistency_json["state"]},
+                               {"verdict", consistency_json["verdict"]}};
 
   // Time series over the paired frames.
   const std::vector<double>& t = paired->t;
@@ -127,7 +226,8 @@ StatusOr<Json> VerificationSection(const ReportInputs& in,
                         {"series", series}});
     }
   }
-  return Json{{"quantities", quantities}, {"errors", errors}};
+  return Json{
+      {"quantities", quantities}, {"errors", errors}, {"consistency", consistency_json}};
 }
 
 }  // namespace shct

@@ -222,6 +222,9 @@
         return [r.quantity, r.unit, fmt(r.norm, 5), fmt(r.xyz[0], 5), fmt(r.xyz[1], 5), fmt(r.xyz[2], 5),
                 fmt(r.reference_rms, 5), fmt(r.percent, 3) + ' %'];
       }), 'grid rmse'));
+    if (V.consistency)
+      sum.appendChild(el('p', { cls: 'note' + (V.consistency.state === 'inconsistent' ? ' warn' : ''),
+        text: 'Consistency of the helmet\'s kinematics (' + V.measured + '): ' + V.consistency.verdict + '.' }));
   } else {
     sum.appendChild(el('p', { cls: 'note', text: 'No verification given (--measured and --reference).' }));
   }
@@ -682,6 +685,35 @@
         cursor: { drag: { x: true, y: false } }, hooks: { setScale: [group.hook] }
       }, [q.t].concat(q.series)));
     });
+  }
+
+  // The helmet kinematics' consistency verdict (issue 19): its file's first comment line.
+  if (data.verification && data.verification.consistency) {
+    var C = data.verification.consistency;
+    ver.appendChild(el('h3', { text: 'Consistency of the helmet\'s kinematics' }));
+    var crow = [['verdict', C.verdict]];
+    if (C.state === 'inconsistent') {
+      if (C.channels.length) crow.push(['channel(s)', C.channels.join(', ')]);
+      if (C.kind) crow.push(['kind', C.kind]);
+      if (C.t_end > C.t_start) crow.push(['time span', fmt(C.t_start, 4) + ' – ' + fmt(C.t_end, 4) + ' s']);
+      if (C.finding) crow.push(['finding', C.finding]);
+    }
+    if (C.policy) crow.push(['policy applied', C.policy]);
+    if (C.rest_finding) crow.push(['rest trial', C.rest_finding]);
+    if (C.line) crow.push(['as written', C.line]);
+    ver.appendChild(table(['', ''], crow, 'kv consistency'));
+    if (C.chi2) {
+      var cgrid = el('div', { cls: 'plot-grid' });
+      ver.appendChild(cgrid);
+      var clabel = C.chi2.per_dof ? 'χ²/dof' : 'χ²';
+      chart(cgrid, 'verify-consistency', {
+        title: 'Consistency ' + clabel + ' per frame (' + (C.chi2.per_dof ? C.dof + ' dof, ' + C.method + '; 1 on average when consistent' : 'dof not stated') +
+          (C.chi2.decimated ? '; min/max envelope' : '') + ')', height: 220,
+        scales: { x: { time: false } }, series: [{ label: 't (s)' }, { label: clabel, stroke: XYZ[2], width: 1 }],
+        axes: [{ label: 't (s)' }, { label: clabel, size: 70 }],
+        cursor: { drag: { x: true, y: false } }
+      }, [C.chi2.t].concat(C.chi2.series));
+    }
   }
 
   // performance.now(): ms since navigation start, when every chart is drawn.

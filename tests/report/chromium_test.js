@@ -11,7 +11,8 @@
 //   - the sections summary, channels, positions, trials, verification exist (a
 //     multi-position report: summary, channels, multipos, and no positions or trials);
 //   - as many uPlot charts as the data call for (2 per trial, 3 per channel group,
-//     3 position views, 6 verification plots; multi-position: the signal, the
+//     3 position views, 6 verification plots and the consistency χ²/dof when the
+//     helmet's kinematics have the column; multi-position: the signal, the
 //     statistic, 3 per-hold plots and the gyro moves), each with a drawn canvas: at
 //     least 1 % of its pixels not transparent (axes alone are ~0.5 %), and the series'
 //     own colour present on the residual, verification and multi-position signal
@@ -142,7 +143,8 @@ async function checkPage(browser, html, png, made, failures) {
     // (σ), |a| − g per hold, and the gyro moves when there are any.
     const mpPlots = mp ? 1 + (mp.signal.statistic ? 1 : 0) + 3 + (mp.moves.length ? 1 : 0) : 0;
     const expected = 2 * data.trials.length + 3 * groups + (data.channels.accelerometers.length && !mp ? 3 : 0) +
-      mpPlots + (data.verification ? data.verification.quantities.length + data.verification.errors.length : 0);
+      mpPlots + (data.verification ? data.verification.quantities.length + data.verification.errors.length +
+                 (data.verification.consistency && data.verification.consistency.chi2 ? 1 : 0) : 0);
     const plots = [...document.querySelectorAll('.plot')].map((box) => {
       const c = box.querySelector('canvas');
       if (!c) return { name: box.dataset.plot, canvas: false };
