@@ -511,6 +511,11 @@ StatusOr<Json> BuildReportData(const ReportInputs& in,
     StatusOr<Json> v = VerificationSection(in, options, &verification_summary, &points);
     if (!v.ok()) return v.status();
     verification = std::move(*v);
+    // An inconsistent helmet trial is a warning too (its verdict: the section).
+    const Json& c = verification["consistency"];
+    if (c["state"] == "inconsistent")
+      report_warnings.push_back(in.measured_path + ": consistency " +
+                                c["verdict"].get<std::string>());
   }
 
   std::string method = "unknown (the calibration has no provenance)";

@@ -20,7 +20,9 @@
 //                 the verification RMSE table (verify/verify.h, with the reference rms
 //                 and %), warnings: the calibration's own (provenance "warnings",
 //                 "unobservable"), the readers', and every trial/channel whose residual
-//                 rms exceeds ReportOptions::warn_residual_sigma times its noise σ.
+//                 rms exceeds ReportOptions::warn_residual_sigma times its noise σ,
+//                 and the measured kinematics when their consistency verdict is
+//                 inconsistent.
 //   channels      per accelerometer and gyro: S, axis, its angle from the nominal axis
 //                 — that channel's axis in ReportInputs::nominal_path (a calibration
 //                 JSON: the design, a previous calibration, the simulator's truth.json)

@@ -102,10 +102,13 @@ Status WriteReport(const ReportInputs& inputs,
     stats->html_bytes = html.size();
     stats->points = (*data)["points"].get<size_t>();
     stats->trials = (*data)["trials"].size();
-    const size_t q = (*data)["verification"].is_null()
-                         ? 0
-                         : (*data)["verification"]["quantities"].size() +
-                               (*data)["verification"]["errors"].size();
+    const size_t q =
+        (*data)["verification"].is_null()
+            ? 0
+            : (*data)["verification"]["quantities"].size() +
+                  (*data)["verification"]["errors"].size() +
+                  // The consistency χ²/dof, when the file has the column.
+                  ((*data)["verification"]["consistency"]["chi2"].is_null() ? 0 : 1);
     // Per trial: residuals and histogram; channels: S, angle, offset per group
     // present, and the three position views of the accelerometers.
     const Json* mp = data->contains("multipos") ? &(*data)["multipos"] : nullptr;

@@ -158,6 +158,10 @@ TEST_F(ConsistencyInReport, ASwapInjectedBySimulateIsNamedInThePage) {
   EXPECT_TRUE(c["chi2"]["per_dof"].get<bool>());
   EXPECT_EQ(c["chi2"]["t"].size(), c["chi2"]["series"][0].size());
   EXPECT_EQ((*data)["summary"]["verification"]["consistency"]["state"], "inconsistent");
+  bool warned = false;  // and among the summary's warnings
+  for (const Json& w : (*data)["summary"]["warnings"])
+    warned |= w.get<std::string>().find("acc_3, acc_4 swap") != std::string::npos;
+  EXPECT_TRUE(warned) << (*data)["summary"]["warnings"].dump(1);
   // In the page (the data it embeds, escaped): the pair and the kind.
   const std::string html = RenderReportHtml(*data, "r");
   EXPECT_NE(html.find("inconsistent: acc_3, acc_4 swap over t "), std::string::npos);
