@@ -72,6 +72,27 @@ TEST(KinematicsConsistencyLine, ReadsBackTheVerdictItWasWrittenFrom) {
   EXPECT_EQ(c.after_exclusion, "consistent (mean χ² 7.98 for 7 dof)");
   EXPECT_EQ(c.text.back(), ')');  // the padding is not part of the verdict
 
+  // Every kind the isolation names, and a rest trial's swap before the trial's verdict.
+  for (const char* kind : {"gain", "offset", "dead", "noise"}) {
+    ConsistencyVerdict k = v;
+    k.excluded.clear();
+    k.after_exclusion.clear();
+    k.kind = kind;
+    k.value = 1.05;
+    k.rest_finding = "rest: acc_1, acc_2 swapped in rest.csv (exchanged back, ...)";
+    c = ParseKinematicsConsistency("kinematics: " + k.Summary());
+    EXPECT_EQ(c.state, State::kInconsistent) << c.text;
+    EXPECT_EQ(c.kind, kind) << c.text;
+    EXPECT_EQ(c.channels, std::vector<std::string>{"acc_7"}) << c.text;
+    EXPECT_EQ(c.rest_finding, "acc_1, acc_2 swapped in rest.csv (exchanged back, ...)");
+  }
+  v.kind.clear();  // not isolated
+  v.excluded.clear();
+  v.after_exclusion.clear();
+  c = ParseKinematicsConsistency("kinematics: " + v.Summary());
+  EXPECT_EQ(c.finding, "not isolated") << c.text;
+  EXPECT_TRUE(c.channels.empty());
+
   ConsistencyVerdict ok;
   ok.checked = true;
   ok.dof = 14;
