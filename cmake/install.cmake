@@ -22,7 +22,7 @@ include(CMakePackageConfigHelpers)
 # (all but apps/). Their link interface is the rooms' DEPS, so shct::<room> links the
 # installed rooms below it and the Debian packages cmake/shctConfig.cmake.in finds.
 set(SHCT_INSTALLED_ROOMS core io records models estimators impact sim session health so rig
-    multipos kinematics verify cluster refine impact_batch pipeline report)
+    multipos kinematics verify cluster refine impact_batch pipeline plan report)
 
 # The API (docs/architecture.md "What is public", its table). core/version.h is generated
 # into the build tree and installed below.
@@ -37,18 +37,19 @@ set(SHCT_API_HEADERS
     so/so_calibration.h rig/mp_calibration.h rig/dp_calibration.h rig/gyro_calibration.h
     multipos/multipos_calibration.h multipos/multipos_drift.h cluster/cluster.h
     refine/refine.h pipeline/pipeline.h
-    kinematics/kinematics.h kinematics/kinematics_ml.h
+    kinematics/kinematics.h kinematics/kinematics_ml.h kinematics/consistency.h
     verify/verify.h verify/dp_reference.h verify/summary.h
     impact/impact_metrics.h impact/hic.h impact/cfc_filter.h impact/impact_results.h
     impact_batch/impact_batch.h
     sim/campaign.h sim/options.h sim/simulate_settings.h
+    plan/plan_file.h plan/plan_prediction.h plan/plan_optimize.h
     report/report.h report/impact_page.h)
 # Installed because the API headers include them (docs/architecture.md: not API, they may
 # change without notice). The ctest install_consumer compiles every installed header
 # alone against the installed tree only, so a header missing here fails it.
 set(SHCT_INCLUDED_HEADERS
     estimators/linear_least_squares.h health/channel_health.h io/atomic_file.h
-    io/c3d_format.h models/cost_functions.h models/filters.h models/geometry.h
+    io/c3d_format.h kinematics/consistency_options.h models/cost_functions.h models/filters.h models/geometry.h
     models/rig_kinematics.h models/sensor_model.h multipos/multipos_holds.h
     multipos/multipos_types.h refine/refine_data.h refine/refine_options.h
     refine/refine_result.h refine/rig_parameters.h rig/rig_budget_options.h

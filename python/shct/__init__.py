@@ -52,7 +52,10 @@ class Kinematics:
       (√(noise² + calibration²)); and columns["sigma_cal_a_x"], ... the split parts.
     columns: a shct.Trial of every column of the CSV by its name (zero-copy views).
     Verdicts the CLI prints: rest_attitude (the rest's attitude check), exclusion (the
-    noise table of exclude_channels), warnings (list of str).
+    noise table of exclude_channels), consistency (the trial's consistency verdict, the
+    line the CLI writes first in its output: "consistency: consistent ..." or the
+    channel(s), kind and span), warnings (list of str); columns["consistency_chi2"] is
+    the per-frame χ² (dof N − 12 for pinv, N − 6 for ml).
     """
 
     def __init__(self, columns, info):
@@ -60,6 +63,7 @@ class Kinematics:
         self.warnings = list(info["warnings"])
         self.exclusion = info["exclusion"]
         self.rest_attitude = info["rest_attitude"]
+        self.consistency = info["consistency"]
         self.method = info["method"]
         self.point_mm = info["point_mm"]
         self.has_sigma = info["sigma"]

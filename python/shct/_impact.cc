@@ -26,7 +26,7 @@ std::vector<std::string> Paths(const py::object& list) {
 }
 
 // One row of the CSV of FormatImpactCsv as a dict: the same keys, numbers unrounded.
-py::dict Row(const ImpactTrialResult& r, bool any_sigma) {
+py::dict Row(const ImpactTrialResult& r, bool any_sigma, bool any_consistency) {
   const std::vector<std::string>& names = ImpactMetricNames();
   const std::vector<double> v = FlattenImpactMetrics(r.metrics);
   py::dict d;
@@ -39,6 +39,9 @@ py::dict Row(const ImpactTrialResult& r, bool any_sigma) {
   }
   d["sigma_draws"] = r.sigma.empty() ? 0 : r.sigma_draws;
   d["sigma_source"] = r.sigma.empty() ? std::string("none") : r.sigma_source;
+  // The trial's consistency verdict (issue 19), as the CSV's `consistency` column.
+  if (any_consistency)
+    d["consistency"] = r.consistency.empty() ? std::string("not checked") : r.consistency;
   return d;
 }
 
@@ -122,10 +125,13 @@ void BindImpact(py::module_& m) {
         const bool any_sigma =
             std::any_of(r.begin(), r.end(),
                         [](const ImpactTrialResult& x) { return !x.sigma.empty(); });
+        const bool any_consistency =
+            std::any_of(r.begin(), r.end(),
+                        [](const ImpactTrialResult& x) { return !x.consistency.empty(); });
         py::list rows;
         std::vector<std::string> summaries;
         for (const ImpactTrialResult& x : r) {
-          rows.append(Row(x, any_sigma));
+          rows.append(Row(x, any_sigma, any_consistency));
           summaries.push_back(FormatImpactSummary(x));
           for (const Warning& w : x.warnings) warnings.push_back(w);
         }

@@ -4,6 +4,7 @@
 #include <pybind11/stl.h>
 
 #include "health/rest_attitude.h"
+#include "kinematics/consistency.h"
 #include "kinematics/kinematics.h"
 #include "kinematics/kinematics_ml.h"
 #include "python/shct/_common.h"
@@ -41,6 +42,7 @@ void BindKinematics(py::module_& m) {
         PythonProgress progress(progress_callback);
         Warnings w;
         RestAttitudeFit attitude;
+        ConsistencyVerdict verdict;
         StatusOr<KinematicsExclusion> exclusion = Status::Ok();
         StatusOr<Trial> result = Status::Ok();
         {
@@ -50,7 +52,8 @@ void BindKinematics(py::module_& m) {
           if (exclusion.ok()) {
             result = ComputeKinematics(exclusion->remaining, rest_arg.input, g,
                                        trial_arg.input, &w, progress.meter(),
-                                       max_time_jitter, rest_check, output, &attitude);
+                                       max_time_jitter, rest_check, output, &attitude,
+                                       &verdict);
           }
         }
         progress.RaiseIfStopped();
@@ -65,6 +68,7 @@ void BindKinematics(py::module_& m) {
         info["warnings"] = warnings;
         info["exclusion"] = exclusion->note;
         info["rest_attitude"] = attitude.Summary();
+        info["consistency"] = verdict.Summary();
         info["method"] = KinematicsMethodName(output.method);
         info["sigma"] = sigma;
         info["point_mm"] =

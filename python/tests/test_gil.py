@@ -15,7 +15,8 @@ def test_second_thread_runs_during_a_long_call(tmp_path):
 
     def work():
         span["start"] = time.monotonic()
-        shct.simulate(tmp_path / "c", duration_scale=0.6)
+        # Long enough on a quiet machine too (~1 s at duration_scale 2).
+        shct.simulate(tmp_path / "c", duration_scale=2.0)
         span["end"] = time.monotonic()
 
     worker = threading.Thread(target=work)

@@ -1,6 +1,6 @@
 """shct.kinematics against `shct kinematics` on the same files: every column equal to
 the last digit the CLI prints (its fixed decimals, io/kinematics_csv.cc: t 1e-7 s, ω̇
-1e-4 rad/s², a 1e-3 mm/s², ω 1e-7 rad/s, split correlations 1e-6); arrays given
+1e-4 rad/s², a 1e-3 mm/s², ω 1e-7 rad/s, split correlations 1e-6, χ² 1e-3); arrays given
 directly; errors; the verdicts."""
 
 import numpy as np
@@ -15,6 +15,8 @@ DECIMALS = {"t": 7, "wdot": 4, "a": 3, "w": 7}
 def decimals_of(name):
     if name.startswith("corr_cal_"):
         return 6
+    if name == "consistency_chi2":  # the frame's consistency χ² (issue 19), 1e-3
+        return 3
     for prefix in ("sigma_cal_", "sigma_noise_", "sigma_"):
         if name.startswith(prefix):
             name = name[len(prefix):]
