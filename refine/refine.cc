@@ -10,6 +10,7 @@
 
 #include "refine/refine_covariance.h"
 #include "refine/refine_init.h"
+#include "refine/refine_modes.h"
 #include "refine/refine_problem.h"
 #include "refine/refine_report.h"
 #include "rig/rig_regression.h"
@@ -54,31 +55,16 @@ void FlipNegativeSensitivities(const RefineData& data,
 }
 
 // The uncertainty budget (refine/refine.h "Uncertainty budget"): every channel's
-// covariance σ as its "statistical" component; the gyros' S and axis also get the rig
-// description refine does not estimate, as cross-channel modes (core/calibration.h
-// CalibrationMode) taken from the linear gyro calibration it starts from
-// (`gyro_rig`: RefineStart::gyro_rig_modes, and gyro_rig_budgets for what is not a mode,
-// the encoders' quantisation). To first order the rig parameter p moves refine's gyro
-// estimate by A δp with A the estimate's sensitivity to p; the linear calibration
-// measures its own A by re-fits (rig/rig_regression.h AddRigBudget), and refine's gyro
-// S and n rest on the same ω_H from the same encoders and rig files, so Aσ_p is taken
-// from there, per parameter and gyro (on the large side: refine also averages over the
-// MP rig's independent errors; benchmarks/README.md). The modes keep what a rig error
-// does to the three gyros together (a rotation of the triad, which leaves |ω|
-// unchanged): `kinematics` and `impact` draw one z per mode for all of them. The
-// budget's rig components are √Σ_m of the modes' |δS| and angle |δn| per component;
-// the std the budget's total; the gyros' covariance blocks hold the part independent
-// between channels, the statistical covariance and the quantisation's σ
-// (IndependentPartInCovariance; the modes are added to them,
-// kinematics/kinematics_ml.h CalibrationUncertainty).
-// The accelerometers likewise get the modes of the rig LENGTHS (joint points, mount
-// origin; `acc_modes`, RefineStart::acc_rig_modes) of the linear DP calibration it starts
-// from: a length error is common to every position (a DP mount origin 0.137 mm off
-// shifted all 20 refined positions of the demo by 0.128 mm: refine's positions rest on
-// the DP trials, DP's sensitivity is 1:1, slightly on the large side), and drawn per
-// channel it would average out (the demo's impacts 5.7σ off). The other rig parameters'
-// effect on refine's accelerometers stays within their statistical σ (measured,
-// benchmarks/README.md) and is not added.
+// covariance σ as its "statistical" component, and refine's own modes
+// (refine/refine_modes.h), plus the linear gyro start's time-base mode and quantisation
+// σ (`gyro_rig`: RefineStart::gyro_rig_modes and gyro_rig_budgets). The modes keep what a
+// rig error does to all channels together (e.g. a rotation of the gyro triad, which
+// leaves |ω| unchanged; a length error shifting every position): `kinematics` and
+// `impact` draw one z per mode. The budget's rig components are √Σ_m of the modes' |δS|,
+// angle |δn|, |δO| and |δr| per component; the std the budget's total; the covariance
+// blocks hold the part independent between channels, the statistical covariance and,
+// for the gyros, the quantisation's σ (IndependentPartInCovariance; the modes are added
+// to them, kinematics/kinematics_ml.h CalibrationUncertainty).
 // Adds an independent σ of S and of the axis angle (deg) to the gyro's block of the
 // covariance JSON: S's variance += σ_S², the axis' ambient block += (α²/2)(I − n nᵀ)
 // (isotropic in the tangent plane: its trace is α², as axis_deg's definition asks).
@@ -104,38 +90,29 @@ void IndependentPartInCovariance(const GyroscopeCalibration& g,
 struct GyroRigPart {
   std::vector<ChannelBudget> budgets;
   std::vector<CalibrationMode> modes;
-  std::vector<CalibrationMode> acc_modes;
 };
 
 void AddRefineBudget(const GyroRigPart& gyro_rig,
+                     std::vector<CalibrationMode> own_modes,
                      Calibration* cal,
                      Provenance* provenance) {
   std::vector<ChannelBudget> budgets;
-  cal->modes.clear();
-  // `from`'s channels of `cal` with a std (gyros: δS, δn; accelerometers also δr; the
-  // offsets are fixed by the rest trials, where no rig enters), merged by name.
-  const auto take = [&](const std::vector<CalibrationMode>& from) {
-    for (const CalibrationMode& m : from) {
-      auto it = std::find_if(cal->modes.begin(), cal->modes.end(),
-                             [&](const CalibrationMode& x) { return x.name == m.name; });
-      for (const auto& [channel, d] : m.channels) {
-        const AccelerometerCalibration* a = cal->FindAccelerometer(channel);
-        const GyroscopeCalibration* g = cal->FindGyroscope(channel);
-        if (!((a && a->std && a->std->position_mm) || (g && g->std))) continue;
-        ChannelModeDelta kept;
-        kept.sensitivity = d.sensitivity;
-        kept.axis = d.axis;
-        if (a) kept.position_mm = d.position_mm;
-        if (it == cal->modes.end()) {
-          cal->modes.push_back({m.name, m.component, {}});
-          it = cal->modes.end() - 1;
-        }
-        if (it->Find(channel) == nullptr) it->channels.emplace_back(channel, kept);
-      }
+  // refine's own modes (refine/refine_modes.h), and the linear gyro start's time base
+  // (ω ∝ the trials' sample rate: its effect on S is the same for refine's gyros).
+  cal->modes = std::move(own_modes);
+  for (const CalibrationMode& m : gyro_rig.modes) {
+    if (m.component != budget::kTimeBase) continue;
+    CalibrationMode kept{m.name, m.component, {}};
+    for (const auto& [channel, d] : m.channels) {
+      const GyroscopeCalibration* g = cal->FindGyroscope(channel);
+      if (!(g && g->std)) continue;
+      ChannelModeDelta k;
+      k.sensitivity = d.sensitivity;
+      k.axis = d.axis;
+      kept.channels.emplace_back(channel, k);
     }
-  };
-  take(gyro_rig.acc_modes);
-  take(gyro_rig.modes);
+    if (!kept.channels.empty()) cal->modes.push_back(std::move(kept));
+  }
   for (AccelerometerCalibration& a : cal->accelerometers) {
     if (!a.std) continue;
     ChannelBudget b = StatisticalBudget(a, /*with_position=*/true);
@@ -145,11 +122,13 @@ void AddRefineBudget(const GyroRigPart& gyro_rig,
         if (d == nullptr) continue;
         b[budget::kSensitivity].Add(m.component, d->sensitivity);
         b[budget::kAxisDeg].Add(m.component, d->axis.norm() * kRadToDeg);
+        b[budget::kOffset].Add(m.component, d->offset);
         for (int k = 0; k < 3; ++k)
           b[budget::kPositionMm[k]].Add(m.component, d->position_mm[k]);
       }
       a.std->sensitivity = b[budget::kSensitivity].Sigma();
       a.std->axis_deg = b[budget::kAxisDeg].Sigma();
+      a.std->offset = b[budget::kOffset].Sigma();
       for (int k = 0; k < 3; ++k)
         (*a.std->position_mm)[k] = b[budget::kPositionMm[k]].Sigma();
     }
@@ -175,9 +154,11 @@ void AddRefineBudget(const GyroRigPart& gyro_rig,
       if (d == nullptr) continue;
       b[budget::kSensitivity].Add(m.component, d->sensitivity);
       b[budget::kAxisDeg].Add(m.component, d->axis.norm() * kRadToDeg);
+      b[budget::kOffset].Add(m.component, d->offset);
     }
     g.std->sensitivity = b[budget::kSensitivity].Sigma();
     g.std->axis_deg = b[budget::kAxisDeg].Sigma();
+    g.std->offset = b[budget::kOffset].Sigma();
     budgets.push_back(std::move(b));
   }
   if (!budgets.empty()) provenance->extra()[kUncertaintyBudgetKey] = BudgetJson(budgets);
@@ -246,7 +227,7 @@ void SetUpRigParameters(const RefineData& data,
 // outer loop of refine/rig_parameters.h (rigs[k].delta is the solver's δp, reset here;
 // the observability check runs on the first pass).
 StatusOr<RefineResult> RefinePass(const std::vector<SessionManifest>& sessions,
-                                  const RefineData& data,
+                                  RefineData& data,
                                   double collect_s,
                                   const std::optional<Calibration>& init,
                                   const RefineOptions& options,
@@ -282,9 +263,8 @@ StatusOr<RefineResult> RefinePass(const std::vector<SessionManifest>& sessions,
   if (!started.ok()) return started.status();
   RefineStart& start = *started;
   // The first pass's (later passes start from its calibration: no linear calibration).
-  if (!start.gyro_rig_budgets.empty() || !start.gyro_rig_modes.empty() ||
-      !start.acc_rig_modes.empty())
-    *gyro_rig = {start.gyro_rig_budgets, start.gyro_rig_modes, start.acc_rig_modes};
+  if (!start.gyro_rig_budgets.empty() || !start.gyro_rig_modes.empty())
+    *gyro_rig = {start.gyro_rig_budgets, start.gyro_rig_modes};
   timing.init = Since(t_phase);
   t_phase = Clock::now();
   result.initial = RefineCalibration(data, start.acc, start.gyr);
@@ -327,7 +307,14 @@ StatusOr<RefineResult> RefinePass(const std::vector<SessionManifest>& sessions,
   timing.covariance = Since(t_phase);
   if (result.covariance_computed) {
     covariance.Write(&cal);
-    AddRefineBudget(*gyro_rig, &cal, &provenance);
+    t_phase = Clock::now();
+    std::vector<std::string> left_out;
+    StatusOr<std::vector<CalibrationMode>> modes =
+        RefineOwnModes(sessions, options, rigs, cal, &data, &start, &problem, &left_out);
+    if (!modes.ok()) return modes.status();
+    for (const std::string& w : left_out) Warn(warnings, &provenance, "refine: " + w);
+    AddRefineBudget(*gyro_rig, std::move(modes).value(), &cal, &provenance);
+    timing.covariance += Since(t_phase);
   }
 
   AddRefineProvenance(data, options, init, start, fit, summary, &result, &provenance);

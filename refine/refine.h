@@ -173,32 +173,16 @@
 //
 // Uncertainty budget (core/uncertainty_budget.h; provenance "uncertainty_budget"): the
 // covariance treats the rig descriptions as exact except the parameters refined
-// (RefineOptions::rig). The simulator draws the rigs within their stated σ, and over
-// 100 campaigns the gyro axes' z² came out 15× too large. So the gyros' std.sensitivity
-// and std.axis_deg are the root sum of squares of the covariance's σ ("statistical")
-// and the rig part of the linear gyro calibration it starts from (rig/rig_regression.h
-// AddRigBudget, run in the start values, refine/refine_init.h), less the parameters
-// refined (RigBudgetOptions::skip_*): per rig parameter its cross-channel mode (every
-// gyro's δS, δn for a 1-σ move; core/calibration.h CalibrationMode), written to the
-// calibration's covariance.modes, and the encoders' quantisation (per gyro). To first
-// order this is the consider-parameter covariance A C_p Aᵀ with A the estimate's
-// sensitivity to the rig parameters, A taken from the linear calibration on the same
-// ω_H from the same rig files instead of refine's own Jacobians (cheap: no rig Jacobian
-// for the axis tilts is needed). The linear calibration sees the DP rig only; refine's
-// axes also rest on the MP trials, whose rig errors are independent and partly average
-// out, so this is on the large side: over 100 simulated campaigns refine's gyro axis
-// ratio e/σ came out 0.84, mean z² 0.70, S 1.08 / 1.17 (refine_consistency_benchmark,
-// benchmarks/README.md). The accelerometers likewise get the modes of the rig LENGTHS
-// (joint points, mount origin unless refined) of the linear DP calibration refine
-// starts from (its budget run with RigBudgetOptions::lengths_only, no dither draws): a
-// length error shifts every position alike (DP's sensitivity is 1:1; refine's measured
-// 0.93 on the demo: on the large side), which drawn per channel would average out. Every
-// other std (the gyros' offsets: fixed by the rest trials, where no rig enters; the
-// accelerometers' S, n, and their other rig parameters, whose effect stays within their
-// σ, measured there) is the statistical one, listed as such. Refine's own linearised
-// effect of an unrefined rig parameter (−C Δg/2 from its own gradient) is not computed:
-// issue 18 says so. No rig component without the linear calibration (an init: the
-// gyros with gyros in it, the accelerometers always).
+// (RefineOptions::rig). The simulator draws the rigs within their stated σ (over 100
+// campaigns the covariance alone gave the gyro axes a z² 15× too large). So every
+// channel's std is the root sum of squares of the covariance's σ ("statistical") and of
+// refine's OWN cross-channel modes (refine/refine_modes.h): per stated rig parameter
+// it does not refine (and g₀), the linearised change δθ = −C Δg of its solution for a
+// 1-σ move (every channel's δS, δn, δO and the accelerometers' δr; core/calibration.h
+// CalibrationMode), written to the calibration's covariance.modes. The sessions' time
+// base is the linear gyro start's mode (refine/refine_init.h: the gyros' S scales with
+// the sample rate alike), and the encoders' quantisation the linear gyro start's σ per
+// gyro (random: not a mode). No time base or quantisation with an init holding gyros.
 // Calibration::covariance: every block is the part independent between channels, the
 // statistical covariance (the gyros' also the quantisation's σ: S's variance + σ², the
 // axis' ambient block + (α²/2)(I − n nᵀ)); `kinematics` and `impact` add the modes to it

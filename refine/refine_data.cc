@@ -523,4 +523,31 @@ Status RelineariseRigTrials(const std::vector<SessionManifest>& sessions,
   return Status::Ok();
 }
 
+StatusOr<RefineTrial> RecollectRigTrial(const std::vector<SessionManifest>& sessions,
+                                        const RefineOptions& options,
+                                        const RefineData& data,
+                                        const RefineTrial& old,
+                                        const RigDescription& moved,
+                                        RigTrialCache* cache) {
+  TrialEntry e = *old.entry;
+  e.rig_description = moved;
+  Warnings again;  // the reading warnings were given when the data was collected
+  StatusOr<RefineTrial> t =
+      CollectRigTrial(sessions[old.session], old.session, e, options,
+                      /*rigs=*/nullptr, data, /*findings=*/nullptr, &again, cache);
+  if (!t.ok()) return t.status();
+  if (old.bin_frames > 1) *t = BinRefineTrial(*t, old.bin_frames);
+  if (t->frames.size() != old.frames.size() ||
+      t->omega_rad_s.size() != old.omega_rad_s.size())
+    return Status::Error(old.file + ": the moved rig description keeps other frames");
+  t->entry = old.entry;
+  t->acc_sigma_v = old.acc_sigma_v;
+  t->gyro_sigma_v = old.gyro_sigma_v;
+  t->gyro_noise_sigma_v = old.gyro_noise_sigma_v;
+  t->rig = old.rig;  // the refined rig parameters' term, at the data's own p
+  t->frame_jacobians = old.frame_jacobians;
+  t->omega_jacobians = old.omega_jacobians;
+  return t;
+}
+
 }  // namespace shct

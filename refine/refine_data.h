@@ -119,6 +119,18 @@ Status RelineariseRigTrials(const std::vector<SessionManifest>& sessions,
                             const std::vector<RigParameters>& rigs,
                             RefineData* data);
 
+// The rig trial `old` of `data` collected again with the rig description `moved` in
+// place of its entry's (the kinematic input only; its bins, σ, rig index and rig
+// Jacobians are `old`'s): refine's modes (refine/refine_modes.h). `cache` (may be
+// null; RigTrialCache::KeepRead): each file read once for all descriptions. Errors:
+// those of reading the trial, or other frames kept than `old`'s.
+StatusOr<RefineTrial> RecollectRigTrial(const std::vector<SessionManifest>& sessions,
+                                        const RefineOptions& options,
+                                        const RefineData& data,
+                                        const RefineTrial& old,
+                                        const RigDescription& moved,
+                                        RigTrialCache* cache = nullptr);
+
 namespace internal {
 // CollectRefineData without RefineOptions::Check (for Refine, which checked them).
 // `start_trials` (may be null): the rig trials it marks are kept in it as read, for

@@ -169,19 +169,13 @@ StatusOr<RefineStart> StartValues(const std::vector<SessionManifest>& sessions,
   if (!init && na > 0) {
     DpOptions dp_options = options.dp;
     dp_options.trial_cache = start_trials;
-    // Start values: their σ is not used, but the modes of the rig lengths are (refine's
-    // accelerometer modes, refine/refine.h "Uncertainty budget"; no dither draws).
-    dp_options.budget.enabled = options.compute_covariance;
-    dp_options.budget.lengths_only = true;
-    dp_options.budget.resolution_draws = 0;
-    dp_options.budget.skip_mount_origin =
-        options.rig.mount_origin || options.rig.dp_slider;
+    // Start values only: no budget (refine's modes are its own, refine/refine_modes.h).
+    dp_options.budget.enabled = false;
     StatusOr<DpResult> dp = CalibrateDp(sessions.front(), dp_options, warnings);
     if (!dp.ok())
       return Status::Error("refine: initial values (linear DP calibration): " +
                            dp.status().message());
     dp_init = dp->calibration;
-    start.acc_rig_modes = dp->calibration.modes;
   }
   start.init_has_gyros = init && !init->gyroscopes.empty();
   const std::string unturned_names = FindUnturnedGyros(data, &start);

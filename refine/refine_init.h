@@ -51,13 +51,9 @@ struct RefineStart {
   // calibration did not run (an init with gyros) or the covariance is not computed.
   std::vector<ChannelBudget> gyro_rig_budgets;
   // The same calibration's cross-channel modes (core/calibration.h CalibrationMode) on
-  // its gyros: per rig parameter refine does not estimate, every gyro's δS, δn
-  // (refine/refine.h "Uncertainty budget"). Empty when gyro_rig_budgets is.
+  // its gyros; refine keeps only the time base's (refine/refine.cc AddRefineBudget; the
+  // others are its own, refine/refine_modes.h). Empty when gyro_rig_budgets is.
   std::vector<CalibrationMode> gyro_rig_modes;
-  // The linear DP calibration's modes of the rig lengths (joint points, mount origin;
-  // less the origin when refine estimates it) on its accelerometers (refine/refine.h
-  // "Uncertainty budget"). Empty with --init or without a covariance.
-  std::vector<CalibrationMode> acc_rig_modes;
 };
 
 // The start values (refine/refine.h "Initial values"); errors: a gyro no trial turns

@@ -44,7 +44,8 @@ struct RefineResult {
   size_t residual_count = 0;
   double solve_seconds = 0.0;
   // Wall time of each phase, s: data collection (read, kinematics, binning), linear
-  // initialisation, problem build, solve, covariance (incl. any rank check), total.
+  // initialisation, problem build, solve, covariance (incl. any rank check and refine's
+  // modes, refine/refine_modes.h), total.
   struct Timing {
     double collect = 0, init = 0, build = 0, solve = 0, covariance = 0, total = 0;
   } timing;

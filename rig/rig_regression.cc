@@ -59,6 +59,24 @@ StatusOr<RigTrial> LoadRigTrial(const SessionManifest& session,
     out.entry = &entry;
     return out;
   }
+  if (cache && cache->KeepsRead()) {
+    const Trial* read = cache->FindRead(entry.file_path);
+    if (read == nullptr) {
+      StatusOr<Trial> t = LoadSessionTrial(session, entry, warnings, progress);
+      if (!t.ok()) return t.status();
+      cache->StoreRead(entry.file_path, std::move(t).value());
+      read = cache->FindRead(entry.file_path);
+    }
+    SHCT_RETURN_IF_ERROR(RequireChannels(entry, *read, channels));
+    StatusOr<std::vector<RigState>> states =
+        RigStatesFromTrial(*entry.rig_description, *read, lowpass);
+    if (!states.ok()) return states.status();
+    RigTrial out;
+    out.entry = &entry;
+    out.trial = *read;
+    out.states = std::move(states).value();
+    return out;
+  }
   const bool keep = cache && cache->Keeps(entry.file_path);
   Warnings read_warnings;
   StatusOr<Trial> trial =
@@ -289,12 +307,7 @@ struct RigGroup {
 
 // The rig file of a trial: resolved, else as the manifest names it (an in-memory
 // manifest), else the description's own path, else the trial (a rig of its own).
-std::string RigKey(const RigTrial& t) {
-  if (!t.entry->rig_path.empty()) return t.entry->rig_path;
-  if (!t.entry->rig.empty()) return t.entry->rig;
-  if (!t.entry->rig_description->path.empty()) return t.entry->rig_description->path;
-  return t.entry->file;
-}
+std::string RigKey(const RigTrial& t) { return RigFileKey(*t.entry); }
 
 Trial EncoderColumns(const Trial& trial, const RigDescription& rig) {
   Trial e;
@@ -731,6 +744,40 @@ Status AddRigBudget(const SessionManifest& session,
     if (warnings) warnings->push_back(w);
   }
   return Status::Ok();
+}
+
+std::string RigFileKey(const TrialEntry& e) {
+  if (!e.rig_path.empty()) return e.rig_path;
+  if (!e.rig.empty()) return e.rig;
+  if (e.rig_description && !e.rig_description->path.empty())
+    return e.rig_description->path;
+  return e.file;
+}
+
+std::vector<RigDescriptionParameter> RigDescriptionParameters(const std::string& key,
+                                                              const RigDescription& rig) {
+  RigRefitInput nominal;
+  nominal.rigs.push_back(rig);
+  std::vector<RigDescriptionParameter> out;
+  for (RigParameter& p : RigParameters({{key, {0}}}, nominal, 0.0, "")) {
+    if (p.component == budget::kGravity) continue;  // one for every rig: the caller's
+    RigDescriptionParameter d;
+    d.component = p.component;
+    d.label = p.label;
+    d.sigma = p.sigma;
+    d.zero = p.kind == RigParameter::kZero;
+    d.mount_rotation = p.kind == RigParameter::kMountRotation;
+    d.mount_origin = p.kind == RigParameter::kMountOrigin;
+    const auto move = p.move;
+    d.move = [move](RigDescription* r, double step) {
+      RigRefitInput in;
+      in.rigs.push_back(*r);
+      move(&in, step);
+      *r = in.rigs.front();
+    };
+    out.push_back(std::move(d));
+  }
+  return out;
 }
 
 }  // namespace shct

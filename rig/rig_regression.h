@@ -74,10 +74,25 @@ class RigTrialCache {
   void Store(const std::string& file_path, Kept kept) {
     kept_[file_path] = std::move(kept);
   }
+  // Files read again with other rig descriptions (refine/refine_modes.h): with
+  // KeepRead, LoadRigTrial keeps every file it reads as read (the Trial, no kinematics)
+  // and serves it again for any description, computing the kinematics anew (the
+  // reader's warnings are not given again).
+  void KeepRead() { keep_read_ = true; }
+  bool KeepsRead() const { return keep_read_; }
+  const Trial* FindRead(const std::string& file_path) const {
+    auto it = read_.find(file_path);
+    return it == read_.end() ? nullptr : &it->second;
+  }
+  void StoreRead(const std::string& file_path, Trial trial) {
+    read_[file_path] = std::move(trial);
+  }
 
  private:
   std::set<std::string> keep_;
   std::map<std::string, Kept> kept_;
+  bool keep_read_ = false;
+  std::map<std::string, Trial> read_;
 };
 
 // Reads `entry` (session/session_trials.h LoadSessionTrial), checks that it names a rig
@@ -297,5 +312,23 @@ Status AddRigBudget(const SessionManifest& session,
                     Provenance* provenance,
                     Warnings* warnings,
                     bool rates_only = false);
+
+// The rig file of a trial entry, as AddRigBudget names its modes: the resolved path,
+// else as the manifest names it, else the description's own path, else the trial.
+std::string RigFileKey(const TrialEntry& entry);
+
+// The deterministic parameters of ONE rig file with a stated σ > 0, as AddRigBudget
+// moves them (same labels, components and steps; g₀, which is one parameter for every
+// rig, and the time base, a property of the trials, are not included): for a caller that
+// propagates them through its own estimate (refine/refine_modes.h). `key`: RigFileKey.
+struct RigDescriptionParameter {
+  std::string component;  // budget::k*
+  std::string label;      // "<key> joint 2 point x", as the mode is named
+  double sigma = 0.0;     // in the parameter's unit (deg, mm)
+  bool zero = false, mount_rotation = false, mount_origin = false;  // its kind
+  std::function<void(RigDescription*, double)> move;  // by a signed step (its unit)
+};
+std::vector<RigDescriptionParameter> RigDescriptionParameters(const std::string& key,
+                                                              const RigDescription& rig);
 
 }  // namespace shct
