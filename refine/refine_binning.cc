@@ -79,6 +79,7 @@ RefineTrial BinRefineTrial(const RefineTrial& t, int m) {
   b.frames = BinMeanOfMembers(t.frames, bins);
   if (!t.omega_rad_s.empty()) b.omega_rad_s = BinMean(t.omega_rad_s, bins);
   if (!t.t_s.empty()) b.t_s = BinMean(t.t_s, bins);
+  if (!t.up_in_helmet.empty()) b.up_in_helmet = BinMean(t.up_in_helmet, bins);
   for (size_t i = 0; i < t.acc_v.size(); ++i)
     if (!t.acc_v[i].empty()) b.acc_v[i] = BinMean(t.acc_v[i], bins);
   for (size_t j = 0; j < t.gyro_v.size(); ++j)

@@ -172,6 +172,7 @@ Status AppendSoMotion(const SessionManifest& session,
     fr.a0_minus_g = Rt * (m.acceleration.origin_mm_s2 - g);
     fr.W = Rt * m.acceleration.rotation_s2;
     out->frames.push_back(fr);
+    out->up_in_helmet.push_back(Rt.col(2));
     out->t_s.push_back(t[m.frame]);
     out->source_frame.push_back(m.frame);
     for (size_t i = 0; i < data->accelerometers.size(); ++i)
@@ -303,6 +304,7 @@ Status CollectRestTrials(const SessionManifest& session,
     AccelerometerFrame fr;
     fr.a0_minus_g = -session.gravity_mm_s2 * e->gravity_in_helmet.normalized();
     t.frames.assign(trial->frames(), fr);
+    t.up_in_helmet.assign(trial->frames(), -e->gravity_in_helmet.normalized());
     t.t_s = trial->Column("t");
     if (gyros) t.omega_rad_s.assign(trial->frames(), Eigen::Vector3d::Zero());
     for (size_t i = 0; i < data->accelerometers.size(); ++i)

@@ -40,6 +40,9 @@ struct RefineTrial {
   std::vector<std::vector<double>> gyro_v;   // [gyro][frame]; empty with omega, and
                                              //   for a gyro without a column here
   std::vector<size_t> source_frame;  // frame index in the file (first frame of a bin)
+  // rest and so_motion: the world's up (−ĝ) in {H} per kept frame, the direction in
+  // which a₀ − g moves when g₀ grows (refine/refine_modes.h); empty for rig trials.
+  std::vector<Eigen::Vector3d> up_in_helmet;
   // Per channel, V: the whitening σ of one entry (the rest trials binned alike) and
   // the σ the entry's noise actually has (differs from the whitening σ only for the
   // filtered gyro voltages of rig trials; the unit of ResidualStats::rms_sigma).

@@ -191,14 +191,13 @@ StatusOr<std::vector<CalibrationMode>> RefineOwnModes(
       data->trials[t] = std::move(moved).value();
     }
     std::vector<std::pair<size_t, std::vector<AccelerometerFrame>>> rest;
-    if (st.ok() && p.gravity)
+    if (st.ok() && p.gravity)  // rest and so_motion: a₀ − g moves by δg₀ along up
       for (size_t t = 0; t < data->trials.size(); ++t) {
         RefineTrial& tr = data->trials[t];
-        if (tr.kind != TrialKind::kRest) continue;
+        if (tr.up_in_helmet.size() != tr.frames.size()) continue;
         rest.emplace_back(t, tr.frames);
-        const double g0 = sessions[tr.session].gravity_mm_s2;
-        for (AccelerometerFrame& f : tr.frames)
-          f.a0_minus_g *= (g0 + step * p.sigma) / g0;
+        for (size_t f = 0; f < tr.frames.size(); ++f)
+          tr.frames[f].a0_minus_g += step * p.sigma * tr.up_in_helmet[f];
       }
     if (st.ok() && !gradient(g))
       st = Status::Error("the gradient could not be evaluated");
