@@ -164,7 +164,9 @@ StatusOr<std::vector<CalibrationMode>> RefineOwnModes(
     ceres::Problem::EvaluateOptions eo;
     eo.parameter_blocks = all_blocks;
     eo.apply_loss_function = true;
-    eo.num_threads = options.num_threads;
+    // One thread (refine/refine_problem.cc SolveRefineProblem, issue 23): Ceres sums
+    // the gradient per evaluation thread, so its last bits would depend on the count.
+    eo.num_threads = kRefineSolverThreads;
     double cost = 0.0;
     std::vector<double> grad;
     if (!P.Evaluate(eo, &cost, nullptr, &grad, nullptr)) return false;

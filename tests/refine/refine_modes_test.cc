@@ -167,6 +167,24 @@ TEST(RefineModes, StdHoldsTheDrawnRigsOverSeeds) {
         z2 += z * z / 3.0;
       }
       ap.Add(std::sqrt(z2), 1.0);
+      // What `kinematics` and `impact` draw holds the same σ: the block (the part
+      // independent between channels) + Σ_m d dᵀ = std² (S, O, each position).
+      const nlohmann::ordered_json& m =
+          r->calibration.covariance["channels"][a.channel]["matrix"];
+      double s2 = m[0][0].get<double>(), o2 = m[7][7].get<double>();
+      Eigen::Vector3d r2(m[4][4].get<double>(), m[5][5].get<double>(),
+                         m[6][6].get<double>());
+      for (const CalibrationMode& mode : r->calibration.modes)
+        if (const ChannelModeDelta* d = mode.Find(a.channel)) {
+          s2 += d->sensitivity * d->sensitivity;
+          o2 += d->offset * d->offset;
+          r2 += d->position_mm.cwiseAbs2();
+        }
+      EXPECT_NEAR(std::sqrt(s2), a.std->sensitivity, 1e-9 * a.std->sensitivity);
+      EXPECT_NEAR(std::sqrt(o2), a.std->offset, 1e-9 * a.std->offset);
+      for (int k = 0; k < 3; ++k)
+        EXPECT_NEAR(std::sqrt(r2[k]), (*a.std->position_mm)[k],
+                    1e-9 * (*a.std->position_mm)[k]);
     }
   }
   for (const auto& [name, z] :
