@@ -160,9 +160,35 @@ StatusOr<std::vector<CalibrationMode>> RefineOwnModes(
       return ApplyRigParameters((*rigs)[tr.rig], (*rigs)[tr.rig].p);
     return *tr.entry->rig_description;
   };
+  // The residual blocks of each trial (refine/refine_problem.cc AddTrialBlocks: per
+  // channel in trial order, kRefineChunkBins entries each): only the moved trials'
+  // enter the difference g₊ − g₋ (the others' terms cancel exactly), so only they are
+  // evaluated.
+  std::vector<std::vector<ceres::ResidualBlockId>> trial_blocks(data->trials.size());
+  {
+    std::vector<size_t> acc_next(problem->acc_blocks.size(), 0);
+    std::vector<size_t> gyro_next(problem->gyro_blocks.size(), 0);
+    const auto chunks = [](size_t n) {
+      return (n + kRefineChunkBins - 1) / kRefineChunkBins;
+    };
+    for (size_t t = 0; t < data->trials.size(); ++t) {
+      const RefineTrial& tr = data->trials[t];
+      for (size_t i = 0; i < acc_next.size(); ++i)
+        for (size_t c = 0; c < chunks(tr.frames.size()); ++c)
+          trial_blocks[t].push_back(problem->acc_blocks[i][acc_next[i]++]);
+      if (tr.omega_rad_s.empty()) continue;
+      for (size_t j = 0; j < gyro_next.size(); ++j) {
+        if (tr.gyro_v[j].empty()) continue;
+        for (size_t c = 0; c < chunks(tr.omega_rad_s.size()); ++c)
+          trial_blocks[t].push_back(problem->gyro_blocks[j][gyro_next[j]++]);
+      }
+    }
+  }
+  std::vector<ceres::ResidualBlockId> evaluated;
   auto gradient = [&](Eigen::VectorXd* g) {
     ceres::Problem::EvaluateOptions eo;
     eo.parameter_blocks = all_blocks;
+    eo.residual_blocks = evaluated;
     eo.apply_loss_function = true;
     // One thread (refine/refine_problem.cc SolveRefineProblem, issue 23): Ceres sums
     // the gradient per evaluation thread, so its last bits would depend on the count.
@@ -180,6 +206,16 @@ StatusOr<std::vector<CalibrationMode>> RefineOwnModes(
                             Eigen::VectorXd* g) -> Status {
     std::vector<std::pair<size_t, RefineTrial>> saved;
     Status st = Status::Ok();
+    evaluated.clear();
+    for (size_t t = 0; t < data->trials.size(); ++t) {
+      const bool moves =
+          std::find(p.trials.begin(), p.trials.end(), t) != p.trials.end() ||
+          (p.gravity &&
+           data->trials[t].up_in_helmet.size() == data->trials[t].frames.size() &&
+           !data->trials[t].frames.empty());
+      if (moves)
+        evaluated.insert(evaluated.end(), trial_blocks[t].begin(), trial_blocks[t].end());
+    }
     for (size_t t : p.trials) {
       RigDescription d = base_description(data->trials[t]);
       p.move(&d, step * p.sigma);
