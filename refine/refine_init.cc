@@ -109,8 +109,9 @@ StatusOr<Calibration> LinearGyroStart(const std::vector<SessionManifest>& sessio
   go.edge_trim_s = options.edge_trim_s;
   go.trial_cache = start_trials;
   // The rig description's part of refine's gyro budget (refine/refine.h "Uncertainty
-  // budget"): the linear calibration's rig components, without the rig parameters
-  // refine estimates itself. Not wanted without a covariance.
+  // budget"): of the linear calibration's rig components refine keeps the time base's
+  // mode and the quantisation (its other modes are its own, refine/refine_modes.h; the
+  // other re-fits run but are not used). Not wanted without a covariance.
   go.budget.enabled = options.compute_covariance;
   go.budget.skip_encoder_zeros = options.rig.encoder_zeros;
   go.budget.skip_mount_rotation = options.rig.mount_rotation;
