@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <random>
 
 #include "core/uncertainty_budget.h"
@@ -747,7 +748,10 @@ Status AddRigBudget(const SessionManifest& session,
 }
 
 std::string RigFileKey(const TrialEntry& e) {
-  if (!e.rig_path.empty()) return e.rig_path;
+  // Lexically normal: two sessions naming one file as "dp.yaml" and
+  // "session_2/../dp.yaml" share its parameters (one mode each, not two).
+  if (!e.rig_path.empty())
+    return std::filesystem::path(e.rig_path).lexically_normal().string();
   if (!e.rig.empty()) return e.rig;
   if (e.rig_description && !e.rig_description->path.empty())
     return e.rig_description->path;
