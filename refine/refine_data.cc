@@ -172,6 +172,7 @@ Status AppendSoMotion(const SessionManifest& session,
     fr.a0_minus_g = Rt * (m.acceleration.origin_mm_s2 - g);
     fr.W = Rt * m.acceleration.rotation_s2;
     out->frames.push_back(fr);
+    out->up_in_helmet.push_back(Rt.col(2));
     out->t_s.push_back(t[m.frame]);
     out->source_frame.push_back(m.frame);
     for (size_t i = 0; i < data->accelerometers.size(); ++i)
@@ -303,6 +304,7 @@ Status CollectRestTrials(const SessionManifest& session,
     AccelerometerFrame fr;
     fr.a0_minus_g = -session.gravity_mm_s2 * e->gravity_in_helmet.normalized();
     t.frames.assign(trial->frames(), fr);
+    t.up_in_helmet.assign(trial->frames(), -e->gravity_in_helmet.normalized());
     t.t_s = trial->Column("t");
     if (gyros) t.omega_rad_s.assign(trial->frames(), Eigen::Vector3d::Zero());
     for (size_t i = 0; i < data->accelerometers.size(); ++i)
@@ -521,6 +523,33 @@ Status RelineariseRigTrials(const std::vector<SessionManifest>& sessions,
     old = std::move(t).value();
   }
   return Status::Ok();
+}
+
+StatusOr<RefineTrial> RecollectRigTrial(const std::vector<SessionManifest>& sessions,
+                                        const RefineOptions& options,
+                                        const RefineData& data,
+                                        const RefineTrial& old,
+                                        const RigDescription& moved,
+                                        RigTrialCache* cache) {
+  TrialEntry e = *old.entry;
+  e.rig_description = moved;
+  Warnings again;  // the reading warnings were given when the data was collected
+  StatusOr<RefineTrial> t =
+      CollectRigTrial(sessions[old.session], old.session, e, options,
+                      /*rigs=*/nullptr, data, /*findings=*/nullptr, &again, cache);
+  if (!t.ok()) return t.status();
+  if (old.bin_frames > 1) *t = BinRefineTrial(*t, old.bin_frames);
+  if (t->frames.size() != old.frames.size() ||
+      t->omega_rad_s.size() != old.omega_rad_s.size())
+    return Status::Error(old.file + ": the moved rig description keeps other frames");
+  t->entry = old.entry;
+  t->acc_sigma_v = old.acc_sigma_v;
+  t->gyro_sigma_v = old.gyro_sigma_v;
+  t->gyro_noise_sigma_v = old.gyro_noise_sigma_v;
+  t->rig = old.rig;  // the refined rig parameters' term, at the data's own p
+  t->frame_jacobians = old.frame_jacobians;
+  t->omega_jacobians = old.omega_jacobians;
+  return t;
 }
 
 }  // namespace shct

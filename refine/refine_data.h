@@ -40,6 +40,9 @@ struct RefineTrial {
   std::vector<std::vector<double>> gyro_v;   // [gyro][frame]; empty with omega, and
                                              //   for a gyro without a column here
   std::vector<size_t> source_frame;  // frame index in the file (first frame of a bin)
+  // rest and so_motion: the world's up (−ĝ) in {H} per kept frame, the direction in
+  // which a₀ − g moves when g₀ grows (refine/refine_modes.h); empty for rig trials.
+  std::vector<Eigen::Vector3d> up_in_helmet;
   // Per channel, V: the whitening σ of one entry (the rest trials binned alike) and
   // the σ the entry's noise actually has (differs from the whitening σ only for the
   // filtered gyro voltages of rig trials; the unit of ResidualStats::rms_sigma).
@@ -118,6 +121,18 @@ Status RelineariseRigTrials(const std::vector<SessionManifest>& sessions,
                             const RefineOptions& options,
                             const std::vector<RigParameters>& rigs,
                             RefineData* data);
+
+// The rig trial `old` of `data` collected again with the rig description `moved` in
+// place of its entry's (the kinematic input only; its bins, σ, rig index and rig
+// Jacobians are `old`'s): refine's modes (refine/refine_modes.h). `cache` (may be
+// null; RigTrialCache::KeepRead): each file read once for all descriptions. Errors:
+// those of reading the trial, or other frames kept than `old`'s.
+StatusOr<RefineTrial> RecollectRigTrial(const std::vector<SessionManifest>& sessions,
+                                        const RefineOptions& options,
+                                        const RefineData& data,
+                                        const RefineTrial& old,
+                                        const RigDescription& moved,
+                                        RigTrialCache* cache = nullptr);
 
 namespace internal {
 // CollectRefineData without RefineOptions::Check (for Refine, which checked them).

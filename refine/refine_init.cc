@@ -109,8 +109,9 @@ StatusOr<Calibration> LinearGyroStart(const std::vector<SessionManifest>& sessio
   go.edge_trim_s = options.edge_trim_s;
   go.trial_cache = start_trials;
   // The rig description's part of refine's gyro budget (refine/refine.h "Uncertainty
-  // budget"): the linear calibration's rig components, without the rig parameters
-  // refine estimates itself. Not wanted without a covariance.
+  // budget"): of the linear calibration's rig components refine keeps the time base's
+  // mode and the quantisation (its other modes are its own, refine/refine_modes.h; the
+  // other re-fits run but are not used). Not wanted without a covariance.
   go.budget.enabled = options.compute_covariance;
   go.budget.skip_encoder_zeros = options.rig.encoder_zeros;
   go.budget.skip_mount_rotation = options.rig.mount_rotation;
@@ -169,19 +170,13 @@ StatusOr<RefineStart> StartValues(const std::vector<SessionManifest>& sessions,
   if (!init && na > 0) {
     DpOptions dp_options = options.dp;
     dp_options.trial_cache = start_trials;
-    // Start values: their σ is not used, but the modes of the rig lengths are (refine's
-    // accelerometer modes, refine/refine.h "Uncertainty budget"; no dither draws).
-    dp_options.budget.enabled = options.compute_covariance;
-    dp_options.budget.lengths_only = true;
-    dp_options.budget.resolution_draws = 0;
-    dp_options.budget.skip_mount_origin =
-        options.rig.mount_origin || options.rig.dp_slider;
+    // Start values only: no budget (refine's modes are its own, refine/refine_modes.h).
+    dp_options.budget.enabled = false;
     StatusOr<DpResult> dp = CalibrateDp(sessions.front(), dp_options, warnings);
     if (!dp.ok())
       return Status::Error("refine: initial values (linear DP calibration): " +
                            dp.status().message());
     dp_init = dp->calibration;
-    start.acc_rig_modes = dp->calibration.modes;
   }
   start.init_has_gyros = init && !init->gyroscopes.empty();
   const std::string unturned_names = FindUnturnedGyros(data, &start);
