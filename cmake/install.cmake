@@ -49,7 +49,7 @@ set(SHCT_API_HEADERS
 # alone against the installed tree only, so a header missing here fails it.
 set(SHCT_INCLUDED_HEADERS
     estimators/linear_least_squares.h health/channel_health.h io/atomic_file.h
-    io/c3d_format.h kinematics/consistency_options.h models/cost_functions.h models/filters.h models/geometry.h
+    io/c3d_format.h io/trial_block.h kinematics/consistency_options.h models/cost_functions.h models/filters.h models/geometry.h
     models/rig_kinematics.h models/sensor_model.h multipos/multipos_holds.h
     multipos/multipos_types.h refine/refine_data.h refine/refine_options.h
     refine/refine_result.h refine/rig_parameters.h rig/rig_budget_options.h

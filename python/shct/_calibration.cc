@@ -142,8 +142,15 @@ written by to_mat); save(path) writes JSON atomically; to_mat(path) the MATLAB f
           },
           "channel names, accelerometers first")
       .def_property_readonly(
-          "covariance", [](const Calibration& c) { return FromJson(c.covariance); },
-          "the covariance block (dict) or None")
+          "covariance",
+          [](const Calibration& c) {
+            // As the JSON file holds it (records/calibration_json.h), the
+            // cross-channel modes (covariance.modes, issue 18) included.
+            const nlohmann::ordered_json j = CalibrationToJson(c);
+            return FromJson(j.contains("covariance") ? j["covariance"]
+                                                     : nlohmann::ordered_json());
+          },
+          "the covariance block (dict, with its cross-channel 'modes') or None")
       .def_property_readonly(
           "provenance", [](const Calibration& c) { return FromJson(c.provenance); },
           "the provenance (dict: method, trials, residuals, uncertainty_budget, "

@@ -125,9 +125,9 @@ void BindImpact(py::module_& m) {
         const bool any_sigma =
             std::any_of(r.begin(), r.end(),
                         [](const ImpactTrialResult& x) { return !x.sigma.empty(); });
-        const bool any_consistency =
-            std::any_of(r.begin(), r.end(),
-                        [](const ImpactTrialResult& x) { return !x.consistency.empty(); });
+        const bool any_consistency = std::any_of(
+            r.begin(), r.end(),
+            [](const ImpactTrialResult& x) { return !x.consistency.empty(); });
         py::list rows;
         std::vector<std::string> summaries;
         for (const ImpactTrialResult& x : r) {

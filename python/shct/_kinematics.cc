@@ -50,10 +50,10 @@ void BindKinematics(py::module_& m) {
           exclusion = ExcludeKinematicsChannels(c, exclude_channels, rest_arg.input,
                                                 rest_check, &w, max_time_jitter);
           if (exclusion.ok()) {
-            result = ComputeKinematics(exclusion->remaining, rest_arg.input, g,
-                                       trial_arg.input, &w, progress.meter(),
-                                       max_time_jitter, rest_check, output, &attitude,
-                                       &verdict);
+            result =
+                ComputeKinematics(exclusion->remaining, rest_arg.input, g,
+                                  trial_arg.input, &w, progress.meter(), max_time_jitter,
+                                  rest_check, output, &attitude, &verdict);
           }
         }
         progress.RaiseIfStopped();
