@@ -297,8 +297,9 @@ TEST_F(MultiposReport, TheDriftVerdictIsShown) {
   EXPECT_EQ(d["reference"], "C0.json");
   for (const Json& c : d["channels"]) {
     EXPECT_EQ(c["flagged"].get<bool>(), c["channel"] == "acc_2") << c.dump();
-    if (c["channel"] == "acc_2")
+    if (c["channel"] == "acc_2") {
       EXPECT_NEAR(c["relative_sensitivity"].get<double>(), 1.0 / 1.01 - 1.0, 1e-6);
+    }
   }
   // Without a reference there is no verdict.
   StatusOr<Json> plain = BuildReportData(Inputs(), ReportOptions(), nullptr);
