@@ -292,11 +292,14 @@ std::vector<Command> ToolCommands() {
        "stated range is refused naming the trial.\n\n"
        "--optimize searches, at the same recording time per session (or --budget_s), "
        "the DP's dynamic amplitudes, the time given to each trial kind (rest, so_motion, "
-       "mp, dp_static holds, dp_dynamic) and exchanges of DP static attitudes, each "
-       "candidate judged by its full prediction (at most 32), and writes the optimised "
-       "plan (--out_plan), its prediction (--out) and the gain per class over the input "
-       "plan (worst channel's σ, input / optimised). The MP mountings and the SO wand "
-       "poses are not searched (the simulator's campaign fixes them).",
+       "mp, dp_static holds, dp_dynamic), the MP mountings (trials.mp.mountings: one "
+       "trial's mounting exchanged for one of ten candidates, upright, diagonal, on its "
+       "side, upside down; within the rig's mp_mount_max_tilt_deg) and exchanges of DP "
+       "static attitudes, each candidate judged by its full prediction (at most 32), "
+       "and writes the optimised plan (--out_plan), its prediction (--out) and the gain "
+       "per class over the input plan (worst channel's σ, input / optimised). The SO "
+       "wand poses are not searched: refine does not use the wand trials, so they do "
+       "not change the predicted σ.",
        {"plan", "out", "write_default", "null_tolerance", "optimize", "budget_s",
         "out_plan", "threads", "quiet"},
        RunPlan},

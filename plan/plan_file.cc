@@ -1,6 +1,7 @@
 // The campaign plan's file (plan/plan_file.h).
 #include "plan/plan_file.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <functional>
@@ -218,6 +219,8 @@ Status ReadRigs(Section* s, sim::TruthOptions* t, RigRange* range) {
   SHCT_RETURN_IF_ERROR(s->Number("dp_zero2_deg", &t->dp_zero2_deg));
   return s->Sub("range", [&](Section* r) {
     SHCT_RETURN_IF_ERROR(r->Number("mp_max_deg", &range->mp_max_deg, Section::kPositive));
+    SHCT_RETURN_IF_ERROR(r->Number("mp_mount_max_tilt_deg", &range->mp_mount_max_tilt_deg,
+                                   Section::kNonNegative));
     SHCT_RETURN_IF_ERROR(
         r->Number("dp_axis1_max_deg", &range->dp_axis1_max_deg, Section::kPositive));
     SHCT_RETURN_IF_ERROR(
@@ -271,7 +274,27 @@ Status ReadTrials(Section* s, Plan* plan) {
         x->Number("amplitude_deg", &t.mp_amplitude_deg, Section::kPositive));
     SHCT_RETURN_IF_ERROR(
         x->Number("frequency_hz", &t.mp_frequency_hz, Section::kPositive));
-    return x->Bool("free_swing", &plan->campaign.mp_free_swing);
+    SHCT_RETURN_IF_ERROR(x->Bool("free_swing", &plan->campaign.mp_free_swing));
+    if (std::optional<Field> f = x->Take("mountings")) {
+      std::vector<Field> items;
+      SHCT_RETURN_IF_ERROR(yaml_io::ToSequence(x->file(), *f, &items));
+      if (items.size() != 2)
+        return FieldError(
+            x->file(), *f,
+            "expected 2 mountings (mp_x, mp_y), got " + std::to_string(items.size()));
+      sim::MpMount* mounts[2] = {&t.mp_x_mount, &t.mp_y_mount};
+      for (size_t k = 0; k < 2; ++k) {
+        StatusOr<Section> ms = Section::Of(x->file(), items[k]);
+        if (!ms.ok()) return ms.status();
+        sim::MpMount m;
+        SHCT_RETURN_IF_ERROR(ms->Number("yaw_deg", &m.yaw_deg));
+        SHCT_RETURN_IF_ERROR(ms->Number("pitch_deg", &m.pitch_deg));
+        SHCT_RETURN_IF_ERROR(ms->Number("roll_deg", &m.roll_deg));
+        SHCT_RETURN_IF_ERROR(ms->Done());
+        *mounts[k] = m;
+      }
+    }
+    return Status::Ok();
   }));
   SHCT_RETURN_IF_ERROR(sub("dp_static", [&](Section* x) {
     SHCT_RETURN_IF_ERROR(x->Number("hold_s", &t.dp_static_hold_s, Section::kPositive));
@@ -326,6 +349,15 @@ double MaxRate(const sim::MultiSine& m) {
     r += 2.0 * kPi * s.frequency_hz * std::abs(s.amplitude_deg);
   return r;
 }
+
+}  // namespace
+
+double MountTiltDeg(const sim::MpMount& m) {
+  const double c = std::clamp(sim::MpMountRotation(m)(2, 2), -1.0, 1.0);
+  return std::acos(c) / kDegToRad;
+}
+
+namespace {
 
 void Line(std::ostringstream& o, int indent, const std::string& key, double v) {
   o << std::string(indent, ' ') << key << ": " << Num(v) << "\n";
@@ -410,12 +442,17 @@ Status CheckPlanMotions(const Plan& plan) {
   };
   const sim::TruthOptions& t = plan.campaign.truth;
   const RigRange& r = plan.range;
-  const auto refuse = [&](const std::string& kind, const std::string& what) {
-    auto it = plan.locations.find(kind);
+  // `section`: the plan's section of the trial (its location), `trial` the trial named.
+  const auto refuse_trial = [&](const std::string& section, const std::string& trial,
+                                const std::string& what) {
+    auto it = plan.locations.find(section);
     const std::string where = it != plan.locations.end()
                                   ? it->second
                                   : (plan.path.empty() ? std::string("plan") : plan.path);
-    return Status::Error(where + ": trial " + kind + ": " + what);
+    return Status::Error(where + ": trial " + trial + ": " + what);
+  };
+  const auto refuse = [&](const std::string& kind, const std::string& what) {
+    return refuse_trial(kind, kind, what);
   };
   const double mp_angle =
       plan.campaign.mp_free_swing ? t.mp_free_swing_amplitude_deg : t.mp_amplitude_deg;
@@ -423,6 +460,17 @@ Status CheckPlanMotions(const Plan& plan) {
     return refuse("mp", "swings to " + Num(mp_angle) +
                             " deg, beyond the rig's range mp_max_deg " +
                             Num(r.mp_max_deg));
+  const std::pair<const char*, const sim::MpMount*> mounts[] = {{"mp_x", &t.mp_x_mount},
+                                                                {"mp_y", &t.mp_y_mount}};
+  for (const auto& [name, m] : mounts) {
+    const double tilt = MountTiltDeg(*m);
+    if (tilt > r.mp_mount_max_tilt_deg + 1e-9)
+      return refuse_trial("mp", name,
+                          "mounted with {H} z " + Num(tilt) +
+                              " deg off the vertical, beyond the rig's "
+                              "mp_mount_max_tilt_deg " +
+                              Num(r.mp_mount_max_tilt_deg));
+  }
   const double mp_rate = 2.0 * kPi * t.mp_frequency_hz * t.mp_amplitude_deg;
   if (!plan.campaign.mp_free_swing && mp_rate > r.max_rate_deg_s)
     return refuse("mp", "reaches " + Num(mp_rate) +
@@ -498,6 +546,7 @@ std::string PlanYamlText(const Plan& plan) {
   Line(o, 2, "dp_zero2_deg", t.dp_zero2_deg);
   o << "  range:\n";
   Line(o, 4, "mp_max_deg", plan.range.mp_max_deg);
+  Line(o, 4, "mp_mount_max_tilt_deg", plan.range.mp_mount_max_tilt_deg);
   Line(o, 4, "dp_axis1_max_deg", plan.range.dp_axis1_max_deg);
   Line(o, 4, "dp_axis2_max_deg", plan.range.dp_axis2_max_deg);
   Line(o, 4, "max_rate_deg_s", plan.range.max_rate_deg_s);
@@ -523,7 +572,13 @@ std::string PlanYamlText(const Plan& plan) {
   o << "  mp: {duration_s: " << Num(t.mp_s)
     << ", amplitude_deg: " << Num(t.mp_amplitude_deg)
     << ", frequency_hz: " << Num(t.mp_frequency_hz)
-    << ", free_swing: " << (c.mp_free_swing ? "true" : "false") << "}\n";
+    << ", free_swing: " << (c.mp_free_swing ? "true" : "false") << ",\n"
+    << "      mountings: [";
+  for (const sim::MpMount* m : {&t.mp_x_mount, &t.mp_y_mount})
+    o << (m == &t.mp_x_mount ? "" : ", ") << "{yaw_deg: " << Num(m->yaw_deg)
+      << ", pitch_deg: " << Num(m->pitch_deg) << ", roll_deg: " << Num(m->roll_deg)
+      << "}";
+  o << "]}\n";
   o << "  dp_static:\n";
   Line(o, 4, "hold_s", t.dp_static_hold_s);
   Line(o, 4, "move_s", t.dp_static_move_s);

@@ -39,6 +39,7 @@
 //     dp_zero2_deg: -1.7
 //     range:                     # what the rigs can do (RigRange below)
 //       mp_max_deg: 60
+//       mp_mount_max_tilt_deg: 180  # {H} z off the vertical a mounting may put it
 //       dp_axis1_max_deg: 120
 //       dp_axis2_max_deg: 360
 //       max_rate_deg_s: 360
@@ -57,7 +58,14 @@
 //     so_reference: {duration_s: 5}
 //     so_wand: {duration_s: 4, cone_deg: 25, precession_hz: 0.4}
 //     so_motion: {duration_s: 30, yaw_rate_deg_s: 27, sway_mm: 2}
-//     mp: {duration_s: 10, amplitude_deg: 35, frequency_hz: 0.9}   # each mounting
+//     mp: {duration_s: 10, amplitude_deg: 35, frequency_hz: 0.9,   # each mounting
+//          free_swing: false,
+//          mountings: [{yaw_deg: 0, pitch_deg: 0, roll_deg: 0},     # mp_x
+//                      {yaw_deg: 90, pitch_deg: 0, roll_deg: 0}]}   # mp_y
+//       mountings: exactly two (the trials mp_x, mp_y), each R_mount = Rz(yaw) Ry(pitch)
+//       Rx(roll) of the helmet on the link (sim/options.h MpMount); a key left out is
+//       0; default (section left out): upright and Rz(90°), the swings about x and y
+//       of {H}.
 //     dp_static: {hold_s: 1, move_s: 0.8, attitudes: [[θ₁, θ₂], ...]}   # deg
 //     dp_dynamic: {duration_s: 16, axis1: MOTION, axis2: MOTION}
 //     dp_verify: {duration_s: 10, axis1: MOTION, axis2: MOTION}
@@ -95,7 +103,11 @@ constexpr const char* kPlanFormat = "shct-plan/1";
 // turns the helmet over within ±180°, the second all round (±360°); joint rates ≤ 360
 // deg/s.
 struct RigRange {
-  double mp_max_deg = 89.0;         // |θ| of the MP, deg
+  double mp_max_deg = 89.0;  // |θ| of the MP, deg
+  // The largest angle between {H} z and the vertical of a mounting (at θ = 0): how far
+  // the MP's mount can tilt the helmet, deg. Default 180: any mounting (helmet on its
+  // side or upside down).
+  double mp_mount_max_tilt_deg = 180.0;
   double dp_axis1_max_deg = 180.0;  // |θ₁| of the DP, deg
   double dp_axis2_max_deg = 360.0;  // |θ₂| of the DP, deg
   double max_rate_deg_s = 360.0;    // |θ̇| of any joint, deg/s
@@ -135,6 +147,9 @@ std::string PlanYamlText(const Plan& plan);
 // dp_dynamic: axis 2 reaches 190 deg, beyond the rig's dp_axis2_max_deg 180"; a rate
 // bound is the sum of the components' 2π f A.
 Status CheckPlanMotions(const Plan& plan);
+
+// The angle between {H} z and the vertical of an MP mounting at θ = 0, deg.
+double MountTiltDeg(const sim::MpMount& m);
 
 // Planned recording time of one session, s: every trial's duration as simulated
 // (floors applied; dp_static: holds and moves).

@@ -58,6 +58,17 @@ std::vector<sim::DpAttitude> CandidateAttitudes(const RigRange& range) {
   return out;
 }
 
+// The candidate MP mountings (header, plan_optimize.h kCandidateMounts).
+const sim::MpMount kCandidateMounts[] = {
+    {0, 0, 0},   {90, 0, 0}, {45, 0, 0}, {135, 0, 0}, {0, 90, 0},
+    {90, 90, 0}, {0, 0, 90}, {0, 45, 0}, {90, 45, 0}, {0, 0, 180},
+};
+
+// The swing axis in {H} of a mounting: R_mountᵀ x (the joint turns about x of {0}).
+Eigen::Vector3d SwingAxis(const sim::MpMount& m) {
+  return sim::MpMountRotation(m).transpose() * Eigen::Vector3d::UnitX();
+}
+
 double Distance(const sim::DpAttitude& a, const sim::DpAttitude& b) {
   const auto wrap = [](double d) {
     d = std::fmod(std::abs(d), 360.0);
@@ -165,10 +176,10 @@ StatusOr<OptimizeResult> OptimizePlan(const Plan& input, const OptimizeOptions& 
     best_c = c;
   };
   bool improved = true;
-  while (improved && !search.Spent()) {
+  for (int round = 0; improved && !search.Spent(); ++round) {
     improved = false;
     // (1) The DP's dynamic amplitudes.
-    {
+    if (options.amplitudes) {
       double bc = best_c;
       Plan bp;
       PlanPrediction bpp;
@@ -194,7 +205,7 @@ StatusOr<OptimizeResult> OptimizePlan(const Plan& input, const OptimizeOptions& 
       }
     }
     // (2) Time from one trial kind to another, within the budget.
-    {
+    if (options.times) {
       const std::vector<Knob> knobs = TimeKnobs();
       std::vector<double> up(knobs.size(), kInf), down(knobs.size(), kInf);
       for (size_t k = 0; k < knobs.size() && !search.Spent(); ++k) {
@@ -234,9 +245,48 @@ StatusOr<OptimizeResult> OptimizePlan(const Plan& input, const OptimizeOptions& 
         }
       }
     }
-    // (3) A DP attitude exchanged: the candidate farthest from every held attitude in
+    // (3) An MP mounting exchanged (header): every candidate in place of the mounting
+    // of one trial (mp_y in even rounds, mp_x in odd ones).
+    if (options.mountings && !search.Spent()) {
+      const int slot = round % 2;  // 0: mp_y first, 1: mp_x
+      sim::MpMount& held =
+          slot == 0 ? best.campaign.truth.mp_y_mount : best.campaign.truth.mp_x_mount;
+      const sim::MpMount& other =
+          slot == 0 ? best.campaign.truth.mp_x_mount : best.campaign.truth.mp_y_mount;
+      const char* name = slot == 0 ? "mp_y" : "mp_x";
+      double bc = best_c;
+      Plan bp;
+      PlanPrediction bpp;
+      sim::MpMount bm;
+      for (const sim::MpMount& m : kCandidateMounts) {
+        if (m == held || m == other || search.Spent()) continue;
+        Plan p = best;
+        (slot == 0 ? p.campaign.truth.mp_y_mount : p.campaign.truth.mp_x_mount) = m;
+        PlanPrediction pp;
+        const double c = search.Evaluate(p, &pp);
+        if (c < bc) {
+          bc = c;
+          bp = p;
+          bpp = pp;
+          bm = m;
+        }
+      }
+      if (bc < best_c) {
+        const Eigen::Vector3d a = SwingAxis(bm);
+        char what[200];
+        std::snprintf(
+            what, sizeof(what),
+            "%s mounting [yaw %g, pitch %g, roll %g] -> [yaw %g, pitch %g, roll "
+            "%g] (swings about %.2f %.2f %.2f of {H})",
+            name, held.yaw_deg, held.pitch_deg, held.roll_deg, bm.yaw_deg, bm.pitch_deg,
+            bm.roll_deg, a.x(), a.y(), a.z());
+        accept(bp, bpp, bc, what);
+        improved = true;
+      }
+    }
+    // (4) A DP attitude exchanged: the candidate farthest from every held attitude in
     // place of the held one nearest to another (the most redundant).
-    if (!search.Spent()) {
+    if (options.attitudes && !search.Spent()) {
       std::vector<sim::DpAttitude>& held = best.campaign.truth.dp_static_attitudes;
       const std::vector<sim::DpAttitude> cands = CandidateAttitudes(best.range);
       double far = -1.0;

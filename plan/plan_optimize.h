@@ -13,10 +13,20 @@
 //     loses least (a pair of moves, evaluated together);
 //   - the DP static attitudes: each of kCandidateAttitudes not yet held added in place
 //     of the held attitude whose removal loses least (the count, hence the time, kept).
-// Greedy: each round evaluates the candidates of one kind and keeps the best that
-// improves the criterion; rounds cycle until none improves or max_evaluations is spent.
-// Not optimised (the simulator fixes them): the MP mountings (always x and y) and the
-// SO wand poses (refine does not use the wand trials).
+//   - the MP mountings (sim/options.h MpMount, the plan's trials.mp.mountings): each of
+//     kCandidateMounts (plan_optimize.cc; yaw, pitch, roll in deg, the swing axis in
+//     {H} in brackets) — [0,0,0] upright (x), [90,0,0] (y), [45,0,0] and [135,0,0]
+//     (the horizontal diagonals), [0,90,0] on its side (z), [90,90,0] on its side (y),
+//     [0,0,90] rolled on its side (x), [0,45,0] tilted (x+z), [90,45,0] tilted (y),
+//     [0,0,180] upside down (x) — not already mounted, in place of the mounting of one
+//     trial (mp_y in even rounds, mp_x in odd ones); the time is unchanged. Each is kept
+//     only within RigRange::mp_mount_max_tilt_deg.
+// Greedy: each round evaluates the candidates of every kind in turn (amplitudes, times,
+// mountings, attitudes) and keeps, per kind, the best that improves the criterion;
+// rounds repeat until none improves or max_evaluations is spent.
+// Not optimised: the SO wand poses (sites, cone, precession): refine does not use the
+// wand trials (refine/refine.h "Kinematic input"), so they do not change the predicted
+// σ (which is refine's); calibrate-so's own σ is not predicted (yet).
 //
 // The criterion (lower is better):
 //   kDOptimal     −log_det_information (D-optimal);
@@ -55,6 +65,11 @@ struct OptimizeOptions {
   ParameterClass worst_class = ParameterClass::kAccSensitivity;
   double budget_s = 0.0;     // per session, s; 0: the input plan's recording time
   int max_evaluations = 32;  // ~30 s of CPU for the default campaign
+  // The candidate kinds searched (all by default; a test or a lab may restrict them).
+  bool amplitudes = true;  // the DP's dynamic amplitudes
+  bool times = true;       // the time moved between trial kinds
+  bool mountings = true;   // the MP mountings
+  bool attitudes = true;   // the DP static attitudes
   PredictOptions predict;
 };
 

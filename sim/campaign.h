@@ -9,7 +9,9 @@
 //   DIR/mp_x.yaml, DIR/mp_y.yaml          MP, one horizontal joint (x of {0}) at
 //                                         rig_axis_height_mm, {H} origin mp_length_mm
 //                                         below it; mp_y: helmet remounted rotated 90°
-//                                         about the vertical (R_mount = Rz(90°))
+//                                         about the vertical (R_mount = Rz(90°)); both
+//                                         mountings are TruthOptions::mp_x_mount,
+//                                         mp_y_mount (options.h MpMount)
 //   DIR/dp.yaml                           DP: joint 1 about x of {0}; joint 2 about z of
 //                                         link 1, dp_arm_mm below; {H} origin
 //                                         dp_slider_mm off the second axis (x) and

@@ -190,10 +190,9 @@ RigDescription MakeMpRig(const TruthOptions& truth, MpMounting mounting) {
   rig.joints = {j};
   rig.mount.origin_mm =
       Eigen::Vector3d(0, 0, truth.rig_axis_height_mm - truth.mp_length_mm);
-  if (mounting == MpMounting::kY) {
-    // Rz(90°) written exactly: {H} x along +y of the link, {H} y along −x.
-    rig.mount.rotation << 0, -1, 0, 1, 0, 0, 0, 0, 1;
-  }
+  // The default mp_y: Rz(90°) exactly, {H} x along +y of the link, {H} y along −x.
+  rig.mount.rotation =
+      MpMountRotation(mounting == MpMounting::kX ? truth.mp_x_mount : truth.mp_y_mount);
   return rig;
 }
 

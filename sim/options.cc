@@ -42,7 +42,37 @@ Status CheckMultiSine(const MultiSine& m, const std::string& name) {
   return Status::Ok();
 }
 
+// cos and sin of `deg`, exact at whole multiples of 90°.
+void CosSin(double deg, double* c, double* s) {
+  const double q = deg / 90.0;
+  if (q == std::floor(q)) {
+    const long k = ((static_cast<long>(q) % 4) + 4) % 4;
+    const double cs[4] = {1, 0, -1, 0}, sn[4] = {0, 1, 0, -1};
+    *c = cs[k];
+    *s = sn[k];
+    return;
+  }
+  *c = std::cos(deg * kDegToRad);
+  *s = std::sin(deg * kDegToRad);
+}
+
 }  // namespace
+
+bool operator==(const MpMount& a, const MpMount& b) {
+  return a.yaw_deg == b.yaw_deg && a.pitch_deg == b.pitch_deg && a.roll_deg == b.roll_deg;
+}
+
+Eigen::Matrix3d MpMountRotation(const MpMount& m) {
+  double cy, sy, cp, sp, cr, sr;
+  CosSin(m.yaw_deg, &cy, &sy);
+  CosSin(m.pitch_deg, &cp, &sp);
+  CosSin(m.roll_deg, &cr, &sr);
+  Eigen::Matrix3d z, y, x;
+  z << cy, -sy, 0, sy, cy, 0, 0, 0, 1;
+  y << cp, 0, sp, 0, 1, 0, -sp, 0, cp;
+  x << 1, 0, 0, 0, cr, -sr, 0, sr, cr;
+  return z * y * x;
+}
 
 std::vector<SiteSpec> DefaultHelmetSites() {
   using V = Eigen::Vector3d;
@@ -319,6 +349,10 @@ Status CampaignOptions::Check() const {
       !Positive(t.mp_frequency_hz) || !Positive(t.mp_free_swing_amplitude_deg) ||
       t.mp_free_swing_amplitude_deg >= 90.0)
     return Bad("MP: amplitudes in (0, 90) deg, frequency > 0 Hz");
+  for (const MpMount* m : {&t.mp_x_mount, &t.mp_y_mount})
+    if (!std::isfinite(m->yaw_deg) || !std::isfinite(m->pitch_deg) ||
+        !std::isfinite(m->roll_deg))
+      return Bad("MP mountings: yaw, pitch, roll must be finite");
   if (t.dp_static_attitudes.size() < 2) return Bad("dp_static needs >= 2 attitudes");
   for (const DpAttitude& a : t.dp_static_attitudes)
     if (!std::isfinite(a.theta1_deg) || !std::isfinite(a.theta2_deg))
@@ -459,6 +493,14 @@ nlohmann::ordered_json CampaignOptions::ToJson() const {
   tj["mp_amplitude_deg"] = t.mp_amplitude_deg;
   tj["mp_frequency_hz"] = t.mp_frequency_hz;
   tj["mp_free_swing_amplitude_deg"] = t.mp_free_swing_amplitude_deg;
+  if (!(t.mp_x_mount == TruthOptions().mp_x_mount) ||
+      !(t.mp_y_mount == TruthOptions().mp_y_mount)) {  // only when not the default
+    const auto mount = [](const MpMount& m) {
+      return nlohmann::ordered_json{
+          {"yaw_deg", m.yaw_deg}, {"pitch_deg", m.pitch_deg}, {"roll_deg", m.roll_deg}};
+    };
+    tj["mp_mounts"] = {mount(t.mp_x_mount), mount(t.mp_y_mount)};
+  }
   tj["dp_static_attitudes_deg"] = nlohmann::ordered_json::array();
   for (const DpAttitude& a : t.dp_static_attitudes)
     tj["dp_static_attitudes_deg"].push_back({a.theta1_deg, a.theta2_deg});

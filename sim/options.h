@@ -59,6 +59,20 @@ struct DpAttitude {
   double theta2_deg = 0.0;
 };
 
+// How the helmet is mounted on the MP's link (issue 22, the plans' MP mountings): the
+// mount rotation R_mount = Rz(yaw) Ry(pitch) Rx(roll) (columns: the axes of {H} in the
+// link's frame, which is {0}'s at θ = 0; the joint turns about x of {0}), deg. Upright
+// (all 0) swings the helmet about its own x; yaw 90 about its y; pitch or roll tilt it
+// on the link. Angles that are whole multiples of 90° give an exact rotation.
+struct MpMount {
+  double yaw_deg = 0.0;
+  double pitch_deg = 0.0;
+  double roll_deg = 0.0;
+};
+bool operator==(const MpMount& a, const MpMount& b);
+// R_mount of `m` (exact 0 / ±1 entries for multiples of 90°).
+Eigen::Matrix3d MpMountRotation(const MpMount& m);
+
 // The SVVP (seed's verification plan) motions of the DP, and the two of the campaign.
 enum class DpMotionPreset {
   kSvvpSingleAxis,  // axis 1: 30° sin(2π·0.8 t), axis 2 still at 0
@@ -156,6 +170,11 @@ struct TruthOptions {
   double mp_frequency_hz = 0.9;            //   (≠ sqrt(g₀/L)/2π ≈ 0.60 Hz)
   double mp_free_swing_amplitude_deg = 30.0;  // free swing (CampaignOptions::
                                               //   mp_free_swing), released from rest
+  // The mountings of the two MP trials, mp_x then mp_y (the names are kept whatever
+  // the mountings): default upright, and rotated 90° about the vertical (R_mount =
+  // Rz(90°)), i.e. swings about x and about y of {H}.
+  MpMount mp_x_mount;
+  MpMount mp_y_mount{90.0, 0.0, 0.0};
   std::vector<DpAttitude> dp_static_attitudes = DefaultDpAttitudes();
   std::pair<MultiSine, MultiSine> dp_dynamic = DpMotion(DpMotionPreset::kCalibration);
   std::pair<MultiSine, MultiSine> dp_verify = DpMotion(DpMotionPreset::kVerification);

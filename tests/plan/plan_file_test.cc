@@ -126,5 +126,51 @@ TEST(PlanFile, ImpossibleMotionRefusedNamingTheTrial) {
   EXPECT_NE(q.status().message().find("max_rate_deg_s 360"), std::string::npos);
 }
 
+// The MP mountings (trials.mp.mountings): read, written back, and refused beyond the
+// rig's mp_mount_max_tilt_deg naming the trial; the rotation is the stated one (a
+// hand-derived check: yaw 90 turns {H} x onto the link's y, pitch 90 puts {H} z along
+// the joint axis x of {0}, so the helmet swings about its z).
+TEST(PlanFile, MpMountings) {
+  const char* text =
+      "format: shct-plan/1\n"
+      "trials:\n"
+      "  mp:\n"
+      "    mountings: [{yaw_deg: 90}, {pitch_deg: 90}]\n";
+  StatusOr<Plan> p = ParsePlanYaml(text, "lab.yaml");
+  ASSERT_TRUE(p.ok()) << p.status().message();
+  EXPECT_DOUBLE_EQ(p->campaign.truth.mp_x_mount.yaw_deg, 90.0);
+  EXPECT_DOUBLE_EQ(p->campaign.truth.mp_y_mount.pitch_deg, 90.0);
+  const Eigen::Matrix3d rx = sim::MpMountRotation(p->campaign.truth.mp_x_mount);
+  EXPECT_EQ(rx.col(0), Eigen::Vector3d(0, 1, 0));  // exact at multiples of 90°
+  const Eigen::Matrix3d ry = sim::MpMountRotation(p->campaign.truth.mp_y_mount);
+  EXPECT_EQ(ry.col(2), Eigen::Vector3d(1, 0, 0));
+  EXPECT_DOUBLE_EQ(MountTiltDeg(p->campaign.truth.mp_y_mount), 90.0);
+  // Written and read back.
+  StatusOr<Plan> back = ParsePlanYaml(PlanYamlText(*p), "back.yaml");
+  ASSERT_TRUE(back.ok()) << back.status().message();
+  EXPECT_EQ(back->campaign.ToJson().dump(), p->campaign.ToJson().dump());
+  EXPECT_NE(p->campaign.ToJson().dump(), sim::CampaignOptions().ToJson().dump());
+  // Beyond the rig's range: names the trial and the section's line.
+  StatusOr<Plan> tilted = ParsePlanYaml(
+      std::string(text) + "rigs: {range: {mp_mount_max_tilt_deg: 45}}\n", "lab.yaml");
+  ASSERT_FALSE(tilted.ok());
+  EXPECT_EQ(tilted.status().message(),
+            "lab.yaml:4:5: trial mp_y: mounted with {H} z 90 deg off the vertical, "
+            "beyond the rig's mp_mount_max_tilt_deg 45");
+  // Not two mountings.
+  StatusOr<Plan> one = ParsePlanYaml(
+      "format: shct-plan/1\ntrials:\n  mp: {mountings: [{yaw_deg: 0}]}\n", "lab.yaml");
+  ASSERT_FALSE(one.ok());
+  EXPECT_EQ(one.status().message().rfind("lab.yaml:3:19: trials.mp.mountings: expected 2 "
+                                         "mountings (mp_x, mp_y), got 1",
+                                         0),
+            0u)
+      << one.status().message();
+  StatusOr<Plan> typo = ParsePlanYaml(
+      "format: shct-plan/1\ntrials:\n  mp: {mountings: [{yaw: 0}, {}]}\n", "lab.yaml");
+  ASSERT_FALSE(typo.ok());
+  EXPECT_NE(typo.status().message().find("unknown key 'yaw'"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace shct::plan
