@@ -10,6 +10,8 @@
 #include <cmath>
 
 #include "core/uncertainty_budget.h"
+#include "io/trial_reader.h"
+#include "kinematics/kinematics_ml.h"
 #include "refine/refine.h"
 #include "sim/campaign.h"
 #include "tests/support/consistency.h"
@@ -174,6 +176,87 @@ TEST(PlanPrediction, KinematicsSigmaScalesWithTheCalibration) {
   const double s1 = ClassSigma(pa->calibration, "acc_1", ParameterClass::kAccSensitivity);
   const double s2 = ClassSigma(pb->calibration, "acc_1", ParameterClass::kAccSensitivity);
   EXPECT_NEAR(s2 / s1, 1.0 / std::sqrt(2.0), 0.01);
+}
+
+// The predicted per-frame σ of the kinematics (ω̇, a₀ − g, ω) at the reference frame
+// against independent truth: the plan's campaign simulated with noise on several seeds
+// (the rigs exact, so that refine's errors are its statistical part, which is what the
+// prediction carries), refined, and the ML kinematics of the middle frame of each
+// seed's dp_verify trial (offsets from that seed's noisy rest trial) compared with the
+// simulator's true kinematics of the frame; the plan's reference_motion is that true
+// frame (the DP's motion is deterministic: the same in every seed). One prediction
+// serves every seed (the seeds change the SO tumble's draw, a fraction of a % of the
+// σ; the noise and the helmet's spread are not in it). Two checks, each a χ² band
+// both sides that must fail at σ ×3 or ÷3:
+//  (1) the total σ, on the recorded (noisy) frame: at this frame the sensor noise is
+//      nearly all of it;
+//  (2) the calibration part alone (what does not average out over frames): the same
+//      frame's voltages simulated without noise (the seed's helmet, the same rest
+//      trial), so that the error is the calibration's and the rest offsets' only.
+TEST(PlanPrediction, KinematicsSigmaEqualsTheErrorSpreadAgainstTruth) {
+  Plan plan = ShortPlan(1);
+  StatusOr<sim::Campaign> truth_campaign =
+      sim::Campaign::Create(testing_util::ExactRigs(plan.campaign));
+  ASSERT_TRUE(truth_campaign.ok());
+  const sim::SimulatedTrial verify = truth_campaign->Simulate(
+      truth_campaign->FindTrial(0, "dp_verify.csv"), sim::NoiseOptions::NoiseFree());
+  const size_t k = verify.truth_kinematics.size() / 2;
+  const KinematicsSample truth = verify.truth_kinematics[k];
+  ASSERT_GT(truth.w.norm(), 0.5);  // a frame that turns: the calibration part matters
+  plan.reference.omega_rad_s = truth.w;
+  plan.reference.omegadot_rad_s2 = truth.wdot;
+  plan.reference.a0_minus_g_mm_s2 = truth.a;
+  StatusOr<PlanPrediction> p = PredictPlan(plan, PredictOptions());
+  ASSERT_TRUE(p.ok()) << p.status().message();
+  ASSERT_TRUE(p->kinematics_ok) << p->kinematics_error;
+  ZStatistics total, calibration;
+  for (uint64_t seed = 1; seed <= 6; ++seed) {
+    const sim::CampaignOptions options =
+        testing_util::ExactRigs(ShortPlan(seed).campaign);
+    StatusOr<testing_util::SimulatedSession> s =
+        testing_util::SimulateSession(options, "plan_kin_" + std::to_string(seed));
+    ASSERT_TRUE(s.ok()) << s.status().message();
+    Warnings w;
+    StatusOr<RefineResult> r = Refine({s->session}, std::nullopt, RefineOptions(), &w);
+    ASSERT_TRUE(r.ok()) << r.status().message();
+    StatusOr<Trial> rest = ReadTrial(s->dir + "/rest.csv", TrialReadOptions(), &w);
+    StatusOr<Trial> trial = ReadTrial(s->dir + "/dp_verify.csv", TrialReadOptions(), &w);
+    ASSERT_TRUE(rest.ok() && trial.ok());
+    StatusOr<sim::Campaign> campaign = sim::Campaign::Create(options);
+    ASSERT_TRUE(campaign.ok());
+    const Trial clean = campaign
+                            ->Simulate(campaign->FindTrial(0, "dp_verify.csv"),
+                                       sim::NoiseOptions::NoiseFree())
+                            .trial;
+    KinematicsEstimatorOptions o;
+    o.method = KinematicsMethod::kMl;
+    StatusOr<KinematicsEstimator> est =
+        KinematicsEstimator::Create(r->calibration, *rest, Eigen::Vector3d(0, 0, -1), o);
+    ASSERT_TRUE(est.ok()) << est.status().message();
+    ASSERT_NEAR(trial->Column("t")[k], truth.t, 1e-9);
+    const auto frame = [&](const Trial& t, ZStatistics* z, const auto& sigma) {
+      std::vector<double> acc, gyro;
+      for (const AccelerometerCalibration& a : r->calibration.accelerometers)
+        acc.push_back(t.Column(a.channel)[k]);
+      for (const GyroscopeCalibration& g : r->calibration.gyroscopes)
+        gyro.push_back(t.Column(g.channel)[k]);
+      KinematicsWorkspace ws;
+      const KinematicsSample e = est->Apply(truth.t, acc.data(), gyro.data(), &ws);
+      for (int i = 0; i < 3; ++i) {
+        z->Add(e.wdot[i] - truth.wdot[i], sigma[i]);
+        z->Add(e.a[i] - truth.a[i], sigma[3 + i]);
+        z->Add(e.w[i] - truth.w[i], sigma[6 + i]);
+      }
+    };
+    frame(*trial, &total, p->kinematics_sigma);
+    frame(clean, &calibration, p->kinematics_calibration);
+  }
+  EXPECT_TRUE(total.InBand(1e-3)) << total.Text();
+  EXPECT_TRUE(total.BandFailsWhenScaled(1e-3)) << total.Text();
+  EXPECT_TRUE(calibration.InBand(1e-3)) << calibration.Text();
+  EXPECT_TRUE(calibration.BandFailsWhenScaled(1e-3)) << calibration.Text();
+  std::printf("kinematics at the dp_verify frame: total %s; calibration part %s\n",
+              total.Text().c_str(), calibration.Text().c_str());
 }
 
 }  // namespace
