@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <functional>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "core/format.h"
@@ -325,6 +326,51 @@ Status ReadTrials(Section* s, Plan* plan) {
              [&](Section* x) { return ReadDpMotion(x, &t.dp_verify_s, &t.dp_verify); });
 }
 
+// session_trials: [{session: N, trials: {...}}] (plan_file.h): each session's trials
+// start from the plan's `trials` and take the keys given.
+Status ReadSessionTrials(const std::string& path, const Field& f, Plan* plan) {
+  std::vector<Field> items;
+  SHCT_RETURN_IF_ERROR(yaml_io::ToSequence(path, f, &items));
+  sim::CampaignOptions& c = plan->campaign;
+  if (c.sessions < 2)
+    return FieldError(path, f, "expected sessions >= 2 (session 1 records `trials`)");
+  for (const Field& item : items) {
+    StatusOr<Section> is = Section::Of(path, item);
+    if (!is.ok()) return is.status();
+    std::optional<Field> n = is->Take("session");
+    if (!n) return FieldError(path, item, "missing required key 'session'");
+    double v = 0.0;
+    SHCT_RETURN_IF_ERROR(yaml_io::ToNumber(path, *n, &v));
+    if (v != std::floor(v) || v < 2 || v > c.sessions)
+      return FieldError(path, *n,
+                        "expected a session number in [2, " + std::to_string(c.sessions) +
+                            "] (session 1 records `trials`), got " + Num(v));
+    const int session = static_cast<int>(v);
+    if (static_cast<size_t>(session) <= c.session_trials.size() &&
+        c.session_trials[session - 1])
+      return FieldError(path, *n, "session " + std::to_string(session) + " given twice");
+    Plan one;
+    one.path = path;
+    one.campaign = c;  // the plan's trials, then the keys given
+    one.campaign.session_trials.clear();
+    SHCT_RETURN_IF_ERROR(
+        is->Sub("trials", [&](Section* x) { return ReadTrials(x, &one); }));
+    SHCT_RETURN_IF_ERROR(is->Done());
+    const sim::TruthOptions& t = one.campaign.truth;
+    if (one.campaign.mp_free_swing != c.mp_free_swing ||
+        !(t.mp_x_mount == c.truth.mp_x_mount) || !(t.mp_y_mount == c.truth.mp_y_mount))
+      return FieldError(path, item,
+                        "the MP's mountings and free_swing are the shared rigs': they "
+                        "cannot differ per session");
+    for (const auto& [kind, where] : one.locations)
+      plan->locations["session " + std::to_string(session) + " " + kind] = where;
+    if (c.session_trials.size() < static_cast<size_t>(session))
+      c.session_trials.resize(session);
+    c.session_trials[session - 1] = t;
+  }
+  return Status::Ok();
+}
+
 Status ReadReference(Section* s, ReferenceMotion* r) {
   SHCT_RETURN_IF_ERROR(s->Vector("omega_rad_s", &r->omega_rad_s));
   SHCT_RETURN_IF_ERROR(s->Vector("omegadot_rad_s2", &r->omegadot_rad_s2));
@@ -379,6 +425,46 @@ void WriteMultiSine(std::ostringstream& o,
   if (m.components.empty()) o << "        []\n";
 }
 
+// A session's trials as the `trials` section's keys, in JSON (a YAML flow mapping;
+// nlohmann writes doubles to round-trip).
+nlohmann::ordered_json TrialsJson(const sim::TruthOptions& t) {
+  using J = nlohmann::ordered_json;
+  const auto sine = [](const sim::MultiSine& m) {
+    J c = J::array();
+    for (const sim::Sinusoid& x : m.components)
+      c.push_back({{"amplitude_deg", x.amplitude_deg},
+                   {"frequency_hz", x.frequency_hz},
+                   {"phase_rad", x.phase_rad}});
+    return J{{"offset_deg", m.offset_deg}, {"fade_s", m.fade_s}, {"components", c}};
+  };
+  J j;
+  j["rig_rate_hz"] = t.rig_rate_hz;
+  j["so_rate_hz"] = t.so_rate_hz;
+  j["rest"] = {{"duration_s", t.rest_s}};
+  j["so_reference"] = {{"duration_s", t.so_reference_s}};
+  j["so_wand"] = {{"duration_s", t.so_wand_s},
+                  {"cone_deg", t.wand_cone_deg},
+                  {"precession_hz", t.wand_precession_hz}};
+  j["so_motion"] = {{"duration_s", t.so_motion_s},
+                    {"yaw_rate_deg_s", t.so_motion_yaw_rate_deg_s},
+                    {"sway_mm", t.so_motion_sway_mm}};
+  j["mp"] = {{"duration_s", t.mp_s},
+             {"amplitude_deg", t.mp_amplitude_deg},
+             {"frequency_hz", t.mp_frequency_hz}};
+  J att = J::array();
+  for (const sim::DpAttitude& a : t.dp_static_attitudes)
+    att.push_back({a.theta1_deg, a.theta2_deg});
+  j["dp_static"] = {
+      {"hold_s", t.dp_static_hold_s}, {"move_s", t.dp_static_move_s}, {"attitudes", att}};
+  j["dp_dynamic"] = {{"duration_s", t.dp_dynamic_s},
+                     {"axis1", sine(t.dp_dynamic.first)},
+                     {"axis2", sine(t.dp_dynamic.second)}};
+  j["dp_verify"] = {{"duration_s", t.dp_verify_s},
+                    {"axis1", sine(t.dp_verify.first)},
+                    {"axis2", sine(t.dp_verify.second)}};
+  return j;
+}
+
 }  // namespace
 
 Plan DefaultPlan() { return Plan(); }
@@ -416,6 +502,8 @@ StatusOr<Plan> ParsePlanYaml(const std::string& text, const std::string& path) {
         top->Sub("noise", [&](Section* s) { return ReadNoise(s, &c.noise); }));
     SHCT_RETURN_IF_ERROR(
         top->Sub("trials", [&](Section* s) { return ReadTrials(s, &plan); }));
+    if (std::optional<Field> f = top->Take("session_trials"))
+      SHCT_RETURN_IF_ERROR(ReadSessionTrials(path, *f, &plan));
     SHCT_RETURN_IF_ERROR(top->Sub("reference_motion", [&](Section* s) {
       return ReadReference(s, &plan.reference);
     }));
@@ -434,22 +522,28 @@ StatusOr<Plan> ReadPlanYaml(const std::string& path) {
   return ParsePlanYaml(*text, path);
 }
 
-Status CheckPlanMotions(const Plan& plan) {
+namespace {
+
+// The motions of one set of trials (`t`: the plan's `trials` or a session's own): the
+// locations looked up under `prefix` + kind, the trials named kind + `suffix`.
+Status CheckTrialMotions(const Plan& plan,
+                         const sim::TruthOptions& t,
+                         const std::string& prefix,
+                         const std::string& suffix) {
   const auto Num = [](double v) {  // 4 significant digits in messages
     char b[32];
     std::snprintf(b, sizeof(b), "%.4g", v);
     return std::string(b);
   };
-  const sim::TruthOptions& t = plan.campaign.truth;
   const RigRange& r = plan.range;
   // `section`: the plan's section of the trial (its location), `trial` the trial named.
   const auto refuse_trial = [&](const std::string& section, const std::string& trial,
                                 const std::string& what) {
-    auto it = plan.locations.find(section);
+    auto it = plan.locations.find(prefix + section);
     const std::string where = it != plan.locations.end()
                                   ? it->second
                                   : (plan.path.empty() ? std::string("plan") : plan.path);
-    return Status::Error(where + ": trial " + trial + ": " + what);
+    return Status::Error(where + ": trial " + trial + suffix + ": " + what);
   };
   const auto refuse = [&](const std::string& kind, const std::string& what) {
     return refuse_trial(kind, kind, what);
@@ -505,6 +599,20 @@ Status CheckPlanMotions(const Plan& plan) {
                               " deg/s, beyond the rig's max_rate_deg_s " +
                               Num(r.max_rate_deg_s));
   }
+  return Status::Ok();
+}
+
+}  // namespace
+
+Status CheckPlanMotions(const Plan& plan) {
+  SHCT_RETURN_IF_ERROR(CheckTrialMotions(plan, plan.campaign.truth, "", ""));
+  const auto& st = plan.campaign.session_trials;
+  for (size_t k = 0; k < st.size(); ++k)
+    if (st[k]) {
+      const std::string n = std::to_string(k + 1);
+      SHCT_RETURN_IF_ERROR(
+          CheckTrialMotions(plan, *st[k], "session " + n + " ", " (session " + n + ")"));
+    }
   return Status::Ok();
 }
 
@@ -595,6 +703,14 @@ std::string PlanYamlText(const Plan& plan) {
   Line(o, 4, "duration_s", t.dp_verify_s);
   WriteMultiSine(o, "axis1", t.dp_verify.first);
   WriteMultiSine(o, "axis2", t.dp_verify.second);
+  bool any = false;
+  for (size_t k = 0; k < c.session_trials.size(); ++k) {
+    if (!c.session_trials[k]) continue;
+    if (!any) o << "session_trials:\n";
+    any = true;
+    o << "  - session: " << k + 1
+      << "\n    trials: " << TrialsJson(*c.session_trials[k]).dump() << "\n";
+  }
   o << "reference_motion:\n";
   o << "  omega_rad_s: " << Vec(plan.reference.omega_rad_s) << "\n";
   o << "  omegadot_rad_s2: " << Vec(plan.reference.omegadot_rad_s2) << "\n";
@@ -614,11 +730,11 @@ Status WritePlanYaml(const Plan& plan, const std::string& path) {
   return WriteFileAtomically(path, text);
 }
 
-double SessionRecordingSeconds(const Plan& plan) {
+double SessionRecordingSeconds(const Plan& plan, int session) {
   StatusOr<sim::Campaign> campaign = sim::Campaign::Create(plan.campaign);
-  if (!campaign.ok()) return 0.0;
+  if (!campaign.ok() || session < 0 || session >= plan.campaign.sessions) return 0.0;
   double s = 0.0;
-  for (const sim::PlannedTrial& p : campaign->Plan(0))
+  for (const sim::PlannedTrial& p : campaign->Plan(session))
     if (p.entry.kind != TrialKind::kImpact)
       s += static_cast<double>(p.plan.frames) / p.plan.rate_hz;
   return s;

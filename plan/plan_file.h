@@ -9,8 +9,9 @@
 // it: every key maps onto one field there, and every key left out keeps the default
 // campaign's value, so an empty plan ({format: shct-plan/1}) is the default campaign.
 // The trials are those of the simulator's campaign (sim/campaign.h), recorded in every
-// session: rest, so_reference, so_wand (one per site), so_motion, mp_x and mp_y (the
-// two mountings), dp_static, dp_dynamic, dp_verify.
+// session (with `session_trials`, a session's own durations, motions and attitudes):
+// rest, so_reference, so_wand (one per site), so_motion, mp_x and mp_y (the two
+// mountings), dp_static, dp_dynamic, dp_verify.
 //
 // YAML (units in the key names; every key optional but `format`):
 //   format: shct-plan/1
@@ -71,6 +72,11 @@
 //     dp_verify: {duration_s: 10, axis1: MOTION, axis2: MOTION}
 //       MOTION: {offset_deg: 0, fade_s: 1.5,
 //                components: [{amplitude_deg: 25, frequency_hz: 0.7, phase_rad: 0}]}
+//   session_trials:              # sessions that record other trials (sessions >= 2)
+//     - session: 2               # 2..sessions: session 1 records `trials`
+//       trials: {mp: {duration_s: 20}, dp_static: {attitudes: [[0, 0], [90, 0]]}}
+//       # the keys of `trials`; a key left out is the plan's `trials` value; the MP's
+//       # mountings and free_swing cannot differ (the rig files are shared)
 //   reference_motion:            # the kinematics σ is predicted at this frame
 //     omega_rad_s: [0, 0, 0]
 //     omegadot_rad_s2: [0, 0, 0]
@@ -80,7 +86,8 @@
 //
 // Errors (one line, "file:line:col: path: what was expected"): malformed YAML, a wrong
 // type or value, an unknown trial kind, a motion beyond the rig's range
-// (CheckPlanMotions: names the trial and the plan's line).
+// (CheckPlanMotions: names the trial — "trial dp_dynamic (session 2)" for a session's
+// own — and the plan's line).
 //
 // Example usage:
 //   StatusOr<Plan> plan = ReadPlanYaml("plan.yaml");
@@ -151,8 +158,9 @@ Status CheckPlanMotions(const Plan& plan);
 // The angle between {H} z and the vertical of an MP mounting at θ = 0, deg.
 double MountTiltDeg(const sim::MpMount& m);
 
-// Planned recording time of one session, s: every trial's duration as simulated
-// (floors applied; dp_static: holds and moves).
-double SessionRecordingSeconds(const Plan& plan);
+// Planned recording time of one session (0-based; default session 1, which records the
+// plan's `trials`), s: every trial's duration as simulated (floors applied; dp_static:
+// holds and moves).
+double SessionRecordingSeconds(const Plan& plan, int session = 0);
 
 }  // namespace shct::plan

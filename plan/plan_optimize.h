@@ -21,6 +21,9 @@
 //     [0,0,180] upside down (x) — not already mounted, in place of the mounting of one
 //     trial (mp_y in even rounds, mp_x in odd ones); the time is unchanged. Each is kept
 //     only within RigRange::mp_mount_max_tilt_deg.
+// The candidates change the plan's `trials` (session 1 and every session without its own
+// trials); the sessions' own trials (Plan session_trials) are kept as written, and the
+// budget is session 1's recording time.
 // Greedy: each round evaluates the candidates of every kind in turn (amplitudes, times,
 // mountings, attitudes) and keeps, per kind, the best that improves the criterion;
 // rounds repeat until none improves or max_evaluations is spent.

@@ -57,6 +57,11 @@ sim::CampaignOptions NominalNoiseFree(const sim::CampaignOptions& planned) {
   // shortest (sim/campaign.h floors): less to write and read, the same σ.
   t.so_wand_s = 1e-3;
   t.dp_verify_s = 1e-3;
+  for (std::optional<sim::TruthOptions>& st : c.session_trials)
+    if (st) {
+      st->so_wand_s = 1e-3;
+      st->dp_verify_s = 1e-3;
+    }
   c.noise = sim::NoiseOptions::NoiseFree();
   c.offset_drift_v = 0.0;
   c.impact_trials = 0;
@@ -360,6 +365,8 @@ StatusOr<PlanPrediction> PredictPlan(const Plan& plan, const PredictOptions& opt
   if (!campaign.ok()) return campaign.status();
   p.simulate_seconds = Since(t0);
   p.recording_s_per_session = SessionRecordingSeconds(plan);
+  for (int k = 0; k < plan.campaign.sessions; ++k)
+    p.recording_s_by_session.push_back(SessionRecordingSeconds(plan, k));
 
   Clock::time_point t1 = Clock::now();
   std::vector<SessionManifest> sessions;
@@ -454,6 +461,7 @@ nlohmann::ordered_json PredictionJson(const PlanPrediction& p) {
       "\"statistical\") on data recorded to the plan: (J^T W J)^-1 at the nominal "
       "helmet, no noise drawn";
   j["recording_s_per_session"] = p.recording_s_per_session;
+  j["recording_s_by_session"] = p.recording_s_by_session;
   j["log_det_information"] = p.log_det_information;
   j["noise_sigma_v"] = {{"accelerometers", p.sigma_acc_v},
                         {"gyroscopes", p.sigma_gyro_v}};

@@ -130,7 +130,8 @@ struct PlanPrediction {
   Eigen::Matrix<double, 9, 1> kinematics_sigma, kinematics_noise, kinematics_calibration;
   // Per trial kind: the residual entries (bins) and the frames they hold.
   std::vector<std::pair<std::string, size_t>> bins_per_kind, frames_per_kind;
-  double recording_s_per_session = 0.0;
+  double recording_s_per_session = 0.0;        // session 1's (the plan's `trials`)
+  std::vector<double> recording_s_by_session;  // every session's (session_trials)
   // Σ over the channels of log det of the information in the parameters' own scales
   // (the unobservability test (2) of the header): the D-optimal criterion, larger is
   // better (+2 = the product of the σ of one channel's eigen-combinations divided by e).

@@ -58,6 +58,9 @@
 // accelerometer voltages included); truth.json lists them in its provenance
 // "trials_without_gyro_columns" (and the options in "options").
 //
+// With session_trials (options.h), a session's trials are planned from its own
+// TruthOptions (durations, rates, motions, attitudes); the helmet and rigs are shared.
+//
 // Durations are TruthOptions' times duration_scale, floored at: so_reference, so_wand,
 // rest 1 s; mp 3 s; dp_dynamic 4 s; dp_verify 3 s; so_motion 12 s (a shorter tumble
 // would not be quasi-static); dp_static holds 0.3 s (moves are not scaled: a faster

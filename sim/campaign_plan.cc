@@ -296,7 +296,7 @@ TrialPlan StillPlan(const RigidTransform& pose, double rate_hz, double duration_
 
 std::vector<PlannedTrial> Campaign::Plan(int session) const {
   CHECK(session >= 0 && session < options_.sessions);
-  const TruthOptions& tr = options_.truth;
+  const TruthOptions& tr = options_.SessionTruth(session);  // the session's trials
   const double scale = options_.duration_scale;
   const std::string up = session == 0 ? "" : "../";
   const HelmetTruth& h = helmet_;

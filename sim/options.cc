@@ -258,6 +258,13 @@ bool CampaignOptions::AccelerometerOnly(int session) const {
                    session + 1) != accelerometer_only_sessions.end();
 }
 
+const TruthOptions& CampaignOptions::SessionTruth(int session) const {
+  if (session >= 0 && static_cast<size_t>(session) < session_trials.size() &&
+      session_trials[session])
+    return *session_trials[session];
+  return truth;
+}
+
 Status CampaignOptions::Check() const {
   const TruthOptions& t = truth;
   const NoiseOptions& n = noise;
@@ -412,6 +419,21 @@ Status CampaignOptions::Check() const {
     return Bad("outlier fractions must be in [0, 1]");
   if (!NonNegative(n.marker_outlier_mm) || !NonNegative(n.acc_spike_v))
     return Bad("outlier sizes must be >= 0");
+  for (size_t k = 0; k < session_trials.size(); ++k) {
+    if (!session_trials[k]) continue;
+    const std::string which = "session_trials (session " + std::to_string(k + 1) + "): ";
+    if (static_cast<int>(k) >= sessions)
+      return Bad(which + "beyond the " + std::to_string(sessions) + " sessions");
+    const TruthOptions& st = *session_trials[k];
+    if (!(st.mp_x_mount == t.mp_x_mount) || !(st.mp_y_mount == t.mp_y_mount))
+      return Bad(which +
+                 "the MP mountings are the shared rig files': they cannot differ per "
+                 "session");
+    CampaignOptions one = *this;  // the session's trials checked as a campaign's
+    one.truth = st;
+    one.session_trials.clear();
+    if (const Status s = one.Check(); !s.ok()) return Bad(which + s.message());
+  }
   return Status::Ok();
 }
 
@@ -428,6 +450,17 @@ nlohmann::ordered_json CampaignOptions::ToJson() const {
   j["so_format"] = so_format == SoTrialFormat::kCsv   ? "csv"
                    : so_format == SoTrialFormat::kC3d ? "c3d"
                                                       : "c3d_table_csv";
+  if (!session_trials.empty()) {  // absent otherwise: truth.json unchanged
+    nlohmann::ordered_json st = nlohmann::ordered_json::object();
+    for (size_t k = 0; k < session_trials.size(); ++k) {
+      if (!session_trials[k]) continue;
+      CampaignOptions one = *this;
+      one.truth = *session_trials[k];
+      one.session_trials.clear();
+      st[std::to_string(k + 1)] = one.ToJson()["truth"];
+    }
+    j["session_trials"] = st;
+  }
   if (impact_trials > 0) {  // absent otherwise: truth.json unchanged without impacts
     j["impact_trials"] = impact_trials;
     j["impact"] = impact.ToJson();

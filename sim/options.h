@@ -15,6 +15,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -330,6 +331,17 @@ struct CampaignOptions {
   std::vector<int> accelerometer_only_sessions;
   // True when session s (0-based) is one of accelerometer_only_sessions.
   bool AccelerometerOnly(int session) const;
+  // Sessions that record other trials (issue 22, the plans' session_trials):
+  // session_trials[s] (0-based session s), when set, replaces `truth` for the TRIALS of
+  // that session only — durations, rates, the SO tumble, the wand's cone and
+  // precession, the MP's drive, the DP static attitudes, hold and move, the DP motions,
+  // the rest's tilt. Everything else of it is ignored: the helmet, the rigs (and so the
+  // MP mountings, which the shared rig files state: Check refuses a session's mountings
+  // that differ), the wand's tip and the multipos trial are `truth`'s. Empty or unset
+  // (default): every session records `truth`'s trials.
+  std::vector<std::optional<TruthOptions>> session_trials;
+  // The TruthOptions of session s's trials (0-based): session_trials[s] or `truth`.
+  const TruthOptions& SessionTruth(int session) const;
   SoTrialFormat so_format = SoTrialFormat::kCsv;  // `simulate --c3d`: kC3d
   // Writes a multipos trial (multipos.csv, kind multipos, unit V) at the end of every
   // session (`simulate --multipos`). Off by default: the default campaign is unchanged.

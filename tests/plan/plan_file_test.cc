@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 
@@ -170,6 +171,79 @@ TEST(PlanFile, MpMountings) {
       "format: shct-plan/1\ntrials:\n  mp: {mountings: [{yaw: 0}, {}]}\n", "lab.yaml");
   ASSERT_FALSE(typo.ok());
   EXPECT_NE(typo.status().message().find("unknown key 'yaw'"), std::string::npos);
+}
+
+// Sessions that record other trials (session_trials): read over the plan's `trials`,
+// written back, simulated as such (the recording time per session), and refused when
+// they name session 1 or a session beyond `sessions`, change the MP's mountings, or
+// plan a motion beyond the rig's range (naming the trial and the session).
+TEST(PlanFile, SessionTrials) {
+  const std::string text =
+      "format: shct-plan/1\n"
+      "sessions: 3\n"
+      "duration_scale: 0.25\n"
+      "trials:\n"
+      "  mp: {duration_s: 20}\n"
+      "session_trials:\n"
+      "  - session: 3\n"
+      "    trials:\n"
+      "      mp: {duration_s: 40}\n"
+      "      dp_static: {attitudes: [[0, 0], [90, 0]]}\n"
+      "      dp_dynamic: {axis2: {components: []}}\n";
+  StatusOr<Plan> p = ParsePlanYaml(text, "lab.yaml");
+  ASSERT_TRUE(p.ok()) << p.status().message();
+  const sim::CampaignOptions& c = p->campaign;
+  ASSERT_EQ(c.session_trials.size(), 3u);
+  EXPECT_FALSE(c.session_trials[0].has_value());
+  EXPECT_FALSE(c.session_trials[1].has_value());
+  ASSERT_TRUE(c.session_trials[2].has_value());
+  EXPECT_DOUBLE_EQ(c.SessionTruth(1).mp_s, 20.0);  // session 2: the plan's trials
+  EXPECT_DOUBLE_EQ(c.SessionTruth(2).mp_s, 40.0);
+  EXPECT_EQ(c.SessionTruth(2).dp_static_attitudes.size(), 2u);
+  EXPECT_TRUE(c.SessionTruth(2).dp_dynamic.second.components.empty());
+  EXPECT_EQ(c.SessionTruth(2).dp_dynamic.first.components.size(),
+            c.truth.dp_dynamic.first.components.size());  // kept from `trials`
+  // Recording time, hand-derived from the floors (sim/campaign.h): session 3's two MP
+  // trials are 2 × (40 − 20) × 0.25 s longer, its dp_static holds (0.3 s floor) and
+  // moves (0.8 s) of 2 attitudes instead of the default's.
+  const double s1 = SessionRecordingSeconds(*p, 0), s3 = SessionRecordingSeconds(*p, 2);
+  EXPECT_DOUBLE_EQ(SessionRecordingSeconds(*p, 1), s1);
+  const size_t n = c.truth.dp_static_attitudes.size();
+  const double holds = std::max(0.3, 0.25 * c.truth.dp_static_hold_s);
+  EXPECT_NEAR(s3 - s1, 2 * 5.0 - (n - 2) * (holds + 0.8), 0.05);
+  // Written and read back.
+  StatusOr<Plan> back = ParsePlanYaml(PlanYamlText(*p), "back.yaml");
+  ASSERT_TRUE(back.ok()) << back.status().message() << "\n" << PlanYamlText(*p);
+  EXPECT_EQ(back->campaign.ToJson().dump(), c.ToJson().dump());
+  EXPECT_EQ(PlanYamlText(*back), PlanYamlText(*p));
+
+  struct Case {
+    std::string text;
+    const char* expected;
+  };
+  const std::string head = "format: shct-plan/1\nsessions: 2\nsession_trials:\n";
+  const Case cases[] = {
+      {head + "  - {session: 1, trials: {}}\n",
+       "lab.yaml:4:15: session_trials[0].session: expected a session number in [2, 2]"},
+      {head + "  - {session: 3, trials: {}}\n",
+       "lab.yaml:4:15: session_trials[0].session: expected a session number in [2, 2]"},
+      {head + "  - {session: 2, trials: {mp: {mountings: [{}, {}]}}}\n",
+       "lab.yaml:4:5: session_trials[0]: the MP's mountings and free_swing are the "
+       "shared "
+       "rigs'"},
+      {head + "  - {session: 2, trials: {dp_dynamic: {axis1: {components: "
+              "[{amplitude_deg: 200, frequency_hz: 0.1}]}}}}\n",
+       "lab.yaml:4:39: trial dp_dynamic (session 2): axis 1 reaches 200 deg, beyond the "
+       "rig's dp_axis1_max_deg 180"},
+      {"format: shct-plan/1\nsession_trials: [{session: 2, trials: {}}]\n",
+       "lab.yaml:2:17: session_trials: expected sessions >= 2"},
+  };
+  for (const Case& k : cases) {
+    StatusOr<Plan> q = ParsePlanYaml(k.text, "lab.yaml");
+    ASSERT_FALSE(q.ok()) << k.text;
+    EXPECT_EQ(q.status().message().rfind(k.expected, 0), 0u)
+        << "got: " << q.status().message() << "\nexpected: " << k.expected;
+  }
 }
 
 }  // namespace

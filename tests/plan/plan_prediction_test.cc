@@ -12,6 +12,7 @@
 #include "core/uncertainty_budget.h"
 #include "io/trial_reader.h"
 #include "kinematics/kinematics_ml.h"
+#include "records/session_yaml.h"
 #include "refine/refine.h"
 #include "sim/campaign.h"
 #include "tests/support/consistency.h"
@@ -150,6 +151,67 @@ TEST(PlanPrediction, UnobservableCombinationIsNamed) {
   ASSERT_TRUE(pd.ok());
   EXPECT_TRUE(pd->unobservable.empty())
       << pd->unobservable[0].channel << ": " << pd->unobservable[0].combination;
+}
+
+// Sessions that record different trials (session_trials). A two-session plan whose
+// session 2 never turns the DP's second axis (and swings the MP twice as long):
+//  (1) the prediction equals refine's statistical σ on the campaign simulated with
+//      noise (rigs exact), every channel within 5 % as for one session (above);
+//  (2) hand-derived: only the DP's second axis turns the helmet about its z (the MP
+//      swings about x and y of {H}, the DP's first joint about x: the test
+//      UnobservableCombinationIsNamed), so the z gyro's S, shared by the sessions, is
+//      informed by session 1's dp_dynamic alone: its σ is √2 that of the same plan
+//      with both sessions recording the default trials (to the per-session offsets'
+//      small correlation with S: 2 %).
+TEST(PlanPrediction, SessionsWithDifferentTrials) {
+  Plan plan = ShortPlan(3);
+  plan.campaign.sessions = 2;
+  sim::TruthOptions second = plan.campaign.truth;
+  second.dp_dynamic.second.components.clear();
+  second.mp_s *= 2.0;
+  plan.campaign.session_trials = {std::nullopt, second};
+  ASSERT_TRUE(plan.campaign.Check().ok()) << plan.campaign.Check().message();
+  StatusOr<PlanPrediction> p = PredictPlan(plan, PredictOptions());
+  ASSERT_TRUE(p.ok()) << p.status().message();
+  ASSERT_EQ(p->recording_s_by_session.size(), 2u);
+  EXPECT_GT(p->recording_s_by_session[1], p->recording_s_by_session[0]);
+  // (1)
+  StatusOr<testing_util::SimulatedSession> s1 = testing_util::SimulateSession(
+      testing_util::ExactRigs(plan.campaign), "plan_sessions");
+  ASSERT_TRUE(s1.ok()) << s1.status().message();
+  StatusOr<SessionManifest> m2 = ReadSessionYaml(s1->dir + "/session_2/session.yaml");
+  ASSERT_TRUE(m2.ok()) << m2.status().message();
+  Warnings w;
+  StatusOr<RefineResult> r =
+      Refine({s1->session, *m2}, std::nullopt, RefineOptions(), &w);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  for (int k = 0; k < kParameterClasses; ++k) {
+    const ParameterClass pc = static_cast<ParameterClass>(k);
+    const bool gyro = pc == ParameterClass::kGyroSensitivity ||
+                      pc == ParameterClass::kGyroAxis ||
+                      pc == ParameterClass::kGyroOffset;
+    std::vector<std::string> names;
+    if (gyro)
+      for (const GyroscopeCalibration& g : r->calibration.gyroscopes)
+        names.push_back(g.channel);
+    else
+      for (const AccelerometerCalibration& a : r->calibration.accelerometers)
+        names.push_back(a.channel);
+    for (const std::string& ch : names) {
+      const double pred = ClassSigma(p->calibration, ch, pc);
+      const double got = RefineStatistical(r->calibration, ch, pc);
+      EXPECT_NEAR(pred / got, 1.0, 0.05) << ParameterClassName(pc) << " " << ch;
+    }
+  }
+  // (2)
+  Plan same = plan;
+  same.campaign.session_trials.clear();
+  StatusOr<PlanPrediction> q = PredictPlan(same, PredictOptions());
+  ASSERT_TRUE(q.ok());
+  const double ratio =
+      ClassSigma(p->calibration, "gyro_3", ParameterClass::kGyroSensitivity) /
+      ClassSigma(q->calibration, "gyro_3", ParameterClass::kGyroSensitivity);
+  EXPECT_NEAR(ratio, std::sqrt(2.0), 0.02 * std::sqrt(2.0));
 }
 
 // The kinematics σ at the reference frame: its calibration part is the calibration's
