@@ -708,8 +708,13 @@ std::string PlanYamlText(const Plan& plan) {
     if (!c.session_trials[k]) continue;
     if (!any) o << "session_trials:\n";
     any = true;
-    o << "  - session: " << k + 1
-      << "\n    trials: " << TrialsJson(*c.session_trials[k]).dump() << "\n";
+    // The kinds that differ from `trials` (the rest read back from it), each whole.
+    const nlohmann::ordered_json own = TrialsJson(*c.session_trials[k]);
+    const nlohmann::ordered_json base = TrialsJson(t);
+    nlohmann::ordered_json diff = nlohmann::ordered_json::object();
+    for (const auto& [key, value] : own.items())
+      if (value != base[key]) diff[key] = value;
+    o << "  - session: " << k + 1 << "\n    trials: " << diff.dump() << "\n";
   }
   o << "reference_motion:\n";
   o << "  omega_rad_s: " << Vec(plan.reference.omega_rad_s) << "\n";

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <functional>
 #include <limits>
+#include <optional>
 #include <sstream>
 
 namespace shct::plan {
@@ -261,7 +262,10 @@ StatusOr<OptimizeResult> OptimizePlan(const Plan& input, const OptimizeOptions& 
       for (const sim::MpMount& m : kCandidateMounts) {
         if (m == held || m == other || search.Spent()) continue;
         Plan p = best;
+        // The rigs are shared: every session's trials take the mounting.
         (slot == 0 ? p.campaign.truth.mp_y_mount : p.campaign.truth.mp_x_mount) = m;
+        for (std::optional<sim::TruthOptions>& st : p.campaign.session_trials)
+          if (st) (slot == 0 ? st->mp_y_mount : st->mp_x_mount) = m;
         PlanPrediction pp;
         const double c = search.Evaluate(p, &pp);
         if (c < bc) {

@@ -108,6 +108,35 @@ TEST(PlanOptimize, MountingsRepairTheClassTheInputMountingsLeaveWeak) {
   EXPECT_NEAR(upright->optimised_criterion / r->optimised_criterion, 1.0, 0.05);
 }
 
+// A plan whose session 2 records its own trials: a mounting candidate is the shared
+// rig's, so it is given to every session's trials (else the campaign is refused and
+// no candidate would be evaluated), and the sessions' own trials are kept.
+TEST(PlanOptimize, MountingsOfSessionsWithTheirOwnTrials) {
+  Plan plan = DefaultPlan();
+  plan.campaign.duration_scale = 0.25;
+  plan.campaign.sessions = 2;
+  plan.campaign.truth.mp_y_mount = sim::MpMount{};  // weak, as above
+  sim::TruthOptions second = plan.campaign.truth;
+  second.mp_s *= 2.0;
+  plan.campaign.session_trials = {std::nullopt, second};
+  OptimizeOptions o;
+  o.criterion = OptimizeCriterion::kWorstClass;
+  o.worst_class = ParameterClass::kGyroSensitivity;
+  o.amplitudes = o.times = o.attitudes = false;
+  o.max_evaluations = 2;  // [90, 0, 0] (about y) and [45, 0, 0]
+  StatusOr<OptimizeResult> r = OptimizePlan(plan, o);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_EQ(r->evaluations, 1 + 2);
+  ASSERT_EQ(r->steps.size(), 1u);
+  const sim::CampaignOptions& c = r->plan.campaign;
+  EXPECT_EQ(c.truth.mp_y_mount, (sim::MpMount{90, 0, 0}));
+  ASSERT_EQ(c.session_trials.size(), 2u);
+  ASSERT_TRUE(c.session_trials[1].has_value());
+  EXPECT_EQ(c.session_trials[1]->mp_y_mount, c.truth.mp_y_mount);
+  EXPECT_DOUBLE_EQ(c.session_trials[1]->mp_s, second.mp_s);
+  EXPECT_TRUE(c.Check().ok());
+}
+
 TEST(PlanOptimize, CriterionParsing) {
   OptimizeCriterion c;
   ParameterClass k;
