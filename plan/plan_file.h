@@ -9,8 +9,9 @@
 // it: every key maps onto one field there, and every key left out keeps the default
 // campaign's value, so an empty plan ({format: shct-plan/1}) is the default campaign.
 // The trials are those of the simulator's campaign (sim/campaign.h), recorded in every
-// session: rest, so_reference, so_wand (one per site), so_motion, mp_x and mp_y (the
-// two mountings), dp_static, dp_dynamic, dp_verify.
+// session (with `session_trials`, a session's own durations, motions and attitudes):
+// rest, so_reference, so_wand (one per site), so_motion, mp_x and mp_y (the two
+// mountings), dp_static, dp_dynamic, dp_verify.
 //
 // YAML (units in the key names; every key optional but `format`):
 //   format: shct-plan/1
@@ -39,6 +40,7 @@
 //     dp_zero2_deg: -1.7
 //     range:                     # what the rigs can do (RigRange below)
 //       mp_max_deg: 60
+//       mp_mount_max_tilt_deg: 180  # {H} z off the vertical a mounting may put it
 //       dp_axis1_max_deg: 120
 //       dp_axis2_max_deg: 360
 //       max_rate_deg_s: 360
@@ -57,12 +59,24 @@
 //     so_reference: {duration_s: 5}
 //     so_wand: {duration_s: 4, cone_deg: 25, precession_hz: 0.4}
 //     so_motion: {duration_s: 30, yaw_rate_deg_s: 27, sway_mm: 2}
-//     mp: {duration_s: 10, amplitude_deg: 35, frequency_hz: 0.9}   # each mounting
+//     mp: {duration_s: 10, amplitude_deg: 35, frequency_hz: 0.9,   # each mounting
+//          free_swing: false,
+//          mountings: [{yaw_deg: 0, pitch_deg: 0, roll_deg: 0},     # mp_x
+//                      {yaw_deg: 90, pitch_deg: 0, roll_deg: 0}]}   # mp_y
+//       mountings: exactly two (the trials mp_x, mp_y), each R_mount = Rz(yaw) Ry(pitch)
+//       Rx(roll) of the helmet on the link (sim/options.h MpMount); a key left out is
+//       0; default (section left out): upright and Rz(90°), the swings about x and y
+//       of {H}.
 //     dp_static: {hold_s: 1, move_s: 0.8, attitudes: [[θ₁, θ₂], ...]}   # deg
 //     dp_dynamic: {duration_s: 16, axis1: MOTION, axis2: MOTION}
 //     dp_verify: {duration_s: 10, axis1: MOTION, axis2: MOTION}
 //       MOTION: {offset_deg: 0, fade_s: 1.5,
 //                components: [{amplitude_deg: 25, frequency_hz: 0.7, phase_rad: 0}]}
+//   session_trials:              # sessions that record other trials (sessions >= 2)
+//     - session: 2               # 2..sessions: session 1 records `trials`
+//       trials: {mp: {duration_s: 20}, dp_static: {attitudes: [[0, 0], [90, 0]]}}
+//       # the keys of `trials`; a key left out is the plan's `trials` value; the MP's
+//       # mountings and free_swing cannot differ (the rig files are shared)
 //   reference_motion:            # the kinematics σ is predicted at this frame
 //     omega_rad_s: [0, 0, 0]
 //     omegadot_rad_s2: [0, 0, 0]
@@ -72,7 +86,8 @@
 //
 // Errors (one line, "file:line:col: path: what was expected"): malformed YAML, a wrong
 // type or value, an unknown trial kind, a motion beyond the rig's range
-// (CheckPlanMotions: names the trial and the plan's line).
+// (CheckPlanMotions: names the trial — "trial dp_dynamic (session 2)" for a session's
+// own — and the plan's line).
 //
 // Example usage:
 //   StatusOr<Plan> plan = ReadPlanYaml("plan.yaml");
@@ -95,7 +110,11 @@ constexpr const char* kPlanFormat = "shct-plan/1";
 // turns the helmet over within ±180°, the second all round (±360°); joint rates ≤ 360
 // deg/s.
 struct RigRange {
-  double mp_max_deg = 89.0;         // |θ| of the MP, deg
+  double mp_max_deg = 89.0;  // |θ| of the MP, deg
+  // The largest angle between {H} z and the vertical of a mounting (at θ = 0): how far
+  // the MP's mount can tilt the helmet, deg. Default 180: any mounting (helmet on its
+  // side or upside down).
+  double mp_mount_max_tilt_deg = 180.0;
   double dp_axis1_max_deg = 180.0;  // |θ₁| of the DP, deg
   double dp_axis2_max_deg = 360.0;  // |θ₂| of the DP, deg
   double max_rate_deg_s = 360.0;    // |θ̇| of any joint, deg/s
@@ -136,8 +155,12 @@ std::string PlanYamlText(const Plan& plan);
 // bound is the sum of the components' 2π f A.
 Status CheckPlanMotions(const Plan& plan);
 
-// Planned recording time of one session, s: every trial's duration as simulated
-// (floors applied; dp_static: holds and moves).
-double SessionRecordingSeconds(const Plan& plan);
+// The angle between {H} z and the vertical of an MP mounting at θ = 0, deg.
+double MountTiltDeg(const sim::MpMount& m);
+
+// Planned recording time of one session (0-based; default session 1, which records the
+// plan's `trials`), s: every trial's duration as simulated (floors applied; dp_static:
+// holds and moves).
+double SessionRecordingSeconds(const Plan& plan, int session = 0);
 
 }  // namespace shct::plan

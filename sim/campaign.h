@@ -9,7 +9,9 @@
 //   DIR/mp_x.yaml, DIR/mp_y.yaml          MP, one horizontal joint (x of {0}) at
 //                                         rig_axis_height_mm, {H} origin mp_length_mm
 //                                         below it; mp_y: helmet remounted rotated 90°
-//                                         about the vertical (R_mount = Rz(90°))
+//                                         about the vertical (R_mount = Rz(90°)); both
+//                                         mountings are TruthOptions::mp_x_mount,
+//                                         mp_y_mount (options.h MpMount)
 //   DIR/dp.yaml                           DP: joint 1 about x of {0}; joint 2 about z of
 //                                         link 1, dp_arm_mm below; {H} origin
 //                                         dp_slider_mm off the second axis (x) and
@@ -55,6 +57,9 @@
 // of those sessions hold acc_* but no gyro_* columns (everything else unchanged, their
 // accelerometer voltages included); truth.json lists them in its provenance
 // "trials_without_gyro_columns" (and the options in "options").
+//
+// With session_trials (options.h), a session's trials are planned from its own
+// TruthOptions (durations, rates, motions, attitudes); the helmet and rigs are shared.
 //
 // Durations are TruthOptions' times duration_scale, floored at: so_reference, so_wand,
 // rest 1 s; mp 3 s; dp_dynamic 4 s; dp_verify 3 s; so_motion 12 s (a shorter tumble
