@@ -51,6 +51,21 @@ class CsvSource : public StreamSource<TrialCsvStream, TrialFormat::kCsv> {
   TrialBlockReader* blocks() override { return stream()->Blocks(); }
 };
 using C3dSource = StreamSource<C3dTrialStream, TrialFormat::kC3d>;
+using MatSource = StreamSource<MatTrialStream, TrialFormat::kMat>;
+
+// Frames [*pos, *pos + n) of `trial` (all its columns) into `chunk`; *pos advanced.
+size_t CopyFrames(const Trial& trial, size_t n, size_t* pos, Trial* chunk) {
+  const size_t begin = *pos, end = std::min(trial.frames(), *pos + n);
+  chunk->path = trial.path;
+  chunk->names = trial.names;
+  chunk->sample_rate_hz = trial.sample_rate_hz;
+  chunk->columns.resize(trial.columns.size());
+  for (size_t c = 0; c < trial.columns.size(); ++c)
+    chunk->columns[c].assign(trial.columns[c].begin() + begin,
+                             trial.columns[c].begin() + end);
+  *pos = end;
+  return end - begin;
+}
 
 // The whole trial, handed out in chunks.
 class InMemorySource : public TrialSource {
@@ -61,16 +76,7 @@ class InMemorySource : public TrialSource {
   const std::vector<std::string>& names() const override { return trial_.names; }
   double sample_rate_hz() const override { return trial_.sample_rate_hz; }
   StatusOr<size_t> Next(size_t n, Trial* chunk) override {
-    const size_t begin = pos_, end = std::min(trial_.frames(), pos_ + n);
-    chunk->path = trial_.path;
-    chunk->names = trial_.names;
-    chunk->sample_rate_hz = trial_.sample_rate_hz;
-    chunk->columns.resize(trial_.columns.size());
-    for (size_t c = 0; c < trial_.columns.size(); ++c)
-      chunk->columns[c].assign(trial_.columns[c].begin() + begin,
-                               trial_.columns[c].begin() + end);
-    pos_ = end;
-    return end - begin;
+    return CopyFrames(trial_, n, &pos_, chunk);
   }
   Warnings TakeWarnings() override { return std::move(warnings_); }
   size_t EstimatedFrames() const override { return trial_.frames(); }
@@ -90,16 +96,7 @@ class TrialViewSource : public TrialSource {
   const std::vector<std::string>& names() const override { return trial_.names; }
   double sample_rate_hz() const override { return trial_.sample_rate_hz; }
   StatusOr<size_t> Next(size_t n, Trial* chunk) override {
-    const size_t begin = pos_, end = std::min(trial_.frames(), pos_ + n);
-    chunk->path = trial_.path;
-    chunk->names = trial_.names;
-    chunk->sample_rate_hz = trial_.sample_rate_hz;
-    chunk->columns.resize(trial_.columns.size());
-    for (size_t c = 0; c < trial_.columns.size(); ++c)
-      chunk->columns[c].assign(trial_.columns[c].begin() + begin,
-                               trial_.columns[c].begin() + end);
-    pos_ = end;
-    return end - begin;
+    return CopyFrames(trial_, n, &pos_, chunk);
   }
   Warnings TakeWarnings() override { return {}; }
   size_t EstimatedFrames() const override { return trial_.frames(); }
@@ -174,6 +171,12 @@ StatusOr<std::unique_ptr<TrialSource>> OpenTrialSource(const std::string& path,
       return std::unique_ptr<TrialSource>(new C3dSource(std::move(*s)));
     }
     case TrialFormat::kMat: {
+      // Streamed when its columns are uncompressed v5 doubles, else held whole
+      // (io/trial_mat.h).
+      StatusOr<std::unique_ptr<MatTrialStream>> s = MatTrialStream::Open(path, options);
+      if (!s.ok()) return s.status();
+      if (*s != nullptr)
+        return std::unique_ptr<TrialSource>(new MatSource(std::move(*s)));
       Warnings warnings;
       StatusOr<Trial> t = ReadTrialMat(path, options, &warnings);
       if (!t.ok()) return t.status();

@@ -9,7 +9,9 @@
 // was expected.
 //
 // Streaming stays streaming: CSV and C3D sources read chunk by chunk in bounded
-// memory; a .mat source holds the file (libmatio reads whole variables) and hands it
+// memory, and so does a .mat source whose kept columns are uncompressed v5 doubles
+// (io/trial_mat.h MatTrialStream: each chunk's slab of each column read from the file);
+// any other .mat source holds the file (libmatio reads whole variables) and hands it
 // out in chunks. A CSV source can also hand out its rows as blocks of text to parse on
 // several threads (blocks(), io/trial_block.h; io/trial_pipeline.h uses it).
 //
@@ -59,13 +61,15 @@ class TrialSource {
   // Frames of the whole trial (CSV: estimated from the bytes read; exact at the end).
   virtual size_t EstimatedFrames() const = 0;
   // The rest of the trial as blocks parsed on any thread (io/trial_block.h), instead of
-  // Next: CSV only (null for the others: .mat is read whole, C3D frames are binary).
+  // Next: CSV only (null for the others: .mat and C3D frames are binary, read in
+  // place).
   // At most once, before any Next; the reader lives as long as the source.
   virtual TrialBlockReader* blocks() { return nullptr; }
 };
 
-// Opens `path` with the reader of its format. options.progress: a .mat source reports
-// its reading (as ReadTrialMat); CSV and C3D sources do not (their callers count).
+// Opens `path` with the reader of its format. options.progress: a .mat source read
+// whole reports its reading (as ReadTrialMat); CSV, C3D and streamed .mat sources do
+// not (their callers count).
 StatusOr<std::unique_ptr<TrialSource>> OpenTrialSource(const std::string& path,
                                                        const TrialReadOptions& options);
 

@@ -557,7 +557,8 @@ Status RunKinematics(const Calibration& c,
     return Cancelled(progress) ? Status::Error(kCancelledMessage) : Status::Ok();
   };
 
-  // Any trial format (io/trial_source.h): CSV and C3D stream in chunks, .mat is held.
+  // Any trial format (io/trial_source.h): CSV, C3D and a .mat of uncompressed doubles
+  // stream in chunks; another .mat is held.
   StatusOr<std::unique_ptr<TrialSource>> source = open_trial();
   if (!source.ok()) return source.status();
   windows.emplace(model.dof(), (*source)->sample_rate_hz(), output.consistency,

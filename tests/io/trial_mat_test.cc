@@ -24,6 +24,7 @@
 
 #include "core/progress.h"
 #include "io/trial_reader.h"
+#include "io/trial_source.h"
 
 namespace shct {
 namespace {
@@ -443,6 +444,233 @@ TEST(TrialMatTest, TruncatedCompressedFileSaysItIsTruncated) {
                                        "variable "));
   // The whole file still reads (the check accepts what matio writes).
   EXPECT_TRUE(ReadTrialMat(path, options, &w).ok());
+}
+
+// ---------------------------------------------------------------------------------
+// Streamed (MatTrialStream, issue 19): the trial, warnings and errors of ReadTrialMat,
+// chunk by chunk.
+
+// The stream read to its end in chunks of `chunk` frames, concatenated (names, rate and
+// timing the stream's at the end), its warnings in *w; *streamed whether Open streamed
+// it (else the result is Open's error or an empty trial).
+StatusOr<Trial> ReadStreamed(const std::string& path,
+                             const TrialReadOptions& options,
+                             size_t chunk,
+                             Warnings* w,
+                             bool* streamed) {
+  StatusOr<std::unique_ptr<MatTrialStream>> s = MatTrialStream::Open(path, options);
+  *streamed = s.ok() && *s != nullptr;
+  if (!s.ok()) return s.status();
+  if (*s == nullptr) return Trial();
+  Trial all, part;
+  all.path = path;
+  all.names = (*s)->names();
+  all.columns.resize(all.names.size());
+  size_t chunks = 0;
+  for (;;) {
+    StatusOr<size_t> n = (*s)->Next(chunk, &part);
+    if (!n.ok()) return n.status();
+    if (*n == 0) break;
+    EXPECT_LE(*n, chunk);
+    ++chunks;
+    for (size_t k = 0; k < all.columns.size(); ++k) {
+      EXPECT_EQ(part.columns[k].size(), *n);
+      all.columns[k].insert(all.columns[k].end(), part.columns[k].begin(),
+                            part.columns[k].end());
+    }
+  }
+  EXPECT_EQ((*s)->EstimatedFrames(), all.frames());
+  all.sample_rate_hz = (*s)->sample_rate_hz();
+  all.timing = (*s)->timing();
+  *w = (*s)->TakeWarnings();
+  return all;
+}
+
+// Streamed in chunks of 1, 7, 64, 65 (the head), 66 and 4096 frames: ReadTrialMat's
+// trial (the values written, bit for bit), timing and warnings, or its error.
+void ExpectStreamedAsWhole(const std::string& path, const TrialReadOptions& options) {
+  Warnings whole_w;
+  const StatusOr<Trial> whole = ReadTrialMat(path, options, &whole_w);
+  for (size_t chunk : {1, 7, 64, 65, 66, 4096}) {
+    SCOPED_TRACE("chunk " + std::to_string(chunk));
+    Warnings w;
+    bool streamed = false;
+    const StatusOr<Trial> got = ReadStreamed(path, options, chunk, &w, &streamed);
+    if (!whole.ok()) {
+      EXPECT_EQ(got.status().message(), whole.status().message());
+      continue;
+    }
+    ASSERT_TRUE(streamed);
+    ASSERT_TRUE(got.ok()) << got.status().message();
+    EXPECT_EQ(got->names, whole->names);
+    ASSERT_EQ(got->columns.size(), whole->columns.size());
+    for (size_t k = 0; k < got->columns.size(); ++k) {
+      ASSERT_EQ(got->columns[k].size(), whole->columns[k].size());
+      for (size_t i = 0; i < got->columns[k].size(); ++i) {
+        const double a = got->columns[k][i], b = whole->columns[k][i];
+        ASSERT_TRUE(std::isnan(b) ? std::isnan(a) : a == b) << got->names[k] << i;
+      }
+    }
+    EXPECT_EQ(got->sample_rate_hz, whole->sample_rate_hz);
+    EXPECT_EQ(got->timing.nominal_interval_s, whole->timing.nominal_interval_s);
+    EXPECT_EQ(got->timing.jitter_rms_s, whole->timing.jitter_rms_s);
+    EXPECT_EQ(got->timing.jitter_max_s, whole->timing.jitter_max_s);
+    EXPECT_EQ(Messages(w), Messages(whole_w));
+  }
+}
+
+TEST(TrialMatStreamTest, TypicalTrialAsReadWhole) {
+  const std::string path = TestPath(".mat");
+  const std::vector<Var> vars = TypicalTrial();  // 1000 frames, a row vector, a marker
+  ASSERT_TRUE(WriteMat(path, MAT_FT_MAT5, vars));
+  Warnings w;
+  bool streamed = false;
+  StatusOr<Trial> got = ReadStreamed(path, {}, 100, &w, &streamed);
+  ASSERT_TRUE(streamed);
+  ASSERT_TRUE(got.ok()) << got.status().message();
+  ExpectMatches(*got, vars);  // the values written
+  EXPECT_EQ(got->sample_rate_hz, 1024.0);
+  EXPECT_TRUE(w.empty());
+  ExpectStreamedAsWhole(path, {});
+}
+
+TEST(TrialMatStreamTest, WarningsAsReadWhole) {
+  const std::string path = TestPath(".mat");
+  // acc_2 at the 5 V rail in frames 2–3 and 150–400 (open across chunks); H1 missing in
+  // frames 1–8 and from 900 to the end at 8 Hz; a scalar skipped; acc_1 not wanted.
+  std::vector<double> t, acc2, h1;
+  for (int k = 0; k < 1000; ++k) {
+    t.push_back(k * 0.125);
+    acc2.push_back((k == 2 || k == 3) || (k >= 150 && k <= 400) ? 5.0 : 2.0);
+    h1.push_back((k >= 1 && k <= 8) || k >= 900 ? kNaN : 1.0);
+  }
+  ASSERT_TRUE(WriteMat(path, MAT_FT_MAT5,
+                       {{"t", t}, {"acc_1", t}, {"acc_2", acc2}, {"H1_x", h1}}));
+  size_t one[2] = {1, 1};
+  double fs = 8.0;
+  AppendVar(path, Mat_VarCreate("fs", MAT_C_DOUBLE, MAT_T_DOUBLE, 2, one, &fs, 0));
+  TrialReadOptions options;
+  options.wanted_columns = {"acc_2", "H1_x"};
+  Warnings w;
+  bool streamed = false;
+  ASSERT_TRUE(ReadStreamed(path, options, 64, &w, &streamed).ok());
+  EXPECT_THAT(
+      Messages(w),
+      ElementsAre(path + ": ignoring variable(s) that are not numeric vectors: fs",
+                  path + ": ignoring unknown column(s) acc_1",
+                  path + ": acc_2 saturated at 5 V in frames 2\u20133, 150\u2013400",
+                  path + ": marker H1 missing for longer than 0.1 s in frames "
+                         "1\u20138, 900\u2013999"));
+  ExpectStreamedAsWhole(path, options);
+}
+
+TEST(TrialMatStreamTest, ShortTrialAndHostStampedTimes) {
+  // 10 frames: the whole trial is the head.
+  const std::string path = TestPath(".mat");
+  ASSERT_TRUE(WriteMat(path, MAT_FT_MAT5,
+                       {{"t", {0, 1, 2, 3, 4, 5, 6, 7, 8, 9}},
+                        {"acc_1", {1, 2, 3, 4, 5, 6, 7, 8, 9, 10}}}));
+  ExpectStreamedAsWhole(path, {});
+  // 3000 frames at 1 kHz stamped with ±0.2 ms of uniform jitter: the jitter warning.
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> e(-2e-4, 2e-4);
+  std::vector<double> t, a;
+  for (int k = 0; k < 3000; ++k) {
+    t.push_back(1e-3 * k + e(rng));
+    a.push_back(2.5);
+  }
+  ASSERT_TRUE(WriteMat(path, MAT_FT_MAT5, {{"t", t}, {"acc_1", a}}));
+  Warnings w;
+  ASSERT_TRUE(ReadTrialMat(path, {}, &w).ok());
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_THAT(w[0].message, HasSubstr("host-stamped timestamps"));
+  ExpectStreamedAsWhole(path, {});
+}
+
+TEST(TrialMatStreamTest, OneFaultReportedAsReadWhole) {
+  const std::string path = TestPath(".mat");
+  std::vector<double> t, a, m;
+  for (int k = 0; k < 500; ++k) {
+    t.push_back(k * 0.125);
+    a.push_back(2.0);
+    m.push_back(1.0);
+  }
+  // A NaN outside the markers, in a later chunk: located at its frame.
+  std::vector<double> bad = a;
+  bad[321] = kNaN;
+  ASSERT_TRUE(WriteMat(path, MAT_FT_MAT5, {{"t", t}, {"acc_1", bad}}));
+  Warnings w;
+  bool streamed = false;
+  EXPECT_EQ(ReadStreamed(path, {}, 100, &w, &streamed).status().message(),
+            path +
+                ": variable 'acc_1' element 322 (frame 321): expected a finite number, "
+                "found nan (only marker coordinates may have gaps)");
+  ExpectStreamedAsWhole(path, {});
+  // An infinity in a marker coordinate, in the head.
+  bad = m;
+  bad[20] = std::numeric_limits<double>::infinity();
+  ASSERT_TRUE(WriteMat(path, MAT_FT_MAT5, {{"t", t}, {"M_z", bad}}));
+  ExpectStreamedAsWhole(path, {});
+  // t going backwards after the head; a lost sample (a full interval off the grid).
+  std::vector<double> tb = t;
+  tb[200] = tb[198];
+  ASSERT_TRUE(WriteMat(path, MAT_FT_MAT5, {{"t", tb}, {"acc_1", a}}));
+  EXPECT_THAT(ReadStreamed(path, {}, 100, &w, &streamed).status().message(),
+              HasSubstr("variable 't' element 201 (frame 200): timestamps go backwards"));
+  ExpectStreamedAsWhole(path, {});
+  tb = t;
+  for (size_t k = 300; k < tb.size(); ++k) tb[k] += 0.125;
+  ASSERT_TRUE(WriteMat(path, MAT_FT_MAT5, {{"t", tb}, {"acc_1", a}}));
+  ExpectStreamedAsWhole(path, {});
+  // Columns of different lengths: refused by Open.
+  ASSERT_TRUE(WriteMat(path, MAT_FT_MAT5, {{"t", t}, {"acc_1", {1, 2, 3}}}));
+  ExpectStreamedAsWhole(path, {});
+}
+
+TEST(TrialMatStreamTest, SeveralFaultsTheFirstInFrameOrder) {
+  // t goes backwards at frame 100, acc_1 is NaN at frame 50 and acc_2 at frame 30:
+  // ReadTrialMat checks every value of every column first (acc_1's NaN); the stream,
+  // as the CSV reader, reports the first faulty frame (acc_2's NaN) — io/trial_mat.h.
+  const std::string path = TestPath(".mat");
+  std::vector<double> t, a1, a2;
+  for (int k = 0; k < 200; ++k) {
+    t.push_back(k == 100 ? 0.0 : k * 0.125);
+    a1.push_back(k == 50 ? kNaN : 2.0);
+    a2.push_back(k == 30 ? kNaN : 2.0);
+  }
+  ASSERT_TRUE(WriteMat(path, MAT_FT_MAT5, {{"t", t}, {"acc_1", a1}, {"acc_2", a2}}));
+  Warnings w;
+  EXPECT_THAT(ReadTrialMat(path, {}, &w).status().message(),
+              HasSubstr("variable 'acc_1' element 51 (frame 50)"));
+  bool streamed = false;
+  EXPECT_THAT(ReadStreamed(path, {}, 16, &w, &streamed).status().message(),
+              HasSubstr("variable 'acc_2' element 31 (frame 30)"));
+}
+
+TEST(TrialMatStreamTest, WhatIsNotStreamedIsReadWhole) {
+  const std::string path = TestPath(".mat");
+  Warnings w;
+  bool streamed = true;
+  // v7 compressed: matio would inflate each variable from its start for every slab.
+  ASSERT_TRUE(WriteMat(path, MAT_FT_MAT5, TypicalTrial(), MAT_COMPRESSION_ZLIB));
+  EXPECT_TRUE(ReadStreamed(path, {}, 64, &w, &streamed).ok());
+  EXPECT_FALSE(streamed);
+  // Another numeric class kept.
+  ASSERT_TRUE(WriteMat(path, MAT_FT_MAT5, {{"t", {0, 0.5, 1}}}));
+  size_t dims[2] = {3, 1};
+  float f[3] = {1.5f, 2.25f, 3.0f};
+  AppendVar(path, Mat_VarCreate("acc_1", MAT_C_SINGLE, MAT_T_SINGLE, 2, dims, f, 0));
+  EXPECT_TRUE(ReadStreamed(path, {}, 64, &w, &streamed).ok());
+  EXPECT_FALSE(streamed);
+  // OpenTrialSource reads both kinds alike (held whole).
+  StatusOr<std::unique_ptr<TrialSource>> source = OpenTrialSource(path, {});
+  ASSERT_TRUE(source.ok()) << source.status().message();
+  Trial chunk;
+  StatusOr<size_t> n = (*source)->Next(10, &chunk);
+  ASSERT_TRUE(n.ok());
+  EXPECT_EQ(*n, 3u);
+  EXPECT_EQ((*source)->format(), TrialFormat::kMat);
+  EXPECT_THAT(chunk.Column("acc_1"), ElementsAre(1.5, 2.25, 3.0));
 }
 
 }  // namespace

@@ -10,6 +10,7 @@
 // Part of the ThreadSanitizer program too (a *_threads_test.cc, scripts/tsan.sh).
 #include <glog/logging.h>
 #include <gtest/gtest.h>
+#include <matio.h>
 
 #include <cmath>
 #include <cstdio>
@@ -20,6 +21,7 @@
 
 #include "io/kinematics_csv.h"
 #include "io/trial_csv.h"
+#include "io/trial_reader.h"
 #include "kinematics/kinematics.h"
 #include "models/geometry.h"
 #include "sim/campaign.h"
@@ -161,6 +163,41 @@ TEST(KinematicsPipelineTest, MlWithSigmaAndPointSameBytesOnThreads) {
   const Status st = Kinematics(Written().trial, two, o, 2);
   ASSERT_TRUE(st.ok()) << st.message();
   EXPECT_TRUE(Slurp(two) == Slurp(one));
+}
+
+// The trial as a v5 .mat (uncompressed doubles, one column vector per channel: what
+// MatTrialStream streams, io/trial_mat.h) holding the CSV's values as read back: the
+// kinematics from it are the CSV's, byte for byte, on 1 and 2 threads (pinv; ml with σ).
+TEST(KinematicsPipelineTest, StreamedMatWritesTheCsvBytes) {
+  StatusOr<Trial> csv = ReadTrialCsv(Written().trial, TrialReadOptions(), nullptr);
+  ASSERT_TRUE(csv.ok()) << csv.status().message();
+  const std::string mat = Dir() + "/trial.mat";
+  std::remove(mat.c_str());
+  mat_t* m = Mat_CreateVer(mat.c_str(), nullptr, MAT_FT_MAT5);
+  ASSERT_NE(m, nullptr);
+  for (size_t k = 0; k < csv->names.size(); ++k) {
+    size_t dims[2] = {csv->columns[k].size(), 1};
+    matvar_t* v = Mat_VarCreate(csv->names[k].c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, 2,
+                                dims, csv->columns[k].data(), MAT_F_DONT_COPY_DATA);
+    ASSERT_NE(v, nullptr);
+    EXPECT_EQ(Mat_VarWrite(m, v, MAT_COMPRESSION_NONE), 0);
+    Mat_VarFree(v);
+  }
+  Mat_Close(m);
+  KinematicsFileOptions ml;
+  ml.method = KinematicsMethod::kMl;
+  ml.sigma = true;
+  for (const KinematicsFileOptions& o : {KinematicsFileOptions(), ml}) {
+    const std::string from_csv = Dir() + "/Kcsv.csv";
+    ASSERT_TRUE(Kinematics(Written().trial, from_csv, o, 1).ok());
+    const std::string bytes = Slurp(from_csv);
+    for (int threads : {1, 2}) {
+      const std::string out = Dir() + "/Kmat" + std::to_string(threads) + ".csv";
+      const Status st = Kinematics(mat, out, o, threads);
+      ASSERT_TRUE(st.ok()) << st.message();
+      EXPECT_TRUE(Slurp(out) == bytes) << threads << " threads";
+    }
+  }
 }
 
 // The trial's text with field `field` (0-based) of the row at file line `line` replaced.
