@@ -337,6 +337,32 @@ StatusOr<Trial> ReadMat(const std::string& path,
 
 // ---- MatTrialStream ----
 
+// The first of c[0 .. n) that is not finite (NaN allowed when may_gap), or n. Looked at
+// 16 together without a branch (an exponent of all ones: an infinity or a NaN) where
+// none is (most samples of most trials), then one by one.
+size_t FirstRefused(const double* c, size_t n, bool may_gap) {
+  constexpr size_t kGroup = 16;
+  constexpr uint64_t kExponent = uint64_t{0x7ff} << 52;
+  const auto refused = [may_gap](double v) {
+    return !(std::isfinite(v) || (may_gap && std::isnan(v)));
+  };
+  size_t i = 0;
+  for (; i + kGroup <= n; i += kGroup) {
+    uint64_t any = 0;
+    for (size_t j = 0; j < kGroup; ++j) {
+      uint64_t bits;
+      std::memcpy(&bits, &c[i + j], sizeof bits);
+      any |= static_cast<uint64_t>((bits & kExponent) == kExponent);
+    }
+    if (any == 0) continue;
+    for (size_t j = 0; j < kGroup; ++j)
+      if (refused(c[i + j])) return i + j;
+  }
+  for (; i < n; ++i)
+    if (refused(c[i])) return i;
+  return n;
+}
+
 struct MatTrialStream::State {
   State(const std::string& p, const TrialReadOptions& o)
       : path(p), options(o), time(o.max_time_jitter) {}
@@ -375,13 +401,10 @@ struct MatTrialStream::State {
     size_t bad = n;
     size_t bad_k = 0;
     for (size_t k = 0; k < plan.names.size(); ++k) {
-      const double* c = col[k];
-      const bool may_gap = plan.may_gap[k] != 0;
-      for (size_t i = 0; i < bad; ++i) {
-        if (std::isfinite(c[i]) || (may_gap && std::isnan(c[i]))) continue;
+      const size_t i = FirstRefused(col[k], bad, plan.may_gap[k] != 0);
+      if (i < bad) {
         bad = i;
         bad_k = k;
-        break;
       }
     }
     const double* t = col[plan.time];
