@@ -300,7 +300,9 @@ StatusOr<Trial> ReadMat(const std::string& path,
     // fault per 4 KiB of each, most of the time of a long trial). Its stored type is
     // known only once its data is read (a variable's header leaves data_type unknown;
     // matio converts whatever it stores, e.g. a compacted miUINT8, to doubles).
-    VarPtr info(Mat_VarReadInfo(mat_file, names[i].c_str()));
+    // The listing's header (not Mat_VarReadInfo by name: a scan of the file from its
+    // start for each column).
+    matvar_t* const info = listing.infos[i].get();
     if (info != nullptr && Mat_GetVersion(mat_file) == MAT_FT_MAT5 &&
         info->class_type == MAT_C_DOUBLE && info->compression == MAT_COMPRESSION_NONE &&
         info->isComplex == 0 &&
@@ -310,8 +312,7 @@ StatusOr<Trial> ReadMat(const std::string& path,
       c.reserve(n);
       internal::AdviseHugePages(c);
       c.resize(n);
-      if (Mat_VarReadDataLinear(mat_file, info.get(), c.data(), 0, 1,
-                                static_cast<int>(n)) != 0)
+      if (Mat_VarReadDataLinear(mat_file, info, c.data(), 0, 1, static_cast<int>(n)) != 0)
         return InputError(path, "variable '" + names[i] + "': cannot read its data");
     } else {
       VarPtr var(Mat_VarRead(mat_file, names[i].c_str()));
