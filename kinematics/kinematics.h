@@ -154,13 +154,15 @@ struct KinematicsFileOptions {
 
 // Seed script VI on files: the rest trial (read whole; `rest_gravity_in_helmet` as in
 // Create), then the test trial streamed chunk by chunk (CSV through TrialCsvStream; a
-// .mat trial is read whole, as .mat files are) and every frame written to `out_path`
-// (SPEC §5.5) through the atomic KinematicsCsvWriter: memory does not depend on the
-// trial's length for CSV, and nothing is written on any error. `warnings` (may be
+// .mat of uncompressed doubles through MatTrialStream, io/trial_mat.h; another .mat is
+// read whole) and every frame written to `out_path` (SPEC §5.5) through the atomic
+// KinematicsCsvWriter: memory does not depend on the trial's length for CSV, C3D and a
+// streamed .mat, and nothing is written on any error. `warnings` (may be
 // null) receives the readers' warnings (saturation, ...) and an ill-conditioning
 // warning for M. `progress` (may be null) shows the reading of the rest trial (bytes)
 // and then "kinematics" in frames written / frames in the trial (for CSV estimated from
-// the bytes read so far, exact at the end; a .mat trial's reading is shown first).
+// the bytes read so far, exact at the end; a .mat trial read whole: its reading is
+// shown first).
 // On several threads (output.threads) a CSV trial is cut into blocks of rows that every
 // thread parses (io/trial_block.h: the checks across rows in file order, the first
 // error of the file as the row-by-row reader names it), then checks the channels,
