@@ -647,6 +647,31 @@ TEST(TrialMatStreamTest, SeveralFaultsTheFirstInFrameOrder) {
               HasSubstr("variable 'acc_2' element 31 (frame 30)"));
 }
 
+// A double column stored compacted (class double, 16-bit integers on disk, as MATLAB
+// saves integer-valued doubles): matio converts each slab; the values written.
+TEST(TrialMatStreamTest, CompactedDoublesStreamed) {
+  const std::string path = TestPath(".mat");
+  std::vector<double> t;
+  std::vector<int16_t> stored;
+  for (int k = 0; k < 300; ++k) {
+    t.push_back(k * 0.125);
+    stored.push_back(static_cast<int16_t>(k * 7 - 1000));
+  }
+  ASSERT_TRUE(WriteMat(path, MAT_FT_MAT5, {{"t", t}}));
+  size_t dims[2] = {stored.size(), 1};
+  AppendVar(path,
+            Mat_VarCreate("enc_1", MAT_C_DOUBLE, MAT_T_INT16, 2, dims, stored.data(), 0));
+  Warnings w;
+  bool streamed = false;
+  StatusOr<Trial> got = ReadStreamed(path, {}, 64, &w, &streamed);
+  ASSERT_TRUE(got.ok()) << got.status().message();
+  EXPECT_TRUE(streamed);
+  ASSERT_EQ(got->Column("enc_1").size(), stored.size());
+  for (size_t k = 0; k < stored.size(); ++k)
+    ASSERT_EQ(got->Column("enc_1")[k], static_cast<double>(stored[k])) << k;
+  ExpectStreamedAsWhole(path, {});
+}
+
 TEST(TrialMatStreamTest, WhatIsNotStreamedIsReadWhole) {
   const std::string path = TestPath(".mat");
   Warnings w;
