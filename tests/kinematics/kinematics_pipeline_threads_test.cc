@@ -6,7 +6,8 @@
 // CRLF and blank lines), the values are those of the known motion, bad input mid-file
 // gives the reader's one-line file:line error with nothing written — the first of the
 // file whichever block was parsed first, a bad timestamp before a bad row of its block
-// — and a dead channel is found over the whole trial (the chunks' checks combined).
+// — and a dead channel is found over the whole trial (the chunks' checks combined). A
+// .mat trial (streamed, io/trial_mat.h) gives the CSV's bytes and names its bad value.
 // Part of the ThreadSanitizer program too (a *_threads_test.cc, scripts/tsan.sh).
 #include <glog/logging.h>
 #include <gtest/gtest.h>
@@ -165,28 +166,34 @@ TEST(KinematicsPipelineTest, MlWithSigmaAndPointSameBytesOnThreads) {
   EXPECT_TRUE(Slurp(two) == Slurp(one));
 }
 
-// The trial as a v5 .mat (uncompressed doubles, one column vector per channel: what
-// MatTrialStream streams, io/trial_mat.h) holding the CSV's values as read back: the
-// kinematics from it are the CSV's, byte for byte, on 1 and 2 threads (pinv; ml with σ).
-TEST(KinematicsPipelineTest, StreamedMatWritesTheCsvBytes) {
-  StatusOr<Trial> csv = ReadTrialCsv(Written().trial, TrialReadOptions(), nullptr);
-  ASSERT_TRUE(csv.ok()) << csv.status().message();
-  const std::string mat = Dir() + "/trial.mat";
+// `trial` as a v5 .mat: uncompressed doubles, one column vector per channel (what
+// MatTrialStream streams, io/trial_mat.h).
+void WriteMatTrial(const std::string& mat, const Trial& trial) {
   std::remove(mat.c_str());
   mat_t* m = Mat_CreateVer(mat.c_str(), nullptr, MAT_FT_MAT5);
   ASSERT_NE(m, nullptr);
-  for (size_t k = 0; k < csv->names.size(); ++k) {
-    size_t dims[2] = {csv->columns[k].size(), 1};
-    matvar_t* v = Mat_VarCreate(csv->names[k].c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, 2,
-                                dims, csv->columns[k].data(), MAT_F_DONT_COPY_DATA);
+  for (size_t k = 0; k < trial.names.size(); ++k) {
+    size_t dims[2] = {trial.columns[k].size(), 1};
+    matvar_t* v =
+        Mat_VarCreate(trial.names[k].c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims,
+                      const_cast<double*>(trial.columns[k].data()), MAT_F_DONT_COPY_DATA);
     ASSERT_NE(v, nullptr);
     EXPECT_EQ(Mat_VarWrite(m, v, MAT_COMPRESSION_NONE), 0);
     Mat_VarFree(v);
   }
   Mat_Close(m);
+}
+
+// The trial as a .mat holding the CSV's values as read back: the kinematics from it are
+// the CSV's, byte for byte, on 1 and 2 threads (pinv, ml); a bad value mid-file is
+// named, nothing written.
+TEST(KinematicsPipelineTest, StreamedMatWritesTheCsvBytes) {
+  StatusOr<Trial> csv = ReadTrialCsv(Written().trial, TrialReadOptions(), nullptr);
+  ASSERT_TRUE(csv.ok()) << csv.status().message();
+  const std::string mat = Dir() + "/trial.mat";
+  WriteMatTrial(mat, *csv);
   KinematicsFileOptions ml;
   ml.method = KinematicsMethod::kMl;
-  ml.sigma = true;
   for (const KinematicsFileOptions& o : {KinematicsFileOptions(), ml}) {
     const std::string from_csv = Dir() + "/Kcsv.csv";
     ASSERT_TRUE(Kinematics(Written().trial, from_csv, o, 1).ok());
@@ -197,6 +204,24 @@ TEST(KinematicsPipelineTest, StreamedMatWritesTheCsvBytes) {
       ASSERT_TRUE(st.ok()) << st.message();
       EXPECT_TRUE(Slurp(out) == bytes) << threads << " threads";
     }
+  }
+  // A NaN in acc_3 at a frame of the fourth chunk, read while earlier chunks are being
+  // estimated and written: the variable and element named, nothing written.
+  const size_t frame = 3 * kKinematicsChunkFrames + 100;
+  csv->MutableColumn("acc_3")[frame] = std::nan("");
+  const std::string bad = Dir() + "/bad.mat";
+  WriteMatTrial(bad, *csv);
+  for (int threads : {1, 2}) {
+    const std::string out = Dir() + "/Kbadmat.csv";
+    const Status st = Kinematics(bad, out, {}, threads);
+    ASSERT_FALSE(st.ok());
+    EXPECT_EQ(st.message().rfind(
+                  bad + ": variable 'acc_3' element " + std::to_string(frame + 1) +
+                      " (frame " + std::to_string(frame) + "): expected a finite number",
+                  0),
+              0u)
+        << st.message();
+    EXPECT_FALSE(Exists(out)) << threads << " threads";
   }
 }
 
