@@ -73,7 +73,9 @@ std::vector<Command> CalibrationCommands() {
        "shct calibrate-dp --session=S.yaml --out=A_dp.json\n\n"
        "Sensitivity and axis from the frames at rest of the dp_static trial, then "
        "positions and offsets from the dp_dynamic trial (seed eq. "
-       "15)." SHCT_RIG_BUDGET_HELP,
+       "15). Each channel's covariance of S, axis and position (covariance.channels: "
+       "the positions are fitted at the static S n, so their errors are correlated) "
+       "is what kinematics and impact draw it from." SHCT_RIG_BUDGET_HELP,
        {"session", "out", "encoder_cutoff_hz", "encoder_filter_order", "max_time_jitter",
         "exclude_channels", "quiet"},
        RunCalibrateDp,

@@ -97,6 +97,23 @@ StatusOr<Calibration> MergeClusters(const Calibration& accel, const Calibration&
     if (!accel.covariance.is_null())
       c.covariance["accelerometer_cluster"] = accel.covariance;
     if (!gyro.covariance.is_null()) c.covariance["gyroscope_cluster"] = gyro.covariance;
+    // The per-channel blocks at the top level, where kinematics and impact read them
+    // (kinematics/kinematics_ml.h CalibrationUncertainty): A's for its accelerometers,
+    // G's for its gyros.
+    nlohmann::ordered_json channels = nlohmann::ordered_json::object();
+    const auto lift = [&](const Calibration& from, bool accelerometers) {
+      if (!from.covariance.is_object() || !from.covariance.contains("channels") ||
+          !from.covariance["channels"].is_object())
+        return;
+      for (const auto& [channel, block] : from.covariance["channels"].items()) {
+        const bool kept =
+            accelerometers ? is_acc(channel) != nullptr : is_gyro(channel) != nullptr;
+        if (kept) channels[channel] = block;
+      }
+    };
+    lift(accel, true);
+    lift(gyro, false);
+    if (!channels.empty()) c.covariance["channels"] = channels;
   }
 
   nlohmann::ordered_json p;

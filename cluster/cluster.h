@@ -11,7 +11,10 @@
 //     every channel's last listed session is still that of its own cluster, whose
 //     offset is the channel's top-level one, SPEC §5.4);
 //   covariance: {"accelerometer_cluster": A's, "gyroscope_cluster": G's} (those present;
-//     the clusters were estimated from different data, so no cross terms);
+//     the clusters were estimated from different data, so no cross terms), and
+//     "channels": A's covariance.channels blocks of A's accelerometers and G's of G's
+//     gyros, copied (the per-channel blocks kinematics and impact draw from:
+//     kinematics/kinematics_ml.h CalibrationUncertainty);
 //   covariance.modes (core/calibration.h CalibrationMode): A's modes on A's
 //     accelerometers and G's on G's gyros, merged by name: a mode of the same stated
 //     parameter (the same rig file's joint, mount, g₀, the same session's time base;

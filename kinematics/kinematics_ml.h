@@ -141,20 +141,20 @@ StatusOr<KinematicsCovariance> KinematicsCrb(const Calibration& c,
 // σ's part (b): accelerometers 7×7 over (S, n_x, n_y, n_z, r_x, r_y, r_z), gyros 4×4
 // over (S, n_x, n_y, n_z). Source per channel, in this order of preference: the
 // "covariance" JSON's block of the channel (SPEC §5.4, "shct-covariance/1": refine,
-// calibrate-static; parameters named S, n_x, …, r_z are taken, offsets O* left out
-// since the kinematics re-measure them); then the channel's `std` (S², axis_deg as an
-// isotropic tangent variance (rad(axis_deg))²/2 in each of the 2 directions ⟂ n,
-// position_mm² per coordinate); else zero (listed in `missing`). A parameter that is
-// in neither (e.g. positions in calibrate-static's covariance) takes its `std` if any.
-// With cross-channel modes (core/calibration.h CalibrationMode, issue 18): a block is
-// the part independent between channels as written (refine writes its H⁻¹ there); a
-// parameter taken from `std` gets std² less Σ_m d² of the modes (S and each position
-// coordinate; the axis' isotropic tangent variance from axis_rad² less Σ_m |δn|²; never
-// below 0), so that block + Σ_m d dᵀ holds the std's variances. The modes themselves
-// are in `modes`, per channel in the calibration's order (zero where a mode does not
-// list the channel); the σ adds Σ_m (J d_m)(J d_m)ᵀ (header (b)), a draw one z per
-// mode shared by every channel. A channel without std that a mode moves is not
-// `missing`.
+// calibrate-static, calibrate-dp, save-cluster's copy of them; parameters named S, n_x,
+// …, r_z are taken, offsets O* left out since the kinematics re-measure them); then the
+// channel's `std` (S², axis_deg as an isotropic tangent variance (rad(axis_deg))²/2 in
+// each of the 2 directions ⟂ n, position_mm² per coordinate); else zero (listed in
+// `missing`). A parameter that is in neither (e.g. positions in calibrate-static's
+// covariance) takes its `std` if any. With cross-channel modes (core/calibration.h
+// CalibrationMode, issue 18): a block is the part independent between channels as written
+// (refine writes its H⁻¹ there); a parameter taken from `std` gets std² less Σ_m d² of
+// the modes (S and each position coordinate; the axis' isotropic tangent variance from
+// axis_rad² less Σ_m |δn|²; never below 0), so that block + Σ_m d dᵀ holds the std's
+// variances. The modes themselves are in `modes`, per channel in the calibration's order
+// (zero where a mode does not list the channel); the σ adds Σ_m (J d_m)(J d_m)ᵀ (header
+// (b)), a draw one z per mode shared by every channel. A channel without std that a mode
+// moves is not `missing`.
 struct CalibrationUncertainty {
   std::vector<Eigen::Matrix<double, 7, 7>> acc;  // independent part, per channel
   std::vector<Eigen::Matrix4d> gyro;

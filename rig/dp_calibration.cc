@@ -225,6 +225,9 @@ struct PositionFit {
   double excitation_s2 = 0.0;  // smallest excitation of nᵀW, s⁻²
   bool fitted = false;         // false: a marked channel left at its static estimate
   double residual_rms = 0.0;   // V, when fitted
+  // When fitted: the statistical covariance of (S, n_x, n_y, n_z, r_x, r_y, r_z), n
+  // ambient (rank 2), with the cross terms of step 3's propagation (header 6).
+  Eigen::Matrix<double, 7, 7> statistical = Eigen::Matrix<double, 7, 7>::Zero();
 };
 
 // Step 3 for one channel (seed eq. 15): r and O by (L2) at the static S n of `ax`, the
@@ -290,8 +293,19 @@ Status FitPosition(const std::string& channel,
     for (size_t t = 0; t < total; ++t)
       F.row(t) = SpecificForceAtSensor(a0g[t], W[t], r).transpose();
   }
-  const Eigen::Matrix4d cov =
-      fit.covariance + PropagatedCovariance(InputJacobian(*ls, F), p_covariance);
+  const Eigen::MatrixXd J = InputJacobian(*ls, F);  // 4×3: d[r; O] = J dp
+  const Eigen::Matrix4d cov = fit.covariance + PropagatedCovariance(J, p_covariance);
+  // (S, n, r) = M dp + (0, 0, the fit's own dr): dS = nᵀdp, dn = (I − n nᵀ) dp / S
+  // (estimators/channel_fit.h), dr = J's r rows dp (header, step 6).
+  {
+    Eigen::Matrix<double, 7, 3> M;
+    M.row(0) = ax.axis.transpose();
+    M.middleRows<3>(1) =
+        (Eigen::Matrix3d::Identity() - ax.axis * ax.axis.transpose()) / ax.sensitivity;
+    M.bottomRows<3>() = J.topRows<3>();
+    out.statistical = M * p_covariance * M.transpose();
+    out.statistical.bottomRightCorner<3, 3>() += fit.covariance.topLeftCorner<3, 3>();
+  }
   const Eigen::Vector4d std4 = cov.diagonal().cwiseMax(0.0).cwiseSqrt();
   a.position_mm = fit.x.head<3>();
   a.offset = fit.x[3];
@@ -302,6 +316,64 @@ Status FitPosition(const std::string& channel,
   out.fitted = true;
   out.residual_rms = fit.residual_rms;
   return Status::Ok();
+}
+
+// covariance.channels (header, step 6): per fitted channel its statistical block, with
+// the budget's other components that are not modes (encoder_resolution: independent
+// between channels) added on the diagonal, so that block + Σₘ d dᵀ holds the std's
+// variances (S and each position coordinate; the axis' trace, isotropically in its
+// tangent plane).
+void WriteDpCovariance(
+    const std::vector<std::pair<std::string, Eigen::Matrix<double, 7, 7>>>& statistical,
+    Calibration* cal) {
+  if (statistical.empty()) return;
+  nlohmann::ordered_json per_channel = nlohmann::ordered_json::object();
+  for (const auto& [channel, block] : statistical) {
+    const AccelerometerCalibration* a = cal->FindAccelerometer(channel);
+    if (a == nullptr || !a->std || !a->std->position_mm) continue;
+    Eigen::Matrix<double, 7, 1> common = Eigen::Matrix<double, 7, 1>::Zero();
+    for (const CalibrationMode& m : cal->modes) {
+      if (const ChannelModeDelta* d = m.Find(channel)) {
+        common[0] += d->sensitivity * d->sensitivity;
+        common[1] += d->axis.squaredNorm();
+        for (int k = 0; k < 3; ++k)
+          common[4 + k] += d->position_mm[k] * d->position_mm[k];
+      }
+    }
+    Eigen::Matrix<double, 7, 7> c = block;
+    const auto top_up = [](double total, double common, double have) {
+      return std::max(0.0, total - common - have);
+    };
+    c(0, 0) += top_up(a->std->sensitivity * a->std->sensitivity, common[0], block(0, 0));
+    const double axis_rad = a->std->axis_deg * kDegToRad;
+    const double axis_extra =
+        top_up(axis_rad * axis_rad, common[1], block.block<3, 3>(1, 1).trace());
+    const Eigen::Vector3d n = a->axis.normalized();
+    c.block<3, 3>(1, 1) +=
+        0.5 * axis_extra * (Eigen::Matrix3d::Identity() - n * n.transpose());
+    for (int k = 0; k < 3; ++k) {
+      const double s = (*a->std->position_mm)[k];
+      c(4 + k, 4 + k) += top_up(s * s, common[4 + k], block(4 + k, 4 + k));
+    }
+    nlohmann::ordered_json m = nlohmann::ordered_json::array();
+    for (int r = 0; r < 7; ++r) {
+      nlohmann::ordered_json row = nlohmann::ordered_json::array();
+      for (int k = 0; k < 7; ++k) row.push_back(0.5 * (c(r, k) + c(k, r)));
+      m.push_back(row);
+    }
+    per_channel[channel] = {
+        {"parameters", {"S", "n_x", "n_y", "n_z", "r_x", "r_y", "r_z"}}, {"matrix", m}};
+  }
+  if (per_channel.empty()) return;
+  if (!cal->covariance.is_object()) cal->covariance = nlohmann::ordered_json::object();
+  cal->covariance["format"] = "shct-covariance/1";
+  cal->covariance["ordering"] =
+      "per channel: S (V/(mm/s^2)), n_x, n_y, n_z (ambient, rank 2), r_x, r_y, r_z (mm); "
+      "the offset is not included";
+  cal->covariance["cross_channel"] =
+      "the part independent between channels (statistical, encoder resolution); the "
+      "common part is covariance.modes";
+  cal->covariance["channels"] = per_channel;
 }
 
 // DP's procedure-specific provenance entries (SPEC §5.4 "extend, never break").
@@ -459,6 +531,7 @@ StatusOr<DpResult> CalibrateDp(const SessionManifest& session,
   nlohmann::ordered_json static_rms_json = nlohmann::ordered_json::object();
   std::vector<std::string> imprecise;
   std::vector<ChannelFitSummary> dynamic_fits;
+  std::vector<std::pair<std::string, Eigen::Matrix<double, 7, 7>>> statistical;
   for (size_t i = 0; i < nc; ++i) {
     const bool marked = health.IsMarked(channels[i]);
     PositionFit fit;
@@ -474,6 +547,7 @@ StatusOr<DpResult> CalibrateDp(const SessionManifest& session,
       provenance.AddResidualRms(channels[i], fit.residual_rms);
       dynamic_fits.push_back({channels[i], st.axes[i].sensitivity, fit.residual_rms});
     }
+    if (fit.fitted) statistical.emplace_back(channels[i], fit.statistical);
     cal.accelerometers.push_back(std::move(fit.calibration));
     static_rms_json[channels[i]] = st.residual_rms[i];
   }
@@ -497,6 +571,7 @@ StatusOr<DpResult> CalibrateDp(const SessionManifest& session,
   SHCT_RETURN_IF_ERROR(AddDpRigBudget(session, holds, *loaded, health, options,
                                       static_files, dynamic_files, &cal, &provenance,
                                       warnings));
+  WriteDpCovariance(statistical, &cal);
   cal.provenance = provenance.ToJson();
   return result;
 }

@@ -56,6 +56,19 @@
 //    components (rig_geometry, encoder_zero, encoder_resolution, gravity, time_base),
 //    each channel's listed in provenance "uncertainty_budget": the rig files' and the
 //    session's stated σ re-fitted by rig/rig_regression.h AddRigBudget (options.budget).
+// 6. Per-channel covariance (issue 18; covariance.channels, SPEC §5.4 "shct-covariance/1"
+//    blocks over S, n_x, n_y, n_z, r_x, r_y, r_z, n ambient with rank 2; no offset):
+//    step 3 fits rᵢ at the static pᵢ, so its error holds −A⁺F dp, correlated with the
+//    static errors of S and n. With dS = nᵀdp and dn = (I − n nᵀ) dp / S the
+//    statistical block is M Σ_p Mᵀ + diag(0, 0, Cov_fit(r)), M = [nᵀ; (I − n nᵀ)/S;
+//    (A⁺F)ᵣ (sign kept)] (7×3); the budget's other components that are not
+//    cross-channel modes (encoder_resolution) are added on the diagonal (the axis'
+//    isotropically in its tangent plane), so that block + Σₘ d dᵀ holds each std's
+//    variance, as kinematics/kinematics_ml.h CalibrationUncertainty takes it. Without
+//    the blocks (files written before) the channel's S, axis and position are drawn
+//    independently from their std, and the σ of what they move together at an impact
+//    (HIC, peak |a|, peak |ω̇|: benchmarks/README.md) came out ≈ 10 % too large.
+//    A channel left unfitted (marked broken, no position std) gets no block.
 //
 // Example usage:
 //   Warnings warnings;

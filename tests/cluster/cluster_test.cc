@@ -84,6 +84,29 @@ TEST(ClusterTest, MergesAccelerometersFromAAndGyrosFromG) {
   EXPECT_TRUE(back.ok()) << back.status().message();
 }
 
+TEST(ClusterTest, CopiesEachChannelsCovarianceBlockFromItsCluster) {
+  // covariance.channels (calibrate-dp's, refine's blocks) of the kept channels at the
+  // top level, where kinematics and impact read them; a stray channel's is not.
+  Calibration a = ClusterA();
+  Calibration g = ClusterG();
+  const nlohmann::ordered_json block = {{"parameters", {"S"}}, {"matrix", {{1e-18}}}};
+  a.covariance = {{"format", "shct-covariance/1"},
+                  {"channels", {{"acc_2", block}, {"gyro_1", block}}}};
+  g.covariance = {{"channels", {{"gyro_3", block}, {"acc_1", block}}}};
+  StatusOr<Calibration> c = MergeClusters(a, g);
+  ASSERT_TRUE(c.ok()) << c.status().message();
+  const nlohmann::ordered_json& channels = c->covariance["channels"];
+  EXPECT_EQ(channels.size(), 2u) << channels.dump();
+  EXPECT_EQ(channels["acc_2"], block);
+  EXPECT_EQ(channels["gyro_3"], block);
+  EXPECT_EQ(c->covariance["accelerometer_cluster"], a.covariance);
+  EXPECT_EQ(c->covariance["gyroscope_cluster"], g.covariance);
+  // Without blocks in either cluster: none at the top level.
+  StatusOr<Calibration> plain = MergeClusters(ClusterA(), ClusterG());
+  ASSERT_TRUE(plain.ok());
+  EXPECT_FALSE(plain->covariance.contains("channels"));
+}
+
 TEST(ClusterTest, CarriesEachChannelsUncertaintyBudgetFromItsCluster) {
   Calibration a = ClusterA();
   Calibration g = ClusterG();
