@@ -460,7 +460,8 @@ void AddDifferences(const std::vector<RigChannelEstimate>& a,
 
 // The cross-channel mode of parameter `p` (core/calibration.h CalibrationMode): every
 // channel of `cal` with a std that both re-fits estimate, (E₊ − E₋)/2 of S, n, O and
-// (fitted) r. A mode of the same name already in `cal` gets the channels it lacks.
+// (fitted) r, unless all of them are exactly 0. A mode of the same name already in
+// `cal` gets the channels it lacks; one that lists no channel is not written.
 void AddMode(const std::vector<RigChannelEstimate>& plus,
              const std::vector<RigChannelEstimate>& minus,
              const RigParameter& p,
@@ -483,6 +484,11 @@ void AddMode(const std::vector<RigChannelEstimate>& plus,
     d.offset = 0.5 * (x.offset - y->offset);
     if (x.has_position && y->has_position)
       d.position_mm = 0.5 * (x.position_mm - y->position_mm);
+    // A channel the parameter does not move at all (e.g. the time base on DP's static
+    // S and axis, and no position) is not listed; a mode that moves none is not written.
+    if (d.sensitivity == 0.0 && d.offset == 0.0 && d.axis.isZero(0.0) &&
+        d.position_mm.isZero(0.0))
+      continue;
     it->channels.emplace_back(x.channel, d);
   }
   if (it->channels.empty()) cal->modes.erase(it);

@@ -291,19 +291,21 @@ double EncoderResolutionFromColumn(const std::vector<double>& deg);
 // point x", "g0", "sample rate (ppm) of <session>"): the central difference of every
 // channel's S, n, O and fitted r, so that `kinematics` and `impact` draw it ONCE for all
 // the channels (the budget's component is √Σ of the same differences, the axis' as the
-// angle). The quantisation stays per channel (its effect is random, not a common bias,
-// and it is small: taken as independent between channels).
-// The channel's std is then set to the budget's totals, and the provenance gets the
-// budget ("uncertainty_budget") and what it was made of ("rig_uncertainty": per rig
-// file the σ used, per encoder its resolution and where it came from, the sample-rate
-// σ, the draws). `trials`: the procedure's rig trials (entry with its rig description,
-// the trial read). A re-fit that fails (a moved description the design refuses) leaves
-// that parameter out with a warning (also in the provenance). `rates_only`: the re-fit
-// sees ω_H only (calibrate-gyro), which the joint points, the mount origin and g₀ do
-// not move (ω = Σ aₖ θ̇ₖ): those parameters are skipped (their effect is exactly 0).
-// options.skip_*: the encoder zeros / mount rotations / mount origins are skipped too
-// (a caller that estimates them itself: refine's start values, refine/refine.h
-// "Uncertainty budget"); options.lengths_only: only the joint points and mount origins.
+// angle); a channel it does not move at all (every difference exactly 0: the time base
+// on DP's static S and axis, g₀ on a gyro) is not listed in it, and a mode that moves
+// no channel is not written. The quantisation stays per channel (its effect is random,
+// not a common bias, and it is small: taken as independent between channels). The
+// channel's std is then set to the budget's totals, and the provenance gets the budget
+// ("uncertainty_budget") and what it was made of ("rig_uncertainty": per rig file the σ
+// used, per encoder its resolution and where it came from, the sample-rate σ, the draws).
+// `trials`: the procedure's rig trials (entry with its rig description, the trial read).
+// A re-fit that fails (a moved description the design refuses) leaves that parameter out
+// with a warning (also in the provenance). `rates_only`: the re-fit sees ω_H only
+// (calibrate-gyro), which the joint points, the mount origin and g₀ do not move (ω = Σ aₖ
+// θ̇ₖ): those parameters are skipped (their effect is exactly 0). options.skip_*: the
+// encoder zeros / mount rotations / mount origins are skipped too (a caller that
+// estimates them itself: refine's start values, refine/refine.h "Uncertainty budget");
+// options.lengths_only: only the joint points and mount origins.
 Status AddRigBudget(const SessionManifest& session,
                     const std::vector<const RigTrial*>& trials,
                     const RigRefit& refit,

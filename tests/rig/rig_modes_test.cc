@@ -217,6 +217,15 @@ TEST(RigModes, ModesAndIndependentPartHoldEveryStd) {
                 1e-3 * rad2(g.std->axis_deg))
         << g.channel;
   }
+  // No mode lists a channel it does not move at all, and none is empty
+  // (rig/rig_regression.h AddRigBudget).
+  for (const CalibrationMode& m : s.helmet.modes) {
+    EXPECT_FALSE(m.channels.empty()) << m.name;
+    for (const auto& [channel, d] : m.channels)
+      EXPECT_TRUE(d.sensitivity != 0.0 || d.offset != 0.0 || !d.axis.isZero(0.0) ||
+                  !d.position_mm.isZero(0.0))
+          << m.name << ": " << channel;
+  }
   // One mode of the DP rig's mount rotation about x lists all 20 + 3 channels.
   const CalibrationMode* rot = nullptr;
   for (const CalibrationMode& m : s.helmet.modes)
