@@ -97,8 +97,16 @@ void AddRefineBudget(const GyroRigPart& gyro_rig,
                      Calibration* cal,
                      Provenance* provenance) {
   std::vector<ChannelBudget> budgets;
-  // refine's own modes (refine/refine_modes.h), and the linear gyro start's time base
-  // (ω ∝ the trials' sample rate: its effect on S is the same for refine's gyros).
+  // refine's own modes (refine/refine_modes.h), and the linear gyro start's time base.
+  // What that mode is: calibrate-gyro's (the linear start's, on the first session it
+  // succeeds on) central difference of its own estimate for the session's clock moved
+  // by ±sample_rate_std_ppm (rig/rig_regression.h AddRigBudget, component time_base):
+  // a clock off by ε scales every encoder-derived ω by 1 + ε, so the fitted S by
+  // 1/(1 + ε), δS ≈ −S ε (and δn ≈ 0). It is the LINEAR estimate's response, copied
+  // (δS, δn; its δO dropped) to refine's gyros, not one refine computes: refine's gyro
+  // S fits the same ω ∝ rate and so responds alike (its S differs from the start's by
+  // ≪ 1 %, so the delta, ∝ S, by as little). The accelerometers get no time-base
+  // mode (refine/refine_modes.h "not covered").
   cal->modes = std::move(own_modes);
   for (const CalibrationMode& m : gyro_rig.modes) {
     if (m.component != budget::kTimeBase) continue;
