@@ -113,7 +113,8 @@ std::vector<Command> CalibrationCommands() {
        "--mat also writes structs A (S, Svers, Smod, pacc1, O) and G (S, Svers, Smod, "
        "O) for the original MATLAB scripts. The cross-channel modes of A and G "
        "(covariance.modes) are merged by name: one rig parameter that moved both is one "
-       "mode.",
+       "mode. Each channel's covariance block (covariance.channels, e.g. calibrate-dp's) "
+       "is copied from its cluster.",
        {"accel", "gyro", "out", "mat", "exclude_channels", "quiet"},
        RunSaveCluster},
   };
