@@ -67,7 +67,7 @@
 //    variance, as kinematics/kinematics_ml.h CalibrationUncertainty takes it. Without
 //    the blocks (files written before) the channel's S, axis and position are drawn
 //    independently from their std, and the σ of what they move together at an impact
-//    (HIC, peak |a|, peak |ω̇|: benchmarks/README.md) came out ≈ 10 % too large.
+//    (HIC, peak |a|, peak |ω̇|: benchmarks/README.md) came out 5–13 % too large.
 //    A channel left unfitted (marked broken, no position std) gets no block.
 //
 // Example usage:

@@ -4,7 +4,9 @@
 // static error (dr = −A⁺F dp): the channel's S, axis and position errors are
 // correlated. Drawn as independent (each from its std, what `kinematics` and `impact`
 // did before the covariance.channels blocks), the σ of what they move together at an
-// impact (HIC, peak |a|, peak |ω̇|; consistency_benchmark: mean z² ≈ 0.8) is too large.
+// impact (HIC, peak |a|, peak |ω̇|) came out 5–13 % too large (benchmarks/README.md).
+// Checked here channel by channel against the truth, with the power the issue asks
+// (σ ×3, ÷3); a 5–13 % σ is beyond a few seconds' statistics (the benchmark sees it).
 //
 // Witness: the simulator's true S, n, r (sim::TrueCalibration). At a frame of specific
 // force f = a + W r (a = a₀ − g, W = [ω̇]× + [ω]×², the kinematics drawn here: |a| ~
