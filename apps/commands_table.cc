@@ -73,7 +73,9 @@ std::vector<Command> CalibrationCommands() {
        "shct calibrate-dp --session=S.yaml --out=A_dp.json\n\n"
        "Sensitivity and axis from the frames at rest of the dp_static trial, then "
        "positions and offsets from the dp_dynamic trial (seed eq. "
-       "15)." SHCT_RIG_BUDGET_HELP,
+       "15). Each channel's covariance of S, axis and position (covariance.channels: "
+       "the positions are fitted at the static S n, so their errors are correlated) "
+       "is what kinematics and impact draw it from." SHCT_RIG_BUDGET_HELP,
        {"session", "out", "encoder_cutoff_hz", "encoder_filter_order", "max_time_jitter",
         "exclude_channels", "quiet"},
        RunCalibrateDp,
@@ -111,7 +113,8 @@ std::vector<Command> CalibrationCommands() {
        "--mat also writes structs A (S, Svers, Smod, pacc1, O) and G (S, Svers, Smod, "
        "O) for the original MATLAB scripts. The cross-channel modes of A and G "
        "(covariance.modes) are merged by name: one rig parameter that moved both is one "
-       "mode.",
+       "mode. Each channel's covariance block (covariance.channels, e.g. calibrate-dp's) "
+       "is copied from its cluster.",
        {"accel", "gyro", "out", "mat", "exclude_channels", "quiet"},
        RunSaveCluster},
   };
