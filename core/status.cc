@@ -1,5 +1,8 @@
 #include "core/status.h"
 
+#include <cerrno>
+#include <cstring>
+
 namespace shct {
 
 std::string FormatLocation(const std::string& file, int line, int col) {
@@ -17,6 +20,11 @@ Status InputError(const std::string& file, int line, int col, const std::string&
 
 Status InputError(const std::string& file, const std::string& what) {
   return Status::Error(file + ": " + what);
+}
+
+Status SystemFileError(const std::string& path, const std::string& what) {
+  const int e = errno;
+  return Status::FileError(path + ": " + what + " (" + std::strerror(e) + ")", e, path);
 }
 
 }  // namespace shct

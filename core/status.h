@@ -34,6 +34,15 @@ class Status {
     s.file_error_ = true;
     return s;
   }
+  // The same, with what the system said: `error_number` (errno: ENOENT, EACCES, ...)
+  // and the file's path, for callers that map them (the Python module raises
+  // OSError(errno, message, path), a FileNotFoundError for ENOENT as Python's open()).
+  static Status FileError(std::string message, int error_number, std::string path) {
+    Status s = FileError(std::move(message));
+    s.error_number_ = error_number;
+    s.file_ = std::move(path);
+    return s;
+  }
 
   bool ok() const { return !message_.has_value(); }
   // The one-line message; empty for OK.
@@ -42,12 +51,21 @@ class Status {
     return message_ ? *message_ : kEmpty;
   }
   bool is_file_error() const { return file_error_; }
+  // A FileError's errno and path; 0 and empty when the error did not say them.
+  int error_number() const { return error_number_; }
+  const std::string& file() const { return file_; }
 
  private:
   explicit Status(std::string message) : message_(std::move(message)) {}
   std::optional<std::string> message_;
   bool file_error_ = false;
+  int error_number_ = 0;
+  std::string file_;
 };
+
+// A FileError "<path>: <what> (<strerror(errno)>)" carrying errno and `path`: call it
+// right after the system call that failed (errno is read first).
+Status SystemFileError(const std::string& path, const std::string& what);
 
 // "file:line:col: what". line/col are 1-based; 0 omits them (file-level problems).
 std::string FormatLocation(const std::string& file, int line = 0, int col = 0);

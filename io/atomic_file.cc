@@ -284,7 +284,8 @@ Status AtomicOutputFile::Open(const std::string& path) {
   if (fd_ < 0) {
     const int e = errno;
     UnregisterTemporary(&slot_);
-    return Status::FileError(path + ": cannot create output file (" + Errno(e) + ")");
+    return Status::FileError(path + ": cannot create output file (" + Errno(e) + ")", e,
+                             path);
   }
   buffer_ = std::make_unique<Buffer>(fd_);
   out_ = std::make_unique<std::ostream>(buffer_.get());
@@ -429,8 +430,7 @@ Status WriteFileAtomically(const std::string& path, const std::string& contents)
 
 StatusOr<std::string> ReadWholeFile(const std::string& path) {
   std::ifstream in(path, std::ios::in | std::ios::binary);
-  if (!in)
-    return Status::FileError(path + ": cannot open (" + std::strerror(errno) + ")");
+  if (!in) return SystemFileError(path, "cannot open");
   std::ostringstream ss;
   ss << in.rdbuf();
   if (in.bad()) return Status::FileError(path + ": read failed");

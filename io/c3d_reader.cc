@@ -38,8 +38,7 @@ class FileSource : public ByteSource {
   }
   Status Open(const std::string& path) {
     f_ = std::fopen(path.c_str(), "rb");
-    if (f_ == nullptr)
-      return Status::FileError(path + ": cannot open (" + std::strerror(errno) + ")");
+    if (f_ == nullptr) return SystemFileError(path, "cannot open");
     if (std::fseek(f_, 0, SEEK_END) != 0)
       return Status::Error(path + ": cannot seek (not a regular file?)");
     const long end = std::ftell(f_);

@@ -575,7 +575,7 @@ Status WriteKinematicsCsv(const std::string& path,
 
 StatusOr<std::vector<std::string>> ReadKinematicsCsvComments(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) return Status::FileError(path + ": cannot open");
+  if (!in) return SystemFileError(path, "cannot open");
   std::vector<std::string> out;
   bool first = true;
   for (std::string line; std::getline(in, line);) {

@@ -23,8 +23,7 @@ uint32_t Load32(const unsigned char* p, bool big_endian) {
 
 StatusOr<MatFileExtent> MeasureMatFile(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in)
-    return Status::FileError(path + ": cannot open (" + std::strerror(errno) + ")");
+  if (!in) return SystemFileError(path, "cannot open");
   MatFileExtent e;
   in.seekg(0, std::ios::end);
   e.file_bytes = static_cast<uint64_t>(in.tellg());
@@ -59,7 +58,7 @@ StatusOr<MatFileExtent> MeasureMatFile(const std::string& path) {
     unsigned char tag[8];
     in.seekg(static_cast<std::streamoff>(pos));
     if (!in.read(reinterpret_cast<char*>(tag), 8)) {
-      return Status::FileError(path + ": read failed (" + std::strerror(errno) + ")");
+      return SystemFileError(path, "read failed");
     }
     const uint32_t first = Load32(tag, big_endian);
     uint64_t next;

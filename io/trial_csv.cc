@@ -723,8 +723,7 @@ namespace {
 // Opens `path` for the parser; the error names the file.
 StatusOr<FILE*> OpenForReading(const std::string& path, size_t* size) {
   FILE* file = std::fopen(path.c_str(), "rb");
-  if (file == nullptr)
-    return Status::FileError(path + ": cannot open (" + std::strerror(errno) + ")");
+  if (file == nullptr) return SystemFileError(path, "cannot open");
   struct stat st;
   *size = (::fstat(::fileno(file), &st) == 0 && S_ISREG(st.st_mode))
               ? static_cast<size_t>(st.st_size)

@@ -201,8 +201,7 @@ StatusOr<Trial> ReadMat(const std::string& path,
   SHCT_RETURN_IF_ERROR(ValidateTrialReadOptions(options));
   {
     FILE* f = std::fopen(path.c_str(), "rb");
-    if (f == nullptr)
-      return Status::FileError(path + ": cannot open (" + std::strerror(errno) + ")");
+    if (f == nullptr) return SystemFileError(path, "cannot open");
     std::fclose(f);
   }
   // Before matio: it stops quietly at a cut element, and the trial would then look

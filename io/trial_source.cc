@@ -129,8 +129,7 @@ const char* TrialFormatName(TrialFormat format) {
 
 StatusOr<TrialFormat> DetectTrialFormat(const std::string& path) {
   std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (f == nullptr)
-    return Status::FileError(path + ": cannot open (" + std::strerror(errno) + ")");
+  if (f == nullptr) return SystemFileError(path, "cannot open");
   uint8_t head[c3d::kBlockBytes];
   const size_t n = std::fread(head, 1, sizeof head, f);
   bool c3d = false;

@@ -350,8 +350,7 @@ Status WriteCalibrationMat(const std::string& path, const Calibration& c) {
 StatusOr<Calibration> ReadCalibrationMat(const std::string& path) {
   {
     FILE* f = std::fopen(path.c_str(), "rb");
-    if (f == nullptr)
-      return Status::FileError(path + ": cannot open (" + std::strerror(errno) + ")");
+    if (f == nullptr) return SystemFileError(path, "cannot open");
     std::fclose(f);
   }
   SHCT_RETURN_IF_ERROR(CheckMatFileNotTruncated(path));
