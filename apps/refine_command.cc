@@ -13,6 +13,7 @@
 #include "records/calibration_json.h"
 #include "records/session_yaml.h"
 #include "refine/refine.h"
+#include "refine/refine_settings.h"
 
 namespace shct::apps {
 
@@ -49,23 +50,22 @@ int RunRefine() {
     if (!c.ok()) return Fail(kName, c.status().message());
     init = std::move(*c);
   }
-  RefineOptions options;
-  if (!ParseRobustLoss(FLAGS_loss, &options.loss))
-    return Fail(kName, "--loss=" + FLAGS_loss + ": expected huber, cauchy or none");
-  options.loss_scale_sigma = FLAGS_loss_scale_sigma;
-  options.bin_frames = FLAGS_bin_frames;
-  options.rig.encoder_zeros = FLAGS_refine_encoder_zeros;
-  options.rig.mount_rotation = FLAGS_refine_mount_rotation;
-  options.rig.mount_origin = FLAGS_refine_mount_origin;
-  options.rig.dp_slider = FLAGS_refine_dp_slider;
-  options.rig.max_passes = FLAGS_rig_max_passes;
-  options.rest_check.max_noise_ratio = FLAGS_rest_max_noise_ratio;
-  options.rest_check.attitude.offset_tolerance_mm_s2 = FLAGS_rest_offset_tolerance_mm_s2;
-  options.rest_check.attitude.false_alarm = FLAGS_rest_attitude_false_alarm;
-  StatusOr<int> threads = ThreadsFlag();
-  if (!threads.ok()) return Fail(kName, threads.status().message());
-  options.num_threads = *threads;
-  SHCT_CHECK_OPTIONS(kName, options);
+  RefineSettings settings;  // the flags, translated once (refine/refine_settings.h)
+  settings.loss = FLAGS_loss;
+  settings.loss_scale_sigma = FLAGS_loss_scale_sigma;
+  settings.bin_frames = FLAGS_bin_frames;
+  settings.refine_encoder_zeros = FLAGS_refine_encoder_zeros;
+  settings.refine_mount_rotation = FLAGS_refine_mount_rotation;
+  settings.refine_mount_origin = FLAGS_refine_mount_origin;
+  settings.refine_dp_slider = FLAGS_refine_dp_slider;
+  settings.rig_max_passes = FLAGS_rig_max_passes;
+  settings.rest_max_noise_ratio = FLAGS_rest_max_noise_ratio;
+  settings.rest_offset_tolerance_mm_s2 = FLAGS_rest_offset_tolerance_mm_s2;
+  settings.rest_attitude_false_alarm = FLAGS_rest_attitude_false_alarm;
+  settings.threads = FLAGS_threads;
+  StatusOr<RefineOptions> from_flags = RefineOptionsFrom(settings);
+  if (!from_flags.ok()) return Fail(kName, from_flags.status().message());
+  RefineOptions options = std::move(*from_flags);
   std::unique_ptr<ProgressMeter> progress = MakeProgressMeter();
   options.progress = progress.get();
   Warnings warnings;

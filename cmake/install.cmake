@@ -36,7 +36,7 @@ set(SHCT_API_HEADERS
     health/inspect.h health/channel_selection.h health/rest_check.h health/rest_attitude.h
     so/so_calibration.h rig/mp_calibration.h rig/dp_calibration.h rig/gyro_calibration.h
     multipos/multipos_calibration.h multipos/multipos_drift.h cluster/cluster.h
-    refine/refine.h pipeline/pipeline.h
+    refine/refine.h refine/refine_settings.h pipeline/pipeline.h
     kinematics/kinematics.h kinematics/kinematics_ml.h kinematics/consistency.h
     verify/verify.h verify/dp_reference.h verify/summary.h
     impact/impact_metrics.h impact/hic.h impact/cfc_filter.h impact/impact_results.h
