@@ -126,8 +126,11 @@ int RunImpact() {
     rest_attitude = attitude.Summary();
     source = std::move(*s);
   }
+  std::unique_ptr<ProgressMeter> progress = MakeProgressMeter();
+  options.progress = progress.get();
   StatusOr<std::vector<ImpactTrialResult>> results =
       RunImpactBatch(trials, source, options);
+  progress.reset();
   if (!results.ok()) return Fail(kName, results.status().message());
 
   // The table and the plots: all or nothing (io/atomic_file.h CommitTogether).

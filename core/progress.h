@@ -36,10 +36,12 @@
 // without '\r', padding or newline; `final_line` for Finish's), whether or not the meter
 // has a stream, at most every kRedrawSeconds while a phase runs. It returns false to
 // ask the work to stop: cancelled() is then true for good, and the long loops that take
-// a meter (kinematics, reading a trial, the simulator, refine's solver) end at their
-// next report with the error kCancelledMessage, writing nothing. Draws come from one
-// thread at a time (the callers' contract: a meter is never updated concurrently), not
-// necessarily the thread that started the work.
+// a meter (kinematics, reading a trial, the simulator, refine's solver, the rig
+// procedures' uncertainty-budget re-fits, the impact batch's trials and Monte Carlo
+// draws) end at their next report with the error kCancelledMessage, writing nothing.
+// Cancel() does the same from any other thread (the Python module's watch for Ctrl-C).
+// Draws come from one thread at a time (the callers' contract: a meter is never updated
+// concurrently), not necessarily the thread that started the work.
 //
 // Example usage (library side):
 //   void Work(size_t n, ProgressMeter* progress) {       // progress may be null
@@ -48,6 +50,7 @@
 //     if (progress) progress->Finish();
 //   }
 
+#include <atomic>
 #include <cstddef>
 #include <cstdint>
 #include <functional>
@@ -110,9 +113,14 @@ class ProgressMeter {
   // Called with every line drawn (see the header comment); returns false to cancel.
   using Observer = std::function<bool(const std::string& line, bool final_line)>;
   void set_observer(Observer observer) { observer_ = std::move(observer); }
-  // An observer asked to stop. The work checks it at its reports and returns
+  // An observer asked to stop, or Cancel() was called. The work checks it at its
+  // reports (and the loops without reports at each step) and returns
   // Status::Error(kCancelledMessage).
-  bool cancelled() const { return cancelled_; }
+  bool cancelled() const { return cancelled_.load(std::memory_order_relaxed); }
+  // Asks the work to stop from any thread (the only member that may be called while
+  // another thread updates the meter): e.g. the Python module's thread that watches
+  // for Ctrl-C while the work runs on another (python/shct/_common.h).
+  void Cancel() { cancelled_.store(true, std::memory_order_relaxed); }
 
   bool active() const { return active_; }
   size_t done() const { return done_; }
@@ -137,7 +145,7 @@ class ProgressMeter {
   double delay_s_ = 0.0;
   bool drawn_ = false;  // a line of this phase is on screen
   Observer observer_;
-  bool cancelled_ = false;
+  std::atomic<bool> cancelled_{false};
 };
 
 // Whether `progress` (may be null) was cancelled: the check the long loops make at

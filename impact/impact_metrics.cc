@@ -8,6 +8,8 @@
 #include <cstdio>
 #include <optional>
 
+#include "core/progress.h"
+
 namespace shct {
 namespace {
 
@@ -352,6 +354,7 @@ StatusOr<std::vector<double>> MonteCarloImpactSigma(const KinematicsDraw& draw,
   std::optional<RunningStd> curves;
   std::vector<double> t_ms;
   for (int d = 0; d < mc.draws; ++d) {
+    if (mc.proceed && !mc.proceed()) return Status::Error(kCancelledMessage);
     const KinematicsSeries realisation = draw(rng);
     StatusOr<KinematicsSeries> filtered =
         FilterImpactKinematics(realisation, options, nullptr);

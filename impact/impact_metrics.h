@@ -157,6 +157,9 @@ using KinematicsDraw = std::function<KinematicsSeries(std::mt19937_64&)>;
 struct MonteCarloOptions {
   int draws = 200;           // > 1 (0: no σ, the caller runs no Monte Carlo)
   uint64_t seed = 20130101;  // fixed: the same input gives the same σ
+  // Called before each draw when set; false stops MonteCarloImpactSigma with
+  // Status::Error(kCancelledMessage) (core/progress.h: a batch's progress and Ctrl-C).
+  std::function<bool()> proceed;
   // OK: draws 0 or at least 2; else "--sigma_draws=1: expected 0 (no σ) or at least 2"
   // (the message of `shct impact` and of shct.impact_metrics).
   Status Check() const;

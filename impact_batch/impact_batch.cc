@@ -40,6 +40,20 @@ Status RefuseBroken(const std::string& trial, const std::vector<ChannelFinding>&
   return RefuseBrokenChannels(trial, found, "no impact metrics");
 }
 
+// A trial by name: in memory (CalibratedSourceOptions::in_memory) or its file read.
+StatusOr<Trial> SourceTrial(const std::string& name,
+                            const CalibratedSourceOptions& source_options,
+                            const TrialReadOptions& options,
+                            Warnings* warnings) {
+  const Trial* t = source_options.in_memory ? source_options.in_memory(name) : nullptr;
+  if (t == nullptr) return ReadTrial(name, options, warnings);
+  for (const std::string& c : options.required_columns)
+    if (!t->Has(c))
+      return Status::Error(name + ": no column '" + c +
+                           "' (a channel of the calibration)");
+  return *t;
+}
+
 std::string WithTrial(const std::string& trial, const std::string& message) {
   return message.compare(0, trial.size(), trial) == 0 ? message : trial + ": " + message;
 }
@@ -103,7 +117,7 @@ StatusOr<ImpactKinematicsSource> CalibratedTrialSource(
   options.max_time_jitter = max_time_jitter;
   Warnings local;
   Warnings* w = warnings != nullptr ? warnings : &local;
-  StatusOr<Trial> rest = ReadTrial(rest_path, options, w);
+  StatusOr<Trial> rest = SourceTrial(rest_path, source_options, options, w);
   if (!rest.ok()) return rest.status();
   std::vector<RestChannelStats> rest_stats;
   SHCT_RETURN_IF_ERROR(
@@ -177,7 +191,7 @@ StatusOr<ImpactKinematicsSource> CalibratedTrialSource(
        source_options, shared_rest, gravity = rest_gravity_in_helmet](
           const std::string& trial,
           Warnings* trial_warnings) -> StatusOr<ImpactKinematics> {
-        StatusOr<Trial> t = ReadTrial(trial, options, trial_warnings);
+        StatusOr<Trial> t = SourceTrial(trial, source_options, options, trial_warnings);
         if (!t.ok()) return t.status();
         SHCT_RETURN_IF_ERROR(
             RefuseBroken(trial, CheckTrialChannels(*t, used, trial, /*moving=*/false)));
@@ -266,6 +280,21 @@ StatusOr<std::vector<ImpactTrialResult>> RunImpactBatch(
   std::vector<Status> errors(count);
   std::atomic<size_t> next{0};
   std::atomic<bool> failed{false};
+  // The meter: updated by whichever worker gets its lock (never two at once).
+  ProgressMeter* const meter = options.progress;
+  std::mutex meter_mutex;
+  std::atomic<size_t> finished{0};
+  const auto report = [&]() -> bool {
+    if (meter == nullptr) return true;
+    std::unique_lock<std::mutex> lock(meter_mutex, std::try_to_lock);
+    if (lock.owns_lock()) meter->Update(finished.load());
+    return !meter->cancelled();
+  };
+  MonteCarloOptions monte_carlo = options.monte_carlo;
+  if (meter != nullptr) {
+    monte_carlo.proceed = report;
+    meter->Start("impact", count, "trials");
+  }
 
   const auto process = [&](size_t k) -> Status {
     ImpactTrialResult& r = results[k];
@@ -279,7 +308,7 @@ StatusOr<std::vector<ImpactTrialResult>> RunImpactBatch(
     if (options.keep_curves) r.curves = CurvesOf(*filtered);
     if (kin->draw && options.monte_carlo.draws > 0) {  // --sigma_draws=0: no σ
       StatusOr<std::vector<double>> sigma =
-          MonteCarloImpactSigma(kin->draw, options.impact, options.monte_carlo,
+          MonteCarloImpactSigma(kin->draw, options.impact, monte_carlo,
                                 options.keep_curves ? &r.curves_sigma : nullptr);
       if (!sigma.ok()) return sigma.status();
       r.sigma = std::move(*sigma);
@@ -291,9 +320,11 @@ StatusOr<std::vector<ImpactTrialResult>> RunImpactBatch(
   };
   const auto worker = [&] {
     for (;;) {
+      if (!report()) failed.store(true);  // cancelled
       const size_t k = next.fetch_add(1);
       if (k >= count || failed.load()) return;
       errors[k] = process(k);
+      finished.fetch_add(1);
       // Every warning names its trial (the readers' already do).
       for (Warning& w : results[k].warnings) w.message = WithTrial(trials[k], w.message);
       if (!errors[k].ok()) failed.store(true);
@@ -307,6 +338,11 @@ StatusOr<std::vector<ImpactTrialResult>> RunImpactBatch(
   for (size_t i = 1; i < threads; ++i) pool.emplace_back(worker);
   worker();
   for (std::thread& t : pool) t.join();
+  if (Cancelled(meter)) return Status::Error(kCancelledMessage);
+  if (meter != nullptr) {
+    meter->Update(finished.load());
+    meter->Finish();
+  }
   // Trials are taken in input order, so every trial before a failing one was taken
   // and finished: the first error in input order is the same whatever the scheduling.
   for (size_t k = 0; k < count; ++k) {

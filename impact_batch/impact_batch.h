@@ -48,6 +48,7 @@
 
 #include "core/calibration.h"
 #include "core/kinematics.h"
+#include "core/progress.h"
 #include "core/status.h"
 #include "core/trial.h"
 #include "health/rest_check.h"
@@ -100,6 +101,12 @@ struct CalibratedSourceOptions {
   // --exclude_channels; the verdict says so and what the check finds without them).
   ConsistencyOptions consistency;
   InconsistencyPolicy on_inconsistent = InconsistencyPolicy::kWarn;
+  // Trials already in memory (the Python module's Trials and arrays), by the name the
+  // batch is given: a name it returns a trial for (not owned: it must outlive the
+  // source; checked by the reader that made it, here only for the calibration's
+  // channels) is that trial, the rest trial's name too; null, or no function: the file
+  // of that name is read.
+  std::function<const Trial*(const std::string& name)> in_memory;
 };
 StatusOr<ImpactKinematicsSource> CalibratedTrialSource(
     const Calibration& c,
@@ -116,6 +123,12 @@ struct ImpactBatchOptions {
   MonteCarloOptions monte_carlo;
   int threads = 0;           // 0 = hardware_concurrency (at least 1)
   bool keep_curves = false;  // fill ImpactTrialResult::curves (for plots)
+  // Not owned; null = silent. The batch as a phase "impact" (trials finished of the
+  // total), updated from any worker between two Monte Carlo draws (one at a time: the
+  // meter is never updated concurrently); a cancelled meter (core/progress.h) stops
+  // every worker at its next draw or trial: RunImpactBatch returns
+  // Status::Error(kCancelledMessage).
+  ProgressMeter* progress = nullptr;
 };
 
 // Every trial through `source`, then ComputeImpactMetrics and (with a draw)

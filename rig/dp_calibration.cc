@@ -395,7 +395,8 @@ Status AddDpRigBudget(const SessionManifest& session,
   std::vector<const RigTrial*> used;
   for (const RigTrial& t : holds.trials) used.push_back(&t);
   for (const RigTrial& t : dynamic.trials) used.push_back(&t);
-  return AddRigBudget(session, used, refit, options.budget, cal, provenance, warnings);
+  return AddRigBudget(session, used, refit, BudgetWithProgress(options), cal, provenance,
+                      warnings);
 }
 
 }  // namespace

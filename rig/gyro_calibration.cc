@@ -182,8 +182,8 @@ StatusOr<GyroResult> CalibrateGyro(const SessionManifest& session,
   };
   std::vector<const RigTrial*> used;
   for (const RigTrial& t : trials) used.push_back(&t);
-  SHCT_RETURN_IF_ERROR(AddRigBudget(session, used, refit, options.budget, &cal,
-                                    &provenance, warnings,
+  SHCT_RETURN_IF_ERROR(AddRigBudget(session, used, refit, BudgetWithProgress(options),
+                                    &cal, &provenance, warnings,
                                     /*rates_only=*/true));
   cal.provenance = provenance.ToJson();
   return result;

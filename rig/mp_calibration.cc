@@ -68,7 +68,8 @@ Status AddMpRigBudget(const SessionManifest& session,
   };
   std::vector<const RigTrial*> used;
   for (const RigTrial& t : trials) used.push_back(&t);
-  return AddRigBudget(session, used, refit, options.budget, cal, provenance, warnings);
+  return AddRigBudget(session, used, refit, BudgetWithProgress(options), cal, provenance,
+                      warnings);
 }
 
 }  // namespace

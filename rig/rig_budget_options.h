@@ -6,6 +6,7 @@
 
 #include <cstdint>
 
+#include "core/progress.h"
 #include "core/status.h"
 #include "models/filters.h"
 
@@ -30,7 +31,20 @@ struct RigBudgetOptions {
   // Only the rig lengths (joint points, mount origins): refine's accelerometer modes
   // from its linear DP start (refine/refine.h "Uncertainty budget").
   bool lengths_only = false;
+  // Not owned; null = silent. The re-fits as a phase "uncertainty budget" (count of
+  // re-fits, total unknown); a cancelled meter (core/progress.h) stops them between
+  // two re-fits: AddRigBudget returns Status::Error(kCancelledMessage). The procedures
+  // (calibrate-mp, -dp, -gyro) set it to their own options.progress.
+  ProgressMeter* progress = nullptr;
   Status Check() const;
 };
+
+// A procedure's options.budget with its options.progress as the re-fits' meter.
+template <typename ProcedureOptions>
+RigBudgetOptions BudgetWithProgress(const ProcedureOptions& options) {
+  RigBudgetOptions budget = options.budget;
+  budget.progress = options.progress;
+  return budget;
+}
 
 }  // namespace shct

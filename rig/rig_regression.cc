@@ -588,7 +588,18 @@ Status AddRigBudget(const SessionManifest& session,
   for (const RigTrial* t : trials)
     shown[RigKey(*t)] = t->entry->rig.empty() ? RigKey(*t) : t->entry->rig;
 
-  StatusOr<std::vector<RigChannelEstimate>> base = refit(nominal);
+  // Every re-fit counted on the meter, none after a cancel (options.progress).
+  ProgressMeter* const meter = options.progress;
+  size_t refits_done = 0;
+  if (meter != nullptr) meter->Start("uncertainty budget", 0, "re-fits");
+  const RigRefit counted_refit =
+      [&](const RigRefitInput& in) -> StatusOr<std::vector<RigChannelEstimate>> {
+    if (Cancelled(meter)) return Status::Error(kCancelledMessage);
+    StatusOr<std::vector<RigChannelEstimate>> r = refit(in);
+    if (meter != nullptr) meter->Update(++refits_done);
+    return r;
+  };
+  StatusOr<std::vector<RigChannelEstimate>> base = counted_refit(nominal);
   if (!base.ok()) return base.status();
 
   Effects effects;
@@ -609,11 +620,12 @@ Status AddRigBudget(const SessionManifest& session,
     if (options.lengths_only && p.kind != RigParameter::kPoint &&
         p.kind != RigParameter::kMountOrigin)
       continue;
+    if (Cancelled(meter)) return Status::Error(kCancelledMessage);
     RigRefitInput plus = nominal, minus = nominal;
     p.move(&plus, p.sigma);
     p.move(&minus, -p.sigma);
-    StatusOr<std::vector<RigChannelEstimate>> ep = refit(plus);
-    StatusOr<std::vector<RigChannelEstimate>> em = refit(minus);
+    StatusOr<std::vector<RigChannelEstimate>> ep = counted_refit(plus);
+    StatusOr<std::vector<RigChannelEstimate>> em = counted_refit(minus);
     if (!ep.ok() || !em.ok()) {
       failed(p.label, ep.ok() ? em.status() : ep.status());
       continue;
@@ -681,7 +693,7 @@ Status AddRigBudget(const SessionManifest& session,
             LowPassZeroPhase(e.Column(c), e.sample_rate_hz, options.smoothing);
       }
     }
-    StatusOr<std::vector<RigChannelEstimate>> es = refit(smooth);
+    StatusOr<std::vector<RigChannelEstimate>> es = counted_refit(smooth);
     if (!es.ok()) {
       failed("encoder_resolution", es.status());
     } else {
@@ -701,7 +713,7 @@ Status AddRigBudget(const SessionManifest& session,
               v = step * std::round((v + u) / step) - u;
           }
         }
-        StatusOr<std::vector<RigChannelEstimate>> ed = refit(draw);
+        StatusOr<std::vector<RigChannelEstimate>> ed = counted_refit(draw);
         if (!ed.ok()) {
           failed("encoder_resolution", ed.status());
           break;
@@ -712,6 +724,9 @@ Status AddRigBudget(const SessionManifest& session,
       if (draws_done < options.resolution_draws) effects.v2.clear();  // all or nothing
     }
   }
+
+  if (Cancelled(meter)) return Status::Error(kCancelledMessage);
+  if (meter != nullptr) meter->Finish();
 
   // The budget: the one already there, or the statistical std; then the components.
   nlohmann::ordered_json& extra = provenance->extra();

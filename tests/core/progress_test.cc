@@ -9,6 +9,7 @@
 #include <regex>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -269,6 +270,21 @@ TEST(ProgressMeter, ObserverSeesTheLinesAndCancels) {
   EXPECT_TRUE(m.cancelled());
   EXPECT_TRUE(seen.back().second);  // the final line
   EXPECT_FALSE(Cancelled(nullptr));
+}
+
+// Cancel() from another thread (the Python module's watch for Ctrl-C) is seen by the
+// work's next check without any draw, and stays.
+TEST(ProgressMeter, CancelFromAnotherThread) {
+  FakeClock c;
+  ProgressMeter m(nullptr, c.clock());
+  m.Start("work", 10, "steps");
+  EXPECT_FALSE(Cancelled(&m));
+  std::thread watcher([&] { m.Cancel(); });
+  watcher.join();
+  EXPECT_TRUE(Cancelled(&m));
+  m.Update(5);
+  m.Finish();
+  EXPECT_TRUE(m.cancelled());
 }
 
 }  // namespace

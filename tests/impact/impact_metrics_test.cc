@@ -8,6 +8,8 @@
 #include <random>
 #include <vector>
 
+#include "core/progress.h"
+
 namespace shct {
 namespace {
 
@@ -210,6 +212,14 @@ TEST(ImpactMetricsTest, MonteCarloSigmaOfALinearMetric) {
       MonteCarloImpactSigma(draw, off, MonteCarloOptions());
   ASSERT_TRUE(s2.ok());
   EXPECT_EQ(*s1, *s2);
+  // options.proceed is asked before every draw; false stops with kCancelledMessage.
+  MonteCarloOptions stop_after_3;
+  int asked = 0;
+  stop_after_3.proceed = [&] { return ++asked <= 3; };
+  StatusOr<std::vector<double>> stopped = MonteCarloImpactSigma(draw, off, stop_after_3);
+  ASSERT_FALSE(stopped.ok());
+  EXPECT_EQ(stopped.status().message(), kCancelledMessage);
+  EXPECT_EQ(asked, 4);
   // Per-frame σ of the curves: at the spike |a| ≈ 100 g + N(0, 1): σ 1 g; elsewhere
   // |a| = |N(0, 1)| g, whose std is √(1 − 2/π) = 0.6028.
   ImpactCurves curves;
