@@ -136,7 +136,8 @@ def kinematics(calibration, rest, trial, *, method="pinv", sigma=False, point_mm
                rest_gravity_in_helmet=(0.0, 0.0, -1.0), exclude_channels=(),
                max_time_jitter=0.25, rest_max_noise_ratio=1.5,
                rest_offset_tolerance_mm_s2=500.0, rest_attitude_false_alarm=1e-4,
-               threads=0, progress=None):
+               threads=0, on_inconsistent="warn", consistency_false_alarm=0.01,
+               consistency_window_frames=100, progress=None):
     """kinematics(calibration, rest, trial, *, method="pinv", sigma=False, point_mm=None, ...) -> Kinematics
 
     `shct kinematics`: voltages -> ω̇ (rad/s²), a₀ − g (mm/s²), ω (rad/s) in the helmet
@@ -172,7 +173,19 @@ def kinematics(calibration, rest, trial, *, method="pinv", sigma=False, point_mm
                     its stated attitude (default 1e-4)
       threads       0 = one per core up to 4 (default), 1 = all on one thread; the
                     output does not depend on it
-      progress      None, or a callable progress(line: str, final: bool)
+      on_inconsistent  what an inconsistent trial does (the accelerometers' per-frame
+                    consistency χ² against their noise and the calibration's
+                    uncertainty; kinematics/consistency.h): "warn" (default: the result
+                    as usual, the verdict in .consistency and .warnings), "refuse"
+                    (ValueError with the verdict), "exclude" (the result without the
+                    isolated channel(s), as exclude_channels; the verdict says so)
+      consistency_false_alarm  the check's false-alarm rate per trial (the probability
+                    that a clean trial is called inconsistent), in (0, 0.5); default 0.01
+      consistency_window_frames  the check's window, frames (at least 20; default 100
+                    = 0.1 s at 1 kHz): the resolution of the fault's span
+      progress      None, or a callable progress(line: str, final: bool), called at most
+                    every 0.2 s with the line the CLI draws on a terminal (from the
+                    work's thread)
 
     Returns a Kinematics (the same numbers as the CSV `shct kinematics` writes, before
     its fixed decimals). ValueError for bad input (the CLI's message, e.g. a moving rest
@@ -183,7 +196,8 @@ def kinematics(calibration, rest, trial, *, method="pinv", sigma=False, point_mm
         _arrays_trial(trial, calibration, "trial"), method, bool(sigma), point_mm,
         rest_gravity_in_helmet, list(exclude_channels), float(max_time_jitter),
         float(rest_max_noise_ratio), float(rest_offset_tolerance_mm_s2),
-        float(rest_attitude_false_alarm), int(threads), progress)
+        float(rest_attitude_false_alarm), int(threads), on_inconsistent,
+        float(consistency_false_alarm), int(consistency_window_frames), progress)
     return Kinematics(columns, info)
 
 
@@ -201,12 +215,19 @@ def impact_metrics(trial=None, *, kinematics=None, calibration=None, rest=None,
                    threads=0, method="pinv", point_mm=None,
                    rest_gravity_in_helmet=(0.0, 0.0, -1.0), exclude_channels=(),
                    max_time_jitter=0.25, rest_max_noise_ratio=1.5,
-                   rest_offset_tolerance_mm_s2=500.0, rest_attitude_false_alarm=1e-4):
+                   rest_offset_tolerance_mm_s2=500.0, rest_attitude_false_alarm=1e-4,
+                   on_inconsistent="warn", consistency_false_alarm=0.01,
+                   consistency_window_frames=100, progress=None):
     """impact_metrics(trial=[T1, ...], *, calibration, rest, ...) or impact_metrics(*, kinematics=[K1, ...]) -> ImpactResults
 
     `shct impact`: HIC15/36, peaks, dwell, BrIC of each trial, with Monte Carlo 1-σ.
 
-      trial         trial file(s) (path or list), through `calibration` and `rest`
+      trial         the trial(s) of voltages, through `calibration` and `rest`: one or a
+                    list of paths (.csv, .mat, .c3d), shct.Trials or arrays (a dict
+                    {"t": (N,), "acc_1": (N,), ...} in s and V, or a 2-D array (N, 1 +
+                    channels): t then calibration.channels in order), as shct.kinematics
+                    takes them; `rest` likewise. Each row's "trial" is the path (a
+                    Trial's own path; arrays: "trial[k] (arrays)")
       kinematics    instead: kinematics CSV file(s) from `shct kinematics` (σ from their
                     split σ columns when present)
       calibration   Calibration or JSON path;  rest: the rest trial's path
@@ -219,17 +240,28 @@ def impact_metrics(trial=None, *, kinematics=None, calibration=None, rest=None,
       sigma_draws   Monte Carlo draws per trial for the σ (default 200; 0 = no σ)
       threads       trials processed at once (0 = one per core)
       method, point_mm, rest_gravity_in_helmet, exclude_channels, max_time_jitter,
-      rest_max_noise_ratio, rest_offset_tolerance_mm_s2, rest_attitude_false_alarm
-                    as shct.kinematics
+      rest_max_noise_ratio, rest_offset_tolerance_mm_s2, rest_attitude_false_alarm,
+      consistency_false_alarm, consistency_window_frames
+                    as shct.kinematics (with `trial`)
+      on_inconsistent  with `trial`: "warn" (default: the row's "consistency" gives the
+                    verdict, and a warning), "refuse" (ValueError: nothing returned),
+                    "exclude" (that trial without the isolated channel(s))
+      progress      None, or a callable progress(line: str, final: bool)
 
     Returns an ImpactResults: one dict per trial with the CSV's column names as keys.
     """
+    if trial is not None and calibration is not None:
+        one = isinstance(trial, (str, dict, Trial, _np.ndarray)) or hasattr(trial, "__fspath__")
+        items = [trial] if one else list(trial)
+        trial = [_arrays_trial(t, calibration, "trial[%d]" % k) for k, t in enumerate(items)]
+        rest = _arrays_trial(rest, calibration, "rest")
     rows, info = _shct._impact_metrics(
         trial, kinematics, calibration, rest, cfc_standard, float(a_cfc), float(w_cfc),
         float(wdot_cfc), list(bric_critical_rad_s), int(sigma_draws), int(threads), method,
         point_mm, rest_gravity_in_helmet, list(exclude_channels), float(max_time_jitter),
         float(rest_max_noise_ratio), float(rest_offset_tolerance_mm_s2),
-        float(rest_attitude_false_alarm))
+        float(rest_attitude_false_alarm), on_inconsistent, float(consistency_false_alarm),
+        int(consistency_window_frames), progress)
     out = ImpactResults(rows)
     out.warnings = list(info["warnings"])
     out.summaries = list(info["summaries"])

@@ -3,16 +3,14 @@
 
 #include <Python.h>
 
+#include <chrono>
+
 namespace shct::python {
 
 PythonProgress::PythonProgress(py::object callback) : callback_(std::move(callback)) {
   meter_.set_observer([this](const std::string& line, bool final_line) {
     py::gil_scoped_acquire gil;
     if (error_) return false;
-    if (PyErr_CheckSignals() != 0) {  // Ctrl-C: KeyboardInterrupt is now set
-      error_.emplace();
-      return false;
-    }
     if (!callback_.is_none()) {
       try {
         callback_(line, final_line);
@@ -23,6 +21,23 @@ PythonProgress::PythonProgress(py::object callback) : callback_(std::move(callba
     }
     return true;
   });
+}
+
+void PythonProgress::WatchUntil(const std::future<void>& done) {
+  const auto step = std::chrono::duration<double>(kWatchSeconds);
+  bool interrupted = false;
+  while (done.wait_for(step) != std::future_status::ready) {
+    if (interrupted) continue;
+    py::gil_scoped_acquire gil;
+    if (PyErr_CheckSignals() != 0) {  // Ctrl-C: KeyboardInterrupt is now set
+      if (!error_)
+        error_.emplace();  // fetched (cleared from the interpreter)
+      else
+        PyErr_Clear();
+      meter_.Cancel();
+      interrupted = true;
+    }
+  }
 }
 
 PythonProgress::~PythonProgress() {
@@ -41,7 +56,17 @@ void PythonProgress::RaiseIfStopped() {
 void Raise(const Status& s, PythonProgress* progress) {
   if (progress != nullptr) progress->RaiseIfStopped();
   if (s.is_file_error()) {
-    PyErr_SetString(PyExc_OSError, s.message().c_str());
+    // OSError(errno, message, path) when the system's errno is known: Python makes it
+    // the subclass of that errno (FileNotFoundError for ENOENT, PermissionError, ...);
+    // .strerror is the CLI's one-line message, .filename the path, and str() of it
+    // "[Errno 2] <message>: '<path>'". Without errno: OSError(message).
+    if (s.error_number() != 0) {
+      py::object e = py::reinterpret_borrow<py::object>(PyExc_OSError)(
+          s.error_number(), s.message(), s.file());
+      PyErr_SetObject(reinterpret_cast<PyObject*>(Py_TYPE(e.ptr())), e.ptr());
+    } else {
+      PyErr_SetString(PyExc_OSError, s.message().c_str());
+    }
     throw py::error_already_set();
   }
   throw py::value_error(s.message());

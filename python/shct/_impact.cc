@@ -1,8 +1,12 @@
 // shct.impact_metrics (C++ side shct._shct._impact_metrics; python/shct/__init__.py
-// wraps it): impact_batch/impact_batch.h RunImpactBatch on trial files through a
-// calibration (CalibratedTrialSource) or on kinematics CSVs (KinematicsFileSource), the
-// work of `shct impact` without its files, with the GIL released.
+// wraps it): impact_batch/impact_batch.h RunImpactBatch on trials through a
+// calibration (CalibratedTrialSource: files, or Trials and arrays in memory by name,
+// CalibratedSourceOptions::in_memory) or on kinematics CSVs (KinematicsFileSource), the
+// work of `shct impact` without its files, with the GIL released, Ctrl-C and a progress
+// callback (python/shct/_common.h).
 #include <pybind11/stl.h>
+
+#include <map>
 
 #include "health/channel_selection.h"
 #include "health/rest_attitude.h"
@@ -23,6 +27,15 @@ std::vector<std::string> Paths(const py::object& list) {
     return {PathOf(list)};
   for (const py::handle& p : list) out.push_back(PathOf(p));
   return out;
+}
+
+bool IsPath(const py::handle& x) {
+  return py::isinstance<py::str>(x) || py::hasattr(x, "__fspath__");
+}
+
+// One trial (a path, a Trial, a dict of arrays), not a list of them.
+bool IsOneTrial(const py::handle& x) {
+  return IsPath(x) || py::isinstance<PyTrial>(x) || py::isinstance<py::dict>(x);
 }
 
 // One row of the CSV of FormatImpactCsv as a dict: the same keys, numbers unrounded.
@@ -58,9 +71,20 @@ void BindImpact(py::module_& m) {
          const py::object& rest_gravity_in_helmet,
          const std::vector<std::string>& exclude_channels, double max_time_jitter,
          double rest_max_noise_ratio, double rest_offset_tolerance_mm_s2,
-         double rest_attitude_false_alarm) {
+         double rest_attitude_false_alarm, const std::string& on_inconsistent,
+         double consistency_false_alarm, int consistency_window_frames,
+         const py::object& progress_callback) {
+        PythonProgress progress(progress_callback);
         const std::vector<std::string> kinematics_files = Paths(kinematics);
-        const std::vector<std::string> trial_files = Paths(trial);
+        // Trials: paths, or (in memory) Trials and arrays, named for the batch.
+        std::vector<py::object> trial_items;
+        if (!trial.is_none()) {
+          if (IsOneTrial(trial))
+            trial_items.push_back(trial);
+          else
+            for (const py::handle& t : trial)
+              trial_items.push_back(py::reinterpret_borrow<py::object>(t));
+        }
         const bool from_kinematics = !kinematics.is_none();
         const bool from_trials =
             !calibration.is_none() || !rest.is_none() || !trial.is_none();
@@ -69,9 +93,8 @@ void BindImpact(py::module_& m) {
           throw py::value_error(
               "either calibration, rest and trial=[T1.csv, ...] or kinematics=[K1.csv, "
               "...] are required");
-        const std::vector<std::string>& trials =
-            from_kinematics ? kinematics_files : trial_files;
-        if (trials.empty()) throw py::value_error("no trial given");
+        if ((from_kinematics ? kinematics_files.size() : trial_items.size()) == 0)
+          throw py::value_error("no trial given");
         ImpactBatchOptions options;
         options.impact.standard = Unwrap(ParseCfcStandard(cfc_standard));
         options.impact.a_cfc = a_cfc;
@@ -91,7 +114,13 @@ void BindImpact(py::module_& m) {
         Warnings warnings;
         ImpactKinematicsSource source;
         std::string rest_attitude;
+        std::vector<std::string> trials;
+        Calibration c;
+        std::map<std::string, const Trial*> in_memory;
+        std::vector<TrialArg> held;  // the arrays trials
+        std::string rest_name;
         if (from_kinematics) {
+          trials = kinematics_files;
           source = KinematicsFileSource();
         } else {
           const Eigen::Vector3d g =
@@ -99,29 +128,56 @@ void BindImpact(py::module_& m) {
           const RestCheckOptions rest_check =
               RestCheckArg(rest_max_noise_ratio, rest_offset_tolerance_mm_s2,
                            rest_attitude_false_alarm);
-          Calibration c = CalibrationArg(calibration);
+          c = CalibrationArg(calibration);
           Check(ExcludeChannels(exclude_channels, &c, c.path));
+          // Trials in memory by name: a Trial's path (else "trial[k] (arrays)"), made
+          // unique; the rest's likewise.
+          const std::vector<std::string> channels = ChannelsOf(c);
+          std::vector<std::string> array_warnings;
+          const auto add = [&](const py::handle& item, const std::string& what) {
+            if (IsPath(item)) return PathOf(item);
+            TrialArg arg =
+                TrialArgOf(item, what, channels, max_time_jitter, &array_warnings);
+            std::string name =
+                arg.input.trial->path.empty() ? what : arg.input.trial->path;
+            while (in_memory.count(name) != 0 || name == rest_name) name += "'";
+            in_memory[name] = arg.input.trial;
+            held.push_back(std::move(arg));
+            return name;
+          };
+          rest_name = add(rest, "rest (arrays)");
+          for (size_t k = 0; k < trial_items.size(); ++k)
+            trials.push_back(
+                add(trial_items[k], "trial[" + std::to_string(k) + "] (arrays)"));
+          for (const std::string& x : array_warnings) warnings.push_back({x});
           CalibratedSourceOptions source_options;
           source_options.method = Unwrap(ParseKinematicsMethod(method));
           source_options.point_mm = PointArg(point_mm);
           source_options.sigma = sigma_draws > 0;
-          const std::string rest_path = PathOf(rest);
+          source_options.on_inconsistent =
+              Unwrap(ParseInconsistencyPolicy(on_inconsistent));
+          source_options.consistency.false_alarm = consistency_false_alarm;
+          source_options.consistency.window_frames = consistency_window_frames;
+          Check(source_options.consistency.Check());
+          if (!in_memory.empty())
+            source_options.in_memory =
+                [&in_memory](const std::string& name) -> const Trial* {
+              auto it = in_memory.find(name);
+              return it == in_memory.end() ? nullptr : it->second;
+            };
+          const std::string rest_path = rest_name;
           RestAttitudeFit attitude;
-          StatusOr<ImpactKinematicsSource> s = Status::Ok();
-          {
-            py::gil_scoped_release release;
-            s = CalibratedTrialSource(c, rest_path, g, max_time_jitter, rest_check,
-                                      &warnings, source_options, &attitude);
-          }
-          source = Unwrap(std::move(s));
+          source = Unwrap(progress.Run([&] {
+            return CalibratedTrialSource(c, rest_path, g, max_time_jitter, rest_check,
+                                         &warnings, source_options, &attitude);
+          }),
+                          &progress);
           rest_attitude = attitude.Summary();
         }
-        StatusOr<std::vector<ImpactTrialResult>> results = Status::Ok();
-        {
-          py::gil_scoped_release release;
-          results = RunImpactBatch(trials, source, options);
-        }
-        const std::vector<ImpactTrialResult> r = Unwrap(std::move(results));
+        options.progress = progress.meter();
+        const std::vector<ImpactTrialResult> r =
+            Unwrap(progress.Run([&] { return RunImpactBatch(trials, source, options); }),
+                   &progress);
         const bool any_sigma =
             std::any_of(r.begin(), r.end(),
                         [](const ImpactTrialResult& x) { return !x.sigma.empty(); });
@@ -151,7 +207,9 @@ void BindImpact(py::module_& m) {
       py::arg("method"), py::arg("point_mm"), py::arg("rest_gravity_in_helmet"),
       py::arg("exclude_channels"), py::arg("max_time_jitter"),
       py::arg("rest_max_noise_ratio"), py::arg("rest_offset_tolerance_mm_s2"),
-      py::arg("rest_attitude_false_alarm"), "shct.impact_metrics's work");
+      py::arg("rest_attitude_false_alarm"), py::arg("on_inconsistent"),
+      py::arg("consistency_false_alarm"), py::arg("consistency_window_frames"),
+      py::arg("progress"), "shct.impact_metrics's work");
   m.def("impact_metric_names", &ImpactMetricNames,
         "the metrics of the impact CSV, in order (units in the names)");
 }

@@ -21,13 +21,18 @@ void BindKinematics(py::module_& m) {
          const std::vector<std::string>& exclude_channels, double max_time_jitter,
          double rest_max_noise_ratio, double rest_offset_tolerance_mm_s2,
          double rest_attitude_false_alarm, int threads,
-         const py::object& progress_callback) {
+         const std::string& on_inconsistent, double consistency_false_alarm,
+         int consistency_window_frames, const py::object& progress_callback) {
         // The CLI's order of checks: the options, then the files.
         const Eigen::Vector3d g =
             DirectionArg(rest_gravity_in_helmet, "rest_gravity_in_helmet");
         KinematicsFileOptions output;
         output.method = Unwrap(ParseKinematicsMethod(method));
         output.sigma = sigma;
+        output.on_inconsistent = Unwrap(ParseInconsistencyPolicy(on_inconsistent));
+        output.consistency.false_alarm = consistency_false_alarm;
+        output.consistency.window_frames = consistency_window_frames;
+        Check(output.consistency.Check());
         output.threads = ThreadsArg(threads);
         output.point_mm = PointArg(point_mm);
         const RestCheckOptions rest_check = RestCheckArg(
@@ -45,8 +50,7 @@ void BindKinematics(py::module_& m) {
         ConsistencyVerdict verdict;
         StatusOr<KinematicsExclusion> exclusion = Status::Ok();
         StatusOr<Trial> result = Status::Ok();
-        {
-          py::gil_scoped_release release;
+        progress.Run([&] {
           exclusion = ExcludeKinematicsChannels(c, exclude_channels, rest_arg.input,
                                                 rest_check, &w, max_time_jitter);
           if (exclusion.ok()) {
@@ -55,8 +59,8 @@ void BindKinematics(py::module_& m) {
                                   trial_arg.input, &w, progress.meter(), max_time_jitter,
                                   rest_check, output, &attitude, &verdict);
           }
-        }
-        progress.RaiseIfStopped();
+          return true;
+        });
         if (!exclusion.ok()) Raise(exclusion.status());
         PyTrial columns;
         columns.trial = Unwrap(std::move(result), &progress);
@@ -81,7 +85,9 @@ void BindKinematics(py::module_& m) {
       py::arg("sigma"), py::arg("point_mm"), py::arg("rest_gravity_in_helmet"),
       py::arg("exclude_channels"), py::arg("max_time_jitter"),
       py::arg("rest_max_noise_ratio"), py::arg("rest_offset_tolerance_mm_s2"),
-      py::arg("rest_attitude_false_alarm"), py::arg("threads"), py::arg("progress"),
+      py::arg("rest_attitude_false_alarm"), py::arg("threads"),
+      py::arg("on_inconsistent"), py::arg("consistency_false_alarm"),
+      py::arg("consistency_window_frames"), py::arg("progress"),
       "shct.kinematics's work (use shct.kinematics)");
   m.def("kinematics_column_names", &KinematicsColumnNames, py::arg("sigma") = false,
         "the columns of the kinematics CSV (`shct kinematics`), in order");

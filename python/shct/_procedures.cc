@@ -16,6 +16,7 @@
 #include "records/calibration_json.h"
 #include "records/session_yaml.h"
 #include "refine/refine.h"
+#include "refine/refine_settings.h"
 #include "rig/dp_calibration.h"
 #include "rig/gyro_calibration.h"
 #include "rig/mp_calibration.h"
@@ -41,17 +42,13 @@ LowPassOptions LowPass(double cutoff_hz, int order) {
   return o;
 }
 
-// Runs `work` (returning StatusOr<R>) without the GIL, with a progress meter.
+// Runs `work` (returning StatusOr<R>) without the GIL, with a progress meter: Ctrl-C
+// and the callback's exception stop it (python/shct/_common.h).
 template <typename Options, typename Work>
 auto Run(Options* options, const py::object& callback, Work work) {
   PythonProgress progress(callback);
   options->progress = progress.meter();
-  decltype(work()) r = Status::Ok();
-  {
-    py::gil_scoped_release release;
-    r = work();
-  }
-  return Unwrap(std::move(r), &progress);
+  return Unwrap(progress.Run(work), &progress);
 }
 
 py::object WithReport(Calibration c, const Warnings& warnings, std::string summary) {
@@ -250,8 +247,7 @@ void BindProcedures(py::module_& m) {
        kCommon)
           .c_str());
 
-  const RefineOptions refine;
-  const RestCheckOptions rest;
+  const RefineSettings refine;
   m.def(
       "refine",
       [](const py::object& sessions, const py::object& init, const std::string& loss,
@@ -270,25 +266,20 @@ void BindProcedures(py::module_& m) {
         }
         std::optional<Calibration> start;
         if (!init.is_none()) start = CalibrationArg(init);
-        RefineOptions options;
-        if (!ParseRobustLoss(loss, &options.loss))
-          throw py::value_error("--loss=" + loss + ": expected huber, cauchy or none");
-        options.loss_scale_sigma = loss_scale_sigma;
-        options.bin_frames = bin_frames;
-        options.rig.encoder_zeros = refine_encoder_zeros;
-        options.rig.mount_rotation = refine_mount_rotation;
-        options.rig.mount_origin = refine_mount_origin;
-        options.rig.dp_slider = refine_dp_slider;
-        options.rig.max_passes = rig_max_passes;
-        options.rest_check.max_noise_ratio = rest_max_noise_ratio;
-        options.rest_check.attitude.offset_tolerance_mm_s2 = rest_offset_tolerance_mm_s2;
-        options.rest_check.attitude.false_alarm = rest_attitude_false_alarm;
-        ThreadsArg(threads);
-        options.num_threads =
-            threads > 0
-                ? threads
-                : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-        Check(options.Check());
+        RefineSettings settings;  // the CLI's translation (refine/refine_settings.h)
+        settings.loss = loss;
+        settings.loss_scale_sigma = loss_scale_sigma;
+        settings.bin_frames = bin_frames;
+        settings.refine_encoder_zeros = refine_encoder_zeros;
+        settings.refine_mount_rotation = refine_mount_rotation;
+        settings.refine_mount_origin = refine_mount_origin;
+        settings.refine_dp_slider = refine_dp_slider;
+        settings.rig_max_passes = rig_max_passes;
+        settings.rest_max_noise_ratio = rest_max_noise_ratio;
+        settings.rest_offset_tolerance_mm_s2 = rest_offset_tolerance_mm_s2;
+        settings.rest_attitude_false_alarm = rest_attitude_false_alarm;
+        settings.threads = threads;
+        RefineOptions options = Unwrap(RefineOptionsFrom(settings));
         Warnings w;
         RefineResult r =
             Run(&options, progress, [&] { return Refine(list, start, options, &w); });
@@ -298,14 +289,19 @@ void BindProcedures(py::module_& m) {
         return out;
       },
       py::arg("sessions"), py::kw_only(), py::arg("init") = py::none(),
-      py::arg("loss") = "huber", py::arg("loss_scale_sigma") = 3.0,
-      py::arg("bin_frames") = refine.bin_frames, py::arg("refine_encoder_zeros") = false,
-      py::arg("refine_mount_rotation") = false, py::arg("refine_mount_origin") = false,
-      py::arg("refine_dp_slider") = false, py::arg("rig_max_passes") = 4,
-      py::arg("rest_max_noise_ratio") = rest.max_noise_ratio,
-      py::arg("rest_offset_tolerance_mm_s2") = rest.attitude.offset_tolerance_mm_s2,
-      py::arg("rest_attitude_false_alarm") = rest.attitude.false_alarm,
-      py::arg("threads") = 0, py::arg("exclude_channels") = std::vector<std::string>(),
+      py::arg("loss") = refine.loss,
+      py::arg("loss_scale_sigma") = refine.loss_scale_sigma,
+      py::arg("bin_frames") = refine.bin_frames,
+      py::arg("refine_encoder_zeros") = refine.refine_encoder_zeros,
+      py::arg("refine_mount_rotation") = refine.refine_mount_rotation,
+      py::arg("refine_mount_origin") = refine.refine_mount_origin,
+      py::arg("refine_dp_slider") = refine.refine_dp_slider,
+      py::arg("rig_max_passes") = refine.rig_max_passes,
+      py::arg("rest_max_noise_ratio") = refine.rest_max_noise_ratio,
+      py::arg("rest_offset_tolerance_mm_s2") = refine.rest_offset_tolerance_mm_s2,
+      py::arg("rest_attitude_false_alarm") = refine.rest_attitude_false_alarm,
+      py::arg("threads") = refine.threads,
+      py::arg("exclude_channels") = std::vector<std::string>(),
       py::arg("max_time_jitter") = kDefaultMaxTimeJitter,
       py::arg("progress") = py::none(),
       R"(refine(sessions, *, init=None, loss="huber", loss_scale_sigma=3.0, ...) -> Calibration

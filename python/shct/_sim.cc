@@ -92,14 +92,12 @@ void BindSim(py::module_& m) {
         Check(options.Check());
         PythonProgress progress(progress_callback);
         sim::CampaignSummary summary;
-        Status st;
-        {
-          py::gil_scoped_release release;
-          st = sim::SimulateCampaign(options, out, &summary, progress.meter(),
-                                     [](const KinematicsSeries& truth) {
-                                       return ImpactMetricsJson(truth, ImpactOptions());
-                                     });
-        }
+        const Status st = progress.Run([&] {
+          return sim::SimulateCampaign(options, out, &summary, progress.meter(),
+                                       [](const KinematicsSeries& truth) {
+                                         return ImpactMetricsJson(truth, ImpactOptions());
+                                       });
+        });
         Check(st, &progress);
         py::dict d;
         d["files"] = summary.files_written;

@@ -187,10 +187,8 @@ columns).)")
         PythonProgress progress(progress_callback);
         options.progress = progress.meter();
         Warnings warnings;
-        StatusOr<Trial> trial = [&] {
-          py::gil_scoped_release release;
-          return ReadTrial(path, options, &warnings);
-        }();
+        StatusOr<Trial> trial =
+            progress.Run([&] { return ReadTrial(path, options, &warnings); });
         PyTrial out;
         out.trial = Unwrap(std::move(trial), &progress);
         for (const Warning& w : warnings) out.warnings.push_back(w.message);

@@ -108,7 +108,11 @@ def test_errors_carry_the_cli_message(campaign, tmp_path):
     for kwargs, flag in [({"method": "fast"}, "--method=fast"),
                          ({"point_mm": "1,2"}, "--point_mm=1,2"),
                          ({"threads": -1}, "--threads=-1"),
-                         ({"rest_max_noise_ratio": -1}, "--rest_max_noise_ratio=-1")]:
+                         ({"rest_max_noise_ratio": -1}, "--rest_max_noise_ratio=-1"),
+                         ({"on_inconsistent": "ignore"}, "--on_inconsistent=ignore"),
+                         ({"consistency_false_alarm": 0.6}, "--consistency_false_alarm=0.6"),
+                         ({"consistency_window_frames": 5},
+                          "--consistency_window_frames=5")]:
         expected = cli_error("kinematics", "--calibration=%s" % (campaign / "helmet.json"),
                              "--rest=%s" % (campaign / "rest.csv"),
                              "--trial=%s" % (campaign / "dp_verify.csv"),

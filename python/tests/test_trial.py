@@ -93,9 +93,9 @@ def test_errors_carry_the_cli_message(campaign, tmp_path):
     assert str(e.value) in expected and str(e.value).startswith(str(bad) + ":3:")
     missing = tmp_path / "missing.csv"
     expected = cli_error("inspect", "--trial=%s" % missing)
-    with pytest.raises(OSError) as e:
+    with pytest.raises(FileNotFoundError) as e:  # OSError(ENOENT, message, path)
         shct.read_trial(missing)
-    assert str(e.value) in expected
+    assert e.value.strerror in expected and e.value.filename == str(missing)
     with pytest.raises(ValueError):
         shct.read_trial(campaign / "rest.csv", max_time_jitter=-1)
     with pytest.raises(KeyError):
