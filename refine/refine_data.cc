@@ -229,8 +229,11 @@ class ReadProgress {
     }
     meter_->Start("reading trials", total, "trials");
   }
-  void Read() {
+  // One more trial read; a cancelled meter (core/progress.h) stops the reading.
+  Status Read() {
     if (meter_ != nullptr) meter_->Update(++read_);
+    if (Cancelled(meter_)) return Status::Error(kCancelledMessage);
+    return Status::Ok();
   }
   void Finish() {
     if (meter_ != nullptr) meter_->Finish();
@@ -295,7 +298,7 @@ Status CollectRestTrials(const SessionManifest& session,
     for (ChannelFinding& f : CheckTrialChannels(*trial, channels, e->file,
                                                 /*moving=*/false, options.health))
       data->channel_health.push_back(std::move(f));
-    progress->Read();
+    SHCT_RETURN_IF_ERROR(progress->Read());
     if (!options.use_rest) continue;
     RefineTrial t = NewTrial(sk, *e, *data);
     t.sample_rate_hz = trial->sample_rate_hz;
@@ -435,7 +438,7 @@ Status CollectSoMotionTrials(const SessionManifest& session,
     SHCT_RETURN_IF_ERROR(
         AppendSoMotion(session, *e, *model, options, data, warnings, &t));
     data->trials.push_back(std::move(t));
-    progress->Read();
+    SHCT_RETURN_IF_ERROR(progress->Read());
   }
   return Status::Ok();
 }
@@ -483,7 +486,7 @@ StatusOr<RefineData> CollectRefineDataChecked(
                           warnings, start_trials);
       if (!t.ok()) return t.status();
       data.trials.push_back(std::move(t).value());
-      progress.Read();
+      SHCT_RETURN_IF_ERROR(progress.Read());
     }
     SHCT_RETURN_IF_ERROR(
         CollectSoMotionTrials(session, sk, options, &data, &progress, warnings));
