@@ -16,6 +16,7 @@
 #include "io/atomic_file.h"
 #include "kinematics/consistency.h"
 #include "kinematics/kinematics_ml.h"
+#include "kinematics/kinematics_settings.h"
 #include "records/calibration_json.h"
 #include "report/impact_page.h"
 
@@ -99,24 +100,22 @@ int RunImpact() {
     if (!c.ok()) return Fail(kName, c.status().message());
     const Status ex = ExcludeChannels(*excluded, &*c, FLAGS_calibration);
     if (!ex.ok()) return Fail(kName, ex.message());
+    // The kinematics flags, translated as `kinematics` does
+    // (kinematics/kinematics_settings.h).
+    KinematicsSettings settings;
+    settings.method = FLAGS_method;
+    settings.point_mm = FLAGS_point_mm;
+    settings.on_inconsistent = FLAGS_on_inconsistent;
+    settings.consistency_false_alarm = FLAGS_consistency_false_alarm;
+    settings.consistency_window_frames = FLAGS_consistency_window_frames;
+    StatusOr<KinematicsFileOptions> kinematics = KinematicsFileOptionsFrom(settings);
+    if (!kinematics.ok()) return Fail(kName, kinematics.status().message());
     CalibratedSourceOptions source_options;
-    StatusOr<KinematicsMethod> method = ParseKinematicsMethod(FLAGS_method);
-    if (!method.ok()) return Fail(kName, method.status().message());
-    source_options.method = *method;
-    if (!FLAGS_point_mm.empty()) {
-      StatusOr<Eigen::Vector3d> p = ParsePointMm(FLAGS_point_mm);
-      if (!p.ok()) return Fail(kName, p.status().message());
-      source_options.point_mm = *p;
-    }
+    source_options.method = kinematics->method;
+    source_options.point_mm = kinematics->point_mm;
     source_options.sigma = FLAGS_sigma_draws > 0;
-    StatusOr<InconsistencyPolicy> policy =
-        ParseInconsistencyPolicy(FLAGS_on_inconsistent);
-    if (!policy.ok()) return Fail(kName, policy.status().message());
-    source_options.on_inconsistent = *policy;
-    source_options.consistency.false_alarm = FLAGS_consistency_false_alarm;
-    source_options.consistency.window_frames = FLAGS_consistency_window_frames;
-    const Status cs = source_options.consistency.Check();
-    if (!cs.ok()) return Fail(kName, cs.message());
+    source_options.on_inconsistent = kinematics->on_inconsistent;
+    source_options.consistency = kinematics->consistency;
     RestAttitudeFit attitude;
     StatusOr<ImpactKinematicsSource> s =
         CalibratedTrialSource(*c, FLAGS_rest, *g, FLAGS_max_time_jitter, rest_check,

@@ -14,6 +14,7 @@
 #include "kinematics/consistency.h"
 #include "kinematics/kinematics.h"
 #include "kinematics/kinematics_ml.h"
+#include "kinematics/kinematics_settings.h"
 #include "records/calibration_json.h"
 #include "verify/dp_reference.h"
 #include "verify/verify.h"
@@ -53,30 +54,18 @@ int RunKinematics() {
   StatusOr<std::vector<std::string>> excluded =
       ParseChannelList("exclude_channels", FLAGS_exclude_channels);
   if (!excluded.ok()) return Fail(kName, excluded.status().message());
-  KinematicsFileOptions output;
-  {
-    StatusOr<KinematicsMethod> method = ParseKinematicsMethod(FLAGS_method);
-    if (!method.ok()) return Fail(kName, method.status().message());
-    output.method = *method;
-    output.sigma = FLAGS_sigma;
-    StatusOr<InconsistencyPolicy> policy =
-        ParseInconsistencyPolicy(FLAGS_on_inconsistent);
-    if (!policy.ok()) return Fail(kName, policy.status().message());
-    output.on_inconsistent = *policy;
-    output.consistency.false_alarm = FLAGS_consistency_false_alarm;
-    output.consistency.window_frames = FLAGS_consistency_window_frames;
-    const Status cs = output.consistency.Check();
-    if (!cs.ok()) return Fail(kName, cs.message());
-    // 0 stays 0: the library's one per core, at most kKinematicsDefaultMaxThreads.
-    StatusOr<int> threads = ThreadsFlag();
-    if (!threads.ok()) return Fail(kName, threads.status().message());
-    output.threads = FLAGS_threads;
-    if (!FLAGS_point_mm.empty()) {
-      StatusOr<Eigen::Vector3d> p = ParsePointMm(FLAGS_point_mm);
-      if (!p.ok()) return Fail(kName, p.status().message());
-      output.point_mm = *p;
-    }
-  }
+  // The kinematics flags, translated once (kinematics/kinematics_settings.h).
+  KinematicsSettings settings;
+  settings.method = FLAGS_method;
+  settings.sigma = FLAGS_sigma;
+  settings.point_mm = FLAGS_point_mm;
+  settings.threads = FLAGS_threads;  // 0 stays 0: one per core, at most 4
+  settings.on_inconsistent = FLAGS_on_inconsistent;
+  settings.consistency_false_alarm = FLAGS_consistency_false_alarm;
+  settings.consistency_window_frames = FLAGS_consistency_window_frames;
+  StatusOr<KinematicsFileOptions> from_flags = KinematicsFileOptionsFrom(settings);
+  if (!from_flags.ok()) return Fail(kName, from_flags.status().message());
+  const KinematicsFileOptions output = std::move(*from_flags);
   RestCheckOptions rest_check;
   rest_check.max_noise_ratio = FLAGS_rest_max_noise_ratio;
   rest_check.attitude.offset_tolerance_mm_s2 = FLAGS_rest_offset_tolerance_mm_s2;

@@ -14,6 +14,7 @@
 #include "impact/impact_results.h"
 #include "impact_batch/impact_batch.h"
 #include "kinematics/kinematics_ml.h"
+#include "kinematics/kinematics_settings.h"
 #include "python/shct/_common.h"
 #include "python/shct/_inputs.h"
 
@@ -150,15 +151,19 @@ void BindImpact(py::module_& m) {
             trials.push_back(
                 add(trial_items[k], "trial[" + std::to_string(k) + "] (arrays)"));
           for (const std::string& x : array_warnings) warnings.push_back({x});
+          KinematicsSettings settings;  // as shct.kinematics (kinematics_settings.h)
+          settings.method = method;
+          settings.point_mm = PointText(point_mm);
+          settings.on_inconsistent = on_inconsistent;
+          settings.consistency_false_alarm = consistency_false_alarm;
+          settings.consistency_window_frames = consistency_window_frames;
+          const KinematicsFileOptions k = Unwrap(KinematicsFileOptionsFrom(settings));
           CalibratedSourceOptions source_options;
-          source_options.method = Unwrap(ParseKinematicsMethod(method));
-          source_options.point_mm = PointArg(point_mm);
+          source_options.method = k.method;
+          source_options.point_mm = k.point_mm;
           source_options.sigma = sigma_draws > 0;
-          source_options.on_inconsistent =
-              Unwrap(ParseInconsistencyPolicy(on_inconsistent));
-          source_options.consistency.false_alarm = consistency_false_alarm;
-          source_options.consistency.window_frames = consistency_window_frames;
-          Check(source_options.consistency.Check());
+          source_options.on_inconsistent = k.on_inconsistent;
+          source_options.consistency = k.consistency;
           if (!in_memory.empty())
             source_options.in_memory =
                 [&in_memory](const std::string& name) -> const Trial* {

@@ -79,14 +79,16 @@ Eigen::Vector3d DirectionArg(const py::handle& v, const std::string& flag) {
   return d.normalized();
 }
 
-std::optional<Eigen::Vector3d> PointArg(const py::handle& v) {
-  if (v.is_none()) return std::nullopt;
-  if (py::isinstance<py::str>(v)) return Unwrap(ParsePointMm(v.cast<std::string>()));
-  const std::vector<double> x = v.cast<std::vector<double>>();
-  if (x.size() != 3 || !Eigen::Vector3d(x[0], x[1], x[2]).allFinite())
-    throw py::value_error("point_mm=" + std::string(py::str(v)) +
-                          ": expected three numbers x,y,z (mm, {H})");
-  return Eigen::Vector3d(x[0], x[1], x[2]);
+std::string PointText(const py::handle& v) {
+  if (v.is_none()) return "";
+  if (py::isinstance<py::str>(v)) return v.cast<std::string>();
+  std::string text;
+  for (const py::handle& x : v) {
+    if (!text.empty()) text += ",";
+    text +=
+        py::repr(py::float_(py::reinterpret_borrow<py::object>(x))).cast<std::string>();
+  }
+  return text;
 }
 
 RestCheckOptions RestCheckArg(double max_noise_ratio,

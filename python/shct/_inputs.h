@@ -35,8 +35,9 @@ TrialArg TrialArgOf(const pybind11::handle& trial,
 
 // --rest_gravity_in_helmet: three numbers or "x,y,z", non-zero, normalised.
 Eigen::Vector3d DirectionArg(const pybind11::handle& v, const std::string& flag);
-// --point_mm: None, three numbers or "x,y,z".
-std::optional<Eigen::Vector3d> PointArg(const pybind11::handle& v);
+// --point_mm as the CLI's text (kinematics/kinematics_settings.h parses it): None → "",
+// a str as it is, numbers joined by "," in their repr (exact).
+std::string PointText(const pybind11::handle& v);
 // The rest checks of the CLI's --rest_* flags, checked.
 RestCheckOptions RestCheckArg(double max_noise_ratio,
                               double offset_tolerance_mm_s2,

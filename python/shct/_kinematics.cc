@@ -7,6 +7,7 @@
 #include "kinematics/consistency.h"
 #include "kinematics/kinematics.h"
 #include "kinematics/kinematics_ml.h"
+#include "kinematics/kinematics_settings.h"
 #include "python/shct/_common.h"
 #include "python/shct/_inputs.h"
 
@@ -26,15 +27,15 @@ void BindKinematics(py::module_& m) {
         // The CLI's order of checks: the options, then the files.
         const Eigen::Vector3d g =
             DirectionArg(rest_gravity_in_helmet, "rest_gravity_in_helmet");
-        KinematicsFileOptions output;
-        output.method = Unwrap(ParseKinematicsMethod(method));
-        output.sigma = sigma;
-        output.on_inconsistent = Unwrap(ParseInconsistencyPolicy(on_inconsistent));
-        output.consistency.false_alarm = consistency_false_alarm;
-        output.consistency.window_frames = consistency_window_frames;
-        Check(output.consistency.Check());
-        output.threads = ThreadsArg(threads);
-        output.point_mm = PointArg(point_mm);
+        KinematicsSettings settings;  // the CLI's translation (kinematics_settings.h)
+        settings.method = method;
+        settings.sigma = sigma;
+        settings.point_mm = PointText(point_mm);
+        settings.threads = threads;
+        settings.on_inconsistent = on_inconsistent;
+        settings.consistency_false_alarm = consistency_false_alarm;
+        settings.consistency_window_frames = consistency_window_frames;
+        const KinematicsFileOptions output = Unwrap(KinematicsFileOptionsFrom(settings));
         const RestCheckOptions rest_check = RestCheckArg(
             rest_max_noise_ratio, rest_offset_tolerance_mm_s2, rest_attitude_false_alarm);
         const Calibration c = CalibrationArg(calibration);
