@@ -212,8 +212,7 @@ Status ListMat(const std::string& path,
   SHCT_RETURN_IF_ERROR(ValidateTrialReadOptions(options));
   {
     FILE* f = std::fopen(path.c_str(), "rb");
-    if (f == nullptr)
-      return Status::FileError(path + ": cannot open (" + std::strerror(errno) + ")");
+    if (f == nullptr) return SystemFileError(path, "cannot open");
     std::fclose(f);
   }
   // Before matio: it stops quietly at a cut element, and the trial would then look
