@@ -4,6 +4,7 @@
 #include <glog/logging.h>
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <Eigen/QR>
 #include <algorithm>
@@ -25,6 +26,10 @@ constexpr double kSkipCalibration = 1e-3, kFirstOrderCalibration = 0.02;
 // An offset is named instead of a gain only when it explains more by this much (χ²,
 // 3σ of a 1-dof difference): a span where ŝ barely varies cannot tell them apart.
 constexpr double kGainOffsetMargin = 9.0;
+// The share of the calibration fit's excess (χ²_cal − dof) its gain must explain to
+// be named (CheckTrialConsistency): a gain explains ≥ 0.9 of it on the benchmark's
+// impacts, extra noise up to ~0.67.
+constexpr double kGainExplains = 0.8;
 
 std::string Fixed(double v, int decimals) {
   char b[64];
@@ -106,6 +111,7 @@ StatusOr<ConsistencyModel> ConsistencyModel::Create(const Calibration& c,
   const double rest_n = std::max<double>(1.0, static_cast<double>(e.noise().rest_frames));
   m.sigma_b_ = e.noise().acc_v * std::sqrt(1.0 + 1.0 / rest_n);
   m.noise_scale_sd_ = std::sqrt(3.0 / rest_n) / std::sqrt(static_cast<double>(n));
+  m.offset_var_ = e.noise().acc_v.array().square() / rest_n;
   const Eigen::VectorXd w = m.sigma_b_.cwiseInverse();
   // Column-scaled, pivoted QR of Σb^{-½} A: the last N − k columns of its Q span the
   // whitened residual space.
@@ -126,6 +132,21 @@ StatusOr<ConsistencyModel> ConsistencyModel::Create(const Calibration& c,
 
   // Tᵢ = Jᵢᵀ Cᵢ Jᵢ (header): j = (−n·df, −S df, −S nᵀW), df = E x̃.
   m.t_all_.setZero(n, kXX);
+  m.j_.reserve(n);
+  // C of the calibration fit: the independent blocks and every mode's d dᵀ across
+  // channels.
+  m.cal_cov_.setZero(7 * n, 7 * n);
+  for (int i = 0; i < n; ++i)
+    m.cal_cov_.block<7, 7>(7 * i, 7 * i) = e.uncertainty().acc[i];
+  for (const CalibrationUncertainty::Mode& mode : e.uncertainty().modes) {
+    Eigen::VectorXd d(7 * n);
+    for (int i = 0; i < n; ++i) d.segment<7>(7 * i) = mode.acc[i];
+    m.cal_cov_.selfadjointView<Eigen::Lower>().rankUpdate(d);
+  }
+  {
+    const Eigen::MatrixXd full = m.cal_cov_.selfadjointView<Eigen::Lower>();
+    m.cal_cov_ = full;
+  }
   m.t_bar_.setZero();
   for (int i = 0; i < n; ++i) {
     const Eigen::Vector3d axis = m.n_.row(i).transpose();
@@ -146,6 +167,7 @@ StatusOr<ConsistencyModel> ConsistencyModel::Create(const Calibration& c,
     Eigen::Matrix<double, 7, 7> C = e.uncertainty().acc[i];
     for (const CalibrationUncertainty::Mode& mode : e.uncertainty().modes)
       C += mode.acc[i] * mode.acc[i].transpose();
+    m.j_.push_back(J);
     const Eigen::Matrix<double, kX, kX> T = J.transpose() * C * J;
     m.t_bar_ += m.q_(i, i) * T;
     int idx = 0;
@@ -182,6 +204,26 @@ double ConsistencyModel::Chi2(const double* acc_v,
   if (calibration_part != nullptr) *calibration_part = 0.0;
   if (dof_ == 0) return 0.0;
   Whitened(acc_v, s, ws);
+  return Chi2OfZ(s, ws, calibration_part);
+}
+
+double ConsistencyModel::Chi2OfChange(const double* delta_v,
+                                      const KinematicsSample& s,
+                                      ConsistencyScratch* ws) const {
+  if (dof_ == 0) return 0.0;
+  const Eigen::Index n = offsets_.size();
+  ws->y = Eigen::Map<const Eigen::VectorXd>(delta_v, n);
+  ws->z.noalias() = u_ * ws->y;
+  return Chi2OfZ(s, ws, nullptr);
+}
+
+Eigen::Matrix<double, 12, 1> ConsistencyModel::State(const KinematicsSample& s) const {
+  return StateOf(s, minus_g_);
+}
+
+double ConsistencyModel::Chi2OfZ(const KinematicsSample& s,
+                                 ConsistencyScratch* ws,
+                                 double* calibration_part) const {
   const double chi2n = ws->z.squaredNorm();
   const Eigen::Matrix<double, kX, 1> x = StateOf(s, minus_g_);
   const double c = std::max(0.0, x.dot(t_bar_ * x));
@@ -336,6 +378,7 @@ ConsistencyIsolation::ConsistencyIsolation(const ConsistencyModel& m) : m_(&m) {
   swap_.setZero(n, n);
   last_v_.setConstant(n, std::numeric_limits<double>::quiet_NaN());
   run_t_.setZero(n);
+  run_see_.setZero(n);
   run_n_.assign(n, 0);
 }
 
@@ -359,10 +402,12 @@ void ConsistencyIsolation::Add(double t,
     // The column's constant run (a stuck ADC channel repeats its code exactly).
     if (acc_v[i] == last_v_[i]) {
       ++run_n_[i];
+      run_see_[i] += e * e;
     } else {
       last_v_[i] = acc_v[i];
       run_t_[i] = t;
       run_n_[i] = 1;
+      run_see_[i] = e * e;
     }
   }
   for (Eigen::Index i = 0; i < n; ++i) {
@@ -383,8 +428,23 @@ void ConsistencyIsolation::Decide(ConsistencyVerdict* v) const {
   const double n = static_cast<double>(n_);
   const double excess = std::max(1e-12, chi2n_ - n * m_->dof());
   double best = 0.0;
+  // A column exactly constant over most of the span is an ADC holding its code: no
+  // noise or calibration error makes one, so the stuck hypothesis, when it is the
+  // channel's best, wins over every other channel's (the largest drop among stuck).
+  bool stuck_found = false;
   const auto consider = [&](double drop, const char* kind, std::vector<std::string> ch,
                             double value, double t_fault) {
+    const bool is_stuck = std::string(kind) == "stuck";
+    if (stuck_found && !is_stuck) return;
+    if (is_stuck && !stuck_found) {
+      stuck_found = true;
+      best = drop;
+      v->kind = kind;
+      v->channels = std::move(ch);
+      v->value = value;
+      v->t_fault = t_fault;
+      return;
+    }
     if (!(drop > best)) return;
     best = drop;
     v->kind = kind;
@@ -404,10 +464,14 @@ void ConsistencyIsolation::Decide(ConsistencyVerdict* v) const {
     const double sy = ss_[i] + se_[i];                     // Σ y
     const double syy = sss_[i] + 2.0 * sse_[i] + see_[i];  // Σ y²
     const double drop_flat = qi * (see_[i] - (syy - sy * sy / n));
-    const bool stuck = static_cast<double>(run_n_[i]) >= 0.5 * n && run_n_[i] >= 3;
+    const bool stuck = static_cast<double>(run_n_[i]) >= 0.25 * n && run_n_[i] >= 10;
     const double alpha = sss_[i] > 0.0 ? sse_[i] / sss_[i] : 0.0;
-    if (stuck && drop_flat > drop_gain && drop_flat > drop_offset) {
-      consider(drop_flat, "stuck", {names[i]}, last_v_[i], run_t_[i]);
+    // Over the run the column is exactly constant: no signal fits it to 0, its drop
+    // is Qᵢᵢ Σ_run êᵢ² (over the whole span, drop_flat, the signal before the run
+    // would count against it).
+    const double drop_run = qi * run_see_[i];
+    if (stuck && drop_run > 0.0) {
+      consider(std::max(drop_run, drop_flat), "stuck", {names[i]}, last_v_[i], run_t_[i]);
     } else if (drop_gain + kGainOffsetMargin >= drop_offset) {
       // A gain of ≈ 0 (α ≈ −1) is a dead channel at its offset.
       consider(drop_gain, std::abs(alpha + 1.0) < 0.25 ? "dead" : "gain", {names[i]},
@@ -426,6 +490,167 @@ void ConsistencyIsolation::Decide(ConsistencyVerdict* v) const {
     for (Eigen::Index j = i + 1; j < se_.size(); ++j)
       consider(-swap_(i, j), "swap", {names[i], names[j]}, 0.0, 0.0);
   v->explained = std::clamp(best / excess, 0.0, 10.0);
+}
+
+// ---- The calibration fit ----
+
+ConsistencyCalibrationFit::ConsistencyCalibrationFit(const ConsistencyModel& m,
+                                                     size_t block_frames)
+    : m_(&m), block_frames_(std::max<size_t>(1, block_frames)) {
+  xx_.setZero();
+  sx_.setZero();
+  sp_.setZero(static_cast<Eigen::Index>(m.channels().size()));
+  px_.setZero(static_cast<Eigen::Index>(m.channels().size()), kX);
+}
+
+void ConsistencyCalibrationFit::Add(const KinematicsSample& s, const Eigen::VectorXd& z) {
+  if (m_->dof() == 0) return;
+  const Eigen::Matrix<double, kX, 1> x = m_->State(s);
+  xx_.selfadjointView<Eigen::Lower>().rankUpdate(x);
+  sx_ += x;
+  if (n_ % block_frames_ == 0) {
+    block_sx_.push_back(Eigen::Matrix<double, kX, 1>::Zero());
+    block_n_.push_back(0);
+  }
+  block_sx_.back() += x;
+  ++block_n_.back();
+  p_.noalias() = m_->U().transpose() * z;
+  px_.noalias() += p_ * x.transpose();
+  sp_ += p_;
+  ++n_;
+}
+
+ConsistencyCalibrationFit::Result ConsistencyCalibrationFit::Decide(
+    double alpha, size_t offset_from_frame) const {
+  Result r;
+  if (n_ == 0 || m_->dof() == 0) return r;
+  // The parameters: δ(S, n, r) of each channel (7N), then each channel's rest offset
+  // error (N: common to the frames too, variance σᵢ²/N_rest; its column of G is
+  // U eᵢ in every frame).
+  const Eigen::Index n = px_.rows(), nc = 7 * n, np = nc + n;
+  const double frames = static_cast<double>(n_);
+  const Eigen::Matrix<double, kX, kX> X = xx_.selfadjointView<Eigen::Lower>();
+  const Eigen::MatrixXd& Q = m_->Q();
+  const std::vector<Eigen::Matrix<double, 7, kX>>& J = m_->calibration_jacobians();
+  // M = Σ Gᵀ G: block (i, j) = Qᵢⱼ Jᵢ X Jⱼᵀ; b = Σ Gᵀ z: bᵢ = Jᵢ Σ x̃ pᵢ.
+  Eigen::MatrixXd M(np, np);
+  Eigen::VectorXd b(np);
+  std::vector<Eigen::Matrix<double, 7, kX>> jx(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    jx[i] = J[i] * X;
+    b.segment<7>(7 * i) = J[i] * px_.row(i).transpose();
+  }
+  for (Eigen::Index i = 0; i < n; ++i)
+    for (Eigen::Index j = 0; j <= i; ++j) {
+      const Eigen::Matrix<double, 7, 7> blk = Q(i, j) * jx[i] * J[j].transpose();
+      M.block<7, 7>(7 * i, 7 * j) = blk;
+      M.block<7, 7>(7 * j, 7 * i) = blk.transpose();
+    }
+  // The offsets: M(oᵢ, oⱼ) = F Qᵢⱼ, M((j, ·), oᵢ) = Qⱼᵢ Jⱼ Σ x̃, b(oᵢ) = Σ pᵢ.
+  for (Eigen::Index i = 0; i < n; ++i) {
+    b[nc + i] = sp_[i];
+    for (Eigen::Index j = 0; j < n; ++j) {
+      M(nc + i, nc + j) = frames * Q(i, j);
+      const Eigen::Matrix<double, 7, 1> c = Q(j, i) * (J[j] * sx_);
+      M.block<7, 1>(7 * j, nc + i) = c;
+      M.block<1, 7>(nc + i, 7 * j) = c.transpose();
+    }
+  }
+  Eigen::MatrixXd C = Eigen::MatrixXd::Zero(np, np);
+  C.topLeftCorner(nc, nc) = m_->calibration_covariance();
+  C.bottomRightCorner(n, n).diagonal() = m_->offset_variances();
+  // Unit diagonal (s = diag(M)^-½; a parameter no frame moves is left out), then the
+  // eigenvectors of M'' = s M s kept above a relative 1e-9 (the rest are directions
+  // the trial does not see): u = Λ^-½ Vᵀ s b ~ N(0, I + K), K = Λ^½ Vᵀ s⁻¹Cs⁻¹ V Λ^½.
+  Eigen::VectorXd sc(np);
+  for (Eigen::Index k = 0; k < np; ++k)
+    sc[k] = M(k, k) > 0.0 ? 1.0 / std::sqrt(M(k, k)) : 0.0;
+  const Eigen::MatrixXd Mn = sc.asDiagonal() * M * sc.asDiagonal();
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(Mn);
+  if (eig.info() != Eigen::Success) return r;
+  const double lmax = eig.eigenvalues().maxCoeff();
+  if (!(lmax > 0.0)) return r;
+  std::vector<Eigen::Index> keep;
+  for (Eigen::Index k = 0; k < np; ++k)
+    if (eig.eigenvalues()[k] > 1e-9 * lmax) keep.push_back(k);
+  const Eigen::Index rk = static_cast<Eigen::Index>(keep.size());
+  Eigen::MatrixXd V(np, rk);
+  Eigen::VectorXd lam(rk);
+  for (Eigen::Index k = 0; k < rk; ++k) {
+    V.col(k) = eig.eigenvectors().col(keep[k]);
+    lam[k] = eig.eigenvalues()[keep[k]];
+  }
+  const Eigen::VectorXd root = lam.cwiseSqrt();
+  // s⁻¹ C s⁻¹ = diag(M)^½ C diag(M)^½ (sc = 0: that parameter's row and column 0).
+  Eigen::VectorXd sinv(np);
+  for (Eigen::Index k = 0; k < np; ++k) sinv[k] = sc[k] > 0.0 ? 1.0 / sc[k] : 0.0;
+  const Eigen::MatrixXd Cn = sinv.asDiagonal() * C * sinv.asDiagonal();
+  const Eigen::MatrixXd RV = root.asDiagonal() * V.transpose();  // Λ^½ Vᵀ
+  Eigen::MatrixXd IK = RV * Cn * RV.transpose();
+  IK.diagonal().array() += 1.0;
+  const Eigen::VectorXd u =
+      root.cwiseInverse().asDiagonal() * (V.transpose() * (sc.asDiagonal() * b));
+  const Eigen::LLT<Eigen::MatrixXd> llt(IK);
+  if (llt.info() != Eigen::Success) return r;
+  const Eigen::VectorXd wu = llt.solve(u);
+  r.checked = true;
+  r.dof = static_cast<int>(rk);
+  r.chi2 = u.dot(wu);
+  r.threshold = ChiSquareUpperQuantile(static_cast<double>(rk), alpha);
+  r.flagged = r.chi2 > r.threshold;
+  // Gain of channel i, ε_S of its S (parameter k = 7i) free, two ways (header): its
+  // b-signature M eₖ (the gain was there at the rest too, or the calibration's S is
+  // wrong), or M eₖ − (nᵢ·f_rest) hᵢ, hᵢ = (Qⱼᵢ Jⱼ Σx̃)ⱼ (the sensor's gain changed after
+  // the rest: the rest's specific force f_rest is scaled too, a constant of every
+  // frame). In u: g = Λ^-½ Vᵀ s(signature); drop = (gᵀWu)² / gᵀWg, ε̂ = gᵀWu / gᵀWg.
+  const Eigen::MatrixXd ViL = root.cwiseInverse().asDiagonal() * V.transpose();
+  const Eigen::Vector3d& f_rest = m_->rest_specific_force();
+  // Σ x̃ and the frames from the offset's first block on.
+  Eigen::Matrix<double, kX, 1> sx_offset = Eigen::Matrix<double, kX, 1>::Zero();
+  double frames_offset = 0.0;
+  for (size_t blk = offset_from_frame / block_frames_; blk < block_sx_.size(); ++blk) {
+    sx_offset += block_sx_[blk];
+    frames_offset += static_cast<double>(block_n_[blk]);
+  }
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const Eigen::Index k = 7 * i;
+    if (!(sc[k] > 0.0)) continue;
+    // A constant on channel i in every frame: the signature of its offset, M's column.
+    const Eigen::VectorXd h = M.col(nc + i);
+    const double nf = m_->axes().row(i).dot(f_rest);
+    {  // An offset step of channel i (a constant from offset_from_frame on).
+      Eigen::VectorXd ho(np);
+      for (Eigen::Index j = 0; j < n; ++j) {
+        ho.segment<7>(7 * j) = Q(j, i) * (J[j] * sx_offset);
+        ho[nc + j] = frames_offset * Q(j, i);
+      }
+      const Eigen::VectorXd g = ViL * sc.cwiseProduct(ho);
+      const double gwg = g.dot(llt.solve(g));
+      if (gwg > 0.0)
+        r.offset_drop = std::max(r.offset_drop, std::pow(g.dot(wu), 2) / gwg);
+    }
+    for (int way = 0; way < 2; ++way) {
+      const Eigen::VectorXd sig =
+          way == 0 ? Eigen::VectorXd(M.col(k)) : Eigen::VectorXd(M.col(k) - nf * h);
+      const Eigen::VectorXd g = ViL * sc.cwiseProduct(sig);
+      const Eigen::VectorXd wg = llt.solve(g);
+      const double gwg = g.dot(wg);
+      if (!(gwg > 0.0)) continue;
+      const double gwu = g.dot(wu);
+      const double drop = gwu * gwu / gwg;
+      if (drop > r.drop) {
+        r.drop = drop;
+        r.channel = static_cast<int>(i);
+        // z = G ε is the truth less the prediction, j = −∂ prediction/∂S: a gain ×k
+        // is ε_S = −(k − 1) S.
+        r.gain = 1.0 - gwu / gwg / m_->sensitivities()[i];
+        r.gain_sigma = 1.0 / std::sqrt(gwg) / std::abs(m_->sensitivities()[i]);
+        r.after_rest = way == 1;
+      }
+    }
+  }
+  r.explained = r.drop / std::max(1e-12, r.chi2 - r.dof);
+  return r;
 }
 
 // ---- The verdict in text ----
@@ -454,9 +679,14 @@ std::string ConsistencyVerdict::Summary() const {
       std::to_string(windows) + " windows of " + std::to_string(window_frames) +
       " frames, false-alarm rate " + Sig(100.0 * false_alarm) + " % per trial";
   if (consistent) return s + "consistent (" + stats + ")" + tail;
+  const std::string cal =
+      calibration_flagged ? ", the calibration fit's χ² " + Fixed(calibration_chi2, 1) +
+                                " above " + Fixed(calibration_threshold, 1) + " for " +
+                                std::to_string(calibration_dof) + " dof"
+                          : "";
   s += "inconsistent (" + stats + "; " + std::to_string(flagged_windows) +
-       " windows flagged" + (trial_flagged ? ", the trial's sum too" : "") + ") over t " +
-       Fixed(t_start, 3) + "–" + Fixed(t_end, 3) + " s: ";
+       " windows flagged" + (trial_flagged ? ", the trial's sum too" : "") + cal +
+       ") over t " + Fixed(t_start, 3) + "–" + Fixed(t_end, 3) + " s: ";
   if (kind.empty()) {
     s += "not isolated";
   } else {
@@ -514,8 +744,13 @@ ConsistencyVerdict CheckTrialConsistency(const ConsistencyModel& m,
   std::vector<double> va(n), vg(ng);
   KinematicsWorkspace kw;
   ConsistencyScratch ws;
-  ConsistencyWindows windows(m.dof(), trial.sample_rate_hz, options, m.method(),
+  // Three tests share the false-alarm rate (header): the trial's sum and the windows
+  // 2/3 of it (ConsistencyWindows halves it between them), the calibration fit 1/3.
+  ConsistencyOptions window_options = options;
+  window_options.false_alarm = options.false_alarm * (2.0 / 3.0);
+  ConsistencyWindows windows(m.dof(), trial.sample_rate_hz, window_options, m.method(),
                              m.noise_scale_sd());
+  ConsistencyCalibrationFit fit(m, windows.window_frames());
   KinematicsSeries samples(trial.frames());
   if (chi2 != nullptr) chi2->resize(trial.frames());
   for (size_t f = 0; f < trial.frames(); ++f) {
@@ -526,8 +761,34 @@ ConsistencyVerdict CheckTrialConsistency(const ConsistencyModel& m,
     const double x = m.Chi2(va.data(), samples[f], &ws, &c);
     if (chi2 != nullptr) (*chi2)[f] = x;
     windows.Add(t[f], x, c);
+    if (m.dof() > 0) fit.Add(samples[f], ws.z);
   }
   ConsistencyVerdict v = windows.Decide();
+  v.false_alarm = options.false_alarm;
+  // The offset hypothesis from where the windows' span starts (0 when they did not
+  // fire).
+  const ConsistencyCalibrationFit::Result cal = fit.Decide(
+      options.false_alarm / 3.0, v.checked && !v.consistent ? v.first_frame : 0);
+  v.calibration_checked = cal.checked;
+  v.calibration_flagged = cal.flagged;
+  v.calibration_dof = cal.dof;
+  v.calibration_chi2 = cal.chi2;
+  v.calibration_threshold = cal.threshold;
+  if (cal.channel >= 0) {
+    v.calibration_channel = m.channels()[static_cast<size_t>(cal.channel)];
+    v.calibration_gain = cal.gain;
+    v.calibration_explained = cal.explained;
+    v.calibration_after_rest = cal.after_rest;
+    v.calibration_gain_sigma = cal.gain_sigma;
+  }
+  const bool windows_flagged = v.checked && !v.consistent;
+  if (v.checked && cal.flagged && !windows_flagged) {  // the whole trial is the span
+    v.consistent = false;
+    v.first_frame = 0;
+    v.end_frame = trial.frames();
+    v.t_start = t.front();
+    v.t_end = t.back();
+  }
   if (v.checked && !v.consistent) {
     ConsistencyIsolation iso(m);
     for (size_t f = v.first_frame; f < v.end_frame; ++f) {
@@ -536,6 +797,28 @@ ConsistencyVerdict CheckTrialConsistency(const ConsistencyModel& m,
       iso.Add(t[f], va.data(), ws, x);
     }
     iso.Decide(&v);
+  }
+  if (v.checked && cal.flagged) {
+    // A gain is the calibration fit's to name (its own S against its covariance)
+    // when it explains most of the fit's excess (kGainExplains; else the windows'
+    // isolation, over the whole trial when only the fit fired, stands), unless that
+    // isolation found a fault no gain makes: a constant column (stuck, dead), or a
+    // swap when the windows fired too. (On a pulse a gain's residual looks like
+    // extra variance to the windows' isolation: its "noise" gives way.)
+    const bool exact = v.kind == "stuck" || v.kind == "dead";
+    const bool swap = windows_flagged && v.kind == "swap";
+    // In a quiet trial a gain changed after the rest is mostly an offset (k − 1) S
+    // n·f_rest: the fit names a gain only when it beats every channel's offset by
+    // kGainOffsetMargin (as the windows' isolation does).
+    const bool gain_over_offset = cal.drop > cal.offset_drop + kGainOffsetMargin;
+    if (cal.channel >= 0 && cal.explained >= kGainExplains && gain_over_offset &&
+        !exact && !swap) {
+      v.kind = "gain";
+      v.channels = {m.channels()[static_cast<size_t>(cal.channel)]};
+      v.value = cal.gain;
+      v.t_fault = 0.0;
+      v.explained = std::clamp(cal.explained, 0.0, 10.0);
+    }
   }
   return v;
 }

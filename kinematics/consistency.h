@@ -60,6 +60,46 @@
 // The span: from the first flagged window's first frame to the last flagged window's
 // last (the whole trial when only the trial's test fired).
 //
+// ---- The calibration fit (CheckTrialConsistency: impacts, tests, benchmarks) ----
+// The calibration's error is one draw ε (7N parameters: δ(S, n, r) of each channel,
+// covariance C = the independent blocks + the cross-channel modes; and the N rest
+// offsets' errors, variance σᵢ²/N_rest, G's column U eᵢ: after an impact's pulse x̃ is
+// constant (ω constant, the head spinning), so their share of b is as coherent as the
+// calibration's), the same in every frame: zₜ = Gₜ ε + nₜ, Gₜ = U diag(jᵢ(t)),
+// jᵢ(t) = Jᵢ x̃(t), nₜ ~ N(0, I). The
+// windows above carry its share per frame as variance (V), which at an impact's
+// ~100 g (0.2 % of S ≈ 10σ of a channel's noise) drowns a 5 % gain; here it is fitted
+// once: b = Σₜ Gₜᵀ zₜ ~ N(0, M + M C M) under a good calibration, M = Σₜ GₜᵀGₜ
+// (from Σ x̃x̃ᵀ and Σ p x̃ᵀ, p = Uᵀz: 12N + 78 multiply-adds a frame), and the test is
+//   χ²_cal = bᵀ (M + M C M)⁺ b  ~  χ²(rank)   (exactly, for Gaussian ε and noise),
+// computed as u = Λ^-½ Vᵀ s b on the eigenvectors V (eigenvalues Λ > 1e-9 λmax, the
+// rest unseen by the trial) of s M s (s = diag(M)^-½), χ²_cal = uᵀ (I + K)⁻¹ u,
+// K = Λ^½ Vᵀ s⁻¹Cs⁻¹ V Λ^½. A gain error of 5 % is 25σ of a 0.2 % S: noncentrality
+// ≈ 25² = 625 when the trial sees that channel's S well (M's S direction ≫ C⁻¹),
+// against a threshold ~40 above a mean of ~100 dof. The noise scale's error δ and the
+// gyros' calibration (ml's h(ω̂)) are not in this model (see the benchmark's clean
+// rows for the false alarms they make).
+// The false-alarm rate: CheckTrialConsistency gives the trial's sum and the windows
+// 2/3 of α (each 1/3) and the calibration fit 1/3 (Bonferroni: ≤ α per trial). The
+// streamed file path (kinematics/kinematics.h ComputeKinematicsFile) runs the windows
+// only, at the full α.
+// Isolation by the calibration fit: each channel's S freed (one parameter, direction
+// g = Λ^½ Vᵀ eₖ in u), drop = (gᵀWu)² / gᵀWg, W = (I + K)⁻¹; and the same with the
+// constant a sensor's gain change after the rest adds (the rest's specific force
+// scaled: (k − 1) S n·f_rest in every frame, its projection on b from Σ x̃); the
+// largest of the 2N names the channel and its factor 1 − ε̂_S/S (j = −∂prediction/∂S).
+// Each channel's offset (a constant from the windows' span's first frame on; its
+// signature from Σ x̃ of the blocks from there) is fitted too: in a quiet trial a gain
+// changed after the rest is mostly the offset (k − 1) S n·f_rest, and an offset step
+// projects on the fit's directions, so the fit names a gain only when its drop beats
+// every offset's by 9 (as the windows' isolation). It names the trial's fault
+// "gain" when the fit fired and that gain explains ≥ 80 % of χ²_cal − dof (extra
+// noise, which the fit sees too, explains ≤ ~67 % on the benchmark's impacts), unless
+// the windows' isolation (over the whole trial when only the fit fired) found stuck
+// or dead (an exactly constant column), or the windows fired and it found a swap;
+// `explained` is then the drop over χ²_cal − dof. Otherwise the windows' isolation
+// stands.
+//
 // ---- Isolation: which hypothesis explains it ----
 // Over the span's frames, with the noise-only metric (p = Uᵀ z = Q y, Q = UᵀU; for
 // channel i the leave-one-out residual êᵢ = pᵢ/Qᵢᵢ — what channel i shows beyond what
@@ -68,8 +108,13 @@
 //   gain of channel i: êᵢ = α ŝᵢ (the offset is the rest's; ×(1 + α)), offset: êᵢ =
 //     β (V), no signal: yᵢ = β (êᵢ = −ŝᵢ + β), each one parameter, drop Qᵢᵢ·(the
 //     explained sum of squares); no signal is taken only when the column is exactly
-//     constant over most of the span, `stuck` (from the first frame of that run: at
-//     rest every channel looks flat); a gain with α ≈ −1 (|α + 1| < 0.25) is `dead`;
+//     constant over the span's last quarter or more (≥ 10 frames), `stuck` (from the
+//     first frame of that run: at rest every channel looks flat), and then it wins
+//     over the channel's other hypotheses and every non-stuck hypothesis of any
+//     channel (no noise or calibration error makes an exactly constant column; a
+//     stuck column's "noise" drop can be as large, and at an impact the others'
+//     calibration errors, in the noise-only metric, larger); a gain with α ≈ −1
+//     (|α + 1| < 0.25) is `dead`;
 //     a span whose ŝᵢ barely varies cannot tell a gain from an offset: gain unless
 //     the offset's drop is larger by 9 (3σ of a 1-dof difference);
 //   swapped pair i, j: the columns exchanged back (no parameter): with d = Vⱼ − Vᵢ,
@@ -144,12 +189,38 @@ class ConsistencyModel {
   // δ of the header's detector: the relative sd of the χ²'s scale from the rest's σ
   // estimates, √(3/N_rest)/√N.
   double noise_scale_sd() const { return noise_scale_sd_; }
+  // The frame's χ² of a voltage change `delta_v` alone (no offsets, no h(ω)), in the
+  // metric of Chi2 at the frame's estimate `s`: a fault's share of the frame's χ²
+  // (its noncentrality; benchmarks, tests).
+  double Chi2OfChange(const double* delta_v,
+                      const KinematicsSample& s,
+                      ConsistencyScratch* ws) const;
+  // x̃ of the frame (header): W row-major and a₀ − g − (−g_rest).
+  Eigen::Matrix<double, 12, 1> State(const KinematicsSample& s) const;
+  // The calibration fit's (header): Jᵢ (7×12, ∂ of channel i's residual over its
+  // δ(S, n, r) at x̃: jᵢ = Jᵢ x̃) and the parameters' covariance C (7N × 7N: the
+  // independent blocks and the cross-channel modes).
+  const std::vector<Eigen::Matrix<double, 7, 12>>& calibration_jacobians() const {
+    return j_;
+  }
+  const Eigen::MatrixXd& calibration_covariance() const { return cal_cov_; }
+  // The rest offsets' error variances σᵢ²/N_rest (V²): one draw common to the frames.
+  const Eigen::VectorXd& offset_variances() const { return offset_var_; }
+  const Eigen::MatrixXd& U() const { return u_; }
+  const Eigen::VectorXd& sensitivities() const { return s_; }  // S, V per mm/s²
+  const Eigen::MatrixXd& axes() const { return n_; }           // N × 3, unit
+  // The rest trial's specific force in {H} (−g_rest, mm/s²).
+  const Eigen::Vector3d& rest_specific_force() const { return minus_g_; }
 
  private:
   ConsistencyModel() = default;
   void Whitened(const double* acc_v,
                 const KinematicsSample& s,
                 ConsistencyScratch* ws) const;  // ws->y, ws->r, ws->z
+  // Chi2 from ws->z (and ws->y for ml's exact branch) at the frame's estimate.
+  double Chi2OfZ(const KinematicsSample& s,
+                 ConsistencyScratch* ws,
+                 double* calibration_part) const;
   KinematicsMethod method_ = KinematicsMethod::kPinv;
   int dof_ = 0, k_ = 0;  // N − k, k
   double noise_scale_sd_ = 0.0;
@@ -165,6 +236,9 @@ class ConsistencyModel {
   // ml's h(ω): S, n, r, n·r per accelerometer.
   Eigen::VectorXd s_, nr_;
   Eigen::MatrixXd n_, rpos_;
+  std::vector<Eigen::Matrix<double, 7, 12>> j_;  // Jᵢ
+  Eigen::MatrixXd cal_cov_;                      // C
+  Eigen::VectorXd offset_var_;                   // σᵢ²/N_rest
 };
 
 // The detector's and the isolation's result for one trial.
@@ -178,6 +252,17 @@ struct ConsistencyVerdict {
   double chi2_sum = 0.0;         // Σχ² over the trial
   double trial_threshold = 0.0;  // the trial's test
   bool trial_flagged = false;
+  // The calibration fit (header; CheckTrialConsistency runs it, the streamed
+  // `kinematics` file path does not): its χ², dof, threshold, and whether it fired.
+  bool calibration_checked = false, calibration_flagged = false;
+  int calibration_dof = 0;
+  double calibration_chi2 = 0.0, calibration_threshold = 0.0;
+  // Its gain hypothesis (whether named or not): the channel ("" none), the factor, the
+  // share of χ²_cal − dof it explains.
+  std::string calibration_channel;
+  double calibration_gain = 1.0, calibration_explained = 0.0;
+  bool calibration_after_rest = false;  // the gain's signature with the rest's constant
+  double calibration_gain_sigma = 0.0;  // the factor's σ
   // The span (inconsistent only): frames [first_frame, end_frame), t of both ends.
   size_t first_frame = 0, end_frame = 0;
   double t_start = 0.0, t_end = 0.0;
@@ -252,13 +337,57 @@ class ConsistencyIsolation {
   double chi2n_ = 0.0;
   Eigen::VectorXd se_, see_, ss_, sss_, sse_;  // Σê, Σê², Σŝ, Σŝ², Σŝê per channel
   Eigen::MatrixXd swap_;                       // Σ Δχ² of unswapping i < j
-  Eigen::VectorXd last_v_, run_t_;             // the constant run of each column
+  Eigen::VectorXd last_v_, run_t_, run_see_;  // the constant run of each column
   std::vector<size_t> run_n_;
 };
 
+// The calibration fit over a trial (header "The calibration fit"): Σ x̃ x̃ᵀ and Σ p x̃ᵀ
+// (p = Uᵀz) over its frames (O(N·12) memory and 12 doubles a block of frames, 12N + 78
+// multiply-adds a frame), and at
+// the end the test of b = Σ Gᵀz against its covariance M + M C M.
+class ConsistencyCalibrationFit {
+ public:
+  // `block_frames`: the blocks of Σ x̃ kept for the offset hypothesis (Decide).
+  explicit ConsistencyCalibrationFit(const ConsistencyModel& m,
+                                     size_t block_frames = 100);
+  // One frame: `s` its estimate, `z` its parity residual (ConsistencyScratch::z after
+  // ConsistencyModel::Chi2, Residual or Chi2OfChange).
+  void Add(const KinematicsSample& s, const Eigen::VectorXd& z);
+  struct Result {
+    bool checked = false;  // any direction of the parameters seen
+    double chi2 = 0.0, threshold = 0.0;
+    int dof = 0;
+    bool flagged = false;
+    // The gain hypothesis: the channel (index, −1: none) whose S freed explains most,
+    // its factor (×), the χ² drop and its share of chi2 − dof.
+    int channel = -1;
+    double gain = 1.0, drop = 0.0, explained = 0.0;
+    bool after_rest = false;  // the signature with the rest's scaled constant won
+    double gain_sigma = 0.0;  // the factor's σ (1/√(gᵀWg) / S)
+    // The largest drop of one channel's offset (a constant in every frame).
+    double offset_drop = 0.0;
+  };
+  // `alpha`: the test's level; `offset_from_frame`: where the offset hypothesis's
+  // constant starts (rounded down to a block).
+  Result Decide(double alpha, size_t offset_from_frame = 0) const;
+
+ private:
+  const ConsistencyModel* m_;
+  size_t n_ = 0;
+  Eigen::Matrix<double, 12, 12> xx_;
+  Eigen::Matrix<double, 12, 1> sx_;  // Σ x̃
+  size_t block_frames_;
+  std::vector<Eigen::Matrix<double, 12, 1>> block_sx_;  // Σ x̃ per block
+  std::vector<size_t> block_n_;                         // frames per block
+  Eigen::VectorXd sp_;                                  // Σ p
+  Eigen::MatrixXd px_;                                  // N × 12
+  Eigen::VectorXd p_;                                   // scratch
+};
+
 // A trial in memory (impact, tests, benchmarks): every frame's estimate by `e`, its
-// χ² (to `chi2` if not null), the windows, and, when inconsistent, the isolation over
-// the span. CHECK: `trial` holds the calibration's channels and `t`.
+// χ² (to `chi2` if not null), the windows, the calibration fit (header), and, when
+// inconsistent, the isolation over the span. CHECK: `trial` holds the calibration's
+// channels and `t`.
 ConsistencyVerdict CheckTrialConsistency(const ConsistencyModel& m,
                                          const KinematicsEstimator& e,
                                          const Trial& trial,

@@ -214,6 +214,69 @@ TEST(KinematicsConsistencyTest, GoodCalibrationQuietAtImpacts) {
                              << v.Summary();
 }
 
+// The calibration fit (kinematics/consistency.h): at an impact, a 5 % gain on one
+// channel is 25σ of a 0.2 % S — what the per-frame variance of a good calibration hides
+// at ~100 g. The calibration is drawn about the truth from its stated std (S 0.2 %,
+// axes 0.2°, positions 0.3 mm, fixed seed), as the benchmark's; the faulted channel is
+// the one whose voltage moves most in the clean impact (the simulator's truth: its
+// largest |V − V(0)|). The clean impact stays quiet (the calibration's error is what
+// its covariance says); the faulty one is flagged by the fit and the gain named with
+// its factor within 4σ of 1.05, σ the fit's (1/√(gᵀWg): the noise's and the other
+// channels' calibration errors' share of that direction; the channel's own S error,
+// 0.2 %, is in it).
+TEST(KinematicsConsistencyTest, CalibrationFitNamesAFivePercentGainAtAnImpact) {
+  const Case clean = MakeCase({}, "impact_1.csv", 1, 5);
+  std::string loudest;
+  double excursion = 0.0;
+  for (const AccelerometerCalibration& a : clean.truth.accelerometers) {
+    const std::vector<double>& v = clean.trial.trial.Column(a.channel);
+    for (double x : v)
+      if (std::abs(x - v.front()) > excursion) {
+        excursion = std::abs(x - v.front());
+        loudest = a.channel;
+      }
+  }
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> z(0.0, 1.0);
+  Calibration drawn = clean.truth;
+  const double rel_s = 0.002, axis_deg = 0.2, pos_mm = 0.3;
+  for (AccelerometerCalibration& a : drawn.accelerometers) {
+    a.sensitivity *= 1.0 + rel_s * z(rng);
+    const Eigen::Vector3d n = a.axis.normalized();
+    const Eigen::Vector3d t1 = n.unitOrthogonal(), t2 = n.cross(t1);
+    const double s = axis_deg * kPi / 180.0 / std::sqrt(2.0);
+    a.axis = (n + s * z(rng) * t1 + s * z(rng) * t2).normalized();
+    a.position_mm += pos_mm * Eigen::Vector3d(z(rng), z(rng), z(rng));
+    AccelerometerStd std;
+    std.sensitivity = rel_s * a.sensitivity;
+    std.axis_deg = axis_deg;
+    std.position_mm = Eigen::Vector3d::Constant(pos_mm);
+    a.std = std;
+  }
+  const Case faulty =
+      MakeCase({"impact_1:" + loudest + ":gain=1.05"}, "impact_1.csv", 1, 5);
+  std::printf("loudest channel %s: %.3f V\n", loudest.c_str(), excursion);
+  for (KinematicsMethod method : {KinematicsMethod::kPinv, KinematicsMethod::kMl}) {
+    SCOPED_TRACE(KinematicsMethodName(method));
+    const ConsistencyVerdict ok = Check(clean, method, &drawn).verdict;
+    EXPECT_TRUE(ok.consistent) << ok.Summary();
+    EXPECT_TRUE(ok.calibration_checked);
+    EXPECT_FALSE(ok.calibration_flagged);
+    const ConsistencyVerdict v = Check(faulty, method, &drawn).verdict;
+    EXPECT_FALSE(v.consistent);
+    EXPECT_TRUE(v.calibration_flagged) << v.Summary();
+    EXPECT_EQ(v.kind, "gain");
+    EXPECT_EQ(v.channels, std::vector<std::string>{loudest});
+    std::printf(
+        "gain %.4f ± %.4f (after the rest: %d), the fit's excess explained %.3f\n",
+        v.value, v.calibration_gain_sigma, v.calibration_after_rest,
+        v.calibration_explained);
+    EXPECT_GT(v.calibration_gain_sigma, 0.0);
+    EXPECT_NEAR(v.value, 1.05, 4.0 * v.calibration_gain_sigma) << v.Summary();
+    EXPECT_NE(v.Summary().find("the calibration fit's χ² "), std::string::npos);
+  }
+}
+
 // The file command: the column, the verdict line, refuse and exclude.
 class ConsistencyFileTest : public ::testing::Test {
  protected:
