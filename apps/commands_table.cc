@@ -191,7 +191,10 @@ std::vector<Command> KinematicsCommands() {
        "checks it (kinematics/consistency.h): the `consistency` column holds \"ok\" or "
        "the fault found (channel(s), kind, span), an inconsistent trial is a warning "
        "naming it, and --on_inconsistent=refuse writes nothing, exclude re-estimates "
-       "that trial without the isolated channel(s).",
+       "that trial without the isolated channel(s). With --kinematics the "
+       "`consistency` column repeats the verdict `kinematics` wrote in each file's "
+       "first comment line (\"unknown\" for a file without it: written before the "
+       "check, or by dp-reference), and an inconsistent file is a warning naming it.",
        {"calibration",
         "rest",
         "rest_gravity_in_helmet",

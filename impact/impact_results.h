@@ -8,9 +8,10 @@
 // (units in the names: hic15, hic15_t1_ms, ..., peak_a_g, dwell_150g_ms,
 // peak_w_rad_s, ..., bric), each followed by `<name>_sigma` when any trial has σ
 // (empty for a trial without), then `sigma_draws` and `sigma_source` (the source's
-// description, or "none"), then, when any trial was checked (the voltages route,
-// `--calibration`), `consistency`: the trial's verdict, "ok" or the channel(s), kind
-// and span of its fault, e.g. "acc_3+acc_4 swap 0.000-0.100s" (with " excluded" when
+// description, or "none"), then, when any trial has a verdict (`--calibration`: the
+// check's; `--kinematics`: the file's first line's, "unknown" without one),
+// `consistency`: the trial's verdict, "ok" or the channel(s), kind and span of its
+// fault, e.g. "acc_3+acc_4 swap 0.000-0.100s" (with " excluded" when
 // --on_inconsistent=exclude re-estimated without them; "not checked" for a trial
 // without). Numbers with 7 significant digits; a trial name holding a
 // comma or a quote is quoted (RFC 4180).
@@ -32,7 +33,8 @@ struct ImpactTrialResult {
   std::string sigma_source;   // empty: no σ
   int sigma_draws = 0;
   // The trial's consistency verdict (kinematics/consistency.h ConsistencyVerdict::
-  // Short), empty when not checked (kinematics files).
+  // Short; impact_batch/impact_batch.h KinematicsFileConsistency for kinematics
+  // files), empty when the source gave none.
   std::string consistency;
   // With ImpactBatchOptions::keep_curves (curves_sigma only with σ).
   ImpactCurves curves, curves_sigma;

@@ -40,11 +40,42 @@ Status RefuseBroken(const std::string& trial, const std::vector<ChannelFinding>&
   return RefuseBrokenChannels(trial, found, "no impact metrics");
 }
 
+std::string Decimals3(double v) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.3f", v);
+  return b;
+}
+
 std::string WithTrial(const std::string& trial, const std::string& message) {
   return message.compare(0, trial.size(), trial) == 0 ? message : trial + ": " + message;
 }
 
 }  // namespace
+
+std::string KinematicsFileConsistency(const KinematicsConsistency& c) {
+  using State = KinematicsConsistency::State;
+  switch (c.state) {
+    case State::kAbsent:
+      return kKinematicsFileConsistencyUnknown;
+    case State::kNotChecked:
+      return "not checked";
+    case State::kConsistent:
+      return c.excluded.empty() ? "ok" : "ok excluded";
+    case State::kInconsistent:
+      break;
+  }
+  std::string s;
+  for (const std::string& ch : c.channels) s += (s.empty() ? "" : "+") + ch;
+  if (c.finding.rfind("rest: ", 0) == 0 && c.t_start == 0.0 && c.t_end == 0.0)
+    return "rest inconsistent" + std::string(c.excluded.empty() ? "" : " excluded");
+  if (s.empty()) s = "unisolated";
+  s += " " + (c.kind.empty() ? std::string("inconsistent") : c.kind) + " " +
+       Decimals3(c.t_start) + "-" + Decimals3(c.t_end) + "s";
+  if (!c.excluded.empty()) s += " excluded";
+  return s;
+}
+
+const char* const kKinematicsFileConsistencyUnknown = "unknown";
 
 ImpactKinematicsSource KinematicsFileSource() {
   return [](const std::string& trial, Warnings* warnings) -> StatusOr<ImpactKinematics> {
@@ -55,21 +86,28 @@ ImpactKinematicsSource KinematicsFileSource() {
     if (!k.ok()) return k.status();
     ImpactKinematics out;
     out.series = std::move(*k);
+    // The file's comments (io/kinematics_csv.h): the first is the consistency verdict
+    // `kinematics` wrote (kinematics/consistency.h), the others its σ warnings.
+    StatusOr<std::vector<std::string>> said = ReadKinematicsCsvComments(trial);
+    if (!said.ok()) return said.status();
+    const KinematicsConsistency verdict = said->empty()
+                                              ? KinematicsConsistency()
+                                              : ParseKinematicsConsistency(said->front());
+    out.consistency = KinematicsFileConsistency(verdict);
+    if (warnings != nullptr &&
+        verdict.state == KinematicsConsistency::State::kInconsistent)
+      warnings->push_back({"impact: from kinematics: consistency: " + verdict.text});
     if (!split.empty()) {
       out.draw = MakeCommonAndFrameDraw(out.series, split.calibration, split.correlation,
                                         std::move(split.noise));
       out.sigma_source = kKinematicsFileSigmaSource;
       // What `kinematics` said of this σ (no covariance, assumed noise), kept in the
-      // file's comments (io/kinematics_csv.h) as "kinematics: …"; other comments a
-      // user may have added are not warnings.
-      StatusOr<std::vector<std::string>> said = ReadKinematicsCsvComments(trial);
-      if (!said.ok()) return said.status();
+      // file's comments as "kinematics: …"; other comments a user may have added are
+      // not warnings, nor is the verdict's line (above).
       if (warnings != nullptr)
         for (std::string m : *said) {
-          // The consistency verdict's line (kinematics/consistency.h): a consistent
-          // trial is no warning; an inconsistent one is repeated.
           while (!m.empty() && m.back() == ' ') m.pop_back();
-          if (m.rfind("kinematics: consistency: consistent", 0) == 0) continue;
+          if (m.rfind("kinematics: consistency: ", 0) == 0) continue;
           if (m.rfind("kinematics: ", 0) == 0) warnings->push_back({"from " + m});
         }
     } else if (!sigma.empty() && warnings != nullptr) {

@@ -13,7 +13,10 @@
 //                             CalibratedTrialSource's draws, to first order. The
 //                             warnings `kinematics` wrote into the file's comments
 //                             ("# kinematics: …": no covariance, assumed noise) are
-//                             repeated (other comment lines are not). A file
+//                             repeated (other comment lines are not); its first
+//                             line's consistency verdict is the trial's
+//                             `consistency` (KinematicsFileConsistency), and an
+//                             inconsistent one a warning. A file
 //                             with the nine sigma_* only (written before the split)
 //                             gets no σ and a warning: drawn independently between
 //                             frames that σ would leave the common part out and
@@ -53,6 +56,7 @@
 #include "health/rest_check.h"
 #include "impact/impact_metrics.h"
 #include "impact/impact_results.h"
+#include "io/kinematics_csv.h"
 #include "kinematics/kinematics.h"
 
 namespace shct {
@@ -62,8 +66,9 @@ struct ImpactKinematics {
   KinematicsDraw draw;       // empty: no σ
   std::string sigma_source;  // what the draw's σ covers (one line); empty with no draw
   // The consistency verdict's short form (ConsistencyVerdict::Short: "ok", or the
-  // channel(s), kind and span); empty when the source does not check (a kinematics
-  // file).
+  // channel(s), kind and span); for a kinematics file, its first comment line's verdict
+  // in the same form (KinematicsFileConsistency), "unknown" when it has none; empty
+  // when the source does not say.
   std::string consistency;
 };
 
@@ -73,6 +78,14 @@ using ImpactKinematicsSource =
     std::function<StatusOr<ImpactKinematics>(const std::string& trial, Warnings*)>;
 
 ImpactKinematicsSource KinematicsFileSource();
+// A kinematics file's verdict (io/kinematics_csv.h ParseKinematicsConsistency) in the
+// form of ConsistencyVerdict::Short: "ok" ("ok excluded" when the file was re-estimated
+// without channels), "not checked", "acc_3+acc_4 swap 0.000-0.100s" (" excluded"
+// appended when so), "rest inconsistent" (the rest's finding, the trial not read), and
+// kKinematicsFileConsistencyUnknown, "unknown", for a file without the line (written
+// before issue 19, or by `dp-reference`).
+std::string KinematicsFileConsistency(const KinematicsConsistency& c);
+extern const char* const kKinematicsFileConsistencyUnknown;
 // KinematicsFileSource's sigma_source (the impact CSV's sigma_source column).
 extern const char* const kKinematicsFileSigmaSource;
 
