@@ -346,7 +346,8 @@ if(SHCT_BUILD_BENCHMARKS)
   set(SHCT_BENCH_LINKS_impact_simulation_benchmark shct_sim)
   set(SHCT_BENCH_LINKS_impact_benchmark shct_impact_batch shct_sim)
   set(SHCT_BENCH_LINKS_kinematics_benchmark shct_kinematics shct_sim)
-  set(SHCT_BENCH_LINKS_consistency_detection_benchmark shct_kinematics shct_sim)
+  set(SHCT_BENCH_LINKS_consistency_detection_benchmark shct_kinematics shct_estimators
+      shct_sim)
   set(SHCT_BENCH_LINKS_kinematics_estimator_benchmark shct_kinematics shct_pipeline
       shct_verify shct_sim)
   set(SHCT_BENCH_LINKS_multipos_consistency_benchmark shct_multipos shct_sim)

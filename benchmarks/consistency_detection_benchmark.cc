@@ -38,10 +38,12 @@
 #include <string>
 #include <vector>
 
+#include "estimators/chi_square.h"
 #include "kinematics/consistency.h"
 #include "kinematics/kinematics_ml.h"
 #include "sim/campaign.h"
 #include "sim/faults.h"
+#include "sim/trial_simulation.h"
 
 namespace shct {
 namespace {
@@ -95,7 +97,91 @@ struct Case {
 
 struct Tally {
   int trials = 0, detected = 0, isolated = 0;
+  // The fault's noncentrality (header "What a fault does"): trials with λ at or above
+  // kDetectableLambda in either test's metric, and how many of them were detected.
+  int detectable = 0, detectable_detected = 0;
+  // The undetected trials: their λ (the larger of the two metrics) and what the fault
+  // did to the kinematics (peak |ω̇|, peak |a₀ − g| changed, % of the true peak).
+  std::vector<double> missed_lambda, missed_wdot, missed_a;
 };
+
+// A fault whose noncentrality reaches this is "detectable": in the calibration fit's
+// metric (its threshold lies ~40 above a mean of ~100 dof at its 1/3 % level: λ = 100
+// passes its 99 % power point), or, in a window's, beyond what that window's
+// threshold asks above its mean (Noncentrality). Below it no test at this
+// false-alarm rate can be sure to see the fault.
+constexpr double kDetectableLambda = 100.0;
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+double PeakNorm(const KinematicsSeries& k, bool wdot) {
+  double m = 0.0;
+  for (const KinematicsSample& s : k) m = std::max(m, (wdot ? s.wdot : s.a).norm());
+  return m;
+}
+
+// Every frame's estimate of `trial` by `e`.
+KinematicsSeries Estimate(const KinematicsEstimator& e, const Trial& trial) {
+  const auto& acc_ch = e.pinv().accelerometer_channels();
+  const auto& gyro_ch = e.pinv().gyroscope_channels();
+  std::vector<double> va(acc_ch.size()), vg(gyro_ch.size());
+  KinematicsWorkspace kw;
+  KinematicsSeries out(trial.frames());
+  const std::vector<double>& t = trial.Column("t");
+  for (size_t f = 0; f < trial.frames(); ++f) {
+    for (size_t i = 0; i < va.size(); ++i) va[i] = trial.Column(acc_ch[i])[f];
+    for (size_t j = 0; j < vg.size(); ++j) vg[j] = trial.Column(gyro_ch[j])[f];
+    out[f] = e.Apply(t[f], va.data(), vg.data(), &kw);
+  }
+  return out;
+}
+
+// The fault's noncentrality: δ = faulty − clean voltages (the same seed's noise) in
+// the metric of each test at the clean trial's estimates. Windows: each 100-frame
+// window's Σ χ²(δ) less what its threshold asks beyond its mean (the χ² quantile's
+// excess, the calibration allowance a·Σc of the clean frames, the noise-scale term:
+// consistency.h "The detector", at CheckTrialConsistency's level), the largest; the
+// calibration fit: its χ² of δ alone.
+void Noncentrality(const ConsistencyModel& m,
+                   const Trial& clean,
+                   const Trial& faulty,
+                   const KinematicsSeries& clean_est,
+                   double* lambda_window,
+                   double* lambda_cal) {
+  const std::vector<std::string>& ch = m.channels();
+  std::vector<double> d(ch.size()), v(ch.size());
+  ConsistencyScratch ws;
+  ConsistencyCalibrationFit fit(m);
+  const ConsistencyOptions o;
+  const size_t windows = std::max<size_t>(1, clean.frames() / 100);
+  const double alpha_w = o.false_alarm * (2.0 / 3.0) / (2.0 * windows);
+  const double wd = 100.0 * m.dof();
+  const double excess = ChiSquareUpperQuantile(wd, alpha_w) - wd +
+                        NormalQuantile(1.0 - alpha_w) * m.noise_scale_sd() * wd;
+  double window = 0.0, cal = 0.0, best = -1e300;
+  for (size_t f = 0; f < clean.frames(); ++f) {
+    for (size_t i = 0; i < ch.size(); ++i) {
+      v[i] = clean.Column(ch[i])[f];
+      d[i] = faulty.Column(ch[i])[f] - v[i];
+    }
+    double c = 0.0;
+    m.Chi2(v.data(), clean_est[f], &ws, &c);
+    cal += c;
+    window += m.Chi2OfChange(d.data(), clean_est[f], &ws);
+    fit.Add(clean_est[f], ws.z);
+    if ((f + 1) % 100 == 0) {
+      best = std::max(best, window - excess - o.calibration_allowance * cal);
+      window = cal = 0.0;
+    }
+  }
+  *lambda_window = best;
+  // The fit's χ² of δ alone (noise-free): its noncentrality.
+  *lambda_cal = fit.Decide(0.01).chi2;
+}
 
 struct Trials {
   Calibration truth;
@@ -119,6 +205,7 @@ int main(int argc, char** argv) {
   std::vector<Case> cases = {{"clean", "", 0.0},
                              {"swap >30deg", "swap", 0.0},
                              {"stuck mid-trial", "stuck", 0.0},
+                             {"stuck in pulse", "stuck_pulse", 0.0},
                              {"gain x1.05", "gain", 1.05}};
   if (power) {
     for (double g : {0.005, 0.01, 0.02, 0.03, 0.05, 0.10})
@@ -139,6 +226,9 @@ int main(int argc, char** argv) {
     const std::string file = impact ? "impact_1.csv" : "dp_verify.csv";
     const std::string selector = impact ? "impact_1" : "dp_verify";
     const double t_mid = impact ? 0.05 : 5.0;
+    // Inside the pulse: 2 ms after the impacts' onset (sim/options.h pre_s 0.02 s;
+    // pulses last 5–15 ms); for DP trials the same as mid-trial (no pulse).
+    const double t_pulse = impact ? 0.022 : 5.0;
     // tallies[case][method]
     std::vector<std::vector<Tally>> tallies(cases.size(),
                                             std::vector<Tally>(methods.size()));
@@ -151,6 +241,9 @@ int main(int argc, char** argv) {
       CHECK(clean.ok()) << clean.status().message();
       const Calibration truth = clean->TrueCalibration();
       Trial rest = clean->Simulate(clean->FindTrial(0, "rest.csv")).trial;
+      const sim::SimulatedTrial clean_sim = clean->Simulate(clean->FindTrial(0, file));
+      const double peak_wdot = PeakNorm(clean_sim.truth_kinematics, true);
+      const double peak_a = PeakNorm(clean_sim.truth_kinematics, false);
       std::mt19937_64 rng(1000003ULL * static_cast<uint64_t>(s) + 17);
       const Calibration good = GoodCalibration(truth, rng);
       const int n = static_cast<int>(truth.accelerometers.size());
@@ -158,6 +251,7 @@ int main(int argc, char** argv) {
       // The estimators of the good calibration, once per method.
       std::vector<KinematicsEstimator> est;
       std::vector<ConsistencyModel> model;
+      std::vector<KinematicsSeries> clean_est;
       for (const std::string& m : methods) {
         KinematicsEstimatorOptions eo;
         eo.method = *ParseKinematicsMethod(m);
@@ -168,6 +262,7 @@ int main(int argc, char** argv) {
         CHECK(cm.ok()) << cm.status().message();
         est.push_back(std::move(*e));
         model.push_back(std::move(*cm));
+        clean_est.push_back(Estimate(est.back(), clean_sim.trial));
       }
       for (size_t ci = 0; ci < cases.size(); ++ci) {
         const Case& cs = cases[ci];
@@ -193,10 +288,11 @@ int main(int argc, char** argv) {
           if (cs.kind == "gain") spec += "gain=" + std::to_string(cs.value);
           if (cs.kind == "noise") spec += "noise=" + std::to_string(cs.value);
           if (cs.kind == "stuck") spec += "stuck@" + std::to_string(t_mid);
+          if (cs.kind == "stuck_pulse") spec += "stuck@" + std::to_string(t_pulse);
         }
         Trial trial;
         if (spec.empty()) {
-          trial = clean->Simulate(clean->FindTrial(0, file)).trial;
+          trial = clean_sim.trial;
         } else {
           sim::CampaignOptions o = base;
           StatusOr<sim::ChannelFault> f = sim::ParseFault(spec);
@@ -211,11 +307,39 @@ int main(int argc, char** argv) {
               CheckTrialConsistency(model[mi], est[mi], trial, ConsistencyOptions());
           Tally& t = tallies[ci][mi];
           ++t.trials;
-          if (!v.checked || v.consistent) continue;
+          const bool detected = v.checked && !v.consistent;
+          if (!cs.kind.empty()) {
+            double lw = 0.0, lc = 0.0;
+            Noncentrality(model[mi], clean_sim.trial, trial, clean_est[mi], &lw, &lc);
+            if (std::max(lw, lc) >= kDetectableLambda) {
+              ++t.detectable;
+              if (detected) ++t.detectable_detected;
+            }
+            if (!detected) {
+              if (std::getenv("SHCT_DETECT_DEBUG") != nullptr)
+                std::fprintf(
+                    stderr, "missed seed %d %s %s (%s) %s: lw %.1f lc %.1f: %s\n", s,
+                    tk.c_str(), cs.name.c_str(), channels[0].c_str(), methods[mi].c_str(),
+                    lw, lc,
+                    (v.Summary() + " [fit chi2 " + std::to_string(v.calibration_chi2) +
+                     " thr " + std::to_string(v.calibration_threshold) + " dof " +
+                     std::to_string(v.calibration_dof) + "]")
+                        .c_str());
+              const KinematicsSeries k = Estimate(est[mi], trial);
+              t.missed_lambda.push_back(std::max(0.0, std::max(lw, lc)));
+              t.missed_wdot.push_back(
+                  100.0 * std::abs(PeakNorm(k, true) - PeakNorm(clean_est[mi], true)) /
+                  peak_wdot);
+              t.missed_a.push_back(
+                  100.0 * std::abs(PeakNorm(k, false) - PeakNorm(clean_est[mi], false)) /
+                  peak_a);
+            }
+          }
+          if (!detected) continue;
           ++t.detected;
           bool right = false;
           if (cs.kind == "swap") right = v.kind == "swap" && v.channels == channels;
-          if (cs.kind == "stuck")
+          if (cs.kind == "stuck" || cs.kind == "stuck_pulse")
             right = (v.kind == "stuck" || v.kind == "dead") && v.channels == channels;
           if (cs.kind == "gain") right = v.kind == "gain" && v.channels == channels;
           if (cs.kind == "noise") right = v.kind == "noise" && v.channels == channels;
@@ -223,7 +347,11 @@ int main(int argc, char** argv) {
           if (!right && !cs.kind.empty())
             std::fprintf(stderr, "seed %d %s %s (%s) %s: %s\n", s, tk.c_str(),
                          cs.name.c_str(), channels.empty() ? "" : channels[0].c_str(),
-                         methods[mi].c_str(), v.Summary().c_str());
+                         methods[mi].c_str(),
+                         (v.Summary() + " [calibration fit: " + v.calibration_channel +
+                          " gain x" + std::to_string(v.calibration_gain) + ", explains " +
+                          std::to_string(v.calibration_explained) + "]")
+                             .c_str());
         }
       }
       if (s % 20 == 0)
@@ -248,6 +376,36 @@ int main(int argc, char** argv) {
           std::snprintf(iso, sizeof iso, "%.1f", 100.0 * t.isolated / t.detected);
         std::printf("%-20s %-6s %7d %10.1f %10s\n", cases[ci].name.c_str(),
                     methods[mi].c_str(), t.trials, flagged, iso);
+      }
+    }
+    std::printf(
+        "\nwhat the faults do (%s): lambda = the fault's noncentrality, the larger of "
+        "the calibration fit's and the largest 100-frame window's beyond its threshold's "
+        "excess; detectable = lambda >= %.0f; missed = not flagged: their lambda and the "
+        "change of the peak |wdot|, "
+        "|a0-g| they make (%% of the true peak; median / max)\n",
+        impact ? "impacts" : "DP", kDetectableLambda);
+    std::printf("%-20s %-6s %11s %12s %7s %16s %16s %16s\n", "case", "method",
+                "detectable", "detected_%", "missed", "lambda_med/max", "dwdot_%",
+                "da_%");
+    for (size_t ci = 0; ci < cases.size(); ++ci) {
+      if (cases[ci].kind.empty()) continue;
+      for (size_t mi = 0; mi < methods.size(); ++mi) {
+        const Tally& t = tallies[ci][mi];
+        const auto mx = [](const std::vector<double>& v) {
+          return v.empty() ? 0.0 : *std::max_element(v.begin(), v.end());
+        };
+        char det[32];
+        if (t.detectable == 0)
+          std::snprintf(det, sizeof det, "%s", "-");
+        else
+          std::snprintf(det, sizeof det, "%.1f",
+                        100.0 * t.detectable_detected / t.detectable);
+        std::printf(
+            "%-20s %-6s %5d/%-5d %12s %7zu %7.3g/%-8.3g %7.3g/%-8.3g %7.3g/%-8.3g\n",
+            cases[ci].name.c_str(), methods[mi].c_str(), t.detectable, t.trials, det,
+            t.missed_lambda.size(), Median(t.missed_lambda), mx(t.missed_lambda),
+            Median(t.missed_wdot), mx(t.missed_wdot), Median(t.missed_a), mx(t.missed_a));
       }
     }
     std::fflush(stdout);
