@@ -802,15 +802,16 @@ ConsistencyVerdict CheckTrialConsistency(const ConsistencyModel& m,
     // A gain is the calibration fit's to name (its own S against its covariance)
     // when it explains most of the fit's excess (kGainExplains; else the windows'
     // isolation, over the whole trial when only the fit fired, stands), unless that
-    // isolation found a fault no gain makes: a constant column (stuck, dead), or a
-    // swap when the windows fired too. (On a pulse a gain's residual looks like
+    // isolation found a fault no gain makes: an exactly constant column (stuck), or a
+    // swap when the windows fired too (its "dead", a gain ≈ 0 over a short span, and
+    // "offset", "noise" give way). (On a pulse a gain's residual looks like
     // extra variance to the windows' isolation: its "noise" gives way.)
-    const bool exact = v.kind == "stuck" || v.kind == "dead";
+    const bool exact = v.kind == "stuck";
     const bool swap = windows_flagged && v.kind == "swap";
     // In a quiet trial a gain changed after the rest is mostly an offset (k − 1) S
-    // n·f_rest: the fit names a gain only when it beats every channel's offset by
-    // kGainOffsetMargin (as the windows' isolation does).
-    const bool gain_over_offset = cal.drop > cal.offset_drop + kGainOffsetMargin;
+    // n·f_rest: the fit names a gain only when it explains more than every channel's
+    // offset (from the span's start).
+    const bool gain_over_offset = cal.drop > cal.offset_drop;
     if (cal.channel >= 0 && cal.explained >= kGainExplains && gain_over_offset &&
         !exact && !swap) {
       v.kind = "gain";

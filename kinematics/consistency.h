@@ -92,11 +92,11 @@
 // signature from Σ x̃ of the blocks from there) is fitted too: in a quiet trial a gain
 // changed after the rest is mostly the offset (k − 1) S n·f_rest, and an offset step
 // projects on the fit's directions, so the fit names a gain only when its drop beats
-// every offset's by 9 (as the windows' isolation). It names the trial's fault
+// every offset's. It names the trial's fault
 // "gain" when the fit fired and that gain explains ≥ 80 % of χ²_cal − dof (extra
 // noise, which the fit sees too, explains ≤ ~67 % on the benchmark's impacts), unless
 // the windows' isolation (over the whole trial when only the fit fired) found stuck
-// or dead (an exactly constant column), or the windows fired and it found a swap;
+// (an exactly constant column), or the windows fired and it found a swap;
 // `explained` is then the drop over χ²_cal − dof. Otherwise the windows' isolation
 // stands.
 //
