@@ -19,12 +19,19 @@
 // with σ 0.2 %, 0.2° and 0.3 mm, the calibration carrying that std (so its error is
 // what its covariance says). The fault's channel(s) are drawn per seed (rng of the
 // seed): one accelerometer for gain, stuck and noise; for swap a pair whose true axes
-// are more than 30° apart. Stuck starts mid-trial (5 s; 0.05 s for impacts).
+// are more than 30° apart. Stuck starts mid-trial (5 s; 0.05 s for impacts) and, a
+// second case, inside the pulse (0.022 s, 2 ms after the impacts' onset: the held value
+// is a pulse value; DP trials: mid-trial again).
 // Per case: the fraction of trials called inconsistent (false alarms for clean), and of
 // those, the fraction whose isolation names the right kind and channel(s) (gain: kind
 // gain; stuck: stuck or dead; swap: the pair; noise: kind noise; always the right
 // channel(s)). Targets: false alarms ≤ 1 %, detection ≥ 99 % (swap > 30°, stuck, gain 5
 // %), isolation ≥ 95 % of detected.
+// What a fault does (the second table): its noncentrality λ from δ = faulty − clean
+// voltages (same seed, same noise) in each test's metric (Noncentrality below); among
+// the faults with λ ≥ kDetectableLambda, the fraction detected; for the missed ones
+// their λ and how much they change the peak |ω̇| and |a₀ − g| of the estimate (% of
+// the true peak). SHCT_DETECT_DEBUG=1 prints each missed trial's λ and verdict.
 #include <glog/logging.h>
 
 #include <Eigen/Geometry>
