@@ -326,9 +326,11 @@ TEST_F(ImpactCli, KinematicsWithPerFrameSigmaGiveSigmaColumns) {
   const auto rows = ParseCsv(ReadFile(out));
   ASSERT_EQ(rows.size(), 1u);
   EXPECT_EQ(rows[0].at("sigma_draws"), "200");
-  // The source holds commas: quoted in the file (ParseCsv here does not unquote).
-  EXPECT_TRUE(
-      Has(ReadFile(out), std::string(",200,\"") + kKinematicsFileSigmaSource + "\"\n"));
+  // The source holds commas: quoted in the file (ParseCsv here does not unquote); then
+  // the consistency column: "unknown", the file has no verdict line (after the quoted
+  // source, so ParseCsv's columns are off there: checked in the text).
+  EXPECT_TRUE(Has(ReadFile(out),
+                  std::string(",200,\"") + kKinematicsFileSigmaSource + "\",unknown\n"));
   // Peak |a| at 60 g ≫ the noise: its σ² is the common part's (0.01 · peak)² plus the
   // filtered noise along a, (0.5 g)² · ratio (CFC 1000 at 20 kHz); 200 draws: 5 %
   // standard error, the peak's argmax wander adds a little: 25 %.
