@@ -63,7 +63,8 @@ LinearFit LinearLeastSquares::Solve(const Eigen::VectorXd& b) const {
   fit.sigma = dof > 0 ? std::sqrt(rss / dof) : 0.0;
   const Eigen::MatrixXd vs = v_ * singular_values_.cwiseInverse().asDiagonal();
   const Eigen::MatrixXd cov_scaled = vs * vs.transpose();
-  fit.covariance = fit.sigma * fit.sigma *
+  const double s = options_.stated_sigma > 0.0 ? options_.stated_sigma : fit.sigma;
+  fit.covariance = s * s *
                    (scale_.cwiseInverse().asDiagonal() * cov_scaled *
                     scale_.cwiseInverse().asDiagonal());
   fit.std = fit.covariance.diagonal().cwiseSqrt();

@@ -9,7 +9,8 @@
 // it independent of the parameters' units). Then
 //     x = D⁻¹ V Σ⁻¹ Uᵀ Qᵀ b,
 //     Cov(x) = σ̂² D⁻¹ V Σ⁻² Vᵀ D⁻¹,   σ̂² = |A x − b|² / (m − n),
-// the regression's predicted covariance for independent, equal-variance errors in b.
+// the regression's predicted covariance for independent, equal-variance errors in b
+// (σ̂ replaced by LinearLeastSquaresOptions::stated_sigma when that is set).
 // A rank-deficient design is refused (Factor returns an error naming the combination of
 // parameters that the data does not excite), so callers never get a minimum-norm
 // "solution" a pinv would silently return.
@@ -37,12 +38,16 @@ struct LinearLeastSquaresOptions {
   // Above this condition number of the scaled design the fit is marked ill-conditioned
   // (LinearLeastSquares::ill_conditioned()); callers warn and name the weak direction.
   double warn_condition_number = 1e4;
+  // > 0: the noise σ of b is stated, not estimated: Cov(x) = stated_sigma² (AᵀA)⁻¹
+  // instead of σ̂² (AᵀA)⁻¹ (LinearFit::sigma stays σ̂). `shct plan` predicts the linear
+  // commands' σ on noise-free data this way (plan/plan_prediction.h); 0 (default): σ̂.
+  double stated_sigma = 0.0;
 };
 
 struct LinearFit {
   Eigen::VectorXd x;           // solution, in the columns' units
   Eigen::VectorXd std;         // 1-σ predicted standard deviation of each x
-  Eigen::MatrixXd covariance;  // σ̂² (AᵀA)⁻¹
+  Eigen::MatrixXd covariance;  // σ̂² (AᵀA)⁻¹ (or stated_sigma² (AᵀA)⁻¹)
   double residual_rms = 0.0;   // sqrt(|A x − b|² / m)
   double sigma = 0.0;  // σ̂ = sqrt(|A x − b|² / (m − n)), the noise estimate
   Eigen::VectorXd residuals;  // b − A x

@@ -65,6 +65,26 @@ TEST(LinearLeastSquares, PredictedStdMatchesMonteCarloSpread) {
   EXPECT_NEAR(mean_sigma / sigma, 1.0, 0.01);
 }
 
+// stated_sigma: the covariance from the stated σ, not the residuals. Analytic case: the
+// mean of m samples (A a column of ones), Cov = σ²/m whatever b is (here exact: σ̂ = 0).
+TEST(LinearLeastSquares, StatedSigmaReplacesTheResidualsEstimate) {
+  const int m = 50;
+  const Eigen::MatrixXd A = Eigen::MatrixXd::Ones(m, 1);
+  const Eigen::VectorXd b = Eigen::VectorXd::Constant(m, 2.5);
+  LinearLeastSquaresOptions o;
+  o.stated_sigma = 0.4e-3;
+  StatusOr<LinearLeastSquares> ls = LinearLeastSquares::Factor(A, {"mean"}, o);
+  ASSERT_TRUE(ls.ok()) << ls.status().message();
+  const LinearFit fit = ls->Solve(b);
+  EXPECT_NEAR(fit.x[0], 2.5, 1e-12);
+  EXPECT_NEAR(fit.sigma, 0.0, 1e-12);  // still the residuals' σ̂
+  EXPECT_NEAR(fit.std[0], 0.4e-3 / std::sqrt(50.0), 1e-15);
+  // Default: σ̂ (0 here).
+  StatusOr<LinearLeastSquares> plain = LinearLeastSquares::Factor(A, {"mean"});
+  ASSERT_TRUE(plain.ok());
+  EXPECT_NEAR(plain->Solve(b).std[0], 0.0, 1e-15);
+}
+
 TEST(LinearLeastSquares, RefusesRankDeficientDesignAndNamesTheDirection) {
   // Every row has the same gravity direction (one attitude): Sn and O are confounded
   // along that direction.
