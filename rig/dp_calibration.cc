@@ -48,6 +48,7 @@ Status DpOptions::Check() const {
   if (!Positive(min_position_excitation_s2))
     return Bad("min_position_excitation_s2 must be > 0");
   if (!Positive(warn_position_std_mm)) return Bad("warn_position_std_mm must be > 0");
+  if (!NonNegative(stated_noise_v)) return Bad("stated_noise_v must be >= 0 V");
   return health.Check();
 }
 
@@ -201,12 +202,15 @@ Status CheckStaticExcitation(const std::vector<Eigen::Vector3d>& minus_g,
 Status FitStatic(const std::vector<Eigen::Vector3d>& minus_g,
                  const StaticHolds& holds,
                  const std::string& static_files,
+                 double stated_noise_v,
                  StaticFit* st) {
   const size_t m = minus_g.size();
   Eigen::MatrixXd A(m, 4);
   // At rest a₀ = 0 and W = 0: V = [(−g)ᵀ 1] [S n; O] (models/sensor_model.h L1).
   for (size_t f = 0; f < m; ++f) A.row(f) = AxisOffsetDesignRow(minus_g[f]);
-  StatusOr<LinearLeastSquares> ls = LinearLeastSquares::Factor(A, kAxisOffsetNames);
+  LinearLeastSquaresOptions lso;
+  lso.stated_sigma = stated_noise_v;  // DpOptions::stated_noise_v
+  StatusOr<LinearLeastSquares> ls = LinearLeastSquares::Factor(A, kAxisOffsetNames, lso);
   if (!ls.ok()) return Status::Error(static_files + ": " + ls.status().message());
   for (const std::vector<double>& v : holds.volts) {
     const LinearFit fit = ls->Solve(
@@ -270,7 +274,9 @@ Status FitPosition(const std::string& channel,
         " is not excited (amplitudes too small, or a motion about one axis only); "
         "move both axes, with larger and faster swings");
   }
-  StatusOr<LinearLeastSquares> ls = LinearLeastSquares::Factor(A, kPositionNames);
+  LinearLeastSquaresOptions lso;
+  lso.stated_sigma = options.stated_noise_v;
+  StatusOr<LinearLeastSquares> ls = LinearLeastSquares::Factor(A, kPositionNames, lso);
   if (!ls.ok() && marked) return Status::Ok();
   if (!ls.ok())
     return Status::Error(dynamic_files + ": " + channel + ": " + ls.status().message());
@@ -370,7 +376,8 @@ Status AddDpRigBudget(const SessionManifest& session,
       states[k] = std::move(s).value();
     }
     StaticFit st;
-    SHCT_RETURN_IF_ERROR(FitStatic(minus_g, holds, static_files, &st));
+    SHCT_RETURN_IF_ERROR(
+        FitStatic(minus_g, holds, static_files, options.stated_noise_v, &st));
     StackedKinematics stacked;
     for (size_t k = 0; k < dynamic.trials.size(); ++k) {
       for (size_t t = dynamic.ranges[k].first; t < dynamic.ranges[k].second; ++t) {
@@ -435,7 +442,8 @@ StatusOr<DpResult> CalibrateDp(const SessionManifest& session,
   SHCT_RETURN_IF_ERROR(
       CheckStaticExcitation(holds.minus_g, options, static_files, &result));
   StaticFit st;
-  SHCT_RETURN_IF_ERROR(FitStatic(holds.minus_g, holds, static_files, &st));
+  SHCT_RETURN_IF_ERROR(
+      FitStatic(holds.minus_g, holds, static_files, options.stated_noise_v, &st));
   {
     std::vector<ChannelFitSummary> fits;
     for (size_t i = 0; i < nc; ++i)

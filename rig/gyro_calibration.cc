@@ -18,6 +18,8 @@ Status GyroOptions::Check() const {
   if (rate_lowpass.order < 0 || !std::isfinite(rate_lowpass.cutoff_hz) ||
       rate_lowpass.cutoff_hz < 0)
     return Status::Error("gyro options: rate_lowpass order and cutoff_hz must be >= 0");
+  if (!(stated_noise_v >= 0.0) || !std::isfinite(stated_noise_v))
+    return Status::Error("gyro options: stated_noise_v must be >= 0 V");
   return CheckRigRegressionOptions("gyro", lowpass, edge_trim_s, min_frames,
                                    min_rate_excitation_deg_s, warn_rate_excitation_deg_s,
                                    "min_rate_excitation_deg_s",
@@ -116,7 +118,9 @@ StatusOr<GyroResult> CalibrateGyro(const SessionManifest& session,
     if (warnings) warnings->push_back({w});
   }
 
-  StatusOr<LinearLeastSquares> ls = LinearLeastSquares::Factor(A, kAxisOffsetNames);
+  LinearLeastSquaresOptions lso;
+  lso.stated_sigma = options.stated_noise_v;
+  StatusOr<LinearLeastSquares> ls = LinearLeastSquares::Factor(A, kAxisOffsetNames, lso);
   if (!ls.ok()) return Status::Error(files + ": " + ls.status().message());
   std::vector<ChannelFitSummary> fits;
   for (const std::string& g : gyros) {

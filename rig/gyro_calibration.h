@@ -81,6 +81,12 @@ struct GyroOptions {
   ChannelHealthOptions health;
   // The rig description's components of the uncertainty budget (rig/rig_regression.h
   // AddRigBudget): the rig files' and the session's stated σ, re-fitted.
+  // > 0: the channels' noise σ per sample, V, stated instead of estimated from the
+  // residuals (estimators/linear_least_squares.h stated_sigma): the statistical
+  // component is then stated_noise_v² (XᵀX)⁻¹ mapped to S, n, O. `shct plan`
+  // predicts the command's σ on the plan's noise-free trials this way
+  // (plan/plan_prediction.h). 0 (default): the residuals' σ̂, as always.
+  double stated_noise_v = 0.0;
   RigBudgetOptions budget;
 
   // Not owned; null = silent. Shows the reading of each trial (core/progress.h).

@@ -16,6 +16,8 @@
 namespace shct {
 
 Status MpOptions::Check() const {
+  if (!(stated_noise_v >= 0.0) || !std::isfinite(stated_noise_v))
+    return Status::Error("MP options: stated_noise_v must be >= 0 V");
   return CheckRigRegressionOptions(
       "MP", lowpass, edge_trim_s, min_frames, min_excitation_mm_s2, warn_excitation_mm_s2,
       "min_excitation_mm_s2", "warn_excitation_mm_s2", health);
@@ -182,7 +184,10 @@ StatusOr<MpResult> CalibrateMp(const SessionManifest& session,
             DirectionsBelow(ex, options.warn_excitation_mm_s2, kAxisOffsetNames, "mm/s²");
       }
     }
-    StatusOr<LinearLeastSquares> ls = LinearLeastSquares::Factor(A, kAxisOffsetNames);
+    LinearLeastSquaresOptions lso;
+    lso.stated_sigma = options.stated_noise_v;
+    StatusOr<LinearLeastSquares> ls =
+        LinearLeastSquares::Factor(A, kAxisOffsetNames, lso);
     if (!ls.ok())
       return Status::Error(files + ": " + channels[i] + ": " + ls.status().message());
     const LinearFit fit = ls->Solve(StackColumn(trials, ranges, channels[i]));
