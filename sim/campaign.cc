@@ -72,6 +72,13 @@ StatusOr<Campaign> Campaign::Create(const CampaignOptions& options) {
     c.gravity_mm_s2_ =
         options.truth.gravity_mm_s2 + options.noise.gravity_std_mm_s2 * rng.Gaussian();
     c.clock_error_ = 1e-6 * options.noise.sample_rate_std_ppm * rng.Gaussian();
+    if (options.exact_descriptions) {  // drawn above all the same: streams unchanged
+      c.mp_x_ = c.mp_x_file_;
+      c.mp_y_ = c.mp_y_file_;
+      c.dp_ = c.dp_file_;
+      c.gravity_mm_s2_ = options.truth.gravity_mm_s2;
+      c.clock_error_ = 0.0;
+    }
     for (RigDescription* r : {&c.mp_x_, &c.mp_y_, &c.dp_})
       r->gravity_mm_s2 = c.gravity_mm_s2_;
   }
@@ -95,8 +102,9 @@ StatusOr<Campaign> Campaign::Create(const CampaignOptions& options) {
   for (int s = 0; s < options.sessions; ++s) {
     c.session_names_.push_back("session_" + std::to_string(s + 1));
     Rng rng(StreamSeed(options.seed, WandTipStream(s)));
+    const double tip_error = options.truth.tip_std_mm * rng.Gaussian();
     c.true_tip_mm_.push_back(options.truth.tip_mm +
-                             options.truth.tip_std_mm * rng.Gaussian());
+                             (options.exact_descriptions ? 0.0 : tip_error));
   }
   if (options.impact_trials > 0) {
     SensorSetup setup;

@@ -121,7 +121,9 @@ RigDescription MakeDpRig(const TruthOptions& truth);
 // trial but the impacts; the manifests state sample_rate_std_ppm). truth.json's
 // provenance records them: "rigs" (per rig file its true joints, mount and g₀),
 // "gravity_mm_s2" (true; also the calibration's top-level gravity) and
-// "sample_rate_error_ppm" (ε).
+// "sample_rate_error_ppm" (ε). With CampaignOptions::exact_descriptions the draws are
+// made (the streams unchanged) but not applied: the rigs simulated are the stated
+// ones, g₀ the nominal, ε = 0 and the wand tip its nominal length, the σ still stated.
 RigDescription StatedRig(const RigDescription& nominal, const NoiseOptions& noise);
 RigDescription DrawTrueRig(const RigDescription& stated, Rng* rng);
 

@@ -358,6 +358,13 @@ struct CampaignOptions {
   // impact_k_truth.csv, and impacts_truth.json; 0 (default): none, and every other
   // file is byte-identical to a campaign without this field.
   int impact_trials = 0;
+  // The descriptions exact (issue 22, `shct plan`'s prediction of the linear commands):
+  // the rigs simulated are the rig files' nominal ones, g₀ the nominal truth.gravity,
+  // the DAQ clock exact and the wand tip truth.tip_mm, while the files still state
+  // their σ (NoiseOptions rig_*, gravity_std_mm_s2, sample_rate_std_ppm, tip_std_mm),
+  // so the commands' budgets see the stated σ and no error is drawn. false (default):
+  // drawn, as always (and the random streams are unchanged either way).
+  bool exact_descriptions = false;
   ImpactOptions impact;
   // Channel faults injected into the selected trials (sim/faults.h, `simulate
   // --fault`), recorded in truth.json's provenance "faults" and in impacts_truth.json;

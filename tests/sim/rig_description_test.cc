@@ -82,6 +82,34 @@ TEST(SimRigDescription, FilesStateTheNominalRigAndTheSigma) {
   std::filesystem::remove_all(dir);
 }
 
+// exact_descriptions (issue 22): the σ still stated, nothing applied; the helmet the
+// same campaign draws is unchanged (the streams are).
+TEST(SimRigDescription, ExactDescriptionsStateTheSigmaButDrawNothing) {
+  CampaignOptions o;
+  o.seed = 3;
+  const Campaign drawn = MustCreate(o);
+  o.exact_descriptions = true;
+  const Campaign c = MustCreate(o);
+  for (const auto& [file, rig] : {std::pair{&c.mp_x_rig_file(), &c.mp_x_rig()},
+                                  {&c.mp_y_rig_file(), &c.mp_y_rig()},
+                                  {&c.dp_rig_file(), &c.dp_rig()}}) {
+    for (size_t k = 0; k < file->joints.size(); ++k) {
+      EXPECT_EQ(rig->joints[k].zero_deg, file->joints[k].zero_deg);
+      EXPECT_EQ(rig->joints[k].point_mm, file->joints[k].point_mm);
+      EXPECT_EQ(rig->joints[k].axis, file->joints[k].axis);
+      EXPECT_EQ(file->joints[k].zero_std_deg, o.noise.rig_zero_std_deg);
+    }
+    EXPECT_EQ(rig->mount.origin_mm, file->mount.origin_mm);
+    EXPECT_EQ(file->mount.origin_std_mm, o.noise.rig_mount_origin_std_mm);
+  }
+  EXPECT_EQ(c.true_gravity_mm_s2(), o.truth.gravity_mm_s2);
+  EXPECT_NE(drawn.true_gravity_mm_s2(), o.truth.gravity_mm_s2);
+  EXPECT_EQ(c.clock_error(), 0.0);
+  EXPECT_EQ(c.true_tip_mm(0), o.truth.tip_mm);
+  EXPECT_EQ(c.helmet().accelerometers[0].sensitivity,
+            drawn.helmet().accelerometers[0].sensitivity);
+}
+
 TEST(SimRigDescription, ErrorsAreDrawnWithTheStatedSigma) {
   // Over 150 campaigns (no trial simulated: Create only), true − stated divided by the
   // stated σ, per parameter kind, pooled over the rigs: N(0, 1), from both sides.
