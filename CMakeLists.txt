@@ -144,7 +144,7 @@ shct_room(impact_batch DEPS shct_core shct_io shct_impact shct_health shct_kinem
 # plan/: `shct plan`, the predicted σ of a campaign plan from refine's Jacobians along the
 # plan's noise-free trajectories (the simulator's), and the kinematics σ it implies.
 shct_room(plan DEPS shct_core shct_io shct_records shct_models shct_estimators shct_sim
-                    shct_rig shct_kinematics shct_refine Ceres::ceres)
+                    shct_so shct_rig shct_kinematics shct_refine Ceres::ceres)
 shct_room(pipeline DEPS shct_core shct_io shct_records shct_so shct_rig shct_kinematics shct_verify
                         shct_cluster)
 # report/: `shct report`, an offline HTML page, and the impact pages of `shct impact

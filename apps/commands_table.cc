@@ -290,6 +290,16 @@ std::vector<Command> ToolCommands() {
        "shct-plan-prediction/1). --write_default writes the default campaign's plan "
        "(every key, the simulator's defaults) to edit. A motion beyond the rig's "
        "stated range is refused naming the trial.\n\n"
+       "It also predicts the σ the LINEAR commands report on session 1 (calibrate-so, "
+       "calibrate-mp with that SO's positions, calibrate-dp, calibrate-gyro): each run "
+       "as it is on the plan's session simulated noise-free (nominal helmet, every "
+       "description exact but its σ stated), its regressions' noise being the stated "
+       "per-sample σ instead of their residuals'; per command and class the median and "
+       "worst channel of the reported std (the budget's total) and the largest budget "
+       "components' medians (table), and in the JSON under \"linear\" (per channel, "
+       "and the full uncertainty_budget). Not in it: the SO positions' marker-noise "
+       "parts (statistical, marker_model). --linear=false: refine's prediction alone "
+       "(the linear part takes ~3 s on the default plan, refine's < 1 s).\n\n"
        "--optimize searches, at the same recording time per session (or --budget_s), "
        "the DP's dynamic amplitudes, the time given to each trial kind (rest, so_motion, "
        "mp, dp_static holds, dp_dynamic), the MP mountings (trials.mp.mountings: one "
@@ -299,9 +309,10 @@ std::vector<Command> ToolCommands() {
        "and writes the optimised plan (--out_plan), its prediction (--out) and the gain "
        "per class over the input plan (worst channel's σ, input / optimised). The SO "
        "wand poses are not searched: refine does not use the wand trials, so they do "
-       "not change the predicted σ.",
+       "not change the predicted σ. --optimize predicts refine's σ only (no linear "
+       "part).",
        {"plan", "out", "write_default", "null_tolerance", "optimize", "budget_s",
-        "out_plan", "threads", "quiet"},
+        "out_plan", "linear", "threads", "quiet"},
        RunPlan},
       {"report",
        "a self-contained offline HTML report of a calibration and its verification",

@@ -370,3 +370,8 @@ DEFINE_string(out_plan,
               "",
               "plan --optimize: write the optimised plan (a plan file `shct plan` reads) "
               "here; empty (default): not written");
+DEFINE_bool(linear,
+            true,
+            "plan: also predict the σ the linear commands (calibrate-so, -mp, -dp, "
+            "-gyro) report on session 1 (default true; ~3 s more on the default plan); "
+            "--linear=false: refine's prediction alone (< 1 s). Not with --optimize");

@@ -92,3 +92,4 @@ DECLARE_double(null_tolerance);
 DECLARE_string(optimize);
 DECLARE_double(budget_s);
 DECLARE_string(out_plan);
+DECLARE_bool(linear);

@@ -47,6 +47,7 @@ int RunPlan() {
   if (!(FLAGS_null_tolerance > 0.0 && FLAGS_null_tolerance < 1.0))
     return Fail(kName, "--null_tolerance: expected a fraction in (0, 1)");
   options.null_tolerance = FLAGS_null_tolerance;
+  options.linear = FLAGS_linear;
   if (!FLAGS_optimize.empty()) {
     plan::OptimizeOptions o;
     const Status c =

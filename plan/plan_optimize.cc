@@ -105,7 +105,9 @@ class Search {
     if (evaluations_ >= o_.max_evaluations) return kInf;
     if (!plan.campaign.Check().ok() || !CheckPlanMotions(plan).ok()) return kInf;
     ++evaluations_;
-    StatusOr<PlanPrediction> p = PredictPlan(plan, o_.predict);
+    PredictOptions po = o_.predict;
+    po.linear = false;  // the criteria are refine's (plan_optimize.h)
+    StatusOr<PlanPrediction> p = PredictPlan(plan, po);
     if (!p.ok()) return kInf;
     if (out) *out = *p;
     return Criterion(*p);
@@ -156,7 +158,9 @@ Status ParseOptimizeCriterion(const std::string& text,
 StatusOr<OptimizeResult> OptimizePlan(const Plan& input, const OptimizeOptions& options) {
   const Clock::time_point t0 = Clock::now();
   OptimizeResult r;
-  StatusOr<PlanPrediction> in = PredictPlan(input, options.predict);
+  PredictOptions po = options.predict;
+  po.linear = false;  // the criteria are refine's (plan_optimize.h)
+  StatusOr<PlanPrediction> in = PredictPlan(input, po);
   if (!in.ok()) return in.status();
   r.input = *in;
   Search search(options, r.input);

@@ -29,7 +29,9 @@
 // rounds repeat until none improves or max_evaluations is spent.
 // Not optimised: the SO wand poses (sites, cone, precession): refine does not use the
 // wand trials (refine/refine.h "Kinematic input"), so they do not change the predicted
-// σ (which is refine's); calibrate-so's own σ is not predicted (yet).
+// σ (which is refine's). The criteria are refine's: every prediction here runs with
+// PredictOptions::linear false (the linear commands' σ, calibrate-so's among them, are
+// not optimised; `shct plan` without --optimize predicts them).
 //
 // The criterion (lower is better):
 //   kDOptimal     −log_det_information (D-optimal);

@@ -15,6 +15,7 @@
 #include <sstream>
 
 #include "core/format.h"
+#include "core/uncertainty_budget.h"
 #include "core/units.h"
 #include "estimators/normal_matrix.h"
 #include "io/trial_reader.h"
@@ -25,8 +26,12 @@
 #include "refine/refine_data.h"
 #include "refine/refine_init.h"
 #include "refine/refine_problem.h"
+#include "rig/dp_calibration.h"
+#include "rig/gyro_calibration.h"
+#include "rig/mp_calibration.h"
 #include "rig/rig_regression.h"
 #include "sim/campaign.h"
+#include "so/so_calibration.h"
 
 namespace shct::plan {
 namespace {
@@ -292,6 +297,132 @@ bool IsGyroClass(ParameterClass k) {
 
 }  // namespace
 
+std::vector<ClassSummary> SummariseClasses(const Calibration& c);
+
+namespace {
+
+// The class's σ of one budget component of a channel (the class's unit), NaN when the
+// channel has no budget for it.
+double ComponentOf(const Calibration& c,
+                   const ChannelBudget& b,
+                   ParameterClass k,
+                   const std::string& component) {
+  const auto of = [&](const char* q) {
+    const QuantityBudget* x = b.Find(q);
+    return x ? x->Of(component) : kNaN;
+  };
+  switch (k) {
+    case ParameterClass::kAccSensitivity: {
+      const AccelerometerCalibration* a = c.FindAccelerometer(b.channel);
+      return a ? of(budget::kSensitivity) / a->sensitivity : kNaN;
+    }
+    case ParameterClass::kGyroSensitivity: {
+      const GyroscopeCalibration* g = c.FindGyroscope(b.channel);
+      return g ? of(budget::kSensitivity) / g->sensitivity : kNaN;
+    }
+    case ParameterClass::kAccAxis:
+    case ParameterClass::kGyroAxis:
+      return of(budget::kAxisDeg);
+    case ParameterClass::kAccOffset:
+    case ParameterClass::kGyroOffset:
+      return of(budget::kOffset);
+    case ParameterClass::kAccPosition:
+      return std::max({of(budget::kPositionMm[0]), of(budget::kPositionMm[1]),
+                       of(budget::kPositionMm[2])});
+  }
+  return kNaN;
+}
+
+void SummariseLinear(LinearPrediction* l) {
+  l->classes = SummariseClasses(l->calibration);
+  if (l->command == "calibrate-mp")  // its positions are SO's, copied (header)
+    l->classes.erase(std::remove_if(l->classes.begin(), l->classes.end(),
+                                    [](const ClassSummary& s) {
+                                      return s.parameter_class ==
+                                             ParameterClass::kAccPosition;
+                                    }),
+                     l->classes.end());
+  const std::vector<ChannelBudget> budgets = ProvenanceBudgets(l->calibration.provenance);
+  for (const ClassSummary& s : l->classes) {
+    std::vector<std::string> names;  // every component, in first-seen order
+    for (const ChannelBudget& b : budgets)
+      for (const auto& [q, qb] : b.quantities)
+        for (const auto& [name, sigma] : qb.components)
+          if (std::find(names.begin(), names.end(), name) == names.end())
+            names.push_back(name);
+    std::vector<std::pair<std::string, double>> medians;
+    for (const std::string& name : names) {
+      std::vector<double> v;
+      for (const ChannelBudget& b : budgets) {
+        if (!std::isfinite(ClassSigma(l->calibration, b.channel, s.parameter_class)))
+          continue;
+        const double x = ComponentOf(l->calibration, b, s.parameter_class, name);
+        if (std::isfinite(x)) v.push_back(x);
+      }
+      const double m = Median(v);
+      // Components below 1e-6 of the class's σ are round-off (e.g. a noise-free part).
+      if (std::isfinite(m) && m > 1e-6 * s.median) medians.push_back({name, m});
+    }
+    l->component_medians.push_back(medians);
+  }
+}
+
+// The linear commands on the plan's noise-free session 1 (header).
+Status PredictLinear(const Plan& plan,
+                     const std::string& dir,
+                     double sigma_acc,
+                     double sigma_gyro,
+                     std::vector<LinearPrediction>* out) {
+  const sim::CampaignOptions c = LinearCampaign(plan.campaign, false);
+  sim::CampaignSummary summary;
+  SHCT_RETURN_IF_ERROR(sim::SimulateCampaign(c, dir, &summary));
+  StatusOr<SessionManifest> session = ReadSessionYaml(dir + "/session.yaml");
+  if (!session.ok()) return session.status();
+  Warnings w;
+  LinearPrediction so, mp, dp, gyro;
+  so.command = "calibrate-so";
+  mp.command = "calibrate-mp";
+  dp.command = "calibrate-dp";
+  gyro.command = "calibrate-gyro";
+  SoOptions so_options;
+  so_options.least_squares.stated_sigma = sigma_acc;
+  StatusOr<SoResult> s = CalibrateSo(*session, so_options, &w);
+  if (s.ok()) {
+    so.calibration = s->calibration;
+    MpOptions mo;
+    mo.stated_noise_v = sigma_acc;
+    StatusOr<MpResult> m = CalibrateMp(*session, so.calibration, mo, &w);
+    if (m.ok())
+      mp.calibration = m->calibration;
+    else
+      mp.error = m.status().message();
+  } else {
+    so.error = s.status().message();
+    mp.error = "no SO positions (calibrate-so refused the plan)";
+  }
+  DpOptions d;
+  d.stated_noise_v = sigma_acc;
+  StatusOr<DpResult> dr = CalibrateDp(*session, d, &w);
+  if (dr.ok())
+    dp.calibration = dr->calibration;
+  else
+    dp.error = dr.status().message();
+  GyroOptions g;
+  g.stated_noise_v = sigma_gyro;
+  StatusOr<GyroResult> gr = CalibrateGyro(*session, g, &w);
+  if (gr.ok())
+    gyro.calibration = gr->calibration;
+  else
+    gyro.error = gr.status().message();
+  for (LinearPrediction* l : {&so, &mp, &dp, &gyro}) {
+    if (l->error.empty()) SummariseLinear(l);
+    out->push_back(std::move(*l));
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
 const char* ParameterClassName(ParameterClass c) {
   switch (c) {
     case ParameterClass::kAccSensitivity:
@@ -346,6 +477,70 @@ double ClassSigma(const Calibration& c, const std::string& channel, ParameterCla
     default:
       return a->std->offset;
   }
+}
+
+std::vector<ClassSummary> SummariseClasses(const Calibration& c) {
+  std::vector<ClassSummary> out;
+  for (int k = 0; k < kParameterClasses; ++k) {
+    const ParameterClass pc = static_cast<ParameterClass>(k);
+    ClassSummary s{pc, kNaN, kNaN, ""};
+    std::vector<double> v;
+    std::vector<std::string> names;
+    if (IsGyroClass(pc))
+      for (const GyroscopeCalibration& g : c.gyroscopes) names.push_back(g.channel);
+    else
+      for (const AccelerometerCalibration& a : c.accelerometers)
+        names.push_back(a.channel);
+    for (const std::string& ch : names) {
+      const double x = ClassSigma(c, ch, pc);
+      if (!std::isfinite(x)) continue;
+      v.push_back(x);
+      if (!(x <= s.worst)) {
+        s.worst = x;
+        s.worst_channel = ch;
+      }
+    }
+    if (v.empty()) continue;
+    s.median = Median(v);
+    out.push_back(s);
+  }
+  return out;
+}
+
+sim::CampaignOptions LinearCampaign(const sim::CampaignOptions& planned,
+                                    bool with_noise) {
+  sim::CampaignOptions c = NominalNoiseFree(planned);
+  // The trials the linear commands read, as planned (NominalNoiseFree shortens the
+  // wand's, which refine does not use); the wand tip's σ stated, not drawn.
+  c.truth.so_wand_s = planned.truth.so_wand_s;
+  c.truth.tip_std_mm = planned.truth.tip_std_mm;
+  c.session_trials.clear();  // session 1 only is calibrated
+  c.sessions = 1;
+  c.exact_descriptions = true;
+  // The descriptions' stated σ and the encoders' quantisation, as the plan states them.
+  const sim::NoiseOptions& n = planned.noise;
+  sim::NoiseOptions& o = c.noise;
+  o.encoder_resolution_deg = n.encoder_resolution_deg;
+  o.state_encoder_resolution = n.state_encoder_resolution;
+  o.rig_axis_std_deg = n.rig_axis_std_deg;
+  o.rig_point_std_mm = n.rig_point_std_mm;
+  o.rig_zero_std_deg = n.rig_zero_std_deg;
+  o.rig_mount_rotation_std_deg = n.rig_mount_rotation_std_deg;
+  o.rig_mount_origin_std_mm = n.rig_mount_origin_std_mm;
+  o.gravity_std_mm_s2 = n.gravity_std_mm_s2;
+  o.sample_rate_std_ppm = n.sample_rate_std_ppm;
+  if (with_noise) {
+    o.acc_noise_v = n.acc_noise_v;
+    o.gyro_noise_v = n.gyro_noise_v;
+    o.adc_bits = n.adc_bits;
+    o.adc_min_v = n.adc_min_v;
+    o.adc_max_v = n.adc_max_v;
+    o.marker_noise_mm = n.marker_noise_mm;
+    o.marker_gaps_per_trial = n.marker_gaps_per_trial;
+    o.marker_gap_min_frames = n.marker_gap_min_frames;
+    o.marker_gap_max_frames = n.marker_gap_max_frames;
+  }
+  return c;
 }
 
 StatusOr<PlanPrediction> PredictPlan(const Plan& plan, const PredictOptions& options) {
@@ -422,24 +617,13 @@ StatusOr<PlanPrediction> PredictPlan(const Plan& plan, const PredictOptions& opt
   p.covariance_seconds = Since(t2);
 
   // The classes (header of plan_prediction.h).
-  for (int k = 0; k < kParameterClasses; ++k) {
-    const ParameterClass pc = static_cast<ParameterClass>(k);
-    ClassSummary s{pc, kNaN, kNaN, ""};
-    std::vector<double> v;
-    const std::vector<std::string>& names =
-        IsGyroClass(pc) ? data.gyroscopes : data.accelerometers;
-    for (const std::string& ch : names) {
-      const double x = ClassSigma(p.calibration, ch, pc);
-      if (!std::isfinite(x)) continue;
-      v.push_back(x);
-      if (!(x <= s.worst)) {
-        s.worst = x;
-        s.worst_channel = ch;
-      }
-    }
-    if (v.empty()) continue;
-    s.median = Median(v);
-    p.classes.push_back(s);
+  p.classes = SummariseClasses(p.calibration);
+
+  if (options.linear) {
+    const Clock::time_point t3 = Clock::now();
+    SHCT_RETURN_IF_ERROR(PredictLinear(plan, *scratch + "/linear", p.sigma_acc_v,
+                                       p.sigma_gyro_v, &p.linear));
+    p.linear_seconds = Since(t3);
   }
 
   // The kinematics σ at the reference frame.
@@ -528,6 +712,51 @@ nlohmann::ordered_json PredictionJson(const PlanPrediction& p) {
     kin["error"] = p.kinematics_error;
   }
   j["kinematics"] = kin;
+  if (!p.linear.empty()) {
+    J lin = J::object();
+    for (const LinearPrediction& l : p.linear) {
+      J x;
+      if (!l.error.empty()) {
+        x["error"] = l.error;
+        lin[l.command] = x;
+        continue;
+      }
+      J cls = J::object();
+      for (size_t k = 0; k < l.classes.size(); ++k) {
+        const ClassSummary& s = l.classes[k];
+        J comp = J::object();
+        for (const auto& [name, m] : l.component_medians[k]) comp[name] = m;
+        cls[ParameterClassName(s.parameter_class)] = {{"worst", s.worst},
+                                                      {"median", s.median},
+                                                      {"worst_channel", s.worst_channel},
+                                                      {"component_medians", comp}};
+      }
+      x["classes"] = cls;
+      J chs = J::object();
+      for (const AccelerometerCalibration& a : l.calibration.accelerometers) {
+        if (!a.std) continue;
+        J y = {{"sensitivity_rel", a.std->sensitivity / a.sensitivity},
+               {"axis_deg", a.std->axis_deg},
+               {"offset", a.std->offset}};
+        if (a.std->position_mm)
+          y["position_mm"] = {a.std->position_mm->x(), a.std->position_mm->y(),
+                              a.std->position_mm->z()};
+        chs[a.channel] = y;
+      }
+      for (const GyroscopeCalibration& g : l.calibration.gyroscopes) {
+        if (!g.std) continue;
+        chs[g.channel] = {{"sensitivity_rel", g.std->sensitivity / g.sensitivity},
+                          {"axis_deg", g.std->axis_deg},
+                          {"offset", g.std->offset}};
+      }
+      x["channels"] = chs;
+      if (l.calibration.provenance.is_object() &&
+          l.calibration.provenance.contains(kUncertaintyBudgetKey))
+        x[kUncertaintyBudgetKey] = l.calibration.provenance[kUncertaintyBudgetKey];
+      lin[l.command] = x;
+    }
+    j["linear"] = lin;
+  }
   J bins = J::object(), frames = J::object();
   for (const auto& [k, n] : p.bins_per_kind) bins[k] = n;
   for (const auto& [k, n] : p.frames_per_kind) frames[k] = n;
@@ -536,7 +765,8 @@ nlohmann::ordered_json PredictionJson(const PlanPrediction& p) {
   j["timing_s"] = {{"total", p.seconds},
                    {"simulate", p.simulate_seconds},
                    {"collect", p.collect_seconds},
-                   {"covariance", p.covariance_seconds}};
+                   {"covariance", p.covariance_seconds},
+                   {"linear", p.linear_seconds}};
   return j;
 }
 
@@ -604,10 +834,37 @@ std::string FormatPrediction(const PlanPrediction& p) {
   } else {
     o << "kinematics sigma: not predicted (" << p.kinematics_error << ")\n";
   }
+  if (!p.linear.empty())
+    o << "linear commands on session 1 (std = budget total; median and worst over "
+         "the channels; the largest components' medians):\n";
+  for (const LinearPrediction& l : p.linear) {
+    if (!l.error.empty()) {
+      o << "  " << l.command << ": not predicted (" << l.error << ")\n";
+      continue;
+    }
+    for (size_t k = 0; k < l.classes.size(); ++k) {
+      const ClassSummary& s = l.classes[k];
+      std::snprintf(line, sizeof(line), "  %-15s %-22s median %10.4g  worst %10.4g (%s)",
+                    l.command.c_str(), ParameterClassName(s.parameter_class), s.median,
+                    s.worst, s.worst_channel.c_str());
+      o << line;
+      std::vector<std::pair<std::string, double>> c = l.component_medians[k];
+      std::sort(c.begin(), c.end(),
+                [](const auto& a, const auto& b) { return a.second > b.second; });
+      for (size_t i = 0; i < c.size() && i < 3; ++i) {
+        char b[96];
+        std::snprintf(b, sizeof(b), "%s %s %.3g", i ? "," : ":", c[i].first.c_str(),
+                      c[i].second);
+        o << b;
+      }
+      o << "\n";
+    }
+  }
   std::snprintf(line, sizeof(line),
                 "predicted in %.2f s (simulate %.2f, collect %.2f, "
-                "covariance %.2f)\n",
-                p.seconds, p.simulate_seconds, p.collect_seconds, p.covariance_seconds);
+                "covariance %.2f, linear %.2f)\n",
+                p.seconds, p.simulate_seconds, p.collect_seconds, p.covariance_seconds,
+                p.linear_seconds);
   o << line;
   return o.str();
 }

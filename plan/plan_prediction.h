@@ -36,6 +36,22 @@
 // the prediction has none either, never NaN); above, refine reports a std, however
 // large, and so does the prediction, the combination being named besides.
 //
+// The LINEAR commands (PredictOptions::linear): the σ calibrate-so, -mp (positions from
+// that SO), -dp and -gyro report on session 1 of the plan, each command run as it is
+// (sim → files → command, default options) on LinearCampaign(plan, no noise): the
+// nominal helmet, the plan's motions noise-free (encoders still quantised as the rig
+// files state), every description exact but its σ stated (sim CampaignOptions::
+// exact_descriptions). Their statistical component comes from the stated noise
+// instead of the residuals (≈ 0 here): SoOptions::least_squares.stated_sigma, Mp/Dp/
+// GyroOptions::stated_noise_v = the per-sample σ above (noise and ADC step); every
+// other component of their budget (rig_geometry, encoder_zero, encoder_resolution,
+// gravity, time_base, so_positions, element_location, tip_length) is the command's own,
+// from the stated σ, which do not need noise. Not predicted (0 here): SO's position
+// "statistical" and "marker_model" parts, which come from the marker noise (on the
+// default plan tip_length dominates the SO positions; at duration_scale 0.25 the
+// median is 3 % below the commands', tests/plan/plan_linear_test.cc). calibrate-mp's
+// positions are SO's (copied): its class summary leaves them out.
+//
 // The kinematics σ: the ML estimator's per-axis 1-σ (kinematics/kinematics_ml.h
 // KinematicsEstimator::SigmaParts) at the plan's reference frame, from the nominal
 // calibration with the predicted covariance (calibration part) and the stated noise
@@ -56,6 +72,7 @@
 #include "core/calibration.h"
 #include "core/status.h"
 #include "plan/plan_file.h"
+#include "sim/options.h"
 
 namespace shct::plan {
 
@@ -80,7 +97,17 @@ struct PredictOptions {
   // Where the noise-free trials are written while predicting (removed after); empty:
   // /dev/shm when writable, else the system's temporary folder.
   std::string scratch_dir;
+  // Also predict the linear commands (header; ~3 s on the default plan, refine's
+  // prediction < 1 s); false (default): refine's prediction alone (the optimiser's
+  // candidates). `shct plan` sets it (--linear, default true).
+  bool linear = false;
 };
+
+// The plan's campaign at the nominal helmet with every description exact (header,
+// "The LINEAR commands"), session 1's trials as planned; with_noise false: noise-free
+// (no voltage, ADC or marker noise, no gaps; the encoders quantised as stated), true:
+// the plan's noise kept, the only thing drawn (the validation's noisy twin).
+sim::CampaignOptions LinearCampaign(const sim::CampaignOptions& planned, bool with_noise);
 
 // The classes of parameters the prediction (and its validation) is summarised by.
 enum class ParameterClass {
@@ -116,6 +143,22 @@ struct ClassSummary {
   std::string worst_channel;
 };
 
+// The summary of every class with a finite σ on some channel of `c` (worst, median).
+std::vector<ClassSummary> SummariseClasses(const Calibration& c);
+
+// One linear command's prediction (header): its calibration as it reports it (std =
+// budget total; provenance "uncertainty_budget" the components), or its error.
+struct LinearPrediction {
+  std::string
+      command;        // "calibrate-so", "calibrate-mp", "calibrate-dp", "calibrate-gyro"
+  std::string error;  // non-empty: the command refused the plan's trials (this message)
+  Calibration calibration;
+  std::vector<ClassSummary> classes;  // the classes the command reports
+  // Per class (same order): per budget component, its median over the channels (the
+  // class's unit: relative for S, the largest coordinate for positions).
+  std::vector<std::vector<std::pair<std::string, double>>> component_medians;
+};
+
 struct PlanPrediction {
   std::string plan_path;
   // The nominal calibration with the predicted std and covariance (refine's
@@ -137,7 +180,9 @@ struct PlanPrediction {
   // better (+2 = the product of the σ of one channel's eigen-combinations divided by e).
   double log_det_information = 0.0;
   double sigma_acc_v = 0.0, sigma_gyro_v = 0.0;  // per sample, as used for W
-  double seconds = 0.0;                          // wall time of the prediction
+  std::vector<LinearPrediction> linear;  // PredictOptions::linear: so, mp, dp, gyro
+  double linear_seconds = 0.0;
+  double seconds = 0.0;  // wall time of the prediction
   double simulate_seconds = 0.0, collect_seconds = 0.0, covariance_seconds = 0.0;
 };
 
