@@ -187,15 +187,19 @@ struct PlanPrediction {
 };
 
 // Errors: the plan's campaign options (Check), the scratch folder, refine's collection
-// of the noise-free trials (e.g. a trial too short to keep a frame).
+// of the noise-free trials (e.g. a trial too short to keep a frame). A linear command
+// refusing the plan's trials is not an error: its LinearPrediction::error says why.
 StatusOr<PlanPrediction> PredictPlan(const Plan& plan, const PredictOptions& options);
 
 // {"format": "shct-plan-prediction/1", "plan", "recording_s_per_session",
 //  "noise_sigma_v", "channels": {acc_1: {sensitivity, sensitivity_rel, axis_deg,
 //  offset, position_mm}}, "classes": {...: {worst, median, worst_channel}},
-//  "unobservable": [...], "kinematics": {...}, "timing_s"}.
+//  "unobservable": [...], "kinematics": {...}, "linear": {calibrate-so: {classes,
+//  channels, uncertainty_budget} | {error}, ...} (only with PredictOptions::linear),
+//  "timing_s"} (docs/data-contract.md §15).
 nlohmann::ordered_json PredictionJson(const PlanPrediction& p);
-// The table of stdout: per channel σ, the classes, unobservable, kinematics.
+// The table of stdout: per channel σ, the classes, unobservable, kinematics, and the
+// linear commands' classes with their largest budget components (when predicted).
 std::string FormatPrediction(const PlanPrediction& p);
 
 }  // namespace shct::plan

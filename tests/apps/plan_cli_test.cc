@@ -26,6 +26,25 @@ TEST(PlanCli, DefaultPlanWrittenThenPredicted) {
   EXPECT_EQ(j["format"], "shct-plan-prediction/1");
   EXPECT_GT(j["channels"]["acc_1"]["sensitivity_rel"].get<double>(), 0.0);
   EXPECT_EQ(j["channels"].size(), 23u);
+  // The linear commands' prediction (default --linear): the four, each with its classes
+  // and budget; their σ against a noisy recording is tests/plan/plan_linear_test.cc's.
+  EXPECT_NE(r.out.find("calibrate-gyro  gyro_sensitivity_rel"), std::string::npos)
+      << r.out;
+  ASSERT_TRUE(j.contains("linear")) << j.dump();
+  for (const char* c :
+       {"calibrate-so", "calibrate-mp", "calibrate-dp", "calibrate-gyro"}) {
+    ASSERT_TRUE(j["linear"].contains(c)) << c;
+    EXPECT_FALSE(j["linear"][c].contains("error")) << j["linear"][c].dump();
+    EXPECT_TRUE(j["linear"][c].contains("uncertainty_budget")) << c;
+  }
+  EXPECT_GT(
+      j["linear"]["calibrate-dp"]["classes"]["acc_position_mm"]["median"].get<double>(),
+      0.0);
+  // --linear=false: refine's prediction alone.
+  const auto q = RunShct("plan --plan=" + dir +
+                         "/short.yaml --linear=false --out=" + dir + "/q.json");
+  ASSERT_EQ(q.exit_code, 0) << q.err;
+  EXPECT_FALSE(nlohmann::json::parse(ReadFile(dir + "/q.json")).contains("linear"));
 }
 
 TEST(PlanCli, BadPlansRefusedInOneLineWritingNothing) {

@@ -163,5 +163,25 @@ TEST(PlanLinear, PredictedSigmaEqualsTheCommandsOnANoisyRecording) {
   EXPECT_EQ(compared, 14);
 }
 
+// A command that refuses the plan's trials is answered with its own message, the other
+// commands and refine's prediction still given: five DP attitudes, below
+// DpOptions::min_attitudes (6).
+TEST(PlanLinear, ACommandRefusingThePlanIsNamedNotFatal) {
+  Plan plan = DefaultPlan();
+  plan.campaign.duration_scale = 0.1;
+  plan.campaign.truth.dp_static_attitudes.resize(5);
+  PredictOptions o;
+  o.linear = true;
+  StatusOr<PlanPrediction> p = PredictPlan(plan, o);
+  ASSERT_TRUE(p.ok()) << p.status().message();
+  ASSERT_EQ(p->linear.size(), 4u);
+  EXPECT_EQ(p->linear[2].command, "calibrate-dp");
+  EXPECT_NE(p->linear[2].error.find("distinct attitude"), std::string::npos)
+      << p->linear[2].error;
+  EXPECT_TRUE(p->linear[3].error.empty()) << p->linear[3].error;  // gyro: dp_dynamic
+  EXPECT_NE(FormatPrediction(*p).find("calibrate-dp: not predicted"), std::string::npos);
+  EXPECT_TRUE(PredictionJson(*p)["linear"]["calibrate-dp"].contains("error"));
+}
+
 }  // namespace
 }  // namespace shct::plan
