@@ -514,6 +514,10 @@ sim::CampaignOptions LinearCampaign(const sim::CampaignOptions& planned,
   // wand's, which refine does not use); the wand tip's σ stated, not drawn.
   c.truth.so_wand_s = planned.truth.so_wand_s;
   c.truth.tip_std_mm = planned.truth.tip_std_mm;
+  // The elements' location tolerance stated by the helmet file (calibrate-so's
+  // element_location component, the largest of its positions' budget); with
+  // exact_descriptions the elements sit at the site centres all the same.
+  c.truth.element_offset_mm = planned.truth.element_offset_mm;
   c.session_trials.clear();  // session 1 only is calibrated
   c.sessions = 1;
   c.exact_descriptions = true;

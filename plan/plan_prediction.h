@@ -48,8 +48,8 @@
 // gravity, time_base, so_positions, element_location, tip_length) is the command's own,
 // from the stated σ, which do not need noise. Not predicted (0 here): SO's position
 // "statistical" and "marker_model" parts, which come from the marker noise (on the
-// default plan tip_length dominates the SO positions; at duration_scale 0.25 the
-// median is 3 % below the commands', tests/plan/plan_linear_test.cc). calibrate-mp's
+// default plan the helmet file's element_location tolerance, 2 mm per axis, dominates
+// the SO positions, then tip_length; tests/plan/plan_linear_test.cc). calibrate-mp's
 // positions are SO's (copied): its class summary leaves them out.
 //
 // The kinematics σ: the ML estimator's per-axis 1-σ (kinematics/kinematics_ml.h

@@ -58,7 +58,12 @@ StatusOr<Campaign> Campaign::Create(const CampaignOptions& options) {
   c.options_ = options;
   const uint64_t helmet_seed =
       options.truth.seed != 0 ? options.truth.seed : options.seed;
-  c.helmet_ = MakeHelmetTruth(options.truth, helmet_seed);
+  // exact_descriptions: the elements sit at their site centres while the helmet file
+  // still states element_offset_mm as their tolerance (HelmetFile); the offsets are
+  // drawn all the same (times 0), so the random streams are unchanged.
+  TruthOptions helmet_options = options.truth;
+  if (options.exact_descriptions) helmet_options.element_offset_mm = 0.0;
+  c.helmet_ = MakeHelmetTruth(helmet_options, helmet_seed);
   // The rig files (nominal and σ) and the rigs simulated (sim/campaign.h "Rig
   // descriptions"), g₀ and the clock, from their own stream.
   c.mp_x_file_ = StatedRig(MakeMpRig(options.truth, MpMounting::kX), options.noise);

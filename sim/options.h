@@ -360,8 +360,10 @@ struct CampaignOptions {
   int impact_trials = 0;
   // The descriptions exact (issue 22, `shct plan`'s prediction of the linear commands):
   // the rigs simulated are the rig files' nominal ones, g₀ the nominal truth.gravity,
-  // the DAQ clock exact and the wand tip truth.tip_mm, while the files still state
-  // their σ (NoiseOptions rig_*, gravity_std_mm_s2, sample_rate_std_ppm, tip_std_mm),
+  // the DAQ clock exact, the wand tip truth.tip_mm and the elements at their site
+  // centres, while the files still state their σ (NoiseOptions rig_*,
+  // gravity_std_mm_s2, sample_rate_std_ppm, tip_std_mm, and the helmet file's
+  // element_location_tolerance_mm = truth.element_offset_mm),
   // so the commands' budgets see the stated σ and no error is drawn. false (default):
   // drawn, as always (and the random streams are unchanged either way).
   bool exact_descriptions = false;

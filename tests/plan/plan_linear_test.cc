@@ -13,7 +13,7 @@
 // prediction ×1.2 is outside the band (checked explicitly below). SO's positions are
 // compared on their total only: their statistical and marker_model parts come from
 // the marker noise, which the prediction does not state (it predicts 0 for them);
-// tip_length dominates them (the margin is printed: −3 % here).
+// element_location (the helmet file's tolerance) dominates them, then tip_length.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -161,6 +161,16 @@ TEST(PlanLinear, PredictedSigmaEqualsTheCommandsOnANoisyRecording) {
   }
   // so: S, axis, offset, position; mp: S, axis, offset; dp: the four; gyro: three.
   EXPECT_EQ(compared, 14);
+  // Against the plan itself: the helmet file states each element within
+  // element_offset_mm (1-σ per axis) of the point the wand touches, so the predicted
+  // SO position σ holds at least that (calibrate-so's element_location component);
+  // the rest of its budget (tip length, marker model) is well under it here.
+  const double tolerance = plan.campaign.truth.element_offset_mm;
+  ASSERT_GT(tolerance, 0.0);
+  const double so_position =
+      MedianSigma(p->linear[0].calibration, ParameterClass::kAccPosition, false);
+  EXPECT_GE(so_position, tolerance);
+  EXPECT_LT(so_position, 1.2 * tolerance);
 }
 
 // A command that refuses the plan's trials is answered with its own message, the other
