@@ -25,6 +25,7 @@
 #include "rig/gyro_calibration.h"
 #include "rig/mp_calibration.h"
 #include "so/so_calibration.h"
+#include "tests/plan/plan_test_budget.h"
 #include "tests/support/rig_campaign.h"
 
 namespace shct::plan {
@@ -35,31 +36,6 @@ double Median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   const size_t n = v.size();
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
-// The statistical component of channel `ch`, class `k`, in the class's unit.
-double Statistical(const Calibration& c, const std::string& ch, ParameterClass k) {
-  const std::vector<ChannelBudget> budgets = ProvenanceBudgets(c.provenance);
-  const ChannelBudget* b = FindBudget(budgets, ch);
-  if (b == nullptr) return NAN;
-  auto stat = [&](const char* q) {
-    const QuantityBudget* x = b->Find(q);
-    return x ? x->Of(budget::kStatistical) : NAN;
-  };
-  switch (k) {
-    case ParameterClass::kAccSensitivity:
-      return stat(budget::kSensitivity) / c.FindAccelerometer(ch)->sensitivity;
-    case ParameterClass::kGyroSensitivity:
-      return stat(budget::kSensitivity) / c.FindGyroscope(ch)->sensitivity;
-    case ParameterClass::kAccAxis:
-    case ParameterClass::kGyroAxis:
-      return stat(budget::kAxisDeg);
-    case ParameterClass::kAccPosition:
-      return std::max({stat(budget::kPositionMm[0]), stat(budget::kPositionMm[1]),
-                       stat(budget::kPositionMm[2])});
-    default:
-      return stat(budget::kOffset);
-  }
 }
 
 std::vector<std::string> Channels(const Calibration& c, ParameterClass k) {
@@ -77,7 +53,8 @@ std::vector<std::string> Channels(const Calibration& c, ParameterClass k) {
 double MedianSigma(const Calibration& c, ParameterClass k, bool statistical) {
   std::vector<double> v;
   for (const std::string& ch : Channels(c, k)) {
-    const double x = statistical ? Statistical(c, ch, k) : ClassSigma(c, ch, k);
+    const double x =
+        statistical ? testing_budget::StatisticalSigma(c, ch, k) : ClassSigma(c, ch, k);
     if (std::isfinite(x)) v.push_back(x);
   }
   return Median(v);
@@ -89,8 +66,10 @@ double RmsRatio(const Calibration& p, const Calibration& r, ParameterClass k, bo
   double s = 0.0;
   int n = 0;
   for (const std::string& ch : Channels(p, k)) {
-    const double a = st ? Statistical(p, ch, k) : ClassSigma(p, ch, k);
-    const double b = st ? Statistical(r, ch, k) : ClassSigma(r, ch, k);
+    const double a =
+        st ? testing_budget::StatisticalSigma(p, ch, k) : ClassSigma(p, ch, k);
+    const double b =
+        st ? testing_budget::StatisticalSigma(r, ch, k) : ClassSigma(r, ch, k);
     if (!std::isfinite(a) || !std::isfinite(b)) continue;
     s += (a / b - 1) * (a / b - 1);
     ++n;

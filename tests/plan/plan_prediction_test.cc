@@ -15,6 +15,7 @@
 #include "records/session_yaml.h"
 #include "refine/refine.h"
 #include "sim/campaign.h"
+#include "tests/plan/plan_test_budget.h"
 #include "tests/support/consistency.h"
 #include "tests/support/rig_campaign.h"
 
@@ -35,31 +36,6 @@ Plan ShortPlan(uint64_t seed) {
   p.campaign.duration_scale = 0.25;
   p.campaign.truth.rest_s = 80.0;  // 20 s once scaled
   return p;
-}
-
-// refine's statistical σ of channel `ch`, class `k` (provenance uncertainty_budget).
-double RefineStatistical(const Calibration& c, const std::string& ch, ParameterClass k) {
-  const std::vector<ChannelBudget> budgets = ProvenanceBudgets(c.provenance);
-  const ChannelBudget* b = FindBudget(budgets, ch);
-  if (b == nullptr) return NAN;
-  auto stat = [&](const char* q) {
-    const QuantityBudget* x = b->Find(q);
-    return x ? x->Of(budget::kStatistical) : NAN;
-  };
-  switch (k) {
-    case ParameterClass::kAccSensitivity:
-      return stat(budget::kSensitivity) / c.FindAccelerometer(ch)->sensitivity;
-    case ParameterClass::kGyroSensitivity:
-      return stat(budget::kSensitivity) / c.FindGyroscope(ch)->sensitivity;
-    case ParameterClass::kAccAxis:
-    case ParameterClass::kGyroAxis:
-      return stat(budget::kAxisDeg);
-    case ParameterClass::kAccPosition:
-      return std::max({stat(budget::kPositionMm[0]), stat(budget::kPositionMm[1]),
-                       stat(budget::kPositionMm[2])});
-    default:
-      return stat(budget::kOffset);
-  }
 }
 
 TEST(PlanPrediction, EqualsRefinesStatisticalSigmaAndTheErrorSpread) {
@@ -93,7 +69,7 @@ TEST(PlanPrediction, EqualsRefinesStatisticalSigmaAndTheErrorSpread) {
           names.push_back(a.channel);
       for (const std::string& ch : names) {
         const double pred = ClassSigma(p->calibration, ch, pc);
-        const double got = RefineStatistical(c, ch, pc);
+        const double got = testing_budget::StatisticalSigma(c, ch, pc);
         ASSERT_TRUE(std::isfinite(pred) && std::isfinite(got)) << ch;
         if (std::abs(pred / got - 1.0) > std::abs(worst)) {
           worst = pred / got - 1.0;
@@ -199,7 +175,7 @@ TEST(PlanPrediction, SessionsWithDifferentTrials) {
         names.push_back(a.channel);
     for (const std::string& ch : names) {
       const double pred = ClassSigma(p->calibration, ch, pc);
-      const double got = RefineStatistical(r->calibration, ch, pc);
+      const double got = testing_budget::StatisticalSigma(r->calibration, ch, pc);
       EXPECT_NEAR(pred / got, 1.0, 0.05) << ParameterClassName(pc) << " " << ch;
     }
   }
