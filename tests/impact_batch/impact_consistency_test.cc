@@ -70,8 +70,9 @@ TEST(ImpactConsistencyTest, SwapNamedPerTrialAndThePolicies) {
       EXPECT_EQ((*r)[0].consistency, "ok");
       EXPECT_EQ((*r)[1].consistency.rfind("acc_3+acc_4 swap ", 0), 0u)
           << (*r)[1].consistency;
-      if (policy == InconsistencyPolicy::kExclude)
+      if (policy == InconsistencyPolicy::kExclude) {
         EXPECT_NE((*r)[1].consistency.find(" excluded"), std::string::npos);
+      }
       const std::string csv = FormatImpactCsv(*r);
       EXPECT_NE(csv.find(",consistency\n"), std::string::npos);
     }
@@ -130,7 +131,9 @@ TEST(ImpactConsistencyTest, KinematicsFilesGiveTheirVerdictsColumn) {
                           0) == 0)
         named = true;
     EXPECT_EQ(named, k == 1 || k == 3) << trials[k];
-    if (k == 0 || k == 2) EXPECT_TRUE((*r)[k].warnings.empty()) << trials[k];
+    if (k == 0 || k == 2) {
+      EXPECT_TRUE((*r)[k].warnings.empty()) << trials[k];
+    }
   }
   const std::string csv = FormatImpactCsv(*r);
   EXPECT_NE(csv.find(",consistency\n"), std::string::npos);

@@ -154,7 +154,9 @@ TEST(KinematicsConsistencyTest, SwapStuckAndGainDetectedAndNamed) {
         EXPECT_NEAR(v.t_start, f.t0, 0.1 + 1e-9);
         EXPECT_NEAR(v.t_fault, f.t0, 1e-3 + 1e-9);  // the first frame of the run
       }
-      if (f.kind == "gain") EXPECT_NEAR(v.value, 1.05, 0.01);
+      if (f.kind == "gain") {
+        EXPECT_NEAR(v.value, 1.05, 0.01);
+      }
       EXPECT_GT(v.explained, 0.9);
     }
   }

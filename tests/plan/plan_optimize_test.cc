@@ -33,9 +33,11 @@ TEST(PlanOptimize, BetterOrEqualWithinTheBudgetAndReadsBack) {
   ASSERT_TRUE(back.ok()) << back.status().message();
   StatusOr<PlanPrediction> again = PredictPlan(*back, PredictOptions());
   ASSERT_TRUE(again.ok());
-  for (const ClassSummary& s : again->classes)
-    if (s.parameter_class == ParameterClass::kAccSensitivity)
+  for (const ClassSummary& s : again->classes) {
+    if (s.parameter_class == ParameterClass::kAccSensitivity) {
       EXPECT_NEAR(s.worst / worst, 1.0, 1e-6);
+    }
+  }
   EXPECT_NE(FormatOptimizeGain(*r).find("acc_sensitivity_rel"), std::string::npos);
 }
 
